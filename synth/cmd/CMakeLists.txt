@@ -1,0 +1,6 @@
+# The executable links every synth module; commands register themselves.
+file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(backlot-synth ${srcs})
+target_include_directories(backlot-synth PRIVATE ${PROJECT_SOURCE_DIR}/synth)
+get_property(modules GLOBAL PROPERTY BL_SYNTH_MODULES)
+target_link_libraries(backlot-synth PRIVATE ${modules} CLI11::CLI11 nlohmann_json::nlohmann_json bl_warnings bl_opt)

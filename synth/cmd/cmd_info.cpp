@@ -1,0 +1,70 @@
+// backlot-synth info SOURCE [--json]
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+
+#include "cmd/command.h"
+#include "io/mesh_anim.h"
+
+namespace synth::cmd {
+namespace {
+
+struct InfoArgs {
+    std::string source;
+    std::string cache;
+    float fps = 0;
+    bool json = false;
+    bool no_weld = false;
+};
+
+int run_info(const InfoArgs& a) {
+    LoadOptions opt;
+    opt.cache = a.cache;
+    opt.fps = a.fps;
+    opt.weld = !a.no_weld;
+    MeshAnimation anim = load_source(a.source, opt);
+    auto b = anim.bounds();
+    nlohmann::ordered_json j;
+    j["source"] = a.source;
+    j["vertices"] = anim.num_vertices;
+    j["triangles"] = anim.num_triangles();
+    j["frames"] = anim.num_frames;
+    j["fps"] = anim.fps;
+    j["duration_s"] = anim.num_frames / anim.fps;
+    j["metadata"] = anim.has_metadata();
+    j["uvs"] = anim.has_uvs();
+    j["texture"] = !anim.texture_bytes.empty();
+    j["stored_vertices"] = anim.vertex_of_stored.empty() ? anim.num_vertices
+                                                        : static_cast<int>(anim.vertex_of_stored.size());
+    j["parts"] = static_cast<int>(anim.parts.size());
+    j["bounds"] = {{b[0][0], b[0][1], b[0][2]}, {b[1][0], b[1][1], b[1][2]}};
+    j["hash"] = anim.content_hash();
+    if (a.json) {
+        std::printf("%s\n", j.dump().c_str());
+    } else {
+        std::printf("%s\n", a.source.c_str());
+        std::printf("  vertices   %d (%d as stored)\n", anim.num_vertices, j["stored_vertices"].get<int>());
+        std::printf("  triangles  %d\n", anim.num_triangles());
+        std::printf("  frames     %d at %g fps (%.3g s)\n", anim.num_frames, anim.fps,
+                    anim.num_frames / anim.fps);
+        std::printf("  metadata   %s\n", anim.has_metadata() ? "yes" : "no");
+        std::printf("  uvs        %s\n", anim.has_uvs() ? "yes" : "no");
+        std::printf("  bounds     [%g %g %g] .. [%g %g %g]\n", b[0][0], b[0][1], b[0][2], b[1][0],
+                    b[1][1], b[1][2]);
+    }
+    return 0;
+}
+
+RegisterCommand reg{{"info", "load a source animation and print its vertices, triangles, frames, fps, metadata", 10,
+                     [](CLI::App& sub) -> std::function<int()> {
+                         auto a = std::make_shared<InfoArgs>();
+                         sub.add_option("SOURCE", a->source, "x.obj (+x.pc2), x.####.obj, folder, .gltf/.glb")->required();
+                         sub.add_option("--cache", a->cache, "point cache for a rest OBJ (.pc2 or .mdd)");
+                         sub.add_option("--fps", a->fps, "bake glTF animations at this rate")->check(CLI::PositiveNumber);
+                         sub.add_flag("--no-weld", a->no_weld, "keep vertices split at UV seams");
+                         sub.add_flag("--json", a->json, "one JSON object on stdout");
+                         return [a] { return run_info(*a); };
+                     }}};
+
+}  // namespace
+}  // namespace synth::cmd
