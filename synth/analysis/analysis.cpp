@@ -1,0 +1,179 @@
+#include "analysis/analysis.h"
+
+#include <chrono>
+
+#include "base/file_util.h"
+#include "base/hash.h"
+#include "base/log.h"
+
+namespace synth {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+void resolve_metadata(const MeshAnimation& anim, const AnalysisOptions& opt, bool loops, Analysis& a) {
+    const std::string& name = anim.source_name;
+    if (!opt.metadata_keys.empty()) {
+        a.metadata = interpolate_metadata_keys(opt.metadata_keys, anim.num_frames);
+        a.metadata_origin = MetadataOrigin::keys;
+        if (anim.has_metadata()) info(name, ": annotation keys replace the source's metadata");
+        return;
+    }
+    if (anim.has_metadata()) {
+        a.metadata = anim.metadata;
+        a.metadata_origin = MetadataOrigin::source;
+        return;
+    }
+    if (opt.kind == ObjectKind::dynamic) {
+        a.metadata = estimate_root_metadata(anim, loops);
+        if (!a.metadata.empty()) {
+            a.metadata_origin = MetadataOrigin::estimated;
+            info(name, ": metadata estimated from the root's ground-plane velocity");
+            return;
+        }
+        warn(name, ": no metadata and the root never moves; metadata left empty");
+        return;
+    }
+    warn(name, ": no metadata (no sidecar, no annotation keys", opt.kind == ObjectKind::unknown ? ", kind unknown" : "",
+         "); metadata left empty, constraints will not steer this template");
+}
+
+void report_empty_layers(const MeshAnimation& anim, const Analysis& a) {
+    for (size_t g = 0; g < a.layers.size(); ++g)
+        if (a.layers[g].empty())
+            warn(anim.source_name, ": layer ", g, " (", a.group_sizes()[g],
+                 " vertices) is empty: no frame can be played forever (the clip does not loop and no "
+                 "transition under the threshold leads back); raise --threshold");
+    if (a.whole.empty())
+        warn(anim.source_name, ": the whole-mesh graph is empty: the clip does not loop and no transition "
+                               "under the threshold leads back");
+}
+
+Analysis compute(const MeshAnimation& anim, const AnalysisOptions& opt) {
+    Analysis a;
+    a.source_hash = anim.content_hash();
+    a.num_vertices = anim.num_vertices;
+    a.num_frames = anim.num_frames;
+
+    auto t0 = Clock::now();
+    a.seg = segment_animation(anim, opt.segment);
+    a.seconds.segmentation = since(t0);
+    if (a.seg.group_of_vertex.size() != size_t(anim.num_vertices) || a.seg.num_groups < 1)
+        fail(Exit::internal, FileLoc{anim.source_name}, "segmentation returned ", a.seg.group_of_vertex.size(),
+             " group ids and ", a.seg.num_groups, " groups for ", anim.num_vertices, " vertices");
+
+    auto t1 = Clock::now();
+    GraphOptions gopt = opt.graph;
+    a.loops = gopt.loop == LoopMode::detect ? detect_loop(anim) : gopt.loop == LoopMode::loop;
+    gopt.loop = a.loops ? LoopMode::loop : LoopMode::clamp;
+    resolve_metadata(anim, opt, a.loops, a);
+    a.seconds.metadata = since(t1);
+
+    auto t2 = Clock::now();
+    a.layers = build_layers(anim, a.seg.group_of_vertex, a.seg.num_groups, gopt, &a.whole);
+    a.seconds.graphs = since(t2);
+    return a;
+}
+
+}  // namespace
+
+std::vector<int> Analysis::group_sizes() const {
+    std::vector<int> n(std::max(0, seg.num_groups), 0);
+    for (int32_t g : seg.group_of_vertex)
+        if (g >= 0 && g < seg.num_groups) ++n[g];
+    return n;
+}
+
+std::string analysis_key(const MeshAnimation& anim, const AnalysisOptions& o) {
+    Hasher h;
+    h.add("backlot-analysis-v1");
+    h.add(anim.content_hash());
+    const SegmentOptions& s = o.segment;
+    h.add_pod(s.concave_exponent).add_pod(s.samples_per_frame).add_pod(s.max_frames).add_pod(s.alpha);
+    h.add_pod(s.groups).add_pod(s.seed);
+    const GraphOptions& g = o.graph;
+    h.add_pod(g.window).add_pod(g.position_weight).add_pod(g.velocity_weight).add_pod(g.threshold);
+    h.add_pod(g.blend_max_fraction).add_pod(int(g.loop));
+    h.add_pod(int(o.kind));
+    h.add_pod(uint64_t(o.metadata_keys.size()));
+    for (const auto& k : o.metadata_keys) h.add_pod(k.frame).add_pod(k.arrow);
+    return h.hex();
+}
+
+Analysis analyze(const MeshAnimation& anim, const AnalysisOptions& options, const std::filesystem::path& cache_file) {
+    auto t0 = Clock::now();
+    std::string key;
+    CacheStatus status = CacheStatus::off;
+    if (!cache_file.empty()) {
+        key = analysis_key(anim, options);
+        status = CacheStatus::miss;
+        std::error_code ec;
+        if (std::filesystem::exists(cache_file, ec)) {
+            Analysis cached;
+            std::string why;
+            bool stale = false;
+            bool ok = false;
+            try {
+                ok = decode_analysis(read_file_text(cache_file), key, cached, why, stale);
+            } catch (const Error& e) {
+                why = e.what();
+            }
+            if (ok) {
+                cached.cache = CacheStatus::hit;
+                cached.seconds = {};
+                cached.seconds.cache = cached.seconds.total = since(t0);
+                report_empty_layers(anim, cached);
+                return cached;
+            }
+            warn(cache_file.string(), ": ", stale ? "stale" : "corrupt", " analysis cache (", why, "); rebuilding");
+            status = CacheStatus::rebuilt;
+        }
+    }
+    Analysis a = compute(anim, options);
+    a.cache = status;
+    if (!cache_file.empty()) {
+        auto tc = Clock::now();
+        // A cache that cannot be written costs time later, not correctness now.
+        try {
+            write_file_atomic(cache_file, encode_analysis(a, key));
+        } catch (const Error& e) {
+            warn("cannot write the analysis cache: ", e.describe());
+        }
+        a.seconds.cache = since(tc);
+    }
+    report_empty_layers(anim, a);
+    a.seconds.total = since(t0);
+    return a;
+}
+
+const char* to_string(CacheStatus s) {
+    switch (s) {
+        case CacheStatus::off: return "off";
+        case CacheStatus::miss: return "miss";
+        case CacheStatus::hit: return "hit";
+        case CacheStatus::rebuilt: return "rebuilt";
+    }
+    return "?";
+}
+
+const char* to_string(MetadataOrigin m) {
+    switch (m) {
+        case MetadataOrigin::none: return "none";
+        case MetadataOrigin::source: return "source";
+        case MetadataOrigin::keys: return "keys";
+        case MetadataOrigin::estimated: return "estimated";
+    }
+    return "?";
+}
+
+const char* to_string(ObjectKind k) {
+    switch (k) {
+        case ObjectKind::unknown: return "unknown";
+        case ObjectKind::stationary: return "stationary";
+        case ObjectKind::dynamic: return "dynamic";
+    }
+    return "?";
+}
+
+}  // namespace synth

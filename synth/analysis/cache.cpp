@@ -1,0 +1,217 @@
+// Analysis cache file, little-endian:
+//   char[8] "BLANLYS1", uint32 version, uint32 0, uint64 key,
+//   uint64 payload bytes, uint64 hash_bytes(payload), payload.
+// The payload is the Analysis field by field (vectors as uint64 count + items).
+// Any mismatch (size, checksum, version, key) makes the file unusable and it is
+// rebuilt; a valid file is trusted.
+#include <cstring>
+#include <stdexcept>
+#include <type_traits>
+
+#include "analysis/analysis.h"
+#include "base/error.h"
+#include "base/hash.h"
+
+namespace synth {
+namespace {
+
+constexpr char MAGIC[8] = {'B', 'L', 'A', 'N', 'L', 'Y', 'S', '1'};
+constexpr uint32_t VERSION = 1;
+constexpr size_t HEADER = 8 + 4 + 4 + 8 + 8 + 8;
+
+class Writer {
+public:
+    template <typename T>
+    void pod(const T& v) {
+        static_assert(std::is_trivially_copyable_v<T>);
+        m_out.append(reinterpret_cast<const char*>(&v), sizeof(T));
+    }
+    template <typename T>
+    void vec(const std::vector<T>& v) {
+        pod(uint64_t(v.size()));
+        m_out.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+    }
+    void str(const std::string& s) {
+        pod(uint64_t(s.size()));
+        m_out += s;
+    }
+    std::string& bytes() { return m_out; }
+
+private:
+    std::string m_out;
+};
+
+struct Truncated : std::runtime_error {
+    Truncated() : std::runtime_error("truncated") {}
+};
+
+class Reader {
+public:
+    Reader(const char* p, size_t n) : m_p(p), m_n(n) {}
+    template <typename T>
+    T pod() {
+        T v;
+        take(&v, sizeof(T));
+        return v;
+    }
+    template <typename T>
+    std::vector<T> vec() {
+        uint64_t n = pod<uint64_t>();
+        if (n > (m_n - m_at) / std::max<size_t>(1, sizeof(T))) throw Truncated();
+        std::vector<T> v(n);
+        take(v.data(), n * sizeof(T));
+        return v;
+    }
+    std::string str() {
+        auto v = vec<char>();
+        return std::string(v.begin(), v.end());
+    }
+    bool done() const { return m_at == m_n; }
+
+private:
+    void take(void* dst, size_t bytes) {
+        if (bytes > m_n - m_at) throw Truncated();
+        if (bytes) std::memcpy(dst, m_p + m_at, bytes);
+        m_at += bytes;
+    }
+    const char* m_p;
+    size_t m_n, m_at = 0;
+};
+
+void put_graph(Writer& w, const MotionGraph& g) {
+    w.pod(int32_t(g.num_frames));
+    w.pod(uint8_t(g.loops));
+    w.pod(int32_t(g.window));
+    w.vec(g.cost);
+    w.pod(g.frame_step_cost);
+    w.vec(g.transitions);
+    w.pod(int32_t(g.candidate_transitions));
+    w.vec(g.alive);
+    w.pod(uint64_t(g.out_edges.size()));
+    for (const auto& e : g.out_edges) w.vec(e);
+    w.pod(g.stats);
+}
+
+MotionGraph get_graph(Reader& r) {
+    MotionGraph g;
+    g.num_frames = r.pod<int32_t>();
+    g.loops = r.pod<uint8_t>() != 0;
+    g.window = r.pod<int32_t>();
+    g.cost = r.vec<float>();
+    g.frame_step_cost = r.pod<float>();
+    g.transitions = r.vec<Transition>();
+    g.candidate_transitions = r.pod<int32_t>();
+    g.alive = r.vec<uint8_t>();
+    uint64_t n = r.pod<uint64_t>();
+    if (n != uint64_t(std::max(0, g.num_frames))) throw Truncated();
+    g.out_edges.resize(n);
+    for (auto& e : g.out_edges) e = r.vec<int>();
+    g.stats = r.pod<GraphStats>();
+    // Cheap consistency checks: a valid checksum makes these hold unless a bug wrote the file.
+    const size_t nf = size_t(g.num_frames);
+    if (g.cost.size() != nf * nf || g.alive.size() != nf) throw Truncated();
+    for (const auto& t : g.transitions)
+        if (t.from < 0 || t.to < 0 || size_t(t.from) >= nf || size_t(t.to) >= nf) throw Truncated();
+    for (const auto& e : g.out_edges)
+        for (int s : e)
+            if (s < 0 || size_t(s) >= nf) throw Truncated();
+    return g;
+}
+
+}  // namespace
+
+std::string encode_analysis(const Analysis& a, const std::string& key) {
+    Writer w;
+    w.str(a.source_hash);
+    w.pod(int32_t(a.num_vertices));
+    w.pod(int32_t(a.num_frames));
+    const Segmentation& s = a.seg;
+    w.vec(s.segment_of_vertex);
+    w.pod(int32_t(s.num_segments));
+    w.vec(s.group_of_vertex);
+    w.pod(int32_t(s.num_groups));
+    w.vec(s.edges);
+    w.vec(s.edge_partition);
+    w.vec(s.boundary_edges);
+    w.pod(s.seconds);
+    w.vec(a.metadata);
+    w.pod(int32_t(a.metadata_origin));
+    w.pod(uint8_t(a.loops));
+    w.pod(uint64_t(a.layers.size()));
+    for (const auto& g : a.layers) put_graph(w, g);
+    put_graph(w, a.whole);
+    const std::string& payload = w.bytes();
+
+    Writer h;
+    h.bytes().append(MAGIC, 8);
+    h.pod(VERSION);
+    h.pod(uint32_t(0));
+    h.pod(uint64_t(std::stoull(key, nullptr, 16)));
+    h.pod(uint64_t(payload.size()));
+    h.pod(hash_bytes(payload.data(), payload.size()));
+    return h.bytes() + payload;
+}
+
+bool decode_analysis(const std::string& bytes, const std::string& key, Analysis& out, std::string& why,
+                     bool& stale) {
+    stale = false;
+    if (bytes.size() < HEADER || std::memcmp(bytes.data(), MAGIC, 8) != 0) {
+        why = "not an analysis cache (bad header)";
+        return false;
+    }
+    Reader h(bytes.data() + 8, HEADER - 8);
+    uint32_t version = h.pod<uint32_t>();
+    h.pod<uint32_t>();
+    uint64_t file_key = h.pod<uint64_t>(), size = h.pod<uint64_t>(), sum = h.pod<uint64_t>();
+    if (version != VERSION) {
+        why = str_cat("cache format version ", version, ", expected ", VERSION);
+        stale = true;
+        return false;
+    }
+    if (size != bytes.size() - HEADER) {
+        why = str_cat("payload is ", bytes.size() - HEADER, " bytes, header says ", size);
+        return false;
+    }
+    if (hash_bytes(bytes.data() + HEADER, size) != sum) {
+        why = "checksum mismatch";
+        return false;
+    }
+    if (file_key != std::stoull(key, nullptr, 16)) {
+        why = "made for another source or other parameters";
+        stale = true;
+        return false;
+    }
+    try {
+        Reader r(bytes.data() + HEADER, size);
+        Analysis a;
+        a.source_hash = r.str();
+        a.num_vertices = r.pod<int32_t>();
+        a.num_frames = r.pod<int32_t>();
+        Segmentation& s = a.seg;
+        s.segment_of_vertex = r.vec<int32_t>();
+        s.num_segments = r.pod<int32_t>();
+        s.group_of_vertex = r.vec<int32_t>();
+        s.num_groups = r.pod<int32_t>();
+        s.edges = r.vec<std::array<int32_t, 2>>();
+        s.edge_partition = r.vec<float>();
+        s.boundary_edges = r.vec<std::array<int32_t, 2>>();
+        s.seconds = r.pod<double>();
+        a.metadata = r.vec<Vec3f>();
+        int32_t origin = r.pod<int32_t>();
+        if (origin < 0 || origin > int32_t(MetadataOrigin::estimated)) throw Truncated();
+        a.metadata_origin = MetadataOrigin(origin);
+        a.loops = r.pod<uint8_t>() != 0;
+        uint64_t layers = r.pod<uint64_t>();
+        if (layers != uint64_t(std::max(0, s.num_groups))) throw Truncated();
+        for (uint64_t i = 0; i < layers; ++i) a.layers.push_back(get_graph(r));
+        a.whole = get_graph(r);
+        if (!r.done() || s.group_of_vertex.size() != size_t(a.num_vertices)) throw Truncated();
+        out = std::move(a);
+        return true;
+    } catch (const Truncated&) {
+        why = "inconsistent payload";
+        return false;
+    }
+}
+
+}  // namespace synth

@@ -1,0 +1,114 @@
+#include "analysis/images.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace synth {
+
+std::array<uint8_t, 3> group_color(int g) {
+    // HSV with hue stepping by the golden ratio, alternating value for contrast.
+    double h = std::fmod(0.03 + g * 0.618033988749895, 1.0) * 6.0;
+    double s = 0.75, v = (g % 2) ? 0.8 : 0.97;
+    int i = int(h);
+    double f = h - i, p = v * (1 - s), q = v * (1 - s * f), t = v * (1 - s * (1 - f));
+    double r, gg, b;
+    switch (i % 6) {
+        case 0: r = v, gg = t, b = p; break;
+        case 1: r = q, gg = v, b = p; break;
+        case 2: r = p, gg = v, b = t; break;
+        case 3: r = p, gg = q, b = v; break;
+        case 4: r = t, gg = p, b = v; break;
+        default: r = v, gg = p, b = q; break;
+    }
+    return {uint8_t(r * 255 + 0.5), uint8_t(gg * 255 + 0.5), uint8_t(b * 255 + 0.5)};
+}
+
+RgbImage render_segmentation(const MeshAnimation& anim, const std::vector<int32_t>& group_of_vertex, int frame,
+                             int size) {
+    const float* P = anim.frame(std::clamp(frame, 0, anim.num_frames - 1));
+    const int nv = anim.num_vertices;
+    // ---- view: drop the thinnest axis; keep y vertical when possible -------
+    float lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) lo[a] = std::numeric_limits<float>::max(), hi[a] = -lo[a];
+    for (int v = 0; v < nv; ++v)
+        for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], P[v * 3 + a]), hi[a] = std::max(hi[a], P[v * 3 + a]);
+    int depth = 0;
+    for (int a = 1; a < 3; ++a)
+        if (hi[a] - lo[a] < hi[depth] - lo[depth]) depth = a;
+    int ax_u, ax_v;
+    if (depth == 1) ax_u = 0, ax_v = 2;
+    else ax_u = depth == 0 ? 2 : 0, ax_v = 1;
+    float eu = std::max(hi[ax_u] - lo[ax_u], 1e-12f), ev = std::max(hi[ax_v] - lo[ax_v], 1e-12f);
+    const int margin = 8;
+    float scale = float(size - 2 * margin) / std::max(eu, ev);
+    int w = std::max(1, int(eu * scale) + 2 * margin), h = std::max(1, int(ev * scale) + 2 * margin);
+    RgbImage img(w, h, 40);
+    std::vector<float> zbuf(size_t(w) * h, std::numeric_limits<float>::infinity());
+    auto sx = [&](int v) { return margin + (P[v * 3 + ax_u] - lo[ax_u]) * scale; };
+    auto sy = [&](int v) { return float(h) - margin - (P[v * 3 + ax_v] - lo[ax_v]) * scale; };
+
+    // ---- raster every triangle ----------------------------------------------
+    for (const auto& t : anim.triangles) {
+        float x[3], y[3], z[3];
+        for (int c = 0; c < 3; ++c) x[c] = sx(t[c]), y[c] = sy(t[c]), z[c] = P[t[c] * 3 + depth];
+        float area = (x[1] - x[0]) * (y[2] - y[0]) - (x[2] - x[0]) * (y[1] - y[0]);
+        if (std::abs(area) < 1e-12f) continue;
+        // Flat shading from the normal's component along the view axis.
+        float e1[3], e2[3];
+        for (int a = 0; a < 3; ++a) e1[a] = P[t[1] * 3 + a] - P[t[0] * 3 + a], e2[a] = P[t[2] * 3 + a] - P[t[0] * 3 + a];
+        float n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+        float nl = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+        float shade = 0.35f + 0.65f * (nl > 0 ? std::abs(n[depth]) / nl : 0.0f);
+        int x0 = std::max(0, int(std::floor(std::min({x[0], x[1], x[2]})))),
+            x1 = std::min(w - 1, int(std::ceil(std::max({x[0], x[1], x[2]}))));
+        int y0 = std::max(0, int(std::floor(std::min({y[0], y[1], y[2]})))),
+            y1 = std::min(h - 1, int(std::ceil(std::max({y[0], y[1], y[2]}))));
+        for (int py = y0; py <= y1; ++py)
+            for (int px = x0; px <= x1; ++px) {
+                float cx = px + 0.5f, cy = py + 0.5f;
+                float b0 = ((x[1] - cx) * (y[2] - cy) - (x[2] - cx) * (y[1] - cy)) / area;
+                float b1 = ((x[2] - cx) * (y[0] - cy) - (x[0] - cx) * (y[2] - cy)) / area;
+                float b2 = 1 - b0 - b1;
+                if (b0 < 0 || b1 < 0 || b2 < 0) continue;
+                float zz = b0 * z[0] + b1 * z[1] + b2 * z[2];
+                float& zb = zbuf[size_t(py) * w + px];
+                if (zz >= zb) continue;
+                zb = zz;
+                int corner = b0 >= b1 && b0 >= b2 ? 0 : (b1 >= b2 ? 1 : 2);
+                auto col = group_color(group_of_vertex[t[corner]]);
+                uint8_t* o = img.at(px, py);
+                for (int c = 0; c < 3; ++c) o[c] = uint8_t(std::min(255.0f, col[c] * shade));
+            }
+    }
+    return img;
+}
+
+RgbImage render_cost_matrix(const MotionGraph& g, int scale) {
+    const int nf = g.num_frames;
+    if (scale <= 0) scale = std::clamp((256 + nf - 1) / std::max(nf, 1), 1, 16);
+    RgbImage img(nf * scale, nf * scale);
+    float dmax = 0;
+    for (float d : g.cost) dmax = std::max(dmax, d);
+    std::vector<uint8_t> mark(size_t(nf) * nf, 0);
+    for (const auto& t : g.transitions) mark[size_t(t.from) * nf + t.to] = 1;
+    for (int p = 0; p < nf; ++p)
+        for (int q = 0; q < nf; ++q) {
+            float v = dmax > 0 ? std::sqrt(g.at(p, q) / dmax) : 0.0f;
+            float rgb[3] = {v, v, v};
+            int gap = std::abs(p - q);
+            if (g.loops) gap = std::min(gap, nf - gap);
+            if (gap <= g.window) rgb[1] = 0.25f + 0.75f * rgb[1], rgb[0] *= 0.7f, rgb[2] *= 0.7f;
+            if (!g.alive.empty() && (!g.alive[p] || !g.alive[q])) rgb[2] = 0.3f + 0.7f * rgb[2];
+            if (mark[size_t(p) * nf + q]) rgb[0] = 1, rgb[1] = 0.1f, rgb[2] = 0.1f;
+            // Row p from the top, column q from the left.
+            for (int yy = 0; yy < scale; ++yy)
+                for (int xx = 0; xx < scale; ++xx) {
+                    uint8_t* o = img.at(q * scale + xx, p * scale + yy);
+                    for (int c = 0; c < 3; ++c) o[c] = uint8_t(std::clamp(rgb[c], 0.0f, 1.0f) * 255 + 0.5f);
+                }
+        }
+    return img;
+}
+
+}  // namespace synth

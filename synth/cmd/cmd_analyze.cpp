@@ -1,0 +1,174 @@
+// backlot-synth analyze SOURCE [--json] [-o DIR]: motion analysis (paper §4) of
+// one source; writes DIR/analysis.cache, DIR/analysis.json, DIR/segmentation.png
+// and one cost-matrix picture per layer (DIR/cost_group<g>.png, DIR/cost_whole.png).
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <regex>
+
+#include "analysis/analysis.h"
+#include "analysis/images.h"
+#include "base/file_util.h"
+#include "base/log.h"
+#include "cmd/command.h"
+#include "io/mesh_anim.h"
+
+namespace synth::cmd {
+namespace {
+
+struct AnalyzeArgs {
+    std::string source, cache, out_dir, kind = "auto", loop = "auto";
+    float fps = 0;
+    bool json = false, no_weld = false, no_cache = false, no_images = false;
+    AnalysisOptions options;
+};
+
+// out/<stem>/analysis for x.obj, x.####.obj, x_%03d.obj or a folder x/.
+fs::path default_out_dir(const std::string& source) {
+    fs::path p(source);
+    while (!p.empty() && !p.has_filename()) p = p.parent_path();
+    std::string stem = fs::is_directory(p) ? p.filename().string() : p.stem().string();
+    stem = std::regex_replace(stem, std::regex("[._-]?(%0?[0-9]*d|#+)$"), "");
+    if (stem.empty()) stem = "source";
+    return fs::path("out") / stem / "analysis";
+}
+
+nlohmann::ordered_json graph_json(const MotionGraph& g, int vertices) {
+    nlohmann::ordered_json j;
+    j["vertices"] = vertices;
+    j["nodes"] = g.stats.nodes;
+    j["edges"] = g.stats.edges;
+    j["transitions"] = g.stats.transitions;
+    j["candidates"] = g.candidate_transitions;
+    if (g.stats.transitions > 0)
+        j["mean_cost_ratio"] = g.stats.mean_cost_ratio;
+    else
+        j["mean_cost_ratio"] = nullptr;
+    j["frame_step_cost"] = g.frame_step_cost;
+    j["empty"] = g.empty();
+    return j;
+}
+
+int run_analyze(AnalyzeArgs& a) {
+    auto t0 = std::chrono::steady_clock::now();
+    LoadOptions lopt;
+    lopt.cache = a.cache;
+    lopt.fps = a.fps;
+    lopt.weld = !a.no_weld;
+    MeshAnimation anim = load_source(a.source, lopt);
+
+    AnalysisOptions& opt = a.options;
+    opt.kind = a.kind == "dynamic" ? ObjectKind::dynamic
+               : a.kind == "stationary" ? ObjectKind::stationary
+                                        : ObjectKind::unknown;
+    opt.graph.loop = a.loop == "yes" ? LoopMode::loop : a.loop == "no" ? LoopMode::clamp : LoopMode::detect;
+    fs::path dir = a.out_dir.empty() ? default_out_dir(a.source) : fs::path(a.out_dir);
+    fs::path cache_file = a.no_cache ? fs::path() : dir / "analysis.cache";
+    Analysis r = analyze(anim, opt, cache_file);
+
+    // ---- pictures -----------------------------------------------------------
+    std::vector<std::string> images;
+    if (!a.no_images) {
+        auto put = [&](const std::string& name, const RgbImage& img) {
+            write_png(dir / name, img);
+            images.push_back((dir / name).string());
+        };
+        put("segmentation.png", render_segmentation(anim, r.seg.group_of_vertex));
+        for (size_t g = 0; g < r.layers.size(); ++g)
+            put("cost_group" + std::to_string(g) + ".png", render_cost_matrix(r.layers[g]));
+        put("cost_whole.png", render_cost_matrix(r.whole));
+    }
+
+    // ---- summary ------------------------------------------------------------
+    auto sizes = r.group_sizes();
+    nlohmann::ordered_json j;
+    j["source"] = a.source;
+    j["hash"] = r.source_hash;
+    j["vertices"] = r.num_vertices;
+    j["frames"] = r.num_frames;
+    j["loops"] = r.loops;
+    j["groups"] = r.num_groups();
+    j["group_sizes"] = sizes;
+    j["segments"] = r.seg.num_segments;
+    j["metadata"] = to_string(r.metadata_origin);
+    j["kind"] = to_string(opt.kind);
+    j["window"] = opt.graph.window;
+    j["threshold"] = opt.graph.threshold;
+    j["layers"] = nlohmann::ordered_json::array();
+    for (size_t g = 0; g < r.layers.size(); ++g) {
+        auto lj = graph_json(r.layers[g], sizes[g]);
+        j["layers"].push_back(lj);
+    }
+    j["whole"] = graph_json(r.whole, r.num_vertices);
+    j["cache"] = to_string(r.cache);
+    j["cache_file"] = cache_file.string();
+    j["out_dir"] = dir.string();
+    j["images"] = images;
+    double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    j["seconds"] = {{"segmentation", r.seconds.segmentation}, {"metadata", r.seconds.metadata},
+                    {"graphs", r.seconds.graphs},             {"cache", r.seconds.cache},
+                    {"analysis", r.seconds.total},            {"total", total}};
+    write_file_atomic(dir / "analysis.json", j.dump(2) + "\n");
+
+    if (a.json) {
+        std::printf("%s\n", j.dump().c_str());
+        return 0;
+    }
+    std::printf("%s: %d vertices, %d frames%s\n", a.source.c_str(), r.num_vertices, r.num_frames,
+                r.loops ? " (loops)" : "");
+    std::printf("  segments %d -> groups %d, metadata %s, cache %s\n", r.seg.num_segments, r.num_groups(),
+                to_string(r.metadata_origin), to_string(r.cache));
+    std::printf("  %-8s %8s %6s %6s %11s %10s\n", "layer", "vertices", "nodes", "edges", "transitions",
+                "cost/step");
+    auto row = [](const std::string& name, const MotionGraph& g, int verts) {
+        std::printf("  %-8s %8d %6d %6d %11d %10.3f%s\n", name.c_str(), verts, g.stats.nodes, g.stats.edges,
+                    g.stats.transitions, g.stats.mean_cost_ratio, g.empty() ? "  EMPTY" : "");
+    };
+    for (size_t g = 0; g < r.layers.size(); ++g) row("group" + std::to_string(g), r.layers[g], sizes[g]);
+    row("whole", r.whole, r.num_vertices);
+    std::printf("  seconds: segmentation %.3f, graphs %.3f, total %.3f\n", r.seconds.segmentation,
+                r.seconds.graphs, total);
+    std::printf("  wrote %s\n", dir.string().c_str());
+    return 0;
+}
+
+RegisterCommand reg{{"analyze", "motion analysis: segmentation, metadata, motion-graph layers; cache + pictures", 30,
+                     [](CLI::App& sub) -> std::function<int()> {
+                         auto a = std::make_shared<AnalyzeArgs>();
+                         auto& o = a->options;
+                         sub.add_option("SOURCE", a->source, "x.obj (+x.pc2), x.####.obj, folder, .gltf/.glb")
+                             ->required();
+                         sub.add_option("-o,--out", a->out_dir, "output folder (default out/<stem>/analysis)");
+                         sub.add_option("--cache", a->cache, "point cache for a rest OBJ (.pc2 or .mdd)");
+                         sub.add_option("--fps", a->fps, "bake glTF animations at this rate")
+                             ->check(CLI::PositiveNumber);
+                         sub.add_flag("--no-weld", a->no_weld, "keep vertices split at UV seams");
+                         sub.add_flag("--json", a->json, "one JSON object on stdout");
+                         sub.add_flag("--no-cache", a->no_cache, "neither read nor write the analysis cache");
+                         sub.add_flag("--no-images", a->no_images, "skip the PNG pictures");
+                         sub.add_option("--groups", o.segment.groups, "group count S (0 = automatic)")
+                             ->check(CLI::NonNegativeNumber);
+                         sub.add_option("--alpha", o.segment.alpha, "grouping threshold α of αD (0.7..0.9)")
+                             ->check(CLI::Range(0.0f, 1.0f));
+                         sub.add_option("--seed", o.segment.seed, "segmentation seed");
+                         sub.add_option("--window", o.graph.window, "window half-width n of the transition cost")
+                             ->check(CLI::Range(0, 64));
+                         sub.add_option("--threshold", o.graph.threshold,
+                                        "transition threshold, in units of the mean frame-step cost")
+                             ->check(CLI::PositiveNumber);
+                         sub.add_option("--position-weight", o.graph.position_weight, "α of D_v")
+                             ->check(CLI::NonNegativeNumber);
+                         sub.add_option("--velocity-weight", o.graph.velocity_weight, "β of D_v̂")
+                             ->check(CLI::NonNegativeNumber);
+                         sub.add_option("--blend-max", o.graph.blend_max_fraction, "B_max as a fraction of F")
+                             ->check(CLI::Range(0.0f, 1.0f));
+                         sub.add_option("--loop", a->loop, "source loops: auto, yes, no")
+                             ->check(CLI::IsMember({"auto", "yes", "no"}));
+                         sub.add_option("--kind", a->kind, "auto, stationary or dynamic (root-velocity metadata)")
+                             ->check(CLI::IsMember({"auto", "stationary", "dynamic"}));
+                         return [a] { return run_analyze(*a); };
+                     }}};
+
+}  // namespace
+}  // namespace synth::cmd

@@ -1,0 +1,389 @@
+#include "graph/motion_graph.h"
+
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "base/error.h"
+#include "base/parallel.h"
+
+namespace synth {
+namespace {
+
+// Frame index i mapped into [0, F): wrap for loops, clamp for open clips.
+inline int frame_at(int i, int nf, bool loops) {
+    if (loops) return ((i % nf) + nf) % nf;
+    return std::clamp(i, 0, nf - 1);
+}
+
+// Central-difference velocity of vertex v at frame f, per frame. At the ends of
+// an open clip the difference becomes one-sided (divided by its real span).
+inline Vec3f velocity(const MeshAnimation& anim, int v, int f, bool loops) {
+    const int nf = anim.num_frames;
+    int a = frame_at(f - 1, nf, loops), b = frame_at(f + 1, nf, loops);
+    float span = loops ? 2.0f : float(b - a);
+    Vec3f out{0, 0, 0};
+    if (span <= 0) return out;
+    const float* pa = anim.frame(a) + size_t(v) * 3;
+    const float* pb = anim.frame(b) + size_t(v) * 3;
+    for (int c = 0; c < 3; ++c) out[c] = (pb[c] - pa[c]) / span;
+    return out;
+}
+
+using GramD = Eigen::MatrixXd;  // F by F, lower triangle valid
+
+// Lower triangle of α XᵀX + β VᵀV over vertices [verts, verts+count):
+// X, V are (3·count) by F matrices of positions and velocities, one column per
+// frame, centred per row (d(p, q) is invariant to it, and centring removes the
+// cancellation a far-from-origin mesh would cause in float).
+void chunk_gram(const MeshAnimation& anim, const int32_t* verts, int count, bool loops,
+                const GraphOptions& opt, Eigen::MatrixXf& G) {
+    const int nf = anim.num_frames;
+    const float sa = std::sqrt(std::max(0.0f, opt.position_weight));
+    const float sb = std::sqrt(std::max(0.0f, opt.velocity_weight));
+    const bool use_pos = sa > 0, use_vel = sb > 0;
+    const int rows_per_vertex = 3 * (int(use_pos) + int(use_vel));
+    G.setZero(nf, nf);
+    if (rows_per_vertex == 0 || count == 0) return;
+    Eigen::MatrixXf A(size_t(rows_per_vertex) * count, nf);
+    for (int f = 0; f < nf; ++f) {
+        float* col = A.col(f).data();
+        for (int i = 0; i < count; ++i) {
+            const int v = verts[i];
+            float* out = col + size_t(i) * rows_per_vertex;
+            if (use_pos) {
+                const float* p = anim.frame(f) + size_t(v) * 3;
+                for (int c = 0; c < 3; ++c) *out++ = sa * p[c];
+            }
+            if (use_vel) {
+                Vec3f w = velocity(anim, v, f, loops);
+                for (int c = 0; c < 3; ++c) *out++ = sb * w[c];
+            }
+        }
+    }
+    Eigen::VectorXf mean = A.rowwise().mean();
+    A.colwise() -= mean;
+    G.selfadjointView<Eigen::Lower>().rankUpdate(A.transpose());
+}
+
+// Gram matrix of a vertex set, computed in a fixed number of chunks (never
+// dependent on the thread count) whose partial sums are added in order.
+GramD group_gram(const MeshAnimation& anim, const std::vector<int32_t>& verts, bool loops,
+                 const GraphOptions& opt) {
+    const int nf = anim.num_frames;
+    constexpr int MAX_CHUNKS = 8, MIN_CHUNK = 256;
+    const int n = static_cast<int>(verts.size());
+    const int chunk = std::max(MIN_CHUNK, (n + MAX_CHUNKS - 1) / MAX_CHUNKS);
+    const int chunks = std::max(1, (n + chunk - 1) / chunk);
+    std::vector<Eigen::MatrixXf> partial(chunks);
+    parallel_for(0, chunks, 1, [&](int64_t b, int64_t e) {
+        for (int64_t c = b; c < e; ++c) {
+            int begin = int(c) * chunk, end = std::min(n, begin + chunk);
+            chunk_gram(anim, verts.data() + begin, end - begin, loops, opt, partial[c]);
+        }
+    });
+    GramD G = GramD::Zero(nf, nf);
+    for (auto& P : partial) G += P.cast<double>();
+    return G;
+}
+
+// Frame distances d(p, q) from the Gram matrix, then the diagonal box filter.
+std::vector<float> windowed_cost(const GramD& G, int window, bool loops) {
+    const int nf = static_cast<int>(G.rows());
+    std::vector<double> d(size_t(nf) * nf);
+    for (int q = 0; q < nf; ++q)
+        for (int p = q; p < nf; ++p) {
+            double v = std::max(0.0, G(p, p) + G(q, q) - 2.0 * G(p, q));
+            d[size_t(p) * nf + q] = d[size_t(q) * nf + p] = v;
+        }
+    std::vector<float> D(size_t(nf) * nf);
+    parallel_for(0, nf, 16, [&](int64_t b, int64_t e) {
+        for (int64_t p = b; p < e; ++p)
+            for (int q = 0; q < nf; ++q) {
+                double s = 0;
+                for (int k = -window; k <= window; ++k)
+                    s += d[size_t(frame_at(int(p) + k, nf, loops)) * nf + frame_at(q + k, nf, loops)];
+                D[size_t(p) * nf + q] = float(s);
+            }
+    });
+    return D;
+}
+
+// Sum of d over k in [k0, k1], recomputed from the Gram matrix (D_pre, D_post).
+double partial_window(const GramD& G, int p, int q, int k0, int k1, bool loops) {
+    const int nf = static_cast<int>(G.rows());
+    double s = 0;
+    for (int k = k0; k <= k1; ++k) {
+        int a = frame_at(p + k, nf, loops), b = frame_at(q + k, nf, loops);
+        int hi = std::max(a, b), lo = std::min(a, b);
+        s += std::max(0.0, G(a, a) + G(b, b) - 2.0 * G(hi, lo));
+    }
+    return s;
+}
+
+// Largest strongly connected component (iterative Tarjan). Ties go to the
+// component holding the smallest frame; a single frame counts only with a
+// self-edge. Returns F flags.
+std::vector<uint8_t> largest_scc(const std::vector<std::vector<int>>& adj) {
+    const int n = static_cast<int>(adj.size());
+    std::vector<int> index(n, -1), low(n, 0), comp(n, -1), stack;
+    std::vector<uint8_t> on_stack(n, 0);
+    std::vector<std::pair<int, size_t>> call;  // (node, next edge)
+    int counter = 0, ncomp = 0;
+    std::vector<int> comp_size, comp_min;
+    std::vector<uint8_t> comp_cyclic;
+    for (int root = 0; root < n; ++root) {
+        if (index[root] >= 0) continue;
+        call.push_back({root, 0});
+        index[root] = low[root] = counter++;
+        stack.push_back(root);
+        on_stack[root] = 1;
+        while (!call.empty()) {
+            auto& [v, e] = call.back();
+            if (e < adj[v].size()) {
+                int w = adj[v][e++];
+                if (index[w] < 0) {
+                    index[w] = low[w] = counter++;
+                    stack.push_back(w);
+                    on_stack[w] = 1;
+                    call.push_back({w, 0});
+                } else if (on_stack[w]) {
+                    low[v] = std::min(low[v], index[w]);
+                }
+                continue;
+            }
+            int done = v;
+            call.pop_back();
+            if (!call.empty()) low[call.back().first] = std::min(low[call.back().first], low[done]);
+            if (low[done] != index[done]) continue;
+            int size = 0, mn = n;
+            for (;;) {
+                int w = stack.back();
+                stack.pop_back();
+                on_stack[w] = 0;
+                comp[w] = ncomp;
+                ++size;
+                mn = std::min(mn, w);
+                if (w == done) break;
+            }
+            bool cyclic = size > 1 ||
+                          std::find(adj[done].begin(), adj[done].end(), done) != adj[done].end();
+            comp_size.push_back(size);
+            comp_min.push_back(mn);
+            comp_cyclic.push_back(cyclic);
+            ++ncomp;
+        }
+    }
+    int best = -1;
+    for (int c = 0; c < ncomp; ++c) {
+        if (!comp_cyclic[c]) continue;
+        if (best < 0 || comp_size[c] > comp_size[best] ||
+            (comp_size[c] == comp_size[best] && comp_min[c] < comp_min[best]))
+            best = c;
+    }
+    std::vector<uint8_t> alive(n, 0);
+    for (int v = 0; v < n; ++v) alive[v] = best >= 0 && comp[v] == best;
+    return alive;
+}
+
+// Everything after the Gram matrix: costs, transitions, pruning, statistics.
+MotionGraph graph_from_gram(const GramD& G, bool loops, const GraphOptions& opt) {
+    MotionGraph g;
+    const int nf = static_cast<int>(G.rows());
+    const int n = std::max(0, opt.window);
+    g.num_frames = nf;
+    g.loops = loops;
+    g.window = n;
+    g.cost = windowed_cost(G, n, loops);
+
+    // ---- the scale: mean natural-step cost ------------------------------
+    double step_sum = 0;
+    int steps = 0;
+    for (int p = 0; p < nf; ++p)
+        if (int s = g.successor(p); s >= 0) {
+            step_sum += g.at(p, s);
+            ++steps;
+        }
+    g.frame_step_cost = steps ? float(step_sum / steps) : 0.0f;
+    const double limit = double(opt.threshold) * g.frame_step_cost;
+
+    // ---- candidate transitions: local minima of D under the threshold ------
+    // Strict order on (cost, index) so that ties (identical frames) still give
+    // one deterministic minimum.
+    auto less = [&](int p, int q, int r, int s) {
+        float a = g.at(p, q), b = g.at(r, s);
+        if (a != b) return a < b;
+        return size_t(p) * nf + q < size_t(r) * nf + s;
+    };
+    auto gap = [&](int p, int q) {
+        int d = std::abs(p - q);
+        return loops ? std::min(d, nf - d) : d;
+    };
+    std::vector<Transition> cand;
+    for (int p = 0; p < nf; ++p)
+        for (int q = 0; q < nf; ++q) {
+            if (gap(p, q) <= n || g.at(p, q) > limit) continue;
+            if (g.successor(q) < 0) continue;  // nothing to continue with after q
+            bool minimum = true;
+            for (int dp = -1; dp <= 1 && minimum; ++dp)
+                for (int dq = -1; dq <= 1; ++dq) {
+                    if (!dp && !dq) continue;
+                    int r = p + dp, s = q + dq;
+                    if (loops) {
+                        r = frame_at(r, nf, true);
+                        s = frame_at(s, nf, true);
+                    } else if (r < 0 || s < 0 || r >= nf || s >= nf) {
+                        continue;
+                    }
+                    if ((r != p || s != q) && !less(p, q, r, s)) {
+                        minimum = false;
+                        break;
+                    }
+                }
+            if (!minimum) continue;
+            Transition t;
+            t.from = p;
+            t.to = q;
+            t.cost = g.at(p, q);
+            t.cost_pre = float(partial_window(G, p, q, -n, 0, loops));
+            t.cost_post = float(partial_window(G, p, q, 0, n, loops));
+            // Eq. 1 on per-term means, so that the half window compares with the full one.
+            double mean_full = double(t.cost) / (2 * n + 1), mean_pre = double(t.cost_pre) / (n + 1);
+            double den = std::max(mean_full, mean_pre);
+            double b_max = double(opt.blend_max_fraction) * nf;
+            t.blend_frames = den > 0 ? int(std::lround(b_max * std::abs(mean_pre - mean_full) / den)) : 0;
+            cand.push_back(t);
+        }
+    g.candidate_transitions = static_cast<int>(cand.size());
+
+    // ---- prune to the largest strongly connected component ----------------
+    std::vector<std::vector<int>> adj(nf);
+    for (int p = 0; p < nf; ++p)
+        if (int s = g.successor(p); s >= 0) adj[p].push_back(s);
+    for (const auto& t : cand) adj[t.from].push_back(g.successor(t.to));
+    g.alive = largest_scc(adj);
+    g.out_edges.assign(nf, {});
+    for (int p = 0; p < nf; ++p) {
+        if (!g.alive[p]) continue;
+        for (int s : adj[p])
+            if (g.alive[s]) g.out_edges[p].push_back(s);
+        std::sort(g.out_edges[p].begin(), g.out_edges[p].end());
+        g.out_edges[p].erase(std::unique(g.out_edges[p].begin(), g.out_edges[p].end()), g.out_edges[p].end());
+    }
+    for (const auto& t : cand)
+        if (g.alive[t.from] && g.alive[g.successor(t.to)]) g.transitions.push_back(t);
+
+    // ---- statistics -------------------------------------------------------
+    double cost_sum = 0;
+    for (const auto& t : g.transitions) cost_sum += t.cost;
+    g.stats.nodes = static_cast<int>(std::count(g.alive.begin(), g.alive.end(), uint8_t(1)));
+    for (const auto& e : g.out_edges) g.stats.edges += static_cast<int>(e.size());
+    g.stats.transitions = static_cast<int>(g.transitions.size());
+    g.stats.mean_cost_ratio = g.transitions.empty() || g.frame_step_cost <= 0
+                                  ? 0.0f
+                                  : float(cost_sum / g.transitions.size() / g.frame_step_cost);
+    return g;
+}
+
+bool resolve_loop(const MeshAnimation& anim, LoopMode mode) {
+    if (mode == LoopMode::loop) return true;
+    if (mode == LoopMode::clamp) return false;
+    return detect_loop(anim);
+}
+
+void check_frames(const MeshAnimation& anim) {
+    if (anim.num_frames < 2)
+        fail(Exit::data, FileLoc{anim.source_name}, "a motion graph needs at least 2 frames, the source has ",
+             anim.num_frames);
+}
+
+}  // namespace
+
+bool detect_loop(const MeshAnimation& anim, float factor) {
+    const int nf = anim.num_frames, nv = anim.num_vertices;
+    if (nf < 3) return false;
+    auto dist = [&](int a, int b) {
+        double s = 0;
+        const float *pa = anim.frame(a), *pb = anim.frame(b);
+        for (size_t i = 0; i < size_t(nv) * 3; ++i) {
+            double d = double(pa[i]) - pb[i];
+            s += d * d;
+        }
+        return s;
+    };
+    std::vector<double> steps(nf - 1);
+    for (int f = 0; f + 1 < nf; ++f) steps[f] = dist(f, f + 1);
+    std::nth_element(steps.begin(), steps.begin() + steps.size() / 2, steps.end());
+    double median = steps[steps.size() / 2];
+    return dist(nf - 1, 0) <= double(factor) * median;
+}
+
+MotionGraph build_motion_graph(const MeshAnimation& anim, const std::vector<int32_t>& vertices,
+                               const GraphOptions& options) {
+    check_frames(anim);
+    std::vector<int32_t> all;
+    const std::vector<int32_t>* verts = &vertices;
+    if (vertices.empty()) {
+        all.resize(anim.num_vertices);
+        std::iota(all.begin(), all.end(), 0);
+        verts = &all;
+    }
+    for (int32_t v : *verts)
+        if (v < 0 || v >= anim.num_vertices)
+            fail(Exit::internal, FileLoc{anim.source_name}, "vertex ", v, " out of range");
+    bool loops = resolve_loop(anim, options.loop);
+    return graph_from_gram(group_gram(anim, *verts, loops, options), loops, options);
+}
+
+std::vector<MotionGraph> build_layers(const MeshAnimation& anim, const std::vector<int32_t>& group_of_vertex,
+                                      int num_groups, const GraphOptions& options, MotionGraph* whole) {
+    check_frames(anim);
+    if (group_of_vertex.size() != size_t(anim.num_vertices))
+        fail(Exit::internal, FileLoc{anim.source_name}, "group_of_vertex has ", group_of_vertex.size(),
+             " entries for ", anim.num_vertices, " vertices");
+    std::vector<std::vector<int32_t>> members(std::max(0, num_groups));
+    for (int v = 0; v < anim.num_vertices; ++v) {
+        int g = group_of_vertex[v];
+        if (g < 0 || g >= num_groups)
+            fail(Exit::internal, FileLoc{anim.source_name}, "vertex ", v, " has group ", g, " outside 0..",
+                 num_groups - 1);
+        members[g].push_back(v);
+    }
+    bool loops = resolve_loop(anim, options.loop);
+    std::vector<MotionGraph> layers;
+    GramD total = GramD::Zero(anim.num_frames, anim.num_frames);
+    for (const auto& m : members) {
+        GramD G = group_gram(anim, m, loops, options);
+        total += G;
+        layers.push_back(graph_from_gram(G, loops, options));
+    }
+    if (whole) *whole = graph_from_gram(total, loops, options);
+    return layers;
+}
+
+double brute_force_cost(const MeshAnimation& anim, const std::vector<int32_t>& vertices,
+                        const GraphOptions& options, bool loops, int p, int q) {
+    const int nf = anim.num_frames;
+    std::vector<int32_t> verts = vertices;
+    if (verts.empty()) {
+        verts.resize(anim.num_vertices);
+        std::iota(verts.begin(), verts.end(), 0);
+    }
+    double sum = 0;
+    for (int k = -options.window; k <= options.window; ++k) {
+        int a = frame_at(p + k, nf, loops), b = frame_at(q + k, nf, loops);
+        for (int v : verts) {
+            Vec3f xa = anim.vertex(a, v), xb = anim.vertex(b, v);
+            Vec3f va = velocity(anim, v, a, loops), vb = velocity(anim, v, b, loops);
+            for (int c = 0; c < 3; ++c) {
+                double dx = double(xa[c]) - xb[c], dv = double(va[c]) - vb[c];
+                sum += options.position_weight * dx * dx + options.velocity_weight * dv * dv;
+            }
+        }
+    }
+    return sum;
+}
+
+}  // namespace synth
