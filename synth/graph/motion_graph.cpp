@@ -210,6 +210,7 @@ MotionGraph graph_from_gram(const GramD& G, bool loops, const GraphOptions& opt)
     const double limit = double(opt.threshold) * g.frame_step_cost;
 
     // ---- candidate transitions: local minima of D under the threshold ------
+    // Minima in the 8-neighbourhood among the allowed entries (|p − q| > n).
     // Strict order on (cost, index) so that ties (identical frames) still give
     // one deterministic minimum.
     auto less = [&](int p, int q, int r, int s) {
@@ -237,7 +238,9 @@ MotionGraph graph_from_gram(const GramD& G, bool loops, const GraphOptions& opt)
                     } else if (r < 0 || s < 0 || r >= nf || s >= nf) {
                         continue;
                     }
-                    if ((r != p || s != q) && !less(p, q, r, s)) {
+                    // Entries of the excluded band are no competitors: beside the
+                    // zero diagonal they would hide every minimum of a short cycle.
+                    if ((r != p || s != q) && gap(r, s) > n && !less(p, q, r, s)) {
                         minimum = false;
                         break;
                     }

@@ -33,10 +33,11 @@ struct GraphOptions {
     /// Weights α (positions) and β (velocities) of the frame distance.
     float position_weight = 1.0f;
     float velocity_weight = 1.0f;
-    /// A local minimum of D becomes a transition when D(p, q) ≤ threshold ×
-    /// frame_step_cost, the group's mean cost of a natural step D(p, succ(p)).
-    /// 2 (squared costs) ≈ a jump no worse than √2 natural frame steps.
-    float threshold = 2.0f;
+    /// A local minimum of D (8-neighbourhood, among entries with |p − q| > n)
+    /// becomes a transition when D(p, q) ≤ threshold × frame_step_cost, the
+    /// group's mean cost of a natural step D(p, succ(p)). Costs are squared, so
+    /// the default 4 is a jump no worse than two natural frame steps (RMS).
+    float threshold = 4.0f;
     /// B_max = blend_max_fraction × F (paper: 0.1 F).
     float blend_max_fraction = 0.1f;
     /// Whether frame F−1 is followed by frame 0; `detect` uses detect_loop().

@@ -1,0 +1,403 @@
+// Analysis pipeline: metadata, PNG writer, cache, the analyze command, and the
+// paper's claim on the real animals (per-group layers beat the whole mesh).
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <numeric>
+#include <random>
+
+#include "analysis/analysis.h"
+#include "analysis/images.h"
+#include "analysis/metadata.h"
+#include "analysis/png.h"
+#include "base/error.h"
+#include "base/file_util.h"
+#include "base/parallel.h"
+#include "test_util.h"
+
+using namespace synth;
+using bltest::TempDir;
+
+namespace {
+
+// Two flapping "wings" on a body: a w by h grid whose left and right halves
+// swing with different periods over a looping clip of F frames.
+MeshAnimation flapping_clip(int w, int h, int frames, uint32_t seed = 1) {
+    MeshAnimation a;
+    a.num_vertices = w * h;
+    a.num_frames = frames;
+    a.fps = 24;
+    a.source_name = "flap";
+    for (int y = 0; y + 1 < h; ++y)
+        for (int x = 0; x + 1 < w; ++x) {
+            int v = y * w + x;
+            a.triangles.push_back({v, v + 1, v + w});
+            a.triangles.push_back({v + 1, v + w + 1, v + w});
+        }
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> jitter(-0.02f, 0.02f);
+    std::vector<float> j(a.num_vertices);
+    for (auto& x : j) x = jitter(rng);
+    a.positions.resize(size_t(frames) * a.num_vertices * 3);
+    for (int f = 0; f < frames; ++f) {
+        double t = 2 * M_PI * f / frames;
+        for (int v = 0; v < a.num_vertices; ++v) {
+            int x = v % w, y = v / w;
+            double side = x < w / 2 ? std::sin(2 * t) : std::sin(3 * t + 1);
+            float* p = a.frame(f) + size_t(v) * 3;
+            p[0] = float(x) + j[v];
+            p[1] = float(y);
+            p[2] = float(0.15 * std::abs(x - w / 2.0) * side);
+        }
+    }
+    return a;
+}
+
+// Rest OBJ + PC2, written here so that the test depends only on the formats.
+void write_obj_pc2_by_hand(const fs::path& prefix, const MeshAnimation& a) {
+    std::ofstream obj(prefix.string() + ".obj");
+    for (int v = 0; v < a.num_vertices; ++v) {
+        Vec3f p = a.vertex(0, v);
+        obj << "v " << p[0] << ' ' << p[1] << ' ' << p[2] << '\n';
+    }
+    for (const auto& t : a.triangles) obj << "f " << t[0] + 1 << ' ' << t[1] + 1 << ' ' << t[2] + 1 << '\n';
+    std::ofstream pc2(prefix.string() + ".pc2", std::ios::binary);
+    pc2.write("POINTCACHE2\0", 12);
+    int32_t version = 1, points = a.num_vertices, samples = a.num_frames;
+    float start = 0, rate = 1;
+    pc2.write(reinterpret_cast<const char*>(&version), 4);
+    pc2.write(reinterpret_cast<const char*>(&points), 4);
+    pc2.write(reinterpret_cast<const char*>(&start), 4);
+    pc2.write(reinterpret_cast<const char*>(&rate), 4);
+    pc2.write(reinterpret_cast<const char*>(&samples), 4);
+    pc2.write(reinterpret_cast<const char*>(a.positions.data()), std::streamsize(a.positions.size() * 4));
+}
+
+uint32_t be32(const std::string& s, size_t at) {
+    return uint32_t(uint8_t(s[at])) << 24 | uint32_t(uint8_t(s[at + 1])) << 16 | uint32_t(uint8_t(s[at + 2])) << 8 |
+           uint32_t(uint8_t(s[at + 3]));
+}
+
+float len(const Vec3f& a) { return std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]); }
+
+// Bytes of an analysis that must not depend on the run (timings zeroed).
+std::string stable_bytes(Analysis a) {
+    a.seg.seconds = 0;
+    return encode_analysis(a, "0123456789abcdef");
+}
+
+}  // namespace
+
+// ---- PNG ------------------------------------------------------------------------
+
+TEST(Png, ChecksumsMatchTheirStandards) {
+    const char* digits = "123456789";
+    EXPECT_EQ(crc32(reinterpret_cast<const uint8_t*>(digits), 9), 0xCBF43926u);
+    const char* wiki = "Wikipedia";
+    EXPECT_EQ(adler32(reinterpret_cast<const uint8_t*>(wiki), 9), 0x11E60398u);
+}
+
+TEST(Png, StoredBlocksRoundTrip) {
+    // Wide enough that the raw data needs several 65535-byte stored blocks.
+    RgbImage img(300, 160);
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) {
+            uint8_t* p = img.at(x, y);
+            p[0] = uint8_t(x), p[1] = uint8_t(y), p[2] = uint8_t(x ^ y);
+        }
+    std::string png = encode_png(img);
+    ASSERT_EQ(png.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
+    // Walk the chunks, checking every CRC; gather IDAT.
+    size_t at = 8;
+    std::string idat, types;
+    while (at + 12 <= png.size()) {
+        uint32_t n = be32(png, at);
+        std::string type = png.substr(at + 4, 4);
+        types += type + " ";
+        uint32_t crc = be32(png, at + 8 + n);
+        EXPECT_EQ(crc, crc32(reinterpret_cast<const uint8_t*>(png.data() + at + 4), n + 4)) << type;
+        if (type == "IHDR") {
+            EXPECT_EQ(be32(png, at + 8), 300u);
+            EXPECT_EQ(be32(png, at + 12), 160u);
+        }
+        if (type == "IDAT") idat += png.substr(at + 8, n);
+        at += 12 + n;
+    }
+    EXPECT_EQ(at, png.size());
+    EXPECT_EQ(types, "IHDR IDAT IEND ");
+    // Inflate the stored blocks by hand.
+    ASSERT_GE(idat.size(), 6u);
+    EXPECT_EQ((uint8_t(idat[0]) * 256 + uint8_t(idat[1])) % 31, 0) << "zlib header check bits";
+    std::string raw;
+    size_t p = 2;
+    int blocks = 0;
+    for (;;) {
+        uint8_t head = uint8_t(idat[p]);
+        ASSERT_EQ(head & 6, 0) << "stored blocks only";
+        uint16_t n = uint16_t(uint8_t(idat[p + 1]) | uint8_t(idat[p + 2]) << 8);
+        uint16_t nn = uint16_t(uint8_t(idat[p + 3]) | uint8_t(idat[p + 4]) << 8);
+        ASSERT_EQ(uint16_t(~n), nn);
+        raw += idat.substr(p + 5, n);
+        p += 5 + n;
+        ++blocks;
+        if (head & 1) break;
+    }
+    EXPECT_GT(blocks, 1);
+    EXPECT_EQ(be32(idat, p), adler32(reinterpret_cast<const uint8_t*>(raw.data()), raw.size()));
+    ASSERT_EQ(raw.size(), size_t(160) * (1 + 300 * 3));
+    for (int y = 0; y < 160; ++y) {
+        EXPECT_EQ(raw[size_t(y) * 901], 0);
+        EXPECT_EQ(0, std::memcmp(raw.data() + size_t(y) * 901 + 1, img.at(0, y), 900)) << "row " << y;
+    }
+}
+
+// ---- metadata ---------------------------------------------------------------------
+
+TEST(Metadata, KeysInterpolateStrengthLinearlyDirectionBySlerp) {
+    std::vector<MetadataKey> keys = {{10, {0, 0, 1.0f}}, {2, {0.5f, 0, 0}}};
+    auto m = interpolate_metadata_keys(keys, 15);
+    ASSERT_EQ(m.size(), 15u);
+    for (int f = 0; f <= 2; ++f) EXPECT_NEAR(m[f][0], 0.5f, 1e-6f) << "held before the first key";
+    for (int f = 10; f < 15; ++f) EXPECT_NEAR(m[f][2], 1.0f, 1e-6f) << "held after the last key";
+    for (int f = 2; f <= 10; ++f) {
+        float s = (f - 2) / 8.0f;
+        EXPECT_NEAR(len(m[f]), 0.5f + 0.5f * s, 1e-5f) << f;
+        // The angle from +x grows linearly to 90 degrees in the ground plane.
+        EXPECT_NEAR(std::atan2(m[f][2], m[f][0]), s * M_PI / 2, 1e-4) << f;
+        EXPECT_NEAR(m[f][1], 0.0f, 1e-6f);
+    }
+    EXPECT_THROW(interpolate_metadata_keys({{3, {2, 0, 0}}}, 10), Error);
+    EXPECT_THROW(interpolate_metadata_keys({{3, {0, 0, 0}}, {3, {0, 0, 0}}}, 10), Error);
+    EXPECT_THROW(interpolate_metadata_keys({{10, {0, 0, 0}}}, 10), Error);
+    EXPECT_TRUE(interpolate_metadata_keys({}, 10).empty());
+}
+
+TEST(Metadata, SphericalFormRoundTrips) {
+    for (Vec3f a : {Vec3f{0.3f, 0.1f, -0.4f}, Vec3f{0, 1, 0}, Vec3f{-0.2f, -0.5f, 0.1f}}) {
+        SphericalArrow c = to_spherical(a);
+        EXPECT_NEAR(c.tau, len(a), 1e-6f);
+        EXPECT_GE(c.theta, 0.0f);
+        EXPECT_LE(c.theta, float(M_PI));
+        Vec3f b = from_spherical(c);
+        for (int k = 0; k < 3; ++k) EXPECT_NEAR(a[k], b[k], 1e-5f);
+    }
+    SphericalArrow east = to_spherical({0.5f, 0, 0});
+    EXPECT_NEAR(east.phi, 0.0f, 1e-6f);
+    EXPECT_NEAR(east.theta, float(M_PI / 2), 1e-6f);
+}
+
+TEST(Metadata, RootVelocityOfADynamicObject) {
+    MeshAnimation a = flapping_clip(6, 3, 20);
+    // Walk along +z, speeding up: the centroid's speed grows with the frame.
+    for (int f = 0; f < a.num_frames; ++f)
+        for (int v = 0; v < a.num_vertices; ++v) a.frame(f)[v * 3 + 2] += 0.01f * f * f;
+    auto m = estimate_root_metadata(a, false);
+    ASSERT_EQ(m.size(), 20u);
+    float longest = 0;
+    for (int f = 0; f < 20; ++f) {
+        EXPECT_LE(len(m[f]), 1.0f + 1e-6f);
+        EXPECT_EQ(m[f][1], 0.0f);
+        longest = std::max(longest, len(m[f]));
+    }
+    EXPECT_NEAR(longest, 1.0f, 1e-6f);
+    EXPECT_GT(m[15][2], m[5][2]) << "faster later";
+    EXPECT_GT(m[10][2], 0.0f) << "heading +z";
+    // A mesh whose centroid never moves has no root motion to report.
+    MeshAnimation still = flapping_clip(6, 3, 20);
+    for (int f = 1; f < 20; ++f) std::copy_n(still.frame(0), still.num_vertices * 3, still.frame(f));
+    EXPECT_TRUE(estimate_root_metadata(still, true).empty());
+}
+
+TEST(Metadata, AnalysisPicksItsSource) {
+    MeshAnimation a = flapping_clip(8, 4, 24);
+    AnalysisOptions o;
+    o.segment.groups = 2;
+    Analysis none = analyze(a, o);
+    EXPECT_EQ(none.metadata_origin, MetadataOrigin::none);
+    EXPECT_TRUE(none.metadata.empty());
+    o.metadata_keys = {{0, {0.2f, 0, 0}}, {23, {0, 0, 0.8f}}};
+    Analysis keyed = analyze(a, o);
+    EXPECT_EQ(keyed.metadata_origin, MetadataOrigin::keys);
+    ASSERT_EQ(keyed.metadata.size(), 24u);
+    a.metadata.assign(24, Vec3f{0, 0, 0.5f});
+    o.metadata_keys.clear();
+    Analysis sidecar = analyze(a, o);
+    EXPECT_EQ(sidecar.metadata_origin, MetadataOrigin::source);
+    EXPECT_EQ(sidecar.metadata, a.metadata);
+}
+
+// ---- the pipeline and its cache ---------------------------------------------------
+
+TEST(Analysis, CacheHitMissStaleAndCorrupt) {
+    TempDir tmp;
+    MeshAnimation a = flapping_clip(10, 6, 30);
+    AnalysisOptions o;
+    o.segment.groups = 2;
+    fs::path cache = tmp / "x.cache";
+    Analysis first = analyze(a, o, cache);
+    EXPECT_EQ(first.cache, CacheStatus::miss);
+    ASSERT_TRUE(fs::exists(cache));
+    Analysis second = analyze(a, o, cache);
+    EXPECT_EQ(second.cache, CacheStatus::hit);
+    EXPECT_EQ(stable_bytes(first), stable_bytes(second));
+    EXPECT_EQ(second.seconds.segmentation, 0.0);
+
+    // Another parameter: stale, rebuilt, and the file now holds the new key.
+    o.graph.threshold = 3.0f;
+    EXPECT_EQ(analyze(a, o, cache).cache, CacheStatus::rebuilt);
+    EXPECT_EQ(analyze(a, o, cache).cache, CacheStatus::hit);
+    // Another source content: stale.
+    MeshAnimation b = a;
+    b.frame(3)[0] += 0.25f;
+    EXPECT_EQ(analyze(b, o, cache).cache, CacheStatus::rebuilt);
+
+    // One flipped byte in the payload, a truncated file, junk: all rebuilt.
+    std::string bytes = read_file_text(cache);
+    for (std::string bad : {bytes.substr(0, bytes.size() / 2), std::string("not a cache"), bytes}) {
+        if (bad == bytes) bad[bad.size() - 7] ^= 0x5A;
+        write_file_atomic(cache, bad);
+        Analysis r = analyze(b, o, cache);
+        EXPECT_EQ(r.cache, CacheStatus::rebuilt);
+        EXPECT_EQ(analyze(b, o, cache).cache, CacheStatus::hit) << "the rebuilt cache is valid again";
+    }
+    EXPECT_EQ(analyze(b, o).cache, CacheStatus::off);
+}
+
+TEST(Analysis, DeterministicAtAnyThreadCount) {
+    MeshAnimation a = flapping_clip(30, 20, 40);
+    AnalysisOptions o;
+    set_thread_count(1);
+    std::string one = stable_bytes(analyze(a, o));
+    set_thread_count(2);
+    std::string two = stable_bytes(analyze(a, o));
+    std::string again = stable_bytes(analyze(a, o));
+    set_thread_count(0);
+    EXPECT_EQ(one, two);
+    EXPECT_EQ(two, again);
+}
+
+TEST(Analysis, LayersCoverTheGroups) {
+    MeshAnimation a = flapping_clip(12, 6, 36);
+    AnalysisOptions o;
+    Analysis r = analyze(a, o);
+    ASSERT_GE(r.num_groups(), 1);
+    ASSERT_EQ(r.layers.size(), size_t(r.num_groups()));
+    auto sizes = r.group_sizes();
+    EXPECT_EQ(std::accumulate(sizes.begin(), sizes.end(), 0), a.num_vertices);
+    EXPECT_TRUE(r.loops);
+    for (const auto& g : r.layers) {
+        EXPECT_EQ(g.num_frames, 36);
+        for (int p = 0; p < 36; ++p)
+            if (g.alive[p]) EXPECT_FALSE(g.out_edges[p].empty());
+    }
+    EXPECT_EQ(r.whole.num_frames, 36);
+}
+
+TEST(Analysis, PicturesShowGroupsAndCosts) {
+    MeshAnimation a = flapping_clip(12, 6, 36);
+    std::vector<int32_t> group(a.num_vertices);
+    for (int v = 0; v < a.num_vertices; ++v) group[v] = (v % 12) < 6;
+    RgbImage seg = render_segmentation(a, group, 0, 256);
+    EXPECT_EQ(std::max(seg.width, seg.height), 256);
+    // Both group colours appear (flat shading scales them, so compare hues by channel order).
+    auto c0 = group_color(0), c1 = group_color(1);
+    EXPECT_NE(c0, c1);
+    int covered = 0;
+    for (int y = 0; y < seg.height; ++y)
+        for (int x = 0; x < seg.width; ++x)
+            if (seg.at(x, y)[0] != 40 || seg.at(x, y)[1] != 40 || seg.at(x, y)[2] != 40) ++covered;
+    EXPECT_GT(covered, seg.width * seg.height / 4);
+    MotionGraph g = build_motion_graph(a, {});
+    RgbImage cost = render_cost_matrix(g);
+    EXPECT_EQ(cost.width, cost.height);
+    EXPECT_GE(cost.width, 256);
+    int s = cost.width / 36;
+    for (const auto& t : g.transitions) {
+        const uint8_t* px = cost.at(t.to * s, t.from * s);
+        EXPECT_EQ(px[0], 255);
+        EXPECT_LT(px[1], 64);
+    }
+}
+
+// ---- the command ------------------------------------------------------------------
+
+TEST(AnalyzeCommand, JsonCachePicturesAndCorruption) {
+    TempDir tmp;
+    write_obj_pc2_by_hand(tmp / "flap", flapping_clip(10, 6, 30));
+    std::string src = (tmp / "flap.obj").string(), dir = (tmp / "an").string();
+    auto r = bltest::run_synth("analyze " + src + " --json --groups 2 -o " + dir);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    auto j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["groups"], 2);
+    EXPECT_EQ(j["group_sizes"].size(), 2u);
+    EXPECT_EQ(j["group_sizes"][0].get<int>() + j["group_sizes"][1].get<int>(), 60);
+    EXPECT_GE(j["segments"].get<int>(), 2);
+    ASSERT_EQ(j["layers"].size(), 2u);
+    for (const auto& l : j["layers"])
+        for (const char* k : {"nodes", "edges", "transitions", "mean_cost_ratio"}) EXPECT_TRUE(l.contains(k)) << k;
+    EXPECT_TRUE(j["whole"].contains("transitions"));
+    EXPECT_TRUE(j["seconds"].contains("segmentation"));
+    EXPECT_TRUE(j["seconds"].contains("graphs"));
+    EXPECT_EQ(j["cache"], "miss");
+    for (const char* f : {"segmentation.png", "cost_group0.png", "cost_group1.png", "cost_whole.png"}) {
+        std::string png = read_file_text(fs::path(dir) / f);
+        EXPECT_EQ(png.substr(1, 3), "PNG") << f;
+    }
+    auto again = bltest::run_synth("analyze " + src + " --json --groups 2 -o " + dir);
+    ASSERT_EQ(again.exit_code, 0) << again.err;
+    auto j2 = nlohmann::json::parse(again.out);
+    EXPECT_EQ(j2["cache"], "hit");
+    EXPECT_EQ(j2["layers"], j["layers"]);
+    EXPECT_EQ(j2["whole"], j["whole"]);
+
+    // Corrupt the cache: a warning, a rebuild, the same answer.
+    fs::path cache = fs::path(dir) / "analysis.cache";
+    std::string bytes = read_file_text(cache);
+    bytes[bytes.size() / 2] ^= 0x01;
+    write_file_atomic(cache, bytes);
+    auto fixed = bltest::run_synth("analyze " + src + " --json --groups 2 -o " + dir);
+    ASSERT_EQ(fixed.exit_code, 0) << fixed.err;
+    EXPECT_NE(fixed.err.find("warning"), std::string::npos) << fixed.err;
+    EXPECT_NE(fixed.err.find("corrupt"), std::string::npos) << fixed.err;
+    auto j3 = nlohmann::json::parse(fixed.out);
+    EXPECT_EQ(j3["cache"], "rebuilt");
+    EXPECT_EQ(j3["layers"], j["layers"]);
+
+    auto off = bltest::run_synth("analyze " + src + " --json --no-cache --groups 2 -o " + dir);
+    EXPECT_EQ(nlohmann::json::parse(off.out)["cache"], "off");
+    EXPECT_EQ(bltest::run_synth("analyze " + (tmp / "missing.obj").string()).exit_code, 66);
+    EXPECT_EQ(bltest::run_synth("analyze " + src + " --window -3").exit_code, 64);
+}
+
+// ---- the paper's claim on the real animals -----------------------------------------
+
+TEST(RealAnimals, LayersFindMoreAndCheaperTransitionsThanTheWholeMesh) {
+    BL_REQUIRE_SHARED_DATA();
+    for (const char* name : {"crab", "eagle", "fish1", "owl"}) {
+        fs::path src = bltest::shared_data() / "pc2" / (std::string(name) + ".obj");
+        MeshAnimation anim = load_source(src.string());
+        AnalysisOptions o;
+        Analysis r = analyze(anim, o);
+        int layer_transitions = 0;
+        double layer_ratio_sum = 0;
+        std::string per_layer;
+        for (const auto& g : r.layers) {
+            layer_transitions += g.stats.transitions;
+            layer_ratio_sum += double(g.stats.mean_cost_ratio) * g.stats.transitions;
+            per_layer += str_cat(" ", g.stats.transitions, "@", g.stats.mean_cost_ratio);
+            for (int p = 0; p < g.num_frames; ++p)
+                if (g.alive[p]) EXPECT_FALSE(g.out_edges[p].empty()) << name;
+        }
+        double layer_ratio = layer_transitions ? layer_ratio_sum / layer_transitions : 0;
+        std::printf("[ figures  ] %-6s S=%d (segments %d): layers%s -> %d transitions, mean cost/step %.3f; "
+                    "whole mesh %d transitions, mean cost/step %.3f\n",
+                    name, r.num_groups(), r.seg.num_segments, per_layer.c_str(), layer_transitions, layer_ratio,
+                    r.whole.stats.transitions, r.whole.stats.mean_cost_ratio);
+        EXPECT_GE(layer_transitions, r.whole.stats.transitions) << name;
+        if (r.whole.stats.transitions > 0 && layer_transitions > 0)
+            EXPECT_LE(layer_ratio, r.whole.stats.mean_cost_ratio) << name;
+    }
+}
