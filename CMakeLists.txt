@@ -59,6 +59,23 @@ function(bl_add_module name)
   endif()
 endfunction()
 
+# bl_link_modules(TARGET synth|render): link every module of that kind (and,
+# for render, the synth ones too) once all folders are known.
+function(bl_link_modules target kind)
+  # DEFER evaluates its arguments late, in another scope: bake the values in now.
+  cmake_language(EVAL CODE
+    "cmake_language(DEFER DIRECTORY [[${PROJECT_SOURCE_DIR}]] CALL _bl_link_modules_now [[${target}]] [[${kind}]])")
+endfunction()
+function(_bl_link_modules_now target kind)
+  get_property(synth_modules GLOBAL PROPERTY BL_SYNTH_MODULES)
+  get_property(render_modules GLOBAL PROPERTY BL_RENDER_MODULES)
+  if(kind STREQUAL "render")
+    target_link_libraries(${target} PRIVATE ${render_modules} ${synth_modules})
+  else()
+    target_link_libraries(${target} PRIVATE ${synth_modules})
+  endif()
+endfunction()
+
 # Every module folder with a CMakeLists.txt joins the build.
 function(bl_add_module_folders root)
   file(GLOB children LIST_DIRECTORIES true ${root}/*)

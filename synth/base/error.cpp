@@ -5,8 +5,12 @@ namespace synth {
 std::string FileLoc::str() const {
     std::string s = file;
     if (line > 0) {
-        s += ":" + std::to_string(line);
-        if (col > 0) s += ":" + std::to_string(col);
+        s.push_back(':');
+        s.append(std::to_string(line));
+        if (col > 0) {
+            s.push_back(':');
+            s.append(std::to_string(col));
+        }
     }
     return s;
 }

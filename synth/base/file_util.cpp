@@ -43,7 +43,7 @@ std::string read_file_text(const fs::path& path, uint64_t max_bytes) {
 void reject_export_junk(const fs::path& path, const std::vector<uint8_t>& head, std::string_view what) {
     std::string_view text(reinterpret_cast<const char*>(head.data()), head.size());
     if (text.substr(0, 9) == "DUMMIFILE" || text.find("export failed") != std::string_view::npos)
-        fail(Exit::data, {path.string()}, "not a ", what,
+        fail(Exit::data, {path.string()}, "not ", what,
              ": the file is a placeholder left by a failed export (\"",
              std::string(text.substr(0, std::min<size_t>(40, text.find('\n')))), "\")");
 }

@@ -74,7 +74,12 @@ struct LoadOptions {
     std::filesystem::path cache;
     /// Bake glTF animations at this rate instead of the key times (0 = key times).
     float fps = 0.0f;
-    /// Weld vertices split at UV seams (same position in every frame) into one.
+    /// Numbered OBJ sequence: `pattern` is a printf pattern ("x_%03d.obj"), a hash
+/// pattern ("x.####.obj"), or a folder of numbered .obj files. Frames must be
+/// contiguous and share vertex count and faces.
+MeshAnimation read_obj_sequence(const std::string& pattern);
+
+/// Weld vertices split at UV seams (same position in every frame) into one.
     bool weld = true;
     /// Read the "<stem>.meta.csv" sidecar when present.
     bool read_metadata = true;
@@ -96,6 +101,8 @@ struct ObjMesh {
     std::vector<float> corner_uvs;  ///< T by 3 by 2, or empty
     std::vector<MeshAnimation::Part> parts;
     int polygons = 0;  ///< faces as written, before triangulation
+    /// Non-fatal findings ("file:line: material library ... not found"), for the caller to print.
+    std::vector<std::string> warnings;
 };
 ObjMesh read_obj(const std::filesystem::path& path);
 
@@ -119,8 +126,19 @@ MeshAnimation read_gltf(const std::filesystem::path& path, const LoadOptions& op
 std::vector<Vec3f> read_metadata_csv(const std::filesystem::path& path, int num_frames);
 void write_metadata_csv(const std::filesystem::path& path, const std::vector<Vec3f>& arrows);
 
+/// Interpolate two arrows: strength linearly, direction by slerp (t in [0,1]).
+Vec3f interpolate_arrow(const Vec3f& a, const Vec3f& b, float t);
+/// Arrows for frames 0..num_frames-1 from (frame, arrow) keys sorted by frame;
+/// held constant before the first and after the last key.
+std::vector<Vec3f> interpolate_arrow_keys(const std::vector<std::pair<int, Vec3f>>& keys, int num_frames);
+
 /// Sidecar path for a source: "<dir>/<stem>.meta.csv".
 std::filesystem::path metadata_path_for(const std::filesystem::path& source);
+
+/// Numbered OBJ sequence: `pattern` is a printf pattern ("x_%03d.obj"), a hash
+/// pattern ("x.####.obj"), or a folder of numbered .obj files. Frames must be
+/// contiguous and share vertex count and faces.
+MeshAnimation read_obj_sequence(const std::string& pattern);
 
 /// Weld vertices that coincide in every frame (exact positions); fills vertex_of_stored.
 void weld_by_position(MeshAnimation& anim);
