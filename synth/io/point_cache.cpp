@@ -8,6 +8,7 @@
 
 #include "base/error.h"
 #include "base/file_util.h"
+#include "base/memory.h"
 #include "io/mesh_anim.h"
 
 namespace synth {
@@ -79,7 +80,7 @@ PointCache read_pc2(const std::filesystem::path& path) {
     pc.num_frames = samples;
     pc.start_frame = start;
     pc.sample_rate = rate;
-    pc.positions.resize(size_t(points) * samples * 3);
+    resize_large(pc.positions, size_t(points) * samples * 3);
     read_exact(path, PC2_HEADER, pc.positions.data(), pc.positions.size() * sizeof(float));
     static_assert(std::endian::native == std::endian::little, "PC2 is read in place on little-endian hosts");
     check_finite(path, pc.positions, points);
