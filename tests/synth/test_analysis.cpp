@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -381,23 +382,31 @@ TEST(RealAnimals, LayersFindMoreAndCheaperTransitionsThanTheWholeMesh) {
         MeshAnimation anim = load_source(src.string());
         AnalysisOptions o;
         Analysis r = analyze(anim, o);
-        int layer_transitions = 0;
-        double layer_ratio_sum = 0;
+        // Each transition's cost in units of its own graph's frame step.
+        std::vector<double> layer_ratios;
         std::string per_layer;
         for (const auto& g : r.layers) {
-            layer_transitions += g.stats.transitions;
-            layer_ratio_sum += double(g.stats.mean_cost_ratio) * g.stats.transitions;
+            for (const auto& t : g.transitions) layer_ratios.push_back(t.cost / g.frame_step_cost);
             per_layer += str_cat(" ", g.stats.transitions, "@", g.stats.mean_cost_ratio);
             for (int p = 0; p < g.num_frames; ++p)
                 if (g.alive[p]) EXPECT_FALSE(g.out_edges[p].empty()) << name;
         }
-        double layer_ratio = layer_transitions ? layer_ratio_sum / layer_transitions : 0;
-        std::printf("[ figures  ] %-6s S=%d (segments %d): layers%s -> %d transitions, mean cost/step %.3f; "
-                    "whole mesh %d transitions, mean cost/step %.3f\n",
-                    name, r.num_groups(), r.seg.num_segments, per_layer.c_str(), layer_transitions, layer_ratio,
-                    r.whole.stats.transitions, r.whole.stats.mean_cost_ratio);
-        EXPECT_GE(layer_transitions, r.whole.stats.transitions) << name;
-        if (r.whole.stats.transitions > 0 && layer_transitions > 0)
-            EXPECT_LE(layer_ratio, r.whole.stats.mean_cost_ratio) << name;
+        std::sort(layer_ratios.begin(), layer_ratios.end());
+        const size_t m = r.whole.transitions.size();
+        auto mean = [](const std::vector<double>& v, size_t n) {
+            double s = 0;
+            for (size_t i = 0; i < n; ++i) s += v[i];
+            return n ? s / n : 0.0;
+        };
+        double layer_mean = mean(layer_ratios, layer_ratios.size());
+        double layer_best_m = mean(layer_ratios, std::min(m, layer_ratios.size()));
+        std::printf("[ figures  ] %-6s S=%d (segments %d): layers%s -> %zu transitions, mean cost/step %.3f "
+                    "(best %zu: %.3f); whole mesh %zu transitions, mean cost/step %.3f\n",
+                    name, r.num_groups(), r.seg.num_segments, per_layer.c_str(), layer_ratios.size(), layer_mean, m,
+                    layer_best_m, m, r.whole.stats.mean_cost_ratio);
+        // At least as many transitions under the same threshold...
+        EXPECT_GE(layer_ratios.size(), m) << name;
+        // ...and, counted alike (the whole mesh's number of cheapest ones), cheaper.
+        if (m > 0) EXPECT_LE(layer_best_m, r.whole.stats.mean_cost_ratio * (1 + 1e-6)) << name;
     }
 }

@@ -223,10 +223,11 @@ TEST(Graph, OpenClipLosesItsDeadEnd) {
 }
 
 TEST(Graph, MotionThatNeverRepeatsGivesAnEmptyGraph) {
-    // A monotonic drift: no frame resembles another, nothing can loop.
+    // A steady drift: frames k apart differ by k steps (cost k² steps), so no
+    // jump beyond the window (k ≥ 3: 9 steps) passes the default threshold of 4.
     MeshAnimation a = wave_clip(4, 3, 20, 0.0, 1);
     for (int f = 0; f < a.num_frames; ++f)
-        for (int v = 0; v < a.num_vertices; ++v) a.frame(f)[v * 3] += 0.5f * f * f;
+        for (int v = 0; v < a.num_vertices; ++v) a.frame(f)[v * 3] += 0.5f * f;
     GraphOptions o;
     o.loop = LoopMode::detect;
     MotionGraph g = build_motion_graph(a, {}, o);
