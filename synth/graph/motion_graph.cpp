@@ -32,94 +32,125 @@ inline Vec3f velocity(const MeshAnimation& anim, int v, int f, bool loops) {
     return out;
 }
 
-using GramD = Eigen::MatrixXd;  // F by F, lower triangle valid
+// Position Gram matrix G = XᵀX of a vertex set, full and symmetric, F by F
+// row-major. The velocity Gram matrix follows from it (velocities are fixed
+// combinations of positions), so only positions go through the matrix product.
+struct Gram {
+    int nf = 0;
+    std::vector<double> g;
+    double at(int i, int j) const { return g[size_t(i) * nf + j]; }
+};
 
-// Lower triangle of α XᵀX + β VᵀV over vertices [verts, verts+count):
-// X, V are (3·count) by F matrices of positions and velocities, one column per
-// frame, centred per row (d(p, q) is invariant to it, and centring removes the
-// cancellation a far-from-origin mesh would cause in float).
-void chunk_gram(const MeshAnimation& anim, const int32_t* verts, int count, bool loops,
-                const GraphOptions& opt, Eigen::MatrixXf& G) {
+// Lower triangle of XᵀX for the (3·count) by F matrix X of positions of
+// vertices [verts, verts+count), one column per frame, centred per row
+// (distances are invariant to it, and centring removes the cancellation a
+// far-from-origin mesh would cause in float).
+void chunk_gram(const MeshAnimation& anim, const int32_t* verts, int count, Eigen::MatrixXf& G) {
     const int nf = anim.num_frames;
-    const float sa = std::sqrt(std::max(0.0f, opt.position_weight));
-    const float sb = std::sqrt(std::max(0.0f, opt.velocity_weight));
-    const bool use_pos = sa > 0, use_vel = sb > 0;
-    const int rows_per_vertex = 3 * (int(use_pos) + int(use_vel));
     G.setZero(nf, nf);
-    if (rows_per_vertex == 0 || count == 0) return;
-    Eigen::MatrixXf A(size_t(rows_per_vertex) * count, nf);
+    if (count == 0) return;
+    Eigen::MatrixXf A(size_t(3) * count, nf);
     for (int f = 0; f < nf; ++f) {
         float* col = A.col(f).data();
-        for (int i = 0; i < count; ++i) {
-            const int v = verts[i];
-            float* out = col + size_t(i) * rows_per_vertex;
-            if (use_pos) {
-                const float* p = anim.frame(f) + size_t(v) * 3;
-                for (int c = 0; c < 3; ++c) *out++ = sa * p[c];
-            }
-            if (use_vel) {
-                Vec3f w = velocity(anim, v, f, loops);
-                for (int c = 0; c < 3; ++c) *out++ = sb * w[c];
-            }
-        }
+        const float* frame = anim.frame(f);
+        for (int i = 0; i < count; ++i)
+            for (int c = 0; c < 3; ++c) col[size_t(i) * 3 + c] = frame[size_t(verts[i]) * 3 + c];
     }
     Eigen::VectorXf mean = A.rowwise().mean();
     A.colwise() -= mean;
     G.selfadjointView<Eigen::Lower>().rankUpdate(A.transpose());
 }
 
-// Gram matrix of a vertex set, computed in a fixed number of chunks (never
-// dependent on the thread count) whose partial sums are added in order.
-GramD group_gram(const MeshAnimation& anim, const std::vector<int32_t>& verts, bool loops,
-                 const GraphOptions& opt) {
+// Buffers reused from graph to graph: on a virtual machine fresh pages cost
+// more than the arithmetic at these sizes.
+struct Workspace {
+    std::vector<Eigen::MatrixXf> partial;
+    std::vector<float> dist;
+};
+
+// Computed in a fixed number of chunks (never dependent on the thread count)
+// whose partial sums are added in order: deterministic at any thread count.
+void group_gram(const MeshAnimation& anim, const std::vector<int32_t>& verts, Workspace& ws, Gram& G) {
     const int nf = anim.num_frames;
-    constexpr int MAX_CHUNKS = 8, MIN_CHUNK = 256;
+    constexpr int MAX_CHUNKS = 8, MIN_CHUNK = 512;
     const int n = static_cast<int>(verts.size());
     const int chunk = std::max(MIN_CHUNK, (n + MAX_CHUNKS - 1) / MAX_CHUNKS);
     const int chunks = std::max(1, (n + chunk - 1) / chunk);
-    std::vector<Eigen::MatrixXf> partial(chunks);
+    if (int(ws.partial.size()) < chunks) ws.partial.resize(chunks);
     parallel_for(0, chunks, 1, [&](int64_t b, int64_t e) {
         for (int64_t c = b; c < e; ++c) {
             int begin = int(c) * chunk, end = std::min(n, begin + chunk);
-            chunk_gram(anim, verts.data() + begin, end - begin, loops, opt, partial[c]);
+            chunk_gram(anim, verts.data() + begin, end - begin, ws.partial[c]);
         }
     });
-    GramD G = GramD::Zero(nf, nf);
-    for (auto& P : partial) G += P.cast<double>();
-    return G;
+    G.nf = nf;
+    G.g.assign(size_t(nf) * nf, 0.0);
+    for (int c = 0; c < chunks; ++c) {
+        const Eigen::MatrixXf& P = ws.partial[c];
+        for (int q = 0; q < nf; ++q)
+            for (int p = q; p < nf; ++p) G.g[size_t(p) * nf + q] += P(p, q);
+    }
+    for (int p = 0; p < nf; ++p)
+        for (int q = p + 1; q < nf; ++q) G.g[size_t(p) * nf + q] = G.g[size_t(q) * nf + p];
 }
 
-// Frame distances d(p, q) from the Gram matrix, then the diagonal box filter.
-std::vector<float> windowed_cost(const GramD& G, int window, bool loops) {
-    const int nf = static_cast<int>(G.rows());
-    std::vector<double> d(size_t(nf) * nf);
-    for (int q = 0; q < nf; ++q)
-        for (int p = q; p < nf; ++p) {
-            double v = std::max(0.0, G(p, p) + G(q, q) - 2.0 * G(p, q));
-            d[size_t(p) * nf + q] = d[size_t(q) * nf + p] = v;
-        }
-    std::vector<float> D(size_t(nf) * nf);
-    parallel_for(0, nf, 16, [&](int64_t b, int64_t e) {
-        for (int64_t p = b; p < e; ++p)
+// Frame distances d(p, q) = α|x_p − x_q|² + β|x̂_p − x̂_q|² (F by F row-major),
+// with x̂_f = (x_b − x_a)/span, a, b the neighbours of f (see velocity()).
+void frame_distances(const Gram& G, bool loops, const GraphOptions& opt, std::vector<float>& d) {
+    const int nf = G.nf;
+    std::vector<int> a(nf), b(nf);
+    std::vector<double> inv(nf), diag_x(nf), diag_v(nf);
+    for (int f = 0; f < nf; ++f) {
+        a[f] = frame_at(f - 1, nf, loops);
+        b[f] = frame_at(f + 1, nf, loops);
+        double span = loops ? 2.0 : double(b[f] - a[f]);
+        inv[f] = span > 0 && a[f] != b[f] ? 1.0 / span : 0.0;
+    }
+    auto gv = [&](int p, int q) {
+        return (G.at(b[p], b[q]) - G.at(b[p], a[q]) - G.at(a[p], b[q]) + G.at(a[p], a[q])) * inv[p] * inv[q];
+    };
+    for (int f = 0; f < nf; ++f) diag_x[f] = G.at(f, f), diag_v[f] = gv(f, f);
+    const double alpha = opt.position_weight, beta = opt.velocity_weight;
+    d.resize(size_t(nf) * nf);
+    parallel_for(0, nf, 32, [&](int64_t pb, int64_t pe) {
+        for (int p = int(pb); p < int(pe); ++p)
             for (int q = 0; q < nf; ++q) {
-                double s = 0;
-                for (int k = -window; k <= window; ++k)
-                    s += d[size_t(frame_at(int(p) + k, nf, loops)) * nf + frame_at(q + k, nf, loops)];
-                D[size_t(p) * nf + q] = float(s);
+                double dx = std::max(0.0, diag_x[p] + diag_x[q] - 2.0 * G.at(p, q));
+                double dv = std::max(0.0, diag_v[p] + diag_v[q] - 2.0 * gv(p, q));
+                d[size_t(p) * nf + q] = float(alpha * dx + beta * dv);
             }
+    });
+    // Exact symmetry, whatever the rounding of the two triangles.
+    for (int p = 0; p < nf; ++p)
+        for (int q = p + 1; q < nf; ++q) d[size_t(q) * nf + p] = d[size_t(p) * nf + q];
+}
+
+// The diagonal box filter: D(p, q) = Σ_{k=−n..n} d(p+k, q+k).
+std::vector<float> windowed_cost(const std::vector<float>& d, int nf, int window, bool loops) {
+    const int taps = 2 * window + 1;
+    std::vector<int> idx(size_t(taps) * nf);  // frame_at(f + k), tap-major
+    for (int k = 0; k < taps; ++k)
+        for (int f = 0; f < nf; ++f) idx[size_t(k) * nf + f] = frame_at(f + k - window, nf, loops);
+    std::vector<float> D(size_t(nf) * nf);
+    parallel_for(0, nf, 16, [&](int64_t pb, int64_t pe) {
+        std::vector<double> row(nf);
+        for (int p = int(pb); p < int(pe); ++p) {
+            std::fill(row.begin(), row.end(), 0.0);
+            for (int k = 0; k < taps; ++k) {
+                const int* ik = idx.data() + size_t(k) * nf;
+                const float* dr = d.data() + size_t(ik[p]) * nf;
+                for (int q = 0; q < nf; ++q) row[q] += dr[ik[q]];
+            }
+            for (int q = 0; q < nf; ++q) D[size_t(p) * nf + q] = float(row[q]);
+        }
     });
     return D;
 }
 
-// Sum of d over k in [k0, k1], recomputed from the Gram matrix (D_pre, D_post).
-double partial_window(const GramD& G, int p, int q, int k0, int k1, bool loops) {
-    const int nf = static_cast<int>(G.rows());
+// Sum of d over k in [k0, k1] (D_pre, D_post).
+double partial_window(const std::vector<float>& d, int nf, int p, int q, int k0, int k1, bool loops) {
     double s = 0;
-    for (int k = k0; k <= k1; ++k) {
-        int a = frame_at(p + k, nf, loops), b = frame_at(q + k, nf, loops);
-        int hi = std::max(a, b), lo = std::min(a, b);
-        s += std::max(0.0, G(a, a) + G(b, b) - 2.0 * G(hi, lo));
-    }
+    for (int k = k0; k <= k1; ++k) s += d[size_t(frame_at(p + k, nf, loops)) * nf + frame_at(q + k, nf, loops)];
     return s;
 }
 
@@ -189,14 +220,16 @@ std::vector<uint8_t> largest_scc(const std::vector<std::vector<int>>& adj) {
 }
 
 // Everything after the Gram matrix: costs, transitions, pruning, statistics.
-MotionGraph graph_from_gram(const GramD& G, bool loops, const GraphOptions& opt) {
+MotionGraph graph_from_gram(const Gram& G, bool loops, const GraphOptions& opt, Workspace& ws) {
     MotionGraph g;
-    const int nf = static_cast<int>(G.rows());
+    const int nf = G.nf;
     const int n = std::max(0, opt.window);
     g.num_frames = nf;
     g.loops = loops;
     g.window = n;
-    g.cost = windowed_cost(G, n, loops);
+    std::vector<float>& d = ws.dist;
+    frame_distances(G, loops, opt, d);
+    g.cost = windowed_cost(d, nf, n, loops);
 
     // ---- the scale: mean natural-step cost ------------------------------
     double step_sum = 0;
@@ -250,8 +283,8 @@ MotionGraph graph_from_gram(const GramD& G, bool loops, const GraphOptions& opt)
             t.from = p;
             t.to = q;
             t.cost = g.at(p, q);
-            t.cost_pre = float(partial_window(G, p, q, -n, 0, loops));
-            t.cost_post = float(partial_window(G, p, q, 0, n, loops));
+            t.cost_pre = float(partial_window(d, nf, p, q, -n, 0, loops));
+            t.cost_post = float(partial_window(d, nf, p, q, 0, n, loops));
             // Eq. 1 on per-term means, so that the half window compares with the full one.
             double mean_full = double(t.cost) / (2 * n + 1), mean_pre = double(t.cost_pre) / (n + 1);
             double den = std::max(mean_full, mean_pre);
@@ -337,7 +370,10 @@ MotionGraph build_motion_graph(const MeshAnimation& anim, const std::vector<int3
         if (v < 0 || v >= anim.num_vertices)
             fail(Exit::internal, FileLoc{anim.source_name}, "vertex ", v, " out of range");
     bool loops = resolve_loop(anim, options.loop);
-    return graph_from_gram(group_gram(anim, *verts, loops, options), loops, options);
+    Workspace ws;
+    Gram G;
+    group_gram(anim, *verts, ws, G);
+    return graph_from_gram(G, loops, options, ws);
 }
 
 std::vector<MotionGraph> build_layers(const MeshAnimation& anim, const std::vector<int32_t>& group_of_vertex,
@@ -356,13 +392,14 @@ std::vector<MotionGraph> build_layers(const MeshAnimation& anim, const std::vect
     }
     bool loops = resolve_loop(anim, options.loop);
     std::vector<MotionGraph> layers;
-    GramD total = GramD::Zero(anim.num_frames, anim.num_frames);
+    Workspace ws;
+    Gram G, total{anim.num_frames, std::vector<double>(size_t(anim.num_frames) * anim.num_frames, 0.0)};
     for (const auto& m : members) {
-        GramD G = group_gram(anim, m, loops, options);
-        total += G;
-        layers.push_back(graph_from_gram(G, loops, options));
+        group_gram(anim, m, ws, G);
+        for (size_t i = 0; i < G.g.size(); ++i) total.g[i] += G.g[i];
+        layers.push_back(graph_from_gram(G, loops, options, ws));
     }
-    if (whole) *whole = graph_from_gram(total, loops, options);
+    if (whole) *whole = graph_from_gram(total, loops, options, ws);
     return layers;
 }
 

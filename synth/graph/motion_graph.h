@@ -8,8 +8,12 @@
 // Transition cost (windowed, dynamics-preserving):
 //   D(p, q) = Σ_{k=−n..n} d(p+k, q+k)
 // where frame indices wrap for a looping clip and clamp to [0, F−1] otherwise.
-// d comes from one Gram matrix per group (d = g_pp + g_qq − 2 g_pq), never a
-// per-pair loop over vertices.
+// d comes from one position Gram matrix G = XᵀX per group (an Eigen rank
+// update, X the 3|G| by F matrix of centred positions): |x_p − x_q|² =
+// g_pp + g_qq − 2 g_pq, and since velocities are fixed combinations of
+// positions (x̂_f = (x_b − x_a)/span), their Gram matrix is a combination of
+// four entries of G. Never a per-pair loop over vertices; the whole-mesh G is
+// the sum of the groups'.
 //
 // A transition (p, q) says frame p looks like frame q: playback that reaches p
 // may continue with q's successor instead of p's (blended over blend_frames).
