@@ -44,12 +44,15 @@ struct Gram {
 // Lower triangle of XᵀX for the (3·count) by F matrix X of positions of
 // vertices [verts, verts+count), one column per frame, centred per row
 // (distances are invariant to it, and centring removes the cancellation a
-// far-from-origin mesh would cause in float).
-void chunk_gram(const MeshAnimation& anim, const int32_t* verts, int count, Eigen::MatrixXf& G) {
+// far-from-origin mesh would cause in float). `buffer` holds X.
+void chunk_gram(const MeshAnimation& anim, const int32_t* verts, int count, std::vector<float>& buffer,
+                Eigen::MatrixXf& G) {
     const int nf = anim.num_frames;
     G.setZero(nf, nf);
     if (count == 0) return;
-    Eigen::MatrixXf A(size_t(3) * count, nf);
+    const size_t rows = size_t(3) * count;
+    if (buffer.size() < rows * nf) buffer.resize(rows * nf);
+    Eigen::Map<Eigen::MatrixXf> A(buffer.data(), Eigen::Index(rows), nf);
     for (int f = 0; f < nf; ++f) {
         float* col = A.col(f).data();
         const float* frame = anim.frame(f);
@@ -64,7 +67,8 @@ void chunk_gram(const MeshAnimation& anim, const int32_t* verts, int count, Eige
 // Buffers reused from graph to graph: on a virtual machine fresh pages cost
 // more than the arithmetic at these sizes.
 struct Workspace {
-    std::vector<Eigen::MatrixXf> partial;
+    std::vector<std::vector<float>> positions;  // per chunk
+    std::vector<Eigen::MatrixXf> partial;       // per chunk
     std::vector<float> dist;
 };
 
@@ -76,11 +80,11 @@ void group_gram(const MeshAnimation& anim, const std::vector<int32_t>& verts, Wo
     const int n = static_cast<int>(verts.size());
     const int chunk = std::max(MIN_CHUNK, (n + MAX_CHUNKS - 1) / MAX_CHUNKS);
     const int chunks = std::max(1, (n + chunk - 1) / chunk);
-    if (int(ws.partial.size()) < chunks) ws.partial.resize(chunks);
+    if (int(ws.partial.size()) < chunks) ws.partial.resize(chunks), ws.positions.resize(chunks);
     parallel_for(0, chunks, 1, [&](int64_t b, int64_t e) {
         for (int64_t c = b; c < e; ++c) {
             int begin = int(c) * chunk, end = std::min(n, begin + chunk);
-            chunk_gram(anim, verts.data() + begin, end - begin, ws.partial[c]);
+            chunk_gram(anim, verts.data() + begin, end - begin, ws.positions[c], ws.partial[c]);
         }
     });
     G.nf = nf;

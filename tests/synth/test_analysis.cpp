@@ -228,6 +228,22 @@ TEST(Metadata, AnalysisPicksItsSource) {
     Analysis sidecar = analyze(a, o);
     EXPECT_EQ(sidecar.metadata_origin, MetadataOrigin::source);
     EXPECT_EQ(sidecar.metadata, a.metadata);
+    // A dynamic object without annotations: its root's velocity.
+    MeshAnimation walker = flapping_clip(8, 4, 24);
+    for (int f = 0; f < 24; ++f)
+        for (int v = 0; v < walker.num_vertices; ++v) walker.frame(f)[v * 3] -= 0.1f * f;
+    o.kind = ObjectKind::dynamic;
+    Analysis walked = analyze(walker, o);
+    EXPECT_EQ(walked.metadata_origin, MetadataOrigin::estimated);
+    ASSERT_EQ(walked.metadata.size(), 24u);
+    float longest = 0;
+    for (const auto& m : walked.metadata) {
+        EXPECT_LT(m[0], 0.0f) << "heading -x";
+        longest = std::max(longest, len(m));
+    }
+    EXPECT_NEAR(longest, 1.0f, 1e-5f);
+    o.kind = ObjectKind::stationary;
+    EXPECT_EQ(analyze(walker, o).metadata_origin, MetadataOrigin::none);
 }
 
 // ---- the pipeline and its cache ---------------------------------------------------
