@@ -111,4 +111,18 @@ RgbImage render_cost_matrix(const MotionGraph& g, int scale) {
     return img;
 }
 
+std::vector<std::filesystem::path> write_analysis_pictures(const MeshAnimation& anim, const Analysis& a,
+                                                           const std::filesystem::path& dir) {
+    std::vector<std::filesystem::path> written;
+    auto put = [&](const std::string& name, const RgbImage& img) {
+        write_png(dir / name, img);
+        written.push_back(dir / name);
+    };
+    put("segmentation.png", render_segmentation(anim, a.seg.group_of_vertex));
+    for (size_t g = 0; g < a.layers.size(); ++g)
+        put("cost_group" + std::to_string(g) + ".png", render_cost_matrix(a.layers[g]));
+    put("cost_whole.png", render_cost_matrix(a.whole));
+    return written;
+}
+
 }  // namespace synth

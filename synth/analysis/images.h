@@ -3,8 +3,11 @@
 #pragma once
 
 #include <cstdint>
+#include <filesystem>
+#include <string>
 #include <vector>
 
+#include "analysis/analysis.h"
 #include "analysis/png.h"
 #include "graph/motion_graph.h"
 #include "io/mesh_anim.h"
@@ -27,5 +30,10 @@ RgbImage render_segmentation(const MeshAnimation& anim, const std::vector<int32_
 /// pixels overall); kept transitions red, frames outside the kept component
 /// tinted blue, the excluded band |p − q| ≤ n tinted green.
 RgbImage render_cost_matrix(const MotionGraph& graph, int scale = 0);
+
+/// Write DIR/segmentation.png, DIR/cost_group<g>.png per layer and
+/// DIR/cost_whole.png (atomically); returns the paths written.
+std::vector<std::filesystem::path> write_analysis_pictures(const MeshAnimation& anim, const Analysis& analysis,
+                                                           const std::filesystem::path& dir);
 
 }  // namespace synth

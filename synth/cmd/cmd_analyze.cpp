@@ -69,16 +69,8 @@ int run_analyze(AnalyzeArgs& a) {
 
     // ---- pictures -----------------------------------------------------------
     std::vector<std::string> images;
-    if (!a.no_images) {
-        auto put = [&](const std::string& name, const RgbImage& img) {
-            write_png(dir / name, img);
-            images.push_back((dir / name).string());
-        };
-        put("segmentation.png", render_segmentation(anim, r.seg.group_of_vertex));
-        for (size_t g = 0; g < r.layers.size(); ++g)
-            put("cost_group" + std::to_string(g) + ".png", render_cost_matrix(r.layers[g]));
-        put("cost_whole.png", render_cost_matrix(r.whole));
-    }
+    if (!a.no_images)
+        for (const auto& p : write_analysis_pictures(anim, r, dir)) images.push_back(p.string());
 
     // ---- summary ------------------------------------------------------------
     auto sizes = r.group_sizes();
