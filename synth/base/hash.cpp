@@ -27,6 +27,7 @@ inline uint64_t finalize(uint64_t h) {
 }  // namespace
 
 Hasher& Hasher::add(const void* data, size_t bytes) {
+    if (bytes == 0) return *this;  // data may be null for empty buffers
     const uint8_t* p = static_cast<const uint8_t*>(data);
     m_total += bytes;
     // Fill the pending 32-byte block first so block boundaries never depend on the split.

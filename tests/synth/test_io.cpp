@@ -137,12 +137,12 @@ TEST(Io, ObjAcceptsBomCrlfAndNegativeIndices) {
 TEST(Io, WeldMergesSeamVerticesAndKeepsMap) {
     MeshAnimation a = make_strip(2, 3);
     // Duplicate vertex 2 as vertex 6 (a UV seam) and use it in the last triangle.
-    a.num_vertices = 7;
     std::vector<float> pos;
     for (int f = 0; f < 3; ++f) {
         pos.insert(pos.end(), a.frame(f), a.frame(f) + 18);
         pos.insert(pos.end(), a.frame(f) + 6, a.frame(f) + 9);
     }
+    a.num_vertices = 7;
     a.positions = pos;
     a.triangles.back()[2] = 6;
     weld_by_position(a);
@@ -178,6 +178,8 @@ struct RealClip {
     const char* source;  ///< relative to the shared data folder
     int vertices, triangles, frames, parts;
 };
+
+void PrintTo(const RealClip& c, std::ostream* os) { *os << c.source; }
 
 class RealData : public ::testing::TestWithParam<RealClip> {};
 
