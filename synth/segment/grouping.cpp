@@ -1,0 +1,211 @@
+// Grouping of over-segments by motion (paper §4.1): kernel k-means on the motion
+// vectors P_j through their Gram matrix, so that a k-means pass costs O(S²)
+// whatever the frame count.
+#include <limits>
+
+#include "segment/segment_internal.h"
+
+namespace synth::seg {
+namespace {
+
+constexpr int RESTARTS = 4;
+constexpr int MAX_ITERATIONS = 100;
+
+struct Clustering {
+    std::vector<int32_t> label;
+    int k = 0;
+    double inertia = std::numeric_limits<double>::infinity();
+};
+
+class KernelKMeans {
+public:
+    KernelKMeans(const std::vector<double>& gram, int n) : m_G(gram), m_n(n) {}
+    double g(int i, int j) const { return m_G[size_t(i) * m_n + j]; }
+
+    /// One k-means run from a k-means++ start; empty when k distinct starts do not exist.
+    Clustering run(int k, Rng& rng) const {
+        Clustering c;
+        c.k = k;
+        // k-means++: each next centre drawn with probability ∝ squared distance.
+        std::vector<int> centre;
+        centre.push_back(rng.range(0, m_n - 1));
+        std::vector<double> d2(m_n);
+        for (int i = 0; i < m_n; ++i) d2[i] = dist_point(i, centre[0]);
+        while (int(centre.size()) < k) {
+            double total = 0;
+            for (double v : d2) total += v;
+            if (!(total > 0)) return {};
+            double r = rng.uniform() * total;
+            int pick = m_n - 1;
+            for (int i = 0; i < m_n; ++i) {
+                r -= d2[i];
+                if (r < 0 && d2[i] > 0) {
+                    pick = i;
+                    break;
+                }
+            }
+            if (!(d2[pick] > 0)) return {};
+            centre.push_back(pick);
+            for (int i = 0; i < m_n; ++i) d2[i] = std::min(d2[i], dist_point(i, pick));
+        }
+        c.label.assign(m_n, 0);
+        for (int i = 0; i < m_n; ++i) {
+            double best = std::numeric_limits<double>::infinity();
+            for (int j = 0; j < k; ++j) {
+                double d = dist_point(i, centre[j]);
+                if (d < best) best = d, c.label[i] = j;
+            }
+        }
+        // Lloyd iterations in kernel form.
+        std::vector<double> s(size_t(m_n) * k), q(k);
+        std::vector<int> count(k);
+        for (int it = 0; it < MAX_ITERATIONS; ++it) {
+            fix_empty(c.label, k, s, q, count);
+            bool changed = false;
+            for (int i = 0; i < m_n; ++i) {
+                int best_j = c.label[i];
+                double best = dist(i, best_j, s, q, count);
+                for (int j = 0; j < k; ++j) {
+                    double d = dist(i, j, s, q, count);
+                    if (d < best) best = d, best_j = j;
+                }
+                if (best_j != c.label[i]) c.label[i] = best_j, changed = true;
+            }
+            if (!changed) break;
+        }
+        fix_empty(c.label, k, s, q, count);
+        c.inertia = 0;
+        for (int i = 0; i < m_n; ++i) c.inertia += dist(i, c.label[i], s, q, count);
+        return c;
+    }
+
+    /// Smallest squared distance between two cluster centroids.
+    double min_centroid_distance2(const Clustering& c) const {
+        std::vector<double> s(size_t(m_n) * c.k), q(c.k);
+        std::vector<int> count(c.k);
+        stats(c.label, c.k, s, q, count);
+        double best = std::numeric_limits<double>::infinity();
+        for (int a = 0; a < c.k; ++a)
+            for (int b = a + 1; b < c.k; ++b) {
+                double cross = 0;
+                for (int i = 0; i < m_n; ++i)
+                    if (c.label[i] == a) cross += s[size_t(i) * c.k + b];
+                double d = q[a] + q[b] - 2.0 * cross / (double(count[a]) * count[b]);
+                best = std::min(best, d);
+            }
+        return best;
+    }
+
+private:
+    double dist_point(int i, int j) const { return std::max(0.0, g(i, i) + g(j, j) - 2 * g(i, j)); }
+    double dist(int i, int j, const std::vector<double>& s, const std::vector<double>& q,
+                const std::vector<int>& count) const {
+        if (count[j] == 0) return std::numeric_limits<double>::infinity();
+        size_t k = q.size();
+        return std::max(0.0, g(i, i) - 2.0 * s[i * k + j] / count[j] + q[j]);
+    }
+    /// s[i][j] = Σ_{l in j} G_il; q[j] = |centroid j|².
+    void stats(const std::vector<int32_t>& label, int k, std::vector<double>& s,
+               std::vector<double>& q, std::vector<int>& count) const {
+        std::fill(s.begin(), s.end(), 0.0);
+        std::fill(q.begin(), q.end(), 0.0);
+        std::fill(count.begin(), count.end(), 0);
+        for (int l = 0; l < m_n; ++l) ++count[label[l]];
+        for (int i = 0; i < m_n; ++i)
+            for (int l = 0; l < m_n; ++l) s[size_t(i) * k + label[l]] += g(i, l);
+        for (int i = 0; i < m_n; ++i) q[label[i]] += s[size_t(i) * k + label[i]];
+        for (int j = 0; j < k; ++j)
+            if (count[j]) q[j] /= double(count[j]) * count[j];
+    }
+    /// Refill empty clusters with the point farthest from its centroid, then refresh stats.
+    void fix_empty(std::vector<int32_t>& label, int k, std::vector<double>& s, std::vector<double>& q,
+                   std::vector<int>& count) const {
+        stats(label, k, s, q, count);
+        for (int j = 0; j < k; ++j) {
+            if (count[j]) continue;
+            int far = -1;
+            double far_d = -1;
+            for (int i = 0; i < m_n; ++i) {
+                if (count[label[i]] < 2) continue;
+                double d = dist(i, label[i], s, q, count);
+                if (d > far_d) far_d = d, far = i;
+            }
+            if (far < 0) break;
+            label[far] = j;
+            stats(label, k, s, q, count);
+        }
+    }
+
+    const std::vector<double>& m_G;
+    int m_n;
+};
+
+}  // namespace
+
+std::vector<int32_t> group_segments(const std::vector<double>& motion, int S, int F,
+                                    double degenerate_below, const SegmentOptions& options,
+                                    double& max_difference) {
+    max_difference = 0;
+    if (S <= 1) return std::vector<int32_t>(S, 0);
+    std::vector<double> G(size_t(S) * S);
+    for (int i = 0; i < S; ++i)
+        for (int j = i; j < S; ++j) {
+            double acc = 0;
+            const double* a = motion.data() + size_t(i) * F;
+            const double* b = motion.data() + size_t(j) * F;
+            for (int t = 0; t < F; ++t) acc += a[t] * b[t];
+            G[size_t(i) * S + j] = G[size_t(j) * S + i] = acc;
+        }
+    // D from the vectors directly: the Gram form loses digits for near-equal rows.
+    double D2 = 0;
+    for (int i = 0; i < S; ++i)
+        for (int j = i + 1; j < S; ++j) {
+            double acc = 0;
+            const double* a = motion.data() + size_t(i) * F;
+            const double* b = motion.data() + size_t(j) * F;
+            for (int t = 0; t < F; ++t) acc += (a[t] - b[t]) * (a[t] - b[t]);
+            D2 = std::max(D2, acc);
+        }
+    max_difference = std::sqrt(D2);
+    if (options.groups <= 0 && max_difference <= degenerate_below) return std::vector<int32_t>(S, 0);
+
+    KernelKMeans km(G, S);
+    auto best_of = [&](int k) {
+        Clustering best;
+        for (int r = 0; r < RESTARTS; ++r) {
+            Rng rng(mix_seed(options.seed, 0x6B6D65616E73ull, uint64_t(k), uint64_t(r)));
+            Clustering c = km.run(k, rng);
+            if (!c.label.empty() && c.inertia < best.inertia) best = std::move(c);
+        }
+        return best;
+    };
+
+    Clustering chosen;
+    if (options.groups > 0) {
+        // A manual count above the distinct motions falls back to the largest that works.
+        for (int k = std::min(options.groups, S); k >= 1 && chosen.label.empty(); --k) chosen = best_of(k);
+    } else {
+        const double threshold2 = double(options.alpha) * options.alpha * D2;
+        for (int k = std::min(S, std::max(1, options.max_group_scan)); k >= 2; --k) {
+            Clustering c = best_of(k);
+            if (c.label.empty()) continue;
+            if (km.min_centroid_distance2(c) > threshold2) {
+                chosen = std::move(c);
+                break;
+            }
+        }
+    }
+    if (chosen.label.empty()) return std::vector<int32_t>(S, 0);
+
+    // Number groups by first appearance so that labels are canonical.
+    std::vector<int32_t> remap(chosen.k, -1), out(S);
+    int next = 0;
+    for (int i = 0; i < S; ++i) {
+        int32_t l = chosen.label[i];
+        if (remap[l] < 0) remap[l] = next++;
+        out[i] = remap[l];
+    }
+    return out;
+}
+
+}  // namespace synth::seg

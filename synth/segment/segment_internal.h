@@ -1,0 +1,222 @@
+// Internals of segment/: mesh topology, the agglomerative-clustering engine
+// shared by the randomized cuts and the final over-segmentation, grouping.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "segment/segmentation.h"
+
+namespace synth::seg {
+
+/// splitmix64: tiny, fast, and identical on every platform (std distributions are not).
+class Rng {
+public:
+    explicit Rng(uint64_t seed) : m_state(seed) {}
+    uint64_t next() {
+        uint64_t z = (m_state += 0x9E3779B97F4A7C15ull);
+        z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+        z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+        return z ^ (z >> 31);
+    }
+    /// Uniform in [0, 1).
+    double uniform() { return double(next() >> 11) * (1.0 / 9007199254740992.0); }
+    /// Uniform integer in [lo, hi].
+    int range(int lo, int hi) { return lo + int(next() % uint64_t(hi - lo + 1)); }
+
+private:
+    uint64_t m_state;
+};
+
+/// Seed of an independent stream for a tuple of integers.
+uint64_t mix_seed(uint64_t seed, uint64_t a, uint64_t b = 0, uint64_t c = 0);
+
+/// Frame-independent connectivity.
+struct Topology {
+    int num_vertices = 0, num_faces = 0;
+    /// Undirected mesh edges (a < b), sorted.
+    std::vector<std::array<int32_t, 2>> edges;
+    /// Dual links: two triangles sharing mesh edge `dual_edge[d]`; `dual_opp[d]`
+    /// = the vertex of faces[1] opposite the shared edge (for the concavity sign).
+    std::vector<std::array<int32_t, 2>> dual_faces;
+    std::vector<int32_t> dual_edge;
+    std::vector<int32_t> dual_opp;
+    /// Face adjacency in CSR form: links of face f are adj_dual[adj_begin[f] .. adj_begin[f+1]).
+    std::vector<int32_t> adj_begin, adj_dual;
+    /// Components of the dual graph (triangles linked through shared edges).
+    std::vector<int32_t> face_component;
+    int num_face_components = 0;
+};
+Topology build_topology(const MeshAnimation& anim);
+
+/// Greedy agglomerative clustering with a lazy max-heap of candidate pairs.
+/// Each cluster holds a weight (area) and a list of links to neighbours, each
+/// carrying two summed values (w0, w1). A candidate's key is computed once when
+/// pushed; it goes stale when either side merges (version stamps).
+class Agglomerator {
+public:
+    struct Link {
+        int32_t other;
+        float w0, w1;
+    };
+
+    /// Clusters 0..n-1 with the given weights; links from `topo` with values per dual link.
+    template <typename Key>
+    void init(const Topology& topo, const float* weight, const float* w0, const float* w1, Key&& key);
+
+    /// Merge the best valid pair; false when none is left.
+    template <typename Key>
+    bool merge_next(Key&& key);
+    /// Key of the best valid pair (false when none).
+    bool peek(float& key);
+
+    int count() const { return m_count; }
+    int32_t find(int32_t x) {
+        while (m_parent[x] != x) {
+            m_parent[x] = m_parent[m_parent[x]];
+            x = m_parent[x];
+        }
+        return x;
+    }
+    double weight(int32_t c) const { return m_weight[c]; }
+
+private:
+    struct Cand {
+        float key;
+        int32_t a, b;
+        uint32_t va, vb;
+        bool operator<(const Cand& o) const { return key < o.key; }
+    };
+    bool valid(const Cand& c) const {
+        return m_parent[c.a] == c.a && m_parent[c.b] == c.b && m_version[c.a] == c.va &&
+               m_version[c.b] == c.vb;
+    }
+    template <typename Key>
+    void push(int32_t a, const Link& l, Key&& key) {
+        m_heap.push_back({key(a, l), a, l.other, m_version[a], m_version[l.other]});
+        std::push_heap(m_heap.begin(), m_heap.end());
+    }
+
+    int m_count = 0;
+    std::vector<int32_t> m_parent, m_size, m_off, m_len, m_mark;
+    std::vector<uint32_t> m_version, m_stamp;
+    std::vector<double> m_weight;
+    std::vector<Link> m_pool;
+    std::vector<Cand> m_heap;
+    uint32_t m_clock = 0;
+};
+
+template <typename Key>
+void Agglomerator::init(const Topology& topo, const float* weight, const float* w0, const float* w1,
+                        Key&& key) {
+    int n = topo.num_faces;
+    m_count = n;
+    m_parent.resize(n);
+    m_size.assign(n, 1);
+    m_off.resize(n);
+    m_len.resize(n);
+    m_mark.resize(n);
+    m_version.assign(n, 0);
+    m_stamp.assign(n, 0);
+    m_clock = 0;
+    m_weight.resize(n);
+    m_pool.clear();
+    m_pool.reserve(topo.adj_dual.size() * 4 + 16);
+    m_heap.clear();
+    m_heap.reserve(topo.dual_faces.size() * 3 + 16);
+    for (int f = 0; f < n; ++f) {
+        m_parent[f] = f;
+        m_weight[f] = weight[f];
+        m_off[f] = static_cast<int32_t>(m_pool.size());
+        for (int32_t i = topo.adj_begin[f]; i < topo.adj_begin[f + 1]; ++i) {
+            int32_t d = topo.adj_dual[i];
+            int32_t other = topo.dual_faces[d][0] == f ? topo.dual_faces[d][1] : topo.dual_faces[d][0];
+            m_pool.push_back({other, w0[d], w1 ? w1[d] : 0.0f});
+        }
+        m_len[f] = static_cast<int32_t>(m_pool.size()) - m_off[f];
+    }
+    // One candidate per dual link (pushed from its lower face).
+    for (int f = 0; f < n; ++f)
+        for (int32_t i = 0; i < m_len[f]; ++i) {
+            Link l = m_pool[m_off[f] + i];
+            if (l.other > f) push(f, l, key);
+        }
+}
+
+template <typename Key>
+bool Agglomerator::merge_next(Key&& key) {
+    while (!m_heap.empty()) {
+        std::pop_heap(m_heap.begin(), m_heap.end());
+        Cand c = m_heap.back();
+        m_heap.pop_back();
+        if (!valid(c)) continue;
+        // Union by size keeps find() short; the survivor gets a fresh link list.
+        int32_t a = c.a, b = c.b;
+        if (m_size[a] < m_size[b]) std::swap(a, b);
+        uint32_t stamp = ++m_clock;
+        int32_t start = static_cast<int32_t>(m_pool.size());
+        for (int32_t side : {a, b}) {
+            int32_t off = m_off[side], len = m_len[side];
+            for (int32_t i = 0; i < len; ++i) {
+                Link l = m_pool[off + i];
+                int32_t r = find(l.other);
+                if (r == a || r == b) continue;
+                if (m_stamp[r] == stamp) {
+                    Link& acc = m_pool[m_mark[r]];
+                    acc.w0 += l.w0;
+                    acc.w1 += l.w1;
+                } else {
+                    m_stamp[r] = stamp;
+                    m_mark[r] = static_cast<int32_t>(m_pool.size());
+                    m_pool.push_back({r, l.w0, l.w1});
+                }
+            }
+        }
+        m_parent[b] = a;
+        m_size[a] += m_size[b];
+        m_weight[a] += m_weight[b];
+        ++m_version[a];
+        m_off[a] = start;
+        m_len[a] = static_cast<int32_t>(m_pool.size()) - start;
+        --m_count;
+        for (int32_t i = 0; i < m_len[a]; ++i) push(a, m_pool[start + i], key);
+        return true;
+    }
+    return false;
+}
+
+inline bool Agglomerator::peek(float& key) {
+    while (!m_heap.empty()) {
+        if (valid(m_heap.front())) {
+            key = m_heap.front().key;
+            return true;
+        }
+        std::pop_heap(m_heap.begin(), m_heap.end());
+        m_heap.pop_back();
+    }
+    return false;
+}
+
+/// Which frames feed the partition function: all, or `max_frames` evenly spread.
+std::vector<int> select_frames(int num_frames, int max_frames);
+
+/// Partition function per mesh edge (topo.edges order), and the sample count.
+std::vector<float> partition_function(const MeshAnimation& anim, const Topology& topo,
+                                      const SegmentOptions& options, const std::vector<int>& frames,
+                                      int& num_samples);
+
+/// Over-segments per face from the partition function; returns the face labels (0..).
+std::vector<int32_t> segment_faces(const MeshAnimation& anim, const Topology& topo,
+                                   const std::vector<float>& edge_partition,
+                                   const SegmentOptions& options);
+
+/// k-means grouping of S motion vectors (S by F, row-major). Returns the group
+/// of each segment (0..k-1, numbered by first appearance) and sets `max_difference` (D).
+std::vector<int32_t> group_segments(const std::vector<double>& motion, int num_segments,
+                                    int num_frames, double degenerate_below,
+                                    const SegmentOptions& options, double& max_difference);
+
+}  // namespace synth::seg

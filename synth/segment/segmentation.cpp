@@ -1,0 +1,129 @@
+#include "segment/segmentation.h"
+
+#include <chrono>
+#include <cmath>
+
+#include "base/error.h"
+#include "base/parallel.h"
+#include "segment/segment_internal.h"
+
+namespace synth {
+namespace {
+
+/// Vertex segments from face segments: the majority of a vertex's triangles,
+/// ties to the segment of its lowest triangle; a vertex without triangles is a
+/// segment of its own. Segments are renumbered by first vertex.
+std::vector<int32_t> vertices_from_faces(const MeshAnimation& anim, const std::vector<int32_t>& face_seg,
+                                         int& num_segments) {
+    const int N = anim.num_vertices;
+    const int T = anim.num_triangles();
+    std::vector<int32_t> begin(N + 1, 0), faces(size_t(T) * 3);
+    for (const auto& tri : anim.triangles)
+        for (int32_t v : tri) ++begin[v + 1];
+    for (int v = 0; v < N; ++v) begin[v + 1] += begin[v];
+    std::vector<int32_t> fill(begin.begin(), begin.end() - 1);
+    // Faces in increasing id per vertex, so the first of a tied segment is its lowest face.
+    for (int f = 0; f < T; ++f)
+        for (int32_t v : anim.triangles[f])
+            if (fill[v] == begin[v] || faces[fill[v] - 1] != f) faces[fill[v]++] = f;
+
+    std::vector<int32_t> raw(N, -1);
+    int face_segments = 0;
+    for (int32_t s : face_seg) face_segments = std::max(face_segments, s + 1);
+    std::vector<int32_t> tally(face_segments, 0);
+    int next_loose = face_segments;
+    for (int v = 0; v < N; ++v) {
+        if (fill[v] == begin[v]) {
+            raw[v] = next_loose++;
+            continue;
+        }
+        int32_t best = -1, best_n = 0;
+        for (int32_t i = begin[v]; i < fill[v]; ++i) ++tally[face_seg[faces[i]]];
+        // Scan in face order: a strictly larger count wins, so ties keep the lowest face's segment.
+        for (int32_t i = begin[v]; i < fill[v]; ++i) {
+            int32_t s = face_seg[faces[i]];
+            if (tally[s] > best_n) best_n = tally[s], best = s;
+        }
+        for (int32_t i = begin[v]; i < fill[v]; ++i) tally[face_seg[faces[i]]] = 0;
+        raw[v] = best;
+    }
+    std::vector<int32_t> remap(next_loose, -1), out(N);
+    num_segments = 0;
+    for (int v = 0; v < N; ++v) {
+        if (remap[raw[v]] < 0) remap[raw[v]] = num_segments++;
+        out[v] = remap[raw[v]];
+    }
+    return out;
+}
+
+/// P_j (S by F, row-major): distance of each segment's centroid from its mean, per frame.
+std::vector<double> motion_vectors(const MeshAnimation& anim, const std::vector<int32_t>& seg, int S) {
+    const int N = anim.num_vertices, F = anim.num_frames;
+    std::vector<double> centroid(size_t(F) * S * 3, 0.0);
+    std::vector<int> count(S, 0);
+    for (int v = 0; v < N; ++v) ++count[seg[v]];
+    parallel_for(0, F, 4, [&](int64_t b, int64_t e) {
+        for (int64_t f = b; f < e; ++f) {
+            const float* P = anim.frame(int(f));
+            double* c = centroid.data() + size_t(f) * S * 3;
+            for (int v = 0; v < N; ++v)
+                for (int a = 0; a < 3; ++a) c[3 * seg[v] + a] += P[3 * v + a];
+            for (int s = 0; s < S; ++s)
+                for (int a = 0; a < 3; ++a) c[3 * s + a] /= count[s];
+        }
+    });
+    std::vector<double> motion(size_t(S) * F);
+    for (int s = 0; s < S; ++s) {
+        double mean[3] = {0, 0, 0};
+        for (int f = 0; f < F; ++f)
+            for (int a = 0; a < 3; ++a) mean[a] += centroid[(size_t(f) * S + s) * 3 + a];
+        for (double& m : mean) m /= F;
+        for (int f = 0; f < F; ++f) {
+            const double* c = centroid.data() + (size_t(f) * S + s) * 3;
+            double dx = c[0] - mean[0], dy = c[1] - mean[1], dz = c[2] - mean[2];
+            motion[size_t(s) * F + f] = std::sqrt(dx * dx + dy * dy + dz * dz);
+        }
+    }
+    return motion;
+}
+
+}  // namespace
+
+Segmentation segment_animation(const MeshAnimation& anim, const SegmentOptions& options) {
+    auto t0 = std::chrono::steady_clock::now();
+    anim.validate();
+    if (!(options.alpha > 0) || !(options.alpha <= 1))
+        fail(Exit::usage, FileLoc{}, "segmentation alpha must lie in (0, 1], got ", options.alpha);
+    if (options.groups < 0) fail(Exit::usage, FileLoc{}, "group count must be >= 0, got ", options.groups);
+
+    Segmentation out;
+    seg::Topology topo = seg::build_topology(anim);
+    std::vector<int> frames = seg::select_frames(anim.num_frames, options.max_frames);
+    out.frames_used = static_cast<int>(frames.size());
+    out.edges = topo.edges;
+    out.edge_partition = seg::partition_function(anim, topo, options, frames, out.num_samples);
+
+    std::vector<int32_t> face_seg = seg::segment_faces(anim, topo, out.edge_partition, options);
+    out.segment_of_vertex = vertices_from_faces(anim, face_seg, out.num_segments);
+
+    std::vector<double> motion = motion_vectors(anim, out.segment_of_vertex, out.num_segments);
+    auto bounds = anim.bounds();
+    double diag = 0;
+    for (int a = 0; a < 3; ++a) diag += double(bounds[1][a] - bounds[0][a]) * (bounds[1][a] - bounds[0][a]);
+    double degenerate_below = 1e-5 * std::sqrt(diag) * std::sqrt(double(anim.num_frames));
+    out.group_of_segment = seg::group_segments(motion, out.num_segments, anim.num_frames, degenerate_below,
+                                               options, out.max_motion_difference);
+    out.num_groups = 0;
+    for (int32_t g : out.group_of_segment) out.num_groups = std::max(out.num_groups, g + 1);
+
+    out.group_of_vertex.resize(anim.num_vertices);
+    for (int v = 0; v < anim.num_vertices; ++v)
+        out.group_of_vertex[v] = out.group_of_segment[out.segment_of_vertex[v]];
+    for (const auto& e : out.edges)
+        if (out.group_of_vertex[e[0]] != out.group_of_vertex[e[1]]) out.boundary_edges.push_back(e);
+
+    out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return out;
+}
+
+}  // namespace synth

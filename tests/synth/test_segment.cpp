@@ -1,0 +1,256 @@
+// Segmentation (paper §4.1): randomized-cuts over-segments, k-means groups.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "base/parallel.h"
+#include "segment/segmentation.h"
+#include "test_util.h"
+
+namespace {
+
+using synth::MeshAnimation;
+using synth::Segmentation;
+using synth::SegmentOptions;
+constexpr double PI = 3.14159265358979323846;
+
+/// Append a grid of (nu+1) x (nv+1) vertices whose positions come from `at(u, v, frame)`;
+/// `flip` reverses the winding. Returns the first vertex index.
+template <typename At>
+int add_grid(MeshAnimation& m, std::vector<std::vector<float>>& frames, int nu, int nv, bool flip, At at) {
+    int base = m.num_vertices;
+    for (int f = 0; f < int(frames.size()); ++f)
+        for (int j = 0; j <= nv; ++j)
+            for (int i = 0; i <= nu; ++i) {
+                auto p = at(double(i) / nu, double(j) / nv, f);
+                frames[f].insert(frames[f].end(), {float(p[0]), float(p[1]), float(p[2])});
+            }
+    auto id = [&](int i, int j) { return base + j * (nu + 1) + i; };
+    for (int j = 0; j < nv; ++j)
+        for (int i = 0; i < nu; ++i) {
+            std::array<int32_t, 3> t0{id(i, j), id(i + 1, j), id(i + 1, j + 1)};
+            std::array<int32_t, 3> t1{id(i, j), id(i + 1, j + 1), id(i, j + 1)};
+            if (flip) std::swap(t0[1], t0[2]), std::swap(t1[1], t1[2]);
+            m.triangles.push_back(t0);
+            m.triangles.push_back(t1);
+        }
+    m.num_vertices += (nu + 1) * (nv + 1);
+    return base;
+}
+
+void finish(MeshAnimation& m, const std::vector<std::vector<float>>& frames) {
+    m.num_frames = int(frames.size());
+    m.positions.clear();
+    for (const auto& f : frames) m.positions.insert(m.positions.end(), f.begin(), f.end());
+    m.validate();
+}
+
+/// Two flat flaps meeting at a concave right-angle hinge (the z axis), each
+/// swinging about it with its own unrelated motion. Flap A: vertices
+/// [0, flap_vertices), flap B: the rest; hinge vertices are duplicated per flap
+/// and welded below so the mesh is one connected piece.
+struct Flaps {
+    MeshAnimation anim;
+    std::vector<int> flap;  ///< 0 or 1 per vertex; -1 on the hinge
+};
+Flaps make_flaps(int frames = 60, int n = 8) {
+    Flaps out;
+    std::vector<std::vector<float>> fr(frames);
+    auto angle_a = [&](int f) { return 0.35 * std::sin(2 * PI * f / frames); };
+    auto angle_b = [&](int f) { return PI / 2 + 0.35 * std::sin(2 * PI * 2.7 * f / frames + 1.3); };
+    // Winding chosen so both normals face into the wedge: the hinge is a valley.
+    add_grid(out.anim, fr, n, n, true, [&](double u, double v, int f) {
+        double a = angle_a(f);
+        return std::array<double, 3>{u * std::cos(a), u * std::sin(a), v};
+    });
+    add_grid(out.anim, fr, n, n, false, [&](double u, double v, int f) {
+        double a = angle_b(f);
+        return std::array<double, 3>{u * std::cos(a), u * std::sin(a), v};
+    });
+    // Weld flap B's hinge column (u = 0) onto flap A's.
+    int per = (n + 1) * (n + 1);
+    std::vector<int32_t> remap(2 * per);
+    int next = 0;
+    for (int v = 0; v < 2 * per; ++v) {
+        bool hinge_b = v >= per && (v - per) % (n + 1) == 0;
+        remap[v] = hinge_b ? remap[v - per] : next++;
+    }
+    MeshAnimation m;
+    m.num_vertices = next;
+    for (auto& t : out.anim.triangles) m.triangles.push_back({remap[t[0]], remap[t[1]], remap[t[2]]});
+    std::vector<std::vector<float>> welded(frames, std::vector<float>(size_t(next) * 3));
+    for (int f = 0; f < frames; ++f)
+        for (int v = 0; v < 2 * per; ++v)
+            for (int a = 0; a < 3; ++a) welded[f][3 * remap[v] + a] = fr[f][3 * v + a];
+    out.flap.assign(next, 0);
+    for (int v = 0; v < 2 * per; ++v) {
+        bool hinge = v % (n + 1) == 0 || (v >= per && (v - per) % (n + 1) == 0);
+        out.flap[remap[v]] = hinge ? -1 : (v < per ? 0 : 1);
+    }
+    out.anim = m;
+    finish(out.anim, welded);
+    return out;
+}
+
+/// A waving cloth attached to a static pole (a separate, unwelded component),
+/// like the flag sample. Pole vertices: [0, pole_vertices).
+struct FlagFixture {
+    MeshAnimation anim;
+    int pole_vertices = 0;
+};
+FlagFixture make_flag(int frames = 48, int nu = 12, int nv = 8) {
+    FlagFixture out;
+    std::vector<std::vector<float>> fr(frames);
+    // Pole: a thin square tube from y = -1 to 1 at x = -0.03.
+    add_grid(out.anim, fr, 8, 4, false, [&](double u, double v, int) {
+        double a = 2 * PI * u;
+        return std::array<double, 3>{-0.03 + 0.02 * std::cos(a), -1.2 + 2.2 * v, 0.02 * std::sin(a)};
+    });
+    out.pole_vertices = out.anim.num_vertices;
+    // Cloth: a travelling wave whose amplitude grows away from the pole.
+    add_grid(out.anim, fr, nu, nv, false, [&](double u, double v, int f) {
+        double t = 2 * PI * f / frames;
+        double z = 0.25 * u * std::sin(5.0 * u - 2 * t) + 0.05 * u * std::sin(3.0 * v + t);
+        return std::array<double, 3>{1.5 * u, v, z};
+    });
+    finish(out.anim, fr);
+    return out;
+}
+
+/// Every vertex in exactly one group, ids 0..S-1, all non-empty; segments likewise.
+void expect_valid(const MeshAnimation& anim, const Segmentation& s) {
+    ASSERT_EQ(int(s.group_of_vertex.size()), anim.num_vertices);
+    ASSERT_EQ(int(s.segment_of_vertex.size()), anim.num_vertices);
+    ASSERT_GE(s.num_groups, 1);
+    ASSERT_LE(s.num_groups, s.num_segments);
+    std::vector<int> gsize(s.num_groups, 0), ssize(s.num_segments, 0);
+    for (int v = 0; v < anim.num_vertices; ++v) {
+        ASSERT_GE(s.group_of_vertex[v], 0);
+        ASSERT_LT(s.group_of_vertex[v], s.num_groups);
+        ASSERT_GE(s.segment_of_vertex[v], 0);
+        ASSERT_LT(s.segment_of_vertex[v], s.num_segments);
+        ++gsize[s.group_of_vertex[v]];
+        ++ssize[s.segment_of_vertex[v]];
+        EXPECT_EQ(s.group_of_vertex[v], s.group_of_segment[s.segment_of_vertex[v]]);
+    }
+    for (int g = 0; g < s.num_groups; ++g) EXPECT_GT(gsize[g], 0) << "group " << g;
+    for (int j = 0; j < s.num_segments; ++j) EXPECT_GT(ssize[j], 0) << "segment " << j;
+    ASSERT_EQ(s.edges.size(), s.edge_partition.size());
+    for (float p : s.edge_partition) {
+        EXPECT_GE(p, 0.0f);
+        EXPECT_LE(p, 1.0f);
+    }
+    // Boundary edges are exactly the edges across groups.
+    size_t across = 0;
+    for (const auto& e : s.edges) across += s.group_of_vertex[e[0]] != s.group_of_vertex[e[1]];
+    EXPECT_EQ(across, s.boundary_edges.size());
+}
+
+TEST(Segment, FlapsGiveTwoGroupsMatchingTheFlaps) {
+    Flaps fl = make_flaps();
+    Segmentation s = synth::segment_animation(fl.anim);
+    expect_valid(fl.anim, s);
+    EXPECT_EQ(s.num_groups, 2);
+    std::set<int> in_a, in_b;
+    for (int v = 0; v < fl.anim.num_vertices; ++v) {
+        if (fl.flap[v] == 0) in_a.insert(s.group_of_vertex[v]);
+        if (fl.flap[v] == 1) in_b.insert(s.group_of_vertex[v]);
+    }
+    EXPECT_EQ(in_a.size(), 1u);
+    EXPECT_EQ(in_b.size(), 1u);
+    EXPECT_NE(*in_a.begin(), *in_b.begin());
+    std::printf("flaps: %d segments, %d groups\n", s.num_segments, s.num_groups);
+}
+
+TEST(Segment, ConcaveHingeCarriesTheHighestPartition) {
+    Flaps fl = make_flaps();
+    Segmentation s = synth::segment_animation(fl.anim);
+    double hinge = 0, rest = 0;
+    int nh = 0, nr = 0;
+    for (size_t e = 0; e < s.edges.size(); ++e) {
+        bool on_hinge = fl.flap[s.edges[e][0]] < 0 && fl.flap[s.edges[e][1]] < 0;
+        (on_hinge ? hinge : rest) += s.edge_partition[e];
+        (on_hinge ? nh : nr) += 1;
+    }
+    ASSERT_GT(nh, 0);
+    hinge /= nh;
+    rest /= nr;
+    std::printf("mean partition: hinge %.3f, elsewhere %.3f (%d samples over %d frames)\n", hinge, rest,
+                s.num_samples, s.frames_used);
+    EXPECT_GT(hinge, 0.8);
+    EXPECT_LT(rest, 0.5 * hinge);
+}
+
+TEST(Segment, FlagFixtureSeparatesPoleAndCloth) {
+    FlagFixture fx = make_flag();
+    Segmentation s = synth::segment_animation(fx.anim);
+    expect_valid(fx.anim, s);
+    std::printf("flag fixture: %d segments, %d groups\n", s.num_segments, s.num_groups);
+    EXPECT_GE(s.num_groups, 2);
+    // The pole is one group; the cloth's free edge lies in another.
+    std::set<int> pole;
+    for (int v = 0; v < fx.pole_vertices; ++v) pole.insert(s.group_of_vertex[v]);
+    ASSERT_EQ(pole.size(), 1u);
+    int free_edge_v = fx.anim.num_vertices - 1;  // u = 1 corner of the cloth
+    EXPECT_NE(s.group_of_vertex[free_edge_v], *pole.begin());
+    // No segment spans the two components.
+    for (int v = 0; v < fx.pole_vertices; ++v)
+        for (int w = fx.pole_vertices; w < fx.anim.num_vertices; ++w)
+            ASSERT_NE(s.segment_of_vertex[v], s.segment_of_vertex[w]);
+}
+
+TEST(Segment, StaticAndTranslatingMeshesAreOneGroup) {
+    FlagFixture fx = make_flag(24);
+    MeshAnimation still = fx.anim, moving = fx.anim;
+    for (int f = 0; f < still.num_frames; ++f) {
+        std::memcpy(still.frame(f), fx.anim.frame(0), sizeof(float) * 3 * still.num_vertices);
+        std::memcpy(moving.frame(f), fx.anim.frame(0), sizeof(float) * 3 * still.num_vertices);
+        for (int v = 0; v < moving.num_vertices; ++v) moving.frame(f)[3 * v] += 0.1f * f;
+    }
+    for (const MeshAnimation* m : {&still, &moving}) {
+        Segmentation s = synth::segment_animation(*m);
+        expect_valid(*m, s);
+        EXPECT_EQ(s.num_groups, 1);
+        EXPECT_GE(s.num_segments, 2);  // the two components at least
+    }
+}
+
+TEST(Segment, ManualGroupCount) {
+    FlagFixture fx = make_flag();
+    SegmentOptions o;
+    for (int g : {1, 2, 3}) {
+        o.groups = g;
+        Segmentation s = synth::segment_animation(fx.anim, o);
+        expect_valid(fx.anim, s);
+        EXPECT_EQ(s.num_groups, std::min(g, s.num_segments));
+    }
+}
+
+TEST(Segment, SameSeedSameResultAtAnyThreadCount) {
+    FlagFixture fx = make_flag();
+    SegmentOptions o;
+    o.seed = 7;
+    synth::set_thread_count(1);
+    Segmentation a = synth::segment_animation(fx.anim, o);
+    synth::set_thread_count(2);
+    Segmentation b = synth::segment_animation(fx.anim, o);
+    Segmentation c = synth::segment_animation(fx.anim, o);
+    synth::set_thread_count(0);
+    for (const Segmentation* x : {&b, &c}) {
+        EXPECT_EQ(a.edge_partition, x->edge_partition);
+        EXPECT_EQ(a.segment_of_vertex, x->segment_of_vertex);
+        EXPECT_EQ(a.group_of_vertex, x->group_of_vertex);
+    }
+    // A different seed samples different cuts.
+    o.seed = 8;
+    Segmentation d = synth::segment_animation(fx.anim, o);
+    EXPECT_NE(a.edge_partition, d.edge_partition);
+}
+
+}  // namespace
