@@ -19,7 +19,8 @@ struct Clustering {
 
 class KernelKMeans {
 public:
-    KernelKMeans(const std::vector<double>& gram, int n) : m_G(gram), m_n(n) {}
+    KernelKMeans(const std::vector<double>& gram, const std::vector<double>& weight)
+        : m_G(gram), m_w(weight), m_n(static_cast<int>(weight.size())) {}
     double g(int i, int j) const { return m_G[size_t(i) * m_n + j]; }
 
     /// One k-means run from a k-means++ start; empty when k distinct starts do not exist.
@@ -30,7 +31,7 @@ public:
         std::vector<int> centre;
         centre.push_back(rng.range(0, m_n - 1));
         std::vector<double> d2(m_n);
-        for (int i = 0; i < m_n; ++i) d2[i] = dist_point(i, centre[0]);
+        for (int i = 0; i < m_n; ++i) d2[i] = m_w[i] * dist_point(i, centre[0]);
         while (int(centre.size()) < k) {
             double total = 0;
             for (double v : d2) total += v;
@@ -46,7 +47,7 @@ public:
             }
             if (!(d2[pick] > 0)) return {};
             centre.push_back(pick);
-            for (int i = 0; i < m_n; ++i) d2[i] = std::min(d2[i], dist_point(i, pick));
+            for (int i = 0; i < m_n; ++i) d2[i] = std::min(d2[i], m_w[i] * dist_point(i, pick));
         }
         c.label.assign(m_n, 0);
         for (int i = 0; i < m_n; ++i) {
@@ -57,8 +58,7 @@ public:
             }
         }
         // Lloyd iterations in kernel form.
-        std::vector<double> s(size_t(m_n) * k), q(k);
-        std::vector<int> count(k);
+        std::vector<double> s(size_t(m_n) * k), q(k), count(k);
         for (int it = 0; it < MAX_ITERATIONS; ++it) {
             fix_empty(c.label, k, s, q, count);
             bool changed = false;
@@ -75,22 +75,21 @@ public:
         }
         fix_empty(c.label, k, s, q, count);
         c.inertia = 0;
-        for (int i = 0; i < m_n; ++i) c.inertia += dist(i, c.label[i], s, q, count);
+        for (int i = 0; i < m_n; ++i) c.inertia += m_w[i] * dist(i, c.label[i], s, q, count);
         return c;
     }
 
     /// Smallest squared distance between two cluster centroids.
     double min_centroid_distance2(const Clustering& c) const {
-        std::vector<double> s(size_t(m_n) * c.k), q(c.k);
-        std::vector<int> count(c.k);
+        std::vector<double> s(size_t(m_n) * c.k), q(c.k), count(c.k);
         stats(c.label, c.k, s, q, count);
         double best = std::numeric_limits<double>::infinity();
         for (int a = 0; a < c.k; ++a)
             for (int b = a + 1; b < c.k; ++b) {
                 double cross = 0;
                 for (int i = 0; i < m_n; ++i)
-                    if (c.label[i] == a) cross += s[size_t(i) * c.k + b];
-                double d = q[a] + q[b] - 2.0 * cross / (double(count[a]) * count[b]);
+                    if (c.label[i] == a) cross += m_w[i] * s[size_t(i) * c.k + b];
+                double d = q[a] + q[b] - 2.0 * cross / (count[a] * count[b]);
                 best = std::min(best, d);
             }
         return best;
@@ -99,34 +98,37 @@ public:
 private:
     double dist_point(int i, int j) const { return std::max(0.0, g(i, i) + g(j, j) - 2 * g(i, j)); }
     double dist(int i, int j, const std::vector<double>& s, const std::vector<double>& q,
-                const std::vector<int>& count) const {
-        if (count[j] == 0) return std::numeric_limits<double>::infinity();
+                const std::vector<double>& count) const {
+        if (!(count[j] > 0)) return std::numeric_limits<double>::infinity();
         size_t k = q.size();
         return std::max(0.0, g(i, i) - 2.0 * s[i * k + j] / count[j] + q[j]);
     }
-    /// s[i][j] = Σ_{l in j} G_il; q[j] = |centroid j|².
+    /// count[j] = Σ_{l in j} w_l; s[i][j] = Σ_{l in j} w_l G_il; q[j] = |centroid j|².
     void stats(const std::vector<int32_t>& label, int k, std::vector<double>& s,
-               std::vector<double>& q, std::vector<int>& count) const {
+               std::vector<double>& q, std::vector<double>& count) const {
         std::fill(s.begin(), s.end(), 0.0);
         std::fill(q.begin(), q.end(), 0.0);
-        std::fill(count.begin(), count.end(), 0);
-        for (int l = 0; l < m_n; ++l) ++count[label[l]];
+        std::fill(count.begin(), count.end(), 0.0);
+        for (int l = 0; l < m_n; ++l) count[label[l]] += m_w[l];
         for (int i = 0; i < m_n; ++i)
-            for (int l = 0; l < m_n; ++l) s[size_t(i) * k + label[l]] += g(i, l);
-        for (int i = 0; i < m_n; ++i) q[label[i]] += s[size_t(i) * k + label[i]];
+            for (int l = 0; l < m_n; ++l) s[size_t(i) * k + label[l]] += m_w[l] * g(i, l);
+        for (int i = 0; i < m_n; ++i) q[label[i]] += m_w[i] * s[size_t(i) * k + label[i]];
         for (int j = 0; j < k; ++j)
-            if (count[j]) q[j] /= double(count[j]) * count[j];
+            if (count[j] > 0) q[j] /= count[j] * count[j];
     }
     /// Refill empty clusters with the point farthest from its centroid, then refresh stats.
     void fix_empty(std::vector<int32_t>& label, int k, std::vector<double>& s, std::vector<double>& q,
-                   std::vector<int>& count) const {
+                   std::vector<double>& count) const {
         stats(label, k, s, q, count);
+        std::vector<int> members(k);
         for (int j = 0; j < k; ++j) {
-            if (count[j]) continue;
+            if (count[j] > 0) continue;
+            std::fill(members.begin(), members.end(), 0);
+            for (int i = 0; i < m_n; ++i) ++members[label[i]];
             int far = -1;
             double far_d = -1;
             for (int i = 0; i < m_n; ++i) {
-                if (count[label[i]] < 2) continue;
+                if (members[label[i]] < 2) continue;
                 double d = dist(i, label[i], s, q, count);
                 if (d > far_d) far_d = d, far = i;
             }
@@ -137,8 +139,53 @@ private:
     }
 
     const std::vector<double>& m_G;
+    const std::vector<double>& m_w;
     int m_n;
 };
+
+}  // namespace
+
+namespace {
+
+constexpr int MICRO_LIMIT = 128;     // k-means runs on at most this many (weighted) points
+constexpr int EXACT_D_LIMIT = 512;   // D over all segment pairs up to this many segments
+
+double distance2(const double* a, const double* b, int F) {
+    double acc = 0;
+    for (int t = 0; t < F; ++t) acc += (a[t] - b[t]) * (a[t] - b[t]);
+    return acc;
+}
+
+/// Leader clustering: each segment joins the first leader within eps, else leads.
+/// eps grows until at most MICRO_LIMIT leaders remain. Segments that move alike
+/// (hundreds of leaves) then cost k-means one weighted point.
+std::vector<int32_t> micro_clusters(const std::vector<double>& motion, int S, int F,
+                                    std::vector<int>& leaders) {
+    std::vector<int32_t> micro(S);
+    double r0 = 0;
+    for (int i = 1; i < S; ++i) r0 = std::max(r0, distance2(&motion[0], &motion[size_t(i) * F], F));
+    double eps2 = 4e-4 * r0;  // (0.02 r0)^2
+    for (;;) {
+        leaders.clear();
+        bool overflow = false;
+        for (int i = 0; i < S && !overflow; ++i) {
+            int found = -1;
+            for (size_t l = 0; l < leaders.size(); ++l)
+                if (distance2(&motion[size_t(i) * F], &motion[size_t(leaders[l]) * F], F) <= eps2) {
+                    found = int(l);
+                    break;
+                }
+            if (found < 0) {
+                found = int(leaders.size());
+                leaders.push_back(i);
+                overflow = int(leaders.size()) > MICRO_LIMIT;
+            }
+            micro[i] = found;
+        }
+        if (!overflow) return micro;
+        eps2 *= 2.25;  // eps x 1.5
+    }
+}
 
 }  // namespace
 
@@ -147,29 +194,52 @@ std::vector<int32_t> group_segments(const std::vector<double>& motion, int S, in
                                     double& max_difference) {
     max_difference = 0;
     if (S <= 1) return std::vector<int32_t>(S, 0);
-    std::vector<double> G(size_t(S) * S);
-    for (int i = 0; i < S; ++i)
-        for (int j = i; j < S; ++j) {
-            double acc = 0;
-            const double* a = motion.data() + size_t(i) * F;
-            const double* b = motion.data() + size_t(j) * F;
-            for (int t = 0; t < F; ++t) acc += a[t] * b[t];
-            G[size_t(i) * S + j] = G[size_t(j) * S + i] = acc;
-        }
-    // D from the vectors directly: the Gram form loses digits for near-equal rows.
-    double D2 = 0;
-    for (int i = 0; i < S; ++i)
-        for (int j = i + 1; j < S; ++j) {
-            double acc = 0;
-            const double* a = motion.data() + size_t(i) * F;
-            const double* b = motion.data() + size_t(j) * F;
-            for (int t = 0; t < F; ++t) acc += (a[t] - b[t]) * (a[t] - b[t]);
-            D2 = std::max(D2, acc);
-        }
-    max_difference = std::sqrt(D2);
-    if (options.groups <= 0 && max_difference <= degenerate_below) return std::vector<int32_t>(S, 0);
 
-    KernelKMeans km(G, S);
+    // ---- weighted points: the segments themselves, or micro-clusters of them
+    std::vector<int> leaders;
+    std::vector<int32_t> micro;
+    if (S <= MICRO_LIMIT) {
+        micro.resize(S);
+        for (int i = 0; i < S; ++i) micro[i] = i, leaders.push_back(i);
+    } else {
+        micro = micro_clusters(motion, S, F, leaders);
+    }
+    const int Q = static_cast<int>(leaders.size());
+    std::vector<double> X(size_t(Q) * F, 0.0), w(Q, 0.0);
+    for (int i = 0; i < S; ++i) {
+        w[micro[i]] += 1;
+        for (int t = 0; t < F; ++t) X[size_t(micro[i]) * F + t] += motion[size_t(i) * F + t];
+    }
+    for (int q = 0; q < Q; ++q)
+        for (int t = 0; t < F; ++t) X[size_t(q) * F + t] /= w[q];
+
+    // ---- D: over all pairs, or (many segments) over the leaders, which are segments too
+    double D2 = 0;
+    if (S <= EXACT_D_LIMIT) {
+        for (int i = 0; i < S; ++i)
+            for (int j = i + 1; j < S; ++j)
+                D2 = std::max(D2, distance2(&motion[size_t(i) * F], &motion[size_t(j) * F], F));
+    } else {
+        for (int a = 0; a < Q; ++a)
+            for (int b = a + 1; b < Q; ++b)
+                D2 = std::max(D2, distance2(&motion[size_t(leaders[a]) * F],
+                                            &motion[size_t(leaders[b]) * F], F));
+    }
+    max_difference = std::sqrt(D2);
+    if (Q <= 1 || (options.groups <= 0 && max_difference <= degenerate_below))
+        return std::vector<int32_t>(S, 0);
+
+    std::vector<double> G(size_t(Q) * Q);
+    for (int i = 0; i < Q; ++i)
+        for (int j = i; j < Q; ++j) {
+            double acc = 0;
+            const double* a = X.data() + size_t(i) * F;
+            const double* b = X.data() + size_t(j) * F;
+            for (int t = 0; t < F; ++t) acc += a[t] * b[t];
+            G[size_t(i) * Q + j] = G[size_t(j) * Q + i] = acc;
+        }
+
+    KernelKMeans km(G, w);
     auto best_of = [&](int k) {
         Clustering best;
         for (int r = 0; r < RESTARTS; ++r) {
@@ -183,10 +253,10 @@ std::vector<int32_t> group_segments(const std::vector<double>& motion, int S, in
     Clustering chosen;
     if (options.groups > 0) {
         // A manual count above the distinct motions falls back to the largest that works.
-        for (int k = std::min(options.groups, S); k >= 1 && chosen.label.empty(); --k) chosen = best_of(k);
+        for (int k = std::min(options.groups, Q); k >= 1 && chosen.label.empty(); --k) chosen = best_of(k);
     } else {
         const double threshold2 = double(options.alpha) * options.alpha * D2;
-        for (int k = std::min(S, std::max(1, options.max_group_scan)); k >= 2; --k) {
+        for (int k = std::min(Q, std::max(1, options.max_group_scan)); k >= 2; --k) {
             Clustering c = best_of(k);
             if (c.label.empty()) continue;
             if (km.min_centroid_distance2(c) > threshold2) {
@@ -201,7 +271,7 @@ std::vector<int32_t> group_segments(const std::vector<double>& motion, int S, in
     std::vector<int32_t> remap(chosen.k, -1), out(S);
     int next = 0;
     for (int i = 0; i < S; ++i) {
-        int32_t l = chosen.label[i];
+        int32_t l = chosen.label[micro[i]];
         if (remap[l] < 0) remap[l] = next++;
         out[i] = remap[l];
     }

@@ -10,10 +10,10 @@ namespace synth::seg {
 namespace {
 
 constexpr double PI = 3.14159265358979323846;
-// Spread of the random factor on each merge cost: exp(±JITTER). Wide enough that
+// Spread of the random factor on each merge cost: 1 ± JITTER. Wide enough that
 // runs on the same pose disagree on arbitrary cuts, narrow enough that clear
 // concave creases still win.
-constexpr float JITTER = 0.5f;
+constexpr double JITTER = 0.4;
 // A sample never cuts into segments of fewer than about this many triangles on average.
 constexpr int MIN_FACES_PER_SAMPLE_SEGMENT = 8;
 
@@ -68,6 +68,86 @@ void frame_capacities(const MeshAnimation& anim, const Topology& topo, int frame
     }
 }
 
+/// One pass of randomized heavy-link matching (the bottom levels of the
+/// hierarchy, done in bulk as multilevel partitioners do): nodes in random order
+/// pair with the unmatched neighbour of largest jittered area-normalised cut
+/// cost, at most `max_pairs` pairs. Contracts `g` into `out` and maps `node_of`
+/// (face -> node) along.
+struct Coarsener {
+    std::vector<int32_t> order, match, id, mark;
+    std::vector<uint32_t> stamp;
+    uint32_t clock = 0;
+
+    void run(const Graph& g, Graph& out, std::vector<int32_t>& node_of, int max_pairs, Rng& rng) {
+        const int n = g.n;
+        order.resize(n);
+        for (int i = 0; i < n; ++i) order[i] = i;
+        for (int i = n - 1; i > 0; --i) std::swap(order[i], order[int(rng.next() % uint64_t(i + 1))]);
+        match.assign(n, -1);
+        int pairs = 0;
+        for (int32_t i : order) {
+            if (match[i] >= 0) continue;
+            if (pairs >= max_pairs) {
+                match[i] = i;
+                continue;
+            }
+            int32_t best = -1;
+            double best_key = -1;
+            for (int32_t li = g.begin[i]; li < g.begin[i + 1]; ++li) {
+                const Link& l = g.links[li];
+                if (match[l.other] >= 0 || l.other == i) continue;
+                double key = l.w0 * (1.0 / g.weight[i] + 1.0 / g.weight[l.other]) *
+                             (1.0 + JITTER * (2.0 * rng.uniform() - 1.0));
+                if (key > best_key) best_key = key, best = l.other;
+            }
+            match[i] = best >= 0 ? best : i;
+            if (best >= 0) match[best] = i, ++pairs;
+        }
+        id.assign(n, -1);
+        out.n = 0;
+        out.weight.clear();
+        out.begin.assign(1, 0);
+        out.links.clear();
+        mark.resize(n);
+        stamp.resize(n, 0);
+        for (int i = 0; i < n; ++i)
+            if (id[i] < 0) {
+                id[i] = out.n;
+                id[match[i]] = out.n;
+                ++out.n;
+            }
+        // Gather each new node's links (both members), summing duplicates.
+        std::vector<int32_t> first(out.n, -1), second(out.n, -1);
+        for (int i = 0; i < n; ++i) (first[id[i]] < 0 ? first[id[i]] : second[id[i]]) = i;
+        out.weight.resize(out.n);
+        for (int c = 0; c < out.n; ++c) {
+            uint32_t st = ++clock;
+            double wsum = 0;
+            for (int32_t m : {first[c], second[c]}) {
+                if (m < 0) continue;
+                wsum += g.weight[m];
+                for (int32_t li = g.begin[m]; li < g.begin[m + 1]; ++li) {
+                    const Link& l = g.links[li];
+                    int32_t o = id[l.other];
+                    if (o == c) continue;
+                    if (stamp[o] == st) {
+                        Link& acc = out.links[mark[o]];
+                        acc.w0 += l.w0;
+                        acc.w1 += l.w1;
+                    } else {
+                        stamp[o] = st;
+                        mark[o] = static_cast<int32_t>(out.links.size());
+                        out.links.push_back({o, l.w0, l.w1});
+                    }
+                }
+            }
+            out.weight[c] = wsum;
+            out.begin.push_back(static_cast<int32_t>(out.links.size()));
+        }
+        for (auto& v : node_of) v = id[v];
+    }
+};
+
 }  // namespace
 
 std::vector<float> partition_function(const MeshAnimation& anim, const Topology& topo,
@@ -94,23 +174,38 @@ std::vector<float> partition_function(const MeshAnimation& anim, const Topology&
         std::vector<uint32_t> seen(E, 0);
         uint32_t token = 0;
         Agglomerator agg;
+        Coarsener coarsener;
+        Graph faces, coarse[2];
+        std::vector<int32_t> node_of(T);
         std::vector<int> levels(L);
         for (int64_t m = begin; m < end; ++m) {
             const int frame = frames[m];
             frame_capacities(anim, topo, frame, options.concave_exponent, area, capacity);
+            dual_graph(topo, area.data(), capacity.data(), nullptr, faces);
             for (int run = 0; run < runs; ++run) {
                 Rng rng(mix_seed(options.seed, uint64_t(frame), uint64_t(run)));
                 for (auto& k : levels) k = C + rng.range(1, K);
                 std::sort(levels.begin(), levels.end(), std::greater<int>());
+                // Bulk matching passes down to a few times the largest level, then the heap.
+                for (int f = 0; f < T; ++f) node_of[f] = f;
+                const Graph* g = &faces;
+                const int target = levels[0] + std::max(8 * K, (T - C) / 16);
+                for (int pass = 0; g->n > target; ++pass) {
+                    Graph& next = coarse[pass & 1];
+                    coarsener.run(*g, next, node_of, g->n - target, rng);
+                    bool stalled = next.n > g->n - g->n / 20;
+                    g = &next;
+                    if (stalled) break;
+                }
                 auto key = [&](int32_t a, const Agglomerator::Link& l) {
-                    double j = std::exp(JITTER * (2.0 * rng.uniform() - 1.0));
+                    double j = 1.0 + JITTER * (2.0 * rng.uniform() - 1.0);
                     return float(l.w0 * (1.0 / agg.weight(a) + 1.0 / agg.weight(l.other)) * j);
                 };
-                agg.init(topo, area.data(), capacity.data(), nullptr, key);
+                agg.init(*g, key);
                 // Read the run at each level on the way down (counts only fall).
                 auto snapshot = [&] {
                     ++token;
-                    for (int f = 0; f < T; ++f) root[f] = agg.find(f);
+                    for (int f = 0; f < T; ++f) root[f] = agg.find(node_of[f]);
                     for (size_t d = 0; d < topo.dual_faces.size(); ++d) {
                         if (root[topo.dual_faces[d][0]] == root[topo.dual_faces[d][1]]) continue;
                         int32_t e = topo.dual_edge[d];
@@ -151,6 +246,7 @@ std::vector<int32_t> segment_faces(const MeshAnimation& anim, const Topology& to
     const int Dn = static_cast<int>(topo.dual_faces.size());
     // Boundary statistics per dual link: length × P and length (rest frame).
     std::vector<float> lp(Dn), len(Dn), ones(T, 1.0f);
+    Graph g;
     const float* P = anim.frame(0);
     for (int d = 0; d < Dn; ++d) {
         const auto& e = topo.edges[topo.dual_edge[d]];
@@ -161,7 +257,8 @@ std::vector<int32_t> segment_faces(const MeshAnimation& anim, const Topology& to
     // Merge across the boundary with the lowest mean partition value first.
     auto key = [](int32_t, const Agglomerator::Link& l) { return -(l.w0 / l.w1); };
     Agglomerator agg;
-    agg.init(topo, ones.data(), lp.data(), len.data(), key);
+    dual_graph(topo, ones.data(), lp.data(), len.data(), g);
+    agg.init(g, key);
     float best;
     while (agg.peek(best)) {
         if (-best >= options.cut_threshold && agg.count() <= options.max_segments) break;

@@ -52,20 +52,35 @@ struct Topology {
 };
 Topology build_topology(const MeshAnimation& anim);
 
+/// A link between two clusters carrying two summed values (w0, w1).
+struct Link {
+    int32_t other;
+    float w0, w1;
+};
+
+/// Weighted graph in CSR form; every undirected link appears in both lists.
+struct Graph {
+    int n = 0;
+    std::vector<double> weight;
+    std::vector<int32_t> begin;  ///< n + 1 offsets into links
+    std::vector<Link> links;
+};
+
+/// The dual graph of `topo` with per-dual-link values w0 (and w1, or 0) and
+/// per-face weights.
+void dual_graph(const Topology& topo, const float* weight, const float* w0, const float* w1, Graph& g);
+
 /// Greedy agglomerative clustering with a lazy max-heap of candidate pairs.
-/// Each cluster holds a weight (area) and a list of links to neighbours, each
-/// carrying two summed values (w0, w1). A candidate's key is computed once when
-/// pushed; it goes stale when either side merges (version stamps).
+/// Each cluster holds a weight (area) and a list of links to neighbours. A
+/// candidate's key is computed once when pushed; it goes stale when either side
+/// merges (version stamps).
 class Agglomerator {
 public:
-    struct Link {
-        int32_t other;
-        float w0, w1;
-    };
+    using Link = seg::Link;
 
-    /// Clusters 0..n-1 with the given weights; links from `topo` with values per dual link.
+    /// One cluster per node of `g`.
     template <typename Key>
-    void init(const Topology& topo, const float* weight, const float* w0, const float* w1, Key&& key);
+    void init(const Graph& g, Key&& key);
 
     /// Merge the best valid pair; false when none is left.
     template <typename Key>
@@ -110,9 +125,8 @@ private:
 };
 
 template <typename Key>
-void Agglomerator::init(const Topology& topo, const float* weight, const float* w0, const float* w1,
-                        Key&& key) {
-    int n = topo.num_faces;
+void Agglomerator::init(const Graph& g, Key&& key) {
+    const int n = g.n;
     m_count = n;
     m_parent.resize(n);
     m_size.assign(n, 1);
@@ -122,23 +136,18 @@ void Agglomerator::init(const Topology& topo, const float* weight, const float* 
     m_version.assign(n, 0);
     m_stamp.assign(n, 0);
     m_clock = 0;
-    m_weight.resize(n);
+    m_weight = g.weight;
     m_pool.clear();
-    m_pool.reserve(topo.adj_dual.size() * 4 + 16);
+    m_pool.reserve(g.links.size() * 4 + 16);
+    m_pool.insert(m_pool.end(), g.links.begin(), g.links.end());
     m_heap.clear();
-    m_heap.reserve(topo.dual_faces.size() * 3 + 16);
+    m_heap.reserve(g.links.size() * 2 + 16);
     for (int f = 0; f < n; ++f) {
         m_parent[f] = f;
-        m_weight[f] = weight[f];
-        m_off[f] = static_cast<int32_t>(m_pool.size());
-        for (int32_t i = topo.adj_begin[f]; i < topo.adj_begin[f + 1]; ++i) {
-            int32_t d = topo.adj_dual[i];
-            int32_t other = topo.dual_faces[d][0] == f ? topo.dual_faces[d][1] : topo.dual_faces[d][0];
-            m_pool.push_back({other, w0[d], w1 ? w1[d] : 0.0f});
-        }
-        m_len[f] = static_cast<int32_t>(m_pool.size()) - m_off[f];
+        m_off[f] = g.begin[f];
+        m_len[f] = g.begin[f + 1] - g.begin[f];
     }
-    // One candidate per dual link (pushed from its lower face).
+    // One candidate per link (pushed from its lower end).
     for (int f = 0; f < n; ++f)
         for (int32_t i = 0; i < m_len[f]; ++i) {
             Link l = m_pool[m_off[f] + i];

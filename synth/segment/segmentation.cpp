@@ -56,8 +56,10 @@ std::vector<int32_t> vertices_from_faces(const MeshAnimation& anim, const std::v
     return out;
 }
 
-/// P_j (S by F, row-major): distance of each segment's centroid from its mean, per frame.
-std::vector<double> motion_vectors(const MeshAnimation& anim, const std::vector<int32_t>& seg, int S) {
+/// P_j (S by |frames|, row-major): distance of each segment's centroid from its
+/// mean over all frames, at the given frames.
+std::vector<double> motion_vectors(const MeshAnimation& anim, const std::vector<int32_t>& seg, int S,
+                                   const std::vector<int>& frames) {
     const int N = anim.num_vertices, F = anim.num_frames;
     std::vector<double> centroid(size_t(F) * S * 3, 0.0);
     std::vector<int> count(S, 0);
@@ -72,16 +74,17 @@ std::vector<double> motion_vectors(const MeshAnimation& anim, const std::vector<
                 for (int a = 0; a < 3; ++a) c[3 * s + a] /= count[s];
         }
     });
-    std::vector<double> motion(size_t(S) * F);
+    const int M = static_cast<int>(frames.size());
+    std::vector<double> motion(size_t(S) * M);
     for (int s = 0; s < S; ++s) {
         double mean[3] = {0, 0, 0};
         for (int f = 0; f < F; ++f)
             for (int a = 0; a < 3; ++a) mean[a] += centroid[(size_t(f) * S + s) * 3 + a];
         for (double& m : mean) m /= F;
-        for (int f = 0; f < F; ++f) {
-            const double* c = centroid.data() + (size_t(f) * S + s) * 3;
+        for (int m = 0; m < M; ++m) {
+            const double* c = centroid.data() + (size_t(frames[m]) * S + s) * 3;
             double dx = c[0] - mean[0], dy = c[1] - mean[1], dz = c[2] - mean[2];
-            motion[size_t(s) * F + f] = std::sqrt(dx * dx + dy * dy + dz * dz);
+            motion[size_t(s) * M + m] = std::sqrt(dx * dx + dy * dy + dz * dz);
         }
     }
     return motion;
@@ -106,12 +109,14 @@ Segmentation segment_animation(const MeshAnimation& anim, const SegmentOptions& 
     std::vector<int32_t> face_seg = seg::segment_faces(anim, topo, out.edge_partition, options);
     out.segment_of_vertex = vertices_from_faces(anim, face_seg, out.num_segments);
 
-    std::vector<double> motion = motion_vectors(anim, out.segment_of_vertex, out.num_segments);
+    std::vector<int> motion_frames = seg::select_frames(anim.num_frames, options.max_motion_frames);
+    const int M = static_cast<int>(motion_frames.size());
+    std::vector<double> motion = motion_vectors(anim, out.segment_of_vertex, out.num_segments, motion_frames);
     auto bounds = anim.bounds();
     double diag = 0;
     for (int a = 0; a < 3; ++a) diag += double(bounds[1][a] - bounds[0][a]) * (bounds[1][a] - bounds[0][a]);
-    double degenerate_below = 1e-5 * std::sqrt(diag) * std::sqrt(double(anim.num_frames));
-    out.group_of_segment = seg::group_segments(motion, out.num_segments, anim.num_frames, degenerate_below,
+    double degenerate_below = 1e-5 * std::sqrt(diag) * std::sqrt(double(M));
+    out.group_of_segment = seg::group_segments(motion, out.num_segments, M, degenerate_below,
                                                options, out.max_motion_difference);
     out.num_groups = 0;
     for (int32_t g : out.group_of_segment) out.num_groups = std::max(out.num_groups, g + 1);

@@ -27,7 +27,10 @@
 // (centroid) motion vectors; D = the largest difference between two segments.
 // k-means (k-means++ seeded, restarts, best inertia) for k from
 // min(S, max_group_scan) down to 1; the first k whose clusters pairwise differ
-// by more than αD wins. D <= 1e-5 · bbox diagonal · sqrt(F) (a static or rigidly
+// by more than αD wins. Above 128 segments, segments whose motion vectors lie
+// within a small radius (2 % of the spread, grown until at most 128 remain) are
+// pooled into weighted points first, and D is taken over the pool leaders
+// (themselves segments) above 512 segments. D <= 1e-5 · bbox diagonal · sqrt(F) (a static or rigidly
 // translating mesh) gives one group.
 #pragma once
 
@@ -64,6 +67,9 @@ struct SegmentOptions {
     int max_segments = 64;
     /// The automatic k scan starts at min(segments, this).
     int max_group_scan = 64;
+    /// Frames of the motion vectors P_j: all, or this many evenly spread (the αD
+    /// test compares distances with each other, so it barely depends on the count).
+    int max_motion_frames = 128;
 };
 
 struct Segmentation {

@@ -97,6 +97,20 @@ Topology build_topology(const MeshAnimation& anim) {
     return t;
 }
 
+void dual_graph(const Topology& topo, const float* weight, const float* w0, const float* w1, Graph& g) {
+    const int T = topo.num_faces;
+    g.n = T;
+    g.weight.assign(weight, weight + T);
+    g.begin.assign(topo.adj_begin.begin(), topo.adj_begin.end());
+    g.links.resize(topo.adj_dual.size());
+    for (int f = 0; f < T; ++f)
+        for (int32_t i = topo.adj_begin[f]; i < topo.adj_begin[f + 1]; ++i) {
+            int32_t d = topo.adj_dual[i];
+            const auto& df = topo.dual_faces[d];
+            g.links[i] = {df[0] == f ? df[1] : df[0], w0[d], w1 ? w1[d] : 0.0f};
+        }
+}
+
 std::vector<int> select_frames(int num_frames, int max_frames) {
     std::vector<int> frames;
     if (max_frames <= 0 || num_frames <= max_frames) {

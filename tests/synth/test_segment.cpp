@@ -254,3 +254,30 @@ TEST(Segment, SameSeedSameResultAtAnyThreadCount) {
 }
 
 }  // namespace
+
+namespace {
+
+struct RealClip {
+    const char* source;
+};
+
+TEST(SegmentReal, AnimalsGetGroupsAndSensibleSegments) {
+    BL_REQUIRE_SHARED_DATA();
+    for (const char* name : {"crab", "eagle", "fish1", "owl", "threejs_flag"}) {
+        MeshAnimation a =
+            synth::load_source((bltest::shared_data() / "pc2" / (std::string(name) + ".obj")).string());
+        Segmentation s = synth::segment_animation(a);
+        SCOPED_TRACE(name);
+        expect_valid(a, s);
+        std::printf("%-13s %4d v %4d t %3d f: %3d segments, %d groups, D %.4g, %d samples, %.3f s\n", name,
+                    a.num_vertices, a.num_triangles(), a.num_frames, s.num_segments, s.num_groups,
+                    s.max_motion_difference, s.num_samples, s.seconds);
+        std::vector<int> gs(s.num_groups);
+        for (int g : s.group_of_vertex) ++gs[g];
+        std::printf("   group sizes:");
+        for (int g : gs) std::printf(" %d", g);
+        std::printf("\n");
+    }
+}
+
+}  // namespace
