@@ -3,6 +3,8 @@
 // whatever the frame count.
 #include <limits>
 
+#include "base/log.h"
+
 #include "segment/segment_internal.h"
 
 namespace synth::seg {
@@ -259,6 +261,9 @@ std::vector<int32_t> group_segments(const std::vector<double>& motion, int S, in
         for (int k = std::min(Q, std::max(1, options.max_group_scan)); k >= 2; --k) {
             Clustering c = best_of(k);
             if (c.label.empty()) continue;
+            if (log_level() >= LogLevel::debug)
+                log_debug(str_cat("segment: k=", k, " closest clusters at ",
+                                  std::sqrt(km.min_centroid_distance2(c) / D2), " D"));
             if (km.min_centroid_distance2(c) > threshold2) {
                 chosen = std::move(c);
                 break;

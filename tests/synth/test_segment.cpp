@@ -257,27 +257,75 @@ TEST(Segment, SameSeedSameResultAtAnyThreadCount) {
 
 namespace {
 
-struct RealClip {
-    const char* source;
-};
+MeshAnimation load_pc2_clip(const std::string& name) {
+    return synth::load_source((bltest::shared_data() / "pc2" / (name + ".obj")).string());
+}
 
 TEST(SegmentReal, AnimalsGetGroupsAndSensibleSegments) {
     BL_REQUIRE_SHARED_DATA();
-    for (const char* name : {"crab", "eagle", "fish1", "owl", "threejs_flag"}) {
-        MeshAnimation a =
-            synth::load_source((bltest::shared_data() / "pc2" / (std::string(name) + ".obj")).string());
-        Segmentation s = synth::segment_animation(a);
+    for (const char* name : {"crab", "eagle", "fish1", "owl"}) {
         SCOPED_TRACE(name);
+        MeshAnimation a = load_pc2_clip(name);
+        Segmentation s = synth::segment_animation(a);
         expect_valid(a, s);
-        std::printf("%-13s %4d v %4d t %3d f: %3d segments, %d groups, D %.4g, %d samples, %.3f s\n", name,
-                    a.num_vertices, a.num_triangles(), a.num_frames, s.num_segments, s.num_groups,
-                    s.max_motion_difference, s.num_samples, s.seconds);
         std::vector<int> gs(s.num_groups);
         for (int g : s.group_of_vertex) ++gs[g];
-        std::printf("   group sizes:");
+        std::printf("%-6s %4d v %4d t %3d f: %3d segments, %d groups (sizes", name, a.num_vertices,
+                    a.num_triangles(), a.num_frames, s.num_segments, s.num_groups);
         for (int g : gs) std::printf(" %d", g);
-        std::printf("\n");
+        std::printf("), D %.4g, %d samples, %.3f s\n", s.max_motion_difference, s.num_samples, s.seconds);
+        // Limbs, wings and fins are cut off the body, yet the mesh is not shattered.
+        EXPECT_GE(s.num_segments, 2);
+        EXPECT_LE(s.num_segments, SegmentOptions{}.max_segments);
+        EXPECT_GE(s.num_groups, 1);
+        // Segments are mesh-connected pieces: each over-segment is one edge-connected set.
+        std::vector<int> parent(a.num_vertices);
+        for (int v = 0; v < a.num_vertices; ++v) parent[v] = v;
+        auto find = [&](int v) {
+            while (parent[v] != v) v = parent[v] = parent[parent[v]];
+            return v;
+        };
+        for (const auto& e : s.edges)
+            if (s.segment_of_vertex[e[0]] == s.segment_of_vertex[e[1]]) parent[find(e[0])] = find(e[1]);
+        std::map<int, std::set<int>> pieces;
+        for (int v = 0; v < a.num_vertices; ++v) pieces[s.segment_of_vertex[v]].insert(find(v));
+        for (const auto& [seg, roots] : pieces) EXPECT_EQ(roots.size(), 1u) << "segment " << seg;
     }
+}
+
+TEST(SegmentReal, ThreejsFlagSeparatesClothAndPole) {
+    BL_REQUIRE_SHARED_DATA();
+    MeshAnimation a = load_pc2_clip("threejs_flag");
+    ASSERT_EQ(a.parts.size(), 2u);
+    Segmentation s = synth::segment_animation(a);
+    expect_valid(a, s);
+    std::printf("threejs_flag: %d segments, %d groups, %.3f s\n", s.num_segments, s.num_groups, s.seconds);
+    EXPECT_EQ(s.num_groups, 2);
+    // Each object lies in one group of its own; no segment crosses objects.
+    std::set<int> groups_of[2];
+    std::set<int> segments_of[2];
+    for (int p = 0; p < 2; ++p)
+        for (int v = a.parts[p].vertex_begin; v < a.parts[p].vertex_end; ++v) {
+            groups_of[p].insert(s.group_of_vertex[v]);
+            segments_of[p].insert(s.segment_of_vertex[v]);
+        }
+    EXPECT_EQ(groups_of[0].size(), 1u);
+    EXPECT_EQ(groups_of[1].size(), 1u);
+    EXPECT_NE(*groups_of[0].begin(), *groups_of[1].begin());
+    for (int j : segments_of[0]) EXPECT_EQ(segments_of[1].count(j), 0u);
+}
+
+TEST(SegmentReal, DeterministicAcrossThreadCounts) {
+    BL_REQUIRE_SHARED_DATA();
+    MeshAnimation a = load_pc2_clip("crab");
+    synth::set_thread_count(1);
+    Segmentation one = synth::segment_animation(a);
+    synth::set_thread_count(2);
+    Segmentation two = synth::segment_animation(a);
+    synth::set_thread_count(0);
+    EXPECT_EQ(one.edge_partition, two.edge_partition);
+    EXPECT_EQ(one.segment_of_vertex, two.segment_of_vertex);
+    EXPECT_EQ(one.group_of_vertex, two.group_of_vertex);
 }
 
 }  // namespace
