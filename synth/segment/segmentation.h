@@ -7,11 +7,15 @@
 //   - per frame, capacity of an edge = length × w(θ), w(θ) = min((θ/π)^a, 1),
 //     θ the exterior dihedral angle (π flat, < π concave, > π convex);
 //   - per frame, `samples_per_frame` randomized hierarchical clusterings: every
-//     triangle starts alone, neighbours merge greedily by the area-normalised
-//     cut cost cut(A,B)·(1/area A + 1/area B) (largest first, each candidate's
-//     cost jittered by a random factor), and each run is read at
-//     `levels_per_sample` random segment counts k (C+1 .. C+K, C = connected
-//     components, K = min(max_sample_segments, triangles/8));
+//     triangle starts alone, neighbours merge by the area-normalised cut cost
+//     cut(A,B)·(1/area A + 1/area B), largest first, each candidate's cost
+//     scaled by a random factor in [0.6, 1.4]. The bottom levels run as bulk
+//     passes of randomized heavy-link matching (as multilevel partitioners do)
+//     until about C + max(8K, T/16) clusters remain, the rest greedily through a
+//     heap. Each run is read at `levels_per_sample` random segment counts k
+//     (C+1 .. C+K, C = connected components of the triangle graph,
+//     K = min(max_sample_segments, triangles/8)); per-run seeds come from
+//     (seed, frame, run), so results do not depend on the thread count;
 //   - the partition function of an edge = the fraction of all sampled
 //     segmentations (all frames) whose boundary contains it;
 //   - over-segments: agglomerate triangles by the length-weighted mean partition
@@ -22,7 +26,8 @@
 // lowest triangle id); a vertex without triangles is a segment of its own.
 //
 // Pass 2, grouping by motion: P_j(i) = |p_j^i - mean_i p_j^i| (p_j^i = centroid
-// of segment j's vertices in frame i, all F frames). The difference of two
+// of segment j's vertices in frame i; the mean over all F frames, P_j at up to
+// max_motion_frames evenly spread frames). The difference of two
 // segments, or of two clusters, is the Euclidean distance between their
 // (centroid) motion vectors; D = the largest difference between two segments.
 // k-means (k-means++ seeded, restarts, best inertia) for k from
@@ -30,8 +35,8 @@
 // by more than αD wins. Above 128 segments, segments whose motion vectors lie
 // within a small radius (2 % of the spread, grown until at most 128 remain) are
 // pooled into weighted points first, and D is taken over the pool leaders
-// (themselves segments) above 512 segments. D <= 1e-5 · bbox diagonal · sqrt(F) (a static or rigidly
-// translating mesh) gives one group.
+// (themselves segments) above 512 segments. D <= 1e-5 · bbox diagonal ·
+// sqrt(frames of P) (a static or rigidly translating mesh) gives one group.
 #pragma once
 
 #include <array>

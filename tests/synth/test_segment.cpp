@@ -221,6 +221,36 @@ TEST(Segment, StaticAndTranslatingMeshesAreOneGroup) {
     }
 }
 
+TEST(Segment, TinyMeshAndLooseVertices) {
+    // Two triangles (too small to cut) plus two vertices that belong to no triangle.
+    MeshAnimation m;
+    m.num_vertices = 6;
+    m.triangles = {{0, 1, 2}, {0, 2, 3}};
+    std::vector<std::vector<float>> fr(10);
+    for (int f = 0; f < 10; ++f) {
+        float z = 0.1f * std::sin(float(f));
+        fr[f] = {0, 0, 0, 1, 0, z, 1, 1, 0, 0, 1, z, 3, 3, 3, 4, 4, float(f)};
+    }
+    finish(m, fr);
+    Segmentation s = synth::segment_animation(m);
+    expect_valid(m, s);
+    EXPECT_EQ(s.num_segments, 3);  // the quad, and each loose vertex alone
+    EXPECT_EQ(s.segment_of_vertex[0], s.segment_of_vertex[3]);
+    EXPECT_NE(s.segment_of_vertex[4], s.segment_of_vertex[5]);
+    for (float p : s.edge_partition) EXPECT_EQ(p, 0.0f);
+
+    // A single segment is a single group.
+    MeshAnimation q = m;
+    q.num_vertices = 4;
+    std::vector<std::vector<float>> fq(10);
+    for (int f = 0; f < 10; ++f) fq[f].assign(fr[f].begin(), fr[f].begin() + 12);
+    finish(q, fq);
+    Segmentation t = synth::segment_animation(q);
+    expect_valid(q, t);
+    EXPECT_EQ(t.num_segments, 1);
+    EXPECT_EQ(t.num_groups, 1);
+}
+
 TEST(Segment, ManualGroupCount) {
     FlagFixture fx = make_flag();
     SegmentOptions o;
