@@ -4,6 +4,7 @@
 #include <limits>
 
 #include "base/log.h"
+#include "base/parallel.h"
 
 #include "segment/segment_internal.h"
 
@@ -158,35 +159,32 @@ double distance2(const double* a, const double* b, int F) {
     return acc;
 }
 
-/// Leader clustering: each segment joins the first leader within eps, else leads.
-/// eps grows until at most MICRO_LIMIT leaders remain. Segments that move alike
-/// (hundreds of leaves) then cost k-means one weighted point.
+/// Pool many segments into at most MICRO_LIMIT weighted points: farthest-point
+/// traversal picks the leaders (segment 0 first, then always the segment
+/// farthest from all leaders so far), each segment joins its nearest leader.
+/// Segments that move alike (hundreds of leaves) then cost k-means one point.
 std::vector<int32_t> micro_clusters(const std::vector<double>& motion, int S, int F,
                                     std::vector<int>& leaders) {
-    std::vector<int32_t> micro(S);
-    double r0 = 0;
-    for (int i = 1; i < S; ++i) r0 = std::max(r0, distance2(&motion[0], &motion[size_t(i) * F], F));
-    double eps2 = 4e-4 * r0;  // (0.02 r0)^2
-    for (;;) {
-        leaders.clear();
-        bool overflow = false;
-        for (int i = 0; i < S && !overflow; ++i) {
-            int found = -1;
-            for (size_t l = 0; l < leaders.size(); ++l)
-                if (distance2(&motion[size_t(i) * F], &motion[size_t(leaders[l]) * F], F) <= eps2) {
-                    found = int(l);
-                    break;
-                }
-            if (found < 0) {
-                found = int(leaders.size());
-                leaders.push_back(i);
-                overflow = int(leaders.size()) > MICRO_LIMIT;
+    std::vector<int32_t> micro(S, 0);
+    std::vector<double> nearest(S);
+    leaders.assign(1, 0);
+    for (int i = 0; i < S; ++i) nearest[i] = distance2(&motion[size_t(i) * F], &motion[0], F);
+    while (int(leaders.size()) < MICRO_LIMIT) {
+        int far = 0;
+        for (int i = 1; i < S; ++i)
+            if (nearest[i] > nearest[far]) far = i;
+        if (!(nearest[far] > 0)) break;  // every segment coincides with a leader
+        const int id = static_cast<int>(leaders.size());
+        leaders.push_back(far);
+        const double* c = &motion[size_t(far) * F];
+        parallel_for(0, S, 256, [&](int64_t b, int64_t e) {
+            for (int64_t i = b; i < e; ++i) {
+                double d = distance2(&motion[size_t(i) * F], c, F);
+                if (d < nearest[i]) nearest[i] = d, micro[i] = id;
             }
-            micro[i] = found;
-        }
-        if (!overflow) return micro;
-        eps2 *= 2.25;  // eps x 1.5
+        });
     }
+    return micro;
 }
 
 }  // namespace
@@ -257,15 +255,24 @@ std::vector<int32_t> group_segments(const std::vector<double>& motion, int S, in
         // A manual count above the distinct motions falls back to the largest that works.
         for (int k = std::min(options.groups, Q); k >= 1 && chosen.label.empty(); --k) chosen = best_of(k);
     } else {
+        // Every k of the scan is independent: run them in parallel, then take the
+        // largest that passes, exactly as a downward scan would stop.
         const double threshold2 = double(options.alpha) * options.alpha * D2;
-        for (int k = std::min(Q, std::max(1, options.max_group_scan)); k >= 2; --k) {
-            Clustering c = best_of(k);
-            if (c.label.empty()) continue;
-            if (log_level() >= LogLevel::debug)
-                log_debug(str_cat("segment: k=", k, " closest clusters at ",
-                                  std::sqrt(km.min_centroid_distance2(c) / D2), " D"));
-            if (km.min_centroid_distance2(c) > threshold2) {
-                chosen = std::move(c);
+        const int k_top = std::min(Q, std::max(1, options.max_group_scan));
+        std::vector<Clustering> trial(k_top + 1);
+        std::vector<double> closest(k_top + 1, 0.0);
+        parallel_for(2, k_top + 1, 1, [&](int64_t b, int64_t e) {
+            for (int64_t k = b; k < e; ++k) {
+                trial[k] = best_of(int(k));
+                if (!trial[k].label.empty()) closest[k] = km.min_centroid_distance2(trial[k]);
+            }
+        });
+        for (int k = k_top; k >= 2; --k) {
+            if (trial[k].label.empty()) continue;
+            if (k <= 8 && log_level() >= LogLevel::debug)
+                log_debug(str_cat("segment: k=", k, " closest clusters at ", std::sqrt(closest[k] / D2), " D"));
+            if (closest[k] > threshold2) {
+                chosen = std::move(trial[k]);
                 break;
             }
         }

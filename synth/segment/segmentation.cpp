@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "base/error.h"
+#include "base/log.h"
 #include "base/parallel.h"
 #include "segment/segment_internal.h"
 
@@ -100,14 +101,23 @@ Segmentation segment_animation(const MeshAnimation& anim, const SegmentOptions& 
     if (options.groups < 0) fail(Exit::usage, FileLoc{}, "group count must be >= 0, got ", options.groups);
 
     Segmentation out;
+    auto lap = [t = t0](const char* what) mutable {
+        auto now = std::chrono::steady_clock::now();
+        if (log_level() >= LogLevel::debug)
+            log_debug(str_cat("segment: ", what, " ", std::chrono::duration<double>(now - t).count(), " s"));
+        t = now;
+    };
     seg::Topology topo = seg::build_topology(anim);
     std::vector<int> frames = seg::select_frames(anim.num_frames, options.max_frames);
     out.frames_used = static_cast<int>(frames.size());
     out.edges = topo.edges;
+    lap("validate + topology");
     out.edge_partition = seg::partition_function(anim, topo, options, frames, out.num_samples);
+    lap("partition function");
 
     std::vector<int32_t> face_seg = seg::segment_faces(anim, topo, out.edge_partition, options);
     out.segment_of_vertex = vertices_from_faces(anim, face_seg, out.num_segments);
+    lap("over-segments");
 
     std::vector<int> motion_frames = seg::select_frames(anim.num_frames, options.max_motion_frames);
     const int M = static_cast<int>(motion_frames.size());
@@ -118,6 +128,7 @@ Segmentation segment_animation(const MeshAnimation& anim, const SegmentOptions& 
     double degenerate_below = 1e-5 * std::sqrt(diag) * std::sqrt(double(M));
     out.group_of_segment = seg::group_segments(motion, out.num_segments, M, degenerate_below,
                                                options, out.max_motion_difference);
+    lap("motion vectors + k-means");
     out.num_groups = 0;
     for (int32_t g : out.group_of_segment) out.num_groups = std::max(out.num_groups, g + 1);
 

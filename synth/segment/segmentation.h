@@ -32,10 +32,9 @@
 // (centroid) motion vectors; D = the largest difference between two segments.
 // k-means (k-means++ seeded, restarts, best inertia) for k from
 // min(S, max_group_scan) down to 1; the first k whose clusters pairwise differ
-// by more than αD wins. Above 128 segments, segments whose motion vectors lie
-// within a small radius (2 % of the spread, grown until at most 128 remain) are
-// pooled into weighted points first, and D is taken over the pool leaders
-// (themselves segments) above 512 segments. D <= 1e-5 · bbox diagonal ·
+// by more than αD wins. Above 128 segments, they are first pooled into 128
+// weighted points (farthest-point leaders, each segment joining its nearest),
+// and above 512 segments D is taken over the leaders (themselves segments). D <= 1e-5 · bbox diagonal ·
 // sqrt(frames of P) (a static or rigidly translating mesh) gives one group.
 #pragma once
 
