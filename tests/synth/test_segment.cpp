@@ -251,6 +251,36 @@ TEST(Segment, TinyMeshAndLooseVertices) {
     EXPECT_EQ(t.num_groups, 1);
 }
 
+TEST(Segment, ManyLeavesArePooledAndGroupedByMotion) {
+    // 300 separate two-triangle leaves (more segments than k-means takes
+    // directly): even leaves sway along x, odd ones bob along y at another rate.
+    const int leaves = 300, frames = 40;
+    MeshAnimation m;
+    std::vector<std::vector<float>> fr(frames);
+    for (int l = 0; l < leaves; ++l) {
+        double ox = 3.0 * (l % 20), oy = 3.0 * (l / 20);
+        double jitter = 0.05 * ((l * 37) % 11);
+        add_grid(m, fr, 1, 1, false, [&](double u, double v, int f) {
+            double t = 2 * PI * f / frames;
+            double dx = l % 2 == 0 ? std::sin(t + jitter) : 0.0;
+            double dy = l % 2 == 1 ? 1.2 * std::sin(2 * t + 0.5 + jitter) : 0.0;
+            return std::array<double, 3>{ox + u + dx, oy + v + dy, 0.0};
+        });
+    }
+    finish(m, fr);
+    synth::set_thread_count(1);
+    Segmentation a = synth::segment_animation(m);
+    synth::set_thread_count(2);
+    Segmentation b = synth::segment_animation(m);
+    synth::set_thread_count(0);
+    expect_valid(m, a);
+    EXPECT_EQ(a.num_segments, leaves);
+    EXPECT_EQ(a.group_of_vertex, b.group_of_vertex);
+    EXPECT_EQ(a.max_motion_difference, b.max_motion_difference);
+    ASSERT_EQ(a.num_groups, 2);
+    for (int v = 0; v < m.num_vertices; ++v) EXPECT_EQ(a.group_of_vertex[v], (v / 4) % 2) << "vertex " << v;
+}
+
 TEST(Segment, ManualGroupCount) {
     FlagFixture fx = make_flag();
     SegmentOptions o;
