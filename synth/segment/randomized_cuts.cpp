@@ -30,10 +30,10 @@ inline double norm(Vec3d a) { return std::sqrt(dot(a, a)); }
 
 /// Face areas and dual-link capacities (length × concave weight) of one frame.
 void frame_capacities(const MeshAnimation& anim, const Topology& topo, int frame, float exponent,
-                      std::vector<float>& area, std::vector<float>& capacity) {
+                      std::vector<Vec3d>& normal, std::vector<float>& area, std::vector<float>& capacity) {
     const float* P = anim.frame(frame);
     const int T = topo.num_faces;
-    std::vector<Vec3d> normal(T);
+    normal.resize(T);
     double area_sum = 0.0;
     area.resize(T);
     for (int f = 0; f < T; ++f) {
@@ -74,7 +74,7 @@ void frame_capacities(const MeshAnimation& anim, const Topology& topo, int frame
 /// cost, at most `max_pairs` pairs. Contracts `g` into `out` and maps `node_of`
 /// (face -> node) along.
 struct Coarsener {
-    std::vector<int32_t> order, match, id, mark;
+    std::vector<int32_t> order, match, id, mark, first, second;
     std::vector<uint32_t> stamp;
     uint32_t clock = 0;
 
@@ -117,7 +117,8 @@ struct Coarsener {
                 ++out.n;
             }
         // Gather each new node's links (both members), summing duplicates.
-        std::vector<int32_t> first(out.n, -1), second(out.n, -1);
+        first.assign(out.n, -1);
+        second.assign(out.n, -1);
         for (int i = 0; i < n; ++i) (first[id[i]] < 0 ? first[id[i]] : second[id[i]]) = i;
         out.weight.resize(out.n);
         for (int c = 0; c < out.n; ++c) {
@@ -170,6 +171,7 @@ std::vector<float> partition_function(const MeshAnimation& anim, const Topology&
     parallel_for(0, M, 1, [&](int64_t begin, int64_t end) {
         std::vector<int64_t> local(E, 0);
         std::vector<float> area, capacity;
+        std::vector<Vec3d> normal;
         std::vector<int32_t> root(T);
         std::vector<uint32_t> seen(E, 0);
         uint32_t token = 0;
@@ -180,7 +182,7 @@ std::vector<float> partition_function(const MeshAnimation& anim, const Topology&
         std::vector<int> levels(L);
         for (int64_t m = begin; m < end; ++m) {
             const int frame = frames[m];
-            frame_capacities(anim, topo, frame, options.concave_exponent, area, capacity);
+            frame_capacities(anim, topo, frame, options.concave_exponent, normal, area, capacity);
             dual_graph(topo, area.data(), capacity.data(), nullptr, faces);
             for (int run = 0; run < runs; ++run) {
                 Rng rng(mix_seed(options.seed, uint64_t(frame), uint64_t(run)));

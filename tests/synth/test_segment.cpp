@@ -281,6 +281,21 @@ TEST(Segment, ManyLeavesArePooledAndGroupedByMotion) {
     for (int v = 0; v < m.num_vertices; ++v) EXPECT_EQ(a.group_of_vertex[v], (v / 4) % 2) << "vertex " << v;
 }
 
+TEST(Segment, FrameBudgetSubsamplesEvenly) {
+    FlagFixture fx = make_flag();  // 48 frames
+    SegmentOptions o;
+    EXPECT_EQ(synth::segment_animation(fx.anim, o).frames_used, 48);
+    o.max_frames = 10;
+    o.samples_per_frame = 3;
+    o.levels_per_sample = 4;
+    Segmentation s = synth::segment_animation(fx.anim, o);
+    expect_valid(fx.anim, s);
+    EXPECT_EQ(s.frames_used, 10);
+    EXPECT_EQ(s.num_samples, 10 * 3 * 4);
+    // Partition values are sample fractions: multiples of 1 / num_samples.
+    for (float p : s.edge_partition) EXPECT_NEAR(p * s.num_samples, std::round(p * s.num_samples), 1e-3);
+}
+
 TEST(Segment, ManualGroupCount) {
     FlagFixture fx = make_flag();
     SegmentOptions o;
