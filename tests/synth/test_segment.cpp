@@ -13,6 +13,12 @@
 #include "segment/segmentation.h"
 #include "test_util.h"
 
+// The built-in samples arrive from another branch; their tests switch on with it.
+#if __has_include("sample/samples.h")
+#include "sample/samples.h"
+#define BL_HAVE_SAMPLES 1
+#endif
+
 namespace {
 
 using synth::MeshAnimation;
@@ -401,6 +407,42 @@ TEST(SegmentReal, DeterministicAcrossThreadCounts) {
     EXPECT_EQ(one.edge_partition, two.edge_partition);
     EXPECT_EQ(one.segment_of_vertex, two.segment_of_vertex);
     EXPECT_EQ(one.group_of_vertex, two.group_of_vertex);
+}
+
+}  // namespace
+
+namespace {
+
+TEST(SegmentSample, FlagSeparatesPoleAndCloth) {
+#ifndef BL_HAVE_SAMPLES
+    GTEST_SKIP() << "sample module not built";
+#else
+    MeshAnimation a = synth::make_sample("flag", {});
+    Segmentation s = synth::segment_animation(a);
+    expect_valid(a, s);
+    std::printf("sample flag: %d segments, %d groups, %.3f s\n", s.num_segments, s.num_groups, s.seconds);
+    const MeshAnimation::Part* pole = nullptr;
+    for (const auto& p : a.parts)
+        if (p.name == "pole") pole = &p;
+    ASSERT_NE(pole, nullptr);
+    std::set<int> pole_groups, cloth_groups;
+    for (int v = 0; v < a.num_vertices; ++v)
+        (v >= pole->vertex_begin && v < pole->vertex_end ? pole_groups : cloth_groups).insert(s.group_of_vertex[v]);
+    ASSERT_EQ(pole_groups.size(), 1u);
+    EXPECT_EQ(cloth_groups.count(*pole_groups.begin()), 0u);
+#endif
+}
+
+TEST(SegmentSample, DoveIsCovered) {
+#ifndef BL_HAVE_SAMPLES
+    GTEST_SKIP() << "sample module not built";
+#else
+    MeshAnimation a = synth::make_sample("dove", {});
+    Segmentation s = synth::segment_animation(a);
+    expect_valid(a, s);
+    EXPECT_GE(s.num_segments, 2);
+    std::printf("sample dove: %d segments, %d groups, %.3f s\n", s.num_segments, s.num_groups, s.seconds);
+#endif
 }
 
 }  // namespace
