@@ -1,11 +1,16 @@
-// Segmentation (randomized cuts + k-means grouping) at the paper's sizes, on
-// synthetic waving grids: Bamboo2-sized (24,732 v x 400 f) and flag-sized
-// (115 v x 300 f). Targets: <= 2 s and <= 0.02 s.
+// Segmentation (randomized cuts + k-means grouping) at the paper's sizes: on
+// synthetic waving grids (Bamboo2-sized 24,732 v x 400 f with twice its
+// triangles; flag-sized 115 v x 300 f) and, once the sample module is merged,
+// on the built-in samples. Targets: bamboo2 <= 2 s, flag and dove <= 0.02 s.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
 
 #include "segment/segmentation.h"
+#if __has_include("sample/samples.h")
+#include "sample/samples.h"
+#define BL_HAVE_SAMPLES 1
+#endif
 
 namespace {
 
@@ -56,5 +61,21 @@ void BM_SegmentFlagSized(benchmark::State& state) {
     state.counters["groups"] = s.num_groups;
 }
 BENCHMARK(BM_SegmentFlagSized)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+#ifdef BL_HAVE_SAMPLES
+void BM_SegmentSample(benchmark::State& state, const char* name) {
+    synth::MeshAnimation a = synth::make_sample(name, {});
+    synth::Segmentation s;
+    for (auto _ : state) s = synth::segment_animation(a);
+    state.counters["vertices"] = a.num_vertices;
+    state.counters["triangles"] = a.num_triangles();
+    state.counters["segments"] = s.num_segments;
+    state.counters["groups"] = s.num_groups;
+}
+BENCHMARK_CAPTURE(BM_SegmentSample, flag, "flag")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_SegmentSample, dove, "dove")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_SegmentSample, bamboo1, "bamboo1")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_SegmentSample, bamboo2, "bamboo2")->Unit(benchmark::kMillisecond)->UseRealTime();
+#endif
 
 }  // namespace
