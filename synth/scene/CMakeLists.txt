@@ -1,0 +1,1 @@
+bl_add_module(bl_scene DEPS bl_base PRIVATE_DEPS tomlplusplus::tomlplusplus)

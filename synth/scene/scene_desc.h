@@ -1,0 +1,191 @@
+// SceneDesc: the scene file (v1) as plain structs. Every entry keeps the FileLoc
+// of its table so that later stages (synthesis, render) can point errors at the
+// source. The reference of every key is synth/scene/SCENE_FILE.md.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "base/error.h"
+
+namespace synth {
+
+using Vec2d = std::array<double, 2>;  ///< a point on the ground plane: (x, z), metres
+using Vec3d = std::array<double, 3>;  ///< a point or arrow in space: (x, y, z), y up
+
+/// [min, max] closed range.
+struct Range {
+    double min = 0, max = 0;
+};
+
+enum class SynthMethod { layered, traditional, naive };
+enum class TemplateKind { stationary, dynamic };
+
+/// Where a template's animation comes from: a built-in sample or a SOURCE path.
+struct SourceRef {
+    /// Empty for a path source; "flag", "bamboo" or "dove" for "sample:NAME".
+    std::string sample;
+    /// Optional sample parameters ("sample:bamboo?vertices=8188&frames=300"); 0 = sample default.
+    int vertices = 0;
+    int frames = 0;
+    uint64_t seed = 0;
+    bool has_seed = false;
+    /// Path source, resolved against the scene file's folder (lexically normal).
+    std::filesystem::path path;
+    /// The string as written.
+    std::string text;
+
+    bool is_sample() const { return !sample.empty(); }
+};
+
+struct Material {
+    std::array<double, 3> color = {0.7, 0.7, 0.7};  ///< linear base colour, each in [0, 1]
+    bool two_sided = false;
+    double transmission = 0.0;  ///< [0, 1]: light passing through thin sheets (leaves, cloth)
+    double roughness = 0.5;     ///< [0, 1]
+    std::filesystem::path texture;  ///< optional base-colour image (resolved), empty = none
+};
+
+struct TemplateDesc {
+    FileLoc loc;
+    std::string name;
+    SourceRef source;
+    FileLoc source_loc;
+    TemplateKind kind = TemplateKind::stationary;
+    Material material;
+    Range scale = {1.0, 1.0};      ///< default uniform scale range of its instances
+    Range yaw_deg = {0.0, 360.0};  ///< default yaw range (degrees about +y)
+    /// Analysis overrides: vertex group count S (0 = automatic) and grouping threshold α.
+    int groups = 0;
+    std::optional<double> analysis_alpha;
+};
+
+struct RegionDesc {
+    FileLoc loc;
+    int template_index = -1;     ///< into SceneDesc::templates
+    std::vector<Vec2d> polygon;  ///< simple polygon on the ground, >= 3 points, either winding
+    int count = 0;
+    Range yaw_deg;  ///< defaults to the template's
+    Range scale;    ///< defaults to the template's
+    double margin = 0.0;  ///< extra clearance around each footprint (metres)
+};
+
+/// One key of a force arrow: from `frame` on, the arrow (|arrow| <= 1) in world space.
+struct ForceKey {
+    FileLoc loc;
+    int frame = 0;
+    Vec3d arrow = {0, 0, 0};
+};
+
+/// A physical-force arrow: one sample of the flow field, keyed in time.
+struct ForceDesc {
+    FileLoc loc;
+    Vec3d position = {0, 0, 0};
+    std::vector<ForceKey> keys;  ///< >= 1, frames strictly increasing
+};
+
+/// A speed key of a path: metres per second from `frame` on (linear in between).
+struct SpeedKey {
+    FileLoc loc;
+    int frame = 0;
+    double speed = 0.0;
+};
+
+/// A self-movement constraint: `count` instances of a dynamic template follow a
+/// polyline on the ground.
+struct PathDesc {
+    FileLoc loc;
+    int template_index = -1;
+    int count = 1;
+    std::vector<Vec2d> points;    ///< >= 2, consecutive points distinct
+    std::vector<SpeedKey> speed;  ///< >= 1 (a constant `speed` becomes one key at frame 0)
+    double spacing = 0.0;         ///< arclength between instances; 0 = length / count
+    bool loop = false;            ///< closed loop (last point joins the first) vs stop at the end
+    Range scale;                  ///< defaults to the template's
+};
+
+/// One camera key; fields not written take the [camera] base values.
+struct CameraKey {
+    FileLoc loc;
+    int frame = 0;
+    Vec3d position = {0, 0, 0};
+    Vec3d look_at = {0, 0, 0};
+    double fov_deg = 40.0;
+};
+
+struct CameraDesc {
+    FileLoc loc;
+    Vec3d position = {0, 6, -45};
+    Vec3d look_at = {0, 1, 0};
+    Vec3d up = {0, 1, 0};
+    double fov_deg = 40.0;         ///< vertical field of view, (0, 180)
+    double aperture = 0.0;         ///< lens diameter in metres; 0 = pinhole
+    double focus_distance = 0.0;   ///< metres; 0 = |look_at - position|
+    std::vector<CameraKey> keys;   ///< optional animation, frames strictly increasing
+};
+
+struct SunDesc {
+    Vec3d direction = {0.3, 1.0, -0.5};  ///< towards the sun (normalised on read)
+    double angular_diameter_deg = 0.53;
+    double intensity = 3.0;
+};
+
+struct RenderDesc {
+    FileLoc loc;
+    int width = 1280;
+    int height = 720;
+    int spp = 64;
+    int max_depth = 8;
+    SunDesc sun;
+    std::filesystem::path environment;  ///< optional lat-long HDR/EXR (resolved), empty = sky colour
+    double environment_intensity = 1.0;
+    double exposure = 0.0;   ///< EV stops
+    double shutter = 0.0;    ///< motion-blur shutter as a fraction of a frame, [0, 1]
+    bool dwaa = false;       ///< lossy DWAA for beauty RGB (data channels stay lossless)
+    double dwaa_level = 45.0;
+};
+
+struct SynthesisDesc {
+    FileLoc loc;
+    double alpha = 1.0;            ///< weight of the constraint cost (Eq. 2)
+    double beta = 0.1;             ///< cost per transition (Eq. 2)
+    int iterations = 1000;         ///< subsequence replacements tried per instance
+    int window = 2;                ///< frame-distance window k
+    int blend_frames = 4;          ///< transition blend length
+    double initial_section = 0.1;  ///< fraction of F scanned for the initial piece
+    int overlap_run = 100;         ///< overlap (frames) with a neighbour that triggers a redo
+    int overlap_piece = 100;       ///< only pieces at least this long are compared
+};
+
+struct SceneDesc {
+    std::filesystem::path file;  ///< the scene file as given
+    std::filesystem::path folder;  ///< its folder, base for relative paths
+
+    int version = 1;
+    std::string name;
+    int frames = 240;
+    double fps = 24.0;
+    uint64_t seed = 0;
+    SynthMethod method = SynthMethod::layered;
+
+    SynthesisDesc synthesis;
+    std::vector<TemplateDesc> templates;
+    std::vector<RegionDesc> regions;
+    std::vector<ForceDesc> forces;
+    std::vector<PathDesc> paths;
+    CameraDesc camera;
+    RenderDesc render;
+    std::optional<std::filesystem::path> output_folder;  ///< [output] folder (resolved)
+
+    /// Index of the template called `name`, or -1.
+    int find_template(const std::string& name) const;
+};
+
+const char* to_string(SynthMethod m);
+const char* to_string(TemplateKind k);
+
+}  // namespace synth
