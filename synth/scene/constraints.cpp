@@ -38,13 +38,14 @@ Vec3d slerp_arrow(const Vec3d& a, const Vec3d& b, double s) {
     if (omega < 1e-9) return scaled(ua, len);
     Vec3d dir;
     if (std::abs(M_PI - omega) < 1e-9) {
-        // Opposite arrows: no unique great circle. Turn through the axis most
-        // perpendicular to a, preferring horizontal turns (winds turn about y).
-        Vec3d up{0, 1, 0};
-        Vec3d p{ua[1] * up[2] - ua[2] * up[1], ua[2] * up[0] - ua[0] * up[2], ua[0] * up[1] - ua[1] * up[0]};
-        if (norm(p) < 1e-6) p = {1, 0, 0};
-        // p ⟂ ua (rotation axis); the in-plane perpendicular is p × ua.
-        Vec3d q{p[1] * ua[2] - p[2] * ua[1], p[2] * ua[0] - p[0] * ua[2], p[0] * ua[1] - p[1] * ua[0]};
+        // Opposite arrows: no unique great circle. Turn about the vertical (winds
+        // turn horizontally), or about x when the arrows themselves are vertical.
+        Vec3d axis{0, 1, 0};
+        if (std::abs(ua[1]) > 0.999) axis = {1, 0, 0};
+        double ad = dot(axis, ua);
+        axis = {axis[0] - ad * ua[0], axis[1] - ad * ua[1], axis[2] - ad * ua[2]};
+        // The in-plane perpendicular to ua: axis × ua.
+        Vec3d q{axis[1] * ua[2] - axis[2] * ua[1], axis[2] * ua[0] - axis[0] * ua[2], axis[0] * ua[1] - axis[1] * ua[0]};
         q = scaled(q, 1 / norm(q));
         double ang = M_PI * s;
         dir = {ua[0] * std::cos(ang) + q[0] * std::sin(ang), ua[1] * std::cos(ang) + q[1] * std::sin(ang),

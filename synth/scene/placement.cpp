@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <unordered_map>
 
 #include "base/log.h"
 #include "scene/constraints.h"
@@ -24,41 +23,60 @@ bool in_triangle(const Vec2d& p, const Vec2d& a, const Vec2d& b, const Vec2d& c)
     return cross(a, b, p) >= 0 && cross(b, c, p) >= 0 && cross(c, a, p) >= 0;
 }
 
-/// Buckets of instance ids by ground cell. Each box goes into every cell its
-/// bounding box touches, so a query only looks at the cells of its own box.
-class HashGrid {
+/// Buckets of instance ids on a dense grid of ground cells over the scene's
+/// regions. Each box goes into every cell its bounding box touches, so a query
+/// looks only at the cells of its own box. Coordinates outside the grid clamp
+/// to its border cells, which keeps overlapping boxes in shared cells.
+class CellGrid {
 public:
-    explicit HashGrid(double cell) : m_inv(1.0 / cell) {}
+    CellGrid(double x0, double z0, double x1, double z1, double cell) : m_x0(x0), m_z0(z0) {
+        // Cap the cell count (memory) by growing the cells for huge, sparse scenes.
+        constexpr double MAX_CELLS = 1 << 22;
+        double w = std::max(x1 - x0, 1e-9), h = std::max(z1 - z0, 1e-9);
+        cell = std::max(cell, std::sqrt(w * h / MAX_CELLS));
+        m_inv = 1.0 / cell;
+        m_nx = static_cast<int>(std::min(w * m_inv + 1, MAX_CELLS));
+        m_nz = static_cast<int>(std::min(h * m_inv + 1, MAX_CELLS / m_nx));
+        m_head.assign(static_cast<size_t>(m_nx) * m_nz, -1);
+    }
 
     template <typename F>
-    void for_cells(double x0, double z0, double x1, double z1, F&& f) const {
-        int64_t i0 = cell_of(x0), i1 = cell_of(x1), j0 = cell_of(z0), j1 = cell_of(z1);
-        for (int64_t i = i0; i <= i1; ++i)
-            for (int64_t j = j0; j <= j1; ++j) f(key(i, j));
+    void for_cells(const double* bb, F&& f) const {
+        int i0 = cx(bb[0]), i1 = cx(bb[2]), j0 = cz(bb[1]), j1 = cz(bb[3]);
+        for (int j = j0; j <= j1; ++j)
+            for (int i = i0; i <= i1; ++i)
+                if (!f(static_cast<size_t>(j) * m_nx + i)) return;
     }
-    void insert(int id, double x0, double z0, double x1, double z1) {
-        for_cells(x0, z0, x1, z1, [&](uint64_t k) { m_cells[k].push_back(id); });
+    void insert(int id, const double* bb) {
+        for_cells(bb, [&](size_t c) {
+            m_nodes.push_back({id, m_head[c]});
+            m_head[c] = static_cast<int>(m_nodes.size()) - 1;
+            return true;
+        });
     }
-    const std::vector<int>* find(uint64_t k) const {
-        auto it = m_cells.find(k);
-        return it == m_cells.end() ? nullptr : &it->second;
+    /// Call f(id) for the ids in cell c until f returns false; returns false then.
+    template <typename F>
+    bool visit(size_t c, F&& f) const {
+        for (int n = m_head[c]; n >= 0; n = m_nodes[n].next)
+            if (!f(m_nodes[n].id)) return false;
+        return true;
     }
-    void reserve(size_t n) { m_cells.reserve(n); }
+    void reserve(size_t n) { m_nodes.reserve(n); }
 
 private:
-    int64_t cell_of(double x) const { return static_cast<int64_t>(std::floor(x * m_inv)); }
-    // Cells that collide in this key only share a bucket; every candidate gets
-    // the exact test anyway.
-    static uint64_t key(int64_t i, int64_t j) {
-        return static_cast<uint64_t>(i) * 0x9E3779B97F4A7C15ull ^ (static_cast<uint64_t>(j) + 0x632BE59BD9B4E019ull);
-    }
-    double m_inv;
-    std::unordered_map<uint64_t, std::vector<int>> m_cells;
+    int cx(double x) const { return std::clamp(static_cast<int>(std::floor((x - m_x0) * m_inv)), 0, m_nx - 1); }
+    int cz(double z) const { return std::clamp(static_cast<int>(std::floor((z - m_z0) * m_inv)), 0, m_nz - 1); }
+    struct Node {
+        int id, next;
+    };
+    double m_x0, m_z0, m_inv = 1;
+    int m_nx = 1, m_nz = 1;
+    std::vector<int> m_head;
+    std::vector<Node> m_nodes;
 };
 
-struct Aabb {
-    double x0, z0, x1, z1;
-};
+/// x0, z0, x1, z1
+using Aabb = std::array<double, 4>;
 
 Aabb aabb_of(const GroundBox& b) {
     double ex = std::abs(b.u[0]) * b.hu + std::abs(b.v[0]) * b.hv;
@@ -199,21 +217,33 @@ PlacementResult place_scene_instances(const SceneDesc& scene, const std::vector<
 
     // Cell size: the count-weighted mean footprint diagonal, so a typical box
     // touches a few cells and a rare large one many.
-    double wsum = 0, dsum = 0;
+    double wsum = 0, dsum = 0, reach = 0;
+    Aabb world = {HUGE_VAL, HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
     size_t total = 0;
     for (const auto& r : scene.regions) {
         if (r.template_index < 0 || r.count <= 0) continue;
         const TemplateFootprint& fp = footprints[r.template_index];
+        // A box reaches at most this far from its instance's origin.
+        double far = std::hypot(std::max(std::abs(fp.min[0]), std::abs(fp.max[0])),
+                                std::max(std::abs(fp.min[1]), std::abs(fp.max[1]))) * r.scale.max + 2 * r.margin;
         double diag = std::hypot(fp.max[0] - fp.min[0], fp.max[1] - fp.min[1]) * r.scale.max + 2 * r.margin;
         dsum += diag * r.count;
         wsum += r.count;
+        reach = std::max(reach, far);
         total += static_cast<size_t>(r.count);
+        for (const Vec2d& p : r.polygon) {
+            world[0] = std::min(world[0], p[0]), world[1] = std::min(world[1], p[1]);
+            world[2] = std::max(world[2], p[0]), world[3] = std::max(world[3], p[1]);
+        }
     }
+    if (total == 0) world = {0, 0, 1, 1};
     double cell = wsum > 0 && dsum > 0 ? dsum / wsum : 1.0;
-    HashGrid grid(cell);
-    grid.reserve(total * 2);
+    CellGrid grid(world[0] - reach, world[1] - reach, world[2] + reach, world[3] + reach, cell);
+    grid.reserve(total * 4);
     std::vector<GroundBox> boxes;
+    std::vector<Aabb> bounds;
     boxes.reserve(total);
+    bounds.reserve(total);
     out.instances.reserve(total);
 
     for (size_t ri = 0; ri < scene.regions.size(); ++ri) {
@@ -236,17 +266,13 @@ PlacementResult place_scene_instances(const SceneDesc& scene, const std::vector<
             GroundBox box = instance_box(fp, p[0], p[1], yaw, scale, r.margin);
             Aabb bb = aabb_of(box);
             bool clash = false;
-            grid.for_cells(bb.x0, bb.z0, bb.x1, bb.z1, [&](uint64_t k) {
-                if (clash) return;
-                if (const std::vector<int>* ids = grid.find(k))
-                    for (int id : *ids) {
-                        Aabb o = aabb_of(boxes[id]);
-                        if (o.x0 >= bb.x1 || bb.x0 >= o.x1 || o.z0 >= bb.z1 || bb.z0 >= o.z1) continue;
-                        if (boxes_overlap(box, boxes[id])) {
-                            clash = true;
-                            return;
-                        }
-                    }
+            grid.for_cells(bb.data(), [&](size_t c) {
+                return grid.visit(c, [&](int id) {
+                    const Aabb& o = bounds[id];
+                    if (o[0] >= bb[2] || bb[0] >= o[2] || o[1] >= bb[3] || bb[1] >= o[3]) return true;
+                    clash = boxes_overlap(box, boxes[id]);
+                    return !clash;
+                });
             });
             if (clash) {
                 if (++failures_in_row >= options.max_consecutive_failures) break;
@@ -255,7 +281,8 @@ PlacementResult place_scene_instances(const SceneDesc& scene, const std::vector<
             failures_in_row = 0;
             int id = static_cast<int>(boxes.size());
             boxes.push_back(box);
-            grid.insert(id, bb.x0, bb.z0, bb.x1, bb.z1);
+            bounds.push_back(bb);
+            grid.insert(id, bb.data());
             Instance inst;
             inst.template_index = r.template_index;
             inst.position = {p[0], 0.0, p[1]};

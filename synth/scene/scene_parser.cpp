@@ -448,6 +448,10 @@ public:
         if (auto t = top.get_table("render")) read_render(TableReader(m_rep, *t, "render", "[render]"));
         if (auto t = top.get_table("output")) read_output(TableReader(m_rep, *t, "output", "[output]"));
         top.finish();
+        // The default sun direction is written readably, not as a unit vector.
+        Vec3d& sun = m_s.render.sun.direction;
+        double len = length3(sun);
+        if (len > 0) sun = {sun[0] / len, sun[1] / len, sun[2] / len};
     }
 
 private:
@@ -573,11 +577,11 @@ private:
         int kind = 0;
         if (t.read_choice("kind", {"stationary", "dynamic"}, kind)) d.kind = static_cast<TemplateKind>(kind);
         else if (t.has("kind")) m_bad_kind.push_back(d.name);
-        if (auto m = t.get_table("material")) read_material(TableReader(m_rep, *m, t.key_path("material"), "material"), d.material);
+        if (auto m = t.get_table("material")) read_material(TableReader(m_rep, *m, t.key_path("material"), t.key_path("material")), d.material);
         t.read_range("scale", d.scale, above(0));
         t.read_range("yaw_deg", d.yaw_deg, between(-3600, 3600));
         if (auto a = t.get_table("analysis")) {
-            TableReader at(m_rep, *a, t.key_path("analysis"), "analysis");
+            TableReader at(m_rep, *a, t.key_path("analysis"), t.key_path("analysis"));
             at.read_int("groups", d.groups, between(0, 256));
             double alpha = 0;
             if (at.read_number("alpha", alpha, open_closed(0, 1))) d.analysis_alpha = alpha;
@@ -676,7 +680,8 @@ private:
                         "\" must be a non-empty array of { frame = ..., arrow = [x, y, z] }");
         } else {
             for (size_t i = 0; i < a->size(); ++i) {
-                TableReader kt(m_rep, *a->get(i)->as_table(), str_cat(t.key_path("keys"), "[", i, "]"), "a force key");
+                std::string kp = str_cat(t.key_path("keys"), "[", i, "]");
+                TableReader kt(m_rep, *a->get(i)->as_table(), kp, kp);
                 ForceKey k;
                 k.loc = kt.loc();
                 bool ok = kt.read_int("frame", k.frame, between(0, 1e9), true);
@@ -741,7 +746,8 @@ private:
             m_rep.error(m_rep.loc(*keys), "\"", t.key_path("keys"), "\" must be a non-empty array of { frame = ..., speed = ... }");
         } else {
             for (size_t i = 0; i < a->size(); ++i) {
-                TableReader kt(m_rep, *a->get(i)->as_table(), str_cat(t.key_path("keys"), "[", i, "]"), "a path key");
+                std::string kp = str_cat(t.key_path("keys"), "[", i, "]");
+                TableReader kt(m_rep, *a->get(i)->as_table(), kp, kp);
                 SpeedKey k;
                 k.loc = kt.loc();
                 bool ok = kt.read_int("frame", k.frame, between(0, 1e9), true);
@@ -792,7 +798,8 @@ private:
                 m_rep.error(m_rep.loc(*a), "\"camera.keys\" must be an array of { frame = ..., position = ..., ... }");
             } else {
                 for (size_t i = 0; i < a->size(); ++i) {
-                    TableReader kt(m_rep, *a->get(i)->as_table(), str_cat("camera.keys[", i, "]"), "a camera key");
+                    std::string kp = str_cat("camera.keys[", i, "]");
+                    TableReader kt(m_rep, *a->get(i)->as_table(), kp, kp);
                     CameraKey k{kt.loc(), 0, c.position, c.look_at, c.fov_deg};
                     bool ok = kt.read_int("frame", k.frame, between(0, 1e9), true);
                     kt.read_vec<3>("position", k.position, any());
@@ -854,9 +861,6 @@ private:
             st.read_number("angular_diameter_deg", r.sun.angular_diameter_deg, open_closed(0, 90));
             st.read_number("intensity", r.sun.intensity, at_least(0));
             st.finish();
-        } else {
-            double len = length3(r.sun.direction);
-            r.sun.direction = {r.sun.direction[0] / len, r.sun.direction[1] / len, r.sun.direction[2] / len};
         }
         std::string env;
         if (t.read_string("environment", env)) {

@@ -308,6 +308,7 @@ TEST(SceneParse, RangeChecksAtTheBoundaries) {
     struct Case {
         std::string body;
         std::string error;  // "" = valid
+        bool with_template = true;
     };
     const std::vector<Case> cases = {
         {"[scene]\nframes = 1\n", ""},
@@ -321,6 +322,8 @@ TEST(SceneParse, RangeChecksAtTheBoundaries) {
         {"[camera]\nposition = [0, 1, 0]\nlook_at = [0, 1, 0]\n", "camera look_at equals its position"},
         {"[camera]\nposition = [0, 1]\n", "\"camera.position\" must have 3 numbers, not 2"},
         {"[render]\nsun = { direction = [0, 0, 0] }\n", "\"render.sun.direction\" must not be zero"},
+        {"[[template]]\nname = \"x\"\nsource = \"sample:flag\"\nmaterial = { colour = [1, 1, 1] }\n",
+         "unknown key \"colour\" in template[1].material; did you mean \"color\"?"},
         {"[render]\nspp = 0\n", "\"render.spp\" = 0 is out of range"},
         {"[synthesis]\nwindow = 0\n", "\"synthesis.window\" = 0 is out of range: must be in [1, 64]"},
         {"[synthesis]\ninitial_section = 1\n", ""},
@@ -329,13 +332,13 @@ TEST(SceneParse, RangeChecksAtTheBoundaries) {
         {"[[force]]\nposition = [0, 0, 0]\narrow = [1, 0, 0]\nkeys = [{ frame = 0, arrow = [1, 0, 0] }]\n",
          "exclude each other"},
         {"[[force]]\nposition = [0, 0, 0]\nkeys = [{ frame = 0, arow = [1, 0, 0] }]\n",
-         "unknown key \"arow\" in a force key; did you mean \"arrow\"?"},
+         "unknown key \"arow\" in force[0].keys[0]; did you mean \"arrow\"?"},
         {"[[region]]\ntemplate = \"flag\"\npolygon = [[0, 0], [1, 0], [2, 0]]\ncount = 1\n", "has zero area"},
         {"[[region]]\ntemplate = \"flag\"\npolygon = [[0, 0], [1, 0], [1, 1]]\n", "missing required key \"region[0].count\""},
         {"[[region]]\ntemplate = \"flag\"\npolygon = [[0, 0], [1, 0], [1, 1]]\ncount = -1\n", "\"region[0].count\" = -1"},
         {"[[template]]\nname = \"flag\"\nsource = \"sample:dove\"\n", "template \"flag\" is already defined at snippet.toml:2:1"},
         {"[[template]]\nname = \"x\"\nsource = \"sample:flag?frames=1\"\n", "frames = 1 is out of range"},
-        {"[[template]]\nname = \"x\"\nsource = \"sample:flag?vertex=10\"\n", "did you mean \"vertices\"?"},
+        {"[[template]]\nname = \"x\"\nsource = \"sample:flag?vertics=10\"\n", "did you mean \"vertices\"?"},
         {"[[template]]\nname = \"x\"\nsource = \"\"\n", "must not be empty"},
         {"[[template]]\nname = \"d\"\nsource = \"sample:dove\"\nkind = \"dynamic\"\n[[path]]\ntemplate = \"d\"\n"
          "points = [[0, 0], [0, 0]]\nspeed = 1\n",
@@ -343,12 +346,12 @@ TEST(SceneParse, RangeChecksAtTheBoundaries) {
         {"[[template]]\nname = \"d\"\nsource = \"sample:dove\"\nkind = \"dynamic\"\n[[path]]\ntemplate = \"d\"\n"
          "points = [[0, 0], [1, 0]]\nspeed = -1\n",
          "\"path[0].speed\" = -1 is out of range"},
-        {"scene = 3\n", "\"scene\" must be a table, not an integer"},
-        {"[template]\nname = \"x\"\n", "\"template\" must be an array of tables ([[template]])"},
+        {"scene = 3\n", "\"scene\" must be a table, not an integer", false},
+        {"[template]\nname = \"x\"\n", "\"template\" must be an array of tables ([[template]]), not a table", false},
     };
     for (const auto& c : cases) {
         SCOPED_TRACE(c.body);
-        SceneParseResult r = parse_snippet(c.body);
+        SceneParseResult r = parse_snippet(c.body, c.with_template);
         if (c.error.empty()) {
             EXPECT_TRUE(r.ok()) << dump(r);
         } else {
@@ -652,11 +655,17 @@ count = 10000
     for (size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
     std::sort(order.begin(), order.end(), [&](int a, int b) { return boxes[a].center[0] < boxes[b].center[0]; });
     double reach = std::hypot(0.8, 0.1);  // any two boxes closer than this along x may overlap
-    int bad = 0;
+    std::vector<std::array<Vec2d, 4>> quads;
+    for (const auto& in : r.instances) quads.push_back(corners(fp[0], in, 0));
+    int bad = 0, tested = 0;
     for (size_t i = 0; i < order.size(); ++i)
-        for (size_t j = i + 1; j < order.size() && boxes[order[j]].center[0] - boxes[order[i]].center[0] < reach; ++j)
-            bad += quads_overlap(corners(fp[0], r.instances[order[i]], 0), corners(fp[0], r.instances[order[j]], 0));
+        for (size_t j = i + 1; j < order.size() && boxes[order[j]].center[0] - boxes[order[i]].center[0] < reach; ++j) {
+            if (std::abs(boxes[order[j]].center[1] - boxes[order[i]].center[1]) >= reach) continue;
+            ++tested;
+            bad += quads_overlap(quads[order[i]], quads[order[j]]);
+        }
     EXPECT_EQ(bad, 0);
+    EXPECT_GT(tested, 100);  // the density makes close pairs common: the check is not empty
 }
 
 TEST(Placement, PathInstancesFollowTheirPaths) {
@@ -723,6 +732,11 @@ TEST(Constraints, SlerpEdgeCases) {
     EXPECT_NEAR(len3(h), 0.75, 1e-12);
     EXPECT_NEAR(h[0], 0, 1e-12);
     EXPECT_NEAR(h[1], 0, 1e-12);
+    EXPECT_EQ(slerp_arrow({1, 0, 0}, {-0.5, 0, 0}, 0.5), h);
+    // Vertical opposite arrows turn through a horizontal direction.
+    Vec3d v = slerp_arrow({0, 1, 0}, {0, -1, 0}, 0.5);
+    EXPECT_NEAR(len3(v), 1, 1e-12);
+    EXPECT_NEAR(v[1], 0, 1e-12);
     // Equal directions, different lengths.
     expect_near3(slerp_arrow({0, 1, 0}, {0, 0.5, 0}, 0.5), {0, 0.75, 0});
 }
