@@ -448,6 +448,7 @@ public:
         if (auto t = top.get_table("render")) read_render(TableReader(m_rep, *t, "render", "[render]"));
         if (auto t = top.get_table("output")) read_output(TableReader(m_rep, *t, "output", "[output]"));
         top.finish();
+        warn_unused_templates();
         // The default sun direction is written readably, not as a unit vector.
         Vec3d& sun = m_s.render.sun.direction;
         double len = length3(sun);
@@ -458,6 +459,18 @@ private:
     Reporter& m_rep;
     SceneDesc& m_s;
     std::vector<std::string> m_bad_kind;  // templates whose kind was invalid: no follow-up errors
+
+    void warn_unused_templates() {
+        std::vector<bool> used(m_s.templates.size(), false);
+        for (const auto& r : m_s.regions)
+            if (r.template_index >= 0) used[r.template_index] = true;
+        for (const auto& p : m_s.paths)
+            if (p.template_index >= 0) used[p.template_index] = true;
+        for (size_t i = 0; i < used.size(); ++i)
+            if (!used[i])
+                m_rep.warning(m_s.templates[i].loc, "template \"", m_s.templates[i].name,
+                              "\" is used by no [[region]] or [[path]]");
+    }
 
     std::string default_name() const { return fs::path(m_rep.file()).stem().string(); }
 
@@ -979,6 +992,8 @@ SceneParseResult parse_scene_string(std::string_view text, const std::string& fi
 }
 
 SceneParseResult parse_scene_file(const fs::path& path) {
+    std::error_code ec;
+    if (fs::is_directory(path, ec)) fail(Exit::no_input, FileLoc{path.string()}, "is a folder, not a scene file");
     std::ifstream in(path, std::ios::binary);
     if (!in) fail(Exit::no_input, FileLoc{path.string()}, "cannot open scene file");
     std::stringstream buf;

@@ -295,6 +295,15 @@ TEST(SceneParse, LoadSceneThrowsOneErrorWithEveryLine) {
     EXPECT_NO_THROW(load_scene(scenes() / "meadow.toml"));
 }
 
+TEST(SceneParse, UnusedTemplateIsAWarning) {
+    SceneParseResult r = parse_snippet("");
+    ASSERT_TRUE(r.ok());
+    ASSERT_EQ(r.diagnostics.size(), 1u);
+    EXPECT_EQ(r.diagnostics[0].severity, Diagnostic::Severity::warning);
+    EXPECT_EQ(r.diagnostics[0].str(), "snippet.toml:2:1: warning: template \"flag\" is used by no [[region]] or [[path]]");
+    EXPECT_NO_THROW(take_scene_or_throw(std::move(r)));  // warnings go to the log
+}
+
 TEST(SceneParse, MissingFileIsNoInput) {
     try {
         parse_scene_file(scenes() / "does_not_exist.toml");
@@ -302,6 +311,7 @@ TEST(SceneParse, MissingFileIsNoInput) {
     } catch (const Error& e) {
         EXPECT_EQ(e.code(), Exit::no_input);
     }
+    EXPECT_THROW(parse_scene_file(scenes()), Error);
 }
 
 TEST(SceneParse, RangeChecksAtTheBoundaries) {
