@@ -479,6 +479,7 @@ private:
         const toml::node* n = top.get(key);
         if (!n) return;
         const toml::array* a = n->as_array();
+        if (a && a->empty()) return;  // "region = []": no entries
         if (!a || !a->is_array_of_tables()) {
             m_rep.error(m_rep.loc(*n), "\"", key, "\" must be an array of tables ([[", key, "]]), not ",
                         type_name(n->type()));

@@ -356,6 +356,9 @@ TEST(SceneParse, RangeChecksAtTheBoundaries) {
         {"[[template]]\nname = \"d\"\nsource = \"sample:dove\"\nkind = \"dynamic\"\n[[path]]\ntemplate = \"d\"\n"
          "points = [[0, 0], [1, 0]]\nspeed = -1\n",
          "\"path[0].speed\" = -1 is out of range"},
+        {"region = []\n[[template]]\nname = \"flag\"\nsource = \"sample:flag\"\n", "", false},
+        {"region = [1, 2]\n[[template]]\nname = \"flag\"\nsource = \"sample:flag\"\n",
+         "\"region\" must be an array of tables ([[region]]), not an array", false},
         {"scene = 3\n", "\"scene\" must be a table, not an integer", false},
         {"[template]\nname = \"x\"\n", "\"template\" must be an array of tables ([[template]]), not a table", false},
     };
