@@ -7,9 +7,15 @@ namespace synth {
 
 namespace {
 
-double norm(const Vec3d& v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
-Vec3d scaled(const Vec3d& v, double s) { return {v[0] * s, v[1] * s, v[2] * s}; }
-double dot(const Vec3d& a, const Vec3d& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+double norm(const Vec3d& v) {
+    return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+}
+Vec3d scaled(const Vec3d& v, double s) {
+    return {v[0] * s, v[1] * s, v[2] * s};
+}
+double dot(const Vec3d& a, const Vec3d& b) {
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
 
 /// Index i of the key interval [keys[i], keys[i+1]] holding `frame` and the
 /// fraction s in it; frames outside give (0, 0) or (last, 0): hold.
@@ -45,7 +51,8 @@ Vec3d slerp_arrow(const Vec3d& a, const Vec3d& b, double s) {
         double ad = dot(axis, ua);
         axis = {axis[0] - ad * ua[0], axis[1] - ad * ua[1], axis[2] - ad * ua[2]};
         // The in-plane perpendicular to ua: axis × ua.
-        Vec3d q{axis[1] * ua[2] - axis[2] * ua[1], axis[2] * ua[0] - axis[0] * ua[2], axis[0] * ua[1] - axis[1] * ua[0]};
+        Vec3d q{axis[1] * ua[2] - axis[2] * ua[1], axis[2] * ua[0] - axis[0] * ua[2],
+                axis[0] * ua[1] - axis[1] * ua[0]};
         q = scaled(q, 1 / norm(q));
         double ang = M_PI * s;
         dir = {ua[0] * std::cos(ang) + q[0] * std::sin(ang), ua[1] * std::cos(ang) + q[1] * std::sin(ang),
@@ -116,7 +123,8 @@ PathTrack::PathTrack(const PathDesc& path, double fps)
     if (m_loop) m_points.push_back(m_points.front());
     m_cumul.assign(m_points.size(), 0.0);
     for (size_t i = 1; i < m_points.size(); ++i)
-        m_cumul[i] = m_cumul[i - 1] + std::hypot(m_points[i][0] - m_points[i - 1][0], m_points[i][1] - m_points[i - 1][1]);
+        m_cumul[i] =
+            m_cumul[i - 1] + std::hypot(m_points[i][0] - m_points[i - 1][0], m_points[i][1] - m_points[i - 1][1]);
     m_length = m_cumul.back();
     m_spacing = path.spacing > 0 ? path.spacing : (m_loop ? m_length / m_count : m_length / (2.0 * m_count));
     // Distance at each key: speed is linear between keys, so each interval adds

@@ -80,8 +80,8 @@ public:
     Vec3d velocity_arrow(int k, double frame, double max_source_speed) const;
 
 private:
-    std::vector<Vec2d> m_points;    // closed loops repeat the first point at the end
-    std::vector<double> m_cumul;    // arclength at each point
+    std::vector<Vec2d> m_points;  // closed loops repeat the first point at the end
+    std::vector<double> m_cumul;  // arclength at each point
     std::vector<SpeedKey> m_keys;
     std::vector<double> m_key_dist;  // distance travelled at each key frame
     double m_fps = 24.0;

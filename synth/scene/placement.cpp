@@ -225,7 +225,9 @@ PlacementResult place_scene_instances(const SceneDesc& scene, const std::vector<
         const TemplateFootprint& fp = footprints[r.template_index];
         // A box reaches at most this far from its instance's origin.
         double far = std::hypot(std::max(std::abs(fp.min[0]), std::abs(fp.max[0])),
-                                std::max(std::abs(fp.min[1]), std::abs(fp.max[1]))) * r.scale.max + 2 * r.margin;
+                                std::max(std::abs(fp.min[1]), std::abs(fp.max[1]))) *
+                         r.scale.max +
+                     2 * r.margin;
         double diag = std::hypot(fp.max[0] - fp.min[0], fp.max[1] - fp.min[1]) * r.scale.max + 2 * r.margin;
         dsum += diag * r.count;
         wsum += r.count;
@@ -293,8 +295,8 @@ PlacementResult place_scene_instances(const SceneDesc& scene, const std::vector<
             ++stat.placed;
         }
         if (stat.placed < stat.requested)
-            out.warnings.push_back(str_cat(r.loc.str(), ": region[", ri, "] placed ", stat.placed, " of ", stat.requested,
-                                           " instances of \"", scene.templates[r.template_index].name,
+            out.warnings.push_back(str_cat(r.loc.str(), ": region[", ri, "] placed ", stat.placed, " of ",
+                                           stat.requested, " instances of \"", scene.templates[r.template_index].name,
                                            "\": the region is too small for that many without overlaps"));
     }
 

@@ -45,8 +45,8 @@ struct SourceRef {
 struct Material {
     std::array<double, 3> color = {0.7, 0.7, 0.7};  ///< linear base colour, each in [0, 1]
     bool two_sided = false;
-    double transmission = 0.0;  ///< [0, 1]: light passing through thin sheets (leaves, cloth)
-    double roughness = 0.5;     ///< [0, 1]
+    double transmission = 0.0;      ///< [0, 1]: light passing through thin sheets (leaves, cloth)
+    double roughness = 0.5;         ///< [0, 1]
     std::filesystem::path texture;  ///< optional base-colour image (resolved), empty = none
 };
 
@@ -69,8 +69,8 @@ struct RegionDesc {
     int template_index = -1;     ///< into SceneDesc::templates
     std::vector<Vec2d> polygon;  ///< simple polygon on the ground, >= 3 points, either winding
     int count = 0;
-    Range yaw_deg;  ///< defaults to the template's
-    Range scale;    ///< defaults to the template's
+    Range yaw_deg;        ///< defaults to the template's
+    Range scale;          ///< defaults to the template's
     double margin = 0.0;  ///< extra clearance around each footprint (metres)
 };
 
@@ -122,10 +122,10 @@ struct CameraDesc {
     Vec3d position = {0, 6, -45};
     Vec3d look_at = {0, 1, 0};
     Vec3d up = {0, 1, 0};
-    double fov_deg = 40.0;         ///< vertical field of view, (0, 180)
-    double aperture = 0.0;         ///< lens diameter in metres; 0 = pinhole
-    double focus_distance = 0.0;   ///< metres; 0 = |look_at - position|
-    std::vector<CameraKey> keys;   ///< optional animation, frames strictly increasing
+    double fov_deg = 40.0;        ///< vertical field of view, (0, 180)
+    double aperture = 0.0;        ///< lens diameter in metres; 0 = pinhole
+    double focus_distance = 0.0;  ///< metres; 0 = |look_at - position|
+    std::vector<CameraKey> keys;  ///< optional animation, frames strictly increasing
 };
 
 struct SunDesc {
@@ -143,9 +143,9 @@ struct RenderDesc {
     SunDesc sun;
     std::filesystem::path environment;  ///< optional lat-long HDR/EXR (resolved), empty = sky colour
     double environment_intensity = 1.0;
-    double exposure = 0.0;   ///< EV stops
-    double shutter = 0.0;    ///< motion-blur shutter as a fraction of a frame, [0, 1]
-    bool dwaa = false;       ///< lossy DWAA for beauty RGB (data channels stay lossless)
+    double exposure = 0.0;  ///< EV stops
+    double shutter = 0.0;   ///< motion-blur shutter as a fraction of a frame, [0, 1]
+    bool dwaa = false;      ///< lossy DWAA for beauty RGB (data channels stay lossless)
     double dwaa_level = 45.0;
 };
 
@@ -162,7 +162,7 @@ struct SynthesisDesc {
 };
 
 struct SceneDesc {
-    std::filesystem::path file;  ///< the scene file as given
+    std::filesystem::path file;    ///< the scene file as given
     std::filesystem::path folder;  ///< its folder, base for relative paths
 
     int version = 1;

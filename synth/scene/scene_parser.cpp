@@ -6,6 +6,7 @@
 #include <toml++/toml.h>
 
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -29,9 +30,12 @@ int SceneDesc::find_template(const std::string& n) const {
 
 const char* to_string(SynthMethod m) {
     switch (m) {
-        case SynthMethod::layered: return "layered";
-        case SynthMethod::traditional: return "traditional";
-        case SynthMethod::naive: return "naive";
+        case SynthMethod::layered:
+            return "layered";
+        case SynthMethod::traditional:
+            return "traditional";
+        case SynthMethod::naive:
+            return "naive";
     }
     return "?";
 }
@@ -44,7 +48,9 @@ std::string Diagnostic::str() const {
     return loc.str() + (severity == Severity::error ? ": error: " : ": warning: ") + message;
 }
 
-bool SceneParseResult::ok() const { return error_count() == 0; }
+bool SceneParseResult::ok() const {
+    return error_count() == 0;
+}
 
 int SceneParseResult::error_count() const {
     return static_cast<int>(std::count_if(diagnostics.begin(), diagnostics.end(), [](const Diagnostic& d) {
@@ -111,25 +117,47 @@ struct Limits {
         return "finite";
     }
 };
-Limits any() { return {}; }
-Limits at_least(double lo) { return {lo, std::numeric_limits<double>::infinity(), false, false}; }
-Limits above(double lo) { return {lo, std::numeric_limits<double>::infinity(), true, false}; }
-Limits between(double lo, double hi) { return {lo, hi, false, false}; }
-Limits open_closed(double lo, double hi) { return {lo, hi, true, false}; }
-Limits open_open(double lo, double hi) { return {lo, hi, true, true}; }
+Limits any() {
+    return {};
+}
+Limits at_least(double lo) {
+    return {lo, std::numeric_limits<double>::infinity(), false, false};
+}
+Limits above(double lo) {
+    return {lo, std::numeric_limits<double>::infinity(), true, false};
+}
+Limits between(double lo, double hi) {
+    return {lo, hi, false, false};
+}
+Limits open_closed(double lo, double hi) {
+    return {lo, hi, true, false};
+}
+Limits open_open(double lo, double hi) {
+    return {lo, hi, true, true};
+}
 
 const char* type_name(toml::node_type t) {
     switch (t) {
-        case toml::node_type::table: return "a table";
-        case toml::node_type::array: return "an array";
-        case toml::node_type::string: return "a string";
-        case toml::node_type::integer: return "an integer";
-        case toml::node_type::floating_point: return "a floating-point number";
-        case toml::node_type::boolean: return "a boolean";
-        case toml::node_type::date: return "a date";
-        case toml::node_type::time: return "a time";
-        case toml::node_type::date_time: return "a date-time";
-        default: return "nothing";
+        case toml::node_type::table:
+            return "a table";
+        case toml::node_type::array:
+            return "an array";
+        case toml::node_type::string:
+            return "a string";
+        case toml::node_type::integer:
+            return "an integer";
+        case toml::node_type::floating_point:
+            return "a floating-point number";
+        case toml::node_type::boolean:
+            return "a boolean";
+        case toml::node_type::date:
+            return "a date";
+        case toml::node_type::time:
+            return "a time";
+        case toml::node_type::date_time:
+            return "a date-time";
+        default:
+            return "nothing";
     }
 }
 
@@ -254,8 +282,8 @@ public:
         std::array<double, 2> v{};
         if (!read_vec<2>(key, v, lim)) return false;
         if (v[0] > v[1]) {
-            m_rep.error(m_rep.loc(*m_table.get(key)), "\"", key_path(key), "\" = [", fmt_num(v[0]), ", ",
-                        fmt_num(v[1]), "] has min > max");
+            m_rep.error(m_rep.loc(*m_table.get(key)), "\"", key_path(key), "\" = [", fmt_num(v[0]), ", ", fmt_num(v[1]),
+                        "] has min > max");
             return false;
         }
         out = {v[0], v[1]};
@@ -337,7 +365,8 @@ public:
         for (auto&& [k, v] : m_table) {
             if (std::find(m_known.begin(), m_known.end(), k.str()) != m_known.end()) continue;
             std::string hint = closest_match(k.str(), m_known);
-            m_rep.error(m_rep.loc(k), "unknown key \"", k.str(), "\" ", m_title.empty() ? "at the top level" : "in " + m_title,
+            m_rep.error(m_rep.loc(k), "unknown key \"", k.str(), "\" ",
+                        m_title.empty() ? "at the top level" : "in " + m_title,
                         hint.empty() ? "" : str_cat("; did you mean \"", hint, "\"?"));
         }
     }
@@ -350,7 +379,9 @@ private:
     std::vector<std::string> m_known;
 };
 
-double length3(const Vec3d& v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
+double length3(const Vec3d& v) {
+    return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+}
 
 // ---- geometry checks for polygons ----------------------------------------------
 
@@ -423,7 +454,8 @@ public:
         // version is not checked against this schema at all.
         const toml::node* vn = top.get("version");
         if (!vn) {
-            m_rep.error(FileLoc{m_rep.file(), 1, 1}, "missing required key \"version\" (this reader knows version = 1)");
+            m_rep.error(FileLoc{m_rep.file(), 1, 1},
+                        "missing required key \"version\" (this reader knows version = 1)");
             return;
         }
         int64_t version = 0;
@@ -434,8 +466,10 @@ public:
         }
         m_s.version = 1;
 
-        if (auto t = top.get_table("scene")) read_scene(TableReader(m_rep, *t, "scene", "[scene]"));
-        else if (!top.has("scene")) m_s.name = default_name();
+        if (auto t = top.get_table("scene"))
+            read_scene(TableReader(m_rep, *t, "scene", "[scene]"));
+        else if (!top.has("scene"))
+            m_s.name = default_name();
         if (auto t = top.get_table("synthesis")) read_synthesis(TableReader(m_rep, *t, "synthesis", "[synthesis]"));
         // Templates first: regions and paths refer to them by name.
         for_each_entry(top, "template", [&](TableReader t, int) { read_template(t); });
@@ -517,7 +551,8 @@ private:
         if (t.read_string("name", name)) {
             bool ok = !name.empty() && name.size() <= 128 && name[0] != '.';
             for (char c : name) ok &= std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.';
-            if (ok) m_s.name = name;
+            if (ok)
+                m_s.name = name;
             else
                 m_rep.error(m_rep.loc(*t.get("name")), "\"scene.name\" = \"", name,
                             "\" must be 1-128 characters of A-Z a-z 0-9 _ - . and not start with '.'");
@@ -589,9 +624,12 @@ private:
             if (!err.empty()) m_rep.error(d.source_loc, "\"", t.key_path("source"), "\": ", err);
         }
         int kind = 0;
-        if (t.read_choice("kind", {"stationary", "dynamic"}, kind)) d.kind = static_cast<TemplateKind>(kind);
-        else if (t.has("kind")) m_bad_kind.push_back(d.name);
-        if (auto m = t.get_table("material")) read_material(TableReader(m_rep, *m, t.key_path("material"), t.key_path("material")), d.material);
+        if (t.read_choice("kind", {"stationary", "dynamic"}, kind))
+            d.kind = static_cast<TemplateKind>(kind);
+        else if (t.has("kind"))
+            m_bad_kind.push_back(d.name);
+        if (auto m = t.get_table("material"))
+            read_material(TableReader(m_rep, *m, t.key_path("material"), t.key_path("material")), d.material);
         t.read_range("scale", d.scale, above(0));
         t.read_range("yaw_deg", d.yaw_deg, between(-3600, 3600));
         if (auto a = t.get_table("analysis")) {
@@ -613,8 +651,10 @@ private:
         t.read_number("roughness", m.roughness, between(0, 1));
         std::string tex;
         if (t.read_string("texture", tex)) {
-            if (tex.empty()) m_rep.error(m_rep.loc(*t.get("texture")), "\"", t.key_path("texture"), "\" must not be empty");
-            else m.texture = resolve(tex);
+            if (tex.empty())
+                m_rep.error(m_rep.loc(*t.get("texture")), "\"", t.key_path("texture"), "\" must not be empty");
+            else
+                m.texture = resolve(tex);
         }
         t.finish();
     }
@@ -661,7 +701,8 @@ private:
         if (!t.vec_value<3>(n, what, a, any())) return false;
         double len = length3(a);
         if (len > 1.0 + 1e-9) {
-            m_rep.error(m_rep.loc(n), "\"", what, "\" has length ", fmt_num(len), " > 1 (1 = the strongest the source shows)");
+            m_rep.error(m_rep.loc(n), "\"", what, "\" has length ", fmt_num(len),
+                        " > 1 (1 = the strongest the source shows)");
             return false;
         }
         out = a;
@@ -699,8 +740,10 @@ private:
                 ForceKey k;
                 k.loc = kt.loc();
                 bool ok = kt.read_int("frame", k.frame, between(0, 1e9), true);
-                if (const toml::node* an = kt.require("arrow")) ok &= arrow_value(kt, *an, kt.key_path("arrow"), k.arrow);
-                else ok = false;
+                if (const toml::node* an = kt.require("arrow"))
+                    ok &= arrow_value(kt, *an, kt.key_path("arrow"), k.arrow);
+                else
+                    ok = false;
                 kt.finish();
                 if (!ok) continue;
                 if (!f.keys.empty() && k.frame <= f.keys.back().frame) {
@@ -729,9 +772,9 @@ private:
         PathDesc p;
         p.loc = t.loc();
         p.template_index = resolve_template(t);
-        const bool kind_known = p.template_index >= 0 &&
-                                std::find(m_bad_kind.begin(), m_bad_kind.end(), m_s.templates[p.template_index].name) ==
-                                    m_bad_kind.end();
+        const bool kind_known =
+            p.template_index >= 0 &&
+            std::find(m_bad_kind.begin(), m_bad_kind.end(), m_s.templates[p.template_index].name) == m_bad_kind.end();
         if (kind_known && m_s.templates[p.template_index].kind != TemplateKind::dynamic)
             m_rep.error(m_rep.loc(*t.get("template")), "\"", t.key_path("template"), "\" = \"",
                         m_s.templates[p.template_index].name,
@@ -757,7 +800,8 @@ private:
         } else if (!keys) {
             m_rep.error(t.loc(), "\"", t.path(), "\" needs \"speed\" (m/s) or \"keys\"");
         } else if (auto a = keys->as_array(); !a || !a->is_array_of_tables() || a->empty()) {
-            m_rep.error(m_rep.loc(*keys), "\"", t.key_path("keys"), "\" must be a non-empty array of { frame = ..., speed = ... }");
+            m_rep.error(m_rep.loc(*keys), "\"", t.key_path("keys"),
+                        "\" must be a non-empty array of { frame = ..., speed = ... }");
         } else {
             for (size_t i = 0; i < a->size(); ++i) {
                 std::string kp = str_cat(t.key_path("keys"), "[", i, "]");
@@ -869,8 +913,10 @@ private:
             Vec3d dir = r.sun.direction;
             if (st.read_vec<3>("direction", dir, any())) {
                 double len = length3(dir);
-                if (len == 0) m_rep.error(m_rep.loc(*st.get("direction")), "\"render.sun.direction\" must not be zero");
-                else r.sun.direction = {dir[0] / len, dir[1] / len, dir[2] / len};
+                if (len == 0)
+                    m_rep.error(m_rep.loc(*st.get("direction")), "\"render.sun.direction\" must not be zero");
+                else
+                    r.sun.direction = {dir[0] / len, dir[1] / len, dir[2] / len};
             }
             st.read_number("angular_diameter_deg", r.sun.angular_diameter_deg, open_closed(0, 90));
             st.read_number("intensity", r.sun.intensity, at_least(0));
@@ -878,8 +924,10 @@ private:
         }
         std::string env;
         if (t.read_string("environment", env)) {
-            if (env.empty()) m_rep.error(m_rep.loc(*t.get("environment")), "\"render.environment\" must not be empty");
-            else r.environment = resolve(env);
+            if (env.empty())
+                m_rep.error(m_rep.loc(*t.get("environment")), "\"render.environment\" must not be empty");
+            else
+                r.environment = resolve(env);
         }
         t.read_number("environment_intensity", r.environment_intensity, at_least(0));
         t.read_number("exposure", r.exposure, between(-30, 30));
@@ -895,8 +943,10 @@ private:
     void read_output(TableReader t) {
         std::string folder;
         if (t.read_string("folder", folder)) {
-            if (folder.empty()) m_rep.error(m_rep.loc(*t.get("folder")), "\"output.folder\" must not be empty");
-            else m_s.output_folder = resolve(folder);
+            if (folder.empty())
+                m_rep.error(m_rep.loc(*t.get("folder")), "\"output.folder\" must not be empty");
+            else
+                m_s.output_folder = resolve(folder);
         }
         t.finish();
     }
@@ -986,9 +1036,10 @@ SceneParseResult parse_scene_string(std::string_view text, const std::string& fi
     }
     SceneReader(rep, result.scene).read(root);
     // Stable order for users: by position in the file.
-    std::stable_sort(result.diagnostics.begin(), result.diagnostics.end(), [](const Diagnostic& a, const Diagnostic& b) {
-        return std::pair(a.loc.line, a.loc.col) < std::pair(b.loc.line, b.loc.col);
-    });
+    std::stable_sort(result.diagnostics.begin(), result.diagnostics.end(),
+                     [](const Diagnostic& a, const Diagnostic& b) {
+                         return std::pair(a.loc.line, a.loc.col) < std::pair(b.loc.line, b.loc.col);
+                     });
     return result;
 }
 
@@ -1024,6 +1075,8 @@ SceneDesc take_scene_or_throw(SceneParseResult&& result) {
     return std::move(result.scene);
 }
 
-SceneDesc load_scene(const fs::path& path) { return take_scene_or_throw(parse_scene_file(path)); }
+SceneDesc load_scene(const fs::path& path) {
+    return take_scene_or_throw(parse_scene_file(path));
+}
 
 }  // namespace synth

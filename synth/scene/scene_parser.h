@@ -60,7 +60,6 @@ std::string closest_match(std::string_view word, const std::vector<std::string>&
 
 /// Parse a "sample:NAME[?vertices=N&frames=F&seed=S]" or path source string.
 /// On a bad string, fills `error` and returns a partly filled ref.
-SourceRef parse_source_ref(const std::string& text, const std::filesystem::path& folder,
-                           std::string& error);
+SourceRef parse_source_ref(const std::string& text, const std::filesystem::path& folder, std::string& error);
 
 }  // namespace synth

@@ -13,9 +13,11 @@ namespace {
 
 synth::SceneDesc square_scene(int count, double half_side) {
     std::string h = std::to_string(half_side);
-    std::string text = "version = 1\n[[template]]\nname = \"flag\"\nsource = \"sample:flag\"\n[[region]]\n"
-                       "template = \"flag\"\npolygon = [[-" + h + ", -" + h + "], [" + h + ", -" + h + "], [" + h +
-                       ", " + h + "], [-" + h + ", " + h + "]]\ncount = " + std::to_string(count) + "\n";
+    std::string text =
+        "version = 1\n[[template]]\nname = \"flag\"\nsource = \"sample:flag\"\n[[region]]\n"
+        "template = \"flag\"\npolygon = [[-" +
+        h + ", -" + h + "], [" + h + ", -" + h + "], [" + h + ", " + h + "], [-" + h + ", " + h +
+        "]]\ncount = " + std::to_string(count) + "\n";
     return synth::take_scene_or_throw(synth::parse_scene_string(text, "bench.toml", "."));
 }
 
@@ -32,8 +34,8 @@ void BM_PlaceInstances(benchmark::State& state) {
         benchmark::DoNotOptimize(r.instances.data());
     }
     state.counters["placed"] = static_cast<double>(placed);
-    state.counters["per_instance_ns"] =
-        benchmark::Counter(static_cast<double>(n), benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+    state.counters["per_instance_ns"] = benchmark::Counter(
+        static_cast<double>(n), benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_PlaceInstances)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond);
 
@@ -74,7 +76,8 @@ BENCHMARK(BM_ForceField)->Unit(benchmark::kMillisecond);
 
 void BM_ParseDesignExample(benchmark::State& state) {
     // The fixture beside this source (CMake passes absolute source paths).
-    std::filesystem::path path = std::filesystem::path(__FILE__).parent_path().parent_path() / "data/scenes/meadow.toml";
+    std::filesystem::path path =
+        std::filesystem::path(__FILE__).parent_path().parent_path() / "data/scenes/meadow.toml";
     for (auto _ : state) benchmark::DoNotOptimize(synth::parse_scene_file(path).scene.templates.size());
 }
 BENCHMARK(BM_ParseDesignExample)->Unit(benchmark::kMicrosecond);

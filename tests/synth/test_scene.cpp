@@ -18,7 +18,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-fs::path scenes() { return bltest::test_data() / "scenes"; }
+fs::path scenes() {
+    return bltest::test_data() / "scenes";
+}
 
 std::string read_text(const fs::path& p) {
     std::ifstream in(p, std::ios::binary);
@@ -51,7 +53,9 @@ void expect_near3(const Vec3d& a, const Vec3d& b, double tol = 1e-9) {
     for (int i = 0; i < 3; ++i) EXPECT_NEAR(a[i], b[i], tol) << "component " << i;
 }
 
-double len3(const Vec3d& v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
+double len3(const Vec3d& v) {
+    return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+}
 
 }  // namespace
 
@@ -300,7 +304,8 @@ TEST(SceneParse, UnusedTemplateIsAWarning) {
     ASSERT_TRUE(r.ok());
     ASSERT_EQ(r.diagnostics.size(), 1u);
     EXPECT_EQ(r.diagnostics[0].severity, Diagnostic::Severity::warning);
-    EXPECT_EQ(r.diagnostics[0].str(), "snippet.toml:2:1: warning: template \"flag\" is used by no [[region]] or [[path]]");
+    EXPECT_EQ(r.diagnostics[0].str(),
+              "snippet.toml:2:1: warning: template \"flag\" is used by no [[region]] or [[path]]");
     EXPECT_NO_THROW(take_scene_or_throw(std::move(r)));  // warnings go to the log
 }
 
@@ -344,9 +349,12 @@ TEST(SceneParse, RangeChecksAtTheBoundaries) {
         {"[[force]]\nposition = [0, 0, 0]\nkeys = [{ frame = 0, arow = [1, 0, 0] }]\n",
          "unknown key \"arow\" in force[0].keys[0]; did you mean \"arrow\"?"},
         {"[[region]]\ntemplate = \"flag\"\npolygon = [[0, 0], [1, 0], [2, 0]]\ncount = 1\n", "has zero area"},
-        {"[[region]]\ntemplate = \"flag\"\npolygon = [[0, 0], [1, 0], [1, 1]]\n", "missing required key \"region[0].count\""},
-        {"[[region]]\ntemplate = \"flag\"\npolygon = [[0, 0], [1, 0], [1, 1]]\ncount = -1\n", "\"region[0].count\" = -1"},
-        {"[[template]]\nname = \"flag\"\nsource = \"sample:dove\"\n", "template \"flag\" is already defined at snippet.toml:2:1"},
+        {"[[region]]\ntemplate = \"flag\"\npolygon = [[0, 0], [1, 0], [1, 1]]\n",
+         "missing required key \"region[0].count\""},
+        {"[[region]]\ntemplate = \"flag\"\npolygon = [[0, 0], [1, 0], [1, 1]]\ncount = -1\n",
+         "\"region[0].count\" = -1"},
+        {"[[template]]\nname = \"flag\"\nsource = \"sample:dove\"\n",
+         "template \"flag\" is already defined at snippet.toml:2:1"},
         {"[[template]]\nname = \"x\"\nsource = \"sample:flag?frames=1\"\n", "frames = 1 is out of range"},
         {"[[template]]\nname = \"x\"\nsource = \"sample:flag?vertics=10\"\n", "did you mean \"vertices\"?"},
         {"[[template]]\nname = \"x\"\nsource = \"\"\n", "must not be empty"},
@@ -494,7 +502,8 @@ const std::vector<TemplateFootprint> FOOTPRINTS = {{{-0.4, -0.2}, {0.6, 0.3}}, {
 void expect_no_overlaps(const SceneDesc& s, const std::vector<Instance>& inst) {
     std::vector<std::array<Vec2d, 4>> q;
     for (const auto& in : inst)
-        q.push_back(corners(FOOTPRINTS[in.template_index], in, in.region_index >= 0 ? s.regions[in.region_index].margin : 0));
+        q.push_back(
+            corners(FOOTPRINTS[in.template_index], in, in.region_index >= 0 ? s.regions[in.region_index].margin : 0));
     int bad = 0;
     for (size_t i = 0; i < q.size(); ++i)
         for (size_t j = i + 1; j < q.size(); ++j)
@@ -663,7 +672,8 @@ count = 10000
     ASSERT_EQ(r.instances.size(), 10000u);
     // Overlap check against a sort-and-sweep over x (exact test on candidates).
     std::vector<GroundBox> boxes;
-    for (const auto& in : r.instances) boxes.push_back(instance_box(fp[0], in.position[0], in.position[2], in.yaw, in.scale));
+    for (const auto& in : r.instances)
+        boxes.push_back(instance_box(fp[0], in.position[0], in.position[2], in.yaw, in.scale));
     std::vector<int> order(boxes.size());
     for (size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
     std::sort(order.begin(), order.end(), [&](int a, int b) { return boxes[a].center[0] < boxes[b].center[0]; });
@@ -723,7 +733,7 @@ TEST(Constraints, ForceKeysInterpolateAndHold) {
     std::vector<ForceKey> keys = {{{}, 10, {1, 0, 0}}, {{}, 110, {0, 0, 0.4}}};
     expect_near3(force_arrow_at(keys, 10), {1, 0, 0});
     expect_near3(force_arrow_at(keys, 110), {0, 0, 0.4});
-    expect_near3(force_arrow_at(keys, -5), {1, 0, 0});    // hold before the first key
+    expect_near3(force_arrow_at(keys, -5), {1, 0, 0});      // hold before the first key
     expect_near3(force_arrow_at(keys, 1000), {0, 0, 0.4});  // and after the last
     // Midpoint: strength (1 + 0.4) / 2, direction halfway round (45°).
     double m = 0.7 / std::sqrt(2.0);
@@ -807,7 +817,7 @@ TEST(Constraints, StraightPathAtConstantSpeed) {
     // Half-way through a second at 12 frames.
     EXPECT_NEAR(t.pose(1, 12).position[0], 1.0, 1e-12);
     expect_near3(t.velocity_arrow(1, 24, 4.0), {0.5, 0, 0});
-    expect_near3(t.velocity_arrow(1, 24, 1.0), {1, 0, 0});  // clipped to 1
+    expect_near3(t.velocity_arrow(1, 24, 1.0), {1, 0, 0});      // clipped to 1
     expect_near3(t.velocity_arrow(0, 24 * 6, 4.0), {0, 0, 0});  // stopped
     EXPECT_EQ(t.pose(0, 24 * 6).speed, 0.0);
 }
@@ -847,9 +857,9 @@ TEST(Constraints, SpeedKeysIntegrateExactly) {
     EXPECT_DOUBLE_EQ(t.speed_at(48), 1.0);
     EXPECT_EQ(t.speed_at(500), 2.0);
     EXPECT_EQ(t.distance_at(24), 0.0);
-    EXPECT_NEAR(t.distance_at(48), 0.5, 1e-12);   // ½·1 s·1 m/s
-    EXPECT_NEAR(t.distance_at(72), 2.0, 1e-12);   // ½·2 s·2 m/s
-    EXPECT_NEAR(t.distance_at(96), 4.0, 1e-12);   // + 1 s at 2 m/s
+    EXPECT_NEAR(t.distance_at(48), 0.5, 1e-12);  // ½·1 s·1 m/s
+    EXPECT_NEAR(t.distance_at(72), 2.0, 1e-12);  // ½·2 s·2 m/s
+    EXPECT_NEAR(t.distance_at(96), 4.0, 1e-12);  // + 1 s at 2 m/s
     // Default spacing on an open path: length / (2 count).
     EXPECT_DOUBLE_EQ(t.spacing(), 50);
     expect_near3(t.pose(0, 96).position, {0, 0, 4});
