@@ -87,11 +87,13 @@ std::vector<int> Analysis::group_sizes() const {
 
 std::string analysis_key(const MeshAnimation& anim, const AnalysisOptions& o) {
     Hasher h;
-    h.add("backlot-analysis-v1");
+    h.add("backlot-analysis-v2");
     h.add(anim.content_hash());
     const SegmentOptions& s = o.segment;
     h.add_pod(s.concave_exponent).add_pod(s.samples_per_frame).add_pod(s.max_frames).add_pod(s.alpha);
     h.add_pod(s.groups).add_pod(s.seed);
+    h.add_pod(s.levels_per_sample).add_pod(s.max_sample_segments).add_pod(s.cut_threshold);
+    h.add_pod(s.max_segments).add_pod(s.max_group_scan).add_pod(s.max_motion_frames);
     const GraphOptions& g = o.graph;
     h.add_pod(g.window).add_pod(g.position_weight).add_pod(g.velocity_weight).add_pod(g.threshold);
     h.add_pod(g.blend_max_fraction).add_pod(int(g.loop));

@@ -16,7 +16,7 @@ namespace synth {
 namespace {
 
 constexpr char MAGIC[8] = {'B', 'L', 'A', 'N', 'L', 'Y', 'S', '1'};
-constexpr uint32_t VERSION = 1;
+constexpr uint32_t VERSION = 2;
 constexpr size_t HEADER = 8 + 4 + 4 + 8 + 8 + 8;
 
 class Writer {
@@ -130,9 +130,13 @@ std::string encode_analysis(const Analysis& a, const std::string& key) {
     w.pod(int32_t(s.num_segments));
     w.vec(s.group_of_vertex);
     w.pod(int32_t(s.num_groups));
+    w.vec(s.group_of_segment);
     w.vec(s.edges);
     w.vec(s.edge_partition);
     w.vec(s.boundary_edges);
+    w.pod(int32_t(s.frames_used));
+    w.pod(int32_t(s.num_samples));
+    w.pod(s.max_motion_difference);
     w.pod(s.seconds);
     w.vec(a.metadata);
     w.pod(int32_t(a.metadata_origin));
@@ -192,9 +196,13 @@ bool decode_analysis(const std::string& bytes, const std::string& key, Analysis&
         s.num_segments = r.pod<int32_t>();
         s.group_of_vertex = r.vec<int32_t>();
         s.num_groups = r.pod<int32_t>();
+        s.group_of_segment = r.vec<int32_t>();
         s.edges = r.vec<std::array<int32_t, 2>>();
         s.edge_partition = r.vec<float>();
         s.boundary_edges = r.vec<std::array<int32_t, 2>>();
+        s.frames_used = r.pod<int32_t>();
+        s.num_samples = r.pod<int32_t>();
+        s.max_motion_difference = r.pod<double>();
         s.seconds = r.pod<double>();
         a.metadata = r.vec<Vec3f>();
         int32_t origin = r.pod<int32_t>();
