@@ -45,6 +45,10 @@ RgbImage render_segmentation(const MeshAnimation& anim, const std::vector<int32_
     int w = std::max(1, int(eu * scale) + 2 * margin), h = std::max(1, int(ev * scale) + 2 * margin);
     RgbImage img(w, h, 40);
     std::vector<float> zbuf(size_t(w) * h, std::numeric_limits<float>::infinity());
+    int groups = 0;
+    for (int32_t g : group_of_vertex) groups = std::max(groups, g + 1);
+    std::vector<std::array<uint8_t, 3>> palette(groups);
+    for (int g = 0; g < groups; ++g) palette[g] = group_color(g);
     auto sx = [&](int v) { return margin + (P[v * 3 + ax_u] - lo[ax_u]) * scale; };
     auto sy = [&](int v) { return float(h) - margin - (P[v * 3 + ax_v] - lo[ax_v]) * scale; };
 
@@ -76,7 +80,7 @@ RgbImage render_segmentation(const MeshAnimation& anim, const std::vector<int32_
                 if (zz >= zb) continue;
                 zb = zz;
                 int corner = b0 >= b1 && b0 >= b2 ? 0 : (b1 >= b2 ? 1 : 2);
-                auto col = group_color(group_of_vertex[t[corner]]);
+                const auto& col = palette[group_of_vertex[t[corner]]];
                 uint8_t* o = img.at(px, py);
                 for (int c = 0; c < 3; ++c) o[c] = uint8_t(std::min(255.0f, col[c] * shade));
             }
@@ -112,17 +116,27 @@ RgbImage render_cost_matrix(const MotionGraph& g, int scale) {
 }
 
 std::vector<std::filesystem::path> write_analysis_pictures(const MeshAnimation& anim, const Analysis& a,
-                                                           const std::filesystem::path& dir) {
-    std::vector<std::filesystem::path> written;
-    auto put = [&](const std::string& name, const RgbImage& img) {
-        write_png(dir / name, img);
-        written.push_back(dir / name);
+                                                           const std::filesystem::path& dir,
+                                                           const std::filesystem::path& keep_if_newer) {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    fs::file_time_type since{};
+    bool reuse = !keep_if_newer.empty() && fs::exists(keep_if_newer, ec);
+    if (reuse) since = fs::last_write_time(keep_if_newer, ec);
+    reuse = reuse && !ec;
+    std::vector<fs::path> paths;
+    auto put = [&](const std::string& name, auto&& draw) {
+        fs::path p = dir / name;
+        paths.push_back(p);
+        std::error_code e;
+        if (reuse && fs::exists(p, e) && fs::last_write_time(p, e) >= since && !e) return;
+        write_png(p, draw());
     };
-    put("segmentation.png", render_segmentation(anim, a.seg.group_of_vertex));
+    put("segmentation.png", [&] { return render_segmentation(anim, a.seg.group_of_vertex); });
     for (size_t g = 0; g < a.layers.size(); ++g)
-        put("cost_group" + std::to_string(g) + ".png", render_cost_matrix(a.layers[g]));
-    put("cost_whole.png", render_cost_matrix(a.whole));
-    return written;
+        put("cost_group" + std::to_string(g) + ".png", [&] { return render_cost_matrix(a.layers[g]); });
+    put("cost_whole.png", [&] { return render_cost_matrix(a.whole); });
+    return paths;
 }
 
 }  // namespace synth

@@ -32,8 +32,11 @@ RgbImage render_segmentation(const MeshAnimation& anim, const std::vector<int32_
 RgbImage render_cost_matrix(const MotionGraph& graph, int scale = 0);
 
 /// Write DIR/segmentation.png, DIR/cost_group<g>.png per layer and
-/// DIR/cost_whole.png (atomically); returns the paths written.
+/// DIR/cost_whole.png (atomically); returns their paths. With `keep_if_newer`
+/// (the cache file an analysis was just read from), pictures at least as new as
+/// it are kept: they were drawn from that same analysis.
 std::vector<std::filesystem::path> write_analysis_pictures(const MeshAnimation& anim, const Analysis& analysis,
-                                                           const std::filesystem::path& dir);
+                                                           const std::filesystem::path& dir,
+                                                           const std::filesystem::path& keep_if_newer = {});
 
 }  // namespace synth

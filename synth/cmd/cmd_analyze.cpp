@@ -70,7 +70,8 @@ int run_analyze(AnalyzeArgs& a) {
     // ---- pictures -----------------------------------------------------------
     std::vector<std::string> images;
     if (!a.no_images)
-        for (const auto& p : write_analysis_pictures(anim, r, dir)) images.push_back(p.string());
+        for (const auto& p : write_analysis_pictures(anim, r, dir, r.cache == CacheStatus::hit ? cache_file : fs::path()))
+            images.push_back(p.string());
 
     // ---- summary ------------------------------------------------------------
     auto sizes = r.group_sizes();

@@ -369,6 +369,12 @@ TEST(AnalyzeCommand, JsonCachePicturesAndCorruption) {
     EXPECT_EQ(j2["cache"], "hit");
     EXPECT_EQ(j2["layers"], j["layers"]);
     EXPECT_EQ(j2["whole"], j["whole"]);
+    // A hit keeps the pictures drawn from the same analysis, redraws a missing one.
+    fs::remove(fs::path(dir) / "cost_whole.png");
+    auto third = bltest::run_synth("analyze " + src + " --json --groups 2 -o " + dir);
+    ASSERT_EQ(third.exit_code, 0) << third.err;
+    EXPECT_EQ(nlohmann::json::parse(third.out)["cache"], "hit");
+    EXPECT_EQ(read_file_text(fs::path(dir) / "cost_whole.png").substr(1, 3), "PNG");
 
     // Corrupt the cache: a warning, a rebuild, the same answer.
     fs::path cache = fs::path(dir) / "analysis.cache";
