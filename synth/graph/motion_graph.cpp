@@ -117,7 +117,7 @@ void frame_distances(const Gram& G, bool loops, const GraphOptions& opt, std::ve
     const double alpha = opt.position_weight, beta = opt.velocity_weight;
     d.resize(size_t(nf) * nf);
     // Rows per task: enough work that small clips do not pay for threads.
-    parallel_for(0, nf, std::max<int64_t>(8, 262144 / nf), [&](int64_t pb, int64_t pe) {
+    parallel_for(0, nf, std::max<int64_t>(8, (int64_t(1) << 20) / nf), [&](int64_t pb, int64_t pe) {
         for (int p = int(pb); p < int(pe); ++p)
             for (int q = 0; q < nf; ++q) {
                 double dx = std::max(0.0, diag_x[p] + diag_x[q] - 2.0 * G.at(p, q));
@@ -137,7 +137,7 @@ std::vector<float> windowed_cost(const std::vector<float>& d, int nf, int window
     for (int k = 0; k < taps; ++k)
         for (int f = 0; f < nf; ++f) idx[size_t(k) * nf + f] = frame_at(f + k - window, nf, loops);
     std::vector<float> D(size_t(nf) * nf);
-    parallel_for(0, nf, std::max<int64_t>(4, 262144 / (int64_t(nf) * taps)), [&](int64_t pb, int64_t pe) {
+    parallel_for(0, nf, std::max<int64_t>(4, (int64_t(1) << 20) / (int64_t(nf) * taps)), [&](int64_t pb, int64_t pe) {
         std::vector<double> row(nf);
         for (int p = int(pb); p < int(pe); ++p) {
             std::fill(row.begin(), row.end(), 0.0);
@@ -404,7 +404,7 @@ std::vector<MotionGraph> build_layers(const MeshAnimation& anim, const std::vect
         for (size_t i = 0; i < G.g.size(); ++i) total.g[i] += G.g[i];
         layers.push_back(graph_from_gram(G, loops, options, ws));
     }
-    if (whole) *whole = graph_from_gram(total, loops, options, ws);
+    if (whole) *whole = num_groups == 1 ? layers[0] : graph_from_gram(total, loops, options, ws);
     return layers;
 }
 
