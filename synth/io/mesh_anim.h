@@ -74,12 +74,7 @@ struct LoadOptions {
     std::filesystem::path cache;
     /// Bake glTF animations at this rate instead of the key times (0 = key times).
     float fps = 0.0f;
-    /// Numbered OBJ sequence: `pattern` is a printf pattern ("x_%03d.obj"), a hash
-/// pattern ("x.####.obj"), or a folder of numbered .obj files. Frames must be
-/// contiguous and share vertex count and faces.
-MeshAnimation read_obj_sequence(const std::string& pattern);
-
-/// Weld vertices split at UV seams (same position in every frame) into one.
+    /// Weld vertices split at UV seams (same position in every frame) into one.
     bool weld = true;
     /// Read the "<stem>.meta.csv" sidecar when present.
     bool read_metadata = true;
@@ -134,6 +129,11 @@ std::vector<Vec3f> interpolate_arrow_keys(const std::vector<std::pair<int, Vec3f
 
 /// Sidecar path for a source: "<dir>/<stem>.meta.csv".
 std::filesystem::path metadata_path_for(const std::filesystem::path& source);
+
+/// Numbered OBJ sequence: `pattern` is a printf pattern ("x_%03d.obj"), a hash
+/// pattern ("x.####.obj"), or a folder of numbered .obj files. Frames must be
+/// contiguous and share vertex count and faces.
+MeshAnimation read_obj_sequence(const std::string& pattern);
 
 /// Numbered OBJ sequence: `pattern` is a printf pattern ("x_%03d.obj"), a hash
 /// pattern ("x.####.obj"), or a folder of numbered .obj files. Frames must be
