@@ -948,7 +948,7 @@ MeshAnimation read_gltf(const std::filesystem::path& path, const LoadOptions& op
     const uint64_t max_bytes = uint64_t(1) << 31;
     auto bytes = read_file_bytes(path, max_bytes);
     reject_export_junk(path, std::vector<uint8_t>(bytes.begin(), bytes.begin() + std::min<size_t>(bytes.size(), 64)),
-                       "glTF file");
+                       "a glTF file");
     const bool binary = bytes.size() >= 4 && std::memcmp(bytes.data(), "glTF", 4) == 0;
     std::string ext = path.extension().string();
     std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
