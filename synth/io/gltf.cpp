@@ -12,7 +12,8 @@
 //   LoadOptions::fps from the first to the last key. Key-time baking reports
 //   fps = 1 / median key interval.
 // - Texture coordinates are flipped to the OBJ convention (v up): v' = 1 - v.
-// - Skins, sparse accessors, extensionsRequired, non-triangle modes: errors.
+// - Sparse accessors are expanded (not for indices). Skins, extensionsRequired,
+//   non-triangle modes: errors.
 
 #include <tiny_gltf.h>
 
@@ -309,7 +310,9 @@ struct Segment {
 
 class GltfReader {
 public:
-    GltfReader(const fs::path& path, const tg::Model& model) : m_path(path), m(model), m_loc{path.string()} {}
+    /// `parse_errors`: what tinygltf put in its err text while still succeeding.
+    GltfReader(const fs::path& path, const tg::Model& model, std::string parse_errors)
+        : m_path(path), m(model), m_loc{path.string()}, m_parse_errors(std::move(parse_errors)) {}
 
     MeshAnimation read(const LoadOptions& options);
 
@@ -344,6 +347,7 @@ private:
     fs::path m_path;
     const tg::Model& m;
     FileLoc m_loc;
+    std::string m_parse_errors;
     std::vector<int> m_parent;      ///< per node
     std::vector<int> m_order;       ///< scene nodes, parents before children
     std::vector<int> m_mesh_nodes;  ///< nodes of m_order that use a mesh
@@ -364,6 +368,9 @@ void GltfReader::check_header() {
         bad("extension ", ext, " is required but not supported (extensionsRequired)");
     }
     if (!m.skins.empty()) bad("skinning is not supported; bake it to a point cache (the file has ", m.skins.size(), " skins)");
+    // tinygltf reports some problems in err even on success (e.g. a buffer
+    // without uri); named features above get their own message first.
+    if (!m_parse_errors.empty()) bad("invalid glTF: ", m_parse_errors);
     if (m.meshes.empty()) bad("the file holds no mesh, expected a glTF with a morph-target animated mesh");
 }
 
@@ -420,17 +427,58 @@ const uint8_t* GltfReader::view_bytes(int view_index, const std::string& what, s
     const size_t size = buffer.data.size();
     if (view.byteLength == 0) bad("bufferView ", view_index, " has byteLength 0");
     if (view.byteOffset > size || view.byteLength > size - view.byteOffset)
-        bad("bufferView ", view_index, " (", what, ") spans bytes ", view.byteOffset, "..",
+        bad("bufferView ", view_index, ", used by ", what, ", spans bytes ", view.byteOffset, "..",
             view.byteOffset + view.byteLength, " but buffer ", view.buffer, " holds ", size, " bytes");
     *length = view.byteLength;
     return buffer.data.data() + view.byteOffset;
+}
+
+/// One component of type `ct` at p, normalized integers scaled to [0,1] / [-1,1].
+double decode_component(const uint8_t* p, int ct) {
+    switch (ct) {
+        case TINYGLTF_COMPONENT_TYPE_FLOAT: {
+            float f;
+            std::memcpy(&f, p, 4);
+            return f;
+        }
+        case TINYGLTF_COMPONENT_TYPE_BYTE: return std::max(int8_t(p[0]) / 127.0, -1.0);
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return p[0] / 255.0;
+        case TINYGLTF_COMPONENT_TYPE_SHORT: {
+            int16_t s;
+            std::memcpy(&s, p, 2);
+            return std::max(s / 32767.0, -1.0);
+        }
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
+            uint16_t s;
+            std::memcpy(&s, p, 2);
+            return s / 65535.0;
+        }
+        default: return 0.0;
+    }
+}
+
+/// An unsigned index of `size` bytes (1, 2 or 4) at p.
+uint32_t decode_index(const uint8_t* p, size_t size) {
+    if (size == 1) return p[0];
+    if (size == 2) {
+        uint16_t s;
+        std::memcpy(&s, p, 2);
+        return s;
+    }
+    uint32_t u;
+    std::memcpy(&u, p, 4);
+    return u;
+}
+
+bool is_index_component(int ct) {
+    return ct == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE || ct == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT ||
+           ct == TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
 }
 
 std::vector<double> GltfReader::read_numbers(int index, int expect_type, bool allow_normalized,
                                              const std::string& what, size_t* count_out) const {
     const auto& acc = at(m.accessors, index, what + " accessor");
     const std::string name = str_cat("accessor ", index, " (", what, ")");
-    if (acc.sparse.isSparse) bad(name, " is sparse: sparse accessors are not supported");
     if (acc.type != expect_type) bad(name, " has type ", type_name(acc.type), ", expected ", type_name(expect_type));
     const int ct = acc.componentType;
     const bool is_float = ct == TINYGLTF_COMPONENT_TYPE_FLOAT;
@@ -441,54 +489,66 @@ std::vector<double> GltfReader::read_numbers(int index, int expect_type, bool al
         bad(name, " has component type ", component_name(ct), acc.normalized ? " (normalized)" : "", ", expected FLOAT",
             allow_normalized ? " or normalized BYTE/UNSIGNED_BYTE/SHORT/UNSIGNED_SHORT" : "");
     const int width = type_width(expect_type);
+    const size_t csize = size_t(component_size(ct));
+    const size_t elem = csize * width;
     const size_t count = acc.count;
     if (count == 0) bad(name, " has count 0");
     *count_out = count;
-    std::vector<double> out(count * width, 0.0);
-    // No bufferView: all zeros (spec), e.g. a morph target that moves nothing.
-    if (acc.bufferView < 0) return out;
-    size_t length = 0;
-    const uint8_t* bytes = view_bytes(acc.bufferView, name, &length);
-    const size_t elem = size_t(component_size(ct)) * width;
-    const size_t view_stride = m.bufferViews[acc.bufferView].byteStride;
-    if (view_stride != 0 && view_stride < elem)
-        bad(name, " lies in bufferView ", acc.bufferView, " with byteStride ", view_stride, ", less than its element size ",
-            elem);
-    const size_t stride = view_stride ? view_stride : elem;
-    // byteOffset + stride*(count-1) + elem <= byteLength, without overflow.
-    if (acc.byteOffset > length || elem > length - acc.byteOffset ||
-        count - 1 > (length - acc.byteOffset - elem) / stride)
-        bad(name, " runs past its bufferView ", acc.bufferView, ": ", count, " elements of ", elem,
-            " bytes with stride ", stride, " from byte ", acc.byteOffset, " need more than the view's ", length, " bytes");
-    for (size_t i = 0; i < count; ++i) {
-        const uint8_t* p = bytes + acc.byteOffset + i * stride;
+    auto decode = [&](const uint8_t* p, size_t i, double* dst) {
         for (int c = 0; c < width; ++c) {
-            double v = 0;
-            switch (ct) {
-                case TINYGLTF_COMPONENT_TYPE_FLOAT: {
-                    float f;
-                    std::memcpy(&f, p + 4 * c, 4);
-                    v = f;
-                    break;
-                }
-                case TINYGLTF_COMPONENT_TYPE_BYTE: v = std::max(int8_t(p[c]) / 127.0, -1.0); break;
-                case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: v = p[c] / 255.0; break;
-                case TINYGLTF_COMPONENT_TYPE_SHORT: {
-                    int16_t s;
-                    std::memcpy(&s, p + 2 * c, 2);
-                    v = std::max(s / 32767.0, -1.0);
-                    break;
-                }
-                case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
-                    uint16_t s;
-                    std::memcpy(&s, p + 2 * c, 2);
-                    v = s / 65535.0;
-                    break;
-                }
-            }
+            double v = decode_component(p + c * csize, ct);
             if (!std::isfinite(v)) bad(name, " element ", i, " component ", c, " is not finite (", v, ")");
-            out[i * width + c] = v;
+            dst[c] = v;
         }
+    };
+    // No bufferView: all zeros (spec), e.g. a morph target that moves nothing.
+    std::vector<double> out(count * width, 0.0);
+    if (acc.bufferView >= 0) {
+        size_t length = 0;
+        const uint8_t* bytes = view_bytes(acc.bufferView, name, &length);
+        const size_t view_stride = m.bufferViews[acc.bufferView].byteStride;
+        if (view_stride != 0 && view_stride < elem)
+            bad(name, " lies in bufferView ", acc.bufferView, " with byteStride ", view_stride,
+                ", less than its element size ", elem);
+        const size_t stride = view_stride ? view_stride : elem;
+        // byteOffset + stride*(count-1) + elem <= byteLength, without overflow.
+        if (acc.byteOffset > length || elem > length - acc.byteOffset ||
+            count - 1 > (length - acc.byteOffset - elem) / stride)
+            bad(name, " runs past its bufferView ", acc.bufferView, ": ", count, " elements of ", elem,
+                " bytes with stride ", stride, " from byte ", acc.byteOffset, " need more than the view's ", length,
+                " bytes");
+        for (size_t i = 0; i < count; ++i) decode(bytes + acc.byteOffset + i * stride, i, &out[i * width]);
+    }
+    if (!acc.sparse.isSparse) return out;
+
+    // Sparse: `n` (index, value) pairs replace elements of the dense data.
+    const auto& sp = acc.sparse;
+    const std::string sname = name + " sparse";
+    if (sp.count < 1 || size_t(sp.count) > count)
+        bad(sname, " count is ", sp.count, ", expected 1..", count);
+    const size_t n = size_t(sp.count);
+    if (!is_index_component(sp.indices.componentType))
+        bad(sname, " indices have component type ", component_name(sp.indices.componentType),
+            ", expected UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT");
+    if (sp.indices.byteOffset < 0 || sp.values.byteOffset < 0) bad(sname, " has a negative byteOffset");
+    const size_t isize = size_t(component_size(sp.indices.componentType));
+    size_t ilen = 0, vlen = 0;
+    const uint8_t* ibytes = view_bytes(sp.indices.bufferView, sname + " indices", &ilen);
+    const uint8_t* vbytes = view_bytes(sp.values.bufferView, sname + " values", &vlen);
+    const size_t ioff = size_t(sp.indices.byteOffset), voff = size_t(sp.values.byteOffset);
+    if (ioff > ilen || n > (ilen - ioff) / isize)
+        bad(sname, " indices run past bufferView ", sp.indices.bufferView, ": ", n, " indices of ", isize,
+            " bytes from byte ", ioff, " need more than the view's ", ilen, " bytes");
+    if (voff > vlen || n > (vlen - voff) / elem)
+        bad(sname, " values run past bufferView ", sp.values.bufferView, ": ", n, " elements of ", elem,
+            " bytes from byte ", voff, " need more than the view's ", vlen, " bytes");
+    uint32_t previous = 0;
+    for (size_t j = 0; j < n; ++j) {
+        uint32_t i = decode_index(ibytes + ioff + j * isize, isize);
+        if (i >= count) bad(sname, " index ", j, " is ", i, ", but the accessor has ", count, " elements");
+        if (j > 0 && i <= previous) bad(sname, " indices must increase: index ", j, " is ", i, " after ", previous);
+        previous = i;
+        decode(vbytes + voff + j * elem, i, &out[size_t(i) * width]);
     }
     return out;
 }
@@ -504,11 +564,10 @@ std::vector<float> GltfReader::read_floats(int index, int expect_type, const std
 std::vector<uint32_t> GltfReader::read_indices(int index, const std::string& what) const {
     const auto& acc = at(m.accessors, index, what + " accessor");
     const std::string name = str_cat("accessor ", index, " (", what, ")");
-    if (acc.sparse.isSparse) bad(name, " is sparse: sparse accessors are not supported");
+    if (acc.sparse.isSparse) bad(name, " is sparse: sparse index accessors are not supported");
     if (acc.type != TINYGLTF_TYPE_SCALAR) bad(name, " has type ", type_name(acc.type), ", expected SCALAR");
     const int ct = acc.componentType;
-    if (ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE && ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
-        ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
+    if (!is_index_component(ct))
         bad(name, " has component type ", component_name(ct), ", expected UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT");
     if (acc.bufferView < 0) bad(name, " has no bufferView");
     if (acc.count == 0) bad(name, " has count 0");
@@ -521,18 +580,7 @@ std::vector<uint32_t> GltfReader::read_indices(int index, const std::string& wha
         bad(name, " runs past its bufferView ", acc.bufferView, ": ", acc.count, " indices of ", elem, " bytes from byte ",
             acc.byteOffset, " need more than the view's ", length, " bytes");
     std::vector<uint32_t> out(acc.count);
-    const uint8_t* p = bytes + acc.byteOffset;
-    for (size_t i = 0; i < acc.count; ++i) {
-        if (elem == 1) {
-            out[i] = p[i];
-        } else if (elem == 2) {
-            uint16_t s;
-            std::memcpy(&s, p + 2 * i, 2);
-            out[i] = s;
-        } else {
-            std::memcpy(&out[i], p + 4 * i, 4);
-        }
-    }
+    for (size_t i = 0; i < acc.count; ++i) out[i] = decode_index(bytes + acc.byteOffset + i * elem, elem);
     return out;
 }
 
@@ -605,6 +653,8 @@ std::vector<double> GltfReader::sample_times(const LoadOptions& options, float* 
     if (options.fps > 0) {
         *fps = options.fps;
         const double span = times.back() - times.front();
+        if (!(span * options.fps < 1e6))
+            fail(Exit::usage, m_loc, "baking ", span, " s at ", options.fps, " fps gives more than a million frames");
         size_t n = size_t(std::floor(span * options.fps + 1e-6)) + 1;
         std::vector<double> grid(n);
         for (size_t i = 0; i < n; ++i) grid[i] = times.front() + double(i) / options.fps;
@@ -952,8 +1002,8 @@ MeshAnimation read_gltf(const std::filesystem::path& path, const LoadOptions& op
     const bool binary = bytes.size() >= 4 && std::memcmp(bytes.data(), "glTF", 4) == 0;
     std::string ext = path.extension().string();
     std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    if (size < 12) fail(Exit::data, loc, "file is ", size, size == 1 ? " byte" : " bytes", ", too short to be glTF");
     if (binary) {
-        if (size < 12) fail(Exit::data, loc, "truncated GLB: ", size, " bytes, the header alone needs 12");
         uint32_t version, length;
         std::memcpy(&version, bytes.data() + 4, 4);
         std::memcpy(&length, bytes.data() + 8, 4);
@@ -964,7 +1014,6 @@ MeshAnimation read_gltf(const std::filesystem::path& path, const LoadOptions& op
     } else {
         if (ext == ".glb")
             fail(Exit::data, loc, "not a GLB file: it does not start with the \"glTF\" magic (", size, " bytes)");
-        if (size < 12) fail(Exit::data, loc, "file is ", size, " bytes, too short to be a glTF asset");
     }
 
     tg::TinyGLTF loader;
@@ -987,10 +1036,8 @@ MeshAnimation read_gltf(const std::filesystem::path& path, const LoadOptions& op
     }
     // Warnings of tinygltf stay warnings, with the file named.
     if (!one_line(warn_text).empty()) warn(loc.str(), ": ", one_line(warn_text));
-    // tinygltf reports some problems (e.g. a missing buffer file) in err even on success.
-    if (!one_line(err).empty()) fail(Exit::data, loc, "glTF: ", one_line(err));
     bytes = {};
-    return GltfReader(path, model).read(options);
+    return GltfReader(path, model, one_line(err)).read(options);
 }
 
 }  // namespace synth

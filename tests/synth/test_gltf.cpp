@@ -3,6 +3,8 @@
 // broken file (tests/data/bad/gltf).
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include <cmath>
 #include <fstream>
 #include <string>
@@ -109,6 +111,25 @@ TEST(Gltf, GlbMatchesGltf) {
     EXPECT_EQ(text.triangles, bin.triangles);
     EXPECT_EQ(text.corner_uvs, bin.corner_uvs);
     EXPECT_EQ(text.texture_bytes, bin.texture_bytes);
+}
+
+// The same morph target stored as a sparse accessor (no bufferView: zeros, plus
+// three replaced elements) bakes to the same positions.
+TEST(Gltf, SparseMorphTargetMatchesDense) {
+    MeshAnimation dense = read_gltf(fixture("morph_quad.gltf"), opts(4.0f, false));
+    MeshAnimation sparse = read_gltf(fixture("morph_sparse.gltf"), opts(4.0f, false));
+    EXPECT_EQ(sparse.positions, dense.positions);
+    EXPECT_EQ(sparse.vertex(4, 1), (synth::Vec3f{12, 0, 0}));
+}
+
+TEST(Gltf, HugeFpsIsRefused) {
+    try {
+        read_gltf(fixture("morph_quad.gltf"), opts(1e7f));
+        ADD_FAILURE() << "no error";
+    } catch (const synth::Error& e) {
+        EXPECT_EQ(e.code(), Exit::usage);
+        EXPECT_NE(e.describe().find("more than a million frames"), std::string::npos) << e.describe();
+    }
 }
 
 TEST(Gltf, StepHoldsPreviousKey) {
@@ -228,6 +249,24 @@ TEST(Gltf, RealHorseResampledAtFps) {
         for (int ax = 0; ax < 3; ++ax) EXPECT_NEAR(a.vertex(6, v)[ax], keys.vertex(3, v)[ax], 1e-3);
 }
 
+// load_source dispatches .glb here; the CLI reports the welded counts and exit codes.
+TEST(Gltf, InfoCommandReadsGlb) {
+    BL_REQUIRE_SHARED_DATA();
+    auto r = bltest::run_synth("info '" + (bltest::shared_data() / "gltf" / "Flamingo.glb").string() + "' --json");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    auto j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["vertices"], 273);
+    EXPECT_EQ(j["triangles"], 542);
+    EXPECT_EQ(j["frames"], 15);
+}
+
+TEST(Gltf, InfoCommandBadGltfExits65) {
+    auto r = bltest::run_synth("info '" + bad_fixture("dotdot_uri.gltf").string() + "'");
+    EXPECT_EQ(r.exit_code, 65);
+    EXPECT_NE(r.err.find("dotdot_uri.gltf"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("leaves the asset's folder"), std::string::npos) << r.err;
+}
+
 // ---- broken files: one case each ------------------------------------------------
 
 TEST(GltfBad, AccessorPastBuffer) { expect_error("accessor_past_buffer.gltf", Exit::data, "runs past its bufferView"); }
@@ -241,7 +280,11 @@ TEST(GltfBad, AbsoluteUri) { expect_error("absolute_uri.gltf", Exit::data, "is a
 TEST(GltfBad, SchemeUri) { expect_error("scheme_uri.gltf", Exit::data, "URI scheme other than data:"); }
 TEST(GltfBad, MissingBufferFile) { expect_error("missing_buffer_file.gltf", Exit::data, "missing.bin"); }
 TEST(GltfBad, Version1) { expect_error("version1.gltf", Exit::data, "expected a glTF 2.x asset"); }
-TEST(GltfBad, Sparse) { expect_error("sparse.gltf", Exit::data, "sparse accessors are not supported"); }
+TEST(GltfBad, SparseIndexOutOfRange) {
+    expect_error("sparse_index_range.gltf", Exit::data, "sparse index 2 is 7, but the accessor has 5 elements");
+}
+TEST(GltfBad, SparseIndicesUnsorted) { expect_error("sparse_unsorted.gltf", Exit::data, "sparse indices must increase"); }
+TEST(GltfBad, SparsePastView) { expect_error("sparse_past_view.gltf", Exit::data, "sparse indices run past bufferView"); }
 TEST(GltfBad, Skinned) { expect_error("skinned.gltf", Exit::data, "skinning is not supported; bake it to a point cache"); }
 TEST(GltfBad, DracoRequired) { expect_error("draco_required.gltf", Exit::data, "KHR_draco_mesh_compression"); }
 TEST(GltfBad, ExtensionRequired) {
@@ -257,7 +300,7 @@ TEST(GltfBad, WeightsCount) { expect_error("weights_count.gltf", Exit::data, "ex
 TEST(GltfBad, BadJson) { expect_error("bad_json.gltf", Exit::data, "not a valid glTF file"); }
 TEST(GltfBad, TruncatedGlb) { expect_error("truncated.glb", Exit::data, "truncated GLB"); }
 TEST(GltfBad, DummyExport) { expect_error("dummy.glb", Exit::data, "placeholder left by a failed export"); }
-TEST(GltfBad, OneByteFile) { expect_error("one_byte.glb", Exit::data, "not a GLB file"); }
+TEST(GltfBad, OneByteFile) { expect_error("one_byte.glb", Exit::data, "file is 1 byte, too short to be glTF"); }
 TEST(GltfBad, NotGlb) { expect_error("not_glb.glb", Exit::data, "\"glTF\" magic"); }
 
 // A symbolic link inside the asset's folder must not lead outside it.

@@ -189,10 +189,24 @@ def version1(d):
 bad("version1.gltf", version1)
 
 
-def sparse(d):
-    d["accessors"][3]["sparse"] = {"count": 1, "indices": {"bufferView": 2, "componentType": USHORT},
-                                   "values": {"bufferView": 3}}
-bad("sparse.gltf", sparse)
+def sparse_doc(indices, count=3):
+    """morph_quad with its morph target as a sparse accessor over zeros."""
+    d, b = morph_quad()
+    iv = b.indices(indices)
+    vv = b.vec3([QUAD_DELTA[1], QUAD_DELTA[2], QUAD_DELTA[4]])
+    d = b.gltf(**{k: v for k, v in d.items() if k not in ("buffers", "bufferViews", "accessors", "asset")})
+    d["accessors"].append({"componentType": FLOAT, "count": 5, "type": "VEC3",
+                           "sparse": {"count": count,
+                                      "indices": {"bufferView": b.accessors[iv]["bufferView"], "componentType": USHORT},
+                                      "values": {"bufferView": b.accessors[vv]["bufferView"]}}})
+    d["meshes"][0]["primitives"][0]["targets"] = [{"POSITION": len(d["accessors"]) - 1}]
+    return d
+
+
+write(os.path.join(HERE, "morph_sparse.gltf"), sparse_doc([1, 2, 4]))
+write(os.path.join(BAD, "sparse_index_range.gltf"), sparse_doc([1, 2, 7]))
+write(os.path.join(BAD, "sparse_unsorted.gltf"), sparse_doc([2, 1, 4]))
+write(os.path.join(BAD, "sparse_past_view.gltf"), sparse_doc([1, 2, 4], count=4))
 
 
 def skinned(d):
