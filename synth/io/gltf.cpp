@@ -39,6 +39,11 @@ namespace tg = tinygltf;
 
 using Mat4 = std::array<double, 16>;  // column-major, as glTF stores it
 
+/// Accessors without a bufferView are implicit zeros: cap what they may claim.
+constexpr size_t MAX_ZERO_ELEMENTS = size_t(1) << 24;
+/// Baked positions (floats) beyond this are refused rather than allocated.
+constexpr size_t MAX_BAKED_FLOATS = size_t(1) << 30;
+
 constexpr Mat4 IDENTITY{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
 
 Mat4 mul(const Mat4& a, const Mat4& b) {
@@ -146,6 +151,20 @@ std::string one_line(const std::string& text) {
         while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
         if (!line.empty()) out += (out.empty() ? "" : "; ") + line;
         start = end + 1;
+    }
+    return out;
+}
+
+/// Messages quote names and URIs from the file: keep them one printable line
+/// of bounded length.
+std::string printable(const std::string& text, size_t max_chars = 400) {
+    std::string out;
+    for (unsigned char c : text) {
+        if (out.size() >= max_chars) {
+            out += "...";
+            break;
+        }
+        out.push_back(c < 0x20 || c == 0x7f ? '?' : char(c));
     }
     return out;
 }
@@ -502,23 +521,30 @@ std::vector<double> GltfReader::read_numbers(int index, int expect_type, bool al
         }
     };
     // No bufferView: all zeros (spec), e.g. a morph target that moves nothing.
-    std::vector<double> out(count * width, 0.0);
+    // Then nothing bounds the count but this limit.
+    if (acc.bufferView < 0 && count > MAX_ZERO_ELEMENTS)
+        bad(name, " has no bufferView and count ", count, "; more than ", MAX_ZERO_ELEMENTS,
+            " implicit zero elements are refused");
+    const uint8_t* bytes = nullptr;
+    size_t stride = elem;
     if (acc.bufferView >= 0) {
         size_t length = 0;
-        const uint8_t* bytes = view_bytes(acc.bufferView, name, &length);
+        bytes = view_bytes(acc.bufferView, name, &length);
         const size_t view_stride = m.bufferViews[acc.bufferView].byteStride;
         if (view_stride != 0 && view_stride < elem)
             bad(name, " lies in bufferView ", acc.bufferView, " with byteStride ", view_stride,
                 ", less than its element size ", elem);
-        const size_t stride = view_stride ? view_stride : elem;
+        stride = view_stride ? view_stride : elem;
         // byteOffset + stride*(count-1) + elem <= byteLength, without overflow.
         if (acc.byteOffset > length || elem > length - acc.byteOffset ||
             count - 1 > (length - acc.byteOffset - elem) / stride)
             bad(name, " runs past its bufferView ", acc.bufferView, ": ", count, " elements of ", elem,
                 " bytes with stride ", stride, " from byte ", acc.byteOffset, " need more than the view's ", length,
                 " bytes");
-        for (size_t i = 0; i < count; ++i) decode(bytes + acc.byteOffset + i * stride, i, &out[i * width]);
     }
+    std::vector<double> out(count * width, 0.0);
+    if (bytes)
+        for (size_t i = 0; i < count; ++i) decode(bytes + acc.byteOffset + i * stride, i, &out[i * width]);
     if (!acc.sparse.isSparse) return out;
 
     // Sparse: `n` (index, value) pairs replace elements of the dense data.
@@ -885,6 +911,9 @@ MeshAnimation GltfReader::read(const LoadOptions& options) {
     }
 
     // ---- bake ---------------------------------------------------------------
+    if (times.size() > MAX_BAKED_FLOATS / 3 / size_t(total))
+        bad("baking ", times.size(), " frames of ", total, " vertices is more than this reader holds (",
+            MAX_BAKED_FLOATS, " coordinates)");
     const int nf = int(times.size());
     out.num_vertices = total;
     out.num_frames = nf;
@@ -989,9 +1018,7 @@ MeshAnimation GltfReader::read(const LoadOptions& options) {
     return out;
 }
 
-}  // namespace
-
-MeshAnimation read_gltf(const std::filesystem::path& path, const LoadOptions& options) {
+MeshAnimation read_gltf_checked(const std::filesystem::path& path, const LoadOptions& options) {
     const FileLoc loc{path.string()};
     const uint64_t size = file_size_checked(path);
     // tinygltf takes 32-bit lengths; real assets of ours are far smaller.
@@ -1035,9 +1062,19 @@ MeshAnimation read_gltf(const std::filesystem::path& path, const LoadOptions& op
         fail(Exit::data, loc, "not a valid glTF", binary ? " binary" : "", " file: ", msg.empty() ? "tinygltf failed" : msg);
     }
     // Warnings of tinygltf stay warnings, with the file named.
-    if (!one_line(warn_text).empty()) warn(loc.str(), ": ", one_line(warn_text));
+    if (!one_line(warn_text).empty()) warn(loc.str(), ": ", printable(one_line(warn_text)));
     bytes = {};
     return GltfReader(path, model, one_line(err)).read(options);
+}
+
+}  // namespace
+
+MeshAnimation read_gltf(const std::filesystem::path& path, const LoadOptions& options) {
+    try {
+        return read_gltf_checked(path, options);
+    } catch (const Error& e) {
+        throw Error(e.code(), e.loc(), printable(e.what()));
+    }
 }
 
 }  // namespace synth

@@ -297,6 +297,9 @@ TEST(GltfBad, NanPosition) { expect_error("nan_position.gltf", Exit::data, "is n
 TEST(GltfBad, InfKeyTime) { expect_error("inf_key_time.gltf", Exit::data, "is not finite"); }
 TEST(GltfBad, TimesBackwards) { expect_error("times_backwards.gltf", Exit::data, "input times must increase"); }
 TEST(GltfBad, WeightsCount) { expect_error("weights_count.gltf", Exit::data, "expected 2 (2 keys x 1 morph targets)"); }
+TEST(GltfBad, NodeCycle) { expect_error("node_cycle.gltf", Exit::data, "is the child of node"); }
+// A newline inside a quoted URI must not break the one-line message.
+TEST(GltfBad, UriWithNewline) { expect_error("uri_newline.gltf", Exit::data, "URI \"../x?second line.bin\" leaves"); }
 TEST(GltfBad, BadJson) { expect_error("bad_json.gltf", Exit::data, "not a valid glTF file"); }
 TEST(GltfBad, TruncatedGlb) { expect_error("truncated.glb", Exit::data, "truncated GLB"); }
 TEST(GltfBad, DummyExport) { expect_error("dummy.glb", Exit::data, "placeholder left by a failed export"); }

@@ -277,6 +277,16 @@ def weights_count(d):
     d["accessors"][5]["count"] = 1  # 2 keys but 1 weight
 bad("weights_count.gltf", weights_count)
 
+def node_cycle(d):
+    d["nodes"] = [{"name": "a", "children": [1]}, {"name": "b", "mesh": 0, "children": [0]}]
+    d["animations"][0]["channels"][0]["target"]["node"] = 1
+bad("node_cycle.gltf", node_cycle)
+
+
+def uri_newline(d):
+    d["buffers"][0]["uri"] = "../x\nsecond line.bin"
+bad("uri_newline.gltf", uri_newline)
+
 with open(os.path.join(BAD, "bad_json.gltf"), "w") as f:
     f.write('{"asset": {"version": "2.0"}, "meshes": [\n')
 with open(os.path.join(BAD, "truncated.glb"), "wb") as f:
