@@ -93,6 +93,17 @@ TEST(Gltf, MorphQuadKeepsEncodedBaseColourTexture) {
     EXPECT_EQ(std::string(a.texture_bytes.begin() + 1, a.texture_bytes.begin() + 4), "PNG");
 }
 
+// GLB exporters put the image in the BIN chunk: its bytes come through untouched.
+TEST(Gltf, GlbBufferViewTexture) {
+    MeshAnimation a = read_gltf(fixture("morph_quad_texture.glb"), opts());
+    EXPECT_EQ(a.texture_mime, "image/png");
+    ASSERT_GT(a.texture_bytes.size(), 8u);
+    EXPECT_EQ(a.texture_bytes[0], 0x89);
+    // PNG ends with the IEND chunk: the whole image, not the padded view tail.
+    std::string tail(a.texture_bytes.end() - 8, a.texture_bytes.end() - 4);
+    EXPECT_EQ(tail, "IEND");
+}
+
 TEST(Gltf, ResamplesLinearAtFps) {
     MeshAnimation a = read_gltf(fixture("morph_quad.gltf"), opts(4.0f, false));
     ASSERT_EQ(a.num_frames, 5);  // t = 0, 0.25, ..., 1
@@ -300,6 +311,7 @@ TEST(GltfBad, WeightsCount) { expect_error("weights_count.gltf", Exit::data, "ex
 TEST(GltfBad, NodeCycle) { expect_error("node_cycle.gltf", Exit::data, "is the child of node"); }
 // A newline inside a quoted URI must not break the one-line message.
 TEST(GltfBad, UriWithNewline) { expect_error("uri_newline.gltf", Exit::data, "URI \"../x?second line.bin\" leaves"); }
+TEST(GltfBad, ImagePastBuffer) { expect_error("image_past_buffer.glb", Exit::data, "used by image 0, spans bytes"); }
 TEST(GltfBad, BadJson) { expect_error("bad_json.gltf", Exit::data, "not a valid glTF file"); }
 TEST(GltfBad, TruncatedGlb) { expect_error("truncated.glb", Exit::data, "truncated GLB"); }
 TEST(GltfBad, DummyExport) { expect_error("dummy.glb", Exit::data, "placeholder left by a failed export"); }

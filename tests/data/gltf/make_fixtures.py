@@ -112,6 +112,25 @@ with open(os.path.join(HERE, "morph_quad.glb"), "wb") as f:
     f.write(glb(doc, b.data))
 QUAD_GLB = glb(doc, b.data)
 
+
+def textured_glb(view_length_extra=0):
+    """morph_quad as GLB with its PNG inside the BIN chunk (a bufferView image)."""
+    d, b = morph_quad()
+    png = png_1x1((10, 200, 30))
+    b.add("B", list(png), "SCALAR", UBYTE, len(png))
+    b.accessors.pop()
+    b.views[-1]["byteLength"] += view_length_extra
+    d = copy.deepcopy(d)
+    d["bufferViews"] = b.views
+    d["images"] = [{"bufferView": len(b.views) - 1, "mimeType": "image/png"}]
+    return glb(d, b.data)
+
+
+with open(os.path.join(HERE, "morph_quad_texture.glb"), "wb") as f:
+    f.write(textured_glb())
+with open(os.path.join(BAD, "image_past_buffer.glb"), "wb") as f:
+    f.write(textured_glb(4096))
+
 # STEP: keys at 0, 0.5, 1 s with weights 0, 1, 0.5.
 write(os.path.join(HERE, "morph_step.gltf"), morph_quad("STEP", (0.0, 0.5, 1.0), (0.0, 1.0, 0.5))[0])
 # CUBICSPLINE: (in-tangent, value, out-tangent) per key: key 0 = (0, 0, 1), key 1 = (0, 1, 0).
