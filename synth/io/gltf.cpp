@@ -3,7 +3,7 @@
 // check (accessor bounds, versions, URIs that leave the asset's folder,
 // unsupported features) is checked here before any byte is read.
 //
-// Decisions (see also the report in the commit log):
+// Decisions:
 // - Every mesh node of the default scene (or scene 0, or every root node) is
 //   baked; each primitive becomes one MeshAnimation::Part.
 // - One animation is baked: the first that animates any of those nodes (others
