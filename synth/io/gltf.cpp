@@ -30,6 +30,7 @@
 #include "base/error.h"
 #include "base/file_util.h"
 #include "base/log.h"
+#include "base/parallel.h"
 #include "io/mesh_anim.h"
 
 namespace synth {
@@ -352,8 +353,9 @@ private:
     void collect_nodes();
     /// Reads accessor `index` as count x width numbers (normalized integers
     /// scaled to [0,1] / [-1,1]), checking its type, components, bounds, values.
-    std::vector<double> read_numbers(int index, int expect_type, bool allow_normalized, const std::string& what,
-                                     size_t* count_out) const;
+    template <typename T = double>
+    std::vector<T> read_numbers(int index, int expect_type, bool allow_normalized, const std::string& what,
+                                size_t* count_out) const;
     std::vector<float> read_floats(int index, int expect_type, const std::string& what, size_t expect_count) const;
     std::vector<uint32_t> read_indices(int index, const std::string& what) const;
     /// Bounds of a bufferView within its buffer.
@@ -494,8 +496,9 @@ bool is_index_component(int ct) {
            ct == TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
 }
 
-std::vector<double> GltfReader::read_numbers(int index, int expect_type, bool allow_normalized,
-                                             const std::string& what, size_t* count_out) const {
+template <typename T>
+std::vector<T> GltfReader::read_numbers(int index, int expect_type, bool allow_normalized, const std::string& what,
+                                        size_t* count_out) const {
     const auto& acc = at(m.accessors, index, what + " accessor");
     const std::string name = str_cat("accessor ", index, " (", what, ")");
     if (acc.type != expect_type) bad(name, " has type ", type_name(acc.type), ", expected ", type_name(expect_type));
@@ -513,11 +516,11 @@ std::vector<double> GltfReader::read_numbers(int index, int expect_type, bool al
     const size_t count = acc.count;
     if (count == 0) bad(name, " has count 0");
     *count_out = count;
-    auto decode = [&](const uint8_t* p, size_t i, double* dst) {
+    auto decode = [&](const uint8_t* p, size_t i, T* dst) {
         for (int c = 0; c < width; ++c) {
             double v = decode_component(p + c * csize, ct);
             if (!std::isfinite(v)) bad(name, " element ", i, " component ", c, " is not finite (", v, ")");
-            dst[c] = v;
+            dst[c] = T(v);
         }
     };
     // No bufferView: all zeros (spec), e.g. a morph target that moves nothing.
@@ -542,7 +545,7 @@ std::vector<double> GltfReader::read_numbers(int index, int expect_type, bool al
                 " bytes with stride ", stride, " from byte ", acc.byteOffset, " need more than the view's ", length,
                 " bytes");
     }
-    std::vector<double> out(count * width, 0.0);
+    std::vector<T> out(count * width, T(0));
     if (bytes)
         for (size_t i = 0; i < count; ++i) decode(bytes + acc.byteOffset + i * stride, i, &out[i * width]);
     if (!acc.sparse.isSparse) return out;
@@ -582,9 +585,9 @@ std::vector<double> GltfReader::read_numbers(int index, int expect_type, bool al
 std::vector<float> GltfReader::read_floats(int index, int expect_type, const std::string& what,
                                            size_t expect_count) const {
     size_t count = 0;
-    auto v = read_numbers(index, expect_type, false, what, &count);
+    auto v = read_numbers<float>(index, expect_type, false, what, &count);
     if (count != expect_count) bad("accessor ", index, " (", what, ") has ", count, " elements, expected ", expect_count);
-    return std::vector<float>(v.begin(), v.end());
+    return v;
 }
 
 std::vector<uint32_t> GltfReader::read_indices(int index, const std::string& what) const {
@@ -809,10 +812,9 @@ MeshAnimation GltfReader::read(const LoadOptions& options) {
             seg.name = mesh.primitives.size() > 1 ? str_cat(base_name, "/", pi) : base_name;
             seg.first_vertex = total;
             size_t n = 0;
-            auto base = read_numbers(pos_it->second, TINYGLTF_TYPE_VEC3, false, what + " POSITION", &n);
+            seg.base = read_numbers<float>(pos_it->second, TINYGLTF_TYPE_VEC3, false, what + " POSITION", &n);
             if (n > size_t(INT32_MAX / 2) - size_t(total)) bad(what, " has too many vertices (", n, ")");
             seg.num_vertices = int(n);
-            seg.base.assign(base.begin(), base.end());
             seg.deltas.resize(targets);
             for (int k = 0; k < targets; ++k) {
                 auto it = prim.targets[k].find("POSITION");
@@ -951,42 +953,60 @@ MeshAnimation GltfReader::read(const LoadOptions& options) {
         if (t.path != Path::weights) animated[t.node] = 1;
     const std::vector<std::vector<double>> default_weights = weights;
 
+    // Per frame and mesh node: its morph weights and world matrix (cheap, serial).
+    const size_t num_mesh_nodes = m_mesh_nodes.size();
+    std::vector<int> mesh_slot(num_nodes, -1);
+    for (size_t j = 0; j < num_mesh_nodes; ++j) mesh_slot[m_mesh_nodes[j]] = int(j);
+    std::vector<std::vector<double>> frame_weights(size_t(nf) * num_mesh_nodes);
+    std::vector<Mat4> frame_world(size_t(nf) * num_mesh_nodes);
     for (int f = 0; f < nf; ++f) {
-        const double t = times[f];
         weights = default_weights;
         for (const auto& track : m_tracks) {
             double* dst = track.path == Path::translation ? trans[track.node].data()
                           : track.path == Path::rotation  ? rot[track.node].data()
                           : track.path == Path::scale     ? scale[track.node].data()
                                                           : weights[track.node].data();
-            track.sample(t, dst);
+            track.sample(times[f], dst);
         }
         for (int i : m_order) {
             if (!m_relevant[i]) continue;
             Mat4 l = animated[i] ? compose_trs(trans[i].data(), rot[i].data(), scale[i].data()) : local[i];
             world[i] = m_parent[i] >= 0 ? mul(world[m_parent[i]], l) : l;
         }
-        float* frame = out.frame(f);
-        for (const auto& seg : segments) {
-            const Mat4& w2o = world[seg.node];
-            const bool identity = w2o == IDENTITY;
-            const auto& w = weights[seg.node];
-            for (int v = 0; v < seg.num_vertices; ++v) {
-                double p[3];
-                for (int a = 0; a < 3; ++a) {
-                    // Sum the deltas first, then add the base: rest + sum_k w_k d_k.
-                    double d = 0;
-                    for (size_t k = 0; k < seg.deltas.size(); ++k)
-                        if (w[k] != 0 && !seg.deltas[k].empty()) d += w[k] * seg.deltas[k][size_t(v) * 3 + a];
-                    p[a] = double(seg.base[size_t(v) * 3 + a]) + d;
-                }
-                float* dst = frame + size_t(seg.first_vertex + v) * 3;
-                for (int a = 0; a < 3; ++a)
-                    dst[a] = identity ? float(p[a])
-                                      : float(w2o[a] * p[0] + w2o[4 + a] * p[1] + w2o[8 + a] * p[2] + w2o[12 + a]);
-            }
+        for (size_t j = 0; j < num_mesh_nodes; ++j) {
+            frame_weights[size_t(f) * num_mesh_nodes + j] = weights[m_mesh_nodes[j]];
+            frame_world[size_t(f) * num_mesh_nodes + j] = world[m_mesh_nodes[j]];
         }
     }
+    // Vertices: frames are independent, each writes only its own slice.
+    parallel_for(0, nf, 1, [&](int64_t f_begin, int64_t f_end) {
+        std::vector<std::pair<const float*, double>> active;
+        for (int64_t f = f_begin; f < f_end; ++f) {
+            float* frame = out.frame(int(f));
+            for (const auto& seg : segments) {
+                const size_t slot = size_t(f) * num_mesh_nodes + size_t(mesh_slot[seg.node]);
+                const Mat4& world_from_mesh = frame_world[slot];
+                const bool identity = world_from_mesh == IDENTITY;
+                const auto& w = frame_weights[slot];
+                active.clear();
+                for (size_t k = 0; k < seg.deltas.size(); ++k)
+                    if (w[k] != 0 && !seg.deltas[k].empty()) active.push_back({seg.deltas[k].data(), w[k]});
+                for (int v = 0; v < seg.num_vertices; ++v) {
+                    double p[3];
+                    for (int a = 0; a < 3; ++a) {
+                        // Sum the deltas first (target order), then add the base.
+                        double d = 0;
+                        for (const auto& [delta, wk] : active) d += wk * delta[size_t(v) * 3 + a];
+                        p[a] = double(seg.base[size_t(v) * 3 + a]) + d;
+                    }
+                    float* dst = frame + size_t(seg.first_vertex + v) * 3;
+                    const Mat4& M = world_from_mesh;
+                    for (int a = 0; a < 3; ++a)
+                        dst[a] = identity ? float(p[a]) : float(M[a] * p[0] + M[4 + a] * p[1] + M[8 + a] * p[2] + M[12 + a]);
+                }
+            }
+        }
+    });
 
     for (size_t i = 0; i < out.positions.size(); ++i)
         if (!std::isfinite(out.positions[i]))

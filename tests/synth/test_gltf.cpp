@@ -10,6 +10,7 @@
 #include <string>
 
 #include "base/error.h"
+#include "base/parallel.h"
 #include "io/mesh_anim.h"
 #include "test_util.h"
 
@@ -113,6 +114,19 @@ TEST(Gltf, ResamplesLinearAtFps) {
         EXPECT_FLOAT_EQ(a.vertex(f, 1)[0], 11.0f + w) << "frame " << f;
         EXPECT_FLOAT_EQ(a.vertex(f, 4)[2], 2.0f * w) << "frame " << f;
     }
+}
+
+// Frames bake in parallel: the result must not depend on the thread count.
+TEST(Gltf, SameResultAtAnyThreadCount) {
+    const int before = synth::thread_count();
+    synth::set_thread_count(1);
+    MeshAnimation one = read_gltf(fixture("node_trs.gltf"), opts(240.0f));
+    synth::set_thread_count(0);
+    MeshAnimation many = read_gltf(fixture("node_trs.gltf"), opts(240.0f));
+    synth::set_thread_count(before);
+    ASSERT_EQ(one.num_frames, 241);
+    EXPECT_EQ(one.positions, many.positions);
+    EXPECT_EQ(one.content_hash(), many.content_hash());
 }
 
 TEST(Gltf, GlbMatchesGltf) {
