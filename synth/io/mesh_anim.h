@@ -135,11 +135,6 @@ std::filesystem::path metadata_path_for(const std::filesystem::path& source);
 /// contiguous and share vertex count and faces.
 MeshAnimation read_obj_sequence(const std::string& pattern);
 
-/// Numbered OBJ sequence: `pattern` is a printf pattern ("x_%03d.obj"), a hash
-/// pattern ("x.####.obj"), or a folder of numbered .obj files. Frames must be
-/// contiguous and share vertex count and faces.
-MeshAnimation read_obj_sequence(const std::string& pattern);
-
 /// Weld vertices that coincide in every frame (exact positions); fills vertex_of_stored.
 void weld_by_position(MeshAnimation& anim);
 
