@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "base/error.h"
+#include "base/memory.h"
 #include "base/parallel.h"
 #include "sample/sample_util.h"
 
@@ -220,8 +221,9 @@ SampleDetails make_bamboo(const SampleOptions& o) {
 
     // ---- simulate every stalk (independent: in parallel, each writes its own frames)
     const int F = o.frames;
-    std::vector<std::vector<M3>> frame_R(size_t(n_stalks) * F, std::vector<M3>(SEGMENTS));
-    std::vector<std::vector<V3>> frame_p(size_t(n_stalks) * F, std::vector<V3>(SEGMENTS + 1));
+    // Recorded poses, flat: [stalk][frame][joint].
+    std::vector<M3> frame_R(size_t(n_stalks) * F * SEGMENTS);
+    std::vector<V3> frame_p(size_t(n_stalks) * F * (SEGMENTS + 1));
     std::vector<double> frame_strength(size_t(n_stalks) * F);  // local wind / U_REF at the leaves
     std::vector<V3> frame_wind_dir(size_t(n_stalks) * F);
     const double dt = 1.0 / (FPS * SUBSTEPS);
@@ -241,8 +243,8 @@ SampleDetails make_bamboo(const SampleOptions& o) {
                 V3 w = wind.at(t - s.delay_s) * (1.0 + s.turb_amp * turb(std::max(t, 0.0)));
                 if (step >= preroll_steps && (step - preroll_steps) % SUBSTEPS == 0) {
                     size_t f = size_t(si) * F + (step - preroll_steps) / SUBSTEPS;
-                    frame_R[f] = R;
-                    frame_p[f] = p;
+                    std::copy(R.begin(), R.end(), frame_R.begin() + f * SEGMENTS);
+                    std::copy(p.begin(), p.end(), frame_p.begin() + f * (SEGMENTS + 1));
                     frame_strength[f] = length(w) / U_REF;
                     frame_wind_dir[f] = normalized(w);
                 }
@@ -285,7 +287,7 @@ SampleDetails make_bamboo(const SampleOptions& o) {
     anim.num_vertices = o.vertices;
     anim.num_frames = F;
     anim.fps = float(FPS);
-    anim.positions.resize(size_t(F) * o.vertices * 3);
+    synth::resize_large(anim.positions, size_t(F) * o.vertices * 3);
     // Vertex layout per stalk: rings, tip, twigs (6 each), leaves.
     std::vector<int> stalk_first(n_stalks + 1, 0);
     for (int i = 0; i < n_stalks; ++i) {
@@ -312,7 +314,7 @@ SampleDetails make_bamboo(const SampleOptions& o) {
         }
 
     // Writes one stalk's vertices for a pose; leaf flutter scales with `strength`.
-    auto emit = [&](const Stalk& s, const std::vector<M3>& R, const std::vector<V3>& p, double t, double strength,
+    auto emit = [&](const Stalk& s, const M3* R, const V3* p, double t, double strength,
                     const V3& wdir, float* dst) {
         int v = 0;
         auto out_v = [&](const V3& q) { put(dst + size_t(v++) * 3, q); };
@@ -374,7 +376,7 @@ SampleDetails make_bamboo(const SampleOptions& o) {
         std::vector<M3> R(SEGMENTS);
         std::vector<V3> p(SEGMENTS + 1), zero(SEGMENTS);
         forward(stalks[i], zero, R, p);
-        emit(stalks[i], R, p, 0.0, 0.0, {1, 0, 0}, out.unloaded.data() + size_t(stalk_first[i]) * 3);
+        emit(stalks[i], R.data(), p.data(), 0.0, 0.0, {1, 0, 0}, out.unloaded.data() + size_t(stalk_first[i]) * 3);
     }
     // Topology from the unloaded pose (orientation decided there, fixed for all frames).
     {
@@ -434,7 +436,8 @@ SampleDetails make_bamboo(const SampleOptions& o) {
         for (int64_t job = b; job < e; ++job) {
             int f = int(job / n_stalks), i = int(job % n_stalks);
             size_t idx = size_t(i) * F + f;
-            emit(stalks[i], frame_R[idx], frame_p[idx], f / FPS, frame_strength[idx], frame_wind_dir[idx],
+            emit(stalks[i], &frame_R[idx * SEGMENTS], &frame_p[idx * (SEGMENTS + 1)], f / FPS, frame_strength[idx],
+                 frame_wind_dir[idx],
                  anim.frame(f) + size_t(stalk_first[i]) * 3);
         }
     });

@@ -16,7 +16,7 @@ constexpr double FLAG_W = 1.5, FLAG_H = 1.0;  // metres
 constexpr double FLAG_TOP = 2.95, POLE_H = 3.0, POLE_R = 0.03;
 constexpr int POLE_SIDES = 8;                 // two rings: 16 vertices
 constexpr double FPS = 24.0;
-constexpr int SUBSTEPS = 12, ITERATIONS = 2;
+constexpr int SUBSTEPS = 16, ITERATIONS = 1;
 constexpr double PREROLL_S = 3.0;
 constexpr double AREA_DENSITY = 0.3;           // kg/m^2, a sturdy flag fabric
 constexpr double RHO_AIR = 1.2, C_NORMAL = 1.2, C_TANGENT = 0.05;

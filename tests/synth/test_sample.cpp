@@ -358,3 +358,20 @@ TEST(Sample, CliErrors) {
     EXPECT_EQ(r.exit_code, 64);
     EXPECT_FALSE(std::filesystem::exists(tmp / "x.obj"));
 }
+
+TEST(Sample, SceneFilesNameBuiltInSamples) {
+    // scenes/*.toml that use built-in samples must name ones that exist.
+    auto names = synth::sample_names();
+    int found = 0;
+    for (std::string scene : {"flags", "bamboo", "doves"}) {
+        std::string text = slurp(bltest::test_data() / ".." / ".." / "scenes" / (scene + ".toml"));
+        ASSERT_FALSE(text.empty()) << scene;
+        for (size_t at = text.find("\"sample:"); at != std::string::npos; at = text.find("\"sample:", at + 1)) {
+            size_t end = text.find('"', at + 1);
+            std::string name = text.substr(at + 8, end - at - 8);
+            EXPECT_NE(std::find(names.begin(), names.end(), name), names.end()) << scene << ": " << name;
+            ++found;
+        }
+    }
+    EXPECT_GE(found, 4);
+}
