@@ -159,14 +159,16 @@ SampleDetails make_dove(const SampleOptions& o) {
         P.push_back(head({0, 0, -HEAD_R}));
         // Neck: rings from the shoulders to under the head, following both.
         V3 neck_a = body_c + body_rot * V3{0, 0.025, 0.055}, neck_b = head_c + head_rot * V3{0, -0.012, -0.006};
+        V3 neck_axis = normalized(neck_b - neck_a);
+        V3 neck_u = normalized(cross(neck_axis, V3{1, 0, 0})), neck_w = cross(neck_u, neck_axis);
         for (int r = 0; r < NECK_RINGS; ++r) {
             double u = r / double(NECK_RINGS - 1);
             V3 c = neck_a * (1 - u) + neck_b * u;
-            double rad = 0.021 * (1 - u) + 0.014 * u;
+            double rad = 0.02 * (1 - u) + 0.014 * u;
             for (int k = 0; k < NECK_SIDES; ++k) {
                 double ph = 2 * M_PI * k / NECK_SIDES;
-                // Rings lie roughly horizontal: the neck is steep.
-                P.push_back(world(c + V3{rad * std::cos(ph), 0, rad * 0.8 * std::sin(ph)}));
+                // Rings across the neck's axis; a little narrower side to side.
+                P.push_back(world(c + (neck_w * (0.85 * std::cos(ph)) + neck_u * std::sin(ph)) * rad));
             }
         }
         // Beak: a four-sided cone.
@@ -195,8 +197,8 @@ SampleDetails make_dove(const SampleOptions& o) {
         }
         // Tail: a fan behind the body, pumping once per step.
         double pump = 0.1 * std::sin(4 * M_PI * phase + 2.0);
-        M3 tail_rot = rot_x(-pump);
-        V3 tail_base{0, 0.012, -0.07};
+        M3 tail_rot = rot_x(0.2 - pump);  // held a little above the body's axis
+        V3 tail_base{0, 0.022, -0.07};
         for (int r = 0; r < 2; ++r)
             for (int c = 0; c < TAIL_COLS; ++c) {
                 double u = c / double(TAIL_COLS - 1) * 2 - 1;
