@@ -17,6 +17,7 @@ constexpr double FLAG_TOP = 2.95, POLE_H = 3.0, POLE_R = 0.03;
 constexpr int POLE_SIDES = 8;                 // two rings: 16 vertices
 constexpr double FPS = 24.0;
 constexpr int SUBSTEPS = 16, ITERATIONS = 1;
+constexpr int MAX_VERTICES = 1000;  // finer grids would need more substeps to stay stable
 constexpr double PREROLL_S = 3.0;
 constexpr double AREA_DENSITY = 0.3;           // kg/m^2, a sturdy flag fabric
 constexpr double RHO_AIR = 1.2, C_NORMAL = 1.2, C_TANGENT = 0.05;
@@ -49,7 +50,10 @@ SampleDetails make_flag(const SampleOptions& o) {
     const int pole_vertices = 2 * POLE_SIDES;
     if (o.vertices < pole_vertices + 6)
         fail(Exit::usage, FileLoc{}, "flag needs at least ", pole_vertices + 6, " vertices, got ", o.vertices);
+    if (o.vertices > MAX_VERTICES)
+        fail(Exit::usage, FileLoc{}, "flag supports up to ", MAX_VERTICES, " vertices, got ", o.vertices);
     auto [nx, ny] = pick_grid(o.vertices - pole_vertices);
+    // Gauss-Seidel needs more sweeps the more edges a constraint chain has.
     const int nc = nx * ny;
     const double dx = FLAG_W / (nx - 1), dy = FLAG_H / (ny - 1);
     auto cid = [nx](int i, int j) { return j * nx + i; };
@@ -124,6 +128,22 @@ SampleDetails make_flag(const SampleOptions& o) {
             link(i, j, i + 2, j, BEND_COMPLIANCE);
             link(i, j, i, j + 2, BEND_COMPLIANCE);
         }
+
+    // ---- long-range attachments (Kim, Chentanez, Mueller 2012): no cloth vertex may
+    // drift further from a pinned vertex than its rest distance, which keeps a
+    // hanging cloth from stretching at any grid size with one solver sweep.
+    struct Tether {
+        int v, pin;
+        double rest;
+    };
+    std::vector<Tether> tethers;
+    for (int j = 0; j < ny; ++j)
+        for (int i = 1; i < nx; ++i)
+            for (int pj : {j, 0, ny - 1}) {
+                if (pj != j && (j == 0 || j == ny - 1)) continue;  // same pin as the row's own
+                int v = cid(i, j), pin = cid(0, pj);
+                tethers.push_back({v, pin, length(mb.rest[v] - mb.rest[pin])});
+            }
 
     // ---- masses from triangle areas (pinned column: infinite)
     std::vector<double> inv_mass(nc, 0.0), mass(nc, 0.0);
@@ -224,6 +244,11 @@ SampleDetails make_flag(const SampleOptions& o) {
                 p[k.a] += g * wa;
                 p[k.b] -= g * wb;
             }
+        for (const Tether& tt : tethers) {
+            V3 d = p[tt.v] - p[tt.pin];
+            double len = length(d);
+            if (len > tt.rest) p[tt.v] -= d * ((len - tt.rest) / len);
+        }
         for (int i = 0; i < nc; ++i) {
             v[i] = (p[i] - x[i]) * (1.0 / dt);
             x[i] = p[i];

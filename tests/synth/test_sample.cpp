@@ -95,7 +95,10 @@ TEST(Sample, PaperSizes) {
     }
 }
 
-TEST(Sample, SmallSizesRejectedAsUsage) {
+TEST(Sample, SizesOutOfRangeRejectedAsUsage) {
+    SampleOptions big;
+    big.vertices = 5000;  // beyond what the flag's solver keeps stable
+    EXPECT_THROW(synth::make_sample("flag", big), synth::Error);
     for (std::string name : {"flag", "bamboo", "dove"}) {
         SampleOptions o;
         o.vertices = 10;
@@ -163,12 +166,23 @@ TEST(Sample, FlagEdgesKeepLengthAndDeflectionFollowsWind) {
 TEST(Sample, FlagVerticesScaleTheClothGrid) {
     SampleOptions o;
     o.vertices = 400;
-    o.frames = 24;
-    MeshAnimation a = synth::make_sample("flag", o);
+    o.frames = 48;
+    SampleDetails d = synth::make_sample_details("flag", o);
+    const MeshAnimation& a = d.anim;
     EXPECT_LE(std::abs(a.num_vertices - 400), 8);
-    EXPECT_EQ(a.num_frames, 24);
+    EXPECT_EQ(a.num_frames, 48);
     EXPECT_GT(part(a, "cloth").vertex_end, 300);
     EXPECT_TRUE(a.has_uvs());
+    // The finer cloth keeps its edge lengths too.
+    for (const auto& t : a.triangles) {
+        if (t[0] >= part(a, "cloth").vertex_end) continue;
+        for (int e = 0; e < 3; ++e) {
+            int i = t[e], j = t[(e + 1) % 3];
+            double rest = dist(&d.unloaded[size_t(i) * 3], &d.unloaded[size_t(j) * 3]);
+            for (int f = 0; f < a.num_frames; ++f)
+                ASSERT_NEAR(dist(a.frame(f) + size_t(i) * 3, a.frame(f) + size_t(j) * 3) / rest, 1.0, 0.15);
+        }
+    }
 }
 
 TEST(Sample, BambooTipsDeflectDownwindAndBaseStays) {
