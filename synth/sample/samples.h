@@ -13,7 +13,9 @@ namespace synth {
 
 /// Size and seed of a generated sample; 0 means the sample's paper size.
 struct SampleOptions {
-    int vertices = 0;  ///< target vertex count (flag: cloth grid, bamboo: leaves/stalks, dove: body tessellation)
+    /// Target vertex count. Flag: cloth grid (nearest grid, 22..1000); bamboo:
+    /// stalks and leaves (exact, >= 681); dove: body tessellation (nearest, >= 161).
+    int vertices = 0;
     int frames = 0;    ///< clip length at 24 fps
     uint64_t seed = 1; ///< same seed => byte-identical animation
 };
@@ -24,8 +26,9 @@ struct SampleDetails {
     /// What an arrow of length 1 stands for: the run's top wind speed (flag,
     /// bamboo) or top walking speed (dove), in metres per second.
     float arrow_scale_mps = 0.0f;
-    /// N by 3 positions of the unloaded pose (no wind, standing still), the
-    /// reference for deflections; same layout as one frame of anim.
+    /// Flag and bamboo: N by 3 positions of the unloaded pose (no wind: the flat
+    /// cloth, the culms at rest), the reference for deflections and rest lengths;
+    /// same layout as one frame of anim. Empty for the dove.
     std::vector<float> unloaded;
     /// Dove only: F by 3 root positions on the ground (the point the velocity arrow moves).
     std::vector<float> root_track;
