@@ -8,6 +8,7 @@
 #include "base/error.h"
 #include "io/mesh_anim.h"
 #include "sample/samples.h"
+#include "scene/scene_parser.h"
 #include "test_util.h"
 
 namespace {
@@ -373,19 +374,22 @@ TEST(Sample, CliErrors) {
     EXPECT_FALSE(std::filesystem::exists(tmp / "x.obj"));
 }
 
-TEST(Sample, SceneFilesNameBuiltInSamples) {
-    // scenes/*.toml that use built-in samples must name ones that exist.
+TEST(Sample, SceneFilesParseAndNameBuiltInSamples) {
+    // scenes/*.toml validate, and their sample sources are samples we make.
     auto names = synth::sample_names();
-    int found = 0;
+    int samples = 0;
     for (std::string scene : {"flags", "bamboo", "doves"}) {
-        std::string text = slurp(bltest::test_data() / ".." / ".." / "scenes" / (scene + ".toml"));
-        ASSERT_FALSE(text.empty()) << scene;
-        for (size_t at = text.find("\"sample:"); at != std::string::npos; at = text.find("\"sample:", at + 1)) {
-            size_t end = text.find('"', at + 1);
-            std::string name = text.substr(at + 8, end - at - 8);
-            EXPECT_NE(std::find(names.begin(), names.end(), name), names.end()) << scene << ": " << name;
-            ++found;
+        auto result = synth::parse_scene_file(bltest::test_data() / ".." / ".." / "scenes" / (scene + ".toml"));
+        for (const auto& dg : result.diagnostics) ADD_FAILURE() << dg.str();
+        ASSERT_TRUE(result.ok()) << scene;
+        for (const auto& t : result.scene.templates) {
+            if (!t.source.is_sample()) continue;
+            ++samples;
+            EXPECT_NE(std::find(names.begin(), names.end(), t.source.sample), names.end()) << scene;
+            auto [v, f] = synth::sample_default_size(t.source.sample);
+            EXPECT_GT(t.source.vertices ? t.source.vertices : v, 0);
+            EXPECT_GT(t.source.frames ? t.source.frames : f, 0);
         }
     }
-    EXPECT_GE(found, 4);
+    EXPECT_EQ(samples, 4);
 }
