@@ -172,6 +172,12 @@ SampleDetails make_flag(const SampleOptions& o) {
     std::vector<V3> x(mb.rest.begin(), mb.rest.begin() + nc), v(nc), p(nc), force(nc);
     std::vector<double> lambda(cons.size());
     const double dt = 1.0 / (FPS * SUBSTEPS);
+    // Per-constraint XPBD terms are fixed (masses and step do not change).
+    std::vector<double> alpha_tilde(cons.size()), inv_denom(cons.size());
+    for (size_t ci = 0; ci < cons.size(); ++ci) {
+        alpha_tilde[ci] = cons[ci].compliance / (dt * dt);
+        inv_denom[ci] = 1.0 / (inv_mass[cons[ci].a] + inv_mass[cons[ci].b] + alpha_tilde[ci]);
+    }
     const double damp = std::exp(-DAMPING_PER_S * dt);
     SampleDetails out;
     MeshAnimation& anim = out.anim;
@@ -233,16 +239,14 @@ SampleDetails make_flag(const SampleOptions& o) {
         for (int it = 0; it < ITERATIONS; ++it)
             for (size_t ci = 0; ci < cons.size(); ++ci) {
                 const Constraint& k = cons[ci];
-                double wa = inv_mass[k.a], wb = inv_mass[k.b];
                 V3 d = p[k.a] - p[k.b];
                 double len = length(d);
                 if (len < 1e-12) continue;
-                double alpha = k.compliance / (dt * dt);
-                double dl = (-(len - k.rest) - alpha * lambda[ci]) / (wa + wb + alpha);
+                double dl = (-(len - k.rest) - alpha_tilde[ci] * lambda[ci]) * inv_denom[ci];
                 lambda[ci] += dl;
                 V3 g = d * (dl / len);
-                p[k.a] += g * wa;
-                p[k.b] -= g * wb;
+                p[k.a] += g * inv_mass[k.a];
+                p[k.b] -= g * inv_mass[k.b];
             }
         for (const Tether& tt : tethers) {
             V3 d = p[tt.v] - p[tt.pin];
