@@ -36,11 +36,6 @@ int run_sample(const SampleArgs& a) {
     const MeshAnimation& anim = d.anim;
 
     write_obj_pc2(a.prefix, anim);
-    // load_source finds the sidecar by metadata_path_for; a prefix that reads as a
-    // numbered sequence ("bamboo1") maps elsewhere, so say so rather than lose it.
-    if (anim.has_metadata() && metadata_path_for(a.prefix + ".obj") != std::filesystem::path(a.prefix + ".meta.csv"))
-        warn(a.prefix, ".meta.csv will not be found by load_source (it looks for ",
-             metadata_path_for(a.prefix + ".obj").string(), "); choose a prefix that does not end in a digit");
     std::vector<std::string> files = {a.prefix + ".obj", a.prefix + ".pc2"};
     if (anim.has_metadata()) files.push_back(a.prefix + ".meta.csv");
     if (a.time) std::fprintf(stderr, "sample %s: generated in %.4f s\n", a.name.c_str(), gen_s);

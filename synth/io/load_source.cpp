@@ -88,7 +88,9 @@ MeshAnimation load_source(const std::string& source, const LoadOptions& opt) {
     std::string ext = lower_ext(path);
     bool pattern = source.find('%') != std::string::npos || source.find('#') != std::string::npos;
 
+    bool sequence = false;
     if (fs::is_directory(path, ec) || pattern) {
+        sequence = true;
         anim = read_obj_sequence(source);
     } else if (ext == ".gltf" || ext == ".glb") {
         anim = read_gltf(path, opt);
@@ -104,6 +106,7 @@ MeshAnimation load_source(const std::string& source, const LoadOptions& opt) {
         } else if (fs::exists(mdd, ec)) {
             anim = rest_plus_cache(path, mdd);
         } else if (numbered_siblings(path)) {
+            sequence = true;
             anim = read_obj_sequence(source);
         } else {
             ObjMesh obj = read_obj(path);
@@ -127,7 +130,10 @@ MeshAnimation load_source(const std::string& source, const LoadOptions& opt) {
     anim.source_name = source;
 
     if (opt.read_metadata) {
-        fs::path meta = metadata_path_for(pattern ? fs::path(source) : path);
+        // A plain file's sidecar keeps its whole stem ("bamboo1.meta.csv"); only
+        // sequences drop their frame number.
+        fs::path meta = sequence ? metadata_path_for(source)
+                                 : path.parent_path() / (path.stem().string() + ".meta.csv");
         if (fs::exists(meta, ec)) anim.metadata = read_metadata_csv(meta, anim.num_frames);
     }
     anim.validate();

@@ -88,7 +88,7 @@ std::string closest_match(std::string_view word, const std::vector<std::string>&
 
 namespace {
 
-const std::vector<std::string> SAMPLE_NAMES = {"flag", "bamboo", "dove"};
+const std::vector<std::string> SAMPLE_NAMES = {"flag", "bamboo", "bamboo1", "bamboo2", "dove"};
 
 std::string fmt_num(double v) {
     std::ostringstream s;

@@ -98,6 +98,27 @@ public:
         return best;
     }
 
+    /// Smallest average linkage between two clusters: the weighted mean distance
+    /// between their members (squared, to compare with squared thresholds).
+    double min_average_linkage2(const Clustering& c) const {
+        std::vector<double> sum(size_t(c.k) * c.k, 0.0), count(c.k, 0.0);
+        for (int i = 0; i < m_n; ++i) count[c.label[i]] += m_w[i];
+        for (int i = 0; i < m_n; ++i)
+            for (int j = i + 1; j < m_n; ++j) {
+                int a = c.label[i], b = c.label[j];
+                if (a == b) continue;
+                double d = std::sqrt(dist_point(i, j)) * m_w[i] * m_w[j];
+                sum[size_t(std::min(a, b)) * c.k + std::max(a, b)] += d;
+            }
+        double best = std::numeric_limits<double>::infinity();
+        for (int a = 0; a < c.k; ++a)
+            for (int b = a + 1; b < c.k; ++b) {
+                double mean = sum[size_t(a) * c.k + b] / (count[a] * count[b]);
+                best = std::min(best, mean * mean);
+            }
+        return best;
+    }
+
 private:
     double dist_point(int i, int j) const { return std::max(0.0, g(i, i) + g(j, j) - 2 * g(i, j)); }
     double dist(int i, int j, const std::vector<double>& s, const std::vector<double>& q,
@@ -270,7 +291,7 @@ std::vector<int32_t> group_segments(const std::vector<double>& motion, int S, in
         for (int k = k_top; k >= 2; --k) {
             if (trial[k].label.empty()) continue;
             if (k <= 8 && log_level() >= LogLevel::debug)
-                log_debug(str_cat("segment: k=", k, " closest clusters at ", std::sqrt(closest[k] / D2), " D"));
+                log_debug(str_cat("segment: k=", k, " closest clusters at ", std::sqrt(closest[k] / D2), " D; average linkage ", std::sqrt(km.min_average_linkage2(trial[k]) / D2), " D"));
             if (closest[k] > threshold2) {
                 chosen = std::move(trial[k]);
                 break;

@@ -1,5 +1,6 @@
 #include "segment/segmentation.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -93,6 +94,46 @@ std::vector<double> motion_vectors(const MeshAnimation& anim, const std::vector<
 
 }  // namespace
 
+// Static segments (a flag's pole, a statue's plinth) move by well under 1 % of
+// the liveliest segment: they get a group of their own, and the αD rule groups
+// the moving ones among themselves. k-means on P alone would pull the pole in
+// with the slow cloth beside it and run a group seam through the cloth.
+std::vector<int32_t> group_with_static_split(const std::vector<double>& motion, int S, int M,
+                                             double degenerate_below, const SegmentOptions& options,
+                                             double& max_difference) {
+    constexpr double STATIC_FRACTION = 0.01;
+    std::vector<double> energy(S, 0.0);
+    double top = 0;
+    for (int j = 0; j < S; ++j) {
+        for (int t = 0; t < M; ++t) energy[j] += motion[size_t(j) * M + t] * motion[size_t(j) * M + t];
+        energy[j] = std::sqrt(energy[j]);
+        top = std::max(top, energy[j]);
+    }
+    std::vector<int> moving;
+    for (int j = 0; j < S; ++j)
+        if (energy[j] > STATIC_FRACTION * top) moving.push_back(j);
+    if (options.groups > 0 || moving.empty() || int(moving.size()) == S)
+        return seg::group_segments(motion, S, M, degenerate_below, options, max_difference);
+
+    std::vector<double> sub(moving.size() * size_t(M));
+    for (size_t i = 0; i < moving.size(); ++i)
+        std::copy_n(&motion[size_t(moving[i]) * M], M, &sub[i * M]);
+    std::vector<int32_t> sub_groups =
+        seg::group_segments(sub, int(moving.size()), M, degenerate_below, options, max_difference);
+    // Moving groups keep their labels; the static segments take the next one, and
+    // labels are renumbered by first appearance so they stay canonical.
+    int static_label = 1 + *std::max_element(sub_groups.begin(), sub_groups.end());
+    std::vector<int32_t> raw(S, static_label);
+    for (size_t i = 0; i < moving.size(); ++i) raw[moving[i]] = sub_groups[i];
+    std::vector<int32_t> remap(static_label + 1, -1), out(S);
+    int next = 0;
+    for (int j = 0; j < S; ++j) {
+        if (remap[raw[j]] < 0) remap[raw[j]] = next++;
+        out[j] = remap[raw[j]];
+    }
+    return out;
+}
+
 Segmentation segment_animation(const MeshAnimation& anim, const SegmentOptions& options) {
     auto t0 = std::chrono::steady_clock::now();
     anim.validate();
@@ -126,8 +167,8 @@ Segmentation segment_animation(const MeshAnimation& anim, const SegmentOptions& 
     double diag = 0;
     for (int a = 0; a < 3; ++a) diag += double(bounds[1][a] - bounds[0][a]) * (bounds[1][a] - bounds[0][a]);
     double degenerate_below = 1e-5 * std::sqrt(diag) * std::sqrt(double(M));
-    out.group_of_segment = seg::group_segments(motion, out.num_segments, M, degenerate_below,
-                                               options, out.max_motion_difference);
+    out.group_of_segment = group_with_static_split(motion, out.num_segments, M, degenerate_below, options,
+                                                   out.max_motion_difference);
     lap("motion vectors + k-means");
     out.num_groups = 0;
     for (int32_t g : out.group_of_segment) out.num_groups = std::max(out.num_groups, g + 1);

@@ -54,8 +54,12 @@ struct SegmentOptions {
     int samples_per_frame = 0;
     /// Frames used for the partition function; evenly subsampled above this budget.
     int max_frames = 64;
-    /// Grouping threshold α of αD (0.7..0.9).
-    float alpha = 0.8f;
+    /// Grouping threshold α of αD. The paper uses 0.7..0.9 on its own
+    /// over-segments; on ours the closest pair of clusters at k = 2 sits at 0.65 D
+    /// (sample flag: pole vs cloth) and 0.68 D (sample dove), so 0.8 would merge
+    /// both into one group where the paper finds two. 0.6 reproduces the paper's
+    /// group counts for flag and dove and keeps 2 groups on the real animals.
+    float alpha = 0.6f;
     /// Manual override of the group count S (0 = automatic); clamped to the
     /// number of over-segments.
     int groups = 0;

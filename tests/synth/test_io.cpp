@@ -219,3 +219,13 @@ TEST(RealDataDetail, WolfKeepsItsPolygonsAndFlagItsTwoObjects) {
                   flag.parts[1].vertex_begin,
               595);
 }
+
+TEST(Io, SidecarOfANameEndingInADigitIsFound) {
+    TempDir dir;
+    MeshAnimation a = make_strip(2, 3);
+    a.metadata.assign(3, Vec3f{0.1f, 0.2f, 0.3f});
+    write_obj_pc2((dir / "bamboo1").string(), a);
+    MeshAnimation b = load_source((dir / "bamboo1.obj").string());
+    ASSERT_TRUE(b.has_metadata());
+    EXPECT_FLOAT_EQ(b.metadata[2][1], 0.2f);
+}
