@@ -1,6 +1,9 @@
 #include "analysis/analysis.h"
 
+#include <algorithm>
+#include <array>
 #include <chrono>
+#include <cmath>
 
 #include "base/file_util.h"
 #include "base/hash.h"
@@ -26,7 +29,8 @@ void resolve_metadata(const MeshAnimation& anim, const AnalysisOptions& opt, boo
         return;
     }
     if (opt.kind == ObjectKind::dynamic) {
-        a.metadata = estimate_root_metadata(anim, loops);
+        // A travelling root does not come back at the loop seam: no wrap there.
+        a.metadata = estimate_root_metadata(anim, loops && !a.root_motion_removed);
         if (!a.metadata.empty()) {
             a.metadata_origin = MetadataOrigin::estimated;
             info(name, ": metadata estimated from the root's ground-plane velocity");
@@ -65,7 +69,14 @@ Analysis compute(const MeshAnimation& anim, const AnalysisOptions& opt) {
 
     auto t1 = Clock::now();
     GraphOptions gopt = opt.graph;
-    a.loops = gopt.loop == LoopMode::detect ? detect_loop(anim) : gopt.loop == LoopMode::loop;
+    if (!gopt.remove_root_motion)
+        gopt.remove_root_motion =
+            opt.kind == ObjectKind::dynamic || (opt.kind == ObjectKind::unknown && travels(anim));
+    if (gopt.remove_root_motion && opt.kind == ObjectKind::unknown)
+        info(anim.source_name, ": the centroid travels; motion graphs compare frames without the root's path");
+    a.root_motion_removed = gopt.remove_root_motion;
+    a.loops = gopt.loop == LoopMode::detect ? detect_loop(anim, 4.0f, gopt.remove_root_motion)
+                                            : gopt.loop == LoopMode::loop;
     gopt.loop = a.loops ? LoopMode::loop : LoopMode::clamp;
     resolve_metadata(anim, opt, a.loops, a);
     a.seconds.metadata = since(t1);
@@ -78,6 +89,30 @@ Analysis compute(const MeshAnimation& anim, const AnalysisOptions& opt) {
 
 }  // namespace
 
+bool travels(const MeshAnimation& anim) {
+    const int nf = anim.num_frames, nv = anim.num_vertices;
+    if (nf < 2 || nv == 0) return false;
+    auto centroid = [&](int f) {
+        double x = 0, z = 0;
+        const float* p = anim.frame(f);
+        for (int v = 0; v < nv; ++v) x += p[size_t(v) * 3], z += p[size_t(v) * 3 + 2];
+        return std::array<double, 2>{x / nv, z / nv};
+    };
+    float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
+    const float* p0 = anim.frame(0);
+    for (int v = 0; v < nv; ++v)
+        for (int c = 0; c < 3; ++c) lo[c] = std::min(lo[c], p0[v * 3 + c]), hi[c] = std::max(hi[c], p0[v * 3 + c]);
+    double diag = std::sqrt(double(hi[0] - lo[0]) * (hi[0] - lo[0]) + double(hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                            double(hi[2] - lo[2]) * (hi[2] - lo[2]));
+    auto c0 = centroid(0);
+    double far = 0;
+    for (int f = 1; f < nf; ++f) {
+        auto c = centroid(f);
+        far = std::max(far, std::hypot(c[0] - c0[0], c[1] - c0[1]));
+    }
+    return far > 0.25 * diag;
+}
+
 std::vector<int> Analysis::group_sizes() const {
     std::vector<int> n(std::max(0, seg.num_groups), 0);
     for (int32_t g : seg.group_of_vertex)
@@ -87,7 +122,7 @@ std::vector<int> Analysis::group_sizes() const {
 
 std::string analysis_key(const MeshAnimation& anim, const AnalysisOptions& o) {
     Hasher h;
-    h.add("backlot-analysis-v2");
+    h.add("backlot-analysis-v3");
     h.add(anim.content_hash());
     const SegmentOptions& s = o.segment;
     h.add_pod(s.concave_exponent).add_pod(s.samples_per_frame).add_pod(s.max_frames).add_pod(s.alpha);
@@ -96,7 +131,7 @@ std::string analysis_key(const MeshAnimation& anim, const AnalysisOptions& o) {
     h.add_pod(s.max_segments).add_pod(s.max_group_scan).add_pod(s.max_motion_frames);
     const GraphOptions& g = o.graph;
     h.add_pod(g.window).add_pod(g.position_weight).add_pod(g.velocity_weight).add_pod(g.threshold);
-    h.add_pod(g.blend_max_fraction).add_pod(int(g.loop));
+    h.add_pod(g.blend_max_fraction).add_pod(int(g.loop)).add_pod(g.remove_root_motion);
     h.add_pod(int(o.kind));
     h.add_pod(uint64_t(o.metadata_keys.size()));
     for (const auto& k : o.metadata_keys) h.add_pod(k.frame).add_pod(k.arrow);

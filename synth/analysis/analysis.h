@@ -51,6 +51,10 @@ struct Analysis {
     std::vector<Vec3f> metadata;
     MetadataOrigin metadata_origin = MetadataOrigin::none;
     bool loops = false;  ///< whether the clip loops (resolved once for all graphs)
+    /// Whether the graphs compare frames with the root's ground-plane path taken
+    /// out (GraphOptions::remove_root_motion): set for dynamic objects, and for
+    /// objects of unknown kind whose centroid travels (see travels()).
+    bool root_motion_removed = false;
     /// seg.num_groups layers; layer g covers the vertices of group g.
     std::vector<MotionGraph> layers;
     MotionGraph whole;
@@ -62,6 +66,10 @@ struct Analysis {
     /// Vertices per group (S entries).
     std::vector<int> group_sizes() const;
 };
+
+/// Whether the centroid's ground-plane (x, z) path leaves frame 0's position by
+/// more than a quarter of frame 0's bounding-box diagonal: a travelling character.
+bool travels(const MeshAnimation& anim);
 
 /// Cache key: a hash of the source's content hash, the cache format version
 /// and every option (16 hex digits).

@@ -16,7 +16,7 @@ namespace synth {
 namespace {
 
 constexpr char MAGIC[8] = {'B', 'L', 'A', 'N', 'L', 'Y', 'S', '1'};
-constexpr uint32_t VERSION = 2;
+constexpr uint32_t VERSION = 3;
 constexpr size_t HEADER = 8 + 4 + 4 + 8 + 8 + 8;
 
 class Writer {
@@ -141,6 +141,7 @@ std::string encode_analysis(const Analysis& a, const std::string& key) {
     w.vec(a.metadata);
     w.pod(int32_t(a.metadata_origin));
     w.pod(uint8_t(a.loops));
+    w.pod(uint8_t(a.root_motion_removed));
     w.pod(uint64_t(a.layers.size()));
     for (const auto& g : a.layers) put_graph(w, g);
     put_graph(w, a.whole);
@@ -209,6 +210,7 @@ bool decode_analysis(const std::string& bytes, const std::string& key, Analysis&
         if (origin < 0 || origin > int32_t(MetadataOrigin::estimated)) throw Truncated();
         a.metadata_origin = MetadataOrigin(origin);
         a.loops = r.pod<uint8_t>() != 0;
+        a.root_motion_removed = r.pod<uint8_t>() != 0;
         uint64_t layers = r.pod<uint64_t>();
         if (layers != uint64_t(std::max(0, s.num_groups))) throw Truncated();
         for (uint64_t i = 0; i < layers; ++i) a.layers.push_back(get_graph(r));

@@ -81,6 +81,7 @@ int run_analyze(AnalyzeArgs& a) {
     j["vertices"] = r.num_vertices;
     j["frames"] = r.num_frames;
     j["loops"] = r.loops;
+    j["root_motion_removed"] = r.root_motion_removed;
     j["groups"] = r.num_groups();
     j["group_sizes"] = sizes;
     j["segments"] = r.seg.num_segments;

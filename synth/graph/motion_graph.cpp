@@ -18,16 +18,39 @@ inline int frame_at(int i, int nf, bool loops) {
     return std::clamp(i, 0, nf - 1);
 }
 
+// Per frame, what to subtract from every vertex: the whole mesh's ground-plane
+// centroid (x, 0, z) when root motion is removed, else nothing (F by 3, or empty).
+std::vector<float> root_offsets(const MeshAnimation& anim, bool remove) {
+    if (!remove) return {};
+    const int nf = anim.num_frames, nv = anim.num_vertices;
+    std::vector<float> off(size_t(nf) * 3, 0.0f);
+    for (int f = 0; f < nf; ++f) {
+        double x = 0, z = 0;
+        const float* p = anim.frame(f);
+        for (int v = 0; v < nv; ++v) x += p[size_t(v) * 3], z += p[size_t(v) * 3 + 2];
+        off[size_t(f) * 3] = float(x / nv);
+        off[size_t(f) * 3 + 2] = float(z / nv);
+    }
+    return off;
+}
+
+// Position of vertex v at frame f, less the root offset.
+inline Vec3f position(const MeshAnimation& anim, const std::vector<float>& off, int f, int v) {
+    Vec3f x = anim.vertex(f, v);
+    if (!off.empty())
+        for (int c = 0; c < 3; ++c) x[c] -= off[size_t(f) * 3 + c];
+    return x;
+}
+
 // Central-difference velocity of vertex v at frame f, per frame. At the ends of
 // an open clip the difference becomes one-sided (divided by its real span).
-inline Vec3f velocity(const MeshAnimation& anim, int v, int f, bool loops) {
+inline Vec3f velocity(const MeshAnimation& anim, const std::vector<float>& off, int v, int f, bool loops) {
     const int nf = anim.num_frames;
     int a = frame_at(f - 1, nf, loops), b = frame_at(f + 1, nf, loops);
     float span = loops ? 2.0f : float(b - a);
     Vec3f out{0, 0, 0};
     if (span <= 0) return out;
-    const float* pa = anim.frame(a) + size_t(v) * 3;
-    const float* pb = anim.frame(b) + size_t(v) * 3;
+    Vec3f pa = position(anim, off, a, v), pb = position(anim, off, b, v);
     for (int c = 0; c < 3; ++c) out[c] = (pb[c] - pa[c]) / span;
     return out;
 }
@@ -45,8 +68,8 @@ struct Gram {
 // vertices [verts, verts+count), one column per frame, centred per row
 // (distances are invariant to it, and centring removes the cancellation a
 // far-from-origin mesh would cause in float). `buffer` holds X.
-void chunk_gram(const MeshAnimation& anim, const int32_t* verts, int count, std::vector<float>& buffer,
-                Eigen::MatrixXf& G) {
+void chunk_gram(const MeshAnimation& anim, const std::vector<float>& off, const int32_t* verts, int count,
+                std::vector<float>& buffer, Eigen::MatrixXf& G) {
     const int nf = anim.num_frames;
     G.setZero(nf, nf);
     if (count == 0) return;
@@ -58,6 +81,9 @@ void chunk_gram(const MeshAnimation& anim, const int32_t* verts, int count, std:
         const float* frame = anim.frame(f);
         for (int i = 0; i < count; ++i)
             for (int c = 0; c < 3; ++c) col[size_t(i) * 3 + c] = frame[size_t(verts[i]) * 3 + c];
+        if (!off.empty())
+            for (int i = 0; i < count; ++i)
+                for (int c = 0; c < 3; ++c) col[size_t(i) * 3 + c] -= off[size_t(f) * 3 + c];
     }
     Eigen::VectorXf mean = A.rowwise().mean();
     A.colwise() -= mean;
@@ -74,7 +100,8 @@ struct Workspace {
 
 // Computed in a fixed number of chunks (never dependent on the thread count)
 // whose partial sums are added in order: deterministic at any thread count.
-void group_gram(const MeshAnimation& anim, const std::vector<int32_t>& verts, Workspace& ws, Gram& G) {
+void group_gram(const MeshAnimation& anim, const std::vector<float>& off, const std::vector<int32_t>& verts,
+                Workspace& ws, Gram& G) {
     const int nf = anim.num_frames;
     constexpr int MAX_CHUNKS = 8, MIN_CHUNK = 512;
     const int n = static_cast<int>(verts.size());
@@ -84,7 +111,7 @@ void group_gram(const MeshAnimation& anim, const std::vector<int32_t>& verts, Wo
     parallel_for(0, chunks, 1, [&](int64_t b, int64_t e) {
         for (int64_t c = b; c < e; ++c) {
             int begin = int(c) * chunk, end = std::min(n, begin + chunk);
-            chunk_gram(anim, verts.data() + begin, end - begin, ws.positions[c], ws.partial[c]);
+            chunk_gram(anim, off, verts.data() + begin, end - begin, ws.positions[c], ws.partial[c]);
         }
     });
     G.nf = nf;
@@ -328,10 +355,10 @@ MotionGraph graph_from_gram(const Gram& G, bool loops, const GraphOptions& opt, 
     return g;
 }
 
-bool resolve_loop(const MeshAnimation& anim, LoopMode mode) {
-    if (mode == LoopMode::loop) return true;
-    if (mode == LoopMode::clamp) return false;
-    return detect_loop(anim);
+bool resolve_loop(const MeshAnimation& anim, const GraphOptions& o) {
+    if (o.loop == LoopMode::loop) return true;
+    if (o.loop == LoopMode::clamp) return false;
+    return detect_loop(anim, 4.0f, o.remove_root_motion);
 }
 
 void check_frames(const MeshAnimation& anim) {
@@ -342,14 +369,18 @@ void check_frames(const MeshAnimation& anim) {
 
 }  // namespace
 
-bool detect_loop(const MeshAnimation& anim, float factor) {
+bool detect_loop(const MeshAnimation& anim, float factor, bool remove_root_motion) {
     const int nf = anim.num_frames, nv = anim.num_vertices;
     if (nf < 3) return false;
+    const std::vector<float> off = root_offsets(anim, remove_root_motion);
     auto dist = [&](int a, int b) {
         double s = 0;
         const float *pa = anim.frame(a), *pb = anim.frame(b);
+        double shift[3] = {0, 0, 0};
+        if (!off.empty())
+            for (int c = 0; c < 3; ++c) shift[c] = double(off[size_t(a) * 3 + c]) - off[size_t(b) * 3 + c];
         for (size_t i = 0; i < size_t(nv) * 3; ++i) {
-            double d = double(pa[i]) - pb[i];
+            double d = double(pa[i]) - pb[i] - shift[i % 3];
             s += d * d;
         }
         return s;
@@ -374,10 +405,10 @@ MotionGraph build_motion_graph(const MeshAnimation& anim, const std::vector<int3
     for (int32_t v : *verts)
         if (v < 0 || v >= anim.num_vertices)
             fail(Exit::internal, FileLoc{anim.source_name}, "vertex ", v, " out of range");
-    bool loops = resolve_loop(anim, options.loop);
+    bool loops = resolve_loop(anim, options);
     Workspace ws;
     Gram G;
-    group_gram(anim, *verts, ws, G);
+    group_gram(anim, root_offsets(anim, options.remove_root_motion), *verts, ws, G);
     return graph_from_gram(G, loops, options, ws);
 }
 
@@ -395,12 +426,13 @@ std::vector<MotionGraph> build_layers(const MeshAnimation& anim, const std::vect
                  num_groups - 1);
         members[g].push_back(v);
     }
-    bool loops = resolve_loop(anim, options.loop);
+    bool loops = resolve_loop(anim, options);
     std::vector<MotionGraph> layers;
     Workspace ws;
     Gram G, total{anim.num_frames, std::vector<double>(size_t(anim.num_frames) * anim.num_frames, 0.0)};
+    const std::vector<float> off = root_offsets(anim, options.remove_root_motion);
     for (const auto& m : members) {
-        group_gram(anim, m, ws, G);
+        group_gram(anim, off, m, ws, G);
         for (size_t i = 0; i < G.g.size(); ++i) total.g[i] += G.g[i];
         layers.push_back(graph_from_gram(G, loops, options, ws));
     }
@@ -416,12 +448,13 @@ double brute_force_cost(const MeshAnimation& anim, const std::vector<int32_t>& v
         verts.resize(anim.num_vertices);
         std::iota(verts.begin(), verts.end(), 0);
     }
+    const std::vector<float> off = root_offsets(anim, options.remove_root_motion);
     double sum = 0;
     for (int k = -options.window; k <= options.window; ++k) {
         int a = frame_at(p + k, nf, loops), b = frame_at(q + k, nf, loops);
         for (int v : verts) {
-            Vec3f xa = anim.vertex(a, v), xb = anim.vertex(b, v);
-            Vec3f va = velocity(anim, v, a, loops), vb = velocity(anim, v, b, loops);
+            Vec3f xa = position(anim, off, a, v), xb = position(anim, off, b, v);
+            Vec3f va = velocity(anim, off, v, a, loops), vb = velocity(anim, off, v, b, loops);
             for (int c = 0; c < 3; ++c) {
                 double dx = double(xa[c]) - xb[c], dv = double(va[c]) - vb[c];
                 sum += options.position_weight * dx * dx + options.velocity_weight * dv * dv;

@@ -46,6 +46,11 @@ struct GraphOptions {
     float blend_max_fraction = 0.1f;
     /// Whether frame F−1 is followed by frame 0; `detect` uses detect_loop().
     LoopMode loop = LoopMode::detect;
+    /// Compare frames in the body's frame: subtract the whole mesh's per-frame
+    /// ground-plane centroid (x, z) from every vertex first. For characters that
+    /// travel (a walking dove): their frames repeat only once the root's path is
+    /// taken out, and synthesis puts a path back in.
+    bool remove_root_motion = false;
 };
 
 struct Transition {
@@ -93,8 +98,9 @@ struct MotionGraph {
 
 /// Whether the clip loops: the step from the last frame to the first is no
 /// larger than `factor` × the median natural step (squared position distance
-/// over all vertices), i.e. the last frame is "one step away" from the first.
-bool detect_loop(const MeshAnimation& anim, float factor = 4.0f);
+/// over all vertices, root motion removed on request), i.e. the last frame is
+/// about "one step away" from the first.
+bool detect_loop(const MeshAnimation& anim, float factor = 4.0f, bool remove_root_motion = false);
 
 /// Build one motion graph over a vertex subset (empty = all vertices).
 /// @param[in] anim      F frames of N vertices

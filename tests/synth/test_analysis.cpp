@@ -296,6 +296,23 @@ TEST(Analysis, DeterministicAtAnyThreadCount) {
     EXPECT_EQ(two, again);
 }
 
+TEST(Analysis, TravellingCharactersLoseTheirRootPath) {
+    MeshAnimation a = flapping_clip(12, 6, 36);
+    EXPECT_FALSE(travels(a));
+    AnalysisOptions o;
+    o.segment.groups = 2;
+    EXPECT_FALSE(analyze(a, o).root_motion_removed);
+    for (int f = 0; f < a.num_frames; ++f)
+        for (int v = 0; v < a.num_vertices; ++v) a.frame(f)[v * 3 + 2] += 0.3f * f;
+    EXPECT_TRUE(travels(a));
+    Analysis r = analyze(a, o);
+    EXPECT_TRUE(r.root_motion_removed);
+    EXPECT_TRUE(r.loops) << "the flapping cycle loops once the path is out";
+    EXPECT_FALSE(r.whole.empty());
+    o.kind = ObjectKind::stationary;
+    EXPECT_FALSE(analyze(a, o).root_motion_removed);
+}
+
 TEST(Analysis, LayersCoverTheGroups) {
     MeshAnimation a = flapping_clip(12, 6, 36);
     AnalysisOptions o;

@@ -206,6 +206,31 @@ TEST(Graph, LoopDetection) {
     EXPECT_EQ(g.successor(29), 0);
 }
 
+TEST(Graph, RootMotionRemoved) {
+    // A looping cycle carried along a straight path, like a walking bird.
+    MeshAnimation a = wave_clip(5, 4, 24, 2.0, 6);
+    for (int f = 0; f < a.num_frames; ++f)
+        for (int v = 0; v < a.num_vertices; ++v) a.frame(f)[v * 3] += 0.4f * f, a.frame(f)[v * 3 + 2] -= 0.1f * f;
+    EXPECT_FALSE(detect_loop(a));
+    EXPECT_TRUE(detect_loop(a, 4.0f, true));
+    GraphOptions o;
+    o.remove_root_motion = true;
+    MotionGraph g = build_motion_graph(a, {}, o);
+    EXPECT_TRUE(g.loops);
+    EXPECT_EQ(g.stats.nodes, 24);
+    expect_graph_invariants(g);
+    // Nearly the cycle without the path: the cost sees the body (the in-place
+    // cycle's own small centroid sway comes out too, hence the tolerance).
+    MotionGraph in_place = build_motion_graph(wave_clip(5, 4, 24, 2.0, 6), {}, GraphOptions{});
+    double scale = *std::max_element(in_place.cost.begin(), in_place.cost.end());
+    for (int p = 0; p < 24; ++p)
+        for (int q = 0; q < 24; ++q) {
+            EXPECT_NEAR(g.at(p, q), brute_force_cost(a, {}, o, true, p, q), 2e-4 * scale);
+            EXPECT_NEAR(g.at(p, q), in_place.at(p, q), 2e-2 * scale);
+        }
+    EXPECT_FALSE(g.transitions.empty());
+}
+
 TEST(Graph, OpenClipLosesItsDeadEnd) {
     // 2.5 periods, open: the last frame has no natural successor, but the
     // repeating motion gives transitions back.
