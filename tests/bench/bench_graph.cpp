@@ -11,6 +11,7 @@
 #include "analysis/analysis.h"
 #include "base/log.h"
 #include "graph/motion_graph.h"
+#include "sample/samples.h"
 
 namespace {
 
@@ -66,6 +67,14 @@ const synth::MeshAnimation& bench_mesh(int index) {
             p[1] = float(t);
             p[2] = float(dz);
         }
+    return a;
+}
+
+// The built-in samples at their paper sizes (generated once).
+const synth::MeshAnimation& sample_mesh(int index) {
+    static synth::MeshAnimation cache[std::size(SIZES)];
+    synth::MeshAnimation& a = cache[index];
+    if (!a.num_vertices) a = synth::make_sample(SIZES[index].name);
     return a;
 }
 
@@ -126,5 +135,27 @@ void BM_AnalyzeCacheHit(benchmark::State& state) {
     state.counters["cache_bytes"] = double(fs::file_size(cache));
 }
 BENCHMARK(BM_AnalyzeCacheHit)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The whole analysis of the built-in samples (dove, flag, bamboo1, bamboo2).
+void BM_AnalyzeSample(benchmark::State& state) {
+    const auto& a = sample_mesh(int(state.range(0)));
+    state.SetLabel(SIZES[state.range(0)].name);
+    double seg = 0, graphs = 0;
+    int groups = 0, transitions = 0;
+    for (auto _ : state) {
+        synth::Analysis r = synth::analyze(a, synth::AnalysisOptions{});
+        seg = r.seconds.segmentation;
+        graphs = r.seconds.graphs;
+        groups = r.num_groups();
+        transitions = 0;
+        for (const auto& l : r.layers) transitions += l.stats.transitions;
+        benchmark::DoNotOptimize(r.layers.data());
+    }
+    state.counters["segmentation_s"] = seg;
+    state.counters["graphs_s"] = graphs;
+    state.counters["groups"] = groups;
+    state.counters["transitions"] = transitions;
+}
+BENCHMARK(BM_AnalyzeSample)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
