@@ -1,0 +1,54 @@
+// Keyframed pinhole / thin-lens camera. Image y runs down, x right; right-handed
+// world (right = forward x up).
+#pragma once
+
+#include <vector>
+
+#include "util/vec.h"
+
+namespace render {
+
+/// One camera key; keys are interpolated linearly in time (frames).
+struct CameraKey {
+    double time = 0;            ///< frame number of the key
+    Vec3 position{0, 0, -10};
+    Vec3 look_at{0, 0, 0};
+    Vec3 up{0, 1, 0};
+    float fov_deg = 40;          ///< vertical field of view
+    float aperture_radius = 0;   ///< lens radius in scene units (0 = pinhole)
+    float focus_distance = 0;    ///< 0 = distance from position to look_at
+};
+
+struct CameraDesc {
+    std::vector<CameraKey> keys;  ///< sorted by time; empty = the default key
+    /// Shutter interval in frames relative to the frame time, e.g. [-0.25, 0.25].
+    float shutter_open = 0, shutter_close = 0;
+};
+
+/// The camera at one instant, ready to generate rays.
+struct CameraState {
+    Vec3 position, forward, right, up;
+    float tan_half_fov = 0.36f;
+    float aperture_radius = 0;
+    float focus_distance = 1;
+};
+
+CameraState evaluate_camera(const CameraDesc& desc, double time);
+
+/// Primary ray through film point (fx, fy) in pixels of a width by height image,
+/// lens sample (lu, lv) in [0,1)^2. Direction is normalized.
+void camera_ray(const CameraState& cam, int width, int height, float fx, float fy, float lu,
+                float lv, Vec3& origin, Vec3& dir);
+
+/// Project a world point to film pixels; returns false if behind the camera.
+bool camera_project(const CameraState& cam, int width, int height, Vec3 p, float& fx, float& fy);
+
+/// Depth along the view axis.
+inline float camera_depth(const CameraState& cam, Vec3 p) { return dot(p - cam.position, cam.forward); }
+
+/// World to camera (camera looks down -z, y up, as OpenEXR's worldToCamera expects).
+Mat4 world_to_camera(const CameraState& cam);
+/// World to NDC: x, y in [-1,1] over the image (y up), perspective divide implied.
+Mat4 world_to_ndc(const CameraState& cam, int width, int height);
+
+}  // namespace render

@@ -1,0 +1,70 @@
+// One flat Embree scene per render: every mesh is a triangle geometry over
+// shared, padded vertex buffers that are refilled each frame (in parallel) and
+// rebuilt (final frames: MEDIUM quality) or refitted (previews: LOW + dynamic).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "embree/device.h"
+#include "world/render_scene.h"
+
+struct RTCSceneTy;
+
+namespace render {
+
+struct AccelOptions {
+    bool preview = false;        ///< LOW quality + refit instead of a MEDIUM rebuild
+    bool motion_blur = true;     ///< 2 time steps (shutter open/close) for moving meshes
+    bool motion_vectors = true;  ///< keep positions one frame later for motion vectors
+};
+
+/// What the integrator needs per Embree geometry (geomID = index).
+struct AccelObject {
+    const Mesh* mesh = nullptr;  ///< null for the ground plane
+    int material = 0, instance = -1, template_id = -1;
+    int num_vertices = 0;
+    const std::array<int32_t, 3>* triangles = nullptr;
+    bool moving = false;         ///< has distinct open/close/next buffers
+    const float* open = nullptr;   ///< N by 3 at shutter open
+    const float* close = nullptr;  ///< N by 3 at shutter close (== open when not blurred)
+    const float* next = nullptr;   ///< N by 3 one frame after open (== open when static)
+};
+
+class SceneAccel {
+public:
+    SceneAccel(Device& device, const RenderScene& scene, const AccelOptions& options);
+    ~SceneAccel();
+    SceneAccel(const SceneAccel&) = delete;
+    SceneAccel& operator=(const SceneAccel&) = delete;
+
+    /// Evaluate every moving mesh for `frame` (parallel), validate every value
+    /// finite (throws synth::Error Exit::data naming the mesh), then commit.
+    void update(double frame);
+
+    RTCSceneTy* handle() const { return m_rtc; }
+    int num_objects() const { return static_cast<int>(m_objects.size()); }
+    const AccelObject& object(unsigned geom_id) const { return m_objects[geom_id]; }
+    /// Ground plane geometry id (-1 = none); its name is scene.ground.name.
+    int ground_id() const { return m_ground_id; }
+    bool blurred() const { return m_blurred; }
+    /// Seconds spent in the last update: evaluation and BVH commit.
+    double last_eval_seconds() const { return m_eval_s; }
+    double last_build_seconds() const { return m_build_s; }
+
+private:
+    struct Storage;
+    Device& m_device;
+    const RenderScene& m_render_scene;
+    AccelOptions m_options;
+    RTCSceneTy* m_rtc = nullptr;
+    std::vector<AccelObject> m_objects;
+    std::vector<std::unique_ptr<Storage>> m_storage;
+    int m_ground_id = -1;
+    bool m_blurred = false;
+    bool m_committed = false;
+    double m_eval_s = 0, m_build_s = 0;
+};
+
+}  // namespace render

@@ -1,0 +1,52 @@
+// Frame output: one multi-channel EXR per frame for compositing (beauty, data
+// passes, Cryptomatte), an sRGB PNG preview, and a contact sheet for a batch.
+// Every file is written atomically (temp file in the same folder + rename).
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "integrator/frame_image.h"
+
+namespace render {
+
+struct ExrOptions {
+    /// "zip" (lossless, default) or "dwaa" (lossy for R,G,B only; data passes and
+    /// Cryptomatte keep exact values because DWA only compresses those names lossily).
+    std::string compression = "zip";
+    int dwa_level = 45;
+    bool data_passes = true;   ///< Z, N, albedo, P, motion
+    bool cryptomatte = true;
+};
+
+/// Layer names of the Cryptomatte passes.
+constexpr const char* CRYPTO_INSTANCE_LAYER = "CryptoInstance";
+constexpr const char* CRYPTO_TEMPLATE_LAYER = "CryptoTemplate";
+
+/// Channel list in file order, e.g. R G B A Z N.X ... CryptoInstance00.r ...
+std::vector<std::string> exr_channel_names(const FrameImage& img, const ExrOptions& options);
+
+/// Write `img` to `path` (.exr). Channels: R,G,B,A half; everything else float.
+/// Header: worldToCamera/worldToNDC, backlot/{frame,scene,seed,spp,render_seconds},
+/// cryptomatte/<key>/{name,hash,conversion,manifest}.
+/// Throws synth::Error Exit::cant_create / Exit::io on failure (no file left behind).
+void write_frame_exr(const std::filesystem::path& path, const FrameImage& img,
+                     const ExrOptions& options = {});
+
+/// Cryptomatte manifest JSON {"name": "hex id", ...} for names.
+std::string cryptomatte_manifest(const std::vector<std::string>& names);
+
+/// sRGB 8-bit PNG of the beauty (clamped, alpha ignored).
+void write_preview_png(const std::filesystem::path& path, const FrameImage& img);
+
+/// Grid of previews (PNG/EXR files, read back with OIIO) scaled to `thumb_width`
+/// pixels wide, `columns` per row, into one PNG. Missing inputs are errors.
+void write_contact_sheet(const std::filesystem::path& path,
+                         const std::vector<std::filesystem::path>& images, int columns = 4,
+                         int thumb_width = 320);
+
+/// Linear to sRGB transfer in [0,1].
+float linear_to_srgb(float x);
+
+}  // namespace render

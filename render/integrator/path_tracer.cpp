@@ -1,0 +1,428 @@
+#include "integrator/path_tracer.h"
+
+#include <embree3/rtcore.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cfloat>
+#include <chrono>
+#include <cmath>
+
+#include "base/error.h"
+#include "base/log.h"
+#include "base/parallel.h"
+#include "embree/accel.h"
+#include "integrator/bsdf.h"
+#include "util/murmur3.h"
+#include "util/sampler.h"
+
+namespace render {
+
+using synth::Exit;
+using synth::fail;
+using synth::FileLoc;
+
+void RenderSettings::validate() const {
+    FileLoc loc{"render settings"};
+    if (width < 1 || height < 1 || width > 32768 || height > 32768)
+        fail(Exit::usage, loc, "image size ", width, "x", height, " is out of range");
+    if (spp < 1 || spp > (1 << 20)) fail(Exit::usage, loc, "spp must be in [1, 2^20]");
+    if (max_path_length < 1 || max_path_length > 1024)
+        fail(Exit::usage, loc, "max path length must be in [1, 1024]");
+    if (crypto_ranks < 0 || crypto_ranks > 16 || crypto_ranks % 2)
+        fail(Exit::usage, loc, "cryptomatte ranks must be even, 0..16");
+    if (tile_size < 1) fail(Exit::usage, loc, "tile size must be positive");
+    if (!(clamp >= 0)) fail(Exit::usage, loc, "clamp must be >= 0");
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+inline float power_heuristic(float a, float b) {
+    float a2 = a * a, b2 = b * b;
+    return a2 + b2 > 0 ? a2 / (a2 + b2) : 0.0f;
+}
+
+// What the first surface hit contributes to the data passes.
+struct FirstHit {
+    bool hit = false;
+    float depth = 0;
+    Vec3 normal, albedo, position;
+    float motion[2] = {0, 0};
+    unsigned object = 0;
+};
+
+// Coverage per id within one pixel; small and fixed so the hot loop never allocates.
+struct CryptoAccum {
+    static constexpr int CAP = 16;
+    uint32_t id[CAP];
+    float weight[CAP];
+    int n = 0;
+    void add(uint32_t key, float w) {
+        for (int i = 0; i < n; ++i)
+            if (id[i] == key) {
+                weight[i] += w;
+                return;
+            }
+        if (n < CAP) id[n] = key, weight[n++] = w;
+    }
+    void write(float* out, int ranks) {
+        // Sort by coverage, ties by id, so output is independent of sample order.
+        for (int i = 1; i < n; ++i)
+            for (int j = i; j > 0; --j) {
+                bool swap = weight[j] > weight[j - 1] ||
+                            (weight[j] == weight[j - 1] && id[j] < id[j - 1]);
+                if (!swap) break;
+                std::swap(weight[j], weight[j - 1]);
+                std::swap(id[j], id[j - 1]);
+            }
+        for (int r = 0; r < ranks; ++r) {
+            out[2 * r] = r < n ? cryptomatte_id_float(id[r]) : 0.0f;
+            out[2 * r + 1] = r < n ? weight[r] : 0.0f;
+        }
+    }
+};
+
+inline Vec3 offset_origin(Vec3 p, Vec3 n, Vec3 dir) {
+    float scale = 1e-4f * (1.0f + std::max(std::abs(p.x), std::max(std::abs(p.y), std::abs(p.z))));
+    return p + n * (dot(dir, n) >= 0 ? scale : -scale);
+}
+
+inline Vec3 bary(const float* v, const std::array<int32_t, 3>& t, float u, float w) {
+    const float* a = v + size_t(t[0]) * 3;
+    const float* b = v + size_t(t[1]) * 3;
+    const float* c = v + size_t(t[2]) * 3;
+    float s = 1 - u - w;
+    return {s * a[0] + u * b[0] + w * c[0], s * a[1] + u * b[1] + w * c[1],
+            s * a[2] + u * b[2] + w * c[2]};
+}
+
+}  // namespace
+
+struct FrameRenderer::Impl {
+    const RenderScene& scene;
+    RenderSettings settings;
+    Device device;
+    SceneAccel accel;
+    Sun sun;
+    Environment env;
+    float p_sun = 0;  // probability of sampling the sun in next-event estimation
+    bool has_lights = false;
+    std::vector<uint32_t> instance_id, template_id;  // per geometry
+    std::vector<std::string> instance_names, template_names;
+
+    Impl(const RenderScene& s, const RenderSettings& rs)
+        : scene(s),
+          settings(rs),
+          accel(device, s,
+                AccelOptions{rs.preview, rs.motion_blur, rs.motion_vectors}),
+          sun(s.sun),
+          env(Environment::build(s.environment, s.sun)) {
+        float sun_power = sun.enabled() ? luminance(sun.irradiance()) : 0.0f;
+        float env_power = env.black() ? 0.0f : PI * env.mean_luminance();
+        if (sun.enabled() && env_power <= 0) p_sun = 1;
+        else if (sun.enabled()) p_sun = std::clamp(sun_power / (sun_power + env_power), 0.05f, 0.95f);
+        has_lights = sun.enabled() || !env.black();
+        // Cryptomatte names per geometry: the instance/template, else the mesh name.
+        for (int g = 0; g < accel.num_objects(); ++g) {
+            const AccelObject& o = accel.object(unsigned(g));
+            std::string inst, tmpl;
+            if (!o.mesh) {
+                inst = tmpl = s.ground.name;
+            } else {
+                inst = o.instance >= 0 ? s.instance_names[size_t(o.instance)] : o.mesh->name;
+                tmpl = o.template_id >= 0 ? s.template_names[size_t(o.template_id)] : o.mesh->name;
+            }
+            instance_id.push_back(cryptomatte_id(inst));
+            template_id.push_back(cryptomatte_id(tmpl));
+            auto add_name = [](std::vector<std::string>& v, const std::string& n) {
+                if (std::find(v.begin(), v.end(), n) == v.end()) v.push_back(n);
+            };
+            add_name(instance_names, inst);
+            add_name(template_names, tmpl);
+        }
+    }
+
+    struct FrameContext {
+        int frame;
+        bool blurred;
+        bool camera_moves;
+        CameraState cam_open, cam_next;
+        double t_open, t_close;
+    };
+
+    Color trace(const FrameContext& fc, Vec3 o, Vec3 d, float time, PixelSampler& sampler,
+                FirstHit& first, uint64_t& rays) const {
+        RTCScene rtc = accel.handle();
+        RTCIntersectContext ctx;
+        rtcInitIntersectContext(&ctx);
+        const int max_len = settings.max_path_length;
+        Color L{}, beta{1, 1, 1};
+        float prev_pdf = 0;
+        for (int bounce = 0;; ++bounce) {
+            RTCRayHit rh;
+            rh.ray.org_x = o.x, rh.ray.org_y = o.y, rh.ray.org_z = o.z;
+            rh.ray.dir_x = d.x, rh.ray.dir_y = d.y, rh.ray.dir_z = d.z;
+            rh.ray.tnear = 0, rh.ray.tfar = INFINITY, rh.ray.time = time;
+            rh.ray.mask = 0xFFFFFFFFu, rh.ray.id = 0, rh.ray.flags = 0;
+            rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+            rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+            rtcIntersect1(rtc, &ctx, &rh);
+            ++rays;
+
+            // ---- escaped: environment and sun, MIS-weighted after a bounce
+            if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) {
+                if (bounce == 0) {
+                    if (!settings.transparent_background) L += env.eval(d) + sun.eval(d);
+                    break;
+                }
+                if (!env.black()) {
+                    float w = power_heuristic(prev_pdf, (1 - p_sun) * env.pdf(d));
+                    L += beta * env.eval(d) * w;
+                }
+                if (sun.enabled()) {
+                    float ps = sun.pdf(d);
+                    if (ps > 0) L += beta * sun.radiance() * power_heuristic(prev_pdf, p_sun * ps);
+                }
+                break;
+            }
+
+            // ---- surface
+            const AccelObject& obj = accel.object(rh.hit.geomID);
+            const Vec3 p = o + d * rh.ray.tfar;
+            Vec3 n = normalize(Vec3{rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z});
+            const Vec3 wo = -d;
+            if (dot(n, wo) < 0) n = -n;  // every surface is two-sided
+            const Material& mat = scene.materials[size_t(obj.material)];
+            const Color albedo = mat.base * scene.template_tint(obj.template_id);
+
+            if (bounce == 0) {
+                first.hit = true;
+                first.object = rh.hit.geomID;
+                first.depth = camera_depth(fc.cam_open, p);
+                first.normal = n;
+                first.albedo = albedo;
+                first.position = p;
+                if (settings.motion_vectors) {
+                    const auto& tri = obj.triangles[rh.hit.primID];
+                    Vec3 p0 = bary(obj.open, tri, rh.hit.u, rh.hit.v);
+                    Vec3 p1 = bary(obj.next, tri, rh.hit.u, rh.hit.v);
+                    float x0, y0, x1, y1;
+                    if (camera_project(fc.cam_open, settings.width, settings.height, p0, x0, y0) &&
+                        camera_project(fc.cam_next, settings.width, settings.height, p1, x1, y1)) {
+                        first.motion[0] = x1 - x0;
+                        first.motion[1] = y0 - y1;
+                    }
+                }
+            }
+            if (!has_lights) break;
+
+            const Frame frame = Frame::from_normal(n);
+            const Vec3 wo_l = frame.to_local(wo);
+            const bool last = bounce + 1 >= max_len;
+
+            // ---- next-event estimation: one light sample, the sun or the environment
+            {
+                float u_light = sampler.get_1d();
+                auto ul = sampler.get_2d();
+                bool pick_sun = u_light < p_sun;
+                float pdf_l = 0, p_pick = pick_sun ? p_sun : 1 - p_sun;
+                Color le;
+                Vec3 wi;
+                if (pick_sun) {
+                    wi = sun.sample(ul[0], ul[1], pdf_l);
+                    le = sun.radiance();
+                } else {
+                    wi = env.sample(ul[0], ul[1], pdf_l, le);
+                }
+                if (pdf_l > 0 && max_component(le) > 0) {
+                    float pdf_b;
+                    Color f = bsdf_eval(mat, albedo, wo_l, frame.to_local(wi), pdf_b);
+                    if (max_component(f) > 0) {
+                        Vec3 so = offset_origin(p, n, wi);
+                        RTCRay sr;
+                        sr.org_x = so.x, sr.org_y = so.y, sr.org_z = so.z;
+                        sr.dir_x = wi.x, sr.dir_y = wi.y, sr.dir_z = wi.z;
+                        sr.tnear = 0, sr.tfar = INFINITY, sr.time = time;
+                        sr.mask = 0xFFFFFFFFu, sr.id = 0, sr.flags = 0;
+                        rtcOccluded1(rtc, &ctx, &sr);
+                        ++rays;
+                        if (sr.tfar >= 0) {
+                            float pl = p_pick * pdf_l;
+                            // On the last interaction no BSDF ray follows: the light
+                            // sample alone carries this path length.
+                            float w = last ? 1.0f : power_heuristic(pl, pdf_b);
+                            L += beta * f * le * (w / pl);
+                        }
+                    }
+                }
+            }
+            if (last) break;
+
+            // ---- continue the path by sampling the BSDF
+            float u_lobe = sampler.get_1d();
+            auto ub = sampler.get_2d();
+            BsdfSample bs = bsdf_sample(mat, albedo, wo_l, u_lobe, ub[0], ub[1]);
+            if (bs.pdf <= 0 || max_component(bs.weight) <= 0) break;
+            beta *= bs.weight;
+            prev_pdf = bs.pdf;
+            d = normalize(frame.to_world(bs.wi));
+            o = offset_origin(p, n, d);
+
+            if (bounce + 1 >= settings.rr_start) {
+                float q = std::min(0.95f, max_component(beta));
+                if (sampler.get_1d() >= q) break;
+                beta *= 1.0f / q;
+            }
+        }
+        return L;
+    }
+
+    FrameImage render(int frame) {
+        FrameImage img;
+        const RenderSettings& rs = settings;
+        const int W = rs.width, H = rs.height;
+        img.width = W, img.height = H, img.frame = frame, img.spp = rs.spp;
+        img.seed = scene.seed;
+        img.scene_name = scene.name;
+        img.crypto_ranks = rs.crypto_ranks;
+        img.instance_names = instance_names;
+        img.template_names = template_names;
+
+        const auto t0 = Clock::now();
+        accel.update(frame);
+        img.build_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+
+        FrameContext fc;
+        fc.frame = frame;
+        fc.t_open = frame + scene.camera.shutter_open;
+        fc.t_close = frame + scene.camera.shutter_close;
+        fc.blurred = accel.blurred();
+        fc.cam_open = evaluate_camera(scene.camera, fc.t_open);
+        fc.cam_next = evaluate_camera(scene.camera, fc.t_open + 1.0);
+        fc.camera_moves = fc.blurred && scene.camera.keys.size() > 1;
+        const CameraState cam_frame = evaluate_camera(scene.camera, frame);
+        img.world_to_camera = world_to_camera(cam_frame);
+        img.world_to_ndc = world_to_ndc(cam_frame, W, H);
+
+        const size_t np = img.pixels();
+        img.rgba.assign(np * 4, 0.0f);
+        img.depth.assign(np, FLT_MAX);
+        img.normal.assign(np * 3, 0.0f);
+        img.albedo.assign(np * 3, 0.0f);
+        img.position.assign(np * 3, 0.0f);
+        img.motion.assign(np * 2, 0.0f);
+        const int ranks = rs.crypto_ranks;
+        img.crypto_instance.assign(np * ranks * 2, 0.0f);
+        img.crypto_template.assign(np * ranks * 2, 0.0f);
+
+        const int ts = rs.tile_size;
+        const int tiles_x = (W + ts - 1) / ts, tiles_y = (H + ts - 1) / ts;
+        std::atomic<uint64_t> total_rays{0}, dropped{0};
+        const auto t1 = Clock::now();
+        synth::parallel_for(0, int64_t(tiles_x) * tiles_y, 1, [&](int64_t tb, int64_t te) {
+            uint64_t rays = 0, drop = 0;
+            for (int64_t tile = tb; tile < te; ++tile) {
+                const int x0 = int(tile % tiles_x) * ts, y0 = int(tile / tiles_x) * ts;
+                const int x1 = std::min(W, x0 + ts), y1 = std::min(H, y0 + ts);
+                for (int py = y0; py < y1; ++py)
+                    for (int px = x0; px < x1; ++px)
+                        render_pixel(fc, img, px, py, rays, drop);
+            }
+            total_rays += rays;
+            dropped += drop;
+        });
+        img.render_seconds = std::chrono::duration<double>(Clock::now() - t1).count();
+        img.rays = total_rays.load();
+        img.dropped_samples = dropped.load();
+        if (img.dropped_samples)
+            synth::warn("frame ", frame, ": ", img.dropped_samples, " non-finite samples dropped");
+        return img;
+    }
+
+    void render_pixel(const FrameContext& fc, FrameImage& img, int px, int py, uint64_t& rays,
+                      uint64_t& drop) const {
+        const RenderSettings& rs = settings;
+        PixelSampler sampler(scene.seed, fc.frame, px, py);
+        Color sum{};
+        int hits = 0;
+        float zmin = FLT_MAX;
+        Vec3 nsum{}, asum{}, psum{};
+        float msum[2] = {0, 0};
+        CryptoAccum ci, ct;
+        const float inv_spp = 1.0f / rs.spp;
+        for (int s = 0; s < rs.spp; ++s) {
+            sampler.start_sample(static_cast<uint32_t>(s));
+            auto uf = sampler.get_2d();
+            auto ul = sampler.get_2d();
+            float ut = sampler.get_1d();
+            float time = fc.blurred ? ut : 0.0f;
+            const CameraState cam =
+                fc.camera_moves
+                    ? evaluate_camera(scene.camera, fc.t_open + (fc.t_close - fc.t_open) * ut)
+                    : fc.cam_open;
+            Vec3 o, d;
+            camera_ray(cam, rs.width, rs.height, px + uf[0], py + uf[1], ul[0], ul[1], o, d);
+            FirstHit first;
+            Color L = trace(fc, o, d, time, sampler, first, rays);
+            if (!is_finite(L)) {
+                ++drop;
+                L = Color{};
+            }
+            if (rs.clamp > 0) {
+                float lum = luminance(L);
+                if (lum > rs.clamp) L *= rs.clamp / lum;
+            }
+            sum += L;
+            if (first.hit) {
+                ++hits;
+                zmin = std::min(zmin, first.depth);
+                nsum += first.normal;
+                asum += first.albedo;
+                psum += first.position;
+                msum[0] += first.motion[0];
+                msum[1] += first.motion[1];
+                if (rs.crypto_ranks > 0) {
+                    ci.add(instance_id[first.object], inv_spp);
+                    ct.add(template_id[first.object], inv_spp);
+                }
+            }
+        }
+        const size_t i = size_t(py) * rs.width + px;
+        float* c = &img.rgba[i * 4];
+        c[0] = sum.x * inv_spp, c[1] = sum.y * inv_spp, c[2] = sum.z * inv_spp;
+        c[3] = hits * inv_spp;
+        if (hits) {
+            const float ih = 1.0f / hits;
+            img.depth[i] = zmin;
+            for (int a = 0; a < 3; ++a) {
+                img.normal[i * 3 + a] = nsum[a] * ih;
+                img.albedo[i * 3 + a] = asum[a] * ih;
+                img.position[i * 3 + a] = psum[a] * ih;
+            }
+            img.motion[i * 2] = msum[0] * ih;
+            img.motion[i * 2 + 1] = msum[1] * ih;
+        }
+        if (rs.crypto_ranks > 0) {
+            ci.write(&img.crypto_instance[i * rs.crypto_ranks * 2], rs.crypto_ranks);
+            ct.write(&img.crypto_template[i * rs.crypto_ranks * 2], rs.crypto_ranks);
+        }
+    }
+};
+
+FrameRenderer::FrameRenderer(const RenderScene& scene, const RenderSettings& settings) {
+    settings.validate();
+    m_impl = std::make_unique<Impl>(scene, settings);
+}
+
+FrameRenderer::~FrameRenderer() = default;
+
+FrameImage FrameRenderer::render(int frame) { return m_impl->render(frame); }
+
+FrameImage render_frame(const RenderScene& scene, int frame, const RenderSettings& settings) {
+    FrameRenderer r(scene, settings);
+    return r.render(frame);
+}
+
+}  // namespace render

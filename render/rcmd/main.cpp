@@ -1,0 +1,147 @@
+// backlot-render: thin driver. For now the benchmark/debug mode that mirrors
+// Embree's pathtracer options, so scripts can render one OBJ with both:
+//   backlot-render --obj scene.obj --size W H --spp N --max-path-length L
+//                  --vp x y z --vi x y z [--vu x y z] --fov F
+//                  [--sun dx dy dz | --directionallight dx dy dz r g b] [--ambientlight r g b]
+//                  -o out.exr|out.png [--threads N] [--repeat K] [--json]
+// Directions given with --sun/--directionallight are the direction the light travels.
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <new>
+
+#include "base/error.h"
+#include "base/log.h"
+#include "base/parallel.h"
+#include "film/exr_output.h"
+#include "integrator/path_tracer.h"
+#include "world/obj_scene.h"
+
+using namespace render;
+using synth::Exit;
+
+namespace {
+
+Vec3 vec_of(const std::vector<float>& v, size_t at = 0) { return {v[at], v[at + 1], v[at + 2]}; }
+
+int run_obj(const std::string& obj_path, RenderSettings settings, const std::vector<float>& vp,
+            const std::vector<float>& vi, const std::vector<float>& vu, float fov,
+            const std::vector<float>& sun, const std::vector<float>& dirlight,
+            const std::vector<float>& ambient, const std::string& out, const std::string& compression,
+            int repeat, bool json) {
+    using Clock = std::chrono::steady_clock;
+    const auto t0 = Clock::now();
+    RenderScene scene = scene_from_obj(obj_path);
+    CameraKey key;
+    if (!vp.empty()) key.position = vec_of(vp);
+    if (!vi.empty()) key.look_at = vec_of(vi);
+    if (!vu.empty()) key.up = vec_of(vu);
+    key.fov_deg = fov;
+    scene.camera.keys = {key};
+    scene.environment.kind = EnvironmentDesc::Kind::constant;
+    scene.environment.constant = ambient.empty() ? Color{0.3f} : vec_of(ambient);
+    if (!dirlight.empty()) {
+        scene.sun.enabled = true;
+        scene.sun.direction = -normalize(vec_of(dirlight));
+        scene.sun.irradiance = vec_of(dirlight, 3);
+    } else if (!sun.empty()) {
+        scene.sun.enabled = true;
+        scene.sun.direction = -normalize(vec_of(sun));
+        scene.sun.irradiance = Color{3.0f};
+    }
+    const double load_s = std::chrono::duration<double>(Clock::now() - t0).count();
+
+    FrameRenderer renderer(scene, settings);
+    FrameImage img;
+    double best = 1e30, total = 0;
+    for (int r = 0; r < repeat; ++r) {
+        img = renderer.render(0);
+        best = std::min(best, img.render_seconds);
+        total += img.render_seconds;
+    }
+    const std::filesystem::path out_path(out);
+    std::string ext = out_path.extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
+    if (ext == ".exr") {
+        ExrOptions eo;
+        eo.compression = compression;
+        write_frame_exr(out_path, img, eo);
+    } else if (ext == ".png") {
+        write_preview_png(out_path, img);
+    } else {
+        synth::fail(Exit::usage, synth::FileLoc{out}, "output must end in .exr or .png");
+    }
+    size_t tris = 0;
+    for (const auto& m : scene.meshes) tris += m.triangles.size();
+    const double mrays = img.rays / best * 1e-6;
+    if (json) {
+        std::printf("{\"triangles\": %zu, \"width\": %d, \"height\": %d, \"spp\": %d, \"threads\": %d, "
+                    "\"load_s\": %.4f, \"build_s\": %.4f, \"render_s\": %.4f, \"render_mean_s\": %.4f, "
+                    "\"rays\": %llu, \"mrays_per_s\": %.3f}\n",
+                    tris, settings.width, settings.height, settings.spp, synth::thread_count(), load_s,
+                    img.build_seconds, best, total / repeat, static_cast<unsigned long long>(img.rays), mrays);
+    } else {
+        synth::info(tris, " triangles, ", settings.width, "x", settings.height, " at ", settings.spp,
+                    " spp on ", synth::thread_count(), " threads: build ", img.build_seconds, " s, render ",
+                    best, " s, ", mrays, " Mrays/s");
+    }
+    return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    CLI::App app{"backlot-render: Embree path tracer writing multi-channel EXR frames"};
+    std::string obj, out, compression = "zip";
+    std::vector<int> size{640, 360};
+    std::vector<float> vp, vi, vu, sun, dirlight, ambient;
+    float fov = 40;
+    int threads = 0, repeat = 1;
+    bool json = false, quiet = false, preview = false;
+    RenderSettings settings;
+    app.add_option("--obj", obj, "static OBJ scene (benchmark/debug mode)")->required()->check(CLI::ExistingFile);
+    app.add_option("--size", size, "image width and height")->expected(2);
+    app.add_option("--spp", settings.spp, "samples per pixel")->check(CLI::PositiveNumber);
+    app.add_option("--max-path-length", settings.max_path_length, "surface interactions per path")
+        ->check(CLI::PositiveNumber);
+    app.add_option("--vp", vp, "camera position")->expected(3);
+    app.add_option("--vi", vi, "camera look-at point")->expected(3);
+    app.add_option("--vu", vu, "camera up vector")->expected(3);
+    app.add_option("--fov", fov, "vertical field of view (degrees)");
+    app.add_option("--sun", sun, "sun: direction the light travels (irradiance 3)")->expected(3);
+    app.add_option("--directionallight", dirlight, "dx dy dz r g b, as Embree's pathtracer")->expected(6);
+    app.add_option("--ambientlight", ambient, "constant environment radiance r g b (default 0.3)")->expected(3);
+    app.add_option("-o,--output", out, "output image (.exr or .png)")->required();
+    app.add_option("--compression", compression, "EXR compression: zip or dwaa");
+    app.add_option("--threads", threads, "worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
+    app.add_option("--repeat", repeat, "render K times, report the fastest")->check(CLI::PositiveNumber);
+    app.add_flag("--preview", preview, "LOW-quality BVH (refit mode)");
+    app.add_flag("--json", json, "print timings as JSON on stdout");
+    app.add_flag("-q,--quiet", quiet, "only errors on stderr");
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        int rc = app.exit(e);
+        return rc == 0 ? 0 : static_cast<int>(Exit::usage);
+    }
+    synth::set_log_level(quiet ? synth::LogLevel::quiet : synth::LogLevel::info);
+    synth::set_thread_count(threads);
+    settings.width = size[0];
+    settings.height = size[1];
+    settings.preview = preview;
+    try {
+        return run_obj(obj, settings, vp, vi, vu, fov, sun, dirlight, ambient, out, compression, repeat, json);
+    } catch (const synth::Error& e) {
+        std::fprintf(stderr, "error: %s\n", e.describe().c_str());
+        return static_cast<int>(e.code());
+    } catch (const std::bad_alloc&) {
+        std::fprintf(stderr, "error: out of memory\n");
+        return static_cast<int>(Exit::internal);
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "error: internal: %s\n", e.what());
+        return static_cast<int>(Exit::internal);
+    }
+}

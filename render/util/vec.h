@@ -1,0 +1,69 @@
+// Small float vector maths for the renderer (no third-party types in headers).
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+
+namespace render {
+
+constexpr float PI = 3.14159265358979323846f;
+constexpr float INV_PI = 0.31830988618379067154f;
+
+struct Vec3 {
+    float x = 0, y = 0, z = 0;
+    constexpr Vec3() = default;
+    constexpr Vec3(float a, float b, float c) : x(a), y(b), z(c) {}
+    constexpr explicit Vec3(float a) : x(a), y(a), z(a) {}
+    float operator[](int i) const { return i == 0 ? x : (i == 1 ? y : z); }
+    float& operator[](int i) { return i == 0 ? x : (i == 1 ? y : z); }
+};
+/// Linear RGB radiance or reflectance.
+using Color = Vec3;
+
+inline constexpr Vec3 operator+(Vec3 a, Vec3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+inline constexpr Vec3 operator-(Vec3 a, Vec3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+inline constexpr Vec3 operator-(Vec3 a) { return {-a.x, -a.y, -a.z}; }
+inline constexpr Vec3 operator*(Vec3 a, Vec3 b) { return {a.x * b.x, a.y * b.y, a.z * b.z}; }
+inline constexpr Vec3 operator*(Vec3 a, float s) { return {a.x * s, a.y * s, a.z * s}; }
+inline constexpr Vec3 operator*(float s, Vec3 a) { return {a.x * s, a.y * s, a.z * s}; }
+inline constexpr Vec3 operator/(Vec3 a, float s) { return a * (1.0f / s); }
+inline Vec3& operator+=(Vec3& a, Vec3 b) { return a = a + b; }
+inline Vec3& operator*=(Vec3& a, Vec3 b) { return a = a * b; }
+inline Vec3& operator*=(Vec3& a, float s) { return a = a * s; }
+
+inline constexpr float dot(Vec3 a, Vec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+inline constexpr Vec3 cross(Vec3 a, Vec3 b) {
+    return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+inline float length(Vec3 a) { return std::sqrt(dot(a, a)); }
+inline Vec3 normalize(Vec3 a) {
+    float l = length(a);
+    return l > 0 ? a / l : Vec3{0, 0, 1};
+}
+inline Vec3 lerp(Vec3 a, Vec3 b, float t) { return a + (b - a) * t; }
+inline float max_component(Vec3 a) { return std::max(a.x, std::max(a.y, a.z)); }
+inline float luminance(Color c) { return 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z; }
+inline bool is_finite(Vec3 a) { return std::isfinite(a.x) && std::isfinite(a.y) && std::isfinite(a.z); }
+
+/// Orthonormal basis with n as +z (Duff et al. 2017, branchless).
+struct Frame {
+    Vec3 s, t, n;
+    static Frame from_normal(Vec3 n) {
+        float sign = std::copysign(1.0f, n.z);
+        float a = -1.0f / (sign + n.z);
+        float b = n.x * n.y * a;
+        return {Vec3{1.0f + sign * n.x * n.x * a, sign * b, -sign * n.x},
+                Vec3{b, sign + n.y * n.y * a, -n.y}, n};
+    }
+    Vec3 to_local(Vec3 v) const { return {dot(v, s), dot(v, t), dot(v, n)}; }
+    Vec3 to_world(Vec3 v) const { return s * v.x + t * v.y + n * v.z; }
+};
+
+/// Row-major 4 by 4 matrix acting on column vectors (p' = M p).
+struct Mat4 {
+    float m[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+};
+Mat4 operator*(const Mat4& a, const Mat4& b);
+
+}  // namespace render

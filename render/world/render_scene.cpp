@@ -1,0 +1,67 @@
+#include "world/render_scene.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "base/error.h"
+
+namespace render {
+
+using synth::Exit;
+using synth::fail;
+using synth::FileLoc;
+
+void Mesh::positions_at(double time, float* out) const {
+    if (evaluate) {
+        evaluate(time, out);
+        return;
+    }
+    const size_t n3 = size_t(num_vertices) * 3;
+    const size_t keys = n3 ? positions.size() / n3 : 0;
+    if (keys <= 1) {
+        if (keys == 1) std::memcpy(out, positions.data(), n3 * sizeof(float));
+        return;
+    }
+    double k = (time - key_start) / (key_step != 0 ? key_step : 1.0);
+    k = std::clamp(k, 0.0, double(keys - 1));
+    size_t k0 = std::min(keys - 2, static_cast<size_t>(std::floor(k)));
+    float s = static_cast<float>(k - double(k0));
+    const float* a = positions.data() + k0 * n3;
+    const float* b = a + n3;
+    for (size_t i = 0; i < n3; ++i) out[i] = a[i] + (b[i] - a[i]) * s;
+}
+
+void RenderScene::validate() const {
+    FileLoc loc{name};
+    if (materials.empty()) fail(Exit::data, loc, "scene has no materials");
+    for (const auto& m : materials) {
+        if (m.transmission < 0 || m.transmission > 1)
+            fail(Exit::data, loc, "material '", m.name, "': transmission must be in [0, 1]");
+        if (m.roughness < 0 || m.roughness > 1)
+            fail(Exit::data, loc, "material '", m.name, "': roughness must be in [0, 1]");
+    }
+    for (const auto& mesh : meshes) {
+        auto where = [&] { return synth::str_cat("mesh '", mesh.name, "'"); };
+        if (mesh.material < 0 || size_t(mesh.material) >= materials.size())
+            fail(Exit::data, loc, where(), ": material index ", mesh.material, " out of range");
+        if (mesh.instance >= 0 && size_t(mesh.instance) >= instance_names.size())
+            fail(Exit::data, loc, where(), ": instance index ", mesh.instance, " out of range");
+        if (mesh.template_id >= 0 && size_t(mesh.template_id) >= template_names.size())
+            fail(Exit::data, loc, where(), ": template index ", mesh.template_id, " out of range");
+        if (mesh.num_vertices <= 0) fail(Exit::data, loc, where(), ": no vertices");
+        const size_t n3 = size_t(mesh.num_vertices) * 3;
+        if (!mesh.evaluate && (mesh.positions.empty() || mesh.positions.size() % n3 != 0))
+            fail(Exit::data, loc, where(), ": ", mesh.positions.size(),
+                 " position values are not a whole number of ", mesh.num_vertices, "-vertex keys");
+        for (size_t t = 0; t < mesh.triangles.size(); ++t)
+            for (int c = 0; c < 3; ++c)
+                if (mesh.triangles[t][c] < 0 || mesh.triangles[t][c] >= mesh.num_vertices)
+                    fail(Exit::data, loc, where(), ": triangle ", t, " has vertex index ",
+                         mesh.triangles[t][c], " outside [0, ", mesh.num_vertices, ")");
+    }
+    if (ground.enabled && (ground.material < 0 || size_t(ground.material) >= materials.size()))
+        fail(Exit::data, loc, "ground: material index out of range");
+}
+
+}  // namespace render

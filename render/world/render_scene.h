@@ -1,0 +1,84 @@
+// The renderer's own scene description: what one frame needs, independent of
+// the scene-file parser and of motion synthesis (which fill it in).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "camera/camera.h"
+#include "light/lights.h"
+#include "util/vec.h"
+
+namespace render {
+
+enum class MaterialType {
+    diffuse,  ///< Lambertian, two-sided
+    thin,     ///< thin two-sided sheet (flags, leaves): diffuse reflection + diffuse transmission
+    glossy,   ///< diffuse base under a GGX specular layer (Schlick Fresnel)
+};
+
+struct Material {
+    std::string name = "default";
+    MaterialType type = MaterialType::diffuse;
+    Color base{0.8f, 0.8f, 0.8f};  ///< albedo (times the template colour)
+    float transmission = 0;        ///< thin: fraction of scattered light sent through
+    float roughness = 0.3f;        ///< glossy: perceptual roughness (alpha = r^2)
+    float specular = 0.04f;        ///< glossy: normal-incidence reflectance F0
+};
+
+/// A triangle mesh whose vertices may move over time.
+struct Mesh {
+    std::string name;          ///< for messages
+    int material = 0;          ///< index into RenderScene::materials
+    int instance = -1;         ///< index into RenderScene::instance_names (-1 = none)
+    int template_id = -1;      ///< index into RenderScene::template_names (-1 = none)
+    int num_vertices = 0;
+    std::vector<std::array<int32_t, 3>> triangles;  ///< T by 3, counter-clockwise
+
+    /// K by N by 3 keyed positions at times key_start + k * key_step (frames),
+    /// interpolated linearly and clamped at the ends. One key = static mesh.
+    std::vector<float> positions;
+    double key_start = 0, key_step = 1;
+
+    /// When set, overrides `positions`: writes N by 3 positions at `time` (frames)
+    /// into out. Called concurrently for different meshes; must be thread-safe.
+    std::function<void(double time, float* out)> evaluate;
+
+    bool is_static() const { return !evaluate && positions.size() <= size_t(num_vertices) * 3; }
+    /// Positions at `time` into out (N by 3).
+    void positions_at(double time, float* out) const;
+};
+
+struct GroundPlane {
+    bool enabled = false;
+    float height = 0;        ///< y of the plane
+    float half_size = 1000;  ///< square extent around the origin
+    int material = 0;
+    std::string name = "ground";  ///< Cryptomatte name (instance and template)
+};
+
+struct RenderScene {
+    std::string name = "scene";
+    uint64_t seed = 0;
+    std::vector<Mesh> meshes;
+    std::vector<Material> materials{Material{}};
+    std::vector<std::string> instance_names;  ///< Cryptomatte instance layer names
+    std::vector<std::string> template_names;  ///< Cryptomatte template layer names
+    std::vector<Color> template_colors;       ///< per-template albedo tint (empty = white)
+    GroundPlane ground;
+    CameraDesc camera;
+    SunDesc sun;
+    EnvironmentDesc environment;
+
+    /// Throws synth::Error (Exit::data) on out-of-range indices or sizes.
+    void validate() const;
+    Color template_tint(int template_id) const {
+        if (template_id < 0 || size_t(template_id) >= template_colors.size()) return Color{1, 1, 1};
+        return template_colors[size_t(template_id)];
+    }
+};
+
+}  // namespace render

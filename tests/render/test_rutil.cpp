@@ -1,0 +1,80 @@
+// Sampler and hash: the properties the renderer relies on.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <set>
+#include <vector>
+
+#include "util/murmur3.h"
+#include "util/sampler.h"
+
+using namespace render;
+
+TEST(Murmur3, ReferenceVectors) {
+    // Published MurmurHash3_x86_32 test values.
+    EXPECT_EQ(murmur3_32("", 0), 0u);
+    EXPECT_EQ(murmur3_32("", 1), 0x514E28B7u);
+    EXPECT_EQ(murmur3_32("hello", 0), 0x248bfa47u);
+    EXPECT_EQ(murmur3_32("The quick brown fox jumps over the lazy dog", 0), 0x2e4ff723u);
+}
+
+TEST(Murmur3, CryptomatteIdsAreFiniteFloats) {
+    for (int i = 0; i < 2000; ++i) {
+        uint32_t id = cryptomatte_id("object" + std::to_string(i));
+        float f = cryptomatte_id_float(id);
+        EXPECT_TRUE(std::isnormal(f)) << i;
+        EXPECT_EQ(hex8(id).size(), 8u);
+    }
+    EXPECT_EQ(cryptomatte_key("CryptoInstance").size(), 7u);
+    EXPECT_EQ(cryptomatte_key("CryptoInstance"), hex8(murmur3_32("CryptoInstance")).substr(0, 7));
+}
+
+TEST(Sobol, Dimension1IsTheKnownSequence) {
+    // Second Sobol dimension: 0, 1/2, 3/4, 1/4, 3/8, 7/8, 5/8, 1/8.
+    const double expect[8] = {0, 0.5, 0.75, 0.25, 0.375, 0.875, 0.625, 0.125};
+    for (uint32_t i = 0; i < 8; ++i) EXPECT_DOUBLE_EQ(sobol_dim1(i) * 0x1p-32, expect[i]) << i;
+}
+
+// Every power-of-two prefix of one 2D request is a (0,m,2)-net: each elementary
+// box of area 1/2^m holds exactly one point.
+TEST(PixelSampler, TwoDimensionalRequestsAreStratified) {
+    for (int pixel = 0; pixel < 6; ++pixel) {
+        PixelSampler s(42, 3, pixel, 2 * pixel + 1);
+        const int m = 6, n = 1 << m;
+        for (int request = 0; request < 5; ++request) {
+            std::vector<std::array<float, 2>> pts;
+            for (int i = 0; i < n; ++i) {
+                s.start_sample(uint32_t(i));
+                std::array<float, 2> p{};
+                for (int r = 0; r <= request; ++r) p = s.get_2d();
+                pts.push_back(p);
+            }
+            for (int a = 0; a <= m; ++a) {
+                const int nx = 1 << a, ny = 1 << (m - a);
+                std::vector<int> count(size_t(nx) * ny, 0);
+                for (auto& p : pts) {
+                    ASSERT_GE(p[0], 0.0f);
+                    ASSERT_LT(p[0], 1.0f);
+                    ++count[size_t(int(p[1] * ny)) * nx + int(p[0] * nx)];
+                }
+                for (int c : count) ASSERT_EQ(c, 1) << "pixel " << pixel << " request " << request << " a " << a;
+            }
+        }
+    }
+}
+
+TEST(PixelSampler, StreamsDependOnSeedFramePixel) {
+    auto first = [](uint64_t seed, int frame, int x, int y) {
+        PixelSampler s(seed, frame, x, y);
+        s.start_sample(0);
+        return s.get_2d();
+    };
+    std::set<std::array<float, 2>> seen;
+    seen.insert(first(1, 0, 0, 0));
+    seen.insert(first(2, 0, 0, 0));
+    seen.insert(first(1, 1, 0, 0));
+    seen.insert(first(1, 0, 1, 0));
+    seen.insert(first(1, 0, 0, 1));
+    EXPECT_EQ(seen.size(), 5u);
+    EXPECT_EQ(first(9, 4, 3, 2), first(9, 4, 3, 2));
+}
