@@ -30,8 +30,9 @@ TEST(Murmur3, CryptomatteIdsAreFiniteFloats) {
 }
 
 TEST(Sobol, Dimension1IsTheKnownSequence) {
-    // Second Sobol dimension: 0, 1/2, 3/4, 1/4, 3/8, 7/8, 5/8, 1/8.
-    const double expect[8] = {0, 0.5, 0.75, 0.25, 0.375, 0.875, 0.625, 0.125};
+    // Second Sobol dimension in natural order (v = 1/2, 3/4, 5/8, ...):
+    // x_i = xor of v_k over the set bits of i.
+    const double expect[8] = {0, 0.5, 0.75, 0.25, 0.625, 0.125, 0.375, 0.875};
     for (uint32_t i = 0; i < 8; ++i) EXPECT_DOUBLE_EQ(sobol_dim1(i) * 0x1p-32, expect[i]) << i;
 }
 
