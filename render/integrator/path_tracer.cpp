@@ -224,9 +224,11 @@ struct FrameRenderer::Impl {
 
             // ---- next-event estimation: one light sample, the sun or the environment
             {
-                float u_light = sampler.get_1d();
+                // Draw the light choice only when there is a choice to make.
+                const bool both = p_sun > 0 && p_sun < 1;
+                float u_light = both ? sampler.get_1d() : 0.5f;
                 auto ul = sampler.get_2d();
-                bool pick_sun = u_light < p_sun;
+                bool pick_sun = both ? u_light < p_sun : p_sun >= 1;
                 float pdf_l = 0, p_pick = pick_sun ? p_sun : 1 - p_sun;
                 Color le;
                 Vec3 wi;
@@ -261,7 +263,7 @@ struct FrameRenderer::Impl {
             if (last) break;
 
             // ---- continue the path by sampling the BSDF
-            float u_lobe = sampler.get_1d();
+            float u_lobe = mat.type == MaterialType::diffuse ? 0.5f : sampler.get_1d();
             auto ub = sampler.get_2d();
             BsdfSample bs = bsdf_sample(mat, albedo, wo_l, u_lobe, ub[0], ub[1]);
             if (bs.pdf <= 0 || max_component(bs.weight) <= 0) break;

@@ -14,15 +14,70 @@
 
 namespace render {
 
+namespace sobol_detail {
+// Sobol dimension 1 from the primitive polynomial x + 1: m_k = 2 m_{k-1} xor m_{k-1}
+// (m = 1, 3, 5, 15, 17, 51, ...), v_k = m_k << (32 - k); the GF(2) matrix-vector
+// product is tabulated one index byte at a time.
+struct Dim1Tables {
+    uint32_t t[4][256];
+    constexpr Dim1Tables() : t() {
+        uint32_t v[32] = {};
+        uint32_t m = 1;
+        for (int k = 1; k <= 32; ++k) {
+            if (k > 1) m = (m << 1) ^ m;
+            v[k - 1] = m << (32 - k);
+        }
+        for (int b = 0; b < 4; ++b)
+            for (int x = 0; x < 256; ++x) {
+                uint32_t r = 0;
+                for (int k = 0; k < 8; ++k)
+                    if (x & (1 << k)) r ^= v[b * 8 + k];
+                t[b][x] = r;
+            }
+    }
+};
+inline constexpr Dim1Tables DIM1_TABLES{};
+
+inline uint32_t reverse_bits(uint32_t x) {
+    x = __builtin_bswap32(x);
+    x = ((x >> 1) & 0x55555555u) | ((x & 0x55555555u) << 1);
+    x = ((x >> 2) & 0x33333333u) | ((x & 0x33333333u) << 2);
+    return ((x >> 4) & 0x0F0F0F0Fu) | ((x & 0x0F0F0F0Fu) << 4);
+}
+// Laine-Karras style permutation: each bit only depends on bits below it, so in
+// the bit-reversed domain it is a nested uniform scramble.
+inline uint32_t laine_karras(uint32_t x, uint32_t seed) {
+    x += seed;
+    x ^= x * 0x6c50b47cu;
+    x ^= x * 0xb82f1e52u;
+    x ^= x * 0xc7afe638u;
+    x ^= x * 0x8d22f6e6u;
+    return x;
+}
+inline float to_unit(uint32_t x) { return static_cast<float>(x >> 8) * 0x1p-24f; }
+}  // namespace sobol_detail
+
 /// 64-bit mix (SplitMix64 finalizer).
-uint64_t mix64(uint64_t x);
+inline uint64_t mix64(uint64_t x) {
+    x += 0x9E3779B97F4A7C15ull;
+    x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+    x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+    return x ^ (x >> 31);
+}
 
 /// Sobol dimension 0 (van der Corput) and 1 of index i, as 32-bit fractions.
-uint32_t sobol_dim0(uint32_t i);
-uint32_t sobol_dim1(uint32_t i);
+inline uint32_t sobol_dim0(uint32_t i) { return sobol_detail::reverse_bits(i); }
+inline uint32_t sobol_dim1(uint32_t i) {
+    using sobol_detail::DIM1_TABLES;
+    return DIM1_TABLES.t[0][i & 255u] ^ DIM1_TABLES.t[1][(i >> 8) & 255u] ^
+           DIM1_TABLES.t[2][(i >> 16) & 255u] ^ DIM1_TABLES.t[3][i >> 24];
+}
 
 /// Nested uniform (Owen) scramble of a 32-bit fraction, keyed by seed.
-uint32_t owen_scramble(uint32_t x, uint32_t seed);
+inline uint32_t owen_scramble(uint32_t x, uint32_t seed) {
+    using namespace sobol_detail;
+    return reverse_bits(laine_karras(reverse_bits(x), seed));
+}
 
 class PixelSampler {
 public:
@@ -36,8 +91,27 @@ public:
         m_index = index;
         m_request = 0;
     }
-    float get_1d();
-    std::array<float, 2> get_2d();
+
+    std::array<float, 2> get_2d() {
+        using namespace sobol_detail;
+        // One 64-bit hash per request keys the index shuffle and both scrambles.
+        const uint64_t h = mix64(m_seed + m_request++);
+        const uint32_t lo = static_cast<uint32_t>(h), hi = static_cast<uint32_t>(h >> 32);
+        // Shuffle the index: the first 2^k samples map onto one aligned block of
+        // 2^k Sobol points, which is itself a (0,k,2)-net.
+        const uint32_t i = owen_scramble(m_index, lo);
+        // owen_scramble(sobol_dim0(i)): the two bit reversals in between cancel.
+        const uint32_t x = reverse_bits(laine_karras(i, hi));
+        const uint32_t y = owen_scramble(sobol_dim1(i), (lo ^ hi) * 0x9E3779B9u + 0x7F4A7C15u);
+        return {to_unit(x), to_unit(y)};
+    }
+
+    float get_1d() {
+        using namespace sobol_detail;
+        const uint64_t h = mix64(m_seed + m_request++);
+        const uint32_t i = owen_scramble(m_index, static_cast<uint32_t>(h));
+        return to_unit(reverse_bits(laine_karras(i, static_cast<uint32_t>(h >> 32))));
+    }
 
 private:
     uint64_t m_seed;
