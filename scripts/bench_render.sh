@@ -66,14 +66,24 @@ best_of() {
 
 echo "== machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs); load $(cut -d' ' -f1-3 /proc/loadavg)"
 echo "== scene: $SCENE ($((FLAGS * 2 * RES * RES + 2)) triangles), ${W}x${H}, spp $SPP, path length $LEN, best of $REPEAT"
-printf '%-8s %-16s %10s %10s %12s %12s\n' threads renderer wall_s cpu_s render_s Mrays/s
+SPP2=$((SPP * 2))
+COMMON2=("${COMMON[@]}")
+COMMON2[4]=$SPP2  # --spp value
+PATHS=$((W * H * SPP))
+# Marginal throughput: the extra CPU seconds of spp 2N over spp N buy W*H*N paths,
+# free of process start, scene load and BVH build (which differ between the two).
+printf '%-7s %-18s %9s %9s %11s %11s %14s %12s\n' threads renderer wall_s cpu_s "cpu_s@2xspp" render_s "Mpaths/cpu_s" "Mrays/s"
 for T in 1 2; do
   read -r ew ec < <(best_of pathtracer -i "$SCENE" "${COMMON[@]}" --threads "$T" -o "$OUT/embree_t$T.ppm")
+  read -r ew2 ec2 < <(best_of pathtracer -i "$SCENE" "${COMMON2[@]}" --threads "$T" -o "$OUT/embree2_t$T.ppm")
   read -r bw bc < <(best_of "$BIN" --obj "$SCENE" "${COMMON[@]}" --threads "$T" -q -o "$OUT/backlot_t$T.png")
+  read -r bw2 bc2 < <(best_of "$BIN" --obj "$SCENE" "${COMMON2[@]}" --threads "$T" -q -o "$OUT/backlot2_t$T.png")
   json=$("$BIN" --obj "$SCENE" "${COMMON[@]}" --threads "$T" --repeat "$REPEAT" --json -q -o "$OUT/backlot_t$T.exr")
-  rs=$(echo "$json" | python3 -c 'import json,sys; print(json.load(sys.stdin)["render_s"])')
-  mr=$(echo "$json" | python3 -c 'import json,sys; print(json.load(sys.stdin)["mrays_per_s"])')
-  printf '%-8s %-16s %10s %10s %12s %12s\n' "$T" embree-pathtracer "$ew" "$ec" - -
-  printf '%-8s %-16s %10s %10s %12s %12s\n' "$T" backlot-render "$bw" "$bc" "$rs" "$mr"
+  field() { echo "$json" | python3 -c "import json,sys; print(json.load(sys.stdin)['$1'])"; }
+  em=$(awk -v p="$PATHS" -v a="$ec" -v b="$ec2" 'BEGIN { d = b - a; if (d > 0) printf "%.2f", p / d / 1e6; else print "n/a" }')
+  bm=$(awk -v p="$PATHS" -v a="$bc" -v b="$bc2" 'BEGIN { d = b - a; if (d > 0) printf "%.2f", p / d / 1e6; else print "n/a" }')
+  printf '%-7s %-18s %9s %9s %11s %11s %14s %12s\n' "$T" embree-pathtracer "$ew" "$ec" "$ec2" - "$em" -
+  printf '%-7s %-18s %9s %9s %11s %11s %14s %12s\n' "$T" backlot-render "$bw" "$bc" "$bc2" "$(field render_s)" "$bm" "$(field mrays_per_s)"
+  echo "        backlot in-process: render CPU $(field render_cpu_s) s = $(field mpaths_per_cpu_s) Mpaths/cpu_s, $(field rays) rays"
 done
-echo "(images: $OUT/embree_t*.ppm, $OUT/backlot_t*.png/.exr; wall includes process start and scene load for both)"
+echo "(images: $OUT/embree_t*.ppm, $OUT/backlot_t*.png/.exr; wall and cpu_s are whole processes incl. start and load)"

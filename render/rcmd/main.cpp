@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <ctime>
 #include <new>
 
 #include "base/error.h"
@@ -24,6 +25,12 @@ using namespace render;
 using synth::Exit;
 
 namespace {
+
+double cpu_seconds() {
+    timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
 
 Vec3 vec_of(const std::vector<float>& v, size_t at = 0) { return {v[at], v[at + 1], v[at + 2]}; }
 
@@ -56,9 +63,11 @@ int run_obj(const std::string& obj_path, RenderSettings settings, const std::vec
 
     FrameRenderer renderer(scene, settings);
     FrameImage img;
-    double best = 1e30, total = 0;
+    double best = 1e30, total = 0, best_cpu = 1e30;
     for (int r = 0; r < repeat; ++r) {
+        const double c0 = cpu_seconds();
         img = renderer.render(0);
+        best_cpu = std::min(best_cpu, cpu_seconds() - c0);
         best = std::min(best, img.render_seconds);
         total += img.render_seconds;
     }
@@ -80,9 +89,10 @@ int run_obj(const std::string& obj_path, RenderSettings settings, const std::vec
     if (json) {
         std::printf("{\"triangles\": %zu, \"width\": %d, \"height\": %d, \"spp\": %d, \"threads\": %d, "
                     "\"load_s\": %.4f, \"build_s\": %.4f, \"render_s\": %.4f, \"render_mean_s\": %.4f, "
-                    "\"rays\": %llu, \"mrays_per_s\": %.3f}\n",
+                    "\"render_cpu_s\": %.4f, \"rays\": %llu, \"mrays_per_s\": %.3f, \"mpaths_per_cpu_s\": %.3f}\n",
                     tris, settings.width, settings.height, settings.spp, synth::thread_count(), load_s,
-                    img.build_seconds, best, total / repeat, static_cast<unsigned long long>(img.rays), mrays);
+                    img.build_seconds, best, total / repeat, best_cpu, static_cast<unsigned long long>(img.rays), mrays,
+                    double(img.pixels()) * settings.spp / best_cpu * 1e-6);
     } else {
         synth::info(tris, " triangles, ", settings.width, "x", settings.height, " at ", settings.spp,
                     " spp on ", synth::thread_count(), " threads: build ", img.build_seconds, " s, render ",
