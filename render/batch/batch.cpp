@@ -91,12 +91,14 @@ std::filesystem::path frame_png_path(const BatchOutput& out, int frame) {
 bool frame_is_complete(const std::filesystem::path& exr, int width, int height) {
     std::error_code ec;
     if (!std::filesystem::is_regular_file(exr, ec) || std::filesystem::file_size(exr, ec) == 0) return false;
-    auto in = OIIO::ImageInput::open(exr.string());
-    if (!in) {
+    // Name the format: OIIO would otherwise probe every plugin on a junk file.
+    auto in = OIIO::ImageInput::create("openexr");
+    OIIO::ImageSpec spec;
+    if (!in || !in->open(exr.string(), spec)) {
         (void)OIIO::geterror();  // clear OIIO's per-thread error
         return false;
     }
-    bool ok = std::string(in->format_name()) == "openexr" && in->spec().width == width &&
+    bool ok = in->spec().width == width &&
               in->spec().height == height && !in->spec().deep;
     in->close();
     return ok;

@@ -48,7 +48,8 @@ inline float camera_depth(const CameraState& cam, Vec3 p) { return dot(p - cam.p
 
 /// World to camera (camera looks down -z, y up, as OpenEXR's worldToCamera expects).
 Mat4 world_to_camera(const CameraState& cam);
-/// World to NDC: x, y in [-1,1] over the image (y up), perspective divide implied.
+/// World to NDC: after the divide by w (= view depth), x and y run over [-1,1]
+/// across the image (x right, y up); z is not kept.
 Mat4 world_to_ndc(const CameraState& cam, int width, int height);
 
 }  // namespace render

@@ -121,7 +121,6 @@ void write_frame_exr(const std::filesystem::path& path, const FrameImage& img, c
                                       : std::string("zip"));
     auto w2c = exr_matrix(img.world_to_camera), w2n = exr_matrix(img.world_to_ndc);
     spec.attribute("worldtocamera", OIIO::TypeMatrix, w2c.data());
-    spec.attribute("worldtoscreen", OIIO::TypeMatrix, w2n.data());
     spec.attribute("worldtoNDC", OIIO::TypeMatrix, w2n.data());
     spec.attribute("backlot/frame", img.frame);
     spec.attribute("backlot/scene", img.scene_name);

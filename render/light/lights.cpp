@@ -132,12 +132,15 @@ Environment Environment::build(const EnvironmentDesc& desc, const SunDesc& sun_d
             FileLoc loc{desc.map_path};
             if (!std::filesystem::exists(desc.map_path))
                 fail(Exit::no_input, loc, "environment map not found");
-            auto in = OIIO::ImageInput::open(desc.map_path);
-            if (!in) fail(Exit::data, loc, "cannot read environment map: ", OIIO::geterror());
+            // Only OpenEXR, named explicitly (OIIO 2.4.7 predates later security fixes).
+            auto in = OIIO::ImageInput::create("openexr");
+            OIIO::ImageSpec open_spec;
+            if (!in || !in->open(desc.map_path, open_spec))
+                fail(Exit::data, loc, "cannot read environment map (OpenEXR expected): ",
+                     in ? in->geterror() : OIIO::geterror());
             const OIIO::ImageSpec& spec = in->spec();
+            // Never read deep EXRs (CVE-2023-5841 in Debian's OpenEXR 3.1.5).
             if (spec.deep) fail(Exit::data, loc, "deep images are not accepted as environment maps");
-            if (std::string(in->format_name()) != "openexr")
-                fail(Exit::data, loc, "environment map must be an OpenEXR file");
             if (spec.width <= 0 || spec.height <= 0 ||
                 int64_t(spec.width) * spec.height > desc.max_map_pixels)
                 fail(Exit::data, loc, "environment map size ", spec.width, "x", spec.height,
