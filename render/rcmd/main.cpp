@@ -40,6 +40,11 @@ int run_obj(const std::string& obj_path, RenderSettings settings, const std::vec
             const std::vector<float>& ambient, const std::string& out, const std::string& compression,
             int repeat, bool json) {
     using Clock = std::chrono::steady_clock;
+    const std::filesystem::path out_path(out);
+    std::string ext = out_path.extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
+    if (ext != ".exr" && ext != ".png")
+        synth::fail(Exit::usage, synth::FileLoc{out}, "output must end in .exr or .png");
     const auto t0 = Clock::now();
     RenderScene scene = scene_from_obj(obj_path);
     CameraKey key;
@@ -71,17 +76,12 @@ int run_obj(const std::string& obj_path, RenderSettings settings, const std::vec
         best = std::min(best, img.render_seconds);
         total += img.render_seconds;
     }
-    const std::filesystem::path out_path(out);
-    std::string ext = out_path.extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
     if (ext == ".exr") {
         ExrOptions eo;
         eo.compression = compression;
         write_frame_exr(out_path, img, eo);
-    } else if (ext == ".png") {
-        write_preview_png(out_path, img);
     } else {
-        synth::fail(Exit::usage, synth::FileLoc{out}, "output must end in .exr or .png");
+        write_preview_png(out_path, img);
     }
     size_t tris = 0;
     for (const auto& m : scene.meshes) tris += m.triangles.size();
@@ -112,7 +112,7 @@ int main(int argc, char** argv) {
     int threads = 0, repeat = 1;
     bool json = false, quiet = false, preview = false;
     RenderSettings settings;
-    app.add_option("--obj", obj, "static OBJ scene (benchmark/debug mode)")->required()->check(CLI::ExistingFile);
+    app.add_option("--obj", obj, "static OBJ scene (benchmark/debug mode)")->required();
     app.add_option("--size", size, "image width and height")->expected(2);
     app.add_option("--spp", settings.spp, "samples per pixel")->check(CLI::PositiveNumber);
     app.add_option("--max-path-length", settings.max_path_length, "surface interactions per path")
