@@ -17,12 +17,34 @@ double seconds_since(Clock::time_point t0) {
 }
 // Embree drops triangles with non-finite or huge coordinates without a word.
 constexpr float MAX_COORD = 1e18f;
+
+// Area-weighted vertex normals (sum of unnormalized face normals).
+void vertex_normals(const AccelObject& obj, const float* P, float* out) {
+    const size_t n3 = size_t(obj.num_vertices) * 3;
+    std::fill(out, out + n3, 0.0f);
+    for (const auto& t : obj.mesh->triangles) {
+        const float* a = P + size_t(t[0]) * 3;
+        const float* b = P + size_t(t[1]) * 3;
+        const float* c = P + size_t(t[2]) * 3;
+        const float e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
+        const float e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+        const float n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
+                            e1[0] * e2[1] - e1[1] * e2[0]};
+        for (int k = 0; k < 3; ++k)
+            for (int a3 = 0; a3 < 3; ++a3) out[size_t(t[k]) * 3 + a3] += n[a3];
+    }
+    for (size_t v = 0; v < n3; v += 3) {
+        float l = std::sqrt(out[v] * out[v] + out[v + 1] * out[v + 1] + out[v + 2] * out[v + 2]);
+        // Isolated or degenerate vertices keep a zero normal: shading falls back to flat.
+        if (l > 0) out[v] /= l, out[v + 1] /= l, out[v + 2] /= l;
+    }
+}
 }  // namespace
 
 /// Owned buffers of one geometry; vertex buffers carry one float of padding
 /// because Embree reads vertices with 16-byte loads.
 struct SceneAccel::Storage {
-    std::vector<float> open, close, next;
+    std::vector<float> open, close, next, normals;
     std::vector<std::array<int32_t, 3>> ground_tris;
     RTCGeometry geom = nullptr;
     int time_steps = 1;
@@ -46,6 +68,7 @@ SceneAccel::SceneAccel(Device& device, const RenderScene& scene, const AccelOpti
         const size_t n3 = size_t(obj.num_vertices) * 3;
         st->open.assign(n3 + 1, 0.0f);
         if (static_pos) std::copy(static_pos, static_pos + n3, st->open.begin());
+        if (obj.mesh && obj.mesh->smooth_normals) st->normals.assign(n3, 0.0f);
         if (obj.moving) {
             if (m_blurred) st->close.assign(n3 + 1, 0.0f);
             if (options.motion_vectors) st->next.assign(n3 + 1, 0.0f);
@@ -70,6 +93,7 @@ SceneAccel::SceneAccel(Device& device, const RenderScene& scene, const AccelOpti
         obj.open = st->open.data();
         obj.close = st->close.empty() ? obj.open : st->close.data();
         obj.next = st->next.empty() ? obj.open : st->next.data();
+        obj.normals = st->normals.empty() ? nullptr : st->normals.data();
         m_objects.push_back(obj);
         m_storage.push_back(std::move(st));
     };
@@ -135,6 +159,7 @@ void SceneAccel::update(double frame) {
             fill(st.open, t_open);
             fill(st.close, t_close);
             fill(st.next, t_open + 1.0);
+            if (!st.normals.empty() && !bad[i]) vertex_normals(obj, st.open.data(), st.normals.data());
         }
     });
     // Report the lowest-numbered bad mesh so the message is thread-independent.

@@ -30,6 +30,7 @@ struct AccelObject {
     const float* open = nullptr;   ///< N by 3 at shutter open
     const float* close = nullptr;  ///< N by 3 at shutter close (== open when not blurred)
     const float* next = nullptr;   ///< N by 3 one frame after open (== open when static)
+    const float* normals = nullptr;  ///< N by 3 unit vertex normals at open (null = flat)
 };
 
 class SceneAccel {

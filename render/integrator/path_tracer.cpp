@@ -191,9 +191,19 @@ struct FrameRenderer::Impl {
             // ---- surface
             const AccelObject& obj = accel.object(rh.hit.geomID);
             const Vec3 p = o + d * rh.ray.tfar;
-            Vec3 n = normalize(Vec3{rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z});
+            Vec3 ng = normalize(Vec3{rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z});
             const Vec3 wo = -d;
-            if (dot(n, wo) < 0) n = -n;  // every surface is two-sided
+            if (dot(ng, wo) < 0) ng = -ng;  // every surface is two-sided
+            // Shading normal: interpolated vertex normal on the side of wo; flat when
+            // it would face away from the viewer.
+            Vec3 n = ng;
+            if (obj.normals) {
+                const auto& tri = obj.triangles[rh.hit.primID];
+                Vec3 ns = bary(obj.normals, tri, rh.hit.u, rh.hit.v);
+                if (dot(ns, ng) < 0) ns = -ns;
+                ns = normalize(ns);
+                if (dot(ns, ns) > 0.5f && dot(ns, wo) > 1e-3f) n = ns;
+            }
             const Material& mat = scene.materials[size_t(obj.material)];
             const Color albedo = mat.base * scene.template_tint(obj.template_id);
 
@@ -238,11 +248,13 @@ struct FrameRenderer::Impl {
                 } else {
                     wi = env.sample(ul[0], ul[1], pdf_l, le);
                 }
-                if (pdf_l > 0 && max_component(le) > 0) {
+                // A direction on different sides of the shading and geometric
+                // normals would leak light through the surface: skip it.
+                if (pdf_l > 0 && max_component(le) > 0 && (dot(wi, n) > 0) == (dot(wi, ng) > 0)) {
                     float pdf_b;
                     Color f = bsdf_eval(mat, albedo, wo_l, frame.to_local(wi), pdf_b);
                     if (max_component(f) > 0) {
-                        Vec3 so = offset_origin(p, n, wi);
+                        Vec3 so = offset_origin(p, ng, wi);
                         RTCRay sr;
                         sr.org_x = so.x, sr.org_y = so.y, sr.org_z = so.z;
                         sr.dir_x = wi.x, sr.dir_y = wi.y, sr.dir_z = wi.z;
@@ -270,7 +282,8 @@ struct FrameRenderer::Impl {
             beta *= bs.weight;
             prev_pdf = bs.pdf;
             d = normalize(frame.to_world(bs.wi));
-            o = offset_origin(p, n, d);
+            if ((dot(d, n) > 0) != (dot(d, ng) > 0)) break;
+            o = offset_origin(p, ng, d);
 
             if (bounce + 1 >= settings.rr_start) {
                 float q = std::min(0.95f, max_component(beta));

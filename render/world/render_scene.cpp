@@ -50,6 +50,8 @@ void RenderScene::validate() const {
         if (mesh.template_id >= 0 && size_t(mesh.template_id) >= template_names.size())
             fail(Exit::data, loc, where(), ": template index ", mesh.template_id, " out of range");
         if (mesh.num_vertices <= 0) fail(Exit::data, loc, where(), ": no vertices");
+        // Embree rejects empty buffers; a builder should leave empty meshes out.
+        if (mesh.triangles.empty()) fail(Exit::data, loc, where(), ": no triangles");
         const size_t n3 = size_t(mesh.num_vertices) * 3;
         if (!mesh.evaluate && (mesh.positions.empty() || mesh.positions.size() % n3 != 0))
             fail(Exit::data, loc, where(), ": ", mesh.positions.size(),

@@ -37,6 +37,9 @@ struct Mesh {
     int template_id = -1;      ///< index into RenderScene::template_names (-1 = none)
     int num_vertices = 0;
     std::vector<std::array<int32_t, 3>> triangles;  ///< T by 3, counter-clockwise
+    /// Shade with area-weighted vertex normals recomputed each frame (cloth,
+    /// leaves); false = flat facets.
+    bool smooth_normals = true;
 
     /// K by N by 3 keyed positions at times key_start + k * key_step (frames),
     /// interpolated linearly and clamped at the ends. One key = static mesh.

@@ -238,3 +238,26 @@ TEST(Passes, MotionVectorsFollowAMovingCamera) {
     EXPECT_NEAR(img.motion[c * 2], expect, 0.03f);
     EXPECT_NEAR(img.motion[c * 2 + 1], 0.0f, 1e-3f);
 }
+
+// Interpolated vertex normals follow the true sphere normal far better than facets.
+TEST(Passes, SmoothNormalsApproximateTheSurface) {
+    auto normal_error = [](bool smooth) {
+        RenderScene s = bltest::furnace_scene(0.5f);
+        s.meshes[0] = bltest::sphere_mesh("ball", {0, 0, 0}, 1.0f, 8, 16);  // coarse
+        s.meshes[0].smooth_normals = smooth;
+        RenderSettings rs = small(1, 1);
+        FrameImage img = render_frame(s, 0, rs);
+        double err = 0;
+        int n = 0;
+        for (size_t i = 0; i < img.pixels(); ++i) {
+            if (img.rgba[i * 4 + 3] < 1) continue;
+            Vec3 p{img.position[i * 3], img.position[i * 3 + 1], img.position[i * 3 + 2]};
+            Vec3 nn{img.normal[i * 3], img.normal[i * 3 + 1], img.normal[i * 3 + 2]};
+            err += length(nn - normalize(p)), ++n;
+        }
+        return err / n;
+    };
+    double smooth = normal_error(true), flat = normal_error(false);
+    EXPECT_LT(smooth, 0.5 * flat) << smooth << " vs " << flat;
+    EXPECT_LT(smooth, 0.05);
+}
