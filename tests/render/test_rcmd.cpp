@@ -23,7 +23,7 @@ std::string render_cmd(const std::string& args) {
 
 }  // namespace
 
-TEST(RenderCli, ObjToExrAndPng) {
+TEST(RenderCli, ObjToMultiChannelExr) {
     bltest::TempDir tmp;
     std::string obj = write_obj(tmp);
     std::string common = "--obj " + obj +
