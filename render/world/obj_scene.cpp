@@ -57,4 +57,17 @@ RenderScene scene_from_obj(const std::filesystem::path& path, const ObjSceneOpti
     return scene;
 }
 
+Mesh mesh_from_animation(const synth::MeshAnimation& anim, const std::string& name, double start_frame) {
+    anim.validate();
+    Mesh m;
+    m.name = name;
+    m.num_vertices = anim.num_vertices;
+    m.triangles = anim.triangles;
+    // MeshAnimation is frame-major F by N by 3, the layout of Mesh keys.
+    m.positions = anim.positions;
+    m.key_start = start_frame;
+    m.key_step = 1;
+    return m;
+}
+
 }  // namespace render

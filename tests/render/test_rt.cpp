@@ -6,6 +6,8 @@
 
 #include "base/error.h"
 #include "embree/accel.h"
+#include "io/mesh_anim.h"
+#include "world/obj_scene.h"
 #include "render_fixtures.h"
 
 using namespace render;
@@ -104,4 +106,22 @@ TEST(Mesh, KeyedPositionsInterpolateAndClamp) {
     EXPECT_FLOAT_EQ(out[1], 0.0f);
     m.positions_at(99, out);
     EXPECT_FLOAT_EQ(out[1], 2.0f);
+}
+
+TEST(Mesh, FromAnimationPlaysItsFrames) {
+    synth::MeshAnimation anim;
+    anim.num_vertices = 3;
+    anim.num_frames = 3;
+    anim.triangles = {{0, 1, 2}};
+    for (int f = 0; f < 3; ++f)
+        for (float v : {0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 1.f, 0.f}) anim.positions.push_back(v + f);
+    Mesh m = mesh_from_animation(anim, "tri", 10);
+    float out[9];
+    m.positions_at(11.5, out);
+    EXPECT_FLOAT_EQ(out[0], 1.5f);
+    m.positions_at(0, out);
+    EXPECT_FLOAT_EQ(out[0], 0.0f);
+    EXPECT_FALSE(m.is_static());
+    anim.positions[4] = std::numeric_limits<float>::quiet_NaN();
+    EXPECT_THROW(mesh_from_animation(anim, "tri"), synth::Error);
 }
