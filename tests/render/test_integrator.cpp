@@ -261,3 +261,17 @@ TEST(Passes, SmoothNormalsApproximateTheSurface) {
     EXPECT_LT(smooth, 0.5 * flat) << smooth << " vs " << flat;
     EXPECT_LT(smooth, 0.05);
 }
+
+// Glossy and thin materials under the furnace: never create energy, lose little.
+TEST(Furnace, GlossyAndThinSpheresStayNearOne) {
+    for (MaterialType type : {MaterialType::glossy, MaterialType::thin}) {
+        RenderScene s = bltest::furnace_scene(1.0f);
+        s.materials[0].type = type;
+        s.materials[0].roughness = 0.4f;
+        s.materials[0].transmission = 0.5f;
+        FrameImage img = render_frame(s, 0, small(64, 16));
+        double m = covered_mean(img, 1);
+        EXPECT_LT(m, 1.02) << int(type);
+        EXPECT_GT(m, 0.85) << int(type);
+    }
+}
