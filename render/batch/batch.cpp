@@ -1,5 +1,10 @@
 #include "batch/batch.h"
 
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
@@ -104,16 +109,61 @@ bool frame_is_complete(const std::filesystem::path& exr, int width, int height) 
     return ok;
 }
 
+namespace {
+
+// Progress on stderr: one updating line on a terminal; elsewhere (logs, farm
+// jobs) a line every 5 % or 30 s, so logs stay short but show life.
+class Progress {
+public:
+    explicit Progress(size_t total) : m_total(total), m_tty(isatty(2)), m_start(Clock::now()), m_last(m_start) {}
+    ~Progress() {
+        if (m_tty && m_printed) std::fputc('\n', stderr);
+    }
+    void skipped() { ++m_skipped; }
+    void frame_done(int frame, double frame_seconds) {
+        ++m_done;
+        const auto now = Clock::now();
+        const size_t finished = m_done + m_skipped;
+        const double elapsed = std::chrono::duration<double>(now - m_start).count();
+        const double per_frame = elapsed / double(m_done);
+        const double eta = per_frame * double(m_total - finished);
+        const int percent = m_total ? int(100 * finished / m_total) : 100;
+        const bool due = m_tty || percent / 5 > m_last_percent / 5 ||
+                         std::chrono::duration<double>(now - m_last).count() >= 30 || finished == m_total;
+        if (!due) return;
+        char line[200];
+        std::snprintf(line, sizeof line, "render: %zu/%zu frames (%d%%), frame %d took %.2f s, ETA %dm%02ds",
+                      finished, m_total, percent, frame, frame_seconds, int(eta) / 60, int(eta) % 60);
+        if (m_tty) std::fprintf(stderr, "\r%-100s", line);
+        else std::fprintf(stderr, "%s\n", line);
+        std::fflush(stderr);
+        m_printed = true;
+        m_last = now;
+        m_last_percent = percent;
+    }
+
+private:
+    using Clock = std::chrono::steady_clock;
+    size_t m_total, m_done = 0, m_skipped = 0;
+    bool m_tty, m_printed = false;
+    Clock::time_point m_start, m_last;
+    int m_last_percent = 0;
+};
+
+}  // namespace
+
 BatchResult render_batch(const RenderScene& scene, const std::vector<int>& frames,
                          const RenderSettings& settings, const BatchOutput& out) {
     const auto t0 = std::chrono::steady_clock::now();
     BatchResult result;
     std::vector<std::filesystem::path> previews;
+    Progress progress(frames.size());
     std::unique_ptr<FrameRenderer> renderer;
     for (int f : frames) {
         const auto exr = frame_exr_path(out, f);
         if (out.skip_existing && frame_is_complete(exr, settings.width, settings.height)) {
             result.skipped.push_back(f);
+            progress.skipped();
             if (!out.preview_dir.empty() && std::filesystem::exists(frame_png_path(out, f)))
                 previews.push_back(frame_png_path(out, f));
             continue;
@@ -125,9 +175,8 @@ BatchResult render_batch(const RenderScene& scene, const std::vector<int>& frame
             write_preview_png(frame_png_path(out, f), img);
             previews.push_back(frame_png_path(out, f));
         }
-        synth::info("frame ", f, ": build ", img.build_seconds, " s, render ", img.render_seconds, " s -> ",
-                    exr.string());
         result.rendered.push_back(f);
+        progress.frame_done(f, img.build_seconds + img.render_seconds);
     }
     if (!out.contact_sheet.empty() && !previews.empty()) write_contact_sheet(out.contact_sheet, previews);
     result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

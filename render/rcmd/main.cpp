@@ -1,5 +1,9 @@
-// backlot-render: thin driver. For now the benchmark/debug mode that mirrors
-// Embree's pathtracer options, so scripts can render one OBJ with both:
+// backlot-render: thin driver.
+//   backlot-render SCENE.toml [--frames RANGE] [--chunk K/N] [--spp N] [--width W --height H]
+//                  [--threads N] [--skip-existing] [--out DIR] [--preview] [--method M]
+// renders the scene's frames (running synthesis first when the plan is missing
+// or stale). A benchmark/debug mode mirrors Embree's pathtracer options, so
+// scripts can render one OBJ with both:
 //   backlot-render --obj scene.obj --size W H --spp N --max-path-length L
 //                  --vp x y z --vi x y z [--vu x y z] --fov F
 //                  [--sun dx dy dz | --directionallight dx dy dz r g b] [--ambientlight r g b]
@@ -19,6 +23,9 @@
 #include "base/parallel.h"
 #include "film/exr_output.h"
 #include "integrator/path_tracer.h"
+#include "batch/batch.h"
+#include "bridge/scene_bridge.h"
+#include "pipeline/pipeline.h"
 #include "world/obj_scene.h"
 
 using namespace render;
@@ -101,6 +108,69 @@ int run_obj(const std::string& obj_path, RenderSettings settings, const std::vec
     return 0;
 }
 
+struct SceneArgs {
+    std::string scene, frames, chunk, out, method, compression = "zip";
+    int spp = 0, width = 0, height = 0;
+    bool skip_existing = false, preview = false, json = false;
+};
+
+int run_scene(const SceneArgs& a, RenderSettings settings) {
+    synth::PipelineOptions po;
+    po.out_dir = a.out;
+    if (!a.method.empty()) {
+        if (a.method == "layered") po.method = synth::SynthMethod::layered;
+        else if (a.method == "traditional") po.method = synth::SynthMethod::traditional;
+        else if (a.method == "naive") po.method = synth::SynthMethod::naive;
+        else synth::fail(Exit::usage, {}, "--method must be layered, traditional or naive");
+    }
+    auto prepared = synth::prepare_scene(a.scene, po);
+    const synth::SceneDesc& d = prepared->desc;
+    // Synthesis runs here only when the plan is missing or stale; a farm runs it once first.
+    std::optional<synth::Plan> plan = synth::fresh_plan(*prepared);
+    if (!plan) {
+        synth::info("plan missing or stale: synthesizing ", d.name);
+        plan = synth::synthesize_scene(*prepared, true).plan;
+    }
+    settings.width = a.width ? a.width : d.render.width;
+    settings.height = a.height ? a.height : d.render.height;
+    settings.spp = a.spp ? a.spp : d.render.spp;
+    settings.max_path_length = d.render.max_depth;
+    settings.preview = a.preview;
+    settings.motion_blur = d.render.shutter > 0;
+    settings.validate();
+
+    std::vector<int> frames = a.frames.empty() ? parse_frame_range("0-" + std::to_string(d.frames - 1))
+                                               : parse_frame_range(a.frames);
+    for (int f : frames)
+        if (f < 0 || f >= d.frames)
+            synth::fail(Exit::usage, {}, "frame ", f, " is outside the scene's frames 0..", d.frames - 1);
+    int k = 1, n = 1;
+    if (!a.chunk.empty()) std::tie(k, n) = parse_chunk(a.chunk);
+    frames = chunk_frames(frames, k, n);
+
+    SceneForRender sfr = build_render_scene(*prepared, std::move(*plan));
+    BatchOutput out;
+    out.frames_dir = prepared->out_dir / "frames";
+    out.preview_dir = prepared->out_dir / "preview";
+    out.prefix = d.name;
+    out.skip_existing = a.skip_existing;
+    out.exr.compression = d.render.dwaa ? "dwaa" : a.compression;
+    out.exr.dwa_level = int(d.render.dwaa_level);
+    // One contact sheet per chunk, so farm tasks never write the same file.
+    out.contact_sheet = prepared->out_dir / (n > 1 ? "contact_sheet." + std::to_string(k) + "of" + std::to_string(n) + ".png"
+                                                   : std::string("contact_sheet.png"));
+    BatchResult r = render_batch(sfr.scene, frames, settings, out);
+    if (a.json) {
+        std::printf("{\"scene\": \"%s\", \"frames\": %zu, \"rendered\": %zu, \"skipped\": %zu, \"seconds\": %.3f, "
+                    "\"out\": \"%s\"}\n",
+                    d.name.c_str(), frames.size(), r.rendered.size(), r.skipped.size(), r.seconds,
+                    prepared->out_dir.string().c_str());
+    }
+    synth::info("rendered ", r.rendered.size(), " frame(s), skipped ", r.skipped.size(), " complete one(s) in ",
+                r.seconds, " s -> ", out.frames_dir.string());
+    return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -112,9 +182,18 @@ int main(int argc, char** argv) {
     int threads = 0, repeat = 1;
     bool json = false, quiet = false, preview = false;
     RenderSettings settings;
-    app.add_option("--obj", obj, "static OBJ scene (benchmark/debug mode)")->required();
+    SceneArgs sa;
+    app.add_option("SCENE", sa.scene, "scene file (TOML)");
+    app.add_option("--frames", sa.frames, "frames: N, A-B, A-BxS, comma lists (default: all)");
+    app.add_option("--chunk", sa.chunk, "K/N: render the K-th of N equal chunks of the frames");
+    app.add_option("--width", sa.width, "image width (default: the scene's)")->check(CLI::PositiveNumber);
+    app.add_option("--height", sa.height, "image height (default: the scene's)")->check(CLI::PositiveNumber);
+    app.add_flag("--skip-existing", sa.skip_existing, "keep complete frames; re-render missing, empty or corrupt ones");
+    app.add_option("--out", sa.out, "output folder (default out/<scene name>)");
+    app.add_option("--method", sa.method, "synthesis method when synthesizing: layered, traditional, naive");
+    app.add_option("--obj", obj, "static OBJ scene (benchmark/debug mode)");
     app.add_option("--size", size, "image width and height")->expected(2);
-    app.add_option("--spp", settings.spp, "samples per pixel")->check(CLI::PositiveNumber);
+    app.add_option("--spp", sa.spp, "samples per pixel (scene mode default: the scene's)")->check(CLI::PositiveNumber);
     app.add_option("--max-path-length", settings.max_path_length, "surface interactions per path")
         ->check(CLI::PositiveNumber);
     app.add_option("--vp", vp, "camera position")->expected(3);
@@ -124,7 +203,7 @@ int main(int argc, char** argv) {
     app.add_option("--sun", sun, "sun: direction the light travels (irradiance 3)")->expected(3);
     app.add_option("--directionallight", dirlight, "dx dy dz r g b, as Embree's pathtracer")->expected(6);
     app.add_option("--ambientlight", ambient, "constant environment radiance r g b (default 0.3)")->expected(3);
-    app.add_option("-o,--output", out, "output image (.exr or .png)")->required();
+    app.add_option("-o,--output", out, "output image of --obj mode (.exr or .png)");
     app.add_option("--compression", compression, "EXR compression: zip or dwaa");
     app.add_option("--threads", threads, "worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
     app.add_option("--repeat", repeat, "render K times, report the fastest")->check(CLI::PositiveNumber);
@@ -143,6 +222,16 @@ int main(int argc, char** argv) {
     settings.height = size[1];
     settings.preview = preview;
     try {
+        if (sa.scene.empty() == obj.empty())
+            synth::fail(Exit::usage, {}, "give a scene file, or --obj FILE -o OUT for the benchmark mode");
+        if (!sa.scene.empty()) {
+            sa.preview = preview;
+            sa.json = json;
+            sa.compression = compression;
+            return run_scene(sa, settings);
+        }
+        if (out.empty()) synth::fail(Exit::usage, {}, "--obj needs -o OUT (.exr or .png)");
+        if (sa.spp) settings.spp = sa.spp;
         return run_obj(obj, settings, vp, vi, vu, fov, sun, dirlight, ambient, out, compression, repeat, json);
     } catch (const synth::Error& e) {
         std::fprintf(stderr, "error: %s\n", e.describe().c_str());

@@ -1,0 +1,306 @@
+#include "pipeline/pipeline.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "base/error.h"
+#include "base/file_util.h"
+#include "base/hash.h"
+#include "base/log.h"
+#include "base/parallel.h"
+#include "sample/samples.h"
+#include "scene/constraints.h"
+#include "scene/scene_parser.h"
+
+namespace synth {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// Bumped whenever the way a scene becomes a plan changes, so old plans go stale.
+constexpr const char* PIPELINE_VERSION = "backlot-pipeline-1";
+
+MeshAnimation load_template_source(const TemplateDesc& t) {
+    try {
+        if (t.source.is_sample()) {
+            SampleOptions so;
+            so.vertices = t.source.vertices;
+            so.frames = t.source.frames;
+            if (t.source.has_seed) so.seed = t.source.seed;
+            MeshAnimation a = make_sample(t.source.sample, so);
+            a.source_name = t.source.text;
+            return a;
+        }
+        return load_source(t.source.path.string());
+    } catch (const Error& e) {
+        // Point at the scene line too: the template's source is where to look.
+        throw Error(e.code(), e.loc().file.empty() ? t.source_loc : e.loc(),
+                    e.loc().file.empty() ? std::string(e.what())
+                                         : str_cat(e.what(), " (template \"", t.name, "\" at ", t.source_loc.str(), ")"));
+    }
+}
+
+// Authored travel direction and top speed of a dynamic source, from its root track.
+void root_speed_and_heading(const MeshAnimation& anim, float& top_speed, float& heading) {
+    std::vector<RootPose> root = extract_root_motion(anim);
+    top_speed = 0;
+    heading = 0;
+    if (root.size() < 2) return;
+    for (size_t f = 1; f < root.size(); ++f)
+        top_speed = std::max(top_speed, float(std::hypot(root[f].x - root[f - 1].x, root[f].z - root[f - 1].z) * anim.fps));
+    float dx = root.back().x - root.front().x, dz = root.back().z - root.front().z;
+    if (std::hypot(dx, dz) > 1e-6f) heading = std::atan2(-dz, dx);
+}
+
+Vec3f rotate_y(const Vec3d& v, double angle) {
+    double c = std::cos(angle), s = std::sin(angle);
+    return {float(c * v[0] + s * v[2]), float(v[1]), float(-s * v[0] + c * v[2])};
+}
+
+Layer layer_from_graph(const MotionGraph& g, std::vector<int32_t> vertices) {
+    Layer layer;
+    layer.num_frames = g.num_frames;
+    layer.alive = g.alive;
+    layer.vertices = std::move(vertices);
+    layer.frame_step_cost = g.frame_step_cost > 0 ? g.frame_step_cost : 1.0f;
+    layer.loops = g.loops;
+    layer.out.resize(size_t(g.num_frames));
+    for (int p = 0; p < g.num_frames; ++p) {
+        if (!g.alive.empty() && !g.alive[size_t(p)]) continue;
+        int natural = g.successor(p);
+        for (int next : g.out_edges[size_t(p)]) {
+            if (next == natural) {
+                layer.out[size_t(p)].push_back({next, 0.0f, 0});
+                continue;
+            }
+            // A transition (p, q) continues with succ(q): find the cheapest such q.
+            const Transition* best = nullptr;
+            for (const Transition& tr : g.transitions)
+                if (tr.from == p && g.successor(tr.to) == next && (!best || tr.cost < best->cost)) best = &tr;
+            if (best) layer.out[size_t(p)].push_back({next, best->cost, best->blend_frames});
+        }
+    }
+    return layer;
+}
+
+TemplateMotion motion_from_analysis(const MeshAnimation& anim, const Analysis& a, bool dynamic) {
+    TemplateMotion m;
+    m.anim = &anim;
+    m.dynamic = dynamic;
+    m.metadata = a.metadata;
+    m.group_of_vertex = a.seg.group_of_vertex;
+    std::vector<std::vector<int32_t>> members(size_t(a.num_groups()));
+    for (int v = 0; v < anim.num_vertices; ++v) members[size_t(a.seg.group_of_vertex[size_t(v)])].push_back(v);
+    for (int g = 0; g < a.num_groups(); ++g) m.layers.push_back(layer_from_graph(a.layers[size_t(g)], members[size_t(g)]));
+    m.whole = layer_from_graph(a.whole, {});
+    return m;
+}
+
+SynthesisOptions::Method to_method(SynthMethod m) {
+    switch (m) {
+        case SynthMethod::traditional: return SynthesisOptions::Method::traditional;
+        case SynthMethod::naive: return SynthesisOptions::Method::naive;
+        default: return SynthesisOptions::Method::layered;
+    }
+}
+
+}  // namespace
+
+std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_file, const PipelineOptions& opt) {
+    auto t0 = Clock::now();
+    auto ps = std::make_unique<PreparedScene>();
+    ps->desc = load_scene(scene_file);
+    SceneDesc& d = ps->desc;
+    if (opt.method) d.method = *opt.method;
+    ps->out_dir = !opt.out_dir.empty()        ? opt.out_dir
+                  : d.output_folder.has_value() ? *d.output_folder
+                                                : std::filesystem::path("out") / d.name;
+
+    // ---- templates: load (in parallel: bamboo generation dominates) and analyse
+    const int T = int(d.templates.size());
+    ps->templates.resize(size_t(T));
+    std::vector<std::exception_ptr> errors(size_t(T));
+    parallel_for(0, T, 1, [&](int64_t b, int64_t e) {
+        for (int64_t i = b; i < e; ++i) {
+            try {
+                ps->templates[size_t(i)].anim = load_template_source(d.templates[size_t(i)]);
+            } catch (...) {
+                errors[size_t(i)] = std::current_exception();
+            }
+        }
+    });
+    for (auto& err : errors)
+        if (err) std::rethrow_exception(err);
+    ps->seconds_load = since(t0);
+
+    auto t1 = Clock::now();
+    for (int i = 0; i < T; ++i) {
+        const TemplateDesc& td = d.templates[size_t(i)];
+        SceneTemplate& st = ps->templates[size_t(i)];
+        if (st.anim.num_frames < 2)
+            fail(Exit::data, td.source_loc, "template \"", td.name, "\": its source has ", st.anim.num_frames,
+                 " frame(s); synthesis needs an animation");
+        AnalysisOptions ao;
+        ao.kind = td.kind == TemplateKind::dynamic ? ObjectKind::dynamic : ObjectKind::stationary;
+        ao.segment.groups = td.groups;
+        if (td.analysis_alpha) ao.segment.alpha = float(*td.analysis_alpha);
+        std::filesystem::path cache;
+        if (opt.analysis_cache) cache = ps->out_dir / "cache" / (td.name + ".analysis");
+        st.analysis = analyze(st.anim, ao, cache);
+        if (td.kind == TemplateKind::dynamic) root_speed_and_heading(st.anim, st.max_speed_mps, st.authored_heading);
+    }
+    for (int i = 0; i < T; ++i)
+        ps->motions.push_back(motion_from_analysis(ps->templates[size_t(i)].anim, ps->templates[size_t(i)].analysis,
+                                                   d.templates[size_t(i)].kind == TemplateKind::dynamic));
+    ps->seconds_analysis = since(t1);
+
+    // ---- placement
+    std::vector<TemplateFootprint> footprints;
+    for (const auto& st : ps->templates) {
+        auto b = st.anim.bounds();
+        footprints.push_back({{b[0][0], b[0][2]}, {b[1][0], b[1][2]}});
+    }
+    PlacementResult placed = place_scene_instances(d, footprints);
+    for (const auto& w : placed.warnings) warn(w);
+    ps->instances = std::move(placed.instances);
+    ps->placement = std::move(placed.regions);
+
+    // ---- synthesis options from [scene] and [synthesis]
+    SynthesisOptions& so = ps->options;
+    so.frames = d.frames;
+    so.fps = float(d.fps);
+    so.method = to_method(d.method);
+    so.alpha = float(d.synthesis.alpha);
+    so.beta = float(d.synthesis.beta);
+    so.overlap_run = d.synthesis.overlap_run;
+    so.initial_window = float(d.synthesis.initial_section);
+
+    // ---- per-instance requests: the force field or the path
+    ForceField field(d.forces);
+    std::vector<PathTrack> tracks;
+    for (const auto& p : d.paths) tracks.emplace_back(p, d.fps);
+    std::vector<std::vector<Vec3d>> arrows_per_frame(size_t(d.frames));
+    for (int f = 0; f < d.frames; ++f) field.arrows_at(f, arrows_per_frame[size_t(f)]);
+    ps->requests.resize(ps->instances.size());
+    parallel_for(0, int64_t(ps->instances.size()), 64, [&](int64_t b, int64_t e) {
+        std::vector<double> w;
+        for (int64_t i = b; i < e; ++i) {
+            const Instance& inst = ps->instances[size_t(i)];
+            InstanceRequest& r = ps->requests[size_t(i)];
+            r.template_index = inst.template_index;
+            r.ground_xz = {float(inst.position[0]), float(inst.position[2])};
+            r.seed = Hasher().add_pod(d.seed).add_pod(int64_t(i)).add("instance").digest();
+            const SceneTemplate& st = ps->templates[size_t(inst.template_index)];
+            if (inst.path_index >= 0) {
+                const PathTrack& track = tracks[size_t(inst.path_index)];
+                r.root_path.resize(size_t(d.frames));
+                for (int f = 0; f < d.frames; ++f) {
+                    PathPose pose = track.pose(inst.path_slot, f);
+                    // Root positions are divided by the scale that the world transform applies.
+                    r.root_path[size_t(f)] = {float(pose.position[0] / inst.scale), float(pose.position[2] / inst.scale),
+                                              float(pose.yaw - st.authored_heading)};
+                }
+            } else if (field.size() > 0) {
+                field.weights(inst.position, w);
+                r.target.resize(size_t(d.frames));
+                for (int f = 0; f < d.frames; ++f)
+                    r.target[size_t(f)] = rotate_y(ForceField::combine(w, arrows_per_frame[size_t(f)]), -inst.yaw);
+            }
+        }
+    });
+
+    // ---- hashes: the layout (what is placed and how it moves) and the constraints on top
+    Hasher layout;
+    layout.add(PIPELINE_VERSION).add_pod(d.frames).add_pod(d.fps).add_pod(d.seed).add_pod(so.method);
+    layout.add_pod(so.alpha).add_pod(so.beta).add_pod(so.overlap_run).add_pod(so.initial_window);
+    for (const auto& st : ps->templates) layout.add(st.anim.content_hash()).add(st.analysis.source_hash);
+    for (const auto& inst : ps->instances)
+        layout.add_pod(inst.template_index).add_pod(inst.position).add_pod(inst.yaw).add_pod(inst.scale);
+    ps->layout_hash = layout.hex();
+    Hasher full;
+    full.add(ps->layout_hash);
+    for (const auto& r : ps->requests) {
+        full.add(r.target.data(), r.target.size() * sizeof(Vec3f));
+        full.add(r.root_path.data(), r.root_path.size() * sizeof(RootPose));
+    }
+    ps->scene_hash = full.hex();
+    return ps;
+}
+
+std::optional<Plan> fresh_plan(const PreparedScene& scene) {
+    std::error_code ec;
+    if (!std::filesystem::exists(scene.plan_path(), ec)) return std::nullopt;
+    try {
+        Plan p = read_plan(scene.plan_path());
+        if (p.scene_hash == scene.scene_hash + ":" + scene.layout_hash) return p;
+    } catch (const Error& e) {
+        warn(scene.plan_path().string(), ": unreadable plan, synthesizing again (", e.what(), ")");
+    }
+    return std::nullopt;
+}
+
+SynthesisRun synthesize_scene(const PreparedScene& scene, bool reuse) {
+    auto t0 = Clock::now();
+    SynthesisRun run;
+    const std::string key = scene.scene_hash + ":" + scene.layout_hash;
+    std::optional<Plan> previous;
+    std::error_code ec;
+    if (reuse && std::filesystem::exists(scene.plan_path(), ec)) {
+        try {
+            previous = read_plan(scene.plan_path());
+        } catch (const Error& e) {
+            warn(scene.plan_path().string(), ": unreadable plan, synthesizing from scratch (", e.what(), ")");
+        }
+    }
+    if (previous && previous->scene_hash == key) {
+        run.plan = std::move(*previous);
+        run.reused = true;
+    } else {
+        // Same layout, other constraints: the paper's interactive edit.
+        const std::string& h = previous ? previous->scene_hash : key;
+        bool same_layout = previous && h.find(':') != std::string::npos &&
+                           h.substr(h.find(':') + 1) == scene.layout_hash &&
+                           previous->instances.size() == scene.requests.size();
+        run.incremental = same_layout;
+        run.plan = synthesize(scene.motions, scene.requests, scene.options, same_layout ? &*previous : nullptr);
+        run.plan.scene_hash = key;
+        write_plan(scene.plan_path(), run.plan);
+    }
+    run.plan_bytes = std::filesystem::file_size(scene.plan_path(), ec);
+    run.seconds = since(t0);
+    return run;
+}
+
+void instance_world_positions(const PreparedScene& scene, const Plan& plan, const PlanEvaluator& eval, int instance,
+                              float t, float* xyz) {
+    (void)plan;
+    eval.evaluate(instance, t, xyz);
+    const Instance& inst = scene.instances[size_t(instance)];
+    const int n = eval.num_vertices(instance);
+    const float s = float(inst.scale);
+    if (inst.path_index >= 0) {
+        // The evaluator already posed the walk at the (scale-divided) root path.
+        for (int v = 0; v < n * 3; ++v) xyz[v] *= s;
+        return;
+    }
+    const float c = float(std::cos(inst.yaw)), sn = float(std::sin(inst.yaw));
+    const float px = float(inst.position[0]), py = float(inst.position[1]), pz = float(inst.position[2]);
+    for (int v = 0; v < n; ++v) {
+        float* p = xyz + size_t(v) * 3;
+        float x = p[0] * s, y = p[1] * s, z = p[2] * s;
+        p[0] = c * x + sn * z + px;
+        p[1] = y + py;
+        p[2] = -sn * x + c * z + pz;
+    }
+}
+
+std::string instance_name(const PreparedScene& scene, int instance) {
+    const Instance& inst = scene.instances[size_t(instance)];
+    char buf[32];
+    std::snprintf(buf, sizeof buf, ".%04d", instance);
+    return scene.desc.templates[size_t(inst.template_index)].name + buf;
+}
+
+}  // namespace synth
