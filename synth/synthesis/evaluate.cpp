@@ -1,0 +1,284 @@
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <queue>
+
+#include "base/error.h"
+#include "synthesis/internal.h"
+#include "synthesis/plan.h"
+
+namespace synth {
+
+using Method = SynthesisOptions::Method;
+
+PlanEvaluator::SeamWeights compute_seam_weights(const MeshAnimation& anim, const std::vector<int32_t>& group_of_vertex,
+                                                int num_groups, float band) {
+    int N = anim.num_vertices;
+    PlanEvaluator::SeamWeights sw;
+    sw.offsets.assign(size_t(N) + 1, 0);
+    // Adjacency (CSR) with rest-frame edge lengths.
+    std::vector<std::array<int32_t, 2>> edges;
+    for (const auto& t : anim.triangles)
+        for (int k = 0; k < 3; ++k) {
+            int a = t[size_t(k)], b = t[size_t((k + 1) % 3)];
+            edges.push_back({std::min(a, b), std::max(a, b)});
+        }
+    std::sort(edges.begin(), edges.end());
+    edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+    std::vector<int32_t> adj_start(size_t(N) + 1, 0), adj;
+    std::vector<float> adj_len;
+    for (auto& e : edges) {
+        adj_start[size_t(e[0]) + 1]++;
+        adj_start[size_t(e[1]) + 1]++;
+    }
+    for (int v = 0; v < N; ++v) adj_start[size_t(v) + 1] += adj_start[size_t(v)];
+    adj.resize(size_t(adj_start[size_t(N)]));
+    adj_len.resize(adj.size());
+    {
+        std::vector<int32_t> fill(adj_start.begin(), adj_start.end() - 1);
+        for (auto& e : edges) {
+            Vec3f a = anim.vertex(0, e[0]), b = anim.vertex(0, e[1]);
+            float len = std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
+            adj[size_t(fill[size_t(e[0])])] = e[1];
+            adj_len[size_t(fill[size_t(e[0])]++)] = len;
+            adj[size_t(fill[size_t(e[1])])] = e[0];
+            adj_len[size_t(fill[size_t(e[1])]++)] = len;
+        }
+    }
+    // Per vertex: (group, raw weight); own group 1, others fall off with distance.
+    std::vector<std::vector<std::pair<int32_t, float>>> near(static_cast<size_t>(N));
+    for (int v = 0; v < N; ++v) near[size_t(v)].push_back({group_of_vertex[size_t(v)], 1.0f});
+    if (band > 0.0f && num_groups > 1) {
+        std::vector<float> dist(size_t(N), std::numeric_limits<float>::infinity());
+        std::vector<int32_t> touched;
+        using Item = std::pair<float, int32_t>;
+        for (int g = 0; g < num_groups; ++g) {
+            // Multi-source Dijkstra from g's boundary vertices, bounded by the band.
+            std::priority_queue<Item, std::vector<Item>, std::greater<Item>> pq;
+            for (int v = 0; v < N; ++v) {
+                if (group_of_vertex[size_t(v)] != g) continue;
+                for (int32_t k = adj_start[size_t(v)]; k < adj_start[size_t(v) + 1]; ++k)
+                    if (group_of_vertex[size_t(adj[size_t(k)])] != g) {
+                        dist[size_t(v)] = 0.0f;
+                        touched.push_back(v);
+                        pq.push({0.0f, v});
+                        break;
+                    }
+            }
+            while (!pq.empty()) {
+                auto [d, v] = pq.top();
+                pq.pop();
+                if (d > dist[size_t(v)]) continue;
+                for (int32_t k = adj_start[size_t(v)]; k < adj_start[size_t(v) + 1]; ++k) {
+                    int32_t u = adj[size_t(k)];
+                    if (group_of_vertex[size_t(u)] == g) continue;
+                    float nd = d + adj_len[size_t(k)];
+                    if (nd < band && nd < dist[size_t(u)]) {
+                        if (dist[size_t(u)] == std::numeric_limits<float>::infinity()) touched.push_back(u);
+                        dist[size_t(u)] = nd;
+                        pq.push({nd, u});
+                    }
+                }
+            }
+            for (int32_t v : touched) {
+                if (group_of_vertex[size_t(v)] != g) {
+                    float s = dist[size_t(v)] / band;
+                    float w = 1.0f - 3.0f * s * s + 2.0f * s * s * s;
+                    if (w > 1e-4f) near[size_t(v)].push_back({g, w});
+                }
+                dist[size_t(v)] = std::numeric_limits<float>::infinity();
+            }
+            touched.clear();
+        }
+    }
+    for (int v = 0; v < N; ++v) {
+        auto& l = near[size_t(v)];
+        std::stable_sort(l.begin() + 1, l.end(), [](auto& a, auto& b) { return a.second > b.second; });
+        if (l.size() > 4) l.resize(4);
+        float sum = 0.0f;
+        for (auto& gw : l) sum += gw.second;
+        for (auto& gw : l) {
+            sw.groups.push_back(gw.first);
+            sw.weights.push_back(gw.second / sum);
+        }
+        sw.offsets[size_t(v) + 1] = int32_t(sw.groups.size());
+    }
+    return sw;
+}
+
+struct PlanEvaluator::TemplateData {
+    const TemplateMotion* tm = nullptr;
+    int N = 0, F = 0, S = 1;
+    const float* X = nullptr;     // F by N by 3 frames evaluated (in-place for dynamic)
+    std::vector<float> in_place;  // dynamic: positions minus the root track
+    std::vector<uint8_t> loops;   // per group
+    SeamWeights seams;
+    std::vector<std::vector<int32_t>> solo;  // per group: vertices shown by that group alone
+    std::vector<int32_t> mixed;              // vertices blended across groups
+};
+
+PlanEvaluator::PlanEvaluator(const std::vector<TemplateMotion>& templates, const Plan& plan)
+    : m_templates(&templates), m_plan(&plan) {
+    Method method = plan.options.method;
+    for (const TemplateMotion& tm : templates) {
+        auto* d = new TemplateData;
+        m_data.push_back(d);
+        d->tm = &tm;
+        d->N = tm.anim->num_vertices;
+        d->F = tm.anim->num_frames;
+        d->S = detail::group_count(tm, method);
+        d->X = tm.anim->positions.data();
+        if (tm.dynamic) {
+            std::vector<RootPose> root = extract_root_motion(*tm.anim);
+            d->in_place = tm.anim->positions;
+            for (int f = 0; f < d->F; ++f)
+                for (int v = 0; v < d->N; ++v) {
+                    float* p = d->in_place.data() + (size_t(f) * d->N + v) * 3;
+                    p[0] -= root[size_t(f)].x;
+                    p[2] -= root[size_t(f)].z;
+                }
+            d->X = d->in_place.data();
+        }
+        for (int g = 0; g < d->S; ++g) d->loops.push_back(detail::layer_for(tm, method, g).loops);
+        std::vector<int32_t> gov(size_t(d->N), 0);
+        if (method == Method::layered) {
+            if (int(tm.group_of_vertex.size()) == d->N) {
+                gov = tm.group_of_vertex;
+            } else {
+                for (int g = 0; g < d->S; ++g)
+                    for (int32_t v : tm.layers[size_t(g)].vertices) gov[size_t(v)] = g;
+            }
+        }
+        float band = 0.0f;
+        if (method == Method::layered && d->S > 1 && plan.options.seam_band > 0.0f) {
+            auto b = tm.anim->bounds();
+            float dx = b[1][0] - b[0][0], dy = b[1][1] - b[0][1], dz = b[1][2] - b[0][2];
+            band = plan.options.seam_band * std::sqrt(dx * dx + dy * dy + dz * dz);
+        }
+        d->seams = compute_seam_weights(*tm.anim, gov, d->S, band);
+        d->solo.resize(size_t(d->S));
+        for (int v = 0; v < d->N; ++v) {
+            if (d->seams.offsets[size_t(v) + 1] - d->seams.offsets[size_t(v)] == 1)
+                d->solo[size_t(d->seams.groups[size_t(d->seams.offsets[size_t(v)])])].push_back(v);
+            else
+                d->mixed.push_back(v);
+        }
+    }
+}
+
+PlanEvaluator::~PlanEvaluator() {
+    for (TemplateData* d : m_data) delete d;
+}
+
+int PlanEvaluator::num_vertices(int instance) const {
+    return m_data[size_t(m_plan->instances[size_t(instance)].template_index)]->N;
+}
+
+const PlanEvaluator::SeamWeights& PlanEvaluator::seam_weights(int template_index) const {
+    return m_data[size_t(template_index)]->seams;
+}
+
+namespace {
+
+struct FrameMix {
+    int n = 0;
+    int32_t frame[4];
+    float weight[4];
+    void add(int32_t f, float w) {
+        if (w == 0.0f) return;
+        for (int i = 0; i < n; ++i)
+            if (frame[i] == f) {
+                weight[i] += w;
+                return;
+            }
+        frame[n] = f;
+        weight[n++] = w;
+    }
+};
+
+// Source frames (and weights) one track shows at integer output frame t.
+void track_at(const GroupTrack& track, int t, int F, bool loops, float scale, FrameMix& mix) {
+    auto it = std::upper_bound(track.pieces.begin(), track.pieces.end(), t,
+                               [](int tt, const Piece& p) { return tt < p.out_start; });
+    size_t k = size_t(it - track.pieces.begin()) - 1;
+    const Piece& p = track.pieces[k];
+    int i = t - p.out_start;
+    int src = p.src_start + i;
+    if (k > 0 && i < p.blend) {
+        const Piece& prev = track.pieces[k - 1];
+        // The motion we left keeps playing from its last frame and fades out.
+        int cont = prev.src_start + prev.length + i;
+        cont = loops ? cont % F : std::min(cont, F - 1);
+        float a = blend_weight(i, p.blend);
+        mix.add(cont, scale * a);
+        mix.add(src, scale * (1.0f - a));
+    } else {
+        mix.add(src, scale);
+    }
+}
+
+}  // namespace
+
+void PlanEvaluator::evaluate(int instance, float t, float* xyz) const {
+    const InstancePlan& ip = m_plan->instances[size_t(instance)];
+    const TemplateData& d = *m_data[size_t(ip.template_index)];
+    int frames = m_plan->frames();
+    t = std::clamp(t, 0.0f, float(frames - 1));
+    int t0 = int(std::floor(t));
+    float f = t - float(t0);
+    int t1 = std::min(t0 + 1, frames - 1);
+    // Up to 16 groups on the stack: evaluation runs per vertex buffer in hot render loops.
+    FrameMix local[16];
+    std::vector<FrameMix> heap;
+    FrameMix* mixes = local;
+    if (d.S > 16) {
+        heap.resize(size_t(d.S));
+        mixes = heap.data();
+    }
+    for (int g = 0; g < d.S; ++g) {
+        track_at(ip.groups[size_t(g)], t0, d.F, d.loops[size_t(g)], 1.0f - f, mixes[size_t(g)]);
+        if (f > 0.0f) track_at(ip.groups[size_t(g)], t1, d.F, d.loops[size_t(g)], f, mixes[size_t(g)]);
+    }
+    size_t stride = size_t(d.N) * 3;
+    auto at = [&](const FrameMix& m, int v, float* out) {
+        float x = 0, y = 0, z = 0;
+        for (int k = 0; k < m.n; ++k) {
+            const float* p = d.X + size_t(m.frame[k]) * stride + size_t(v) * 3;
+            x += m.weight[k] * p[0];
+            y += m.weight[k] * p[1];
+            z += m.weight[k] * p[2];
+        }
+        out[0] = x;
+        out[1] = y;
+        out[2] = z;
+    };
+    for (int g = 0; g < d.S; ++g)
+        for (int32_t v : d.solo[size_t(g)]) at(mixes[size_t(g)], v, xyz + size_t(v) * 3);
+    for (int32_t v : d.mixed) {
+        float acc[3] = {0, 0, 0}, tmp[3];
+        for (int32_t k = d.seams.offsets[size_t(v)]; k < d.seams.offsets[size_t(v) + 1]; ++k) {
+            at(mixes[size_t(d.seams.groups[size_t(k)])], v, tmp);
+            float w = d.seams.weights[size_t(k)];
+            acc[0] += w * tmp[0];
+            acc[1] += w * tmp[1];
+            acc[2] += w * tmp[2];
+        }
+        std::copy(acc, acc + 3, xyz + size_t(v) * 3);
+    }
+    if (!ip.root_path.empty()) {
+        // Pose the in-place motion at the root (linear between output frames).
+        const RootPose& a = ip.root_path[size_t(t0)];
+        const RootPose& b = ip.root_path[size_t(t1)];
+        float rx = a.x + f * (b.x - a.x), rz = a.z + f * (b.z - a.z);
+        float h = a.heading + f * (b.heading - a.heading);
+        float c = std::cos(h), s = std::sin(h);
+        for (int v = 0; v < d.N; ++v) {
+            float* p = xyz + size_t(v) * 3;
+            float x = p[0], z = p[2];
+            p[0] = c * x + s * z + rx;
+            p[2] = -s * x + c * z + rz;
+        }
+    }
+}
+
+}  // namespace synth

@@ -1,0 +1,60 @@
+// Shared between the synthesis translation units (not installed API).
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "synthesis/plan.h"
+
+namespace synth::detail {
+
+/// splitmix64: a tiny deterministic generator (same stream on every platform).
+struct Rng {
+    uint64_t state;
+    explicit Rng(uint64_t seed) : state(seed) {}
+    uint64_t next() {
+        uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+        z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+        z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+        return z ^ (z >> 31);
+    }
+    /// Uniform in [0, n) (n > 0).
+    uint32_t below(uint32_t n) { return uint32_t((next() >> 32) * n >> 32); }
+    float uniform() { return float(next() >> 40) * (1.0f / 16777216.0f); }
+};
+
+inline uint64_t mix_seed(uint64_t a, uint64_t b) {
+    Rng r(a ^ (b * 0xD1B54A32D192ED03ull));
+    r.next();
+    return r.next();
+}
+
+inline float arrow_distance(const Vec3f& a, const Vec3f& b) {
+    float dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
+    return std::sqrt(dx * dx + dy * dy + dz * dz);
+}
+
+/// The layer group g of template `tm` plays under `method`.
+inline const Layer& layer_for(const TemplateMotion& tm, SynthesisOptions::Method method, int g) {
+    return method == SynthesisOptions::Method::layered ? tm.layers[size_t(g)] : tm.whole;
+}
+inline int group_count(const TemplateMotion& tm, SynthesisOptions::Method method) {
+    return method == SynthesisOptions::Method::layered ? int(tm.layers.size()) : 1;
+}
+
+/// Source frame shown per output frame of one track (blend targets).
+std::vector<int32_t> track_walk(const GroupTrack& track, int frames);
+
+/// Per-source-frame arrows used for group g (layer's, template's, derived root
+/// velocity for dynamic templates without metadata, or zeros): F entries.
+std::vector<Vec3f> group_metadata(const TemplateMotion& tm, const Layer& layer, float speed_ref_mps);
+
+/// ĉ per output frame for a request (padded with the last key, zero if none).
+std::vector<Vec3f> request_target(const TemplateMotion& tm, const InstanceRequest& req,
+                                  const SynthesisOptions& options);
+
+/// Reference speed (m/s) of |arrow| = 1 for a dynamic template.
+float reference_speed(const TemplateMotion& tm, float speed_ref_mps);
+
+}  // namespace synth::detail

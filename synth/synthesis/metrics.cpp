@@ -1,0 +1,245 @@
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "base/parallel.h"
+#include "synthesis/internal.h"
+#include "synthesis/plan.h"
+
+namespace synth {
+
+using Method = SynthesisOptions::Method;
+
+namespace {
+
+float accel_at(const float* prev, const float* cur, const float* next, int N) {
+    double s = 0;
+    for (int k = 0; k < N * 3; ++k) {
+        double a = double(next[k]) - 2.0 * cur[k] + prev[k];
+        s += a * a;
+    }
+    return N > 0 ? float(std::sqrt(s / N)) : 0.0f;
+}
+
+float percentile99(std::vector<float> v) {
+    if (v.empty()) return 0.0f;
+    std::sort(v.begin(), v.end());
+    size_t k = size_t(std::ceil(0.99 * double(v.size()))) - 1;
+    return v[std::min(k, v.size() - 1)];
+}
+
+struct Edge {
+    int32_t a, b;
+    float rest, lo, hi;
+};
+
+}  // namespace
+
+std::vector<float> acceleration_track(const float* frames, int n, int num_vertices) {
+    std::vector<float> a;
+    size_t stride = size_t(num_vertices) * 3;
+    for (int t = 1; t + 1 < n; ++t)
+        a.push_back(accel_at(frames + size_t(t - 1) * stride, frames + size_t(t) * stride,
+                             frames + size_t(t + 1) * stride, num_vertices));
+    return a;
+}
+
+float source_acceleration(const MeshAnimation& anim) {
+    return percentile99(acceleration_track(anim.positions.data(), anim.num_frames, anim.num_vertices));
+}
+
+PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates, const std::vector<InstanceRequest>& requests,
+                            const Plan& plan, int max_sampled) {
+    PlanMetrics m;
+    const SynthesisOptions& o = plan.options;
+    size_t n = plan.instances.size();
+    int frames = o.frames;
+    if (n == 0) return m;
+
+    // ---- plan-level metrics over every instance --------------------------------
+    double cerr = 0, trans = 0, energy = 0;
+    std::vector<std::vector<std::vector<uint8_t>>> used(templates.size());
+    for (size_t i = 0; i < n; ++i) {
+        const InstancePlan& ip = plan.instances[i];
+        const TemplateMotion& tm = templates[size_t(ip.template_index)];
+        std::vector<Vec3f> target = detail::request_target(tm, requests[i], o);
+        auto& u = used[size_t(ip.template_index)];
+        if (u.empty()) u.assign(ip.groups.size(), std::vector<uint8_t>(size_t(tm.anim->num_frames), 0));
+        double ci = 0;
+        for (size_t g = 0; g < ip.groups.size(); ++g) {
+            const Layer& layer = detail::layer_for(tm, o.method, int(g));
+            std::vector<Vec3f> meta = detail::group_metadata(tm, layer, o.speed_ref_mps);
+            float share = o.method == Method::layered ? float(layer.vertices.size()) / float(tm.anim->num_vertices) : 1.0f;
+            const GroupTrack& tr = ip.groups[g];
+            trans += double(tr.pieces.size()) - 1.0;
+            double cg = 0;
+            for (const Piece& p : tr.pieces)
+                for (int k = 0; k < p.length; ++k) {
+                    cg += detail::arrow_distance(meta[size_t(p.src_start + k)], target[size_t(p.out_start + k)]);
+                    u[g][size_t(p.src_start + k)] = 1;
+                }
+            ci += share * cg / frames;
+        }
+        cerr += ci;
+        energy += ip.energy;
+    }
+    m.constraint_error = float(cerr / double(n));
+    m.transitions_per_instance = float(trans / double(n));
+    m.energy = float(energy / double(n));
+    {
+        double cov = 0;
+        int cnt = 0;
+        for (auto& tg : used)
+            for (auto& g : tg) {
+                cov += double(std::count(g.begin(), g.end(), uint8_t(1))) / double(g.size());
+                ++cnt;
+            }
+        m.coverage = cnt ? float(cov / cnt) : 0.0f;
+    }
+    std::vector<int32_t> nn = nearest_neighbours(plan);
+    for (size_t i = 0; i < n; ++i) {
+        if (nn[i] < 0) continue;
+        int r = shared_run(plan, int(i), nn[i]);
+        m.repetition_max = std::max(m.repetition_max, r);
+        if (o.overlap_run > 0 && r >= o.overlap_run) m.repetition_pairs_over++;
+    }
+
+    // ---- per-vertex metrics on a sample ------------------------------------------
+    size_t ns = std::min(n, size_t(std::max(1, max_sampled)));
+    std::vector<size_t> sample(ns);
+    for (size_t k = 0; k < ns; ++k) sample[k] = k * n / ns;
+    m.sampled_instances = int(ns);
+    PlanEvaluator eval(templates, plan);
+
+    // Per template: a_src (dynamic: on the in-place motion), cross-group edges with their source ranges.
+    struct TplInfo {
+        float a_src = 0;
+        std::vector<Edge> seam;
+        float ground = 0, contact_eps = 0;
+        bool ready = false;
+    };
+    std::vector<TplInfo> info(templates.size());
+    for (size_t k : sample) {
+        int ti = plan.instances[k].template_index;
+        TplInfo& ti_info = info[size_t(ti)];
+        if (ti_info.ready) continue;
+        ti_info.ready = true;
+        const TemplateMotion& tm = templates[size_t(ti)];
+        const MeshAnimation& A = *tm.anim;
+        std::vector<float> src = A.positions;
+        if (tm.dynamic) {
+            std::vector<RootPose> root = extract_root_motion(A);
+            for (int f = 0; f < A.num_frames; ++f)
+                for (int v = 0; v < A.num_vertices; ++v) {
+                    src[(size_t(f) * A.num_vertices + v) * 3 + 0] -= root[size_t(f)].x;
+                    src[(size_t(f) * A.num_vertices + v) * 3 + 2] -= root[size_t(f)].z;
+                }
+        }
+        ti_info.a_src = percentile99(acceleration_track(src.data(), A.num_frames, A.num_vertices));
+        auto b = A.bounds();
+        ti_info.ground = b[0][1];
+        ti_info.contact_eps = 0.02f * (b[1][1] - b[0][1]);
+        if (o.method == Method::layered && int(tm.group_of_vertex.size()) == A.num_vertices) {
+            std::vector<std::array<int32_t, 2>> es;
+            for (const auto& t : A.triangles)
+                for (int c = 0; c < 3; ++c) {
+                    int a = t[size_t(c)], bb = t[size_t((c + 1) % 3)];
+                    if (tm.group_of_vertex[size_t(a)] != tm.group_of_vertex[size_t(bb)])
+                        es.push_back({std::min(a, bb), std::max(a, bb)});
+                }
+            std::sort(es.begin(), es.end());
+            es.erase(std::unique(es.begin(), es.end()), es.end());
+            for (auto& e : es) {
+                Edge ed{e[0], e[1], 0, 1e30f, 0};
+                for (int f = 0; f < A.num_frames; ++f) {
+                    Vec3f p = A.vertex(f, e[0]), q = A.vertex(f, e[1]);
+                    float len = std::sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) +
+                                          (p[2] - q[2]) * (p[2] - q[2]));
+                    if (f == 0) ed.rest = len;
+                    ed.lo = std::min(ed.lo, len);
+                    ed.hi = std::max(ed.hi, len);
+                }
+                if (ed.rest > 0) ti_info.seam.push_back(ed);
+            }
+        }
+    }
+    if (!templates.empty()) m.a_src = info[size_t(plan.instances[sample[0]].template_index)].a_src;
+
+    struct Acc {
+        float pop = 0;
+        double over = 0, frames = 0, seam_sum = 0, seam_n = 0, slide_sum = 0, slide_n = 0;
+        float seam_max = 0;
+    };
+    std::vector<Acc> acc(ns);
+    parallel_for(0, int64_t(ns), 1, [&](int64_t b, int64_t e) {
+        for (int64_t k = b; k < e; ++k) {
+            size_t i = sample[size_t(k)];
+            const InstancePlan& ip = plan.instances[i];
+            const TemplateMotion& tm = templates[size_t(ip.template_index)];
+            const TplInfo& ti = info[size_t(ip.template_index)];
+            int N = tm.anim->num_vertices;
+            std::vector<float> win[3];
+            for (auto& w : win) w.resize(size_t(N) * 3);
+            std::vector<float> heights(static_cast<size_t>(N));
+            Acc& a = acc[size_t(k)];
+            // Rolling window of three evaluated frames: memory stays at 3 N.
+            for (int t = 0; t < frames; ++t) {
+                std::vector<float>& cur = win[t % 3];
+                eval.evaluate(int(i), float(t), cur.data());
+                if (t >= 2) {
+                    float at = accel_at(win[(t - 2) % 3].data(), win[(t - 1) % 3].data(), cur.data(), N);
+                    // Dynamic: the root path is included (uniform root motion adds nothing).
+                    float ratio = ti.a_src > 0 ? at / ti.a_src : 0.0f;
+                    a.pop = std::max(a.pop, ratio);
+                    a.over += at > 2.0f * ti.a_src ? 1 : 0;
+                    a.frames += 1;
+                }
+                for (const Edge& ed : ti.seam) {
+                    const float* p = cur.data() + size_t(ed.a) * 3;
+                    const float* q = cur.data() + size_t(ed.b) * 3;
+                    float len = std::sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) +
+                                          (p[2] - q[2]) * (p[2] - q[2]));
+                    float ex = std::max({0.0f, len - ed.hi, ed.lo - len}) / ed.rest;
+                    a.seam_sum += ex;
+                    a.seam_n += 1;
+                    a.seam_max = std::max(a.seam_max, ex);
+                }
+                if (tm.dynamic && t >= 1) {
+                    // Foot sliding: lowest 5 % of vertices that touch the ground in both frames.
+                    const std::vector<float>& pr = win[(t - 1) % 3];
+                    for (int v = 0; v < N; ++v) heights[size_t(v)] = cur[size_t(v) * 3 + 1];
+                    size_t kth = size_t(std::max(0, int(0.05 * N) - 1));
+                    std::nth_element(heights.begin(), heights.begin() + long(kth), heights.end());
+                    float cut = std::min(heights[kth], ti.ground + ti.contact_eps);
+                    for (int v = 0; v < N; ++v) {
+                        float y0 = pr[size_t(v) * 3 + 1], y1 = cur[size_t(v) * 3 + 1];
+                        if (y1 > cut || y0 > ti.ground + ti.contact_eps) continue;
+                        float dx = cur[size_t(v) * 3] - pr[size_t(v) * 3];
+                        float dz = cur[size_t(v) * 3 + 2] - pr[size_t(v) * 3 + 2];
+                        a.slide_sum += std::sqrt(dx * dx + dz * dz) * o.fps;
+                        a.slide_n += 1;
+                    }
+                }
+            }
+        }
+    });
+    double pop_sum = 0, over = 0, fr = 0, seam_sum = 0, seam_n = 0, slide_sum = 0, slide_n = 0;
+    for (const Acc& a : acc) {
+        m.pop_ratio = std::max(m.pop_ratio, a.pop);
+        pop_sum += a.pop;
+        over += a.over;
+        fr += a.frames;
+        seam_sum += a.seam_sum;
+        seam_n += a.seam_n;
+        slide_sum += a.slide_sum;
+        slide_n += a.slide_n;
+        m.seam_stretch_max = std::max(m.seam_stretch_max, a.seam_max);
+    }
+    m.pop_ratio_mean = float(pop_sum / double(ns));
+    m.pop_fraction = fr > 0 ? float(over / fr) : 0.0f;
+    m.seam_stretch_mean = seam_n > 0 ? float(seam_sum / seam_n) : 0.0f;
+    m.foot_sliding_mps = slide_n > 0 ? float(slide_sum / slide_n) : 0.0f;
+    return m;
+}
+
+}  // namespace synth

@@ -1,0 +1,308 @@
+#include "synthesis/plan.h"
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include "base/error.h"
+#include "base/file_util.h"
+#include "base/hash.h"
+#include "synthesis/internal.h"
+
+namespace synth {
+
+static_assert(std::endian::native == std::endian::little, "plan files are little-endian");
+
+size_t Plan::num_pieces() const {
+    size_t n = 0;
+    for (const InstancePlan& ip : instances)
+        for (const GroupTrack& g : ip.groups) n += g.pieces.size();
+    return n;
+}
+
+std::vector<int32_t> plan_walk(const Plan& plan, int instance, int group) {
+    return detail::track_walk(plan.instances[size_t(instance)].groups[size_t(group)], plan.frames());
+}
+
+// ---- binary form ---------------------------------------------------------------
+
+namespace {
+
+constexpr char MAGIC[8] = {'B', 'L', 'P', 'L', 'A', 'N', '\0', '\0'};
+
+struct Writer {
+    std::string out;
+    template <typename T>
+    void pod(const T& v) {
+        out.append(reinterpret_cast<const char*>(&v), sizeof(T));
+    }
+    template <typename T>
+    void array(const std::vector<T>& v) {
+        pod(uint64_t(v.size()));
+        out.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+    }
+};
+
+struct Reader {
+    const std::string& in;
+    const std::string& name;
+    size_t at = 0;
+    [[noreturn]] void bad(const char* what) const {
+        fail(Exit::data, FileLoc{name}, "corrupt plan: ", what, " at byte ", at);
+    }
+    template <typename T>
+    T pod() {
+        if (in.size() - at < sizeof(T)) bad("truncated");
+        T v;
+        std::memcpy(&v, in.data() + at, sizeof(T));
+        at += sizeof(T);
+        return v;
+    }
+    template <typename T>
+    std::vector<T> array() {
+        uint64_t n = pod<uint64_t>();
+        if (n > (in.size() - at) / sizeof(T)) bad("array longer than the file");
+        std::vector<T> v(static_cast<size_t>(n));
+        std::memcpy(v.data(), in.data() + at, size_t(n) * sizeof(T));
+        at += size_t(n) * sizeof(T);
+        return v;
+    }
+};
+
+void write_options(Writer& w, const SynthesisOptions& o) {
+    w.pod(int32_t(o.frames));
+    w.pod(o.fps);
+    w.pod(uint8_t(o.method));
+    w.pod(o.alpha);
+    w.pod(o.beta);
+    w.pod(int32_t(o.iterations));
+    w.pod(int32_t(o.window));
+    w.pod(int32_t(o.overlap_run));
+    w.pod(int32_t(o.overlap_attempts));
+    w.pod(o.repel);
+    w.pod(o.seam_band);
+    w.pod(o.initial_window);
+    w.pod(o.speed_ref_mps);
+}
+
+SynthesisOptions read_options(Reader& r) {
+    SynthesisOptions o;
+    o.frames = r.pod<int32_t>();
+    o.fps = r.pod<float>();
+    uint8_t m = r.pod<uint8_t>();
+    if (m > 2) r.bad("unknown method");
+    o.method = SynthesisOptions::Method(m);
+    o.alpha = r.pod<float>();
+    o.beta = r.pod<float>();
+    o.iterations = r.pod<int32_t>();
+    o.window = r.pod<int32_t>();
+    o.overlap_run = r.pod<int32_t>();
+    o.overlap_attempts = r.pod<int32_t>();
+    o.repel = r.pod<float>();
+    o.seam_band = r.pod<float>();
+    o.initial_window = r.pod<float>();
+    o.speed_ref_mps = r.pod<float>();
+    if (o.frames < 1) r.bad("frames < 1");
+    return o;
+}
+
+}  // namespace
+
+std::string encode_plan(const Plan& plan) {
+    Writer w;
+    w.out.append(MAGIC, sizeof(MAGIC));
+    w.pod(Plan::VERSION);
+    w.pod(uint64_t(plan.scene_hash.size()));
+    w.out += plan.scene_hash;
+    write_options(w, plan.options);
+    w.pod(uint64_t(plan.instances.size()));
+    for (const InstancePlan& ip : plan.instances) {
+        w.pod(ip.template_index);
+        w.pod(ip.ground_xz);
+        w.pod(ip.seed);
+        w.pod(ip.energy_initial);
+        w.pod(ip.energy);
+        w.pod(ip.resyntheses);
+        w.pod(uint32_t(ip.groups.size()));
+        for (const GroupTrack& g : ip.groups) w.array(g.pieces);
+        w.array(ip.root_path);
+        w.array(ip.target_hash);
+    }
+    w.pod(hash_bytes(w.out.data(), w.out.size()));
+    return std::move(w.out);
+}
+
+Plan decode_plan(const std::string& bytes, const std::string& name) {
+    Reader r{bytes, name};
+    if (bytes.size() < sizeof(MAGIC) + 12 || std::memcmp(bytes.data(), MAGIC, sizeof(MAGIC)) != 0)
+        fail(Exit::data, FileLoc{name}, "not a Backlot plan file");
+    uint64_t sum;
+    std::memcpy(&sum, bytes.data() + bytes.size() - 8, 8);
+    if (sum != hash_bytes(bytes.data(), bytes.size() - 8)) fail(Exit::data, FileLoc{name}, "corrupt plan: checksum mismatch");
+    r.at = sizeof(MAGIC);
+    uint32_t version = r.pod<uint32_t>();
+    if (version != Plan::VERSION)
+        fail(Exit::data, FileLoc{name}, "plan version ", version, " (this build reads ", Plan::VERSION, "): rerun synth");
+    Plan plan;
+    uint64_t hn = r.pod<uint64_t>();
+    if (hn > bytes.size() - r.at) r.bad("scene hash");
+    plan.scene_hash = bytes.substr(r.at, size_t(hn));
+    r.at += size_t(hn);
+    plan.options = read_options(r);
+    uint64_t n = r.pod<uint64_t>();
+    if (n > bytes.size()) r.bad("instance count");
+    plan.instances.resize(size_t(n));
+    for (InstancePlan& ip : plan.instances) {
+        ip.template_index = r.pod<int32_t>();
+        ip.ground_xz = r.pod<std::array<float, 2>>();
+        ip.seed = r.pod<uint64_t>();
+        ip.energy_initial = r.pod<float>();
+        ip.energy = r.pod<float>();
+        ip.resyntheses = r.pod<int32_t>();
+        uint32_t groups = r.pod<uint32_t>();
+        if (groups > bytes.size()) r.bad("group count");
+        ip.groups.resize(groups);
+        for (GroupTrack& g : ip.groups) {
+            g.pieces = r.array<Piece>();
+            // Pieces must tile the output frames so that evaluation never reads outside.
+            int32_t t = 0;
+            for (const Piece& p : g.pieces) {
+                if (p.out_start != t || p.length < 1 || p.src_start < 0 || p.blend < 0 || p.blend > p.length)
+                    r.bad("pieces do not tile the output");
+                t += p.length;
+            }
+            if (t != plan.options.frames) r.bad("pieces do not cover the output");
+        }
+        ip.root_path = r.array<RootPose>();
+        ip.target_hash = r.array<uint64_t>();
+    }
+    if (r.at != bytes.size() - 8) r.bad("trailing bytes");
+    return plan;
+}
+
+void write_plan(const std::filesystem::path& path, const Plan& plan) { write_file_atomic(path, encode_plan(plan)); }
+
+Plan read_plan(const std::filesystem::path& path) {
+    std::vector<uint8_t> b = read_file_bytes(path);
+    return decode_plan(std::string(b.begin(), b.end()), path.string());
+}
+
+// ---- neighbours -----------------------------------------------------------------
+
+namespace {
+
+// Intervals [a, b) of output frames where two tracks show the same source frame.
+void same_intervals(const GroupTrack& x, const GroupTrack& y, std::vector<std::pair<int, int>>& out) {
+    out.clear();
+    size_t i = 0, j = 0;
+    while (i < x.pieces.size() && j < y.pieces.size()) {
+        const Piece& p = x.pieces[i];
+        const Piece& q = y.pieces[j];
+        int a = std::max(p.out_start, q.out_start);
+        int b = std::min(p.out_start + p.length, q.out_start + q.length);
+        // Inside both pieces the frame is out + offset: equal everywhere or nowhere.
+        if (a < b && p.src_start - p.out_start == q.src_start - q.out_start) {
+            if (!out.empty() && out.back().second == a)
+                out.back().second = b;
+            else
+                out.push_back({a, b});
+        }
+        if (p.out_start + p.length <= q.out_start + q.length)
+            ++i;
+        else
+            ++j;
+    }
+}
+
+}  // namespace
+
+int shared_run(const Plan& plan, int a, int b) {
+    const InstancePlan& x = plan.instances[size_t(a)];
+    const InstancePlan& y = plan.instances[size_t(b)];
+    if (x.template_index != y.template_index || x.groups.size() != y.groups.size() || x.groups.empty()) return 0;
+    std::vector<std::pair<int, int>> acc, cur, merged;
+    same_intervals(x.groups[0], y.groups[0], acc);
+    for (size_t g = 1; g < x.groups.size() && !acc.empty(); ++g) {
+        same_intervals(x.groups[g], y.groups[g], cur);
+        merged.clear();
+        size_t i = 0, j = 0;
+        while (i < acc.size() && j < cur.size()) {
+            int lo = std::max(acc[i].first, cur[j].first), hi = std::min(acc[i].second, cur[j].second);
+            if (lo < hi) merged.push_back({lo, hi});
+            if (acc[i].second <= cur[j].second)
+                ++i;
+            else
+                ++j;
+        }
+        acc.swap(merged);
+    }
+    int best = 0;
+    for (auto& iv : acc) best = std::max(best, iv.second - iv.first);
+    return best;
+}
+
+std::vector<int32_t> nearest_neighbours(const Plan& plan) {
+    size_t n = plan.instances.size();
+    std::vector<int32_t> nn(n, -1);
+    int templates = 0;
+    for (const InstancePlan& ip : plan.instances) templates = std::max(templates, ip.template_index + 1);
+    for (int tpl = 0; tpl < templates; ++tpl) {
+        std::vector<int32_t> ids;
+        float lo[2] = {std::numeric_limits<float>::max(), std::numeric_limits<float>::max()};
+        float hi[2] = {-lo[0], -lo[1]};
+        for (size_t i = 0; i < n; ++i)
+            if (plan.instances[i].template_index == tpl) {
+                ids.push_back(int32_t(i));
+                for (int k = 0; k < 2; ++k) {
+                    lo[k] = std::min(lo[k], plan.instances[i].ground_xz[size_t(k)]);
+                    hi[k] = std::max(hi[k], plan.instances[i].ground_xz[size_t(k)]);
+                }
+            }
+        if (ids.size() < 2) continue;
+        // A uniform grid of about one instance per cell.
+        float ext = std::max({hi[0] - lo[0], hi[1] - lo[1], 1e-3f});
+        int res = std::clamp(int(std::sqrt(double(ids.size()))), 1, 4096);
+        float cell = ext / float(res) * 1.0001f;
+        std::vector<int32_t> start(size_t(res) * res + 1, 0), items(ids.size());
+        auto cell_of = [&](int32_t i, int k) {
+            return std::clamp(int((plan.instances[size_t(i)].ground_xz[size_t(k)] - lo[k]) / cell), 0, res - 1);
+        };
+        for (int32_t i : ids) start[size_t(cell_of(i, 1) * res + cell_of(i, 0)) + 1]++;
+        for (size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
+        std::vector<int32_t> fill(start.begin(), start.end() - 1);
+        for (int32_t i : ids) items[size_t(fill[size_t(cell_of(i, 1) * res + cell_of(i, 0))]++)] = i;
+        for (int32_t i : ids) {
+            int cx = cell_of(i, 0), cz = cell_of(i, 1);
+            const auto& pi = plan.instances[size_t(i)].ground_xz;
+            float best = std::numeric_limits<float>::max();
+            int32_t best_j = -1;
+            for (int ring = 0; ring < res; ++ring) {
+                // Everything beyond this ring is at least ring*cell away.
+                float reach = float(ring - 1) * cell;
+                if (best_j >= 0 && reach > 0 && reach * reach > best) break;
+                for (int z = cz - ring; z <= cz + ring; ++z)
+                    for (int x = cx - ring; x <= cx + ring; ++x) {
+                        if (std::max(std::abs(x - cx), std::abs(z - cz)) != ring) continue;
+                        if (x < 0 || z < 0 || x >= res || z >= res) continue;
+                        size_t c = size_t(z * res + x);
+                        for (int32_t k = start[c]; k < start[c + 1]; ++k) {
+                            int32_t j = items[size_t(k)];
+                            if (j == i) continue;
+                            const auto& pj = plan.instances[size_t(j)].ground_xz;
+                            float d = (pi[0] - pj[0]) * (pi[0] - pj[0]) + (pi[1] - pj[1]) * (pi[1] - pj[1]);
+                            if (d < best || (d == best && j < best_j)) {
+                                best = d;
+                                best_j = j;
+                            }
+                        }
+                    }
+            }
+            nn[size_t(i)] = best_j;
+        }
+    }
+    return nn;
+}
+
+}  // namespace synth

@@ -1,0 +1,144 @@
+// The playback plan: for every instance and group, the pieces of source frames
+// with the transitions and blends between them. Its size grows with instances
+// × transitions (dynamic instances add their root path), never with vertices.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "synthesis/synthesis.h"
+
+namespace synth {
+
+/// Output frames [out_start, out_start + length) show source frames
+/// src_start, src_start + 1, ... . A piece after the first is entered by a
+/// transition from the previous piece's last frame p, blended over `blend`
+/// frames: frame i < blend shows α(i)·X[p+1+i] + (1 − α(i))·X[src_start+i].
+struct Piece {
+    int32_t out_start = 0;
+    int32_t src_start = 0;
+    int32_t length = 0;
+    int32_t blend = 0;  ///< <= length; 0 for the first piece
+    bool operator==(const Piece&) const = default;
+};
+
+struct GroupTrack {
+    std::vector<Piece> pieces;  ///< cover 0..frames-1 in order, without gaps
+    bool operator==(const GroupTrack&) const = default;
+};
+
+struct InstancePlan {
+    int32_t template_index = 0;
+    std::array<float, 2> ground_xz = {0.0f, 0.0f};
+    uint64_t seed = 0;
+    std::vector<GroupTrack> groups;   ///< S (layered) or 1 (traditional, naive)
+    std::vector<RootPose> root_path;  ///< dynamic: one per output frame (else empty)
+    /// Hash of the target per block of TARGET_BLOCK output frames (incremental edits).
+    std::vector<uint64_t> target_hash;
+    float energy_initial = 0.0f;      ///< E of the walks before hill climbing
+    float energy = 0.0f;              ///< E after it
+    int32_t resyntheses = 0;          ///< neighbour-check re-syntheses it took
+    bool operator==(const InstancePlan&) const = default;
+};
+
+inline constexpr int TARGET_BLOCK = 64;
+
+struct Plan {
+    static constexpr uint32_t VERSION = 1;
+    std::string scene_hash;  ///< caller-given (stale-plan detection)
+    SynthesisOptions options;
+    std::vector<InstancePlan> instances;
+    bool operator==(const Plan&) const = default;
+
+    int frames() const { return options.frames; }
+    /// Total pieces over all instances and groups.
+    size_t num_pieces() const;
+};
+
+/// Source frame group `group` of `instance` shows at each output frame (the
+/// blend target during blends): F̂ entries.
+std::vector<int32_t> plan_walk(const Plan& plan, int instance, int group);
+
+/// Versioned little-endian binary ("BLPLAN", version, options, instances),
+/// written atomically. Round trip is byte-identical.
+std::string encode_plan(const Plan& plan);
+Plan decode_plan(const std::string& bytes, const std::string& name = "plan");
+void write_plan(const std::filesystem::path& path, const Plan& plan);
+/// Throws Exit::no_input (missing), Exit::data (corrupt, wrong version).
+Plan read_plan(const std::filesystem::path& path);
+
+/// Vertex positions of any instance at any (fractional) output frame, in the
+/// template's local space. Holds per-template precomputations (seam weights,
+/// in-place motion of dynamic templates); cheap to query from many threads.
+class PlanEvaluator {
+public:
+    PlanEvaluator(const std::vector<TemplateMotion>& templates, const Plan& plan);
+
+    /// @param[in]  t    output frame, fractional allowed (clamped to [0, F̂−1])
+    /// @param[out] xyz  N by 3 floats of the instance's template
+    void evaluate(int instance, float t, float* xyz) const;
+    int num_vertices(int instance) const;
+
+    /// Per vertex (N+1 offsets into seam_groups/seam_weights): the groups blended there.
+    struct SeamWeights {
+        std::vector<int32_t> offsets;
+        std::vector<int32_t> groups;
+        std::vector<float> weights;
+    };
+    const SeamWeights& seam_weights(int template_index) const;
+
+    struct TemplateData;
+    ~PlanEvaluator();
+
+private:
+    const std::vector<TemplateMotion>* m_templates;
+    const Plan* m_plan;
+    std::vector<TemplateData*> m_data;
+};
+
+/// Seam weights for one template: per vertex, each group within `band` metres
+/// along mesh edges (multi-source Dijkstra from every group), weighted by
+/// 1 − 3s² + 2s³ with s = distance/band, normalised; at most 4 groups.
+PlanEvaluator::SeamWeights compute_seam_weights(const MeshAnimation& anim,
+                                                const std::vector<int32_t>& group_of_vertex,
+                                                int num_groups, float band);
+
+/// DESIGN.md "Metrics". Per-vertex metrics (acceleration, pops, seam stretch,
+/// foot sliding) are averaged over an evenly spaced sample of at most
+/// `max_sampled` instances; the others use every instance.
+struct PlanMetrics {
+    int sampled_instances = 0;
+    float a_src = 0.0f;             ///< 99th percentile of the source's a_t (first sampled template)
+    float pop_ratio = 0.0f;         ///< max over sampled instances of max_t a_t / a_src(template)
+    float pop_ratio_mean = 0.0f;    ///< mean over sampled instances
+    float pop_fraction = 0.0f;      ///< fraction of sampled frames with a_t > 2·a_src
+    float seam_stretch_mean = 0.0f; ///< mean over cross-group edges and frames of excess/rest length
+    float seam_stretch_max = 0.0f;
+    float constraint_error = 0.0f;  ///< mean over instances, frames (and groups, by vertex count) of |c − ĉ|
+    float transitions_per_instance = 0.0f;  ///< summed over groups
+    int repetition_max = 0;         ///< longest shared run with the nearest same-template neighbour
+    int repetition_pairs_over = 0;  ///< instances whose run >= options.overlap_run
+    float coverage = 0.0f;          ///< mean over templates and groups of the fraction of source frames shown
+    float foot_sliding_mps = 0.0f;  ///< dynamic: mean horizontal speed of ground-contact vertices
+    float energy = 0.0f;            ///< mean E per instance
+};
+PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates,
+                            const std::vector<InstanceRequest>& requests, const Plan& plan,
+                            int max_sampled = 64);
+
+/// a_t for t = 1..n−2 of an animation given as n frames of N by 3 floats.
+std::vector<float> acceleration_track(const float* frames, int n, int num_vertices);
+/// 99th percentile of a_t over a clip.
+float source_acceleration(const MeshAnimation& anim);
+
+/// Longest run of output frames in which instances a and b show the same
+/// source frame in every group (0 when their templates or group counts differ).
+int shared_run(const Plan& plan, int a, int b);
+
+/// Per instance: the nearest other instance of the same template by ground_xz
+/// (uniform grid; ties to the lower index), −1 when alone.
+std::vector<int32_t> nearest_neighbours(const Plan& plan);
+
+}  // namespace synth

@@ -1,0 +1,559 @@
+#include "synthesis/synthesis.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "base/error.h"
+#include "base/hash.h"
+#include "base/parallel.h"
+#include "synthesis/internal.h"
+#include "synthesis/plan.h"
+
+namespace synth {
+
+using Method = SynthesisOptions::Method;
+using namespace detail;
+
+float blend_weight(int p, int k) {
+    if (k <= 0) return 0.0f;
+    float s = float(p + 1) / float(k);
+    s = std::clamp(s, 0.0f, 1.0f);
+    return 2.0f * s * s * s - 3.0f * s * s + 1.0f;
+}
+
+std::vector<RootPose> extract_root_motion(const MeshAnimation& anim) {
+    std::vector<RootPose> root(size_t(anim.num_frames));
+    int n = anim.num_vertices;
+    for (int f = 0; f < anim.num_frames; ++f) {
+        const float* p = anim.frame(f);
+        double sx = 0, sz = 0;
+        for (int v = 0; v < n; ++v) {
+            sx += p[size_t(v) * 3 + 0];
+            sz += p[size_t(v) * 3 + 2];
+        }
+        root[size_t(f)] = {float(sx / std::max(1, n)), float(sz / std::max(1, n)), 0.0f};
+    }
+    return root;
+}
+
+namespace detail {
+
+std::vector<int32_t> track_walk(const GroupTrack& track, int frames) {
+    std::vector<int32_t> w(size_t(std::max(0, frames)), 0);
+    for (const Piece& p : track.pieces)
+        for (int i = 0; i < p.length && p.out_start + i < frames; ++i) w[size_t(p.out_start + i)] = p.src_start + i;
+    return w;
+}
+
+float reference_speed(const TemplateMotion& tm, float speed_ref_mps) {
+    if (speed_ref_mps > 0.0f) return speed_ref_mps;
+    std::vector<RootPose> root = extract_root_motion(*tm.anim);
+    float top = 0.0f;
+    for (size_t f = 1; f < root.size(); ++f)
+        top = std::max(top, std::hypot(root[f].x - root[f - 1].x, root[f].z - root[f - 1].z) * tm.anim->fps);
+    return top > 1e-6f ? top : 1.0f;
+}
+
+std::vector<Vec3f> group_metadata(const TemplateMotion& tm, const Layer& layer, float speed_ref_mps) {
+    int F = tm.anim->num_frames;
+    auto fits = [&](const std::vector<Vec3f>& m) { return int(m.size()) == F; };
+    if (fits(layer.metadata)) return layer.metadata;
+    if (fits(tm.metadata)) return tm.metadata;
+    if (fits(tm.anim->metadata)) return tm.anim->metadata;
+    std::vector<Vec3f> c(size_t(F), Vec3f{0, 0, 0});
+    if (tm.dynamic && F > 1) {
+        // Without authored arrows, a creature's arrow is its own root velocity.
+        std::vector<RootPose> root = extract_root_motion(*tm.anim);
+        float ref = reference_speed(tm, speed_ref_mps);
+        for (int f = 0; f < F; ++f) {
+            int a = std::min(f, F - 2), b = a + 1;
+            float vx = (root[size_t(b)].x - root[size_t(a)].x) * tm.anim->fps / ref;
+            float vz = (root[size_t(b)].z - root[size_t(a)].z) * tm.anim->fps / ref;
+            c[size_t(f)] = {vx, 0.0f, vz};
+        }
+    }
+    return c;
+}
+
+std::vector<Vec3f> request_target(const TemplateMotion& tm, const InstanceRequest& req,
+                                  const SynthesisOptions& options) {
+    int n = options.frames;
+    std::vector<Vec3f> t(size_t(n), Vec3f{0, 0, 0});
+    if (!req.target.empty()) {
+        for (int i = 0; i < n; ++i) t[size_t(i)] = req.target[size_t(std::min<int>(i, int(req.target.size()) - 1))];
+    } else if (tm.dynamic && req.root_path.size() >= 2) {
+        // Desired speed in the instance's own heading frame, |.| relative to the reference speed.
+        float ref = reference_speed(tm, options.speed_ref_mps);
+        int m = int(req.root_path.size());
+        for (int i = 0; i < n; ++i) {
+            int a = std::min(i, m - 2), b = a + 1;
+            const RootPose& p = req.root_path[size_t(a)];
+            float dx = (req.root_path[size_t(b)].x - p.x) * options.fps / ref;
+            float dz = (req.root_path[size_t(b)].z - p.z) * options.fps / ref;
+            float c = std::cos(p.heading), s = std::sin(p.heading);
+            Vec3f v = {c * dx - s * dz, 0.0f, s * dx + c * dz};
+            float len = std::hypot(v[0], v[2]);
+            if (len > 1.0f) v = {v[0] / len, 0.0f, v[2] / len};
+            t[size_t(i)] = v;
+        }
+    }
+    return t;
+}
+
+}  // namespace detail
+
+namespace {
+
+constexpr float INF = std::numeric_limits<float>::infinity();
+
+// Read-only facts about one group's layer, shared by every instance.
+struct GroupPrep {
+    const Layer* layer = nullptr;
+    int F = 0;
+    std::vector<Vec3f> meta;
+    std::vector<uint8_t> alive;
+    std::vector<int32_t> natural_run;  // frames reachable from p by natural steps, p included
+    float inv_step = 1.0f;
+    float weight = 1.0f;  // share of the template's vertices
+};
+
+struct TemplatePrep {
+    std::vector<GroupPrep> groups;
+};
+
+GroupPrep prepare_group(const TemplateMotion& tm, const Layer& layer, float weight, float speed_ref) {
+    GroupPrep g;
+    g.layer = &layer;
+    g.F = layer.num_frames;
+    if (g.F <= 0 || int(layer.out.size()) != g.F || g.F != tm.anim->num_frames)
+        fail(Exit::internal, FileLoc{}, "synthesis: layer has ", layer.num_frames, " frames and ", layer.out.size(),
+             " edge lists, clip has ", tm.anim->num_frames);
+    g.meta = group_metadata(tm, layer, speed_ref);
+    g.alive = layer.alive.empty() ? std::vector<uint8_t>(size_t(g.F), 1) : layer.alive;
+    g.natural_run.assign(size_t(g.F), 1);
+    for (int p = g.F - 2; p >= 0; --p)
+        for (const LayerEdge& e : layer.out[size_t(p)])
+            if (e.to == p + 1) g.natural_run[size_t(p)] = 1 + g.natural_run[size_t(p + 1)];
+    g.inv_step = layer.frame_step_cost > 0 ? 1.0f / layer.frame_step_cost : 1.0f;
+    g.weight = weight;
+    return g;
+}
+
+const LayerEdge* find_edge(const Layer& layer, int p, int q) {
+    for (const LayerEdge& e : layer.out[size_t(p)])
+        if (e.to == q) return &e;
+    return nullptr;
+}
+
+// Everything one group's optimisation reads: the E terms at (frame, output t).
+struct Objective {
+    const GroupPrep* g;
+    const std::vector<Vec3f>* target;
+    const std::vector<int32_t>* avoid;  // duplicate's walk (or nullptr)
+    float alpha, beta, repel;
+
+    float node(int q, int t) const {
+        float c = alpha * arrow_distance(g->meta[size_t(q)], (*target)[size_t(t)]);
+        if (avoid && (*avoid)[size_t(t)] == q) c += repel;
+        return c;
+    }
+    float edge(const LayerEdge& e, int p) const {
+        return e.to == p + 1 ? 0.0f : e.cost * g->inv_step + beta;
+    }
+    float step(int p, int q, int t) const {
+        const LayerEdge* e = find_edge(*g->layer, p, q);
+        float ec = e ? edge(*e, p) : beta;  // naive loops may jump without an edge
+        return ec + node(q, t);
+    }
+    float energy(const std::vector<int32_t>& w) const {
+        if (w.empty()) return 0.0f;
+        double e = node(w[0], 0);
+        for (size_t t = 1; t < w.size(); ++t) e += step(w[t - 1], w[t], int(t));
+        return float(e);
+    }
+};
+
+// Scratch of one worker: the window DP's tables.
+struct DpScratch {
+    std::vector<float> cost;      // (L+1) by F
+    std::vector<int32_t> pred;    // (L+1) by F
+    std::vector<int32_t> active;  // per step, nodes with a finite cost
+    std::vector<int32_t> next_active;
+    std::vector<int32_t> path;
+};
+
+// Best path of exactly `steps` steps from w[t0], ending at w[t0+steps] (or
+// anywhere when free_end), scored by the objective; replaces the window when
+// it beats the current one. Returns the drop in E (>= 0).
+float improve_window(const Objective& obj, std::vector<int32_t>& w, int t0, int steps, bool free_end,
+                     DpScratch& s) {
+    const Layer& layer = *obj.g->layer;
+    int F = obj.g->F;
+    int end_node = w[size_t(t0 + steps)];
+    float old_cost = 0.0f;
+    for (int i = 1; i <= steps; ++i) old_cost += obj.step(w[size_t(t0 + i - 1)], w[size_t(t0 + i)], t0 + i);
+    if (old_cost <= 1e-7f) return 0.0f;
+
+    s.cost.assign(size_t(steps + 1) * size_t(F), INF);
+    s.pred.resize(size_t(steps + 1) * size_t(F));
+    s.active.assign(1, w[size_t(t0)]);
+    s.cost[size_t(w[size_t(t0)])] = 0.0f;
+    for (int i = 0; i < steps; ++i) {
+        const float* cur = s.cost.data() + size_t(i) * size_t(F);
+        float* nxt = s.cost.data() + size_t(i + 1) * size_t(F);
+        int32_t* pr = s.pred.data() + size_t(i + 1) * size_t(F);
+        s.next_active.clear();
+        int t = t0 + i + 1;
+        for (int32_t p : s.active) {
+            float base = cur[size_t(p)];
+            for (const LayerEdge& e : layer.out[size_t(p)]) {
+                float c = base + obj.edge(e, p);
+                // Costs are non-negative: a prefix already worse than the current window cannot win.
+                if (c >= old_cost) continue;
+                c += obj.node(e.to, t);
+                if (c >= old_cost) continue;
+                float& slot = nxt[size_t(e.to)];
+                if (slot == INF) s.next_active.push_back(e.to);
+                if (c < slot) {
+                    slot = c;
+                    pr[size_t(e.to)] = p;
+                }
+            }
+        }
+        s.active.swap(s.next_active);
+        if (s.active.empty()) return 0.0f;
+    }
+    const float* last = s.cost.data() + size_t(steps) * size_t(F);
+    int best = -1;
+    if (free_end) {
+        for (int32_t q : s.active)
+            if (best < 0 || last[size_t(q)] < last[size_t(best)] ||
+                (last[size_t(q)] == last[size_t(best)] && q < best))
+                best = q;
+    } else if (last[size_t(end_node)] < INF) {
+        best = end_node;
+    }
+    if (best < 0) return 0.0f;
+    float new_cost = last[size_t(best)];
+    if (!(new_cost < old_cost - 1e-5f * (1.0f + old_cost))) return 0.0f;
+    int q = best;
+    for (int i = steps; i >= 1; --i) {
+        w[size_t(t0 + i)] = q;
+        q = s.pred[size_t(i) * size_t(F) + size_t(q)];
+    }
+    return old_cost - new_cost;
+}
+
+// Stationary: the start whose first 0.1F frames best match ĉ (near-ties broken
+// by the seed, so neighbours differ); dynamic: frame 0.
+int choose_start(const Objective& obj, bool dynamic, float window_fraction, int frames, Rng& rng) {
+    const GroupPrep& g = *obj.g;
+    if (dynamic) {
+        for (int p = 0; p < g.F; ++p)
+            if (g.alive[size_t(p)]) return p;
+        return 0;
+    }
+    int W = std::clamp(int(std::lround(window_fraction * float(g.F))), 1, std::max(1, frames));
+    bool any_full = false;
+    for (int p = 0; p < g.F; ++p) any_full |= g.alive[size_t(p)] && g.natural_run[size_t(p)] >= W;
+    std::vector<std::pair<float, int>> scored;
+    for (int p = 0; p < g.F; ++p) {
+        if (!g.alive[size_t(p)] || (any_full && g.natural_run[size_t(p)] < W)) continue;
+        int n = std::min(W, g.natural_run[size_t(p)]);
+        float score = 0.0f;
+        for (int i = 0; i < n; ++i) score += obj.node(p + i, i);
+        scored.push_back({score / float(n), p});
+    }
+    if (scored.empty()) return 0;
+    float best = INF;
+    for (auto& sp : scored) best = std::min(best, sp.first);
+    // Near-ties: within 2 % of the arrow range per frame.
+    std::vector<int> cands;
+    for (auto& sp : scored)
+        if (sp.first <= best + 0.02f * std::max(obj.alpha, 1e-3f)) cands.push_back(sp.second);
+    return cands[rng.below(uint32_t(cands.size()))];
+}
+
+// Greedy walk from `start`: at each frame the cheapest step under E.
+void initial_walk(const Objective& obj, int start, std::vector<int32_t>& w) {
+    const Layer& layer = *obj.g->layer;
+    w[0] = start;
+    for (size_t t = 1; t < w.size(); ++t) {
+        int p = w[t - 1];
+        int best = -1;
+        float best_c = INF;
+        for (const LayerEdge& e : layer.out[size_t(p)]) {
+            float c = obj.edge(e, p) + obj.node(e.to, int(t));
+            if (c < best_c) {
+                best_c = c;
+                best = e.to;
+            }
+        }
+        w[t] = best >= 0 ? best : std::min(p + 1, obj.g->F - 1);
+    }
+}
+
+// One sweep of overlapping windows (stride L/2) over the frames (or only the
+// changed blocks, with a margin of L), then random windows: each improved by
+// the exact window DP.
+void hill_climb(const Objective& obj, std::vector<int32_t>& w, int attempts, int window,
+                const std::vector<uint8_t>* blocks, Rng& rng, DpScratch& scratch) {
+    int n = int(w.size());
+    if (n < 3) return;
+    int L = std::clamp(window, 2, n - 1);
+    std::vector<uint8_t> hot(size_t(n), blocks ? 0 : 1);
+    if (blocks) {
+        for (size_t b = 0; b < blocks->size(); ++b)
+            if ((*blocks)[b])
+                for (int t = std::max(0, int(b) * TARGET_BLOCK - L); t < std::min(n, (int(b) + 1) * TARGET_BLOCK); ++t)
+                    hot[size_t(t)] = 1;
+    }
+    std::vector<int> starts;
+    for (int t = 0; t + 1 < n; ++t)
+        if (hot[size_t(t)]) starts.push_back(t);
+    if (starts.empty()) return;
+    auto attempt = [&](int t0) {
+        int steps = std::min(L, n - 1 - t0);
+        bool free_end = t0 + steps == n - 1;
+        if (steps < 1 || (steps < 2 && !free_end)) return;
+        improve_window(obj, w, t0, steps, free_end, scratch);
+    };
+    int swept = 0;
+    if (blocks) {
+        // An edit: one exact DP over each changed stretch (ends held by the
+        // unchanged walk around it), then random windows inside.
+        for (int a = 0; a + 1 < n;) {
+            if (!hot[size_t(a)]) {
+                ++a;
+                continue;
+            }
+            int b = a;
+            while (b + 1 < n && hot[size_t(b + 1)]) ++b;
+            int end = std::min(n - 1, b + 1);
+            if (end - a >= 2 || end == n - 1) improve_window(obj, w, a, end - a, end == n - 1, scratch);
+            ++swept;
+            a = b + 1;
+        }
+    } else {
+        int stride = std::max(1, L / 2);
+        for (int t0 = 0; t0 + 1 < n; t0 += stride) {
+            attempt(t0);
+            ++swept;
+        }
+    }
+    for (int it = swept; it < attempts; ++it) attempt(starts[rng.below(uint32_t(starts.size()))]);
+}
+
+GroupTrack encode_walk(const Layer& layer, const std::vector<int32_t>& w, bool cut) {
+    GroupTrack track;
+    for (size_t t = 0; t < w.size(); ++t) {
+        if (t > 0 && w[t] == w[t - 1] + 1) {
+            track.pieces.back().length++;
+            continue;
+        }
+        Piece p;
+        p.out_start = int32_t(t);
+        p.src_start = w[t];
+        p.length = 1;
+        if (t > 0 && !cut) {
+            const LayerEdge* e = find_edge(layer, w[t - 1], w[t]);
+            p.blend = e ? e->blend_frames : 0;
+        }
+        track.pieces.push_back(p);
+    }
+    for (Piece& p : track.pieces) p.blend = std::clamp(p.blend, 0, p.length);
+    return track;
+}
+
+std::vector<uint64_t> hash_target(const std::vector<Vec3f>& target, const InstanceRequest& req) {
+    size_t n = target.size();
+    std::vector<uint64_t> h((n + TARGET_BLOCK - 1) / TARGET_BLOCK);
+    for (size_t b = 0; b < h.size(); ++b) {
+        size_t a = b * TARGET_BLOCK, e = std::min(n, a + TARGET_BLOCK);
+        Hasher hs;
+        hs.add(target.data() + a, (e - a) * sizeof(Vec3f));
+        if (req.root_path.size() >= e) hs.add(req.root_path.data() + a, (e - a) * sizeof(RootPose));
+        h[b] = hs.digest();
+    }
+    return h;
+}
+
+struct Context {
+    const std::vector<TemplateMotion>* templates;
+    const std::vector<InstanceRequest>* requests;
+    const SynthesisOptions* options;
+    std::vector<TemplatePrep> preps;
+};
+
+int attempts_for(const SynthesisOptions& o) {
+    return std::max(1, int(std::lround(double(o.iterations) * o.frames / 1000.0)));
+}
+
+// One instance from scratch (or from `prev`'s walks, optimising only the changed blocks).
+InstancePlan synthesize_instance(const Context& ctx, int index, uint64_t seed,
+                                 const std::vector<std::vector<int32_t>>* avoid, const InstancePlan* prev,
+                                 DpScratch& scratch) {
+    const SynthesisOptions& o = *ctx.options;
+    const InstanceRequest& req = (*ctx.requests)[size_t(index)];
+    const TemplateMotion& tm = (*ctx.templates)[size_t(req.template_index)];
+    const TemplatePrep& prep = ctx.preps[size_t(req.template_index)];
+    std::vector<Vec3f> target = request_target(tm, req, o);
+
+    InstancePlan ip;
+    ip.template_index = req.template_index;
+    ip.ground_xz = req.ground_xz;
+    ip.seed = req.seed;
+    if (tm.dynamic) {
+        ip.root_path.resize(size_t(o.frames));
+        for (int t = 0; t < o.frames; ++t)
+            ip.root_path[size_t(t)] = req.root_path.empty()
+                                          ? RootPose{}
+                                          : req.root_path[size_t(std::min<int>(t, int(req.root_path.size()) - 1))];
+    }
+    ip.target_hash = hash_target(target, req);
+
+    std::vector<uint8_t> changed;
+    if (prev) {
+        changed.resize(ip.target_hash.size());
+        for (size_t b = 0; b < changed.size(); ++b)
+            changed[b] = b >= prev->target_hash.size() || prev->target_hash[b] != ip.target_hash[b];
+    }
+
+    Rng rng(seed);
+    std::vector<int32_t> w(size_t(o.frames));
+    double e0 = 0, e1 = 0;
+    for (size_t gi = 0; gi < prep.groups.size(); ++gi) {
+        const GroupPrep& g = prep.groups[gi];
+        Objective obj{&g, &target, avoid ? &(*avoid)[gi] : nullptr, o.alpha, o.beta, o.repel};
+        // E as reported leaves out the re-synthesis repulsion.
+        Objective plain = obj;
+        plain.avoid = nullptr;
+        Rng grng(mix_seed(rng.next(), gi));
+        if (o.method == Method::naive) {
+            // The source looped from a random start, cut at the wrap.
+            int start = int(grng.below(uint32_t(g.F)));
+            for (int t = 0; t < o.frames; ++t) w[size_t(t)] = (start + t) % g.F;
+            float e = plain.energy(w);
+            e0 += e * g.weight;
+            e1 += e * g.weight;
+            ip.groups.push_back(encode_walk(*g.layer, w, true));
+            continue;
+        }
+        if (prev) {
+            w = track_walk(prev->groups[gi], o.frames);
+        } else {
+            initial_walk(obj, choose_start(obj, tm.dynamic, o.initial_window, o.frames, grng), w);
+        }
+        e0 += plain.energy(w) * g.weight;
+        int attempts = attempts_for(o);
+        if (prev) {
+            size_t nc = size_t(std::count(changed.begin(), changed.end(), uint8_t(1)));
+            attempts = int(std::ceil(double(attempts) * double(nc) / double(std::max<size_t>(1, changed.size()))));
+            hill_climb(obj, w, attempts, o.window, &changed, grng, scratch);
+        } else {
+            hill_climb(obj, w, attempts, o.window, nullptr, grng, scratch);
+        }
+        e1 += plain.energy(w) * g.weight;
+        ip.groups.push_back(encode_walk(*g.layer, w, false));
+    }
+    ip.energy_initial = float(e0);
+    ip.energy = float(e1);
+    return ip;
+}
+
+bool compatible(const Plan& prev, const std::vector<InstanceRequest>& requests, const SynthesisOptions& o,
+                const std::vector<TemplateMotion>& templates) {
+    if (!(prev.options == o) || prev.instances.size() != requests.size()) return false;
+    for (size_t i = 0; i < requests.size(); ++i) {
+        const InstancePlan& ip = prev.instances[i];
+        if (ip.template_index != requests[i].template_index || ip.seed != requests[i].seed) return false;
+        const TemplateMotion& tm = templates[size_t(ip.template_index)];
+        if (int(ip.groups.size()) != group_count(tm, o.method)) return false;
+        for (const GroupTrack& g : ip.groups)
+            for (const Piece& p : g.pieces)
+                if (p.src_start < 0 || p.src_start + p.length > tm.anim->num_frames) return false;
+    }
+    return true;
+}
+
+}  // namespace
+
+Plan synthesize(const std::vector<TemplateMotion>& templates, const std::vector<InstanceRequest>& requests,
+                const SynthesisOptions& options, const Plan* previous) {
+    if (options.frames < 1) fail(Exit::usage, FileLoc{}, "synthesis: frames must be >= 1");
+    Context ctx{&templates, &requests, &options, {}};
+    for (const TemplateMotion& tm : templates) {
+        if (!tm.anim) fail(Exit::internal, FileLoc{}, "synthesis: template without a source clip");
+        TemplatePrep tp;
+        int S = group_count(tm, options.method);
+        if (S < 1) fail(Exit::internal, FileLoc{}, "synthesis: template '", tm.anim->source_name, "' has no layers");
+        for (int g = 0; g < S; ++g) {
+            const Layer& layer = layer_for(tm, options.method, g);
+            float share = options.method == Method::layered && tm.anim->num_vertices > 0
+                              ? float(layer.vertices.size()) / float(tm.anim->num_vertices)
+                              : 1.0f;
+            tp.groups.push_back(prepare_group(tm, layer, share, options.speed_ref_mps));
+        }
+        ctx.preps.push_back(std::move(tp));
+    }
+    for (const InstanceRequest& r : requests)
+        if (r.template_index < 0 || r.template_index >= int(templates.size()))
+            fail(Exit::internal, FileLoc{}, "synthesis: template index ", r.template_index, " out of range");
+
+    bool incremental = previous && compatible(*previous, requests, options, templates);
+    Plan plan;
+    plan.options = options;
+    plan.instances.resize(requests.size());
+
+    // Per instance, in parallel: seeds come from the request, never the thread.
+    parallel_for(0, int64_t(requests.size()), 16, [&](int64_t b, int64_t e) {
+        DpScratch scratch;
+        for (int64_t i = b; i < e; ++i) {
+            const InstanceRequest& req = requests[size_t(i)];
+            if (incremental) {
+                const InstancePlan& prev = previous->instances[size_t(i)];
+                const TemplateMotion& tm = templates[size_t(req.template_index)];
+                std::vector<uint64_t> h = hash_target(request_target(tm, req, options), req);
+                if (h == prev.target_hash && prev.ground_xz == req.ground_xz) {
+                    plan.instances[size_t(i)] = prev;
+                    continue;
+                }
+                uint64_t seed = prev.resyntheses > 0 ? mix_seed(req.seed, uint64_t(prev.resyntheses)) : req.seed;
+                plan.instances[size_t(i)] = synthesize_instance(ctx, int(i), seed, nullptr, &prev, scratch);
+                plan.instances[size_t(i)].resyntheses = prev.resyntheses;
+            } else {
+                plan.instances[size_t(i)] = synthesize_instance(ctx, int(i), req.seed, nullptr, nullptr, scratch);
+            }
+        }
+    });
+
+    // Neighbour check, in index order so that the result is deterministic: an
+    // instance repeating its nearest duplicate for overlap_run frames is redone
+    // with a derived seed and a cost for every frame it shares with it.
+    if (options.overlap_run > 0 && options.method != Method::naive) {
+        std::vector<int32_t> nn = nearest_neighbours(plan);
+        std::vector<uint8_t> flagged(plan.instances.size(), 0);
+        parallel_for(0, int64_t(nn.size()), 256, [&](int64_t b, int64_t e) {
+            for (int64_t i = b; i < e; ++i)
+                flagged[size_t(i)] = nn[size_t(i)] >= 0 && shared_run(plan, int(i), nn[size_t(i)]) >= options.overlap_run;
+        });
+        DpScratch scratch;
+        for (size_t i = 0; i < nn.size(); ++i) {
+            if (!flagged[i]) continue;
+            int j = nn[i];
+            InstancePlan& ip = plan.instances[i];
+            while (ip.resyntheses < options.overlap_attempts && shared_run(plan, int(i), j) >= options.overlap_run) {
+                std::vector<std::vector<int32_t>> avoid;
+                for (const GroupTrack& g : plan.instances[size_t(j)].groups) avoid.push_back(track_walk(g, options.frames));
+                int tries = ip.resyntheses + 1;
+                uint64_t seed = mix_seed(requests[i].seed, uint64_t(tries));
+                ip = synthesize_instance(ctx, int(i), seed, &avoid, nullptr, scratch);
+                ip.resyntheses = tries;
+            }
+        }
+    }
+    return plan;
+}
+
+}  // namespace synth

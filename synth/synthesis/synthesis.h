@@ -1,0 +1,115 @@
+// Motion synthesis (paper §6): per instance and vertex group, a walk on the
+// group's motion graph (its "layer") that covers the scene's frames, improved
+// by repeated subsequence replacement (Schödl & Essa 2002) under
+//   E = Σ D/d_step + α·Σ|c − ĉ| + β·T
+// then checked against the nearest duplicate instance for long repeats.
+// The result is a Plan (plan.h): pieces of source frames, never baked vertices.
+//
+// This module knows nothing of the scene file or the graph builder: callers fill
+// the plain structs below.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "io/mesh_anim.h"
+
+namespace synth {
+
+/// One directed edge of a layer. The natural successor p → p+1 has cost 0 and
+/// blend 0; every other edge is a transition.
+struct LayerEdge {
+    int32_t to = 0;
+    float cost = 0.0f;         ///< distance D(p → to), same units as Layer::frame_step_cost
+    int32_t blend_frames = 0;  ///< B: frames the transition is blended over (0 = cut)
+};
+
+/// A motion graph over the source frames for one vertex group.
+struct Layer {
+    int num_frames = 0;                         ///< F (of the source clip)
+    std::vector<std::vector<LayerEdge>> out;    ///< F lists; every alive node has >= 1 edge, to alive nodes
+    std::vector<uint8_t> alive;                 ///< F flags (empty = all alive)
+    std::vector<int32_t> vertices;              ///< the group's vertices (ascending)
+    float frame_step_cost = 1.0f;               ///< mean D of a natural step: the unit of D in E
+    bool loops = false;                         ///< the clip is a loop (blend continuations wrap)
+    std::vector<Vec3f> metadata;                ///< optional per-frame arrow of this group (empty = template's)
+};
+
+/// Everything synthesis needs about one template.
+struct TemplateMotion {
+    const MeshAnimation* anim = nullptr;  ///< source clip (positions F by N by 3, triangles)
+    std::vector<Layer> layers;            ///< S per-group layers (method layered)
+    Layer whole;                          ///< whole-mesh graph (methods traditional, naive); vertices may be empty = all
+    std::vector<Vec3f> metadata;          ///< arrow c per source frame (F; empty = anim->metadata or zero)
+    std::vector<int32_t> group_of_vertex; ///< N entries in 0..S-1 (layered)
+    bool dynamic = false;                 ///< self-moving: root motion is split off (see RootPose)
+};
+
+/// Pose of a dynamic instance's root on the ground, in the instance's local
+/// frame (the caller's instance transform maps it to the world).
+struct RootPose {
+    float x = 0.0f, z = 0.0f;  ///< metres
+    float heading = 0.0f;      ///< radians about +y (R_y: local +x goes to (cos h, 0, −sin h)); 0 = as authored
+    bool operator==(const RootPose&) const = default;
+};
+
+struct InstanceRequest {
+    int template_index = 0;
+    std::array<float, 2> ground_xz = {0.0f, 0.0f};  ///< world position: neighbour search only
+    /// ĉ per output frame (|arrow| <= 1, template-local), or empty = zero. For a
+    /// dynamic instance left empty while root_path is given, it is derived from
+    /// the path's speed (see SynthesisOptions::speed_ref_mps).
+    std::vector<Vec3f> target;
+    /// Dynamic instances: desired root pose per output frame (empty = stay at the
+    /// origin facing 0). Ignored for stationary templates.
+    std::vector<RootPose> root_path;
+    uint64_t seed = 1;
+};
+
+struct SynthesisOptions {
+    enum class Method : uint8_t { layered = 0, traditional = 1, naive = 2 };
+    int frames = 240;                 ///< F̂: output frames
+    float fps = 24.0f;                ///< output rate (speeds of root paths)
+    Method method = Method::layered;
+    float alpha = 1.0f;               ///< weight of Σ_t |c − ĉ| (arrows are unitless, |.| <= 1)
+    float beta = 0.5f;                ///< cost of one transition, in natural frame steps
+    /// Replacement attempts per group per 1,000 output frames (scaled to F̂); the first
+    /// ones sweep windows at stride L/2 over the whole output, the rest are random.
+    int iterations = 120;
+    int window = 24;                  ///< L: output frames one replacement spans
+    int overlap_run = 100;            ///< repeats this long with the nearest duplicate are re-synthesized
+    int overlap_attempts = 3;         ///< re-syntheses per instance at most
+    float repel = 0.5f;               ///< re-synthesis: cost per frame shared with the duplicate
+    float seam_band = 0.05f;          ///< seam blend band, fraction of the bounding-box diagonal (0 = off)
+    float initial_window = 0.1f;      ///< initial section: windows of this fraction of F
+    float speed_ref_mps = 0.0f;       ///< dynamic: speed of |arrow| = 1 (0 = the source's top root speed)
+
+    bool operator==(const SynthesisOptions&) const = default;
+};
+
+struct Plan;  // plan.h
+
+/// Synthesize every instance. Parallel over instances; results depend only on
+/// the inputs and seeds, never on the thread count.
+/// @param[in] templates  the templates (layers, source clips)
+/// @param[in] requests   one per instance
+/// @param[in] options    see SynthesisOptions
+/// @param[in] previous   a plan from the same templates, instances and options
+///                       whose constraints may since have changed: instances
+///                       with unchanged targets are kept, the others are
+///                       re-optimised from their previous walks (nullptr = scratch)
+Plan synthesize(const std::vector<TemplateMotion>& templates,
+                const std::vector<InstanceRequest>& requests, const SynthesisOptions& options,
+                const Plan* previous = nullptr);
+
+/// Kovar's C¹ blend: weight of the outgoing (continuation) motion at blend
+/// frame p of k: α(p) = 2((p+1)/k)³ − 3((p+1)/k)² + 1 (α(−1) = 1, α(k−1) = 0,
+/// zero slope at both ends).
+float blend_weight(int p, int k);
+
+/// Root track of a source clip: ground-plane centroid per frame (heading is
+/// kept at 0: background creatures are authored facing their travel).
+std::vector<RootPose> extract_root_motion(const MeshAnimation& anim);
+
+}  // namespace synth

@@ -1,0 +1,548 @@
+// Motion synthesis on synthetic templates: a looping two-group sheet whose
+// halves wave with different periods, graphs built by brute force here.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+
+#include "base/error.h"
+#include "base/parallel.h"
+#include "synthesis/plan.h"
+#include "synthesis/synthesis.h"
+#include "test_util.h"
+
+namespace {
+
+using namespace synth;
+using Method = SynthesisOptions::Method;
+
+constexpr float PI = 3.14159265f;
+
+// X[f] with X[F] = X[0] for loops (the frame after the last).
+const float* frame_after(const MeshAnimation& a, int p, bool loops) {
+    int q = p + 1;
+    if (q >= a.num_frames) q = loops ? 0 : a.num_frames - 1;
+    return a.frame(q);
+}
+
+float rms(const MeshAnimation& a, const float* x, const float* y, const std::vector<int32_t>& verts) {
+    double s = 0;
+    for (int32_t v : verts)
+        for (int c = 0; c < 3; ++c) {
+            double d = x[v * 3 + c] - y[v * 3 + c];
+            s += d * d;
+        }
+    (void)a;
+    return float(std::sqrt(s / double(std::max<size_t>(1, verts.size()))));
+}
+
+// Brute-force motion graph: natural successors plus the `per_node` cheapest
+// jumps p → q (D = RMS of X[p+1] − X[q] over the group), q at least 3 frames
+// from p+1.
+Layer build_layer(const MeshAnimation& a, std::vector<int32_t> verts, bool loops, int per_node = 4, int blend = 4) {
+    Layer L;
+    int F = a.num_frames;
+    L.num_frames = F;
+    L.out.resize(size_t(F));
+    L.vertices = verts;
+    L.loops = loops;
+    double step = 0;
+    for (int p = 0; p + 1 < F; ++p) step += rms(a, a.frame(p), a.frame(p + 1), verts);
+    L.frame_step_cost = float(step / std::max(1, F - 1));
+    for (int p = 0; p < F; ++p) {
+        if (p + 1 < F) L.out[size_t(p)].push_back({p + 1, 0.0f, 0});
+        std::vector<std::pair<float, int>> cand;
+        const float* next = frame_after(a, p, loops);
+        for (int q = 0; q < F; ++q) {
+            int gap = std::abs(q - (p + 1));
+            if (loops) gap = std::min(gap, F - gap);
+            if (gap < 3 && !(p == F - 1 && q == 0 && loops)) continue;
+            cand.push_back({rms(a, next, a.frame(q), verts), q});
+        }
+        std::sort(cand.begin(), cand.end());
+        for (int k = 0; k < per_node && k < int(cand.size()); ++k)
+            L.out[size_t(p)].push_back({cand[size_t(k)].second, cand[size_t(k)].first, blend});
+    }
+    return L;
+}
+
+struct Synthetic {
+    MeshAnimation anim;
+    TemplateMotion tm;
+};
+
+// W x H sheet; columns x < W/2 are group 0 (period p0), the rest group 1 (p1).
+// Metadata: arrow (1,0,0) in the first half of the clip, (0,0,0.4) in the second.
+std::unique_ptr<Synthetic> make_sheet(int F = 120, int p0 = 20, int p1 = 30, int W = 8, int H = 4) {
+    auto s = std::make_unique<Synthetic>();
+    MeshAnimation& a = s->anim;
+    a.num_vertices = W * H;
+    a.num_frames = F;
+    a.source_name = "sheet";
+    for (int y = 0; y + 1 < H; ++y)
+        for (int x = 0; x + 1 < W; ++x) {
+            int v = y * W + x;
+            a.triangles.push_back({v, v + 1, v + W});
+            a.triangles.push_back({v + 1, v + W + 1, v + W});
+        }
+    a.positions.resize(size_t(F) * a.num_vertices * 3);
+    std::vector<int32_t> g(size_t(a.num_vertices));
+    for (int v = 0; v < a.num_vertices; ++v) g[size_t(v)] = (v % W) < W / 2 ? 0 : 1;
+    for (int f = 0; f < F; ++f)
+        for (int v = 0; v < a.num_vertices; ++v) {
+            int x = v % W, y = v / W;
+            float period = g[size_t(v)] == 0 ? float(p0) : float(p1);
+            float* p = a.frame(f) + size_t(v) * 3;
+            p[0] = float(x);
+            p[1] = float(y) + 1.0f;
+            p[2] = 0.4f * std::sin(2 * PI * f / period + 0.3f * x);
+        }
+    for (int f = 0; f < F; ++f) a.metadata.push_back(f < F / 2 ? Vec3f{1, 0, 0} : Vec3f{0, 0, 0.4f});
+    TemplateMotion& tm = s->tm;
+    tm.anim = &a;
+    tm.group_of_vertex = g;
+    std::vector<int32_t> v0, v1, all;
+    for (int v = 0; v < a.num_vertices; ++v) {
+        (g[size_t(v)] == 0 ? v0 : v1).push_back(v);
+        all.push_back(v);
+    }
+    tm.layers.push_back(build_layer(a, v0, true));
+    tm.layers.push_back(build_layer(a, v1, true));
+    tm.whole = build_layer(a, all, true);
+    tm.metadata = a.metadata;
+    return s;
+}
+
+std::vector<Vec3f> turning_wind(int frames) {
+    std::vector<Vec3f> t;
+    for (int f = 0; f < frames; ++f) t.push_back(f < frames / 2 ? Vec3f{1, 0, 0} : Vec3f{0, 0, 0.4f});
+    return t;
+}
+
+std::vector<InstanceRequest> grid_requests(int n, int frames, float spacing = 3.0f) {
+    std::vector<InstanceRequest> r(static_cast<size_t>(n));
+    int side = int(std::ceil(std::sqrt(double(n))));
+    for (int i = 0; i < n; ++i) {
+        r[size_t(i)].ground_xz = {spacing * float(i % side), spacing * float(i / side)};
+        r[size_t(i)].target = turning_wind(frames);
+        r[size_t(i)].seed = 1000 + uint64_t(i);
+    }
+    return r;
+}
+
+bool has_edge(const Layer& L, int p, int q) {
+    for (const LayerEdge& e : L.out[size_t(p)])
+        if (e.to == q) return true;
+    return false;
+}
+
+SynthesisOptions options(Method m, int frames = 240) {
+    SynthesisOptions o;
+    o.frames = frames;
+    o.method = m;
+    return o;
+}
+
+TEST(Synthesis, CoversEveryFrameAndFollowsGraphEdges) {
+    auto s = make_sheet();
+    std::vector<TemplateMotion> tms = {s->tm};
+    for (Method m : {Method::layered, Method::traditional}) {
+        auto req = grid_requests(12, 240);
+        Plan plan = synthesize(tms, req, options(m));
+        ASSERT_EQ(plan.instances.size(), req.size());
+        int S = m == Method::layered ? 2 : 1;
+        for (size_t i = 0; i < plan.instances.size(); ++i) {
+            ASSERT_EQ(int(plan.instances[i].groups.size()), S);
+            for (int g = 0; g < S; ++g) {
+                const auto& pieces = plan.instances[i].groups[size_t(g)].pieces;
+                int t = 0;
+                for (const Piece& p : pieces) {
+                    EXPECT_EQ(p.out_start, t);
+                    EXPECT_GE(p.length, 1);
+                    EXPECT_LE(p.blend, p.length);
+                    t += p.length;
+                }
+                EXPECT_EQ(t, 240) << "output frames covered";
+                const Layer& L = m == Method::layered ? s->tm.layers[size_t(g)] : s->tm.whole;
+                std::vector<int32_t> w = plan_walk(plan, int(i), g);
+                for (size_t k = 1; k < w.size(); ++k)
+                    EXPECT_TRUE(has_edge(L, w[k - 1], w[k])) << "step " << w[k - 1] << "->" << w[k] << " at " << k;
+            }
+            EXPECT_LE(plan.instances[i].energy, plan.instances[i].energy_initial + 1e-3f);
+        }
+    }
+}
+
+TEST(Synthesis, BlendWeightIsC1) {
+    for (int k : {1, 2, 4, 10}) {
+        EXPECT_FLOAT_EQ(blend_weight(-1, k), 1.0f);
+        EXPECT_FLOAT_EQ(blend_weight(k - 1, k), 0.0f);
+        for (int p = 0; p < k; ++p) EXPECT_LE(blend_weight(p, k), blend_weight(p - 1, k));
+    }
+    // Slope at both ends vanishes: α(s) = 2s³ − 3s² + 1 sampled on a fine grid.
+    int k = 1000;
+    float d0 = (blend_weight(0, k) - blend_weight(-1, k)) * k;
+    float d1 = (blend_weight(k - 1, k) - blend_weight(k - 2, k)) * k;
+    float mid = (blend_weight(k / 2, k) - blend_weight(k / 2 - 1, k)) * k;
+    EXPECT_LT(std::abs(d0), 0.01f);
+    EXPECT_LT(std::abs(d1), 0.01f);
+    EXPECT_NEAR(mid, -1.5f, 0.01f);
+}
+
+TEST(Synthesis, EvaluateBlendsWithKovarWeights) {
+    auto s = make_sheet();
+    std::vector<TemplateMotion> tms = {s->tm};
+    auto req = grid_requests(8, 240);
+    Plan plan = synthesize(tms, req, options(Method::traditional));
+    PlanEvaluator ev(tms, plan);
+    int N = s->anim.num_vertices, checked = 0;
+    std::vector<float> x(size_t(N) * 3);
+    for (size_t i = 0; i < plan.instances.size(); ++i) {
+        const auto& pieces = plan.instances[i].groups[0].pieces;
+        for (size_t k = 1; k < pieces.size(); ++k) {
+            const Piece& p = pieces[k];
+            const Piece& q = pieces[k - 1];
+            for (int b = 0; b < p.blend; ++b) {
+                ev.evaluate(int(i), float(p.out_start + b), x.data());
+                int cont = (q.src_start + q.length + b) % s->anim.num_frames;
+                float a = blend_weight(b, p.blend);
+                for (int v = 0; v < N * 3; ++v) {
+                    float want = a * s->anim.frame(cont)[v] + (1 - a) * s->anim.frame(p.src_start + b)[v];
+                    ASSERT_NEAR(x[size_t(v)], want, 1e-5f);
+                }
+                ++checked;
+            }
+        }
+    }
+    EXPECT_GT(checked, 0) << "the scene must contain blended transitions";
+}
+
+TEST(Synthesis, TurningWindLayeredAndTraditionalBeatNaive) {
+    auto s = make_sheet();
+    std::vector<TemplateMotion> tms = {s->tm};
+    auto req = grid_requests(16, 240);
+    float err[3];
+    for (Method m : {Method::layered, Method::traditional, Method::naive}) {
+        Plan plan = synthesize(tms, req, options(m));
+        err[int(m)] = compute_metrics(tms, req, plan, 4).constraint_error;
+    }
+    EXPECT_GT(err[2], 0.2f) << "naive looping ignores the wind";
+    EXPECT_LT(err[0], 0.5f * err[2]);
+    EXPECT_LT(err[1], 0.5f * err[2]);
+}
+
+TEST(Synthesis, NeighbourCheckBreaksLongRepeats) {
+    auto s = make_sheet();
+    std::vector<TemplateMotion> tms = {s->tm};
+    // Planted duplicates: pairs at the same spot with the same seed and wind.
+    auto req = grid_requests(20, 240, 5.0f);
+    for (size_t i = 1; i < req.size(); i += 2) {
+        req[i].ground_xz = {req[i - 1].ground_xz[0] + 0.1f, req[i - 1].ground_xz[1]};
+        req[i].seed = req[i - 1].seed;
+    }
+    SynthesisOptions o = options(Method::layered);
+    o.overlap_run = 0;  // off: the duplicates repeat each other
+    Plan raw = synthesize(tms, req, o);
+    std::vector<int32_t> nn = nearest_neighbours(raw);
+    int worst = 0;
+    for (size_t i = 0; i < nn.size(); ++i) worst = std::max(worst, shared_run(raw, int(i), nn[i]));
+    ASSERT_GE(worst, 60);
+
+    o.overlap_run = 60;
+    Plan fixed = synthesize(tms, req, o);
+    PlanMetrics m = compute_metrics(tms, req, fixed, 2);
+    EXPECT_LT(m.repetition_max, 60);
+    EXPECT_EQ(m.repetition_pairs_over, 0);
+    int redone = 0;
+    for (const auto& ip : fixed.instances) redone += ip.resyntheses;
+    EXPECT_GT(redone, 0);
+}
+
+TEST(Synthesis, SharedRunMatchesWalks) {
+    auto s = make_sheet();
+    std::vector<TemplateMotion> tms = {s->tm};
+    auto req = grid_requests(10, 240);
+    for (auto& r : req) r.seed = 5;  // many shared stretches
+    SynthesisOptions o = options(Method::layered);
+    o.overlap_run = 0;
+    Plan plan = synthesize(tms, req, o);
+    for (int a = 0; a < 10; ++a)
+        for (int b = 0; b < 10; ++b) {
+            auto a0 = plan_walk(plan, a, 0), a1 = plan_walk(plan, a, 1);
+            auto b0 = plan_walk(plan, b, 0), b1 = plan_walk(plan, b, 1);
+            int best = 0, run = 0;
+            for (int t = 0; t < 240; ++t) {
+                run = a0[size_t(t)] == b0[size_t(t)] && a1[size_t(t)] == b1[size_t(t)] ? run + 1 : 0;
+                best = std::max(best, run);
+            }
+            EXPECT_EQ(shared_run(plan, a, b), best);
+        }
+}
+
+TEST(Synthesis, NearestNeighboursMatchBruteForce) {
+    Plan plan;
+    uint64_t x = 12345;
+    auto rnd = [&] {
+        x = x * 6364136223846793005ull + 1442695040888963407ull;
+        return float(x >> 40) / float(1 << 24);
+    };
+    for (int i = 0; i < 500; ++i) {
+        InstancePlan ip;
+        ip.template_index = i % 3;
+        ip.ground_xz = {rnd() * 100 - 50, rnd() * 30};
+        plan.instances.push_back(ip);
+    }
+    std::vector<int32_t> nn = nearest_neighbours(plan);
+    for (int i = 0; i < 500; ++i) {
+        float best = 1e30f;
+        int bj = -1;
+        for (int j = 0; j < 500; ++j) {
+            if (j == i || plan.instances[size_t(j)].template_index != plan.instances[size_t(i)].template_index) continue;
+            float dx = plan.instances[size_t(i)].ground_xz[0] - plan.instances[size_t(j)].ground_xz[0];
+            float dz = plan.instances[size_t(i)].ground_xz[1] - plan.instances[size_t(j)].ground_xz[1];
+            float d = dx * dx + dz * dz;
+            if (d < best) {
+                best = d;
+                bj = j;
+            }
+        }
+        EXPECT_EQ(nn[size_t(i)], bj) << i;
+    }
+}
+
+TEST(Synthesis, PlanRoundTripIsByteIdentical) {
+    auto s = make_sheet();
+    std::vector<TemplateMotion> tms = {s->tm};
+    auto req = grid_requests(9, 240);
+    Plan plan = synthesize(tms, req, options(Method::layered));
+    plan.scene_hash = "0123456789abcdef";
+    bltest::TempDir dir;
+    auto path = dir.path() / "plan.bin";
+    write_plan(path, plan);
+    Plan back = read_plan(path);
+    EXPECT_TRUE(back == plan);
+    EXPECT_EQ(encode_plan(back), encode_plan(plan));
+    EXPECT_EQ(back.scene_hash, "0123456789abcdef");
+    EXPECT_EQ(back.options.method, Method::layered);
+    EXPECT_EQ(back.num_pieces(), plan.num_pieces());
+
+    std::string bytes = encode_plan(plan);
+    std::string flipped = bytes;
+    flipped[bytes.size() / 2] ^= 0x40;
+    try {
+        decode_plan(flipped);
+        ADD_FAILURE() << "corrupt plan accepted";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.code(), Exit::data);
+    }
+    EXPECT_THROW(decode_plan(bytes.substr(0, bytes.size() - 9)), Error);
+    try {
+        read_plan(dir.path() / "missing.bin");
+        ADD_FAILURE();
+    } catch (const Error& e) {
+        EXPECT_EQ(e.code(), Exit::no_input);
+    }
+}
+
+TEST(Synthesis, SameSeedSameBytesAtOneAndTwoThreads) {
+    auto s = make_sheet();
+    std::vector<TemplateMotion> tms = {s->tm};
+    auto req = grid_requests(80, 240, 0.5f);
+    for (size_t i = 0; i < req.size(); i += 3) req[i].seed = 7;  // some duplicates for the neighbour pass
+    SynthesisOptions o = options(Method::layered);
+    o.overlap_run = 40;
+    set_thread_count(1);
+    std::string one = encode_plan(synthesize(tms, req, o));
+    set_thread_count(2);
+    std::string two = encode_plan(synthesize(tms, req, o));
+    set_thread_count(0);
+    EXPECT_EQ(one, two);
+}
+
+TEST(Synthesis, EvaluateAtIntegerFramesShowsSourceOutsideBlends) {
+    auto s = make_sheet();
+    std::vector<TemplateMotion> tms = {s->tm};
+    auto req = grid_requests(6, 240);
+    for (Method m : {Method::layered, Method::traditional, Method::naive}) {
+        SynthesisOptions o = options(m);
+        o.seam_band = 0.0f;  // seams blend groups; off here so every vertex shows its group's frame
+        Plan plan = synthesize(tms, req, o);
+        PlanEvaluator ev(tms, plan);
+        int N = s->anim.num_vertices;
+        std::vector<float> x(size_t(N) * 3);
+        for (int i = 0; i < 6; ++i) {
+            int S = int(plan.instances[size_t(i)].groups.size());
+            std::vector<std::vector<int32_t>> walks;
+            std::vector<std::vector<uint8_t>> in_blend;
+            for (int g = 0; g < S; ++g) {
+                walks.push_back(plan_walk(plan, i, g));
+                std::vector<uint8_t> b(240, 0);
+                for (const Piece& p : plan.instances[size_t(i)].groups[size_t(g)].pieces)
+                    for (int k = 0; k < p.blend; ++k) b[size_t(p.out_start + k)] = 1;
+                in_blend.push_back(b);
+            }
+            for (int t = 0; t < 240; t += 7) {
+                ev.evaluate(i, float(t), x.data());
+                for (int v = 0; v < N; ++v) {
+                    int g = S == 1 ? 0 : s->tm.group_of_vertex[size_t(v)];
+                    if (in_blend[size_t(g)][size_t(t)]) continue;
+                    const float* src = s->anim.frame(walks[size_t(g)][size_t(t)]) + v * 3;
+                    for (int c = 0; c < 3; ++c) ASSERT_FLOAT_EQ(x[size_t(v) * 3 + c], src[c]);
+                }
+            }
+            // Fractional t interpolates the neighbouring frames (motion blur).
+            std::vector<float> a(x.size()), b(x.size()), h(x.size());
+            ev.evaluate(i, 100.0f, a.data());
+            ev.evaluate(i, 101.0f, b.data());
+            ev.evaluate(i, 100.25f, h.data());
+            for (size_t k = 0; k < h.size(); ++k) ASSERT_NEAR(h[k], 0.75f * a[k] + 0.25f * b[k], 1e-5f);
+        }
+    }
+}
+
+TEST(Synthesis, PopRatioOfCleanLoopAndInjectedJump) {
+    // One vertex on a circle: a clean loop of F frames.
+    MeshAnimation a;
+    int F = 40;
+    a.num_vertices = 3;
+    a.num_frames = F;
+    a.triangles.push_back({0, 1, 2});
+    for (int f = 0; f < F; ++f)
+        for (int v = 0; v < 3; ++v) {
+            float ang = 2 * PI * f / F;
+            a.positions.insert(a.positions.end(), {std::cos(ang) + v, std::sin(ang), float(v == 2)});
+        }
+    TemplateMotion tm;
+    tm.anim = &a;
+    tm.whole = build_layer(a, {0, 1, 2}, true, 2, 0);
+    std::vector<TemplateMotion> tms = {tm};
+    std::vector<InstanceRequest> req(1);
+    Plan plan;
+    plan.options.frames = 120;
+    plan.options.method = Method::naive;
+    InstancePlan ip;
+    // Clean loop: pieces of the whole clip back to back.
+    ip.groups.resize(1);
+    for (int t = 0; t < 120; t += F) ip.groups[0].pieces.push_back({t, 0, F, 0});
+    plan.instances.push_back(ip);
+    PlanMetrics clean = compute_metrics(tms, req, plan);
+    EXPECT_NEAR(clean.pop_ratio, 1.0f, 1e-3f);
+    EXPECT_EQ(clean.pop_fraction, 0.0f);
+    float a_src = source_acceleration(a);
+    EXPECT_NEAR(clean.a_src, a_src, 1e-6f);
+
+    // Inject a cut from source frame 9 to 30 at output frame 50.
+    plan.instances[0].groups[0].pieces = {{0, 0, 40, 0}, {40, 0, 10, 0}, {50, 30, 10, 0}, {60, 0, 40, 0},
+                                          {100, 0, 20, 0}};
+    PlanMetrics jump = compute_metrics(tms, req, plan);
+    // Expected: the largest second difference around the cut, from the source frames directly.
+    auto accel = [&](int f0, int f1, int f2) {
+        double s = 0;
+        for (int k = 0; k < 9; ++k) {
+            double d = double(a.frame(f2)[k]) - 2.0 * a.frame(f1)[k] + a.frame(f0)[k];
+            s += d * d;
+        }
+        return float(std::sqrt(s / 3));
+    };
+    float expect = std::max(accel(8, 9, 30), accel(9, 30, 31)) / a_src;
+    EXPECT_GT(expect, 10.0f);
+    EXPECT_NEAR(jump.pop_ratio, expect, 1e-3f * expect);
+    // Two frames of 117 pop (t = 49 and 50).
+    EXPECT_NEAR(jump.pop_fraction, 2.0f / 118.0f, 1e-6f);
+}
+
+TEST(Synthesis, SeamBlendingReducesStretch) {
+    auto s = make_sheet(120, 20, 30, 12, 6);
+    std::vector<TemplateMotion> tms = {s->tm};
+    auto req = grid_requests(8, 240);
+    SynthesisOptions o = options(Method::layered);
+    o.seam_band = 0.0f;
+    Plan torn = synthesize(tms, req, o);
+    o.seam_band = 0.3f;
+    Plan sewn = synthesize(tms, req, o);
+    PlanMetrics mt = compute_metrics(tms, req, torn);
+    PlanMetrics ms = compute_metrics(tms, req, sewn);
+    EXPECT_GT(mt.seam_stretch_max, 0.0f) << "groups playing different frames stretch the seam";
+    EXPECT_LT(ms.seam_stretch_mean, 0.5f * mt.seam_stretch_mean);
+
+    PlanEvaluator ev(tms, sewn);
+    const auto& sw = ev.seam_weights(0);
+    for (int v = 0; v < s->anim.num_vertices; ++v) {
+        float sum = 0;
+        for (int k = sw.offsets[size_t(v)]; k < sw.offsets[size_t(v) + 1]; ++k) sum += sw.weights[size_t(k)];
+        EXPECT_NEAR(sum, 1.0f, 1e-5f);
+    }
+}
+
+TEST(Synthesis, IncrementalEditKeepsUntouchedInstancesAndImproves) {
+    auto s = make_sheet();
+    std::vector<TemplateMotion> tms = {s->tm};
+    auto req = grid_requests(24, 480);
+    SynthesisOptions o = options(Method::layered, 480);
+    Plan before = synthesize(tms, req, o);
+    // Edit: the wind of half the instances turns back over frames 300..400.
+    for (size_t i = 0; i < req.size(); i += 2)
+        for (int t = 300; t < 400; ++t) req[i].target[size_t(t)] = {1, 0, 0};
+    Plan scratch = synthesize(tms, req, o);
+    Plan incr = synthesize(tms, req, o, &before);
+    double e_incr = 0, e_scratch_initial = 0;
+    for (size_t i = 0; i < req.size(); ++i) {
+        e_incr += incr.instances[i].energy;
+        e_scratch_initial += scratch.instances[i].energy_initial;
+        if (i % 2 == 1) {
+            EXPECT_TRUE(incr.instances[i] == before.instances[i]) << "untouched instance " << i;
+        }
+    }
+    EXPECT_LE(e_incr, e_scratch_initial);
+    EXPECT_FALSE(incr.instances[0] == before.instances[0]);
+    // Changed options fall back to a full synthesis.
+    SynthesisOptions o2 = o;
+    o2.beta = 2.0f;
+    EXPECT_EQ(encode_plan(synthesize(tms, req, o2, &before)), encode_plan(synthesize(tms, req, o2)));
+}
+
+TEST(Synthesis, DynamicInstanceFollowsItsRootPath) {
+    // A "walker": the sheet translating along +x at 1 m/s in the source.
+    auto s = make_sheet(120, 20, 30);
+    MeshAnimation& a = s->anim;
+    for (int f = 0; f < a.num_frames; ++f) {
+        // Translate at 1 m/s along +x; keep the centroid's z still so that the root speed is exactly 1.
+        double cz = 0;
+        for (int v = 0; v < a.num_vertices; ++v) cz += a.frame(f)[v * 3 + 2];
+        cz /= a.num_vertices;
+        for (int v = 0; v < a.num_vertices; ++v) {
+            a.frame(f)[v * 3] += float(f) / a.fps;
+            a.frame(f)[v * 3 + 2] -= float(cz);
+        }
+    }
+    a.metadata.clear();
+    s->tm.metadata.clear();
+    s->tm.dynamic = true;
+    std::vector<TemplateMotion> tms = {s->tm};
+    std::vector<InstanceRequest> req(1);
+    SynthesisOptions o = options(Method::traditional, 200);
+    for (int t = 0; t < 200; ++t) req[0].root_path.push_back({0.0f, float(t) / o.fps, -PI / 2});
+    Plan plan = synthesize(tms, req, o);
+    ASSERT_EQ(plan.instances[0].root_path.size(), 200u);
+    PlanEvaluator ev(tms, plan);
+    std::vector<RootPose> root = extract_root_motion(a);
+    std::vector<float> x(size_t(a.num_vertices) * 3);
+    for (int t = 0; t < 200; t += 13) {
+        ev.evaluate(0, float(t), x.data());
+        double cx = 0, cz = 0;
+        for (int v = 0; v < a.num_vertices; ++v) {
+            cx += x[size_t(v) * 3];
+            cz += x[size_t(v) * 3 + 2];
+        }
+        cx /= a.num_vertices;
+        cz /= a.num_vertices;
+        // In-place motion has its centroid at the root; heading −90° turns local +x to +z.
+        EXPECT_NEAR(cx, 0.0, 1e-3);
+        EXPECT_NEAR(cz, float(t) / o.fps, 1e-3);
+    }
+    PlanMetrics m = compute_metrics(tms, req, plan);
+    EXPECT_LT(m.constraint_error, 0.2f) << "path speed 1 m/s matches the source's";
+}
+
+}  // namespace
