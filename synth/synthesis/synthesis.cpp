@@ -440,14 +440,20 @@ InstancePlan synthesize_instance(const Context& ctx, int index, uint64_t seed,
             ip.groups.push_back(encode_walk(*g.layer, w, true));
             continue;
         }
+        initial_walk(obj, choose_start(obj, tm.dynamic, o.initial_window, o.frames, grng), w);
+        bool from_prev = false;
         if (prev) {
-            w = track_walk(prev->groups[gi], o.frames);
-        } else {
-            initial_walk(obj, choose_start(obj, tm.dynamic, o.initial_window, o.frames, grng), w);
+            // Edit: start from the previous walk unless the fresh greedy walk is
+            // already better under the new constraints (it costs one pass).
+            std::vector<int32_t> pw = track_walk(prev->groups[gi], o.frames);
+            if (plain.energy(pw) <= plain.energy(w)) {
+                w.swap(pw);
+                from_prev = true;
+            }
         }
         e0 += plain.energy(w) * g.weight;
         int attempts = attempts_for(o);
-        if (prev) {
+        if (from_prev) {
             size_t nc = size_t(std::count(changed.begin(), changed.end(), uint8_t(1)));
             attempts = int(std::ceil(double(attempts) * double(nc) / double(std::max<size_t>(1, changed.size()))));
             hill_climb(obj, w, attempts, o.window, &changed, grng, scratch);
