@@ -79,6 +79,8 @@ void write_options(Writer& w, const SynthesisOptions& o) {
     w.pod(o.beta);
     w.pod(int32_t(o.iterations));
     w.pod(int32_t(o.window));
+    w.pod(int32_t(o.beam));
+    w.pod(o.good_enough);
     w.pod(int32_t(o.overlap_run));
     w.pod(int32_t(o.overlap_attempts));
     w.pod(o.repel);
@@ -98,6 +100,8 @@ SynthesisOptions read_options(Reader& r) {
     o.beta = r.pod<float>();
     o.iterations = r.pod<int32_t>();
     o.window = r.pod<int32_t>();
+    o.beam = r.pod<int32_t>();
+    o.good_enough = r.pod<float>();
     o.overlap_run = r.pod<int32_t>();
     o.overlap_attempts = r.pod<int32_t>();
     o.repel = r.pod<float>();

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "base/error.h"
@@ -174,73 +175,122 @@ struct Objective {
     }
 };
 
-// Scratch of one worker: the window DP's tables.
+// Scratch of one worker: the window DP's levels.
 struct DpScratch {
-    std::vector<float> cost;      // (L+1) by F
-    std::vector<int32_t> pred;    // (L+1) by F
-    std::vector<int32_t> active;  // per step, nodes with a finite cost
-    std::vector<int32_t> next_active;
-    std::vector<int32_t> path;
+    struct Entry {
+        int32_t node;
+        float cost;
+        int32_t parent;  // index into the previous level
+    };
+    std::vector<Entry> entries;      // all levels, flat
+    std::vector<int32_t> level_at;   // level i occupies [level_at[i], level_at[i+1])
+    std::vector<Entry> next, kept;
+    std::vector<uint64_t> keys;
+    std::vector<uint32_t> stamp;     // F: epoch of the last level that saw the node
+    std::vector<int32_t> slot;       // F: its index in `next`
+    std::vector<float> node_cost;    // F: its constraint cost at this level
+    uint32_t epoch = 0;
 };
 
 // Best path of exactly `steps` steps from w[t0], ending at w[t0+steps] (or
 // anywhere when free_end), scored by the objective; replaces the window when
-// it beats the current one. Returns the drop in E (>= 0).
-float improve_window(const Objective& obj, std::vector<int32_t>& w, int t0, int steps, bool free_end,
-                     DpScratch& s) {
+// it beats the current one. Each level keeps the `beam` cheapest nodes (0 =
+// all: exact) plus the current walk's node, so the current window always
+// survives and a replacement never raises E. Returns the drop in E (>= 0).
+float improve_window(const Objective& obj, std::vector<int32_t>& w, int t0, int steps, bool free_end, int beam,
+                     float good_enough, DpScratch& s) {
+    using Entry = DpScratch::Entry;
     const Layer& layer = *obj.g->layer;
     int F = obj.g->F;
     int end_node = w[size_t(t0 + steps)];
     float old_cost = 0.0f;
     for (int i = 1; i <= steps; ++i) old_cost += obj.step(w[size_t(t0 + i - 1)], w[size_t(t0 + i)], t0 + i);
-    if (old_cost <= 1e-7f) return 0.0f;
+    if (old_cost <= std::max(1e-7f, good_enough * float(steps))) return 0.0f;
+    // Accept a path only below this, so that rounding never flips a walk back and forth.
+    float bound = old_cost * (1.0f + 1e-6f) + 1e-6f;
 
-    s.cost.assign(size_t(steps + 1) * size_t(F), INF);
-    s.pred.resize(size_t(steps + 1) * size_t(F));
-    s.active.assign(1, w[size_t(t0)]);
-    s.cost[size_t(w[size_t(t0)])] = 0.0f;
+    if (int(s.stamp.size()) < F) {
+        s.stamp.assign(size_t(F), 0);
+        s.slot.assign(size_t(F), 0);
+        s.node_cost.assign(size_t(F), 0.0f);
+        s.epoch = 0;
+    }
+    s.entries.clear();
+    s.level_at.clear();
+    s.level_at.push_back(0);
+    s.entries.push_back({w[size_t(t0)], 0.0f, -1});
+    s.level_at.push_back(1);
+    auto order = [](const Entry& a, const Entry& b) { return a.cost < b.cost || (a.cost == b.cost && a.node < b.node); };
     for (int i = 0; i < steps; ++i) {
-        const float* cur = s.cost.data() + size_t(i) * size_t(F);
-        float* nxt = s.cost.data() + size_t(i + 1) * size_t(F);
-        int32_t* pr = s.pred.data() + size_t(i + 1) * size_t(F);
-        s.next_active.clear();
+        if (++s.epoch == 0) {
+            std::fill(s.stamp.begin(), s.stamp.end(), 0u);
+            s.epoch = 1;
+        }
+        s.next.clear();
         int t = t0 + i + 1;
-        for (int32_t p : s.active) {
-            float base = cur[size_t(p)];
-            for (const LayerEdge& e : layer.out[size_t(p)]) {
-                float c = base + obj.edge(e, p);
-                // Costs are non-negative: a prefix already worse than the current window cannot win.
-                if (c >= old_cost) continue;
-                c += obj.node(e.to, t);
-                if (c >= old_cost) continue;
-                float& slot = nxt[size_t(e.to)];
-                if (slot == INF) s.next_active.push_back(e.to);
-                if (c < slot) {
-                    slot = c;
-                    pr[size_t(e.to)] = p;
+        int32_t lo = s.level_at[size_t(i)], hi = s.level_at[size_t(i) + 1];
+        for (int32_t k = lo; k < hi; ++k) {
+            Entry cur = s.entries[size_t(k)];
+            for (const LayerEdge& e : layer.out[size_t(cur.node)]) {
+                float c = cur.cost + obj.edge(e, cur.node);
+                // Costs are non-negative: a prefix already as bad as the current window cannot win.
+                if (c >= bound) continue;
+                if (s.stamp[size_t(e.to)] != s.epoch) {
+                    // First sight of this node in this level: its constraint cost, once.
+                    float nc = obj.node(e.to, t);
+                    if (c + nc >= bound) continue;
+                    s.stamp[size_t(e.to)] = s.epoch;
+                    s.slot[size_t(e.to)] = int32_t(s.next.size());
+                    s.next.push_back({e.to, c + nc, k});
+                    s.node_cost[size_t(e.to)] = nc;
+                } else {
+                    Entry& slot = s.next[size_t(s.slot[size_t(e.to)])];
+                    c += s.node_cost[size_t(e.to)];
+                    if (c < slot.cost) slot = {e.to, c, k};
                 }
             }
         }
-        s.active.swap(s.next_active);
-        if (s.active.empty()) return 0.0f;
+        if (s.next.empty()) return 0.0f;
+        if (beam > 0 && int(s.next.size()) > beam) {
+            int32_t keep = w[size_t(t)];
+            Entry forced{-1, 0.0f, -1};
+            if (s.stamp[size_t(keep)] == s.epoch) forced = s.next[size_t(s.slot[size_t(keep)])];
+            // Select on integer keys (non-negative float bits, then node): a total
+            // order without floating-point branches.
+            s.keys.clear();
+            for (const Entry& e : s.next) {
+                uint32_t bits;
+                std::memcpy(&bits, &e.cost, 4);
+                s.keys.push_back((uint64_t(bits) << 32) | uint32_t(e.node));
+            }
+            std::nth_element(s.keys.begin(), s.keys.begin() + beam, s.keys.end());
+            s.kept.clear();
+            bool has_forced = false;
+            for (int k = 0; k < beam; ++k) {
+                int32_t node = int32_t(uint32_t(s.keys[size_t(k)]));
+                has_forced |= node == keep;
+                s.kept.push_back(s.next[size_t(s.slot[size_t(node)])]);
+            }
+            if (forced.node >= 0 && !has_forced) s.kept.push_back(forced);
+            s.next.swap(s.kept);
+        }
+        s.entries.insert(s.entries.end(), s.next.begin(), s.next.end());
+        s.level_at.push_back(int32_t(s.entries.size()));
     }
-    const float* last = s.cost.data() + size_t(steps) * size_t(F);
-    int best = -1;
-    if (free_end) {
-        for (int32_t q : s.active)
-            if (best < 0 || last[size_t(q)] < last[size_t(best)] ||
-                (last[size_t(q)] == last[size_t(best)] && q < best))
-                best = q;
-    } else if (last[size_t(end_node)] < INF) {
-        best = end_node;
+    int32_t lo = s.level_at[size_t(steps)], hi = s.level_at[size_t(steps) + 1];
+    int32_t best = -1;
+    for (int32_t k = lo; k < hi; ++k) {
+        const Entry& e = s.entries[size_t(k)];
+        if (!free_end && e.node != end_node) continue;
+        if (best < 0 || order(e, s.entries[size_t(best)])) best = k;
     }
     if (best < 0) return 0.0f;
-    float new_cost = last[size_t(best)];
+    float new_cost = s.entries[size_t(best)].cost;
     if (!(new_cost < old_cost - 1e-5f * (1.0f + old_cost))) return 0.0f;
-    int q = best;
+    int32_t k = best;
     for (int i = steps; i >= 1; --i) {
-        w[size_t(t0 + i)] = q;
-        q = s.pred[size_t(i) * size_t(F) + size_t(q)];
+        w[size_t(t0 + i)] = s.entries[size_t(k)].node;
+        k = s.entries[size_t(k)].parent;
     }
     return old_cost - new_cost;
 }
@@ -297,7 +347,7 @@ void initial_walk(const Objective& obj, int start, std::vector<int32_t>& w) {
 // One sweep of overlapping windows (stride L/2) over the frames (or only the
 // changed blocks, with a margin of L), then random windows: each improved by
 // the exact window DP.
-void hill_climb(const Objective& obj, std::vector<int32_t>& w, int attempts, int window,
+void hill_climb(const Objective& obj, std::vector<int32_t>& w, int attempts, int window, int beam, float good_enough,
                 const std::vector<uint8_t>* blocks, Rng& rng, DpScratch& scratch) {
     int n = int(w.size());
     if (n < 3) return;
@@ -317,7 +367,7 @@ void hill_climb(const Objective& obj, std::vector<int32_t>& w, int attempts, int
         int steps = std::min(L, n - 1 - t0);
         bool free_end = t0 + steps == n - 1;
         if (steps < 1 || (steps < 2 && !free_end)) return;
-        improve_window(obj, w, t0, steps, free_end, scratch);
+        improve_window(obj, w, t0, steps, free_end, beam, good_enough, scratch);
     };
     int swept = 0;
     if (blocks) {
@@ -331,12 +381,13 @@ void hill_climb(const Objective& obj, std::vector<int32_t>& w, int attempts, int
             int b = a;
             while (b + 1 < n && hot[size_t(b + 1)]) ++b;
             int end = std::min(n - 1, b + 1);
-            if (end - a >= 2 || end == n - 1) improve_window(obj, w, a, end - a, end == n - 1, scratch);
+            if (end - a >= 2 || end == n - 1) improve_window(obj, w, a, end - a, end == n - 1, beam, good_enough, scratch);
             ++swept;
             a = b + 1;
         }
     } else {
-        int stride = std::max(1, L / 2);
+        // Half the budget sweeps the output in order (stride at least L/2), half is random.
+        int stride = std::max(std::max(1, L / 2), (n - 1 + attempts / 2 - 1) / std::max(1, attempts / 2));
         for (int t0 = 0; t0 + 1 < n; t0 += stride) {
             attempt(t0);
             ++swept;
@@ -441,6 +492,9 @@ InstancePlan synthesize_instance(const Context& ctx, int index, uint64_t seed,
             continue;
         }
         initial_walk(obj, choose_start(obj, tm.dynamic, o.initial_window, o.frames, grng), w);
+        // One beam search over the whole output from the chosen start: a far
+        // better start for the hill climbing than the greedy walk it keeps as fallback.
+        if (o.frames > 2 && o.beam > 0) improve_window(obj, w, 0, o.frames - 1, true, o.beam, o.good_enough, scratch);
         bool from_prev = false;
         if (prev) {
             // Edit: start from the previous walk unless the fresh greedy walk is
@@ -456,9 +510,9 @@ InstancePlan synthesize_instance(const Context& ctx, int index, uint64_t seed,
         if (from_prev) {
             size_t nc = size_t(std::count(changed.begin(), changed.end(), uint8_t(1)));
             attempts = int(std::ceil(double(attempts) * double(nc) / double(std::max<size_t>(1, changed.size()))));
-            hill_climb(obj, w, attempts, o.window, &changed, grng, scratch);
+            hill_climb(obj, w, attempts, o.window, o.beam, o.good_enough, &changed, grng, scratch);
         } else {
-            hill_climb(obj, w, attempts, o.window, nullptr, grng, scratch);
+            hill_climb(obj, w, attempts, o.window, o.beam, o.good_enough, nullptr, grng, scratch);
         }
         e1 += plain.energy(w) * g.weight;
         ip.groups.push_back(encode_walk(*g.layer, w, false));

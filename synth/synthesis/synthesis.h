@@ -76,8 +76,13 @@ struct SynthesisOptions {
     float beta = 0.5f;                ///< cost of one transition, in natural frame steps
     /// Replacement attempts per group per 1,000 output frames (scaled to F̂); the first
     /// ones sweep windows at stride L/2 over the whole output, the rest are random.
-    int iterations = 120;
-    int window = 24;                  ///< L: output frames one replacement spans
+    int iterations = 16;
+    int window = 16;                  ///< L: output frames one replacement spans
+    /// Nodes kept per step of the DPs: the initial beam search over the whole
+    /// output and each window's (0 = greedy initial walk and exact window DPs).
+    int beam = 6;
+    /// Windows whose current cost is below this per frame (E units) are left alone.
+    float good_enough = 0.02f;
     int overlap_run = 100;            ///< repeats this long with the nearest duplicate are re-synthesized
     int overlap_attempts = 3;         ///< re-syntheses per instance at most
     float repel = 0.5f;               ///< re-synthesis: cost per frame shared with the duplicate
