@@ -117,13 +117,16 @@ struct GroupPrep {
     std::vector<int32_t> natural_run;  // frames reachable from p by natural steps, p included
     float inv_step = 1.0f;
     float weight = 1.0f;  // share of the template's vertices
+    // Edges flattened (CSR) with their E cost: 0 for p → p+1, D/d_step + β otherwise.
+    std::vector<int32_t> e_start, e_to;
+    std::vector<float> e_cost;
 };
 
 struct TemplatePrep {
     std::vector<GroupPrep> groups;
 };
 
-GroupPrep prepare_group(const TemplateMotion& tm, const Layer& layer, float weight, float speed_ref) {
+GroupPrep prepare_group(const TemplateMotion& tm, const Layer& layer, float weight, float speed_ref, float beta) {
     GroupPrep g;
     g.layer = &layer;
     g.F = layer.num_frames;
@@ -138,6 +141,15 @@ GroupPrep prepare_group(const TemplateMotion& tm, const Layer& layer, float weig
             if (e.to == p + 1) g.natural_run[size_t(p)] = 1 + g.natural_run[size_t(p + 1)];
     g.inv_step = layer.frame_step_cost > 0 ? 1.0f / layer.frame_step_cost : 1.0f;
     g.weight = weight;
+    g.e_start.push_back(0);
+    for (int p = 0; p < g.F; ++p) {
+        for (const LayerEdge& e : layer.out[size_t(p)]) {
+            if (e.to < 0 || e.to >= g.F) fail(Exit::internal, FileLoc{}, "synthesis: edge ", p, " -> ", e.to, " out of range");
+            g.e_to.push_back(e.to);
+            g.e_cost.push_back(e.to == p + 1 ? 0.0f : std::max(0.0f, e.cost) * g.inv_step + beta);
+        }
+        g.e_start.push_back(int32_t(g.e_to.size()));
+    }
     return g;
 }
 
@@ -159,12 +171,13 @@ struct Objective {
         if (avoid && (*avoid)[size_t(t)] == q) c += repel;
         return c;
     }
-    float edge(const LayerEdge& e, int p) const {
-        return e.to == p + 1 ? 0.0f : e.cost * g->inv_step + beta;
-    }
     float step(int p, int q, int t) const {
-        const LayerEdge* e = find_edge(*g->layer, p, q);
-        float ec = e ? edge(*e, p) : beta;  // naive loops may jump without an edge
+        float ec = beta;  // naive loops may jump without an edge
+        for (int32_t k = g->e_start[size_t(p)]; k < g->e_start[size_t(p) + 1]; ++k)
+            if (g->e_to[size_t(k)] == q) {
+                ec = g->e_cost[size_t(k)];
+                break;
+            }
         return ec + node(q, t);
     }
     float energy(const std::vector<int32_t>& w) const {
@@ -200,7 +213,6 @@ struct DpScratch {
 float improve_window(const Objective& obj, std::vector<int32_t>& w, int t0, int steps, bool free_end, int beam,
                      float good_enough, DpScratch& s) {
     using Entry = DpScratch::Entry;
-    const Layer& layer = *obj.g->layer;
     int F = obj.g->F;
     int end_node = w[size_t(t0 + steps)];
     float old_cost = 0.0f;
@@ -228,25 +240,32 @@ float improve_window(const Objective& obj, std::vector<int32_t>& w, int t0, int 
         }
         s.next.clear();
         int t = t0 + i + 1;
+        const int32_t* e_start = obj.g->e_start.data();
+        const int32_t* e_to = obj.g->e_to.data();
+        const float* e_cost = obj.g->e_cost.data();
+        uint32_t* stamp = s.stamp.data();
+        int32_t* slot_of = s.slot.data();
+        float* node_cost = s.node_cost.data();
         int32_t lo = s.level_at[size_t(i)], hi = s.level_at[size_t(i) + 1];
         for (int32_t k = lo; k < hi; ++k) {
             Entry cur = s.entries[size_t(k)];
-            for (const LayerEdge& e : layer.out[size_t(cur.node)]) {
-                float c = cur.cost + obj.edge(e, cur.node);
+            for (int32_t ei = e_start[cur.node]; ei < e_start[cur.node + 1]; ++ei) {
+                int32_t to = e_to[ei];
+                float c = cur.cost + e_cost[ei];
                 // Costs are non-negative: a prefix already as bad as the current window cannot win.
                 if (c >= bound) continue;
-                if (s.stamp[size_t(e.to)] != s.epoch) {
+                if (stamp[to] != s.epoch) {
                     // First sight of this node in this level: its constraint cost, once.
-                    float nc = obj.node(e.to, t);
+                    float nc = obj.node(to, t);
                     if (c + nc >= bound) continue;
-                    s.stamp[size_t(e.to)] = s.epoch;
-                    s.slot[size_t(e.to)] = int32_t(s.next.size());
-                    s.next.push_back({e.to, c + nc, k});
-                    s.node_cost[size_t(e.to)] = nc;
+                    stamp[to] = s.epoch;
+                    slot_of[to] = int32_t(s.next.size());
+                    s.next.push_back({to, c + nc, k});
+                    node_cost[to] = nc;
                 } else {
-                    Entry& slot = s.next[size_t(s.slot[size_t(e.to)])];
-                    c += s.node_cost[size_t(e.to)];
-                    if (c < slot.cost) slot = {e.to, c, k};
+                    Entry& slot = s.next[size_t(slot_of[to])];
+                    c += node_cost[to];
+                    if (c < slot.cost) slot = {to, c, k};
                 }
             }
         }
@@ -327,17 +346,17 @@ int choose_start(const Objective& obj, bool dynamic, float window_fraction, int 
 
 // Greedy walk from `start`: at each frame the cheapest step under E.
 void initial_walk(const Objective& obj, int start, std::vector<int32_t>& w) {
-    const Layer& layer = *obj.g->layer;
+    const GroupPrep& g = *obj.g;
     w[0] = start;
     for (size_t t = 1; t < w.size(); ++t) {
         int p = w[t - 1];
         int best = -1;
         float best_c = INF;
-        for (const LayerEdge& e : layer.out[size_t(p)]) {
-            float c = obj.edge(e, p) + obj.node(e.to, int(t));
+        for (int32_t k = g.e_start[size_t(p)]; k < g.e_start[size_t(p) + 1]; ++k) {
+            float c = g.e_cost[size_t(k)] + obj.node(g.e_to[size_t(k)], int(t));
             if (c < best_c) {
                 best_c = c;
-                best = e.to;
+                best = g.e_to[size_t(k)];
             }
         }
         w[t] = best >= 0 ? best : std::min(p + 1, obj.g->F - 1);
@@ -553,7 +572,7 @@ Plan synthesize(const std::vector<TemplateMotion>& templates, const std::vector<
             float share = options.method == Method::layered && tm.anim->num_vertices > 0
                               ? float(layer.vertices.size()) / float(tm.anim->num_vertices)
                               : 1.0f;
-            tp.groups.push_back(prepare_group(tm, layer, share, options.speed_ref_mps));
+            tp.groups.push_back(prepare_group(tm, layer, share, options.speed_ref_mps, options.beta));
         }
         ctx.preps.push_back(std::move(tp));
     }

@@ -80,7 +80,7 @@ struct SynthesisOptions {
     int window = 16;                  ///< L: output frames one replacement spans
     /// Nodes kept per step of the DPs: the initial beam search over the whole
     /// output and each window's (0 = greedy initial walk and exact window DPs).
-    int beam = 6;
+    int beam = 4;
     /// Windows whose current cost is below this per frame (E units) are left alone.
     float good_enough = 0.02f;
     int overlap_run = 100;            ///< repeats this long with the nearest duplicate are re-synthesized

@@ -151,7 +151,7 @@ void BM_SynthesizeScene10k(benchmark::State& state) {
     set_thread_count(0);
     state.counters["plan_MB"] = double(bytes) / 1e6;
 }
-BENCHMARK(BM_SynthesizeScene10k)->Arg(2)->Unit(benchmark::kSecond)->UseRealTime()->Iterations(1);
+BENCHMARK(BM_SynthesizeScene10k)->Arg(2)->MeasureProcessCPUTime()->Unit(benchmark::kSecond)->UseRealTime()->Iterations(1);
 
 // Interactive edit: 10 % of 1,000 instances get a changed wind over 100 frames.
 void BM_Incremental(benchmark::State& state) {
@@ -227,10 +227,10 @@ void BM_HillClimbBudget(benchmark::State& state) {
     state.counters["greedy_E"] = e0 / double(req.size());
 }
 BENCHMARK(BM_HillClimbBudget)
-    ->Args({16, 6, 16})   // the defaults
-    ->Args({16, 6, 0})    // beam pass only
-    ->Args({16, 16, 16})  // wider beam
-    ->Args({16, 4, 16})
+    ->Args({16, 4, 16})   // the defaults
+    ->Args({16, 4, 0})    // beam pass only
+    ->Args({16, 8, 16})
+    ->Args({16, 16, 16})
     ->Args({16, 0, 48})   // greedy walk + exact window DP only (no beam pass)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
