@@ -118,11 +118,11 @@ struct PlanEvaluator::TemplateData {
 };
 
 PlanEvaluator::PlanEvaluator(const std::vector<TemplateMotion>& templates, const Plan& plan)
-    : m_templates(&templates), m_plan(&plan) {
+    : m_plan(&plan) {
     Method method = plan.options.method;
     for (const TemplateMotion& tm : templates) {
-        auto* d = new TemplateData;
-        m_data.push_back(d);
+        m_data.push_back(std::make_unique<TemplateData>());
+        TemplateData* d = m_data.back().get();
         d->tm = &tm;
         d->N = tm.anim->num_vertices;
         d->F = tm.anim->num_frames;
@@ -166,9 +166,7 @@ PlanEvaluator::PlanEvaluator(const std::vector<TemplateMotion>& templates, const
     }
 }
 
-PlanEvaluator::~PlanEvaluator() {
-    for (TemplateData* d : m_data) delete d;
-}
+PlanEvaluator::~PlanEvaluator() = default;
 
 int PlanEvaluator::num_vertices(int instance) const {
     return m_data[size_t(m_plan->instances[size_t(instance)].template_index)]->N;

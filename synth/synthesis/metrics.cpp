@@ -2,6 +2,7 @@
 #include <cmath>
 #include <numeric>
 
+#include "base/error.h"
 #include "base/parallel.h"
 #include "synthesis/internal.h"
 #include "synthesis/plan.h"
@@ -55,6 +56,7 @@ PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates, const 
     size_t n = plan.instances.size();
     int frames = o.frames;
     if (n == 0) return m;
+    BL_CHECK(requests.size() == n);
 
     // ---- plan-level metrics over every instance --------------------------------
     double cerr = 0, trans = 0, energy = 0;

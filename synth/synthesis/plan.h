@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -91,11 +92,12 @@ public:
 
     struct TemplateData;
     ~PlanEvaluator();
+    PlanEvaluator(const PlanEvaluator&) = delete;
+    PlanEvaluator& operator=(const PlanEvaluator&) = delete;
 
 private:
-    const std::vector<TemplateMotion>* m_templates;
-    const Plan* m_plan;
-    std::vector<TemplateData*> m_data;
+    const Plan* m_plan;  // not owned: templates and plan must outlive the evaluator
+    std::vector<std::unique_ptr<TemplateData>> m_data;
 };
 
 /// Seam weights for one template: per vertex, each group within `band` metres

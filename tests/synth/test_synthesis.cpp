@@ -545,4 +545,76 @@ TEST(Synthesis, DynamicInstanceFollowsItsRootPath) {
     EXPECT_LT(m.constraint_error, 0.2f) << "path speed 1 m/s matches the source's";
 }
 
+// A walker: a body block moving at 1 m/s along +x and two feet that stand
+// still on the ground (y = 0) during stance and swing forward at 2 m/s,
+// lifted, while the other foot stands. Period P frames, F = 4P.
+struct Walker {
+    MeshAnimation anim, in_place;
+    TemplateMotion tm;
+};
+
+std::unique_ptr<Walker> make_walker(int P = 24) {
+    auto w = std::make_unique<Walker>();
+    MeshAnimation& a = w->anim;
+    int F = 4 * P, body = 16;
+    a.num_vertices = body + 2;
+    a.num_frames = F;
+    for (int v = 0; v + 2 < body; v += 2) a.triangles.push_back({v, v + 1, v + 2});
+    a.triangles.push_back({body, body + 1, 0});
+    float fps = a.fps, v_mps = 1.0f;
+    float stride = 2.0f * v_mps * float(P) / fps;  // each foot moves this far per period
+    for (int f = 0; f < F; ++f) {
+        float x = v_mps * float(f) / fps;
+        for (int v = 0; v < body; ++v) a.positions.insert(a.positions.end(), {x + 0.1f * float(v % 4), 1.0f + 0.1f * float(v / 4), 0.0f});
+        for (int foot = 0; foot < 2; ++foot) {
+            // Phase in [0, 1): stance in the first half (planted), swing in the second.
+            float ph = std::fmod(float(f) / float(P) + 0.5f * float(foot), 1.0f);
+            float cycle = std::floor(float(f) / float(P) + 0.5f * float(foot));
+            float fx, fy;
+            if (ph < 0.5f) {
+                fx = cycle * stride;
+                fy = 0.0f;
+            } else {
+                fx = cycle * stride + stride * (ph - 0.5f) * 2.0f;
+                fy = 0.3f * std::sin(PI * (ph - 0.5f) * 2.0f) + 0.05f;
+            }
+            a.positions.insert(a.positions.end(), {fx - 0.5f * stride, fy, 0.2f * float(foot)});
+        }
+    }
+    // The layer is built on the in-place motion (what synthesis plays).
+    w->in_place = a;
+    std::vector<RootPose> root = extract_root_motion(a);
+    for (int f = 0; f < F; ++f)
+        for (int v = 0; v < a.num_vertices; ++v) {
+            w->in_place.frame(f)[v * 3] -= root[size_t(f)].x;
+            w->in_place.frame(f)[v * 3 + 2] -= root[size_t(f)].z;
+        }
+    std::vector<int32_t> all;
+    for (int v = 0; v < a.num_vertices; ++v) all.push_back(v);
+    w->tm.anim = &a;
+    w->tm.whole = build_layer(w->in_place, all, true, 3, 0);
+    w->tm.dynamic = true;
+    return w;
+}
+
+TEST(Synthesis, FootSlidingLowWhenPathSpeedMatchesTheGait) {
+    auto w = make_walker();
+    std::vector<TemplateMotion> tms = {w->tm};
+    SynthesisOptions o = options(Method::traditional, 192);
+    o.overlap_run = 0;
+    auto run = [&](float speed) {
+        std::vector<InstanceRequest> req(1);
+        for (int t = 0; t < o.frames; ++t) req[0].root_path.push_back({speed * float(t) / o.fps, 0.0f, 0.0f});
+        Plan plan = synthesize(tms, req, o);
+        return compute_metrics(tms, req, plan).foot_sliding_mps;
+    };
+    float matched = run(1.0f);
+    float still = run(0.0f);
+    float fast = run(2.0f);
+    // Standing still plays the gait on the spot: planted feet slide back at about the body speed.
+    EXPECT_GT(still, 0.7f);
+    EXPECT_LT(matched, 0.25f * still);
+    EXPECT_GT(fast, 0.7f);
+}
+
 }  // namespace
