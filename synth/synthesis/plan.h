@@ -38,7 +38,7 @@ struct InstancePlan {
     std::vector<RootPose> root_path;  ///< dynamic: one per output frame (else empty)
     /// Hash of the target per block of TARGET_BLOCK output frames (incremental edits).
     std::vector<uint64_t> target_hash;
-    float energy_initial = 0.0f;      ///< E of the walks before hill climbing
+    float energy_initial = 0.0f;      ///< E of the greedy initial walks (before beam search and hill climbing)
     float energy = 0.0f;              ///< E after it
     int32_t resyntheses = 0;          ///< neighbour-check re-syntheses it took
     bool operator==(const InstancePlan&) const = default;

@@ -511,26 +511,27 @@ InstancePlan synthesize_instance(const Context& ctx, int index, uint64_t seed,
             continue;
         }
         initial_walk(obj, choose_start(obj, tm.dynamic, o.initial_window, o.frames, grng), w);
-        // One beam search over the whole output from the chosen start: a far
-        // better start for the hill climbing than the greedy walk it keeps as fallback.
-        if (o.frames > 2 && o.beam > 0) improve_window(obj, w, 0, o.frames - 1, true, o.beam, o.good_enough, scratch);
+        float e_greedy = plain.energy(w);
+        e0 += e_greedy * g.weight;
         bool from_prev = false;
         if (prev) {
-            // Edit: start from the previous walk unless the fresh greedy walk is
-            // already better under the new constraints (it costs one pass).
+            // Edit: keep the previous walk (re-optimised where the constraints
+            // changed) unless the fresh greedy walk is already better.
             std::vector<int32_t> pw = track_walk(prev->groups[gi], o.frames);
-            if (plain.energy(pw) <= plain.energy(w)) {
+            if (plain.energy(pw) <= e_greedy) {
                 w.swap(pw);
                 from_prev = true;
             }
         }
-        e0 += plain.energy(w) * g.weight;
         int attempts = attempts_for(o);
         if (from_prev) {
             size_t nc = size_t(std::count(changed.begin(), changed.end(), uint8_t(1)));
             attempts = int(std::ceil(double(attempts) * double(nc) / double(std::max<size_t>(1, changed.size()))));
             hill_climb(obj, w, attempts, o.window, o.beam, o.good_enough, &changed, grng, scratch);
         } else {
+            // One beam search over the whole output from the chosen start (the
+            // greedy walk stays in the beam), then windowed replacements.
+            if (o.frames > 2 && o.beam > 0) improve_window(obj, w, 0, o.frames - 1, true, o.beam, o.good_enough, scratch);
             hill_climb(obj, w, attempts, o.window, o.beam, o.good_enough, nullptr, grng, scratch);
         }
         e1 += plain.energy(w) * g.weight;
