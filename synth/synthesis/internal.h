@@ -43,6 +43,15 @@ inline int group_count(const TemplateMotion& tm, SynthesisOptions::Method method
     return method == SynthesisOptions::Method::layered ? int(tm.layers.size()) : 1;
 }
 
+/// Share of the template's vertices that group g moves (1 for S = 1).
+inline float group_share(const TemplateMotion& tm, SynthesisOptions::Method method, int g) {
+    if (method != SynthesisOptions::Method::layered || tm.anim->num_vertices <= 0) return 1.0f;
+    size_t n = tm.layers[size_t(g)].vertices.size();
+    if (n == 0)
+        for (int32_t x : tm.group_of_vertex) n += x == g;
+    return float(n) / float(tm.anim->num_vertices);
+}
+
 /// Source frame shown per output frame of one track (blend targets).
 std::vector<int32_t> track_walk(const GroupTrack& track, int frames);
 

@@ -61,6 +61,12 @@ PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates, const 
     // ---- plan-level metrics over every instance --------------------------------
     double cerr = 0, trans = 0, energy = 0;
     std::vector<std::vector<std::vector<uint8_t>>> used(templates.size());
+    // Per template and group: the arrows c of its source frames (computed once).
+    std::vector<std::vector<std::vector<Vec3f>>> metas(templates.size());
+    for (size_t ti = 0; ti < templates.size(); ++ti)
+        for (int g = 0; g < detail::group_count(templates[ti], o.method); ++g)
+            metas[ti].push_back(detail::group_metadata(templates[ti], detail::layer_for(templates[ti], o.method, g),
+                                                       o.speed_ref_mps));
     for (size_t i = 0; i < n; ++i) {
         const InstancePlan& ip = plan.instances[i];
         const TemplateMotion& tm = templates[size_t(ip.template_index)];
@@ -69,9 +75,8 @@ PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates, const 
         if (u.empty()) u.assign(ip.groups.size(), std::vector<uint8_t>(size_t(tm.anim->num_frames), 0));
         double ci = 0;
         for (size_t g = 0; g < ip.groups.size(); ++g) {
-            const Layer& layer = detail::layer_for(tm, o.method, int(g));
-            std::vector<Vec3f> meta = detail::group_metadata(tm, layer, o.speed_ref_mps);
-            float share = o.method == Method::layered ? float(layer.vertices.size()) / float(tm.anim->num_vertices) : 1.0f;
+            const std::vector<Vec3f>& meta = metas[size_t(ip.template_index)][g];
+            float share = detail::group_share(tm, o.method, int(g));
             const GroupTrack& tr = ip.groups[g];
             trans += double(tr.pieces.size()) - 1.0;
             double cg = 0;

@@ -570,9 +570,7 @@ Plan synthesize(const std::vector<TemplateMotion>& templates, const std::vector<
         if (S < 1) fail(Exit::internal, FileLoc{}, "synthesis: template '", tm.anim->source_name, "' has no layers");
         for (int g = 0; g < S; ++g) {
             const Layer& layer = layer_for(tm, options.method, g);
-            float share = options.method == Method::layered && tm.anim->num_vertices > 0
-                              ? float(layer.vertices.size()) / float(tm.anim->num_vertices)
-                              : 1.0f;
+            float share = group_share(tm, options.method, g);
             tp.groups.push_back(prepare_group(tm, layer, share, options.speed_ref_mps, options.beta));
         }
         ctx.preps.push_back(std::move(tp));

@@ -143,13 +143,17 @@ void BM_SynthesizeScene10k(benchmark::State& state) {
     o.frames = 1000;
     set_thread_count(int(state.range(0)));
     size_t bytes = 0;
+    int redone = 0;
     for (auto _ : state) {
         Plan p = synthesize(b->tms, req, o);
         bytes = encode_plan(p).size();
+        redone = 0;
+        for (auto& ip : p.instances) redone += ip.resyntheses;
         benchmark::DoNotOptimize(p.instances.data());
     }
     set_thread_count(0);
     state.counters["plan_MB"] = double(bytes) / 1e6;
+    state.counters["resyntheses"] = redone;
 }
 BENCHMARK(BM_SynthesizeScene10k)->Arg(2)->MeasureProcessCPUTime()->Unit(benchmark::kSecond)->UseRealTime()->Iterations(1);
 
