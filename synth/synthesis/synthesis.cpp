@@ -228,6 +228,7 @@ float improve_window(const Objective& obj, std::vector<int32_t>& w, int t0, int 
         s.epoch = 0;
     }
     s.entries.clear();
+    if (beam > 0) s.entries.reserve(size_t(steps + 1) * size_t(beam + 1));
     s.level_at.clear();
     s.level_at.push_back(0);
     s.entries.push_back({w[size_t(t0)], 0.0f, -1});
