@@ -1,8 +1,11 @@
 // Motion synthesis (paper §6): per instance and vertex group, a walk on the
-// group's motion graph (its "layer") that covers the scene's frames, improved
-// by repeated subsequence replacement (Schödl & Essa 2002) under
-//   E = Σ D/d_step + α·Σ|c − ĉ| + β·T
-// then checked against the nearest duplicate instance for long repeats.
+// group's motion graph (its "layer") that covers the scene's frames, minimising
+//   E = Σ_transitions D/d_step + α·Σ_t |c(s_t) − ĉ_t| + β·T
+// (D/d_step: transition cost in natural frame steps; T: transition count).
+// Walk: initial section matched to ĉ, greedy walk, one beam search over the
+// whole output, then repeated subsequence replacement (Schödl & Essa 2002) by a
+// DP over windows of L frames with the ends held. Finally every instance is
+// checked against its nearest duplicate for long repeats.
 // The result is a Plan (plan.h): pieces of source frames, never baked vertices.
 //
 // This module knows nothing of the scene file or the graph builder: callers fill
@@ -74,8 +77,8 @@ struct SynthesisOptions {
     Method method = Method::layered;
     float alpha = 1.0f;               ///< weight of Σ_t |c − ĉ| (arrows are unitless, |.| <= 1)
     float beta = 0.5f;                ///< cost of one transition, in natural frame steps
-    /// Replacement attempts per group per 1,000 output frames (scaled to F̂); the first
-    /// ones sweep windows at stride L/2 over the whole output, the rest are random.
+    /// Replacement attempts per group per 1,000 output frames (scaled to F̂): half
+    /// sweep the output in order (stride >= L/2), half pick random windows.
     int iterations = 16;
     int window = 16;                  ///< L: output frames one replacement spans
     /// Nodes kept per step of the DPs: the initial beam search over the whole
