@@ -32,7 +32,8 @@ namespace synth {
 enum class LoopMode { detect, loop, clamp };
 
 struct GraphOptions {
-    /// Window half-width n of D; transitions with |p − q| ≤ n are dropped.
+    /// Window half-width n of D; transitions with |p − q| ≤ n are dropped
+    /// (|p − q| measured around the loop for a looping clip).
     int window = 2;
     /// Weights α (positions) and β (velocities) of the frame distance.
     float position_weight = 1.0f;
