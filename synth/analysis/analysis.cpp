@@ -52,6 +52,14 @@ void report_empty_layers(const MeshAnimation& anim, const Analysis& a) {
     if (a.whole.empty())
         warn(anim.source_name, ": the whole-mesh graph is empty: the clip does not loop and no transition "
                                "under the threshold leads back");
+    // A moving layer that keeps a sliver of the clip will loop those few frames.
+    for (size_t g = 0; g < a.layers.size(); ++g) {
+        const MotionGraph& l = a.layers[g];
+        if (!l.empty() && l.frame_step_cost > 0 && l.stats.nodes < l.num_frames / 4)
+            warn(anim.source_name, ": layer ", g, " keeps only ", l.stats.nodes, " of ", l.num_frames,
+                 " frames (threshold ", l.threshold_used, "x the frame step): the clip has few frames that "
+                 "look alike; output will repeat them. A longer or looping source helps.");
+    }
 }
 
 Analysis compute(const MeshAnimation& anim, const AnalysisOptions& opt) {
@@ -131,6 +139,7 @@ std::string analysis_key(const MeshAnimation& anim, const AnalysisOptions& o) {
     h.add_pod(s.max_segments).add_pod(s.max_group_scan).add_pod(s.max_motion_frames);
     const GraphOptions& g = o.graph;
     h.add_pod(g.window).add_pod(g.position_weight).add_pod(g.velocity_weight).add_pod(g.threshold);
+    h.add_pod(g.min_coverage).add_pod(g.max_threshold);
     h.add_pod(g.blend_max_fraction).add_pod(int(g.loop)).add_pod(g.remove_root_motion);
     h.add_pod(int(o.kind));
     h.add_pod(uint64_t(o.metadata_keys.size()));

@@ -16,7 +16,7 @@ namespace synth {
 namespace {
 
 constexpr char MAGIC[8] = {'B', 'L', 'A', 'N', 'L', 'Y', 'S', '1'};
-constexpr uint32_t VERSION = 3;
+constexpr uint32_t VERSION = 4;
 constexpr size_t HEADER = 8 + 4 + 4 + 8 + 8 + 8;
 
 class Writer {
@@ -84,6 +84,7 @@ void put_graph(Writer& w, const MotionGraph& g) {
     w.pod(int32_t(g.window));
     w.vec(g.cost);
     w.pod(g.frame_step_cost);
+    w.pod(g.threshold_used);
     w.vec(g.transitions);
     w.pod(int32_t(g.candidate_transitions));
     w.vec(g.alive);
@@ -99,6 +100,7 @@ MotionGraph get_graph(Reader& r) {
     g.window = r.pod<int32_t>();
     g.cost = r.vec<float>();
     g.frame_step_cost = r.pod<float>();
+    g.threshold_used = r.pod<float>();
     g.transitions = r.vec<Transition>();
     g.candidate_transitions = r.pod<int32_t>();
     g.alive = r.vec<uint8_t>();

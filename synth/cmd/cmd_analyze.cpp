@@ -46,6 +46,7 @@ nlohmann::ordered_json graph_json(const MotionGraph& g, int vertices) {
     else
         j["mean_cost_ratio"] = nullptr;
     j["frame_step_cost"] = g.frame_step_cost;
+    j["threshold_used"] = g.threshold_used;
     j["empty"] = g.empty();
     return j;
 }

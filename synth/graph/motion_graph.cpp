@@ -272,7 +272,9 @@ MotionGraph graph_from_gram(const Gram& G, bool loops, const GraphOptions& opt, 
             ++steps;
         }
     g.frame_step_cost = steps ? float(step_sum / steps) : 0.0f;
-    const double limit = double(opt.threshold) * g.frame_step_cost;
+    // Candidates are gathered once under the largest threshold the coverage rule may reach.
+    const double limit = double(std::max(opt.threshold, opt.min_coverage > 0 ? opt.max_threshold : opt.threshold)) *
+                         g.frame_step_cost;
 
     // ---- candidate transitions: local minima of D under the threshold ------
     // Minima in the 8-neighbourhood among the allowed entries (|p − q| > n).
@@ -324,14 +326,27 @@ MotionGraph graph_from_gram(const Gram& G, bool loops, const GraphOptions& opt, 
             t.blend_frames = den > 0 ? int(std::lround(b_max * std::abs(mean_pre - mean_full) / den)) : 0;
             cand.push_back(t);
         }
-    g.candidate_transitions = static_cast<int>(cand.size());
-
     // ---- prune to the largest strongly connected component ----------------
-    std::vector<std::vector<int>> adj(nf);
-    for (int p = 0; p < nf; ++p)
-        if (int s = g.successor(p); s >= 0) adj[p].push_back(s);
-    for (const auto& t : cand) adj[t.from].push_back(g.successor(t.to));
-    g.alive = largest_scc(adj);
+    // Under the given threshold first; doubled while too few frames survive.
+    std::vector<std::vector<int>> adj;
+    std::vector<Transition> all = std::move(cand);
+    float factor = opt.threshold;
+    for (;;) {
+        const double lim = double(factor) * g.frame_step_cost;
+        cand.clear();
+        for (const auto& t : all)
+            if (t.cost <= lim) cand.push_back(t);
+        adj.assign(nf, {});
+        for (int p = 0; p < nf; ++p)
+            if (int s = g.successor(p); s >= 0) adj[p].push_back(s);
+        for (const auto& t : cand) adj[t.from].push_back(g.successor(t.to));
+        g.alive = largest_scc(adj);
+        const int kept = static_cast<int>(std::count(g.alive.begin(), g.alive.end(), uint8_t(1)));
+        if (opt.min_coverage <= 0 || kept >= opt.min_coverage * nf || factor * 2 > opt.max_threshold) break;
+        factor *= 2;
+    }
+    g.threshold_used = factor;
+    g.candidate_transitions = static_cast<int>(cand.size());
     g.out_edges.assign(nf, {});
     for (int p = 0; p < nf; ++p) {
         if (!g.alive[p]) continue;

@@ -43,6 +43,12 @@ struct GraphOptions {
     /// group's mean cost of a natural step D(p, succ(p)). Costs are squared, so
     /// the default 4 is a jump no worse than two natural frame steps (RMS).
     float threshold = 4.0f;
+    /// Short, lively clips (a turbulent flag) may find almost no pair of frames
+    /// that close: while the pruned graph keeps fewer than min_coverage × F
+    /// frames, the threshold doubles, up to max_threshold (MotionGraph::threshold_used
+    /// says where it stopped). 0 = keep `threshold` as given.
+    float min_coverage = 0.5f;
+    float max_threshold = 16.0f;  ///< squared: jumps of at most 4 frame steps (RMS)
     /// B_max = blend_max_fraction × F (paper: 0.1 F).
     float blend_max_fraction = 0.1f;
     /// Whether frame F−1 is followed by frame 0; `detect` uses detect_loop().
@@ -79,6 +85,8 @@ struct MotionGraph {
     std::vector<float> cost;
     /// Mean natural-step cost D(p, succ(p)): the scale of every threshold.
     float frame_step_cost = 0;
+    /// The threshold (× frame_step_cost) the transitions were picked under.
+    float threshold_used = 0;
     /// Transitions inside the kept component, sorted by (from, to).
     std::vector<Transition> transitions;
     /// Local minima under the threshold before pruning (for pictures/diagnostics).

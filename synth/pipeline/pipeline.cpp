@@ -65,6 +65,7 @@ Layer layer_from_graph(const MotionGraph& g, std::vector<int32_t> vertices) {
     layer.alive = g.alive;
     layer.vertices = std::move(vertices);
     layer.frame_step_cost = g.frame_step_cost > 0 ? g.frame_step_cost : 1.0f;
+    layer.responds = g.frame_step_cost > 0;
     layer.loops = g.loops;
     layer.out.resize(size_t(g.num_frames));
     for (int p = 0; p < g.num_frames; ++p) {
@@ -121,7 +122,7 @@ std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_
     // ---- templates: load (in parallel: bamboo generation dominates) and analyse
     const int T = int(d.templates.size());
     ps->templates.resize(size_t(T));
-    std::vector<std::exception_ptr> errors(size_t(T));
+    std::vector<std::exception_ptr> errors(static_cast<size_t>(T));
     parallel_for(0, T, 1, [&](int64_t b, int64_t e) {
         for (int64_t i = b; i < e; ++i) {
             try {

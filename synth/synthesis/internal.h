@@ -44,12 +44,20 @@ inline int group_count(const TemplateMotion& tm, SynthesisOptions::Method method
 }
 
 /// Share of the template's vertices that group g moves (1 for S = 1).
+/// Shares are taken among the groups that respond; a static group weighs 0.
 inline float group_share(const TemplateMotion& tm, SynthesisOptions::Method method, int g) {
     if (method != SynthesisOptions::Method::layered || tm.anim->num_vertices <= 0) return 1.0f;
-    size_t n = tm.layers[size_t(g)].vertices.size();
-    if (n == 0)
-        for (int32_t x : tm.group_of_vertex) n += x == g;
-    return float(n) / float(tm.anim->num_vertices);
+    auto size_of = [&](int k) {
+        size_t n = tm.layers[size_t(k)].vertices.size();
+        if (n == 0)
+            for (int32_t x : tm.group_of_vertex) n += x == k;
+        return n;
+    };
+    if (!tm.layers[size_t(g)].responds) return 0.0f;
+    size_t total = 0;
+    for (int k = 0; k < int(tm.layers.size()); ++k)
+        if (tm.layers[size_t(k)].responds) total += size_of(k);
+    return total ? float(size_of(g)) / float(total) : 0.0f;
 }
 
 /// Source frame shown per output frame of one track (blend targets).

@@ -37,6 +37,9 @@ struct Layer {
     float frame_step_cost = 1.0f;               ///< mean D of a natural step: the unit of D in E
     bool loops = false;                         ///< the clip is a loop (blend continuations wrap)
     std::vector<Vec3f> metadata;                ///< optional per-frame arrow of this group (empty = template's)
+    /// False for a group that does not move (a flag's pole): it plays on, but its
+    /// frames say nothing about the force, so it weighs nothing in E and metrics.
+    bool responds = true;
 };
 
 /// Everything synthesis needs about one template.

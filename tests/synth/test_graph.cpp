@@ -255,11 +255,22 @@ TEST(Graph, MotionThatNeverRepeatsGivesAnEmptyGraph) {
         for (int v = 0; v < a.num_vertices; ++v) a.frame(f)[v * 3] += 0.5f * f;
     GraphOptions o;
     o.loop = LoopMode::detect;
+    o.min_coverage = 0;  // the threshold as given
     MotionGraph g = build_motion_graph(a, {}, o);
     EXPECT_FALSE(g.loops);
     EXPECT_TRUE(g.empty());
     EXPECT_TRUE(g.transitions.empty());
+    EXPECT_EQ(g.threshold_used, 4.0f);
     expect_graph_invariants(g);
+
+    // Asked to cover half the clip, the threshold doubles until jumps of
+    // k = 4 steps (16 squared steps) pass, and never beyond max_threshold.
+    o.min_coverage = 0.5f;
+    MotionGraph adaptive = build_motion_graph(a, {}, o);
+    EXPECT_EQ(adaptive.threshold_used, 16.0f);
+    EXPECT_FALSE(adaptive.empty());
+    for (const auto& t : adaptive.transitions) EXPECT_LE(t.cost, 16.0f * adaptive.frame_step_cost * 1.0001f);
+    expect_graph_invariants(adaptive);
 }
 
 TEST(Graph, DeterministicAtAnyThreadCount) {

@@ -1,0 +1,175 @@
+// The scene pipeline through backlot-synth as users run it: run, export,
+// plan reuse and incremental edits, determinism, bad scenes.
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <fstream>
+#include <sstream>
+
+#include "io/mesh_anim.h"
+#include "test_util.h"
+
+using bltest::run_synth;
+using bltest::TempDir;
+namespace fs = std::filesystem;
+
+namespace {
+
+// A small but real scene: sample flags under a wind that turns, a dove on a path.
+// Flags keep their authored yaw: the sample's wind blows within about ±45° of +x,
+// and the wind here turns inside that range, so a walk can follow it.
+std::string small_scene(const std::string& wind_end = "[0.6, 0.0, 0.5]") {
+    return R"(version = 1
+[scene]
+name = "small"
+frames = 120
+fps = 24
+seed = 5
+
+[[template]]
+name = "flag"
+source = "sample:flag"
+kind = "stationary"
+material = { color = [0.8, 0.1, 0.1], two_sided = true }
+
+[[template]]
+name = "dove"
+source = "sample:dove"
+kind = "dynamic"
+
+[[region]]
+template = "flag"
+polygon = [[-6, -6], [6, -6], [6, 6], [-6, 6]]
+count = 12
+yaw_deg = [0, 0]
+
+[[force]]
+position = [0, 0, 0]
+keys = [ { frame = 0, arrow = [0.9, 0.0, 0.0] }, { frame = 119, arrow = )" +
+           wind_end + R"( } ]
+
+[[path]]
+template = "dove"
+count = 2
+points = [[-3, -8], [3, -8]]
+speed = 0.15
+)";
+}
+
+void write_text(const fs::path& p, const std::string& s) {
+    fs::create_directories(p.parent_path());
+    std::ofstream(p, std::ios::binary) << s;
+}
+
+std::string read_bytes(const fs::path& p) {
+    std::ifstream f(p, std::ios::binary);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    return ss.str();
+}
+
+nlohmann::json run_json(const fs::path& scene, const std::string& extra) {
+    auto r = run_synth("run --json " + scene.string() + " " + extra);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return r.exit_code == 0 ? nlohmann::json::parse(r.out) : nlohmann::json{};
+}
+
+}  // namespace
+
+TEST(Pipeline, RunJsonHasTheContractFields) {
+    TempDir dir;
+    write_text(dir / "s.toml", small_scene());
+    auto j = run_json(dir / "s.toml", "--out " + (dir / "out").string());
+    ASSERT_FALSE(j.is_null());
+    EXPECT_EQ(j["instances"], 14);  // 12 flags + 2 doves
+    EXPECT_EQ(j["frames"], 120);
+    EXPECT_EQ(j["method"], "layered");
+    for (const char* key : {"transitions_per_instance", "constraint_error", "max_overlap_run", "pop_ratio",
+                            "seam_stretch", "seconds", "plan_bytes"})
+        EXPECT_TRUE(j.contains(key)) << key;
+    EXPECT_GT(j["plan_bytes"].get<int>(), 0);
+    EXPECT_TRUE(fs::exists(dir / "out" / "plan.bin"));
+    EXPECT_GE(j["templates"][0]["groups"].get<int>(), 2) << "the flag splits into layers";
+}
+
+TEST(Pipeline, PlanIsByteIdenticalAtOneAndTwoThreads) {
+    TempDir dir;
+    write_text(dir / "s.toml", small_scene());
+    run_json(dir / "s.toml", "--out " + (dir / "a").string() + " --from-scratch");
+    auto r = run_synth("--threads 1 run " + (dir / "s.toml").string() + " --out " + (dir / "b").string());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    std::string a = read_bytes(dir / "a" / "plan.bin"), b = read_bytes(dir / "b" / "plan.bin");
+    ASSERT_FALSE(a.empty());
+    EXPECT_EQ(a, b);
+}
+
+TEST(Pipeline, SecondRunReusesThePlanAndAWindEditReoptimises) {
+    TempDir dir;
+    write_text(dir / "s.toml", small_scene());
+    std::string out = "--out " + (dir / "out").string();
+    auto first = run_json(dir / "s.toml", out);
+    EXPECT_EQ(first["reused_plan"], false);
+    auto second = run_json(dir / "s.toml", out);
+    EXPECT_EQ(second["reused_plan"], true);
+    EXPECT_EQ(second["templates"][0]["cache"], "hit");
+    write_text(dir / "s.toml", small_scene("[0.7, 0.0, -0.3]"));
+    auto edited = run_json(dir / "s.toml", out);
+    EXPECT_EQ(edited["reused_plan"], false);
+    EXPECT_EQ(edited["incremental"], true);
+}
+
+TEST(Pipeline, LayeredFollowsTheWindBetterThanNaiveLooping) {
+    TempDir dir;
+    write_text(dir / "s.toml", small_scene());
+    auto layered = run_json(dir / "s.toml", "--out " + (dir / "l").string());
+    auto naive = run_json(dir / "s.toml", "--method naive --out " + (dir / "n").string());
+    EXPECT_EQ(naive["method"], "naive");
+    std::printf("constraint error: layered %.3f, naive %.3f\n", layered["constraint_error"].get<double>(),
+                naive["constraint_error"].get<double>());
+    EXPECT_LT(layered["constraint_error"].get<double>(), naive["constraint_error"].get<double>());
+}
+
+TEST(Pipeline, ExportBakesOneInstanceToObjPc2) {
+    TempDir dir;
+    write_text(dir / "s.toml", small_scene());
+    auto r = run_synth("export " + (dir / "s.toml").string() + " --instance 3 -o " + (dir / "baked").string() +
+                       " --out " + (dir / "out").string());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    synth::MeshAnimation a = synth::load_source((dir / "baked.obj").string());
+    EXPECT_EQ(a.num_frames, 120);
+    EXPECT_EQ(a.num_vertices, 115);
+    auto bad = run_synth("export " + (dir / "s.toml").string() + " --instance 99 -o " + (dir / "x").string() +
+                         " --out " + (dir / "out").string());
+    EXPECT_EQ(bad.exit_code, 64);
+    EXPECT_NE(bad.err.find("--instance 99"), std::string::npos) << bad.err;
+}
+
+TEST(Pipeline, BadSceneReportsEveryErrorWithItsLocation) {
+    TempDir dir;
+    std::string text = small_scene();
+    text.replace(text.find("fps = 24"), 8, "fsp = 24");
+    text.replace(text.find("count = 12"), 10, "count = -3");
+    auto line_of = [&](const std::string& needle) {
+        return 1 + std::count(text.begin(), text.begin() + text.find(needle), '\n');
+    };
+    write_text(dir / "s.toml", text);
+    auto r = run_synth("run " + (dir / "s.toml").string());
+    EXPECT_EQ(r.exit_code, 65);
+    std::string file = (dir / "s.toml").string();
+    EXPECT_NE(r.err.find(file + ":" + std::to_string(line_of("fsp")) + ":1: unknown key \"fsp\""), std::string::npos)
+        << r.err;
+    EXPECT_NE(r.err.find("did you mean \"fps\""), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(file + ":" + std::to_string(line_of("count = -3")) + ":9:"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("2 errors"), std::string::npos) << r.err;
+}
+
+TEST(Pipeline, MissingSceneAndMissingSourceExit66) {
+    TempDir dir;
+    EXPECT_EQ(run_synth("run " + (dir / "nope.toml").string()).exit_code, 66);
+    std::string text = small_scene();
+    text.replace(text.find("sample:dove"), 11, "no_such_dove.obj");
+    write_text(dir / "s.toml", text);
+    auto r = run_synth("run " + (dir / "s.toml").string() + " --out " + (dir / "out").string());
+    EXPECT_EQ(r.exit_code, 66) << r.err;
+    EXPECT_NE(r.err.find("no_such_dove.obj"), std::string::npos) << r.err;
+}
