@@ -1,0 +1,144 @@
+// backlot-render SCENE.toml end to end: the plan is synthesized when missing,
+// frames are identical whatever the range, chunking or thread count, and a
+// resume re-renders exactly the missing or broken frames.
+#include <OpenImageIO/imageio.h>
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+
+#include "test_util.h"
+
+using bltest::run_command;
+using bltest::TempDir;
+namespace fs = std::filesystem;
+
+namespace {
+
+const char* TINY_SCENE = R"(version = 1
+[scene]
+name = "tiny"
+frames = 6
+fps = 24
+seed = 2
+
+[[template]]
+name = "flag"
+source = "sample:flag"
+kind = "stationary"
+material = { color = [0.8, 0.1, 0.1], two_sided = true }
+yaw_deg = [0, 0]
+
+[[template]]
+name = "dove"
+source = "sample:dove"
+kind = "dynamic"
+scale = [3, 3]
+
+[[region]]
+template = "flag"
+polygon = [[-3, 0], [3, 0], [3, 3], [-3, 3]]
+count = 3
+
+[[force]]
+position = [0, 0, 0]
+arrow = [0.8, 0.0, 0.2]
+
+[[path]]
+template = "dove"
+points = [[-2, -1], [2, -1]]
+speed = 0.4
+
+[camera]
+position = [0, 2.5, -7]
+look_at = [0, 1, 1]
+fov_deg = 50
+
+[render]
+width = 48
+height = 32
+spp = 2
+max_depth = 3
+)";
+
+std::string render_cmd(const std::string& args) {
+    return (bltest::bin_dir() / "backlot-render").string() + " " + args;
+}
+
+std::vector<float> read_pixels(const fs::path& exr) {
+    auto in = OIIO::ImageInput::open(exr.string());
+    EXPECT_TRUE(in) << exr;
+    if (!in) return {};
+    const auto& spec = in->spec();
+    std::vector<float> px(size_t(spec.width) * spec.height * spec.nchannels);
+    in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, px.data());
+    return px;
+}
+
+struct TinyScene {
+    TempDir dir;
+    fs::path scene;
+    TinyScene() : scene(dir / "tiny.toml") { std::ofstream(scene) << TINY_SCENE; }
+    bltest::RunResult render(const std::string& out, const std::string& extra) const {
+        return run_command(render_cmd(scene.string() + " --out " + (dir / out).string() + " " + extra));
+    }
+    fs::path frame(const std::string& out, int f) const {
+        char name[32];
+        std::snprintf(name, sizeof name, "tiny.%04d.exr", f);
+        return dir / out / "frames" / name;
+    }
+};
+
+}  // namespace
+
+TEST(SceneRender, SynthesizesThenWritesFramesPreviewsAndSheet) {
+    TinyScene t;
+    auto r = t.render("a", "--frames 0-5x2 --json");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    auto j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["rendered"], 3);
+    for (int f : {0, 2, 4}) EXPECT_TRUE(fs::exists(t.frame("a", f))) << f;
+    EXPECT_FALSE(fs::exists(t.frame("a", 1)));
+    EXPECT_TRUE(fs::exists(t.dir / "a" / "plan.bin"));
+    EXPECT_TRUE(fs::exists(t.dir / "a" / "preview" / "tiny.0002.png"));
+    EXPECT_TRUE(fs::exists(t.dir / "a" / "contact_sheet.png"));
+    for (auto& e : fs::directory_iterator(t.dir / "a" / "frames"))
+        EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << "temp file left: " << e.path();
+}
+
+TEST(SceneRender, FrameAloneEqualsFrameInRangeChunkAndOtherThreadCount) {
+    TinyScene t;
+    ASSERT_EQ(t.render("all", "--frames 0-5").exit_code, 0);
+    ASSERT_EQ(t.render("alone", "--frames 3 --threads 1").exit_code, 0);
+    ASSERT_EQ(t.render("chunk", "--chunk 2/2").exit_code, 0);  // frames 3-5
+    auto ref = read_pixels(t.frame("all", 3));
+    ASSERT_FALSE(ref.empty());
+    EXPECT_EQ(read_pixels(t.frame("alone", 3)), ref);
+    EXPECT_EQ(read_pixels(t.frame("chunk", 3)), ref);
+    EXPECT_FALSE(fs::exists(t.frame("chunk", 2)));
+    for (float v : ref) EXPECT_TRUE(std::isfinite(v) || v == std::numeric_limits<float>::max());
+}
+
+TEST(SceneRender, SkipExistingRerendersOnlyMissingEmptyOrCorruptFrames) {
+    TinyScene t;
+    ASSERT_EQ(t.render("r", "--frames 0-3").exit_code, 0);
+    fs::remove(t.frame("r", 1));
+    std::ofstream(t.frame("r", 2), std::ios::trunc).close();             // 0 bytes
+    std::ofstream(t.frame("r", 3), std::ios::trunc) << "not an exr";     // junk
+    auto r = t.render("r", "--frames 0-3 --skip-existing --json");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    auto j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["rendered"], 3);
+    EXPECT_EQ(j["skipped"], 1);
+    EXPECT_FALSE(read_pixels(t.frame("r", 2)).empty());
+}
+
+TEST(SceneRender, BadArgumentsAndScenesGetTheContractExitCodes) {
+    TinyScene t;
+    EXPECT_EQ(t.render("x", "--frames 9").exit_code, 64);
+    EXPECT_EQ(t.render("x", "--chunk 3/2").exit_code, 64);
+    EXPECT_EQ(run_command(render_cmd((t.dir / "missing.toml").string())).exit_code, 66);
+    std::ofstream(t.dir / "bad.toml") << "version = 1\n[scene]\nframes = \"many\"\n";
+    auto r = run_command(render_cmd((t.dir / "bad.toml").string()));
+    EXPECT_EQ(r.exit_code, 65);
+    EXPECT_NE(r.err.find("bad.toml:3:"), std::string::npos) << r.err;
+}
