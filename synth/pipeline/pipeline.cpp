@@ -144,6 +144,9 @@ std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_
             fail(Exit::data, td.source_loc, "template \"", td.name, "\": its source has ", st.anim.num_frames,
                  " frame(s); synthesis needs an animation");
         AnalysisOptions ao;
+        ao.graph.window = d.synthesis.window;
+        if (d.synthesis.blend_frames > 0)
+            ao.graph.blend_max_fraction = float(d.synthesis.blend_frames) / float(st.anim.num_frames);
         ao.kind = td.kind == TemplateKind::dynamic ? ObjectKind::dynamic : ObjectKind::stationary;
         ao.segment.groups = td.groups;
         if (td.analysis_alpha) ao.segment.alpha = float(*td.analysis_alpha);
@@ -177,6 +180,9 @@ std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_
     so.beta = float(d.synthesis.beta);
     so.overlap_run = d.synthesis.overlap_run;
     so.initial_window = float(d.synthesis.initial_section);
+    so.iterations = d.synthesis.iterations;
+    if (d.synthesis.overlap_piece != 100)
+        warn(d.synthesis.loc.str(), ": overlap_piece is not used: the neighbour check measures runs over pieces of any length");
 
     // ---- per-instance requests: the force field or the path
     ForceField field(d.forces);
@@ -215,7 +221,9 @@ std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_
     // ---- hashes: the layout (what is placed and how it moves) and the constraints on top
     Hasher layout;
     layout.add(PIPELINE_VERSION).add_pod(d.frames).add_pod(d.fps).add_pod(d.seed).add_pod(so.method);
-    layout.add_pod(so.alpha).add_pod(so.beta).add_pod(so.overlap_run).add_pod(so.initial_window);
+    layout.add_pod(so.alpha).add_pod(so.beta).add_pod(so.overlap_run).add_pod(so.initial_window).add_pod(so.iterations);
+    layout.add_pod(d.synthesis.window).add_pod(d.synthesis.blend_frames);
+    for (const auto& td : d.templates) layout.add_pod(td.groups).add_pod(td.analysis_alpha.value_or(-1.0)).add_pod(td.kind);
     for (const auto& st : ps->templates) layout.add(st.anim.content_hash()).add(st.analysis.source_hash);
     for (const auto& inst : ps->instances)
         layout.add_pod(inst.template_index).add_pod(inst.position).add_pod(inst.yaw).add_pod(inst.scale);

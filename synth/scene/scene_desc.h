@@ -153,9 +153,9 @@ struct SynthesisDesc {
     FileLoc loc;
     double alpha = 1.0;            ///< weight of the constraint cost (Eq. 2)
     double beta = 0.1;             ///< cost per transition (Eq. 2)
-    int iterations = 1000;         ///< subsequence replacements tried per instance
+    int iterations = 16;           ///< replacement windows per group per 1,000 output frames
     int window = 2;                ///< frame-distance window k
-    int blend_frames = 4;          ///< transition blend length
+    int blend_frames = 0;          ///< B_max, longest transition blend (frames); 0 = 0.1 F
     double initial_section = 0.1;  ///< fraction of F scanned for the initial piece
     int overlap_run = 100;         ///< overlap (frames) with a neighbour that triggers a redo
     int overlap_piece = 100;       ///< only pieces at least this long are compared

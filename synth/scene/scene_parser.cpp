@@ -570,12 +570,12 @@ private:
     // [synthesis]
     //   alpha            number   weight of the constraint cost in Eq. 2, >= 0, default 1
     //   beta             number   cost per transition in Eq. 2, >= 0, default 0.1
-    //   iterations       integer  subsequence replacements tried per instance, [0, 1e9], default 1000
+    //   iterations       integer  replacement windows per group per 1,000 output frames, [0, 1e9], default 16
     //   window           integer  frame-distance window k (frames), [1, 64], default 2
-    //   blend_frames     integer  transition blend length (frames), [0, 1000], default 4
+    //   blend_frames     integer  B_max, the longest transition blend (frames); 0 = 0.1 F (paper), [0, 1000], default 0
     //   initial_section  number   fraction of the source scanned for the initial piece, (0, 1], default 0.1
     //   overlap_run      integer  frames shown in step with a neighbour that trigger a redo, >= 1, default 100
-    //   overlap_piece    integer  pieces at least this long (frames) are compared, >= 1, default 100
+    //   overlap_piece    integer  accepted; the neighbour check compares runs made of pieces of any length, >= 1, default 100
     void read_synthesis(TableReader t) {
         SynthesisDesc& y = m_s.synthesis;
         y.loc = t.loc();
