@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "base/log.h"
+
 namespace render {
 namespace {
 
@@ -32,6 +34,8 @@ SceneForRender build_render_scene(const synth::PreparedScene& ps, synth::Plan pl
     // ---- materials: one per template, plus the ground
     rs.materials.clear();
     for (const auto& t : d.templates) {
+        if (!t.material.texture.empty())
+            synth::warn(t.loc.str(), ": template \"", t.name, "\": material.texture is not rendered yet; using its colour");
         rs.materials.push_back(material_for(t));
         rs.template_names.push_back(t.name);
     }
@@ -92,14 +96,16 @@ SceneForRender build_render_scene(const synth::PreparedScene& ps, synth::Plan pl
     rs.sun.enabled = d.render.sun.intensity > 0;
     rs.sun.direction = normalize(vec3(d.render.sun.direction));
     rs.sun.angular_diameter_deg = float(d.render.sun.angular_diameter_deg);
-    rs.sun.irradiance = Color{float(d.render.sun.intensity)};
+    // Exposure (EV stops) scales every light: the scene has no emitters but sun and sky.
+    const float exposure = float(std::exp2(d.render.exposure));
+    rs.sun.irradiance = Color{float(d.render.sun.intensity) * exposure};
     if (!d.render.environment.empty()) {
         rs.environment.kind = EnvironmentDesc::Kind::map;
         rs.environment.map_path = d.render.environment.string();
-        rs.environment.map_scale = float(d.render.environment_intensity);
+        rs.environment.map_scale = float(d.render.environment_intensity) * exposure;
     } else {
         rs.environment.kind = EnvironmentDesc::Kind::sky;
-        rs.environment.sky_scale *= float(d.render.environment_intensity);
+        rs.environment.sky_scale *= float(d.render.environment_intensity) * exposure;
     }
     rs.validate();
     return out;

@@ -19,6 +19,7 @@
 #include <new>
 
 #include "base/error.h"
+#include "base/file_util.h"
 #include "base/log.h"
 #include "base/parallel.h"
 #include "film/exr_output.h"
@@ -218,6 +219,7 @@ int main(int argc, char** argv) {
     }
     synth::set_log_level(quiet ? synth::LogLevel::quiet : synth::LogLevel::info);
     synth::set_thread_count(threads);
+    synth::install_signal_cleanup();
     settings.width = size[0];
     settings.height = size[1];
     settings.preview = preview;

@@ -1,6 +1,8 @@
 #include "base/file_util.h"
 
 #include <algorithm>
+#include <atomic>
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -48,6 +50,46 @@ void reject_export_junk(const fs::path& path, const std::vector<uint8_t>& head, 
              std::string(text.substr(0, std::min<size_t>(40, text.find('\n')))), "\")");
 }
 
+namespace {
+
+// Temp files a signal handler must remove: fixed storage, so the handler only
+// reads memory and calls unlink (both async-signal-safe).
+constexpr int CLEANUP_SLOTS = 64;
+constexpr size_t CLEANUP_PATH = 4096;
+char g_cleanup_paths[CLEANUP_SLOTS][CLEANUP_PATH];
+std::atomic<int> g_cleanup_used[CLEANUP_SLOTS];
+
+int register_cleanup(const fs::path& p) {
+    const std::string& s = p.native();
+    if (s.size() >= CLEANUP_PATH) return -1;
+    for (int i = 0; i < CLEANUP_SLOTS; ++i) {
+        int expected = 0;
+        if (g_cleanup_used[i].compare_exchange_strong(expected, 2)) {
+            std::memcpy(g_cleanup_paths[i], s.c_str(), s.size() + 1);
+            g_cleanup_used[i].store(1);
+            return i;
+        }
+    }
+    return -1;
+}
+
+void unregister_cleanup(int slot) {
+    if (slot >= 0) g_cleanup_used[slot].store(0);
+}
+
+extern "C" void cleanup_and_reraise(int sig) {
+    for (int i = 0; i < CLEANUP_SLOTS; ++i)
+        if (g_cleanup_used[i].load() == 1) ::unlink(g_cleanup_paths[i]);
+    std::signal(sig, SIG_DFL);
+    std::raise(sig);
+}
+
+}  // namespace
+
+void install_signal_cleanup() {
+    for (int sig : {SIGTERM, SIGINT, SIGHUP}) std::signal(sig, cleanup_and_reraise);
+}
+
 fs::path temp_path_for(const fs::path& target) {
     fs::path dir = target.parent_path();
     std::string name = target.stem().string() + ".tmp." + std::to_string(::getpid()) +
@@ -62,6 +104,7 @@ AtomicFile::AtomicFile(fs::path target) : m_target(std::move(target)) {
         fail(Exit::cant_create, {m_target.parent_path().string()}, "cannot create folder: ",
              ec.message());
     m_temp = temp_path_for(m_target);
+    m_slot = register_cleanup(m_temp);
 }
 
 AtomicFile::~AtomicFile() {
@@ -69,6 +112,7 @@ AtomicFile::~AtomicFile() {
         std::error_code ec;
         fs::remove(m_temp, ec);
     }
+    unregister_cleanup(m_slot);
 }
 
 void AtomicFile::commit() {

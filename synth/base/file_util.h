@@ -42,7 +42,13 @@ private:
     fs::path m_target;
     fs::path m_temp;
     bool m_done = false;
+    int m_slot = -1;  ///< entry in the signal-cleanup table
 };
+
+/// On SIGTERM, SIGINT or SIGHUP, remove the temp files of every AtomicFile
+/// still open, then die of the signal as usual: an interrupted run leaves
+/// neither partial outputs nor temp files. Call once from main.
+void install_signal_cleanup();
 
 /// Write bytes atomically (creating parent folders).
 void write_file_atomic(const fs::path& path, std::string_view bytes);

@@ -144,7 +144,7 @@ RegisterCommand reg{{"analyze", "motion analysis: segmentation, metadata, motion
                          sub.add_flag("--no-images", a->no_images, "skip the PNG pictures");
                          sub.add_option("--groups", o.segment.groups, "group count S (0 = automatic)")
                              ->check(CLI::NonNegativeNumber);
-                         sub.add_option("--alpha", o.segment.alpha, "grouping threshold α of αD (0.7..0.9)")
+                         sub.add_option("--alpha", o.segment.alpha, "grouping threshold α of αD (default 0.6; the paper uses 0.7..0.9 on its own over-segments)")
                              ->check(CLI::Range(0.0f, 1.0f));
                          sub.add_option("--seed", o.segment.seed, "segmentation seed");
                          sub.add_option("--window", o.graph.window, "window half-width n of the transition cost")

@@ -6,6 +6,7 @@
 #include <new>
 
 #include "base/error.h"
+#include "base/file_util.h"
 #include "base/log.h"
 #include "base/parallel.h"
 #include "cmd/command.h"
@@ -46,6 +47,7 @@ int main(int argc, char** argv) {
 
     set_log_level(quiet ? LogLevel::quiet : verbose ? LogLevel::debug : LogLevel::info);
     set_thread_count(threads);
+    install_signal_cleanup();
     try {
         for (auto& [sub, run] : runners)
             if (sub->parsed()) return run();

@@ -4,7 +4,11 @@
 #include <OpenImageIO/imageio.h>
 #include <nlohmann/json.hpp>
 
+#include <csignal>
 #include <fstream>
+
+#include <sys/types.h>
+#include <unistd.h>
 
 #include "test_util.h"
 
@@ -141,4 +145,36 @@ TEST(SceneRender, BadArgumentsAndScenesGetTheContractExitCodes) {
     auto r = run_command(render_cmd((t.dir / "bad.toml").string()));
     EXPECT_EQ(r.exit_code, 65);
     EXPECT_NE(r.err.find("bad.toml:3:"), std::string::npos) << r.err;
+}
+
+TEST(SceneRender, SigtermMidBatchLeavesNoPartialFileAndResumeFinishes) {
+    TinyScene t;
+    fs::path frames = t.dir / "k" / "frames", pidfile = t.dir / "pid";
+    // A batch slow enough to interrupt: more samples per frame.
+    std::string cmd = render_cmd(t.scene.string() + " --out " + (t.dir / "k").string() + " --spp 48 --width 96 --height 64");
+    ASSERT_EQ(std::system((cmd + " >/dev/null 2>&1 & echo $! > " + pidfile.string()).c_str()), 0);
+    pid_t pid = 0;
+    for (int i = 0; i < 100 && pid == 0; ++i) {
+        std::ifstream(pidfile) >> pid;
+        if (!pid) usleep(20000);
+    }
+    ASSERT_GT(pid, 0);
+    // Wait for the first finished frame, then stop the process mid-batch.
+    for (int i = 0; i < 3000 && !fs::exists(t.frame("k", 0)); ++i) usleep(10000);
+    ASSERT_TRUE(fs::exists(t.frame("k", 0)));
+    kill(pid, SIGTERM);
+    for (int i = 0; i < 500 && kill(pid, 0) == 0; ++i) usleep(10000);
+    ASSERT_NE(kill(pid, 0), 0) << "renderer did not stop";
+    int complete = 0;
+    for (auto& e : fs::directory_iterator(frames)) {
+        EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << "temp file left: " << e.path();
+        EXPECT_FALSE(read_pixels(e.path()).empty()) << "unreadable frame: " << e.path();
+        ++complete;
+    }
+    ASSERT_LT(complete, 6) << "the batch finished before the signal; nothing was tested";
+    auto r = run_command(cmd + " --skip-existing --json");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    auto j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["skipped"], complete);
+    EXPECT_EQ(j["rendered"], 6 - complete);
 }
