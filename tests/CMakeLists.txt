@@ -28,3 +28,11 @@ if(render_test_srcs)
   endif()
   gtest_discover_tests(render_tests DISCOVERY_TIMEOUT 60)
 endif()
+
+# A real single-node Slurm cluster (skips without root or Slurm).
+add_test(NAME Slurm.ArrayRenderMatchesLocalResumesAndStopsOnBadScene
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/test_slurm.sh ${CMAKE_BINARY_DIR}/bin)
+set_tests_properties(Slurm.ArrayRenderMatchesLocalResumesAndStopsOnBadScene PROPERTIES
+                     SKIP_RETURN_CODE 77 TIMEOUT 600 RESOURCE_LOCK slurm RUN_SERIAL TRUE)
+add_test(NAME Nightly.BatchReportsFailuresAndResumes COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/nightly/test_nightly.sh)
+set_tests_properties(Nightly.BatchReportsFailuresAndResumes PROPERTIES TIMEOUT 300)
