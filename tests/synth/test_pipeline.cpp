@@ -173,3 +173,30 @@ TEST(Pipeline, MissingSceneAndMissingSourceExit66) {
     EXPECT_EQ(r.exit_code, 66) << r.err;
     EXPECT_NE(r.err.find("no_such_dove.obj"), std::string::npos) << r.err;
 }
+
+TEST(Pipeline, LayeredPopRatioOnTheSampleFlagStaysNaturalAndBelowTraditional) {
+    TempDir dir;
+    write_text(dir / "s.toml", R"(version = 1
+[scene]
+name = "flags"
+frames = 240
+seed = 5
+[[template]]
+name = "flag"
+source = "sample:flag"
+[[region]]
+template = "flag"
+polygon = [[-6, -6], [6, -6], [6, 6], [-6, 6]]
+count = 8
+yaw_deg = [0, 0]
+[[force]]
+position = [0, 0, 0]
+keys = [ { frame = 0, arrow = [0.9, 0.0, 0.0] }, { frame = 239, arrow = [0.6, 0.0, 0.5] } ]
+)");
+    auto layered = run_json(dir / "s.toml", "--out " + (dir / "l").string());
+    auto traditional = run_json(dir / "s.toml", "--method traditional --out " + (dir / "t").string());
+    double pl = layered["pop_ratio"]["max"], pt = traditional["pop_ratio"]["max"];
+    std::printf("pop ratio (max over instances): layered %.3f, traditional %.3f\n", pl, pt);
+    EXPECT_LE(pl, 2.0);
+    EXPECT_LT(pl, pt);
+}
