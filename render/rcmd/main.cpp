@@ -223,7 +223,7 @@ int main(int argc, char** argv) {
     settings.width = size[0];
     settings.height = size[1];
     settings.preview = preview;
-    try {
+    return synth::run_reporting_errors([&] {
         if (sa.scene.empty() == obj.empty())
             synth::fail(Exit::usage, {}, "give a scene file, or --obj FILE -o OUT for the benchmark mode");
         if (!sa.scene.empty()) {
@@ -235,14 +235,5 @@ int main(int argc, char** argv) {
         if (out.empty()) synth::fail(Exit::usage, {}, "--obj needs -o OUT (.exr or .png)");
         if (sa.spp) settings.spp = sa.spp;
         return run_obj(obj, settings, vp, vi, vu, fov, sun, dirlight, ambient, out, compression, repeat, json);
-    } catch (const synth::Error& e) {
-        std::fprintf(stderr, "error: %s\n", e.describe().c_str());
-        return static_cast<int>(e.code());
-    } catch (const std::bad_alloc&) {
-        std::fprintf(stderr, "error: out of memory\n");
-        return static_cast<int>(Exit::internal);
-    } catch (const std::exception& e) {
-        std::fprintf(stderr, "error: internal: %s\n", e.what());
-        return static_cast<int>(Exit::internal);
-    }
+    });
 }

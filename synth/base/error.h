@@ -2,6 +2,7 @@
 // the command-line contract and, where it applies, the place in the input.
 #pragma once
 
+#include <functional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -59,6 +60,11 @@ template <typename... Args>
 [[noreturn]] void fail(Exit code, const FileLoc& loc, Args&&... args) {
     throw Error(code, loc, str_cat(std::forward<Args>(args)...));
 }
+
+/// Run a command's body the way both executables do: a synth::Error prints
+/// "error: file:line:col: message" and returns its exit code; anything else is
+/// an internal error (70). Never lets an exception escape main.
+int run_reporting_errors(const std::function<int()>& body);
 
 /// Internal invariant check that stays in release builds (cheap checks only).
 #define BL_CHECK(cond)                                                                       \

@@ -48,18 +48,9 @@ int main(int argc, char** argv) {
     set_log_level(quiet ? LogLevel::quiet : verbose ? LogLevel::debug : LogLevel::info);
     set_thread_count(threads);
     install_signal_cleanup();
-    try {
+    return run_reporting_errors([&] {
         for (auto& [sub, run] : runners)
             if (sub->parsed()) return run();
         return static_cast<int>(Exit::usage);
-    } catch (const Error& e) {
-        std::fprintf(stderr, "error: %s\n", e.describe().c_str());
-        return static_cast<int>(e.code());
-    } catch (const std::bad_alloc&) {
-        std::fprintf(stderr, "error: out of memory\n");
-        return static_cast<int>(Exit::internal);
-    } catch (const std::exception& e) {
-        std::fprintf(stderr, "error: internal: %s\n", e.what());
-        return static_cast<int>(Exit::internal);
-    }
+    });
 }

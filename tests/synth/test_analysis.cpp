@@ -325,7 +325,9 @@ TEST(Analysis, LayersCoverTheGroups) {
     for (const auto& g : r.layers) {
         EXPECT_EQ(g.num_frames, 36);
         for (int p = 0; p < 36; ++p)
-            if (g.alive[p]) EXPECT_FALSE(g.out_edges[p].empty());
+            if (g.alive[p]) {
+                EXPECT_FALSE(g.out_edges[p].empty());
+            }
     }
     EXPECT_EQ(r.whole.num_frames, 36);
 }
@@ -428,7 +430,9 @@ TEST(RealAnimals, LayersFindMoreAndCheaperTransitionsThanTheWholeMesh) {
             for (const auto& t : g.transitions) layer_ratios.push_back(t.cost / g.frame_step_cost);
             per_layer += str_cat(" ", g.stats.transitions, "@", g.stats.mean_cost_ratio);
             for (int p = 0; p < g.num_frames; ++p)
-                if (g.alive[p]) EXPECT_FALSE(g.out_edges[p].empty()) << name;
+                if (g.alive[p]) {
+                    EXPECT_FALSE(g.out_edges[p].empty()) << name;
+                }
         }
         std::sort(layer_ratios.begin(), layer_ratios.end());
         const size_t m = r.whole.transitions.size();
@@ -446,6 +450,8 @@ TEST(RealAnimals, LayersFindMoreAndCheaperTransitionsThanTheWholeMesh) {
         // At least as many transitions under the same threshold...
         EXPECT_GE(layer_ratios.size(), m) << name;
         // ...and, counted alike (the whole mesh's number of cheapest ones), cheaper.
-        if (m > 0) EXPECT_LE(layer_best_m, r.whole.stats.mean_cost_ratio * (1 + 1e-6)) << name;
+        if (m > 0) {
+            EXPECT_LE(layer_best_m, r.whole.stats.mean_cost_ratio * (1 + 1e-6)) << name;
+        }
     }
 }
