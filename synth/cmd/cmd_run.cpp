@@ -59,7 +59,8 @@ int run_run(const RunArgs& a) {
     j["constraint_error"] = m.constraint_error;
     j["max_overlap_run"] = m.repetition_max;
     j["overlap_pairs_over_limit"] = m.repetition_pairs_over;
-    j["pop_ratio"] = {{"mean", m.pop_ratio_mean}, {"max", m.pop_ratio}, {"fraction_over_2x", m.pop_fraction}};
+    j["pop_ratio"] = {{"median", m.pop_ratio_median}, {"mean", m.pop_ratio_mean}, {"max", m.pop_ratio},
+                      {"fraction_over_2x", m.pop_fraction}, {"sampled_instances", m.sampled_instances}};
     j["seam_stretch"] = {{"mean", m.seam_stretch_mean}, {"max", m.seam_stretch_max}};
     j["coverage"] = m.coverage;
     j["foot_sliding_mps"] = m.foot_sliding_mps;

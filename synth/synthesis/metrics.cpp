@@ -243,6 +243,13 @@ PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates, const 
         m.seam_stretch_max = std::max(m.seam_stretch_max, a.seam_max);
     }
     m.pop_ratio_mean = float(pop_sum / double(ns));
+    std::vector<float> pops;
+    for (const Acc& a : acc) pops.push_back(a.pop);
+    if (!pops.empty()) {
+        std::sort(pops.begin(), pops.end());
+        size_t mid = pops.size() / 2;
+        m.pop_ratio_median = pops.size() % 2 ? pops[mid] : 0.5f * (pops[mid - 1] + pops[mid]);
+    }
     m.pop_fraction = fr > 0 ? float(over / fr) : 0.0f;
     m.seam_stretch_mean = seam_n > 0 ? float(seam_sum / seam_n) : 0.0f;
     m.foot_sliding_mps = slide_n > 0 ? float(slide_sum / slide_n) : 0.0f;

@@ -115,6 +115,7 @@ struct PlanMetrics {
     float a_src = 0.0f;             ///< 99th percentile of the source's a_t (first sampled template)
     float pop_ratio = 0.0f;         ///< max over sampled instances of max_t a_t / a_src(template)
     float pop_ratio_mean = 0.0f;    ///< mean over sampled instances
+    float pop_ratio_median = 0.0f;  ///< median over sampled instances
     float pop_fraction = 0.0f;      ///< fraction of sampled frames with a_t > 2·a_src
     float seam_stretch_mean = 0.0f; ///< mean over cross-group edges and frames of excess/rest length
     float seam_stretch_max = 0.0f;

@@ -88,6 +88,8 @@ TEST(Pipeline, RunJsonHasTheContractFields) {
                             "seam_stretch", "seconds", "plan_bytes"})
         EXPECT_TRUE(j.contains(key)) << key;
     EXPECT_GT(j["plan_bytes"].get<int>(), 0);
+    EXPECT_LE(j["pop_ratio"]["median"].get<double>(), j["pop_ratio"]["max"].get<double>());
+    EXPECT_GT(j["pop_ratio"]["median"].get<double>(), 0.0);
     EXPECT_TRUE(fs::exists(dir / "out" / "plan.bin"));
     EXPECT_GE(j["templates"][0]["groups"].get<int>(), 2) << "the flag splits into layers";
 }
