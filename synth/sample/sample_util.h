@@ -6,6 +6,8 @@
 #include <cmath>
 #include <array>
 #include <cstdint>
+
+#include "base/random.h"
 #include <utility>
 #include <vector>
 
@@ -58,23 +60,8 @@ M3 rot_x(double a);
 M3 rot_y(double a);
 M3 rot_z(double a);
 
-/// splitmix64: tiny, fast, identical everywhere.
-class Rng {
-public:
-    explicit Rng(uint64_t seed) : m_state(seed) {}
-    uint64_t next() {
-        uint64_t z = (m_state += 0x9E3779B97F4A7C15ull);
-        z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-        z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-        return z ^ (z >> 31);
-    }
-    /// Uniform in [0, 1).
-    double uniform() { return double(next() >> 11) * 0x1.0p-53; }
-    double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
-
-private:
-    uint64_t m_state;
-};
+/// The project generator (base/random.h).
+using Rng = SplitMix64;
 
 /// Derive an independent stream seed from (seed, purpose).
 uint64_t mix_seed(uint64_t seed, uint64_t purpose);

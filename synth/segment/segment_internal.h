@@ -8,28 +8,13 @@
 #include <cstdint>
 #include <vector>
 
+#include "base/random.h"
 #include "segment/segmentation.h"
 
 namespace synth::seg {
 
-/// splitmix64: tiny, fast, and identical on every platform (std distributions are not).
-class Rng {
-public:
-    explicit Rng(uint64_t seed) : m_state(seed) {}
-    uint64_t next() {
-        uint64_t z = (m_state += 0x9E3779B97F4A7C15ull);
-        z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-        z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-        return z ^ (z >> 31);
-    }
-    /// Uniform in [0, 1).
-    double uniform() { return double(next() >> 11) * (1.0 / 9007199254740992.0); }
-    /// Uniform integer in [lo, hi].
-    int range(int lo, int hi) { return lo + int(next() % uint64_t(hi - lo + 1)); }
-
-private:
-    uint64_t m_state;
-};
+/// The project generator (base/random.h).
+using Rng = SplitMix64;
 
 /// Seed of an independent stream for a tuple of integers.
 uint64_t mix_seed(uint64_t seed, uint64_t a, uint64_t b = 0, uint64_t c = 0);

@@ -5,24 +5,13 @@
 #include <cstdint>
 #include <vector>
 
+#include "base/random.h"
 #include "synthesis/plan.h"
 
 namespace synth::detail {
 
-/// splitmix64: a tiny deterministic generator (same stream on every platform).
-struct Rng {
-    uint64_t state;
-    explicit Rng(uint64_t seed) : state(seed) {}
-    uint64_t next() {
-        uint64_t z = (state += 0x9E3779B97F4A7C15ull);
-        z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-        z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-        return z ^ (z >> 31);
-    }
-    /// Uniform in [0, n) (n > 0).
-    uint32_t below(uint32_t n) { return uint32_t((next() >> 32) * n >> 32); }
-    float uniform() { return float(next() >> 40) * (1.0f / 16777216.0f); }
-};
+/// The project generator (base/random.h).
+using Rng = SplitMix64;
 
 inline uint64_t mix_seed(uint64_t a, uint64_t b) {
     Rng r(a ^ (b * 0xD1B54A32D192ED03ull));
