@@ -34,6 +34,7 @@ find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(Threads REQUIRED)
+find_package(ZLIB REQUIRED)
 
 # bl_add_module(NAME [DEPS ...] [PRIVATE_DEPS ...] [ROOT dir]): one folder, one
 # static library of every .cpp in it. ROOT is the include root ("base/error.h").

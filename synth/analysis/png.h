@@ -1,5 +1,5 @@
-// Minimal PNG writer (8-bit RGB, stored deflate blocks) so that synth needs no
-// image library for its diagnostic pictures.
+// Minimal PNG writer and reader (8-bit, zlib deflate) so that synth needs no
+// image library for its diagnostic pictures and report strips.
 #pragma once
 
 #include <cstdint>
@@ -24,9 +24,13 @@ struct RgbImage {
 uint32_t crc32(const uint8_t* data, size_t size, uint32_t crc = 0);
 uint32_t adler32(const uint8_t* data, size_t size);
 
-/// The PNG file bytes: IHDR, one IDAT holding a zlib stream of stored
-/// (uncompressed) deflate blocks with filter byte 0 per row, IEND.
+/// The PNG file bytes: IHDR, one IDAT (zlib deflate, "up" filter per row), IEND.
 std::string encode_png(const RgbImage& image);
+
+/// Decode an 8-bit, non-interlaced grey, grey+alpha, RGB or RGBA PNG (alpha is
+/// dropped). Exit::data naming `name` on anything else or on corruption.
+RgbImage decode_png(const std::string& bytes, const std::string& name = "png");
+RgbImage read_png(const std::filesystem::path& path);
 
 /// encode_png, written atomically (Exit::cant_create on failure).
 void write_png(const std::filesystem::path& path, const RgbImage& image);

@@ -1,6 +1,7 @@
 // Analysis pipeline: metadata, PNG writer, cache, the analyze command, and the
 // paper's claim on the real animals (per-group layers beat the whole mesh).
 #include <gtest/gtest.h>
+#include <zlib.h>
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -101,8 +102,7 @@ TEST(Png, ChecksumsMatchTheirStandards) {
     EXPECT_EQ(adler32(reinterpret_cast<const uint8_t*>(wiki), 9), 0x11E60398u);
 }
 
-TEST(Png, StoredBlocksRoundTrip) {
-    // Wide enough that the raw data needs several 65535-byte stored blocks.
+TEST(Png, ChunksCarryValidCrcsAndInflateToTheRows) {
     RgbImage img(300, 160);
     for (int y = 0; y < img.height; ++y)
         for (int x = 0; x < img.width; ++x) {
@@ -129,30 +129,21 @@ TEST(Png, StoredBlocksRoundTrip) {
     }
     EXPECT_EQ(at, png.size());
     EXPECT_EQ(types, "IHDR IDAT IEND ");
-    // Inflate the stored blocks by hand.
-    ASSERT_GE(idat.size(), 6u);
-    EXPECT_EQ((uint8_t(idat[0]) * 256 + uint8_t(idat[1])) % 31, 0) << "zlib header check bits";
-    std::string raw;
-    size_t p = 2;
-    int blocks = 0;
-    for (;;) {
-        uint8_t head = uint8_t(idat[p]);
-        ASSERT_EQ(head & 6, 0) << "stored blocks only";
-        uint16_t n = uint16_t(uint8_t(idat[p + 1]) | uint8_t(idat[p + 2]) << 8);
-        uint16_t nn = uint16_t(uint8_t(idat[p + 3]) | uint8_t(idat[p + 4]) << 8);
-        ASSERT_EQ(uint16_t(~n), nn);
-        raw += idat.substr(p + 5, n);
-        p += 5 + n;
-        ++blocks;
-        if (head & 1) break;
-    }
-    EXPECT_GT(blocks, 1);
-    EXPECT_EQ(be32(idat, p), adler32(reinterpret_cast<const uint8_t*>(raw.data()), raw.size()));
-    ASSERT_EQ(raw.size(), size_t(160) * (1 + 300 * 3));
+    // zlib's own inflate recovers the filtered rows ("up": each byte minus the one above).
+    std::string raw(size_t(160) * (1 + 300 * 3), '\0');
+    uLongf n = uLongf(raw.size());
+    ASSERT_EQ(uncompress(reinterpret_cast<Bytef*>(raw.data()), &n, reinterpret_cast<const Bytef*>(idat.data()),
+                         uLong(idat.size())),
+              Z_OK);
+    ASSERT_EQ(n, raw.size());
     for (int y = 0; y < 160; ++y) {
-        EXPECT_EQ(raw[size_t(y) * 901], 0);
-        EXPECT_EQ(0, std::memcmp(raw.data() + size_t(y) * 901 + 1, img.at(0, y), 900)) << "row " << y;
+        ASSERT_EQ(raw[size_t(y) * 901], 2) << "row " << y;
+        for (int x = 0; x < 900; x += 37) {
+            uint8_t above = y > 0 ? img.at(0, y - 1)[x] : 0;
+            EXPECT_EQ(uint8_t(raw[size_t(y) * 901 + 1 + size_t(x)]), uint8_t(img.at(0, y)[x] - above));
+        }
     }
+    EXPECT_EQ(decode_png(png).rgb, img.rgb);
 }
 
 // ---- metadata ---------------------------------------------------------------------

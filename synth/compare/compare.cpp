@@ -1,0 +1,311 @@
+#include "compare/compare.h"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "base/error.h"
+#include "base/file_util.h"
+#include "base/log.h"
+#include "base/parallel.h"
+#include "compare/report.h"
+
+namespace synth {
+
+namespace fs = std::filesystem;
+using Method = SynthesisOptions::Method;
+
+namespace {
+
+const Layer& layer_of(const TemplateMotion& tm, Method method, size_t group) {
+    return method == Method::layered && group < tm.layers.size() ? tm.layers[group] : tm.whole;
+}
+
+// RMS over the layer's vertices (all when it lists none) of X[a] − X[b].
+double pose_distance(const MeshAnimation& A, const Layer& L, int a, int b) {
+    double s = 0;
+    size_t n = L.vertices.empty() ? size_t(A.num_vertices) : L.vertices.size();
+    for (size_t k = 0; k < n; ++k) {
+        int v = L.vertices.empty() ? int(k) : L.vertices[k];
+        Vec3f p = A.vertex(a, v), q = A.vertex(b, v);
+        for (int c = 0; c < 3; ++c) s += double(p[size_t(c)] - q[size_t(c)]) * (p[size_t(c)] - q[size_t(c)]);
+    }
+    return n ? std::sqrt(s / double(n)) : 0.0;
+}
+
+double mean_step_distance(const MeshAnimation& A, const Layer& L) {
+    double s = 0;
+    for (int f = 0; f + 1 < A.num_frames; ++f) s += pose_distance(A, L, f, f + 1);
+    return A.num_frames > 1 ? s / (A.num_frames - 1) : 0.0;
+}
+
+// D/d_step of the jump p → q on layer L (see PlanMeasures::mean_cost_ratio).
+double transition_ratio(const MeshAnimation& A, const Layer& L, int p, int q, double& step_cache) {
+    if (size_t(p) < L.out.size())
+        for (const LayerEdge& e : L.out[size_t(p)])
+            if (e.to == q) return L.frame_step_cost > 0 ? double(e.cost) / L.frame_step_cost : 0.0;
+    if (step_cache < 0) step_cache = mean_step_distance(A, L);
+    if (step_cache <= 0) return 0.0;
+    // X[p+1] is what natural playback would have shown; past the last frame,
+    // the jump p → q stands in for one natural step.
+    if (p + 1 < A.num_frames) return pose_distance(A, L, p + 1, q) / step_cache;
+    return std::max(0.0, pose_distance(A, L, p, q) / step_cache - 1.0);
+}
+
+std::vector<int> transition_frames(const InstancePlan& ip) {
+    std::vector<int> t;
+    for (const GroupTrack& g : ip.groups)
+        for (size_t k = 1; k < g.pieces.size(); ++k) t.push_back(g.pieces[k].out_start);
+    std::sort(t.begin(), t.end());
+    t.erase(std::unique(t.begin(), t.end()), t.end());
+    return t;
+}
+
+// a_t / a_src per output frame of one instance (0 at both ends).
+std::vector<float> accel_track(const PlanEvaluator& eval, const Plan& plan, int instance, float a_src) {
+    const int F = plan.frames(), N = eval.num_vertices(instance);
+    std::vector<float> out(size_t(std::max(F, 0)), 0.0f);
+    std::vector<float> win[3];
+    for (auto& w : win) w.resize(size_t(N) * 3);
+    for (int t = 0; t < F; ++t) {
+        eval.evaluate(instance, float(t), win[t % 3].data());
+        if (t < 2) continue;
+        const float *a = win[(t - 2) % 3].data(), *b = win[(t - 1) % 3].data(), *c = win[t % 3].data();
+        double s = 0;
+        for (size_t k = 0; k < size_t(N) * 3; ++k) {
+            double d = double(c[k]) - 2.0 * b[k] + a[k];
+            s += d * d;
+        }
+        float at = N > 0 ? float(std::sqrt(s / N)) : 0.0f;
+        out[size_t(t - 1)] = a_src > 0 ? at / a_src : 0.0f;
+    }
+    return out;
+}
+
+}  // namespace
+
+float natural_acceleration(const TemplateMotion& tm) {
+    const MeshAnimation& A = *tm.anim;
+    std::vector<float> src = A.positions;
+    if (tm.dynamic) {
+        std::vector<RootPose> root = extract_root_motion(A);
+        for (int f = 0; f < A.num_frames; ++f)
+            for (int v = 0; v < A.num_vertices; ++v) {
+                src[(size_t(f) * A.num_vertices + v) * 3 + 0] -= root[size_t(f)].x;
+                src[(size_t(f) * A.num_vertices + v) * 3 + 2] -= root[size_t(f)].z;
+            }
+    }
+    std::vector<float> a = acceleration_track(src.data(), A.num_frames, A.num_vertices);
+    if (a.empty()) return 0.0f;
+    std::sort(a.begin(), a.end());
+    size_t k = size_t(std::ceil(0.99 * double(a.size()))) - 1;
+    return a[std::min(k, a.size() - 1)];
+}
+
+PlanMeasures measure_plan(const std::vector<TemplateMotion>& templates, const std::vector<InstanceRequest>& requests,
+                          const Plan& plan, int max_sampled, int radius) {
+    PlanMeasures pm;
+    pm.metrics = compute_metrics(templates, requests, plan, max_sampled);
+    const Method method = plan.options.method;
+    const size_t n = plan.instances.size();
+    pm.taken.resize(templates.size());
+
+    // ---- transitions taken, over every instance ---------------------------------
+    double ratio_sum = 0;
+    std::vector<std::vector<double>> step_cache(templates.size());
+    for (size_t t = 0; t < templates.size(); ++t) step_cache[t].assign(std::max<size_t>(1, templates[t].layers.size()), -1.0);
+    for (const InstancePlan& ip : plan.instances) {
+        const size_t ti = size_t(ip.template_index);
+        const TemplateMotion& tm = templates[ti];
+        auto& taken = pm.taken[ti];
+        if (taken.size() < ip.groups.size()) taken.resize(ip.groups.size());
+        for (size_t g = 0; g < ip.groups.size(); ++g) {
+            const Layer& L = layer_of(tm, method, g);
+            const auto& pieces = ip.groups[g].pieces;
+            for (size_t k = 1; k < pieces.size(); ++k) {
+                int p = pieces[k - 1].src_start + pieces[k - 1].length - 1, q = pieces[k].src_start;
+                ratio_sum += transition_ratio(*tm.anim, L, p, q, step_cache[ti][std::min(g, step_cache[ti].size() - 1)]);
+                pm.transitions_taken++;
+                taken[g].push_back({p, q});
+            }
+        }
+    }
+    for (auto& tg : pm.taken)
+        for (auto& g : tg) {
+            std::sort(g.begin(), g.end());
+            g.erase(std::unique(g.begin(), g.end()), g.end());
+        }
+    pm.mean_cost_ratio = pm.transitions_taken ? float(ratio_sum / pm.transitions_taken) : 0.0f;
+
+    // ---- the graphs walked -------------------------------------------------------
+    if (method != Method::naive) {
+        double edges = 0, cost = 0;
+        int layers = 0;
+        std::vector<bool> seen(templates.size(), false);
+        for (const InstancePlan& ip : plan.instances) seen[size_t(ip.template_index)] = true;
+        for (size_t t = 0; t < templates.size(); ++t) {
+            if (!seen[t]) continue;
+            const TemplateMotion& tm = templates[t];
+            size_t groups = method == Method::layered ? tm.layers.size() : 1;
+            for (size_t g = 0; g < groups; ++g) {
+                const Layer& L = layer_of(tm, method, g);
+                ++layers;
+                for (int p = 0; p < int(L.out.size()); ++p) {
+                    if (!L.alive.empty() && !L.alive[size_t(p)]) continue;
+                    for (const LayerEdge& e : L.out[size_t(p)]) {
+                        bool natural = e.to == p + 1 || (L.loops && p == L.num_frames - 1 && e.to == 0);
+                        if (natural) continue;
+                        edges += 1;
+                        cost += L.frame_step_cost > 0 ? e.cost / L.frame_step_cost : 0.0;
+                    }
+                }
+            }
+        }
+        pm.graph_transitions = layers ? float(edges / layers) : 0.0f;
+        pm.graph_cost_ratio = edges > 0 ? float(cost / edges) : 0.0f;
+    }
+
+    // ---- per-vertex tracks of the sampled instances (as compute_metrics picks them)
+    if (n == 0) return pm;
+    const size_t ns = std::min(n, size_t(std::max(1, max_sampled)));
+    std::vector<float> a_src(templates.size(), -1.0f);
+    for (size_t k = 0; k < ns; ++k) {
+        size_t ti = size_t(plan.instances[k * n / ns].template_index);
+        if (a_src[ti] < 0) a_src[ti] = natural_acceleration(templates[ti]);
+    }
+    PlanEvaluator eval(templates, plan);
+    std::vector<std::vector<float>> tracks(ns);
+    parallel_for(0, int64_t(ns), 1, [&](int64_t b, int64_t e) {
+        for (int64_t k = b; k < e; ++k) {
+            size_t i = size_t(k) * n / ns;
+            tracks[size_t(k)] = accel_track(eval, plan, int(i), a_src[size_t(plan.instances[i].template_index)]);
+        }
+    });
+    const int F = plan.frames();
+    std::vector<double> prof(size_t(2 * radius + 1), 0.0);
+    std::vector<int> prof_n(size_t(2 * radius + 1), 0);
+    for (size_t k = 0; k < ns; ++k) {
+        const std::vector<float>& a = tracks[k];
+        for (int t = 1; t + 1 < F; ++t) {
+            pm.sampled_frames++;
+            if (a[size_t(t)] > 2.0f) pm.pop_frames++;
+        }
+        for (int t0 : transition_frames(plan.instances[k * n / ns])) {
+            pm.profile_transitions++;
+            for (int d = -radius; d <= radius; ++d) {
+                int t = t0 + d;
+                if (t < 1 || t + 1 >= F) continue;
+                prof[size_t(d + radius)] += a[size_t(t)];
+                prof_n[size_t(d + radius)]++;
+            }
+        }
+    }
+    pm.profile.resize(prof.size());
+    for (size_t d = 0; d < prof.size(); ++d) pm.profile[d] = prof_n[d] ? float(prof[d] / prof_n[d]) : 0.0f;
+    return pm;
+}
+
+InstanceTrack instance_track(const std::vector<TemplateMotion>& templates, const Plan& plan, int instance) {
+    BL_CHECK(instance >= 0 && size_t(instance) < plan.instances.size());
+    InstanceTrack tr;
+    tr.instance = instance;
+    const InstancePlan& ip = plan.instances[size_t(instance)];
+    PlanEvaluator eval(templates, plan);
+    tr.accel = accel_track(eval, plan, instance, natural_acceleration(templates[size_t(ip.template_index)]));
+    for (size_t g = 0; g < ip.groups.size(); ++g) tr.walks.push_back(plan_walk(plan, instance, int(g)));
+    tr.transition_frames = transition_frames(ip);
+    return tr;
+}
+
+int choose_strip_first(const InstanceTrack& track, int frames, int strip_frames, int requested) {
+    strip_frames = std::clamp(strip_frames, 1, std::max(1, frames));
+    const int last_first = std::max(0, frames - strip_frames);
+    if (requested >= 0) return std::min(requested, last_first);
+    const int before = strip_frames / 2;
+    for (int t : track.transition_frames)
+        if (t >= before) return std::min(t - before, last_first);
+    return std::clamp(frames / 2 - before, 0, last_first);
+}
+
+std::string compare_json(const CompareResult& r) {
+    nlohmann::ordered_json j;
+    for (const MethodResult& m : r.methods) {
+        const PlanMetrics& pm = m.measures.metrics;
+        nlohmann::ordered_json o;
+        o["pop_ratio"] = {{"median", pm.pop_ratio_median}, {"max", pm.pop_ratio}, {"mean", pm.pop_ratio_mean}};
+        o["pop_frames"] = m.measures.pop_frames;
+        o["pop_fraction"] = pm.pop_fraction;
+        o["sampled_instances"] = pm.sampled_instances;
+        o["seam_stretch"] = {{"mean", pm.seam_stretch_mean}, {"max", pm.seam_stretch_max}};
+        o["constraint_error"] = pm.constraint_error;
+        o["transitions"] = pm.transitions_per_instance;
+        o["mean_cost_ratio"] = m.measures.mean_cost_ratio;
+        o["graph_transitions_per_layer"] = m.measures.graph_transitions;
+        o["graph_cost_ratio"] = m.measures.graph_cost_ratio;
+        o["max_overlap_run"] = pm.repetition_max;
+        o["overlap_pairs_over_limit"] = pm.repetition_pairs_over;
+        o["coverage"] = pm.coverage;
+        o["foot_sliding_mps"] = pm.foot_sliding_mps;
+        o["energy"] = pm.energy;
+        o["seconds"] = m.seconds;
+        o["plan_bytes"] = m.plan_bytes;
+        j[to_string(m.method)] = o;
+    }
+    return j.dump(2) + "\n";
+}
+
+CompareResult run_compare(const fs::path& scene_file, const CompareOptions& opt) {
+    CompareResult res;
+    res.strip_frames = std::max(1, opt.strip_frames);
+    const SynthMethod order[] = {SynthMethod::naive, SynthMethod::traditional, SynthMethod::layered};
+    std::vector<std::unique_ptr<PreparedScene>> scenes;
+    for (SynthMethod m : order) {
+        PipelineOptions po;
+        po.method = m;
+        po.out_dir = opt.out_dir;
+        auto ps = prepare_scene(scene_file, po);  // analyses come from the scene's cache after the first
+        if (scenes.empty()) {
+            res.scene_name = ps->desc.name;
+            res.dir = ps->out_dir / "compare";
+            res.frames = ps->desc.frames;
+            res.instances = int(ps->instances.size());
+            res.seed = ps->desc.seed;
+            if (res.instances == 0) fail(Exit::data, FileLoc{scene_file.string()}, "the scene places no instances");
+            if (opt.strip_instance < 0 || opt.strip_instance >= res.instances)
+                fail(Exit::usage, {}, "--instance ", opt.strip_instance, " is not an instance of this scene (0..",
+                     res.instances - 1, ")");
+        }
+        // Plans go under compare/<method>/ so that the scene's own plan is left alone.
+        ps->out_dir = res.dir / to_string(m);
+        MethodResult mr;
+        mr.method = m;
+        SynthesisRun run = synthesize_scene(*ps, false);
+        mr.seconds = run.seconds;
+        mr.plan_bytes = run.plan_bytes;
+        mr.plan_path = ps->plan_path();
+        mr.measures = measure_plan(ps->motions, ps->requests, run.plan, opt.max_sampled);
+        mr.track = instance_track(ps->motions, run.plan, opt.strip_instance);
+        info(to_string(m), ": ", run.seconds, " s synthesis, pop ratio ", mr.measures.metrics.pop_ratio, " (max)");
+        res.methods.push_back(std::move(mr));
+        scenes.push_back(std::move(ps));
+    }
+    res.strip_instance = opt.strip_instance;
+    res.strip_first = choose_strip_first(res.methods[1].track, res.frames, res.strip_frames, opt.strip_first);
+    res.strip_frames = std::min(res.strip_frames, res.frames - res.strip_first);
+
+    ReportInputs in;
+    in.scene = scenes.back().get();
+    in.pictures = write_compare_pictures(*in.scene, res);
+    if (opt.render) in.strips = render_strips(scene_file, res, opt);
+    for (const auto& p : in.pictures) res.written.push_back(p.path);
+    if (!in.strips.empty()) res.written.push_back(in.strips);
+    write_file_atomic(res.dir / "metrics.json", compare_json(res));
+    res.written.push_back(res.dir / "metrics.json");
+    write_report_html(res.dir / "report.html", res, in);
+    res.written.push_back(res.dir / "report.html");
+    return res;
+}
+
+}  // namespace synth

@@ -1,0 +1,108 @@
+// Traditional vs layered (vs naive looping) on one scene: the three methods
+// synthesized with the same seed and instances, every DESIGN.md metric for
+// each, and the material of the report (report.h): per-instance tracks,
+// acceleration around transitions, the transitions taken in each graph.
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "pipeline/pipeline.h"
+#include "synthesis/plan.h"
+
+namespace synth {
+
+/// What one method's output looks like for one instance.
+struct InstanceTrack {
+    int instance = 0;
+    /// a_t / a_src per output frame (0 at the first and last frame).
+    std::vector<float> accel;
+    /// Per group: the source frame shown at each output frame (plan_walk).
+    std::vector<std::vector<int32_t>> walks;
+    /// Output frames at which some group enters a new piece (sorted, unique).
+    std::vector<int> transition_frames;
+};
+
+/// Measures of one plan beyond PlanMetrics (DESIGN.md "Metrics").
+struct PlanMeasures {
+    PlanMetrics metrics;
+    /// Frames with a_t > 2·a_src, summed over the sampled instances.
+    int pop_frames = 0;
+    int sampled_frames = 0;  ///< a_t values looked at (sampled instances × (F̂ − 2))
+    /// Transitions the instances take: their count, and their mean cost D over
+    /// the layer's mean natural-step cost. A jump the graph does not hold
+    /// (naive's wrap from the last frame to the first) is costed as the pose
+    /// distance it makes over the mean natural step.
+    int transitions_taken = 0;
+    float mean_cost_ratio = 0.0f;
+    /// The graphs the method walks: transitions (non-natural edges between
+    /// alive frames) per layer and their mean D over d_step (naive: none).
+    float graph_transitions = 0.0f;
+    float graph_cost_ratio = 0.0f;
+    /// Mean a_t / a_src at offsets −R..R output frames from every transition of
+    /// the sampled instances (2R + 1 values), and the transitions averaged.
+    std::vector<float> profile;
+    int profile_transitions = 0;
+    /// [template][group]: the (from, to) source-frame pairs taken, deduplicated.
+    std::vector<std::vector<std::vector<std::array<int32_t, 2>>>> taken;
+};
+
+/// Measure `plan` (made by synthesize() for `templates` and `requests`).
+/// @param[in] max_sampled     instances whose vertices are evaluated (as compute_metrics)
+/// @param[in] profile_radius  R of PlanMeasures::profile
+PlanMeasures measure_plan(const std::vector<TemplateMotion>& templates, const std::vector<InstanceRequest>& requests,
+                          const Plan& plan, int max_sampled = 64, int profile_radius = 12);
+
+/// The track of one instance of `plan`.
+InstanceTrack instance_track(const std::vector<TemplateMotion>& templates, const Plan& plan, int instance);
+
+/// a_src of a template: the 99th percentile of its source's a_t (dynamic
+/// templates: with the root's ground-plane path taken out).
+float natural_acceleration(const TemplateMotion& motion);
+
+struct CompareOptions {
+    std::filesystem::path out_dir;  ///< the scene's output folder (default out/<scene>); compare/ goes inside
+    int max_sampled = 64;
+    int strip_instance = 0;         ///< instance of the strips, timelines and acceleration plots
+    int strip_first = -1;           ///< first strip frame (−1: around its first traditional transition)
+    int strip_frames = 8;
+    bool render = false;            ///< render the strips with backlot-render
+    std::filesystem::path render_exe;  ///< backlot-render (default: beside this executable)
+    int render_width = 320, render_height = 180, render_spp = 16;
+};
+
+struct MethodResult {
+    SynthMethod method = SynthMethod::layered;
+    PlanMeasures measures;
+    InstanceTrack track;   ///< of CompareOptions::strip_instance
+    double seconds = 0;    ///< synthesis wall time
+    size_t plan_bytes = 0;
+    std::filesystem::path plan_path;
+};
+
+struct CompareResult {
+    std::string scene_name;
+    std::filesystem::path dir;  ///< .../compare
+    int frames = 0, instances = 0;
+    uint64_t seed = 0;
+    std::vector<MethodResult> methods;  ///< naive, traditional, layered
+    int strip_instance = 0, strip_first = 0, strip_frames = 0;
+    std::vector<std::filesystem::path> written;  ///< every file written, report last
+};
+
+/// Run the comparison: synthesize the scene with each method (plans under
+/// compare/<method>/), measure, draw the pictures, optionally render the
+/// strips, and write compare/metrics.json and compare/report.html.
+CompareResult run_compare(const std::filesystem::path& scene_file, const CompareOptions& options);
+
+/// metrics.json: an object keyed by method (see DESIGN.md for the metrics).
+std::string compare_json(const CompareResult& result);
+
+/// The first strip frame: `requested` when >= 0 (clamped so the strip fits),
+/// else 4 frames before the first transition of `track` at frame >= 4 (the
+/// middle of the output when it has none).
+int choose_strip_first(const InstanceTrack& track, int frames, int strip_frames, int requested);
+
+}  // namespace synth
