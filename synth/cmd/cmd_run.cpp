@@ -58,6 +58,7 @@ int run_run(const RunArgs& a) {
     j["transitions_per_instance"] = m.transitions_per_instance;
     j["constraint_error"] = m.constraint_error;
     j["max_overlap_run"] = m.repetition_max;
+    j["max_overlap_run_checked"] = m.repetition_checked_max;
     j["overlap_pairs_over_limit"] = m.repetition_pairs_over;
     j["pop_ratio"] = {{"median", m.pop_ratio_median}, {"mean", m.pop_ratio_mean}, {"max", m.pop_ratio},
                       {"fraction_over_2x", m.pop_fraction}, {"sampled_instances", m.sampled_instances}};

@@ -575,7 +575,7 @@ private:
     //   blend_frames     integer  B_max, the longest transition blend (frames); 0 = 0.1 F (paper), [0, 1000], default 0
     //   initial_section  number   fraction of the source scanned for the initial piece, (0, 1], default 0.1
     //   overlap_run      integer  frames shown in step with a neighbour that trigger a redo, >= 1, default 100
-    //   overlap_piece    integer  accepted; the neighbour check compares runs made of pieces of any length, >= 1, default 100
+    //   overlap_piece    integer  only pieces at least this long are compared with the nearest neighbour, >= 1, default 100
     void read_synthesis(TableReader t) {
         SynthesisDesc& y = m_s.synthesis;
         y.loc = t.loc();

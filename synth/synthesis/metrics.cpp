@@ -108,7 +108,9 @@ PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates, const 
         if (nn[i] < 0) continue;
         int r = shared_run(plan, int(i), nn[i]);
         m.repetition_max = std::max(m.repetition_max, r);
-        if (o.overlap_run > 0 && r >= o.overlap_run) m.repetition_pairs_over++;
+        int rc = o.overlap_piece > 1 ? shared_run(templates, plan, int(i), nn[i], o.overlap_piece) : r;
+        m.repetition_checked_max = std::max(m.repetition_checked_max, rc);
+        if (o.overlap_run > 0 && rc >= o.overlap_run) m.repetition_pairs_over++;
     }
 
     // ---- per-vertex metrics on a sample ------------------------------------------

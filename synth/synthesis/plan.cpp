@@ -82,6 +82,7 @@ void write_options(Writer& w, const SynthesisOptions& o) {
     w.pod(int32_t(o.beam));
     w.pod(o.good_enough);
     w.pod(int32_t(o.overlap_run));
+    w.pod(int32_t(o.overlap_piece));
     w.pod(int32_t(o.overlap_attempts));
     w.pod(o.repel);
     w.pod(o.seam_band);
@@ -103,6 +104,7 @@ SynthesisOptions read_options(Reader& r) {
     o.beam = r.pod<int32_t>();
     o.good_enough = r.pod<float>();
     o.overlap_run = r.pod<int32_t>();
+    o.overlap_piece = r.pod<int32_t>();
     o.overlap_attempts = r.pod<int32_t>();
     o.repel = r.pod<float>();
     o.seam_band = r.pod<float>();
@@ -220,31 +222,92 @@ void same_intervals(const GroupTrack& x, const GroupTrack& y, std::vector<std::p
     }
 }
 
-}  // namespace
-
-int shared_run(const Plan& plan, int a, int b) {
-    const InstancePlan& x = plan.instances[size_t(a)];
-    const InstancePlan& y = plan.instances[size_t(b)];
-    if (x.template_index != y.template_index || x.groups.size() != y.groups.size() || x.groups.empty()) return 0;
-    std::vector<std::pair<int, int>> acc, cur, merged;
-    same_intervals(x.groups[0], y.groups[0], acc);
-    for (size_t g = 1; g < x.groups.size() && !acc.empty(); ++g) {
-        same_intervals(x.groups[g], y.groups[g], cur);
-        merged.clear();
-        size_t i = 0, j = 0;
-        while (i < acc.size() && j < cur.size()) {
-            int lo = std::max(acc[i].first, cur[j].first), hi = std::min(acc[i].second, cur[j].second);
-            if (lo < hi) merged.push_back({lo, hi});
-            if (acc[i].second <= cur[j].second)
-                ++i;
+// Intersection of two sorted lists of disjoint intervals.
+void intersect(const std::vector<std::pair<int, int>>& x, const std::vector<std::pair<int, int>>& y,
+               std::vector<std::pair<int, int>>& out) {
+    out.clear();
+    size_t i = 0, j = 0;
+    while (i < x.size() && j < y.size()) {
+        int lo = std::max(x[i].first, y[j].first), hi = std::min(x[i].second, y[j].second);
+        if (lo < hi) {
+            // Touching intervals are one run (long pieces entered one from the other).
+            if (!out.empty() && out.back().second == lo)
+                out.back().second = hi;
             else
-                ++j;
+                out.push_back({lo, hi});
         }
-        acc.swap(merged);
+        if (x[i].second <= y[j].second)
+            ++i;
+        else
+            ++j;
+    }
+}
+
+// Output intervals covered by runs of `track` at least min_piece frames long;
+// a run continues across a piece boundary entered without a transition.
+void long_runs(const GroupTrack& track, int F, bool loops, int min_piece, std::vector<std::pair<int, int>>& out) {
+    out.clear();
+    const auto& ps = track.pieces;
+    for (size_t k = 0; k < ps.size();) {
+        size_t e = k + 1;
+        while (e < ps.size()) {
+            int next = ps[e - 1].src_start + ps[e - 1].length;
+            if (loops && next == F) next = 0;
+            if (ps[e].src_start != next || ps[e].blend != 0) break;
+            ++e;
+        }
+        int a = ps[k].out_start, b = ps[e - 1].out_start + ps[e - 1].length;
+        if (b - a >= min_piece) out.push_back({a, b});
+        k = e;
+    }
+}
+
+// Longest interval of frames shared in every group; per group optionally
+// restricted to the long runs of x (F and loops per group given).
+int shared_core(const InstancePlan& x, const InstancePlan& y, int min_piece, const std::vector<int>* F,
+                const std::vector<uint8_t>* loops) {
+    if (x.template_index != y.template_index || x.groups.size() != y.groups.size() || x.groups.empty()) return 0;
+    std::vector<std::pair<int, int>> acc, cur, merged, runs;
+    for (size_t g = 0; g < x.groups.size(); ++g) {
+        same_intervals(x.groups[g], y.groups[g], cur);
+        if (min_piece > 1) {
+            long_runs(x.groups[g], (*F)[g], (*loops)[g] != 0, min_piece, runs);
+            intersect(cur, runs, merged);
+            cur.swap(merged);
+        }
+        if (g == 0) {
+            acc.swap(cur);
+        } else {
+            intersect(acc, cur, merged);
+            acc.swap(merged);
+        }
+        if (acc.empty()) return 0;
     }
     int best = 0;
     for (auto& iv : acc) best = std::max(best, iv.second - iv.first);
     return best;
+}
+
+}  // namespace
+
+int shared_run(const Plan& plan, int a, int b) {
+    return shared_core(plan.instances[size_t(a)], plan.instances[size_t(b)], 1, nullptr, nullptr);
+}
+
+int shared_run(const std::vector<TemplateMotion>& templates, const Plan& plan, int a, int b, int min_piece) {
+    const InstancePlan& x = plan.instances[size_t(a)];
+    if (min_piece <= 1) return shared_run(plan, a, b);
+    BL_CHECK(x.template_index >= 0 && size_t(x.template_index) < templates.size());
+    const TemplateMotion& tm = templates[size_t(x.template_index)];
+    std::vector<int> F;
+    std::vector<uint8_t> loops;
+    for (size_t g = 0; g < x.groups.size(); ++g) {
+        bool layered = plan.options.method == SynthesisOptions::Method::layered && g < tm.layers.size();
+        const Layer& layer = layered ? tm.layers[g] : tm.whole;
+        F.push_back(tm.anim ? tm.anim->num_frames : layer.num_frames);
+        loops.push_back(layer.loops);
+    }
+    return shared_core(x, plan.instances[size_t(b)], min_piece, &F, &loops);
 }
 
 std::vector<int32_t> nearest_neighbours(const Plan& plan) {

@@ -47,7 +47,8 @@ struct InstancePlan {
 inline constexpr int TARGET_BLOCK = 64;
 
 struct Plan {
-    static constexpr uint32_t VERSION = 1;
+    /// 2: options carry overlap_piece.
+    static constexpr uint32_t VERSION = 2;
     std::string scene_hash;  ///< caller-given (stale-plan detection)
     SynthesisOptions options;
     std::vector<InstancePlan> instances;
@@ -122,7 +123,10 @@ struct PlanMetrics {
     float constraint_error = 0.0f;  ///< mean over instances, frames (and groups, by vertex count) of |c − ĉ|
     float transitions_per_instance = 0.0f;  ///< summed over groups
     int repetition_max = 0;         ///< longest shared run with the nearest same-template neighbour
-    int repetition_pairs_over = 0;  ///< instances whose run >= options.overlap_run
+    /// Longest shared run as the neighbour check counts it (frames inside pieces
+    /// of at least options.overlap_piece frames); <= repetition_max.
+    int repetition_checked_max = 0;
+    int repetition_pairs_over = 0;  ///< instances whose checked run >= options.overlap_run
     float coverage = 0.0f;          ///< mean over templates and groups of the fraction of source frames shown
     float foot_sliding_mps = 0.0f;  ///< dynamic: mean horizontal speed of ground-contact vertices
     float energy = 0.0f;            ///< mean E per instance
@@ -139,6 +143,13 @@ float source_acceleration(const MeshAnimation& anim);
 /// Longest run of output frames in which instances a and b show the same
 /// source frame in every group (0 when their templates or group counts differ).
 int shared_run(const Plan& plan, int a, int b);
+
+/// The run the neighbour check measures: like shared_run, but only output
+/// frames that lie, in every group, inside a piece of instance a at least
+/// `min_piece` frames long count. A piece here is a run of source frames without
+/// a transition: in a looping layer the step from the last frame to frame 0
+/// continues it. min_piece <= 1 gives shared_run.
+int shared_run(const std::vector<TemplateMotion>& templates, const Plan& plan, int a, int b, int min_piece);
 
 /// Per instance: the nearest other instance of the same template by ground_xz
 /// (uniform grid; ties to the lower index), −1 when alone.

@@ -607,22 +607,25 @@ Plan synthesize(const std::vector<TemplateMotion>& templates, const std::vector<
         }
     });
 
-    // Neighbour check, in index order so that the result is deterministic: an
-    // instance repeating its nearest duplicate for overlap_run frames is redone
-    // with a derived seed and a cost for every frame it shares with it.
+    // Neighbour check (§6), in index order so that the result is deterministic:
+    // an instance whose pieces of at least overlap_piece frames repeat its
+    // nearest duplicate for overlap_run frames is redone with a derived seed and
+    // a cost for every frame it shares with it.
     if (options.overlap_run > 0 && options.method != Method::naive) {
         std::vector<int32_t> nn = nearest_neighbours(plan);
         std::vector<uint8_t> flagged(plan.instances.size(), 0);
         parallel_for(0, int64_t(nn.size()), 256, [&](int64_t b, int64_t e) {
             for (int64_t i = b; i < e; ++i)
-                flagged[size_t(i)] = nn[size_t(i)] >= 0 && shared_run(plan, int(i), nn[size_t(i)]) >= options.overlap_run;
+                flagged[size_t(i)] = nn[size_t(i)] >= 0 && shared_run(templates, plan, int(i), nn[size_t(i)],
+                                                                      options.overlap_piece) >= options.overlap_run;
         });
         DpScratch scratch;
         for (size_t i = 0; i < nn.size(); ++i) {
             if (!flagged[i]) continue;
             int j = nn[i];
             InstancePlan& ip = plan.instances[i];
-            while (ip.resyntheses < options.overlap_attempts && shared_run(plan, int(i), j) >= options.overlap_run) {
+            while (ip.resyntheses < options.overlap_attempts &&
+                   shared_run(templates, plan, int(i), j, options.overlap_piece) >= options.overlap_run) {
                 std::vector<std::vector<int32_t>> avoid;
                 for (const GroupTrack& g : plan.instances[size_t(j)].groups) avoid.push_back(track_walk(g, options.frames));
                 int tries = ip.resyntheses + 1;

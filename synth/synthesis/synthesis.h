@@ -90,6 +90,10 @@ struct SynthesisOptions {
     /// Windows whose current cost is below this per frame (E units) are left alone.
     float good_enough = 0.02f;
     int overlap_run = 100;            ///< repeats this long with the nearest duplicate are re-synthesized
+    /// Only pieces (runs of source frames without a transition) at least this
+    /// long are compared with the nearest duplicate (the paper: 100, the scene
+    /// file's default); 1 compares every frame (stricter than the paper).
+    int overlap_piece = 1;
     int overlap_attempts = 3;         ///< re-syntheses per instance at most
     float repel = 0.5f;               ///< re-synthesis: cost per frame shared with the duplicate
     float seam_band = 0.05f;          ///< seam blend band, fraction of the bounding-box diagonal (0 = off)

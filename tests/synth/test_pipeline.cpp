@@ -202,3 +202,22 @@ keys = [ { frame = 0, arrow = [0.9, 0.0, 0.0] }, { frame = 239, arrow = [0.6, 0.
     EXPECT_LE(pl, 2.0);
     EXPECT_LT(pl, pt);
 }
+
+TEST(Pipeline, OverlapPieceReachesTheNeighbourCheck) {
+    TempDir dir;
+    std::string text = small_scene();
+    text.insert(text.find("[[template]]"), "[synthesis]\noverlap_run = 30\noverlap_piece = 60\n\n");
+    write_text(dir / "s.toml", text);
+    auto r = run_synth("run --json " + (dir / "s.toml").string() + " --out " + (dir / "out").string());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_EQ(r.err.find("overlap_piece"), std::string::npos) << "no longer an unused key: " << r.err;
+    auto j = nlohmann::json::parse(r.out);
+    EXPECT_LE(j["max_overlap_run_checked"].get<int>(), j["max_overlap_run"].get<int>());
+    EXPECT_EQ(j["overlap_pairs_over_limit"], 0);
+    // A different overlap_piece is a different plan: not reused.
+    text.replace(text.find("overlap_piece = 60"), 18, "overlap_piece = 61");
+    write_text(dir / "s.toml", text);
+    auto again = run_synth("run --json " + (dir / "s.toml").string() + " --out " + (dir / "out").string());
+    ASSERT_EQ(again.exit_code, 0) << again.err;
+    EXPECT_EQ(nlohmann::json::parse(again.out)["reused_plan"], false);
+}

@@ -280,6 +280,94 @@ TEST(Synthesis, SharedRunMatchesWalks) {
         }
 }
 
+TEST(Synthesis, CheckedSharedRunCountsOnlyLongPieces) {
+    // One group (traditional): a looping 200-frame clip; hand-made tracks.
+    auto s = make_sheet(200);
+    std::vector<TemplateMotion> tms = {s->tm};
+    Plan plan;
+    plan.options = options(Method::traditional, 240);
+    auto inst = [&](std::vector<Piece> pieces) {
+        InstancePlan ip;
+        ip.groups.push_back({std::move(pieces)});
+        plan.instances.push_back(ip);
+    };
+    // 0 and 1 identical: pieces of 30, 120 and 90 frames entered by transitions.
+    std::vector<Piece> three = {{0, 0, 30, 0}, {30, 100, 120, 4}, {150, 10, 90, 4}};
+    inst(three);
+    inst(three);
+    // 2 and 3 identical: a piece running through the loop's wrap (199 -> 0, no
+    // transition) and a transition at frame 150.
+    std::vector<Piece> wrap = {{0, 150, 50, 0}, {50, 0, 100, 0}, {150, 30, 90, 4}};
+    inst(wrap);
+    inst(wrap);
+    EXPECT_EQ(shared_run(plan, 0, 1), 240);
+    EXPECT_EQ(shared_run(tms, plan, 0, 1, 1), 240);
+    EXPECT_EQ(shared_run(tms, plan, 0, 1, 90), 210) << "pieces of 120 and 90, consecutive";
+    EXPECT_EQ(shared_run(tms, plan, 0, 1, 100), 120) << "only the 120-frame piece";
+    EXPECT_EQ(shared_run(tms, plan, 0, 1, 121), 0) << "no piece that long";
+    EXPECT_EQ(shared_run(tms, plan, 2, 3, 150), 150) << "the wrap continues the piece";
+    EXPECT_EQ(shared_run(tms, plan, 2, 3, 151), 0);
+    tms[0].whole.loops = false;
+    EXPECT_EQ(shared_run(tms, plan, 2, 3, 150), 0) << "without a loop, 199 -> 0 is a transition";
+    EXPECT_EQ(shared_run(tms, plan, 2, 3, 90), 190) << "pieces of 100 and 90, consecutive";
+    EXPECT_EQ(shared_run(tms, plan, 2, 3, 95), 100);
+}
+
+TEST(Synthesis, NeighbourCheckComparesOnlyPiecesOfOverlapPieceFrames) {
+    auto s = make_sheet();
+    std::vector<TemplateMotion> tms = {s->tm};
+    // Planted duplicates (same spot, seed and wind); a high β favours long pieces.
+    auto req = grid_requests(20, 240, 5.0f);
+    for (size_t i = 1; i < req.size(); i += 2) {
+        req[i].ground_xz = {req[i - 1].ground_xz[0] + 0.1f, req[i - 1].ground_xz[1]};
+        req[i].seed = req[i - 1].seed;
+    }
+    SynthesisOptions o = options(Method::layered);
+    o.beta = 4.0f;
+    o.overlap_run = 0;
+    Plan raw = synthesize(tms, req, o);
+    std::vector<int32_t> nn = nearest_neighbours(raw);
+    const int run = 40, piece = 40;
+    int longest_piece = 0, planted = 0, exact = 0;
+    for (const auto& ip : raw.instances)
+        for (const auto& g : ip.groups)
+            for (const auto& p : g.pieces) longest_piece = std::max(longest_piece, int(p.length));
+    for (size_t i = 0; i < nn.size(); ++i) {
+        planted += shared_run(tms, raw, int(i), nn[i], piece) >= run;
+        exact = std::max(exact, shared_run(raw, int(i), nn[i]));
+    }
+    ASSERT_GT(planted, 0) << "some duplicates share a run inside pieces of >= " << piece << " frames";
+
+    // Found and fixed.
+    o.overlap_run = run;
+    o.overlap_piece = piece;
+    Plan fixed = synthesize(tms, req, o);
+    std::vector<int32_t> nf = nearest_neighbours(fixed);
+    int redone = 0;
+    for (size_t i = 0; i < nf.size(); ++i) {
+        EXPECT_LT(shared_run(tms, fixed, int(i), nf[i], piece), run) << "instance " << i;
+        redone += fixed.instances[i].resyntheses;
+    }
+    EXPECT_GT(redone, 0);
+    PlanMetrics m = compute_metrics(tms, req, fixed, 2);
+    EXPECT_EQ(m.repetition_pairs_over, 0);
+    EXPECT_LT(m.repetition_checked_max, run);
+    EXPECT_LE(m.repetition_checked_max, m.repetition_max);
+
+    // With overlap_piece above every piece (wraps merged, a run is at most the
+    // output), nothing is compared: the plan is the unchecked one.
+    ASSERT_GE(exact, run) << "the duplicates do repeat each other";
+    o.overlap_piece = o.frames + 1;
+    Plan unchecked = synthesize(tms, req, o);
+    for (const auto& ip : unchecked.instances) EXPECT_EQ(ip.resyntheses, 0);
+    for (size_t i = 0; i < raw.instances.size(); ++i) EXPECT_EQ(unchecked.instances[i].groups, raw.instances[i].groups);
+    PlanMetrics mu = compute_metrics(tms, req, unchecked, 2);
+    EXPECT_EQ(mu.repetition_checked_max, 0);
+    EXPECT_EQ(mu.repetition_pairs_over, 0);
+    EXPECT_GE(mu.repetition_max, run);
+    std::printf("longest piece %d, planted pairs %d, re-syntheses %d\n", longest_piece, planted, redone);
+}
+
 TEST(Synthesis, NearestNeighboursMatchBruteForce) {
     Plan plan;
     uint64_t x = 12345;
