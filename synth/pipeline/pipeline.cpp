@@ -50,8 +50,8 @@ void root_speed_and_heading(const MeshAnimation& anim, float& top_speed, float& 
     if (root.size() < 2) return;
     for (size_t f = 1; f < root.size(); ++f)
         top_speed = std::max(top_speed, float(std::hypot(root[f].x - root[f - 1].x, root[f].z - root[f - 1].z) * anim.fps));
-    float dx = root.back().x - root.front().x, dz = root.back().z - root.front().z;
-    if (std::hypot(dx, dz) > 1e-6f) heading = std::atan2(-dz, dx);
+    // The heading the in-place motion faces (in_place_positions).
+    heading = authored_heading(root);
 }
 
 Vec3f rotate_y(const Vec3d& v, double angle) {

@@ -110,7 +110,7 @@ struct PlanEvaluator::TemplateData {
     const TemplateMotion* tm = nullptr;
     int N = 0, F = 0, S = 1;
     const float* X = nullptr;     // F by N by 3 frames evaluated (in-place for dynamic)
-    std::vector<float> in_place;  // dynamic: positions minus the root track
+    std::vector<float> in_place;  // dynamic: the in-place motion (in_place_positions)
     std::vector<uint8_t> loops;   // per group
     SeamWeights seams;
     std::vector<std::vector<int32_t>> solo;  // per group: vertices shown by that group alone
@@ -129,14 +129,7 @@ PlanEvaluator::PlanEvaluator(const std::vector<TemplateMotion>& templates, const
         d->S = detail::group_count(tm, method);
         d->X = tm.anim->positions.data();
         if (tm.dynamic) {
-            std::vector<RootPose> root = extract_root_motion(*tm.anim);
-            d->in_place = tm.anim->positions;
-            for (int f = 0; f < d->F; ++f)
-                for (int v = 0; v < d->N; ++v) {
-                    float* p = d->in_place.data() + (size_t(f) * d->N + v) * 3;
-                    p[0] -= root[size_t(f)].x;
-                    p[2] -= root[size_t(f)].z;
-                }
+            d->in_place = in_place_positions(*tm.anim, extract_root_motion(*tm.anim));
             d->X = d->in_place.data();
         }
         for (int g = 0; g < d->S; ++g) d->loops.push_back(detail::layer_for(tm, method, g).loops);
@@ -268,7 +261,7 @@ void PlanEvaluator::evaluate(int instance, float t, float* xyz) const {
         const RootPose& a = ip.root_path[size_t(t0)];
         const RootPose& b = ip.root_path[size_t(t1)];
         float rx = a.x + f * (b.x - a.x), rz = a.z + f * (b.z - a.z);
-        float h = a.heading + f * (b.heading - a.heading);
+        float h = a.heading + f * std::remainder(b.heading - a.heading, 2.0f * float(M_PI));
         float c = std::cos(h), s = std::sin(h);
         for (int v = 0; v < d.N; ++v) {
             float* p = xyz + size_t(v) * 3;

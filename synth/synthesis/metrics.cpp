@@ -135,15 +135,7 @@ PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates, const 
         ti_info.ready = true;
         const TemplateMotion& tm = templates[size_t(ti)];
         const MeshAnimation& A = *tm.anim;
-        std::vector<float> src = A.positions;
-        if (tm.dynamic) {
-            std::vector<RootPose> root = extract_root_motion(A);
-            for (int f = 0; f < A.num_frames; ++f)
-                for (int v = 0; v < A.num_vertices; ++v) {
-                    src[(size_t(f) * A.num_vertices + v) * 3 + 0] -= root[size_t(f)].x;
-                    src[(size_t(f) * A.num_vertices + v) * 3 + 2] -= root[size_t(f)].z;
-                }
-        }
+        std::vector<float> src = tm.dynamic ? in_place_positions(A, extract_root_motion(A)) : A.positions;
         ti_info.a_src = percentile99(acceleration_track(src.data(), A.num_frames, A.num_vertices));
         auto b = A.bounds();
         ti_info.ground = b[0][1];

@@ -88,6 +88,7 @@ void write_options(Writer& w, const SynthesisOptions& o) {
     w.pod(o.seam_band);
     w.pod(o.initial_window);
     w.pod(o.speed_ref_mps);
+    w.pod(uint8_t(o.foot_lock));
 }
 
 SynthesisOptions read_options(Reader& r) {
@@ -110,6 +111,7 @@ SynthesisOptions read_options(Reader& r) {
     o.seam_band = r.pod<float>();
     o.initial_window = r.pod<float>();
     o.speed_ref_mps = r.pod<float>();
+    o.foot_lock = r.pod<uint8_t>() != 0;
     if (o.frames < 1) r.bad("frames < 1");
     return o;
 }

@@ -24,18 +24,135 @@ float blend_weight(int p, int k) {
 }
 
 std::vector<RootPose> extract_root_motion(const MeshAnimation& anim) {
-    std::vector<RootPose> root(size_t(anim.num_frames));
-    int n = anim.num_vertices;
-    for (int f = 0; f < anim.num_frames; ++f) {
+    const int F = anim.num_frames, n = anim.num_vertices;
+    std::vector<RootPose> root(size_t(std::max(0, F)));
+    if (F <= 0 || n <= 0) return root;
+    std::vector<double> cx(size_t(F), 0.0), cz(size_t(F), 0.0);
+    for (int f = 0; f < F; ++f) {
         const float* p = anim.frame(f);
         double sx = 0, sz = 0;
         for (int v = 0; v < n; ++v) {
             sx += p[size_t(v) * 3 + 0];
             sz += p[size_t(v) * 3 + 2];
         }
-        root[size_t(f)] = {float(sx / std::max(1, n)), float(sz / std::max(1, n)), 0.0f};
+        cx[size_t(f)] = sx / n;
+        cz[size_t(f)] = sz / n;
+        root[size_t(f)].x = float(cx[size_t(f)]);
+        root[size_t(f)].z = float(cz[size_t(f)]);
     }
+    if (F < 2) return root;
+
+    // The steadiest half: distance to the centroid (rotation-invariant) varies least.
+    std::vector<std::pair<double, int>> spread(static_cast<size_t>(n));
+    for (int v = 0; v < n; ++v) {
+        double s = 0, s2 = 0;
+        for (int f = 0; f < F; ++f) {
+            const float* p = anim.frame(f) + size_t(v) * 3;
+            double r = std::hypot(p[0] - cx[size_t(f)], p[2] - cz[size_t(f)]);
+            s += r;
+            s2 += r * r;
+        }
+        double mean = s / F;
+        spread[size_t(v)] = {std::max(0.0, s2 / F - mean * mean), v};
+    }
+    std::sort(spread.begin(), spread.end());
+    std::vector<int> core;
+    for (int k = 0; k < std::max(std::min(n, 3), n / 2); ++k) core.push_back(spread[size_t(k)].second);
+    std::sort(core.begin(), core.end());
+
+    // Yaw of each frame's core against frame 0's, each centred on its own mean
+    // (so the limbs' pull on the centroid does not read as a turn).
+    auto centred = [&](int f, std::vector<double>& xz) {
+        xz.clear();
+        double mx = 0, mz = 0;
+        for (int v : core) {
+            mx += anim.frame(f)[size_t(v) * 3 + 0];
+            mz += anim.frame(f)[size_t(v) * 3 + 2];
+        }
+        mx /= double(core.size());
+        mz /= double(core.size());
+        for (int v : core) {
+            xz.push_back(anim.frame(f)[size_t(v) * 3 + 0] - mx);
+            xz.push_back(anim.frame(f)[size_t(v) * 3 + 2] - mz);
+        }
+    };
+    std::vector<double> p0, q, rel(size_t(F), 0.0);
+    centred(0, p0);
+    for (int f = 1; f < F; ++f) {
+        centred(f, q);
+        // q ≈ R_y(θ) p with R_y(θ)(x, z) = (x cos θ + z sin θ, −x sin θ + z cos θ).
+        double c = 0, s = 0;
+        for (size_t k = 0; k < q.size(); k += 2) {
+            c += q[k] * p0[k] + q[k + 1] * p0[k + 1];
+            s += q[k] * p0[k + 1] - q[k + 1] * p0[k];
+        }
+        double th = (c == 0 && s == 0) ? 0.0 : std::atan2(s, c);
+        // Unwrap: consecutive frames turn by less than half a turn.
+        double prev = rel[size_t(f - 1)];
+        th += 2 * M_PI * std::round((prev - th) / (2 * M_PI));
+        rel[size_t(f)] = th;
+    }
+    // Offset: the direction of travel in the body's frame.
+    double tx = 0, tz = 0, travelled = 0;
+    for (int f = 0; f + 1 < F; ++f) {
+        double dx = cx[size_t(f) + 1] - cx[size_t(f)], dz = cz[size_t(f) + 1] - cz[size_t(f)];
+        double th = 0.5 * (rel[size_t(f)] + rel[size_t(f) + 1]);
+        double c = std::cos(th), sn = std::sin(th);
+        // R_y(−θ)(dx, dz)
+        tx += c * dx - sn * dz;
+        tz += sn * dx + c * dz;
+        travelled += std::hypot(dx, dz);
+    }
+    auto b = anim.bounds();
+    double size = std::hypot(b[1][0] - b[0][0], b[1][2] - b[0][2]);
+    double h0 = std::hypot(tx, tz) > 1e-3 * std::max(size, 1e-9) && std::hypot(tx, tz) > 0.05 * travelled
+                    ? std::atan2(-tz, tx)
+                    : 0.0;
+    for (int f = 0; f < F; ++f) root[size_t(f)].heading = float(h0 + rel[size_t(f)]);
     return root;
+}
+
+float authored_heading(const std::vector<RootPose>& root) {
+    if (root.empty()) return 0.0f;
+    double s = 0;
+    for (const RootPose& r : root) s += r.heading;
+    return float(s / double(root.size()));
+}
+
+std::vector<float> in_place_positions(const MeshAnimation& anim, const std::vector<RootPose>& root) {
+    std::vector<float> X = anim.positions;
+    const int F = anim.num_frames, n = anim.num_vertices;
+    BL_CHECK(int(root.size()) == F);
+    float h_ref = authored_heading(root);
+    for (int f = 0; f < F; ++f) {
+        const RootPose& r = root[size_t(f)];
+        // Turn by −(heading − h_ref): R_y(−d)(x, z) = (x cos d − z sin d, x sin d + z cos d).
+        float d = r.heading - h_ref;
+        float c = std::cos(d), s = std::sin(d);
+        float* p = X.data() + size_t(f) * n * 3;
+        for (int v = 0; v < n; ++v) {
+            float x = p[size_t(v) * 3] - r.x, z = p[size_t(v) * 3 + 2] - r.z;
+            p[size_t(v) * 3] = c * x - s * z;
+            p[size_t(v) * 3 + 2] = s * x + c * z;
+        }
+    }
+    return X;
+}
+
+std::vector<float> root_advance(const std::vector<RootPose>& root) {
+    const size_t F = root.size();
+    std::vector<float> a(F, 0.0f);
+    for (size_t f = 1; f < F; ++f) {
+        float dx = root[f].x - root[f - 1].x, dz = root[f].z - root[f - 1].z;
+        float h = 0.5f * (root[f].heading + root[f - 1].heading);
+        // Heading h points along (cos h, −sin h) on the ground.
+        a[f] = std::max(0.0f, dx * std::cos(h) - dz * std::sin(h));
+    }
+    if (F >= 3)
+        a[0] = 0.5f * (a[1] + a[F - 1]);
+    else if (F == 2)
+        a[0] = a[1];
+    return a;
 }
 
 namespace detail {
@@ -59,20 +176,37 @@ float reference_speed(const TemplateMotion& tm, float speed_ref_mps) {
 std::vector<Vec3f> group_metadata(const TemplateMotion& tm, const Layer& layer, float speed_ref_mps) {
     int F = tm.anim->num_frames;
     auto fits = [&](const std::vector<Vec3f>& m) { return int(m.size()) == F; };
-    if (fits(layer.metadata)) return layer.metadata;
-    if (fits(tm.metadata)) return tm.metadata;
-    if (fits(tm.anim->metadata)) return tm.anim->metadata;
-    std::vector<Vec3f> c(size_t(F), Vec3f{0, 0, 0});
-    if (tm.dynamic && F > 1) {
+    std::vector<Vec3f> c;
+    if (fits(layer.metadata))
+        c = layer.metadata;
+    else if (fits(tm.metadata))
+        c = tm.metadata;
+    else if (fits(tm.anim->metadata))
+        c = tm.anim->metadata;
+    if (!tm.dynamic) {
+        if (c.empty()) c.assign(size_t(F), Vec3f{0, 0, 0});
+        return c;
+    }
+    std::vector<RootPose> root = extract_root_motion(*tm.anim);
+    if (c.empty()) {
         // Without authored arrows, a creature's arrow is its own root velocity.
-        std::vector<RootPose> root = extract_root_motion(*tm.anim);
+        c.assign(size_t(F), Vec3f{0, 0, 0});
         float ref = reference_speed(tm, speed_ref_mps);
-        for (int f = 0; f < F; ++f) {
+        for (int f = 0; F > 1 && f < F; ++f) {
             int a = std::min(f, F - 2), b = a + 1;
             float vx = (root[size_t(b)].x - root[size_t(a)].x) * tm.anim->fps / ref;
             float vz = (root[size_t(b)].z - root[size_t(a)].z) * tm.anim->fps / ref;
             c[size_t(f)] = {vx, 0.0f, vz};
         }
+    }
+    // Arrows of a dynamic source are seen from its in-place motion, which faces
+    // the authored heading in every frame (in_place_positions).
+    float h_ref = authored_heading(root);
+    for (int f = 0; f < F; ++f) {
+        float d = root[size_t(f)].heading - h_ref;
+        float cs = std::cos(d), sn = std::sin(d);
+        Vec3f& v = c[size_t(f)];
+        v = {cs * v[0] - sn * v[2], v[1], sn * v[0] + cs * v[2]};
     }
     return c;
 }
@@ -124,7 +258,84 @@ struct GroupPrep {
 
 struct TemplatePrep {
     std::vector<GroupPrep> groups;
+    // Dynamic: the source root's advance into each frame, the group whose walk
+    // drives the root (it holds the ground contacts) and the re-timing window.
+    std::vector<float> advance;
+    int contact_group = 0;
+    int lock_window = 0;
 };
+
+// The group holding most ground contacts (vertex-frames within 2 % of the
+// height above the lowest point) of the in-place motion.
+int find_contact_group(const TemplateMotion& tm, Method method, const std::vector<float>& X) {
+    int S = group_count(tm, method);
+    if (S <= 1) return 0;
+    const MeshAnimation& a = *tm.anim;
+    const int N = a.num_vertices, F = a.num_frames;
+    std::vector<int32_t> gov(size_t(N), 0);
+    if (int(tm.group_of_vertex.size()) == N) {
+        gov = tm.group_of_vertex;
+    } else {
+        for (int g = 0; g < S; ++g)
+            for (int32_t v : tm.layers[size_t(g)].vertices) gov[size_t(v)] = g;
+    }
+    float lo = INF, hi = -INF;
+    for (size_t i = 1; i < X.size(); i += 3) {
+        lo = std::min(lo, X[i]);
+        hi = std::max(hi, X[i]);
+    }
+    float cut = lo + 0.02f * (hi - lo);
+    std::vector<int64_t> hits(size_t(S), 0);
+    for (int f = 0; f < F; ++f)
+        for (int v = 0; v < N; ++v)
+            if (X[(size_t(f) * N + v) * 3 + 1] <= cut) hits[size_t(std::clamp(gov[size_t(v)], 0, S - 1))]++;
+    return int(std::max_element(hits.begin(), hits.end()) - hits.begin());
+}
+
+// Foot lock: move along the path's samples (by arc length) so that output frame
+// t advances in proportion to what the source's root advanced into the frame
+// the contact group shows, scaled in each window of `window` frames so that the
+// path's own position is met at every window's end (and so at the last frame).
+void lock_feet(std::vector<RootPose>& path, const std::vector<int32_t>& walk, const std::vector<float>& advance,
+               int window) {
+    const int T = int(path.size());
+    if (T < 2 || int(walk.size()) < T || window < 1) return;
+    std::vector<double> L(size_t(T), 0.0);
+    for (int t = 1; t < T; ++t)
+        L[size_t(t)] = L[size_t(t - 1)] + std::hypot(double(path[size_t(t)].x) - path[size_t(t - 1)].x,
+                                                     double(path[size_t(t)].z) - path[size_t(t - 1)].z);
+    if (!(L.back() > 0.0)) return;
+    std::vector<double> cum(size_t(T), 0.0);
+    for (int t0 = 0; t0 + 1 < T; t0 += window) {
+        int t1 = std::min(t0 + window, T - 1);
+        double A = 0;
+        for (int t = t0 + 1; t <= t1; ++t) A += advance[size_t(walk[size_t(t)])];
+        double D = L[size_t(t1)] - L[size_t(t0)], part = 0;
+        for (int t = t0 + 1; t <= t1; ++t) {
+            part += advance[size_t(walk[size_t(t)])];
+            cum[size_t(t)] = A > 1e-12 ? L[size_t(t0)] + D * part / A : L[size_t(t0)] + D * double(t - t0) / double(t1 - t0);
+        }
+        cum[size_t(t1)] = L[size_t(t1)];
+    }
+    std::vector<RootPose> out(static_cast<size_t>(T));
+    size_t k = 0;
+    for (int t = 0; t < T; ++t) {
+        double s = cum[size_t(t)];
+        while (k + 2 < size_t(T) && (L[k + 1] < s || L[k + 1] == L[k])) ++k;
+        const RootPose& a = path[k];
+        const RootPose& b = path[k + 1];
+        double span = L[k + 1] - L[k];
+        float u = span > 0 ? float(std::clamp((s - L[k]) / span, 0.0, 1.0)) : 1.0f;
+        float dh = std::remainder(b.heading - a.heading, 2.0f * float(M_PI));
+        out[size_t(t)] = {a.x + u * (b.x - a.x), a.z + u * (b.z - a.z), a.heading + u * dh};
+        if (t > 0) {
+            // Continuous headings: the evaluator interpolates between frames.
+            float prev = out[size_t(t) - 1].heading;
+            out[size_t(t)].heading = prev + std::remainder(out[size_t(t)].heading - prev, 2.0f * float(M_PI));
+        }
+    }
+    path.swap(out);
+}
 
 GroupPrep prepare_group(const TemplateMotion& tm, const Layer& layer, float weight, float speed_ref, float beta) {
     GroupPrep g;
@@ -492,7 +703,7 @@ InstancePlan synthesize_instance(const Context& ctx, int index, uint64_t seed,
     }
 
     Rng rng(seed);
-    std::vector<int32_t> w(size_t(o.frames));
+    std::vector<int32_t> w(size_t(o.frames)), contact_walk;
     double e0 = 0, e1 = 0;
     for (size_t gi = 0; gi < prep.groups.size(); ++gi) {
         const GroupPrep& g = prep.groups[gi];
@@ -537,7 +748,10 @@ InstancePlan synthesize_instance(const Context& ctx, int index, uint64_t seed,
         }
         e1 += plain.energy(w) * g.weight;
         ip.groups.push_back(encode_walk(*g.layer, w, false));
+        if (int(gi) == prep.contact_group) contact_walk = w;
     }
+    if (tm.dynamic && o.foot_lock && o.method != Method::naive && req.root_path.size() >= 2 && !prep.advance.empty())
+        lock_feet(ip.root_path, contact_walk, prep.advance, prep.lock_window);
     ip.energy_initial = float(e0);
     ip.energy = float(e1);
     return ip;
@@ -573,6 +787,13 @@ Plan synthesize(const std::vector<TemplateMotion>& templates, const std::vector<
             const Layer& layer = layer_for(tm, options.method, g);
             float share = group_share(tm, options.method, g);
             tp.groups.push_back(prepare_group(tm, layer, share, options.speed_ref_mps, options.beta));
+        }
+        if (tm.dynamic && tm.anim->num_frames >= 2) {
+            std::vector<RootPose> root = extract_root_motion(*tm.anim);
+            tp.advance = root_advance(root);
+            tp.contact_group = find_contact_group(tm, options.method, in_place_positions(*tm.anim, root));
+            // About a gait cycle: short clips are one or two cycles.
+            tp.lock_window = std::clamp(tm.anim->num_frames, 8, 48);
         }
         ctx.preps.push_back(std::move(tp));
     }

@@ -68,7 +68,9 @@ struct InstanceRequest {
     /// the path's speed (see SynthesisOptions::speed_ref_mps).
     std::vector<Vec3f> target;
     /// Dynamic instances: desired root pose per output frame (empty = stay at the
-    /// origin facing 0). Ignored for stationary templates.
+    /// origin facing 0), sampled densely along its path: with foot_lock the plan
+    /// moves along these samples (by arc length) at its own pace, meeting their
+    /// timing at the end of every gait window. Ignored for stationary templates.
     std::vector<RootPose> root_path;
     uint64_t seed = 1;
 };
@@ -99,6 +101,11 @@ struct SynthesisOptions {
     float seam_band = 0.05f;          ///< seam blend band, fraction of the bounding-box diagonal (0 = off)
     float initial_window = 0.1f;      ///< initial section: windows of this fraction of F
     float speed_ref_mps = 0.0f;       ///< dynamic: speed of |arrow| = 1 (0 = the source's top root speed)
+    /// Dynamic (layered, traditional): re-time each instance's root along its
+    /// path so that it advances by what the source's root advanced in the frames
+    /// the ground-contact group plays (scaled per gait window to keep the path's
+    /// timing), so planted feet stay put. Off: the root follows the path's timing.
+    bool foot_lock = true;
 
     bool operator==(const SynthesisOptions&) const = default;
 };
@@ -123,8 +130,29 @@ Plan synthesize(const std::vector<TemplateMotion>& templates,
 /// zero slope at both ends).
 float blend_weight(int p, int k);
 
-/// Root track of a source clip: ground-plane centroid per frame (heading is
-/// kept at 0: background creatures are authored facing their travel).
+/// Root track of a source clip, per frame: the ground-plane centroid and the
+/// heading. The heading's changes are the yaw of the body's steadiest half of
+/// the vertices (those whose distance to the centroid varies least: the torso,
+/// not the swinging limbs), fitted against frame 0 (2-D Kabsch, unwrapped); its
+/// offset makes the heading point along the travel as seen from the body (the
+/// sum of the centroid's steps turned into the body's frame), so a walk that
+/// turns has the heading of its tangent and a creature walking sideways (a
+/// crab) heads where it goes. A clip that does not travel keeps frame 0 at 0.
 std::vector<RootPose> extract_root_motion(const MeshAnimation& anim);
+
+/// The heading a dynamic source's in-place motion faces: the mean of its
+/// (unwrapped) per-frame headings. For a straight walk, its direction of travel.
+float authored_heading(const std::vector<RootPose>& root);
+
+/// In-place motion of a dynamic source (F by N by 3): each frame minus its
+/// root's ground-plane translation, turned about the root by
+/// −(heading − authored_heading), so that every frame faces the authored
+/// heading and a root pose of heading 0 shows the clip as authored.
+std::vector<float> in_place_positions(const MeshAnimation& anim, const std::vector<RootPose>& root);
+
+/// Ground distance the root of a dynamic source advances into each frame f
+/// from f − 1 (metres, the step's component along the heading, >= 0); entry 0
+/// is the wrap step F−1 → 0 (a loop) estimated from its neighbours.
+std::vector<float> root_advance(const std::vector<RootPose>& root);
 
 }  // namespace synth

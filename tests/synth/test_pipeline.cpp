@@ -221,3 +221,105 @@ TEST(Pipeline, OverlapPieceReachesTheNeighbourCheck) {
     ASSERT_EQ(again.exit_code, 0) << again.err;
     EXPECT_EQ(nlohmann::json::parse(again.out)["reused_plan"], false);
 }
+
+#include "pipeline/pipeline.h"
+
+namespace {
+
+// Doves on a straight path and on a bending one.
+std::string dove_scene(int frames, double speed, const std::string& extra = "") {
+    return R"(version = 1
+[scene]
+name = "doves"
+frames = )" + std::to_string(frames) + R"(
+seed = 9
+)" + extra + R"(
+[[template]]
+name = "dove"
+source = "sample:dove"
+kind = "dynamic"
+[[path]]
+template = "dove"
+count = 3
+points = [[-4, 0], [4, 0]]
+speed = )" + std::to_string(speed) + R"(
+[[path]]
+template = "dove"
+count = 3
+points = [[-4, 3], [0, 3], [2, 5], [2, 8]]
+speed = )" + std::to_string(speed) + R"(
+)";
+}
+
+}  // namespace
+
+// Foot sliding of the sample dove walking two paths at about its own pace:
+// the foot lock (layered and traditional) against the same walks without it
+// and against naive looping. Figures printed for BENCHMARKS.md.
+TEST(Pipeline, DoveFootLockSlidesLessThanNaive) {
+    TempDir dir;
+    write_text(dir / "s.toml", dove_scene(240, 0.15));
+    synth::PipelineOptions po;
+    po.out_dir = dir / "out";
+    auto scene = synth::prepare_scene(dir / "s.toml", po);
+    using M = synth::SynthesisOptions::Method;
+    auto sliding = [&](M m, bool lock) {
+        synth::SynthesisOptions o = scene->options;
+        o.method = m;
+        o.foot_lock = lock;
+        synth::Plan plan = synth::synthesize(scene->motions, scene->requests, o);
+        return synth::compute_metrics(scene->motions, scene->requests, plan).foot_sliding_mps;
+    };
+    float naive = sliding(M::naive, false), layered = sliding(M::layered, true), layered_free = sliding(M::layered, false),
+          trad = sliding(M::traditional, true), trad_free = sliding(M::traditional, false);
+    std::printf("foot sliding (m/s): naive %.4f, layered %.4f (no lock %.4f), traditional %.4f (no lock %.4f)\n", naive,
+                layered, layered_free, trad, trad_free);
+    EXPECT_GT(naive, 0.0f);
+    EXPECT_LT(layered, 0.9f * naive);
+    EXPECT_LT(trad, 0.9f * naive);
+    EXPECT_LT(layered, layered_free);
+    EXPECT_LT(trad, trad_free);
+}
+
+TEST(Pipeline, DoveWalkingAPathEndsAtItsEnd) {
+    TempDir dir;
+    // 1.2 m at 0.15 m/s takes 8 s: the dove arrives and stops before frame 239.
+    write_text(dir / "s.toml", R"(version = 1
+[scene]
+name = "one_dove"
+frames = 240
+[[template]]
+name = "dove"
+source = "sample:dove"
+kind = "dynamic"
+[[path]]
+template = "dove"
+points = [[0, 0], [0.8, 0], [0.8, 0.4]]
+speed = 0.15
+)");
+    synth::PipelineOptions po;
+    po.out_dir = dir / "out";
+    auto scene = synth::prepare_scene(dir / "s.toml", po);
+    synth::SynthesisRun run = synth::synthesize_scene(*scene, false);
+    synth::PlanEvaluator eval(scene->motions, run.plan);
+    const int n = eval.num_vertices(0);
+    std::vector<float> xyz(size_t(n) * 3);
+    auto centroid = [&](int t) {
+        synth::instance_world_positions(*scene, run.plan, eval, 0, float(t), xyz.data());
+        double x = 0, z = 0;
+        for (int v = 0; v < n; ++v) {
+            x += xyz[size_t(v) * 3];
+            z += xyz[size_t(v) * 3 + 2];
+        }
+        return std::array<double, 2>{x / n, z / n};
+    };
+    auto end = centroid(239);
+    EXPECT_NEAR(end[0], 0.8, 0.02);
+    EXPECT_NEAR(end[1], 0.4, 0.02);
+    // Half-way along the first leg it walks along +x, facing it: its source
+    // walks along its authored heading, so the head is ahead of the centroid.
+    auto mid = centroid(24 * 2);
+    EXPECT_NEAR(mid[1], 0.0, 0.02);
+    EXPECT_GT(mid[0], 0.2);
+    EXPECT_LT(mid[0], 0.4);
+}

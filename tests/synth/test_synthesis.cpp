@@ -8,6 +8,7 @@
 
 #include "base/error.h"
 #include "base/parallel.h"
+#include "sample/samples.h"
 #include "synthesis/plan.h"
 #include "synthesis/synthesis.h"
 #include "test_util.h"
@@ -611,26 +612,76 @@ TEST(Synthesis, DynamicInstanceFollowsItsRootPath) {
     std::vector<InstanceRequest> req(1);
     SynthesisOptions o = options(Method::traditional, 200);
     for (int t = 0; t < 200; ++t) req[0].root_path.push_back({0.0f, float(t) / o.fps, -PI / 2});
-    Plan plan = synthesize(tms, req, o);
-    ASSERT_EQ(plan.instances[0].root_path.size(), 200u);
-    PlanEvaluator ev(tms, plan);
-    std::vector<RootPose> root = extract_root_motion(a);
-    std::vector<float> x(size_t(a.num_vertices) * 3);
-    for (int t = 0; t < 200; t += 13) {
-        ev.evaluate(0, float(t), x.data());
-        double cx = 0, cz = 0;
-        for (int v = 0; v < a.num_vertices; ++v) {
-            cx += x[size_t(v) * 3];
-            cz += x[size_t(v) * 3 + 2];
+    Plan plan;
+    for (bool lock : {false, true}) {
+        o.foot_lock = lock;
+        plan = synthesize(tms, req, o);
+        ASSERT_EQ(plan.instances[0].root_path.size(), 200u);
+        PlanEvaluator ev(tms, plan);
+        std::vector<float> x(size_t(a.num_vertices) * 3);
+        for (int t : {0, 13, 26, 39, 52, 65, 78, 91, 104, 117, 130, 143, 156, 169, 182, 195, 199}) {
+            ev.evaluate(0, float(t), x.data());
+            double cx = 0, cz = 0;
+            for (int v = 0; v < a.num_vertices; ++v) {
+                cx += x[size_t(v) * 3];
+                cz += x[size_t(v) * 3 + 2];
+            }
+            cx /= a.num_vertices;
+            cz /= a.num_vertices;
+            // In-place motion has its centroid at the root; heading −90° turns local +x to +z.
+            // Foot lock paces the root by the source's own (here nearly uniform)
+            // advance within a window, and meets the path at the last frame.
+            double tol = lock && t != 199 ? 1e-2 : 1e-3;
+            EXPECT_NEAR(cx, 0.0, 1e-3) << "t " << t << " lock " << lock;
+            EXPECT_NEAR(cz, float(t) / o.fps, tol) << "t " << t << " lock " << lock;
         }
-        cx /= a.num_vertices;
-        cz /= a.num_vertices;
-        // In-place motion has its centroid at the root; heading −90° turns local +x to +z.
-        EXPECT_NEAR(cx, 0.0, 1e-3);
-        EXPECT_NEAR(cz, float(t) / o.fps, 1e-3);
     }
     PlanMetrics m = compute_metrics(tms, req, plan);
     EXPECT_LT(m.constraint_error, 0.2f) << "path speed 1 m/s matches the source's";
+}
+
+TEST(Synthesis, ExtractedHeadingOfARotatedSourceIsItsYaw) {
+    MeshAnimation dove = make_sample("dove", SampleOptions{});
+    std::vector<RootPose> r0 = extract_root_motion(dove);
+    // The dove walks +z (heading −90°, RootPose convention), swaying a little.
+    float h = authored_heading(r0);
+    EXPECT_NEAR(h, -PI / 2, 0.05f);
+    float dx = r0.back().x - r0.front().x, dz = r0.back().z - r0.front().z;
+    EXPECT_NEAR(h, std::atan2(-dz, dx), 0.05f) << "the authored heading is the direction of travel";
+    for (float yaw : {0.7f, -2.5f, 3.0f}) {
+        MeshAnimation a = dove;
+        float c = std::cos(yaw), s = std::sin(yaw);
+        for (size_t i = 0; i < a.positions.size(); i += 3) {
+            float x = a.positions[i], z = a.positions[i + 2];
+            a.positions[i] = c * x + s * z;  // R_y(yaw)
+            a.positions[i + 2] = -s * x + c * z;
+        }
+        std::vector<RootPose> r = extract_root_motion(a);
+        for (size_t f = 0; f < r.size(); ++f)
+            EXPECT_NEAR(std::remainder(r[f].heading - r0[f].heading - yaw, 2 * PI), 0.0f, 1e-3f) << "yaw " << yaw << " frame " << f;
+    }
+    // A turning walk: frame f turned by ω f about the origin (the dove walks an
+    // arc and turns with it): the heading changes by ω f on top of its own sway.
+    MeshAnimation a = dove;
+    const float omega = 0.08f;
+    for (int f = 0; f < a.num_frames; ++f) {
+        float c = std::cos(omega * f), s = std::sin(omega * f);
+        float* p = a.frame(f);
+        for (int v = 0; v < a.num_vertices; ++v) {
+            float x = p[v * 3], z = p[v * 3 + 2];
+            p[v * 3] = c * x + s * z;
+            p[v * 3 + 2] = -s * x + c * z;
+        }
+    }
+    std::vector<RootPose> rt = extract_root_motion(a);
+    for (size_t f = 0; f < rt.size(); ++f)
+        EXPECT_NEAR((rt[f].heading - rt[0].heading) - (r0[f].heading - r0[0].heading), omega * float(f), 1e-3f) << f;
+    // In-place motion faces the authored heading in every frame: the turn is gone.
+    std::vector<float> X = in_place_positions(a, rt);
+    MeshAnimation still = a;
+    still.positions = X;
+    std::vector<RootPose> rs = extract_root_motion(still);
+    for (size_t f = 0; f < rs.size(); ++f) EXPECT_NEAR(rs[f].heading - rs[0].heading, 0.0f, 1e-3f) << f;
 }
 
 // A walker: a body block moving at 1 m/s along +x and two feet that stand
