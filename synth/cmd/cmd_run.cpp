@@ -8,6 +8,7 @@
 #include "base/error.h"
 #include "base/log.h"
 #include "cmd/command.h"
+#include "compare/compare.h"
 #include "pipeline/pipeline.h"
 
 namespace synth::cmd {
@@ -55,17 +56,7 @@ int run_run(const RunArgs& a) {
     }
     j["placed"] = nlohmann::json::array();
     for (const auto& r : scene->placement) j["placed"].push_back({{"requested", r.requested}, {"placed", r.placed}});
-    j["transitions_per_instance"] = m.transitions_per_instance;
-    j["constraint_error"] = m.constraint_error;
-    j["max_overlap_run"] = m.repetition_max;
-    j["max_overlap_run_checked"] = m.repetition_checked_max;
-    j["overlap_pairs_over_limit"] = m.repetition_pairs_over;
-    j["pop_ratio"] = {{"median", m.pop_ratio_median}, {"mean", m.pop_ratio_mean}, {"max", m.pop_ratio},
-                      {"fraction_over_2x", m.pop_fraction}, {"sampled_instances", m.sampled_instances}};
-    j["seam_stretch"] = {{"mean", m.seam_stretch_mean}, {"max", m.seam_stretch_max}};
-    j["coverage"] = m.coverage;
-    j["foot_sliding_mps"] = m.foot_sliding_mps;
-    j["energy"] = m.energy;
+    j.update(plan_metrics_json(m));
     j["plan"] = scene->plan_path().string();
     j["plan_bytes"] = run.plan_bytes;
     j["reused_plan"] = run.reused;

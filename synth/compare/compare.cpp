@@ -54,10 +54,16 @@ double transition_ratio(const MeshAnimation& A, const Layer& L, int p, int q, do
     return std::max(0.0, pose_distance(A, L, p, q) / step_cache - 1.0);
 }
 
-std::vector<int> transition_frames(const InstancePlan& ip) {
+// Output frames where a group jumps (a looping clip's wrap is no jump).
+std::vector<int> transition_frames(const TemplateMotion& tm, Method method, const InstancePlan& ip) {
     std::vector<int> t;
-    for (const GroupTrack& g : ip.groups)
-        for (size_t k = 1; k < g.pieces.size(); ++k) t.push_back(g.pieces[k].out_start);
+    for (size_t g = 0; g < ip.groups.size(); ++g) {
+        const auto& pieces = ip.groups[g].pieces;
+        for (size_t k = 1; k < pieces.size(); ++k)
+            if (!natural_step(layer_of(tm, method, g), pieces[k - 1].src_start + pieces[k - 1].length - 1,
+                              pieces[k].src_start))
+                t.push_back(pieces[k].out_start);
+    }
     std::sort(t.begin(), t.end());
     t.erase(std::unique(t.begin(), t.end()), t.end());
     return t;
@@ -86,24 +92,6 @@ std::vector<float> accel_track(const PlanEvaluator& eval, const Plan& plan, int 
 
 }  // namespace
 
-float natural_acceleration(const TemplateMotion& tm) {
-    const MeshAnimation& A = *tm.anim;
-    std::vector<float> src = A.positions;
-    if (tm.dynamic) {
-        std::vector<RootPose> root = extract_root_motion(A);
-        for (int f = 0; f < A.num_frames; ++f)
-            for (int v = 0; v < A.num_vertices; ++v) {
-                src[(size_t(f) * A.num_vertices + v) * 3 + 0] -= root[size_t(f)].x;
-                src[(size_t(f) * A.num_vertices + v) * 3 + 2] -= root[size_t(f)].z;
-            }
-    }
-    std::vector<float> a = acceleration_track(src.data(), A.num_frames, A.num_vertices);
-    if (a.empty()) return 0.0f;
-    std::sort(a.begin(), a.end());
-    size_t k = size_t(std::ceil(0.99 * double(a.size()))) - 1;
-    return a[std::min(k, a.size() - 1)];
-}
-
 PlanMeasures measure_plan(const std::vector<TemplateMotion>& templates, const std::vector<InstanceRequest>& requests,
                           const Plan& plan, int max_sampled, int radius) {
     PlanMeasures pm;
@@ -126,6 +114,7 @@ PlanMeasures measure_plan(const std::vector<TemplateMotion>& templates, const st
             const auto& pieces = ip.groups[g].pieces;
             for (size_t k = 1; k < pieces.size(); ++k) {
                 int p = pieces[k - 1].src_start + pieces[k - 1].length - 1, q = pieces[k].src_start;
+                if (natural_step(L, p, q)) continue;
                 ratio_sum += transition_ratio(*tm.anim, L, p, q, step_cache[ti][std::min(g, step_cache[ti].size() - 1)]);
                 pm.transitions_taken++;
                 taken[g].push_back({p, q});
@@ -155,8 +144,7 @@ PlanMeasures measure_plan(const std::vector<TemplateMotion>& templates, const st
                 for (int p = 0; p < int(L.out.size()); ++p) {
                     if (!L.alive.empty() && !L.alive[size_t(p)]) continue;
                     for (const LayerEdge& e : L.out[size_t(p)]) {
-                        bool natural = e.to == p + 1 || (L.loops && p == L.num_frames - 1 && e.to == 0);
-                        if (natural) continue;
+                        if (natural_step(L, p, e.to)) continue;
                         edges += 1;
                         cost += L.frame_step_cost > 0 ? e.cost / L.frame_step_cost : 0.0;
                     }
@@ -192,7 +180,8 @@ PlanMeasures measure_plan(const std::vector<TemplateMotion>& templates, const st
             pm.sampled_frames++;
             if (a[size_t(t)] > 2.0f) pm.pop_frames++;
         }
-        for (int t0 : transition_frames(plan.instances[k * n / ns])) {
+        const InstancePlan& ip = plan.instances[k * n / ns];
+        for (int t0 : transition_frames(templates[size_t(ip.template_index)], method, ip)) {
             pm.profile_transitions++;
             for (int d = -radius; d <= radius; ++d) {
                 int t = t0 + d;
@@ -215,7 +204,7 @@ InstanceTrack instance_track(const std::vector<TemplateMotion>& templates, const
     PlanEvaluator eval(templates, plan);
     tr.accel = accel_track(eval, plan, instance, natural_acceleration(templates[size_t(ip.template_index)]));
     for (size_t g = 0; g < ip.groups.size(); ++g) tr.walks.push_back(plan_walk(plan, instance, int(g)));
-    tr.transition_frames = transition_frames(ip);
+    tr.transition_frames = transition_frames(templates[size_t(ip.template_index)], plan.options.method, ip);
     return tr;
 }
 
@@ -229,26 +218,32 @@ int choose_strip_first(const InstanceTrack& track, int frames, int strip_frames,
     return std::clamp(frames / 2 - before, 0, last_first);
 }
 
+nlohmann::ordered_json plan_metrics_json(const PlanMetrics& m) {
+    nlohmann::ordered_json j;
+    j["pop_ratio"] = {{"median", m.pop_ratio_median}, {"mean", m.pop_ratio_mean}, {"max", m.pop_ratio},
+                      {"fraction_over_2x", m.pop_fraction}, {"sampled_instances", m.sampled_instances}};
+    j["seam_stretch"] = {{"mean", m.seam_stretch_mean}, {"max", m.seam_stretch_max}};
+    j["constraint_error"] = m.constraint_error;
+    j["transitions_per_instance"] = m.transitions_per_instance;
+    j["max_overlap_run"] = m.repetition_max;
+    j["max_overlap_run_checked"] = m.repetition_checked_max;
+    j["overlap_pairs_over_limit"] = m.repetition_pairs_over;
+    j["coverage"] = m.coverage;
+    j["foot_sliding_mps"] = m.foot_contacts > 0 ? nlohmann::ordered_json(m.foot_sliding_mps) : nlohmann::ordered_json();
+    j["foot_contacts"] = m.foot_contacts;
+    j["energy"] = m.energy;
+    return j;
+}
+
 std::string compare_json(const CompareResult& r) {
     nlohmann::ordered_json j;
     for (const MethodResult& m : r.methods) {
-        const PlanMetrics& pm = m.measures.metrics;
-        nlohmann::ordered_json o;
-        o["pop_ratio"] = {{"median", pm.pop_ratio_median}, {"max", pm.pop_ratio}, {"mean", pm.pop_ratio_mean}};
+        nlohmann::ordered_json o = plan_metrics_json(m.measures.metrics);
         o["pop_frames"] = m.measures.pop_frames;
-        o["pop_fraction"] = pm.pop_fraction;
-        o["sampled_instances"] = pm.sampled_instances;
-        o["seam_stretch"] = {{"mean", pm.seam_stretch_mean}, {"max", pm.seam_stretch_max}};
-        o["constraint_error"] = pm.constraint_error;
-        o["transitions"] = pm.transitions_per_instance;
+        o["transitions"] = m.measures.metrics.transitions_per_instance;
         o["mean_cost_ratio"] = m.measures.mean_cost_ratio;
         o["graph_transitions_per_layer"] = m.measures.graph_transitions;
         o["graph_cost_ratio"] = m.measures.graph_cost_ratio;
-        o["max_overlap_run"] = pm.repetition_max;
-        o["overlap_pairs_over_limit"] = pm.repetition_pairs_over;
-        o["coverage"] = pm.coverage;
-        o["foot_sliding_mps"] = pm.foot_sliding_mps;
-        o["energy"] = pm.energy;
         o["seconds"] = m.seconds;
         o["plan_bytes"] = m.plan_bytes;
         j[to_string(m.method)] = o;

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "pipeline/pipeline.h"
 #include "synthesis/plan.h"
 
@@ -58,10 +60,6 @@ PlanMeasures measure_plan(const std::vector<TemplateMotion>& templates, const st
 /// The track of one instance of `plan`.
 InstanceTrack instance_track(const std::vector<TemplateMotion>& templates, const Plan& plan, int instance);
 
-/// a_src of a template: the 99th percentile of its source's a_t (dynamic
-/// templates: with the root's ground-plane path taken out).
-float natural_acceleration(const TemplateMotion& motion);
-
 struct CompareOptions {
     std::filesystem::path out_dir;  ///< the scene's output folder (default out/<scene>); compare/ goes inside
     int max_sampled = 64;
@@ -96,6 +94,10 @@ struct CompareResult {
 /// compare/<method>/), measure, draw the pictures, optionally render the
 /// strips, and write compare/metrics.json and compare/report.html.
 CompareResult run_compare(const std::filesystem::path& scene_file, const CompareOptions& options);
+
+/// The DESIGN.md metrics of one plan as `run --json` and metrics.json give them
+/// (foot_sliding_mps is null where no ground contact was measured).
+nlohmann::ordered_json plan_metrics_json(const PlanMetrics& metrics);
 
 /// metrics.json: an object keyed by method (see DESIGN.md for the metrics).
 std::string compare_json(const CompareResult& result);

@@ -20,7 +20,7 @@ using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 // Bumped whenever the way a scene becomes a plan changes, so old plans go stale.
-constexpr const char* PIPELINE_VERSION = "backlot-pipeline-2";
+constexpr const char* PIPELINE_VERSION = "backlot-pipeline-3";
 
 MeshAnimation load_template_source(const TemplateDesc& t) {
     try {
@@ -182,6 +182,9 @@ std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_
     so.initial_window = float(d.synthesis.initial_section);
     so.iterations = d.synthesis.iterations;
     so.overlap_piece = d.synthesis.overlap_piece;
+    so.min_piece = d.synthesis.min_piece;
+    so.seam_band = float(d.synthesis.seam_band);
+    so.beam = d.synthesis.beam;
 
     // ---- per-instance requests: the force field or the path
     ForceField field(d.forces);
@@ -221,7 +224,7 @@ std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_
     Hasher layout;
     layout.add(PIPELINE_VERSION).add_pod(d.frames).add_pod(d.fps).add_pod(d.seed).add_pod(so.method);
     layout.add_pod(so.alpha).add_pod(so.beta).add_pod(so.overlap_run).add_pod(so.overlap_piece).add_pod(so.initial_window).add_pod(so.iterations);
-    layout.add_pod(d.synthesis.window).add_pod(d.synthesis.blend_frames);
+    layout.add_pod(d.synthesis.window).add_pod(d.synthesis.blend_frames).add_pod(so.min_piece).add_pod(so.seam_band).add_pod(so.beam);
     for (const auto& td : d.templates) layout.add_pod(td.groups).add_pod(td.analysis_alpha.value_or(-1.0)).add_pod(td.kind);
     for (const auto& st : ps->templates) layout.add(st.anim.content_hash()).add(st.analysis.source_hash);
     for (const auto& inst : ps->instances)

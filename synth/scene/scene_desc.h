@@ -159,6 +159,9 @@ struct SynthesisDesc {
     double initial_section = 0.1;  ///< fraction of F scanned for the initial piece
     int overlap_run = 100;         ///< overlap (frames) with a neighbour that triggers a redo
     int overlap_piece = 100;       ///< only pieces at least this long are compared
+    int min_piece = 8;             ///< frames a piece plays before the next transition
+    double seam_band = 0.15;       ///< seam blend band, fraction of the bounding-box diagonal
+    int beam = 4;                  ///< states kept per frame by the walk search
 };
 
 struct SceneDesc {

@@ -576,6 +576,9 @@ private:
     //   initial_section  number   fraction of the source scanned for the initial piece, (0, 1], default 0.1
     //   overlap_run      integer  frames shown in step with a neighbour that trigger a redo, >= 1, default 100
     //   overlap_piece    integer  only pieces at least this long are compared with the nearest neighbour, >= 1, default 100
+    //   min_piece        integer  frames a piece plays before the next transition, [1, 10000], default 8
+    //   seam_band        number   seam blend band, fraction of the template's bounding-box diagonal, [0, 1], default 0.15
+    //   beam             integer  states kept per frame by the walk search, [1, 1024], default 4
     void read_synthesis(TableReader t) {
         SynthesisDesc& y = m_s.synthesis;
         y.loc = t.loc();
@@ -587,6 +590,9 @@ private:
         t.read_number("initial_section", y.initial_section, open_closed(0, 1));
         t.read_int("overlap_run", y.overlap_run, between(1, 1e9));
         t.read_int("overlap_piece", y.overlap_piece, between(1, 1e9));
+        t.read_int("min_piece", y.min_piece, between(1, 10000));
+        t.read_number("seam_band", y.seam_band, between(0, 1));
+        t.read_int("beam", y.beam, between(1, 1024));
         t.finish();
     }
 

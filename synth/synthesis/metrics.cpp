@@ -49,6 +49,13 @@ float source_acceleration(const MeshAnimation& anim) {
     return percentile99(acceleration_track(anim.positions.data(), anim.num_frames, anim.num_vertices));
 }
 
+float natural_acceleration(const TemplateMotion& tm) {
+    const MeshAnimation& A = *tm.anim;
+    if (!tm.dynamic) return source_acceleration(A);
+    std::vector<float> src = in_place_positions(A, extract_root_motion(A));
+    return percentile99(acceleration_track(src.data(), A.num_frames, A.num_vertices));
+}
+
 PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates, const std::vector<InstanceRequest>& requests,
                             const Plan& plan, int max_sampled) {
     PlanMetrics m;
@@ -78,7 +85,11 @@ PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates, const 
             const std::vector<Vec3f>& meta = metas[size_t(ip.template_index)][g];
             float share = detail::group_share(tm, o.method, int(g));
             const GroupTrack& tr = ip.groups[g];
-            trans += double(tr.pieces.size()) - 1.0;
+            const Layer& L = detail::layer_for(tm, o.method, int(g));
+            for (size_t k = 1; k < tr.pieces.size(); ++k)
+                trans += natural_step(L, tr.pieces[k - 1].src_start + tr.pieces[k - 1].length - 1, tr.pieces[k].src_start)
+                             ? 0.0
+                             : 1.0;
             double cg = 0;
             for (const Piece& p : tr.pieces)
                 for (int k = 0; k < p.length; ++k) {
@@ -135,8 +146,7 @@ PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates, const 
         ti_info.ready = true;
         const TemplateMotion& tm = templates[size_t(ti)];
         const MeshAnimation& A = *tm.anim;
-        std::vector<float> src = tm.dynamic ? in_place_positions(A, extract_root_motion(A)) : A.positions;
-        ti_info.a_src = percentile99(acceleration_track(src.data(), A.num_frames, A.num_vertices));
+        ti_info.a_src = natural_acceleration(tm);
         auto b = A.bounds();
         ti_info.ground = b[0][1];
         ti_info.contact_eps = 0.02f * (b[1][1] - b[0][1]);
@@ -247,6 +257,7 @@ PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates, const 
     m.pop_fraction = fr > 0 ? float(over / fr) : 0.0f;
     m.seam_stretch_mean = seam_n > 0 ? float(seam_sum / seam_n) : 0.0f;
     m.foot_sliding_mps = slide_n > 0 ? float(slide_sum / slide_n) : 0.0f;
+    m.foot_contacts = int64_t(slide_n);
     return m;
 }
 

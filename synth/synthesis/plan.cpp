@@ -89,6 +89,7 @@ void write_options(Writer& w, const SynthesisOptions& o) {
     w.pod(o.initial_window);
     w.pod(o.speed_ref_mps);
     w.pod(uint8_t(o.foot_lock));
+    w.pod(int32_t(o.min_piece));
 }
 
 SynthesisOptions read_options(Reader& r) {
@@ -112,6 +113,7 @@ SynthesisOptions read_options(Reader& r) {
     o.initial_window = r.pod<float>();
     o.speed_ref_mps = r.pod<float>();
     o.foot_lock = r.pod<uint8_t>() != 0;
+    o.min_piece = r.pod<int32_t>();
     if (o.frames < 1) r.bad("frames < 1");
     return o;
 }

@@ -48,7 +48,7 @@ inline constexpr int TARGET_BLOCK = 64;
 
 struct Plan {
     /// 2: options carry overlap_piece.
-    static constexpr uint32_t VERSION = 2;
+    static constexpr uint32_t VERSION = 3;
     std::string scene_hash;  ///< caller-given (stale-plan detection)
     SynthesisOptions options;
     std::vector<InstancePlan> instances;
@@ -121,7 +121,7 @@ struct PlanMetrics {
     float seam_stretch_mean = 0.0f; ///< mean over cross-group edges and frames of excess/rest length
     float seam_stretch_max = 0.0f;
     float constraint_error = 0.0f;  ///< mean over instances, frames (and groups, by vertex count) of |c − ĉ|
-    float transitions_per_instance = 0.0f;  ///< summed over groups
+    float transitions_per_instance = 0.0f;  ///< summed over groups (a looping clip's wrap is no transition)
     int repetition_max = 0;         ///< longest shared run with the nearest same-template neighbour
     /// Longest shared run as the neighbour check counts it (frames inside pieces
     /// of at least options.overlap_piece frames); <= repetition_max.
@@ -129,6 +129,7 @@ struct PlanMetrics {
     int repetition_pairs_over = 0;  ///< instances whose checked run >= options.overlap_run
     float coverage = 0.0f;          ///< mean over templates and groups of the fraction of source frames shown
     float foot_sliding_mps = 0.0f;  ///< dynamic: mean horizontal speed of ground-contact vertices
+    int64_t foot_contacts = 0;      ///< vertex-frames foot_sliding_mps averages (0: no contact found, no figure)
     float energy = 0.0f;            ///< mean E per instance
 };
 PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates,
@@ -139,6 +140,14 @@ PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates,
 std::vector<float> acceleration_track(const float* frames, int n, int num_vertices);
 /// 99th percentile of a_t over a clip.
 float source_acceleration(const MeshAnimation& anim);
+/// a_src of a template: source_acceleration of its clip, of the in-place
+/// motion for dynamic templates (as synthesis plays them).
+float natural_acceleration(const TemplateMotion& motion);
+/// Whether entering source frame q after p is the clip's own step (p + 1, or
+/// the wrap of a looping layer).
+inline bool natural_step(const Layer& layer, int p, int q) {
+    return q == p + 1 || (layer.loops && p == layer.num_frames - 1 && q == 0);
+}
 
 /// Longest run of output frames in which instances a and b show the same
 /// source frame in every group (0 when their templates or group counts differ).

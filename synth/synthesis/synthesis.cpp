@@ -254,7 +254,60 @@ struct GroupPrep {
     // Edges flattened (CSR) with their E cost: 0 for p → p+1, D/d_step + β otherwise.
     std::vector<int32_t> e_start, e_to;
     std::vector<float> e_cost;
+    std::vector<uint8_t> e_jump;  // 1 unless p → p+1
+    // Shortest piece m: SynthesisOptions::min_piece, or less where the layer
+    // cannot be walked forever with pieces that long.
+    int min_piece = 1;
+    // Walk states (frame p, age a = frames its piece has played, capped at m)
+    // from which a walk can go on forever with no piece shorter than m: the
+    // walks never enter any other, so none is ever cornered at a dead end.
+    std::vector<uint8_t> viable;  // F·m, index p·m + a − 1
+
+    bool is_viable(int p, int age) const { return viable[size_t(p) * size_t(min_piece) + size_t(age - 1)] != 0; }
+    // Edge k out of state (p, age): allowed, and the age it leads to (0 = not allowed).
+    int next_age(int p, int age, int32_t k) const {
+        int a = e_jump[size_t(k)] ? (age >= min_piece ? 1 : 0) : std::min(min_piece, age + 1);
+        (void)p;
+        return a > 0 && is_viable(e_to[size_t(k)], a) ? a : 0;
+    }
 };
+
+// The viable states of GroupPrep for pieces of at least m frames (a backward
+// fixpoint: a state dies when every allowed move leads to dead states).
+// Returns whether any fully aged state survives.
+bool compute_viable(GroupPrep& g, int m) {
+    const size_t S = size_t(g.F) * size_t(m);
+    auto id = [m](int p, int a) { return size_t(p) * size_t(m) + size_t(a - 1); };
+    std::vector<int32_t> live_out(S, 0);
+    std::vector<std::vector<int32_t>> preds(S);
+    for (int p = 0; p < g.F; ++p)
+        for (int a = 1; a <= m; ++a)
+            for (int32_t k = g.e_start[size_t(p)]; k < g.e_start[size_t(p) + 1]; ++k) {
+                int na = g.e_jump[size_t(k)] ? (a >= m ? 1 : 0) : std::min(m, a + 1);
+                if (na == 0) continue;
+                live_out[id(p, a)]++;
+                preds[id(g.e_to[size_t(k)], na)].push_back(int32_t(id(p, a)));
+            }
+    g.viable.assign(S, 1);
+    std::vector<int32_t> dead;
+    for (size_t st = 0; st < S; ++st)
+        if (live_out[st] == 0 || !g.alive[st / size_t(m)]) {
+            g.viable[st] = 0;
+            dead.push_back(int32_t(st));
+        }
+    while (!dead.empty()) {
+        int32_t st = dead.back();
+        dead.pop_back();
+        for (int32_t pr : preds[size_t(st)])
+            if (g.viable[size_t(pr)] && --live_out[size_t(pr)] == 0) {
+                g.viable[size_t(pr)] = 0;
+                dead.push_back(pr);
+            }
+    }
+    for (int p = 0; p < g.F; ++p)
+        if (g.viable[id(p, m)]) return true;
+    return false;
+}
 
 struct TemplatePrep {
     std::vector<GroupPrep> groups;
@@ -337,7 +390,8 @@ void lock_feet(std::vector<RootPose>& path, const std::vector<int32_t>& walk, co
     path.swap(out);
 }
 
-GroupPrep prepare_group(const TemplateMotion& tm, const Layer& layer, float weight, float speed_ref, float beta) {
+GroupPrep prepare_group(const TemplateMotion& tm, const Layer& layer, float weight, float speed_ref, float beta,
+                        int min_piece) {
     GroupPrep g;
     g.layer = &layer;
     g.F = layer.num_frames;
@@ -358,9 +412,14 @@ GroupPrep prepare_group(const TemplateMotion& tm, const Layer& layer, float weig
             if (e.to < 0 || e.to >= g.F) fail(Exit::internal, FileLoc{}, "synthesis: edge ", p, " -> ", e.to, " out of range");
             g.e_to.push_back(e.to);
             g.e_cost.push_back(e.to == p + 1 ? 0.0f : std::max(0.0f, e.cost) * g.inv_step + beta);
+            g.e_jump.push_back(e.to == p + 1 ? 0 : 1);
         }
         g.e_start.push_back(int32_t(g.e_to.size()));
     }
+    // The longest minimum piece (up to the one asked for) the layer can keep.
+    for (g.min_piece = std::max(1, min_piece); g.min_piece > 1 && !compute_viable(g, g.min_piece); --g.min_piece) {
+    }
+    if (g.min_piece == 1) compute_viable(g, 1);
     return g;
 }
 
@@ -401,8 +460,11 @@ struct Objective {
 
 // Scratch of one worker: the window DP's levels.
 struct DpScratch {
+    // A DP state: a source frame and how long its piece has played (capped at
+    // the minimum piece length m), so that pieces shorter than m never appear.
     struct Entry {
         int32_t node;
+        int32_t age;
         float cost;
         int32_t parent;  // index into the previous level
     };
@@ -410,9 +472,11 @@ struct DpScratch {
     std::vector<int32_t> level_at;   // level i occupies [level_at[i], level_at[i+1])
     std::vector<Entry> next, kept;
     std::vector<uint64_t> keys;
-    std::vector<uint32_t> stamp;     // F: epoch of the last level that saw the node
-    std::vector<int32_t> slot;       // F: its index in `next`
+    std::vector<uint32_t> stamp;     // F·m: epoch of the last level that saw the state
+    std::vector<int32_t> slot;       // F·m: its index in `next`
+    std::vector<uint32_t> node_stamp;  // F: epoch of the level that costed the node
     std::vector<float> node_cost;    // F: its constraint cost at this level
+    std::vector<int32_t> old_age;    // the current walk's ages over the window
     uint32_t epoch = 0;
 };
 
@@ -421,33 +485,61 @@ struct DpScratch {
 // it beats the current one. Each level keeps the `beam` cheapest nodes (0 =
 // all: exact) plus the current walk's node, so the current window always
 // survives and a replacement never raises E. Returns the drop in E (>= 0).
+// Frames the piece through output frame t has played (capped at m).
+// (The first piece counts as fully aged: the walk may leave it at any time.)
+int piece_age(const std::vector<int32_t>& w, int t, int m) {
+    int age = 1;
+    int k = t;
+    for (; k > 0 && age < m && w[size_t(k)] == w[size_t(k - 1)] + 1; --k) ++age;
+    return k == 0 ? m : age;
+}
+
 float improve_window(const Objective& obj, std::vector<int32_t>& w, int t0, int steps, bool free_end, int beam,
                      float good_enough, DpScratch& s) {
     using Entry = DpScratch::Entry;
-    int F = obj.g->F;
-    int end_node = w[size_t(t0 + steps)];
+    const int F = obj.g->F, m = obj.g->min_piece, n = int(w.size());
+    const int t_end = t0 + steps;
+    int end_node = w[size_t(t_end)];
     float old_cost = 0.0f;
     for (int i = 1; i <= steps; ++i) old_cost += obj.step(w[size_t(t0 + i - 1)], w[size_t(t0 + i)], t0 + i);
     if (old_cost <= std::max(1e-7f, good_enough * float(steps))) return 0.0f;
     // Accept a path only below this, so that rounding never flips a walk back and forth.
     float bound = old_cost * (1.0f + 1e-6f) + 1e-6f;
+    // Held end: the piece that runs on past the window must still reach m
+    // frames before the walk's next jump (unless that jump leaves a dead end).
+    int end_age_needed = 1;
+    if (!free_end && m > 1) {
+        int k = t_end;
+        while (k + 1 < n && w[size_t(k + 1)] == w[size_t(k)] + 1) ++k;
+        if (k + 1 < n) end_age_needed = std::max(1, m - (k - t_end));
+    }
 
-    if (int(s.stamp.size()) < F) {
-        s.stamp.assign(size_t(F), 0);
-        s.slot.assign(size_t(F), 0);
-        s.node_cost.assign(size_t(F), 0.0f);
+    const size_t states = size_t(F) * size_t(m);
+    if (s.stamp.size() < states || s.node_stamp.size() < size_t(F)) {
+        s.stamp.assign(std::max(states, s.stamp.size()), 0);
+        s.slot.assign(s.stamp.size(), 0);
+        s.node_stamp.assign(std::max(size_t(F), s.node_stamp.size()), 0);
+        s.node_cost.assign(s.node_stamp.size(), 0.0f);
         s.epoch = 0;
     }
+    s.old_age.resize(size_t(steps) + 1);
+    s.old_age[0] = piece_age(w, t0, m);
+    for (int i = 1; i <= steps; ++i)
+        s.old_age[size_t(i)] = w[size_t(t0 + i)] == w[size_t(t0 + i - 1)] + 1 ? std::min(m, s.old_age[size_t(i - 1)] + 1) : 1;
     s.entries.clear();
     if (beam > 0) s.entries.reserve(size_t(steps + 1) * size_t(beam + 1));
     s.level_at.clear();
     s.level_at.push_back(0);
-    s.entries.push_back({w[size_t(t0)], 0.0f, -1});
+    s.entries.push_back({w[size_t(t0)], s.old_age[0], 0.0f, -1});
     s.level_at.push_back(1);
-    auto order = [](const Entry& a, const Entry& b) { return a.cost < b.cost || (a.cost == b.cost && a.node < b.node); };
+    auto state_of = [m](int32_t node, int32_t age) { return int64_t(node) * m + (age - 1); };
+    auto order = [](const Entry& a, const Entry& b) {
+        return a.cost < b.cost || (a.cost == b.cost && (a.node < b.node || (a.node == b.node && a.age > b.age)));
+    };
     for (int i = 0; i < steps; ++i) {
         if (++s.epoch == 0) {
             std::fill(s.stamp.begin(), s.stamp.end(), 0u);
+            std::fill(s.node_stamp.begin(), s.node_stamp.end(), 0u);
             s.epoch = 1;
         }
         s.next.clear();
@@ -457,50 +549,54 @@ float improve_window(const Objective& obj, std::vector<int32_t>& w, int t0, int 
         const float* e_cost = obj.g->e_cost.data();
         uint32_t* stamp = s.stamp.data();
         int32_t* slot_of = s.slot.data();
-        float* node_cost = s.node_cost.data();
         int32_t lo = s.level_at[size_t(i)], hi = s.level_at[size_t(i) + 1];
         for (int32_t k = lo; k < hi; ++k) {
             Entry cur = s.entries[size_t(k)];
             for (int32_t ei = e_start[cur.node]; ei < e_start[cur.node + 1]; ++ei) {
                 int32_t to = e_to[ei];
+                int32_t age = obj.g->next_age(cur.node, cur.age, ei);
+                if (age == 0) continue;
                 float c = cur.cost + e_cost[ei];
                 // Costs are non-negative: a prefix already as bad as the current window cannot win.
                 if (c >= bound) continue;
-                if (stamp[to] != s.epoch) {
+                if (s.node_stamp[size_t(to)] != s.epoch) {
                     // First sight of this node in this level: its constraint cost, once.
-                    float nc = obj.node(to, t);
-                    if (c + nc >= bound) continue;
-                    stamp[to] = s.epoch;
-                    slot_of[to] = int32_t(s.next.size());
-                    s.next.push_back({to, c + nc, k});
-                    node_cost[to] = nc;
+                    s.node_stamp[size_t(to)] = s.epoch;
+                    s.node_cost[size_t(to)] = obj.node(to, t);
+                }
+                c += s.node_cost[size_t(to)];
+                if (c >= bound) continue;
+                int64_t st = state_of(to, age);
+                if (stamp[st] != s.epoch) {
+                    stamp[st] = s.epoch;
+                    slot_of[st] = int32_t(s.next.size());
+                    s.next.push_back({to, age, c, k});
                 } else {
-                    Entry& slot = s.next[size_t(slot_of[to])];
-                    c += node_cost[to];
-                    if (c < slot.cost) slot = {to, c, k};
+                    Entry& slot = s.next[size_t(slot_of[st])];
+                    if (c < slot.cost) slot = {to, age, c, k};
                 }
             }
         }
         if (s.next.empty()) return 0.0f;
         if (beam > 0 && int(s.next.size()) > beam) {
-            int32_t keep = w[size_t(t)];
-            Entry forced{-1, 0.0f, -1};
+            int64_t keep = state_of(w[size_t(t)], s.old_age[size_t(i + 1)]);
+            Entry forced{-1, 0, 0.0f, -1};
             if (s.stamp[size_t(keep)] == s.epoch) forced = s.next[size_t(s.slot[size_t(keep)])];
-            // Select on integer keys (non-negative float bits, then node): a total
+            // Select on integer keys (non-negative float bits, then state): a total
             // order without floating-point branches.
             s.keys.clear();
             for (const Entry& e : s.next) {
                 uint32_t bits;
                 std::memcpy(&bits, &e.cost, 4);
-                s.keys.push_back((uint64_t(bits) << 32) | uint32_t(e.node));
+                s.keys.push_back((uint64_t(bits) << 32) | uint32_t(state_of(e.node, e.age)));
             }
             std::nth_element(s.keys.begin(), s.keys.begin() + beam, s.keys.end());
             s.kept.clear();
             bool has_forced = false;
             for (int k = 0; k < beam; ++k) {
-                int32_t node = int32_t(uint32_t(s.keys[size_t(k)]));
-                has_forced |= node == keep;
-                s.kept.push_back(s.next[size_t(s.slot[size_t(node)])]);
+                int64_t st = int64_t(uint32_t(s.keys[size_t(k)]));
+                has_forced |= st == keep;
+                s.kept.push_back(s.next[size_t(s.slot[size_t(st)])]);
             }
             if (forced.node >= 0 && !has_forced) s.kept.push_back(forced);
             s.next.swap(s.kept);
@@ -512,7 +608,7 @@ float improve_window(const Objective& obj, std::vector<int32_t>& w, int t0, int 
     int32_t best = -1;
     for (int32_t k = lo; k < hi; ++k) {
         const Entry& e = s.entries[size_t(k)];
-        if (!free_end && e.node != end_node) continue;
+        if (!free_end && (e.node != end_node || e.age < end_age_needed)) continue;
         if (best < 0 || order(e, s.entries[size_t(best)])) best = k;
     }
     if (best < 0) return 0.0f;
@@ -530,17 +626,21 @@ float improve_window(const Objective& obj, std::vector<int32_t>& w, int t0, int 
 // by the seed, so neighbours differ); dynamic: frame 0.
 int choose_start(const Objective& obj, bool dynamic, float window_fraction, int frames, Rng& rng) {
     const GroupPrep& g = *obj.g;
+    // Walks start fully aged; only starts from which a walk can go on qualify.
+    bool any_viable = false;
+    for (int p = 0; p < g.F; ++p) any_viable |= g.alive[size_t(p)] && g.is_viable(p, g.min_piece);
+    auto usable = [&](int p) { return g.alive[size_t(p)] && (!any_viable || g.is_viable(p, g.min_piece)); };
     if (dynamic) {
         for (int p = 0; p < g.F; ++p)
-            if (g.alive[size_t(p)]) return p;
+            if (usable(p)) return p;
         return 0;
     }
     int W = std::clamp(int(std::lround(window_fraction * float(g.F))), 1, std::max(1, frames));
     bool any_full = false;
-    for (int p = 0; p < g.F; ++p) any_full |= g.alive[size_t(p)] && g.natural_run[size_t(p)] >= W;
+    for (int p = 0; p < g.F; ++p) any_full |= usable(p) && g.natural_run[size_t(p)] >= W;
     std::vector<std::pair<float, int>> scored;
     for (int p = 0; p < g.F; ++p) {
-        if (!g.alive[size_t(p)] || (any_full && g.natural_run[size_t(p)] < W)) continue;
+        if (!usable(p) || (any_full && g.natural_run[size_t(p)] < W)) continue;
         int n = std::min(W, g.natural_run[size_t(p)]);
         float score = 0.0f;
         for (int i = 0; i < n; ++i) score += obj.node(p + i, i);
@@ -560,11 +660,13 @@ int choose_start(const Objective& obj, bool dynamic, float window_fraction, int 
 void initial_walk(const Objective& obj, int start, std::vector<int32_t>& w) {
     const GroupPrep& g = *obj.g;
     w[0] = start;
+    int age = g.min_piece;
     for (size_t t = 1; t < w.size(); ++t) {
         int p = w[t - 1];
         int best = -1;
         float best_c = INF;
         for (int32_t k = g.e_start[size_t(p)]; k < g.e_start[size_t(p) + 1]; ++k) {
+            if (g.next_age(p, age, k) == 0) continue;
             float c = g.e_cost[size_t(k)] + obj.node(g.e_to[size_t(k)], int(t));
             if (c < best_c) {
                 best_c = c;
@@ -572,6 +674,7 @@ void initial_walk(const Objective& obj, int start, std::vector<int32_t>& w) {
             }
         }
         w[t] = best >= 0 ? best : std::min(p + 1, obj.g->F - 1);
+        age = w[t] == p + 1 ? std::min(g.min_piece, age + 1) : 1;
     }
 }
 
@@ -712,8 +815,9 @@ InstancePlan synthesize_instance(const Context& ctx, int index, uint64_t seed,
         Objective plain = obj;
         plain.avoid = nullptr;
         Rng grng(mix_seed(rng.next(), gi));
-        if (o.method == Method::naive) {
-            // The source looped from a random start, cut at the wrap.
+        if (o.method == Method::naive || !g.layer->responds) {
+            // The source looped from a random start, cut at the wrap (a group
+            // that does not move shows the same pose whatever it plays).
             int start = int(grng.below(uint32_t(g.F)));
             for (int t = 0; t < o.frames; ++t) w[size_t(t)] = (start + t) % g.F;
             float e = plain.energy(w);
@@ -786,7 +890,7 @@ Plan synthesize(const std::vector<TemplateMotion>& templates, const std::vector<
         for (int g = 0; g < S; ++g) {
             const Layer& layer = layer_for(tm, options.method, g);
             float share = group_share(tm, options.method, g);
-            tp.groups.push_back(prepare_group(tm, layer, share, options.speed_ref_mps, options.beta));
+            tp.groups.push_back(prepare_group(tm, layer, share, options.speed_ref_mps, options.beta, options.min_piece));
         }
         if (tm.dynamic && tm.anim->num_frames >= 2) {
             std::vector<RootPose> root = extract_root_motion(*tm.anim);

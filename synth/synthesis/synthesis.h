@@ -98,7 +98,10 @@ struct SynthesisOptions {
     int overlap_piece = 1;
     int overlap_attempts = 3;         ///< re-syntheses per instance at most
     float repel = 0.5f;               ///< re-synthesis: cost per frame shared with the duplicate
-    float seam_band = 0.05f;          ///< seam blend band, fraction of the bounding-box diagonal (0 = off)
+    float seam_band = 0.15f;          ///< seam blend band, fraction of the bounding-box diagonal (0 = off)
+    /// Frames a piece plays before the walk may jump again (1 = any): keeps a
+    /// group from dithering between a few frames that match the force best.
+    int min_piece = 8;
     float initial_window = 0.1f;      ///< initial section: windows of this fraction of F
     float speed_ref_mps = 0.0f;       ///< dynamic: speed of |arrow| = 1 (0 = the source's top root speed)
     /// Dynamic (layered, traditional): re-time each instance's root along its

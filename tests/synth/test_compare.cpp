@@ -75,14 +75,12 @@ TEST(Compare, CleanLoopHasPopRatioOneAndNoPops) {
     EXPECT_NEAR(pm.metrics.pop_ratio, 1.0f, 1e-3f);
     EXPECT_EQ(pm.pop_frames, 0);
     EXPECT_EQ(pm.sampled_frames, 118);
-    // The wraps 39 -> 0 are natural steps of the loop: cost 0.
-    EXPECT_EQ(pm.transitions_taken, 2);
-    EXPECT_NEAR(pm.mean_cost_ratio, 0.0f, 1e-6f);
-    ASSERT_EQ(pm.profile.size(), 9u);
-    for (float a : pm.profile) EXPECT_NEAR(a, 1.0f, 2e-3f) << "a uniform circle accelerates evenly";
-    EXPECT_EQ(pm.profile_transitions, 2);
+    // The wraps 39 -> 0 are the loop's own steps: no transitions.
+    EXPECT_EQ(pm.transitions_taken, 0);
+    EXPECT_EQ(pm.metrics.transitions_per_instance, 0.0f);
+    EXPECT_EQ(pm.profile_transitions, 0);
     InstanceTrack tr = instance_track(tms, plan, 0);
-    EXPECT_EQ(tr.transition_frames, (std::vector<int>{40, 80}));
+    EXPECT_TRUE(tr.transition_frames.empty());
     ASSERT_EQ(tr.walks.size(), 1u);
     EXPECT_EQ(tr.walks[0][41], 1);
 }
@@ -113,20 +111,24 @@ TEST(Compare, InjectedJumpGivesItsRatioPopFramesAndCost) {
     // loop's own step.
     EXPECT_EQ(pm.pop_frames, 2);
     EXPECT_NEAR(float(pm.pop_frames) / float(pm.sampled_frames), pm.metrics.pop_fraction, 1e-6f);
-    // 9 -> 30 from the graph (3.5); 39 -> 0 is the loop's natural step (0).
-    EXPECT_EQ(pm.transitions_taken, 2);
-    EXPECT_NEAR(pm.mean_cost_ratio, (3.5f + 0.0f) / 2, 1e-5f);
-    // The profile peaks next to the transitions.
+    // 9 -> 30 from the graph (3.5); 39 -> 0 is the loop's natural step.
+    EXPECT_EQ(pm.transitions_taken, 1);
+    EXPECT_EQ(pm.metrics.transitions_per_instance, 1.0f);
+    EXPECT_NEAR(pm.mean_cost_ratio, 3.5f, 1e-5f);
+    // The profile, aligned at t0 = 10, peaks either side of the cut; a uniform
+    // circle elsewhere sits at its natural level.
     ASSERT_EQ(pm.profile.size(), 7u);
-    EXPECT_GT(pm.profile[2], 5.0f);  // t0 − 1
-    EXPECT_GT(pm.profile[3], 5.0f);  // t0
-    EXPECT_LT(pm.profile[0], 1.01f);
+    EXPECT_EQ(pm.profile_transitions, 1);
+    EXPECT_NEAR(pm.profile[2], accel(8, 9, 30) / a_src, 1e-3f);  // t0 − 1
+    EXPECT_NEAR(pm.profile[3], accel(9, 30, 31) / a_src, 1e-3f);  // t0
+    EXPECT_NEAR(pm.profile[0], 1.0f, 2e-3f);
+    EXPECT_NEAR(pm.profile[6], 1.0f, 2e-3f);
     // Graph: one non-natural edge on one layer, at ratio 3.5.
     EXPECT_FLOAT_EQ(pm.graph_transitions, 1.0f);
     EXPECT_FLOAT_EQ(pm.graph_cost_ratio, 3.5f);
     ASSERT_EQ(pm.taken.size(), 1u);
     ASSERT_EQ(pm.taken[0].size(), 1u);
-    EXPECT_EQ(pm.taken[0][0], (std::vector<std::array<int32_t, 2>>{{9, 30}, {39, 0}}));
+    EXPECT_EQ(pm.taken[0][0], (std::vector<std::array<int32_t, 2>>{{9, 30}}));
 }
 
 TEST(Compare, JumpOutsideTheGraphIsCostedByPoseDistance) {

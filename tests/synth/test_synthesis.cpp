@@ -175,6 +175,30 @@ TEST(Synthesis, CoversEveryFrameAndFollowsGraphEdges) {
     }
 }
 
+TEST(Synthesis, NoPieceShorterThanMinPiece) {
+    // Between two transitions every piece plays at least min_piece frames (the
+    // first and the last may be cut by the ends of the output).
+    auto s = make_sheet();
+    std::vector<TemplateMotion> tms = {s->tm};
+    auto req = grid_requests(8, 240);
+    for (int m : {1, 12}) {
+        for (Method method : {Method::layered, Method::traditional}) {
+            SynthesisOptions o = options(method);
+            o.min_piece = m;
+            Plan plan = synthesize(tms, req, o);
+            int shortest = 1 << 30, transitions = 0;
+            for (const InstancePlan& ip : plan.instances)
+                for (const GroupTrack& g : ip.groups) {
+                    transitions += int(g.pieces.size()) - 1;
+                    for (size_t k = 1; k + 1 < g.pieces.size(); ++k) shortest = std::min(shortest, g.pieces[k].length);
+                }
+            EXPECT_GT(transitions, 8) << "the walks do jump";
+            if (m == 1) EXPECT_LT(shortest, 12) << "without the rule, shorter pieces occur";
+            else EXPECT_GE(shortest, 12) << "method " << int(method);
+        }
+    }
+}
+
 TEST(Synthesis, BlendWeightIsC1) {
     for (int k : {1, 2, 4, 10}) {
         EXPECT_FLOAT_EQ(blend_weight(-1, k), 1.0f);
