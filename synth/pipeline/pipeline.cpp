@@ -150,6 +150,8 @@ std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_
         ao.kind = td.kind == TemplateKind::dynamic ? ObjectKind::dynamic : ObjectKind::stationary;
         ao.segment.groups = td.groups;
         if (td.analysis_alpha) ao.segment.alpha = float(*td.analysis_alpha);
+        for (const ForceKey& k : td.metadata_keys)
+            ao.metadata_keys.push_back({k.frame, {float(k.arrow[0]), float(k.arrow[1]), float(k.arrow[2])}});
         std::filesystem::path cache;
         if (opt.analysis_cache) cache = ps->out_dir / "cache" / (td.name + ".analysis");
         st.analysis = analyze(st.anim, ao, cache);
@@ -225,7 +227,10 @@ std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_
     layout.add(PIPELINE_VERSION).add_pod(d.frames).add_pod(d.fps).add_pod(d.seed).add_pod(so.method);
     layout.add_pod(so.alpha).add_pod(so.beta).add_pod(so.overlap_run).add_pod(so.overlap_piece).add_pod(so.initial_window).add_pod(so.iterations);
     layout.add_pod(d.synthesis.window).add_pod(d.synthesis.blend_frames).add_pod(so.min_piece).add_pod(so.seam_band).add_pod(so.beam);
-    for (const auto& td : d.templates) layout.add_pod(td.groups).add_pod(td.analysis_alpha.value_or(-1.0)).add_pod(td.kind);
+    for (const auto& td : d.templates) {
+        layout.add_pod(td.groups).add_pod(td.analysis_alpha.value_or(-1.0)).add_pod(td.kind);
+        for (const ForceKey& k : td.metadata_keys) layout.add_pod(k.frame).add_pod(k.arrow);
+    }
     for (const auto& st : ps->templates) layout.add(st.anim.content_hash()).add(st.analysis.source_hash);
     for (const auto& inst : ps->instances)
         layout.add_pod(inst.template_index).add_pod(inst.position).add_pod(inst.yaw).add_pod(inst.scale);

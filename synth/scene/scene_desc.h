@@ -50,6 +50,13 @@ struct Material {
     std::filesystem::path texture;  ///< optional base-colour image (resolved), empty = none
 };
 
+/// One key of a force arrow: from `frame` on, the arrow (|arrow| <= 1) in world space.
+struct ForceKey {
+    FileLoc loc;
+    int frame = 0;
+    Vec3d arrow = {0, 0, 0};
+};
+
 struct TemplateDesc {
     FileLoc loc;
     std::string name;
@@ -62,6 +69,8 @@ struct TemplateDesc {
     /// Analysis overrides: vertex group count S (0 = automatic) and grouping threshold α.
     int groups = 0;
     std::optional<double> analysis_alpha;
+    /// The source's per-frame arrow as keys (template-local; replaces a sidecar), or empty.
+    std::vector<ForceKey> metadata_keys;
 };
 
 struct RegionDesc {
@@ -72,13 +81,6 @@ struct RegionDesc {
     Range yaw_deg;        ///< defaults to the template's
     Range scale;          ///< defaults to the template's
     double margin = 0.0;  ///< extra clearance around each footprint (metres)
-};
-
-/// One key of a force arrow: from `frame` on, the arrow (|arrow| <= 1) in world space.
-struct ForceKey {
-    FileLoc loc;
-    int frame = 0;
-    Vec3d arrow = {0, 0, 0};
 };
 
 /// A physical-force arrow: one sample of the flow field, keyed in time.

@@ -606,6 +606,8 @@ private:
     //   scale      [min,max] uniform scale of instances, > 0, default [1, 1]
     //   yaw_deg    [min,max] yaw of instances in degrees about +y, [-3600, 3600], default [0, 360]
     //   analysis   table    { groups = integer [0, 256] (0 = automatic), alpha = (0, 1] grouping threshold }
+    //   metadata   array    [{ frame, arrow }]: the source's per-frame arrow (wind or velocity) as keys,
+    //                       replacing its sidecar; frames strictly increasing, |arrow| <= 1
     void read_template(TableReader t) {
         TemplateDesc d;
         d.loc = t.loc();
@@ -638,6 +640,7 @@ private:
             read_material(TableReader(m_rep, *m, t.key_path("material"), t.key_path("material")), d.material);
         t.read_range("scale", d.scale, above(0));
         t.read_range("yaw_deg", d.yaw_deg, between(-3600, 3600));
+        if (const toml::node* mk = t.get("metadata")) read_arrow_keys(t, "metadata", *mk, d.metadata_keys);
         if (auto a = t.get_table("analysis")) {
             TableReader at(m_rep, *a, t.key_path("analysis"), t.key_path("analysis"));
             at.read_int("groups", d.groups, between(0, 256));
@@ -721,6 +724,34 @@ private:
     //                      frames strictly increasing; strength is interpolated linearly and direction
     //                      by slerp, held before the first and after the last key
     //   arrow     [x,y,z]  a constant arrow instead of keys (exactly one of keys / arrow)
+    // An array of { frame, arrow } tables, frames strictly increasing, |arrow| <= 1.
+    void read_arrow_keys(TableReader& t, const char* key, const toml::node& keys, std::vector<ForceKey>& out) {
+        auto a = keys.as_array();
+        if (!a || !a->is_array_of_tables() || a->empty()) {
+            m_rep.error(m_rep.loc(keys), "\"", t.key_path(key), "\" must be a non-empty array of { frame = ..., arrow = [x, y, z] }");
+            return;
+        }
+        for (size_t i = 0; i < a->size(); ++i) {
+            std::string kp = str_cat(t.key_path(key), "[", i, "]");
+            TableReader kt(m_rep, *a->get(i)->as_table(), kp, kp);
+            ForceKey k;
+            k.loc = kt.loc();
+            bool ok = kt.read_int("frame", k.frame, between(0, 1e9), true);
+            if (const toml::node* an = kt.require("arrow"))
+                ok &= arrow_value(kt, *an, kt.key_path("arrow"), k.arrow);
+            else
+                ok = false;
+            kt.finish();
+            if (!ok) continue;
+            if (!out.empty() && k.frame <= out.back().frame) {
+                m_rep.error(k.loc, "\"", kt.key_path("frame"), "\" = ", k.frame,
+                            " must be greater than the previous key's frame ", out.back().frame);
+                continue;
+            }
+            out.push_back(k);
+        }
+    }
+
     void read_force(TableReader t) {
         ForceDesc f;
         f.loc = t.loc();
@@ -736,29 +767,8 @@ private:
             if (arrow_value(t, *arrow, t.key_path("arrow"), k.arrow)) f.keys.push_back(k);
         } else if (!keys) {
             m_rep.error(t.loc(), "\"", t.path(), "\" needs \"keys\" (or a constant \"arrow\")");
-        } else if (auto a = keys->as_array(); !a || !a->is_array_of_tables() || a->empty()) {
-            m_rep.error(m_rep.loc(*keys), "\"", t.key_path("keys"),
-                        "\" must be a non-empty array of { frame = ..., arrow = [x, y, z] }");
         } else {
-            for (size_t i = 0; i < a->size(); ++i) {
-                std::string kp = str_cat(t.key_path("keys"), "[", i, "]");
-                TableReader kt(m_rep, *a->get(i)->as_table(), kp, kp);
-                ForceKey k;
-                k.loc = kt.loc();
-                bool ok = kt.read_int("frame", k.frame, between(0, 1e9), true);
-                if (const toml::node* an = kt.require("arrow"))
-                    ok &= arrow_value(kt, *an, kt.key_path("arrow"), k.arrow);
-                else
-                    ok = false;
-                kt.finish();
-                if (!ok) continue;
-                if (!f.keys.empty() && k.frame <= f.keys.back().frame) {
-                    m_rep.error(k.loc, "\"", kt.key_path("frame"), "\" = ", k.frame,
-                                " must be greater than the previous key's frame ", f.keys.back().frame);
-                    continue;
-                }
-                f.keys.push_back(k);
-            }
+            read_arrow_keys(t, "keys", *keys, f.keys);
         }
         t.finish();
         m_s.forces.push_back(std::move(f));

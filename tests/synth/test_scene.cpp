@@ -149,6 +149,9 @@ TEST(SceneParse, EveryKeyIsRead) {
     EXPECT_EQ(s.synthesis.initial_section, 0.2);
     EXPECT_EQ(s.synthesis.overlap_run, 80);
     EXPECT_EQ(s.synthesis.overlap_piece, 90);
+    EXPECT_EQ(s.synthesis.min_piece, 12);
+    EXPECT_EQ(s.synthesis.seam_band, 0.25);
+    EXPECT_EQ(s.synthesis.beam, 6);
 
     ASSERT_EQ(s.templates.size(), 2u);
     const TemplateDesc& bamboo = s.templates[0];
@@ -168,6 +171,9 @@ TEST(SceneParse, EveryKeyIsRead) {
     EXPECT_EQ(bamboo.groups, 3);
     ASSERT_TRUE(bamboo.analysis_alpha.has_value());
     EXPECT_EQ(*bamboo.analysis_alpha, 0.85);
+    ASSERT_EQ(bamboo.metadata_keys.size(), 2u);
+    EXPECT_EQ(bamboo.metadata_keys[1].frame, 150);
+    EXPECT_EQ(bamboo.metadata_keys[1].arrow, (Vec3d{0, 0, 0.9}));
     const TemplateDesc& bird = s.templates[1];
     EXPECT_FALSE(bird.source.is_sample());
     EXPECT_EQ(bird.source.path, (folder / "../clips/bird.obj").lexically_normal());
