@@ -6,17 +6,20 @@
 # backlot-render also reports its in-process render time and rays/s.
 # Usage: scripts/bench_render.sh [FLAGS=100] [RES=14] [W=640] [H=360] [SPP=16] [LEN=4] [REPEAT=3]
 # (FLAGS*2*RES^2 triangles: the defaults give 39,200 + 2 for the ground.)
+# BENCH_SCENE_ONLY=1 writes the scene and prints its path (scripts/bench_cycles.sh uses it).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 FLAGS=${1:-100} RES=${2:-14} W=${3:-640} H=${4:-360} SPP=${5:-16} LEN=${6:-4} REPEAT=${7:-3}
 BIN=build/bin/backlot-render
+OUT=out/bench_render
+SCENE="$OUT/flags_${FLAGS}x${RES}.obj"
+mkdir -p "$OUT"
+if [ "${BENCH_SCENE_ONLY:-0}" != 1 ]; then
 command -v pathtracer >/dev/null || { echo "pathtracer (embree-tools) not installed" >&2; exit 69; }
 if [ ! -x "$BIN" ]; then
   cmake -S . -B build -G Ninja >/dev/null && cmake --build build -j2 --target backlot-render >/dev/null
 fi
-OUT=out/bench_render
-mkdir -p "$OUT"
-SCENE="$OUT/flags_${FLAGS}x${RES}.obj"
+fi
 
 # ---- scene: FLAGS grids of RES x RES quads, each its own OBJ object, over a ground quad
 python3 - "$SCENE" "$FLAGS" "$RES" <<'PY'
@@ -47,6 +50,7 @@ lines += [f"f {base} {base + 1} {base + 2}", f"f {base} {base + 2} {base + 3}"]
 with open(out, "w") as fh:
     fh.write("\n".join(lines) + "\n")
 PY
+if [ "${BENCH_SCENE_ONLY:-0}" = 1 ]; then echo "$SCENE"; exit 0; fi
 
 COMMON=(--size "$W" "$H" --spp "$SPP" --max-path-length "$LEN" --vp 0 7 -22 --vi 0 1 8 --vu 0 1 0
         --fov 40 --directionallight 0.3 -1 0.5 3 3 3 --ambientlight 0.3 0.3 0.3)

@@ -147,7 +147,9 @@ struct FrameRenderer::Impl {
     struct FrameContext {
         int frame;
         bool blurred;
-        bool camera_moves;
+        bool camera_moves;     ///< within the shutter (per-sample camera)
+        bool camera_static;    ///< one key: no camera motion at all
+        bool lens;             ///< some key has an aperture: draw lens samples
         CameraState cam_open, cam_next;
         double t_open, t_close;
     };
@@ -214,7 +216,8 @@ struct FrameRenderer::Impl {
                 first.normal = n;
                 first.albedo = albedo;
                 first.position = p;
-                if (settings.motion_vectors) {
+                // Static geometry under a static camera has zero motion exactly.
+                if (settings.motion_vectors && (obj.moving || !fc.camera_static)) {
                     const auto& tri = obj.triangles[rh.hit.primID];
                     Vec3 p0 = bary(obj.open, tri, rh.hit.u, rh.hit.v);
                     Vec3 p1 = bary(obj.next, tri, rh.hit.u, rh.hit.v);
@@ -317,6 +320,9 @@ struct FrameRenderer::Impl {
         fc.cam_open = evaluate_camera(scene.camera, fc.t_open);
         fc.cam_next = evaluate_camera(scene.camera, fc.t_open + 1.0);
         fc.camera_moves = fc.blurred && scene.camera.keys.size() > 1;
+        fc.camera_static = scene.camera.keys.size() <= 1;
+        fc.lens = false;
+        for (const auto& k : scene.camera.keys) fc.lens = fc.lens || k.aperture_radius > 0;
         const CameraState cam_frame = evaluate_camera(scene.camera, frame);
         img.world_to_camera = world_to_camera(cam_frame);
         img.world_to_ndc = world_to_ndc(cam_frame, W, H);
@@ -369,10 +375,11 @@ struct FrameRenderer::Impl {
         const float inv_spp = 1.0f / rs.spp;
         for (int s = 0; s < rs.spp; ++s) {
             sampler.start_sample(static_cast<uint32_t>(s));
-            auto uf = sampler.get_2d();
-            auto ul = sampler.get_2d();
-            float ut = sampler.get_1d();
-            float time = fc.blurred ? ut : 0.0f;
+            // Lens and shutter dimensions are drawn only when they are used.
+            const auto uf = sampler.get_2d();
+            const auto ul = fc.lens ? sampler.get_2d() : std::array<float, 2>{0.5f, 0.5f};
+            const float ut = fc.blurred ? sampler.get_1d() : 0.0f;
+            const float time = ut;
             const CameraState cam =
                 fc.camera_moves
                     ? evaluate_camera(scene.camera, fc.t_open + (fc.t_close - fc.t_open) * ut)

@@ -15,12 +15,20 @@
 namespace render {
 
 namespace sobol_detail {
+constexpr uint32_t reverse_bits_ce(uint32_t x) {
+    uint32_t r = 0;
+    for (int k = 0; k < 32; ++k) r |= ((x >> k) & 1u) << (31 - k);
+    return r;
+}
 // Sobol dimension 1 from the primitive polynomial x + 1: m_k = 2 m_{k-1} xor m_{k-1}
 // (m = 1, 3, 5, 15, 17, 51, ...), v_k = m_k << (32 - k); the GF(2) matrix-vector
-// product is tabulated one index byte at a time.
+// product is tabulated one index byte at a time. `r` tabulates the same linear map
+// seen through bit reversal on both sides, rev(dim1(rev(z))), which lets the
+// sampler skip two reversals per request.
 struct Dim1Tables {
     uint32_t t[4][256];
-    constexpr Dim1Tables() : t() {
+    uint32_t r[4][256];
+    constexpr Dim1Tables() : t(), r() {
         uint32_t v[32] = {};
         uint32_t m = 1;
         for (int k = 1; k <= 32; ++k) {
@@ -29,10 +37,14 @@ struct Dim1Tables {
         }
         for (int b = 0; b < 4; ++b)
             for (int x = 0; x < 256; ++x) {
-                uint32_t r = 0;
+                uint32_t a = 0, c = 0;
                 for (int k = 0; k < 8; ++k)
-                    if (x & (1 << k)) r ^= v[b * 8 + k];
-                t[b][x] = r;
+                    if (x & (1 << k)) {
+                        a ^= v[b * 8 + k];
+                        c ^= reverse_bits_ce(v[31 - (b * 8 + k)]);
+                    }
+                t[b][x] = a;
+                r[b][x] = c;
             }
     }
 };
@@ -72,6 +84,12 @@ inline uint32_t sobol_dim1(uint32_t i) {
     return DIM1_TABLES.t[0][i & 255u] ^ DIM1_TABLES.t[1][(i >> 8) & 255u] ^
            DIM1_TABLES.t[2][(i >> 16) & 255u] ^ DIM1_TABLES.t[3][i >> 24];
 }
+/// reverse_bits(sobol_dim1(reverse_bits(z))), by table.
+inline uint32_t sobol_dim1_reversed(uint32_t z) {
+    using sobol_detail::DIM1_TABLES;
+    return DIM1_TABLES.r[0][z & 255u] ^ DIM1_TABLES.r[1][(z >> 8) & 255u] ^
+           DIM1_TABLES.r[2][(z >> 16) & 255u] ^ DIM1_TABLES.r[3][z >> 24];
+}
 
 /// Nested uniform (Owen) scramble of a 32-bit fraction, keyed by seed.
 inline uint32_t owen_scramble(uint32_t x, uint32_t seed) {
@@ -88,34 +106,57 @@ public:
 
     /// Begin sample `index` of this pixel: request numbering restarts.
     void start_sample(uint32_t index) {
-        m_index = index;
+        m_index_reversed = sobol_detail::reverse_bits(index);
         m_request = 0;
     }
 
+    // Both requests compute exactly what the comments say, with the bit
+    // reversals that cancel left out (see reference_2d / reference_1d).
     std::array<float, 2> get_2d() {
         using namespace sobol_detail;
         // One 64-bit hash per request keys the index shuffle and both scrambles.
         const uint64_t h = mix64(m_seed + m_request++);
         const uint32_t lo = static_cast<uint32_t>(h), hi = static_cast<uint32_t>(h >> 32);
-        // Shuffle the index: the first 2^k samples map onto one aligned block of
-        // 2^k Sobol points, which is itself a (0,k,2)-net.
-        const uint32_t i = owen_scramble(m_index, lo);
-        // owen_scramble(sobol_dim0(i)): the two bit reversals in between cancel.
-        const uint32_t x = reverse_bits(laine_karras(i, hi));
-        const uint32_t y = owen_scramble(sobol_dim1(i), (lo ^ hi) * 0x9E3779B9u + 0x7F4A7C15u);
+        // Shuffled index i = owen_scramble(index, lo) = reverse_bits(z): the first
+        // 2^k samples map onto one aligned block of 2^k Sobol points, which is
+        // itself a (0,k,2)-net.
+        const uint32_t z = laine_karras(m_index_reversed, lo);
+        // x = owen_scramble(sobol_dim0(i), hi): the two reversals in between cancel.
+        const uint32_t x = reverse_bits(laine_karras(reverse_bits(z), hi));
+        // y = owen_scramble(sobol_dim1(i), ...) = reverse_bits(laine_karras(rev(dim1(rev(z)))).
+        const uint32_t y = reverse_bits(
+            laine_karras(sobol_dim1_reversed(z), (lo ^ hi) * 0x9E3779B9u + 0x7F4A7C15u));
         return {to_unit(x), to_unit(y)};
     }
 
     float get_1d() {
         using namespace sobol_detail;
         const uint64_t h = mix64(m_seed + m_request++);
-        const uint32_t i = owen_scramble(m_index, static_cast<uint32_t>(h));
+        const uint32_t i = reverse_bits(laine_karras(m_index_reversed, static_cast<uint32_t>(h)));
         return to_unit(reverse_bits(laine_karras(i, static_cast<uint32_t>(h >> 32))));
     }
 
+    /// The defining formulas of get_2d / get_1d, unoptimized (for tests).
+    static std::array<float, 2> reference_2d(uint64_t pixel_seed, uint32_t request, uint32_t index) {
+        using namespace sobol_detail;
+        const uint64_t h = mix64(pixel_seed + request);
+        const uint32_t lo = static_cast<uint32_t>(h), hi = static_cast<uint32_t>(h >> 32);
+        const uint32_t i = owen_scramble(index, lo);
+        const uint32_t x = owen_scramble(sobol_dim0(i), hi);
+        const uint32_t y = owen_scramble(sobol_dim1(i), (lo ^ hi) * 0x9E3779B9u + 0x7F4A7C15u);
+        return {to_unit(x), to_unit(y)};
+    }
+    static float reference_1d(uint64_t pixel_seed, uint32_t request, uint32_t index) {
+        using namespace sobol_detail;
+        const uint64_t h = mix64(pixel_seed + request);
+        const uint32_t i = owen_scramble(index, static_cast<uint32_t>(h));
+        return to_unit(owen_scramble(sobol_dim0(i), static_cast<uint32_t>(h >> 32)));
+    }
+    uint64_t pixel_seed() const { return m_seed; }
+
 private:
     uint64_t m_seed;
-    uint32_t m_index = 0;
+    uint32_t m_index_reversed = 0;
     uint32_t m_request = 0;
 };
 

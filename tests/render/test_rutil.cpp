@@ -79,3 +79,20 @@ TEST(PixelSampler, StreamsDependOnSeedFramePixel) {
     EXPECT_EQ(seen.size(), 5u);
     EXPECT_EQ(first(9, 4, 3, 2), first(9, 4, 3, 2));
 }
+
+// The sampler leaves out bit reversals that cancel; it must still compute the
+// defining formulas exactly, for any index (high bits included) and request.
+TEST(PixelSampler, FastPathEqualsTheDefiningFormulas) {
+    PixelSampler s(5, 17, 311, 97);
+    const uint32_t indices[] = {0, 1, 2, 3, 7, 255, 256, 65535, 65536, 0x12345678u, 0xFFFFFFFFu};
+    for (uint32_t index : indices) {
+        s.start_sample(index);
+        for (uint32_t request = 0; request < 12; ++request) {
+            if (request % 3 == 2) {
+                EXPECT_EQ(s.get_1d(), PixelSampler::reference_1d(s.pixel_seed(), request, index));
+            } else {
+                EXPECT_EQ(s.get_2d(), PixelSampler::reference_2d(s.pixel_seed(), request, index));
+            }
+        }
+    }
+}
