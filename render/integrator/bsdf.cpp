@@ -9,8 +9,9 @@ namespace {
 constexpr float GLOSSY_SPEC_PROB = 0.5f;
 
 inline Vec3 cosine_hemisphere(float u1, float u2) {
-    float r = std::sqrt(u1), phi = 2 * PI * u2;
-    return {r * std::cos(phi), r * std::sin(phi), std::sqrt(std::max(0.0f, 1 - u1))};
+    float r = std::sqrt(u1), sp, cp;
+    sincos_turns(u2, sp, cp);
+    return {r * cp, r * sp, std::sqrt(std::max(0.0f, 1 - u1))};
 }
 
 inline float ggx_alpha(const Material& m) { return std::max(1e-3f, m.roughness * m.roughness); }

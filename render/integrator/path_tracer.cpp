@@ -154,8 +154,10 @@ struct FrameRenderer::Impl {
         double t_open, t_close;
     };
 
+    /// Continues a path whose camera ray (o, d) was already intersected: `rh`
+    /// holds that first hit; bounces are traced one ray at a time.
     Color trace(const FrameContext& fc, Vec3 o, Vec3 d, float time, PixelSampler& sampler,
-                FirstHit& first, uint64_t& rays) const {
+                FirstHit& first, uint64_t& rays, RTCRayHit& rh) const {
         RTCScene rtc = accel.handle();
         RTCIntersectContext ctx;
         rtcInitIntersectContext(&ctx);
@@ -163,15 +165,16 @@ struct FrameRenderer::Impl {
         Color L{}, beta{1, 1, 1};
         float prev_pdf = 0;
         for (int bounce = 0;; ++bounce) {
-            RTCRayHit rh;
-            rh.ray.org_x = o.x, rh.ray.org_y = o.y, rh.ray.org_z = o.z;
-            rh.ray.dir_x = d.x, rh.ray.dir_y = d.y, rh.ray.dir_z = d.z;
-            rh.ray.tnear = 0, rh.ray.tfar = INFINITY, rh.ray.time = time;
-            rh.ray.mask = 0xFFFFFFFFu, rh.ray.id = 0, rh.ray.flags = 0;
-            rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-            rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-            rtcIntersect1(rtc, &ctx, &rh);
-            ++rays;
+            if (bounce > 0) {
+                rh.ray.org_x = o.x, rh.ray.org_y = o.y, rh.ray.org_z = o.z;
+                rh.ray.dir_x = d.x, rh.ray.dir_y = d.y, rh.ray.dir_z = d.z;
+                rh.ray.tnear = 0, rh.ray.tfar = INFINITY, rh.ray.time = time;
+                rh.ray.mask = 0xFFFFFFFFu, rh.ray.id = 0, rh.ray.flags = 0;
+                rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+                rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+                rtcIntersect1(rtc, &ctx, &rh);
+                ++rays;
+            }
 
             // ---- escaped: environment and sun, MIS-weighted after a bounce
             if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) {
@@ -338,7 +341,9 @@ struct FrameRenderer::Impl {
         img.crypto_instance.assign(np * ranks * 2, 0.0f);
         img.crypto_template.assign(np * ranks * 2, 0.0f);
 
-        const int ts = rs.tile_size;
+        // Tiles are whole packet blocks, so a pixel's camera ray always shares its
+        // packet with the same neighbours whatever the tile size or thread count.
+        const int ts = (rs.tile_size + BLOCK - 1) / BLOCK * BLOCK;
         const int tiles_x = (W + ts - 1) / ts, tiles_y = (H + ts - 1) / ts;
         std::atomic<uint64_t> total_rays{0}, dropped{0};
         const auto t1 = Clock::now();
@@ -347,9 +352,9 @@ struct FrameRenderer::Impl {
             for (int64_t tile = tb; tile < te; ++tile) {
                 const int x0 = int(tile % tiles_x) * ts, y0 = int(tile / tiles_x) * ts;
                 const int x1 = std::min(W, x0 + ts), y1 = std::min(H, y0 + ts);
-                for (int py = y0; py < y1; ++py)
-                    for (int px = x0; px < x1; ++px)
-                        render_pixel(fc, img, px, py, rays, drop);
+                for (int by = y0; by < y1; by += BLOCK)
+                    for (int bx = x0; bx < x1; bx += BLOCK)
+                        render_block(fc, img, bx, by, rays, drop);
             }
             total_rays += rays;
             dropped += drop;
@@ -362,73 +367,136 @@ struct FrameRenderer::Impl {
         return img;
     }
 
-    void render_pixel(const FrameContext& fc, FrameImage& img, int px, int py, uint64_t& rays,
-                      uint64_t& drop) const {
-        const RenderSettings& rs = settings;
-        PixelSampler sampler(scene.seed, fc.frame, px, py);
+    static constexpr int BLOCK = 4;  ///< camera rays go to Embree as 4 x 4 packets
+    static constexpr int LANES = BLOCK * BLOCK;
+
+    // What one pixel gathers over its samples.
+    struct PixelAccum {
         Color sum{};
         int hits = 0;
         float zmin = FLT_MAX;
         Vec3 nsum{}, asum{}, psum{};
         float msum[2] = {0, 0};
         CryptoAccum ci, ct;
+    };
+
+    // One 4 x 4 block of pixels: for each sample index, the 16 camera rays are
+    // intersected as one coherent packet, then each path continues alone. Every
+    // pixel still sums its samples in index order with its own sampler, so the
+    // result is the per-pixel loop's, independent of blocks and threads.
+    void render_block(const FrameContext& fc, FrameImage& img, int bx, int by, uint64_t& rays,
+                      uint64_t& drop) const {
+        const RenderSettings& rs = settings;
+        PixelSampler samplers[LANES];
+        PixelAccum acc[LANES];
+        alignas(64) int valid[LANES];
+        int n_valid = 0;
+        for (int lane = 0; lane < LANES; ++lane) {
+            const int px = bx + lane % BLOCK, py = by + lane / BLOCK;
+            valid[lane] = px < rs.width && py < rs.height ? -1 : 0;
+            if (valid[lane]) {
+                samplers[lane] = PixelSampler(scene.seed, fc.frame, px, py);
+                ++n_valid;
+            }
+        }
+        RTCScene rtc = accel.handle();
+        RTCIntersectContext coherent;
+        rtcInitIntersectContext(&coherent);
+        coherent.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
         const float inv_spp = 1.0f / rs.spp;
+        alignas(64) RTCRayHit16 packet;
+        Vec3 org[LANES], dir[LANES];
+        float times[LANES];
         for (int s = 0; s < rs.spp; ++s) {
-            sampler.start_sample(static_cast<uint32_t>(s));
-            // Lens and shutter dimensions are drawn only when they are used.
-            const auto uf = sampler.get_2d();
-            const auto ul = fc.lens ? sampler.get_2d() : std::array<float, 2>{0.5f, 0.5f};
-            const float ut = fc.blurred ? sampler.get_1d() : 0.0f;
-            const float time = ut;
-            const CameraState cam =
-                fc.camera_moves
-                    ? evaluate_camera(scene.camera, fc.t_open + (fc.t_close - fc.t_open) * ut)
-                    : fc.cam_open;
-            Vec3 o, d;
-            camera_ray(cam, rs.width, rs.height, px + uf[0], py + uf[1], ul[0], ul[1], o, d);
-            FirstHit first;
-            Color L = trace(fc, o, d, time, sampler, first, rays);
-            if (!is_finite(L)) {
-                ++drop;
-                L = Color{};
+            for (int lane = 0; lane < LANES; ++lane) {
+                if (!valid[lane]) continue;
+                PixelSampler& sampler = samplers[lane];
+                sampler.start_sample(static_cast<uint32_t>(s));
+                // Lens and shutter dimensions are drawn only when they are used.
+                const auto uf = sampler.get_2d();
+                const auto ul = fc.lens ? sampler.get_2d() : std::array<float, 2>{0.5f, 0.5f};
+                const float ut = fc.blurred ? sampler.get_1d() : 0.0f;
+                const CameraState cam =
+                    fc.camera_moves
+                        ? evaluate_camera(scene.camera, fc.t_open + (fc.t_close - fc.t_open) * ut)
+                        : fc.cam_open;
+                const int px = bx + lane % BLOCK, py = by + lane / BLOCK;
+                camera_ray(cam, rs.width, rs.height, px + uf[0], py + uf[1], ul[0], ul[1], org[lane],
+                           dir[lane]);
+                times[lane] = ut;
+                packet.ray.org_x[lane] = org[lane].x, packet.ray.org_y[lane] = org[lane].y;
+                packet.ray.org_z[lane] = org[lane].z;
+                packet.ray.dir_x[lane] = dir[lane].x, packet.ray.dir_y[lane] = dir[lane].y;
+                packet.ray.dir_z[lane] = dir[lane].z;
+                packet.ray.tnear[lane] = 0, packet.ray.tfar[lane] = INFINITY;
+                packet.ray.time[lane] = ut;
+                packet.ray.mask[lane] = 0xFFFFFFFFu, packet.ray.id[lane] = unsigned(lane);
+                packet.ray.flags[lane] = 0;
+                packet.hit.geomID[lane] = RTC_INVALID_GEOMETRY_ID;
+                packet.hit.instID[0][lane] = RTC_INVALID_GEOMETRY_ID;
             }
-            if (rs.clamp > 0) {
-                float lum = luminance(L);
-                if (lum > rs.clamp) L *= rs.clamp / lum;
-            }
-            sum += L;
-            if (first.hit) {
-                ++hits;
-                zmin = std::min(zmin, first.depth);
-                nsum += first.normal;
-                asum += first.albedo;
-                psum += first.position;
-                msum[0] += first.motion[0];
-                msum[1] += first.motion[1];
-                if (rs.crypto_ranks > 0) {
-                    ci.add(instance_id[first.object], inv_spp);
-                    ct.add(template_id[first.object], inv_spp);
+            rtcIntersect16(valid, rtc, &coherent, &packet);
+            rays += uint64_t(n_valid);
+            for (int lane = 0; lane < LANES; ++lane) {
+                if (!valid[lane]) continue;
+                RTCRayHit rh;
+                rh.ray.org_x = org[lane].x, rh.ray.org_y = org[lane].y, rh.ray.org_z = org[lane].z;
+                rh.ray.dir_x = dir[lane].x, rh.ray.dir_y = dir[lane].y, rh.ray.dir_z = dir[lane].z;
+                rh.ray.tnear = 0, rh.ray.tfar = packet.ray.tfar[lane], rh.ray.time = times[lane];
+                rh.hit.geomID = packet.hit.geomID[lane], rh.hit.primID = packet.hit.primID[lane];
+                rh.hit.u = packet.hit.u[lane], rh.hit.v = packet.hit.v[lane];
+                rh.hit.Ng_x = packet.hit.Ng_x[lane], rh.hit.Ng_y = packet.hit.Ng_y[lane];
+                rh.hit.Ng_z = packet.hit.Ng_z[lane];
+                FirstHit first;
+                Color L = trace(fc, org[lane], dir[lane], times[lane], samplers[lane], first, rays, rh);
+                if (!is_finite(L)) {
+                    ++drop;
+                    L = Color{};
+                }
+                if (rs.clamp > 0) {
+                    float lum = luminance(L);
+                    if (lum > rs.clamp) L *= rs.clamp / lum;
+                }
+                PixelAccum& a = acc[lane];
+                a.sum += L;
+                if (first.hit) {
+                    ++a.hits;
+                    a.zmin = std::min(a.zmin, first.depth);
+                    a.nsum += first.normal;
+                    a.asum += first.albedo;
+                    a.psum += first.position;
+                    a.msum[0] += first.motion[0];
+                    a.msum[1] += first.motion[1];
+                    if (rs.crypto_ranks > 0) {
+                        a.ci.add(instance_id[first.object], inv_spp);
+                        a.ct.add(template_id[first.object], inv_spp);
+                    }
                 }
             }
         }
-        const size_t i = size_t(py) * rs.width + px;
-        float* c = &img.rgba[i * 4];
-        c[0] = sum.x * inv_spp, c[1] = sum.y * inv_spp, c[2] = sum.z * inv_spp;
-        c[3] = hits * inv_spp;
-        if (hits) {
-            const float ih = 1.0f / hits;
-            img.depth[i] = zmin;
-            for (int a = 0; a < 3; ++a) {
-                img.normal[i * 3 + a] = nsum[a] * ih;
-                img.albedo[i * 3 + a] = asum[a] * ih;
-                img.position[i * 3 + a] = psum[a] * ih;
+        for (int lane = 0; lane < LANES; ++lane) {
+            if (!valid[lane]) continue;
+            const int px = bx + lane % BLOCK, py = by + lane / BLOCK;
+            PixelAccum& a = acc[lane];
+            const size_t i = size_t(py) * rs.width + px;
+            float* c = &img.rgba[i * 4];
+            c[0] = a.sum.x * inv_spp, c[1] = a.sum.y * inv_spp, c[2] = a.sum.z * inv_spp;
+            c[3] = a.hits * inv_spp;
+            if (a.hits) {
+                const float ih = 1.0f / a.hits;
+                img.depth[i] = a.zmin;
+                for (int k = 0; k < 3; ++k) {
+                    img.normal[i * 3 + k] = a.nsum[k] * ih;
+                    img.albedo[i * 3 + k] = a.asum[k] * ih;
+                    img.position[i * 3 + k] = a.psum[k] * ih;
+                }
+                img.motion[i * 2] = a.msum[0] * ih;
+                img.motion[i * 2 + 1] = a.msum[1] * ih;
             }
-            img.motion[i * 2] = msum[0] * ih;
-            img.motion[i * 2 + 1] = msum[1] * ih;
-        }
-        if (rs.crypto_ranks > 0) {
-            ci.write(&img.crypto_instance[i * rs.crypto_ranks * 2], rs.crypto_ranks);
-            ct.write(&img.crypto_template[i * rs.crypto_ranks * 2], rs.crypto_ranks);
+            if (rs.crypto_ranks > 0) {
+                a.ci.write(&img.crypto_instance[i * rs.crypto_ranks * 2], rs.crypto_ranks);
+                a.ct.write(&img.crypto_template[i * rs.crypto_ranks * 2], rs.crypto_ranks);
+            }
         }
     }
 };

@@ -45,9 +45,10 @@ Sun::Sun(const SunDesc& desc) {
 Vec3 Sun::sample(float u1, float u2, float& pdf) const {
     float cos_t = 1.0f - u1 * (1.0f - m_cos_max);
     float sin_t = std::sqrt(std::max(0.0f, 1.0f - cos_t * cos_t));
-    float phi = 2 * PI * u2;
+    float sp, cp;
+    sincos_turns(u2, sp, cp);
     pdf = m_pdf;
-    return m_frame.to_world({sin_t * std::cos(phi), sin_t * std::sin(phi), cos_t});
+    return m_frame.to_world({sin_t * cp, sin_t * sp, cos_t});
 }
 
 // ---- Preetham sky ---------------------------------------------------------------
@@ -242,10 +243,11 @@ Vec3 Environment::sample(float u1, float u2, float& pdf_out, Color& radiance) co
         return {0, 1, 0};
     }
     if (m_kind == EnvironmentDesc::Kind::constant) {
-        float z = 1 - 2 * u1, r = std::sqrt(std::max(0.0f, 1 - z * z)), phi = 2 * PI * u2;
+        float z = 1 - 2 * u1, r = std::sqrt(std::max(0.0f, 1 - z * z)), sp, cp;
+        sincos_turns(u2, sp, cp);
         pdf_out = 1.0f / (4 * PI);
         radiance = m_constant;
-        return {r * std::cos(phi), z, r * std::sin(phi)};
+        return {r * cp, z, r * sp};
     }
     int j = find_interval(m_row_cdf.data(), m_h, u1);
     float dv = (u1 - m_row_cdf[j]) / std::max(1e-12f, m_row_cdf[j + 1] - m_row_cdf[j]);

@@ -103,6 +103,7 @@ public:
     /// @param[in] frame       frame number
     /// @param[in] px,py       pixel coordinates
     PixelSampler(uint64_t scene_seed, int frame, int px, int py);
+    PixelSampler() : m_seed(0) {}
 
     /// Begin sample `index` of this pixel: request numbering restarts.
     void start_sample(uint32_t index) {

@@ -46,6 +46,27 @@ inline float max_component(Vec3 a) { return std::max(a.x, std::max(a.y, a.z)); }
 inline float luminance(Color c) { return 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z; }
 inline bool is_finite(Vec3 a) { return std::isfinite(a.x) && std::isfinite(a.y) && std::isfinite(a.z); }
 
+/// sin and cos of 2 pi u for u in [0, 1] (sampling angles): octant-free
+/// polynomials on [-pi/4, pi/4] after a quadrant split, |error| < 4e-7, several
+/// times cheaper than sinf + cosf.
+inline void sincos_turns(float u, float& s, float& c) {
+    const float t = u * 4.0f;
+    const int q = std::min(3, std::max(0, static_cast<int>(t)));
+    // Angle within the quadrant, centred: a = (t - q) pi/2 = pi/4 + x.
+    const float x = (t - float(q) - 0.5f) * (PI * 0.5f);
+    const float x2 = x * x;
+    const float sx = x * (1.0f + x2 * (-1.0f / 6 + x2 * (1.0f / 120 + x2 * (-1.0f / 5040))));
+    const float cx = 1.0f + x2 * (-0.5f + x2 * (1.0f / 24 + x2 * (-1.0f / 720 + x2 * (1.0f / 40320))));
+    constexpr float H = 0.70710678118654752f;
+    const float sa = (sx + cx) * H, ca = (cx - sx) * H;  // sin, cos of pi/4 + x
+    switch (q) {
+        case 0: s = sa, c = ca; break;
+        case 1: s = ca, c = -sa; break;
+        case 2: s = -sa, c = -ca; break;
+        default: s = -ca, c = sa; break;
+    }
+}
+
 /// Orthonormal basis with n as +z (Duff et al. 2017, branchless).
 struct Frame {
     Vec3 s, t, n;

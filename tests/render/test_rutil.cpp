@@ -1,12 +1,14 @@
 // Sampler and hash: the properties the renderer relies on.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 #include <vector>
 
 #include "util/murmur3.h"
 #include "util/sampler.h"
+#include "util/vec.h"
 
 using namespace render;
 
@@ -95,4 +97,20 @@ TEST(PixelSampler, FastPathEqualsTheDefiningFormulas) {
             }
         }
     }
+}
+
+TEST(Vec, SincosTurnsMatchesTheLibraryEverywhere) {
+    double worst = 0;
+    for (int k = 0; k <= 1 << 16; ++k) {
+        const float u = float(k) / float(1 << 16);
+        float s, c;
+        sincos_turns(u, s, c);
+        const double a = 2 * M_PI * double(u);
+        worst = std::max({worst, std::abs(s - std::sin(a)), std::abs(c - std::cos(a))});
+    }
+    EXPECT_LT(worst, 1e-6);
+    float s, c;
+    sincos_turns(0.25f, s, c);  // quadrant boundaries land on the axes
+    EXPECT_NEAR(s, 1.0f, 1e-6f);
+    EXPECT_NEAR(c, 0.0f, 1e-6f);
 }
