@@ -55,7 +55,14 @@ SceneAccel::SceneAccel(Device& device, const RenderScene& scene, const AccelOpti
     scene.validate();
     RTCDevice dev = device.handle();
     m_rtc = rtcNewScene(dev);
-    if (options.preview) {
+    int64_t moving_triangles = 0;
+    for (const Mesh& mesh : scene.meshes)
+        if (!mesh.is_static()) moving_triangles += int64_t(mesh.triangles.size());
+    m_refit = options.preview ||
+              (options.refit_final_triangles > 0 && moving_triangles >= options.refit_final_triangles);
+    if (m_refit) {
+        // Embree 3 keeps one BVH per geometry under a SAH top level only for LOW
+        // scenes; moving geometries are marked REFIT below, static ones keep MEDIUM.
         rtcSetSceneFlags(m_rtc, RTC_SCENE_FLAG_DYNAMIC);
         rtcSetSceneBuildQuality(m_rtc, RTC_BUILD_QUALITY_LOW);
     } else {
@@ -85,7 +92,7 @@ SceneAccel::SceneAccel(Device& device, const RenderScene& scene, const AccelOpti
         size_t tri_count = obj.mesh ? obj.mesh->triangles.size() : st->ground_tris.size();
         rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, obj.triangles, 0,
                                    3 * sizeof(int32_t), tri_count);
-        if (options.preview && obj.moving) rtcSetGeometryBuildQuality(g, RTC_BUILD_QUALITY_REFIT);
+        if (m_refit && obj.moving) rtcSetGeometryBuildQuality(g, RTC_BUILD_QUALITY_REFIT);
         rtcCommitGeometry(g);
         unsigned id = rtcAttachGeometry(m_rtc, g);
         BL_CHECK(id == m_objects.size());
@@ -131,6 +138,11 @@ SceneAccel::~SceneAccel() {
 }
 
 void SceneAccel::update(double frame) {
+    if (m_refit && !m_committed && frame != 0.0) update_at(0.0);
+    update_at(frame);
+}
+
+void SceneAccel::update_at(double frame) {
     const auto t0 = Clock::now();
     const double t_open = frame + m_render_scene.camera.shutter_open;
     const double t_close = frame + m_render_scene.camera.shutter_close;

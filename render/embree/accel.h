@@ -18,6 +18,11 @@ struct AccelOptions {
     bool preview = false;        ///< LOW quality + refit instead of a MEDIUM rebuild
     bool motion_blur = true;     ///< 2 time steps (shutter open/close) for moving meshes
     bool motion_vectors = true;  ///< keep positions one frame later for motion vectors
+    /// Final frames of scenes with at least this many deforming triangles refit
+    /// per-mesh BVHs under a MEDIUM top level instead of rebuilding one flat
+    /// MEDIUM BVH: ~10x cheaper per frame (1,000 bamboo clumps, 8.7 M triangles:
+    /// under 0.4 s instead of 3.4 s on 2 cores) for somewhat slower rays.
+    int64_t refit_final_triangles = 1'000'000;
 };
 
 /// What the integrator needs per Embree geometry (geomID = index).
@@ -42,6 +47,9 @@ public:
 
     /// Evaluate every moving mesh for `frame` (parallel), validate every value
     /// finite (throws synth::Error Exit::data naming the mesh), then commit.
+    /// When refitting, the BVHs are first built with the meshes at frame 0 and
+    /// then only refitted, so their topology, and every hit, is the same whatever
+    /// frames this accel rendered before.
     void update(double frame);
 
     RTCSceneTy* handle() const { return m_rtc; }
@@ -50,6 +58,8 @@ public:
     /// Ground plane geometry id (-1 = none); its name is scene.ground.name.
     int ground_id() const { return m_ground_id; }
     bool blurred() const { return m_blurred; }
+    /// Whether moving meshes are refitted (preview, or a large final scene).
+    bool refits() const { return m_refit; }
     /// Seconds spent in the last update: evaluation and BVH commit.
     double last_eval_seconds() const { return m_eval_s; }
     double last_build_seconds() const { return m_build_s; }
@@ -65,6 +75,8 @@ private:
     int m_ground_id = -1;
     bool m_blurred = false;
     bool m_committed = false;
+    bool m_refit = false;
+    void update_at(double frame);
     double m_eval_s = 0, m_build_s = 0;
 };
 

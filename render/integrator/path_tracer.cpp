@@ -116,7 +116,7 @@ struct FrameRenderer::Impl {
         : scene(s),
           settings(rs),
           accel(device, s,
-                AccelOptions{rs.preview, rs.motion_blur, rs.motion_vectors}),
+                AccelOptions{rs.preview, rs.motion_blur, rs.motion_vectors, rs.refit_final_triangles}),
           sun(s.sun),
           env(Environment::build(s.environment, s.sun)) {
         float sun_power = sun.enabled() ? luminance(sun.irradiance()) : 0.0f;

@@ -20,7 +20,9 @@ struct RenderSettings {
     bool transparent_background = false;  ///< camera rays that escape add no radiance
     int crypto_ranks = 4;          ///< even, 0 = no Cryptomatte
     float clamp = 0;               ///< max luminance of one sample (0 = off)
-    int tile_size = 16;
+    int tile_size = 16;            ///< rounded up to whole 4 x 4 packet blocks
+    /// Final frames refit per-mesh BVHs once this many triangles deform (see AccelOptions).
+    int64_t refit_final_triangles = 1'000'000;
 
     /// Throws synth::Error (Exit::usage) on nonsense values.
     void validate() const;

@@ -200,6 +200,27 @@ TEST(Determinism, PreviewRefitMatchesFreshPreviewBuild) {
     EXPECT_LT(diff / refit.rgba.size(), 1e-4);
 }
 
+// Large scenes refit per-mesh BVHs built at frame 0: a frame must still not
+// depend on the frames rendered before it, and must match the flat rebuild up
+// to the rare tie between triangles sharing an edge.
+TEST(Determinism, RefitFinalFramesMatchAloneAndTheFlatRebuild) {
+    RenderScene s = bltest::waving_scene();
+    RenderSettings rs = small(4, 3);
+    rs.motion_blur = false;  // refit applies to single-step geometry
+    rs.refit_final_triangles = 1;
+    FrameRenderer r(s, rs);
+    r.render(2);
+    r.render(3);
+    FrameImage seq = r.render(6);
+    FrameImage alone = render_frame(s, 6, rs);
+    EXPECT_TRUE(same_pixels(alone, seq));
+    rs.refit_final_triangles = 0;
+    FrameImage flat = render_frame(s, 6, rs);
+    double diff = 0;
+    for (size_t i = 0; i < flat.rgba.size(); ++i) diff += std::abs(flat.rgba[i] - alone.rgba[i]);
+    EXPECT_LT(diff / flat.rgba.size(), 1e-4);
+}
+
 TEST(Passes, NoNaNOrInfAnywhere) {
     RenderScene s = bltest::waving_scene();
     FrameImage img = render_frame(s, 1, small(16, 6));
