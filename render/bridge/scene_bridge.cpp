@@ -32,11 +32,29 @@ SceneForRender build_render_scene(const synth::PreparedScene& ps, synth::Plan pl
     rs.seed = d.seed;
 
     // ---- materials: one per template, plus the ground
+    // A texture (the scene's material.texture, else the image a glTF source
+    // embeds) needs UVs from the source; its instances share one UV array.
     rs.materials.clear();
-    for (const auto& t : d.templates) {
-        if (!t.material.texture.empty())
-            synth::warn(t.loc.str(), ": template \"", t.name, "\": material.texture is not rendered yet; using its colour");
-        rs.materials.push_back(material_for(t));
+    std::vector<std::shared_ptr<const std::vector<float>>> template_uvs(d.templates.size());
+    for (size_t ti = 0; ti < d.templates.size(); ++ti) {
+        const auto& t = d.templates[ti];
+        Material m = material_for(t);
+        const synth::MeshAnimation& src = ps.templates[ti].anim;
+        const bool wants = !t.material.texture.empty() || !src.texture_bytes.empty();
+        if (wants && !src.has_uvs()) {
+            synth::warn(t.loc.str(), ": template \"", t.name, "\": its source has no UVs, so its texture ",
+                        "cannot be mapped; using its colour");
+        } else if (wants) {
+            if (!t.material.texture.empty()) {
+                rs.textures.push_back(load_texture(t.material.texture));
+            } else {
+                rs.textures.push_back(decode_texture(src.texture_bytes.data(), src.texture_bytes.size(),
+                                                     src.source_name + " (base-colour image)"));
+            }
+            m.texture = int(rs.textures.size()) - 1;
+            template_uvs[ti] = std::make_shared<const std::vector<float>>(src.corner_uvs);
+        }
+        rs.materials.push_back(std::move(m));
         rs.template_names.push_back(t.name);
     }
     Material ground;
@@ -58,6 +76,7 @@ SceneForRender build_render_scene(const synth::PreparedScene& ps, synth::Plan pl
         m.template_id = ti;
         m.num_vertices = src.num_vertices;
         m.triangles = src.triangles;
+        m.corner_uvs = template_uvs[size_t(ti)];
         const synth::PreparedScene* prepared = &ps;
         std::shared_ptr<const synth::Plan> p = out.plan;
         std::shared_ptr<const synth::PlanEvaluator> e = out.evaluator;

@@ -113,6 +113,7 @@ SceneAccel::SceneAccel(Device& device, const RenderScene& scene, const AccelOpti
         obj.template_id = mesh.template_id;
         obj.num_vertices = mesh.num_vertices;
         obj.triangles = mesh.triangles.data();
+        obj.corner_uvs = mesh.corner_uvs ? mesh.corner_uvs->data() : nullptr;
         obj.moving = !mesh.is_static();
         add(obj, std::make_unique<Storage>(), nullptr);
     }

@@ -36,6 +36,7 @@ struct AccelObject {
     const float* close = nullptr;  ///< N by 3 at shutter close (== open when not blurred)
     const float* next = nullptr;   ///< N by 3 one frame after open (== open when static)
     const float* normals = nullptr;  ///< N by 3 unit vertex normals at open (null = flat)
+    const float* corner_uvs = nullptr;  ///< T by 3 by 2 (null = no UVs)
 };
 
 class SceneAccel {

@@ -210,7 +210,14 @@ struct FrameRenderer::Impl {
                 if (dot(ns, ns) > 0.5f && dot(ns, wo) > 1e-3f) n = ns;
             }
             const Material& mat = scene.materials[size_t(obj.material)];
-            const Color albedo = mat.base * scene.template_tint(obj.template_id);
+            Color base = mat.base;
+            if (mat.texture >= 0 && obj.corner_uvs) {
+                const float* c = obj.corner_uvs + size_t(rh.hit.primID) * 6;
+                const float w = 1 - rh.hit.u - rh.hit.v;
+                base = scene.textures[size_t(mat.texture)].lookup(
+                    w * c[0] + rh.hit.u * c[2] + rh.hit.v * c[4], w * c[1] + rh.hit.u * c[3] + rh.hit.v * c[5]);
+            }
+            const Color albedo = base * scene.template_tint(obj.template_id);
 
             if (bounce == 0) {
                 first.hit = true;

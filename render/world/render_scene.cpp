@@ -40,6 +40,11 @@ void RenderScene::validate() const {
             fail(Exit::data, loc, "material '", m.name, "': transmission must be in [0, 1]");
         if (m.roughness < 0 || m.roughness > 1)
             fail(Exit::data, loc, "material '", m.name, "': roughness must be in [0, 1]");
+        if (m.texture >= 0 && (size_t(m.texture) >= textures.size() ||
+                               textures[size_t(m.texture)].texels.size() !=
+                                   size_t(textures[size_t(m.texture)].width) * textures[size_t(m.texture)].height ||
+                               textures[size_t(m.texture)].texels.empty()))
+            fail(Exit::data, loc, "material '", m.name, "': texture index ", m.texture, " is not a usable texture");
     }
     for (const auto& mesh : meshes) {
         auto where = [&] { return synth::str_cat("mesh '", mesh.name, "'"); };
@@ -50,6 +55,9 @@ void RenderScene::validate() const {
         if (mesh.template_id >= 0 && size_t(mesh.template_id) >= template_names.size())
             fail(Exit::data, loc, where(), ": template index ", mesh.template_id, " out of range");
         if (mesh.num_vertices <= 0) fail(Exit::data, loc, where(), ": no vertices");
+        if (mesh.corner_uvs && mesh.corner_uvs->size() != mesh.triangles.size() * 6)
+            fail(Exit::data, loc, where(), ": ", mesh.corner_uvs->size(), " corner UV values for ",
+                 mesh.triangles.size(), " triangles (expected 6 per triangle)");
         // Embree rejects empty buffers; a builder should leave empty meshes out.
         if (mesh.triangles.empty()) fail(Exit::data, loc, where(), ": no triangles");
         const size_t n3 = size_t(mesh.num_vertices) * 3;

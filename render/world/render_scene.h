@@ -5,12 +5,14 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "camera/camera.h"
 #include "light/lights.h"
 #include "util/vec.h"
+#include "world/texture.h"
 
 namespace render {
 
@@ -27,6 +29,9 @@ struct Material {
     float transmission = 0;        ///< thin: fraction of scattered light sent through
     float roughness = 0.3f;        ///< glossy: perceptual roughness (alpha = r^2)
     float specular = 0.04f;        ///< glossy: normal-incidence reflectance F0
+    /// Base-colour texture (index into RenderScene::textures, -1 = none); it
+    /// replaces `base` on meshes with corner UVs. The template colour still multiplies.
+    int texture = -1;
 };
 
 /// A triangle mesh whose vertices may move over time.
@@ -40,6 +45,9 @@ struct Mesh {
     /// Shade with area-weighted vertex normals recomputed each frame (cloth,
     /// leaves); false = flat facets.
     bool smooth_normals = true;
+    /// Optional T by 3 by 2 texture coordinates per triangle corner (v up), shared
+    /// by the instances of one template; null = no UVs.
+    std::shared_ptr<const std::vector<float>> corner_uvs;
 
     /// K by N by 3 keyed positions at times key_start + k * key_step (frames),
     /// interpolated linearly and clamped at the ends. One key = static mesh.
@@ -68,6 +76,7 @@ struct RenderScene {
     uint64_t seed = 0;
     std::vector<Mesh> meshes;
     std::vector<Material> materials{Material{}};
+    std::vector<Texture> textures;
     std::vector<std::string> instance_names;  ///< Cryptomatte instance layer names
     std::vector<std::string> template_names;  ///< Cryptomatte template layer names
     std::vector<Color> template_colors;       ///< per-template albedo tint (empty = white)

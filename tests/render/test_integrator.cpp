@@ -8,6 +8,7 @@
 
 #include "base/error.h"
 #include "base/parallel.h"
+#include "analysis/png.h"
 #include "integrator/path_tracer.h"
 #include "render_fixtures.h"
 #include "test_util.h"
@@ -294,5 +295,48 @@ TEST(Furnace, GlossyAndThinSpheresStayNearOne) {
         double m = covered_mean(img, 1);
         EXPECT_LT(m, 1.02) << int(type);
         EXPECT_GT(m, 0.85) << int(type);
+    }
+}
+
+// A diffuse square textured with a 2 x 2 checker of four sRGB colours, facing
+// the camera under a uniform environment of radiance 1: each quadrant's
+// radiance and albedo pass equal its texel's linear colour (its only light is
+// the sky over its hemisphere), top-left texel in the top-left quadrant.
+TEST(Texture, CheckerPlaneShowsEachTexelInItsQuadrant) {
+    const uint8_t texel[4][3] = {{230, 40, 40}, {40, 230, 40}, {40, 40, 230}, {200, 200, 200}};
+    synth::RgbImage img(2, 2);
+    for (int k = 0; k < 4; ++k) std::copy_n(texel[k], 3, img.at(k % 2, k / 2));
+    const std::string png = synth::encode_png(img);
+    RenderScene s;
+    s.name = "checker";
+    s.textures.push_back(decode_texture(reinterpret_cast<const uint8_t*>(png.data()), png.size(), "checker"));
+    s.materials[0].base = Color{0.5f};  // replaced by the texture
+    s.materials[0].texture = 0;
+    Mesh m;
+    m.name = "square";
+    m.positions = {-1, -1, 0, 1, -1, 0, 1, 1, 0, -1, 1, 0};
+    m.num_vertices = 4;
+    m.triangles = {{0, 1, 2}, {0, 2, 3}};
+    m.corner_uvs = std::make_shared<const std::vector<float>>(std::vector<float>{0, 0, 1, 0, 1, 1, 0, 0, 1, 1, 0, 1});
+    s.meshes.push_back(std::move(m));
+    // 65 x 65 pixels over [-h, h]^2 with h = 65/64: pixel centres 16 and 48 land on
+    // the texel centres x, y = -0.5 and 0.5 (the camera's right is +x, up is +y).
+    // A pixel spans 1/32 texel, so bilinear filtering moves its mean by at most
+    // ~1.6% of the contrast; the rest of the tolerance is noise.
+    const float h = 65.0f / 64.0f, dist = 4;
+    s.camera = bltest::look({0, 0, dist}, {0, 0, 0}, 2 * std::atan(h / dist) * 180 / PI);
+    s.environment.kind = EnvironmentDesc::Kind::constant;
+    s.environment.constant = Color{1.0f};
+    RenderSettings rs = small(256, 3);
+    rs.width = rs.height = 65;
+    FrameImage out = render_frame(s, 0, rs);
+    const int at[4][2] = {{16, 16}, {48, 16}, {16, 48}, {48, 48}};  // (x, y), y down: TL, TR, BL, BR
+    for (int k = 0; k < 4; ++k) {
+        const size_t i = size_t(at[k][1]) * rs.width + at[k][0];
+        for (int c = 0; c < 3; ++c) {
+            const float want = srgb_to_linear(texel[k][c] / 255.0f);
+            EXPECT_NEAR(out.albedo[i * 3 + c], want, 0.02f) << "quadrant " << k << " channel " << c;
+            EXPECT_NEAR(out.rgba[i * 4 + c], want, 0.04f) << "quadrant " << k << " channel " << c;
+        }
     }
 }

@@ -1,0 +1,80 @@
+// Base-colour textures: decoding (PNG from a glTF source, sRGB to linear),
+// bilinear lookup with wrapping and the v-up convention, and clear errors.
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "analysis/png.h"
+#include "base/error.h"
+#include "io/mesh_anim.h"
+#include "test_util.h"
+#include "world/texture.h"
+
+using namespace render;
+
+namespace {
+
+std::vector<uint8_t> png_bytes(const synth::RgbImage& img) {
+    std::string s = synth::encode_png(img);
+    return std::vector<uint8_t>(s.begin(), s.end());
+}
+
+synth::Exit error_code_of(const std::function<void()>& f) {
+    try {
+        f();
+    } catch (const synth::Error& e) {
+        return e.code();
+    }
+    return synth::Exit::ok;
+}
+
+}  // namespace
+
+TEST(Texture, GltfEmbeddedPngDecodesToLinearColour) {
+    synth::MeshAnimation a = synth::load_source((bltest::test_data() / "gltf" / "morph_quad_texture.glb").string());
+    ASSERT_FALSE(a.texture_bytes.empty());
+    Texture t = decode_texture(a.texture_bytes.data(), a.texture_bytes.size(), "fixture");
+    ASSERT_EQ(t.width, 1);
+    ASSERT_EQ(t.height, 1);
+    // make_fixtures.py embeds a 1x1 PNG of sRGB (10, 200, 30).
+    EXPECT_NEAR(t.texels[0].x, srgb_to_linear(10 / 255.0f), 1e-6f);
+    EXPECT_NEAR(t.texels[0].y, srgb_to_linear(200 / 255.0f), 1e-6f);
+    EXPECT_NEAR(t.texels[0].z, srgb_to_linear(30 / 255.0f), 1e-6f);
+    EXPECT_NEAR(srgb_to_linear(200 / 255.0f), 0.5776f, 1e-3f);  // the sRGB curve itself
+}
+
+TEST(Texture, BilinearLookupWrapsWithVUp) {
+    synth::RgbImage img(2, 2);
+    const uint8_t v[4] = {0, 255, 255, 0};  // row 0 (top): black, white; row 1: white, black
+    for (int k = 0; k < 4; ++k) std::fill_n(img.at(k % 2, k / 2), 3, v[k]);
+    auto bytes = png_bytes(img);
+    Texture t = decode_texture(bytes.data(), bytes.size(), "checker");
+    ASSERT_EQ(t.width, 2);
+    // Texel centres: exact; v = 0.75 is the top row.
+    EXPECT_FLOAT_EQ(t.lookup(0.25f, 0.75f).x, 0.0f);
+    EXPECT_FLOAT_EQ(t.lookup(0.75f, 0.75f).x, 1.0f);
+    EXPECT_FLOAT_EQ(t.lookup(0.25f, 0.25f).x, 1.0f);
+    EXPECT_FLOAT_EQ(t.lookup(0.75f, 0.25f).x, 0.0f);
+    // Between centres, across the wrap seam at u = 0 and u = 1, and a whole period away.
+    EXPECT_NEAR(t.lookup(0.5f, 0.75f).x, 0.5f, 1e-6f);
+    EXPECT_NEAR(t.lookup(0.0f, 0.75f).x, 0.5f, 1e-6f);
+    EXPECT_NEAR(t.lookup(0.125f, 0.75f).x, 0.25f, 1e-6f);  // quarter way to the wrapped white texel
+    EXPECT_NEAR(t.lookup(-0.75f, 2.75f).x, t.lookup(0.25f, 0.75f).x, 1e-6f);
+    EXPECT_NEAR(t.lookup(3.75f, -0.25f).x, t.lookup(0.75f, 0.75f).x, 1e-6f);
+}
+
+TEST(Texture, BadOrMissingImagesAreClearErrors) {
+    const uint8_t junk[16] = {'G', 'I', 'F', '8', '9', 'a'};
+    EXPECT_EQ(error_code_of([&] { decode_texture(junk, sizeof junk, "junk"); }), synth::Exit::data);
+    synth::RgbImage img(4, 4, 128);
+    auto bytes = png_bytes(img);
+    bytes.resize(bytes.size() / 2);  // truncated
+    EXPECT_EQ(error_code_of([&] { decode_texture(bytes.data(), bytes.size(), "cut"); }), synth::Exit::data);
+    bltest::TempDir dir;
+    EXPECT_EQ(error_code_of([&] { load_texture(dir / "missing.png"); }), synth::Exit::no_input);
+    std::ofstream(dir / "t.png", std::ios::binary)
+        .write(reinterpret_cast<const char*>(png_bytes(img).data()), std::streamsize(png_bytes(img).size()));
+    Texture t = load_texture(dir / "t.png");
+    EXPECT_EQ(t.width, 4);
+    EXPECT_NEAR(t.texels[5].y, srgb_to_linear(128 / 255.0f), 1e-6f);
+}
