@@ -5,8 +5,6 @@
 #include <chrono>
 #include <cstdio>
 
-#include <OpenImageIO/imageio.h>
-
 #include <algorithm>
 #include <charconv>
 #include <chrono>
@@ -14,6 +12,7 @@
 
 #include "base/error.h"
 #include "base/log.h"
+#include "image/image_io.h"
 
 namespace render {
 
@@ -94,19 +93,7 @@ std::filesystem::path frame_png_path(const BatchOutput& out, int frame) {
 }
 
 bool frame_is_complete(const std::filesystem::path& exr, int width, int height) {
-    std::error_code ec;
-    if (!std::filesystem::is_regular_file(exr, ec) || std::filesystem::file_size(exr, ec) == 0) return false;
-    // Name the format: OIIO would otherwise probe every plugin on a junk file.
-    auto in = OIIO::ImageInput::create("openexr");
-    OIIO::ImageSpec spec;
-    if (!in || !in->open(exr.string(), spec)) {
-        (void)OIIO::geterror();  // clear OIIO's per-thread error
-        return false;
-    }
-    bool ok = in->spec().width == width &&
-              in->spec().height == height && !in->spec().deep;
-    in->close();
-    return ok;
+    return exr_is_complete(exr, width, height);
 }
 
 namespace {

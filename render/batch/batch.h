@@ -34,8 +34,9 @@ struct BatchOutput {
 std::filesystem::path frame_exr_path(const BatchOutput& out, int frame);
 std::filesystem::path frame_png_path(const BatchOutput& out, int frame);
 
-/// A frame counts as done when its EXR exists, is non-empty and OIIO reads its
-/// header with the expected size; a 0-byte or unreadable file is missing.
+/// A frame counts as done when its EXR exists, its header reads with the
+/// expected size and every scanline block is present; a 0-byte, truncated or
+/// unreadable file is missing.
 bool frame_is_complete(const std::filesystem::path& exr, int width, int height);
 
 struct BatchResult {

@@ -1,8 +1,15 @@
 #include "film/exr_output.h"
 
-#include <OpenImageIO/imagebuf.h>
-#include <OpenImageIO/imagebufalgo.h>
-#include <OpenImageIO/imageio.h>
+#include <ImfChannelList.h>
+#include <ImfCompressionAttribute.h>
+#include <ImfFloatAttribute.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfIntAttribute.h>
+#include <ImfMatrixAttribute.h>
+#include <ImfOutputFile.h>
+#include <ImfStandardAttributes.h>
+#include <ImfStringAttribute.h>
 
 #include <algorithm>
 #include <cmath>
@@ -11,6 +18,7 @@
 
 #include "base/error.h"
 #include "base/file_util.h"
+#include "image/image_io.h"
 #include "util/murmur3.h"
 
 namespace render {
@@ -68,17 +76,6 @@ std::array<float, 16> exr_matrix(const Mat4& m) {
     return r;
 }
 
-void write_with_oiio(const synth::AtomicFile& file, const char* format, const OIIO::ImageSpec& spec,
-                     const void* pixels, OIIO::TypeDesc type) {
-    auto out = OIIO::ImageOutput::create(format);
-    if (!out) fail(Exit::internal, FileLoc{file.target().string()}, "OIIO has no ", format, " writer");
-    if (!out->open(file.temp_path().string(), spec))
-        fail(Exit::cant_create, FileLoc{file.target().string()}, "cannot create: ", out->geterror());
-    bool ok = out->write_image(type, pixels);
-    ok = out->close() && ok;
-    if (!ok) fail(Exit::io, FileLoc{file.target().string()}, "write failed: ", out->geterror());
-}
-
 void ensure_parent(const std::filesystem::path& path) {
     std::error_code ec;
     if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path(), ec);
@@ -105,51 +102,61 @@ void write_frame_exr(const std::filesystem::path& path, const FrameImage& img, c
     if (options.compression != "zip" && options.compression != "dwaa")
         fail(Exit::usage, loc, "unknown EXR compression '", options.compression, "' (zip or dwaa)");
     const std::vector<Channel> ch = channels_of(img, options);
-    const int nc = static_cast<int>(ch.size());
 
-    OIIO::ImageSpec spec(img.width, img.height, nc, OIIO::TypeDesc::FLOAT);
-    spec.channelnames.clear();
-    spec.channelformats.clear();
-    for (const auto& c : ch) {
-        spec.channelnames.push_back(c.name);
-        spec.channelformats.push_back(c.half ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::FLOAT);
-    }
-    spec.alpha_channel = 3;
-    spec.z_channel = options.data_passes ? 4 : -1;
-    spec.attribute("compression", options.compression == "dwaa"
-                                      ? "dwaa:" + std::to_string(options.dwa_level)
-                                      : std::string("zip"));
-    auto w2c = exr_matrix(img.world_to_camera), w2n = exr_matrix(img.world_to_ndc);
-    spec.attribute("worldtocamera", OIIO::TypeMatrix, w2c.data());
-    spec.attribute("worldtoNDC", OIIO::TypeMatrix, w2n.data());
-    spec.attribute("backlot/frame", img.frame);
-    spec.attribute("backlot/scene", img.scene_name);
-    spec.attribute("backlot/seed", std::to_string(img.seed));
-    spec.attribute("backlot/spp", img.spp);
-    spec.attribute("backlot/render_seconds", static_cast<float>(img.render_seconds));
-    spec.attribute("backlot/build_seconds", static_cast<float>(img.build_seconds));
+    Imf::Header header(img.width, img.height);
+    header.compression() = options.compression == "dwaa" ? Imf::DWAA_COMPRESSION : Imf::ZIP_COMPRESSION;
+    if (options.compression == "dwaa") header.dwaCompressionLevel() = float(options.dwa_level);
+    for (const auto& c : ch) header.channels().insert(c.name, Imf::Channel(c.half ? Imf::HALF : Imf::FLOAT));
+    auto m44 = [](const Mat4& m) {
+        const std::array<float, 16> r = exr_matrix(m);
+        return Imath::M44f(r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8], r[9], r[10], r[11], r[12],
+                           r[13], r[14], r[15]);
+    };
+    Imf::addWorldToCamera(header, m44(img.world_to_camera));
+    Imf::addWorldToNDC(header, m44(img.world_to_ndc));
+    header.insert("backlot/frame", Imf::IntAttribute(img.frame));
+    header.insert("backlot/scene", Imf::StringAttribute(img.scene_name));
+    header.insert("backlot/seed", Imf::StringAttribute(std::to_string(img.seed)));
+    header.insert("backlot/spp", Imf::IntAttribute(img.spp));
+    header.insert("backlot/render_seconds", Imf::FloatAttribute(static_cast<float>(img.render_seconds)));
+    header.insert("backlot/build_seconds", Imf::FloatAttribute(static_cast<float>(img.build_seconds)));
     if (options.cryptomatte && img.crypto_ranks > 0) {
         for (const auto& [layer, names] : {std::pair{CRYPTO_INSTANCE_LAYER, &img.instance_names},
                                            std::pair{CRYPTO_TEMPLATE_LAYER, &img.template_names}}) {
             std::string prefix = "cryptomatte/" + cryptomatte_key(layer) + "/";
-            spec.attribute(prefix + "name", layer);
-            spec.attribute(prefix + "hash", "MurmurHash3_32");
-            spec.attribute(prefix + "conversion", "uint32_to_float32");
-            spec.attribute(prefix + "manifest", cryptomatte_manifest(*names));
+            header.insert(prefix + "name", Imf::StringAttribute(layer));
+            header.insert(prefix + "hash", Imf::StringAttribute("MurmurHash3_32"));
+            header.insert(prefix + "conversion", Imf::StringAttribute("uint32_to_float32"));
+            header.insert(prefix + "manifest", Imf::StringAttribute(cryptomatte_manifest(*names)));
         }
     }
-
-    // Interleave into one float buffer; OIIO converts R,G,B,A to half.
-    std::vector<float> buf(img.pixels() * nc);
-    for (int c = 0; c < nc; ++c) {
-        const Channel& k = ch[size_t(c)];
-        const float* src = k.data->data();
-        for (size_t i = 0; i < img.pixels(); ++i)
-            buf[i * nc + c] = src[i * k.stride + k.offset];
+    // Float slices read the frame's own arrays in place; half channels (R,G,B,A)
+    // are converted here, since OpenEXR converts types only when reading.
+    Imf::FrameBuffer fb;
+    std::vector<std::vector<Imath::half>> halves;
+    halves.reserve(ch.size());  // slices point into these: no reallocation
+    for (const auto& c : ch) {
+        const float* base = c.data->data() + c.offset;
+        if (c.half) {
+            std::vector<Imath::half> h(img.pixels());
+            for (size_t i = 0; i < h.size(); ++i) h[i] = Imath::half(base[i * size_t(c.stride)]);
+            halves.push_back(std::move(h));
+            fb.insert(c.name, Imf::Slice(Imf::HALF, reinterpret_cast<char*>(halves.back().data()), sizeof(Imath::half),
+                                         sizeof(Imath::half) * img.width));
+        } else {
+            fb.insert(c.name, Imf::Slice(Imf::FLOAT, const_cast<char*>(reinterpret_cast<const char*>(base)),
+                                         size_t(c.stride) * sizeof(float), size_t(c.stride) * img.width * sizeof(float)));
+        }
     }
     ensure_parent(path);
     synth::AtomicFile file(path);
-    write_with_oiio(file, "openexr", spec, buf.data(), OIIO::TypeDesc::FLOAT);
+    try {
+        Imf::OutputFile out(file.temp_path().c_str(), header);
+        out.setFrameBuffer(fb);
+        out.writePixels(img.height);
+    } catch (const std::exception& e) {
+        fail(Exit::io, loc, "EXR write failed: ", e.what());
+    }
     file.commit();
 }
 
@@ -162,57 +169,90 @@ float linear_to_srgb(float x) {
 void write_preview_png(const std::filesystem::path& path, const FrameImage& img) {
     FileLoc loc{path.string()};
     if (img.rgba.size() != img.pixels() * 4) fail(Exit::internal, loc, "frame image is empty");
-    std::vector<uint8_t> px(img.pixels() * 3);
+    Rgb8Image px;
+    px.width = img.width, px.height = img.height;
+    px.rgb.resize(img.pixels() * 3);
     for (size_t i = 0; i < img.pixels(); ++i)
         for (int c = 0; c < 3; ++c)
-            px[i * 3 + c] = static_cast<uint8_t>(std::lround(linear_to_srgb(img.rgba[i * 4 + c]) * 255.0f));
-    OIIO::ImageSpec spec(img.width, img.height, 3, OIIO::TypeDesc::UINT8);
-    spec.attribute("oiio:ColorSpace", "sRGB");
+            px.rgb[i * 3 + c] = static_cast<uint8_t>(std::lround(linear_to_srgb(img.rgba[i * 4 + c]) * 255.0f));
     ensure_parent(path);
-    synth::AtomicFile file(path);
-    write_with_oiio(file, "png", spec, px.data(), OIIO::TypeDesc::UINT8);
-    file.commit();
+    write_png_file(path, px);
 }
+
+namespace {
+
+// Box-filtered downscale (bilinear when enlarging) of linear or sRGB floats.
+std::vector<float> resize_rgb(const std::vector<float>& src, int sw, int sh, int dw, int dh) {
+    std::vector<float> out(size_t(dw) * dh * 3, 0.0f);
+    const double fx = double(sw) / dw, fy = double(sh) / dh;
+    for (int y = 0; y < dh; ++y)
+        for (int x = 0; x < dw; ++x) {
+            const int x0 = std::min(sw - 1, int(x * fx)), x1 = std::max(x0 + 1, std::min(sw, int((x + 1) * fx)));
+            const int y0 = std::min(sh - 1, int(y * fy)), y1 = std::max(y0 + 1, std::min(sh, int((y + 1) * fy)));
+            double acc[3] = {0, 0, 0};
+            for (int j = y0; j < y1; ++j)
+                for (int i = x0; i < x1; ++i)
+                    for (int c = 0; c < 3; ++c) acc[c] += src[(size_t(j) * sw + i) * 3 + c];
+            const double n = double(x1 - x0) * (y1 - y0);
+            for (int c = 0; c < 3; ++c) out[(size_t(y) * dw + x) * 3 + c] = float(acc[c] / n);
+        }
+    return out;
+}
+
+}  // namespace
 
 void write_contact_sheet(const std::filesystem::path& path,
                          const std::vector<std::filesystem::path>& images, int columns, int thumb_width) {
     FileLoc loc{path.string()};
     if (images.empty()) fail(Exit::usage, loc, "contact sheet: no images");
     if (columns < 1 || thumb_width < 8) fail(Exit::usage, loc, "contact sheet: bad layout");
-    std::vector<OIIO::ImageBuf> thumbs;
+    struct Thumb {
+        int h;
+        std::vector<float> srgb;  // thumb_width by h by 3, in [0, 1]
+    };
+    std::vector<Thumb> thumbs;
     int thumb_h = 0;
     for (const auto& p : images) {
         if (!std::filesystem::exists(p)) fail(Exit::no_input, FileLoc{p.string()}, "image not found");
-        OIIO::ImageBuf src(p.string());
-        if (!src.read(0, 0, true, OIIO::TypeDesc::FLOAT))
-            fail(Exit::data, FileLoc{p.string()}, "cannot read image: ", src.geterror());
-        const auto& s = src.spec();
-        if (s.width <= 0 || s.height <= 0 || int64_t(s.width) * s.height > (int64_t(1) << 28))
+        std::vector<float> px;
+        int w = 0, h = 0;
+        std::string ext = p.extension().string();
+        std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
+        if (ext == ".exr") {
+            // EXR thumbnails are linear: encode them like the PNG previews.
+            RgbfImage im = read_exr_rgb(p, int64_t(1) << 28);
+            w = im.width, h = im.height;
+            px.resize(im.rgb.size());
+            for (size_t i = 0; i < px.size(); ++i) px[i] = linear_to_srgb(im.rgb[i]);
+        } else {
+            const std::vector<uint8_t> bytes = synth::read_file_bytes(p, uint64_t(1) << 30);
+            Rgb8Image im = decode_png_or_jpeg(bytes.data(), bytes.size(), p.string());
+            w = im.width, h = im.height;
+            px.resize(im.rgb.size());
+            for (size_t i = 0; i < px.size(); ++i) px[i] = im.rgb[i] / 255.0f;
+        }
+        if (w <= 0 || h <= 0 || int64_t(w) * h > (int64_t(1) << 28))
             fail(Exit::data, FileLoc{p.string()}, "image size out of range");
-        int th = std::max(1, static_cast<int>(std::lround(double(thumb_width) * s.height / s.width)));
+        const int th = std::max(1, static_cast<int>(std::lround(double(thumb_width) * h / w)));
         thumb_h = std::max(thumb_h, th);
-        OIIO::ImageBuf rgb = OIIO::ImageBufAlgo::channels(src, 3, {0, s.nchannels > 1 ? 1 : 0, s.nchannels > 2 ? 2 : 0});
-        OIIO::ROI roi(0, thumb_width, 0, th, 0, 1, 0, 3);
-        OIIO::ImageBuf small = OIIO::ImageBufAlgo::resize(rgb, "", 0, roi);
-        // EXR thumbnails are linear: encode them like the PNG previews.
-        if (std::string(src.file_format_name()) == "openexr")
-            small = OIIO::ImageBufAlgo::colorconvert(small, "linear", "sRGB");
-        thumbs.push_back(std::move(small));
+        thumbs.push_back({th, resize_rgb(px, w, h, thumb_width, th)});
     }
     const int n = static_cast<int>(thumbs.size());
     const int cols = std::min(columns, n), rows = (n + cols - 1) / cols;
-    OIIO::ImageSpec spec(cols * thumb_width, rows * thumb_h, 3, OIIO::TypeDesc::FLOAT);
-    OIIO::ImageBuf sheet(spec);
-    OIIO::ImageBufAlgo::zero(sheet);
-    for (int k = 0; k < n; ++k)
-        OIIO::ImageBufAlgo::paste(sheet, (k % cols) * thumb_width, (k / cols) * thumb_h, 0, 0, thumbs[size_t(k)]);
-    std::vector<uint8_t> px(size_t(spec.width) * spec.height * 3);
-    sheet.get_pixels(OIIO::ROI::All(), OIIO::TypeDesc::UINT8, px.data());
-    OIIO::ImageSpec out_spec(spec.width, spec.height, 3, OIIO::TypeDesc::UINT8);
+    Rgb8Image sheet;
+    sheet.width = cols * thumb_width, sheet.height = rows * thumb_h;
+    sheet.rgb.assign(size_t(sheet.width) * sheet.height * 3, 0);
+    for (int k = 0; k < n; ++k) {
+        const Thumb& t = thumbs[size_t(k)];
+        const int ox = (k % cols) * thumb_width, oy = (k / cols) * thumb_h;
+        for (int y = 0; y < t.h; ++y)
+            for (int x = 0; x < thumb_width; ++x)
+                for (int c = 0; c < 3; ++c)
+                    sheet.rgb[(size_t(oy + y) * sheet.width + ox + x) * 3 + c] = static_cast<uint8_t>(
+                        std::lround(std::clamp(t.srgb[(size_t(y) * thumb_width + x) * 3 + c], 0.0f, 1.0f) * 255.0f));
+    }
     ensure_parent(path);
-    synth::AtomicFile file(path);
-    write_with_oiio(file, "png", out_spec, px.data(), OIIO::TypeDesc::UINT8);
-    file.commit();
+    write_png_file(path, sheet);
 }
 
 }  // namespace render

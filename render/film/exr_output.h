@@ -40,7 +40,7 @@ std::string cryptomatte_manifest(const std::vector<std::string>& names);
 /// sRGB 8-bit PNG of the beauty (clamped, alpha ignored).
 void write_preview_png(const std::filesystem::path& path, const FrameImage& img);
 
-/// Grid of previews (PNG/EXR files, read back with OIIO) scaled to `thumb_width`
+/// Grid of previews (PNG, JPEG or EXR files) scaled to `thumb_width`
 /// pixels wide, `columns` per row, into one PNG. Missing inputs are errors.
 void write_contact_sheet(const std::filesystem::path& path,
                          const std::vector<std::filesystem::path>& images, int columns = 4,

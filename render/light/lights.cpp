@@ -1,12 +1,11 @@
 #include "light/lights.h"
 
-#include <OpenImageIO/imageio.h>
-
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 
 #include "base/error.h"
+#include "image/image_io.h"
 
 namespace render {
 
@@ -133,28 +132,12 @@ Environment Environment::build(const EnvironmentDesc& desc, const SunDesc& sun_d
             FileLoc loc{desc.map_path};
             if (!std::filesystem::exists(desc.map_path))
                 fail(Exit::no_input, loc, "environment map not found");
-            // Only OpenEXR, named explicitly (OIIO 2.4.7 predates later security fixes).
-            auto in = OIIO::ImageInput::create("openexr");
-            OIIO::ImageSpec open_spec;
-            if (!in || !in->open(desc.map_path, open_spec))
-                fail(Exit::data, loc, "cannot read environment map (OpenEXR expected): ",
-                     in ? in->geterror() : OIIO::geterror());
-            const OIIO::ImageSpec& spec = in->spec();
-            // Never read deep EXRs (CVE-2023-5841 in Debian's OpenEXR 3.1.5).
-            if (spec.deep) fail(Exit::data, loc, "deep images are not accepted as environment maps");
-            if (spec.width <= 0 || spec.height <= 0 ||
-                int64_t(spec.width) * spec.height > desc.max_map_pixels)
-                fail(Exit::data, loc, "environment map size ", spec.width, "x", spec.height,
-                     " is outside the allowed range");
-            int nc = spec.nchannels;
-            std::vector<float> px(size_t(spec.width) * spec.height * nc);
-            if (!in->read_image(0, 0, 0, nc, OIIO::TypeDesc::FLOAT, px.data()))
-                fail(Exit::data, loc, "cannot read environment map: ", in->geterror());
-            env.m_w = spec.width, env.m_h = spec.height;
+            // Only flat OpenEXR (deep and multi-part files are refused by the reader).
+            RgbfImage img = read_exr_rgb(desc.map_path, desc.max_map_pixels);
+            env.m_w = img.width, env.m_h = img.height;
             env.m_pixels.resize(size_t(env.m_w) * env.m_h);
             for (size_t i = 0; i < env.m_pixels.size(); ++i) {
-                const float* p = &px[i * nc];
-                Color c = nc >= 3 ? Color{p[0], p[1], p[2]} : Color{p[0]};
+                Color c{img.rgb[i * 3], img.rgb[i * 3 + 1], img.rgb[i * 3 + 2]};
                 // Negative or non-finite texels would poison every pixel they light.
                 for (int a = 0; a < 3; ++a)
                     if (!std::isfinite(c[a]) || c[a] < 0) c[a] = 0;

@@ -55,7 +55,7 @@ private:
 
 class Environment {
 public:
-    /// Builds tables (sky from the sun's direction; map read with OIIO).
+    /// Builds tables (sky from the sun's direction; map read with OpenEXR).
     /// Throws synth::Error (no_input / data) for a missing or unusable map.
     static Environment build(const EnvironmentDesc& desc, const SunDesc& sun);
 

@@ -1,13 +1,11 @@
 #include "world/texture.h"
 
-#include <OpenImageIO/filesystem.h>
-#include <OpenImageIO/imageio.h>
-
 #include <cmath>
 #include <fstream>
 #include <iterator>
 
 #include "base/error.h"
+#include "image/image_io.h"
 
 namespace render {
 
@@ -40,42 +38,16 @@ Color Texture::lookup(float u, float v) const {
 }
 
 Texture decode_texture(const uint8_t* bytes, size_t size, const std::string& what) {
-    FileLoc loc{what};
-    const char* format = nullptr;
-    if (size >= 8 && bytes[0] == 0x89 && bytes[1] == 'P' && bytes[2] == 'N' && bytes[3] == 'G')
-        format = "png";
-    else if (size >= 3 && bytes[0] == 0xFF && bytes[1] == 0xD8 && bytes[2] == 0xFF)
-        format = "jpeg";
-    if (!format) fail(Exit::data, loc, "texture is neither PNG nor JPEG");
-    // Name the reader: OIIO 2.4.7 would otherwise probe every plugin, and only
-    // these two formats are accepted as textures.
-    auto in = OIIO::ImageInput::create(format);
-    if (!in || !in->supports("ioproxy")) fail(Exit::internal, loc, "OIIO cannot read ", format, " from memory");
-    OIIO::Filesystem::IOMemReader mem(const_cast<uint8_t*>(bytes), size);
-    OIIO::ImageSpec config;
-    void* proxy = &mem;
-    config.attribute("oiio:ioproxy", OIIO::TypeDesc::PTR, &proxy);
-    OIIO::ImageSpec spec;
-    if (!in->open(std::string("texture.") + format, spec, config))
-        fail(Exit::data, loc, "cannot decode the ", format, " texture: ", in->geterror());
-    if (spec.width <= 0 || spec.height <= 0 || spec.width > MAX_TEXTURE_SIDE || spec.height > MAX_TEXTURE_SIDE ||
-        spec.nchannels < 1)
-        fail(Exit::data, loc, "texture size ", spec.width, "x", spec.height, " is outside the allowed range");
-    const int nc = spec.nchannels;
-    std::vector<float> px(size_t(spec.width) * spec.height * nc);
-    if (!in->read_image(0, 0, 0, nc, OIIO::TypeDesc::FLOAT, px.data()))
-        fail(Exit::data, loc, "cannot decode the ", format, " texture: ", in->geterror());
-    in->close();
+    // Only PNG and JPEG, told by their first bytes (never by a name).
+    Rgb8Image img = decode_png_or_jpeg(bytes, size, what, MAX_TEXTURE_SIDE);
     Texture t;
     t.name = what;
-    t.width = spec.width, t.height = spec.height;
+    t.width = img.width, t.height = img.height;
     t.texels.resize(size_t(t.width) * t.height);
-    // Grey images (1-2 channels) repeat their first channel; alpha is dropped.
-    const int g = nc >= 3 ? 1 : 0, b = nc >= 3 ? 2 : 0;
-    for (size_t i = 0; i < t.texels.size(); ++i) {
-        const float* p = &px[i * nc];
-        t.texels[i] = Color{srgb_to_linear(p[0]), srgb_to_linear(p[g]), srgb_to_linear(p[b])};
-    }
+    float lut[256];
+    for (int k = 0; k < 256; ++k) lut[k] = srgb_to_linear(k / 255.0f);
+    for (size_t i = 0; i < t.texels.size(); ++i)
+        t.texels[i] = Color{lut[img.rgb[i * 3]], lut[img.rgb[i * 3 + 1]], lut[img.rgb[i * 3 + 2]]};
     return t;
 }
 

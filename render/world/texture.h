@@ -26,8 +26,9 @@ struct Texture {
 constexpr int MAX_TEXTURE_SIDE = 16384;
 
 /// Decode PNG or JPEG bytes (the type is told by the first bytes, never by a
-/// name). 8- and 16-bit images are taken as sRGB-encoded and converted to
-/// linear; alpha is ignored. Throws synth::Error (Exit::data) naming `what`.
+/// name) with libpng / libjpeg. Texels are taken as sRGB-encoded (16-bit PNGs
+/// are reduced to 8 bits first) and converted to linear; alpha is ignored.
+/// Throws synth::Error (Exit::data) naming `what`.
 Texture decode_texture(const uint8_t* bytes, size_t size, const std::string& what);
 
 /// Read and decode an image file. Throws synth::Error (Exit::no_input when it is

@@ -1,0 +1,191 @@
+#include "image/image_io.h"
+
+#include <ImfChannelList.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfInputFile.h>
+#include <ImfTestFile.h>
+#include <jpeglib.h>
+#include <png.h>
+
+#include <csetjmp>
+#include <cstring>
+#include <memory>
+
+#include "base/error.h"
+#include "base/file_util.h"
+
+namespace render {
+
+using synth::Exit;
+using synth::fail;
+using synth::FileLoc;
+
+std::vector<uint8_t> encode_png(const Rgb8Image& image) {
+    png_image pi;
+    std::memset(&pi, 0, sizeof pi);
+    pi.version = PNG_IMAGE_VERSION;
+    pi.width = png_uint_32(image.width);
+    pi.height = png_uint_32(image.height);
+    pi.format = PNG_FORMAT_RGB;
+    png_alloc_size_t size = 0;
+    const png_int_32 stride = png_int_32(image.width) * 3;
+    if (!png_image_write_to_memory(&pi, nullptr, &size, 0, image.rgb.data(), stride, nullptr))
+        fail(Exit::internal, FileLoc{}, "PNG encoding failed: ", pi.message);
+    std::vector<uint8_t> out(size);
+    if (!png_image_write_to_memory(&pi, out.data(), &size, 0, image.rgb.data(), stride, nullptr))
+        fail(Exit::internal, FileLoc{}, "PNG encoding failed: ", pi.message);
+    out.resize(size);
+    return out;
+}
+
+void write_png_file(const std::filesystem::path& path, const Rgb8Image& image) {
+    if (image.width <= 0 || image.height <= 0 || image.rgb.size() != size_t(image.width) * image.height * 3)
+        fail(Exit::internal, FileLoc{path.string()}, "PNG image is empty or inconsistent");
+    const std::vector<uint8_t> bytes = encode_png(image);
+    synth::write_file_atomic(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+}
+
+const char* sniff_image_type(const uint8_t* b, size_t n) {
+    if (n >= 8 && std::memcmp(b, "\x89PNG\r\n\x1a\n", 8) == 0) return "png";
+    if (n >= 3 && b[0] == 0xFF && b[1] == 0xD8 && b[2] == 0xFF) return "jpeg";
+    return "";
+}
+
+namespace {
+
+Rgb8Image decode_png(const uint8_t* bytes, size_t size, const FileLoc& loc, int max_side) {
+    png_image pi;
+    std::memset(&pi, 0, sizeof pi);
+    pi.version = PNG_IMAGE_VERSION;
+    if (!png_image_begin_read_from_memory(&pi, bytes, size))
+        fail(Exit::data, loc, "cannot decode the PNG: ", pi.message);
+    if (pi.width == 0 || pi.height == 0 || pi.width > png_uint_32(max_side) || pi.height > png_uint_32(max_side)) {
+        png_image_free(&pi);
+        fail(Exit::data, loc, "PNG size ", pi.width, "x", pi.height, " is outside the allowed range");
+    }
+    pi.format = PNG_FORMAT_RGB;
+    Rgb8Image img;
+    img.width = int(pi.width), img.height = int(pi.height);
+    img.rgb.resize(size_t(img.width) * img.height * 3);
+    // Alpha is composed on black only if present; textures ignore alpha anyway.
+    if (!png_image_finish_read(&pi, nullptr, img.rgb.data(), png_int_32(img.width) * 3, nullptr))
+        fail(Exit::data, loc, "cannot decode the PNG: ", pi.message);
+    return img;
+}
+
+struct JpegError {
+    jpeg_error_mgr mgr;
+    std::jmp_buf jump;
+    char message[JMSG_LENGTH_MAX];
+};
+
+void jpeg_error_exit(j_common_ptr cinfo) {
+    auto* e = reinterpret_cast<JpegError*>(cinfo->err);
+    (*cinfo->err->format_message)(cinfo, e->message);
+    std::longjmp(e->jump, 1);
+}
+
+// No C++ objects with destructors live between setjmp and longjmp here.
+bool decode_jpeg_raw(const uint8_t* bytes, size_t size, int max_side, Rgb8Image& img, char* message) {
+    jpeg_decompress_struct cinfo;
+    JpegError err;
+    cinfo.err = jpeg_std_error(&err.mgr);
+    err.mgr.error_exit = jpeg_error_exit;
+    std::strcpy(err.message, "unknown error");
+    if (setjmp(err.jump)) {
+        jpeg_destroy_decompress(&cinfo);
+        std::strcpy(message, err.message);
+        return false;
+    }
+    jpeg_create_decompress(&cinfo);
+    jpeg_mem_src(&cinfo, bytes, static_cast<unsigned long>(size));
+    jpeg_read_header(&cinfo, TRUE);
+    if (cinfo.image_width == 0 || cinfo.image_height == 0 || cinfo.image_width > JDIMENSION(max_side) ||
+        cinfo.image_height > JDIMENSION(max_side)) {
+        jpeg_destroy_decompress(&cinfo);
+        std::strcpy(message, "image size is outside the allowed range");
+        return false;
+    }
+    cinfo.out_color_space = JCS_RGB;
+    jpeg_start_decompress(&cinfo);
+    img.width = int(cinfo.output_width), img.height = int(cinfo.output_height);
+    img.rgb.resize(size_t(img.width) * img.height * 3);
+    while (cinfo.output_scanline < cinfo.output_height) {
+        JSAMPROW row = img.rgb.data() + size_t(cinfo.output_scanline) * img.width * 3;
+        jpeg_read_scanlines(&cinfo, &row, 1);
+    }
+    jpeg_finish_decompress(&cinfo);
+    jpeg_destroy_decompress(&cinfo);
+    return true;
+}
+
+}  // namespace
+
+Rgb8Image decode_png_or_jpeg(const uint8_t* bytes, size_t size, const std::string& what, int max_side) {
+    FileLoc loc{what};
+    const std::string type = sniff_image_type(bytes, size);
+    if (type == "png") return decode_png(bytes, size, loc, max_side);
+    if (type != "jpeg") fail(Exit::data, loc, "image is neither PNG nor JPEG");
+    Rgb8Image img;
+    char message[JMSG_LENGTH_MAX + 64];
+    if (!decode_jpeg_raw(bytes, size, max_side, img, message))
+        fail(Exit::data, loc, "cannot decode the JPEG: ", message);
+    return img;
+}
+
+RgbfImage read_exr_rgb(const std::filesystem::path& path, int64_t max_pixels) {
+    FileLoc loc{path.string()};
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(path, ec)) fail(Exit::no_input, loc, "image not found");
+    bool tiled = false, deep = false, multipart = false;
+    if (!Imf::isOpenExrFile(path.c_str(), tiled, deep, multipart))
+        fail(Exit::data, loc, "not an OpenEXR file");
+    // Never read deep EXRs (CVE-2023-5841 in Debian's OpenEXR 3.1.5).
+    if (deep) fail(Exit::data, loc, "deep EXR images are not accepted");
+    if (multipart) fail(Exit::data, loc, "multi-part EXR images are not accepted");
+    try {
+        Imf::InputFile in(path.c_str());
+        const Imath::Box2i dw = in.header().dataWindow();
+        const int64_t w = int64_t(dw.max.x) - dw.min.x + 1, h = int64_t(dw.max.y) - dw.min.y + 1;
+        if (w <= 0 || h <= 0 || w * h > max_pixels)
+            fail(Exit::data, loc, "EXR size ", w, "x", h, " is outside the allowed range");
+        RgbfImage img;
+        img.width = int(w), img.height = int(h);
+        img.rgb.assign(size_t(w * h) * 3, 0.0f);
+        const Imf::ChannelList& ch = in.header().channels();
+        const bool grey = !ch.findChannel("R") && ch.findChannel("Y");
+        Imf::FrameBuffer fb;
+        // The slice base is offset so that data-window pixel (min.x, min.y) lands at index 0.
+        char* base = reinterpret_cast<char*>(img.rgb.data()) -
+                     (int64_t(dw.min.x) + int64_t(dw.min.y) * w) * int64_t(3 * sizeof(float));
+        const char* names[3] = {"R", "G", "B"};
+        for (int c = 0; c < 3; ++c)
+            fb.insert(grey ? "Y" : names[c], Imf::Slice(Imf::FLOAT, base + c * sizeof(float), 3 * sizeof(float),
+                                                        size_t(w) * 3 * sizeof(float), 1, 1, 0.0));
+        in.setFrameBuffer(fb);
+        in.readPixels(dw.min.y, dw.max.y);
+        return img;
+    } catch (const synth::Error&) {
+        throw;
+    } catch (const std::exception& e) {
+        fail(Exit::data, loc, "cannot read the EXR: ", e.what());
+    }
+}
+
+bool exr_is_complete(const std::filesystem::path& path, int width, int height) {
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(path, ec) || std::filesystem::file_size(path, ec) == 0) return false;
+    try {
+        bool tiled = false, deep = false, multipart = false;
+        if (!Imf::isOpenExrFile(path.c_str(), tiled, deep, multipart) || deep || multipart) return false;
+        Imf::InputFile in(path.c_str());
+        const Imath::Box2i dw = in.header().dataWindow();
+        if (dw.max.x - dw.min.x + 1 != width || dw.max.y - dw.min.y + 1 != height) return false;
+        return in.isComplete();
+    } catch (const std::exception&) {
+        return false;
+    }
+}
+
+}  // namespace render

@@ -1,0 +1,46 @@
+// Reading and writing the image files the renderer needs, with libpng,
+// libjpeg and OpenEXR directly (see CMakeLists.txt for why not OIIO).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace render {
+
+/// 8-bit RGB, row 0 at the top.
+struct Rgb8Image {
+    int width = 0, height = 0;
+    std::vector<uint8_t> rgb;  ///< height by width by 3
+};
+
+/// Linear float RGB, row 0 at the top.
+struct RgbfImage {
+    int width = 0, height = 0;
+    std::vector<float> rgb;  ///< height by width by 3
+};
+
+/// PNG file bytes of an 8-bit RGB image (zlib-compressed).
+std::vector<uint8_t> encode_png(const Rgb8Image& image);
+/// encode_png written atomically. Throws synth::Error (Exit::cant_create / io).
+void write_png_file(const std::filesystem::path& path, const Rgb8Image& image);
+
+/// Decode PNG or JPEG bytes (type from the first bytes) to 8-bit RGB: grey
+/// is expanded, alpha dropped, 16-bit reduced. Images with a side over
+/// `max_side` are refused. Throws synth::Error (Exit::data) naming `what`.
+Rgb8Image decode_png_or_jpeg(const uint8_t* bytes, size_t size, const std::string& what,
+                             int max_side = 16384);
+/// "png", "jpeg" or "" from the first bytes.
+const char* sniff_image_type(const uint8_t* bytes, size_t size);
+
+/// R, G, B (or Y) of a scanline or tiled EXR as float; deep and multi-part
+/// files and images over `max_pixels` are refused. Missing channels read 0
+/// (a Y-only file fills all three). Throws synth::Error (no_input / data).
+RgbfImage read_exr_rgb(const std::filesystem::path& path, int64_t max_pixels);
+
+/// Whether `path` is a complete, readable, flat EXR of that size: the header
+/// parses and the last scanline block is present (a truncated file is not).
+bool exr_is_complete(const std::filesystem::path& path, int width, int height);
+
+}  // namespace render

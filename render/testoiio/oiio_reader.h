@@ -1,0 +1,11 @@
+// OpenImageIO as the tests' independent reader of the renderer's files.
+#pragma once
+
+#include <string>
+
+namespace render {
+
+/// OIIO's version and whether it can read OpenEXR and PNG (for test messages).
+std::string test_reader_description();
+
+}  // namespace render
