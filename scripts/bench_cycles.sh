@@ -10,7 +10,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 FLAGS=${1:-100} RES=${2:-14} W=${3:-640} H=${4:-360} SPP=${5:-16} LEN=${6:-4} REPEAT=${7:-3}
 BLENDER=${BLENDER:-blender}
-BIN=build/bin/backlot-render
+BIN=${BIN:-build/bin/backlot-render}  # BIN=... compares another build
 command -v "$BLENDER" >/dev/null || { echo "blender not installed (scripts/setup --peers)" >&2; exit 69; }
 [ -x "$BIN" ] || { echo "$BIN missing: run scripts/build" >&2; exit 69; }
 SCENE=$(BENCH_SCENE_ONLY=1 scripts/bench_render.sh "$FLAGS" "$RES" "$W" "$H" "$SPP" "$LEN" 1)

@@ -10,7 +10,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 FLAGS=${1:-100} RES=${2:-14} W=${3:-640} H=${4:-360} SPP=${5:-16} LEN=${6:-4} REPEAT=${7:-3}
-BIN=build/bin/backlot-render
+BIN=${BIN:-build/bin/backlot-render}  # BIN=... compares another build
 OUT=out/bench_render
 SCENE="$OUT/flags_${FLAGS}x${RES}.obj"
 mkdir -p "$OUT"
