@@ -4,6 +4,7 @@
 #include <OpenImageIO/imageio.h>
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <csignal>
 #include <fstream>
 
@@ -177,4 +178,77 @@ TEST(SceneRender, SigtermMidBatchLeavesNoPartialFileAndResumeFinishes) {
     auto j = nlohmann::json::parse(r.out);
     EXPECT_EQ(j["skipped"], complete);
     EXPECT_EQ(j["rendered"], 6 - complete);
+}
+
+// A scene's material.texture reaches the renderer: the flag sample has UVs, so
+// with a uniform sRGB (40, 160, 220) texture every flag pixel's albedo is that
+// colour in linear (the template colour [0.8, 0.1, 0.1] must not show), while
+// a texture file that does not exist is a missing-input error.
+TEST(SceneRender, MaterialTextureBecomesTheBaseColour) {
+    TempDir dir;
+    {
+        // 4 x 4 PNG of one colour, written by OIIO (an independent encoder).
+        auto out = OIIO::ImageOutput::create("png");
+        ASSERT_TRUE(out);
+        OIIO::ImageSpec spec(4, 4, 3, OIIO::TypeDesc::UINT8);
+        ASSERT_TRUE(out->open((dir / "blue.png").string(), spec));
+        std::vector<uint8_t> px(4 * 4 * 3);
+        for (size_t i = 0; i < px.size(); i += 3) px[i] = 40, px[i + 1] = 160, px[i + 2] = 220;
+        ASSERT_TRUE(out->write_image(OIIO::TypeDesc::UINT8, px.data()));
+        out->close();
+    }
+    std::string scene = R"(version = 1
+[scene]
+name = "textured"
+frames = 2
+seed = 1
+[[template]]
+name = "flag"
+source = "sample:flag"
+material = { color = [0.8, 0.1, 0.1], two_sided = true, texture = "TEX" }
+yaw_deg = [0, 0]
+[[region]]
+template = "flag"
+polygon = [[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]]
+count = 1
+[camera]
+position = [0, 1.5, -4]
+look_at = [0, 1.2, 0]
+fov_deg = 40
+[render]
+width = 48
+height = 32
+spp = 2
+max_depth = 2
+)";
+    auto write_scene = [&](const std::string& tex) {
+        std::string s = scene;
+        s.replace(s.find("TEX"), 3, tex);
+        std::ofstream(dir / "textured.toml") << s;
+    };
+    write_scene("blue.png");
+    auto r = run_command(render_cmd((dir / "textured.toml").string() + " --out " + (dir / "o").string() + " --frames 0"));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    auto in = OIIO::ImageInput::open((dir / "o" / "frames" / "textured.0000.exr").string());
+    ASSERT_TRUE(in);
+    const auto& spec = in->spec();
+    std::vector<float> px(size_t(spec.width) * spec.height * spec.nchannels);
+    ASSERT_TRUE(in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, px.data()));
+    const int ar = spec.channelindex("albedo.R"), ag = spec.channelindex("albedo.G"), ab = spec.channelindex("albedo.B");
+    auto lin = [](float b) { return b <= 0.04045f ? b / 12.92f : std::pow((b + 0.055f) / 1.055f, 2.4f); };
+    const float want[3] = {lin(40 / 255.0f), lin(160 / 255.0f), lin(220 / 255.0f)};
+    int textured = 0, template_colour = 0;
+    for (size_t i = 0; i < size_t(spec.width) * spec.height; ++i) {
+        const float* p = &px[i * spec.nchannels];
+        if (std::abs(p[ar] - want[0]) < 1e-4f && std::abs(p[ag] - want[1]) < 1e-4f && std::abs(p[ab] - want[2]) < 1e-4f)
+            ++textured;
+        if (std::abs(p[ar] - 0.8f) < 1e-3f && std::abs(p[ag] - 0.1f) < 1e-3f) ++template_colour;
+    }
+    EXPECT_GT(textured, 20) << "flag pixels with the texture's colour";
+    EXPECT_EQ(template_colour, 0);
+
+    write_scene("missing.png");
+    r = run_command(render_cmd((dir / "textured.toml").string() + " --out " + (dir / "m").string() + " --frames 0"));
+    EXPECT_EQ(r.exit_code, 66) << r.err;
+    EXPECT_NE(r.err.find("missing.png"), std::string::npos) << r.err;
 }
