@@ -195,10 +195,8 @@ TEST(Determinism, PreviewRefitMatchesFreshPreviewBuild) {
     r.render(0);
     FrameImage refit = r.render(8);
     FrameImage fresh = render_frame(s, 8, rs);
-    // Geometry is identical; only the BVH differs, which must not change any hit.
-    double diff = 0;
-    for (size_t i = 0; i < refit.rgba.size(); ++i) diff += std::abs(refit.rgba[i] - fresh.rgba[i]);
-    EXPECT_LT(diff / refit.rgba.size(), 1e-4);
+    // Both build at frame 0 and refit to frame 8: the same BVH, the same pixels.
+    EXPECT_TRUE(same_pixels(refit, fresh));
 }
 
 // Large scenes refit per-mesh BVHs built at frame 0: a frame must still not
