@@ -1,6 +1,7 @@
 #include "camera/camera.h"
 
 #include <algorithm>
+#include <cmath>
 
 namespace render {
 
@@ -40,13 +41,14 @@ CameraState evaluate_camera(const CameraDesc& desc, double time) {
 
 void camera_ray(const CameraState& cam, int width, int height, float fx, float fy, float lu,
                 float lv, Vec3& origin, Vec3& dir) {
-    float aspect = static_cast<float>(width) / static_cast<float>(height);
-    float sx = (2.0f * fx / width - 1.0f) * cam.tan_half_fov * aspect;
-    float sy = (1.0f - 2.0f * fy / height) * cam.tan_half_fov;
+    // Film coordinates without divisions: this runs once per camera sample.
+    const float ty = cam.tan_half_fov, tx = ty * static_cast<float>(width) / static_cast<float>(height);
+    const float sx = (fx * (2.0f / float(width)) - 1.0f) * tx;
+    const float sy = (1.0f - fy * (2.0f / float(height))) * ty;
     Vec3 d = cam.forward + cam.right * sx + cam.up * sy;
     if (cam.aperture_radius <= 0) {
         origin = cam.position;
-        dir = normalize(d);
+        dir = d * (1.0f / std::sqrt(dot(d, d)));
         return;
     }
     // Thin lens: concentric disk sample, rays converge on the focus plane.

@@ -294,7 +294,7 @@ struct FrameRenderer::Impl {
             if (bs.pdf <= 0 || max_component(bs.weight) <= 0) break;
             beta *= bs.weight;
             prev_pdf = bs.pdf;
-            d = normalize(frame.to_world(bs.wi));
+            d = frame.to_world(bs.wi);  // unit: an orthonormal frame turns a unit vector
             if ((dot(d, n) > 0) != (dot(d, ng) > 0)) break;
             o = offset_origin(p, ng, d);
 
