@@ -17,8 +17,8 @@ SCENE=$(BENCH_SCENE_ONLY=1 scripts/bench_render.sh "$FLAGS" "$RES" "$W" "$H" "$S
 OUT=out/bench_render
 PYFILE="$OUT/cycles_scene.py"
 cat >"$PYFILE" <<'PY'
-# Run by scripts/bench_cycles.sh inside Blender:
-#   blender -b --factory-startup --python scripts/bench_cycles_scene.py -- \
+# Written to out/bench_render/cycles_scene.py by scripts/bench_cycles.sh, run inside Blender:
+#   blender -b --factory-startup --python out/bench_render/cycles_scene.py -- \
 #       OBJ W H SPP LEN THREADS OUT.png  VPX VPY VPZ VIX VIY VIZ FOV  DX DY DZ E  AR AG AB
 # Builds the benchmark scene of scripts/bench_render.sh in Cycles (CPU): the OBJ
 # imported without axis conversion (y stays up, as in backlot-render and Embree's
