@@ -1,12 +1,14 @@
 // Sampler and hash: the properties the renderer relies on.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 #include <vector>
 
 #include "util/murmur3.h"
 #include "util/sampler.h"
+#include "util/vec.h"
 
 using namespace render;
 
@@ -78,4 +80,37 @@ TEST(PixelSampler, StreamsDependOnSeedFramePixel) {
     seen.insert(first(1, 0, 0, 1));
     EXPECT_EQ(seen.size(), 5u);
     EXPECT_EQ(first(9, 4, 3, 2), first(9, 4, 3, 2));
+}
+
+// The sampler leaves out bit reversals that cancel; it must still compute the
+// defining formulas exactly, for any index (high bits included) and request.
+TEST(PixelSampler, FastPathEqualsTheDefiningFormulas) {
+    PixelSampler s(5, 17, 311, 97);
+    const uint32_t indices[] = {0, 1, 2, 3, 7, 255, 256, 65535, 65536, 0x12345678u, 0xFFFFFFFFu};
+    for (uint32_t index : indices) {
+        s.start_sample(index);
+        for (uint32_t request = 0; request < 12; ++request) {
+            if (request % 3 == 2) {
+                EXPECT_EQ(s.get_1d(), PixelSampler::reference_1d(s.pixel_seed(), request, index));
+            } else {
+                EXPECT_EQ(s.get_2d(), PixelSampler::reference_2d(s.pixel_seed(), request, index));
+            }
+        }
+    }
+}
+
+TEST(Vec, SincosTurnsMatchesTheLibraryEverywhere) {
+    double worst = 0;
+    for (int k = 0; k <= 1 << 16; ++k) {
+        const float u = float(k) / float(1 << 16);
+        float s, c;
+        sincos_turns(u, s, c);
+        const double a = 2 * M_PI * double(u);
+        worst = std::max({worst, std::abs(s - std::sin(a)), std::abs(c - std::cos(a))});
+    }
+    EXPECT_LT(worst, 1e-6);
+    float s, c;
+    sincos_turns(0.25f, s, c);  // quadrant boundaries land on the axes
+    EXPECT_NEAR(s, 1.0f, 1e-6f);
+    EXPECT_NEAR(c, 0.0f, 1e-6f);
 }
