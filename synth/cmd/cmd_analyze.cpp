@@ -12,6 +12,7 @@
 #include "base/file_util.h"
 #include "base/log.h"
 #include "cmd/command.h"
+#include "pipeline/pipeline.h"
 #include "io/mesh_anim.h"
 
 namespace synth::cmd {
@@ -57,7 +58,7 @@ int run_analyze(AnalyzeArgs& a) {
     lopt.cache = a.cache;
     lopt.fps = a.fps;
     lopt.weld = !a.no_weld;
-    MeshAnimation anim = load_source(a.source, lopt);
+    MeshAnimation anim = load_source_or_sample(a.source, lopt);
 
     AnalysisOptions& opt = a.options;
     opt.kind = a.kind == "dynamic" ? ObjectKind::dynamic

@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "cmd/command.h"
+#include "pipeline/pipeline.h"
 #include "io/mesh_anim.h"
 
 namespace synth::cmd {
@@ -22,7 +23,7 @@ int run_info(const InfoArgs& a) {
     opt.cache = a.cache;
     opt.fps = a.fps;
     opt.weld = !a.no_weld;
-    MeshAnimation anim = load_source(a.source, opt);
+    MeshAnimation anim = load_source_or_sample(a.source, opt);
     auto b = anim.bounds();
     nlohmann::ordered_json j;
     j["source"] = a.source;

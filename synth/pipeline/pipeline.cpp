@@ -22,17 +22,19 @@ double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock:
 // Bumped whenever the way a scene becomes a plan changes, so old plans go stale.
 constexpr const char* PIPELINE_VERSION = "backlot-pipeline-3";
 
+MeshAnimation make_sample_source(const SourceRef& ref) {
+    SampleOptions so;
+    so.vertices = ref.vertices;
+    so.frames = ref.frames;
+    if (ref.has_seed) so.seed = ref.seed;
+    MeshAnimation a = make_sample(ref.sample, so);
+    a.source_name = ref.text;
+    return a;
+}
+
 MeshAnimation load_template_source(const TemplateDesc& t) {
     try {
-        if (t.source.is_sample()) {
-            SampleOptions so;
-            so.vertices = t.source.vertices;
-            so.frames = t.source.frames;
-            if (t.source.has_seed) so.seed = t.source.seed;
-            MeshAnimation a = make_sample(t.source.sample, so);
-            a.source_name = t.source.text;
-            return a;
-        }
+        if (t.source.is_sample()) return make_sample_source(t.source);
         return load_source(t.source.path.string());
     } catch (const Error& e) {
         // Point at the scene line too: the template's source is where to look.
@@ -108,6 +110,14 @@ SynthesisOptions::Method to_method(SynthMethod m) {
 }
 
 }  // namespace
+
+MeshAnimation load_source_or_sample(const std::string& text, const LoadOptions& options) {
+    if (text.rfind("sample:", 0) != 0) return load_source(text, options);
+    std::string error;
+    SourceRef ref = parse_source_ref(text, {}, error);
+    if (!error.empty()) fail(Exit::usage, FileLoc{text}, error);
+    return make_sample_source(ref);
+}
 
 std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_file, const PipelineOptions& opt) {
     auto t0 = Clock::now();

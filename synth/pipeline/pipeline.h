@@ -56,6 +56,10 @@ struct PreparedScene {
     std::filesystem::path plan_path() const { return out_dir / "plan.bin"; }
 };
 
+/// A SOURCE as the command line gives it: a path (load_source), or a built-in
+/// sample as scene files name them ("sample:flag", "sample:bamboo?vertices=8188").
+MeshAnimation load_source_or_sample(const std::string& text, const LoadOptions& options = {});
+
 /// Parse, validate (all errors at once, exit 65), load and analyse the
 /// templates, place instances and build their synthesis requests.
 std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_file,

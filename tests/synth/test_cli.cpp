@@ -41,3 +41,17 @@ TEST(Cli, FpsOverrideAppliesToPointCaches) {
     ASSERT_EQ(r.exit_code, 0) << r.err;
     EXPECT_EQ(nlohmann::json::parse(r.out)["fps"], 30.0);
 }
+
+TEST(Cli, InfoAndAnalyzeTakeBuiltInSamples) {
+    using bltest::RunResult;
+    RunResult r = run_synth("info sample:flag --json");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_NE(r.out.find("\"vertices\":115"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("\"frames\":300"), std::string::npos) << r.out;
+    RunResult q = run_synth("info 'sample:bamboo?vertices=800&frames=12' --json");
+    ASSERT_EQ(q.exit_code, 0) << q.err;
+    EXPECT_NE(q.out.find("\"frames\":12"), std::string::npos) << q.out;
+    RunResult bad = run_synth("info sample:flagg");
+    EXPECT_EQ(bad.exit_code, 64);
+    EXPECT_NE(bad.err.find("did you mean \"sample:flag\""), std::string::npos) << bad.err;
+}
