@@ -144,17 +144,7 @@ run_cycles() {
   printf '%s' "$all" | awk 'NF==4 { c = $2 + $3; if (w == "" || $1 < w) w = $1; if (m == "" || c < m) m = c; if (r == "" || $4 < r) r = $4 }
                            END { printf "%.2f %.2f %.3f\n", w, m, r }'
 }
-best_of() {
-  local tfile all=""
-  tfile=$(mktemp)
-  for _ in $(seq "$REPEAT"); do
-    /usr/bin/time -f "%e %U %S" -o "$tfile" "$@" >/dev/null 2>&1
-    all+="$(tail -1 "$tfile")"$'\n'
-  done
-  rm -f "$tfile"
-  printf '%s' "$all" | awk 'NF==3 { c = $2 + $3; if (w == "" || $1 < w) w = $1; if (m == "" || c < m) m = c }
-                           END { printf "%.2f %.2f\n", w, m }'
-}
+source scripts/bench_lib.sh  # best_of (the working directory is the repo root)
 
 echo "== machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs); load $(cut -d' ' -f1-3 /proc/loadavg)"
 echo "== $("$BLENDER" --version 2>/dev/null | head -1); scene: $SCENE, ${W}x${H}, spp $SPP, path length $LEN, best of $REPEAT"

@@ -55,18 +55,7 @@ if [ "${BENCH_SCENE_ONLY:-0}" = 1 ]; then echo "$SCENE"; exit 0; fi
 COMMON=(--size "$W" "$H" --spp "$SPP" --max-path-length "$LEN" --vp 0 7 -22 --vi 0 1 8 --vu 0 1 0
         --fov 40 --directionallight 0.3 -1 0.5 3 3 3 --ambientlight 0.3 0.3 0.3)
 
-# best_of CMD...: prints "wall cpu": the least wall and least CPU (user+sys) seconds of REPEAT runs.
-best_of() {
-  local tfile all=""
-  tfile=$(mktemp)
-  for _ in $(seq "$REPEAT"); do
-    /usr/bin/time -f "%e %U %S" -o "$tfile" "$@" >/dev/null 2>&1
-    all+="$(tail -1 "$tfile")"$'\n'
-  done
-  rm -f "$tfile"
-  printf '%s' "$all" | awk 'NF==3 { c = $2 + $3; if (w == "" || $1 < w) w = $1; if (m == "" || c < m) m = c }
-                           END { printf "%.2f %.2f\n", w, m }'
-}
+source scripts/bench_lib.sh  # best_of (the working directory is the repo root)
 
 echo "== machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs); load $(cut -d' ' -f1-3 /proc/loadavg)"
 echo "== scene: $SCENE ($((FLAGS * 2 * RES * RES + 2)) triangles), ${W}x${H}, spp $SPP, path length $LEN, best of $REPEAT"
