@@ -81,7 +81,7 @@ Analysis compute(const MeshAnimation& anim, const AnalysisOptions& opt) {
         gopt.remove_root_motion =
             opt.kind == ObjectKind::dynamic || (opt.kind == ObjectKind::unknown && travels(anim));
     if (gopt.remove_root_motion && opt.kind == ObjectKind::unknown)
-        info(anim.source_name, ": the centroid travels; motion graphs compare frames without the root's path");
+        info(anim.source_name, ": the centroid travels; motion graphs compare frames in place (root path and turn out)");
     a.root_motion_removed = gopt.remove_root_motion;
     a.loops = gopt.loop == LoopMode::detect ? detect_loop(anim, 4.0f, gopt.remove_root_motion)
                                             : gopt.loop == LoopMode::loop;

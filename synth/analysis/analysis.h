@@ -51,9 +51,10 @@ struct Analysis {
     std::vector<Vec3f> metadata;
     MetadataOrigin metadata_origin = MetadataOrigin::none;
     bool loops = false;  ///< whether the clip loops (resolved once for all graphs)
-    /// Whether the graphs compare frames with the root's ground-plane path taken
-    /// out (GraphOptions::remove_root_motion): set for dynamic objects, and for
-    /// objects of unknown kind whose centroid travels (see travels()).
+    /// Whether the graphs compare frames in place, the root's ground-plane path
+    /// and heading taken out as synthesis plays them (GraphOptions::remove_root_motion):
+    /// set for dynamic objects, and for objects of unknown kind whose centroid
+    /// travels (see travels()).
     bool root_motion_removed = false;
     /// seg.num_groups layers; layer g covers the vertices of group g.
     std::vector<MotionGraph> layers;

@@ -16,7 +16,7 @@ namespace synth {
 namespace {
 
 constexpr char MAGIC[8] = {'B', 'L', 'A', 'N', 'L', 'Y', 'S', '1'};
-constexpr uint32_t VERSION = 4;
+constexpr uint32_t VERSION = 5;  // 5: graphs of dynamic sources compare frames with the heading out too
 constexpr size_t HEADER = 8 + 4 + 4 + 8 + 8 + 8;
 
 class Writer {

@@ -8,6 +8,7 @@
 
 #include "base/error.h"
 #include "base/parallel.h"
+#include "rootmotion/root_motion.h"
 
 namespace synth {
 namespace {
@@ -18,39 +19,39 @@ inline int frame_at(int i, int nf, bool loops) {
     return std::clamp(i, 0, nf - 1);
 }
 
-// Per frame, what to subtract from every vertex: the whole mesh's ground-plane
-// centroid (x, 0, z) when root motion is removed, else nothing (F by 3, or empty).
-std::vector<float> root_offsets(const MeshAnimation& anim, bool remove) {
-    if (!remove) return {};
-    const int nf = anim.num_frames, nv = anim.num_vertices;
-    std::vector<float> off(size_t(nf) * 3, 0.0f);
-    for (int f = 0; f < nf; ++f) {
-        double x = 0, z = 0;
-        const float* p = anim.frame(f);
-        for (int v = 0; v < nv; ++v) x += p[size_t(v) * 3], z += p[size_t(v) * 3 + 2];
-        off[size_t(f) * 3] = float(x / nv);
-        off[size_t(f) * 3 + 2] = float(z / nv);
+// The positions a graph compares (F by N by 3): the source's own, or with root
+// motion removed its in-place motion (translation and heading out), the space
+// synthesis plays a dynamic source in (rootmotion/root_motion.h).
+class Frames {
+public:
+    Frames(const MeshAnimation& anim, bool remove_root_motion) : m_anim(&anim) {
+        if (remove_root_motion) m_in_place = in_place_positions(anim);
     }
-    return off;
-}
+    const float* frame(int f) const {
+        const float* base = m_in_place.empty() ? m_anim->positions.data() : m_in_place.data();
+        return base + size_t(f) * m_anim->num_vertices * 3;
+    }
+    Vec3f vertex(int f, int v) const {
+        const float* p = frame(f) + size_t(v) * 3;
+        return {p[0], p[1], p[2]};
+    }
+    int num_frames() const { return m_anim->num_frames; }
+    int num_vertices() const { return m_anim->num_vertices; }
 
-// Position of vertex v at frame f, less the root offset.
-inline Vec3f position(const MeshAnimation& anim, const std::vector<float>& off, int f, int v) {
-    Vec3f x = anim.vertex(f, v);
-    if (!off.empty())
-        for (int c = 0; c < 3; ++c) x[c] -= off[size_t(f) * 3 + c];
-    return x;
-}
+private:
+    const MeshAnimation* m_anim;
+    std::vector<float> m_in_place;  // empty: the source's positions
+};
 
 // Central-difference velocity of vertex v at frame f, per frame. At the ends of
 // an open clip the difference becomes one-sided (divided by its real span).
-inline Vec3f velocity(const MeshAnimation& anim, const std::vector<float>& off, int v, int f, bool loops) {
-    const int nf = anim.num_frames;
+inline Vec3f velocity(const Frames& x, int v, int f, bool loops) {
+    const int nf = x.num_frames();
     int a = frame_at(f - 1, nf, loops), b = frame_at(f + 1, nf, loops);
     float span = loops ? 2.0f : float(b - a);
     Vec3f out{0, 0, 0};
     if (span <= 0) return out;
-    Vec3f pa = position(anim, off, a, v), pb = position(anim, off, b, v);
+    Vec3f pa = x.vertex(a, v), pb = x.vertex(b, v);
     for (int c = 0; c < 3; ++c) out[c] = (pb[c] - pa[c]) / span;
     return out;
 }
@@ -68,9 +69,8 @@ struct Gram {
 // vertices [verts, verts+count), one column per frame, centred per row
 // (distances are invariant to it, and centring removes the cancellation a
 // far-from-origin mesh would cause in float). `buffer` holds X.
-void chunk_gram(const MeshAnimation& anim, const std::vector<float>& off, const int32_t* verts, int count,
-                std::vector<float>& buffer, Eigen::MatrixXf& G) {
-    const int nf = anim.num_frames;
+void chunk_gram(const Frames& x, const int32_t* verts, int count, std::vector<float>& buffer, Eigen::MatrixXf& G) {
+    const int nf = x.num_frames();
     G.setZero(nf, nf);
     if (count == 0) return;
     const size_t rows = size_t(3) * count;
@@ -78,12 +78,9 @@ void chunk_gram(const MeshAnimation& anim, const std::vector<float>& off, const 
     Eigen::Map<Eigen::MatrixXf> A(buffer.data(), Eigen::Index(rows), nf);
     for (int f = 0; f < nf; ++f) {
         float* col = A.col(f).data();
-        const float* frame = anim.frame(f);
+        const float* frame = x.frame(f);
         for (int i = 0; i < count; ++i)
             for (int c = 0; c < 3; ++c) col[size_t(i) * 3 + c] = frame[size_t(verts[i]) * 3 + c];
-        if (!off.empty())
-            for (int i = 0; i < count; ++i)
-                for (int c = 0; c < 3; ++c) col[size_t(i) * 3 + c] -= off[size_t(f) * 3 + c];
     }
     Eigen::VectorXf mean = A.rowwise().mean();
     A.colwise() -= mean;
@@ -100,9 +97,8 @@ struct Workspace {
 
 // Computed in a fixed number of chunks (never dependent on the thread count)
 // whose partial sums are added in order: deterministic at any thread count.
-void group_gram(const MeshAnimation& anim, const std::vector<float>& off, const std::vector<int32_t>& verts,
-                Workspace& ws, Gram& G) {
-    const int nf = anim.num_frames;
+void group_gram(const Frames& x, const std::vector<int32_t>& verts, Workspace& ws, Gram& G) {
+    const int nf = x.num_frames();
     constexpr int MAX_CHUNKS = 8, MIN_CHUNK = 512;
     const int n = static_cast<int>(verts.size());
     const int chunk = std::max(MIN_CHUNK, (n + MAX_CHUNKS - 1) / MAX_CHUNKS);
@@ -111,7 +107,7 @@ void group_gram(const MeshAnimation& anim, const std::vector<float>& off, const 
     parallel_for(0, chunks, 1, [&](int64_t b, int64_t e) {
         for (int64_t c = b; c < e; ++c) {
             int begin = int(c) * chunk, end = std::min(n, begin + chunk);
-            chunk_gram(anim, off, verts.data() + begin, end - begin, ws.positions[c], ws.partial[c]);
+            chunk_gram(x, verts.data() + begin, end - begin, ws.positions[c], ws.partial[c]);
         }
     });
     G.nf = nf;
@@ -370,10 +366,31 @@ MotionGraph graph_from_gram(const Gram& G, bool loops, const GraphOptions& opt, 
     return g;
 }
 
-bool resolve_loop(const MeshAnimation& anim, const GraphOptions& o) {
+// Squared distance of frames a and b over all vertices.
+double frame_distance(const Frames& x, int a, int b) {
+    const float *pa = x.frame(a), *pb = x.frame(b);
+    double s = 0;
+    for (size_t i = 0; i < size_t(x.num_vertices()) * 3; ++i) {
+        double d = double(pa[i]) - pb[i];
+        s += d * d;
+    }
+    return s;
+}
+
+bool loops_by_distance(const Frames& x, float factor) {
+    const int nf = x.num_frames();
+    if (nf < 3) return false;
+    std::vector<double> steps(nf - 1);
+    for (int f = 0; f + 1 < nf; ++f) steps[f] = frame_distance(x, f, f + 1);
+    std::nth_element(steps.begin(), steps.begin() + steps.size() / 2, steps.end());
+    double median = steps[steps.size() / 2];
+    return frame_distance(x, nf - 1, 0) <= double(factor) * median;
+}
+
+bool resolve_loop(const Frames& x, const GraphOptions& o) {
     if (o.loop == LoopMode::loop) return true;
     if (o.loop == LoopMode::clamp) return false;
-    return detect_loop(anim, 4.0f, o.remove_root_motion);
+    return loops_by_distance(x, 4.0f);
 }
 
 void check_frames(const MeshAnimation& anim) {
@@ -385,26 +402,8 @@ void check_frames(const MeshAnimation& anim) {
 }  // namespace
 
 bool detect_loop(const MeshAnimation& anim, float factor, bool remove_root_motion) {
-    const int nf = anim.num_frames, nv = anim.num_vertices;
-    if (nf < 3) return false;
-    const std::vector<float> off = root_offsets(anim, remove_root_motion);
-    auto dist = [&](int a, int b) {
-        double s = 0;
-        const float *pa = anim.frame(a), *pb = anim.frame(b);
-        double shift[3] = {0, 0, 0};
-        if (!off.empty())
-            for (int c = 0; c < 3; ++c) shift[c] = double(off[size_t(a) * 3 + c]) - off[size_t(b) * 3 + c];
-        for (size_t i = 0; i < size_t(nv) * 3; ++i) {
-            double d = double(pa[i]) - pb[i] - shift[i % 3];
-            s += d * d;
-        }
-        return s;
-    };
-    std::vector<double> steps(nf - 1);
-    for (int f = 0; f + 1 < nf; ++f) steps[f] = dist(f, f + 1);
-    std::nth_element(steps.begin(), steps.begin() + steps.size() / 2, steps.end());
-    double median = steps[steps.size() / 2];
-    return dist(nf - 1, 0) <= double(factor) * median;
+    if (anim.num_frames < 3) return false;
+    return loops_by_distance(Frames(anim, remove_root_motion), factor);
 }
 
 MotionGraph build_motion_graph(const MeshAnimation& anim, const std::vector<int32_t>& vertices,
@@ -420,10 +419,11 @@ MotionGraph build_motion_graph(const MeshAnimation& anim, const std::vector<int3
     for (int32_t v : *verts)
         if (v < 0 || v >= anim.num_vertices)
             fail(Exit::internal, FileLoc{anim.source_name}, "vertex ", v, " out of range");
-    bool loops = resolve_loop(anim, options);
+    const Frames x(anim, options.remove_root_motion);
+    bool loops = resolve_loop(x, options);
     Workspace ws;
     Gram G;
-    group_gram(anim, root_offsets(anim, options.remove_root_motion), *verts, ws, G);
+    group_gram(x, *verts, ws, G);
     return graph_from_gram(G, loops, options, ws);
 }
 
@@ -441,13 +441,13 @@ std::vector<MotionGraph> build_layers(const MeshAnimation& anim, const std::vect
                  num_groups - 1);
         members[g].push_back(v);
     }
-    bool loops = resolve_loop(anim, options);
+    const Frames x(anim, options.remove_root_motion);
+    bool loops = resolve_loop(x, options);
     std::vector<MotionGraph> layers;
     Workspace ws;
     Gram G, total{anim.num_frames, std::vector<double>(size_t(anim.num_frames) * anim.num_frames, 0.0)};
-    const std::vector<float> off = root_offsets(anim, options.remove_root_motion);
     for (const auto& m : members) {
-        group_gram(anim, off, m, ws, G);
+        group_gram(x, m, ws, G);
         for (size_t i = 0; i < G.g.size(); ++i) total.g[i] += G.g[i];
         layers.push_back(graph_from_gram(G, loops, options, ws));
     }
@@ -463,13 +463,13 @@ double brute_force_cost(const MeshAnimation& anim, const std::vector<int32_t>& v
         verts.resize(anim.num_vertices);
         std::iota(verts.begin(), verts.end(), 0);
     }
-    const std::vector<float> off = root_offsets(anim, options.remove_root_motion);
+    const Frames x(anim, options.remove_root_motion);
     double sum = 0;
     for (int k = -options.window; k <= options.window; ++k) {
         int a = frame_at(p + k, nf, loops), b = frame_at(q + k, nf, loops);
         for (int v : verts) {
-            Vec3f xa = position(anim, off, a, v), xb = position(anim, off, b, v);
-            Vec3f va = velocity(anim, off, v, a, loops), vb = velocity(anim, off, v, b, loops);
+            Vec3f xa = x.vertex(a, v), xb = x.vertex(b, v);
+            Vec3f va = velocity(x, v, a, loops), vb = velocity(x, v, b, loops);
             for (int c = 0; c < 3; ++c) {
                 double dx = double(xa[c]) - xb[c], dv = double(va[c]) - vb[c];
                 sum += options.position_weight * dx * dx + options.velocity_weight * dv * dv;

@@ -53,10 +53,12 @@ struct GraphOptions {
     float blend_max_fraction = 0.1f;
     /// Whether frame F−1 is followed by frame 0; `detect` uses detect_loop().
     LoopMode loop = LoopMode::detect;
-    /// Compare frames in the body's frame: subtract the whole mesh's per-frame
-    /// ground-plane centroid (x, z) from every vertex first. For characters that
-    /// travel (a walking dove): their frames repeat only once the root's path is
-    /// taken out, and synthesis puts a path back in.
+    /// Compare frames in the body's frame, the in-place space synthesis plays a
+    /// dynamic source in: each frame less its root's ground-plane translation
+    /// and turned to face the authored heading (in_place_positions,
+    /// rootmotion/root_motion.h). For characters that travel or turn (a dove
+    /// walking a curve): their frames repeat only once the root's path and turn
+    /// are taken out, and synthesis puts a path back in.
     bool remove_root_motion = false;
 };
 
@@ -107,8 +109,8 @@ struct MotionGraph {
 
 /// Whether the clip loops: the step from the last frame to the first is no
 /// larger than `factor` × the median natural step (squared position distance
-/// over all vertices, root motion removed on request), i.e. the last frame is
-/// about "one step away" from the first.
+/// over all vertices, root motion (translation and heading) removed on
+/// request), i.e. the last frame is about "one step away" from the first.
 bool detect_loop(const MeshAnimation& anim, float factor = 4.0f, bool remove_root_motion = false);
 
 /// Build one motion graph over a vertex subset (empty = all vertices).

@@ -17,6 +17,9 @@
 #include <vector>
 
 #include "io/mesh_anim.h"
+// RootPose, extract_root_motion, authored_heading, in_place_positions,
+// root_advance: the root motion synthesis splits off a dynamic source.
+#include "rootmotion/root_motion.h"
 
 namespace synth {
 
@@ -49,15 +52,7 @@ struct TemplateMotion {
     Layer whole;                          ///< whole-mesh graph (methods traditional, naive); vertices may be empty = all
     std::vector<Vec3f> metadata;          ///< arrow c per source frame (F; empty = anim->metadata or zero)
     std::vector<int32_t> group_of_vertex; ///< N entries in 0..S-1 (layered)
-    bool dynamic = false;                 ///< self-moving: root motion is split off (see RootPose)
-};
-
-/// Pose of a dynamic instance's root on the ground, in the instance's local
-/// frame (the caller's instance transform maps it to the world).
-struct RootPose {
-    float x = 0.0f, z = 0.0f;  ///< metres
-    float heading = 0.0f;      ///< radians about +y (R_y: local +x goes to (cos h, 0, −sin h)); 0 = as authored
-    bool operator==(const RootPose&) const = default;
+    bool dynamic = false;                 ///< self-moving: root motion is split off (see RootPose, rootmotion/root_motion.h)
 };
 
 struct InstanceRequest {
@@ -132,30 +127,5 @@ Plan synthesize(const std::vector<TemplateMotion>& templates,
 /// frame p of k: α(p) = 2((p+1)/k)³ − 3((p+1)/k)² + 1 (α(−1) = 1, α(k−1) = 0,
 /// zero slope at both ends).
 float blend_weight(int p, int k);
-
-/// Root track of a source clip, per frame: the ground-plane centroid and the
-/// heading. The heading's changes are the yaw of the body's steadiest half of
-/// the vertices (those whose distance to the centroid varies least: the torso,
-/// not the swinging limbs), fitted against frame 0 (2-D Kabsch, unwrapped); its
-/// offset makes the heading point along the travel as seen from the body (the
-/// sum of the centroid's steps turned into the body's frame), so a walk that
-/// turns has the heading of its tangent and a creature walking sideways (a
-/// crab) heads where it goes. A clip that does not travel keeps frame 0 at 0.
-std::vector<RootPose> extract_root_motion(const MeshAnimation& anim);
-
-/// The heading a dynamic source's in-place motion faces: the mean of its
-/// (unwrapped) per-frame headings. For a straight walk, its direction of travel.
-float authored_heading(const std::vector<RootPose>& root);
-
-/// In-place motion of a dynamic source (F by N by 3): each frame minus its
-/// root's ground-plane translation, turned about the root by
-/// −(heading − authored_heading), so that every frame faces the authored
-/// heading and a root pose of heading 0 shows the clip as authored.
-std::vector<float> in_place_positions(const MeshAnimation& anim, const std::vector<RootPose>& root);
-
-/// Ground distance the root of a dynamic source advances into each frame f
-/// from f − 1 (metres, the step's component along the heading, >= 0); entry 0
-/// is the wrap step F−1 → 0 (a loop) estimated from its neighbours.
-std::vector<float> root_advance(const std::vector<RootPose>& root);
 
 }  // namespace synth

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -18,6 +19,8 @@
 #include "base/error.h"
 #include "base/file_util.h"
 #include "base/parallel.h"
+#include "graph/motion_graph.h"
+#include "sample/samples.h"
 #include "test_util.h"
 
 using namespace synth;
@@ -89,6 +92,87 @@ float len(const Vec3f& a) { return std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * 
 std::string stable_bytes(Analysis a) {
     a.seg.seconds = 0;
     return encode_analysis(a, "0123456789abcdef");
+}
+
+// The built-in dove walked along a circle instead of its straight line: frame f
+// turned about its centroid by the yaw ω·f (R_y, the RootPose convention) and
+// set on the circle whose tangent is the turned direction of travel, at the
+// dove's own speed. In place (translation and heading out) it is the same walk.
+MeshAnimation turning_dove(const MeshAnimation& dove, float omega) {
+    MeshAnimation a = dove;
+    const int nf = a.num_frames, nv = a.num_vertices;
+    auto centroid = [&](int f) {
+        double c[3] = {0, 0, 0};
+        for (int v = 0; v < nv; ++v)
+            for (int k = 0; k < 3; ++k) c[k] += dove.frame(f)[size_t(v) * 3 + k];
+        return std::array<double, 3>{c[0] / nv, c[1] / nv, c[2] / nv};
+    };
+    auto c0 = centroid(0), c1 = centroid(nf - 1);
+    const double step = std::hypot(c1[0] - c0[0], c1[2] - c0[2]) / (nf - 1);
+    const double radius = step / omega;
+    for (int f = 0; f < nf; ++f) {
+        auto c = centroid(f);
+        const double th = double(omega) * f, cs = std::cos(th), sn = std::sin(th);
+        // The dove walks +z; R_y(θ) turns +z to (sin θ, cos θ): the circle's tangent here.
+        const double px = c0[0] + radius * (1 - cs), pz = c0[2] + radius * sn;
+        for (int v = 0; v < nv; ++v) {
+            const float* s = dove.frame(f) + size_t(v) * 3;
+            float* d = a.frame(f) + size_t(v) * 3;
+            double x = s[0] - c[0], z = s[2] - c[2];
+            d[0] = float(px + x * cs + z * sn);
+            d[2] = float(pz - x * sn + z * cs);
+        }
+    }
+    return a;
+}
+
+// Each frame less its own ground-plane centroid only (what the graphs removed
+// before they took the heading out too), as a clip with no root motion left.
+MeshAnimation translation_removed(const MeshAnimation& src) {
+    MeshAnimation a = src;
+    for (int f = 0; f < a.num_frames; ++f) {
+        double x = 0, z = 0;
+        for (int v = 0; v < a.num_vertices; ++v) x += a.frame(f)[size_t(v) * 3], z += a.frame(f)[size_t(v) * 3 + 2];
+        x /= a.num_vertices, z /= a.num_vertices;
+        for (int v = 0; v < a.num_vertices; ++v)
+            a.frame(f)[size_t(v) * 3] -= float(x), a.frame(f)[size_t(v) * 3 + 2] -= float(z);
+    }
+    return a;
+}
+
+// Costs, scale, transitions and component of two graphs agree within `tol` × the
+// largest cost of `a` (the same motion up to float rounding).
+void expect_same_graph(const MotionGraph& a, const MotionGraph& b, float tol) {
+    ASSERT_EQ(a.num_frames, b.num_frames);
+    EXPECT_EQ(a.loops, b.loops);
+    EXPECT_NEAR(b.frame_step_cost, a.frame_step_cost, 1e-3f * a.frame_step_cost);
+    const float scale = *std::max_element(a.cost.begin(), a.cost.end());
+    for (int p = 0; p < a.num_frames; ++p)
+        for (int q = 0; q < a.num_frames; ++q) ASSERT_NEAR(b.at(p, q), a.at(p, q), tol * scale) << p << " " << q;
+    ASSERT_EQ(b.transitions.size(), a.transitions.size());
+    for (size_t k = 0; k < a.transitions.size(); ++k) {
+        EXPECT_EQ(b.transitions[k].from, a.transitions[k].from);
+        EXPECT_EQ(b.transitions[k].to, a.transitions[k].to);
+        EXPECT_NEAR(b.transitions[k].cost, a.transitions[k].cost, 1e-3f * a.frame_step_cost);
+        EXPECT_EQ(b.transitions[k].blend_frames, a.transitions[k].blend_frames);
+    }
+    EXPECT_EQ(b.alive, a.alive);
+    EXPECT_EQ(b.out_edges, a.out_edges);
+}
+
+void expect_identical_graph(const MotionGraph& a, const MotionGraph& b) {
+    EXPECT_EQ(a.loops, b.loops);
+    EXPECT_EQ(a.cost, b.cost);
+    EXPECT_EQ(a.frame_step_cost, b.frame_step_cost);
+    EXPECT_EQ(a.threshold_used, b.threshold_used);
+    ASSERT_EQ(a.transitions.size(), b.transitions.size());
+    for (size_t k = 0; k < a.transitions.size(); ++k) {
+        EXPECT_EQ(a.transitions[k].from, b.transitions[k].from);
+        EXPECT_EQ(a.transitions[k].to, b.transitions[k].to);
+        EXPECT_EQ(a.transitions[k].cost, b.transitions[k].cost);
+        EXPECT_EQ(a.transitions[k].blend_frames, b.transitions[k].blend_frames);
+    }
+    EXPECT_EQ(a.out_edges, b.out_edges);
 }
 
 }  // namespace
@@ -444,5 +528,71 @@ TEST(RealAnimals, LayersFindMoreAndCheaperTransitionsThanTheWholeMesh) {
         if (m > 0) {
             EXPECT_LE(layer_best_m, r.whole.stats.mean_cost_ratio * (1 + 1e-6)) << name;
         }
+    }
+}
+
+
+TEST(Analysis, TurningWalkGetsTheStraightWalksGraphs) {
+    const MeshAnimation dove = make_sample("dove", SampleOptions{});
+    const MeshAnimation turn = turning_dove(dove, 0.06f);  // 1.1 rad over the 20 frames
+    // Taking out the path alone leaves the turn in: frames compare by their yaw
+    // difference too, so the two walks' graphs differ.
+    const MotionGraph s_old = build_motion_graph(translation_removed(dove), {});
+    const MotionGraph t_old = build_motion_graph(translation_removed(turn), {});
+    EXPECT_GT(std::abs(t_old.frame_step_cost - s_old.frame_step_cost), 0.1f * s_old.frame_step_cost);
+    // In place (path and heading out, as synthesis plays them) they are the same
+    // motion up to one global yaw: the graphs agree.
+    GraphOptions g;
+    g.remove_root_motion = true;
+    const MotionGraph s = build_motion_graph(dove, {}, g), t = build_motion_graph(turn, {}, g);
+    ASSERT_GT(s.frame_step_cost, 0.0f);
+    expect_same_graph(s, t, 1e-4f);
+    const float scale = *std::max_element(t.cost.begin(), t.cost.end());
+    for (int p : {0, 7, 13})
+        for (int q : {2, 11, 19})
+            EXPECT_NEAR(t.at(p, q), brute_force_cost(turn, {}, g, t.loops, p, q), 1e-3f * scale) << p << " " << q;
+    // The analysis of a dynamic object compares in the same space.
+    AnalysisOptions o;
+    o.kind = ObjectKind::dynamic;
+    o.segment.groups = 2;
+    Analysis as = analyze(dove, o), at = analyze(turn, o);
+    EXPECT_TRUE(at.root_motion_removed);
+    EXPECT_EQ(as.loops, at.loops);
+    expect_same_graph(as.whole, at.whole, 1e-4f);
+    expect_same_graph(s, at.whole, 1e-4f);
+}
+
+TEST(Analysis, StationaryGraphsUseThePositionsAsGiven) {
+    // A flapping clip whose centroid sways and whose frames turn a little: root
+    // motion removal would change its graphs, but a stationary object keeps
+    // every graph on its own positions, bit for bit.
+    MeshAnimation a = flapping_clip(12, 6, 36);
+    for (int f = 0; f < a.num_frames; ++f) {
+        const float th = 0.05f * std::sin(2 * float(M_PI) * f / a.num_frames), c = std::cos(th), sn = std::sin(th);
+        for (int v = 0; v < a.num_vertices; ++v) {
+            float* p = a.frame(f) + size_t(v) * 3;
+            const float x = p[0], z = p[2];
+            p[0] = c * x + sn * z + 0.05f * std::cos(0.3f * f);
+            p[2] = -sn * x + c * z;
+        }
+    }
+    for (ObjectKind kind : {ObjectKind::stationary, ObjectKind::unknown}) {
+        AnalysisOptions o;
+        o.kind = kind;
+        o.segment.groups = 2;
+        Analysis r = analyze(a, o);
+        ASSERT_FALSE(r.root_motion_removed);
+        GraphOptions g = o.graph;
+        g.loop = r.loops ? LoopMode::loop : LoopMode::clamp;
+        EXPECT_EQ(r.loops, detect_loop(a));
+        MotionGraph whole;
+        std::vector<MotionGraph> layers = build_layers(a, r.seg.group_of_vertex, r.seg.num_groups, g, &whole);
+        ASSERT_EQ(layers.size(), r.layers.size());
+        for (size_t k = 0; k < layers.size(); ++k) expect_identical_graph(layers[k], r.layers[k]);
+        expect_identical_graph(whole, r.whole);
+        g.remove_root_motion = true;
+        MotionGraph in_place;
+        build_layers(a, r.seg.group_of_vertex, r.seg.num_groups, g, &in_place);
+        EXPECT_NE(in_place.cost, r.whole.cost) << "root motion removal would have changed the graph";
     }
 }
