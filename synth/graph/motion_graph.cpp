@@ -37,6 +37,7 @@ public:
     }
     int num_frames() const { return m_anim->num_frames; }
     int num_vertices() const { return m_anim->num_vertices; }
+    bool in_place() const { return !m_in_place.empty(); }
 
 private:
     const MeshAnimation* m_anim;
@@ -377,14 +378,20 @@ double frame_distance(const Frames& x, int a, int b) {
     return s;
 }
 
+// The seam F−1 → 0 is about one step: no more than `factor` × the median step.
+// In place, a travelling body's steps are uneven (the root's fit takes its
+// sway and twist out, more in some frames than in others), so there the seam
+// may also measure against the two steps beside it, which a loop continues.
 bool loops_by_distance(const Frames& x, float factor) {
     const int nf = x.num_frames();
     if (nf < 3) return false;
     std::vector<double> steps(nf - 1);
     for (int f = 0; f + 1 < nf; ++f) steps[f] = frame_distance(x, f, f + 1);
+    const double beside = 0.5 * (steps.front() + steps.back());
     std::nth_element(steps.begin(), steps.begin() + steps.size() / 2, steps.end());
-    double median = steps[steps.size() / 2];
-    return frame_distance(x, nf - 1, 0) <= double(factor) * median;
+    double reference = steps[steps.size() / 2];
+    if (x.in_place()) reference = std::max(reference, beside);
+    return frame_distance(x, nf - 1, 0) <= double(factor) * reference;
 }
 
 bool resolve_loop(const Frames& x, const GraphOptions& o) {

@@ -110,7 +110,9 @@ struct MotionGraph {
 /// Whether the clip loops: the step from the last frame to the first is no
 /// larger than `factor` × the median natural step (squared position distance
 /// over all vertices, root motion (translation and heading) removed on
-/// request), i.e. the last frame is about "one step away" from the first.
+/// request), i.e. the last frame is about "one step away" from the first. In
+/// place, the seam may also measure against the mean of the two steps beside
+/// it (a travelling body's in-place steps are uneven).
 bool detect_loop(const MeshAnimation& anim, float factor = 4.0f, bool remove_root_motion = false);
 
 /// Build one motion graph over a vertex subset (empty = all vertices).
