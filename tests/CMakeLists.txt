@@ -13,7 +13,7 @@ add_executable(synth_tests ${synth_test_srcs})
 target_include_directories(synth_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(synth_tests PRIVATE ${BL_TEST_DEFS})
 target_link_libraries(synth_tests PRIVATE ${synth_modules} GTest::gtest_main nlohmann_json::nlohmann_json ZLIB::ZLIB bl_warnings)
-add_dependencies(synth_tests backlot-synth)
+add_dependencies(synth_tests backlot-synth backlot-render)  # compare --render runs backlot-render
 gtest_discover_tests(synth_tests DISCOVERY_TIMEOUT 60)
 
 file(GLOB render_test_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/render/*.cpp)

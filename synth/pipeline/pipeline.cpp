@@ -20,7 +20,7 @@ using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 // Bumped whenever the way a scene becomes a plan changes, so old plans go stale.
-constexpr const char* PIPELINE_VERSION = "backlot-pipeline-3";
+constexpr const char* PIPELINE_VERSION = "backlot-pipeline-4";
 
 MeshAnimation make_sample_source(const SourceRef& ref) {
     SampleOptions so;
