@@ -4,6 +4,8 @@
 
 #include <atomic>
 #include <chrono>
+#include <algorithm>
+#include <cfloat>
 #include <cmath>
 
 #include "base/error.h"
@@ -48,7 +50,115 @@ struct SceneAccel::Storage {
     std::vector<std::array<int32_t, 3>> ground_tris;
     RTCGeometry geom = nullptr;
     int time_steps = 1;
+    /// Blurred moving mesh of a refitting scene: a user geometry (see swept_*).
+    bool swept = false;
+    const std::array<int32_t, 3>* tris = nullptr;
 };
+
+namespace {
+// Embree 3.13 has no refit for two-time-step geometry: its motion-blur builder
+// rebuilds every mesh each frame (1,000 bamboo clumps: 3-4 s on 2 cores), with
+// or without REFIT, instancing or LOW quality. Refitting scenes therefore give
+// each blurred moving mesh a one-time-step user geometry whose primitives are
+// its triangles bounded over the whole shutter (the box around the triangle at
+// open and at close holds every interpolated position), so it refits like an
+// unblurred mesh; the callbacks intersect the triangle with its vertices
+// interpolated at the ray's time, the same linear deformation blur Embree's
+// motion-blur triangles give.
+using Tri = std::array<int32_t, 3>;
+
+void swept_bounds(const RTCBoundsFunctionArguments* args) {
+    const auto& st = *static_cast<const SceneAccel::Storage*>(args->geometryUserPtr);
+    const Tri& t = st.tris[args->primID];
+    float lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) lo[a] = hi[a] = st.open[size_t(t[0]) * 3 + a];
+    for (const float* buf : {st.open.data(), st.close.data()})
+        for (int k = 0; k < 3; ++k)
+            for (int a = 0; a < 3; ++a) {
+                const float x = buf[size_t(t[k]) * 3 + a];
+                lo[a] = std::min(lo[a], x), hi[a] = std::max(hi[a], x);
+            }
+    // Interpolated vertices may round an ulp or so outside the box.
+    for (int a = 0; a < 3; ++a) {
+        const float pad = 4 * FLT_EPSILON * std::max(std::abs(lo[a]), std::abs(hi[a]));
+        lo[a] -= pad, hi[a] += pad;
+    }
+    RTCBounds* b = args->bounds_o;
+    b->lower_x = lo[0], b->lower_y = lo[1], b->lower_z = lo[2];
+    b->upper_x = hi[0], b->upper_y = hi[1], b->upper_z = hi[2];
+}
+
+// Moeller-Trumbore against the triangle at `time`, with Embree's conventions:
+// u, v weight vertices 1 and 2, Ng = (v1 - v0) x (v2 - v0) unnormalized.
+// Returns false on a miss; else t, u, v and Ng.
+bool swept_hit(const SceneAccel::Storage& st, unsigned prim, const float org[3], const float dir[3],
+               float time, float tnear, float tfar, float& t_out, float& u_out, float& v_out, float ng[3]) {
+    const Tri& tri = st.tris[prim];
+    float p[3][3];
+    for (int k = 0; k < 3; ++k) {
+        const float* a = st.open.data() + size_t(tri[k]) * 3;
+        const float* c = st.close.data() + size_t(tri[k]) * 3;
+        for (int d = 0; d < 3; ++d) p[k][d] = a[d] + (c[d] - a[d]) * time;
+    }
+    const float e1[3] = {p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]};
+    const float e2[3] = {p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]};
+    const float pv[3] = {dir[1] * e2[2] - dir[2] * e2[1], dir[2] * e2[0] - dir[0] * e2[2],
+                         dir[0] * e2[1] - dir[1] * e2[0]};
+    const float det = e1[0] * pv[0] + e1[1] * pv[1] + e1[2] * pv[2];
+    if (det == 0 || !std::isfinite(det)) return false;
+    const float inv = 1.0f / det;
+    const float s[3] = {org[0] - p[0][0], org[1] - p[0][1], org[2] - p[0][2]};
+    const float u = (s[0] * pv[0] + s[1] * pv[1] + s[2] * pv[2]) * inv;
+    if (!(u >= 0 && u <= 1)) return false;
+    const float q[3] = {s[1] * e1[2] - s[2] * e1[1], s[2] * e1[0] - s[0] * e1[2], s[0] * e1[1] - s[1] * e1[0]};
+    const float v = (dir[0] * q[0] + dir[1] * q[1] + dir[2] * q[2]) * inv;
+    if (!(v >= 0 && u + v <= 1)) return false;
+    const float t = (e2[0] * q[0] + e2[1] * q[1] + e2[2] * q[2]) * inv;
+    if (!(t >= tnear && t <= tfar)) return false;
+    t_out = t, u_out = u, v_out = v;
+    ng[0] = e1[1] * e2[2] - e1[2] * e2[1];
+    ng[1] = e1[2] * e2[0] - e1[0] * e2[2];
+    ng[2] = e1[0] * e2[1] - e1[1] * e2[0];
+    return true;
+}
+
+void swept_intersect(const RTCIntersectFunctionNArguments* args) {
+    const auto& st = *static_cast<const SceneAccel::Storage*>(args->geometryUserPtr);
+    const unsigned N = args->N;
+    RTCRayN* ray = RTCRayHitN_RayN(args->rayhit, N);
+    RTCHitN* hit = RTCRayHitN_HitN(args->rayhit, N);
+    for (unsigned i = 0; i < N; ++i) {
+        if (args->valid[i] != -1) continue;
+        const float org[3] = {RTCRayN_org_x(ray, N, i), RTCRayN_org_y(ray, N, i), RTCRayN_org_z(ray, N, i)};
+        const float dir[3] = {RTCRayN_dir_x(ray, N, i), RTCRayN_dir_y(ray, N, i), RTCRayN_dir_z(ray, N, i)};
+        float t, u, v, ng[3];
+        if (!swept_hit(st, args->primID, org, dir, RTCRayN_time(ray, N, i), RTCRayN_tnear(ray, N, i),
+                       RTCRayN_tfar(ray, N, i), t, u, v, ng))
+            continue;
+        RTCRayN_tfar(ray, N, i) = t;
+        RTCHitN_Ng_x(hit, N, i) = ng[0], RTCHitN_Ng_y(hit, N, i) = ng[1], RTCHitN_Ng_z(hit, N, i) = ng[2];
+        RTCHitN_u(hit, N, i) = u, RTCHitN_v(hit, N, i) = v;
+        RTCHitN_primID(hit, N, i) = args->primID;
+        RTCHitN_geomID(hit, N, i) = args->geomID;
+        RTCHitN_instID(hit, N, i, 0) = args->context->instID[0];
+    }
+}
+
+void swept_occluded(const RTCOccludedFunctionNArguments* args) {
+    const auto& st = *static_cast<const SceneAccel::Storage*>(args->geometryUserPtr);
+    const unsigned N = args->N;
+    RTCRayN* ray = args->ray;
+    for (unsigned i = 0; i < N; ++i) {
+        if (args->valid[i] != -1) continue;
+        const float org[3] = {RTCRayN_org_x(ray, N, i), RTCRayN_org_y(ray, N, i), RTCRayN_org_z(ray, N, i)};
+        const float dir[3] = {RTCRayN_dir_x(ray, N, i), RTCRayN_dir_y(ray, N, i), RTCRayN_dir_z(ray, N, i)};
+        float t, u, v, ng[3];
+        if (swept_hit(st, args->primID, org, dir, RTCRayN_time(ray, N, i), RTCRayN_tnear(ray, N, i),
+                      RTCRayN_tfar(ray, N, i), t, u, v, ng))
+            RTCRayN_tfar(ray, N, i) = -INFINITY;
+    }
+}
+}  // namespace
 
 SceneAccel::SceneAccel(Device& device, const RenderScene& scene, const AccelOptions& options)
     : m_device(device), m_render_scene(scene), m_options(options) {
@@ -81,6 +191,29 @@ SceneAccel::SceneAccel(Device& device, const RenderScene& scene, const AccelOpti
             if (options.motion_vectors) st->next.assign(n3 + 1, 0.0f);
         }
         st->time_steps = (obj.moving && m_blurred) ? 2 : 1;
+        size_t tri_count = obj.mesh ? obj.mesh->triangles.size() : st->ground_tris.size();
+        if (m_refit && st->time_steps == 2) {
+            st->swept = true;
+            st->tris = obj.triangles;
+            RTCGeometry g = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_USER);
+            rtcSetGeometryUserPrimitiveCount(g, static_cast<unsigned>(tri_count));
+            rtcSetGeometryUserData(g, st.get());
+            rtcSetGeometryBoundsFunction(g, swept_bounds, nullptr);
+            rtcSetGeometryIntersectFunction(g, swept_intersect);
+            rtcSetGeometryOccludedFunction(g, swept_occluded);
+            rtcSetGeometryBuildQuality(g, RTC_BUILD_QUALITY_REFIT);
+            rtcCommitGeometry(g);
+            unsigned id = rtcAttachGeometry(m_rtc, g);
+            BL_CHECK(id == m_objects.size());
+            st->geom = g;
+            obj.open = st->open.data();
+            obj.close = st->close.data();
+            obj.next = st->next.empty() ? obj.open : st->next.data();
+            obj.normals = st->normals.empty() ? nullptr : st->normals.data();
+            m_objects.push_back(obj);
+            m_storage.push_back(std::move(st));
+            return;
+        }
         RTCGeometry g = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
         rtcSetGeometryTimeStepCount(g, static_cast<unsigned>(st->time_steps));
         rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, st->open.data(), 0,
@@ -89,7 +222,6 @@ SceneAccel::SceneAccel(Device& device, const RenderScene& scene, const AccelOpti
             rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 1, RTC_FORMAT_FLOAT3,
                                        st->close.data(), 0, 3 * sizeof(float),
                                        static_cast<size_t>(obj.num_vertices));
-        size_t tri_count = obj.mesh ? obj.mesh->triangles.size() : st->ground_tris.size();
         rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, obj.triangles, 0,
                                    3 * sizeof(int32_t), tri_count);
         if (m_refit && obj.moving) rtcSetGeometryBuildQuality(g, RTC_BUILD_QUALITY_REFIT);
@@ -190,6 +322,10 @@ void SceneAccel::update_at(double frame) {
         const AccelObject& obj = m_objects[size_t(i)];
         Storage& st = *m_storage[size_t(i)];
         if (!obj.moving && m_committed) continue;
+        if (st.swept) {
+            rtcCommitGeometry(st.geom);  // refits: the bounds callback reads the new buffers
+            continue;
+        }
         rtcUpdateGeometryBuffer(st.geom, RTC_BUFFER_TYPE_VERTEX, 0);
         if (st.time_steps == 2) rtcUpdateGeometryBuffer(st.geom, RTC_BUFFER_TYPE_VERTEX, 1);
         rtcCommitGeometry(st.geom);

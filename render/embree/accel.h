@@ -65,8 +65,9 @@ public:
     double last_eval_seconds() const { return m_eval_s; }
     double last_build_seconds() const { return m_build_s; }
 
+    struct Storage;  ///< per-geometry buffers (public for accel.cpp's Embree callbacks)
+
 private:
-    struct Storage;
     Device& m_device;
     const RenderScene& m_render_scene;
     AccelOptions m_options;

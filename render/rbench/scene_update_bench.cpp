@@ -127,8 +127,11 @@ int main(int argc, char** argv) {
     const bool bamboo = argc > 1 && std::strcmp(argv[1], "bamboo") == 0;
     const int a0 = bamboo ? 2 : 1;
     bool blur_modes = !bamboo;
-    for (int i = 1; i < argc; ++i)
+    const char* only = nullptr;  // --mode=WORD: only modes whose name contains WORD
+    for (int i = 1; i < argc; ++i) {
         if (std::strcmp(argv[i], "--blur") == 0) blur_modes = true;
+        if (std::strncmp(argv[i], "--mode=", 7) == 0) only = argv[i] + 7;
+    }
     auto arg = [&](int i, int def) {
         return argc > a0 + i && argv[a0 + i][0] != '-' ? std::atoi(argv[a0 + i]) : def;
     };
@@ -177,6 +180,7 @@ int main(int argc, char** argv) {
     for (const Mode& md : modes)
         for (bool blur : {false, true}) {
             if (blur && !blur_modes) continue;
+            if (only && !std::strstr(md.name, only)) continue;
             Device device;
             AccelOptions ao{md.preview, blur, false};
             ao.refit_final_triangles = md.refit_final;
