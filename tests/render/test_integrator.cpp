@@ -220,6 +220,32 @@ TEST(Determinism, RefitFinalFramesMatchAloneAndTheFlatRebuild) {
     EXPECT_LT(diff / flat.rgba.size(), 1e-4);
 }
 
+// Blurred meshes of refitting scenes refit swept bounds built at frame 0: a
+// frame must not depend on the frames before it, and must match Embree's own
+// motion-blur rebuild up to edge ties.
+TEST(Determinism, RefitBlurredFramesMatchAloneAndTheMotionBlurRebuild) {
+    RenderScene s = bltest::waving_scene();
+    s.camera.shutter_open = -1.0f, s.camera.shutter_close = 1.0f;
+    RenderSettings rs = small(4, 3);
+    rs.refit_final_triangles = 1;
+    FrameRenderer r(s, rs);
+    r.render(2);
+    r.render(3);
+    FrameImage seq = r.render(6);
+    FrameImage alone = render_frame(s, 6, rs);
+    EXPECT_TRUE(same_pixels(alone, seq));
+    rs.refit_final_triangles = 0;
+    FrameImage flat = render_frame(s, 6, rs);
+    double diff = 0;
+    for (size_t i = 0; i < flat.rgba.size(); ++i) diff += std::abs(flat.rgba[i] - alone.rgba[i]);
+    EXPECT_LT(diff / flat.rgba.size(), 1e-4);
+    rs.motion_blur = false;  // and blur does change the picture
+    FrameImage sharp = render_frame(s, 6, rs);
+    double blur_diff = 0;
+    for (size_t i = 0; i < flat.rgba.size(); ++i) blur_diff += std::abs(flat.rgba[i] - sharp.rgba[i]);
+    EXPECT_GT(blur_diff / flat.rgba.size(), 10 * diff / flat.rgba.size() + 1e-4);
+}
+
 TEST(Passes, NoNaNOrInfAnywhere) {
     RenderScene s = bltest::waving_scene();
     FrameImage img = render_frame(s, 1, small(16, 6));

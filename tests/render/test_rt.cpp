@@ -1,5 +1,6 @@
 // Embree scene building: validation of what Embree is handed, errors, refit.
 #include <gtest/gtest.h>
+#include <embree3/rtcore.h>
 
 #include <cmath>
 #include <limits>
@@ -90,6 +91,76 @@ TEST(SceneAccel, BuffersFollowTheFrameAndBlurKeepsTwoSteps) {
         }
         EXPECT_EQ(device.error_count(), 0);
     }
+}
+
+// Refitting scenes bound each blurred triangle over the shutter and intersect
+// it at the ray's time themselves: the hits must be those of Embree's own
+// motion-blur triangles (flat rebuild), up to ties on shared edges.
+TEST(SceneAccel, SweptBlurGeometryHitsWhatEmbreeMotionBlurHits) {
+    RenderScene s = bltest::waving_scene();
+    s.camera.shutter_open = -2.0f, s.camera.shutter_close = 2.0f;  // large motion
+    Device device;
+    AccelOptions swept_opts{false, true, false};
+    swept_opts.refit_final_triangles = 1;
+    AccelOptions flat_opts = swept_opts;
+    flat_opts.refit_final_triangles = 0;
+    SceneAccel swept(device, s, swept_opts), flat(device, s, flat_opts);
+    ASSERT_TRUE(swept.refits());
+    ASSERT_FALSE(flat.refits());
+    swept.update(2);
+    swept.update(7);
+    flat.update(7);
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    uint64_t state = 99;
+    auto next = [&] {
+        state = state * 6364136223846793005ull + 1442695040888963407ull;
+        return float(state >> 40) * 0x1p-24f;
+    };
+    int hits = 0, sheet_hits = 0, differ = 0, occl_differ = 0;
+    const int n = 4000;
+    for (int i = 0; i < n; ++i) {
+        // From in front of the sheets towards them, at a random shutter time.
+        const float o[3] = {-2.5f + 5 * next(), 0.2f + next(), -3.0f};
+        const float target[3] = {-2 + 4 * next(), 0.1f + 1.2f * next(), 0.5f * next() - 0.25f};
+        const float time = next();
+        auto shoot = [&](const SceneAccel& a) {
+            RTCRayHit rh;
+            rh.ray.org_x = o[0], rh.ray.org_y = o[1], rh.ray.org_z = o[2];
+            rh.ray.dir_x = target[0] - o[0], rh.ray.dir_y = target[1] - o[1], rh.ray.dir_z = target[2] - o[2];
+            rh.ray.tnear = 0, rh.ray.tfar = INFINITY, rh.ray.time = time;
+            rh.ray.mask = ~0u, rh.ray.id = 0, rh.ray.flags = 0;
+            rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+            rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+            rtcIntersect1(a.handle(), &ctx, &rh);
+            RTCRay sr = rh.ray;
+            sr.tfar = INFINITY;
+            rtcOccluded1(a.handle(), &ctx, &sr);
+            return std::make_pair(rh, sr.tfar < 0);
+        };
+        auto [a, a_occ] = shoot(swept);
+        auto [b, b_occ] = shoot(flat);
+        occl_differ += a_occ != b_occ;
+        if (a.hit.geomID != b.hit.geomID || a.hit.primID != b.hit.primID) {
+            ++differ;
+            continue;
+        }
+        if (a.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
+        ++hits;
+        sheet_hits += int(a.hit.geomID) != swept.ground_id();
+        EXPECT_NEAR(a.ray.tfar, b.ray.tfar, 1e-4f * b.ray.tfar);
+        EXPECT_NEAR(a.hit.u, b.hit.u, 1e-3f);
+        EXPECT_NEAR(a.hit.v, b.hit.v, 1e-3f);
+        const float na = std::sqrt(a.hit.Ng_x * a.hit.Ng_x + a.hit.Ng_y * a.hit.Ng_y + a.hit.Ng_z * a.hit.Ng_z);
+        const float nb = std::sqrt(b.hit.Ng_x * b.hit.Ng_x + b.hit.Ng_y * b.hit.Ng_y + b.hit.Ng_z * b.hit.Ng_z);
+        const float cosang = (a.hit.Ng_x * b.hit.Ng_x + a.hit.Ng_y * b.hit.Ng_y + a.hit.Ng_z * b.hit.Ng_z) / (na * nb);
+        EXPECT_GT(cosang, 0.9999f);  // same orientation too
+    }
+    EXPECT_GT(sheet_hits, n / 10);  // the rays do exercise the moving sheets
+    EXPECT_GT(hits, n / 2);
+    EXPECT_LT(differ, n / 200) << differ;
+    EXPECT_LT(occl_differ, n / 200) << occl_differ;
+    EXPECT_EQ(device.error_count(), 0);
 }
 
 TEST(Mesh, KeyedPositionsInterpolateAndClamp) {
