@@ -1,6 +1,8 @@
 // One flat Embree scene per render: every mesh is a triangle geometry over
 // shared, padded vertex buffers that are refilled each frame (in parallel) and
 // rebuilt (final frames: MEDIUM quality) or refitted (previews: LOW + dynamic).
+// Refitting scenes give blurred moving meshes a swept-bounds user geometry
+// instead, since Embree 3 cannot refit two-time-step triangles (accel.cpp).
 #pragma once
 
 #include <cstdint>
@@ -21,7 +23,10 @@ struct AccelOptions {
     /// Final frames of scenes with at least this many deforming triangles refit
     /// per-mesh BVHs under a MEDIUM top level instead of rebuilding one flat
     /// MEDIUM BVH: ~10x cheaper per frame (1,000 bamboo clumps, 8.7 M triangles:
-    /// under 0.4 s instead of 3.4 s on 2 cores) for somewhat slower rays.
+    /// under 0.4 s instead of 3.4 s on 2 cores) for somewhat slower rays. With
+    /// motion blur such scenes refit shutter-swept bounds (0.3-0.6 s instead of
+    /// 3-4 s) and intersect the triangles at the ray's time in a callback
+    /// (single rays ~25-40 % slower than Embree's motion-blur triangles).
     int64_t refit_final_triangles = 1'000'000;
 };
 
