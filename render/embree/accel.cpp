@@ -180,6 +180,7 @@ SceneAccel::SceneAccel(Device& device, const RenderScene& scene, const AccelOpti
     }
     const bool shutter = scene.camera.shutter_close > scene.camera.shutter_open;
     m_blurred = options.motion_blur && shutter;
+    const bool sweep = m_refit && (options.preview || options.samples_per_frame <= moving_triangles / 2);
 
     auto add = [&](AccelObject obj, std::unique_ptr<Storage> st, const float* static_pos) {
         const size_t n3 = size_t(obj.num_vertices) * 3;
@@ -192,7 +193,7 @@ SceneAccel::SceneAccel(Device& device, const RenderScene& scene, const AccelOpti
         }
         st->time_steps = (obj.moving && m_blurred) ? 2 : 1;
         size_t tri_count = obj.mesh ? obj.mesh->triangles.size() : st->ground_tris.size();
-        if (m_refit && st->time_steps == 2) {
+        if (sweep && st->time_steps == 2) {
             st->swept = true;
             st->tris = obj.triangles;
             RTCGeometry g = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_USER);

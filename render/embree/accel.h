@@ -28,6 +28,12 @@ struct AccelOptions {
     /// 3-4 s) and intersect the triangles at the ray's time in a callback
     /// (single rays ~25-40 % slower than Embree's motion-blur triangles).
     int64_t refit_final_triangles = 1'000'000;
+    /// Camera samples a final frame traces (pixels × spp; 0 = unknown). The
+    /// swept geometry saves ~0.35 µs of BVH work per blurred triangle but costs
+    /// ~0.7 µs more per sample traced through it (1,000 bamboo clumps: faster at
+    /// 320×180×8, slower at 640×360×32), so final frames use it only while
+    /// samples <= blurred triangles / 2; previews always do.
+    int64_t samples_per_frame = 0;
 };
 
 /// What the integrator needs per Embree geometry (geomID = index).

@@ -116,7 +116,8 @@ struct FrameRenderer::Impl {
         : scene(s),
           settings(rs),
           accel(device, s,
-                AccelOptions{rs.preview, rs.motion_blur, rs.motion_vectors, rs.refit_final_triangles}),
+                AccelOptions{rs.preview, rs.motion_blur, rs.motion_vectors, rs.refit_final_triangles,
+                             int64_t(rs.width) * rs.height * rs.spp}),
           sun(s.sun),
           env(Environment::build(s.environment, s.sun)) {
         float sun_power = sun.enabled() ? luminance(sun.irradiance()) : 0.0f;
