@@ -180,7 +180,8 @@ SceneAccel::SceneAccel(Device& device, const RenderScene& scene, const AccelOpti
     }
     const bool shutter = scene.camera.shutter_close > scene.camera.shutter_open;
     m_blurred = options.motion_blur && shutter;
-    const bool sweep = m_refit && (options.preview || options.samples_per_frame <= moving_triangles / 2);
+    const bool sweep = m_refit && (options.preview || double(options.samples_per_frame) <=
+                                                          options.sweep_samples_per_triangle * double(moving_triangles));
 
     auto add = [&](AccelObject obj, std::unique_ptr<Storage> st, const float* static_pos) {
         const size_t n3 = size_t(obj.num_vertices) * 3;

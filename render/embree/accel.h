@@ -32,8 +32,9 @@ struct AccelOptions {
     /// swept geometry saves ~0.35 µs of BVH work per blurred triangle but costs
     /// ~0.7 µs more per sample traced through it (1,000 bamboo clumps: faster at
     /// 320×180×8, slower at 640×360×32), so final frames use it only while
-    /// samples <= blurred triangles / 2; previews always do.
+    /// samples <= sweep_samples_per_triangle × blurred triangles; previews always do.
     int64_t samples_per_frame = 0;
+    double sweep_samples_per_triangle = 0.5;
 };
 
 /// What the integrator needs per Embree geometry (geomID = index).

@@ -117,7 +117,7 @@ struct FrameRenderer::Impl {
           settings(rs),
           accel(device, s,
                 AccelOptions{rs.preview, rs.motion_blur, rs.motion_vectors, rs.refit_final_triangles,
-                             int64_t(rs.width) * rs.height * rs.spp}),
+                             int64_t(rs.width) * rs.height * rs.spp, rs.sweep_samples_per_triangle}),
           sun(s.sun),
           env(Environment::build(s.environment, s.sun)) {
         float sun_power = sun.enabled() ? luminance(sun.irradiance()) : 0.0f;

@@ -23,6 +23,9 @@ struct RenderSettings {
     int tile_size = 16;            ///< rounded up to whole 4 x 4 packet blocks
     /// Final frames refit per-mesh BVHs once this many triangles deform (see AccelOptions).
     int64_t refit_final_triangles = 1'000'000;
+    /// Blurred refitting scenes: swept-bounds geometry while pixels × spp <= this
+    /// × blurred triangles (see AccelOptions).
+    double sweep_samples_per_triangle = 0.5;
 
     /// Throws synth::Error (Exit::usage) on nonsense values.
     void validate() const;

@@ -28,7 +28,7 @@ int run_compare_cmd(CompareArgs& a) {
     for (const MethodResult& m : r.methods) {
         const PlanMetrics& pm = m.measures.metrics;
         std::printf("  %-12s %8.2f %8.2f %7d %9.4f %8.3f %8.2f %7.2f %8d %7.2f\n", to_string(m.method),
-                    pm.pop_ratio_median, pm.pop_ratio, m.measures.pop_frames, pm.seam_stretch_mean, pm.constraint_error,
+                    pm.pop_ratio_median, pm.pop_ratio, int(m.measures.metrics.pop_frames), pm.seam_stretch_mean, pm.constraint_error,
                     pm.transitions_per_instance, m.measures.mean_cost_ratio, pm.repetition_max, pm.coverage);
     }
     std::printf("  report %s\n", (r.dir / "report.html").string().c_str());

@@ -95,7 +95,8 @@ std::vector<float> accel_track(const PlanEvaluator& eval, const Plan& plan, int 
 PlanMeasures measure_plan(const std::vector<TemplateMotion>& templates, const std::vector<InstanceRequest>& requests,
                           const Plan& plan, int max_sampled, int radius) {
     PlanMeasures pm;
-    pm.metrics = compute_metrics(templates, requests, plan, max_sampled);
+    std::vector<std::vector<float>> tracks;
+    pm.metrics = compute_metrics(templates, requests, plan, max_sampled, &tracks);
     const Method method = plan.options.method;
     const size_t n = plan.instances.size();
     pm.taken.resize(templates.size());
@@ -155,32 +156,15 @@ PlanMeasures measure_plan(const std::vector<TemplateMotion>& templates, const st
         pm.graph_cost_ratio = edges > 0 ? float(cost / edges) : 0.0f;
     }
 
-    // ---- per-vertex tracks of the sampled instances (as compute_metrics picks them)
+    // ---- acceleration around the transitions of the sampled instances
     if (n == 0) return pm;
-    const size_t ns = std::min(n, size_t(std::max(1, max_sampled)));
-    std::vector<float> a_src(templates.size(), -1.0f);
-    for (size_t k = 0; k < ns; ++k) {
-        size_t ti = size_t(plan.instances[k * n / ns].template_index);
-        if (a_src[ti] < 0) a_src[ti] = natural_acceleration(templates[ti]);
-    }
-    PlanEvaluator eval(templates, plan);
-    std::vector<std::vector<float>> tracks(ns);
-    parallel_for(0, int64_t(ns), 1, [&](int64_t b, int64_t e) {
-        for (int64_t k = b; k < e; ++k) {
-            size_t i = size_t(k) * n / ns;
-            tracks[size_t(k)] = accel_track(eval, plan, int(i), a_src[size_t(plan.instances[i].template_index)]);
-        }
-    });
+    const std::vector<size_t> sample = sampled_instances(n, max_sampled);
     const int F = plan.frames();
     std::vector<double> prof(size_t(2 * radius + 1), 0.0);
     std::vector<int> prof_n(size_t(2 * radius + 1), 0);
-    for (size_t k = 0; k < ns; ++k) {
+    for (size_t k = 0; k < sample.size(); ++k) {
         const std::vector<float>& a = tracks[k];
-        for (int t = 1; t + 1 < F; ++t) {
-            pm.sampled_frames++;
-            if (a[size_t(t)] > 2.0f) pm.pop_frames++;
-        }
-        const InstancePlan& ip = plan.instances[k * n / ns];
+        const InstancePlan& ip = plan.instances[sample[k]];
         for (int t0 : transition_frames(templates[size_t(ip.template_index)], method, ip)) {
             pm.profile_transitions++;
             for (int d = -radius; d <= radius; ++d) {
@@ -239,7 +223,7 @@ std::string compare_json(const CompareResult& r) {
     nlohmann::ordered_json j;
     for (const MethodResult& m : r.methods) {
         nlohmann::ordered_json o = plan_metrics_json(m.measures.metrics);
-        o["pop_frames"] = m.measures.pop_frames;
+        o["pop_frames"] = m.measures.metrics.pop_frames;
         o["transitions"] = m.measures.metrics.transitions_per_instance;
         o["mean_cost_ratio"] = m.measures.mean_cost_ratio;
         o["graph_transitions_per_layer"] = m.measures.graph_transitions;

@@ -30,9 +30,6 @@ struct InstanceTrack {
 /// Measures of one plan beyond PlanMetrics (DESIGN.md "Metrics").
 struct PlanMeasures {
     PlanMetrics metrics;
-    /// Frames with a_t > 2·a_src, summed over the sampled instances.
-    int pop_frames = 0;
-    int sampled_frames = 0;  ///< a_t values looked at (sampled instances × (F̂ − 2))
     /// Transitions the instances take: their count, and their mean cost D over
     /// the layer's mean natural-step cost. A jump the graph does not hold
     /// (naive's wrap from the last frame to the first) is costed as the pose

@@ -462,7 +462,7 @@ void write_report_html(const fs::path& path, const CompareResult& r, const Repor
     std::vector<Row> rows = {
         {"pop ratio (median over instances)", -1, [](const MethodResult& m) { return m.measures.metrics.pop_ratio_median; }},
         {"pop ratio (max)", -1, [](const MethodResult& m) { return m.measures.metrics.pop_ratio; }},
-        {"pop frames (a_t > 2 a_src, sampled instances)", -1, [](const MethodResult& m) { return m.measures.pop_frames; }, 6},
+        {"pop frames (a_t > 2 a_src, sampled instances)", -1, [](const MethodResult& m) { return double(m.measures.metrics.pop_frames); }, 6},
         {"seam stretch (mean)", -1, [](const MethodResult& m) { return m.measures.metrics.seam_stretch_mean; }},
         {"seam stretch (max)", -1, [](const MethodResult& m) { return m.measures.metrics.seam_stretch_max; }},
         {"constraint error", -1, [](const MethodResult& m) { return m.measures.metrics.constraint_error; }},

@@ -56,8 +56,15 @@ float natural_acceleration(const TemplateMotion& tm) {
     return percentile99(acceleration_track(src.data(), A.num_frames, A.num_vertices));
 }
 
+std::vector<size_t> sampled_instances(size_t n, int max_sampled) {
+    size_t ns = std::min(n, size_t(std::max(1, max_sampled)));
+    std::vector<size_t> sample(ns);
+    for (size_t k = 0; k < ns; ++k) sample[k] = k * n / ns;
+    return sample;
+}
+
 PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates, const std::vector<InstanceRequest>& requests,
-                            const Plan& plan, int max_sampled) {
+                            const Plan& plan, int max_sampled, std::vector<std::vector<float>>* tracks) {
     PlanMetrics m;
     const SynthesisOptions& o = plan.options;
     size_t n = plan.instances.size();
@@ -125,9 +132,9 @@ PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates, const 
     }
 
     // ---- per-vertex metrics on a sample ------------------------------------------
-    size_t ns = std::min(n, size_t(std::max(1, max_sampled)));
-    std::vector<size_t> sample(ns);
-    for (size_t k = 0; k < ns; ++k) sample[k] = k * n / ns;
+    const std::vector<size_t> sample = sampled_instances(n, max_sampled);
+    const size_t ns = sample.size();
+    if (tracks) tracks->assign(ns, std::vector<float>(size_t(frames), 0.0f));
     m.sampled_instances = int(ns);
     PlanEvaluator eval(templates, plan);
 
@@ -203,6 +210,7 @@ PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates, const 
                     float ratio = ti.a_src > 0 ? at / ti.a_src : 0.0f;
                     a.pop = std::max(a.pop, ratio);
                     a.over += at > 2.0f * ti.a_src ? 1 : 0;
+                    if (tracks) (*tracks)[size_t(k)][size_t(t - 1)] = ratio;
                     a.frames += 1;
                 }
                 for (const Edge& ed : ti.seam) {
@@ -255,6 +263,8 @@ PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates, const 
         m.pop_ratio_median = pops.size() % 2 ? pops[mid] : 0.5f * (pops[mid - 1] + pops[mid]);
     }
     m.pop_fraction = fr > 0 ? float(over / fr) : 0.0f;
+    m.pop_frames = int64_t(over);
+    m.sampled_frames = int64_t(fr);
     m.seam_stretch_mean = seam_n > 0 ? float(seam_sum / seam_n) : 0.0f;
     m.foot_sliding_mps = slide_n > 0 ? float(slide_sum / slide_n) : 0.0f;
     m.foot_contacts = int64_t(slide_n);

@@ -131,10 +131,19 @@ struct PlanMetrics {
     float foot_sliding_mps = 0.0f;  ///< dynamic: mean horizontal speed of ground-contact vertices
     int64_t foot_contacts = 0;      ///< vertex-frames foot_sliding_mps averages (0: no contact found, no figure)
     float energy = 0.0f;            ///< mean E per instance
+    int64_t pop_frames = 0;         ///< sampled frames with a_t > 2·a_src
+    int64_t sampled_frames = 0;     ///< a_t values looked at (sampled instances × (F̂ − 2))
 };
+
+/// The instances compute_metrics samples for per-vertex metrics: at most
+/// max_sampled, evenly spaced.
+std::vector<size_t> sampled_instances(size_t instances, int max_sampled);
+
+/// @param[out] tracks  optional: per sampled instance (sampled_instances order),
+///                     a_t / a_src at each output frame (0 at the first and last)
 PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates,
                             const std::vector<InstanceRequest>& requests, const Plan& plan,
-                            int max_sampled = 64);
+                            int max_sampled = 64, std::vector<std::vector<float>>* tracks = nullptr);
 
 /// a_t for t = 1..n−2 of an animation given as n frames of N by 3 floats.
 std::vector<float> acceleration_track(const float* frames, int n, int num_vertices);

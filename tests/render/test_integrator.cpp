@@ -228,6 +228,7 @@ TEST(Determinism, RefitBlurredFramesMatchAloneAndTheMotionBlurRebuild) {
     s.camera.shutter_open = -1.0f, s.camera.shutter_close = 1.0f;
     RenderSettings rs = small(4, 3);
     rs.refit_final_triangles = 1;
+    rs.sweep_samples_per_triangle = 1e9;  // the swept geometry even for this tiny grid
     FrameRenderer r(s, rs);
     r.render(2);
     r.render(3);

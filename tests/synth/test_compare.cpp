@@ -73,8 +73,8 @@ TEST(Compare, CleanLoopHasPopRatioOneAndNoPops) {
     Plan plan = one_instance_plan(Method::naive, 120, {{0, 0, 40, 0}, {40, 0, 40, 0}, {80, 0, 40, 0}});
     PlanMeasures pm = measure_plan(tms, req, plan, 8, 4);
     EXPECT_NEAR(pm.metrics.pop_ratio, 1.0f, 1e-3f);
-    EXPECT_EQ(pm.pop_frames, 0);
-    EXPECT_EQ(pm.sampled_frames, 118);
+    EXPECT_EQ(pm.metrics.pop_frames, 0);
+    EXPECT_EQ(pm.metrics.sampled_frames, 118);
     // The wraps 39 -> 0 are the loop's own steps: no transitions.
     EXPECT_EQ(pm.transitions_taken, 0);
     EXPECT_EQ(pm.metrics.transitions_per_instance, 0.0f);
@@ -109,8 +109,8 @@ TEST(Compare, InjectedJumpGivesItsRatioPopFramesAndCost) {
     EXPECT_NEAR(pm.metrics.pop_ratio, expect, 1e-3f * expect);
     // The cut pops the two frames either side of it (t = 9, 10); 39 -> 0 is the
     // loop's own step.
-    EXPECT_EQ(pm.pop_frames, 2);
-    EXPECT_NEAR(float(pm.pop_frames) / float(pm.sampled_frames), pm.metrics.pop_fraction, 1e-6f);
+    EXPECT_EQ(pm.metrics.pop_frames, 2);
+    EXPECT_NEAR(float(pm.metrics.pop_frames) / float(pm.metrics.sampled_frames), pm.metrics.pop_fraction, 1e-6f);
     // 9 -> 30 from the graph (3.5); 39 -> 0 is the loop's natural step.
     EXPECT_EQ(pm.transitions_taken, 1);
     EXPECT_EQ(pm.metrics.transitions_per_instance, 1.0f);
