@@ -131,12 +131,21 @@ struct GroupPrep {
     // walks never enter any other, so none is ever cornered at a dead end.
     std::vector<uint8_t> viable;  // F·m, index p·m + a − 1
 
+    std::vector<uint8_t> land_ok;  // per edge: a jump may land at its target (viable at age 1)
+
+    bool has_next(int p) const { return natural_run[size_t(p)] > 1; }
     bool is_viable(int p, int age) const { return viable[size_t(p) * size_t(min_piece) + size_t(age - 1)] != 0; }
-    // Edge k out of state (p, age): allowed, and the age it leads to (0 = not allowed).
-    int next_age(int p, int age, int32_t k) const {
-        int a = e_jump[size_t(k)] ? (age >= min_piece ? 1 : 0) : std::min(min_piece, age + 1);
-        (void)p;
-        return a > 0 && is_viable(e_to[size_t(k)], a) ? a : 0;
+    // Edges of p a state of this age may take: [e_start[p], end) (the natural
+    // step comes first, so a young piece's range stops after it).
+    int32_t edges_end(int p, int age) const {
+        if (age >= min_piece) return e_start[size_t(p) + 1];
+        return e_start[size_t(p)] + (has_next(p) && e_start[size_t(p)] < e_start[size_t(p) + 1] ? 1 : 0);
+    }
+    // Edge k out of state (p, age) within edges_end: the age it leads to (0 = not viable).
+    int next_age(int age, int32_t k) const {
+        if (e_jump[size_t(k)]) return land_ok[size_t(k)] ? 1 : 0;
+        int a = std::min(min_piece, age + 1);
+        return is_viable(e_to[size_t(k)], a) ? a : 0;
     }
 };
 
@@ -146,16 +155,23 @@ struct GroupPrep {
 bool compute_viable(GroupPrep& g, int m) {
     const size_t S = size_t(g.F) * size_t(m);
     auto id = [m](int p, int a) { return size_t(p) * size_t(m) + size_t(a - 1); };
-    std::vector<int32_t> live_out(S, 0);
-    std::vector<std::vector<int32_t>> preds(S);
-    for (int p = 0; p < g.F; ++p)
-        for (int a = 1; a <= m; ++a)
-            for (int32_t k = g.e_start[size_t(p)]; k < g.e_start[size_t(p) + 1]; ++k) {
-                int na = g.e_jump[size_t(k)] ? (a >= m ? 1 : 0) : std::min(m, a + 1);
-                if (na == 0) continue;
-                live_out[id(p, a)]++;
-                preds[id(g.e_to[size_t(k)], na)].push_back(int32_t(id(p, a)));
-            }
+    // The moves (state -> state) as reversed CSR: predecessors of each state.
+    auto for_each_move = [&](auto&& f) {
+        for (int p = 0; p < g.F; ++p)
+            for (int a = 1; a <= m; ++a)
+                for (int32_t k = g.e_start[size_t(p)]; k < g.e_start[size_t(p) + 1]; ++k) {
+                    int na = g.e_jump[size_t(k)] ? (a >= m ? 1 : 0) : std::min(m, a + 1);
+                    if (na > 0) f(id(p, a), id(g.e_to[size_t(k)], na));
+                }
+    };
+    std::vector<int32_t> live_out(S, 0), pred_start(S + 1, 0);
+    for_each_move([&](size_t from, size_t to) {
+        live_out[from]++;
+        pred_start[to + 1]++;
+    });
+    for (size_t st = 0; st < S; ++st) pred_start[st + 1] += pred_start[st];
+    std::vector<int32_t> preds(size_t(pred_start[S])), fill(pred_start.begin(), pred_start.end() - 1);
+    for_each_move([&](size_t from, size_t to) { preds[size_t(fill[to]++)] = int32_t(from); });
     g.viable.assign(S, 1);
     std::vector<int32_t> dead;
     for (size_t st = 0; st < S; ++st)
@@ -166,11 +182,13 @@ bool compute_viable(GroupPrep& g, int m) {
     while (!dead.empty()) {
         int32_t st = dead.back();
         dead.pop_back();
-        for (int32_t pr : preds[size_t(st)])
+        for (int32_t k = pred_start[size_t(st)]; k < pred_start[size_t(st) + 1]; ++k) {
+            int32_t pr = preds[size_t(k)];
             if (g.viable[size_t(pr)] && --live_out[size_t(pr)] == 0) {
                 g.viable[size_t(pr)] = 0;
                 dead.push_back(pr);
             }
+        }
     }
     for (int p = 0; p < g.F; ++p)
         if (g.viable[id(p, m)]) return true;
@@ -276,18 +294,23 @@ GroupPrep prepare_group(const TemplateMotion& tm, const Layer& layer, float weig
     g.weight = weight;
     g.e_start.push_back(0);
     for (int p = 0; p < g.F; ++p) {
-        for (const LayerEdge& e : layer.out[size_t(p)]) {
-            if (e.to < 0 || e.to >= g.F) fail(Exit::internal, FileLoc{}, "synthesis: edge ", p, " -> ", e.to, " out of range");
-            g.e_to.push_back(e.to);
-            g.e_cost.push_back(e.to == p + 1 ? 0.0f : std::max(0.0f, e.cost) * g.inv_step + beta);
-            g.e_jump.push_back(e.to == p + 1 ? 0 : 1);
-        }
+        // The natural step first: a young piece may only take it (see first_jump).
+        for (int pass = 0; pass < 2; ++pass)
+            for (const LayerEdge& e : layer.out[size_t(p)]) {
+                if (e.to < 0 || e.to >= g.F) fail(Exit::internal, FileLoc{}, "synthesis: edge ", p, " -> ", e.to, " out of range");
+                if ((e.to == p + 1) != (pass == 0)) continue;
+                g.e_to.push_back(e.to);
+                g.e_cost.push_back(e.to == p + 1 ? 0.0f : std::max(0.0f, e.cost) * g.inv_step + beta);
+                g.e_jump.push_back(e.to == p + 1 ? 0 : 1);
+            }
         g.e_start.push_back(int32_t(g.e_to.size()));
     }
     // The longest minimum piece (up to the one asked for) the layer can keep.
     for (g.min_piece = std::max(1, min_piece); g.min_piece > 1 && !compute_viable(g, g.min_piece); --g.min_piece) {
     }
     if (g.min_piece == 1) compute_viable(g, 1);
+    g.land_ok.resize(g.e_to.size());
+    for (size_t k = 0; k < g.e_to.size(); ++k) g.land_ok[k] = g.e_jump[k] && g.is_viable(g.e_to[k], 1);
     return g;
 }
 
@@ -420,9 +443,10 @@ float improve_window(const Objective& obj, std::vector<int32_t>& w, int t0, int 
         int32_t lo = s.level_at[size_t(i)], hi = s.level_at[size_t(i) + 1];
         for (int32_t k = lo; k < hi; ++k) {
             Entry cur = s.entries[size_t(k)];
-            for (int32_t ei = e_start[cur.node]; ei < e_start[cur.node + 1]; ++ei) {
+            const int32_t e_end = obj.g->edges_end(cur.node, cur.age);
+            for (int32_t ei = e_start[cur.node]; ei < e_end; ++ei) {
                 int32_t to = e_to[ei];
-                int32_t age = obj.g->next_age(cur.node, cur.age, ei);
+                int32_t age = obj.g->next_age(cur.age, ei);
                 if (age == 0) continue;
                 float c = cur.cost + e_cost[ei];
                 // Costs are non-negative: a prefix already as bad as the current window cannot win.
@@ -533,8 +557,8 @@ void initial_walk(const Objective& obj, int start, std::vector<int32_t>& w) {
         int p = w[t - 1];
         int best = -1;
         float best_c = INF;
-        for (int32_t k = g.e_start[size_t(p)]; k < g.e_start[size_t(p) + 1]; ++k) {
-            if (g.next_age(p, age, k) == 0) continue;
+        for (int32_t k = g.e_start[size_t(p)]; k < g.edges_end(p, age); ++k) {
+            if (g.next_age(age, k) == 0) continue;
             float c = g.e_cost[size_t(k)] + obj.node(g.e_to[size_t(k)], int(t));
             if (c < best_c) {
                 best_c = c;
