@@ -482,13 +482,19 @@ float improve_window(const Objective& obj, std::vector<int32_t>& w, int t0, int 
                 std::memcpy(&bits, &e.cost, 4);
                 s.keys.push_back((uint64_t(bits) << 32) | uint32_t(state_of(e.node, e.age)));
             }
-            std::nth_element(s.keys.begin(), s.keys.begin() + beam, s.keys.end());
+            // The cheapest states, one per source frame: a younger, cheaper copy
+            // of a frame would otherwise crowd out other frames.
+            std::sort(s.keys.begin(), s.keys.end());
             s.kept.clear();
             bool has_forced = false;
-            for (int k = 0; k < beam; ++k) {
-                int64_t st = int64_t(uint32_t(s.keys[size_t(k)]));
+            for (size_t k = 0; k < s.keys.size() && int(s.kept.size()) < beam; ++k) {
+                int64_t st = int64_t(uint32_t(s.keys[k]));
+                const Entry& e = s.next[size_t(s.slot[size_t(st)])];
+                bool dup = false;
+                for (const Entry& kept : s.kept) dup |= kept.node == e.node;
+                if (dup) continue;
                 has_forced |= st == keep;
-                s.kept.push_back(s.next[size_t(s.slot[size_t(st)])]);
+                s.kept.push_back(e);
             }
             if (forced.node >= 0 && !has_forced) s.kept.push_back(forced);
             s.next.swap(s.kept);
