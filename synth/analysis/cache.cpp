@@ -9,6 +9,7 @@
 #include <type_traits>
 
 #include "analysis/analysis.h"
+#include "base/binary_io.h"
 #include "base/error.h"
 #include "base/hash.h"
 
@@ -19,64 +20,9 @@ constexpr char MAGIC[8] = {'B', 'L', 'A', 'N', 'L', 'Y', 'S', '1'};
 constexpr uint32_t VERSION = 5;  // 5: graphs of dynamic sources compare frames with the heading out too
 constexpr size_t HEADER = 8 + 4 + 4 + 8 + 8 + 8;
 
-class Writer {
-public:
-    template <typename T>
-    void pod(const T& v) {
-        static_assert(std::is_trivially_copyable_v<T>);
-        m_out.append(reinterpret_cast<const char*>(&v), sizeof(T));
-    }
-    template <typename T>
-    void vec(const std::vector<T>& v) {
-        pod(uint64_t(v.size()));
-        m_out.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
-    }
-    void str(const std::string& s) {
-        pod(uint64_t(s.size()));
-        m_out += s;
-    }
-    std::string& bytes() { return m_out; }
-
-private:
-    std::string m_out;
-};
-
-struct Truncated : std::runtime_error {
-    Truncated() : std::runtime_error("truncated") {}
-};
-
-class Reader {
-public:
-    Reader(const char* p, size_t n) : m_p(p), m_n(n) {}
-    template <typename T>
-    T pod() {
-        T v;
-        take(&v, sizeof(T));
-        return v;
-    }
-    template <typename T>
-    std::vector<T> vec() {
-        uint64_t n = pod<uint64_t>();
-        if (n > (m_n - m_at) / std::max<size_t>(1, sizeof(T))) throw Truncated();
-        std::vector<T> v(n);
-        take(v.data(), n * sizeof(T));
-        return v;
-    }
-    std::string str() {
-        auto v = vec<char>();
-        return std::string(v.begin(), v.end());
-    }
-    bool done() const { return m_at == m_n; }
-
-private:
-    void take(void* dst, size_t bytes) {
-        if (bytes > m_n - m_at) throw Truncated();
-        if (bytes) std::memcpy(dst, m_p + m_at, bytes);
-        m_at += bytes;
-    }
-    const char* m_p;
-    size_t m_n, m_at = 0;
-};
+using Writer = BinaryWriter;
+using Reader = BinaryReader;
+using Truncated = BinaryTruncated;
 
 void put_graph(Writer& w, const MotionGraph& g) {
     w.pod(int32_t(g.num_frames));

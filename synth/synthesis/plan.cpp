@@ -6,6 +6,7 @@
 #include <cstring>
 #include <limits>
 
+#include "base/binary_io.h"
 #include "base/error.h"
 #include "base/file_util.h"
 #include "base/hash.h"
@@ -32,42 +33,30 @@ namespace {
 
 constexpr char MAGIC[8] = {'B', 'L', 'P', 'L', 'A', 'N', '\0', '\0'};
 
-struct Writer {
-    std::string out;
-    template <typename T>
-    void pod(const T& v) {
-        out.append(reinterpret_cast<const char*>(&v), sizeof(T));
-    }
-    template <typename T>
-    void array(const std::vector<T>& v) {
-        pod(uint64_t(v.size()));
-        out.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
-    }
-};
+using Writer = BinaryWriter;
 
+// The plan's reader: a BinaryReader whose errors name the plan and the byte.
 struct Reader {
-    const std::string& in;
+    BinaryReader in;
     const std::string& name;
-    size_t at = 0;
     [[noreturn]] void bad(const char* what) const {
-        fail(Exit::data, FileLoc{name}, "corrupt plan: ", what, " at byte ", at);
+        fail(Exit::data, FileLoc{name}, "corrupt plan: ", what, " at byte ", in.position());
     }
     template <typename T>
     T pod() {
-        if (in.size() - at < sizeof(T)) bad("truncated");
-        T v;
-        std::memcpy(&v, in.data() + at, sizeof(T));
-        at += sizeof(T);
-        return v;
+        try {
+            return in.pod<T>();
+        } catch (const BinaryTruncated&) {
+            bad("truncated");
+        }
     }
     template <typename T>
     std::vector<T> array() {
-        uint64_t n = pod<uint64_t>();
-        if (n > (in.size() - at) / sizeof(T)) bad("array longer than the file");
-        std::vector<T> v(static_cast<size_t>(n));
-        std::memcpy(v.data(), in.data() + at, size_t(n) * sizeof(T));
-        at += size_t(n) * sizeof(T);
-        return v;
+        try {
+            return in.vec<T>();
+        } catch (const BinaryTruncated&) {
+            bad("array longer than the file");
+        }
     }
 };
 
@@ -122,10 +111,9 @@ SynthesisOptions read_options(Reader& r) {
 
 std::string encode_plan(const Plan& plan) {
     Writer w;
-    w.out.append(MAGIC, sizeof(MAGIC));
+    w.raw(MAGIC, sizeof(MAGIC));
     w.pod(Plan::VERSION);
-    w.pod(uint64_t(plan.scene_hash.size()));
-    w.out += plan.scene_hash;
+    w.str(plan.scene_hash);
     write_options(w, plan.options);
     w.pod(uint64_t(plan.instances.size()));
     for (const InstancePlan& ip : plan.instances) {
@@ -136,30 +124,31 @@ std::string encode_plan(const Plan& plan) {
         w.pod(ip.energy);
         w.pod(ip.resyntheses);
         w.pod(uint32_t(ip.groups.size()));
-        for (const GroupTrack& g : ip.groups) w.array(g.pieces);
-        w.array(ip.root_path);
-        w.array(ip.target_hash);
+        for (const GroupTrack& g : ip.groups) w.vec(g.pieces);
+        w.vec(ip.root_path);
+        w.vec(ip.target_hash);
     }
-    w.pod(hash_bytes(w.out.data(), w.out.size()));
-    return std::move(w.out);
+    w.pod(hash_bytes(w.bytes().data(), w.bytes().size()));
+    return std::move(w.bytes());
 }
 
 Plan decode_plan(const std::string& bytes, const std::string& name) {
-    Reader r{bytes, name};
+    Reader r{BinaryReader(bytes.data(), bytes.size()), name};
     if (bytes.size() < sizeof(MAGIC) + 12 || std::memcmp(bytes.data(), MAGIC, sizeof(MAGIC)) != 0)
         fail(Exit::data, FileLoc{name}, "not a Backlot plan file");
     uint64_t sum;
     std::memcpy(&sum, bytes.data() + bytes.size() - 8, 8);
     if (sum != hash_bytes(bytes.data(), bytes.size() - 8)) fail(Exit::data, FileLoc{name}, "corrupt plan: checksum mismatch");
-    r.at = sizeof(MAGIC);
+    r.in.skip(sizeof(MAGIC));
     uint32_t version = r.pod<uint32_t>();
     if (version != Plan::VERSION)
         fail(Exit::data, FileLoc{name}, "plan version ", version, " (this build reads ", Plan::VERSION, "): rerun synth");
     Plan plan;
-    uint64_t hn = r.pod<uint64_t>();
-    if (hn > bytes.size() - r.at) r.bad("scene hash");
-    plan.scene_hash = bytes.substr(r.at, size_t(hn));
-    r.at += size_t(hn);
+    try {
+        plan.scene_hash = r.in.str();
+    } catch (const BinaryTruncated&) {
+        r.bad("scene hash");
+    }
     plan.options = read_options(r);
     uint64_t n = r.pod<uint64_t>();
     if (n > bytes.size()) r.bad("instance count");
@@ -188,7 +177,7 @@ Plan decode_plan(const std::string& bytes, const std::string& name) {
         ip.root_path = r.array<RootPose>();
         ip.target_hash = r.array<uint64_t>();
     }
-    if (r.at != bytes.size() - 8) r.bad("trailing bytes");
+    if (r.in.position() != bytes.size() - 8) r.bad("trailing bytes");
     return plan;
 }
 
