@@ -406,10 +406,11 @@ fs::path render_strips(const fs::path& scene_file, const CompareResult& r, const
     for (const MethodResult& m : r.methods) {
         const fs::path dir = m.plan_path.parent_path();
         info("rendering strip frames ", range, " for ", to_string(m.method));
+        // No --skip-existing: frames left by an earlier run may show an older plan.
         std::vector<std::string> args = {exe.string(), scene_file.string(), "--method", to_string(m.method), "--out",
                                          dir.string(), "--frames", range, "--width", std::to_string(opt.render_width),
                                          "--height", std::to_string(opt.render_height), "--spp",
-                                         std::to_string(opt.render_spp), "--skip-existing", "-q"};
+                                         std::to_string(opt.render_spp), "-q"};
         int rc = run_process(args);
         if (rc != 0) fail(Exit::internal, FileLoc{exe.string()}, "rendering the ", to_string(m.method), " strip failed (exit ", rc, ")");
         std::vector<RgbImage> frames;
