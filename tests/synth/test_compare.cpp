@@ -373,3 +373,33 @@ TEST(Compare, ReportOpensInHeadlessChromiumWithItsImages) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(Compare, RenderedStripsNeverReuseOldFrames) {
+    // Frames on disk from an earlier run may show an older plan: every
+    // --render run renders the strip frames again.
+    TempDir tmp;
+    const std::string cmd = "compare " + repo_scene("fig8.toml").string() + " --out " + tmp.path().string() +
+                            " --render --width 32 --height 18 --spp 1 --strip-first 10 --strip-frames 2";
+    RunResult first = run_synth(cmd);
+    ASSERT_EQ(first.exit_code, 0) << first.err;
+    const fs::path stale = tmp / "compare/layered/preview/fig8.0010.png";
+    ASSERT_TRUE(fs::exists(stale));
+    RgbImage magenta(32, 18);
+    for (size_t i = 0; i < magenta.rgb.size(); i += 3) magenta.rgb[i] = 255, magenta.rgb[i + 2] = 255;
+    write_png(stale, magenta);
+    RunResult second = run_synth(cmd);
+    ASSERT_EQ(second.exit_code, 0) << second.err;
+    EXPECT_NE(read_png(stale).rgb, magenta.rgb) << "the frame was rendered again";
+    RgbImage strips = read_png(tmp / "compare/strips.png");
+    int magenta_pixels = 0;
+    for (int y = 0; y < strips.height; ++y)
+        for (int x = 0; x < strips.width; ++x) {
+            const uint8_t* p = strips.at(x, y);
+            magenta_pixels += p[0] == 255 && p[1] == 0 && p[2] == 255;
+        }
+    EXPECT_EQ(magenta_pixels, 0);
+}
+
+}  // namespace
