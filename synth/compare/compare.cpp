@@ -78,13 +78,7 @@ std::vector<float> accel_track(const PlanEvaluator& eval, const Plan& plan, int 
     for (int t = 0; t < F; ++t) {
         eval.evaluate(instance, float(t), win[t % 3].data());
         if (t < 2) continue;
-        const float *a = win[(t - 2) % 3].data(), *b = win[(t - 1) % 3].data(), *c = win[t % 3].data();
-        double s = 0;
-        for (size_t k = 0; k < size_t(N) * 3; ++k) {
-            double d = double(c[k]) - 2.0 * b[k] + a[k];
-            s += d * d;
-        }
-        float at = N > 0 ? float(std::sqrt(s / N)) : 0.0f;
+        float at = frame_acceleration(win[(t - 2) % 3].data(), win[(t - 1) % 3].data(), win[t % 3].data(), N);
         out[size_t(t - 1)] = a_src > 0 ? at / a_src : 0.0f;
     }
     return out;
@@ -239,23 +233,21 @@ CompareResult run_compare(const fs::path& scene_file, const CompareOptions& opt)
     CompareResult res;
     res.strip_frames = std::max(1, opt.strip_frames);
     const SynthMethod order[] = {SynthMethod::naive, SynthMethod::traditional, SynthMethod::layered};
-    std::vector<std::unique_ptr<PreparedScene>> scenes;
+    // One preparation (load, analysis, placement) serves the three methods.
+    PipelineOptions po;
+    po.out_dir = opt.out_dir;
+    std::unique_ptr<PreparedScene> ps = prepare_scene(scene_file, po);
+    res.scene_name = ps->desc.name;
+    res.dir = ps->out_dir / "compare";
+    res.frames = ps->desc.frames;
+    res.instances = int(ps->instances.size());
+    res.seed = ps->desc.seed;
+    if (res.instances == 0) fail(Exit::data, FileLoc{scene_file.string()}, "the scene places no instances");
+    if (opt.strip_instance < 0 || opt.strip_instance >= res.instances)
+        fail(Exit::usage, {}, "--instance ", opt.strip_instance, " is not an instance of this scene (0..",
+             res.instances - 1, ")");
     for (SynthMethod m : order) {
-        PipelineOptions po;
-        po.method = m;
-        po.out_dir = opt.out_dir;
-        auto ps = prepare_scene(scene_file, po);  // analyses come from the scene's cache after the first
-        if (scenes.empty()) {
-            res.scene_name = ps->desc.name;
-            res.dir = ps->out_dir / "compare";
-            res.frames = ps->desc.frames;
-            res.instances = int(ps->instances.size());
-            res.seed = ps->desc.seed;
-            if (res.instances == 0) fail(Exit::data, FileLoc{scene_file.string()}, "the scene places no instances");
-            if (opt.strip_instance < 0 || opt.strip_instance >= res.instances)
-                fail(Exit::usage, {}, "--instance ", opt.strip_instance, " is not an instance of this scene (0..",
-                     res.instances - 1, ")");
-        }
+        set_method(*ps, m);
         // Plans go under compare/<method>/ so that the scene's own plan is left alone.
         ps->out_dir = res.dir / to_string(m);
         MethodResult mr;
@@ -268,14 +260,13 @@ CompareResult run_compare(const fs::path& scene_file, const CompareOptions& opt)
         mr.track = instance_track(ps->motions, run.plan, opt.strip_instance);
         info(to_string(m), ": ", run.seconds, " s synthesis, pop ratio ", mr.measures.metrics.pop_ratio, " (max)");
         res.methods.push_back(std::move(mr));
-        scenes.push_back(std::move(ps));
     }
     res.strip_instance = opt.strip_instance;
     res.strip_first = choose_strip_first(res.methods[1].track, res.frames, res.strip_frames, opt.strip_first);
     res.strip_frames = std::min(res.strip_frames, res.frames - res.strip_first);
 
     ReportInputs in;
-    in.scene = scenes.back().get();
+    in.scene = ps.get();
     in.pictures = write_compare_pictures(*in.scene, res);
     if (opt.render) in.strips = render_strips(scene_file, res, opt);
     for (const auto& p : in.pictures) res.written.push_back(p.path);

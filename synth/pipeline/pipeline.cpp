@@ -109,6 +109,31 @@ SynthesisOptions::Method to_method(SynthMethod m) {
     }
 }
 
+// The hashes: the layout (what is placed and how it moves) and the constraints on top.
+void hash_scene(PreparedScene& scene) {
+    const SceneDesc& d = scene.desc;
+    const SynthesisOptions& so = scene.options;
+    Hasher layout;
+    layout.add(PIPELINE_VERSION).add_pod(d.frames).add_pod(d.fps).add_pod(d.seed).add_pod(so.method);
+    layout.add_pod(so.alpha).add_pod(so.beta).add_pod(so.overlap_run).add_pod(so.overlap_piece).add_pod(so.initial_window).add_pod(so.iterations);
+    layout.add_pod(d.synthesis.window).add_pod(d.synthesis.blend_frames).add_pod(so.min_piece).add_pod(so.seam_band).add_pod(so.beam);
+    for (const auto& td : d.templates) {
+        layout.add_pod(td.groups).add_pod(td.analysis_alpha.value_or(-1.0)).add_pod(td.kind);
+        for (const ForceKey& k : td.metadata_keys) layout.add_pod(k.frame).add_pod(k.arrow);
+    }
+    for (const auto& st : scene.templates) layout.add(st.anim.content_hash()).add(st.analysis.source_hash);
+    for (const auto& inst : scene.instances)
+        layout.add_pod(inst.template_index).add_pod(inst.position).add_pod(inst.yaw).add_pod(inst.scale);
+    scene.layout_hash = layout.hex();
+    Hasher full;
+    full.add(scene.layout_hash);
+    for (const auto& r : scene.requests) {
+        full.add(r.target.data(), r.target.size() * sizeof(Vec3f));
+        full.add(r.root_path.data(), r.root_path.size() * sizeof(RootPose));
+    }
+    scene.scene_hash = full.hex();
+}
+
 }  // namespace
 
 MeshAnimation load_source_or_sample(const std::string& text, const LoadOptions& options) {
@@ -232,27 +257,14 @@ std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_
         }
     });
 
-    // ---- hashes: the layout (what is placed and how it moves) and the constraints on top
-    Hasher layout;
-    layout.add(PIPELINE_VERSION).add_pod(d.frames).add_pod(d.fps).add_pod(d.seed).add_pod(so.method);
-    layout.add_pod(so.alpha).add_pod(so.beta).add_pod(so.overlap_run).add_pod(so.overlap_piece).add_pod(so.initial_window).add_pod(so.iterations);
-    layout.add_pod(d.synthesis.window).add_pod(d.synthesis.blend_frames).add_pod(so.min_piece).add_pod(so.seam_band).add_pod(so.beam);
-    for (const auto& td : d.templates) {
-        layout.add_pod(td.groups).add_pod(td.analysis_alpha.value_or(-1.0)).add_pod(td.kind);
-        for (const ForceKey& k : td.metadata_keys) layout.add_pod(k.frame).add_pod(k.arrow);
-    }
-    for (const auto& st : ps->templates) layout.add(st.anim.content_hash()).add(st.analysis.source_hash);
-    for (const auto& inst : ps->instances)
-        layout.add_pod(inst.template_index).add_pod(inst.position).add_pod(inst.yaw).add_pod(inst.scale);
-    ps->layout_hash = layout.hex();
-    Hasher full;
-    full.add(ps->layout_hash);
-    for (const auto& r : ps->requests) {
-        full.add(r.target.data(), r.target.size() * sizeof(Vec3f));
-        full.add(r.root_path.data(), r.root_path.size() * sizeof(RootPose));
-    }
-    ps->scene_hash = full.hex();
+    hash_scene(*ps);
     return ps;
+}
+
+void set_method(PreparedScene& scene, SynthMethod method) {
+    scene.desc.method = method;
+    scene.options.method = to_method(method);
+    hash_scene(scene);
 }
 
 std::optional<Plan> fresh_plan(const PreparedScene& scene) {

@@ -65,6 +65,10 @@ MeshAnimation load_source_or_sample(const std::string& text, const LoadOptions& 
 std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_file,
                                              const PipelineOptions& options = {});
 
+/// Switch a prepared scene to another synthesis method (as --method would
+/// have), re-hashing it so its plans stay apart from the other methods'.
+void set_method(PreparedScene& scene, SynthMethod method);
+
 struct SynthesisRun {
     Plan plan;
     bool reused = false;       ///< a fresh plan was on disk

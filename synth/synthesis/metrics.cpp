@@ -13,15 +13,6 @@ using Method = SynthesisOptions::Method;
 
 namespace {
 
-float accel_at(const float* prev, const float* cur, const float* next, int N) {
-    double s = 0;
-    for (int k = 0; k < N * 3; ++k) {
-        double a = double(next[k]) - 2.0 * cur[k] + prev[k];
-        s += a * a;
-    }
-    return N > 0 ? float(std::sqrt(s / N)) : 0.0f;
-}
-
 float percentile99(std::vector<float> v) {
     if (v.empty()) return 0.0f;
     std::sort(v.begin(), v.end());
@@ -36,12 +27,21 @@ struct Edge {
 
 }  // namespace
 
+float frame_acceleration(const float* prev, const float* cur, const float* next, int N) {
+    double s = 0;
+    for (int k = 0; k < N * 3; ++k) {
+        double a = double(next[k]) - 2.0 * cur[k] + prev[k];
+        s += a * a;
+    }
+    return N > 0 ? float(std::sqrt(s / N)) : 0.0f;
+}
+
 std::vector<float> acceleration_track(const float* frames, int n, int num_vertices) {
     std::vector<float> a;
     size_t stride = size_t(num_vertices) * 3;
     for (int t = 1; t + 1 < n; ++t)
-        a.push_back(accel_at(frames + size_t(t - 1) * stride, frames + size_t(t) * stride,
-                             frames + size_t(t + 1) * stride, num_vertices));
+        a.push_back(frame_acceleration(frames + size_t(t - 1) * stride, frames + size_t(t) * stride,
+                                       frames + size_t(t + 1) * stride, num_vertices));
     return a;
 }
 
@@ -205,7 +205,7 @@ PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates, const 
                 std::vector<float>& cur = win[t % 3];
                 eval.evaluate(int(i), float(t), cur.data());
                 if (t >= 2) {
-                    float at = accel_at(win[(t - 2) % 3].data(), win[(t - 1) % 3].data(), cur.data(), N);
+                    float at = frame_acceleration(win[(t - 2) % 3].data(), win[(t - 1) % 3].data(), cur.data(), N);
                     // Dynamic: the root path is included (uniform root motion adds nothing).
                     float ratio = ti.a_src > 0 ? at / ti.a_src : 0.0f;
                     a.pop = std::max(a.pop, ratio);

@@ -145,6 +145,9 @@ PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates,
                             const std::vector<InstanceRequest>& requests, const Plan& plan,
                             int max_sampled = 64, std::vector<std::vector<float>>* tracks = nullptr);
 
+/// a_t at the middle of three frames of N by 3 floats: RMS over vertices of
+/// ‖next − 2 cur + prev‖ (DESIGN.md "acceleration").
+float frame_acceleration(const float* prev, const float* cur, const float* next, int num_vertices);
 /// a_t for t = 1..n−2 of an animation given as n frames of N by 3 floats.
 std::vector<float> acceleration_track(const float* frames, int n, int num_vertices);
 /// 99th percentile of a_t over a clip.
