@@ -269,12 +269,8 @@ CompareResult run_compare(const fs::path& scene_file, const CompareOptions& opt)
     in.scene = ps.get();
     in.pictures = write_compare_pictures(*in.scene, res);
     if (opt.render) in.strips = render_strips(scene_file, res, opt);
-    for (const auto& p : in.pictures) res.written.push_back(p.path);
-    if (!in.strips.empty()) res.written.push_back(in.strips);
     write_file_atomic(res.dir / "metrics.json", compare_json(res));
-    res.written.push_back(res.dir / "metrics.json");
     write_report_html(res.dir / "report.html", res, in);
-    res.written.push_back(res.dir / "report.html");
     return res;
 }
 

@@ -84,7 +84,6 @@ struct CompareResult {
     uint64_t seed = 0;
     std::vector<MethodResult> methods;  ///< naive, traditional, layered
     int strip_instance = 0, strip_first = 0, strip_frames = 0;
-    std::vector<std::filesystem::path> written;  ///< every file written, report last
 };
 
 /// Run the comparison: synthesize the scene with each method (plans under
