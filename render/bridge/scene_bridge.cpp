@@ -3,13 +3,14 @@
 #include <cmath>
 
 #include "base/log.h"
+#include "pipeline/instance_xform.h"
 
 namespace render {
 namespace {
 
 Vec3 vec3(const synth::Vec3d& v) { return {float(v[0]), float(v[1]), float(v[2])}; }
 
-Material material_for(const synth::TemplateDesc& t) {
+Material material_for(const synth::TemplateLook& t) {
     Material m;
     m.name = t.name;
     // Two-sided thin sheets (flags, leaves) scatter light through as well.
@@ -20,13 +21,17 @@ Material material_for(const synth::TemplateDesc& t) {
     return m;
 }
 
-}  // namespace
-
-SceneForRender build_render_scene(const synth::PreparedScene& ps, synth::Plan plan) {
+// The one builder both entry points share, so a render from OUT alone is the
+// render of the prepared scene.
+SceneForRender build(std::shared_ptr<const synth::RenderFiles> files, const std::filesystem::path& environment) {
     SceneForRender out;
-    out.plan = std::make_shared<const synth::Plan>(std::move(plan));
-    out.evaluator = std::make_shared<const synth::PlanEvaluator>(ps.motions, *out.plan);
-    const synth::SceneDesc& d = ps.desc;
+    out.files = files;
+    out.plan = std::shared_ptr<const synth::Plan>(files, &files->plan);
+    out.templates =
+        std::make_shared<const std::vector<synth::EvaluatorTemplate>>(synth::evaluator_templates(files->bank));
+    out.evaluator = std::make_shared<const synth::PlanEvaluator>(*out.templates, *out.plan);
+    const synth::RenderSceneFile& d = files->scene;
+    const synth::TemplateBank& bank = files->bank;
     RenderScene& rs = out.scene;
     rs.name = d.name;
     rs.seed = d.seed;
@@ -35,24 +40,19 @@ SceneForRender build_render_scene(const synth::PreparedScene& ps, synth::Plan pl
     // A texture (the scene's material.texture, else the image a glTF source
     // embeds) needs UVs from the source; its instances share one UV array.
     rs.materials.clear();
-    std::vector<std::shared_ptr<const std::vector<float>>> template_uvs(d.templates.size());
-    for (size_t ti = 0; ti < d.templates.size(); ++ti) {
-        const auto& t = d.templates[ti];
+    std::vector<std::shared_ptr<const std::vector<float>>> template_uvs(d.looks.size());
+    for (size_t ti = 0; ti < d.looks.size(); ++ti) {
+        const synth::TemplateLook& t = d.looks[ti];
         Material m = material_for(t);
-        const synth::MeshAnimation& src = ps.templates[ti].anim;
-        const bool wants = !t.material.texture.empty() || !src.texture_bytes.empty();
-        if (wants && !src.has_uvs()) {
-            synth::warn(t.loc.str(), ": template \"", t.name, "\": its source has no UVs, so its texture ",
+        const synth::BankTemplate& src = bank.templates[ti];
+        const bool wants = !t.texture_bytes.empty();
+        if (wants && src.corner_uvs.empty()) {
+            synth::warn(t.where, ": template \"", t.name, "\": its source has no UVs, so its texture ",
                         "cannot be mapped; using its colour");
         } else if (wants) {
-            if (!t.material.texture.empty()) {
-                rs.textures.push_back(load_texture(t.material.texture));
-            } else {
-                rs.textures.push_back(decode_texture(src.texture_bytes.data(), src.texture_bytes.size(),
-                                                     src.source_name + " (base-colour image)"));
-            }
+            rs.textures.push_back(decode_texture(t.texture_bytes.data(), t.texture_bytes.size(), t.texture_name));
             m.texture = int(rs.textures.size()) - 1;
-            template_uvs[ti] = std::make_shared<const std::vector<float>>(src.corner_uvs);
+            template_uvs[ti] = std::shared_ptr<const std::vector<float>>(files, &src.corner_uvs);
         }
         rs.materials.push_back(std::move(m));
         rs.template_names.push_back(t.name);
@@ -64,25 +64,59 @@ SceneForRender build_render_scene(const synth::PreparedScene& ps, synth::Plan pl
     rs.ground.enabled = true;
     rs.ground.material = int(rs.materials.size()) - 1;
 
+    // ---- per template, its local animation as the plan's mixes index it, so
+    // the accel can share geometry between instances showing the same frames
+    std::vector<std::shared_ptr<const AnimatedTemplate>> animated(bank.templates.size());
+    for (size_t ti = 0; ti < bank.templates.size(); ++ti) {
+        const synth::BankTemplate& src = bank.templates[ti];
+        auto at = std::make_shared<AnimatedTemplate>();
+        at->name = src.name;
+        at->num_vertices = src.num_vertices;
+        at->num_frames = src.num_frames;
+        at->num_groups = src.num_groups;
+        at->frames = src.frames.data();
+        at->frames_owner = files;
+        at->triangles = src.triangles;
+        at->seam_offsets = src.seam_offsets;
+        at->seam_groups = src.seam_groups;
+        at->seam_weights = src.seam_weights;
+        animated[ti] = std::move(at);
+    }
+
     // ---- one mesh per instance, evaluated from the plan
-    for (size_t i = 0; i < ps.instances.size(); ++i) {
-        const int ti = ps.instances[i].template_index;
-        const synth::MeshAnimation& src = ps.templates[size_t(ti)].anim;
+    for (size_t i = 0; i < d.instances.size(); ++i) {
+        const int ti = d.instances[i].template_index;
         Mesh m;
-        m.name = synth::instance_name(ps, int(i));
+        m.name = d.instance_names[i];
         m.material = ti;
         m.instance = int(rs.instance_names.size());
         rs.instance_names.push_back(m.name);
         m.template_id = ti;
-        m.num_vertices = src.num_vertices;
-        m.triangles = src.triangles;
+        m.num_vertices = bank.templates[size_t(ti)].num_vertices;
+        m.animated = animated[size_t(ti)];  // its triangles too (Mesh::tris)
         m.corner_uvs = template_uvs[size_t(ti)];
-        const synth::PreparedScene* prepared = &ps;
-        std::shared_ptr<const synth::Plan> p = out.plan;
+        const synth::Instance* placement = &d.instances[i];
+        std::shared_ptr<const synth::RenderFiles> keep = files;
         std::shared_ptr<const synth::PlanEvaluator> e = out.evaluator;
         const int instance = int(i);
-        m.evaluate = [prepared, p, e, instance](double time, float* xyz) {
-            synth::instance_world_positions(*prepared, *p, *e, instance, float(time), xyz);
+        m.evaluate = [placement, keep, e, instance](double time, float* xyz) {
+            synth::instance_world_positions(*placement, *e, instance, float(time), xyz);
+        };
+        const int groups = animated[size_t(ti)]->num_groups;
+        m.state = [placement, keep, e, instance, groups](double time, GroupMix* mixes, float xform[12]) {
+            synth::PlanEvaluator::Mix local[16];
+            std::vector<synth::PlanEvaluator::Mix> heap;
+            synth::PlanEvaluator::Mix* mx = local;
+            if (groups > 16) {
+                heap.resize(size_t(groups));
+                mx = heap.data();
+            }
+            e->group_mixes(instance, float(time), mx);
+            for (int g = 0; g < groups; ++g) {
+                mixes[g].n = mx[g].n;
+                for (int k = 0; k < mx[g].n; ++k) mixes[g].frame[k] = mx[g].frame[k], mixes[g].weight[k] = mx[g].weight[k];
+            }
+            synth::instance_transform(*placement, *e, instance, float(time), xform);
         };
         rs.meshes.push_back(std::move(m));
     }
@@ -118,9 +152,9 @@ SceneForRender build_render_scene(const synth::PreparedScene& ps, synth::Plan pl
     // Exposure (EV stops) scales every light: the scene has no emitters but sun and sky.
     const float exposure = float(std::exp2(d.render.exposure));
     rs.sun.irradiance = Color{float(d.render.sun.intensity) * exposure};
-    if (!d.render.environment.empty()) {
+    if (!environment.empty()) {
         rs.environment.kind = EnvironmentDesc::Kind::map;
-        rs.environment.map_path = d.render.environment.string();
+        rs.environment.map_path = environment.string();
         rs.environment.map_scale = float(d.render.environment_intensity) * exposure;
     } else {
         rs.environment.kind = EnvironmentDesc::Kind::sky;
@@ -128,6 +162,25 @@ SceneForRender build_render_scene(const synth::PreparedScene& ps, synth::Plan pl
     }
     rs.validate();
     return out;
+}
+
+}  // namespace
+
+SceneForRender build_render_scene(const synth::PreparedScene& ps, synth::Plan plan) {
+    auto files = std::make_shared<synth::RenderFiles>();
+    {
+        synth::PlanEvaluator eval(ps.motions, plan);
+        files->bank = synth::make_template_bank(ps, eval);
+    }
+    files->scene = synth::make_render_scene_file(ps, plan, files->bank);
+    files->plan = std::move(plan);
+    return build(std::move(files), ps.desc.render.environment);
+}
+
+SceneForRender build_render_scene(synth::RenderFiles files, const std::filesystem::path& out_dir) {
+    const std::filesystem::path env =
+        files.scene.render.environment.empty() ? std::filesystem::path() : out_dir / files.scene.render.environment;
+    return build(std::make_shared<const synth::RenderFiles>(std::move(files)), env);
 }
 
 }  // namespace render

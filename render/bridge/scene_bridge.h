@@ -5,6 +5,7 @@
 
 #include <memory>
 
+#include "bank/render_bank.h"
 #include "pipeline/pipeline.h"
 #include "world/render_scene.h"
 
@@ -16,9 +17,16 @@ struct SceneForRender {
     RenderScene scene;
     std::shared_ptr<const synth::Plan> plan;
     std::shared_ptr<const synth::PlanEvaluator> evaluator;
+    std::shared_ptr<const synth::RenderFiles> files;  ///< the render scene and template bank it was built from
+    std::shared_ptr<const std::vector<synth::EvaluatorTemplate>> templates;
 };
 
-/// @param[in] prepared  must outlive the result (meshes read its instances)
+/// From a prepared scene (its render files made in memory: the same scene
+/// build_render_scene(files) gives once they are written and read back).
 SceneForRender build_render_scene(const synth::PreparedScene& prepared, synth::Plan plan);
+
+/// From the render files alone (OUT/render_scene.bin, template_bank.bin and
+/// plan.bin): no scene source is read. `out_dir` holds the environment map copy.
+SceneForRender build_render_scene(synth::RenderFiles files, const std::filesystem::path& out_dir);
 
 }  // namespace render

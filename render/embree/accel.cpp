@@ -24,7 +24,8 @@ constexpr float MAX_COORD = 1e18f;
 void vertex_normals(const AccelObject& obj, const float* P, float* out) {
     const size_t n3 = size_t(obj.num_vertices) * 3;
     std::fill(out, out + n3, 0.0f);
-    for (const auto& t : obj.mesh->triangles) {
+    for (int i = 0; i < obj.num_triangles; ++i) {
+        const auto& t = obj.triangles[i];
         const float* a = P + size_t(t[0]) * 3;
         const float* b = P + size_t(t[1]) * 3;
         const float* c = P + size_t(t[2]) * 3;
@@ -165,9 +166,13 @@ SceneAccel::SceneAccel(Device& device, const RenderScene& scene, const AccelOpti
     scene.validate();
     RTCDevice dev = device.handle();
     m_rtc = rtcNewScene(dev);
+    bool any_shared = false;
+    for (const Mesh& mesh : scene.meshes) any_shared = any_shared || (mesh.animated && mesh.state);
+    const bool instancing = options.instancing && any_shared;
+    auto flat = [&](const Mesh& mesh) { return !instancing || !mesh.animated || !mesh.state; };
     int64_t moving_triangles = 0;
     for (const Mesh& mesh : scene.meshes)
-        if (!mesh.is_static()) moving_triangles += int64_t(mesh.triangles.size());
+        if (!mesh.is_static() && flat(mesh)) moving_triangles += int64_t(mesh.tris().size());
     m_refit = options.preview ||
               (options.refit_final_triangles > 0 && moving_triangles >= options.refit_final_triangles);
     if (m_refit) {
@@ -193,7 +198,7 @@ SceneAccel::SceneAccel(Device& device, const RenderScene& scene, const AccelOpti
             if (options.motion_vectors) st->next.assign(n3 + 1, 0.0f);
         }
         st->time_steps = (obj.moving && m_blurred) ? 2 : 1;
-        size_t tri_count = obj.mesh ? obj.mesh->triangles.size() : st->ground_tris.size();
+        size_t tri_count = size_t(obj.num_triangles);
         if (sweep && st->time_steps == 2) {
             st->swept = true;
             st->tris = obj.triangles;
@@ -240,16 +245,25 @@ SceneAccel::SceneAccel(Device& device, const RenderScene& scene, const AccelOpti
     };
 
     for (const Mesh& mesh : scene.meshes) {
+        if (!flat(mesh)) continue;
         AccelObject obj;
         obj.mesh = &mesh;
         obj.material = mesh.material;
         obj.instance = mesh.instance;
         obj.template_id = mesh.template_id;
         obj.num_vertices = mesh.num_vertices;
-        obj.triangles = mesh.triangles.data();
+        obj.triangles = mesh.tris().data();
+        obj.num_triangles = int(mesh.tris().size());
         obj.corner_uvs = mesh.corner_uvs ? mesh.corner_uvs->data() : nullptr;
         obj.moving = !mesh.is_static();
         add(obj, std::make_unique<Storage>(), nullptr);
+    }
+    if (instancing) {
+        std::vector<int> mesh_of_object;
+        m_shared = std::make_unique<SharedGeometry>(device, scene, m_rtc, m_blurred, options.motion_vectors,
+                                                    options.geometry_cache_bytes, m_objects, mesh_of_object);
+        for (size_t i = m_storage.size(); i < m_objects.size(); ++i) m_objects[i].shared = true;
+        m_storage.resize(m_objects.size());
     }
     if (scene.ground.enabled) {
         auto st = std::make_unique<Storage>();
@@ -260,6 +274,7 @@ SceneAccel::SceneAccel(Device& device, const RenderScene& scene, const AccelOpti
         obj.material = scene.ground.material;
         obj.num_vertices = 4;
         obj.triangles = st->ground_tris.data();
+        obj.num_triangles = 2;
         m_ground_id = static_cast<int>(m_objects.size());
         add(obj, std::move(st), quad);
     }
@@ -267,8 +282,9 @@ SceneAccel::SceneAccel(Device& device, const RenderScene& scene, const AccelOpti
 }
 
 SceneAccel::~SceneAccel() {
+    m_shared.reset();
     for (auto& st : m_storage)
-        if (st->geom) rtcReleaseGeometry(st->geom);
+        if (st && st->geom) rtcReleaseGeometry(st->geom);
     if (m_rtc) rtcReleaseScene(m_rtc);
 }
 
@@ -289,6 +305,7 @@ void SceneAccel::update_at(double frame) {
     synth::parallel_for(0, n, 1, [&](int64_t b, int64_t e) {
         for (int64_t i = b; i < e; ++i) {
             AccelObject& obj = m_objects[size_t(i)];
+            if (!m_storage[size_t(i)]) continue;  // shared: see below
             Storage& st = *m_storage[size_t(i)];
             if (!obj.mesh || (!obj.moving && !first)) continue;
             const size_t n3 = size_t(obj.num_vertices) * 3;
@@ -317,11 +334,13 @@ void SceneAccel::update_at(double frame) {
                         m_objects[i].mesh->name, "': vertex ", k / 3, " has a non-finite or huge ",
                         "xyz"[k % 3], " coordinate at frame ", bad_time[i]);
         }
+    if (m_shared) m_shared->update(t_open, m_blurred ? t_close : t_open, m_objects);
     m_eval_s = seconds_since(t0);
 
     const auto t1 = Clock::now();
     for (int i = 0; i < n; ++i) {
         const AccelObject& obj = m_objects[size_t(i)];
+        if (!m_storage[size_t(i)]) continue;
         Storage& st = *m_storage[size_t(i)];
         if (!obj.moving && m_committed) continue;
         if (st.swept) {

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "embree/device.h"
+#include "embree/shared_geometry.h"
 #include "world/render_scene.h"
 
 struct RTCSceneTy;
@@ -35,6 +36,12 @@ struct AccelOptions {
     /// samples <= sweep_samples_per_triangle × blurred triangles; previews always do.
     int64_t samples_per_frame = 0;
     double sweep_samples_per_triangle = 0.5;
+    /// Meshes that are instances of an AnimatedTemplate share bottom-level
+    /// scenes by (template, part, source-frame mix) under a top level of
+    /// instances (shared_geometry.h); false = one flat scene, as before.
+    bool instancing = true;
+    /// Budget of the shared-geometry cache (0 = a quarter of the machine's memory).
+    int64_t geometry_cache_bytes = 0;
 };
 
 /// What the integrator needs per Embree geometry (geomID = index).
@@ -49,6 +56,14 @@ struct AccelObject {
     const float* next = nullptr;   ///< N by 3 one frame after open (== open when static)
     const float* normals = nullptr;  ///< N by 3 unit vertex normals at open (null = flat)
     const float* corner_uvs = nullptr;  ///< T by 3 by 2 (null = no UVs)
+    int num_triangles = 0;
+    /// Shared (instanced) geometry: the buffers above are local; these 3 by 4
+    /// row-major transforms take them to world space at shutter open and one
+    /// frame later. Null: the buffers are in world space. Embree reports the
+    /// hit's Ng in this local space too.
+    const float* xform = nullptr;
+    const float* xform_next = nullptr;
+    bool shared = false;
 };
 
 class SceneAccel {
@@ -68,6 +83,12 @@ public:
     RTCSceneTy* handle() const { return m_rtc; }
     int num_objects() const { return static_cast<int>(m_objects.size()); }
     const AccelObject& object(unsigned geom_id) const { return m_objects[geom_id]; }
+    /// The object a hit is on: its top-level instance, else its geometry.
+    unsigned object_index(unsigned geom_id, unsigned inst_id) const {
+        return inst_id != 0xFFFFFFFFu ? inst_id : geom_id;  // RTC_INVALID_GEOMETRY_ID
+    }
+    /// Sharing achieved by the last update (null: no shared geometry).
+    const SharingStats* sharing() const { return m_shared ? &m_shared->stats() : nullptr; }
     /// Ground plane geometry id (-1 = none); its name is scene.ground.name.
     int ground_id() const { return m_ground_id; }
     bool blurred() const { return m_blurred; }
@@ -85,7 +106,8 @@ private:
     AccelOptions m_options;
     RTCSceneTy* m_rtc = nullptr;
     std::vector<AccelObject> m_objects;
-    std::vector<std::unique_ptr<Storage>> m_storage;
+    std::vector<std::unique_ptr<Storage>> m_storage;  ///< per object (null for shared objects)
+    std::unique_ptr<SharedGeometry> m_shared;
     int m_ground_id = -1;
     bool m_blurred = false;
     bool m_committed = false;

@@ -7,6 +7,7 @@
 #include <cfloat>
 #include <chrono>
 #include <cmath>
+#include <unordered_set>
 
 #include "base/error.h"
 #include "base/log.h"
@@ -98,6 +99,19 @@ inline Vec3 bary(const float* v, const std::array<int32_t, 3>& t, float u, float
             s * a[2] + u * b[2] + w * c[2]};
 }
 
+// Shared geometry's local buffers to world space (3 by 4 row-major; no-op when null).
+Vec3 xform_point(const float* m, Vec3 p) {
+    if (!m) return p;
+    return {m[0] * p.x + m[1] * p.y + m[2] * p.z + m[3], m[4] * p.x + m[5] * p.y + m[6] * p.z + m[7],
+            m[8] * p.x + m[9] * p.y + m[10] * p.z + m[11]};
+}
+// Normals too: instance transforms are rotations times a uniform scale.
+Vec3 xform_normal(const float* m, Vec3 n) {
+    if (!m) return n;
+    return {m[0] * n.x + m[1] * n.y + m[2] * n.z, m[4] * n.x + m[5] * n.y + m[6] * n.z,
+            m[8] * n.x + m[9] * n.y + m[10] * n.z};
+}
+
 }  // namespace
 
 struct FrameRenderer::Impl {
@@ -117,7 +131,8 @@ struct FrameRenderer::Impl {
           settings(rs),
           accel(device, s,
                 AccelOptions{rs.preview, rs.motion_blur, rs.motion_vectors, rs.refit_final_triangles,
-                             int64_t(rs.width) * rs.height * rs.spp, rs.sweep_samples_per_triangle}),
+                             int64_t(rs.width) * rs.height * rs.spp, rs.sweep_samples_per_triangle,
+                             rs.instancing, rs.geometry_cache_mb * (int64_t(1) << 20)}),
           sun(s.sun),
           env(Environment::build(s.environment, s.sun)) {
         float sun_power = sun.enabled() ? luminance(sun.irradiance()) : 0.0f;
@@ -126,6 +141,7 @@ struct FrameRenderer::Impl {
         else if (sun.enabled()) p_sun = std::clamp(sun_power / (sun_power + env_power), 0.05f, 0.95f);
         has_lights = sun.enabled() || !env.black();
         // Cryptomatte names per geometry: the instance/template, else the mesh name.
+        std::unordered_set<std::string> seen_instances, seen_templates;
         for (int g = 0; g < accel.num_objects(); ++g) {
             const AccelObject& o = accel.object(unsigned(g));
             std::string inst, tmpl;
@@ -137,11 +153,13 @@ struct FrameRenderer::Impl {
             }
             instance_id.push_back(cryptomatte_id(inst));
             template_id.push_back(cryptomatte_id(tmpl));
-            auto add_name = [](std::vector<std::string>& v, const std::string& n) {
-                if (std::find(v.begin(), v.end(), n) == v.end()) v.push_back(n);
+            // A set: scenes have many thousands of instances (and objects per instance).
+            auto add_name = [](std::vector<std::string>& v, std::unordered_set<std::string>& seen,
+                               const std::string& n) {
+                if (seen.insert(n).second) v.push_back(n);
             };
-            add_name(instance_names, inst);
-            add_name(template_names, tmpl);
+            add_name(instance_names, seen_instances, inst);
+            add_name(template_names, seen_templates, tmpl);
         }
     }
 
@@ -195,9 +213,10 @@ struct FrameRenderer::Impl {
             }
 
             // ---- surface
-            const AccelObject& obj = accel.object(rh.hit.geomID);
+            const unsigned object = accel.object_index(rh.hit.geomID, rh.hit.instID[0]);
+            const AccelObject& obj = accel.object(object);
             const Vec3 p = o + d * rh.ray.tfar;
-            Vec3 ng = normalize(Vec3{rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z});
+            Vec3 ng = normalize(xform_normal(obj.xform, Vec3{rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z}));
             const Vec3 wo = -d;
             if (dot(ng, wo) < 0) ng = -ng;  // every surface is two-sided
             // Shading normal: interpolated vertex normal on the side of wo; flat when
@@ -205,7 +224,7 @@ struct FrameRenderer::Impl {
             Vec3 n = ng;
             if (obj.normals) {
                 const auto& tri = obj.triangles[rh.hit.primID];
-                Vec3 ns = bary(obj.normals, tri, rh.hit.u, rh.hit.v);
+                Vec3 ns = xform_normal(obj.xform, bary(obj.normals, tri, rh.hit.u, rh.hit.v));
                 if (dot(ns, ng) < 0) ns = -ns;
                 ns = normalize(ns);
                 if (dot(ns, ns) > 0.5f && dot(ns, wo) > 1e-3f) n = ns;
@@ -222,7 +241,7 @@ struct FrameRenderer::Impl {
 
             if (bounce == 0) {
                 first.hit = true;
-                first.object = rh.hit.geomID;
+                first.object = object;
                 first.depth = camera_depth(fc.cam_open, p);
                 first.normal = n;
                 first.albedo = albedo;
@@ -230,8 +249,8 @@ struct FrameRenderer::Impl {
                 // Static geometry under a static camera has zero motion exactly.
                 if (settings.motion_vectors && (obj.moving || !fc.camera_static)) {
                     const auto& tri = obj.triangles[rh.hit.primID];
-                    Vec3 p0 = bary(obj.open, tri, rh.hit.u, rh.hit.v);
-                    Vec3 p1 = bary(obj.next, tri, rh.hit.u, rh.hit.v);
+                    Vec3 p0 = xform_point(obj.xform, bary(obj.open, tri, rh.hit.u, rh.hit.v));
+                    Vec3 p1 = xform_point(obj.xform_next, bary(obj.next, tri, rh.hit.u, rh.hit.v));
                     float x0, y0, x1, y1;
                     if (camera_project(fc.cam_open, settings.width, settings.height, p0, x0, y0) &&
                         camera_project(fc.cam_next, settings.width, settings.height, p1, x1, y1)) {
@@ -372,6 +391,18 @@ struct FrameRenderer::Impl {
         img.dropped_samples = dropped.load();
         if (img.dropped_samples)
             synth::warn("frame ", frame, ": ", img.dropped_samples, " non-finite samples dropped");
+        if (synth::log_level() >= synth::LogLevel::debug) {
+            std::string shared;
+            if (const SharingStats* st = accel.sharing())
+                shared = synth::str_cat("shared geometry: ", st->references, " instance parts on ", st->distinct,
+                                        " scenes (", st->built, " built), ", st->triangles_drawn, " triangles drawn, ",
+                                        st->triangles_stored, " stored, ", st->triangles_unique, " unique, ",
+                                        st->triangles_seam, " in seams, ", st->triangles_blend,
+                                        " in blends; cache ", st->cache_bytes >> 20, " MB, ",
+                                        st->evicted, " evicted; ");
+            synth::log_debug(synth::str_cat("frame ", frame, ": ", shared, "update ", img.build_seconds,
+                                            " s, render ", img.render_seconds, " s"));
+        }
         return img;
     }
 
@@ -452,6 +483,7 @@ struct FrameRenderer::Impl {
                 rh.ray.dir_x = dir[lane].x, rh.ray.dir_y = dir[lane].y, rh.ray.dir_z = dir[lane].z;
                 rh.ray.tnear = 0, rh.ray.tfar = packet.ray.tfar[lane], rh.ray.time = times[lane];
                 rh.hit.geomID = packet.hit.geomID[lane], rh.hit.primID = packet.hit.primID[lane];
+                rh.hit.instID[0] = packet.hit.instID[0][lane];
                 rh.hit.u = packet.hit.u[lane], rh.hit.v = packet.hit.v[lane];
                 rh.hit.Ng_x = packet.hit.Ng_x[lane], rh.hit.Ng_y = packet.hit.Ng_y[lane];
                 rh.hit.Ng_z = packet.hit.Ng_z[lane];

@@ -26,6 +26,9 @@ struct RenderSettings {
     /// Blurred refitting scenes: swept-bounds geometry while pixels × spp <= this
     /// × blurred triangles (see AccelOptions).
     double sweep_samples_per_triangle = 0.5;
+    /// Share instances' geometry through Embree instancing (AccelOptions::instancing).
+    bool instancing = true;
+    int64_t geometry_cache_mb = 0;  ///< shared-geometry cache budget (0 = a quarter of memory)
 
     /// Throws synth::Error (Exit::usage) on nonsense values.
     void validate() const;

@@ -4,7 +4,8 @@
 //       many procedural deforming flags
 //   backlot-render-bench bamboo [INSTANCES=1000] [FRAMES=5] [THREADS=0] [--blur]
 //       the real bamboo1 sample (8,188 vertices, 300 frames) played back by every
-//       instance at its own offset and place, as an unsynthesized scene renders
+//       instance at its own offset and place, as an unsynthesized scene renders;
+//       mode "final shared" gives the same playback as shared instanced geometry
 //       (the 1,000-instance, ~8 M triangle target: evaluation + BVH <= 1 s)
 #include <algorithm>
 #include <cmath>
@@ -60,6 +61,18 @@ RenderScene flag_scene(int flags, int res) {
 RenderScene bamboo_scene(int instances) {
     auto clip = std::make_shared<const synth::MeshAnimation>(synth::make_sample("bamboo1"));
     RenderScene scene;
+    // The same playback as shared geometry (one group; "final shared" mode).
+    auto animated = std::make_shared<AnimatedTemplate>();
+    animated->name = "bamboo1";
+    animated->num_vertices = clip->num_vertices;
+    animated->num_frames = clip->num_frames;
+    animated->frames = clip->positions.data();
+    animated->frames_owner = clip;
+    animated->triangles = clip->triangles;
+    animated->seam_offsets.resize(size_t(clip->num_vertices) + 1);
+    for (int v = 0; v <= clip->num_vertices; ++v) animated->seam_offsets[size_t(v)] = v;
+    animated->seam_groups.assign(size_t(clip->num_vertices), 0);
+    animated->seam_weights.assign(size_t(clip->num_vertices), 1.0f);
     const int cols = static_cast<int>(std::ceil(std::sqrt(double(instances))));
     const int n = clip->num_vertices, frames = clip->num_frames;
     for (int k = 0; k < instances; ++k) {
@@ -84,6 +97,18 @@ RenderScene bamboo_scene(int instances) {
                 o[1] = pa[1] + (pb[1] - pa[1]) * s;
                 o[2] = pa[2] + (pb[2] - pa[2]) * s + dz;
             }
+        };
+        m.animated = animated;
+        m.state = [frames, dx, dz, offset](double t, GroupMix* mix, float xf[12]) {
+            double f = std::fmod(t + offset, double(frames));
+            if (f < 0) f += frames;
+            const int f0 = std::min(frames - 1, int(f)), f1 = (f0 + 1) % frames;
+            const float s = float(f - f0);
+            mix[0] = GroupMix{};
+            mix[0].frame[mix[0].n] = f0, mix[0].weight[mix[0].n++] = 1 - s;
+            if (s > 0) mix[0].frame[mix[0].n] = f1, mix[0].weight[mix[0].n++] = s;
+            const float m[12] = {1, 0, 0, dx, 0, 1, 0, 0, 0, 0, 1, dz};
+            std::copy(m, m + 12, xf);
         };
         scene.meshes.push_back(std::move(m));
     }
@@ -114,6 +139,7 @@ double trace_mrays(const SceneAccel& accel, Vec3 lo, Vec3 hi, int n) {
         rh.ray.tnear = 0, rh.ray.tfar = INFINITY, rh.ray.time = 0.5f;
         rh.ray.mask = ~0u, rh.ray.id = 0, rh.ray.flags = 0;
         rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+        rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
         rtcIntersect1(accel.handle(), &ctx, &rh);
         hits += rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
     }
@@ -155,7 +181,7 @@ int main(int argc, char** argv) {
     {
         std::vector<float> p;
         for (const auto& m : scene.meshes) {
-            tris += double(m.triangles.size());
+            tris += double(m.tris().size());
             p.resize(size_t(m.num_vertices) * 3);
             m.positions_at(0, p.data());
             for (size_t i = 0; i < p.size(); i += 3)
@@ -171,12 +197,14 @@ int main(int argc, char** argv) {
         const char* name;
         bool preview;
         int64_t refit_final;  // AccelOptions::refit_final_triangles
+        bool shared = false;  // AccelOptions::instancing
     };
     // The flat rebuild is what final frames of small scenes get; large ones
     // (>= 1 M moving triangles by default) refit per-mesh BVHs built at frame 0.
     const Mode modes[] = {{"final flat MEDIUM", false, 0},
                           {"final default", false, AccelOptions{}.refit_final_triangles},
-                          {"preview LOW+refit", true, 0}};
+                          {"preview LOW+refit", true, 0},
+                          {"final shared (instanced)", false, 0, true}};
     for (const Mode& md : modes)
         for (bool blur : {false, true}) {
             if (blur && !blur_modes) continue;
@@ -184,6 +212,8 @@ int main(int argc, char** argv) {
             Device device;
             AccelOptions ao{md.preview, blur, false};
             ao.refit_final_triangles = md.refit_final;
+            ao.instancing = md.shared;
+            if (md.shared && !bamboo) continue;  // the flags are not instances of a template
             SceneAccel accel(device, scene, ao);
             accel.update(0);  // first build (allocations)
             double e = 1e30, b = 1e30, t = 1e30;
@@ -196,6 +226,11 @@ int main(int argc, char** argv) {
             char mode[64];
             std::snprintf(mode, sizeof mode, "%s%s%s", md.name, accel.refits() ? " (refit)" : "",
                           blur ? " +blur" : "");
+            if (const SharingStats* st = accel.sharing())
+                std::printf("  [%s: %lld instance parts on %lld scenes, %lld built in the last frame, %.2f M of "
+                            "%.2f M triangles stored, cache %lld MB]\n",
+                            mode, (long long)st->references, (long long)st->distinct, (long long)st->built,
+                            st->triangles_stored * 1e-6, st->triangles_drawn * 1e-6, (long long)(st->cache_bytes >> 20));
             std::printf("%-30s %10.1f %10.1f %10.1f %14.1f %12.2f\n", mode, e * 1e3, b * 1e3, t * 1e3,
                         tris / b * 1e-6, trace_mrays(accel, lo, hi, 1 << 18));
         }

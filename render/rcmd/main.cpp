@@ -1,8 +1,10 @@
 // backlot-render: thin driver.
 //   backlot-render SCENE.toml [--frames RANGE] [--chunk K/N] [--spp N] [--width W --height H]
 //                  [--threads N] [--skip-existing] [--out DIR] [--preview] [--method M]
-// renders the scene's frames (running synthesis first when the plan is missing
-// or stale). A benchmark/debug mode mirrors Embree's pathtracer options, so
+//                  [--no-instancing] [-v]
+// renders the scene's frames from OUT's render files alone (render_scene.bin,
+// template_bank.bin, plan.bin; backlot-synth run writes them), preparing the
+// scene (and synthesizing) first only when they are missing or stale. A benchmark/debug mode mirrors Embree's pathtracer options, so
 // scripts can render one OBJ with both:
 //   backlot-render --obj scene.obj --size W H --spp N --max-path-length L
 //                  --vp x y z --vi x y z [--vu x y z] --fov F
@@ -25,8 +27,10 @@
 #include "film/exr_output.h"
 #include "integrator/path_tracer.h"
 #include "batch/batch.h"
+#include "bank/render_bank.h"
 #include "bridge/scene_bridge.h"
 #include "pipeline/pipeline.h"
+#include "scene/scene_parser.h"
 #include "world/obj_scene.h"
 
 using namespace render;
@@ -124,48 +128,68 @@ int run_scene(const SceneArgs& a, RenderSettings settings) {
         else if (a.method == "naive") po.method = synth::SynthMethod::naive;
         else synth::fail(Exit::usage, {}, "--method must be layered, traditional or naive");
     }
-    auto prepared = synth::prepare_scene(a.scene, po);
-    const synth::SceneDesc& d = prepared->desc;
-    // Synthesis runs here only when the plan is missing or stale; a farm runs it once first.
-    std::optional<synth::Plan> plan = synth::fresh_plan(*prepared);
-    if (!plan) {
-        synth::info("plan missing or stale: synthesizing ", d.name);
-        plan = synth::synthesize_scene(*prepared, true).plan;
+    // The scene file alone (parsing reads no source) says where OUT is; the
+    // render files there stand for the scene unless it or a source changed.
+    synth::SceneDesc desc = synth::load_scene(a.scene);
+    if (po.method) desc.method = *po.method;
+    const std::filesystem::path out_dir = !po.out_dir.empty()         ? po.out_dir
+                                          : desc.output_folder.has_value() ? *desc.output_folder
+                                                                           : std::filesystem::path("out") / desc.name;
+    std::string why;
+    std::optional<synth::RenderFiles> files = synth::fresh_render_files(a.scene, out_dir, desc.method, &why);
+    if (!files) {
+        synth::info("render files missing or stale (", why, "): preparing ", desc.name);
+        auto prepared = synth::prepare_scene(a.scene, po);
+        // Synthesis runs here only when the plan is missing or stale; a farm runs it once first.
+        std::optional<synth::Plan> plan = synth::fresh_plan(*prepared);
+        if (!plan) {
+            synth::info("plan missing or stale: synthesizing ", desc.name);
+            plan = synth::synthesize_scene(*prepared, true).plan;
+        }
+        synth::write_render_files(*prepared, *plan);
+        files = synth::fresh_render_files(a.scene, out_dir, desc.method, &why);
+        if (!files) synth::fail(Exit::internal, synth::FileLoc{out_dir.string()}, "render files just written are unusable: ", why);
     }
-    settings.width = a.width ? a.width : d.render.width;
-    settings.height = a.height ? a.height : d.render.height;
-    settings.spp = a.spp ? a.spp : d.render.spp;
-    settings.max_path_length = d.render.max_depth;
+    const synth::RenderDesc& rd = files->scene.render;
+    const int scene_frames = files->scene.frames;
+    const std::string scene_name = files->scene.name;
+    settings.width = a.width ? a.width : rd.width;
+    settings.height = a.height ? a.height : rd.height;
+    settings.spp = a.spp ? a.spp : rd.spp;
+    settings.max_path_length = rd.max_depth;
     settings.preview = a.preview;
-    settings.motion_blur = d.render.shutter > 0;
+    settings.motion_blur = rd.shutter > 0;
+    settings.geometry_cache_mb = rd.geometry_cache_mb;
     settings.validate();
+    const bool dwaa = rd.dwaa;
+    const int dwaa_level = int(rd.dwaa_level);
 
-    std::vector<int> frames = a.frames.empty() ? parse_frame_range("0-" + std::to_string(d.frames - 1))
+    std::vector<int> frames = a.frames.empty() ? parse_frame_range("0-" + std::to_string(scene_frames - 1))
                                                : parse_frame_range(a.frames);
     for (int f : frames)
-        if (f < 0 || f >= d.frames)
-            synth::fail(Exit::usage, {}, "frame ", f, " is outside the scene's frames 0..", d.frames - 1);
+        if (f < 0 || f >= scene_frames)
+            synth::fail(Exit::usage, {}, "frame ", f, " is outside the scene's frames 0..", scene_frames - 1);
     int k = 1, n = 1;
     if (!a.chunk.empty()) std::tie(k, n) = parse_chunk(a.chunk);
     frames = chunk_frames(frames, k, n);
 
-    SceneForRender sfr = build_render_scene(*prepared, std::move(*plan));
+    SceneForRender sfr = build_render_scene(std::move(*files), out_dir);
     BatchOutput out;
-    out.frames_dir = prepared->out_dir / "frames";
-    out.preview_dir = prepared->out_dir / "preview";
-    out.prefix = d.name;
+    out.frames_dir = out_dir / "frames";
+    out.preview_dir = out_dir / "preview";
+    out.prefix = scene_name;
     out.skip_existing = a.skip_existing;
-    out.exr.compression = d.render.dwaa ? "dwaa" : a.compression;
-    out.exr.dwa_level = int(d.render.dwaa_level);
+    out.exr.compression = dwaa ? "dwaa" : a.compression;
+    out.exr.dwa_level = dwaa_level;
     // One contact sheet per chunk, so farm tasks never write the same file.
-    out.contact_sheet = prepared->out_dir / (n > 1 ? "contact_sheet." + std::to_string(k) + "of" + std::to_string(n) + ".png"
+    out.contact_sheet = out_dir / (n > 1 ? "contact_sheet." + std::to_string(k) + "of" + std::to_string(n) + ".png"
                                                    : std::string("contact_sheet.png"));
     BatchResult r = render_batch(sfr.scene, frames, settings, out);
     if (a.json) {
         std::printf("{\"scene\": \"%s\", \"frames\": %zu, \"rendered\": %zu, \"skipped\": %zu, \"seconds\": %.3f, "
                     "\"out\": \"%s\"}\n",
-                    d.name.c_str(), frames.size(), r.rendered.size(), r.skipped.size(), r.seconds,
-                    prepared->out_dir.string().c_str());
+                    scene_name.c_str(), frames.size(), r.rendered.size(), r.skipped.size(), r.seconds,
+                    out_dir.string().c_str());
     }
     synth::info("rendered ", r.rendered.size(), " frame(s), skipped ", r.skipped.size(), " complete one(s) in ",
                 r.seconds, " s -> ", out.frames_dir.string());
@@ -181,7 +205,7 @@ int main(int argc, char** argv) {
     std::vector<float> vp, vi, vu, sun, dirlight, ambient;
     float fov = 40;
     int threads = 0, repeat = 1;
-    bool json = false, quiet = false, preview = false;
+    bool json = false, quiet = false, preview = false, no_instancing = false, verbose = false;
     RenderSettings settings;
     SceneArgs sa;
     app.add_option("SCENE", sa.scene, "scene file (TOML)");
@@ -209,7 +233,10 @@ int main(int argc, char** argv) {
     app.add_option("--threads", threads, "worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
     app.add_option("--repeat", repeat, "render K times, report the fastest")->check(CLI::PositiveNumber);
     app.add_flag("--preview", preview, "LOW-quality BVH (refit mode)");
+    app.add_flag("--no-instancing", no_instancing,
+                 "one flat scene of every instance's mesh instead of shared instanced geometry");
     app.add_flag("--json", json, "print timings as JSON on stdout");
+    app.add_flag("-v,--verbose", verbose, "per-frame details (shared geometry) on stderr");
     app.add_flag("-q,--quiet", quiet, "only errors on stderr");
     try {
         app.parse(argc, argv);
@@ -217,12 +244,13 @@ int main(int argc, char** argv) {
         int rc = app.exit(e);
         return rc == 0 ? 0 : static_cast<int>(Exit::usage);
     }
-    synth::set_log_level(quiet ? synth::LogLevel::quiet : synth::LogLevel::info);
+    synth::set_log_level(quiet ? synth::LogLevel::quiet : verbose ? synth::LogLevel::debug : synth::LogLevel::info);
     synth::set_thread_count(threads);
     synth::install_signal_cleanup();
     settings.width = size[0];
     settings.height = size[1];
     settings.preview = preview;
+    settings.instancing = !no_instancing;
     return synth::run_reporting_errors([&] {
         if (sa.scene.empty() == obj.empty())
             synth::fail(Exit::usage, {}, "give a scene file, or --obj FILE -o OUT for the benchmark mode");

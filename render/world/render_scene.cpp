@@ -46,8 +46,14 @@ void RenderScene::validate() const {
                                textures[size_t(m.texture)].texels.empty()))
             fail(Exit::data, loc, "material '", m.name, "': texture index ", m.texture, " is not a usable texture");
     }
+    // Instances share their template's triangles: check those once.
+    std::vector<const AnimatedTemplate*> checked;
     for (const auto& mesh : meshes) {
         auto where = [&] { return synth::str_cat("mesh '", mesh.name, "'"); };
+        const auto& tris = mesh.tris();
+        if (mesh.animated && (mesh.animated->num_vertices != mesh.num_vertices || !mesh.state ||
+                              mesh.animated->seam_offsets.size() != size_t(mesh.num_vertices) + 1))
+            fail(Exit::data, loc, where(), ": its animated template does not match it");
         if (mesh.material < 0 || size_t(mesh.material) >= materials.size())
             fail(Exit::data, loc, where(), ": material index ", mesh.material, " out of range");
         if (mesh.instance >= 0 && size_t(mesh.instance) >= instance_names.size())
@@ -55,20 +61,24 @@ void RenderScene::validate() const {
         if (mesh.template_id >= 0 && size_t(mesh.template_id) >= template_names.size())
             fail(Exit::data, loc, where(), ": template index ", mesh.template_id, " out of range");
         if (mesh.num_vertices <= 0) fail(Exit::data, loc, where(), ": no vertices");
-        if (mesh.corner_uvs && mesh.corner_uvs->size() != mesh.triangles.size() * 6)
+        if (mesh.corner_uvs && mesh.corner_uvs->size() != tris.size() * 6)
             fail(Exit::data, loc, where(), ": ", mesh.corner_uvs->size(), " corner UV values for ",
-                 mesh.triangles.size(), " triangles (expected 6 per triangle)");
+                 tris.size(), " triangles (expected 6 per triangle)");
         // Embree rejects empty buffers; a builder should leave empty meshes out.
-        if (mesh.triangles.empty()) fail(Exit::data, loc, where(), ": no triangles");
+        if (tris.empty()) fail(Exit::data, loc, where(), ": no triangles");
         const size_t n3 = size_t(mesh.num_vertices) * 3;
         if (!mesh.evaluate && (mesh.positions.empty() || mesh.positions.size() % n3 != 0))
             fail(Exit::data, loc, where(), ": ", mesh.positions.size(),
                  " position values are not a whole number of ", mesh.num_vertices, "-vertex keys");
-        for (size_t t = 0; t < mesh.triangles.size(); ++t)
+        if (mesh.animated && mesh.triangles.empty()) {
+            if (std::find(checked.begin(), checked.end(), mesh.animated.get()) != checked.end()) continue;
+            checked.push_back(mesh.animated.get());
+        }
+        for (size_t t = 0; t < tris.size(); ++t)
             for (int c = 0; c < 3; ++c)
-                if (mesh.triangles[t][c] < 0 || mesh.triangles[t][c] >= mesh.num_vertices)
+                if (tris[t][c] < 0 || tris[t][c] >= mesh.num_vertices)
                     fail(Exit::data, loc, where(), ": triangle ", t, " has vertex index ",
-                         mesh.triangles[t][c], " outside [0, ", mesh.num_vertices, ")");
+                         tris[t][c], " outside [0, ", mesh.num_vertices, ")");
     }
     if (ground.enabled && (ground.material < 0 || size_t(ground.material) >= materials.size()))
         fail(Exit::data, loc, "ground: material index out of range");

@@ -34,6 +34,35 @@ struct Material {
     int texture = -1;
 };
 
+/// Source frames one vertex group shows at some time, and their weights:
+/// a vertex of the group is at sum_k weight[k] * frames[frame[k]].
+struct GroupMix {
+    int n = 0;
+    int32_t frame[4] = {0, 0, 0, 0};
+    float weight[4] = {0, 0, 0, 0};
+};
+
+/// A template's animation in its own local space, shared by all its instances
+/// so the accel can share their geometry (one bottom-level BVH per distinct
+/// frame mix, world/render_scene.h Mesh::state). Vertex v at mixes m is
+///   sum_j seam_weights[j] * (sum_k m[seam_groups[j]].weight[k] * frames[m[..].frame[k]][v])
+/// for j in [seam_offsets[v], seam_offsets[v+1]): one entry of weight 1 for a
+/// vertex its group alone moves.
+struct AnimatedTemplate {
+    std::string name;
+    int num_vertices = 0, num_frames = 0, num_groups = 1;
+    const float* frames = nullptr;           ///< F by N by 3 local positions
+    std::shared_ptr<const void> frames_owner;  ///< keeps `frames` alive
+    std::vector<std::array<int32_t, 3>> triangles;
+    std::vector<int32_t> seam_offsets, seam_groups;  ///< N + 1 offsets; group per entry
+    std::vector<float> seam_weights;                 ///< weight per entry
+};
+
+/// One instance's state at a (fractional) frame: a mix per group of its
+/// template (num_groups entries) and its local-to-world transform, 3 by 4
+/// row-major (x' = m[0..2]·p + m[3], ...). Must be thread-safe.
+using InstanceStateFn = std::function<void(double time, GroupMix* mixes, float xform[12])>;
+
 /// A triangle mesh whose vertices may move over time.
 struct Mesh {
     std::string name;          ///< for messages
@@ -58,6 +87,16 @@ struct Mesh {
     /// into out. Called concurrently for different meshes; must be thread-safe.
     std::function<void(double time, float* out)> evaluate;
 
+    /// Optional: the mesh is an instance of `animated` in the state `state`
+    /// gives, so the accel may instance shared geometry (positions at any time
+    /// equal evaluate's up to float rounding). Its triangles are then the
+    /// template's when `triangles` is empty (see tris()).
+    std::shared_ptr<const AnimatedTemplate> animated;
+    InstanceStateFn state;
+
+    const std::vector<std::array<int32_t, 3>>& tris() const {
+        return triangles.empty() && animated ? animated->triangles : triangles;
+    }
     bool is_static() const { return !evaluate && positions.size() <= size_t(num_vertices) * 3; }
     /// Positions at `time` into out (N by 3).
     void positions_at(double time, float* out) const;

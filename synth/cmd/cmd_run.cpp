@@ -1,4 +1,5 @@
 // backlot-synth run SCENE.toml [--json] [--method M] [--out DIR] [--from-scratch]
+//   writes OUT/plan.bin and what rendering needs beside it (bank/render_bank.h)
 // backlot-synth export SCENE.toml --instance I -o PREFIX
 #include <nlohmann/json.hpp>
 
@@ -6,6 +7,7 @@
 #include <cstdio>
 
 #include "base/error.h"
+#include "bank/render_bank.h"
 #include "base/log.h"
 #include "cmd/command.h"
 #include "compare/compare.h"
@@ -36,6 +38,8 @@ int run_run(const RunArgs& a) {
     po.out_dir = a.out;
     auto scene = prepare_scene(a.scene, po);
     SynthesisRun run = synthesize_scene(*scene, !a.from_scratch);
+    // What backlot-render needs beside the plan, so it never reads the sources.
+    write_render_files(*scene, run.plan);
     PlanMetrics m = compute_metrics(scene->motions, scene->requests, run.plan);
 
     nlohmann::ordered_json j;
@@ -59,6 +63,8 @@ int run_run(const RunArgs& a) {
     j.update(plan_metrics_json(m));
     j["plan"] = scene->plan_path().string();
     j["plan_bytes"] = run.plan_bytes;
+    j["render_scene"] = render_scene_path(scene->out_dir).string();
+    j["template_bank"] = template_bank_path(scene->out_dir).string();
     j["reused_plan"] = run.reused;
     j["incremental"] = run.incremental;
     j["seconds"] = {{"load", scene->seconds_load}, {"analysis", scene->seconds_analysis}, {"synthesis", run.seconds}};

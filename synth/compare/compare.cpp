@@ -1,5 +1,7 @@
 #include "compare/compare.h"
 
+#include "bank/render_bank.h"
+
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -253,6 +255,8 @@ CompareResult run_compare(const fs::path& scene_file, const CompareOptions& opt)
         MethodResult mr;
         mr.method = m;
         SynthesisRun run = synthesize_scene(*ps, false);
+        // backlot-render then renders the strip from these, without preparing the scene again.
+        if (opt.render) write_render_files(*ps, run.plan);
         mr.seconds = run.seconds;
         mr.plan_bytes = run.plan_bytes;
         mr.plan_path = ps->plan_path();

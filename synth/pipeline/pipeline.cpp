@@ -1,5 +1,7 @@
 #include "pipeline/pipeline.h"
 
+#include "pipeline/instance_xform.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -314,24 +316,7 @@ SynthesisRun synthesize_scene(const PreparedScene& scene, bool reuse) {
 void instance_world_positions(const PreparedScene& scene, const Plan& plan, const PlanEvaluator& eval, int instance,
                               float t, float* xyz) {
     (void)plan;
-    eval.evaluate(instance, t, xyz);
-    const Instance& inst = scene.instances[size_t(instance)];
-    const int n = eval.num_vertices(instance);
-    const float s = float(inst.scale);
-    if (inst.path_index >= 0) {
-        // The evaluator already posed the walk at the (scale-divided) root path.
-        for (int v = 0; v < n * 3; ++v) xyz[v] *= s;
-        return;
-    }
-    const float c = float(std::cos(inst.yaw)), sn = float(std::sin(inst.yaw));
-    const float px = float(inst.position[0]), py = float(inst.position[1]), pz = float(inst.position[2]);
-    for (int v = 0; v < n; ++v) {
-        float* p = xyz + size_t(v) * 3;
-        float x = p[0] * s, y = p[1] * s, z = p[2] * s;
-        p[0] = c * x + sn * z + px;
-        p[1] = y + py;
-        p[2] = -sn * x + c * z + pz;
-    }
+    instance_world_positions(scene.instances[size_t(instance)], eval, instance, t, xyz);
 }
 
 std::string instance_name(const PreparedScene& scene, int instance) {

@@ -142,6 +142,8 @@ struct RenderDesc {
     int height = 720;
     int spp = 64;
     int max_depth = 8;
+    /// Budget of the renderer's shared-geometry cache in MB (0 = a quarter of memory).
+    int64_t geometry_cache_mb = 0;
     SunDesc sun;
     std::filesystem::path environment;  ///< optional lat-long HDR/EXR (resolved), empty = sky colour
     double environment_intensity = 1.0;

@@ -107,7 +107,6 @@ PlanEvaluator::SeamWeights compute_seam_weights(const MeshAnimation& anim, const
 }
 
 struct PlanEvaluator::TemplateData {
-    const TemplateMotion* tm = nullptr;
     int N = 0, F = 0, S = 1;
     const float* X = nullptr;     // F by N by 3 frames evaluated (in-place for dynamic)
     std::vector<float> in_place;  // dynamic: the in-place motion (in_place_positions)
@@ -117,13 +116,17 @@ struct PlanEvaluator::TemplateData {
     std::vector<int32_t> mixed;              // vertices blended across groups
 };
 
+namespace {
+// Which vertices one group alone shows, and which blend across groups.
+void split_solo(PlanEvaluator::TemplateData& d);
+}  // namespace
+
 PlanEvaluator::PlanEvaluator(const std::vector<TemplateMotion>& templates, const Plan& plan)
     : m_plan(&plan) {
     Method method = plan.options.method;
     for (const TemplateMotion& tm : templates) {
         m_data.push_back(std::make_unique<TemplateData>());
         TemplateData* d = m_data.back().get();
-        d->tm = &tm;
         d->N = tm.anim->num_vertices;
         d->F = tm.anim->num_frames;
         d->S = detail::group_count(tm, method);
@@ -149,15 +152,34 @@ PlanEvaluator::PlanEvaluator(const std::vector<TemplateMotion>& templates, const
             band = plan.options.seam_band * std::sqrt(dx * dx + dy * dy + dz * dz);
         }
         d->seams = compute_seam_weights(*tm.anim, gov, d->S, band);
-        d->solo.resize(size_t(d->S));
-        for (int v = 0; v < d->N; ++v) {
-            if (d->seams.offsets[size_t(v) + 1] - d->seams.offsets[size_t(v)] == 1)
-                d->solo[size_t(d->seams.groups[size_t(d->seams.offsets[size_t(v)])])].push_back(v);
-            else
-                d->mixed.push_back(v);
-        }
+        split_solo(*d);
     }
 }
+
+PlanEvaluator::PlanEvaluator(const std::vector<EvaluatorTemplate>& templates, const Plan& plan) : m_plan(&plan) {
+    for (const EvaluatorTemplate& t : templates) {
+        m_data.push_back(std::make_unique<TemplateData>());
+        TemplateData* d = m_data.back().get();
+        d->N = t.num_vertices, d->F = t.num_frames, d->S = t.num_groups;
+        d->X = t.frames;
+        d->loops = t.loops;
+        d->seams = t.seams;
+        BL_CHECK(int(d->loops.size()) == d->S && d->seams.offsets.size() == size_t(d->N) + 1);
+        split_solo(*d);
+    }
+}
+
+namespace {
+void split_solo(PlanEvaluator::TemplateData& d) {
+    d.solo.resize(size_t(d.S));
+    for (int v = 0; v < d.N; ++v) {
+        if (d.seams.offsets[size_t(v) + 1] - d.seams.offsets[size_t(v)] == 1)
+            d.solo[size_t(d.seams.groups[size_t(d.seams.offsets[size_t(v)])])].push_back(v);
+        else
+            d.mixed.push_back(v);
+    }
+}
+}  // namespace
 
 PlanEvaluator::~PlanEvaluator() = default;
 
@@ -169,23 +191,24 @@ const PlanEvaluator::SeamWeights& PlanEvaluator::seam_weights(int template_index
     return m_data[size_t(template_index)]->seams;
 }
 
+void PlanEvaluator::Mix::add(int32_t f, float w) {
+    if (w == 0.0f) return;
+    for (int i = 0; i < n; ++i)
+        if (frame[i] == f) {
+            weight[i] += w;
+            return;
+        }
+    frame[n] = f;
+    weight[n++] = w;
+}
+
+int PlanEvaluator::num_groups(int template_index) const { return m_data[size_t(template_index)]->S; }
+int PlanEvaluator::num_frames(int template_index) const { return m_data[size_t(template_index)]->F; }
+const float* PlanEvaluator::local_frames(int template_index) const { return m_data[size_t(template_index)]->X; }
+
 namespace {
 
-struct FrameMix {
-    int n = 0;
-    int32_t frame[4];
-    float weight[4];
-    void add(int32_t f, float w) {
-        if (w == 0.0f) return;
-        for (int i = 0; i < n; ++i)
-            if (frame[i] == f) {
-                weight[i] += w;
-                return;
-            }
-        frame[n] = f;
-        weight[n++] = w;
-    }
-};
+using FrameMix = PlanEvaluator::Mix;
 
 // Source frames (and weights) one track shows at integer output frame t.
 void track_at(const GroupTrack& track, int t, int F, bool loops, float scale, FrameMix& mix) {
@@ -210,7 +233,7 @@ void track_at(const GroupTrack& track, int t, int F, bool loops, float scale, Fr
 
 }  // namespace
 
-void PlanEvaluator::evaluate(int instance, float t, float* xyz) const {
+void PlanEvaluator::group_mixes(int instance, float t, Mix* mixes) const {
     const InstancePlan& ip = m_plan->instances[size_t(instance)];
     const TemplateData& d = *m_data[size_t(ip.template_index)];
     int frames = m_plan->frames();
@@ -218,6 +241,32 @@ void PlanEvaluator::evaluate(int instance, float t, float* xyz) const {
     int t0 = int(std::floor(t));
     float f = t - float(t0);
     int t1 = std::min(t0 + 1, frames - 1);
+    for (int g = 0; g < d.S; ++g) {
+        mixes[g] = Mix{};
+        track_at(ip.groups[size_t(g)], t0, d.F, d.loops[size_t(g)], 1.0f - f, mixes[size_t(g)]);
+        if (f > 0.0f) track_at(ip.groups[size_t(g)], t1, d.F, d.loops[size_t(g)], f, mixes[size_t(g)]);
+    }
+}
+
+bool PlanEvaluator::root_pose_at(int instance, float t, float& x, float& z, float& heading) const {
+    const InstancePlan& ip = m_plan->instances[size_t(instance)];
+    if (ip.root_path.empty()) return false;
+    int frames = m_plan->frames();
+    t = std::clamp(t, 0.0f, float(frames - 1));
+    int t0 = int(std::floor(t));
+    float f = t - float(t0);
+    int t1 = std::min(t0 + 1, frames - 1);
+    // Linear between output frames; the heading the short way round.
+    const RootPose& a = ip.root_path[size_t(t0)];
+    const RootPose& b = ip.root_path[size_t(t1)];
+    x = a.x + f * (b.x - a.x), z = a.z + f * (b.z - a.z);
+    heading = a.heading + f * std::remainder(b.heading - a.heading, 2.0f * float(M_PI));
+    return true;
+}
+
+void PlanEvaluator::evaluate(int instance, float t, float* xyz) const {
+    const InstancePlan& ip = m_plan->instances[size_t(instance)];
+    const TemplateData& d = *m_data[size_t(ip.template_index)];
     // Up to 16 groups on the stack: evaluation runs per vertex buffer in hot render loops.
     FrameMix local[16];
     std::vector<FrameMix> heap;
@@ -226,11 +275,9 @@ void PlanEvaluator::evaluate(int instance, float t, float* xyz) const {
         heap.resize(size_t(d.S));
         mixes = heap.data();
     }
-    for (int g = 0; g < d.S; ++g) {
-        track_at(ip.groups[size_t(g)], t0, d.F, d.loops[size_t(g)], 1.0f - f, mixes[size_t(g)]);
-        if (f > 0.0f) track_at(ip.groups[size_t(g)], t1, d.F, d.loops[size_t(g)], f, mixes[size_t(g)]);
-    }
+    group_mixes(instance, t, mixes);
     size_t stride = size_t(d.N) * 3;
+    // The render accel (render/embree/shared_geometry.cpp) sums in this order too.
     auto at = [&](const FrameMix& m, int v, float* out) {
         float x = 0, y = 0, z = 0;
         for (int k = 0; k < m.n; ++k) {
@@ -256,12 +303,9 @@ void PlanEvaluator::evaluate(int instance, float t, float* xyz) const {
         }
         std::copy(acc, acc + 3, xyz + size_t(v) * 3);
     }
-    if (!ip.root_path.empty()) {
-        // Pose the in-place motion at the root (linear between output frames).
-        const RootPose& a = ip.root_path[size_t(t0)];
-        const RootPose& b = ip.root_path[size_t(t1)];
-        float rx = a.x + f * (b.x - a.x), rz = a.z + f * (b.z - a.z);
-        float h = a.heading + f * std::remainder(b.heading - a.heading, 2.0f * float(M_PI));
+    float rx, rz, h;
+    if (root_pose_at(instance, t, rx, rz, h)) {
+        // Pose the in-place motion at the root.
         float c = std::cos(h), s = std::sin(h);
         for (int v = 0; v < d.N; ++v) {
             float* p = xyz + size_t(v) * 3;

@@ -71,12 +71,16 @@ void write_plan(const std::filesystem::path& path, const Plan& plan);
 /// Throws Exit::no_input (missing), Exit::data (corrupt, wrong version).
 Plan read_plan(const std::filesystem::path& path);
 
+struct EvaluatorTemplate;
+
 /// Vertex positions of any instance at any (fractional) output frame, in the
 /// template's local space. Holds per-template precomputations (seam weights,
 /// in-place motion of dynamic templates); cheap to query from many threads.
 class PlanEvaluator {
 public:
     PlanEvaluator(const std::vector<TemplateMotion>& templates, const Plan& plan);
+    /// From what a template bank keeps (no analysis needed); `templates` must outlive it.
+    PlanEvaluator(const std::vector<EvaluatorTemplate>& templates, const Plan& plan);
 
     /// @param[in]  t    output frame, fractional allowed (clamped to [0, F̂−1])
     /// @param[out] xyz  N by 3 floats of the instance's template
@@ -91,6 +95,23 @@ public:
     };
     const SeamWeights& seam_weights(int template_index) const;
 
+    /// Source frames (and weights) one group shows at some time: its vertices
+    /// are at sum_k weight[k] * frame[k] of local_frames.
+    struct Mix {
+        int n = 0;
+        int32_t frame[4];
+        float weight[4];
+        void add(int32_t f, float w);
+    };
+    /// What evaluate blends at t: one Mix per group of the instance's template.
+    void group_mixes(int instance, float t, Mix* mixes) const;
+    /// The root pose evaluate applies at t (dynamic instances; false = none).
+    bool root_pose_at(int instance, float t, float& x, float& z, float& heading) const;
+    int num_groups(int template_index) const;
+    int num_frames(int template_index) const;
+    /// F by N by 3 frames the mixes index (the in-place motion of dynamic templates).
+    const float* local_frames(int template_index) const;
+
     struct TemplateData;
     ~PlanEvaluator();
     PlanEvaluator(const PlanEvaluator&) = delete;
@@ -99,6 +120,16 @@ public:
 private:
     const Plan* m_plan;  // not owned: templates and plan must outlive the evaluator
     std::vector<std::unique_ptr<TemplateData>> m_data;
+};
+
+/// What the evaluator needs of one template: its local frames (the in-place
+/// motion of dynamic templates), whether each group's layer loops, and the
+/// seam weights (PlanEvaluator::seam_weights of an evaluator built from analysis).
+struct EvaluatorTemplate {
+    int num_vertices = 0, num_frames = 0, num_groups = 1;
+    const float* frames = nullptr;  ///< F by N by 3
+    std::vector<uint8_t> loops;     ///< per group
+    PlanEvaluator::SeamWeights seams;
 };
 
 /// Seam weights for one template: per vertex, each group within `band` metres

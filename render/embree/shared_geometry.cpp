@@ -1,0 +1,589 @@
+#include "embree/shared_geometry.h"
+
+#include <embree3/rtcore.h>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <numeric>
+
+#include "base/error.h"
+#include "base/log.h"
+#include "base/parallel.h"
+#include "embree/accel.h"
+
+namespace render {
+namespace {
+
+using Tri = std::array<int32_t, 3>;
+constexpr float MAX_COORD = 1e18f;  // as accel.cpp: Embree drops larger coordinates silently
+
+int find_root(std::vector<int32_t>& parent, int32_t v) {
+    while (parent[size_t(v)] != v) {
+        parent[size_t(v)] = parent[size_t(parent[size_t(v)])];
+        v = parent[size_t(v)];
+    }
+    return v;
+}
+
+bool same_mix(const GroupMix& a, const GroupMix& b) {
+    if (a.n != b.n) return false;
+    for (int k = 0; k < a.n; ++k)
+        if (a.frame[k] != b.frame[k] || std::memcmp(&a.weight[k], &b.weight[k], sizeof(float)) != 0) return false;
+    return true;
+}
+
+void append_mix(std::string& key, const GroupMix& m) {
+    key.push_back(char(m.n));
+    for (int k = 0; k < m.n; ++k) {
+        key.append(reinterpret_cast<const char*>(&m.frame[k]), sizeof(int32_t));
+        key.append(reinterpret_cast<const char*>(&m.weight[k]), sizeof(float));
+    }
+}
+
+}  // namespace
+
+int64_t default_geometry_cache_bytes() {
+    const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGESIZE);
+    if (pages <= 0 || page <= 0) return int64_t(2) << 30;
+    return int64_t(pages) * page / 4;
+}
+
+std::vector<TemplatePart> split_template(const AnimatedTemplate& t) {
+    const int N = t.num_vertices;
+    const auto& tris = t.triangles;
+    // The group that alone moves each vertex (-1: blended across groups).
+    std::vector<int32_t> solo(size_t(N), -1);
+    for (int v = 0; v < N; ++v)
+        if (t.seam_offsets[size_t(v) + 1] - t.seam_offsets[size_t(v)] == 1)
+            solo[size_t(v)] = t.seam_groups[size_t(t.seam_offsets[size_t(v)])];
+    // Pure: solo, and so is every neighbour, in the same group; a triangle of
+    // pure vertices of g has its vertex normals decided by g alone.
+    std::vector<uint8_t> pure(size_t(N), 1);
+    for (int v = 0; v < N; ++v)
+        if (solo[size_t(v)] < 0) pure[size_t(v)] = 0;
+    for (const Tri& tr : tris)
+        for (int k = 0; k < 3; ++k) {
+            const int32_t a = tr[size_t(k)], b = tr[size_t((k + 1) % 3)];
+            if (solo[size_t(a)] != solo[size_t(b)]) pure[size_t(a)] = pure[size_t(b)] = 0;
+        }
+    std::vector<int32_t> part_of(tris.size(), -1);
+    // Seam triangles: connected pieces (through shared vertices).
+    std::vector<int32_t> parent(static_cast<size_t>(N));
+    std::iota(parent.begin(), parent.end(), 0);
+    std::vector<uint8_t> seam_tri(tris.size(), 0);
+    for (size_t i = 0; i < tris.size(); ++i) {
+        const Tri& tr = tris[i];
+        if (pure[size_t(tr[0])] && pure[size_t(tr[1])] && pure[size_t(tr[2])]) continue;
+        seam_tri[i] = 1;
+        const int r0 = find_root(parent, tr[0]);
+        for (int k = 1; k < 3; ++k) {
+            const int r = find_root(parent, tr[size_t(k)]);
+            if (r != r0) parent[size_t(std::max(r, r0))] = std::min(r, r0);
+        }
+    }
+    std::vector<TemplatePart> parts;
+    std::vector<int32_t> part_of_group(size_t(t.num_groups), -1);
+    std::unordered_map<int32_t, int32_t> part_of_root;
+    for (size_t i = 0; i < tris.size(); ++i) {
+        int32_t p;
+        if (!seam_tri[i]) {
+            const int32_t g = solo[size_t(tris[i][0])];
+            if (part_of_group[size_t(g)] < 0) {
+                part_of_group[size_t(g)] = int32_t(parts.size());
+                parts.emplace_back();
+                parts.back().groups = {g};
+            }
+            p = part_of_group[size_t(g)];
+        } else {
+            const int32_t r = find_root(parent, tris[i][0]);
+            auto it = part_of_root.find(r);
+            if (it == part_of_root.end()) {
+                it = part_of_root.emplace(r, int32_t(parts.size())).first;
+                parts.emplace_back();
+                parts.back().seam = true;
+            }
+            p = it->second;
+        }
+        part_of[i] = p;
+        parts[size_t(p)].source_triangles.push_back(int32_t(i));
+    }
+    // Vertex -> incident triangles (CSR, ascending triangle order).
+    std::vector<int32_t> inc_start(size_t(N) + 1, 0), inc;
+    for (const Tri& tr : tris)
+        for (int k = 0; k < 3; ++k) inc_start[size_t(tr[size_t(k)]) + 1]++;
+    for (int v = 0; v < N; ++v) inc_start[size_t(v) + 1] += inc_start[size_t(v)];
+    inc.resize(size_t(inc_start[size_t(N)]));
+    {
+        std::vector<int32_t> fill(inc_start.begin(), inc_start.end() - 1);
+        for (size_t i = 0; i < tris.size(); ++i)
+            for (int k = 0; k < 3; ++k) inc[size_t(fill[size_t(tris[i][size_t(k)])]++)] = int32_t(i);
+    }
+    std::vector<int32_t> local(size_t(N), -1);
+    std::vector<uint8_t> tri_seen(tris.size(), 0);
+    const size_t stride = size_t(N) * 3;
+    for (TemplatePart& part : parts) {
+        auto local_of = [&](int32_t v) {
+            if (local[size_t(v)] < 0) {
+                local[size_t(v)] = int32_t(part.vertices.size());
+                part.vertices.push_back(v);
+            }
+            return local[size_t(v)];
+        };
+        for (int32_t i : part.source_triangles) {
+            const Tri& tr = tris[size_t(i)];
+            part.triangles.push_back({local_of(tr[0]), local_of(tr[1]), local_of(tr[2])});
+        }
+        std::vector<int32_t> support;
+        const size_t own = part.vertices.size();
+        for (size_t k = 0; k < own; ++k) {
+            const int32_t v = part.vertices[k];
+            for (int32_t j = inc_start[size_t(v)]; j < inc_start[size_t(v) + 1]; ++j)
+                if (!tri_seen[size_t(inc[size_t(j)])]) {
+                    tri_seen[size_t(inc[size_t(j)])] = 1;
+                    support.push_back(inc[size_t(j)]);
+                }
+        }
+        std::sort(support.begin(), support.end());
+        for (int32_t i : support) {
+            tri_seen[size_t(i)] = 0;
+            const Tri& tr = tris[size_t(i)];
+            part.normal_triangles.push_back({local_of(tr[0]), local_of(tr[1]), local_of(tr[2])});
+        }
+        if (part.seam) {
+            for (int32_t v : part.vertices)
+                for (int32_t j = t.seam_offsets[size_t(v)]; j < t.seam_offsets[size_t(v) + 1]; ++j)
+                    part.groups.push_back(t.seam_groups[size_t(j)]);
+            std::sort(part.groups.begin(), part.groups.end());
+            part.groups.erase(std::unique(part.groups.begin(), part.groups.end()), part.groups.end());
+        }
+        // A part no source frame moves (a flag's pole) needs one geometry for all.
+        part.still = true;
+        for (int f = 1; f < t.num_frames && part.still; ++f)
+            for (int32_t v : part.vertices)
+                if (std::memcmp(t.frames + size_t(f) * stride + size_t(v) * 3, t.frames + size_t(v) * 3,
+                                3 * sizeof(float)) != 0) {
+                    part.still = false;
+                    break;
+                }
+        for (int32_t v : part.vertices) local[size_t(v)] = -1;
+    }
+    return parts;
+}
+
+struct SharedGeometry::TemplateInfo {
+    const AnimatedTemplate* tmpl = nullptr;
+    std::vector<TemplatePart> parts;
+    /// Per distinct corner-UV array its instances carry: per part, T by 3 by 2.
+    std::vector<std::pair<const std::vector<float>*, std::vector<std::vector<float>>>> uvs;
+    int template_index = 0;
+
+    const std::vector<float>* part_uvs(const std::vector<float>* corner_uvs, size_t part) {
+        if (!corner_uvs) return nullptr;
+        for (auto& [src, per_part] : uvs)
+            if (src == corner_uvs) return &per_part[part];
+        std::vector<std::vector<float>> per_part(parts.size());
+        for (size_t p = 0; p < parts.size(); ++p)
+            for (int32_t i : parts[p].source_triangles)
+                per_part[p].insert(per_part[p].end(), corner_uvs->begin() + size_t(i) * 6,
+                                   corner_uvs->begin() + size_t(i) * 6 + 6);
+        uvs.emplace_back(corner_uvs, std::move(per_part));
+        return &uvs.back().second[part];
+    }
+};
+
+struct SharedGeometry::Ref {
+    int mesh = 0;       ///< index into RenderScene::meshes
+    int local_mesh = 0; ///< index into m_meshes
+    int part = 0;
+};
+
+struct SharedGeometry::Entry {
+    const TemplateInfo* info = nullptr;
+    int part = 0;
+    bool positions_only = false;  ///< motion-vector positions one frame on: no scene
+    std::vector<GroupMix> mix_open, mix_close;  ///< per part group (build inputs; cleared once built)
+    std::vector<float> open, close, normals;    ///< part vertices by 3 (+1 float of padding)
+    RTCScene scene = nullptr;
+    int time_steps = 1;
+    int64_t bytes = 0;
+    uint64_t last_used = 0;
+    int users = 0;
+    int64_t bad = 0;  ///< first non-finite value + 1 (0 = fine)
+    /// Mixes more source frames than plain playback (a transition blend): shown
+    /// by one instance for one frame, so built fast (LOW) rather than well.
+    bool blend = false;
+    ~Entry() {
+        if (scene) rtcReleaseScene(scene);
+    }
+};
+
+namespace {
+
+// Local positions of a part's vertices at `mixes` (one per part group), with
+// the plan evaluator's arithmetic (synth/synthesis/evaluate.cpp) so the
+// shared path reproduces the flat one's local positions bit for bit.
+void evaluate_part(const AnimatedTemplate& t, const TemplatePart& part, const GroupMix* mixes, float* out) {
+    const size_t stride = size_t(t.num_vertices) * 3;
+    auto mix_of = [&](int32_t g) -> const GroupMix& {
+        const size_t k = size_t(std::lower_bound(part.groups.begin(), part.groups.end(), g) - part.groups.begin());
+        return mixes[k];
+    };
+    auto at = [&](const GroupMix& m, int32_t v, float* o) {
+        float x = 0, y = 0, z = 0;
+        for (int k = 0; k < m.n; ++k) {
+            const float* p = t.frames + size_t(m.frame[k]) * stride + size_t(v) * 3;
+            x += m.weight[k] * p[0];
+            y += m.weight[k] * p[1];
+            z += m.weight[k] * p[2];
+        }
+        o[0] = x, o[1] = y, o[2] = z;
+    };
+    for (size_t i = 0; i < part.vertices.size(); ++i) {
+        const int32_t v = part.vertices[i];
+        const int32_t b = t.seam_offsets[size_t(v)], e = t.seam_offsets[size_t(v) + 1];
+        float* o = out + i * 3;
+        if (e - b == 1) {
+            at(mix_of(t.seam_groups[size_t(b)]), v, o);
+            continue;
+        }
+        float acc[3] = {0, 0, 0}, tmp[3];
+        for (int32_t j = b; j < e; ++j) {
+            at(mix_of(t.seam_groups[size_t(j)]), v, tmp);
+            const float w = t.seam_weights[size_t(j)];
+            acc[0] += w * tmp[0], acc[1] += w * tmp[1], acc[2] += w * tmp[2];
+        }
+        o[0] = acc[0], o[1] = acc[1], o[2] = acc[2];
+    }
+}
+
+// Area-weighted vertex normals over the part's normal triangles (accel.cpp's sum).
+void part_normals(const TemplatePart& part, const float* P, float* out) {
+    const size_t n3 = part.vertices.size() * 3;
+    std::fill(out, out + n3, 0.0f);
+    for (const Tri& t : part.normal_triangles) {
+        const float* a = P + size_t(t[0]) * 3;
+        const float* b = P + size_t(t[1]) * 3;
+        const float* c = P + size_t(t[2]) * 3;
+        const float e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
+        const float e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+        const float n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
+                            e1[0] * e2[1] - e1[1] * e2[0]};
+        for (int k = 0; k < 3; ++k)
+            for (int a3 = 0; a3 < 3; ++a3) out[size_t(t[k]) * 3 + a3] += n[a3];
+    }
+    for (size_t v = 0; v < n3; v += 3) {
+        float l = std::sqrt(out[v] * out[v] + out[v + 1] * out[v + 1] + out[v + 2] * out[v + 2]);
+        if (l > 0) out[v] /= l, out[v + 1] /= l, out[v + 2] /= l;
+    }
+}
+
+}  // namespace
+
+SharedGeometry::SharedGeometry(Device& device, const RenderScene& scene, RTCSceneTy* top, bool blurred,
+                               bool motion_vectors, int64_t cache_bytes, std::vector<AccelObject>& objects,
+                               std::vector<int>& mesh_of_object)
+    : m_device(device),
+      m_scene(scene),
+      m_blurred(blurred),
+      m_motion_vectors(motion_vectors),
+      m_budget(cache_bytes > 0 ? cache_bytes : default_geometry_cache_bytes()) {
+    RTCDevice dev = device.handle();
+    m_first_object = objects.size();
+    for (size_t mi = 0; mi < scene.meshes.size(); ++mi) {
+        const Mesh& mesh = scene.meshes[mi];
+        if (!mesh.animated || !mesh.state) continue;
+        size_t ti = 0;
+        while (ti < m_templates.size() && m_templates[ti]->tmpl != mesh.animated.get()) ++ti;
+        if (ti == m_templates.size()) {
+            auto info = std::make_unique<TemplateInfo>();
+            info->tmpl = mesh.animated.get();
+            info->parts = split_template(*mesh.animated);
+            info->template_index = int(ti);
+            m_templates.push_back(std::move(info));
+        }
+        TemplateInfo& info = *m_templates[ti];
+        const int local_mesh = int(m_meshes.size());
+        m_meshes.push_back(int(mi));
+        m_mesh_template.push_back(int(ti));
+        for (size_t p = 0; p < info.parts.size(); ++p) {
+            const TemplatePart& part = info.parts[p];
+            AccelObject obj;
+            obj.mesh = &mesh;
+            obj.material = mesh.material;
+            obj.instance = mesh.instance;
+            obj.template_id = mesh.template_id;
+            obj.num_vertices = int(part.vertices.size());
+            obj.triangles = part.triangles.data();
+            obj.num_triangles = int(part.triangles.size());
+            const std::vector<float>* uv = info.part_uvs(mesh.corner_uvs.get(), p);
+            obj.corner_uvs = uv ? uv->data() : nullptr;
+            obj.moving = !mesh.is_static();
+            RTCGeometry g = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_INSTANCE);
+            const unsigned id = rtcAttachGeometry(top, g);
+            BL_CHECK(id == objects.size());
+            m_instances.push_back(g);
+            m_refs.push_back(Ref{int(mi), local_mesh, int(p)});
+            objects.push_back(obj);
+            mesh_of_object.push_back(int(mi));
+        }
+    }
+    m_xform.resize(m_refs.size());
+    m_xform_next.resize(m_refs.size());
+    device.check("creating the instance geometries");
+}
+
+SharedGeometry::~SharedGeometry() {
+    for (RTCGeometry g : m_instances) rtcReleaseGeometry(g);
+}
+
+void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObject>& objects) {
+    ++m_serial;
+    const size_t n_refs = m_refs.size();
+    const size_t n_meshes = m_meshes.size();
+    const bool blur = m_blurred;
+    // ---- per instance: mixes and transforms at open, close and one frame on
+    std::vector<size_t> mix_base(n_meshes + 1, 0);
+    for (size_t i = 0; i < n_meshes; ++i)
+        mix_base[i + 1] = mix_base[i] + size_t(m_templates[size_t(m_mesh_template[i])]->tmpl->num_groups);
+    std::vector<GroupMix> mix_open(mix_base[n_meshes]), mix_close, mix_next;
+    if (blur) mix_close.resize(mix_base[n_meshes]);
+    if (m_motion_vectors) mix_next.resize(mix_base[n_meshes]);
+    std::vector<std::array<float, 12>> xf_close(blur ? n_meshes : 0);
+    std::vector<std::array<float, 12>> xf_open(n_meshes), xf_next(n_meshes);
+    std::vector<uint8_t> moving(n_meshes, 0);
+    synth::parallel_for(0, int64_t(n_meshes), 64, [&](int64_t b, int64_t e) {
+        for (int64_t i = b; i < e; ++i) {
+            const Mesh& mesh = m_scene.meshes[size_t(m_meshes[size_t(i)])];
+            mesh.state(t_open, &mix_open[mix_base[size_t(i)]], xf_open[size_t(i)].data());
+            if (blur) mesh.state(t_close, &mix_close[mix_base[size_t(i)]], xf_close[size_t(i)].data());
+            moving[size_t(i)] = !mesh.is_static();
+            if (m_motion_vectors && moving[size_t(i)])
+                mesh.state(t_open + 1.0, &mix_next[mix_base[size_t(i)]], xf_next[size_t(i)].data());
+            else
+                xf_next[size_t(i)] = xf_open[size_t(i)];
+        }
+    });
+    // ---- keys, one per reference (and one for its motion-vector positions)
+    auto part_mixes = [&](const std::vector<GroupMix>& all, size_t mesh, const TemplatePart& part) {
+        std::vector<GroupMix> out;
+        for (int32_t g : part.groups) out.push_back(all[mix_base[mesh] + size_t(g)]);
+        return out;
+    };
+    std::vector<std::string> keys(n_refs), next_keys(m_motion_vectors ? n_refs : 0);
+    synth::parallel_for(0, int64_t(n_refs), 256, [&](int64_t b, int64_t e) {
+        for (int64_t r = b; r < e; ++r) {
+            const Ref& ref = m_refs[size_t(r)];
+            const TemplateInfo& info = *m_templates[size_t(m_mesh_template[size_t(ref.local_mesh)])];
+            const TemplatePart& part = info.parts[size_t(ref.part)];
+            std::string key;
+            key.append(reinterpret_cast<const char*>(&info.template_index), sizeof(int));
+            key.append(reinterpret_cast<const char*>(&ref.part), sizeof(int));
+            std::string next = key;
+            key.push_back('S');
+            if (!part.still) {
+                for (int32_t g : part.groups) append_mix(key, mix_open[mix_base[size_t(ref.local_mesh)] + size_t(g)]);
+                if (blur) {
+                    key.push_back('|');
+                    for (int32_t g : part.groups)
+                        append_mix(key, mix_close[mix_base[size_t(ref.local_mesh)] + size_t(g)]);
+                }
+            }
+            keys[size_t(r)] = std::move(key);
+            if (m_motion_vectors) {
+                next.push_back('P');
+                const std::vector<GroupMix>& src = moving[size_t(ref.local_mesh)] ? mix_next : mix_open;
+                if (!part.still)
+                    for (int32_t g : part.groups) append_mix(next, src[mix_base[size_t(ref.local_mesh)] + size_t(g)]);
+                next_keys[size_t(r)] = std::move(next);
+            }
+        }
+    });
+    // ---- look up; what is missing is built below
+    std::vector<Entry*> entry(n_refs, nullptr), next_entry(n_refs, nullptr), to_build;
+    // Frames plain playback mixes at shutter open: one at a whole frame, two between.
+    const int playback_frames = t_open == std::floor(t_open) ? 1 : 2;
+    m_stats = SharingStats{};
+    auto lookup = [&](const std::string& key, size_t r, bool positions_only, const std::vector<GroupMix>* open_src,
+                      const std::vector<GroupMix>* close_src) {
+        auto it = m_cache.find(key);
+        if (it == m_cache.end()) {
+            const Ref& ref = m_refs[r];
+            auto e = std::make_unique<Entry>();
+            e->info = m_templates[size_t(m_mesh_template[size_t(ref.local_mesh)])].get();
+            e->part = ref.part;
+            e->positions_only = positions_only;
+            const TemplatePart& part = e->info->parts[size_t(ref.part)];
+            if (!part.still) {
+                e->mix_open = part_mixes(*open_src, size_t(ref.local_mesh), part);
+                if (close_src) e->mix_close = part_mixes(*close_src, size_t(ref.local_mesh), part);
+                for (const GroupMix& m : e->mix_open) e->blend = e->blend || m.n > playback_frames;
+            }
+            to_build.push_back(e.get());
+            it = m_cache.emplace(key, std::move(e)).first;
+        }
+        Entry* e = it->second.get();
+        if (e->last_used != m_serial) e->users = 0;
+        e->last_used = m_serial;
+        ++e->users;
+        return e;
+    };
+    for (size_t r = 0; r < n_refs; ++r) {
+        entry[r] = lookup(keys[r], r, false, &mix_open, blur ? &mix_close : nullptr);
+        if (m_motion_vectors)
+            next_entry[r] = lookup(next_keys[r], r, true,
+                                   moving[size_t(m_refs[r].local_mesh)] ? &mix_next : &mix_open, nullptr);
+    }
+    m_stats.built = int64_t(to_build.size());
+    // ---- build (parallel: positions, normals, bottom-level BVH)
+    RTCDevice dev = m_device.handle();
+    synth::parallel_for(0, int64_t(to_build.size()), 1, [&](int64_t b, int64_t e) {
+        for (int64_t k = b; k < e; ++k) {
+            Entry& en = *to_build[size_t(k)];
+            const AnimatedTemplate& t = *en.info->tmpl;
+            const TemplatePart& part = en.info->parts[size_t(en.part)];
+            const size_t n3 = part.vertices.size() * 3;
+            auto fill = [&](std::vector<float>& buf, const std::vector<GroupMix>& mixes) {
+                buf.assign(n3 + 1, 0.0f);
+                if (part.still) {
+                    for (size_t i = 0; i < part.vertices.size(); ++i)
+                        std::memcpy(&buf[i * 3], t.frames + size_t(part.vertices[i]) * 3, 3 * sizeof(float));
+                } else {
+                    evaluate_part(t, part, mixes.data(), buf.data());
+                }
+                for (size_t i = 0; i < n3 && !en.bad; ++i)
+                    if (!(std::abs(buf[i]) <= MAX_COORD)) en.bad = int64_t(i) + 1;
+            };
+            fill(en.open, en.mix_open);
+            bool two = false;
+            if (!en.positions_only && !part.still && !en.mix_close.empty()) {
+                for (size_t g = 0; g < en.mix_open.size(); ++g) two = two || !same_mix(en.mix_open[g], en.mix_close[g]);
+                if (two) fill(en.close, en.mix_close);
+            }
+            en.mix_open.clear(), en.mix_close.clear();
+            en.mix_open.shrink_to_fit(), en.mix_close.shrink_to_fit();
+            en.bytes = int64_t((en.open.size() + en.close.size()) * sizeof(float)) + 256;
+            if (en.positions_only || en.bad) continue;
+            en.normals.assign(n3, 0.0f);
+            part_normals(part, en.open.data(), en.normals.data());
+            en.time_steps = two ? 2 : 1;
+            en.scene = rtcNewScene(dev);
+            // A function of the key alone, so hits never depend on the frames rendered before.
+            rtcSetSceneBuildQuality(en.scene, en.blend ? RTC_BUILD_QUALITY_LOW : RTC_BUILD_QUALITY_MEDIUM);
+            RTCGeometry g = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
+            rtcSetGeometryTimeStepCount(g, unsigned(en.time_steps));
+            rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, en.open.data(), 0,
+                                       3 * sizeof(float), part.vertices.size());
+            if (two)
+                rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 1, RTC_FORMAT_FLOAT3, en.close.data(), 0,
+                                           3 * sizeof(float), part.vertices.size());
+            rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                       const_cast<Tri*>(part.triangles.data()), 0, 3 * sizeof(int32_t),
+                                       part.triangles.size());
+            rtcCommitGeometry(g);
+            rtcAttachGeometry(en.scene, g);
+            rtcReleaseGeometry(g);
+            rtcCommitScene(en.scene);
+            // Embree reports no per-scene size: about 64 bytes of BVH per triangle and time step.
+            en.bytes += int64_t(en.normals.size() * sizeof(float)) +
+                        int64_t(part.triangles.size()) * 64 * en.time_steps;
+        }
+    });
+    m_device.check("building shared geometry");
+    for (Entry* e : to_build) m_bytes += e->bytes;
+    // Report the lowest-numbered mesh showing bad positions (thread-independent).
+    for (size_t r = 0; r < n_refs; ++r)
+        for (Entry* e : {entry[r], next_entry[r]})
+            if (e && e->bad) {
+                const Mesh& mesh = m_scene.meshes[size_t(m_refs[r].mesh)];
+                const TemplatePart& part = e->info->parts[size_t(e->part)];
+                const int64_t k = e->bad - 1;
+                const int32_t vertex = part.vertices[size_t(k / 3)];
+                // Nothing unbuilt may stay in the cache for a later frame.
+                for (Entry* b : to_build) m_bytes -= b->bytes;
+                for (auto it = m_cache.begin(); it != m_cache.end();)
+                    it = std::find(to_build.begin(), to_build.end(), it->second.get()) != to_build.end()
+                             ? m_cache.erase(it)
+                             : std::next(it);
+                synth::fail(synth::Exit::data, synth::FileLoc{m_scene.name}, "mesh '", mesh.name, "': vertex ",
+                            vertex, " has a non-finite or huge ", "xyz"[k % 3],
+                            " coordinate near frame ", t_open);
+            }
+    for (size_t i = 0; i < n_meshes; ++i)
+        for (const auto* xf : {&xf_open[i], &xf_next[i], blur ? &xf_close[i] : &xf_open[i]})
+            for (float x : *xf)
+                if (!(std::abs(x) <= MAX_COORD))
+                    synth::fail(synth::Exit::data, synth::FileLoc{m_scene.name}, "mesh '",
+                                m_scene.meshes[size_t(m_meshes[i])].name, "': non-finite or huge placement near frame ",
+                                t_open);
+
+    // ---- the instances: geometry, transforms at open (and close)
+    for (size_t r = 0; r < n_refs; ++r) {
+        const Ref& ref = m_refs[r];
+        const size_t mi = size_t(ref.local_mesh);
+        Entry& en = *entry[r];
+        RTCGeometry g = m_instances[r];
+        rtcSetGeometryInstancedScene(g, en.scene);
+        const bool moves = blur && std::memcmp(xf_open[mi].data(), xf_close[mi].data(), sizeof(float) * 12) != 0;
+        rtcSetGeometryTimeStepCount(g, moves ? 2u : 1u);
+        rtcSetGeometryTransform(g, 0, RTC_FORMAT_FLOAT3X4_ROW_MAJOR, xf_open[mi].data());
+        if (moves) rtcSetGeometryTransform(g, 1, RTC_FORMAT_FLOAT3X4_ROW_MAJOR, xf_close[mi].data());
+        rtcCommitGeometry(g);
+        m_xform[r] = xf_open[mi];
+        m_xform_next[r] = xf_next[mi];
+        AccelObject& obj = objects[m_first_object + r];
+        obj.open = en.open.data();
+        obj.close = en.close.empty() ? obj.open : en.close.data();
+        obj.next = next_entry[r] ? next_entry[r]->open.data() : obj.open;
+        obj.normals = obj.mesh && obj.mesh->smooth_normals ? en.normals.data() : nullptr;
+        obj.xform = m_xform[r].data();
+        obj.xform_next = m_xform_next[r].data();
+    }
+    m_device.check("updating the instances");
+    // ---- statistics, then evict the least recently used beyond the budget
+    for (size_t r = 0; r < n_refs; ++r) {
+        const Entry& en = *entry[r];
+        const TemplatePart& part = en.info->parts[size_t(en.part)];
+        const int64_t nt = int64_t(part.triangles.size());
+        m_stats.references++;
+        m_stats.triangles_drawn += nt;
+        if (part.seam) m_stats.triangles_seam += nt;
+        if (en.blend) m_stats.triangles_blend += nt;
+        if (en.users == 1) m_stats.triangles_unique += nt;
+    }
+    std::vector<Entry*> used;
+    for (auto& [key, e] : m_cache)
+        if (e->last_used == m_serial && !e->positions_only) used.push_back(e.get());
+    m_stats.distinct = int64_t(used.size());
+    for (Entry* e : used) m_stats.triangles_stored += int64_t(e->info->parts[size_t(e->part)].triangles.size());
+    if (m_bytes > m_budget) {
+        std::vector<std::pair<uint64_t, const std::string*>> old;
+        for (auto& [key, e] : m_cache)
+            if (e->last_used != m_serial) old.push_back({e->last_used, &key});
+        std::sort(old.begin(), old.end(), [](auto& a, auto& b) {
+            return a.first != b.first ? a.first < b.first : *a.second < *b.second;
+        });
+        std::vector<std::string> drop;
+        int64_t bytes = m_bytes;
+        for (auto& [used_at, key] : old) {
+            if (bytes <= m_budget) break;
+            bytes -= m_cache.at(*key)->bytes;
+            drop.push_back(*key);
+        }
+        for (const std::string& k : drop) {
+            m_bytes -= m_cache.at(k)->bytes;
+            m_cache.erase(k);
+        }
+        m_stats.evicted = int64_t(drop.size());
+        if (m_bytes > m_budget && !m_warned) {
+            m_warned = true;
+            synth::warn("one frame needs ", m_bytes >> 20, " MB of shared geometry, more than the ",
+                        m_budget >> 20, " MB geometry cache ([render] geometry_cache_mb)");
+        }
+    }
+    m_stats.cache_bytes = m_bytes;
+}
+
+}  // namespace render

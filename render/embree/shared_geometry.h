@@ -1,0 +1,113 @@
+// Shared geometry through Embree two-level instancing (one level: Debian's
+// Embree 3.13 instances scenes of geometry, not scenes of instances).
+//
+// Every instance of a template shows, per vertex group, a mix of source frames
+// (GroupMix). A template is split once into parts: per group, the triangles
+// whose vertices (and their one-rings, so vertex normals are exact) only that
+// group moves; and the connected pieces of the rest, the seam bands, each
+// depending on the few groups blended there. A part's local geometry is then a
+// pure function of the mixes of its groups, so it is keyed by them: one
+// bottom-level scene per distinct key (template, part, mixes at shutter open
+// and close), built lazily in parallel, kept across frames and LRU-evicted
+// under a byte budget. Per frame only the top-level scene of instances is
+// rebuilt. Geometry is unique per frame only where mixes are: blends of
+// transitions and, unless whole instances play in step, seam bands.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "embree/device.h"
+#include "world/render_scene.h"
+
+struct RTCSceneTy;
+struct RTCGeometryTy;
+
+namespace render {
+
+struct AccelObject;
+
+/// One part of a template (see above), in part-local vertex numbering.
+struct TemplatePart {
+    std::vector<int32_t> groups;    ///< the groups whose mixes decide it (ascending)
+    std::vector<int32_t> vertices;  ///< template vertices evaluated: those of its triangles, then normal support
+    std::vector<std::array<int32_t, 3>> triangles;  ///< part-local
+    std::vector<int32_t> source_triangles;          ///< template triangle of each part triangle
+    /// Triangles incident to the part's vertices (part-local, template order):
+    /// what its area-weighted vertex normals sum, as the flat path sums them.
+    std::vector<std::array<int32_t, 3>> normal_triangles;
+    bool seam = false;      ///< a seam band (several groups), not one group's own
+    bool still = false;     ///< every source frame has the same positions here
+};
+
+/// Split a template into parts. Every triangle is in exactly one part.
+std::vector<TemplatePart> split_template(const AnimatedTemplate& tmpl);
+
+/// What sharing achieved in one update (the accel's last frame).
+struct SharingStats {
+    int64_t references = 0;          ///< (instance, part) pairs drawn
+    int64_t distinct = 0;            ///< distinct bottom-level scenes they use
+    int64_t built = 0;               ///< of which built this frame
+    int64_t triangles_drawn = 0;     ///< triangles of all references (= the flat scene's)
+    int64_t triangles_stored = 0;    ///< triangles of the distinct scenes
+    int64_t triangles_unique = 0;    ///< triangles of scenes only one reference uses
+    int64_t triangles_seam = 0;      ///< triangles drawn from seam parts
+    int64_t triangles_blend = 0;     ///< triangles drawn from transition blends (more frames than playback)
+    int64_t cache_bytes = 0;         ///< estimated bytes held by the cache after the update
+    int64_t evicted = 0;             ///< entries evicted in this update
+};
+
+/// The shared-geometry half of a SceneAccel: owns the bottom-level scenes and
+/// the top-level instance geometries of the scene's animated meshes.
+class SharedGeometry {
+public:
+    /// Appends one instance geometry per (mesh, part) of every mesh with
+    /// `animated` and `state` to `top` (geomIDs from objects.size() on) and one
+    /// AccelObject each to `objects`. `mesh_of_object` gets the mesh index per object.
+    SharedGeometry(Device& device, const RenderScene& scene, RTCSceneTy* top, bool blurred,
+                   bool motion_vectors, int64_t cache_bytes, std::vector<AccelObject>& objects,
+                   std::vector<int>& mesh_of_object);
+    ~SharedGeometry();
+    SharedGeometry(const SharedGeometry&) = delete;
+    SharedGeometry& operator=(const SharedGeometry&) = delete;
+
+    /// Points every object at its geometry for the shutter [t_open, t_close]
+    /// (building what is missing), sets and commits the instance geometries;
+    /// the caller commits the top-level scene. Throws synth::Error (Exit::data)
+    /// on non-finite positions, naming the lowest-numbered mesh showing them.
+    void update(double t_open, double t_close, std::vector<AccelObject>& objects);
+
+    const SharingStats& stats() const { return m_stats; }
+    int64_t num_instanced_meshes() const { return int64_t(m_meshes.size()); }
+
+    struct Entry;
+
+private:
+    struct TemplateInfo;
+    struct Ref;
+    Device& m_device;
+    const RenderScene& m_scene;
+    bool m_blurred, m_motion_vectors;
+    int64_t m_budget;
+    std::vector<std::unique_ptr<TemplateInfo>> m_templates;
+    std::vector<int> m_meshes;              ///< instanced mesh indices
+    std::vector<int> m_mesh_template;       ///< per instanced mesh: index into m_templates
+    std::vector<Ref> m_refs;                ///< per (instanced mesh, part), object order
+    std::vector<RTCGeometryTy*> m_instances;  ///< per ref
+    std::vector<std::array<float, 12>> m_xform, m_xform_next;  ///< per ref
+    std::unordered_map<std::string, std::unique_ptr<Entry>> m_cache;
+    size_t m_first_object = 0;  ///< object (and top-level geomID) of the first ref
+    int64_t m_bytes = 0;
+    bool m_warned = false;
+    uint64_t m_serial = 0;
+    SharingStats m_stats;
+};
+
+/// Default geometry cache budget: a quarter of the machine's memory.
+int64_t default_geometry_cache_bytes();
+
+}  // namespace render
