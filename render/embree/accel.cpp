@@ -166,10 +166,20 @@ SceneAccel::SceneAccel(Device& device, const RenderScene& scene, const AccelOpti
     scene.validate();
     RTCDevice dev = device.handle();
     m_rtc = rtcNewScene(dev);
+    // Which templates are shared (split once each; see AccelOptions::max_seam_fraction).
+    std::vector<std::pair<const AnimatedTemplate*, bool>> shared_templates;
+    auto shares = [&](const Mesh& mesh) {
+        if (!options.instancing || !mesh.animated || !mesh.state) return false;
+        for (auto& [t, yes] : shared_templates)
+            if (t == mesh.animated.get()) return yes;
+        const bool yes = SharedGeometry::worth_sharing(split_template(*mesh.animated), options.max_seam_fraction);
+        shared_templates.push_back({mesh.animated.get(), yes});
+        return yes;
+    };
     bool any_shared = false;
-    for (const Mesh& mesh : scene.meshes) any_shared = any_shared || (mesh.animated && mesh.state);
-    const bool instancing = options.instancing && any_shared;
-    auto flat = [&](const Mesh& mesh) { return !instancing || !mesh.animated || !mesh.state; };
+    for (const Mesh& mesh : scene.meshes) any_shared = shares(mesh) || any_shared;
+    const bool instancing = any_shared;
+    auto flat = [&](const Mesh& mesh) { return !shares(mesh); };
     int64_t moving_triangles = 0;
     for (const Mesh& mesh : scene.meshes)
         if (!mesh.is_static() && flat(mesh)) moving_triangles += int64_t(mesh.tris().size());
@@ -261,7 +271,8 @@ SceneAccel::SceneAccel(Device& device, const RenderScene& scene, const AccelOpti
     if (instancing) {
         std::vector<int> mesh_of_object;
         m_shared = std::make_unique<SharedGeometry>(device, scene, m_rtc, m_blurred, options.motion_vectors,
-                                                    options.geometry_cache_bytes, m_objects, mesh_of_object);
+                                                    options.geometry_cache_bytes, options.max_seam_fraction,
+                                                    m_objects, mesh_of_object);
         for (size_t i = m_storage.size(); i < m_objects.size(); ++i) m_objects[i].shared = true;
         m_storage.resize(m_objects.size());
     }

@@ -42,6 +42,11 @@ struct AccelOptions {
     bool instancing = true;
     /// Budget of the shared-geometry cache (0 = a quarter of the machine's memory).
     int64_t geometry_cache_bytes = 0;
+    /// Templates with more of their triangles in seam bands than this fraction
+    /// stay flat: seams depend on several groups' frames, so they are almost
+    /// never shared, and thousands of tiny per-instance scenes cost more than
+    /// refitting one flat scene (20,000 flags: 4-5 s instead of 3.2 s a frame).
+    double max_seam_fraction = 0.5;
 };
 
 /// What the integrator needs per Embree geometry (geomID = index).

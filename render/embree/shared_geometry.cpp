@@ -282,9 +282,18 @@ void part_normals(const TemplatePart& part, const float* P, float* out) {
 
 }  // namespace
 
+bool SharedGeometry::worth_sharing(const std::vector<TemplatePart>& parts, double max_seam_fraction) {
+    size_t seam = 0, all = 0;
+    for (const TemplatePart& p : parts) {
+        all += p.triangles.size();
+        if (p.seam) seam += p.triangles.size();
+    }
+    return double(seam) <= max_seam_fraction * double(all);
+}
+
 SharedGeometry::SharedGeometry(Device& device, const RenderScene& scene, RTCSceneTy* top, bool blurred,
-                               bool motion_vectors, int64_t cache_bytes, std::vector<AccelObject>& objects,
-                               std::vector<int>& mesh_of_object)
+                               bool motion_vectors, int64_t cache_bytes, double max_seam_fraction,
+                               std::vector<AccelObject>& objects, std::vector<int>& mesh_of_object)
     : m_device(device),
       m_scene(scene),
       m_blurred(blurred),
@@ -292,15 +301,22 @@ SharedGeometry::SharedGeometry(Device& device, const RenderScene& scene, RTCScen
       m_budget(cache_bytes > 0 ? cache_bytes : default_geometry_cache_bytes()) {
     RTCDevice dev = device.handle();
     m_first_object = objects.size();
+    std::vector<const AnimatedTemplate*> flat;  // templates not worth sharing
     for (size_t mi = 0; mi < scene.meshes.size(); ++mi) {
         const Mesh& mesh = scene.meshes[mi];
         if (!mesh.animated || !mesh.state) continue;
+        if (std::find(flat.begin(), flat.end(), mesh.animated.get()) != flat.end()) continue;
         size_t ti = 0;
         while (ti < m_templates.size() && m_templates[ti]->tmpl != mesh.animated.get()) ++ti;
         if (ti == m_templates.size()) {
+            std::vector<TemplatePart> parts = split_template(*mesh.animated);
+            if (!worth_sharing(parts, max_seam_fraction)) {
+                flat.push_back(mesh.animated.get());
+                continue;
+            }
             auto info = std::make_unique<TemplateInfo>();
             info->tmpl = mesh.animated.get();
-            info->parts = split_template(*mesh.animated);
+            info->parts = std::move(parts);
             info->template_index = int(ti);
             m_templates.push_back(std::move(info));
         }

@@ -68,9 +68,13 @@ public:
     /// Appends one instance geometry per (mesh, part) of every mesh with
     /// `animated` and `state` to `top` (geomIDs from objects.size() on) and one
     /// AccelObject each to `objects`. `mesh_of_object` gets the mesh index per object.
+    /// Only meshes whose template has at most max_seam_fraction of its
+    /// triangles in seam parts are instanced (shares() tells which).
     SharedGeometry(Device& device, const RenderScene& scene, RTCSceneTy* top, bool blurred,
-                   bool motion_vectors, int64_t cache_bytes, std::vector<AccelObject>& objects,
-                   std::vector<int>& mesh_of_object);
+                   bool motion_vectors, int64_t cache_bytes, double max_seam_fraction,
+                   std::vector<AccelObject>& objects, std::vector<int>& mesh_of_object);
+    /// Whether a template is shared under a seam limit (splits it: cache the answer).
+    static bool worth_sharing(const std::vector<TemplatePart>& parts, double max_seam_fraction);
     ~SharedGeometry();
     SharedGeometry(const SharedGeometry&) = delete;
     SharedGeometry& operator=(const SharedGeometry&) = delete;

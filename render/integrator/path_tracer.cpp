@@ -132,7 +132,7 @@ struct FrameRenderer::Impl {
           accel(device, s,
                 AccelOptions{rs.preview, rs.motion_blur, rs.motion_vectors, rs.refit_final_triangles,
                              int64_t(rs.width) * rs.height * rs.spp, rs.sweep_samples_per_triangle,
-                             rs.instancing, rs.geometry_cache_mb * (int64_t(1) << 20)}),
+                             rs.instancing, rs.geometry_cache_mb * (int64_t(1) << 20), rs.max_seam_fraction}),
           sun(s.sun),
           env(Environment::build(s.environment, s.sun)) {
         float sun_power = sun.enabled() ? luminance(sun.irradiance()) : 0.0f;

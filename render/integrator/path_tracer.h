@@ -29,6 +29,7 @@ struct RenderSettings {
     /// Share instances' geometry through Embree instancing (AccelOptions::instancing).
     bool instancing = true;
     int64_t geometry_cache_mb = 0;  ///< shared-geometry cache budget (0 = a quarter of memory)
+    double max_seam_fraction = 0.5;  ///< templates more seam than this stay flat (AccelOptions)
 
     /// Throws synth::Error (Exit::usage) on nonsense values.
     void validate() const;

@@ -38,7 +38,7 @@ material = { color = [0.8, 0.2, 0.1], two_sided = true }
 
 [[region]]
 template = "flag"
-polygon = [[-4, 0], [4, 0], [4, 4], [-4, 4]]
+polygon = [[-5, 0], [5, 0], [5, 4], [-5, 4]]
 count = 8
 
 [[force]]
@@ -80,6 +80,7 @@ RenderSettings settings_for(const synth::SceneDesc& d, bool instancing) {
     rs.max_path_length = d.render.max_depth;
     rs.motion_blur = d.render.shutter > 0;
     rs.instancing = instancing;
+    rs.max_seam_fraction = 1.0;  // the flags are mostly seam: share them anyway, to test seams
     return rs;
 }
 
@@ -200,6 +201,7 @@ TEST(SharedGeometry, CacheKeepsGeometryAcrossFramesAndEvictsUnderItsBudget) {
     Prepared p = prepare(dir, GROVE);
     AccelOptions ao;
     ao.motion_blur = true;
+    ao.max_seam_fraction = 1.0;
     Device device;
     SceneAccel accel(device, p.render.scene, ao);
     accel.update(3);
@@ -288,4 +290,23 @@ shutter = 0.8
         for (float m : a.motion) motion += std::abs(m);
         EXPECT_GT(motion, 0.0) << "walking doves have motion vectors";
     }
+}
+
+TEST(SharedGeometry, TemplatesMostlyInSeamsStayFlat) {
+    TempDir dir;
+    Prepared p = prepare(dir, GROVE);
+    const auto parts = split_template(*p.render.scene.meshes.at(0).animated);
+    size_t seam = 0, all = 0;
+    for (const auto& part : parts) all += part.triangles.size(), seam += part.seam ? part.triangles.size() : 0;
+    const double fraction = double(seam) / double(all);
+    ASSERT_GT(fraction, 0.0);
+    ASSERT_LT(fraction, 1.0);
+    Device device;
+    AccelOptions ao;
+    ao.max_seam_fraction = fraction * 0.99;
+    SceneAccel flat(device, p.render.scene, ao);
+    EXPECT_FALSE(flat.sharing()) << "more seam than allowed: no instancing";
+    ao.max_seam_fraction = fraction;
+    SceneAccel shared(device, p.render.scene, ao);
+    EXPECT_TRUE(shared.sharing());
 }
