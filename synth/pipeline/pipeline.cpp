@@ -114,9 +114,9 @@ void hash_scene(PreparedScene& scene) {
     const SceneDesc& d = scene.desc;
     const SynthesisOptions& so = scene.options;
     Hasher layout;
-    layout.add(PIPELINE_VERSION).add_pod(d.frames).add_pod(d.fps).add_pod(d.seed).add_pod(so.method);
-    layout.add_pod(so.alpha).add_pod(so.beta).add_pod(so.overlap_run).add_pod(so.overlap_piece).add_pod(so.initial_window).add_pod(so.iterations);
-    layout.add_pod(d.synthesis.window).add_pod(d.synthesis.blend_frames).add_pod(so.min_piece).add_pod(so.seam_band).add_pod(so.beam);
+    // Every synthesis option as the plan encodes it: a changed default makes old plans stale.
+    layout.add(PIPELINE_VERSION).add_pod(d.seed).add(encode_options(so));
+    layout.add_pod(d.synthesis.window).add_pod(d.synthesis.blend_frames);
     for (const auto& td : d.templates) {
         layout.add_pod(td.groups).add_pod(td.analysis_alpha.value_or(-1.0)).add_pod(td.kind);
         for (const ForceKey& k : td.metadata_keys) layout.add_pod(k.frame).add_pod(k.arrow);

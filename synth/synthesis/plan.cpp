@@ -109,6 +109,12 @@ SynthesisOptions read_options(Reader& r) {
 
 }  // namespace
 
+std::string encode_options(const SynthesisOptions& options) {
+    Writer w;
+    write_options(w, options);
+    return std::move(w.bytes());
+}
+
 std::string encode_plan(const Plan& plan) {
     Writer w;
     w.raw(MAGIC, sizeof(MAGIC));

@@ -63,6 +63,10 @@ struct Plan {
 /// blend target during blends): F̂ entries.
 std::vector<int32_t> plan_walk(const Plan& plan, int instance, int group);
 
+/// The options exactly as a plan stores them: what decides a plan's freshness
+/// is hashed from this, so no option can be left out of the hash.
+std::string encode_options(const SynthesisOptions& options);
+
 /// Versioned little-endian binary ("BLPLAN", version, options, instances),
 /// written atomically. Round trip is byte-identical.
 std::string encode_plan(const Plan& plan);

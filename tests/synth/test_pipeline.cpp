@@ -323,3 +323,21 @@ speed = 0.15
     EXPECT_GT(mid[0], 0.2);
     EXPECT_LT(mid[0], 0.4);
 }
+
+// Freshness is decided by the options as the plan encodes them: an option the
+// scene file cannot set (here `repel`) still makes old plans stale when its
+// default changes, and an unchanged scene keeps its hash.
+TEST(Pipeline, EveryEncodedOptionReachesTheSceneHash) {
+    TempDir dir;
+    write_text(dir / "s.toml", small_scene());
+    synth::PipelineOptions po;
+    po.out_dir = dir / "out";
+    auto scene = synth::prepare_scene(dir / "s.toml", po);
+    const std::string before = scene->scene_hash, layout_before = scene->layout_hash;
+    synth::set_method(*scene, scene->desc.method);
+    EXPECT_EQ(scene->scene_hash, before);
+    scene->options.repel += 0.25f;
+    synth::set_method(*scene, scene->desc.method);
+    EXPECT_NE(scene->layout_hash, layout_before);
+    EXPECT_NE(scene->scene_hash, before);
+}
