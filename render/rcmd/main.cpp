@@ -1,6 +1,7 @@
 // backlot-render: thin driver.
 //   backlot-render SCENE.toml [--frames RANGE] [--chunk K/N] [--spp N] [--width W --height H]
 //                  [--threads N] [--skip-existing] [--out DIR] [--preview] [--method M]
+//                  [--vp x y z --vi x y z [--vu x y z] [--fov F]]
 // renders the scene's frames (running synthesis first when the plan is missing
 // or stale). A benchmark/debug mode mirrors Embree's pathtracer options, so
 // scripts can render one OBJ with both:
@@ -113,9 +114,14 @@ struct SceneArgs {
     std::string scene, frames, chunk, out, method, compression = "zip";
     int spp = 0, width = 0, height = 0;
     bool skip_existing = false, preview = false, json = false;
+    // --vp/--vi/--vu/--fov in scene mode: one fixed pinhole camera instead of
+    // the scene's (compare's close-ups of one instance).
+    std::vector<float> vp, vi, vu;
+    float fov = 0;  ///< 0: the scene camera's
 };
 
 int run_scene(const SceneArgs& a, RenderSettings settings) {
+    if (a.vp.empty() != a.vi.empty()) synth::fail(Exit::usage, {}, "--vp and --vi go together in scene mode");
     synth::PipelineOptions po;
     po.out_dir = a.out;
     if (!a.method.empty()) {
@@ -150,6 +156,17 @@ int run_scene(const SceneArgs& a, RenderSettings settings) {
     frames = chunk_frames(frames, k, n);
 
     SceneForRender sfr = build_render_scene(*prepared, std::move(*plan));
+    if (!a.vp.empty() || !a.vi.empty()) {
+        CameraKey key = sfr.scene.camera.keys.empty() ? CameraKey{} : sfr.scene.camera.keys.front();
+        key.time = 0;
+        key.position = vec_of(a.vp);
+        key.look_at = vec_of(a.vi);
+        if (!a.vu.empty()) key.up = vec_of(a.vu);
+        if (a.fov > 0) key.fov_deg = a.fov;
+        key.aperture_radius = 0;
+        key.focus_distance = 0;
+        sfr.scene.camera.keys = {key};
+    }
     BatchOutput out;
     out.frames_dir = prepared->out_dir / "frames";
     out.preview_dir = prepared->out_dir / "preview";
@@ -200,7 +217,7 @@ int main(int argc, char** argv) {
     app.add_option("--vp", vp, "camera position")->expected(3);
     app.add_option("--vi", vi, "camera look-at point")->expected(3);
     app.add_option("--vu", vu, "camera up vector")->expected(3);
-    app.add_option("--fov", fov, "vertical field of view (degrees)");
+    app.add_option("--fov", fov, "vertical field of view (degrees)")->check(CLI::Range(0.5f, 179.0f));
     app.add_option("--sun", sun, "sun: direction the light travels (irradiance 3)")->expected(3);
     app.add_option("--directionallight", dirlight, "dx dy dz r g b, as Embree's pathtracer")->expected(6);
     app.add_option("--ambientlight", ambient, "constant environment radiance r g b (default 0.3)")->expected(3);
@@ -230,6 +247,8 @@ int main(int argc, char** argv) {
             sa.preview = preview;
             sa.json = json;
             sa.compression = compression;
+            sa.vp = vp, sa.vi = vi, sa.vu = vu;
+            if (app.count("--fov")) sa.fov = fov;
             return run_scene(sa, settings);
         }
         if (out.empty()) synth::fail(Exit::usage, {}, "--obj needs -o OUT (.exr or .png)");

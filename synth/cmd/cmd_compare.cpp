@@ -1,4 +1,4 @@
-// backlot-synth compare SCENE.toml [--json] [--render] [--out DIR]
+// backlot-synth compare SCENE.toml [--json] [--render [--scene-camera]] [--out DIR]
 #include <cstdio>
 
 #include "base/error.h"
@@ -45,8 +45,13 @@ RegisterCommand reg{{"compare", "traditional vs layered vs naive on one scene: m
                          sub.add_option("--out", a->out, "scene output folder (default out/<scene name>); writes OUT/compare/");
                          sub.add_option("--instance", o.strip_instance, "instance of the strips, timelines and plots (default 0)")
                              ->check(CLI::NonNegativeNumber);
+                         sub.add_flag("--scene-camera", o.scene_camera,
+                                      "render through the scene's camera (default: a close-up of the instance)");
+                         sub.add_option("--flipbook-frames", o.flipbook_frames,
+                                        "frames of the report's flipbook around the strips (default 48, 0: none)")
+                             ->check(CLI::Range(0, 240));
                          sub.add_option("--strip-first", o.strip_first,
-                                        "first strip frame (default: around the instance's first traditional transition)")
+                                        "first strip frame (default: around the instance's worst traditional pop)")
                              ->check(CLI::NonNegativeNumber);
                          sub.add_option("--strip-frames", o.strip_frames, "frames per strip (default 8)")
                              ->check(CLI::Range(1, 64));

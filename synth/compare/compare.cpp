@@ -11,6 +11,7 @@
 #include "base/log.h"
 #include "base/parallel.h"
 #include "compare/report.h"
+#include "scene/constraints.h"
 
 namespace synth {
 
@@ -54,17 +55,26 @@ double transition_ratio(const MeshAnimation& A, const Layer& L, int p, int q, do
     return std::max(0.0, pose_distance(A, L, p, q) / step_cache - 1.0);
 }
 
-// Output frames where a group jumps (a looping clip's wrap is no jump).
-std::vector<int> transition_frames(const TemplateMotion& tm, Method method, const InstancePlan& ip) {
-    std::vector<int> t;
+// Every group's jump, by output frame then group (a looping clip's wrap is no jump).
+std::vector<TrackJump> track_jumps(const TemplateMotion& tm, Method method, const InstancePlan& ip) {
+    std::vector<TrackJump> j;
     for (size_t g = 0; g < ip.groups.size(); ++g) {
         const auto& pieces = ip.groups[g].pieces;
-        for (size_t k = 1; k < pieces.size(); ++k)
-            if (!natural_step(layer_of(tm, method, g), pieces[k - 1].src_start + pieces[k - 1].length - 1,
-                              pieces[k].src_start))
-                t.push_back(pieces[k].out_start);
+        for (size_t k = 1; k < pieces.size(); ++k) {
+            const int p = pieces[k - 1].src_start + pieces[k - 1].length - 1, q = pieces[k].src_start;
+            if (!natural_step(layer_of(tm, method, g), p, q)) j.push_back({pieces[k].out_start, int(g), p, q});
+        }
     }
-    std::sort(t.begin(), t.end());
+    std::sort(j.begin(), j.end(), [](const TrackJump& a, const TrackJump& b) {
+        return a.frame != b.frame ? a.frame < b.frame : a.group < b.group;
+    });
+    return j;
+}
+
+// Output frames where a group jumps.
+std::vector<int> transition_frames(const TemplateMotion& tm, Method method, const InstancePlan& ip) {
+    std::vector<int> t;
+    for (const TrackJump& j : track_jumps(tm, method, ip)) t.push_back(j.frame);
     t.erase(std::unique(t.begin(), t.end()), t.end());
     return t;
 }
@@ -182,7 +192,9 @@ InstanceTrack instance_track(const std::vector<TemplateMotion>& templates, const
     PlanEvaluator eval(templates, plan);
     tr.accel = accel_track(eval, plan, instance, natural_acceleration(templates[size_t(ip.template_index)]));
     for (size_t g = 0; g < ip.groups.size(); ++g) tr.walks.push_back(plan_walk(plan, instance, int(g)));
-    tr.transition_frames = transition_frames(templates[size_t(ip.template_index)], plan.options.method, ip);
+    tr.jumps = track_jumps(templates[size_t(ip.template_index)], plan.options.method, ip);
+    for (const TrackJump& j : tr.jumps)
+        if (tr.transition_frames.empty() || tr.transition_frames.back() != j.frame) tr.transition_frames.push_back(j.frame);
     return tr;
 }
 
@@ -190,10 +202,72 @@ int choose_strip_first(const InstanceTrack& track, int frames, int strip_frames,
     strip_frames = std::clamp(strip_frames, 1, std::max(1, frames));
     const int last_first = std::max(0, frames - strip_frames);
     if (requested >= 0) return std::min(requested, last_first);
-    const int before = strip_frames / 2;
+    int worst = -1;
+    float worst_a = 0;
+    for (size_t t = 0; t < track.accel.size(); ++t)
+        if (track.accel[t] > worst_a) worst_a = track.accel[t], worst = int(t);
+    if (worst < 0) return std::clamp((frames - strip_frames) / 2, 0, last_first);
+    // A jump at t0 shows in a_{t0−1} and a_t0: start the second half of the
+    // strip at the transition so that the cut falls between two columns.
+    int t0 = -1;
     for (int t : track.transition_frames)
-        if (t >= before) return std::min(t - before, last_first);
-    return std::clamp(frames / 2 - before, 0, last_first);
+        if (t == worst || t == worst + 1) {
+            t0 = t;
+            break;
+        }
+    const int first = t0 >= 0 ? t0 - strip_frames / 2 : worst - (strip_frames - 1) / 2;
+    return std::clamp(first, 0, last_first);
+}
+
+int choose_wrap_first(const InstanceTrack& track, int frames, int strip_frames) {
+    if (track.walks.empty() || strip_frames > frames) return -1;
+    const std::vector<int32_t>& w = track.walks[0];
+    for (size_t t = 1; t < w.size(); ++t) {
+        if (w[t] == w[t - 1] + 1) continue;
+        const int first = std::clamp(int(t) - strip_frames / 2, 0, frames - strip_frames);
+        return first;
+    }
+    return -1;
+}
+
+CloseupCamera frame_box(const Vec3d& lo, const Vec3d& hi, const Vec3d& view, const Vec3d& up_hint, double fov_deg,
+                        double aspect, double margin) {
+    auto sub = [](const Vec3d& a, const Vec3d& b) { return Vec3d{a[0] - b[0], a[1] - b[1], a[2] - b[2]}; };
+    auto dot = [](const Vec3d& a, const Vec3d& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; };
+    auto cross = [](const Vec3d& a, const Vec3d& b) {
+        return Vec3d{a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+    };
+    auto unit = [&](Vec3d a, const Vec3d& fallback) {
+        const double n = std::sqrt(dot(a, a));
+        if (!(n > 1e-12)) return fallback;
+        return Vec3d{a[0] / n, a[1] / n, a[2] / n};
+    };
+    const Vec3d fwd = unit(view, Vec3d{0, 0, 1});
+    Vec3d right = unit(cross(fwd, up_hint), Vec3d{});
+    if (right == Vec3d{}) right = unit(cross(fwd, Vec3d{0, 0, 1}), Vec3d{1, 0, 0});  // looking along up
+    const Vec3d up = cross(right, fwd);
+    const double ty = std::tan(std::clamp(fov_deg, 1.0, 170.0) * 0.5 * 3.14159265358979 / 180.0),
+                 tx = ty * std::max(aspect, 1e-3);
+    // Aim at the box's middle in the image plane, then back off until every
+    // corner fits: a corner at (u, v) across and w along the view, seen from
+    // distance D before the centre, needs |u| ≤ tx (D + w) and |v| ≤ ty (D + w).
+    const Vec3d c = {0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2])};
+    double dist = 0;
+    for (int k = 0; k < 8; ++k) {
+        const Vec3d corner = {k & 1 ? hi[0] : lo[0], k & 2 ? hi[1] : lo[1], k & 4 ? hi[2] : lo[2]};
+        const Vec3d d = sub(corner, c);
+        const double u = dot(d, right) * margin, v = dot(d, up) * margin, w = dot(d, fwd);
+        dist = std::max({dist, std::abs(u) / tx - w, std::abs(v) / ty - w});
+    }
+    // Never inside the box, and never a degenerate box at distance 0.
+    const double extent = std::sqrt(dot(sub(hi, lo), sub(hi, lo)));
+    dist = std::max({dist, 0.5 * extent * 1.01, 1e-3});
+    CloseupCamera cam;
+    cam.look_at = c;
+    cam.position = {c[0] - fwd[0] * dist, c[1] - fwd[1] * dist, c[2] - fwd[2] * dist};
+    cam.up = up_hint;
+    cam.fov_deg = fov_deg;
+    return cam;
 }
 
 nlohmann::ordered_json plan_metrics_json(const PlanMetrics& m) {
@@ -246,6 +320,7 @@ CompareResult run_compare(const fs::path& scene_file, const CompareOptions& opt)
     if (opt.strip_instance < 0 || opt.strip_instance >= res.instances)
         fail(Exit::usage, {}, "--instance ", opt.strip_instance, " is not an instance of this scene (0..",
              res.instances - 1, ")");
+    std::vector<Plan> plans;
     for (SynthMethod m : order) {
         set_method(*ps, m);
         // Plans go under compare/<method>/ so that the scene's own plan is left alone.
@@ -260,15 +335,70 @@ CompareResult run_compare(const fs::path& scene_file, const CompareOptions& opt)
         mr.track = instance_track(ps->motions, run.plan, opt.strip_instance);
         info(to_string(m), ": ", run.seconds, " s synthesis, pop ratio ", mr.measures.metrics.pop_ratio, " (max)");
         res.methods.push_back(std::move(mr));
+        plans.push_back(std::move(run.plan));
     }
     res.strip_instance = opt.strip_instance;
     res.strip_first = choose_strip_first(res.methods[1].track, res.frames, res.strip_frames, opt.strip_first);
     res.strip_frames = std::min(res.strip_frames, res.frames - res.strip_first);
+    res.wrap_first = choose_wrap_first(res.methods[0].track, res.frames, res.strip_frames);
+    // The flipbook: centred on the strips, holding them.
+    if (opt.flipbook_frames > 0) {
+        const int n = std::min(res.frames, std::max(opt.flipbook_frames, res.strip_frames));
+        const int first = std::clamp(res.strip_first + res.strip_frames / 2 - n / 2, 0, res.frames - n);
+        res.flipbook_first = std::min(first, res.strip_first);
+        res.flipbook_frames = std::max(first + n, res.strip_first + res.strip_frames) - res.flipbook_first;
+    }
+    if (opt.render && !opt.scene_camera) {
+        // Close-up: the bounds of the instance's moving part over every frame
+        // rendered (a flag's cloth, not its still pole: the pops are in what
+        // moves), seen along the scene camera's view at the strips' middle.
+        std::vector<int> frames;
+        for (int f = 0; f < res.strip_frames; ++f) frames.push_back(res.strip_first + f);
+        for (int f = 0; f < res.flipbook_frames; ++f) frames.push_back(res.flipbook_first + f);
+        std::vector<std::array<float, 3>> vlo, vhi;
+        std::vector<float> xyz;
+        for (size_t k = 0; k < plans.size(); ++k) {
+            PlanEvaluator eval(ps->motions, plans[k]);
+            const size_t nv = size_t(eval.num_vertices(res.strip_instance));
+            xyz.resize(nv * 3);
+            vlo.resize(nv, {1e30f, 1e30f, 1e30f}), vhi.resize(nv, {-1e30f, -1e30f, -1e30f});
+            std::vector<int> these = frames;
+            if (k == 0 && res.wrap_first >= 0)
+                for (int f = 0; f < res.strip_frames; ++f) these.push_back(res.wrap_first + f);
+            for (int f : these) {
+                instance_world_positions(*ps, plans[k], eval, res.strip_instance, float(f), xyz.data());
+                for (size_t v = 0; v < nv; ++v)
+                    for (size_t a = 0; a < 3; ++a)
+                        if (std::isfinite(xyz[v * 3 + a]))
+                            vlo[v][a] = std::min(vlo[v][a], xyz[v * 3 + a]), vhi[v][a] = std::max(vhi[v][a], xyz[v * 3 + a]);
+            }
+        }
+        auto travel = [&](size_t v) {
+            double s2 = 0;
+            for (size_t a = 0; a < 3; ++a) s2 += double(vhi[v][a] - vlo[v][a]) * double(vhi[v][a] - vlo[v][a]);
+            return vlo[v][0] <= vhi[v][0] ? std::sqrt(s2) : -1.0;
+        };
+        double most = 0;
+        for (size_t v = 0; v < vlo.size(); ++v) most = std::max(most, travel(v));
+        Vec3d lo{1e30, 1e30, 1e30}, hi{-1e30, -1e30, -1e30};
+        for (size_t v = 0; v < vlo.size(); ++v) {
+            const double t = travel(v);
+            if (t < 0 || (most > 0 && t < 0.2 * most)) continue;  // a still instance keeps every vertex
+            for (size_t a = 0; a < 3; ++a) lo[a] = std::min(lo[a], double(vlo[v][a])), hi[a] = std::max(hi[a], double(vhi[v][a]));
+        }
+        if (lo[0] <= hi[0]) {
+            const CameraPose view = camera_at(ps->desc.camera, res.strip_first + 0.5 * res.strip_frames);
+            const Vec3d dir = {view.look_at[0] - view.position[0], view.look_at[1] - view.position[1],
+                               view.look_at[2] - view.position[2]};
+            res.camera = frame_box(lo, hi, dir, ps->desc.camera.up, view.fov_deg,
+                                   double(opt.render_width) / double(opt.render_height));
+        }
+    }
 
     ReportInputs in;
     in.scene = ps.get();
     in.pictures = write_compare_pictures(*in.scene, res);
-    if (opt.render) in.strips = render_strips(scene_file, res, opt);
+    if (opt.render) in.rendered = render_strips(scene_file, res, opt);
     write_file_atomic(res.dir / "metrics.json", compare_json(res));
     write_report_html(res.dir / "report.html", res, in);
     return res;

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <array>
+#include <optional>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -16,6 +17,13 @@
 
 namespace synth {
 
+/// One group's jump in an instance's playback: at output frame `frame` the
+/// group shows source frame `to` where natural playback would have followed
+/// source frame `from` (shown at frame − 1) with its successor.
+struct TrackJump {
+    int frame = 0, group = 0, from = 0, to = 0;
+};
+
 /// What one method's output looks like for one instance.
 struct InstanceTrack {
     int instance = 0;
@@ -25,6 +33,8 @@ struct InstanceTrack {
     std::vector<std::vector<int32_t>> walks;
     /// Output frames at which some group enters a new piece (sorted, unique).
     std::vector<int> transition_frames;
+    /// Every group's jump, by frame then group (a looping clip's wrap is none).
+    std::vector<TrackJump> jumps;
 };
 
 /// Measures of one plan beyond PlanMetrics (DESIGN.md "Metrics").
@@ -61,12 +71,27 @@ struct CompareOptions {
     std::filesystem::path out_dir;  ///< the scene's output folder (default out/<scene>); compare/ goes inside
     int max_sampled = 64;
     int strip_instance = 0;         ///< instance of the strips, timelines and acceleration plots
-    int strip_first = -1;           ///< first strip frame (−1: around its first traditional transition)
+    int strip_first = -1;           ///< first strip frame (−1: around the instance's worst traditional pop)
     int strip_frames = 8;
     bool render = false;            ///< render the strips with backlot-render
+    bool scene_camera = false;      ///< render through the scene's camera, not a close-up of the instance
+    int flipbook_frames = 48;       ///< frames of the report's flipbook around the strips (0: none)
     std::filesystem::path render_exe;  ///< backlot-render (default: beside this executable)
     int render_width = 320, render_height = 180, render_spp = 16;
 };
+
+/// A fixed pinhole camera (compare's close-up of one instance).
+struct CloseupCamera {
+    Vec3d position{}, look_at{}, up{0, 1, 0};
+    double fov_deg = 40;
+};
+
+/// A camera that looks along `view` (the scene camera's direction) at the box
+/// [lo, hi] from as close as lets the whole box fit in a `aspect` (width /
+/// height) image with `fov_deg` vertical field of view, with `margin` (≥ 1)
+/// times the tight fit.
+CloseupCamera frame_box(const Vec3d& lo, const Vec3d& hi, const Vec3d& view, const Vec3d& up, double fov_deg,
+                        double aspect, double margin = 1.12);
 
 struct MethodResult {
     SynthMethod method = SynthMethod::layered;
@@ -84,6 +109,14 @@ struct CompareResult {
     uint64_t seed = 0;
     std::vector<MethodResult> methods;  ///< naive, traditional, layered
     int strip_instance = 0, strip_first = 0, strip_frames = 0;
+    /// The source looped around its wrap: naive's output frames
+    /// [wrap_first, wrap_first + strip_frames) hold its first jump (−1: none).
+    int wrap_first = -1;
+    /// The flipbook's output frames [flipbook_first, + flipbook_frames); they
+    /// hold the strip frames (flipbook_frames 0: no flipbook).
+    int flipbook_first = 0, flipbook_frames = 0;
+    /// The close-up camera of the renders (unset: the scene's camera).
+    std::optional<CloseupCamera> camera;
 };
 
 /// Run the comparison: synthesize the scene with each method (plans under
@@ -99,8 +132,13 @@ nlohmann::ordered_json plan_metrics_json(const PlanMetrics& metrics);
 std::string compare_json(const CompareResult& result);
 
 /// The first strip frame: `requested` when >= 0 (clamped so the strip fits),
-/// else 4 frames before the first transition of `track` at frame >= 4 (the
-/// middle of the output when it has none).
+/// else the strip centred on the track's largest acceleration (the worst pop),
+/// a transition there starting the strip's second half; the middle of the
+/// output when the track has no acceleration.
 int choose_strip_first(const InstanceTrack& track, int frames, int strip_frames, int requested);
+
+/// First frame of `strip_frames` frames of naive `track` centred on its first
+/// jump (the source's wrap), or −1 when the output holds none that fits.
+int choose_wrap_first(const InstanceTrack& track, int frames, int strip_frames);
 
 }  // namespace synth

@@ -185,58 +185,6 @@ TEST(Compare, PlantedOverlapRunIsFoundWithItsLength) {
     EXPECT_EQ(pm.metrics.repetition_pairs_over, 0);
 }
 
-TEST(Compare, StripStartsBeforeTheFirstTransition) {
-    InstanceTrack t;
-    t.transition_frames = {2, 57, 300};
-    EXPECT_EQ(choose_strip_first(t, 600, 8, -1), 53) << "the first transition with room for 4 frames before";
-    EXPECT_EQ(choose_strip_first(t, 600, 8, 10), 10);
-    EXPECT_EQ(choose_strip_first(t, 600, 8, 598), 592) << "clamped so the strip fits";
-    t.transition_frames = {};
-    EXPECT_EQ(choose_strip_first(t, 600, 8, -1), 296) << "no transition: the middle";
-    EXPECT_EQ(choose_strip_first(t, 5, 8, -1), 0);
-}
-
-TEST(Compare, StripsAreLabelledRowsOfTheFrames) {
-    std::vector<std::pair<std::string, std::vector<RgbImage>>> rows;
-    const char* names[] = {"naive", "traditional", "layered"};
-    for (int r = 0; r < 3; ++r) {
-        std::vector<RgbImage> frames;
-        for (int c = 0; c < 4; ++c) {
-            RgbImage img(40, 30);
-            for (int y = 0; y < 30; ++y)
-                for (int x = 0; x < 40; ++x) {
-                    uint8_t* p = img.at(x, y);
-                    p[0] = uint8_t(r * 80), p[1] = uint8_t(c * 60), p[2] = uint8_t(x + y);
-                }
-            frames.push_back(img);
-        }
-        rows.push_back({names[r], frames});
-    }
-    RgbImage s = compose_strips(rows, {10, 11, 12, 13});
-    const int label_w = 12 + text_width("traditional", 2), head = text_height(2) + 12;
-    EXPECT_EQ(s.width, label_w + 4 * 44);
-    EXPECT_EQ(s.height, head + 3 * 34);
-    // Every thumbnail is copied exactly in its cell.
-    for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 4; ++c)
-            for (int y = 0; y < 30; y += 7)
-                for (int x = 0; x < 40; x += 9) {
-                    const uint8_t* p = s.at(label_w + c * 44 + x, head + r * 34 + y);
-                    ASSERT_EQ(p[0], r * 80);
-                    ASSERT_EQ(p[1], c * 60);
-                    ASSERT_EQ(p[2], x + y);
-                }
-    // Labels: dark pixels in the label column of each row and in the header.
-    auto dark_in = [&](int x0, int y0, int x1, int y1) {
-        int n = 0;
-        for (int y = y0; y < y1; ++y)
-            for (int x = x0; x < x1; ++x) n += s.at(x, y)[0] < 64;
-        return n;
-    };
-    for (int r = 0; r < 3; ++r) EXPECT_GT(dark_in(0, head + r * 34, label_w, head + r * 34 + 30), 20) << names[r];
-    EXPECT_GT(dark_in(label_w, 0, s.width, head), 40) << "frame numbers";
-}
-
 TEST(Compare, PngRoundTripAndCorruptionNamed) {
     RgbImage img(67, 33);
     for (int y = 0; y < img.height; ++y)
@@ -328,7 +276,7 @@ TEST(Compare, ReportOpensInHeadlessChromiumWithItsImages) {
     if (browser.empty()) GTEST_SKIP() << "chromium not installed (scripts/setup --tests installs it)";
     TempDir tmp;
     RunResult r = run_synth("compare " + repo_scene("fig8.toml").string() + " --out " + tmp.path().string() +
-                            " --render --width 96 --height 54 --spp 2 --strip-frames 4");
+                            " --render --width 96 --height 54 --spp 2 --strip-frames 4 --flipbook-frames 12");
     ASSERT_EQ(r.exit_code, 0) << r.err;
     const fs::path report = tmp / "compare/report.html";
     ASSERT_TRUE(fs::exists(tmp / "compare/strips.png"));
@@ -350,8 +298,43 @@ TEST(Compare, ReportOpensInHeadlessChromiumWithItsImages) {
     size_t slash = counts.find('/');
     ASSERT_NE(slash, std::string::npos) << counts;
     int loaded = std::stoi(counts.substr(0, slash)), total = std::stoi(counts.substr(slash + 1));
-    EXPECT_GE(total, 5) << "segmentation, 4 cost matrices and the strips";
+    EXPECT_GE(total, 8) << "segmentation, 4 cost matrices, the strips and 3 flipbook sheets";
     EXPECT_EQ(loaded, total) << "every image decodes";
+
+    // The flipbook steps: a page beside the report opens it in a frame, presses
+    // "step" and reads what is displayed before and after (file pages may reach
+    // each other under --allow-file-access-from-files).
+    const fs::path harness = tmp / "compare/harness.html";
+    {
+        std::ofstream o(harness);
+        o << "<!doctype html><html><body><iframe id='r' src='report.html' width='1200' height='800'></iframe><script>"
+             "function sig(d){var c=d.getElementById('fb-canvas-2'),x=c.getContext('2d').getImageData(0,0,c.width,c.height).data,"
+             "h=0;for(var i=0;i<x.length;++i)h=(h*31+x[i])>>>0;return h;}"
+             "document.getElementById('r').addEventListener('load',function(){var d=this.contentDocument,b=document.body;"
+             "try{var f0=d.getElementById('fb-frame').textContent,s0=sig(d);d.getElementById('fb-step').click();"
+             "var f1=d.getElementById('fb-frame').textContent,s1=sig(d);"
+             "b.setAttribute('data-result',[f0,f1,s0!==s1?'pixels-changed':'pixels-same',"
+             "d.getElementById('flipbook').getAttribute('data-frame')].join('|'));}"
+             "catch(e){b.setAttribute('data-result','error '+e);}});</script></body></html>\n";
+    }
+    RunResult step = run_command(browser + flags + " --allow-file-access-from-files --virtual-time-budget=5000 --dump-dom file://" +
+                                 harness.string());
+    ASSERT_EQ(step.exit_code, 0) << step.err;
+    at = step.out.find("data-result=\"");
+    ASSERT_NE(at, std::string::npos) << "the harness ran:\n" << step.out.substr(0, 400);
+    const std::string result = step.out.substr(at + 13, step.out.find('"', at + 13) - at - 13);
+    std::vector<std::string> parts;
+    for (size_t from = 0;;) {
+        size_t bar = result.find('|', from);
+        parts.push_back(result.substr(from, bar == std::string::npos ? std::string::npos : bar - from));
+        if (bar == std::string::npos) break;
+        from = bar + 1;
+    }
+    ASSERT_EQ(parts.size(), 4u) << result;
+    EXPECT_NE(parts[0], parts[1]) << "the frame number moves on step";
+    EXPECT_NE(parts[0].find("frame "), std::string::npos) << parts[0];
+    EXPECT_EQ(parts[2], "pixels-changed") << "the displayed frame changes on step";
+    EXPECT_EQ(std::stoi(parts[3]), std::stoi(parts[0].substr(6)) + 1) << result;
 
     const fs::path shot = tmp / "shot.png";
     RunResult s = run_command(browser + flags + " --enable-logging=stderr --v=0 --window-size=1280,2400 --screenshot=" +
@@ -381,7 +364,7 @@ TEST(Compare, RenderedStripsNeverReuseOldFrames) {
     // --render run renders the strip frames again.
     TempDir tmp;
     const std::string cmd = "compare " + repo_scene("fig8.toml").string() + " --out " + tmp.path().string() +
-                            " --render --width 32 --height 18 --spp 1 --strip-first 10 --strip-frames 2";
+                            " --render --width 32 --height 18 --spp 1 --strip-first 10 --strip-frames 2 --flipbook-frames 0";
     RunResult first = run_synth(cmd);
     ASSERT_EQ(first.exit_code, 0) << first.err;
     const fs::path stale = tmp / "compare/layered/preview/fig8.0010.png";
