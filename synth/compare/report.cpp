@@ -316,10 +316,14 @@ std::string cost_caption(const MotionGraph& g, const MotionGraph& whole, size_t 
       << " graph transitions (red dots: local minima of D under " << fmt(g.threshold_used, 3) << " natural steps), "
       << taken << " of them taken by " << taken_by << " (yellow rings).";
     if (cs.still)
-        c << " <b>Uniform layer:</b> this group barely moves (its natural step is "
-          << fmt(whole.frame_step_cost > 0 ? g.frame_step_cost / whole.frame_step_cost : 0.0, 2)
-          << " of the whole mesh's), so every frame looks like every other: the matrix is flat and any jump "
-             "it takes is invisible.";
+    {
+        const double share = whole.frame_step_cost > 0 ? g.frame_step_cost / whole.frame_step_cost : 0.0;
+        c << " <b>Uniform layer:</b> this group "
+          << (share > 0 ? "barely moves (its natural step costs " + fmt(share, 2) + " of the whole mesh's)"
+                        : std::string("does not move at all"))
+          << ", so every frame looks like every other: the matrix is flat (its graph keeps only what it needs, "
+             "the rest tinted blue) and any jump it takes is invisible.";
+    }
     else if (cs.uniform)
         c << " <b>Uniform layer:</b> away from the diagonal every frame is about as far from every other (the middle "
              "80% of D lies within " << fmt(100 * cs.spread, 2) << "% of its median, " << fmt(cs.median_ratio, 3)
