@@ -11,6 +11,7 @@
 #include "compare/compare.h"
 #include "compare/figures.h"
 #include "compare/report.h"
+#include "test_util.h"
 
 namespace {
 
@@ -282,6 +283,15 @@ TEST(CompareReview, MetricsTableDefinesEveryRowAndShowsEveryKey) {
     const std::string line = html.substr(row, html.find("</tr>", row) - row);
     EXPECT_NE(line.find("<td class='best'>0.27</td>"), std::string::npos) << line;
     EXPECT_NE(line.find("<td>0.2</td>"), std::string::npos) << line;
+}
+
+TEST(CompareReview, RenderCameraOverrideNeedsBothPoints) {
+    // compare's close-ups reach backlot-render as --vp/--vi: half of it is a usage error.
+    const std::filesystem::path scene = bltest::test_data().parent_path().parent_path() / "scenes" / "fig8.toml";
+    bltest::RunResult r = bltest::run_command((bltest::bin_dir() / "backlot-render").string() + " " + scene.string() +
+                                              " --vp 0 1 -5 --out /tmp/bl_review_vp");
+    EXPECT_EQ(r.exit_code, 64) << r.err;
+    EXPECT_NE(r.err.find("--vp and --vi"), std::string::npos) << r.err;
 }
 
 }  // namespace
