@@ -112,12 +112,15 @@ int run_obj(const std::string& obj_path, RenderSettings settings, const std::vec
 struct SceneArgs {
     std::string scene, frames, chunk, out, method, compression = "zip";
     int spp = 0, width = 0, height = 0;
-    bool skip_existing = false, preview = false, json = false;
+    bool skip_existing = false, preview = false, json = false, force = false;
 };
 
 int run_scene(const SceneArgs& a, RenderSettings settings) {
     synth::PipelineOptions po;
     po.out_dir = a.out;
+    po.force = a.force;
+    po.render = {a.width, a.height, a.spp, 0};
+    po.check_rays = false;  // checked below, for the frames this process renders
     if (!a.method.empty()) {
         if (a.method == "layered") po.method = synth::SynthMethod::layered;
         else if (a.method == "traditional") po.method = synth::SynthMethod::traditional;
@@ -148,6 +151,9 @@ int run_scene(const SceneArgs& a, RenderSettings settings) {
     int k = 1, n = 1;
     if (!a.chunk.empty()) std::tie(k, n) = parse_chunk(a.chunk);
     frames = chunk_frames(frames, k, n);
+    synth::RenderOverrides ro = po.render;
+    ro.frames = int64_t(frames.size());
+    synth::enforce_budget(d, synth::estimate_budget(d, synth::template_sizes(*prepared), ro), a.force);
 
     SceneForRender sfr = build_render_scene(*prepared, std::move(*plan));
     BatchOutput out;
@@ -189,6 +195,7 @@ int main(int argc, char** argv) {
     app.add_option("--chunk", sa.chunk, "K/N: render the K-th of N equal chunks of the frames");
     app.add_option("--width", sa.width, "image width (default: the scene's)")->check(CLI::PositiveNumber);
     app.add_option("--height", sa.height, "image height (default: the scene's)")->check(CLI::PositiveNumber);
+    app.add_flag("--force", sa.force, "render although the scene's estimate is over its budget ([render] max_memory_gb, max_rays)");
     app.add_flag("--skip-existing", sa.skip_existing, "keep complete frames; re-render missing, empty or corrupt ones");
     app.add_option("--out", sa.out, "output folder (default out/<scene name>)");
     app.add_option("--method", sa.method, "synthesis method when synthesizing: layered, traditional, naive");

@@ -149,6 +149,7 @@ std::string analysis_key(const MeshAnimation& anim, const AnalysisOptions& o) {
 
 Analysis analyze(const MeshAnimation& anim, const AnalysisOptions& options, const std::filesystem::path& cache_file) {
     auto t0 = Clock::now();
+    check_graph_frames(anim);  // before any work: the graphs are frames² in memory
     std::string key;
     CacheStatus status = CacheStatus::off;
     if (!cache_file.empty()) {

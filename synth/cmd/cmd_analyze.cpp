@@ -5,7 +5,6 @@
 
 #include <chrono>
 #include <cstdio>
-#include <regex>
 
 #include "analysis/analysis.h"
 #include "analysis/images.h"
@@ -14,6 +13,7 @@
 #include "cmd/command.h"
 #include "pipeline/pipeline.h"
 #include "io/mesh_anim.h"
+#include "io/name_pattern.h"
 
 namespace synth::cmd {
 namespace {
@@ -30,7 +30,7 @@ fs::path default_out_dir(const std::string& source) {
     fs::path p(source);
     while (!p.empty() && !p.has_filename()) p = p.parent_path();
     std::string stem = fs::is_directory(p) ? p.filename().string() : p.stem().string();
-    stem = std::regex_replace(stem, std::regex("[._-]?(%0?[0-9]*d|#+)$"), "");
+    stem = strip_pattern_token(stem);
     if (stem.empty()) stem = "source";
     return fs::path("out") / stem / "analysis";
 }

@@ -20,6 +20,7 @@ struct RunArgs {
     std::string out;
     bool json = false;
     bool from_scratch = false;
+    bool force = false;
 };
 
 std::optional<SynthMethod> parse_method(const std::string& m) {
@@ -34,6 +35,7 @@ int run_run(const RunArgs& a) {
     PipelineOptions po;
     po.method = parse_method(a.method);
     po.out_dir = a.out;
+    po.force = a.force;
     auto scene = prepare_scene(a.scene, po);
     SynthesisRun run = synthesize_scene(*scene, !a.from_scratch);
     PlanMetrics m = compute_metrics(scene->motions, scene->requests, run.plan);
@@ -62,6 +64,15 @@ int run_run(const RunArgs& a) {
     j["reused_plan"] = run.reused;
     j["incremental"] = run.incremental;
     j["seconds"] = {{"load", scene->seconds_load}, {"analysis", scene->seconds_analysis}, {"synthesis", run.seconds}};
+    const BudgetEstimate& e = scene->estimate;
+    j["estimate"] = {{"bytes", e.bytes()},
+                     {"bytes_parts",
+                      {{"synthesis", e.synthesis_bytes}, {"analysis", e.analysis_bytes}, {"geometry", e.geometry_bytes},
+                       {"film", e.film_bytes}}},
+                     {"paths", e.paths},
+                     {"rays", e.rays},
+                     {"max_memory_bytes", memory_cap_bytes(scene->desc)},
+                     {"max_rays", scene->desc.render.max_rays}};
     if (a.json) {
         std::printf("%s\n", j.dump().c_str());
     } else {
@@ -119,6 +130,7 @@ RegisterCommand reg_run{{"run", "validate a scene, analyse its templates (cached
                              sub.add_option("--method", a->method, "layered, traditional or naive (default: the scene's)");
                              sub.add_option("--out", a->out, "output folder (default out/<scene name>)");
                              sub.add_flag("--from-scratch", a->from_scratch, "ignore a previous plan");
+                             sub.add_flag("--force", a->force, "go on although the scene's estimate is over its budget");
                              sub.add_flag("--json", a->json, "one JSON object on stdout");
                              return [a] { return run_run(*a); };
                          }}};

@@ -404,9 +404,17 @@ void check_frames(const MeshAnimation& anim) {
     if (anim.num_frames < 2)
         fail(Exit::data, FileLoc{anim.source_name}, "a motion graph needs at least 2 frames, the source has ",
              anim.num_frames);
+    check_graph_frames(anim);
 }
 
 }  // namespace
+
+void check_graph_frames(const MeshAnimation& anim) {
+    if (anim.num_frames > MAX_GRAPH_FRAMES)
+        fail(Exit::data, FileLoc{anim.source_name}, "source has ", anim.num_frames,
+             " frames; motion analysis compares every pair of frames and takes at most ", MAX_GRAPH_FRAMES,
+             " (trim or subsample the clip)");
+}
 
 bool detect_loop(const MeshAnimation& anim, float factor, bool remove_root_motion) {
     if (anim.num_frames < 3) return false;

@@ -31,6 +31,13 @@ namespace synth {
 
 enum class LoopMode { detect, loop, clamp };
 
+/// Longest source clip a motion graph is built for: the graph holds frames x
+/// frames cost matrices (doubles), so memory and time grow as frames²
+/// (10,000 frames: 0.8 GB per matrix). Longer clips are refused (exit 65).
+inline constexpr int MAX_GRAPH_FRAMES = 10000;
+/// Throws Exit::data (naming the source) when it has more than MAX_GRAPH_FRAMES frames.
+void check_graph_frames(const MeshAnimation& anim);
+
 struct GraphOptions {
     /// Window half-width n of D; transitions with |p − q| ≤ n are dropped
     /// (|p − q| measured around the loop for a looping clip).

@@ -43,7 +43,14 @@ using Mat4 = std::array<double, 16>;  // column-major, as glTF stores it
 /// Accessors without a bufferView are implicit zeros: cap what they may claim.
 constexpr size_t MAX_ZERO_ELEMENTS = size_t(1) << 24;
 /// Baked positions (floats) beyond this are refused rather than allocated.
-constexpr size_t MAX_BAKED_FLOATS = size_t(1) << 30;
+constexpr size_t MAX_BAKED_FLOATS = size_t(1) << 28;
+/// Numbers decoded from accessors, in all, per byte the file holds (JSON and
+/// buffers) plus a floor: accessors may share bufferViews and implicit-zero
+/// accessors hold no bytes, so without this a 2 KB file expanded to gigabytes.
+/// Real assets decode a few numbers per byte (each morph target at most once
+/// per base position).
+constexpr size_t DECODED_PER_FILE_BYTE = 64;
+constexpr size_t DECODED_FLOOR = size_t(1) << 20;
 
 constexpr Mat4 IDENTITY{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
 
@@ -331,8 +338,12 @@ struct Segment {
 class GltfReader {
 public:
     /// `parse_errors`: what tinygltf put in its err text while still succeeding.
-    GltfReader(const fs::path& path, const tg::Model& model, std::string parse_errors)
-        : m_path(path), m(model), m_loc{path.string()}, m_parse_errors(std::move(parse_errors)) {}
+    GltfReader(const fs::path& path, const tg::Model& model, std::string parse_errors, uint64_t file_bytes)
+        : m_path(path), m(model), m_loc{path.string()}, m_parse_errors(std::move(parse_errors)) {
+        uint64_t held = file_bytes;
+        for (const auto& b : model.buffers) held += b.data.size();
+        m_decode_budget = DECODED_FLOOR + DECODED_PER_FILE_BYTE * held;
+    }
 
     MeshAnimation read(const LoadOptions& options);
 
@@ -374,6 +385,16 @@ private:
     std::vector<int> m_mesh_nodes;  ///< nodes of m_order that use a mesh
     std::vector<char> m_relevant;   ///< node is a mesh node or an ancestor of one
     std::vector<Track> m_tracks;
+    mutable size_t m_decoded = 0;  ///< numbers decoded so far, against m_decode_budget
+    size_t m_decode_budget = 0;
+
+    /// Count `numbers` more decoded numbers of accessor `name` against the budget.
+    void charge(size_t numbers, const std::string& name) const {
+        m_decoded += numbers;
+        if (numbers > m_decode_budget || m_decoded > m_decode_budget)
+            bad(name, " makes the file decode ", m_decoded, " numbers in all, more than ", m_decode_budget,
+                " for a file of this size (counts too large for the data it holds)");
+    }
 };
 
 void GltfReader::check_header() {
@@ -545,6 +566,7 @@ std::vector<T> GltfReader::read_numbers(int index, int expect_type, bool allow_n
                 " bytes with stride ", stride, " from byte ", acc.byteOffset, " need more than the view's ", length,
                 " bytes");
     }
+    charge(count * width, name);
     std::vector<T> out(count * width, T(0));
     if (bytes)
         for (size_t i = 0; i < count; ++i) decode(bytes + acc.byteOffset + i * stride, i, &out[i * width]);
@@ -608,6 +630,7 @@ std::vector<uint32_t> GltfReader::read_indices(int index, const std::string& wha
     if (acc.byteOffset > length || elem > length - acc.byteOffset || acc.count - 1 > (length - acc.byteOffset - elem) / elem)
         bad(name, " runs past its bufferView ", acc.bufferView, ": ", acc.count, " indices of ", elem, " bytes from byte ",
             acc.byteOffset, " need more than the view's ", length, " bytes");
+    charge(acc.count, name);
     std::vector<uint32_t> out(acc.count);
     for (size_t i = 0; i < acc.count; ++i) out[i] = decode_index(bytes + acc.byteOffset + i * elem, elem);
     return out;
@@ -1072,10 +1095,18 @@ MeshAnimation read_gltf_checked(const std::filesystem::path& path, const LoadOpt
     loader.SetImageLoader(&keep_encoded_image, nullptr);
     tg::Model model;
     std::string err, warn_text;
-    bool ok = binary ? loader.LoadBinaryFromMemory(&model, &err, &warn_text, bytes.data(), unsigned(bytes.size()),
-                                                   guard.base)
-                     : loader.LoadASCIIFromString(&model, &err, &warn_text, reinterpret_cast<const char*>(bytes.data()),
-                                                  unsigned(bytes.size()), guard.base);
+    bool ok = false;
+    try {
+        ok = binary ? loader.LoadBinaryFromMemory(&model, &err, &warn_text, bytes.data(), unsigned(bytes.size()),
+                                                  guard.base)
+                    : loader.LoadASCIIFromString(&model, &err, &warn_text, reinterpret_cast<const char*>(bytes.data()),
+                                                 unsigned(bytes.size()), guard.base);
+    } catch (const std::exception& e) {
+        // tinygltf indexes some fields unchecked with .at() (a buffer of
+        // byteLength 0, an empty image): its exception means a malformed file.
+        fail(Exit::data, loc, "not a valid glTF", binary ? " binary" : "", " file: tinygltf failed (", e.what(),
+             "); a buffer, bufferView or image is empty or out of range");
+    }
     if (!guard.violation.empty()) fail(Exit::data, loc, guard.violation);
     if (!ok) {
         std::string msg = one_line(err);
@@ -1084,7 +1115,7 @@ MeshAnimation read_gltf_checked(const std::filesystem::path& path, const LoadOpt
     // Warnings of tinygltf stay warnings, with the file named.
     if (!one_line(warn_text).empty()) warn(loc.str(), ": ", printable(one_line(warn_text)));
     bytes = {};
-    return GltfReader(path, model, one_line(err)).read(options);
+    return GltfReader(path, model, one_line(err), size).read(options);
 }
 
 }  // namespace

@@ -2,12 +2,12 @@
 #include <algorithm>
 #include <cctype>
 #include <cstdio>
-#include <regex>
 
 #include "base/error.h"
 #include "base/file_util.h"
 #include "base/log.h"
 #include "io/mesh_anim.h"
+#include "io/name_pattern.h"
 
 namespace synth {
 namespace fs = std::filesystem;
@@ -50,18 +50,14 @@ MeshAnimation rest_plus_cache(const fs::path& obj_path, const fs::path& cache_pa
 }
 
 bool numbered_siblings(const fs::path& obj) {
-    static const std::regex numbered_re(R"(^(.*?)(\d+)(\.obj)$)", std::regex::icase);
-    std::smatch m;
-    std::string name = obj.filename().string();
-    if (!std::regex_match(name, m, numbered_re)) return false;
+    auto mine = split_numbered_obj(obj.filename().string());
+    if (!mine) return false;
     std::error_code ec;
     int count = 0;
-    std::string prefix = m[1];
     fs::path dir = obj.parent_path().empty() ? fs::path(".") : obj.parent_path();
     for (const auto& e : fs::directory_iterator(dir, ec)) {
-        std::string n = e.path().filename().string();
-        std::smatch m2;
-        if (std::regex_match(n, m2, numbered_re) && m2[1] == prefix && m2[2].length() == m[2].length()) ++count;
+        auto other = split_numbered_obj(e.path().filename().string());
+        if (other && other->prefix == mine->prefix && other->digits.size() == mine->digits.size()) ++count;
         if (count > 1) return true;
     }
     return false;
@@ -74,8 +70,7 @@ fs::path metadata_path_for(const fs::path& source) {
     if (fs::is_directory(source, ec)) return source / (source.filename().string() + ".meta.csv");
     std::string name = source.filename().string();
     // Sequences: drop the frame-number token and the separator before it.
-    static const std::regex token_re(R"([._-]?(%0?\d*d|#+|\d+)(\.[A-Za-z0-9]+)$)");
-    std::string stem = std::regex_replace(name, token_re, "");
+    std::string stem = strip_frame_token(name);
     if (stem == name) stem = source.stem().string();
     if (stem.empty()) stem = source.stem().string();
     return source.parent_path() / (stem + ".meta.csv");

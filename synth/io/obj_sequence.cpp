@@ -3,12 +3,12 @@
 #include <algorithm>
 #include <exception>
 #include <map>
-#include <regex>
 
 #include "base/error.h"
 #include "base/log.h"
 #include "base/parallel.h"
 #include "io/mesh_anim.h"
+#include "io/name_pattern.h"
 
 namespace synth {
 namespace fs = std::filesystem;
@@ -26,13 +26,13 @@ std::optional<SequenceSpec> parse_pattern(const std::string& pattern) {
     std::string name = p.filename().string();
     SequenceSpec spec;
     spec.dir = p.parent_path().empty() ? fs::path(".") : p.parent_path();
-    static const std::regex printf_re(R"(^(.*)%(0?)(\d*)d(.*)$)");
-    std::smatch m;
-    if (std::regex_match(name, m, printf_re)) {
-        spec.prefix = m[1];
-        spec.suffix = m[4];
-        spec.width = m[3].length() ? std::stoi(m[3]) : 0;
-        if (!m[2].length()) spec.width = 0;  // "%3d" pads with spaces: not a file-name pattern we support exactly
+    if (auto field = split_printf(name)) {
+        if (field->width_too_big)
+            fail(Exit::usage, {pattern}, "frame-number field is wider than ", MAX_FRAME_DIGITS,
+                 " digits (expected a pattern such as x_%04d.obj)");
+        spec.prefix = field->prefix;
+        spec.suffix = field->suffix;
+        spec.width = field->width;
         return spec;
     }
     size_t h = name.find('#');
@@ -41,6 +41,9 @@ std::optional<SequenceSpec> parse_pattern(const std::string& pattern) {
         spec.prefix = name.substr(0, h);
         spec.suffix = e == std::string::npos ? "" : name.substr(e);
         spec.width = static_cast<int>((e == std::string::npos ? name.size() : e) - h);
+        if (spec.width > MAX_FRAME_DIGITS)
+            fail(Exit::usage, {pattern}, "frame-number field is wider than ", MAX_FRAME_DIGITS,
+                 " digits (expected a pattern such as x.####.obj)");
         return spec;
     }
     return std::nullopt;
@@ -57,23 +60,25 @@ std::map<long, fs::path> list_frames(const SequenceSpec& spec) {
         if (name.compare(0, spec.prefix.size(), spec.prefix) != 0) continue;
         if (name.compare(name.size() - spec.suffix.size(), spec.suffix.size(), spec.suffix) != 0) continue;
         std::string digits = name.substr(spec.prefix.size(), name.size() - spec.prefix.size() - spec.suffix.size());
-        if (digits.empty() || digits.size() > 9 || !std::all_of(digits.begin(), digits.end(), ::isdigit)) continue;
+        if (digits.empty() || digits.size() > size_t(MAX_FRAME_DIGITS) ||
+            !std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; }))
+            continue;
         if (spec.width && int(digits.size()) != spec.width) continue;
-        frames[std::stol(digits)] = entry.path();
+        long number = 0;
+        for (char c : digits) number = number * 10 + (c - '0');  // at most 9 digits: fits
+        frames[number] = entry.path();
     }
     return frames;
 }
 
 // A folder: find the one numbered-name pattern its .obj files follow.
 SequenceSpec spec_for_folder(const fs::path& dir) {
-    static const std::regex numbered_re(R"(^(.*?)(\d+)(\.obj)$)", std::regex::icase);
     std::map<std::tuple<std::string, std::string, int>, int> counts;
     std::error_code ec;
     for (const auto& entry : fs::directory_iterator(dir, ec)) {
-        std::string name = entry.path().filename().string();
-        std::smatch m;
-        if (entry.is_regular_file() && std::regex_match(name, m, numbered_re))
-            ++counts[{m[1], m[3], int(m[2].length())}];
+        if (!entry.is_regular_file()) continue;
+        auto m = split_numbered_obj(entry.path().filename().string());
+        if (m && int(m->digits.size()) <= MAX_FRAME_DIGITS) ++counts[{m->prefix, m->suffix, int(m->digits.size())}];
     }
     if (counts.empty()) fail(Exit::no_input, {dir.string()}, "folder holds no numbered .obj files");
     auto best = std::max_element(counts.begin(), counts.end(),
@@ -153,13 +158,13 @@ MeshAnimation read_obj_sequence(const std::string& pattern) {
     auto spec = parse_pattern(pattern);
     if (!spec) {
         // A single numbered file names its sequence: "x_000.obj" -> "x_%03d.obj".
-        static const std::regex numbered_re(R"(^(.*?)(\d+)(\.obj)$)", std::regex::icase);
         fs::path p(pattern);
-        std::string name = p.filename().string();
-        std::smatch m;
-        if (!std::regex_match(name, m, numbered_re))
-            fail(Exit::usage, {pattern}, "not a numbered OBJ sequence");
-        spec = SequenceSpec{p.parent_path().empty() ? fs::path(".") : p.parent_path(), m[1], m[3], int(m[2].length())};
+        auto m = split_numbered_obj(p.filename().string());
+        if (!m) fail(Exit::usage, {pattern}, "not a numbered OBJ sequence");
+        if (int(m->digits.size()) > MAX_FRAME_DIGITS)
+            fail(Exit::usage, {pattern}, "frame number has more than ", MAX_FRAME_DIGITS, " digits");
+        spec = SequenceSpec{p.parent_path().empty() ? fs::path(".") : p.parent_path(), m->prefix, m->suffix,
+                            int(m->digits.size())};
     }
     if (!fs::is_directory(spec->dir, ec)) fail(Exit::no_input, {spec->dir.string()}, "no such folder");
     return read_spec(*spec, pattern);

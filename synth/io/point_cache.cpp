@@ -71,6 +71,11 @@ PointCache read_pc2(const std::filesystem::path& path) {
     if (samples <= 0) fail(Exit::data, {name}, "PC2 header gives ", samples, " samples, expected > 0");
     if (!std::isfinite(start) || !std::isfinite(rate))
         fail(Exit::data, {name}, "PC2 header has a non-finite start frame or sample rate");
+    // 12 * points * samples can pass 2^64 (both up to 2^31): compare by
+    // division first, so a wrapped product never matches the file size.
+    if (uint64_t(points) > (size - PC2_HEADER) / 12 / uint64_t(samples))
+        fail(Exit::data, {name}, "PC2 header promises ", points, " points x ", samples, " samples (",
+             12.0 * double(points) * double(samples) + PC2_HEADER, " bytes) but the file has ", size, " bytes (truncated)");
     uint64_t expected = PC2_HEADER + uint64_t(12) * uint64_t(points) * uint64_t(samples);
     if (size != expected)
         fail(Exit::data, {name}, "PC2 header promises ", points, " points x ", samples, " samples (",
@@ -98,6 +103,10 @@ PointCache read_mdd(const std::filesystem::path& path, int expected_points) {
     if (frames <= 0 || points <= 0)
         fail(Exit::data, {name}, "MDD header gives ", frames, " frames and ", points,
              " points, expected both > 0 (big-endian)");
+    // As for PC2: rule out products past 2^64 before computing them.
+    if (uint64_t(points) > (size - 8) / 12 / uint64_t(frames))
+        fail(Exit::data, {name}, "MDD header promises ", frames, " frames x ", points, " points (",
+             8 + 4.0 * double(frames) + 12.0 * double(points) * double(frames), " bytes) but the file has ", size, " bytes");
     uint64_t plain = 8 + 4 * uint64_t(frames) + 12 * uint64_t(points) * uint64_t(frames);
     uint64_t with_rest = plain + 12 * uint64_t(points);
     bool extra_rest = false;

@@ -27,9 +27,16 @@ MeshAnimation make_sample_source(const SourceRef& ref) {
     so.vertices = ref.vertices;
     so.frames = ref.frames;
     if (ref.has_seed) so.seed = ref.seed;
-    MeshAnimation a = make_sample(ref.sample, so);
-    a.source_name = ref.text;
-    return a;
+    try {
+        MeshAnimation a = make_sample(ref.sample, so);
+        a.source_name = ref.text;
+        return a;
+    } catch (const Error& e) {
+        // The size came from a source string ("sample:flag?vertices=3"), which is
+        // input data, not the command line: exit 65 (README, "Source animations").
+        if (e.code() != Exit::usage) throw;
+        throw Error(Exit::data, e.loc(), str_cat(ref.text, ": ", e.what()));
+    }
 }
 
 MeshAnimation load_template_source(const TemplateDesc& t) {
@@ -150,6 +157,8 @@ std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_
     ps->desc = load_scene(scene_file);
     SceneDesc& d = ps->desc;
     if (opt.method) d.method = *opt.method;
+    // Budgets before any work: counts, frames and sizes as written (file sources not loaded yet).
+    enforce_budget(d, estimate_budget(d, {}, opt.render), opt.force, opt.check_rays);
     ps->out_dir = !opt.out_dir.empty()        ? opt.out_dir
                   : d.output_folder.has_value() ? *d.output_folder
                                                 : std::filesystem::path("out") / d.name;
@@ -170,6 +179,8 @@ std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_
     for (auto& err : errors)
         if (err) std::rethrow_exception(err);
     ps->seconds_load = since(t0);
+    ps->estimate = estimate_budget(d, template_sizes(*ps), opt.render);
+    enforce_budget(d, ps->estimate, opt.force, opt.check_rays);
 
     auto t1 = Clock::now();
     for (int i = 0; i < T; ++i) {
@@ -206,6 +217,15 @@ std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_
     PlacementResult placed = place_scene_instances(d, footprints);
     for (const auto& w : placed.warnings) warn(w);
     ps->instances = std::move(placed.instances);
+    // Derived geometry: what placement and scale make of finite input must stay traceable.
+    std::vector<float> template_radius;
+    for (const auto& st : ps->templates) {
+        auto b = st.anim.bounds();
+        float r = 0;
+        for (int a = 0; a < 3; ++a) r = std::max({r, std::abs(b[0][a]), std::abs(b[1][a])});
+        template_radius.push_back(r * std::sqrt(3.0f));
+    }
+    check_world_extent(d, template_radius, ps->instances);
     ps->placement = std::move(placed.regions);
 
     // ---- synthesis options from [scene] and [synthesis]
@@ -259,6 +279,13 @@ std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_
 
     hash_scene(*ps);
     return ps;
+}
+
+std::vector<TemplateSize> template_sizes(const PreparedScene& scene) {
+    std::vector<TemplateSize> sizes;
+    for (const auto& st : scene.templates)
+        sizes.push_back({st.anim.num_vertices, st.anim.num_triangles(), st.anim.num_frames});
+    return sizes;
 }
 
 void set_method(PreparedScene& scene, SynthMethod method) {

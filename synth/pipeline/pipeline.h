@@ -12,6 +12,7 @@
 
 #include "analysis/analysis.h"
 #include "io/mesh_anim.h"
+#include "pipeline/budget.h"
 #include "scene/placement.h"
 #include "scene/scene_desc.h"
 #include "synthesis/plan.h"
@@ -23,6 +24,12 @@ struct PipelineOptions {
     std::optional<SynthMethod> method;  ///< overrides [scene] method (--method)
     std::filesystem::path out_dir;      ///< overrides out/<scene name>/ (--out)
     bool analysis_cache = true;
+    /// Budgets (pipeline/budget.h): go on over the caps (--force), the command
+    /// line's render settings, and whether rays are checked here (off when the
+    /// caller renders a subset of the frames and checks them itself).
+    bool force = false;
+    RenderOverrides render;
+    bool check_rays = true;
 };
 
 struct SceneTemplate {
@@ -48,6 +55,7 @@ struct PreparedScene {
     std::vector<RegionPlacement> placement;
     SynthesisOptions options;
     double seconds_load = 0, seconds_analysis = 0;
+    BudgetEstimate estimate;  ///< with the templates loaded
 
     PreparedScene() = default;
     PreparedScene(const PreparedScene&) = delete;
@@ -64,6 +72,9 @@ MeshAnimation load_source_or_sample(const std::string& text, const LoadOptions& 
 /// templates, place instances and build their synthesis requests.
 std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_file,
                                              const PipelineOptions& options = {});
+
+/// Vertices, triangles and frames of each loaded template (for estimate_budget).
+std::vector<TemplateSize> template_sizes(const PreparedScene& scene);
 
 /// Switch a prepared scene to another synthesis method (as --method would
 /// have), re-hashing it so its plans stay apart from the other methods'.

@@ -17,6 +17,16 @@ namespace synth {
 using Vec2d = std::array<double, 2>;  ///< a point on the ground plane: (x, z), metres
 using Vec3d = std::array<double, 3>;  ///< a point or arrow in space: (x, y, z), y up
 
+// Bounds of scene-file numbers (SCENE_FILE.md, "Limits"): far beyond any real
+// scene, small enough that every derived position, area and ray stays finite
+// and within what Embree traces exactly.
+inline constexpr double MAX_SCENE_COORD = 1e6;  ///< |x| of positions, points, directions (metres)
+inline constexpr double MAX_SCALE = 1e6;        ///< instance scale
+inline constexpr double MAX_APERTURE = 100;     ///< lens diameter (metres)
+inline constexpr double MAX_INTENSITY = 1e6;    ///< sun and environment multipliers
+/// World-space vertex positions after placement and synthesis must stay within this.
+inline constexpr double MAX_WORLD_COORD = 1e7;
+
 /// [min, max] closed range.
 struct Range {
     double min = 0, max = 0;
@@ -149,6 +159,10 @@ struct RenderDesc {
     double shutter = 0.0;   ///< motion-blur shutter as a fraction of a frame, [0, 1]
     bool dwaa = false;      ///< lossy DWAA for beauty RGB (data channels stay lossless)
     double dwaa_level = 45.0;
+    /// Budget caps of run / backlot-render (refused above unless --force):
+    /// estimated peak memory (0 = this machine's physical memory) and rays.
+    double max_memory_gb = 0.0;
+    double max_rays = 1e15;
 };
 
 struct SynthesisDesc {

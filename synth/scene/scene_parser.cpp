@@ -14,7 +14,9 @@
 #include <map>
 #include <sstream>
 
+#include "base/file_util.h"
 #include "base/log.h"
+#include "scene/toml_guard.h"
 
 namespace synth {
 
@@ -134,6 +136,10 @@ Limits open_closed(double lo, double hi) {
 }
 Limits open_open(double lo, double hi) {
     return {lo, hi, true, true};
+}
+/// Scene-space positions and directions (metres): |x| <= MAX_SCENE_COORD.
+Limits coord() {
+    return between(-MAX_SCENE_COORD, MAX_SCENE_COORD);
 }
 
 const char* type_name(toml::node_type t) {
@@ -438,7 +444,7 @@ bool read_points(TableReader& t, std::string_view key, size_t min_points, std::v
     std::vector<Vec2d> pts(a->size());
     bool ok = true;
     for (size_t i = 0; i < a->size(); ++i)
-        ok &= t.vec_value<2>(*a->get(i), str_cat(t.key_path(key), "[", i, "]"), pts[i], any());
+        ok &= t.vec_value<2>(*a->get(i), str_cat(t.key_path(key), "[", i, "]"), pts[i], coord());
     if (ok) out = std::move(pts);
     return ok;
 }
@@ -582,9 +588,9 @@ private:
     void read_synthesis(TableReader t) {
         SynthesisDesc& y = m_s.synthesis;
         y.loc = t.loc();
-        t.read_number("alpha", y.alpha, at_least(0));
-        t.read_number("beta", y.beta, at_least(0));
-        t.read_int("iterations", y.iterations, between(0, 1e9));
+        t.read_number("alpha", y.alpha, between(0, 1e6));
+        t.read_number("beta", y.beta, between(0, 1e6));
+        t.read_int("iterations", y.iterations, between(0, 100000));
         t.read_int("window", y.window, between(1, 64));
         t.read_int("blend_frames", y.blend_frames, between(0, 1000));
         t.read_number("initial_section", y.initial_section, open_closed(0, 1));
@@ -638,7 +644,7 @@ private:
             m_bad_kind.push_back(d.name);
         if (auto m = t.get_table("material"))
             read_material(TableReader(m_rep, *m, t.key_path("material"), t.key_path("material")), d.material);
-        t.read_range("scale", d.scale, above(0));
+        t.read_range("scale", d.scale, open_closed(0, MAX_SCALE));
         t.read_range("yaw_deg", d.yaw_deg, between(-3600, 3600));
         if (const toml::node* mk = t.get("metadata")) read_arrow_keys(t, "metadata", *mk, d.metadata_keys);
         if (auto a = t.get_table("analysis")) {
@@ -698,8 +704,8 @@ private:
         r.yaw_deg = tp ? tp->yaw_deg : Range{0, 360};
         r.scale = tp ? tp->scale : Range{1, 1};
         t.read_range("yaw_deg", r.yaw_deg, between(-3600, 3600));
-        t.read_range("scale", r.scale, above(0));
-        t.read_number("margin", r.margin, at_least(0));
+        t.read_range("scale", r.scale, open_closed(0, MAX_SCALE));
+        t.read_number("margin", r.margin, between(0, MAX_SCENE_COORD));
         t.finish();
         m_s.regions.push_back(std::move(r));
     }
@@ -707,7 +713,7 @@ private:
     /// An arrow: 3 numbers with length <= 1 (tiny round-off allowed).
     bool arrow_value(TableReader& t, const toml::node& n, const std::string& what, Vec3d& out) {
         Vec3d a{};
-        if (!t.vec_value<3>(n, what, a, any())) return false;
+        if (!t.vec_value<3>(n, what, a, coord())) return false;
         double len = length3(a);
         if (len > 1.0 + 1e-9) {
             m_rep.error(m_rep.loc(n), "\"", what, "\" has length ", fmt_num(len),
@@ -755,7 +761,7 @@ private:
     void read_force(TableReader t) {
         ForceDesc f;
         f.loc = t.loc();
-        t.read_vec<3>("position", f.position, any(), true);
+        t.read_vec<3>("position", f.position, coord(), true);
         const toml::node* arrow = t.get("arrow");
         const toml::node* keys = t.get("keys");
         if (arrow && keys) {
@@ -812,7 +818,7 @@ private:
         } else if (speed) {
             SpeedKey k;
             k.loc = m_rep.loc(*speed);
-            if (t.number_value(*speed, t.key_path("speed"), k.speed, at_least(0))) p.speed.push_back(k);
+            if (t.number_value(*speed, t.key_path("speed"), k.speed, between(0, MAX_SCENE_COORD))) p.speed.push_back(k);
         } else if (!keys) {
             m_rep.error(t.loc(), "\"", t.path(), "\" needs \"speed\" (m/s) or \"keys\"");
         } else if (auto a = keys->as_array(); !a || !a->is_array_of_tables() || a->empty()) {
@@ -825,7 +831,7 @@ private:
                 SpeedKey k;
                 k.loc = kt.loc();
                 bool ok = kt.read_int("frame", k.frame, between(0, 1e9), true);
-                ok &= kt.read_number("speed", k.speed, at_least(0), true);
+                ok &= kt.read_number("speed", k.speed, between(0, MAX_SCENE_COORD), true);
                 kt.finish();
                 if (!ok) continue;
                 if (!p.speed.empty() && k.frame <= p.speed.back().frame) {
@@ -836,11 +842,11 @@ private:
                 p.speed.push_back(k);
             }
         }
-        t.read_number("spacing", p.spacing, at_least(0));
+        t.read_number("spacing", p.spacing, between(0, MAX_SCENE_COORD));
         t.read_bool("loop", p.loop);
         const TemplateDesc* tp = p.template_index >= 0 ? &m_s.templates[p.template_index] : nullptr;
         p.scale = tp ? tp->scale : Range{1, 1};
-        t.read_range("scale", p.scale, above(0));
+        t.read_range("scale", p.scale, open_closed(0, MAX_SCALE));
         t.finish();
         // A closed loop written with its first point repeated at the end: drop the duplicate.
         if (p.loop && p.points.size() > 2 && p.points.front() == p.points.back()) p.points.pop_back();
@@ -860,12 +866,12 @@ private:
     void read_camera(TableReader t) {
         CameraDesc& c = m_s.camera;
         c.loc = t.loc();
-        t.read_vec<3>("position", c.position, any());
-        t.read_vec<3>("look_at", c.look_at, any());
-        t.read_vec<3>("up", c.up, any());
+        t.read_vec<3>("position", c.position, coord());
+        t.read_vec<3>("look_at", c.look_at, coord());
+        t.read_vec<3>("up", c.up, coord());
         t.read_number("fov_deg", c.fov_deg, open_open(0, 180));
-        t.read_number("aperture", c.aperture, at_least(0));
-        t.read_number("focus_distance", c.focus_distance, at_least(0));
+        t.read_number("aperture", c.aperture, between(0, MAX_APERTURE));
+        t.read_number("focus_distance", c.focus_distance, between(0, 2 * MAX_SCENE_COORD));
         check_view(c.position, c.look_at, c.up, c.loc);
         if (const toml::array* a = t.get_array("keys")) {
             if (!a->is_array_of_tables()) {
@@ -876,8 +882,8 @@ private:
                     TableReader kt(m_rep, *a->get(i)->as_table(), kp, kp);
                     CameraKey k{kt.loc(), 0, c.position, c.look_at, c.fov_deg};
                     bool ok = kt.read_int("frame", k.frame, between(0, 1e9), true);
-                    kt.read_vec<3>("position", k.position, any());
-                    kt.read_vec<3>("look_at", k.look_at, any());
+                    kt.read_vec<3>("position", k.position, coord());
+                    kt.read_vec<3>("look_at", k.look_at, coord());
                     kt.read_number("fov_deg", k.fov_deg, open_open(0, 180));
                     kt.finish();
                     if (!ok) continue;
@@ -917,6 +923,8 @@ private:
     //   shutter                number   motion-blur shutter as a fraction of a frame, [0, 1], default 0
     //   dwaa                   boolean  DWAA-compress beauty RGB (data channels stay lossless), default false
     //   dwaa_level             number   DWA compression level, (0, 1000], default 45
+    //   max_memory_gb          number   budget: refuse scenes estimated above it (GB), [0, 1e6], 0 = physical memory
+    //   max_rays               number   budget: refuse scenes estimated above it (rays), (0, 1e21], default 1e15
     void read_render(TableReader t) {
         RenderDesc& r = m_s.render;
         r.loc = t.loc();
@@ -927,7 +935,7 @@ private:
         if (auto s = t.get_table("sun")) {
             TableReader st(m_rep, *s, "render.sun", "render.sun");
             Vec3d dir = r.sun.direction;
-            if (st.read_vec<3>("direction", dir, any())) {
+            if (st.read_vec<3>("direction", dir, coord())) {
                 double len = length3(dir);
                 if (len == 0)
                     m_rep.error(m_rep.loc(*st.get("direction")), "\"render.sun.direction\" must not be zero");
@@ -935,7 +943,7 @@ private:
                     r.sun.direction = {dir[0] / len, dir[1] / len, dir[2] / len};
             }
             st.read_number("angular_diameter_deg", r.sun.angular_diameter_deg, open_closed(0, 90));
-            st.read_number("intensity", r.sun.intensity, at_least(0));
+            st.read_number("intensity", r.sun.intensity, between(0, MAX_INTENSITY));
             st.finish();
         }
         std::string env;
@@ -945,11 +953,13 @@ private:
             else
                 r.environment = resolve(env);
         }
-        t.read_number("environment_intensity", r.environment_intensity, at_least(0));
+        t.read_number("environment_intensity", r.environment_intensity, between(0, MAX_INTENSITY));
         t.read_number("exposure", r.exposure, between(-30, 30));
         t.read_number("shutter", r.shutter, between(0, 1));
         t.read_bool("dwaa", r.dwaa);
         t.read_number("dwaa_level", r.dwaa_level, open_closed(0, 1000));
+        t.read_number("max_memory_gb", r.max_memory_gb, between(0, 1e6));
+        t.read_number("max_rays", r.max_rays, open_closed(0, 1e21));
         t.finish();
     }
 
@@ -1044,6 +1054,10 @@ SceneParseResult parse_scene_string(std::string_view text, const std::string& fi
     result.scene.folder = folder;
     Reporter rep(file, result.diagnostics);
     toml::table root;
+    if (TomlScanProblem p = prescan_toml(text); p.line > 0) {
+        rep.error(FileLoc{file, p.line, p.col}, "TOML: ", p.message, " (this reader's limit)");
+        return result;
+    }
     try {
         root = toml::parse(text, file);
     } catch (const toml::parse_error& e) {
@@ -1062,13 +1076,10 @@ SceneParseResult parse_scene_string(std::string_view text, const std::string& fi
 SceneParseResult parse_scene_file(const fs::path& path) {
     std::error_code ec;
     if (fs::is_directory(path, ec)) fail(Exit::no_input, FileLoc{path.string()}, "is a folder, not a scene file");
-    std::ifstream in(path, std::ios::binary);
-    if (!in) fail(Exit::no_input, FileLoc{path.string()}, "cannot open scene file");
-    std::stringstream buf;
-    buf << in.rdbuf();
-    if (in.bad()) fail(Exit::io, FileLoc{path.string()}, "cannot read scene file");
+    // Regular files of bounded size only: /dev/zero grew without end, a FIFO blocked forever.
+    std::string text = read_file_text(path, MAX_SCENE_FILE_BYTES);
     fs::path folder = path.parent_path();
-    return parse_scene_string(buf.str(), path.string(), folder.empty() ? fs::path(".") : folder);
+    return parse_scene_string(text, path.string(), folder.empty() ? fs::path(".") : folder);
 }
 
 SceneDesc take_scene_or_throw(SceneParseResult&& result) {

@@ -551,6 +551,9 @@ int choose_start(const Objective& obj, bool dynamic, float window_fraction, int 
     std::vector<int> cands;
     for (auto& sp : scored)
         if (sp.first <= best + 0.02f * std::max(obj.alpha, 1e-3f)) cands.push_back(sp.second);
+    // Scores that are all non-finite (a target no frame can match) leave no
+    // candidate: fall back to the first usable start instead of indexing nothing.
+    if (cands.empty()) return scored.front().second;
     return cands[rng.below(uint32_t(cands.size()))];
 }
 
