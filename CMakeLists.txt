@@ -32,7 +32,7 @@ if(BL_FUZZ)
     message(FATAL_ERROR "BL_FUZZ needs clang (scripts/fuzz configures build-fuzz with clang++-14)")
   endif()
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
-                      -fno-sanitize-recover=undefined -g)
+                      -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

@@ -205,7 +205,10 @@ Vec3d PathTrack::velocity_arrow(int k, double frame, double max_source_speed) co
 
 CameraPose camera_at(const CameraDesc& camera, double frame) {
     if (camera.keys.empty()) return {camera.position, camera.look_at, camera.fov_deg};
-    auto [i, s] = locate(camera.keys, frame);
+    // Not a structured binding: clang 14 (the fuzz build) cannot capture one.
+    const auto located = locate(camera.keys, frame);
+    const auto i = located.first;
+    const double s = located.second;
     const CameraKey& a = camera.keys[i];
     if (s == 0.0) return {a.position, a.look_at, a.fov_deg};
     const CameraKey& b = camera.keys[i + 1];

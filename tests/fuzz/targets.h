@@ -1,13 +1,15 @@
 // The fuzz targets: one function per reader of untrusted bytes. Each writes the
-// bytes where the reader expects a file, calls the reader and classifies the
-// outcome. Shared by the libFuzzer drivers (build-fuzz, clang) and by the
-// regression replay that the normal test suite runs on every saved crash.
+// bytes where the reader expects a file, calls the reader; classify() sorts the
+// outcome. Shared by the libFuzzer drivers (build-fuzz, clang; each links only
+// the modules its reader needs) and by the regression replay that the normal
+// test suite runs on every saved finding.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
+#include <filesystem>
 #include <string>
-#include <vector>
+#include <string_view>
 
 namespace fuzz {
 
@@ -17,11 +19,27 @@ enum class Outcome {
     bug,       ///< exit 70: an internal error or a foreign exception escaped
 };
 
-/// Names of every target ("obj", "pc2", ...), in a stable order.
-const std::vector<std::string>& target_names();
+using TargetFn = void (*)(std::string_view);
 
-/// Run target `name` on the bytes. `what` receives the error text, if any.
-/// Unknown names throw std::invalid_argument.
-Outcome run_target(const std::string& name, const uint8_t* data, size_t size, std::string* what = nullptr);
+/// Run `fn` on the bytes; `what` receives the error text, if any.
+Outcome classify(TargetFn fn, const uint8_t* data, size_t size, std::string* what = nullptr);
+
+// ---- the targets (tests/fuzz/README.md) ------------------------------------
+void obj(std::string_view in);
+void pc2(std::string_view in);
+void mdd(std::string_view in);
+void obj_sequence(std::string_view in);
+void gltf(std::string_view in);
+void metadata(std::string_view in);
+void scene(std::string_view in);
+void plan(std::string_view in);
+void analysis_cache(std::string_view in);
+void texture(std::string_view in);
+
+// ---- helpers (harness.cpp) -----------------------------------------------------
+/// A private folder per process, emptied by fresh_dir() before every input.
+const std::filesystem::path& work_dir();
+std::filesystem::path fresh_dir();
+void write_bytes(const std::filesystem::path& path, std::string_view bytes);
 
 }  // namespace fuzz
