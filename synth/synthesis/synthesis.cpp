@@ -170,7 +170,7 @@ bool compute_viable(GroupPrep& g, int m) {
         pred_start[to + 1]++;
     });
     for (size_t st = 0; st < S; ++st) pred_start[st + 1] += pred_start[st];
-    std::vector<int32_t> preds(size_t(pred_start[S])), fill(pred_start.begin(), pred_start.end() - 1);
+    std::vector<int32_t> preds(static_cast<size_t>(pred_start[S])), fill(pred_start.begin(), pred_start.end() - 1);
     for_each_move([&](size_t from, size_t to) { preds[size_t(fill[to]++)] = int32_t(from); });
     g.viable.assign(S, 1);
     std::vector<int32_t> dead;

@@ -3,6 +3,7 @@
 #include <cstring>
 
 #include "analysis/analysis.h"
+#include "base/error.h"
 #include "base/hash.h"
 #include "targets.h"
 
@@ -27,7 +28,7 @@ void analysis_cache(std::string_view in) {
     synth::Analysis a;
     std::string why;
     bool stale = false;
-    synth::decode_analysis(bytes, key, a, why, stale);
+    if (!synth::decode_analysis(bytes, key, a, why, stale)) synth::fail(synth::Exit::data, {"fuzz.analysis"}, why);
 }
 
 }  // namespace fuzz

@@ -33,7 +33,7 @@ int32_t be32(std::string_view b, size_t at) {
 }
 
 /// Points of a cache header, as a rest-mesh size the harness can afford.
-int rest_size(int32_t points) { return points >= 3 && points <= 20000 ? points : 3; }
+int rest_size(int32_t points) { return points >= 3 && points <= 2000 ? points : 3; }
 
 }  // namespace
 

@@ -9,7 +9,7 @@ namespace fs = std::filesystem;
 void scene(std::string_view in) {
     fs::path d = fresh_dir();
     auto result = synth::parse_scene_string(in, "fuzz.toml", d);
-    if (result.ok()) synth::take_scene_or_throw(std::move(result));
+    synth::take_scene_or_throw(std::move(result));  // throws Exit::data listing the errors
 }
 
 }  // namespace fuzz

@@ -25,7 +25,12 @@ void write_bytes(const fs::path& p, const std::string& s) {
     f.write(s.data(), std::streamsize(s.size()));
 }
 
-std::string quoted(const fs::path& p) { return "'" + p.string() + "'"; }
+std::string quoted(const fs::path& p) {
+    std::string q = "'";
+    q += p.string();
+    q += "'";
+    return q;
+}
 
 /// A tiny valid scene; `extra` is appended, `region` replaces the region table.
 std::string scene_text(const std::string& region, const std::string& extra = "", int frames = 24) {
@@ -61,7 +66,7 @@ TEST(HostileScene, PolygonCoordinateFarOutIsARangeErrorWithItsKey) {
     TempDir dir;
     auto r = run_scene(dir, scene_text("[[region]]\ntemplate = \"flag\"\npolygon = [[0, 0], [-1e300, 0], [4, 4]]\ncount = 2\n"));
     EXPECT_EQ(r.exit_code, 65) << r.err;
-    EXPECT_NE(r.err.find("s.toml:12:"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("s.toml:10:21:"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("\"region[0].polygon[1][0]\" = -1e+300 is out of range: must be in [-1000000, 1000000]"),
               std::string::npos) << r.err;
 }
@@ -182,7 +187,9 @@ TEST(HostilePc2, NonFiniteOrHugeStartAndRateAreBadData) {
         write_bytes(dir / "n.pc2", pc2(3, v, v, 2, 72));
         auto r = run_synth("info " + quoted(dir / "n.obj"));
         EXPECT_TRUE(r.exit_code == 0 || r.exit_code == 65) << v << ": " << r.exit_code << " " << r.err;
-        if (r.exit_code == 65) EXPECT_NE(r.err.find("n.pc2"), std::string::npos) << r.err;
+        if (r.exit_code == 65) {
+            EXPECT_NE(r.err.find("n.pc2"), std::string::npos) << r.err;
+        }
     }
 }
 
@@ -289,12 +296,17 @@ TEST(SceneLimits, NumbersAreRangeCheckedWithTheirKeys) {
 }
 
 TEST(SceneLimits, DerivedGeometryBeyondTheWorldBoundIsRefusedAtRun) {
-    // Finite input, infinite output: a scale of 1e6 on a source placed 1e6 m
-    // out put vertices past what Embree traces; run names the region now.
+    // Finite input, untraceable output: a source 2e7 m tall (its footprint on
+    // the ground is small, so placement keeps it) put vertices past what Embree
+    // traces; the render found it late, naming only the scene. Now run names the region.
     TempDir dir;
-    auto r = run_scene(dir, scene_text("[[region]]\ntemplate = \"flag\"\npolygon = [[900000, 0], [1000000, 0], [1000000, 100000]]\n"
-                                       "count = 1\nscale = [1000000, 1000000]\n"));
+    for (int f = 0; f < 2; ++f)
+        write_bytes(dir / ("tall_00" + std::to_string(f) + ".obj"),
+                    "v 0 0 0\nv 1 0 " + std::to_string(0.1 * f) + "\nv 0 20000000 0\nf 1 2 3\n");
+    auto r = run_scene(dir, "version = 1\n[scene]\nframes = 24\n[[template]]\nname = \"tall\"\nsource = \"tall_%03d.obj\"\n"
+                            "[[region]]\ntemplate = \"tall\"\npolygon = [[0, 0], [40, 0], [40, 40]]\ncount = 1\n");
     EXPECT_EQ(r.exit_code, 65) << r.err;
-    EXPECT_NE(r.err.find("region[0]: an instance of template \"flag\" at scale 1e+06"), std::string::npos) << r.err;
-    EXPECT_NE(r.err.find("s.toml:8:"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("region[0]: an instance of template \"tall\" at scale 1"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("beyond the 1e+07 m"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("s.toml:7:1:"), std::string::npos) << r.err;
 }
