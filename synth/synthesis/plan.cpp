@@ -172,9 +172,11 @@ Plan decode_plan(const std::string& bytes, const std::string& name) {
         for (GroupTrack& g : ip.groups) {
             g.pieces = r.array<Piece>();
             // Pieces must tile the output frames so that evaluation never reads outside.
-            int32_t t = 0;
+            // 64-bit sum: lengths near 2^31 overflowed int (UBSan, found by fuzz_plan).
+            int64_t t = 0;
             for (const Piece& p : g.pieces) {
-                if (p.out_start != t || p.length < 1 || p.src_start < 0 || p.blend < 0 || p.blend > p.length)
+                if (p.out_start != t || p.length < 1 || p.src_start < 0 || p.blend < 0 || p.blend > p.length ||
+                    t + p.length > plan.options.frames)
                     r.bad("pieces do not tile the output");
                 t += p.length;
             }
