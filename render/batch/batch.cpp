@@ -85,11 +85,11 @@ static std::string numbered(const std::string& prefix, int frame, int pad, const
 }
 
 std::filesystem::path frame_exr_path(const BatchOutput& out, int frame) {
-    return out.frames_dir / numbered(out.prefix, frame, out.pad, ".exr");
+    return out.frames_dir / numbered(out.prefix, frame + out.exr.frame_offset, out.pad, ".exr");
 }
 
 std::filesystem::path frame_png_path(const BatchOutput& out, int frame) {
-    return out.preview_dir / numbered(out.prefix, frame, out.pad, ".png");
+    return out.preview_dir / numbered(out.prefix, frame + out.exr.frame_offset, out.pad, ".png");
 }
 
 bool frame_is_complete(const std::filesystem::path& exr, int width, int height) {
@@ -102,13 +102,16 @@ namespace {
 // jobs) a line every 5 % or 30 s, so logs stay short but show life.
 class Progress {
 public:
-    explicit Progress(size_t total) : m_total(total), m_tty(isatty(2)), m_start(Clock::now()), m_last(m_start) {}
+    explicit Progress(size_t total)
+        : m_total(total), m_tty(isatty(2)), m_start(Clock::now()), m_last(m_start),
+          m_silent(synth::log_level() < synth::LogLevel::info) {}
     ~Progress() {
         if (m_tty && m_printed) std::fputc('\n', stderr);
     }
     void skipped() { ++m_skipped; }
     void frame_done(int frame, double frame_seconds) {
         ++m_done;
+        if (m_silent) return;  // -q: only errors on stderr
         const auto now = Clock::now();
         const size_t finished = m_done + m_skipped;
         const double elapsed = std::chrono::duration<double>(now - m_start).count();
@@ -135,6 +138,7 @@ private:
     bool m_tty, m_printed = false;
     Clock::time_point m_start, m_last;
     int m_last_percent = 0;
+    bool m_silent;
 };
 
 }  // namespace

@@ -22,7 +22,8 @@ std::vector<int> chunk_frames(const std::vector<int>& frames, int k, int n);
 std::pair<int, int> parse_chunk(const std::string& text);
 
 struct BatchOutput {
-    std::filesystem::path frames_dir = "frames";    ///< <prefix>.####.exr
+    /// <prefix>.####.exr, numbered frame + exr.frame_offset (the scene's start_frame)
+    std::filesystem::path frames_dir = "frames";
     std::filesystem::path preview_dir = "preview";  ///< <prefix>.####.png ("" = none)
     std::string prefix = "scene";
     int pad = 4;

@@ -61,7 +61,8 @@ SceneForRender build_render_scene(const synth::PreparedScene& ps, synth::Plan pl
     ground.name = "ground";
     ground.base = Color{0.28f, 0.33f, 0.18f};  // meadow green-brown
     rs.materials.push_back(ground);
-    rs.ground.enabled = true;
+    rs.ground.enabled = d.render.ground != synth::GroundMode::hidden;
+    rs.ground.shadow_catcher = d.render.ground == synth::GroundMode::shadow_catcher;
     rs.ground.material = int(rs.materials.size()) - 1;
 
     // ---- one mesh per instance, evaluated from the plan

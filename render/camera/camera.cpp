@@ -79,8 +79,9 @@ bool camera_project(const CameraState& cam, int width, int height, Vec3 p, float
 }
 
 Mat4 world_to_camera(const CameraState& cam) {
-    Vec3 back = -cam.forward;
-    Vec3 rows[3] = {cam.right, cam.up, back};
+    // OpenEXR's (and RenderMan's) camera space is left-handed: x right, y up,
+    // +z the viewing direction, so points in front have z > 0.
+    Vec3 rows[3] = {cam.right, cam.up, cam.forward};
     Mat4 m;
     for (int i = 0; i < 3; ++i) {
         m.m[i * 4 + 0] = rows[i].x;
@@ -92,14 +93,19 @@ Mat4 world_to_camera(const CameraState& cam) {
 }
 
 Mat4 world_to_ndc(const CameraState& cam, int width, int height) {
-    float aspect = static_cast<float>(width) / static_cast<float>(height);
-    // Camera space looks down -z: x_ndc = x / (-z tan aspect), y_ndc = y / (-z tan).
+    const float ty = cam.tan_half_fov, tx = ty * static_cast<float>(width) / static_cast<float>(height);
+    // With camera depth d = z: x_ndc = (0.5 x / tx + 0.5 d) / d, y_ndc = (-0.5 y / ty + 0.5 d) / d,
+    // so NDC (0,0) is the image's upper-left corner and (1,1) its lower right, y down,
+    // matching camera_ray's pixels (fx / width, fy / height). The third row keeps
+    // 1 / d, so the matrix is invertible (z is discarded for NDC, as OpenEXR says).
     Mat4 proj;
-    proj.m[0] = 1.0f / (cam.tan_half_fov * aspect);
-    proj.m[5] = 1.0f / cam.tan_half_fov;
+    proj.m[0] = 0.5f / tx;
+    proj.m[2] = 0.5f;
+    proj.m[5] = -0.5f / ty;
+    proj.m[6] = 0.5f;
     proj.m[10] = 0;
-    proj.m[11] = 0;
-    proj.m[14] = -1;
+    proj.m[11] = 1;
+    proj.m[14] = 1;
     proj.m[15] = 0;
     return proj * world_to_camera(cam);
 }

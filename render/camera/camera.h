@@ -46,10 +46,12 @@ bool camera_project(const CameraState& cam, int width, int height, Vec3 p, float
 /// Depth along the view axis.
 inline float camera_depth(const CameraState& cam, Vec3 p) { return dot(p - cam.position, cam.forward); }
 
-/// World to camera (camera looks down -z, y up, as OpenEXR's worldToCamera expects).
+/// World to camera as OpenEXR's worldToCamera defines it: left-handed, x right,
+/// y up, +z the viewing direction (points in front have z > 0).
 Mat4 world_to_camera(const CameraState& cam);
-/// World to NDC: after the divide by w (= view depth), x and y run over [-1,1]
-/// across the image (x right, y up); z is not kept.
+/// World to NDC as OpenEXR's worldToNDC defines it: after the divide by w (= view
+/// depth), (0,0) is the image's upper-left corner and (1,1) its lower right
+/// (y down); z becomes 1 / depth, so the matrix is invertible.
 Mat4 world_to_ndc(const CameraState& cam, int width, int height);
 
 }  // namespace render

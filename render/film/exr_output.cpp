@@ -18,6 +18,7 @@
 
 #include "base/error.h"
 #include "base/file_util.h"
+#include "base/version.h"
 #include "image/image_io.h"
 #include "util/murmur3.h"
 
@@ -34,6 +35,7 @@ struct Channel {
     const std::vector<float>* data;
     int stride, offset;
     bool half;
+    float scale = 1;  ///< written value = scale * stored value (axis flips of the motion passes)
 };
 
 std::vector<Channel> channels_of(const FrameImage& img, const ExrOptions& o) {
@@ -48,9 +50,21 @@ std::vector<Channel> channels_of(const FrameImage& img, const ExrOptions& o) {
         for (int c = 0; c < 3; ++c)
             ch.push_back({std::string("albedo.") + rgb[c], &img.albedo, 3, c, false});
         for (int c = 0; c < 3; ++c) ch.push_back({std::string("P.") + xyz[c], &img.position, 3, c, false});
-        ch.push_back({"motion.X", &img.motion, 2, 0, false});
-        ch.push_back({"motion.Y", &img.motion, 2, 1, false});
+        // img.motion holds (prev - now, next - now) in image axes (y down); the
+        // compositors want y up. Blender's Vector pass: X,Y = now - previous,
+        // Z,W = next - now. Nuke: forward = next - now, backward = previous - now.
+        if (img.motion.size() == img.pixels() * 4) {
+            ch.push_back({"Vector.X", &img.motion, 4, 0, false, -1});
+            ch.push_back({"Vector.Y", &img.motion, 4, 1, false, 1});
+            ch.push_back({"Vector.Z", &img.motion, 4, 2, false, 1});
+            ch.push_back({"Vector.W", &img.motion, 4, 3, false, -1});
+            ch.push_back({"forward.u", &img.motion, 4, 2, false, 1});
+            ch.push_back({"forward.v", &img.motion, 4, 3, false, -1});
+            ch.push_back({"backward.u", &img.motion, 4, 0, false, 1});
+            ch.push_back({"backward.v", &img.motion, 4, 1, false, -1});
+        }
     }
+    if (img.shadow.size() == img.pixels()) ch.push_back({"shadow.A", &img.shadow, 1, 0, false});  // a matte: Blender and Nuke read layer "shadow"
     if (o.cryptomatte && img.crypto_ranks > 0) {
         const int stride = img.crypto_ranks * 2;
         const char* rgba_l[4] = {"r", "g", "b", "a"};
@@ -114,7 +128,11 @@ void write_frame_exr(const std::filesystem::path& path, const FrameImage& img, c
     };
     Imf::addWorldToCamera(header, m44(img.world_to_camera));
     Imf::addWorldToNDC(header, m44(img.world_to_ndc));
-    header.insert("backlot/frame", Imf::IntAttribute(img.frame));
+    Imf::addChromaticities(header, Imf::Chromaticities());  // Rec.709 primaries, D65 white
+    const auto [fps_num, fps_den] = fps_rational(options.fps);
+    Imf::addFramesPerSecond(header, Imf::Rational(fps_num, unsigned(fps_den)));
+    header.insert("software", Imf::StringAttribute(std::string("Backlot ") + synth::BACKLOT_VERSION));
+    header.insert("backlot/frame", Imf::IntAttribute(img.frame + options.frame_offset));
     header.insert("backlot/scene", Imf::StringAttribute(img.scene_name));
     header.insert("backlot/seed", Imf::StringAttribute(std::to_string(img.seed)));
     header.insert("backlot/spp", Imf::IntAttribute(img.spp));
@@ -134,10 +152,18 @@ void write_frame_exr(const std::filesystem::path& path, const FrameImage& img, c
     // are converted here, since OpenEXR converts types only when reading.
     Imf::FrameBuffer fb;
     std::vector<std::vector<Imath::half>> halves;
+    std::vector<std::vector<float>> scaled;
     halves.reserve(ch.size());  // slices point into these: no reallocation
+    scaled.reserve(ch.size());
     for (const auto& c : ch) {
         const float* base = c.data->data() + c.offset;
-        if (c.half) {
+        if (c.scale != 1) {
+            std::vector<float> v(img.pixels());
+            for (size_t i = 0; i < v.size(); ++i) v[i] = c.scale * base[i * size_t(c.stride)] + 0.0f;  // no -0
+            scaled.push_back(std::move(v));
+            fb.insert(c.name, Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(scaled.back().data()), sizeof(float),
+                                         sizeof(float) * img.width));
+        } else if (c.half) {
             std::vector<Imath::half> h(img.pixels());
             for (size_t i = 0; i < h.size(); ++i) h[i] = Imath::half(base[i * size_t(c.stride)]);
             halves.push_back(std::move(h));
@@ -160,6 +186,15 @@ void write_frame_exr(const std::filesystem::path& path, const FrameImage& img, c
     file.commit();
 }
 
+std::pair<int, int> fps_rational(double fps) {
+    if (!(fps > 0) || fps > 1e6) return {24, 1};
+    const double whole = std::round(fps);
+    if (std::abs(fps - whole) < 1e-6) return {int(whole), 1};
+    const double ntsc = std::round(fps * 1.001);
+    if (std::abs(fps - ntsc * 1000 / 1001) < 1e-3 * fps / 24) return {int(ntsc) * 1000, 1001};
+    return {int(std::lround(fps * 1000)), 1000};
+}
+
 float linear_to_srgb(float x) {
     if (!(x > 0)) return 0;
     if (x >= 1) return 1;
@@ -169,13 +204,27 @@ float linear_to_srgb(float x) {
 void write_preview_png(const std::filesystem::path& path, const FrameImage& img) {
     FileLoc loc{path.string()};
     if (img.rgba.size() != img.pixels() * 4) fail(Exit::internal, loc, "frame image is empty");
+    bool transparent = false;
+    for (size_t i = 0; i < img.pixels() && !transparent; ++i) transparent = img.rgba[i * 4 + 3] < 1.0f;
+    ensure_parent(path);
+    if (transparent) {
+        // PNG stores straight alpha: un-premultiply before the sRGB transfer.
+        std::vector<uint8_t> px(img.pixels() * 4);
+        for (size_t i = 0; i < img.pixels(); ++i) {
+            const float a = std::clamp(img.rgba[i * 4 + 3], 0.0f, 1.0f);
+            for (int c = 0; c < 3; ++c)
+                px[i * 4 + c] = a > 0 ? static_cast<uint8_t>(std::lround(linear_to_srgb(img.rgba[i * 4 + c] / a) * 255.0f)) : 0;
+            px[i * 4 + 3] = static_cast<uint8_t>(std::lround(a * 255.0f));
+        }
+        write_png_rgba_file(path, img.width, img.height, px);
+        return;
+    }
     Rgb8Image px;
     px.width = img.width, px.height = img.height;
     px.rgb.resize(img.pixels() * 3);
     for (size_t i = 0; i < img.pixels(); ++i)
         for (int c = 0; c < 3; ++c)
             px.rgb[i * 3 + c] = static_cast<uint8_t>(std::lround(linear_to_srgb(img.rgba[i * 4 + c]) * 255.0f));
-    ensure_parent(path);
     write_png_file(path, px);
 }
 

@@ -18,6 +18,8 @@ struct ExrOptions {
     int dwa_level = 45;
     bool data_passes = true;   ///< Z, N, albedo, P, motion
     bool cryptomatte = true;
+    int frame_offset = 0;  ///< the scene's start_frame: header frame = image frame + this
+    double fps = 24;       ///< framesPerSecond (as a rational: 24000/1001 for 23.976)
 };
 
 /// Layer names of the Cryptomatte passes.
@@ -28,8 +30,12 @@ constexpr const char* CRYPTO_TEMPLATE_LAYER = "CryptoTemplate";
 std::vector<std::string> exr_channel_names(const FrameImage& img, const ExrOptions& options);
 
 /// Write `img` to `path` (.exr). Channels: R,G,B,A half; everything else float.
-/// Header: worldToCamera/worldToNDC, backlot/{frame,scene,seed,spp,render_seconds},
-/// cryptomatte/<key>/{name,hash,conversion,manifest}.
+/// Header: worldToCamera/worldToNDC (OpenEXR's conventions), chromaticities
+/// (Rec.709, D65), framesPerSecond, software ("Backlot VERSION"),
+/// backlot/{frame,scene,seed,spp,render_seconds}, cryptomatte/<key>/{name,hash,conversion,manifest}.
+/// Motion is written twice: Blender's 4-channel `Vector` pass (X,Y = now − previous,
+/// Z,W = next − now) and Nuke's forward.u/v (next − now), backward.u/v (previous − now),
+/// all in pixels with y up.
 /// Throws synth::Error Exit::cant_create / Exit::io on failure (no file left behind).
 void write_frame_exr(const std::filesystem::path& path, const FrameImage& img,
                      const ExrOptions& options = {});
@@ -37,7 +43,8 @@ void write_frame_exr(const std::filesystem::path& path, const FrameImage& img,
 /// Cryptomatte manifest JSON {"name": "hex id", ...} for names.
 std::string cryptomatte_manifest(const std::vector<std::string>& names);
 
-/// sRGB 8-bit PNG of the beauty (clamped, alpha ignored).
+/// sRGB 8-bit PNG of the beauty (clamped); RGBA when the frame has any
+/// transparency (straight alpha, as PNG stores it), else RGB.
 void write_preview_png(const std::filesystem::path& path, const FrameImage& img);
 
 /// Grid of previews (PNG, JPEG or EXR files) scaled to `thumb_width`
@@ -45,6 +52,10 @@ void write_preview_png(const std::filesystem::path& path, const FrameImage& img)
 void write_contact_sheet(const std::filesystem::path& path,
                          const std::vector<std::filesystem::path>& images, int columns = 4,
                          int thumb_width = 320);
+
+/// framesPerSecond as a rational: whole rates exactly, NTSC rates (23.976,
+/// 29.97, 59.94) as N*1000/1001, others to 1/1000.
+std::pair<int, int> fps_rational(double fps);
 
 /// Linear to sRGB transfer in [0,1].
 float linear_to_srgb(float x);

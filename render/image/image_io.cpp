@@ -46,6 +46,26 @@ void write_png_file(const std::filesystem::path& path, const Rgb8Image& image) {
     synth::write_file_atomic(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 
+void write_png_rgba_file(const std::filesystem::path& path, int width, int height,
+                         const std::vector<uint8_t>& rgba) {
+    if (width <= 0 || height <= 0 || rgba.size() != size_t(width) * height * 4)
+        fail(Exit::internal, FileLoc{path.string()}, "PNG image is empty or inconsistent");
+    png_image pi;
+    std::memset(&pi, 0, sizeof pi);
+    pi.version = PNG_IMAGE_VERSION;
+    pi.width = png_uint_32(width);
+    pi.height = png_uint_32(height);
+    pi.format = PNG_FORMAT_RGBA;
+    png_alloc_size_t size = 0;
+    const png_int_32 stride = png_int_32(width) * 4;
+    if (!png_image_write_to_memory(&pi, nullptr, &size, 0, rgba.data(), stride, nullptr))
+        fail(Exit::internal, FileLoc{path.string()}, "PNG encoding failed: ", pi.message);
+    std::vector<uint8_t> out(size);
+    if (!png_image_write_to_memory(&pi, out.data(), &size, 0, rgba.data(), stride, nullptr))
+        fail(Exit::internal, FileLoc{path.string()}, "PNG encoding failed: ", pi.message);
+    synth::write_file_atomic(path, std::string_view(reinterpret_cast<const char*>(out.data()), size));
+}
+
 const char* sniff_image_type(const uint8_t* b, size_t n) {
     if (n >= 8 && std::memcmp(b, "\x89PNG\r\n\x1a\n", 8) == 0) return "png";
     if (n >= 3 && b[0] == 0xFF && b[1] == 0xD8 && b[2] == 0xFF) return "jpeg";

@@ -47,10 +47,14 @@ inline float power_heuristic(float a, float b) {
 // What the first surface hit contributes to the data passes.
 struct FirstHit {
     bool hit = false;
+    float coverage = 0;  ///< alpha of this sample: 1 opaque content, 0 transparent sky or catcher ground
     float depth = 0;
     Vec3 normal, albedo, position;
-    float motion[2] = {0, 0};
+    float motion[4] = {0, 0, 0, 0};  ///< to the previous / next frame's position, pixels, y down
     unsigned object = 0;
+    // Shadow catcher: direct light the ground point would get unshadowed, and what it gets.
+    bool catcher = false;
+    float light_unshadowed = 0, light_received = 0;
 };
 
 // Coverage per id within one pixel; small and fixed so the hot loop never allocates.
@@ -111,6 +115,22 @@ struct FrameRenderer::Impl {
     bool has_lights = false;
     std::vector<uint32_t> instance_id, template_id;  // per geometry
     std::vector<std::string> instance_names, template_names;
+    /// Per geometry, positions one frame before shutter open (moving meshes only),
+    /// for the motion vectors towards the previous frame.
+    std::vector<std::vector<float>> prev;
+
+    void update_previous_positions(double time) {
+        prev.resize(size_t(accel.num_objects()));
+        synth::parallel_for(0, accel.num_objects(), 1, [&](int64_t b, int64_t e) {
+            for (int64_t g = b; g < e; ++g) {
+                const AccelObject& o = accel.object(unsigned(g));
+                if (!o.moving || !o.mesh) continue;
+                std::vector<float>& buf = prev[size_t(g)];
+                buf.resize(size_t(o.num_vertices) * 3);
+                o.mesh->positions_at(time, buf.data());
+            }
+        });
+    }
 
     Impl(const RenderScene& s, const RenderSettings& rs)
         : scene(s),
@@ -151,7 +171,7 @@ struct FrameRenderer::Impl {
         bool camera_moves;     ///< within the shutter (per-sample camera)
         bool camera_static;    ///< one key: no camera motion at all
         bool lens;             ///< some key has an aperture: draw lens samples
-        CameraState cam_open, cam_next;
+        CameraState cam_open, cam_prev, cam_next;
         double t_open, t_close;
     };
 
@@ -180,7 +200,11 @@ struct FrameRenderer::Impl {
             // ---- escaped: environment and sun, MIS-weighted after a bounce
             if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) {
                 if (bounce == 0) {
-                    if (!settings.transparent_background) L += env.eval(d) + sun.eval(d);
+                    // The sky is opaque content, or transparent (A = 0, RGB = 0: premultiplied).
+                    if (!settings.transparent_background) {
+                        L += env.eval(d) + sun.eval(d);
+                        first.coverage = 1;
+                    }
                     break;
                 }
                 if (!env.black()) {
@@ -220,8 +244,11 @@ struct FrameRenderer::Impl {
             }
             const Color albedo = base * scene.template_tint(obj.template_id);
 
+            const bool catcher = bounce == 0 && scene.ground.shadow_catcher && obj.mesh == nullptr;
             if (bounce == 0) {
                 first.hit = true;
+                first.coverage = catcher ? 0.0f : 1.0f;
+                first.catcher = catcher;
                 first.object = rh.hit.geomID;
                 first.depth = camera_depth(fc.cam_open, p);
                 first.normal = n;
@@ -230,13 +257,18 @@ struct FrameRenderer::Impl {
                 // Static geometry under a static camera has zero motion exactly.
                 if (settings.motion_vectors && (obj.moving || !fc.camera_static)) {
                     const auto& tri = obj.triangles[rh.hit.primID];
+                    const float* prev_pos = obj.moving ? prev[rh.hit.geomID].data() : obj.open;
                     Vec3 p0 = bary(obj.open, tri, rh.hit.u, rh.hit.v);
-                    Vec3 p1 = bary(obj.next, tri, rh.hit.u, rh.hit.v);
-                    float x0, y0, x1, y1;
-                    if (camera_project(fc.cam_open, settings.width, settings.height, p0, x0, y0) &&
-                        camera_project(fc.cam_next, settings.width, settings.height, p1, x1, y1)) {
-                        first.motion[0] = x1 - x0;
-                        first.motion[1] = y0 - y1;
+                    Vec3 pp = bary(prev_pos, tri, rh.hit.u, rh.hit.v);
+                    Vec3 pn = bary(obj.next, tri, rh.hit.u, rh.hit.v);
+                    float x0, y0, xp, yp, xn, yn;
+                    const int W = settings.width, H = settings.height;
+                    if (camera_project(fc.cam_open, W, H, p0, x0, y0)) {
+                        // A neighbour behind its camera has no screen position: no vector there.
+                        if (camera_project(fc.cam_prev, W, H, pp, xp, yp))
+                            first.motion[0] = xp - x0, first.motion[1] = yp - y0;
+                        if (camera_project(fc.cam_next, W, H, pn, xn, yn))
+                            first.motion[2] = xn - x0, first.motion[3] = yn - y0;
                     }
                 }
             }
@@ -267,6 +299,8 @@ struct FrameRenderer::Impl {
                 if (pdf_l > 0 && max_component(le) > 0 && (dot(wi, n) > 0) == (dot(wi, ng) > 0)) {
                     float pdf_b;
                     Color f = bsdf_eval(mat, albedo, wo_l, frame.to_local(wi), pdf_b);
+                    const float unshadowed = catcher ? luminance(f * le) / (p_pick * pdf_l) : 0.0f;
+                    first.light_unshadowed += unshadowed;
                     if (max_component(f) > 0) {
                         Vec3 so = offset_origin(p, ng, wi);
                         RTCRay sr;
@@ -277,6 +311,7 @@ struct FrameRenderer::Impl {
                         rtcOccluded1(rtc, &ctx, &sr);
                         ++rays;
                         if (sr.tfar >= 0) {
+                            first.light_received += unshadowed;
                             float pl = p_pick * pdf_l;
                             // On the last interaction no BSDF ray follows: the light
                             // sample alone carries this path length.
@@ -286,7 +321,11 @@ struct FrameRenderer::Impl {
                     }
                 }
             }
-            if (last) break;
+            // A shadow catcher's own radiance is not part of the image.
+            if (last || catcher) {
+                if (catcher) L = Color{};
+                break;
+            }
 
             // ---- continue the path by sampling the BSDF
             float u_lobe = mat.type == MaterialType::diffuse ? 0.5f : sampler.get_1d();
@@ -321,6 +360,7 @@ struct FrameRenderer::Impl {
 
         const auto t0 = Clock::now();
         accel.update(frame);
+        if (rs.motion_vectors) update_previous_positions(frame + scene.camera.shutter_open - 1.0);
         img.build_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
 
         FrameContext fc;
@@ -330,6 +370,7 @@ struct FrameRenderer::Impl {
         fc.blurred = accel.blurred();
         fc.cam_open = evaluate_camera(scene.camera, fc.t_open);
         fc.cam_next = evaluate_camera(scene.camera, fc.t_open + 1.0);
+        fc.cam_prev = evaluate_camera(scene.camera, fc.t_open - 1.0);
         fc.camera_moves = fc.blurred && scene.camera.keys.size() > 1;
         fc.camera_static = scene.camera.keys.size() <= 1;
         fc.lens = false;
@@ -344,7 +385,8 @@ struct FrameRenderer::Impl {
         img.normal.assign(np * 3, 0.0f);
         img.albedo.assign(np * 3, 0.0f);
         img.position.assign(np * 3, 0.0f);
-        img.motion.assign(np * 2, 0.0f);
+        img.motion.assign(np * 4, 0.0f);
+        if (scene.ground.enabled && scene.ground.shadow_catcher) img.shadow.assign(np, 0.0f);
         const int ranks = rs.crypto_ranks;
         img.crypto_instance.assign(np * ranks * 2, 0.0f);
         img.crypto_template.assign(np * ranks * 2, 0.0f);
@@ -384,7 +426,10 @@ struct FrameRenderer::Impl {
         int hits = 0;
         float zmin = FLT_MAX;
         Vec3 nsum{}, asum{}, psum{};
-        float msum[2] = {0, 0};
+        float coverage = 0;
+        float msum[4] = {0, 0, 0, 0};
+        int catcher_hits = 0;
+        double unshadowed = 0, received = 0;
         CryptoAccum ci, ct;
     };
 
@@ -467,14 +512,19 @@ struct FrameRenderer::Impl {
                 }
                 PixelAccum& a = acc[lane];
                 a.sum += L;
+                a.coverage += first.coverage;
+                if (first.catcher) {
+                    ++a.catcher_hits;
+                    a.unshadowed += first.light_unshadowed;
+                    a.received += first.light_received;
+                }
                 if (first.hit) {
                     ++a.hits;
                     a.zmin = std::min(a.zmin, first.depth);
                     a.nsum += first.normal;
                     a.asum += first.albedo;
                     a.psum += first.position;
-                    a.msum[0] += first.motion[0];
-                    a.msum[1] += first.motion[1];
+                    for (int k = 0; k < 4; ++k) a.msum[k] += first.motion[k];
                     if (rs.crypto_ranks > 0) {
                         a.ci.add(instance_id[first.object], inv_spp);
                         a.ct.add(template_id[first.object], inv_spp);
@@ -489,7 +539,12 @@ struct FrameRenderer::Impl {
             const size_t i = size_t(py) * rs.width + px;
             float* c = &img.rgba[i * 4];
             c[0] = a.sum.x * inv_spp, c[1] = a.sum.y * inv_spp, c[2] = a.sum.z * inv_spp;
-            c[3] = a.hits * inv_spp;
+            c[3] = a.coverage * inv_spp;
+            // Ratio of sums over the ground's samples (less noisy than a mean of
+            // ratios), weighted by how much of the pixel the ground covers.
+            if (!img.shadow.empty() && a.catcher_hits && a.unshadowed > 0)
+                img.shadow[i] = float(a.catcher_hits * inv_spp *
+                                      std::clamp(1.0 - a.received / a.unshadowed, 0.0, 1.0));
             if (a.hits) {
                 const float ih = 1.0f / a.hits;
                 img.depth[i] = a.zmin;
@@ -498,8 +553,7 @@ struct FrameRenderer::Impl {
                     img.albedo[i * 3 + k] = a.asum[k] * ih;
                     img.position[i * 3 + k] = a.psum[k] * ih;
                 }
-                img.motion[i * 2] = a.msum[0] * ih;
-                img.motion[i * 2 + 1] = a.msum[1] * ih;
+                for (int k = 0; k < 4; ++k) img.motion[i * 4 + k] = a.msum[k] * ih;
             }
             if (rs.crypto_ranks > 0) {
                 a.ci.write(&img.crypto_instance[i * rs.crypto_ranks * 2], rs.crypto_ranks);

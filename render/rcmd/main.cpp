@@ -22,6 +22,7 @@
 #include "base/file_util.h"
 #include "base/log.h"
 #include "base/parallel.h"
+#include "base/version.h"
 #include "film/exr_output.h"
 #include "integrator/path_tracer.h"
 #include "batch/batch.h"
@@ -138,13 +139,18 @@ int run_scene(const SceneArgs& a, RenderSettings settings) {
     settings.max_path_length = d.render.max_depth;
     settings.preview = a.preview;
     settings.motion_blur = d.render.shutter > 0;
+    settings.transparent_background = d.render.background == synth::Background::transparent;
     settings.validate();
 
-    std::vector<int> frames = a.frames.empty() ? parse_frame_range("0-" + std::to_string(d.frames - 1))
+    // --frames counts in the scene's numbers (start_frame on); the renderer from 0.
+    const int first = d.start_frame, last = d.start_frame + d.frames - 1;
+    std::vector<int> frames = a.frames.empty() ? parse_frame_range(std::to_string(first) + "-" + std::to_string(last))
                                                : parse_frame_range(a.frames);
-    for (int f : frames)
-        if (f < 0 || f >= d.frames)
-            synth::fail(Exit::usage, {}, "frame ", f, " is outside the scene's frames 0..", d.frames - 1);
+    for (int& f : frames) {
+        if (f < first || f > last)
+            synth::fail(Exit::usage, {}, "frame ", f, " is outside the scene's frames ", first, "..", last);
+        f -= first;
+    }
     int k = 1, n = 1;
     if (!a.chunk.empty()) std::tie(k, n) = parse_chunk(a.chunk);
     frames = chunk_frames(frames, k, n);
@@ -157,6 +163,8 @@ int run_scene(const SceneArgs& a, RenderSettings settings) {
     out.skip_existing = a.skip_existing;
     out.exr.compression = d.render.dwaa ? "dwaa" : a.compression;
     out.exr.dwa_level = int(d.render.dwaa_level);
+    out.exr.frame_offset = d.start_frame;
+    out.exr.fps = d.fps;
     // One contact sheet per chunk, so farm tasks never write the same file.
     out.contact_sheet = prepared->out_dir / (n > 1 ? "contact_sheet." + std::to_string(k) + "of" + std::to_string(n) + ".png"
                                                    : std::string("contact_sheet.png"));
@@ -182,6 +190,7 @@ int main(int argc, char** argv) {
     float fov = 40;
     int threads = 0, repeat = 1;
     bool json = false, quiet = false, preview = false;
+    app.set_version_flag("--version", std::string("backlot-render ") + synth::BACKLOT_VERSION);
     RenderSettings settings;
     SceneArgs sa;
     app.add_option("SCENE", sa.scene, "scene file (TOML)");

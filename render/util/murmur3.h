@@ -1,4 +1,5 @@
-// MurmurHash3 (x86, 32-bit), the hash Cryptomatte names in its metadata.
+// Cryptomatte ids: MurmurHash3 (x86, 32-bit, seed 0), the hash Cryptomatte
+// names in its metadata, as OpenEXR's IDManifest computes it.
 #pragma once
 
 #include <cstdint>
@@ -7,8 +8,8 @@
 
 namespace render {
 
-/// MurmurHash3_x86_32 of `bytes` with `seed` (Austin Appleby's public-domain algorithm).
-uint32_t murmur3_32(std::string_view bytes, uint32_t seed = 0);
+/// MurmurHash3_x86_32 of `bytes` with seed 0 (Imf::IDManifest::MurmurHash32).
+uint32_t murmur3_32(std::string_view bytes);
 
 /// Cryptomatte id of a name: the hash with exponent 0 or 255 avoided, so that
 /// reading its bits as float32 gives a finite, normal number.

@@ -69,6 +69,9 @@ struct GroundPlane {
     float half_size = 1000;  ///< square extent around the origin
     int material = 0;
     std::string name = "ground";  ///< Cryptomatte name (instance and template)
+    /// Seen by camera rays only as the `shadow` channel (no RGB, A = 0); it still
+    /// bounces light and shows in reflections.
+    bool shadow_catcher = false;
 };
 
 struct RenderScene {

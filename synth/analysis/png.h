@@ -1,5 +1,5 @@
-// Minimal PNG writer and reader (8-bit, zlib deflate) so that synth needs no
-// image library for its diagnostic pictures and report strips.
+// PNG writer and reader for synth's diagnostic pictures and report strips,
+// on libpng (the renderer's codec too) and zlib's checksums.
 #pragma once
 
 #include <cstdint>
@@ -24,11 +24,12 @@ struct RgbImage {
 uint32_t crc32(const uint8_t* data, size_t size, uint32_t crc = 0);
 uint32_t adler32(const uint8_t* data, size_t size);
 
-/// The PNG file bytes: IHDR, one IDAT (zlib deflate, "up" filter per row), IEND.
+/// The PNG file bytes of an 8-bit RGB image (libpng).
 std::string encode_png(const RgbImage& image);
 
-/// Decode an 8-bit, non-interlaced grey, grey+alpha, RGB or RGBA PNG (alpha is
-/// dropped). Exit::data naming `name` on anything else or on corruption.
+/// Decode any valid PNG (grey, palette, 16-bit, interlaced: libpng converts) to
+/// 8-bit RGB; alpha is dropped. Exit::data naming `name` on corruption or over
+/// 2^28 pixels.
 RgbImage decode_png(const std::string& bytes, const std::string& name = "png");
 RgbImage read_png(const std::filesystem::path& path);
 

@@ -9,6 +9,7 @@
 #include "base/file_util.h"
 #include "base/log.h"
 #include "base/parallel.h"
+#include "base/version.h"
 #include "cmd/command.h"
 
 using namespace synth;
@@ -23,6 +24,7 @@ std::vector<CommandInfo>& command_registry() {
 int main(int argc, char** argv) {
     CLI::App app{"backlot-synth: motion analysis and synthesis of background scenes"};
     app.require_subcommand(1);
+    app.set_version_flag("--version", std::string("backlot-synth ") + BACKLOT_VERSION);
     int threads = 0;
     bool quiet = false, verbose = false;
     app.add_option("--threads", threads, "worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);

@@ -1,4 +1,5 @@
 // OBJ reader (our own: NOTES.md lists what tinyobjloader lets through) and writer.
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -224,31 +225,67 @@ void write_obj(const std::filesystem::path& path, const MeshAnimation& anim, int
     BL_CHECK(rest_frame >= 0 && rest_frame < anim.num_frames);
     std::string out;
     out.reserve(size_t(anim.num_vertices) * 40 + anim.triangles.size() * 40);
-    char buf[128];
+    char buf[160];
     out += "# written by Backlot\n";
     const float* p = anim.frame(rest_frame);
-    auto emit_part_header = [&](int v) {
-        for (const auto& part : anim.parts)
-            if (part.vertex_begin == v) out += "o " + part.name + "\n";
+    const int N = anim.num_vertices;
+    // Segments of consecutive vertices: each part's range, and the vertices of no
+    // part between them. Each segment is written as "o name", its vertices, then
+    // the faces whose last vertex lies in it, so that importers (Blender's among
+    // them) give every part its own object and name. Vertex order is kept, so
+    // a PC2 of the same mesh still applies; face order follows the segments.
+    struct Segment {
+        int begin, end;
+        std::string name;
     };
-    for (int v = 0; v < anim.num_vertices; ++v) {
-        emit_part_header(v);
-        // %.9g round-trips every float exactly.
-        int n = std::snprintf(buf, sizeof buf, "v %.9g %.9g %.9g\n", p[v * 3], p[v * 3 + 1], p[v * 3 + 2]);
-        out.append(buf, n);
+    std::vector<const MeshAnimation::Part*> parts;
+    for (const auto& part : anim.parts)
+        if (part.vertex_begin < part.vertex_end && part.vertex_begin >= 0 && part.vertex_end <= N) parts.push_back(&part);
+    std::stable_sort(parts.begin(), parts.end(), [](auto* a, auto* b) { return a->vertex_begin < b->vertex_begin; });
+    std::vector<Segment> segments;
+    int at = 0;
+    for (const auto* part : parts) {
+        if (part->vertex_begin < at) continue;  // overlapping ranges: the first wins
+        if (part->vertex_begin > at) segments.push_back({at, part->vertex_begin, ""});
+        segments.push_back({part->vertex_begin, part->vertex_end, part->name});
+        at = part->vertex_end;
     }
-    bool uvs = anim.has_uvs();
-    if (uvs)
-        for (size_t i = 0; i < anim.corner_uvs.size(); i += 2) {
-            int n = std::snprintf(buf, sizeof buf, "vt %.9g %.9g\n", anim.corner_uvs[i], anim.corner_uvs[i + 1]);
-            out.append(buf, n);
-        }
+    if (at < N || segments.empty()) segments.push_back({at, N, ""});
+    std::vector<int> segment_of(size_t(N), 0);
+    for (size_t k = 0; k < segments.size(); ++k)
+        for (int v = segments[k].begin; v < segments[k].end; ++v) segment_of[size_t(v)] = int(k);
+    std::vector<std::vector<size_t>> faces(segments.size());
     for (size_t t = 0; t < anim.triangles.size(); ++t) {
         const auto& tri = anim.triangles[t];
-        int n = uvs ? std::snprintf(buf, sizeof buf, "f %d/%zu %d/%zu %d/%zu\n", tri[0] + 1, t * 3 + 1,
-                                    tri[1] + 1, t * 3 + 2, tri[2] + 1, t * 3 + 3)
-                    : std::snprintf(buf, sizeof buf, "f %d %d %d\n", tri[0] + 1, tri[1] + 1, tri[2] + 1);
-        out.append(buf, n);
+        faces[size_t(segment_of[size_t(std::max({tri[0], tri[1], tri[2]}))])].push_back(t);
+    }
+    const bool uvs = anim.has_uvs();
+    size_t next_vt = 1;
+    for (size_t k = 0; k < segments.size(); ++k) {
+        const Segment& seg = segments[k];
+        // A nameless stretch after a named part would join that part's object.
+        if (!seg.name.empty()) out += "o " + seg.name + "\n";
+        else if (k > 0) out += "o unnamed_" + std::to_string(seg.begin) + "\n";
+        for (int v = seg.begin; v < seg.end; ++v) {
+            // %.9g round-trips every float exactly.
+            int n = std::snprintf(buf, sizeof buf, "v %.9g %.9g %.9g\n", p[v * 3], p[v * 3 + 1], p[v * 3 + 2]);
+            out.append(buf, size_t(n));
+        }
+        if (uvs)
+            for (size_t t : faces[k])
+                for (int c = 0; c < 3; ++c) {
+                    int n = std::snprintf(buf, sizeof buf, "vt %.9g %.9g\n", anim.corner_uvs[t * 6 + c * 2],
+                                          anim.corner_uvs[t * 6 + c * 2 + 1]);
+                    out.append(buf, size_t(n));
+                }
+        for (size_t t : faces[k]) {
+            const auto& tri = anim.triangles[t];
+            int n = uvs ? std::snprintf(buf, sizeof buf, "f %d/%zu %d/%zu %d/%zu\n", tri[0] + 1, next_vt, tri[1] + 1,
+                                        next_vt + 1, tri[2] + 1, next_vt + 2)
+                        : std::snprintf(buf, sizeof buf, "f %d %d %d\n", tri[0] + 1, tri[1] + 1, tri[2] + 1);
+            out.append(buf, size_t(n));
+            if (uvs) next_vt += 3;
+        }
     }
     write_file_atomic(path, out);
 }

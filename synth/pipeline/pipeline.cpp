@@ -11,6 +11,7 @@
 #include "base/parallel.h"
 #include "sample/samples.h"
 #include "scene/constraints.h"
+#include "scene/render_inputs.h"
 #include "scene/scene_parser.h"
 
 namespace synth {
@@ -148,6 +149,7 @@ std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_
     auto t0 = Clock::now();
     auto ps = std::make_unique<PreparedScene>();
     ps->desc = load_scene(scene_file);
+    check_render_inputs(ps->desc);  // before hours of analysis and synthesis
     SceneDesc& d = ps->desc;
     if (opt.method) d.method = *opt.method;
     ps->out_dir = !opt.out_dir.empty()        ? opt.out_dir

@@ -48,6 +48,7 @@ struct Material {
     double transmission = 0.0;      ///< [0, 1]: light passing through thin sheets (leaves, cloth)
     double roughness = 0.5;         ///< [0, 1]
     std::filesystem::path texture;  ///< optional base-colour image (resolved), empty = none
+    FileLoc texture_loc;            ///< where `texture` is written
 };
 
 /// One key of a force arrow: from `frame` on, the arrow (|arrow| <= 1) in world space.
@@ -136,6 +137,12 @@ struct SunDesc {
     double intensity = 3.0;
 };
 
+/// What camera rays that escape show: the sky as opaque content, or nothing (alpha 0).
+enum class Background { sky, transparent };
+/// The ground plane: rendered, a shadow catcher (only its shadowing, as the
+/// `shadow` channel; out of RGB and A), or left out of the scene.
+enum class GroundMode { visible, shadow_catcher, hidden };
+
 struct RenderDesc {
     FileLoc loc;
     int width = 1280;
@@ -144,11 +151,14 @@ struct RenderDesc {
     int max_depth = 8;
     SunDesc sun;
     std::filesystem::path environment;  ///< optional lat-long HDR/EXR (resolved), empty = sky colour
+    FileLoc environment_loc;            ///< where `environment` is written
     double environment_intensity = 1.0;
     double exposure = 0.0;  ///< EV stops
     double shutter = 0.0;   ///< motion-blur shutter as a fraction of a frame, [0, 1]
     bool dwaa = false;      ///< lossy DWAA for beauty RGB (data channels stay lossless)
     double dwaa_level = 45.0;
+    Background background = Background::sky;
+    GroundMode ground = GroundMode::visible;
 };
 
 struct SynthesisDesc {
@@ -175,6 +185,9 @@ struct SceneDesc {
     int frames = 240;
     double fps = 24.0;
     uint64_t seed = 0;
+    /// Number of the first frame in file names, --frames, scene keys and EXR
+    /// headers (1001 in productions); internally frames still count from 0.
+    int start_frame = 0;
     SynthMethod method = SynthMethod::layered;
 
     SynthesisDesc synthesis;

@@ -482,6 +482,7 @@ public:
         if (auto t = top.get_table("render")) read_render(TableReader(m_rep, *t, "render", "[render]"));
         if (auto t = top.get_table("output")) read_output(TableReader(m_rep, *t, "output", "[output]"));
         top.finish();
+        shift_keys_to_start_frame();
         warn_unused_templates();
         // The default sun direction is written readably, not as a unit vector.
         Vec3d& sun = m_s.render.sun.direction;
@@ -493,6 +494,24 @@ private:
     Reporter& m_rep;
     SceneDesc& m_s;
     std::vector<std::string> m_bad_kind;  // templates whose kind was invalid: no follow-up errors
+
+    // Scene-time keys are written in the scene's frame numbers (start_frame on);
+    // everything after the parser counts frames from 0.
+    void shift_keys_to_start_frame() {
+        const int s0 = m_s.start_frame;
+        if (s0 == 0) return;
+        auto shift = [&](auto& keys, const char* what) {
+            for (auto& k : keys) {
+                if (k.frame < s0)
+                    m_rep.error(k.loc, what, " key frame ", k.frame, " is before scene.start_frame = ", s0);
+                k.frame -= s0;
+            }
+        };
+        for (auto& f : m_s.forces) shift(f.keys, "force");
+        for (auto& p : m_s.paths)
+            if (p.speed.size() > 1 || (!p.speed.empty() && p.speed[0].frame != 0)) shift(p.speed, "path speed");
+        shift(m_s.camera.keys, "camera");
+    }
 
     void warn_unused_templates() {
         std::vector<bool> used(m_s.templates.size(), false);
@@ -545,6 +564,7 @@ private:
     //   fps     number   output frame rate, (0, 1000], default 24
     //   seed    integer  seed of every random choice, >= 0, default 0
     //   method  string   "layered" (default) | "traditional" | "naive"
+    //   start_frame integer number of the first frame (files, --frames, keys, EXR headers), [0, 1e8], default 0
     void read_scene(TableReader t) {
         m_s.name = default_name();
         std::string name;
@@ -564,6 +584,7 @@ private:
         int method = 0;
         if (t.read_choice("method", {"layered", "traditional", "naive"}, method))
             m_s.method = static_cast<SynthMethod>(method);
+        t.read_int("start_frame", m_s.start_frame, between(0, 1e8));
         t.finish();
     }
 
@@ -664,6 +685,7 @@ private:
                 m_rep.error(m_rep.loc(*t.get("texture")), "\"", t.key_path("texture"), "\" must not be empty");
             else
                 m.texture = resolve(tex);
+            m.texture_loc = m_rep.loc(*t.get("texture"));
         }
         t.finish();
     }
@@ -917,6 +939,8 @@ private:
     //   shutter                number   motion-blur shutter as a fraction of a frame, [0, 1], default 0
     //   dwaa                   boolean  DWAA-compress beauty RGB (data channels stay lossless), default false
     //   dwaa_level             number   DWA compression level, (0, 1000], default 45
+    //   background             string   "sky" (opaque, A = 1) | "transparent" (A = 0, RGB = 0; still lights)
+    //   ground                 string   "visible" | "shadow_catcher" (shadow channel only) | "hidden"
     void read_render(TableReader t) {
         RenderDesc& r = m_s.render;
         r.loc = t.loc();
@@ -944,12 +968,16 @@ private:
                 m_rep.error(m_rep.loc(*t.get("environment")), "\"render.environment\" must not be empty");
             else
                 r.environment = resolve(env);
+            r.environment_loc = m_rep.loc(*t.get("environment"));
         }
         t.read_number("environment_intensity", r.environment_intensity, at_least(0));
         t.read_number("exposure", r.exposure, between(-30, 30));
         t.read_number("shutter", r.shutter, between(0, 1));
         t.read_bool("dwaa", r.dwaa);
         t.read_number("dwaa_level", r.dwaa_level, open_closed(0, 1000));
+        int choice = 0;
+        if (t.read_choice("background", {"sky", "transparent"}, choice)) r.background = static_cast<Background>(choice);
+        if (t.read_choice("ground", {"visible", "shadow_catcher", "hidden"}, choice)) r.ground = static_cast<GroundMode>(choice);
         t.finish();
     }
 
@@ -1038,6 +1066,29 @@ SourceRef parse_source_ref(const std::string& text, const fs::path& folder, std:
     return ref;
 }
 
+namespace {
+// toml++ descriptions may span lines ("...: expected 'true', saw 't'\n(...)");
+// diagnostics are one line: join the pieces with "; ".
+std::string one_line(std::string_view text) {
+    std::string out;
+    bool pending = false;
+    for (char c : text) {
+        if (c == '\n' || c == '\r') {
+            pending = !out.empty();
+            continue;
+        }
+        if (pending) {
+            while (!out.empty() && out.back() == ' ') out.pop_back();
+            out += "; ";
+            pending = false;
+            if (c == ' ') continue;
+        }
+        out += c;
+    }
+    return out;
+}
+}  // namespace
+
 SceneParseResult parse_scene_string(std::string_view text, const std::string& file, const fs::path& folder) {
     SceneParseResult result;
     result.scene.file = file;
@@ -1047,7 +1098,7 @@ SceneParseResult parse_scene_string(std::string_view text, const std::string& fi
     try {
         root = toml::parse(text, file);
     } catch (const toml::parse_error& e) {
-        rep.error(rep.loc(e.source()), "TOML syntax: ", e.description());
+        rep.error(rep.loc(e.source()), "TOML syntax: ", one_line(e.description()));
         return result;
     }
     SceneReader(rep, result.scene).read(root);

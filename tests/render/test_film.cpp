@@ -37,8 +37,9 @@ RenderScene two_quads() {
     return s;
 }
 
-FrameImage small_frame(const RenderScene& s, int spp = 8) {
+FrameImage small_frame(const RenderScene& s, int spp = 8, bool transparent = false) {
     RenderSettings rs;
+    rs.transparent_background = transparent;
     rs.width = 32;
     rs.height = 24;
     rs.spp = spp;
@@ -66,7 +67,8 @@ TEST(Exr, ChannelsTypesAndMetadataReadBack) {
     EXPECT_EQ(spec.width, 32);
     EXPECT_EQ(spec.height, 24);
     std::vector<std::string> want = {"R", "G", "B", "A", "Z", "N.X", "N.Y", "N.Z", "albedo.R", "albedo.G",
-                                     "albedo.B", "P.X", "P.Y", "P.Z", "motion.X", "motion.Y"};
+                                     "albedo.B", "P.X", "P.Y", "P.Z", "Vector.X", "Vector.Y", "Vector.Z",
+                                     "Vector.W", "forward.u", "forward.v", "backward.u", "backward.v"};
     for (const char* layer : {"CryptoInstance", "CryptoTemplate"})
         for (const char* l : {"00", "01"})
             for (const char* c : {"r", "g", "b", "a"}) want.push_back(std::string(layer) + l + "." + c);
@@ -129,7 +131,8 @@ TEST(Exr, DwaaOnRequestKeepsDataLossless) {
 
 TEST(Cryptomatte, IdsDecodeToTheRightInstance) {
     bltest::TempDir tmp;
-    FrameImage img = small_frame(two_quads(), 16);
+    // Transparent sky: alpha is then the geometry's coverage, which Cryptomatte splits.
+    FrameImage img = small_frame(two_quads(), 16, true);
     fs::path path = tmp / "c.exr";
     write_frame_exr(path, img);
     auto in = OIIO::ImageInput::open(path.string());

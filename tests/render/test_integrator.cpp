@@ -17,8 +17,10 @@ using namespace render;
 
 namespace {
 
+// Transparent sky, so that alpha is the geometry's coverage (tests select by it).
 RenderSettings small(int spp = 32, int len = 6) {
     RenderSettings rs;
+    rs.transparent_background = true;
     rs.width = 32;
     rs.height = 32;
     rs.spp = spp;
@@ -61,9 +63,15 @@ TEST(Furnace, WhiteSphereUnderUniformLightIsOne) {
 TEST(Furnace, GreySphereReflectsItsAlbedo) {
     FrameImage img = render_frame(bltest::furnace_scene(0.5f), 0, small(64));
     EXPECT_NEAR(covered_mean(img, 1), 0.5, 0.006);
-    // Background pixels see the environment itself.
-    EXPECT_FLOAT_EQ(img.rgba[0], 1.0f);
+    // Transparent background: nothing there, premultiplied (RGB = 0 where A = 0).
+    EXPECT_FLOAT_EQ(img.rgba[0], 0.0f);
     EXPECT_FLOAT_EQ(img.rgba[3], 0.0f);
+    // An opaque sky is content: the environment itself, with A = 1 everywhere.
+    RenderSettings rs = small(4);
+    rs.transparent_background = false;
+    FrameImage sky = render_frame(bltest::furnace_scene(0.5f), 0, rs);
+    EXPECT_FLOAT_EQ(sky.rgba[0], 1.0f);
+    for (size_t i = 0; i < sky.pixels(); ++i) ASSERT_EQ(sky.rgba[i * 4 + 3], 1.0f) << i;
 }
 
 // The same furnace lit by a constant lat-long EXR map: exercises map sampling pdfs.
@@ -282,8 +290,11 @@ TEST(Passes, MotionVectorsFollowAMovingCamera) {
     // Right-handed camera looking +z: image right is world -x, so the ball moves
     // right in the image by 0.1 / (depth 3 * tan 15deg) * 16 pixels per frame.
     const float expect = 0.1f / (3.0f * std::tan(15.0f * PI / 180)) * 16;
-    EXPECT_NEAR(img.motion[c * 2], expect, 0.03f);
-    EXPECT_NEAR(img.motion[c * 2 + 1], 0.0f, 1e-3f);
+    // Stored as offsets to the previous and the next frame's position, image axes.
+    EXPECT_NEAR(img.motion[c * 4 + 2], expect, 0.03f);
+    EXPECT_NEAR(img.motion[c * 4 + 3], 0.0f, 1e-3f);
+    EXPECT_NEAR(img.motion[c * 4 + 0], -expect, 0.03f);
+    EXPECT_NEAR(img.motion[c * 4 + 1], 0.0f, 1e-3f);
 }
 
 // Interpolated vertex normals follow the true sphere normal far better than facets.

@@ -19,16 +19,36 @@ TEST(Camera, ProjectionInvertsPinholeRays) {
             EXPECT_NEAR(px, fx, 1e-3);
             EXPECT_NEAR(py, fy, 1e-3);
         }
-    // worldToNDC agrees with the projection: pixel (0,0) corner is NDC (-1, 1).
+    // worldToNDC agrees with the projection, in OpenEXR's NDC: (0,0) at the
+    // upper-left corner, (1,1) at the lower right, y down.
     Mat4 m = world_to_ndc(c, 64, 48);
-    Vec3 o, dir;
-    camera_ray(c, 64, 48, 0, 0, 0, 0, o, dir);
-    Vec3 p = o + dir * 3.0f;
-    float x = m.m[0] * p.x + m.m[1] * p.y + m.m[2] * p.z + m.m[3];
-    float y = m.m[4] * p.x + m.m[5] * p.y + m.m[6] * p.z + m.m[7];
-    float w = m.m[12] * p.x + m.m[13] * p.y + m.m[14] * p.z + m.m[15];
-    EXPECT_NEAR(x / w, -1.0f, 1e-4);
-    EXPECT_NEAR(y / w, 1.0f, 1e-4);
+    for (auto [fx, fy] : {std::pair{0.0f, 0.0f}, {64.0f, 48.0f}, {10.5f, 40.5f}}) {
+        Vec3 o, dir;
+        camera_ray(c, 64, 48, fx, fy, 0, 0, o, dir);
+        Vec3 p = o + dir * 3.0f;
+        float x = m.m[0] * p.x + m.m[1] * p.y + m.m[2] * p.z + m.m[3];
+        float y = m.m[4] * p.x + m.m[5] * p.y + m.m[6] * p.z + m.m[7];
+        float w = m.m[12] * p.x + m.m[13] * p.y + m.m[14] * p.z + m.m[15];
+        EXPECT_NEAR(x / w, fx / 64, 1e-4);
+        EXPECT_NEAR(y / w, fy / 48, 1e-4);
+    }
+    // Invertible: the z row is not zero (4x4 determinant by cofactors of a 2x2 split).
+    auto at = [&](int r, int k) { return double(m.m[r * 4 + k]); };
+    double det = 0;
+    for (int perm = 0; perm < 24; ++perm) {
+        int p[4] = {0, 1, 2, 3}, idx = perm, sign = 1;
+        for (int i = 0; i < 4; ++i) {
+            int j = i + idx % (4 - i);
+            idx /= 4 - i;
+            if (j != i) std::swap(p[i], p[j]), sign = -sign;
+        }
+        det += sign * at(0, p[0]) * at(1, p[1]) * at(2, p[2]) * at(3, p[3]);
+    }
+    EXPECT_GT(std::abs(det), 1e-6);
+    // worldToCamera: OpenEXR's left-handed camera space, +z looks forward.
+    Mat4 wc = world_to_camera(c);
+    Vec3 ahead = c.position + c.forward * 5.0f;
+    EXPECT_NEAR(wc.m[8] * ahead.x + wc.m[9] * ahead.y + wc.m[10] * ahead.z + wc.m[11], 5.0f, 1e-4);
 }
 
 TEST(Camera, ThinLensRaysMeetOnTheFocusPlane) {
@@ -78,6 +98,7 @@ TEST(MotionBlur, MovingEdgesBlurOnlyWithAnOpenShutter) {
     s.camera = bltest::look({0, 6, 0}, {0, 0, 0}, 40, {0, 0, 1});
     s.environment.constant = Color{1};
     RenderSettings rs;
+    rs.transparent_background = true;  // alpha = the ball's coverage
     rs.width = rs.height = 32;
     rs.spp = 32;
     rs.max_path_length = 1;

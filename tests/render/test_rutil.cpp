@@ -13,11 +13,20 @@
 using namespace render;
 
 TEST(Murmur3, ReferenceVectors) {
-    // Published MurmurHash3_x86_32 test values.
-    EXPECT_EQ(murmur3_32("", 0), 0u);
-    EXPECT_EQ(murmur3_32("", 1), 0x514E28B7u);
-    EXPECT_EQ(murmur3_32("hello", 0), 0x248bfa47u);
-    EXPECT_EQ(murmur3_32("The quick brown fox jumps over the lazy dog", 0), 0x2e4ff723u);
+    // Published MurmurHash3_x86_32 test values (seed 0), through OpenEXR's IDManifest.
+    EXPECT_EQ(murmur3_32(""), 0u);
+    EXPECT_EQ(murmur3_32("hello"), 0x248bfa47u);
+    EXPECT_EQ(murmur3_32("The quick brown fox jumps over the lazy dog"), 0x2e4ff723u);
+}
+
+TEST(Murmur3, CryptomatteSpecificationExamples) {
+    // Cryptomatte specification 1.1.0: manifest ids and metadata keys.
+    EXPECT_EQ(hex8(cryptomatte_id("bunny")), "13851a76");
+    EXPECT_EQ(hex8(cryptomatte_id("default")), "42c9679f");
+    EXPECT_EQ(hex8(cryptomatte_id("bunny_porcelain_mat")), "b24b26d4");
+    EXPECT_EQ(cryptomatte_key("CryptoAsset"), "adb0a84");
+    EXPECT_EQ(cryptomatte_key("CryptoMaterial"), "be93ba3");
+    EXPECT_EQ(cryptomatte_key("CryptoObject"), "d593dd7");
 }
 
 TEST(Murmur3, CryptomatteIdsAreFiniteFloats) {

@@ -221,6 +221,8 @@ TEST(SceneParse, EveryKeyIsRead) {
     EXPECT_EQ(s.render.shutter, 0.5);
     EXPECT_TRUE(s.render.dwaa);
     EXPECT_EQ(s.render.dwaa_level, 60);
+    EXPECT_EQ(s.render.background, Background::transparent);
+    EXPECT_EQ(s.render.ground, GroundMode::shadow_catcher);
     ASSERT_TRUE(s.output_folder.has_value());
     EXPECT_EQ(*s.output_folder, (folder / "renders/full").lexically_normal());
 }
