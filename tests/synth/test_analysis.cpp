@@ -186,7 +186,7 @@ TEST(Png, ChecksumsMatchTheirStandards) {
     EXPECT_EQ(adler32(reinterpret_cast<const uint8_t*>(wiki), 9), 0x11E60398u);
 }
 
-TEST(Png, ChunksCarryValidCrcsAndInflateToTheRows) {
+TEST(Png, ChunksCarryValidCrcsAndDecodeToTheImage) {
     RgbImage img(300, 160);
     for (int y = 0; y < img.height; ++y)
         for (int x = 0; x < img.width; ++x) {
@@ -195,39 +195,95 @@ TEST(Png, ChunksCarryValidCrcsAndInflateToTheRows) {
         }
     std::string png = encode_png(img);
     ASSERT_EQ(png.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
-    // Walk the chunks, checking every CRC; gather IDAT.
+    // Walk the chunks, checking every CRC: IHDR first, IEND last, image data between.
     size_t at = 8;
-    std::string idat, types;
+    std::vector<std::string> types;
+    std::string idat;
     while (at + 12 <= png.size()) {
         uint32_t n = be32(png, at);
+        ASSERT_LE(at + 12 + n, png.size());
         std::string type = png.substr(at + 4, 4);
-        types += type + " ";
+        types.push_back(type);
         uint32_t crc = be32(png, at + 8 + n);
         EXPECT_EQ(crc, crc32(reinterpret_cast<const uint8_t*>(png.data() + at + 4), n + 4)) << type;
         if (type == "IHDR") {
             EXPECT_EQ(be32(png, at + 8), 300u);
             EXPECT_EQ(be32(png, at + 12), 160u);
+            EXPECT_EQ(uint8_t(png[at + 16]), 8) << "8-bit";
+            EXPECT_EQ(uint8_t(png[at + 17]), 2) << "RGB";
         }
         if (type == "IDAT") idat += png.substr(at + 8, n);
         at += 12 + n;
     }
     EXPECT_EQ(at, png.size());
-    EXPECT_EQ(types, "IHDR IDAT IEND ");
-    // zlib's own inflate recovers the filtered rows ("up": each byte minus the one above).
+    ASSERT_GE(types.size(), 3u);
+    EXPECT_EQ(types.front(), "IHDR");
+    EXPECT_EQ(types.back(), "IEND");
+    // zlib inflates the image data to one filter byte plus 900 bytes per row.
     std::string raw(size_t(160) * (1 + 300 * 3), '\0');
     uLongf n = uLongf(raw.size());
     ASSERT_EQ(uncompress(reinterpret_cast<Bytef*>(raw.data()), &n, reinterpret_cast<const Bytef*>(idat.data()),
                          uLong(idat.size())),
               Z_OK);
-    ASSERT_EQ(n, raw.size());
-    for (int y = 0; y < 160; ++y) {
-        ASSERT_EQ(raw[size_t(y) * 901], 2) << "row " << y;
-        for (int x = 0; x < 900; x += 37) {
-            uint8_t above = y > 0 ? img.at(0, y - 1)[x] : 0;
-            EXPECT_EQ(uint8_t(raw[size_t(y) * 901 + 1 + size_t(x)]), uint8_t(img.at(0, y)[x] - above));
+    EXPECT_EQ(n, raw.size());
+    EXPECT_EQ(decode_png(png).rgb, img.rgb);
+}
+
+namespace {
+// A PNG of our own making from raw rows (filter byte 0 each): IHDR, IDAT, IEND.
+std::string handmade_png(uint32_t w, uint32_t h, int depth, int color, const std::string& rows) {
+    auto be = [](std::string& o, uint32_t v) {
+        for (int s = 24; s >= 0; s -= 8) o.push_back(char((v >> s) & 0xFF));
+    };
+    auto chunk = [&](std::string& o, const char* type, const std::string& data) {
+        be(o, uint32_t(data.size()));
+        std::string body = std::string(type, 4) + data;
+        o += body;
+        be(o, crc32(reinterpret_cast<const uint8_t*>(body.data()), body.size()));
+    };
+    std::string ihdr;
+    be(ihdr, w);
+    be(ihdr, h);
+    ihdr += char(depth);
+    ihdr += char(color);
+    ihdr += std::string(3, '\0');
+    uLongf zn = compressBound(uLong(rows.size()));
+    std::string z(zn, '\0');
+    EXPECT_EQ(compress(reinterpret_cast<Bytef*>(z.data()), &zn, reinterpret_cast<const Bytef*>(rows.data()), uLong(rows.size())), Z_OK);
+    z.resize(zn);
+    std::string out("\x89PNG\r\n\x1a\n", 8);
+    chunk(out, "IHDR", ihdr);
+    chunk(out, "IDAT", z);
+    chunk(out, "IEND", "");
+    return out;
+}
+}  // namespace
+
+TEST(Png, DecodesGreyAlphaAnd16BitAndRejectsCorruption) {
+    // 2x1 grey + alpha: grey spreads to RGB, alpha is dropped (not composited).
+    std::string ga = handmade_png(2, 1, 8, 4, std::string("\0\x40\x00\xC0\xFF", 5));
+    RgbImage a = decode_png(ga, "ga.png");
+    ASSERT_EQ(a.width, 2);
+    EXPECT_EQ(a.rgb, (std::vector<uint8_t>{0x40, 0x40, 0x40, 0xC0, 0xC0, 0xC0}));
+    // 1x1 16-bit RGB: reduced to 8 bits.
+    std::string rgb16 = handmade_png(1, 1, 16, 2, std::string("\0\xFF\xFF\x00\x00\x80\x80", 7));
+    RgbImage b = decode_png(rgb16, "rgb16.png");
+    ASSERT_EQ(b.rgb.size(), 3u);
+    EXPECT_EQ(b.rgb[0], 255);
+    EXPECT_EQ(b.rgb[1], 0);
+    EXPECT_NEAR(b.rgb[2], 128, 1);
+    // A flipped bit in the image data, a cut file, not a PNG at all: Exit::data.
+    std::string bad = ga;
+    bad[bad.size() - 20] ^= 0x10;
+    for (const std::string& s : {bad, ga.substr(0, 30), std::string("GIF89a")}) {
+        try {
+            decode_png(s, "x.png");
+            ADD_FAILURE() << "accepted a broken PNG";
+        } catch (const Error& e) {
+            EXPECT_EQ(e.code(), Exit::data);
+            EXPECT_NE(e.describe().find("x.png"), std::string::npos) << e.describe();
         }
     }
-    EXPECT_EQ(decode_png(png).rgb, img.rgb);
 }
 
 // ---- metadata ---------------------------------------------------------------------
