@@ -167,7 +167,7 @@ BatchResult render_batch(const RenderScene& scene, const std::vector<int>& frame
             previews.push_back(frame_png_path(out, f));
         }
         result.rendered.push_back(f);
-        progress.frame_done(f, img.build_seconds + img.render_seconds);
+        progress.frame_done(f + out.exr.frame_offset, img.build_seconds + img.render_seconds);
     }
     if (!out.contact_sheet.empty() && !previews.empty()) write_contact_sheet(out.contact_sheet, previews);
     result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

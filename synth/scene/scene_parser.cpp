@@ -501,6 +501,12 @@ private:
         const int s0 = m_s.start_frame;
         if (s0 == 0) return;
         auto shift = [&](auto& keys, const char* what) {
+            // One key is held for all time (a constant `arrow` or `speed` becomes
+            // one key at 0): its frame means nothing.
+            if (keys.size() == 1) {
+                keys[0].frame = 0;
+                return;
+            }
             for (auto& k : keys) {
                 if (k.frame < s0)
                     m_rep.error(k.loc, what, " key frame ", k.frame, " is before scene.start_frame = ", s0);
@@ -508,8 +514,7 @@ private:
             }
         };
         for (auto& f : m_s.forces) shift(f.keys, "force");
-        for (auto& p : m_s.paths)
-            if (p.speed.size() > 1 || (!p.speed.empty() && p.speed[0].frame != 0)) shift(p.speed, "path speed");
+        for (auto& p : m_s.paths) shift(p.speed, "path speed");
         shift(m_s.camera.keys, "camera");
     }
 
@@ -1067,23 +1072,16 @@ SourceRef parse_source_ref(const std::string& text, const fs::path& folder, std:
 }
 
 namespace {
-// toml++ descriptions may span lines ("...: expected 'true', saw 't'\n(...)");
-// diagnostics are one line: join the pieces with "; ".
+// toml++ quotes the characters it saw, line breaks included ("expected 'true',
+// saw 't\n'"): diagnostics are one line, so control characters are escaped.
 std::string one_line(std::string_view text) {
     std::string out;
-    bool pending = false;
     for (char c : text) {
-        if (c == '\n' || c == '\r') {
-            pending = !out.empty();
-            continue;
-        }
-        if (pending) {
-            while (!out.empty() && out.back() == ' ') out.pop_back();
-            out += "; ";
-            pending = false;
-            if (c == ' ') continue;
-        }
-        out += c;
+        if (c == '\n') out += "\\n";
+        else if (c == '\r') out += "\\r";
+        else if (c == '\t') out += "\\t";
+        else if (static_cast<unsigned char>(c) < 0x20) out += '?';
+        else out += c;
     }
     return out;
 }

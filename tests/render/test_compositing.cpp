@@ -6,7 +6,9 @@
 
 #include <OpenImageIO/imageio.h>
 
+#include <array>
 #include <cmath>
+#include <cstring>
 
 #include "film/exr_output.h"
 #include "integrator/path_tracer.h"
@@ -45,8 +47,8 @@ RenderScene rolling_ball() {
     s.ground.material = 1;
     s.camera = bltest::look({0.3f, 2.5f, -5}, {0.3f, 0.4f, 0}, 40);
     s.sun.enabled = true;
-    // High sun behind the camera: the ball's shadow falls on the ground in front of it.
-    s.sun.direction = normalize(Vec3{0.1f, 1.0f, -0.5f});
+    // High sun behind the ball (towards +z): its shadow falls towards the camera.
+    s.sun.direction = normalize(Vec3{0.1f, 1.0f, 0.5f});
     s.environment.kind = EnvironmentDesc::Kind::sky;
     return s;
 }
@@ -62,7 +64,7 @@ RenderSettings settings(bool transparent) {
 }
 
 // One EXR read back whole as float, with its channel indices.
-struct Frame {
+struct ReadFrame {
     OIIO::ImageSpec spec;
     std::vector<float> px;
     float at(int x, int y, const std::string& channel) const {
@@ -72,8 +74,8 @@ struct Frame {
     }
 };
 
-Frame read(const fs::path& path) {
-    Frame f;
+ReadFrame read(const fs::path& path) {
+    ReadFrame f;
     auto in = OIIO::ImageInput::open(path.string());
     EXPECT_TRUE(in) << path;
     if (!in) return f;
@@ -83,7 +85,7 @@ Frame read(const fs::path& path) {
     return f;
 }
 
-Frame render_and_read(const fs::path& dir, const RenderScene& s, int frame, const RenderSettings& rs,
+ReadFrame render_and_read(const fs::path& dir, const RenderScene& s, int frame, const RenderSettings& rs,
                       const ExrOptions& eo = {}) {
     FrameImage img = render_frame(s, frame, rs);
     const fs::path path = dir / ("f" + std::to_string(frame) + ".exr");
@@ -110,12 +112,15 @@ std::array<float, 16> matrix_attr(const OIIO::ImageSpec& spec, const std::string
 
 TEST(Compositing, SkyIsOpaqueContentAndRgbIsPremultiplied) {
     bltest::TempDir tmp;
-    Frame f = render_and_read(tmp.path(), rolling_ball(), 2, settings(false));
+    ReadFrame f = render_and_read(tmp.path(), rolling_ball(), 2, settings(false));
     int sky = 0;
     for (int y = 0; y < f.spec.height; ++y)
         for (int x = 0; x < f.spec.width; ++x) {
             ASSERT_FLOAT_EQ(f.at(x, y, "A"), 1.0f) << x << "," << y;  // sky, ball or ground: all opaque
-            if (f.at(x, y, "Z") > 1e30f) ++sky, ASSERT_GT(f.at(x, y, "B"), 0.05f) << "the sky is in RGB";
+            if (f.at(x, y, "Z") > 1e30f) {
+                ++sky;
+                ASSERT_GT(f.at(x, y, "B"), 0.05f) << "the sky is in RGB";
+            }
         }
     EXPECT_GT(sky, 100);
 }
@@ -123,8 +128,8 @@ TEST(Compositing, SkyIsOpaqueContentAndRgbIsPremultiplied) {
 TEST(Compositing, TransparentBackgroundHasZeroRgbAndAlphaButStillLights) {
     bltest::TempDir tmp;
     const RenderScene s = rolling_ball();
-    Frame f = render_and_read(tmp.path(), s, 2, settings(true));
-    Frame o = render_and_read(tmp.path() / "opaque", s, 2, settings(false));
+    ReadFrame f = render_and_read(tmp.path(), s, 2, settings(true));
+    ReadFrame o = render_and_read(tmp.path() / "opaque", s, 2, settings(false));
     int empty = 0, edge = 0;
     for (int y = 0; y < f.spec.height; ++y)
         for (int x = 0; x < f.spec.width; ++x) {
@@ -136,7 +141,9 @@ TEST(Compositing, TransparentBackgroundHasZeroRgbAndAlphaButStillLights) {
             if (a > 0 && a < 1) ++edge;
             // Premultiplied: over a black plate the frame is itself, and it equals
             // the opaque-sky frame minus the sky's share (1 - A) of each edge pixel.
-            if (a == 1) ASSERT_NEAR(f.at(x, y, "G"), o.at(x, y, "G"), 1e-3f + 1e-3f * o.at(x, y, "G"));
+            if (a == 1) {
+                ASSERT_NEAR(f.at(x, y, "G"), o.at(x, y, "G"), 1e-3f + 1e-3f * o.at(x, y, "G"));
+            }
         }
     EXPECT_GT(empty, 100) << "the sky is transparent";
     EXPECT_GT(edge, 5) << "anti-aliased horizon and ball edges";
@@ -151,12 +158,13 @@ TEST(Compositing, ShadowCatcherWritesOnlyTheShadow) {
     FrameImage img = render_frame(s, 0, settings(true));
     ASSERT_EQ(img.shadow.size(), img.pixels());
     write_frame_exr(tmp / "c.exr", img);
-    Frame f = read(tmp / "c.exr");
+    ReadFrame f = read(tmp / "c.exr");
     ASSERT_GE(f.spec.channelindex("shadow.A"), 0);
-    // The sun (towards +y, -z) casts the ball's umbra onto the ground in front
-    // of it (towards the camera): around (0.06, 0, -0.3) +- 0.6, seen at z = -0.75.
+    // The ball (centre (0, 0.6, 0), radius 0.6) shades an ellipse of the ground
+    // centred on (-0.06, 0, -0.3) that reaches z = -0.97 towards the camera;
+    // z = -0.75 is inside it and in view.
     const auto ndc = matrix_attr(f.spec, "worldtoNDC");
-    const auto under = project(ndc.data(), 0.05f, 0, -0.75f);
+    const auto under = project(ndc.data(), -0.06f, 0, -0.75f);
     const int ux = int(under[0] * f.spec.width), uy = int(under[1] * f.spec.height);
     ASSERT_TRUE(ux >= 0 && ux < f.spec.width && uy >= 0 && uy < f.spec.height);
     // Ground pixels: no RGB, no alpha; shadowed (1 = full shadow) near the contact, lit (0) far away.
@@ -190,7 +198,7 @@ TEST(Compositing, HeaderFollowsOpenExrDefinitions) {
     ExrOptions eo;
     eo.frame_offset = 1001;
     eo.fps = 24000.0 / 1001.0;
-    Frame f = render_and_read(tmp.path(), rolling_ball(), 3, settings(true), eo);
+    ReadFrame f = render_and_read(tmp.path(), rolling_ball(), 3, settings(true), eo);
     // worldToNDC: P at a pixel fully on the ball projects to that pixel's centre,
     // (0,0) upper left, (1,1) lower right.
     const auto ndc = matrix_attr(f.spec, "worldtoNDC");
@@ -241,7 +249,7 @@ TEST(Compositing, MotionVectorsPointAtTheNeighbouringFrames) {
     bltest::TempDir tmp;
     const RenderScene s = rolling_ball();
     const RenderSettings rs = settings(true);
-    Frame f = render_and_read(tmp.path(), s, 3, rs);
+    ReadFrame f = render_and_read(tmp.path(), s, 3, rs);
     const auto ndc = matrix_attr(f.spec, "worldtoNDC");  // the camera is static: the same every frame
     const int W = f.spec.width, H = f.spec.height;
     int checked = 0;
@@ -273,8 +281,8 @@ TEST(Compositing, MotionVectorsPointAtTheNeighbouringFrames) {
     mean_forward_u /= checked;
     // Independently of the matrices: the ball's silhouette in the next frame
     // has moved by the mean forward vector.
-    Frame g = render_and_read(tmp.path(), s, 4, rs);
-    auto centroid_x = [&](const Frame& fr) {
+    ReadFrame g = render_and_read(tmp.path(), s, 4, rs);
+    auto centroid_x = [&](const ReadFrame& fr) {
         double sx = 0, n = 0;
         for (int y = 0; y < H; ++y)
             for (int x = 0; x < W; ++x)

@@ -200,6 +200,7 @@ TEST(BlenderExport, ExportSceneReimportsInEveryFormatLikeExport) {
         auto r = run_synth("-q export-scene " + scene + " --format " + fmt + " -o " + file.string() + out);
         // Blender builds without Alembic / USD (Debian's) are refused up front, clearly.
         const bool has_module =
+            std::string(fmt) == "blend" ||
             run_command(std::string("blender -b --factory-startup -noaudio --python-expr \"import bpy, sys; sys.exit(0 if "
                                     "bpy.app.build_options.") +
                         (std::string(fmt) == "abc" ? "alembic" : "usd") + " else 3)\"")

@@ -1,6 +1,7 @@
 // Scene keys and command-line habits for compositing: start_frame numbering,
 // background / ground choices, one-line TOML errors, --version, -q, render
 // inputs checked by `run`, and `export`'s OBJ parts.
+#include <algorithm>
 #include <fstream>
 #include <regex>
 
@@ -67,20 +68,23 @@ keys = [ { frame = 1010 }, { frame = 1090, position = [1, 2, 3] } ]
     EXPECT_EQ(r.scene.camera.keys[0].frame, 9);
     EXPECT_EQ(r.scene.camera.keys[1].frame, 89);
     // Default 0: keys as written.
-    auto d = parse("[camera]\nkeys = [ { frame = 5 } ]\n");
+    auto d = parse("[camera]\nkeys = [ { frame = 5 }, { frame = 9 } ]\n");
     ASSERT_TRUE(d.ok()) << errors(d);
     EXPECT_EQ(d.scene.start_frame, 0);
     EXPECT_EQ(d.scene.camera.keys[0].frame, 5);
+    // A constant arrow (one key, held) is fine whatever start_frame is.
+    auto c = parse("[scene]\nstart_frame = 1001\n[[force]]\nposition = [0, 0, 0]\narrow = [0.5, 0, 0]\n");
+    ASSERT_TRUE(c.ok()) << errors(c);
 }
 
 TEST(SceneKeys, KeyBeforeStartFrameAndBadChoicesAreErrorsWithTheirLine) {
-    auto r = parse("[scene]\nstart_frame = 1001\n[camera]\nkeys = [ { frame = 12 } ]\n");
+    auto r = parse("[scene]\nstart_frame = 1001\n[camera]\nkeys = [ { frame = 12 }, { frame = 1020 } ]\n");
     ASSERT_FALSE(r.ok());
     EXPECT_NE(errors(r).find("s.toml:5:"), std::string::npos) << errors(r);
     EXPECT_NE(errors(r).find("before scene.start_frame = 1001"), std::string::npos) << errors(r);
     auto b = parse("[render]\nbackground = \"transparnt\"\nground = \"catcher\"\n");
     ASSERT_FALSE(b.ok());
-    EXPECT_NE(errors(b).find("s.toml:3:14: \"render.background\" = \"transparnt\" is not one of \"sky\", \"transparent\"; "
+    EXPECT_NE(errors(b).find("s.toml:3:14: error: \"render.background\" = \"transparnt\" is not one of \"sky\", \"transparent\"; "
                              "did you mean \"transparent\"?"),
               std::string::npos)
         << errors(b);
@@ -97,7 +101,7 @@ TEST(SceneKeys, TomlSyntaxErrorsAreOneLineWithFileLineColumn) {
     ASSERT_FALSE(r.diagnostics.empty());
     const std::string line = r.diagnostics[0].str();
     EXPECT_EQ(line.find('\n'), std::string::npos) << line;
-    EXPECT_TRUE(std::regex_search(line, std::regex("^bad\\.toml:3:[0-9]+: TOML syntax: "))) << line;
+    EXPECT_TRUE(std::regex_search(line, std::regex("^bad\\.toml:3:[0-9]+: error: TOML syntax: "))) << line;
     // Through the CLI: one "error:" line.
     bltest::TempDir dir;
     std::ofstream(dir / "bad.toml") << "version = 1\n[scene]\nname = tiny\n";
