@@ -7,6 +7,7 @@
 #include <cfloat>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 
 #include "base/error.h"
 #include "base/log.h"
@@ -457,7 +458,11 @@ struct FrameRenderer::Impl {
         rtcInitIntersectContext(&coherent);
         coherent.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
         const float inv_spp = 1.0f / rs.spp;
+        // Lanes outside the image are masked off but still read by Embree's
+        // packet checks: start from a defined (empty) ray in every lane.
         alignas(64) RTCRayHit16 packet;
+        std::memset(&packet, 0, sizeof packet);
+        for (int lane = 0; lane < LANES; ++lane) packet.ray.tfar[lane] = -INFINITY;
         Vec3 org[LANES], dir[LANES];
         float times[LANES];
         for (int s = 0; s < rs.spp; ++s) {

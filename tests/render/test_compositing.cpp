@@ -53,6 +53,12 @@ RenderScene rolling_ball() {
     return s;
 }
 
+// The same, the camera raised so that the sky fills the top of the frame.
+RenderScene with_sky(RenderScene s) {
+    s.camera = bltest::look({0.3f, 2.5f, -5}, {0.3f, 1.5f, 0}, 40);
+    return s;
+}
+
 RenderSettings settings(bool transparent) {
     RenderSettings rs;
     rs.width = 96;
@@ -73,6 +79,12 @@ struct ReadFrame {
         return c < 0 ? 0.0f : px[(size_t(y) * spec.width + x) * spec.nchannels + c];
     }
 };
+
+// Pixels wholly on the ball: every sample hit it (rank-0 Cryptomatte coverage 1),
+// so P, Z and the vectors describe one surface, not a mix with the ground.
+bool on_ball(const ReadFrame& f, int x, int y) {
+    return f.at(x, y, "CryptoInstance00.g") == 1.0f && f.at(x, y, "P.Y") > 0.05f;
+}
 
 ReadFrame read(const fs::path& path) {
     ReadFrame f;
@@ -112,7 +124,7 @@ std::array<float, 16> matrix_attr(const OIIO::ImageSpec& spec, const std::string
 
 TEST(Compositing, SkyIsOpaqueContentAndRgbIsPremultiplied) {
     bltest::TempDir tmp;
-    ReadFrame f = render_and_read(tmp.path(), rolling_ball(), 2, settings(false));
+    ReadFrame f = render_and_read(tmp.path(), with_sky(rolling_ball()), 2, settings(false));
     int sky = 0;
     for (int y = 0; y < f.spec.height; ++y)
         for (int x = 0; x < f.spec.width; ++x) {
@@ -127,7 +139,7 @@ TEST(Compositing, SkyIsOpaqueContentAndRgbIsPremultiplied) {
 
 TEST(Compositing, TransparentBackgroundHasZeroRgbAndAlphaButStillLights) {
     bltest::TempDir tmp;
-    const RenderScene s = rolling_ball();
+    const RenderScene s = with_sky(rolling_ball());
     ReadFrame f = render_and_read(tmp.path(), s, 2, settings(true));
     ReadFrame o = render_and_read(tmp.path() / "opaque", s, 2, settings(false));
     int empty = 0, edge = 0;
@@ -206,15 +218,16 @@ TEST(Compositing, HeaderFollowsOpenExrDefinitions) {
     int checked = 0;
     for (int y = 0; y < f.spec.height; ++y)
         for (int x = 0; x < f.spec.width; ++x) {
-            if (f.at(x, y, "A") < 1) continue;
+            if (!on_ball(f, x, y)) continue;
             const float px = f.at(x, y, "P.X"), py = f.at(x, y, "P.Y"), pz = f.at(x, y, "P.Z");
-            if (py < 0.05f) continue;  // the ball only: the ground is flat but P averages over depth
             const auto p = project(ndc.data(), px, py, pz);
             ASSERT_NEAR(p[0] * f.spec.width, x + 0.5f, 0.2f) << x << "," << y;
             ASSERT_NEAR(p[1] * f.spec.height, y + 0.5f, 0.2f) << x << "," << y;
-            // worldToCamera: left-handed, +z forward, so depth Z equals camera z.
+            // worldToCamera: left-handed, +z forward, so camera z is the view depth;
+            // Z is the nearest depth of the pixel's samples, P their mean.
             const auto c = project(cam.data(), px, py, pz);
-            EXPECT_NEAR(c[2], f.at(x, y, "Z"), 0.05f);
+            EXPECT_GE(c[2], f.at(x, y, "Z") - 1e-3f);
+            EXPECT_LT(c[2], f.at(x, y, "Z") + 0.15f);
             ++checked;
         }
     EXPECT_GT(checked, 100);
@@ -242,7 +255,7 @@ TEST(Compositing, HeaderFollowsOpenExrDefinitions) {
     EXPECT_EQ(r[0], 24000);
     EXPECT_EQ(r[1], 1001);
     EXPECT_EQ(f.spec.get_int_attribute("backlot/frame"), 1004);
-    EXPECT_EQ(f.spec.get_string_attribute("Software").rfind("Backlot ", 0), 0u) << f.spec.get_string_attribute("Software");
+    EXPECT_EQ(f.spec.get_string_attribute("software").rfind("Backlot ", 0), 0u) << f.spec.get_string_attribute("software");
 }
 
 TEST(Compositing, MotionVectorsPointAtTheNeighbouringFrames) {
@@ -256,7 +269,7 @@ TEST(Compositing, MotionVectorsPointAtTheNeighbouringFrames) {
     double mean_forward_u = 0;
     for (int y = 0; y < H; ++y)
         for (int x = 0; x < W; ++x) {
-            if (f.at(x, y, "A") < 1 || f.at(x, y, "P.Y") < 0.05f) continue;  // pixels fully on the ball
+            if (!on_ball(f, x, y)) continue;
             const float px = f.at(x, y, "P.X"), py = f.at(x, y, "P.Y"), pz = f.at(x, y, "P.Z");
             // Where the point seen here is one frame later / earlier, in pixels (y down).
             const auto next = project(ndc.data(), px + BALL_SPEED, py, pz);
@@ -286,7 +299,7 @@ TEST(Compositing, MotionVectorsPointAtTheNeighbouringFrames) {
         double sx = 0, n = 0;
         for (int y = 0; y < H; ++y)
             for (int x = 0; x < W; ++x)
-                if (fr.at(x, y, "P.Y") > 0.05f && fr.at(x, y, "A") > 0) sx += (x + 0.5) * fr.at(x, y, "A"), n += fr.at(x, y, "A");
+                if (on_ball(fr, x, y)) sx += x + 0.5, n += 1;
         return sx / n;
     };
     const double moved = centroid_x(g) - centroid_x(f);

@@ -47,7 +47,9 @@ struct ThreadCap {
 
 // White furnace: an albedo-1 diffuse sphere under radiance 1 is invisible.
 TEST(Furnace, WhiteSphereUnderUniformLightIsOne) {
-    FrameImage img = render_frame(bltest::furnace_scene(1.0f), 0, small(64));
+    RenderSettings rs = small(64);
+    rs.transparent_background = false;  // every pixel, sphere or sky, is radiance 1
+    FrameImage img = render_frame(bltest::furnace_scene(1.0f), 0, rs);
     int n = 0;
     for (int c = 0; c < 3; ++c) {
         double m = covered_mean(img, c, &n);
