@@ -255,7 +255,8 @@ TEST(Compositing, HeaderFollowsOpenExrDefinitions) {
     EXPECT_EQ(r[0], 24000);
     EXPECT_EQ(r[1], 1001);
     EXPECT_EQ(f.spec.get_int_attribute("backlot/frame"), 1004);
-    EXPECT_EQ(f.spec.get_string_attribute("software").rfind("Backlot ", 0), 0u) << f.spec.get_string_attribute("software");
+    const std::string software = f.spec.get_string_attribute("software");
+    EXPECT_EQ(software.substr(0, 8), "Backlot ") << software;
 }
 
 TEST(Compositing, MotionVectorsPointAtTheNeighbouringFrames) {
