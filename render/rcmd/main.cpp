@@ -25,6 +25,7 @@
 #include "base/file_util.h"
 #include "base/log.h"
 #include "base/parallel.h"
+#include "base/version.h"
 #include "film/exr_output.h"
 #include "integrator/path_tracer.h"
 #include "batch/batch.h"
@@ -169,21 +170,29 @@ int run_scene(const SceneArgs& a, RenderSettings settings) {
     settings.preview = a.preview;
     settings.motion_blur = rd.shutter > 0;
     settings.geometry_cache_mb = rd.geometry_cache_mb;
+    settings.transparent_background = rd.background == synth::Background::transparent;
     settings.validate();
     const bool dwaa = rd.dwaa;
     const int dwaa_level = int(rd.dwaa_level);
 
-    std::vector<int> frames = a.frames.empty() ? parse_frame_range("0-" + std::to_string(scene_frames - 1))
+    // --frames counts in the scene's numbers (start_frame on); the renderer from 0.
+    const int first = files->scene.start_frame, last = files->scene.start_frame + scene_frames - 1;
+    std::vector<int> frames = a.frames.empty() ? parse_frame_range(std::to_string(first) + "-" + std::to_string(last))
                                                : parse_frame_range(a.frames);
-    for (int f : frames)
-        if (f < 0 || f >= scene_frames)
-            synth::fail(Exit::usage, {}, "frame ", f, " is outside the scene's frames 0..", scene_frames - 1);
+    for (int& f : frames) {
+        if (f < first || f > last)
+            synth::fail(Exit::usage, {}, "frame ", f, " is outside the scene's frames ", first, "..", last);
+        f -= first;
+    }
     int k = 1, n = 1;
     if (!a.chunk.empty()) std::tie(k, n) = parse_chunk(a.chunk);
     frames = chunk_frames(frames, k, n);
     synth::RenderOverrides ro = po.render;
     ro.frames = int64_t(frames.size());
-    synth::enforce_budget(d, synth::estimate_budget(d, synth::template_sizes(*prepared), ro), a.force);
+    std::vector<synth::TemplateSize> sizes;
+    for (const synth::BankTemplate& t : files->bank.templates)
+        sizes.push_back({t.num_vertices, int64_t(t.triangles.size()), t.num_frames});
+    synth::enforce_budget(desc, synth::estimate_budget(desc, sizes, ro), a.force);
 
     SceneForRender sfr = build_render_scene(std::move(*files), out_dir);
     if (!a.vp.empty() || !a.vi.empty()) {
@@ -204,6 +213,8 @@ int run_scene(const SceneArgs& a, RenderSettings settings) {
     out.skip_existing = a.skip_existing;
     out.exr.compression = dwaa ? "dwaa" : a.compression;
     out.exr.dwa_level = dwaa_level;
+    out.exr.frame_offset = files->scene.start_frame;
+    out.exr.fps = files->scene.fps;
     // One contact sheet per chunk, so farm tasks never write the same file.
     out.contact_sheet = out_dir / (n > 1 ? "contact_sheet." + std::to_string(k) + "of" + std::to_string(n) + ".png"
                                                    : std::string("contact_sheet.png"));
@@ -229,6 +240,7 @@ int main(int argc, char** argv) {
     float fov = 40;
     int threads = 0, repeat = 1;
     bool json = false, quiet = false, preview = false, no_instancing = false, verbose = false;
+    app.set_version_flag("--version", std::string("backlot-render ") + synth::BACKLOT_VERSION);
     RenderSettings settings;
     SceneArgs sa;
     app.add_option("SCENE", sa.scene, "scene file (TOML)");

@@ -151,6 +151,8 @@ RenderSceneFile make_render_scene_file(const PreparedScene& ps, const Plan& plan
     rs.name = d.name;
     rs.seed = d.seed;
     rs.frames = d.frames;
+    rs.start_frame = d.start_frame;
+    rs.fps = d.fps;
     for (size_t ti = 0; ti < d.templates.size(); ++ti) {
         const TemplateDesc& t = d.templates[ti];
         TemplateLook look;
@@ -309,6 +311,8 @@ std::string encode_render_scene(const RenderSceneFile& rs) {
     w.pod(d.sun.direction), w.pod(d.sun.angular_diameter_deg), w.pod(d.sun.intensity);
     w.str(d.environment.string());
     w.pod(d.environment_intensity), w.pod(d.exposure), w.pod(d.shutter), w.pod(uint8_t(d.dwaa)), w.pod(d.dwaa_level);
+    w.pod(uint8_t(d.background)), w.pod(uint8_t(d.ground)), w.pod(d.max_memory_gb), w.pod(d.max_rays);
+    w.pod(int32_t(rs.start_frame)), w.pod(rs.fps);
     return finish(w);
 }
 
@@ -363,6 +367,13 @@ RenderSceneFile decode_render_scene(const std::string& bytes, const std::string&
     d.environment_intensity = r.pod<double>(), d.exposure = r.pod<double>(), d.shutter = r.pod<double>();
     d.dwaa = r.pod<uint8_t>() != 0;
     d.dwaa_level = r.pod<double>();
+    const uint8_t background = r.pod<uint8_t>(), ground = r.pod<uint8_t>();
+    if (background > uint8_t(Background::transparent)) r.bad("background");
+    if (ground > uint8_t(GroundMode::hidden)) r.bad("ground");
+    d.background = Background(background), d.ground = GroundMode(ground);
+    d.max_memory_gb = r.pod<double>(), d.max_rays = r.pod<double>();
+    rs.start_frame = r.pod<int32_t>();
+    rs.fps = r.pod<double>();
     if (!r.in.done()) r.bad("trailing bytes");
     return rs;
 }

@@ -488,6 +488,7 @@ public:
         if (auto t = top.get_table("render")) read_render(TableReader(m_rep, *t, "render", "[render]"));
         if (auto t = top.get_table("output")) read_output(TableReader(m_rep, *t, "output", "[output]"));
         top.finish();
+        shift_keys_to_start_frame();
         warn_unused_templates();
         // The default sun direction is written readably, not as a unit vector.
         Vec3d& sun = m_s.render.sun.direction;
@@ -499,6 +500,29 @@ private:
     Reporter& m_rep;
     SceneDesc& m_s;
     std::vector<std::string> m_bad_kind;  // templates whose kind was invalid: no follow-up errors
+
+    // Scene-time keys are written in the scene's frame numbers (start_frame on);
+    // everything after the parser counts frames from 0.
+    void shift_keys_to_start_frame() {
+        const int s0 = m_s.start_frame;
+        if (s0 == 0) return;
+        auto shift = [&](auto& keys, const char* what) {
+            // One key is held for all time (a constant `arrow` or `speed` becomes
+            // one key at 0): its frame means nothing.
+            if (keys.size() == 1) {
+                keys[0].frame = 0;
+                return;
+            }
+            for (auto& k : keys) {
+                if (k.frame < s0)
+                    m_rep.error(k.loc, what, " key frame ", k.frame, " is before scene.start_frame = ", s0);
+                k.frame -= s0;
+            }
+        };
+        for (auto& f : m_s.forces) shift(f.keys, "force");
+        for (auto& p : m_s.paths) shift(p.speed, "path speed");
+        shift(m_s.camera.keys, "camera");
+    }
 
     void warn_unused_templates() {
         std::vector<bool> used(m_s.templates.size(), false);
@@ -551,6 +575,7 @@ private:
     //   fps     number   output frame rate, (0, 1000], default 24
     //   seed    integer  seed of every random choice, >= 0, default 0
     //   method  string   "layered" (default) | "traditional" | "naive"
+    //   start_frame integer number of the first frame (files, --frames, keys, EXR headers), [0, 1e8], default 0
     void read_scene(TableReader t) {
         m_s.name = default_name();
         std::string name;
@@ -570,6 +595,7 @@ private:
         int method = 0;
         if (t.read_choice("method", {"layered", "traditional", "naive"}, method))
             m_s.method = static_cast<SynthMethod>(method);
+        t.read_int("start_frame", m_s.start_frame, between(0, 1e8));
         t.finish();
     }
 
@@ -670,6 +696,7 @@ private:
                 m_rep.error(m_rep.loc(*t.get("texture")), "\"", t.key_path("texture"), "\" must not be empty");
             else
                 m.texture = resolve(tex);
+            m.texture_loc = m_rep.loc(*t.get("texture"));
         }
         t.finish();
     }
@@ -926,6 +953,8 @@ private:
     //   dwaa_level             number   DWA compression level, (0, 1000], default 45
     //   max_memory_gb          number   budget: refuse scenes estimated above it (GB), [0, 1e6], 0 = physical memory
     //   max_rays               number   budget: refuse scenes estimated above it (rays), (0, 1e21], default 1e15
+    //   background             string   "sky" (opaque, A = 1) | "transparent" (A = 0, RGB = 0; still lights)
+    //   ground                 string   "visible" | "shadow_catcher" (shadow channel only) | "hidden"
     void read_render(TableReader t) {
         RenderDesc& r = m_s.render;
         r.loc = t.loc();
@@ -954,6 +983,7 @@ private:
                 m_rep.error(m_rep.loc(*t.get("environment")), "\"render.environment\" must not be empty");
             else
                 r.environment = resolve(env);
+            r.environment_loc = m_rep.loc(*t.get("environment"));
         }
         t.read_number("environment_intensity", r.environment_intensity, between(0, MAX_INTENSITY));
         t.read_number("exposure", r.exposure, between(-30, 30));
@@ -962,6 +992,9 @@ private:
         t.read_number("dwaa_level", r.dwaa_level, open_closed(0, 1000));
         t.read_number("max_memory_gb", r.max_memory_gb, between(0, 1e6));
         t.read_number("max_rays", r.max_rays, open_closed(0, 1e21));
+        int choice = 0;
+        if (t.read_choice("background", {"sky", "transparent"}, choice)) r.background = static_cast<Background>(choice);
+        if (t.read_choice("ground", {"visible", "shadow_catcher", "hidden"}, choice)) r.ground = static_cast<GroundMode>(choice);
         t.finish();
     }
 
@@ -1050,6 +1083,22 @@ SourceRef parse_source_ref(const std::string& text, const fs::path& folder, std:
     return ref;
 }
 
+namespace {
+// toml++ quotes the characters it saw, line breaks included ("expected 'true',
+// saw 't\n'"): diagnostics are one line, so control characters are escaped.
+std::string one_line(std::string_view text) {
+    std::string out;
+    for (char c : text) {
+        if (c == '\n') out += "\\n";
+        else if (c == '\r') out += "\\r";
+        else if (c == '\t') out += "\\t";
+        else if (static_cast<unsigned char>(c) < 0x20) out += '?';
+        else out += c;
+    }
+    return out;
+}
+}  // namespace
+
 SceneParseResult parse_scene_string(std::string_view text, const std::string& file, const fs::path& folder) {
     SceneParseResult result;
     result.scene.file = file;
@@ -1063,7 +1112,7 @@ SceneParseResult parse_scene_string(std::string_view text, const std::string& fi
     try {
         root = toml::parse(text, file);
     } catch (const toml::parse_error& e) {
-        rep.error(rep.loc(e.source()), "TOML syntax: ", e.description());
+        rep.error(rep.loc(e.source()), "TOML syntax: ", one_line(e.description()));
         return result;
     }
     SceneReader(rep, result.scene).read(root);
