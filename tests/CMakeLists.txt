@@ -26,7 +26,8 @@ if(render_test_srcs)
   if(TARGET backlot-render)
     add_dependencies(render_tests backlot-render)
   endif()
-  gtest_discover_tests(render_tests DISCOVERY_TIMEOUT 60)
+  # Label "render": scripts/test reruns these under each Embree ISA the CPU has.
+  gtest_discover_tests(render_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS render)
 endif()
 
 # A real single-node Slurm cluster (skips without root or Slurm).

@@ -27,17 +27,32 @@ struct BatchOutput {
     std::string prefix = "scene";
     int pad = 4;
     ExrOptions exr;
-    bool skip_existing = false;  ///< keep complete frames (resume)
+    bool skip_existing = false;  ///< keep complete, current frames (resume)
     std::filesystem::path contact_sheet;  ///< PNG of this batch's previews ("" = none)
+    /// What the meshes' evaluate callbacks show (the plan), for frame_identity.
+    std::string plan_identity;
+    /// Frame claims (flock files); "" = <frames_dir>/../.locks.
+    std::filesystem::path lock_dir;
 };
 
 std::filesystem::path frame_exr_path(const BatchOutput& out, int frame);
 std::filesystem::path frame_png_path(const BatchOutput& out, int frame);
 
-/// A frame counts as done when its EXR exists, its header reads with the
-/// expected size and every scanline block is present; a 0-byte, truncated or
-/// unreadable file is missing.
-bool frame_is_complete(const std::filesystem::path& exr, int width, int height);
+/// A frame counts as done when its EXR exists, has the expected size, every
+/// byte matches the checksum in its header and, unless `identity` is "", its
+/// identity attribute is `identity` (else it is stale). A 0-byte, truncated,
+/// damaged, foreign or unreadable file is missing.
+bool frame_is_complete(const std::filesystem::path& exr, int width, int height, const std::string& identity = "");
+
+/// Hex digest of everything a frame's pixels and channels depend on: the plan
+/// (`plan_identity`, which must cover meshes driven by callbacks), the render
+/// scene's materials, textures, camera, lights and static meshes, and the
+/// settings and EXR options that change output (not threads or tiles).
+std::string frame_identity(const RenderScene& scene, const RenderSettings& settings, const ExrOptions& exr,
+                           const std::string& plan_identity);
+
+/// The lock file that claims `frame` while a process renders it.
+std::filesystem::path frame_lock_path(const BatchOutput& out, int frame);
 
 struct BatchResult {
     std::vector<int> rendered, skipped;
@@ -45,7 +60,10 @@ struct BatchResult {
 };
 
 /// Render `frames` in order with one FrameRenderer (BVH buffers reused), writing
-/// each frame atomically before the next starts.
+/// each frame atomically before the next starts. Processes sharing an output
+/// folder (farm chunks, a repeated command) claim each frame with a lock: a
+/// frame another process is rendering is waited for at the end and kept when it
+/// comes out complete and current. Temp files of dead processes are removed.
 BatchResult render_batch(const RenderScene& scene, const std::vector<int>& frames,
                          const RenderSettings& settings, const BatchOutput& out);
 

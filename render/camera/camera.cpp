@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "base/error.h"
+
 namespace render {
 
 CameraState evaluate_camera(const CameraDesc& desc, double time) {
@@ -37,6 +39,58 @@ CameraState evaluate_camera(const CameraDesc& desc, double time) {
     c.focus_distance = k.focus_distance > 0 ? k.focus_distance : length(k.look_at - k.position);
     if (!(c.focus_distance > 0)) c.focus_distance = 1;
     return c;
+}
+
+namespace {
+
+// Embree's limit on ray origins (see integrator/ray_check.h), with room for lens offsets.
+constexpr float CAMERA_COORD_LIMIT = 1e18f;
+
+bool bounded(Vec3 v, float limit) {
+    return std::abs(v.x) <= limit && std::abs(v.y) <= limit && std::abs(v.z) <= limit;
+}
+
+}  // namespace
+
+std::string camera_problem(const CameraState& cam) {
+    if (!bounded(cam.position, CAMERA_COORD_LIMIT)) return "has a non-finite or huge position";
+    // evaluate_camera normalizes a zero forward to +z, so compare with the raw basis.
+    if (!is_finite(cam.forward) || !is_finite(cam.right) || !is_finite(cam.up) ||
+        std::abs(length(cam.right) - 1) > 1e-3f || std::abs(length(cam.up) - 1) > 1e-3f)
+        return "has no view direction: look_at equals its position, is too far from it, or up is parallel to the view";
+    if (!(cam.tan_half_fov > 0) || !std::isfinite(cam.tan_half_fov))
+        return "has a field of view outside (0, 180) degrees";
+    if (!(cam.aperture_radius >= 0) || !(cam.aperture_radius <= CAMERA_COORD_LIMIT))
+        return "has a negative, non-finite or huge aperture";
+    if (!(cam.focus_distance > 0) || !(cam.focus_distance <= CAMERA_COORD_LIMIT))
+        return "has a non-positive, non-finite or huge focus distance";
+    return "";
+}
+
+std::string camera_desc_problem(const CameraDesc& desc) {
+    if (!std::isfinite(desc.shutter_open) || !std::isfinite(desc.shutter_close) ||
+        desc.shutter_open > desc.shutter_close || desc.shutter_close - desc.shutter_open > 1e6f)
+        return synth::str_cat("shutter [", desc.shutter_open, ", ", desc.shutter_close,
+                              "] is not a finite interval with open <= close");
+    for (size_t i = 0; i < desc.keys.size(); ++i) {
+        const CameraKey& k = desc.keys[i];
+        auto key = [&](const char* what) { return synth::str_cat("key ", i, " (time ", k.time, "): ", what); };
+        if (!std::isfinite(k.time)) return key("time is not finite");
+        if (i > 0 && k.time < desc.keys[i - 1].time) return key("keys are not sorted by time");
+        if (!bounded(k.position, CAMERA_COORD_LIMIT)) return key("position is non-finite or huge");
+        if (!bounded(k.look_at, CAMERA_COORD_LIMIT)) return key("look_at is non-finite or huge");
+        if (!bounded(k.up, CAMERA_COORD_LIMIT) || !(dot(k.up, k.up) > 0)) return key("up is zero, non-finite or huge");
+        const Vec3 view = k.look_at - k.position;
+        if (!(dot(view, view) > 0)) return key("look_at equals position");
+        if (!(length(cross(normalize(view), normalize(k.up))) > 1e-6f))
+            return key("up is parallel to the view direction");
+        if (!(k.fov_deg > 0 && k.fov_deg < 180)) return key("fov_deg must be in (0, 180)");
+        if (!(k.aperture_radius >= 0 && k.aperture_radius <= CAMERA_COORD_LIMIT))
+            return key("aperture must be finite and >= 0");
+        if (!(k.focus_distance >= 0 && k.focus_distance <= CAMERA_COORD_LIMIT))
+            return key("focus distance must be finite and >= 0");
+    }
+    return "";
 }
 
 void camera_ray(const CameraState& cam, int width, int height, float fx, float fy, float lu,

@@ -2,6 +2,7 @@
 // world (right = forward x up).
 #pragma once
 
+#include <string>
 #include <vector>
 
 #include "util/vec.h"
@@ -34,6 +35,14 @@ struct CameraState {
 };
 
 CameraState evaluate_camera(const CameraDesc& desc, double time);
+
+/// "" when `cam` can make valid rays, else what is wrong ("has look_at equal to
+/// its position", ...), to follow "the camera at frame F".
+std::string camera_problem(const CameraState& cam);
+
+/// "" when every key and the shutter are usable numbers, else what is wrong
+/// (a key's non-finite or huge position, a field of view outside (0, 180), ...).
+std::string camera_desc_problem(const CameraDesc& desc);
 
 /// Primary ray through film point (fx, fy) in pixels of a width by height image,
 /// lens sample (lu, lv) in [0,1)^2. Direction is normalized.

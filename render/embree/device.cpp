@@ -2,6 +2,8 @@
 
 #include <embree3/rtcore.h>
 
+#include <cstdlib>
+
 #include "base/error.h"
 #include "base/log.h"
 
@@ -26,13 +28,44 @@ void error_callback(void* user, RTCError code, const char* str) {
     static_cast<Device*>(user)->record_error(static_cast<int>(code), str);
 }
 
+const char* env_or_empty(const char* name) {
+    const char* v = std::getenv(name);
+    return v ? v : "";
+}
+
 }  // namespace
 
+std::string embree_config(const std::string& base) {
+    std::string config = base;
+    auto append = [&](const std::string& item) {
+        if (item.empty()) return;
+        if (!config.empty()) config += ",";
+        config += item;
+    };
+    const std::string isa = env_or_empty(ISA_ENV);
+    if (!isa.empty()) {
+        bool known = false;
+        for (const char* name : EMBREE_ISAS) known = known || isa == name;
+        if (!known)
+            synth::fail(synth::Exit::usage, synth::FileLoc{ISA_ENV}, "'", isa,
+                        "' is not an Embree ISA (sse2, sse4.2, avx, avx2 or avx512)");
+        append("isa=" + isa);
+    }
+    append(env_or_empty(CONFIG_ENV));
+    return config;
+}
+
 Device::Device(const std::string& config) {
-    m_device = rtcNewDevice(config.empty() ? nullptr : config.c_str());
-    if (!m_device)
-        synth::fail(synth::Exit::internal, synth::FileLoc{}, "cannot create the Embree device: ",
-                    error_name(rtcGetDeviceError(nullptr)));
+    const std::string full = embree_config(config);
+    m_device = rtcNewDevice(full.empty() ? nullptr : full.c_str());
+    if (!m_device) {
+        const RTCError code = rtcGetDeviceError(nullptr);
+        // A forced ISA this CPU lacks, or a bad config string, is the user's setting, not a bug.
+        if (full != config)
+            synth::fail(synth::Exit::usage, synth::FileLoc{}, "Embree refuses the device configuration '", full,
+                        "' (", error_name(code), "; set by ", ISA_ENV, " / ", CONFIG_ENV, ")");
+        synth::fail(synth::Exit::internal, synth::FileLoc{}, "cannot create the Embree device: ", error_name(code));
+    }
     rtcSetDeviceErrorFunction(m_device, error_callback, this);
 }
 

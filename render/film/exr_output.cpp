@@ -9,6 +9,7 @@
 #include <ImfMatrixAttribute.h>
 #include <ImfOutputFile.h>
 #include <ImfStandardAttributes.h>
+#include <ImfStdIO.h>
 #include <ImfStringAttribute.h>
 
 #include <algorithm>
@@ -17,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "base/error.h"
+#include "base/file_safety.h"
 #include "base/file_util.h"
 #include "image/image_io.h"
 #include "util/murmur3.h"
@@ -120,6 +122,8 @@ void write_frame_exr(const std::filesystem::path& path, const FrameImage& img, c
     header.insert("backlot/spp", Imf::IntAttribute(img.spp));
     header.insert("backlot/render_seconds", Imf::FloatAttribute(static_cast<float>(img.render_seconds)));
     header.insert("backlot/build_seconds", Imf::FloatAttribute(static_cast<float>(img.build_seconds)));
+    header.insert(EXR_IDENTITY_ATTRIBUTE, Imf::StringAttribute(options.identity));
+    header.insert(EXR_CHECKSUM_ATTRIBUTE, Imf::StringAttribute(std::string(EXR_CHECKSUM_DIGITS, '0')));
     if (options.cryptomatte && img.crypto_ranks > 0) {
         for (const auto& [layer, names] : {std::pair{CRYPTO_INSTANCE_LAYER, &img.instance_names},
                                            std::pair{CRYPTO_TEMPLATE_LAYER, &img.template_names}}) {
@@ -148,16 +152,25 @@ void write_frame_exr(const std::filesystem::path& path, const FrameImage& img, c
                                          size_t(c.stride) * sizeof(float), size_t(c.stride) * img.width * sizeof(float)));
         }
     }
-    ensure_parent(path);
-    synth::AtomicFile file(path);
+    // Encoded in memory, so the checksum of the finished bytes can go into the
+    // header before anything reaches the disk (see exr_frame_problem).
+    std::string bytes;
     try {
-        Imf::OutputFile out(file.temp_path().c_str(), header);
-        out.setFrameBuffer(fb);
-        out.writePixels(img.height);
+        Imf::StdOSStream stream;
+        {
+            Imf::OutputFile out(stream, header);
+            out.setFrameBuffer(fb);
+            out.writePixels(img.height);
+        }
+        bytes = stream.str();
+    } catch (const std::bad_alloc&) {
+        throw;
     } catch (const std::exception& e) {
-        fail(Exit::io, loc, "EXR write failed: ", e.what());
+        fail(Exit::internal, loc, "EXR encoding failed: ", e.what());
     }
-    file.commit();
+    seal_exr_checksum(bytes);
+    ensure_parent(path);
+    synth::write_file_durable(path, bytes);
 }
 
 float linear_to_srgb(float x) {

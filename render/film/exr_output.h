@@ -18,6 +18,9 @@ struct ExrOptions {
     int dwa_level = 45;
     bool data_passes = true;   ///< Z, N, albedo, P, motion
     bool cryptomatte = true;
+    /// Written as the backlot/identity attribute: what the frame shows (plan and
+    /// render settings), so a resume can tell a stale frame from a current one.
+    std::string identity;
 };
 
 /// Layer names of the Cryptomatte passes.
@@ -28,9 +31,10 @@ constexpr const char* CRYPTO_TEMPLATE_LAYER = "CryptoTemplate";
 std::vector<std::string> exr_channel_names(const FrameImage& img, const ExrOptions& options);
 
 /// Write `img` to `path` (.exr). Channels: R,G,B,A half; everything else float.
-/// Header: worldToCamera/worldToNDC, backlot/{frame,scene,seed,spp,render_seconds},
-/// cryptomatte/<key>/{name,hash,conversion,manifest}.
-/// Throws synth::Error Exit::cant_create / Exit::io on failure (no file left behind).
+/// Header: worldToCamera/worldToNDC, backlot/{frame,scene,seed,spp,render_seconds,
+/// identity,checksum}, cryptomatte/<key>/{name,hash,conversion,manifest}.
+/// Written atomically and durably (fsync before the rename). Throws synth::Error
+/// Exit::cant_create / Exit::io naming `path` on failure (no file left behind).
 void write_frame_exr(const std::filesystem::path& path, const FrameImage& img,
                      const ExrOptions& options = {});
 

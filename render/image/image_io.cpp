@@ -4,16 +4,19 @@
 #include <ImfFrameBuffer.h>
 #include <ImfHeader.h>
 #include <ImfInputFile.h>
+#include <ImfStringAttribute.h>
 #include <ImfTestFile.h>
 #include <jpeglib.h>
 #include <png.h>
 
 #include <csetjmp>
 #include <cstring>
+#include <fstream>
 #include <memory>
 
 #include "base/error.h"
 #include "base/file_util.h"
+#include "base/hash.h"
 
 namespace render {
 
@@ -173,19 +176,99 @@ RgbfImage read_exr_rgb(const std::filesystem::path& path, int64_t max_pixels) {
     }
 }
 
-bool exr_is_complete(const std::filesystem::path& path, int width, int height) {
+namespace {
+
+// The checksum attribute as OpenEXR lays it out in the header: name, type
+// name, value size (int32, little-endian), then the 16 hex digits.
+std::string checksum_attribute_prefix() {
+    std::string p = std::string(EXR_CHECKSUM_ATTRIBUTE) + '\0' + "string" + '\0';
+    const char size_le[4] = {char(EXR_CHECKSUM_DIGITS), 0, 0, 0};
+    return p + std::string(size_le, 4);
+}
+
+const std::string PLACEHOLDER(EXR_CHECKSUM_DIGITS, '0');
+
+// Offset of the checksum value in the file, or npos. The header comes first,
+// so the first match is the attribute, never pixel data.
+size_t find_checksum_value(std::istream& in, const std::string& prefix) {
+    std::string window;
+    char buf[1 << 16];
+    size_t consumed = 0;  // bytes of the file before `window`
+    while (in.read(buf, sizeof buf) || in.gcount() > 0) {
+        window.append(buf, size_t(in.gcount()));
+        const size_t at = window.find(prefix);
+        if (at != std::string::npos) return consumed + at + prefix.size();
+        const size_t keep = std::min(window.size(), prefix.size() - 1);
+        consumed += window.size() - keep;
+        window.erase(0, window.size() - keep);
+        if (consumed > (size_t(1) << 30)) break;  // no header is this large
+    }
+    return std::string::npos;
+}
+
+}  // namespace
+
+void seal_exr_checksum(std::string& bytes) {
+    const std::string prefix = checksum_attribute_prefix();
+    const size_t at = bytes.find(prefix);
+    if (at == std::string::npos || bytes.compare(at + prefix.size(), PLACEHOLDER.size(), PLACEHOLDER) != 0)
+        fail(Exit::internal, FileLoc{}, "EXR bytes have no checksum placeholder");
+    const std::string digest = synth::Hasher().add(bytes).hex();
+    bytes.replace(at + prefix.size(), digest.size(), digest);
+}
+
+std::string exr_frame_problem(const std::filesystem::path& path, int width, int height,
+                              const std::string& identity) {
     std::error_code ec;
-    if (!std::filesystem::is_regular_file(path, ec) || std::filesystem::file_size(path, ec) == 0) return false;
+    if (!std::filesystem::is_regular_file(path, ec)) return "missing";
+    const uint64_t size = std::filesystem::file_size(path, ec);
+    if (ec || size == 0) return "empty";
+    std::string stored;
     try {
         bool tiled = false, deep = false, multipart = false;
-        if (!Imf::isOpenExrFile(path.c_str(), tiled, deep, multipart) || deep || multipart) return false;
+        if (!Imf::isOpenExrFile(path.c_str(), tiled, deep, multipart) || deep || multipart)
+            return "not a flat OpenEXR file";
         Imf::InputFile in(path.c_str());
         const Imath::Box2i dw = in.header().dataWindow();
-        if (dw.max.x - dw.min.x + 1 != width || dw.max.y - dw.min.y + 1 != height) return false;
-        return in.isComplete();
+        if (int64_t(dw.max.x) - dw.min.x + 1 != width || int64_t(dw.max.y) - dw.min.y + 1 != height)
+            return "of another size";
+        const auto* sum = in.header().findTypedAttribute<Imf::StringAttribute>(EXR_CHECKSUM_ATTRIBUTE);
+        if (!sum || sum->value().size() != EXR_CHECKSUM_DIGITS) return "without a checksum (an older or foreign file)";
+        stored = sum->value();
+        const auto* id = in.header().findTypedAttribute<Imf::StringAttribute>(EXR_IDENTITY_ATTRIBUTE);
+        if (!identity.empty() && (!id || id->value() != identity))
+            return "stale (rendered from another plan or other render settings)";
+        if (!in.isComplete()) return "truncated";
     } catch (const std::exception&) {
-        return false;
+        return "unreadable";
     }
+    // Every byte counts: the hash of the file, its checksum value read as the placeholder.
+    std::ifstream in(path, std::ios::binary);
+    const std::string prefix = checksum_attribute_prefix();
+    const size_t at = find_checksum_value(in, prefix);
+    if (at == std::string::npos) return "without a checksum (an older or foreign file)";
+    in.clear();
+    in.seekg(0);
+    synth::Hasher h;
+    std::vector<char> buf(1 << 20);
+    uint64_t offset = 0;
+    while (in.read(buf.data(), std::streamsize(buf.size())) || in.gcount() > 0) {
+        const size_t n = size_t(in.gcount());
+        // Overwrite the part of the checksum value inside this block with the placeholder.
+        for (size_t k = 0; k < EXR_CHECKSUM_DIGITS; ++k) {
+            const uint64_t pos = at + k;
+            if (pos >= offset && pos < offset + n) buf[size_t(pos - offset)] = '0';
+        }
+        h.add(buf.data(), n);
+        offset += n;
+    }
+    if (offset != size) return "unreadable";
+    if (h.hex() != stored) return "corrupt (checksum mismatch)";
+    return "";
+}
+
+bool exr_is_complete(const std::filesystem::path& path, int width, int height, const std::string& identity) {
+    return exr_frame_problem(path, width, height, identity).empty();
 }
 
 }  // namespace render

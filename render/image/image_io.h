@@ -39,8 +39,24 @@ const char* sniff_image_type(const uint8_t* bytes, size_t size);
 /// (a Y-only file fills all three). Throws synth::Error (no_input / data).
 RgbfImage read_exr_rgb(const std::filesystem::path& path, int64_t max_pixels);
 
-/// Whether `path` is a complete, readable, flat EXR of that size: the header
-/// parses and the last scanline block is present (a truncated file is not).
-bool exr_is_complete(const std::filesystem::path& path, int width, int height);
+/// Frame files carry a checksum of their own bytes (the 16 hex digits of
+/// synth::Hasher over the whole file, this value read as "000...0") and the
+/// identity of what they show (plan and render settings, see render/batch).
+constexpr const char* EXR_CHECKSUM_ATTRIBUTE = "backlot/checksum";
+constexpr const char* EXR_IDENTITY_ATTRIBUTE = "backlot/identity";
+constexpr size_t EXR_CHECKSUM_DIGITS = 16;
+
+/// EXR file bytes written with EXR_CHECKSUM_ATTRIBUTE = 16 '0's: writes their
+/// checksum into that value. Throws Exit::internal when there is no placeholder.
+void seal_exr_checksum(std::string& bytes);
+
+/// "" when `path` is a complete frame: a flat EXR of that size whose every byte
+/// matches its checksum and, unless `identity` is "", whose identity attribute
+/// is `identity`. Else why not ("missing", "truncated", "corrupt (checksum
+/// mismatch)", "stale (...)", ...), for messages.
+std::string exr_frame_problem(const std::filesystem::path& path, int width, int height,
+                              const std::string& identity = "");
+/// exr_frame_problem(...) is "".
+bool exr_is_complete(const std::filesystem::path& path, int width, int height, const std::string& identity = "");
 
 }  // namespace render

@@ -13,6 +13,7 @@
 #include "base/parallel.h"
 #include "embree/accel.h"
 #include "integrator/bsdf.h"
+#include "integrator/ray_check.h"
 #include "util/murmur3.h"
 #include "util/sampler.h"
 
@@ -167,6 +168,9 @@ struct FrameRenderer::Impl {
         float prev_pdf = 0;
         for (int bounce = 0;; ++bounce) {
             if (bounce > 0) {
+                // Surfaces are bounded (accel's vertex check): an invalid ray is a bug.
+                BL_DCHECK(ray_is_valid(o, d, 0, INFINITY, time));
+                if (!ray_is_valid(o, d, 0, INFINITY, time)) break;
                 rh.ray.org_x = o.x, rh.ray.org_y = o.y, rh.ray.org_z = o.z;
                 rh.ray.dir_x = d.x, rh.ray.dir_y = d.y, rh.ray.dir_z = d.z;
                 rh.ray.tnear = 0, rh.ray.tfar = INFINITY, rh.ray.time = time;
@@ -267,8 +271,9 @@ struct FrameRenderer::Impl {
                 if (pdf_l > 0 && max_component(le) > 0 && (dot(wi, n) > 0) == (dot(wi, ng) > 0)) {
                     float pdf_b;
                     Color f = bsdf_eval(mat, albedo, wo_l, frame.to_local(wi), pdf_b);
-                    if (max_component(f) > 0) {
-                        Vec3 so = offset_origin(p, ng, wi);
+                    const Vec3 so = offset_origin(p, ng, wi);
+                    BL_DCHECK(ray_is_valid(so, wi, 0, INFINITY, time));
+                    if (max_component(f) > 0 && ray_is_valid(so, wi, 0, INFINITY, time)) {
                         RTCRay sr;
                         sr.org_x = so.x, sr.org_y = so.y, sr.org_z = so.z;
                         sr.dir_x = wi.x, sr.dir_y = wi.y, sr.dir_z = wi.z;
@@ -330,6 +335,9 @@ struct FrameRenderer::Impl {
         fc.blurred = accel.blurred();
         fc.cam_open = evaluate_camera(scene.camera, fc.t_open);
         fc.cam_next = evaluate_camera(scene.camera, fc.t_open + 1.0);
+        for (double t : {fc.t_open, fc.t_close, double(frame)})
+            if (std::string why = camera_problem(evaluate_camera(scene.camera, t)); !why.empty())
+                fail(Exit::data, FileLoc{scene.name}, "the camera at frame ", t, " ", why);
         fc.camera_moves = fc.blurred && scene.camera.keys.size() > 1;
         fc.camera_static = scene.camera.keys.size() <= 1;
         fc.lens = false;
@@ -353,23 +361,29 @@ struct FrameRenderer::Impl {
         // packet with the same neighbours whatever the tile size or thread count.
         const int ts = (rs.tile_size + BLOCK - 1) / BLOCK * BLOCK;
         const int tiles_x = (W + ts - 1) / ts, tiles_y = (H + ts - 1) / ts;
-        std::atomic<uint64_t> total_rays{0}, dropped{0};
+        std::atomic<uint64_t> total_rays{0}, dropped{0}, bad_camera{0};
         const auto t1 = Clock::now();
         synth::parallel_for(0, int64_t(tiles_x) * tiles_y, 1, [&](int64_t tb, int64_t te) {
-            uint64_t rays = 0, drop = 0;
+            uint64_t rays = 0, drop = 0, bad = 0;
             for (int64_t tile = tb; tile < te; ++tile) {
                 const int x0 = int(tile % tiles_x) * ts, y0 = int(tile / tiles_x) * ts;
                 const int x1 = std::min(W, x0 + ts), y1 = std::min(H, y0 + ts);
                 for (int by = y0; by < y1; by += BLOCK)
                     for (int bx = x0; bx < x1; bx += BLOCK)
-                        render_block(fc, img, bx, by, rays, drop);
+                        render_block(fc, img, bx, by, rays, drop, bad);
             }
             total_rays += rays;
             dropped += drop;
+            bad_camera += bad;
         });
         img.render_seconds = std::chrono::duration<double>(Clock::now() - t1).count();
         img.rays = total_rays.load();
         img.dropped_samples = dropped.load();
+        // Rays Embree would abort on are never traced; a camera that makes them is bad scene data.
+        if (bad_camera.load())
+            fail(Exit::data, FileLoc{scene.name}, "frame ", frame, ": the camera makes ", bad_camera.load(),
+                 " non-finite or out-of-range rays (check its position, look_at, up, fov, aperture and "
+                 "focus distance)");
         if (img.dropped_samples)
             synth::warn("frame ", frame, ": ", img.dropped_samples, " non-finite samples dropped");
         return img;
@@ -393,7 +407,7 @@ struct FrameRenderer::Impl {
     // pixel still sums its samples in index order with its own sampler, so the
     // result is the per-pixel loop's, independent of blocks and threads.
     void render_block(const FrameContext& fc, FrameImage& img, int bx, int by, uint64_t& rays,
-                      uint64_t& drop) const {
+                      uint64_t& drop, uint64_t& bad_camera) const {
         const RenderSettings& rs = settings;
         PixelSampler samplers[LANES];
         PixelAccum acc[LANES];
@@ -413,17 +427,22 @@ struct FrameRenderer::Impl {
         coherent.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
         const float inv_spp = 1.0f / rs.spp;
         alignas(64) RTCRayHit16 packet;
+        alignas(64) int active[LANES];
+        // Lanes off the image stay inactive for good; a lane whose camera ray is
+        // invalid sits out one sample.
+        for (int lane = 0; lane < LANES; ++lane) set_lane_inactive(packet, lane);
         Vec3 org[LANES], dir[LANES];
         float times[LANES];
         for (int s = 0; s < rs.spp; ++s) {
             for (int lane = 0; lane < LANES; ++lane) {
+                active[lane] = 0;
                 if (!valid[lane]) continue;
                 PixelSampler& sampler = samplers[lane];
                 sampler.start_sample(static_cast<uint32_t>(s));
                 // Lens and shutter dimensions are drawn only when they are used.
                 const auto uf = sampler.get_2d();
                 const auto ul = fc.lens ? sampler.get_2d() : std::array<float, 2>{0.5f, 0.5f};
-                const float ut = fc.blurred ? sampler.get_1d() : 0.0f;
+                const float ut = fc.blurred ? clamp_ray_time(sampler.get_1d()) : 0.0f;
                 const CameraState cam =
                     fc.camera_moves
                         ? evaluate_camera(scene.camera, fc.t_open + (fc.t_close - fc.t_open) * ut)
@@ -432,6 +451,12 @@ struct FrameRenderer::Impl {
                 camera_ray(cam, rs.width, rs.height, px + uf[0], py + uf[1], ul[0], ul[1], org[lane],
                            dir[lane]);
                 times[lane] = ut;
+                if (!ray_is_valid(org[lane], dir[lane], 0, INFINITY, ut)) {
+                    set_lane_inactive(packet, lane);
+                    ++bad_camera;
+                    continue;
+                }
+                active[lane] = -1;
                 packet.ray.org_x[lane] = org[lane].x, packet.ray.org_y[lane] = org[lane].y;
                 packet.ray.org_z[lane] = org[lane].z;
                 packet.ray.dir_x[lane] = dir[lane].x, packet.ray.dir_y[lane] = dir[lane].y;
@@ -443,10 +468,10 @@ struct FrameRenderer::Impl {
                 packet.hit.geomID[lane] = RTC_INVALID_GEOMETRY_ID;
                 packet.hit.instID[0][lane] = RTC_INVALID_GEOMETRY_ID;
             }
-            rtcIntersect16(valid, rtc, &coherent, &packet);
+            rtcIntersect16(active, rtc, &coherent, &packet);
             rays += uint64_t(n_valid);
             for (int lane = 0; lane < LANES; ++lane) {
-                if (!valid[lane]) continue;
+                if (!active[lane]) continue;
                 RTCRayHit rh;
                 rh.ray.org_x = org[lane].x, rh.ray.org_y = org[lane].y, rh.ray.org_z = org[lane].z;
                 rh.ray.dir_x = dir[lane].x, rh.ray.dir_y = dir[lane].y, rh.ray.dir_z = dir[lane].z;

@@ -20,6 +20,7 @@
 
 #include "base/error.h"
 #include "base/file_util.h"
+#include "base/hash.h"
 #include "base/log.h"
 #include "base/parallel.h"
 #include "film/exr_output.h"
@@ -149,12 +150,15 @@ int run_scene(const SceneArgs& a, RenderSettings settings) {
     if (!a.chunk.empty()) std::tie(k, n) = parse_chunk(a.chunk);
     frames = chunk_frames(frames, k, n);
 
+    // A frame shows the plan: a re-synthesized or edited scene makes old frames stale.
+    const std::string plan_identity = synth::Hasher().add(prepared->scene_hash).add(synth::encode_plan(*plan)).hex();
     SceneForRender sfr = build_render_scene(*prepared, std::move(*plan));
     BatchOutput out;
     out.frames_dir = prepared->out_dir / "frames";
     out.preview_dir = prepared->out_dir / "preview";
     out.prefix = d.name;
     out.skip_existing = a.skip_existing;
+    out.plan_identity = plan_identity;
     out.exr.compression = d.render.dwaa ? "dwaa" : a.compression;
     out.exr.dwa_level = int(d.render.dwaa_level);
     // One contact sheet per chunk, so farm tasks never write the same file.
@@ -189,7 +193,7 @@ int main(int argc, char** argv) {
     app.add_option("--chunk", sa.chunk, "K/N: render the K-th of N equal chunks of the frames");
     app.add_option("--width", sa.width, "image width (default: the scene's)")->check(CLI::PositiveNumber);
     app.add_option("--height", sa.height, "image height (default: the scene's)")->check(CLI::PositiveNumber);
-    app.add_flag("--skip-existing", sa.skip_existing, "keep complete frames; re-render missing, empty or corrupt ones");
+    app.add_flag("--skip-existing", sa.skip_existing, "keep complete, current frames; re-render missing, damaged or stale ones");
     app.add_option("--out", sa.out, "output folder (default out/<scene name>)");
     app.add_option("--method", sa.method, "synthesis method when synthesizing: layered, traditional, naive");
     app.add_option("--obj", obj, "static OBJ scene (benchmark/debug mode)");

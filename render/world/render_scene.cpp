@@ -72,6 +72,29 @@ void RenderScene::validate() const {
     }
     if (ground.enabled && (ground.material < 0 || size_t(ground.material) >= materials.size()))
         fail(Exit::data, loc, "ground: material index out of range");
+    // Numbers that reach Embree as ray origins or directions (whose asserts abort
+    // the process), or every pixel as radiance: checked before any frame.
+    constexpr float LIMIT = 1e18f;
+    auto bounded = [&](Vec3 v) { return std::abs(v.x) <= LIMIT && std::abs(v.y) <= LIMIT && std::abs(v.z) <= LIMIT; };
+    auto radiance_ok = [&](Color c) { return c.x >= 0 && c.y >= 0 && c.z >= 0 && bounded(c); };
+    for (const auto& m : materials)
+        if (!radiance_ok(m.base) || !std::isfinite(m.specular))
+            fail(Exit::data, loc, "material '", m.name, "': colour must be finite and >= 0");
+    if (ground.enabled && (!(std::abs(ground.height) <= LIMIT) || !(ground.half_size > 0 && ground.half_size <= LIMIT)))
+        fail(Exit::data, loc, "ground: height and size must be finite (|value| <= 1e18, size > 0)");
+    if (std::string why = camera_desc_problem(camera); !why.empty()) fail(Exit::data, loc, "camera: ", why);
+    if (sun.enabled) {
+        if (!bounded(sun.direction) || !(length(sun.direction) > 0) || !is_finite(normalize(sun.direction)))
+            fail(Exit::data, loc, "sun: direction must be finite and non-zero");
+        if (!radiance_ok(sun.irradiance)) fail(Exit::data, loc, "sun: irradiance must be finite and >= 0");
+        if (!(sun.angular_diameter_deg > 0 && sun.angular_diameter_deg < 180))
+            fail(Exit::data, loc, "sun: angular diameter must be in (0, 180) degrees");
+    }
+    if (environment.kind == EnvironmentDesc::Kind::constant && !radiance_ok(environment.constant))
+        fail(Exit::data, loc, "environment: radiance must be finite and >= 0");
+    if (!std::isfinite(environment.sky_scale) || !std::isfinite(environment.map_scale) ||
+        !std::isfinite(environment.map_rotation_deg) || !std::isfinite(environment.turbidity))
+        fail(Exit::data, loc, "environment: scale, rotation and turbidity must be finite");
 }
 
 }  // namespace render

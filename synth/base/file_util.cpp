@@ -7,9 +7,14 @@
 #include <cstring>
 #include <fstream>
 #include <system_error>
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "base/error.h"
+#include "base/file_safety.h"
 
 namespace synth {
 
@@ -88,6 +93,10 @@ extern "C" void cleanup_and_reraise(int sig) {
 
 void install_signal_cleanup() {
     for (int sig : {SIGTERM, SIGINT, SIGHUP}) std::signal(sig, cleanup_and_reraise);
+    // Past a file-size limit (ulimit -f) a write fails with EFBIG instead of the
+    // process dying of SIGXFSZ: it is then reported (exit 74, file named) and
+    // cleaned up like a full disk.
+    std::signal(SIGXFSZ, SIG_IGN);
 }
 
 fs::path temp_path_for(const fs::path& target) {
@@ -122,16 +131,69 @@ void AtomicFile::commit() {
     m_done = true;
 }
 
-void write_file_atomic(const fs::path& path, std::string_view bytes) {
+namespace {
+
+void write_atomically(const fs::path& path, std::string_view bytes, bool durable) {
     AtomicFile out(path);
-    {
-        std::ofstream f(out.temp_path(), std::ios::binary);
-        if (!f) fail(Exit::cant_create, {path.string()}, "cannot create file");
-        f.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-        f.flush();
-        if (!f) fail(Exit::io, {path.string()}, "write failed");
+    const int fd = ::open(out.temp_path().c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (fd < 0) fail(Exit::cant_create, {path.string()}, "cannot create file: ", std::strerror(errno));
+    size_t done = 0;
+    while (done < bytes.size()) {
+        const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) {
+            // ENOSPC (full disk), EFBIG (file-size limit), EDQUOT, EIO: the temp file goes with `out`.
+            const int err = n < 0 ? errno : EIO;
+            ::close(fd);
+            fail(Exit::io, {path.string()}, "write failed after ", done, " of ", bytes.size(),
+                 " bytes: ", std::strerror(err));
+        }
+        done += size_t(n);
     }
+    // fsync before the rename: after a crash the name never points at missing data.
+    if (durable && ::fsync(fd) != 0) {
+        const int err = errno;
+        ::close(fd);
+        fail(Exit::io, {path.string()}, "write failed: ", std::strerror(err));
+    }
+    if (::close(fd) != 0) fail(Exit::io, {path.string()}, "write failed: ", std::strerror(errno));
     out.commit();
+}
+
+}  // namespace
+
+void write_file_atomic(const fs::path& path, std::string_view bytes) { write_atomically(path, bytes, false); }
+
+void write_file_durable(const fs::path& path, std::string_view bytes) { write_atomically(path, bytes, true); }
+
+bool process_alive(long pid) {
+    if (pid <= 0) return false;
+    return ::kill(pid_t(pid), 0) == 0 || errno == EPERM;
+}
+
+long temp_file_owner(const fs::path& path) {
+    // "<stem>.tmp.<pid>" or "<stem>.tmp.<pid>.<ext>", as temp_path_for names them.
+    const std::string name = path.filename().string();
+    size_t at = name.rfind(".tmp.");
+    if (at == std::string::npos) return -1;
+    size_t b = at + 5, e = b;
+    while (e < name.size() && name[e] >= '0' && name[e] <= '9') ++e;
+    if (e == b || e - b > 9 || (e < name.size() && name[e] != '.')) return -1;
+    if (e < name.size() && name.find('.', e + 1) != std::string::npos) return -1;
+    return std::stol(name.substr(b, e - b));
+}
+
+int remove_stale_temp_files(const fs::path& dir) {
+    std::error_code ec;
+    int removed = 0;
+    fs::directory_iterator it(dir, ec), end;
+    for (; !ec && it != end; it.increment(ec)) {
+        const long pid = temp_file_owner(it->path());
+        if (pid < 0 || pid == long(::getpid()) || process_alive(pid)) continue;
+        std::error_code rm;
+        if (it->is_regular_file(rm) && fs::remove(it->path(), rm)) ++removed;
+    }
+    return removed;
 }
 
 }  // namespace synth
