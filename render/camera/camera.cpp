@@ -7,7 +7,7 @@
 
 namespace render {
 
-CameraState evaluate_camera(const CameraDesc& desc, double time) {
+CameraKey camera_key_at(const CameraDesc& desc, double time) {
     CameraKey k;
     if (!desc.keys.empty()) {
         const auto& keys = desc.keys;
@@ -29,6 +29,11 @@ CameraState evaluate_camera(const CameraDesc& desc, double time) {
             k.focus_distance = a.focus_distance + (b.focus_distance - a.focus_distance) * s;
         }
     }
+    return k;
+}
+
+CameraState evaluate_camera(const CameraDesc& desc, double time) {
+    const CameraKey k = camera_key_at(desc, time);
     CameraState c;
     c.position = k.position;
     c.forward = normalize(k.look_at - k.position);
@@ -52,19 +57,24 @@ bool bounded(Vec3 v, float limit) {
 
 }  // namespace
 
-std::string camera_problem(const CameraState& cam) {
-    if (!bounded(cam.position, CAMERA_COORD_LIMIT)) return "has a non-finite or huge position";
-    // evaluate_camera normalizes a zero forward to +z, so compare with the raw basis.
-    if (!is_finite(cam.forward) || !is_finite(cam.right) || !is_finite(cam.up) ||
-        std::abs(length(cam.right) - 1) > 1e-3f || std::abs(length(cam.up) - 1) > 1e-3f)
-        return "has no view direction: look_at equals its position, is too far from it, or up is parallel to the view";
-    if (!(cam.tan_half_fov > 0) || !std::isfinite(cam.tan_half_fov))
-        return "has a field of view outside (0, 180) degrees";
-    if (!(cam.aperture_radius >= 0) || !(cam.aperture_radius <= CAMERA_COORD_LIMIT))
-        return "has a negative, non-finite or huge aperture";
-    if (!(cam.focus_distance > 0) || !(cam.focus_distance <= CAMERA_COORD_LIMIT))
-        return "has a non-positive, non-finite or huge focus distance";
+// What is wrong with one key's geometry and lens ("" = nothing).
+std::string key_problem(const CameraKey& k) {
+    if (!bounded(k.position, CAMERA_COORD_LIMIT)) return "position is non-finite or huge";
+    if (!bounded(k.look_at, CAMERA_COORD_LIMIT)) return "look_at is non-finite or huge";
+    if (!bounded(k.up, CAMERA_COORD_LIMIT) || !(dot(k.up, k.up) > 0)) return "up is zero, non-finite or huge";
+    const Vec3 view = k.look_at - k.position;
+    if (!(dot(view, view) > 0)) return "look_at equals position";
+    if (!(length(cross(normalize(view), normalize(k.up))) > 1e-6f)) return "up is parallel to the view direction";
+    if (!(k.fov_deg > 0 && k.fov_deg < 180)) return "fov_deg must be in (0, 180)";
+    if (!(k.aperture_radius >= 0 && k.aperture_radius <= CAMERA_COORD_LIMIT))
+        return "aperture must be finite and >= 0";
+    if (!(k.focus_distance >= 0 && k.focus_distance <= CAMERA_COORD_LIMIT))
+        return "focus distance must be finite and >= 0";
     return "";
+}
+
+std::string camera_problem_at(const CameraDesc& desc, double time) {
+    return key_problem(camera_key_at(desc, time));
 }
 
 std::string camera_desc_problem(const CameraDesc& desc) {
@@ -77,18 +87,7 @@ std::string camera_desc_problem(const CameraDesc& desc) {
         auto key = [&](const char* what) { return synth::str_cat("key ", i, " (time ", k.time, "): ", what); };
         if (!std::isfinite(k.time)) return key("time is not finite");
         if (i > 0 && k.time < desc.keys[i - 1].time) return key("keys are not sorted by time");
-        if (!bounded(k.position, CAMERA_COORD_LIMIT)) return key("position is non-finite or huge");
-        if (!bounded(k.look_at, CAMERA_COORD_LIMIT)) return key("look_at is non-finite or huge");
-        if (!bounded(k.up, CAMERA_COORD_LIMIT) || !(dot(k.up, k.up) > 0)) return key("up is zero, non-finite or huge");
-        const Vec3 view = k.look_at - k.position;
-        if (!(dot(view, view) > 0)) return key("look_at equals position");
-        if (!(length(cross(normalize(view), normalize(k.up))) > 1e-6f))
-            return key("up is parallel to the view direction");
-        if (!(k.fov_deg > 0 && k.fov_deg < 180)) return key("fov_deg must be in (0, 180)");
-        if (!(k.aperture_radius >= 0 && k.aperture_radius <= CAMERA_COORD_LIMIT))
-            return key("aperture must be finite and >= 0");
-        if (!(k.focus_distance >= 0 && k.focus_distance <= CAMERA_COORD_LIMIT))
-            return key("focus distance must be finite and >= 0");
+        if (std::string why = key_problem(k); !why.empty()) return key(why.c_str());
     }
     return "";
 }

@@ -34,11 +34,13 @@ struct CameraState {
     float focus_distance = 1;
 };
 
+/// The key at `time`: keys interpolated linearly, clamped at the ends.
+CameraKey camera_key_at(const CameraDesc& desc, double time);
 CameraState evaluate_camera(const CameraDesc& desc, double time);
 
-/// "" when `cam` can make valid rays, else what is wrong ("has look_at equal to
-/// its position", ...), to follow "the camera at frame F".
-std::string camera_problem(const CameraState& cam);
+/// "" when the camera at `time` can make valid rays, else what is wrong
+/// ("look_at equals position", ...): keys that are each fine can meet between.
+std::string camera_problem_at(const CameraDesc& desc, double time);
 
 /// "" when every key and the shutter are usable numbers, else what is wrong
 /// (a key's non-finite or huge position, a field of view outside (0, 180), ...).

@@ -336,8 +336,8 @@ struct FrameRenderer::Impl {
         fc.cam_open = evaluate_camera(scene.camera, fc.t_open);
         fc.cam_next = evaluate_camera(scene.camera, fc.t_open + 1.0);
         for (double t : {fc.t_open, fc.t_close, double(frame)})
-            if (std::string why = camera_problem(evaluate_camera(scene.camera, t)); !why.empty())
-                fail(Exit::data, FileLoc{scene.name}, "the camera at frame ", t, " ", why);
+            if (std::string why = camera_problem_at(scene.camera, t); !why.empty())
+                fail(Exit::data, FileLoc{scene.name}, "the camera at frame ", t, ": ", why);
         fc.camera_moves = fc.blurred && scene.camera.keys.size() > 1;
         fc.camera_static = scene.camera.keys.size() <= 1;
         fc.lens = false;

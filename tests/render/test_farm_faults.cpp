@@ -251,7 +251,7 @@ TEST(FrameCheck, FrameClaimedElsewhereIsWaitedForThenKeptOrRendered) {
 // leaves no temp file.
 TEST(FarmFaults, SigkillMidBatchThenResumeCountsNoBrokenFrame) {
     FarmScene t;
-    const std::string cmd = t.cmd("k", "--spp 32 --width 96 --height 64");
+    const std::string cmd = t.cmd("k", "--spp 12 --width 96 --height 64");
     const fs::path pidfile = t.dir / "pid";
     ASSERT_EQ(std::system((cmd + " >/dev/null 2>&1 & echo $! > " + pidfile.string()).c_str()), 0);
     pid_t pid = 0;

@@ -207,7 +207,10 @@ TEST(OddSizes, PartialPacketsWithTextureLensAndBlurAreExactAndFinite) {
 TEST(OddSizes, Nearly1080pRendersEveryEdgePixel) {
     const RenderScene s = feature_scene();
     const int w = 1919, h = 1079;
-    FrameImage img = render_frame(s, 0, settings_of(w, h, 1));
+    RenderSettings rs = settings_of(w, h, 1);
+    rs.max_path_length = 1;  // direct light: the size is what is tested, not transport
+    rs.crypto_ranks = 0;
+    FrameImage img = render_frame(s, 0, rs);
     expect_sane(img, "1919x1079");
     bool reddish = false, greenish = false;
     for (size_t i = 0; i < img.pixels(); ++i) {
