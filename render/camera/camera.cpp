@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <cmath>
 
+#include "base/error.h"
+
 namespace render {
 
-CameraState evaluate_camera(const CameraDesc& desc, double time) {
+CameraKey camera_key_at(const CameraDesc& desc, double time) {
     CameraKey k;
     if (!desc.keys.empty()) {
         const auto& keys = desc.keys;
@@ -27,6 +29,11 @@ CameraState evaluate_camera(const CameraDesc& desc, double time) {
             k.focus_distance = a.focus_distance + (b.focus_distance - a.focus_distance) * s;
         }
     }
+    return k;
+}
+
+CameraState evaluate_camera(const CameraDesc& desc, double time) {
+    const CameraKey k = camera_key_at(desc, time);
     CameraState c;
     c.position = k.position;
     c.forward = normalize(k.look_at - k.position);
@@ -37,6 +44,52 @@ CameraState evaluate_camera(const CameraDesc& desc, double time) {
     c.focus_distance = k.focus_distance > 0 ? k.focus_distance : length(k.look_at - k.position);
     if (!(c.focus_distance > 0)) c.focus_distance = 1;
     return c;
+}
+
+namespace {
+
+// Embree's limit on ray origins (see integrator/ray_check.h), with room for lens offsets.
+constexpr float CAMERA_COORD_LIMIT = 1e18f;
+
+bool bounded(Vec3 v, float limit) {
+    return std::abs(v.x) <= limit && std::abs(v.y) <= limit && std::abs(v.z) <= limit;
+}
+
+}  // namespace
+
+// What is wrong with one key's geometry and lens ("" = nothing).
+std::string key_problem(const CameraKey& k) {
+    if (!bounded(k.position, CAMERA_COORD_LIMIT)) return "position is non-finite or huge";
+    if (!bounded(k.look_at, CAMERA_COORD_LIMIT)) return "look_at is non-finite or huge";
+    if (!bounded(k.up, CAMERA_COORD_LIMIT) || !(dot(k.up, k.up) > 0)) return "up is zero, non-finite or huge";
+    const Vec3 view = k.look_at - k.position;
+    if (!(dot(view, view) > 0)) return "look_at equals position";
+    if (!(length(cross(normalize(view), normalize(k.up))) > 1e-6f)) return "up is parallel to the view direction";
+    if (!(k.fov_deg > 0 && k.fov_deg < 180)) return "fov_deg must be in (0, 180)";
+    if (!(k.aperture_radius >= 0 && k.aperture_radius <= CAMERA_COORD_LIMIT))
+        return "aperture must be finite and >= 0";
+    if (!(k.focus_distance >= 0 && k.focus_distance <= CAMERA_COORD_LIMIT))
+        return "focus distance must be finite and >= 0";
+    return "";
+}
+
+std::string camera_problem_at(const CameraDesc& desc, double time) {
+    return key_problem(camera_key_at(desc, time));
+}
+
+std::string camera_desc_problem(const CameraDesc& desc) {
+    if (!std::isfinite(desc.shutter_open) || !std::isfinite(desc.shutter_close) ||
+        desc.shutter_open > desc.shutter_close || desc.shutter_close - desc.shutter_open > 1e6f)
+        return synth::str_cat("shutter [", desc.shutter_open, ", ", desc.shutter_close,
+                              "] is not a finite interval with open <= close");
+    for (size_t i = 0; i < desc.keys.size(); ++i) {
+        const CameraKey& k = desc.keys[i];
+        auto key = [&](const char* what) { return synth::str_cat("key ", i, " (time ", k.time, "): ", what); };
+        if (!std::isfinite(k.time)) return key("time is not finite");
+        if (i > 0 && k.time < desc.keys[i - 1].time) return key("keys are not sorted by time");
+        if (std::string why = key_problem(k); !why.empty()) return key(why.c_str());
+    }
+    return "";
 }
 
 void camera_ray(const CameraState& cam, int width, int height, float fx, float fy, float lu,

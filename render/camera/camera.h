@@ -2,6 +2,7 @@
 // world (right = forward x up).
 #pragma once
 
+#include <string>
 #include <vector>
 
 #include "util/vec.h"
@@ -33,7 +34,17 @@ struct CameraState {
     float focus_distance = 1;
 };
 
+/// The key at `time`: keys interpolated linearly, clamped at the ends.
+CameraKey camera_key_at(const CameraDesc& desc, double time);
 CameraState evaluate_camera(const CameraDesc& desc, double time);
+
+/// "" when the camera at `time` can make valid rays, else what is wrong
+/// ("look_at equals position", ...): keys that are each fine can meet between.
+std::string camera_problem_at(const CameraDesc& desc, double time);
+
+/// "" when every key and the shutter are usable numbers, else what is wrong
+/// (a key's non-finite or huge position, a field of view outside (0, 180), ...).
+std::string camera_desc_problem(const CameraDesc& desc);
 
 /// Primary ray through film point (fx, fy) in pixels of a width by height image,
 /// lens sample (lu, lv) in [0,1)^2. Direction is normalized.

@@ -20,6 +20,9 @@ struct ExrOptions {
     bool cryptomatte = true;
     int frame_offset = 0;  ///< the scene's start_frame: header frame = image frame + this
     double fps = 24;       ///< framesPerSecond (as a rational: 24000/1001 for 23.976)
+    /// Written as the backlot/identity attribute: what the frame shows (plan and
+    /// render settings), so a resume can tell a stale frame from a current one.
+    std::string identity;
 };
 
 /// Layer names of the Cryptomatte passes.
@@ -32,11 +35,13 @@ std::vector<std::string> exr_channel_names(const FrameImage& img, const ExrOptio
 /// Write `img` to `path` (.exr). Channels: R,G,B,A half; everything else float.
 /// Header: worldToCamera/worldToNDC (OpenEXR's conventions), chromaticities
 /// (Rec.709, D65), framesPerSecond, software ("Backlot VERSION"),
-/// backlot/{frame,scene,seed,spp,render_seconds}, cryptomatte/<key>/{name,hash,conversion,manifest}.
+/// backlot/{frame,scene,seed,spp,render_seconds,identity,checksum},
+/// cryptomatte/<key>/{name,hash,conversion,manifest}.
 /// Motion is written twice: Blender's 4-channel `Vector` pass (X,Y = now − previous,
 /// Z,W = next − now) and Nuke's forward.u/v (next − now), backward.u/v (previous − now),
 /// all in pixels with y up.
-/// Throws synth::Error Exit::cant_create / Exit::io on failure (no file left behind).
+/// Written atomically and durably (fsync before the rename). Throws synth::Error
+/// Exit::cant_create / Exit::io naming `path` on failure (no file left behind).
 void write_frame_exr(const std::filesystem::path& path, const FrameImage& img,
                      const ExrOptions& options = {});
 

@@ -23,6 +23,7 @@
 
 #include "base/error.h"
 #include "base/file_util.h"
+#include "base/hash.h"
 #include "base/log.h"
 #include "base/parallel.h"
 #include "base/version.h"
@@ -194,6 +195,9 @@ int run_scene(const SceneArgs& a, RenderSettings settings) {
         sizes.push_back({t.num_vertices, int64_t(t.triangles.size()), t.num_frames});
     synth::enforce_budget(desc, synth::estimate_budget(desc, sizes, ro), a.force);
 
+    // A frame shows the plan: a re-synthesized or edited scene makes old frames stale.
+    const std::string plan_identity =
+        synth::Hasher().add(files->plan.scene_hash).add(synth::encode_plan(files->plan)).hex();
     SceneForRender sfr = build_render_scene(std::move(*files), out_dir);
     if (!a.vp.empty() || !a.vi.empty()) {
         CameraKey key = sfr.scene.camera.keys.empty() ? CameraKey{} : sfr.scene.camera.keys.front();
@@ -211,6 +215,7 @@ int run_scene(const SceneArgs& a, RenderSettings settings) {
     out.preview_dir = out_dir / "preview";
     out.prefix = scene_name;
     out.skip_existing = a.skip_existing;
+    out.plan_identity = plan_identity;
     out.exr.compression = dwaa ? "dwaa" : a.compression;
     out.exr.dwa_level = dwaa_level;
     out.exr.frame_offset = files->scene.start_frame;
@@ -249,7 +254,7 @@ int main(int argc, char** argv) {
     app.add_option("--width", sa.width, "image width (default: the scene's)")->check(CLI::PositiveNumber);
     app.add_option("--height", sa.height, "image height (default: the scene's)")->check(CLI::PositiveNumber);
     app.add_flag("--force", sa.force, "render although the scene's estimate is over its budget ([render] max_memory_gb, max_rays)");
-    app.add_flag("--skip-existing", sa.skip_existing, "keep complete frames; re-render missing, empty or corrupt ones");
+    app.add_flag("--skip-existing", sa.skip_existing, "keep complete, current frames; re-render missing, damaged or stale ones");
     app.add_option("--out", sa.out, "output folder (default out/<scene name>)");
     app.add_option("--method", sa.method, "synthesis method when synthesizing: layered, traditional, naive");
     app.add_option("--obj", obj, "static OBJ scene (benchmark/debug mode)");
