@@ -222,10 +222,18 @@ std::string compare_json(const CompareResult& r) {
         o["mean_cost_ratio"] = m.measures.mean_cost_ratio;
         o["graph_transitions_per_layer"] = m.measures.graph_transitions;
         o["graph_cost_ratio"] = m.measures.graph_cost_ratio;
+        o["oracle_constraint_error"] = m.oracle_error;
+        o["oracle_ratio"] = m.oracle_error > 0 ? nlohmann::ordered_json(m.measures.metrics.constraint_error / m.oracle_error)
+                                               : nlohmann::ordered_json();
+        o["optimality_gap"] = m.optimality.instances > 0 ? nlohmann::ordered_json(m.optimality.gap) : nlohmann::ordered_json();
         o["seconds"] = m.seconds;
         o["plan_bytes"] = m.plan_bytes;
         j[to_string(m.method)] = o;
     }
+    // The oracle (best-matching source frame at every output frame, smoothness
+    // ignored) under the whole-mesh metadata, the floor of every method.
+    for (const MethodResult& m : r.methods)
+        if (m.method == SynthMethod::traditional) j["oracle"] = {{"constraint_error", m.oracle_error}};
     return j.dump(2) + "\n";
 }
 
@@ -258,6 +266,10 @@ CompareResult run_compare(const fs::path& scene_file, const CompareOptions& opt)
         mr.plan_path = ps->plan_path();
         mr.measures = measure_plan(ps->motions, ps->requests, run.plan, opt.max_sampled);
         mr.track = instance_track(ps->motions, run.plan, opt.strip_instance);
+        mr.oracle_error = oracle_constraint_error(ps->motions, ps->requests, run.plan.options);
+        if (opt.optimality_sampled > 0)
+            mr.optimality = optimality_gap(ps->motions, ps->requests, run.plan,
+                                           sampled_instances(run.plan.instances.size(), opt.optimality_sampled));
         info(to_string(m), ": ", run.seconds, " s synthesis, pop ratio ", mr.measures.metrics.pop_ratio, " (max)");
         res.methods.push_back(std::move(mr));
     }

@@ -60,6 +60,7 @@ InstanceTrack instance_track(const std::vector<TemplateMotion>& templates, const
 struct CompareOptions {
     std::filesystem::path out_dir;  ///< the scene's output folder (default out/<scene>); compare/ goes inside
     int max_sampled = 64;
+    int optimality_sampled = 8;     ///< instances whose walks are checked against the exact optimum of E
     int strip_instance = 0;         ///< instance of the strips, timelines and acceleration plots
     int strip_first = -1;           ///< first strip frame (−1: around its first traditional transition)
     int strip_frames = 8;
@@ -72,6 +73,11 @@ struct MethodResult {
     SynthMethod method = SynthMethod::layered;
     PlanMeasures measures;
     InstanceTrack track;   ///< of CompareOptions::strip_instance
+    /// Constraint error of the per-frame oracle under this method's metadata
+    /// (oracle_constraint_error) and the plan's gap to the exact optimum of E
+    /// from the same starts on a sample of instances (naive: none).
+    float oracle_error = 0.0f;
+    OptimalityGap optimality;
     double seconds = 0;    ///< synthesis wall time
     size_t plan_bytes = 0;
     std::filesystem::path plan_path;

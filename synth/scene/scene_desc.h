@@ -163,7 +163,7 @@ struct SynthesisDesc {
     int overlap_piece = 100;       ///< only pieces at least this long are compared
     int min_piece = 8;             ///< frames a piece plays before the next transition
     double seam_band = 0.15;       ///< seam blend band, fraction of the bounding-box diagonal
-    int beam = 4;                  ///< states kept per frame by the walk search
+    int beam = 16;                 ///< states kept per frame by the walk search
 };
 
 struct SceneDesc {

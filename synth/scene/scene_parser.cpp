@@ -578,7 +578,7 @@ private:
     //   overlap_piece    integer  only pieces at least this long are compared with the nearest neighbour, >= 1, default 100
     //   min_piece        integer  frames a piece plays before the next transition, [1, 10000], default 8
     //   seam_band        number   seam blend band, fraction of the template's bounding-box diagonal, [0, 1], default 0.15
-    //   beam             integer  states kept per frame by the walk search, [1, 1024], default 4
+    //   beam             integer  states kept per frame by the walk search, [1, 1024], default 16
     void read_synthesis(TableReader t) {
         SynthesisDesc& y = m_s.synthesis;
         y.loc = t.loc();

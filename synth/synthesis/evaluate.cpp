@@ -171,10 +171,12 @@ const PlanEvaluator::SeamWeights& PlanEvaluator::seam_weights(int template_index
 
 namespace {
 
+// Up to 2 output frames (motion blur) × (a blend's continuation, up to 4
+// terms, and the new piece).
 struct FrameMix {
     int n = 0;
-    int32_t frame[4];
-    float weight[4];
+    int32_t frame[10];
+    float weight[10];
     void add(int32_t f, float w) {
         if (w == 0.0f) return;
         for (int i = 0; i < n; ++i)
@@ -197,11 +199,13 @@ void track_at(const GroupTrack& track, int t, int F, bool loops, float scale, Fr
     int src = p.src_start + i;
     if (k > 0 && i < p.blend) {
         const Piece& prev = track.pieces[k - 1];
-        // The motion we left keeps playing from its last frame and fades out.
-        int cont = prev.src_start + prev.length + i;
-        cont = loops ? cont % F : std::min(cont, F - 1);
+        // The motion we left keeps playing from its last frame and fades out
+        // (carried on past the clip's end: detail::continuation).
         float a = blend_weight(i, p.blend);
-        mix.add(cont, scale * a);
+        int32_t frames[4];
+        float weights[4];
+        int nc = detail::continuation(prev.src_start + prev.length + i, F, loops, frames, weights);
+        for (int c = 0; c < nc; ++c) mix.add(frames[c], scale * a * weights[c]);
         mix.add(src, scale * (1.0f - a));
     } else {
         mix.add(src, scale);

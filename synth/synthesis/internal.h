@@ -1,6 +1,7 @@
 // Shared between the synthesis translation units (not installed API).
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -62,5 +63,84 @@ std::vector<Vec3f> request_target(const TemplateMotion& tm, const InstanceReques
 
 /// Reference speed (m/s) of |arrow| = 1 for a dynamic template.
 float reference_speed(const TemplateMotion& tm, float speed_ref_mps);
+
+/// How far the edges across the seam of groups g < h stretch (RMS over a
+/// probe of them, relative to rest length) when g shows frame q and h frame r:
+/// stretch[q·F + r] (seam_coupling.cpp).
+struct SeamCoupling {
+    int g = 0, h = 0, F = 0;
+    std::vector<float> stretch;
+};
+/// Every pair of groups that share an edge; X as the evaluator plays it.
+std::vector<SeamCoupling> seam_couplings(const TemplateMotion& tm, const float* X, int num_groups, int max_edges = 48);
+/// Per output frame t and source frame q of `group`: weight × the stretch
+/// against every other group whose walk is given (non-empty), cost[t·F + q];
+/// empty when no such group shares a seam with it.
+void seam_costs(const std::vector<SeamCoupling>& couplings, int group, const std::vector<std::vector<int32_t>>& walks,
+                float weight, int F, int frames, std::vector<float>& cost);
+
+/// The outgoing motion of a blend at source index j >= 0, which may run past
+/// the clip's end: up to 2 (frame, weight) terms, returned count. Inside the
+/// clip it is frame j. Past the end (a loop's own wrap, a jump from its last
+/// frames, an open clip's end) the motion carries on with its last step,
+/// X[F−1] + (j − F + 1)·(X[F−1] − X[F−2]): position and velocity stay
+/// continuous, where replaying frame 0 would jump in velocity at a loop's seam
+/// and clamping would freeze it.
+inline int continuation(int j, int F, bool loops, int32_t* frames, float* weights) {
+    (void)loops;
+    if (j < F || F < 2) {
+        frames[0] = std::clamp(j, 0, F - 1);
+        weights[0] = 1.0f;
+        return 1;
+    }
+    float past = float(j - (F - 1));
+    frames[0] = F - 1, weights[0] = 1.0f + past;
+    frames[1] = F - 2, weights[1] = -past;
+    return 2;
+}
+
+/// Blend lengths for one group's transitions (blend_fit.cpp): replays the
+/// evaluator's crossfade of a jump p → to (the piece after it starts at source
+/// frame `to`) on an evenly spaced probe of the group's vertices and measures
+/// the acceleration a_t around it (DESIGN.md "Metrics").
+class BlendFitter {
+public:
+    /// @param[in] X         F by N by 3 positions as the evaluator plays them
+    /// @param[in] vertices  the group (empty = all N)
+    BlendFitter(const float* X, int num_vertices, int num_frames, bool loops, const std::vector<int32_t>& vertices,
+                int max_probe = 128);
+    /// 99th percentile of the probe's a_t over the clip.
+    float a_src() const { return m_a_src; }
+    /// Largest a_t from the frame before p to the first frame after a blend of k frames.
+    float peak(int p, int to, int k) const;
+    /// Largest a_t of the source itself at the same frames of both streams.
+    float natural_peak(int p, int to, int k) const;
+    /// Shortest blend k in [k_min, k_max] whose peak stays within
+    /// max(limit·a_src, the source's own peak there); −1 when none does.
+    int fit(int p, int to, int k_min, int k_max, float limit) const;
+    /// RMS distance (probe) between the outgoing motion's next frame after p and frame `to`.
+    float distance(int p, int to) const;
+    /// Mean RMS distance of a natural step (probe).
+    float mean_step() const { return m_mean_step; }
+
+private:
+    struct Mix {
+        int n = 0;
+        const float* x[5];
+        float w[5];
+        void add(const float* f, float weight) { x[n] = f, w[n++] = weight; }
+    };
+    Mix pure(int f) const;
+    Mix blended(int p, int to, int j, int k) const;
+    float accel(const Mix& a, const Mix& b, const Mix& c) const;
+    float rms_distance(const Mix& a, const Mix& b) const;
+    const float* frame(int f) const;
+    int wrap(int f) const;
+    int m_F = 0, m_P = 0;
+    bool m_loops = false;
+    std::vector<float> m_X;  // F by P by 3
+    float m_a_src = 0.0f;
+    float m_mean_step = 0.0f;
+};
 
 }  // namespace synth::detail

@@ -47,8 +47,9 @@ struct InstancePlan {
 inline constexpr int TARGET_BLOCK = 64;
 
 struct Plan {
-    /// 2: options carry overlap_piece.
-    static constexpr uint32_t VERSION = 3;
+    /// 2: options carry overlap_piece. 4: blend weights over k + 1 intervals
+    /// (no blend frame is a cut) and blends fitted to the pop bound.
+    static constexpr uint32_t VERSION = 4;
     std::string scene_hash;  ///< caller-given (stale-plan detection)
     SynthesisOptions options;
     std::vector<InstancePlan> instances;
@@ -144,6 +145,11 @@ std::vector<size_t> sampled_instances(size_t instances, int max_sampled);
 PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates,
                             const std::vector<InstanceRequest>& requests, const Plan& plan,
                             int max_sampled = 64, std::vector<std::vector<float>>* tracks = nullptr);
+
+/// The constraint error of the per-frame oracle: at every output frame the
+/// source frame whose arrow is nearest ĉ, smoothness ignored; averaged as PlanMetrics::constraint_error.
+float oracle_constraint_error(const std::vector<TemplateMotion>& templates,
+                              const std::vector<InstanceRequest>& requests, const SynthesisOptions& options);
 
 /// a_t at the middle of three frames of N by 3 floats: RMS over vertices of
 /// ‖next − 2 cur + prev‖ (DESIGN.md "acceleration").

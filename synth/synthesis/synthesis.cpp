@@ -7,6 +7,7 @@
 
 #include "base/error.h"
 #include "base/hash.h"
+#include "base/log.h"
 #include "base/parallel.h"
 #include "synthesis/internal.h"
 #include "synthesis/plan.h"
@@ -18,7 +19,9 @@ using namespace detail;
 
 float blend_weight(int p, int k) {
     if (k <= 0) return 0.0f;
-    float s = float(p + 1) / float(k);
+    // k + 1 intervals: the weight is 1 just before the blend and 0 just after
+    // it, never 0 inside it (a 1-frame blend is a half-way frame, not a cut).
+    float s = float(p + 1) / float(k + 1);
     s = std::clamp(s, 0.0f, 1.0f);
     return 2.0f * s * s * s - 3.0f * s * s + 1.0f;
 }
@@ -123,6 +126,9 @@ struct GroupPrep {
     std::vector<int32_t> e_start, e_to;
     std::vector<float> e_cost;
     std::vector<uint8_t> e_jump;  // 1 unless p → p+1
+    std::vector<int32_t> e_blend; // frames the jump is blended over (0 for the natural step)
+    bool pops = false;            // no walk keeps every transition under the pop bound
+    bool turned = false;          // a blended turn was added (add_turn): the graph was too sparse
     // Shortest piece m: SynthesisOptions::min_piece, or less where the layer
     // cannot be walked forever with pieces that long.
     int min_piece = 1;
@@ -195,8 +201,13 @@ bool compute_viable(GroupPrep& g, int m) {
     return false;
 }
 
+// Cost per unit of seam stretch (relative to rest length) per output frame,
+// in E's units: a 10 % stretch weighs like a 0.2 mismatch of the arrow.
+constexpr float SEAM_WEIGHT = 2.0f;
+
 struct TemplatePrep {
     std::vector<GroupPrep> groups;
+    std::vector<detail::SeamCoupling> couplings;  // layered, S > 1
     // Dynamic: the source root's advance into each frame, the group whose walk
     // drives the root (it holds the ground contacts) and the re-timing window.
     std::vector<float> advance;
@@ -276,8 +287,110 @@ void lock_feet(std::vector<RootPose>& path, const std::vector<int32_t>& walk, co
     path.swap(out);
 }
 
+bool has_positions(const MeshAnimation& a) {
+    return a.num_vertices > 0 && a.positions.size() >= size_t(a.num_frames) * size_t(a.num_vertices) * 3;
+}
+
+// Frames of the largest blend fitted and the pop bound (issue 12): a
+// transition is blended long enough that a_t stays within POP_LIMIT × a_src
+// of the group (a margin under the 2 × a_src the metrics count as a pop).
+constexpr int MAX_BLEND = 24;
+constexpr float POP_LIMIT = 1.8f;
+
+// Blend per edge of `out` (−1 − k_max: no blend up to the longest keeps the
+// jump under the bound), from Eq. 1's length upwards.
+std::vector<std::vector<int32_t>> fit_blends(const std::vector<std::vector<LayerEdge>>& out,
+                                             const detail::BlendFitter& fitter, int F) {
+    const int k_max = std::clamp(F / 2, 1, MAX_BLEND);
+    std::vector<std::vector<int32_t>> blend(static_cast<size_t>(F));
+    for (int p = 0; p < F; ++p)
+        for (const LayerEdge& e : out[size_t(p)]) {
+            // A loop's own wrap is fitted too: its seam may be a small jump.
+            int k = e.to == p + 1 ? 0 : fitter.fit(p, e.to, e.blend_frames, k_max, POP_LIMIT);
+            // Unfit: if the graph must admit it, the longest blend pops least.
+            blend[size_t(p)].push_back(k >= 0 ? k : -1 - k_max);
+        }
+    return blend;
+}
+
+// Short or non-looping clips whose graph keeps under half the frames (a
+// creature's single gesture, a 30-frame arm): rather than replay the few
+// frames of a small cycle, add a turn from late in the clip back to early in
+// it that spans at least half the clip, blended (the outgoing motion carried
+// on past its end, detail::continuation) as long as the pop bound needs.
+// The pairs closest in pose are tried; the best one that fits is added, or
+// the least popping one when none fits. Returns whether a turn was added.
+bool add_turn(std::vector<std::vector<LayerEdge>>& out, std::vector<uint8_t>& alive, const detail::BlendFitter& fitter,
+              int F, float frame_step_cost) {
+    const int span_min = (F + 1) / 2;
+    struct Pair {
+        float d;
+        int p, to;
+    };
+    std::vector<Pair> pairs;
+    for (int p = span_min - 1; p < F; ++p)
+        for (int to = 0; to + span_min <= p + 1; ++to) pairs.push_back({fitter.distance(p, to), p, to});
+    if (pairs.empty()) return false;
+    const size_t tries = std::min<size_t>(8, pairs.size());
+    std::partial_sort(pairs.begin(), pairs.begin() + std::ptrdiff_t(tries), pairs.end(),
+                      [](const Pair& a, const Pair& b) { return a.d < b.d || (a.d == b.d && a.p * 4096 + a.to < b.p * 4096 + b.to); });
+    int best = -1, best_k = 0;
+    float best_peak = std::numeric_limits<float>::infinity();
+    bool best_fits = false;
+    for (size_t i = 0; i < tries; ++i) {
+        const Pair& c = pairs[i];
+        const int k_max = std::clamp((c.p - c.to) / 2, 1, MAX_BLEND);
+        int k = fitter.fit(c.p, c.to, 0, k_max, POP_LIMIT);
+        bool fits = k >= 0;
+        if (!fits) k = k_max;
+        float peak = fitter.peak(c.p, c.to, k) / std::max(1e-12f, fitter.a_src());
+        if ((fits && !best_fits) || (fits == best_fits && peak < best_peak)) {
+            best = int(i), best_k = k, best_peak = peak, best_fits = fits;
+        }
+    }
+    const Pair& c = pairs[size_t(best)];
+    // Every frame of the new cycle plays on to its successor.
+    for (int f = c.to; f <= c.p; ++f) {
+        alive[size_t(f)] = 1;
+        auto& e = out[size_t(f)];
+        if (f + 1 < F && std::none_of(e.begin(), e.end(), [&](const LayerEdge& x) { return x.to == f + 1; }))
+            e.insert(e.begin(), LayerEdge{f + 1, 0.0f, 0});
+    }
+    float step = fitter.mean_step();
+    float ratio = step > 0 ? c.d / step : 1.0f;
+    out[size_t(c.p)].push_back({c.to, frame_step_cost * ratio * ratio, best_k});
+    return true;
+}
+
+// The CSR edges of g: the natural step and every transition whose blend fits
+// in a piece of m frames (all of them when `any_blend`).
+void build_edges(GroupPrep& g, const std::vector<std::vector<LayerEdge>>& out,
+                 const std::vector<std::vector<int32_t>>& blend, int m, bool any_blend, float beta) {
+    g.e_start.assign(1, 0);
+    g.e_to.clear();
+    g.e_cost.clear();
+    g.e_jump.clear();
+    g.e_blend.clear();
+    for (int p = 0; p < g.F; ++p) {
+        // The natural step first: a young piece may only take it (see first_jump).
+        for (int pass = 0; pass < 2; ++pass)
+            for (size_t k = 0; k < out[size_t(p)].size(); ++k) {
+                const LayerEdge& e = out[size_t(p)][k];
+                if ((e.to == p + 1) != (pass == 0)) continue;
+                int b = blend.empty() ? e.blend_frames : blend[size_t(p)][k];
+                if (e.to != p + 1 && !any_blend && (b < 0 || b > m)) continue;
+                if (b < 0) b = -1 - b;
+                g.e_to.push_back(e.to);
+                g.e_cost.push_back(e.to == p + 1 ? 0.0f : std::max(0.0f, e.cost) * g.inv_step + beta);
+                g.e_jump.push_back(e.to == p + 1 ? 0 : 1);
+                g.e_blend.push_back(b);
+            }
+        g.e_start.push_back(int32_t(g.e_to.size()));
+    }
+}
+
 GroupPrep prepare_group(const TemplateMotion& tm, const Layer& layer, float weight, float speed_ref, float beta,
-                        int min_piece) {
+                        int min_piece, const float* X) {
     GroupPrep g;
     g.layer = &layer;
     g.F = layer.num_frames;
@@ -286,38 +399,74 @@ GroupPrep prepare_group(const TemplateMotion& tm, const Layer& layer, float weig
              " edge lists, clip has ", tm.anim->num_frames);
     g.meta = group_metadata(tm, layer, speed_ref);
     g.alive = layer.alive.empty() ? std::vector<uint8_t>(size_t(g.F), 1) : layer.alive;
+    for (int p = 0; p < g.F; ++p)
+        for (const LayerEdge& e : layer.out[size_t(p)])
+            if (e.to < 0 || e.to >= g.F) fail(Exit::internal, FileLoc{}, "synthesis: edge ", p, " -> ", e.to, " out of range");
+    std::vector<std::vector<LayerEdge>> out = layer.out;
+    std::vector<std::vector<int32_t>> blend;
+    int longest = 0, usual = 0;
+    if (X) {
+        detail::BlendFitter fitter(X, tm.anim->num_vertices, g.F, layer.loops, layer.vertices);
+        int kept = int(std::count(g.alive.begin(), g.alive.end(), uint8_t(1)));
+        if (layer.responds && g.F >= 4 && 2 * kept < g.F && add_turn(out, g.alive, fitter, g.F, layer.frame_step_cost)) {
+            g.turned = true;
+            warn(tm.anim->source_name, ": a graph keeps ", kept, " of ", g.F,
+                 " frames (the clip is short or does not loop); playing it from late frames back to early ones "
+                 "with a blended turn instead");
+        }
+        blend = fit_blends(out, fitter, g.F);
+        std::vector<int32_t> fitted;  // blends of the jumps that fit (unfit ones are < 0)
+        for (int p = 0; p < g.F; ++p)
+            for (size_t k = 0; k < out[size_t(p)].size(); ++k)
+                if (out[size_t(p)][k].to != p + 1 && blend[size_t(p)][k] >= 0) fitted.push_back(blend[size_t(p)][k]);
+        if (!fitted.empty()) {
+            std::sort(fitted.begin(), fitted.end());
+            longest = fitted.back();
+            usual = fitted[(fitted.size() * 9) / 10];
+        }
+    }
     g.natural_run.assign(size_t(g.F), 1);
     for (int p = g.F - 2; p >= 0; --p)
-        for (const LayerEdge& e : layer.out[size_t(p)])
+        for (const LayerEdge& e : out[size_t(p)])
             if (e.to == p + 1) g.natural_run[size_t(p)] = 1 + g.natural_run[size_t(p + 1)];
     g.inv_step = layer.frame_step_cost > 0 ? 1.0f / layer.frame_step_cost : 1.0f;
     g.weight = weight;
-    g.e_start.push_back(0);
-    for (int p = 0; p < g.F; ++p) {
-        // The natural step first: a young piece may only take it (see first_jump).
-        for (int pass = 0; pass < 2; ++pass)
-            for (const LayerEdge& e : layer.out[size_t(p)]) {
-                if (e.to < 0 || e.to >= g.F) fail(Exit::internal, FileLoc{}, "synthesis: edge ", p, " -> ", e.to, " out of range");
-                if ((e.to == p + 1) != (pass == 0)) continue;
-                g.e_to.push_back(e.to);
-                g.e_cost.push_back(e.to == p + 1 ? 0.0f : std::max(0.0f, e.cost) * g.inv_step + beta);
-                g.e_jump.push_back(e.to == p + 1 ? 0 : 1);
-            }
-        g.e_start.push_back(int32_t(g.e_to.size()));
+    // The minimum piece m: at each m only the transitions whose blends fit in
+    // pieces of m frames count. First the one asked for, raised to hold 90 %
+    // of the fitted blends (a rare long blend does not slow every walk), then
+    // longer up to the longest blend, then shorter: the first m under which
+    // the layer can be walked forever. Where none can under the pop bound,
+    // every transition is admitted (blends cut short where pieces are
+    // shorter) and `pops` says so.
+    std::vector<int> order;
+    const int m0 = std::max({1, min_piece, usual});
+    for (int m = m0; m <= std::max(m0, longest); ++m) order.push_back(m);
+    for (int m = m0 - 1; m >= 1; --m) order.push_back(m);
+    bool ok = false;
+    for (int pass = 0; pass < 2 && !ok; ++pass) {
+        bool any_blend = pass == 1 || !X;
+        if (any_blend) {
+            order.clear();
+            for (int m = std::max(1, min_piece); m >= 1; --m) order.push_back(m);
+        }
+        for (size_t i = 0; i < order.size() && !ok; ++i) {
+            build_edges(g, out, blend, order[i], any_blend, beta);
+            g.min_piece = order[i];
+            ok = compute_viable(g, order[i]);
+        }
+        g.pops = !ok || pass == 1;
+        if (!X) break;
     }
-    // The longest minimum piece (up to the one asked for) the layer can keep.
-    for (g.min_piece = std::max(1, min_piece); g.min_piece > 1 && !compute_viable(g, g.min_piece); --g.min_piece) {
-    }
-    if (g.min_piece == 1) compute_viable(g, 1);
     g.land_ok.resize(g.e_to.size());
     for (size_t k = 0; k < g.e_to.size(); ++k) g.land_ok[k] = g.e_jump[k] && g.is_viable(g.e_to[k], 1);
     return g;
 }
 
-const LayerEdge* find_edge(const Layer& layer, int p, int q) {
-    for (const LayerEdge& e : layer.out[size_t(p)])
-        if (e.to == q) return &e;
-    return nullptr;
+// The blend of the walk's step p → q (0 for the natural step or an edge the group lacks).
+int edge_blend(const GroupPrep& g, int p, int q) {
+    for (int32_t k = g.e_start[size_t(p)]; k < g.e_start[size_t(p) + 1]; ++k)
+        if (g.e_to[size_t(k)] == q) return g.e_blend[size_t(k)];
+    return 0;
 }
 
 // Everything one group's optimisation reads: the E terms at (frame, output t).
@@ -326,10 +475,12 @@ struct Objective {
     const std::vector<Vec3f>* target;
     const std::vector<int32_t>* avoid;  // duplicate's walk (or nullptr)
     float alpha, beta, repel;
+    const float* seam = nullptr;  // layered: seam cost per (t, q), t·F + q (detail::seam_costs), or nullptr
 
     float node(int q, int t) const {
         float c = alpha * arrow_distance(g->meta[size_t(q)], (*target)[size_t(t)]);
         if (avoid && (*avoid)[size_t(t)] == q) c += repel;
+        if (seam) c += seam[size_t(t) * size_t(g->F) + size_t(q)];
         return c;
     }
     float step(int p, int q, int t) const {
@@ -628,7 +779,7 @@ void hill_climb(const Objective& obj, std::vector<int32_t>& w, int attempts, int
     for (int it = swept; it < attempts; ++it) attempt(starts[rng.below(uint32_t(starts.size()))]);
 }
 
-GroupTrack encode_walk(const Layer& layer, const std::vector<int32_t>& w, bool cut) {
+GroupTrack encode_walk(const GroupPrep& g, const std::vector<int32_t>& w, bool cut) {
     GroupTrack track;
     for (size_t t = 0; t < w.size(); ++t) {
         if (t > 0 && w[t] == w[t - 1] + 1) {
@@ -640,13 +791,42 @@ GroupTrack encode_walk(const Layer& layer, const std::vector<int32_t>& w, bool c
         p.src_start = w[t];
         p.length = 1;
         if (t > 0 && !cut) {
-            const LayerEdge* e = find_edge(layer, w[t - 1], w[t]);
-            p.blend = e ? e->blend_frames : 0;
+            p.blend = edge_blend(g, w[t - 1], w[t]);
         }
         track.pieces.push_back(p);
     }
     for (Piece& p : track.pieces) p.blend = std::clamp(p.blend, 0, p.length);
     return track;
+}
+
+// Layered: groups that take the same jump at the same output frame blend it
+// over the same frames (the longest any of them fitted, as far as each piece
+// holds it), so that their seams do not part while one group is still blending.
+void harmonize_blends(InstancePlan& ip) {
+    if (ip.groups.size() < 2) return;
+    struct Jump {
+        int32_t out, from, to;
+        bool operator<(const Jump& o) const {
+            return out != o.out ? out < o.out : from != o.from ? from < o.from : to < o.to;
+        }
+        bool operator==(const Jump& o) const { return out == o.out && from == o.from && to == o.to; }
+    };
+    std::vector<std::pair<Jump, int32_t>> all;
+    for (const GroupTrack& g : ip.groups)
+        for (size_t k = 1; k < g.pieces.size(); ++k) {
+            const Piece& a = g.pieces[k - 1];
+            const Piece& b = g.pieces[k];
+            all.push_back({{b.out_start, a.src_start + a.length - 1, b.src_start}, b.blend});
+        }
+    std::sort(all.begin(), all.end(), [](const auto& x, const auto& y) { return x.first < y.first || (x.first == y.first && x.second > y.second); });
+    for (GroupTrack& g : ip.groups)
+        for (size_t k = 1; k < g.pieces.size(); ++k) {
+            const Piece& a = g.pieces[k - 1];
+            Piece& b = g.pieces[k];
+            Jump j{b.out_start, a.src_start + a.length - 1, b.src_start};
+            auto it = std::lower_bound(all.begin(), all.end(), j, [](const auto& x, const Jump& y) { return x.first < y; });
+            if (it != all.end() && it->first == j) b.blend = std::clamp(it->second, b.blend, b.length);
+        }
 }
 
 std::vector<uint64_t> hash_target(const std::vector<Vec3f>& target, const InstanceRequest& req) {
@@ -660,6 +840,53 @@ std::vector<uint64_t> hash_target(const std::vector<Vec3f>& target, const Instan
         h[b] = hs.digest();
     }
     return h;
+}
+
+// The exact minimum of E over every walk of all output frames from w[0]
+// (free end): a DP over (source frame, piece age) per output frame, with one
+// parent per state and frame. Memory F·m·F̂ words: for checks (compare's
+// optimality gap, tests), not for the per-instance search. Writes the walk
+// into w and returns its E (INF when no walk exists).
+float exact_walk(const Objective& obj, std::vector<int32_t>& w) {
+    const GroupPrep& g = *obj.g;
+    const int F = g.F, m = g.min_piece, n = int(w.size());
+    if (n == 0) return 0.0f;
+    const size_t S = size_t(F) * size_t(m);
+    auto id = [m](int p, int a) { return size_t(p) * size_t(m) + size_t(a - 1); };
+    std::vector<float> cur(S, INF), next(S, INF);
+    std::vector<int32_t> parent(S * size_t(n), -1);
+    cur[id(w[0], m)] = obj.node(w[0], 0);
+    for (int t = 1; t < n; ++t) {
+        std::fill(next.begin(), next.end(), INF);
+        int32_t* par = parent.data() + S * size_t(t);
+        for (int p = 0; p < F; ++p)
+            for (int a = 1; a <= m; ++a) {
+                float c0 = cur[id(p, a)];
+                if (c0 == INF) continue;
+                for (int32_t k = g.e_start[size_t(p)]; k < g.edges_end(p, a); ++k) {
+                    int na = g.next_age(a, k);
+                    if (na == 0) continue;
+                    int to = g.e_to[size_t(k)];
+                    float c = c0 + g.e_cost[size_t(k)] + obj.node(to, t);
+                    size_t st = id(to, na);
+                    if (c < next[st]) {
+                        next[st] = c;
+                        par[st] = int32_t(id(p, a));
+                    }
+                }
+            }
+        cur.swap(next);
+    }
+    size_t best = S;
+    for (size_t st = 0; st < S; ++st)
+        if (cur[st] < INF && (best == S || cur[st] < cur[best])) best = st;
+    if (best == S) return INF;
+    float e = cur[best];
+    for (int t = n - 1; t >= 1; --t) {
+        w[size_t(t)] = int32_t(best / size_t(m));
+        best = size_t(parent[S * size_t(t) + best]);
+    }
+    return e;
 }
 
 struct Context {
@@ -706,9 +933,15 @@ InstancePlan synthesize_instance(const Context& ctx, int index, uint64_t seed,
     Rng rng(seed);
     std::vector<int32_t> w(size_t(o.frames)), contact_walk;
     double e0 = 0, e1 = 0;
+    int shared_start = -1;
+    std::vector<std::vector<int32_t>> done(prep.groups.size());  // walks of the groups so far
+    std::vector<float> seam;
     for (size_t gi = 0; gi < prep.groups.size(); ++gi) {
         const GroupPrep& g = prep.groups[gi];
         Objective obj{&g, &target, avoid ? &(*avoid)[gi] : nullptr, o.alpha, o.beta, o.repel};
+        // Layered: the stretch against the seams of the groups walked before.
+        detail::seam_costs(prep.couplings, int(gi), done, SEAM_WEIGHT, g.F, o.frames, seam);
+        if (!seam.empty()) obj.seam = seam.data();
         // E as reported leaves out the re-synthesis repulsion.
         Objective plain = obj;
         plain.avoid = nullptr;
@@ -721,10 +954,18 @@ InstancePlan synthesize_instance(const Context& ctx, int index, uint64_t seed,
             float e = plain.energy(w);
             e0 += e * g.weight;
             e1 += e * g.weight;
-            ip.groups.push_back(encode_walk(*g.layer, w, true));
+            ip.groups.push_back(encode_walk(g, w, true));
+            done[gi] = w;
             continue;
         }
-        initial_walk(obj, choose_start(obj, tm.dynamic, o.initial_window, o.frames, grng), w);
+        // Groups start in step (the first responding group's start, where the
+        // others can start there too): a group's own near-tie pick would put
+        // its seams out of phase from the first frame.
+        int start = shared_start;
+        if (start < 0 || !g.alive[size_t(start)] || !g.is_viable(start, g.min_piece))
+            start = choose_start(obj, tm.dynamic, o.initial_window, o.frames, grng);
+        if (shared_start < 0) shared_start = start;
+        initial_walk(obj, start, w);
         float e_greedy = plain.energy(w);
         e0 += e_greedy * g.weight;
         bool from_prev = false;
@@ -749,11 +990,13 @@ InstancePlan synthesize_instance(const Context& ctx, int index, uint64_t seed,
             hill_climb(obj, w, attempts, o.window, o.beam, o.good_enough, nullptr, grng, scratch);
         }
         e1 += plain.energy(w) * g.weight;
-        ip.groups.push_back(encode_walk(*g.layer, w, false));
+        ip.groups.push_back(encode_walk(g, w, false));
+        done[gi] = w;
         if (int(gi) == prep.contact_group) contact_walk = w;
     }
     if (tm.dynamic && o.foot_lock && o.method != Method::naive && req.root_path.size() >= 2 && !prep.advance.empty())
         lock_feet(ip.root_path, contact_walk, prep.advance, prep.lock_window);
+    if (o.method == Method::layered) harmonize_blends(ip);
     ip.energy_initial = float(e0);
     ip.energy = float(e1);
     return ip;
@@ -785,10 +1028,23 @@ Plan synthesize(const std::vector<TemplateMotion>& templates, const std::vector<
         TemplatePrep tp;
         int S = group_count(tm, options.method);
         if (S < 1) fail(Exit::internal, FileLoc{}, "synthesis: template '", tm.anim->source_name, "' has no layers");
+        // Blends are fitted on the positions the evaluator plays (in place for
+        // a dynamic template); naive looping cuts and needs none.
+        std::vector<float> in_place;
+        const float* X = nullptr;
+        // Without positions (a caller that only walks graphs) blends stay Eq. 1's.
+        if (options.method != Method::naive && has_positions(*tm.anim)) {
+            if (tm.dynamic) in_place = in_place_positions(*tm.anim);
+            X = tm.dynamic ? in_place.data() : tm.anim->positions.data();
+        }
         for (int g = 0; g < S; ++g) {
             const Layer& layer = layer_for(tm, options.method, g);
             float share = group_share(tm, options.method, g);
-            tp.groups.push_back(prepare_group(tm, layer, share, options.speed_ref_mps, options.beta, options.min_piece));
+            tp.groups.push_back(
+                prepare_group(tm, layer, share, options.speed_ref_mps, options.beta, options.min_piece, X));
+            if (tp.groups.back().pops && layer.responds)
+                warn(tm.anim->source_name, ": group ", g, " of ", S, " has no walk whose transitions all stay under ",
+                     POP_LIMIT, "x the clip's natural acceleration; transitions may pop (a longer or looping source helps)");
         }
         if (tm.dynamic && tm.anim->num_frames >= 2) {
             std::vector<RootPose> root = extract_root_motion(*tm.anim);
@@ -797,6 +1053,7 @@ Plan synthesize(const std::vector<TemplateMotion>& templates, const std::vector<
             // About a gait cycle: short clips are one or two cycles.
             tp.lock_window = std::clamp(tm.anim->num_frames, 8, 48);
         }
+        if (options.method == Method::layered && S > 1) tp.couplings = detail::seam_couplings(tm, X, S);
         ctx.preps.push_back(std::move(tp));
     }
     for (const InstanceRequest& r : requests)
@@ -859,6 +1116,86 @@ Plan synthesize(const std::vector<TemplateMotion>& templates, const std::vector<
         }
     }
     return plan;
+}
+
+namespace {
+
+// One group prepared as synthesize() prepares it (blends fitted).
+GroupPrep prepare_for_check(const TemplateMotion& tm, const SynthesisOptions& o, int group, std::vector<float>& in_place) {
+    const float* X = nullptr;
+    if (o.method != Method::naive && has_positions(*tm.anim)) {
+        if (tm.dynamic && in_place.empty()) in_place = in_place_positions(*tm.anim);
+        X = tm.dynamic ? in_place.data() : tm.anim->positions.data();
+    }
+    return prepare_group(tm, layer_for(tm, o.method, group), group_share(tm, o.method, group), o.speed_ref_mps, o.beta,
+                         o.min_piece, X);
+}
+
+}  // namespace
+
+WalkOptimum optimal_walk(const TemplateMotion& tm, int group, const std::vector<Vec3f>& target, int start,
+                         const SynthesisOptions& options) {
+    std::vector<float> in_place;
+    GroupPrep g = prepare_for_check(tm, options, group, in_place);
+    Objective obj{&g, &target, nullptr, options.alpha, options.beta, options.repel};
+    WalkOptimum r;
+    r.walk.assign(size_t(options.frames), start);
+    r.energy = exact_walk(obj, r.walk);
+    return r;
+}
+
+float walk_energy(const TemplateMotion& tm, int group, const std::vector<Vec3f>& target,
+                  const std::vector<int32_t>& walk, const SynthesisOptions& options) {
+    std::vector<float> in_place;
+    GroupPrep g = prepare_for_check(tm, options, group, in_place);
+    Objective obj{&g, &target, nullptr, options.alpha, options.beta, options.repel};
+    return obj.energy(walk);
+}
+
+OptimalityGap optimality_gap(const std::vector<TemplateMotion>& templates, const std::vector<InstanceRequest>& requests,
+                             const Plan& plan, const std::vector<size_t>& instances) {
+    OptimalityGap r;
+    const SynthesisOptions& o = plan.options;
+    if (o.method == Method::naive) return r;
+    // Groups prepared once per template, on first use.
+    std::vector<std::vector<GroupPrep>> preps(templates.size());
+    std::vector<std::vector<detail::SeamCoupling>> couplings(templates.size());
+    std::vector<std::vector<float>> in_place(templates.size());
+    std::vector<float> seam;
+    double e_plan = 0, e_opt = 0;
+    for (size_t i : instances) {
+        const InstancePlan& ip = plan.instances[i];
+        const TemplateMotion& tm = templates[size_t(ip.template_index)];
+        auto& gp = preps[size_t(ip.template_index)];
+        if (gp.empty()) {
+            const int S = group_count(tm, o.method);
+            for (int g = 0; g < S; ++g) gp.push_back(prepare_for_check(tm, o, g, in_place[size_t(ip.template_index)]));
+            if (o.method == Method::layered && S > 1 && has_positions(*tm.anim))
+                couplings[size_t(ip.template_index)] = detail::seam_couplings(
+                    tm, tm.dynamic ? in_place[size_t(ip.template_index)].data() : tm.anim->positions.data(), S);
+        }
+        std::vector<Vec3f> target = request_target(tm, requests[i], o);
+        // The groups before each one hold their walks, as synthesis saw them.
+        std::vector<std::vector<int32_t>> before(ip.groups.size());
+        for (size_t g = 0; g < ip.groups.size() && g < gp.size(); ++g) {
+            std::vector<int32_t> w = track_walk(ip.groups[g], o.frames);
+            detail::seam_costs(couplings[size_t(ip.template_index)], int(g), before, SEAM_WEIGHT, gp[g].F, o.frames, seam);
+            before[g] = w;
+            if (!gp[g].layer->responds) continue;
+            Objective obj{&gp[g], &target, nullptr, o.alpha, o.beta, o.repel};
+            if (!seam.empty()) obj.seam = seam.data();
+            float have = obj.energy(w);
+            float best = exact_walk(obj, w);
+            if (best == INF) continue;
+            e_plan += double(gp[g].weight) * have;
+            e_opt += double(gp[g].weight) * std::min(have, best);
+        }
+        ++r.instances;
+    }
+    r.plan_energy = float(e_plan);
+    r.optimal_energy = float(e_opt);
+    r.gap = e_opt > 0 ? float((e_plan - e_opt) / e_opt) : 0.0f;
+    return r;
 }
 
 }  // namespace synth

@@ -83,7 +83,7 @@ struct SynthesisOptions {
     int window = 16;                  ///< L: output frames one replacement spans
     /// Nodes kept per step of the DPs: the initial beam search over the whole
     /// output and each window's (0 = greedy initial walk and exact window DPs).
-    int beam = 4;
+    int beam = 16;
     /// Windows whose current cost is below this per frame (E units) are left alone.
     float good_enough = 0.02f;
     int overlap_run = 100;            ///< repeats this long with the nearest duplicate are re-synthesized
@@ -123,9 +123,37 @@ Plan synthesize(const std::vector<TemplateMotion>& templates,
                 const std::vector<InstanceRequest>& requests, const SynthesisOptions& options,
                 const Plan* previous = nullptr);
 
+/// The exact minimum of E (the energy synthesize() minimises, without the
+/// neighbour repulsion) over every walk of group `group` that starts at source
+/// frame `start` and covers options.frames output frames; a DP over (source
+/// frame, output frame, piece age). energy is +inf when no walk exists.
+struct WalkOptimum {
+    std::vector<int32_t> walk;
+    float energy = 0.0f;
+};
+WalkOptimum optimal_walk(const TemplateMotion& tm, int group, const std::vector<Vec3f>& target, int start,
+                         const SynthesisOptions& options);
+/// E of one group's walk under the same objective (a step the group's graph
+/// does not hold costs β, as naive looping's wrap).
+float walk_energy(const TemplateMotion& tm, int group, const std::vector<Vec3f>& target,
+                  const std::vector<int32_t>& walk, const SynthesisOptions& options);
+
+/// How far a plan's walks are from the exact optimum from the same starts:
+/// gap = (E_plan − E_opt) / E_opt summed over the given instances and their
+/// groups (weighted as in E). Naive plans (no search) give an empty result.
+struct OptimalityGap {
+    int instances = 0;
+    float plan_energy = 0.0f, optimal_energy = 0.0f, gap = 0.0f;
+};
+OptimalityGap optimality_gap(const std::vector<TemplateMotion>& templates,
+                             const std::vector<InstanceRequest>& requests, const Plan& plan,
+                             const std::vector<size_t>& instances);
+
 /// Kovar's C¹ blend: weight of the outgoing (continuation) motion at blend
-/// frame p of k: α(p) = 2((p+1)/k)³ − 3((p+1)/k)² + 1 (α(−1) = 1, α(k−1) = 0,
-/// zero slope at both ends).
+/// frame p of k: α(p) = 2s³ − 3s² + 1 with s = (p+1)/(k+1) (α(−1) = 1, α(k) = 0,
+/// zero slope at both ends; every blend frame keeps some of the outgoing motion).
+/// Both motions keep playing through the blend, so the output's position and
+/// velocity are both continuous (a C¹ crossfade).
 float blend_weight(int p, int k);
 
 }  // namespace synth

@@ -202,13 +202,17 @@ TEST(Synthesis, NoPieceShorterThanMinPiece) {
 TEST(Synthesis, BlendWeightIsC1) {
     for (int k : {1, 2, 4, 10}) {
         EXPECT_FLOAT_EQ(blend_weight(-1, k), 1.0f);
-        EXPECT_FLOAT_EQ(blend_weight(k - 1, k), 0.0f);
-        for (int p = 0; p < k; ++p) EXPECT_LE(blend_weight(p, k), blend_weight(p - 1, k));
+        EXPECT_FLOAT_EQ(blend_weight(k, k), 0.0f);
+        // The off-by-one of issue 12: the last blend frame still shows the outgoing motion.
+        EXPECT_GT(blend_weight(k - 1, k), 0.0f) << k;
+        EXPECT_LT(blend_weight(0, k), 1.0f) << k;
+        for (int p = 0; p <= k; ++p) EXPECT_LE(blend_weight(p, k), blend_weight(p - 1, k));
     }
+    EXPECT_FLOAT_EQ(blend_weight(0, 1), 0.5f) << "a 1-frame blend is the half-way pose, not a cut";
     // Slope at both ends vanishes: α(s) = 2s³ − 3s² + 1 sampled on a fine grid.
     int k = 1000;
     float d0 = (blend_weight(0, k) - blend_weight(-1, k)) * k;
-    float d1 = (blend_weight(k - 1, k) - blend_weight(k - 2, k)) * k;
+    float d1 = (blend_weight(k, k) - blend_weight(k - 1, k)) * k;
     float mid = (blend_weight(k / 2, k) - blend_weight(k / 2 - 1, k)) * k;
     EXPECT_LT(std::abs(d0), 0.01f);
     EXPECT_LT(std::abs(d1), 0.01f);
@@ -230,10 +234,15 @@ TEST(Synthesis, EvaluateBlendsWithKovarWeights) {
             const Piece& q = pieces[k - 1];
             for (int b = 0; b < p.blend; ++b) {
                 ev.evaluate(int(i), float(p.out_start + b), x.data());
-                int cont = (q.src_start + q.length + b) % s->anim.num_frames;
+                const int F = s->anim.num_frames;
+                int cont = q.src_start + q.length + b;
                 float a = blend_weight(b, p.blend);
                 for (int v = 0; v < N * 3; ++v) {
-                    float want = a * s->anim.frame(cont)[v] + (1 - a) * s->anim.frame(p.src_start + b)[v];
+                    // Past the clip's end the outgoing motion carries on with its last step.
+                    float past = float(cont - (F - 1));
+                    float out = cont < F ? s->anim.frame(cont)[v]
+                                         : (1 + past) * s->anim.frame(F - 1)[v] - past * s->anim.frame(F - 2)[v];
+                    float want = a * out + (1 - a) * s->anim.frame(p.src_start + b)[v];
                     ASSERT_NEAR(x[size_t(v)], want, 1e-5f);
                 }
                 ++checked;

@@ -1,0 +1,241 @@
+// Issue 12: transitions that never pop, the exact optimum of E, the oracle of
+// the constraint error, short clips. Everything is built in the test (the
+// built-in flag sample, tiny hand-made graphs): nothing skips on a fresh clone.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <unistd.h>
+
+#include <nlohmann/json.hpp>
+
+#include "base/file_util.h"
+#include "compare/compare.h"
+#include "io/mesh_anim.h"
+#include "synthesis/plan.h"
+#include "synthesis/synthesis.h"
+#include "test_util.h"
+
+namespace {
+
+using namespace synth;
+using Method = SynthesisOptions::Method;
+namespace fs = std::filesystem;
+
+// A 5-frame loop with a few transitions, static positions (so every blend
+// fits) and a distinct arrow per frame.
+struct Tiny {
+    MeshAnimation anim;
+    TemplateMotion tm;
+};
+
+std::unique_ptr<Tiny> make_tiny() {
+    auto t = std::make_unique<Tiny>();
+    MeshAnimation& a = t->anim;
+    a.num_vertices = 3;
+    a.num_frames = 5;
+    a.source_name = "tiny";
+    a.triangles.push_back({0, 1, 2});
+    a.positions.assign(size_t(a.num_frames) * 9, 0.0f);
+    for (int f = 0; f < a.num_frames; ++f) {
+        a.positions[size_t(f) * 9 + 3] = 1.0f;
+        a.positions[size_t(f) * 9 + 7] = 1.0f;
+        float ang = 1.3f * float(f);
+        a.metadata.push_back({0.8f * std::cos(ang), 0.0f, 0.8f * std::sin(ang)});
+    }
+    Layer L;
+    L.num_frames = 5;
+    L.loops = true;
+    L.frame_step_cost = 1.0f;
+    L.out.resize(5);
+    for (int p = 0; p + 1 < 5; ++p) L.out[size_t(p)].push_back({p + 1, 0.0f, 0});
+    L.out[4].push_back({0, 0.0f, 0});   // the loop's wrap
+    L.out[0].push_back({3, 1.0f, 1});   // transitions
+    L.out[2].push_back({0, 2.0f, 1});
+    L.out[3].push_back({1, 0.5f, 1});
+    L.out[4].push_back({2, 0.25f, 1});
+    t->tm.anim = &a;
+    t->tm.whole = L;
+    t->tm.metadata = a.metadata;
+    t->tm.layers.push_back(L);
+    t->tm.group_of_vertex.assign(3, 0);
+    return t;
+}
+
+// Every walk from `start` by brute force, under the search's rules: a jump
+// (any step but p → p+1) only once the piece has played m frames (the first
+// piece counts as played).
+float brute_force_optimum(const TemplateMotion& tm, const std::vector<Vec3f>& target, int start,
+                          const SynthesisOptions& o, int m) {
+    const Layer& L = tm.whole;
+    const int T = int(target.size());
+    auto node = [&](int q, int t) {
+        const Vec3f& c = tm.anim->metadata[size_t(q)];
+        const Vec3f& h = target[size_t(t)];
+        return o.alpha * std::sqrt((c[0] - h[0]) * (c[0] - h[0]) + (c[1] - h[1]) * (c[1] - h[1]) +
+                                   (c[2] - h[2]) * (c[2] - h[2]));
+    };
+    float best = std::numeric_limits<float>::infinity();
+    std::function<void(int, int, int, float)> go = [&](int t, int p, int age, float e) {
+        if (t == T) {
+            best = std::min(best, e);
+            return;
+        }
+        for (const LayerEdge& edge : L.out[size_t(p)]) {
+            bool jump = edge.to != p + 1;
+            if (jump && age < m) continue;
+            float c = jump ? edge.cost / L.frame_step_cost + o.beta : 0.0f;
+            go(t + 1, edge.to, jump ? 1 : std::min(m, age + 1), e + c + node(edge.to, t));
+        }
+    };
+    go(1, start, m, node(start, 0));
+    return best;
+}
+
+TEST(Transitions, ExactDpMatchesBruteForceOnATinyGraph) {
+    auto tiny = make_tiny();
+    for (int m : {1, 2, 3}) {
+        for (uint64_t seed : {1u, 2u, 3u}) {
+            SynthesisOptions o;
+            o.method = Method::traditional;
+            o.frames = 9;
+            o.min_piece = m;
+            o.beta = 0.3f;
+            std::vector<Vec3f> target;
+            uint64_t x = seed * 0x9E3779B97F4A7C15ull;
+            for (int t = 0; t < o.frames; ++t) {
+                x = x * 6364136223846793005ull + 1442695040888963407ull;
+                float ang = float(x >> 40) / float(1 << 24) * 6.2831853f;
+                target.push_back({0.7f * std::cos(ang), 0.0f, 0.7f * std::sin(ang)});
+            }
+            WalkOptimum opt = optimal_walk(tiny->tm, 0, target, 0, o);
+            float brute = brute_force_optimum(tiny->tm, target, 0, o, m);
+            ASSERT_TRUE(std::isfinite(brute));
+            EXPECT_NEAR(opt.energy, brute, 1e-4f) << "m " << m << " seed " << seed;
+            EXPECT_NEAR(walk_energy(tiny->tm, 0, target, opt.walk, o), opt.energy, 1e-4f) << "the walk it returns";
+            EXPECT_EQ(opt.walk[0], 0);
+        }
+    }
+}
+
+// The built-in flag (simulated cloth with wind metadata) under a wind that
+// turns by 135°, compared with all three methods.
+fs::path write_flag_scene(const fs::path& dir, int frames, int count) {
+    fs::create_directories(dir);
+    fs::path scene = dir / "flag.toml";
+    std::ofstream(scene) << "version = 1\n[scene]\nname = \"t12\"\nframes = " << frames
+                         << "\nfps = 24\nseed = 5\n"
+                            "[[template]]\nname = \"flag\"\nsource = \"sample:flag\"\nkind = \"stationary\"\n"
+                            "[[region]]\ntemplate = \"flag\"\npolygon = [[-12, -12], [12, -12], [12, 12], [-12, 12]]\n"
+                            "count = " << count << "\n"
+                            "[[force]]\nposition = [-12, 0, 0]\n"
+                            "keys = [ { frame = 0, arrow = [0.9, 0.0, 0.0] }, { frame = "
+                         << frames / 2 << ", arrow = [0.0, 0.0, 0.8] }, { frame = " << frames - 1
+                         << ", arrow = [-0.5, 0.0, 0.5] } ]\n"
+                            "[[force]]\nposition = [12, 0, 6]\n"
+                            "keys = [ { frame = 0, arrow = [0.6, 0.0, -0.4] }, { frame = "
+                         << frames - 1 << ", arrow = [0.3, 0.0, 0.7] } ]\n"
+                         << "[output]\nfolder = \"" << (dir / "out").string() << "\"\n";
+    return scene;
+}
+
+class FlagCompare : public ::testing::Test {
+protected:
+    static void SetUpTestSuite() {
+        fs::path dir = fs::temp_directory_path() / ("bl_t12_" + std::to_string(::getpid()));
+        fs::remove_all(dir);
+        CompareOptions co;
+        co.max_sampled = 16;
+        result = new CompareResult(run_compare(write_flag_scene(dir, 240, 8), co));
+        json = nlohmann::json::parse(read_file_text(result->dir / "metrics.json"));
+        fs::remove_all(dir);
+    }
+    static void TearDownTestSuite() { delete result; }
+    static const MethodResult& method(SynthMethod m) {
+        for (const MethodResult& r : result->methods)
+            if (r.method == m) return r;
+        throw std::runtime_error("method missing");
+    }
+    static CompareResult* result;
+    static nlohmann::json json;
+};
+CompareResult* FlagCompare::result = nullptr;
+nlohmann::json FlagCompare::json;
+
+TEST_F(FlagCompare, NoTransitionPopsUnderATurningWind) {
+    for (SynthMethod m : {SynthMethod::traditional, SynthMethod::layered}) {
+        const PlanMetrics& pm = method(m).measures.metrics;
+        EXPECT_LE(pm.pop_ratio, 2.0f) << to_string(m) << ": max over sampled instances";
+        EXPECT_LE(pm.seam_stretch_max, 0.10f) << to_string(m);
+        EXPECT_GT(pm.transitions_per_instance, 1.0f) << to_string(m) << ": the walks do jump";
+    }
+}
+
+TEST_F(FlagCompare, ConstraintErrorNearTheOracle) {
+    float oracle = json["oracle"]["constraint_error"].get<float>();
+    ASSERT_GT(oracle, 0.0f);
+    float naive = method(SynthMethod::naive).measures.metrics.constraint_error;
+    float trad = method(SynthMethod::traditional).measures.metrics.constraint_error;
+    float layered = method(SynthMethod::layered).measures.metrics.constraint_error;
+    EXPECT_GE(trad, oracle * 0.999f) << "the oracle is a floor";
+    EXPECT_LE(trad, 1.3f * oracle);
+    EXPECT_LE(layered, 1.3f * method(SynthMethod::layered).oracle_error);
+    EXPECT_LE(layered, trad * 1.02f);
+    EXPECT_LT(trad, naive);
+    EXPECT_TRUE(json["naive"]["optimality_gap"].is_null());
+    for (const char* m : {"traditional", "layered"}) {
+        ASSERT_TRUE(json[m]["optimality_gap"].is_number()) << m;
+        float gap = json[m]["optimality_gap"].get<float>();
+        EXPECT_GE(gap, 0.0f) << m;
+        EXPECT_LE(gap, 0.02f) << m << ": the search is within 2 % of the exact optimum";
+        EXPECT_TRUE(json[m]["oracle_ratio"].is_number()) << m;
+    }
+}
+
+// A 30-frame arm that swings once and never comes back (no loop, no frame
+// like another): as stationary instances it must not collapse to a few frames.
+TEST(Transitions, ShortNonLoopingClipKeepsHalfItsFrames) {
+    bltest::TempDir dir;
+    MeshAnimation a;
+    const int F = 30, segs = 6;
+    a.num_frames = F;
+    a.num_vertices = 2 * (segs + 1);
+    a.fps = 24;
+    a.source_name = "arm";
+    for (int i = 0; i < segs; ++i) {
+        int v = 2 * i;
+        a.triangles.push_back({v, v + 1, v + 2});
+        a.triangles.push_back({v + 1, v + 3, v + 2});
+    }
+    a.positions.resize(size_t(F) * a.num_vertices * 3);
+    for (int f = 0; f < F; ++f) {
+        // Eases from hanging to raised: bends more towards the tip.
+        float s = float(f) / float(F - 1), swing = 1.2f * (3 * s * s - 2 * s * s * s);
+        for (int i = 0; i <= segs; ++i) {
+            float ang = swing * float(i) / float(segs), r = 0.3f * float(i);
+            for (int side = 0; side < 2; ++side) {
+                float* p = a.frame(f) + size_t(2 * i + side) * 3;
+                p[0] = r * std::sin(ang);
+                p[1] = 2.0f - r * std::cos(ang);
+                p[2] = side ? 0.1f : -0.1f;
+            }
+        }
+    }
+    write_obj_pc2((dir.path() / "arm").string(), a);
+    fs::path scene = dir.path() / "arm.toml";
+    std::ofstream(scene) << "version = 1\n[scene]\nname = \"arm\"\nframes = 240\nfps = 24\nseed = 3\n"
+                            "[[template]]\nname = \"arm\"\nsource = \"arm.obj\"\nkind = \"stationary\"\n"
+                            "[[region]]\ntemplate = \"arm\"\npolygon = [[-10, -10], [10, -10], [10, 10], [-10, 10]]\n"
+                            "count = 4\n[output]\nfolder = \"" << (dir.path() / "out").string() << "\"\n";
+    CompareOptions co;
+    co.max_sampled = 4;
+    CompareResult r = run_compare(scene, co);
+    for (const MethodResult& m : r.methods) {
+        if (m.method == SynthMethod::naive) continue;
+        EXPECT_GE(m.measures.metrics.coverage, 0.5f) << to_string(m.method);
+    }
+}
+
+}  // namespace
