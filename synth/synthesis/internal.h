@@ -11,6 +11,9 @@
 
 namespace synth::detail {
 
+/// The longest blend a plan's last piece may carry (Piece::blend).
+inline constexpr int32_t MAX_PIECE_BLEND = 1 << 16;
+
 /// The project generator (base/random.h).
 using Rng = SplitMix64;
 

@@ -173,8 +173,11 @@ Plan decode_plan(const std::string& bytes, const std::string& name) {
             g.pieces = r.array<Piece>();
             // Pieces must tile the output frames so that evaluation never reads outside.
             int32_t t = 0;
-            for (const Piece& p : g.pieces) {
-                if (p.out_start != t || p.length < 1 || p.src_start < 0 || p.blend < 0 || p.blend > p.length)
+            for (size_t k = 0; k < g.pieces.size(); ++k) {
+                const Piece& p = g.pieces[k];
+                // The last piece may end (with the output) before its blend does.
+                const int32_t blend_max = k + 1 == g.pieces.size() ? detail::MAX_PIECE_BLEND : p.length;
+                if (p.out_start != t || p.length < 1 || p.src_start < 0 || p.blend < 0 || p.blend > blend_max)
                     r.bad("pieces do not tile the output");
                 t += p.length;
             }

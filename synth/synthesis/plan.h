@@ -21,7 +21,10 @@ struct Piece {
     int32_t out_start = 0;
     int32_t src_start = 0;
     int32_t length = 0;
-    int32_t blend = 0;  ///< <= length; 0 for the first piece
+    /// <= length (the last piece: <= 65536, as the output's end may cut it
+    /// short of its blend, whose weights still run over all `blend` frames);
+    /// 0 for the first piece.
+    int32_t blend = 0;
     bool operator==(const Piece&) const = default;
 };
 

@@ -795,7 +795,11 @@ GroupTrack encode_walk(const GroupPrep& g, const std::vector<int32_t>& w, bool c
         }
         track.pieces.push_back(p);
     }
-    for (Piece& p : track.pieces) p.blend = std::clamp(p.blend, 0, p.length);
+    // A blend longer than its piece would be cut short by the next jump; only
+    // the output's end may cut one (its weights keep their full length).
+    for (size_t k = 0; k + 1 < track.pieces.size(); ++k)
+        track.pieces[k].blend = std::clamp(track.pieces[k].blend, 0, track.pieces[k].length);
+    if (!track.pieces.empty()) track.pieces.back().blend = std::clamp(track.pieces.back().blend, 0, detail::MAX_PIECE_BLEND);
     return track;
 }
 
@@ -825,7 +829,8 @@ void harmonize_blends(InstancePlan& ip) {
             Piece& b = g.pieces[k];
             Jump j{b.out_start, a.src_start + a.length - 1, b.src_start};
             auto it = std::lower_bound(all.begin(), all.end(), j, [](const auto& x, const Jump& y) { return x.first < y; });
-            if (it != all.end() && it->first == j) b.blend = std::clamp(it->second, b.blend, b.length);
+            const int32_t most = k + 1 == g.pieces.size() ? detail::MAX_PIECE_BLEND : b.length;
+            if (it != all.end() && it->first == j) b.blend = std::clamp(it->second, b.blend, most);
         }
 }
 
@@ -846,12 +851,15 @@ std::vector<uint64_t> hash_target(const std::vector<Vec3f>& target, const Instan
 // (free end): a DP over (source frame, piece age) per output frame, with one
 // parent per state and frame. Memory F·m·F̂ words: for checks (compare's
 // optimality gap, tests), not for the per-instance search. Writes the walk
-// into w and returns its E (INF when no walk exists).
+// into w and returns its E (INF when no walk exists or it would need more
+// than 128 MB).
 float exact_walk(const Objective& obj, std::vector<int32_t>& w) {
     const GroupPrep& g = *obj.g;
     const int F = g.F, m = g.min_piece, n = int(w.size());
     if (n == 0) return 0.0f;
     const size_t S = size_t(F) * size_t(m);
+    // One parent per state and frame: past 2^25 of them (128 MB) the optimum is left unknown.
+    if (S * size_t(n) > (size_t(1) << 25)) return INF;
     auto id = [m](int p, int a) { return size_t(p) * size_t(m) + size_t(a - 1); };
     std::vector<float> cur(S, INF), next(S, INF);
     std::vector<int32_t> parent(S * size_t(n), -1);
@@ -1032,8 +1040,9 @@ Plan synthesize(const std::vector<TemplateMotion>& templates, const std::vector<
         // a dynamic template); naive looping cuts and needs none.
         std::vector<float> in_place;
         const float* X = nullptr;
-        // Without positions (a caller that only walks graphs) blends stay Eq. 1's.
-        if (options.method != Method::naive && has_positions(*tm.anim)) {
+        // Without positions (a caller that only walks graphs) blends stay Eq. 1's;
+        // so do a dynamic template's, whose planted feet a crossfade would slide.
+        if (options.method != Method::naive && !tm.dynamic && has_positions(*tm.anim)) {
             if (tm.dynamic) in_place = in_place_positions(*tm.anim);
             X = tm.dynamic ? in_place.data() : tm.anim->positions.data();
         }
@@ -1123,7 +1132,7 @@ namespace {
 // One group prepared as synthesize() prepares it (blends fitted).
 GroupPrep prepare_for_check(const TemplateMotion& tm, const SynthesisOptions& o, int group, std::vector<float>& in_place) {
     const float* X = nullptr;
-    if (o.method != Method::naive && has_positions(*tm.anim)) {
+    if (o.method != Method::naive && !tm.dynamic && has_positions(*tm.anim)) {
         if (tm.dynamic && in_place.empty()) in_place = in_place_positions(*tm.anim);
         X = tm.dynamic ? in_place.data() : tm.anim->positions.data();
     }
@@ -1177,6 +1186,7 @@ OptimalityGap optimality_gap(const std::vector<TemplateMotion>& templates, const
         std::vector<Vec3f> target = request_target(tm, requests[i], o);
         // The groups before each one hold their walks, as synthesis saw them.
         std::vector<std::vector<int32_t>> before(ip.groups.size());
+        bool checked = false;
         for (size_t g = 0; g < ip.groups.size() && g < gp.size(); ++g) {
             std::vector<int32_t> w = track_walk(ip.groups[g], o.frames);
             detail::seam_costs(couplings[size_t(ip.template_index)], int(g), before, SEAM_WEIGHT, gp[g].F, o.frames, seam);
@@ -1189,8 +1199,9 @@ OptimalityGap optimality_gap(const std::vector<TemplateMotion>& templates, const
             if (best == INF) continue;
             e_plan += double(gp[g].weight) * have;
             e_opt += double(gp[g].weight) * std::min(have, best);
+            checked = true;
         }
-        ++r.instances;
+        r.instances += checked ? 1 : 0;
     }
     r.plan_energy = float(e_plan);
     r.optimal_energy = float(e_opt);

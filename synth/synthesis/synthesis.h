@@ -1,7 +1,10 @@
 // Motion synthesis (paper §6): per instance and vertex group, a walk on the
 // group's motion graph (its "layer") that covers the scene's frames, minimising
 //   E = Σ_transitions D/d_step + α·Σ_t |c(s_t) − ĉ_t| + β·T
-// (D/d_step: transition cost in natural frame steps; T: transition count).
+// (D/d_step: transition cost in natural frame steps; T: transition count;
+// layered: plus, per frame, the seam stretch against the groups searched
+// before, seam_coupling.cpp). Transitions are blended as long as keeps them
+// under the pop bound (blend_fit.cpp); ones no blend smooths are not taken.
 // Walk: initial section matched to ĉ, greedy walk, one beam search over the
 // whole output, then repeated subsequence replacement (Schödl & Essa 2002) by a
 // DP over windows of L frames with the ends held. Finally every instance is
@@ -126,7 +129,8 @@ Plan synthesize(const std::vector<TemplateMotion>& templates,
 /// The exact minimum of E (the energy synthesize() minimises, without the
 /// neighbour repulsion) over every walk of group `group` that starts at source
 /// frame `start` and covers options.frames output frames; a DP over (source
-/// frame, output frame, piece age). energy is +inf when no walk exists.
+/// frame, output frame, piece age). energy is +inf when no walk exists or the
+/// DP would need more than 128 MB (source frames × output frames × piece age).
 struct WalkOptimum {
     std::vector<int32_t> walk;
     float energy = 0.0f;
@@ -140,7 +144,9 @@ float walk_energy(const TemplateMotion& tm, int group, const std::vector<Vec3f>&
 
 /// How far a plan's walks are from the exact optimum from the same starts:
 /// gap = (E_plan − E_opt) / E_opt summed over the given instances and their
-/// groups (weighted as in E). Naive plans (no search) give an empty result.
+/// groups (weighted as in E; layered: with the seam cost against the groups
+/// before, as the search saw it). Naive plans (no search) give an empty result,
+/// as do groups too large for the exact DP.
 struct OptimalityGap {
     int instances = 0;
     float plan_energy = 0.0f, optimal_energy = 0.0f, gap = 0.0f;
