@@ -220,11 +220,13 @@ void track_at(const GroupTrack& track, int t, int F, bool loops, float scale, Fr
     int src = p.src_start + i;
     if (k > 0 && i < p.blend) {
         const Piece& prev = track.pieces[k - 1];
-        // The motion we left keeps playing from its last frame and fades out.
-        int cont = prev.src_start + prev.length + i;
-        cont = loops ? cont % F : std::min(cont, F - 1);
+        // The motion we left keeps playing from its last frame and fades out
+        // (carried on past the clip's end: detail::continuation).
         float a = blend_weight(i, p.blend);
-        mix.add(cont, scale * a);
+        int32_t frames[4];
+        float weights[4];
+        int nc = detail::continuation(prev.src_start + prev.length + i, F, loops, frames, weights);
+        for (int c = 0; c < nc; ++c) mix.add(frames[c], scale * a * weights[c]);
         mix.add(src, scale * (1.0f - a));
     } else {
         mix.add(src, scale);

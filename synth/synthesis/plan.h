@@ -21,7 +21,10 @@ struct Piece {
     int32_t out_start = 0;
     int32_t src_start = 0;
     int32_t length = 0;
-    int32_t blend = 0;  ///< <= length; 0 for the first piece
+    /// <= length (the last piece: <= 65536, as the output's end may cut it
+    /// short of its blend, whose weights still run over all `blend` frames);
+    /// 0 for the first piece.
+    int32_t blend = 0;
     bool operator==(const Piece&) const = default;
 };
 
@@ -47,8 +50,9 @@ struct InstancePlan {
 inline constexpr int TARGET_BLOCK = 64;
 
 struct Plan {
-    /// 2: options carry overlap_piece.
-    static constexpr uint32_t VERSION = 3;
+    /// 2: options carry overlap_piece. 4: blend weights over k + 1 intervals
+    /// (no blend frame is a cut) and blends fitted to the pop bound.
+    static constexpr uint32_t VERSION = 4;
     std::string scene_hash;  ///< caller-given (stale-plan detection)
     SynthesisOptions options;
     std::vector<InstancePlan> instances;
@@ -101,10 +105,12 @@ public:
 
     /// Source frames (and weights) one group shows at some time: its vertices
     /// are at sum_k weight[k] * frame[k] of local_frames.
+    /// Up to 2 output frames (motion blur) × (a blend's continuation, up to 4
+    /// terms, and the new piece).
     struct Mix {
         int n = 0;
-        int32_t frame[4];
-        float weight[4];
+        int32_t frame[10];
+        float weight[10];
         void add(int32_t f, float w);
     };
     /// What evaluate blends at t: one Mix per group of the instance's template.
@@ -179,6 +185,11 @@ std::vector<size_t> sampled_instances(size_t instances, int max_sampled);
 PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates,
                             const std::vector<InstanceRequest>& requests, const Plan& plan,
                             int max_sampled = 64, std::vector<std::vector<float>>* tracks = nullptr);
+
+/// The constraint error of the per-frame oracle: at every output frame the
+/// source frame whose arrow is nearest ĉ, smoothness ignored; averaged as PlanMetrics::constraint_error.
+float oracle_constraint_error(const std::vector<TemplateMotion>& templates,
+                              const std::vector<InstanceRequest>& requests, const SynthesisOptions& options);
 
 /// a_t at the middle of three frames of N by 3 floats: RMS over vertices of
 /// ‖next − 2 cur + prev‖ (DESIGN.md "acceleration").
