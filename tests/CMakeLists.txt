@@ -36,3 +36,4 @@ set_tests_properties(Slurm.ArrayRenderMatchesLocalResumesAndStopsOnBadScene PROP
                      SKIP_RETURN_CODE 77 TIMEOUT 600 RESOURCE_LOCK slurm RUN_SERIAL TRUE)
 add_test(NAME Nightly.BatchReportsFailuresAndResumes COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/nightly/test_nightly.sh)
 set_tests_properties(Nightly.BatchReportsFailuresAndResumes PROPERTIES TIMEOUT 300)
+add_subdirectory(quality)  # backlot-quality-walkers (scripts/quality_walkers)

@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <regex>
 
@@ -14,6 +15,7 @@
 #include "cmd/command.h"
 #include "pipeline/pipeline.h"
 #include "io/mesh_anim.h"
+#include "rootmotion/gait.h"
 
 namespace synth::cmd {
 namespace {
@@ -89,6 +91,16 @@ int run_analyze(AnalyzeArgs& a) {
     j["segments"] = r.seg.num_segments;
     j["metadata"] = to_string(r.metadata_origin);
     j["kind"] = to_string(opt.kind);
+    {
+        // Facing and walking speed read from the motion (rootmotion/gait.h).
+        Gait gait = estimate_gait(anim);
+        j["forward"] = {std::cos(gait.heading), 0.0, -std::sin(gait.heading)};
+        j["natural_speed"] = gait.natural_speed;
+        j["ground_contact"] = gait.contact;
+        j["gait_from"] = gait.from_root_motion ? "root motion" : gait.contact ? "stance feet" : "mirror plane";
+        j["body_length"] = gait.length();
+        j["body_width"] = gait.width();
+    }
     j["window"] = opt.graph.window;
     j["threshold"] = opt.graph.threshold;
     j["layers"] = nlohmann::ordered_json::array();

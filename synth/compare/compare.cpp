@@ -209,6 +209,9 @@ nlohmann::ordered_json plan_metrics_json(const PlanMetrics& m) {
     j["coverage"] = m.coverage;
     j["foot_sliding_mps"] = m.foot_contacts > 0 ? nlohmann::ordered_json(m.foot_sliding_mps) : nlohmann::ordered_json();
     j["foot_contacts"] = m.foot_contacts;
+    j["foot_sliding_unit"] = "scene units (m) per second";
+    j["foot_sliding_per_body_speed"] =
+        m.foot_contacts > 0 && m.body_speed_mps > 0 ? nlohmann::ordered_json(m.foot_sliding_ratio) : nlohmann::ordered_json();
     j["energy"] = m.energy;
     return j;
 }

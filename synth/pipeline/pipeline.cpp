@@ -9,6 +9,7 @@
 #include "base/hash.h"
 #include "base/log.h"
 #include "base/parallel.h"
+#include "crowd/crowd.h"
 #include "sample/samples.h"
 #include "scene/constraints.h"
 #include "scene/scene_parser.h"
@@ -20,7 +21,7 @@ using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 // Bumped whenever the way a scene becomes a plan changes, so old plans go stale.
-constexpr const char* PIPELINE_VERSION = "backlot-pipeline-4";
+constexpr const char* PIPELINE_VERSION = "backlot-pipeline-5";
 
 MeshAnimation make_sample_source(const SourceRef& ref) {
     SampleOptions so;
@@ -130,6 +131,11 @@ void hash_scene(PreparedScene& scene) {
     for (const auto& r : scene.requests) {
         full.add(r.target.data(), r.target.size() * sizeof(Vec3f));
         full.add(r.root_path.data(), r.root_path.size() * sizeof(RootPose));
+        const Locomotion& lc = r.locomotion;
+        full.add(lc.clock.data(), lc.clock.size() * sizeof(float)).add(lc.arclength.data(), lc.arclength.size() * sizeof(float));
+        full.add(lc.curve.points.data(), lc.curve.points.size() * sizeof(lc.curve.points[0]));
+        full.add_pod(lc.curve.smooth).add_pod(lc.curve.loop).add_pod(lc.facing).add_pod(lc.phase).add_pod(lc.lock);
+        full.add_pod(lc.natural_target).add_pod(r.scale);
     }
     scene.scene_hash = full.hex();
 }
@@ -195,6 +201,20 @@ std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_
     for (int i = 0; i < T; ++i)
         ps->motions.push_back(motion_from_analysis(ps->templates[size_t(i)].anim, ps->templates[size_t(i)].analysis,
                                                    d.templates[size_t(i)].kind == TemplateKind::dynamic));
+    // Dynamic templates: facing, natural speed and stride from the motion (or the scene's overrides).
+    std::vector<CrowdTemplate> crowd(static_cast<size_t>(T));
+    for (int i = 0; i < T; ++i) {
+        const TemplateDesc& td = d.templates[size_t(i)];
+        if (td.kind != TemplateKind::dynamic) continue;
+        float fw[2] = {0.0f, 0.0f};
+        if (td.forward) fw[0] = float((*td.forward)[0]), fw[1] = float((*td.forward)[2]);
+        ps->motions[size_t(i)].gait =
+            estimate_gait(ps->templates[size_t(i)].anim, fw, float(td.natural_speed.value_or(0.0)));
+        crowd[size_t(i)] = {ps->motions[size_t(i)].gait, ps->templates[size_t(i)].anim.fps,
+                            ps->templates[size_t(i)].anim.num_frames, true};
+        ps->templates[size_t(i)].authored_heading = ps->motions[size_t(i)].gait.heading;
+    }
+    for (const std::string& w : fit_paths(d, crowd)) warn(w);
     ps->seconds_analysis = since(t1);
 
     // ---- placement
@@ -256,6 +276,14 @@ std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_
             }
         }
     });
+
+    // Path instances: stride-matched clocks, phases and waits (crowd/crowd.h).
+    CrowdPlan cp = plan_crowd(d, ps->instances, crowd);
+    for (const auto& w : cp.warnings) warn(w);
+    for (size_t i = 0; i < ps->instances.size(); ++i) {
+        ps->requests[i].locomotion = std::move(cp.locomotion[i]);
+        ps->requests[i].scale = float(ps->instances[i].scale);
+    }
 
     hash_scene(*ps);
     return ps;

@@ -66,6 +66,12 @@ struct TemplateDesc {
     Material material;
     Range scale = {1.0, 1.0};      ///< default uniform scale range of its instances
     Range yaw_deg = {0.0, 360.0};  ///< default yaw range (degrees about +y)
+    /// yaw_deg was written: path instances turn by it from their path (else they face it).
+    bool yaw_deg_given = false;
+    /// Dynamic: the source's forward axis (template-local) and walking speed
+    /// (source units per second) instead of the estimates (rootmotion/gait.h).
+    std::optional<Vec3d> forward;
+    std::optional<double> natural_speed;
     /// Analysis overrides: vertex group count S (0 = automatic) and grouping threshold α.
     int groups = 0;
     std::optional<double> analysis_alpha;
@@ -104,6 +110,7 @@ struct PathDesc {
     int template_index = -1;
     int count = 1;
     std::vector<Vec2d> points;    ///< >= 2, consecutive points distinct
+    std::vector<double> heights;  ///< per point y (points written [x, y, z]), or empty = on the ground
     std::vector<SpeedKey> speed;  ///< >= 1 (a constant `speed` becomes one key at frame 0)
     double spacing = 0.0;         ///< arclength between instances; 0 = length / count
     bool loop = false;            ///< closed loop (last point joins the first) vs stop at the end

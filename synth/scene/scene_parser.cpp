@@ -443,6 +443,38 @@ bool read_points(TableReader& t, std::string_view key, size_t min_points, std::v
     return ok;
 }
 
+/// Read a path's points: each [x, z] on the ground or [x, y, z] at height y
+/// (a flyer's); heights stay empty when no point has one.
+bool read_path_points(TableReader& t, std::string_view key, std::vector<Vec2d>& out, std::vector<double>& heights) {
+    const toml::array* a = t.get_array(key, true);
+    if (!a) return false;
+    if (a->size() < 2) {
+        t.rep().error(t.rep().loc(*a), "\"", t.key_path(key), "\" needs at least 2 points, got ", a->size());
+        return false;
+    }
+    std::vector<Vec2d> pts(a->size());
+    std::vector<double> ys(a->size(), 0.0);
+    bool ok = true, any_height = false;
+    for (size_t i = 0; i < a->size(); ++i) {
+        const toml::node& n = *a->get(i);
+        std::string what = str_cat(t.key_path(key), "[", i, "]");
+        if (const toml::array* p = n.as_array(); p && p->size() == 3) {
+            std::array<double, 3> v{};
+            ok &= t.vec_value<3>(n, what, v, any());
+            pts[i] = {v[0], v[2]};
+            ys[i] = v[1];
+            any_height = true;
+        } else {
+            ok &= t.vec_value<2>(n, what, pts[i], any());
+        }
+    }
+    if (ok) {
+        out = std::move(pts);
+        if (any_height) heights = std::move(ys);
+    }
+    return ok;
+}
+
 /// The scene parser proper: one instance per file.
 class SceneReader {
 public:
@@ -606,6 +638,10 @@ private:
     //   scale      [min,max] uniform scale of instances, > 0, default [1, 1]
     //   yaw_deg    [min,max] yaw of instances in degrees about +y, [-3600, 3600], default [0, 360]
     //   analysis   table    { groups = integer [0, 256] (0 = automatic), alpha = (0, 1] grouping threshold }
+    //   forward    [x,y,z]  dynamic: the source's forward axis (template-local, horizontal part used);
+    //                       default: estimated from the stance feet (analyze --json "forward")
+    //   natural_speed number dynamic: walking speed of the source as authored, source units per
+    //                       second, > 0; default: estimated (analyze --json "natural_speed")
     //   metadata   array    [{ frame, arrow }]: the source's per-frame arrow (wind or velocity) as keys,
     //                       replacing its sidecar; frames strictly increasing, |arrow| <= 1
     void read_template(TableReader t) {
@@ -639,7 +675,19 @@ private:
         if (auto m = t.get_table("material"))
             read_material(TableReader(m_rep, *m, t.key_path("material"), t.key_path("material")), d.material);
         t.read_range("scale", d.scale, above(0));
-        t.read_range("yaw_deg", d.yaw_deg, between(-3600, 3600));
+        d.yaw_deg_given = t.read_range("yaw_deg", d.yaw_deg, between(-3600, 3600));
+        {
+            std::array<double, 3> fw{};
+            if (t.read_vec<3>("forward", fw, between(-1e6, 1e6))) {
+                if (std::hypot(fw[0], fw[2]) <= 0)
+                    m_rep.error(m_rep.loc(*t.get("forward")), "\"", t.key_path("forward"),
+                                "\" must have a horizontal part (x or z non-zero)");
+                else
+                    d.forward = fw;
+            }
+            double ns = 0;
+            if (t.read_number("natural_speed", ns, above(0))) d.natural_speed = ns;
+        }
         if (const toml::node* mk = t.get("metadata")) read_arrow_keys(t, "metadata", *mk, d.metadata_keys);
         if (auto a = t.get_table("analysis")) {
             TableReader at(m_rep, *a, t.key_path("analysis"), t.key_path("analysis"));
@@ -776,7 +824,8 @@ private:
 
     // [[path]]
     //   template  string    required, a [[template]] of kind "dynamic"
-    //   points    [[x,z],…] required, polyline on the ground (metres), >= 2 points, consecutive distinct
+    //   points    [[x,z],…] or [[x,y,z],…] required, polyline (metres), >= 2 points, consecutive
+    //                       distinct; y = height above the ground (flyers are carried at it), default 0
     //   count     integer   instances following it, [1, 1000000], default 1
     //   speed     number    metres per second, >= 0 (constant), or
     //   keys      array     of { frame = integer >= 0, speed = number >= 0 } (linear, held outside)
@@ -796,7 +845,7 @@ private:
                         m_s.templates[p.template_index].name,
                         "\" is a stationary template; paths need kind = \"dynamic\"");
         t.read_int("count", p.count, between(1, 1'000'000));
-        if (read_points(t, "points", 2, p.points)) {
+        if (read_path_points(t, "points", p.points, p.heights)) {
             for (size_t i = 1; i < p.points.size(); ++i)
                 if (p.points[i] == p.points[i - 1]) {
                     m_rep.error(m_rep.loc(*t.get("points")->as_array()->get(i)), "\"", t.key_path("points"), "[", i,
@@ -843,7 +892,10 @@ private:
         t.read_range("scale", p.scale, above(0));
         t.finish();
         // A closed loop written with its first point repeated at the end: drop the duplicate.
-        if (p.loop && p.points.size() > 2 && p.points.front() == p.points.back()) p.points.pop_back();
+        if (p.loop && p.points.size() > 2 && p.points.front() == p.points.back()) {
+            p.points.pop_back();
+            if (!p.heights.empty()) p.heights.pop_back();
+        }
         m_s.paths.push_back(std::move(p));
     }
 

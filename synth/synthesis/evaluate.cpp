@@ -106,6 +106,19 @@ PlanEvaluator::SeamWeights compute_seam_weights(const MeshAnimation& anim, const
     return sw;
 }
 
+namespace {
+// Walk frames every group of a plan instance covers.
+int walk_frames_of(const InstancePlan& ip) {
+    int n = 0;
+    for (const GroupTrack& g : ip.groups)
+        if (!g.pieces.empty()) {
+            int e = g.pieces.back().out_start + g.pieces.back().length;
+            n = n == 0 ? e : std::min(n, e);
+        }
+    return n;
+}
+}  // namespace
+
 struct PlanEvaluator::TemplateData {
     const TemplateMotion* tm = nullptr;
     int N = 0, F = 0, S = 1;
@@ -157,9 +170,17 @@ PlanEvaluator::PlanEvaluator(const std::vector<TemplateMotion>& templates, const
                 d->mixed.push_back(v);
         }
     }
+    m_curves.resize(plan.instances.size());
+    m_walk_frames.assign(plan.instances.size(), 0);
+    for (size_t i = 0; i < plan.instances.size(); ++i) {
+        const InstancePlan& ip = plan.instances[i];
+        m_walk_frames[i] = walk_frames_of(ip);
+        if (!ip.clock.empty() && ip.curve.points.size() >= 2) m_curves[i] = std::make_unique<CurveSampler>(ip.curve);
+    }
 }
 
 PlanEvaluator::~PlanEvaluator() = default;
+
 
 int PlanEvaluator::num_vertices(int instance) const {
     return m_data[size_t(m_plan->instances[size_t(instance)].template_index)]->N;
@@ -215,6 +236,14 @@ void PlanEvaluator::evaluate(int instance, float t, float* xyz) const {
     const TemplateData& d = *m_data[size_t(ip.template_index)];
     int frames = m_plan->frames();
     t = std::clamp(t, 0.0f, float(frames - 1));
+    const float t_out = t;
+    if (!ip.clock.empty()) {
+        // A clocked walk: output frame t shows walk time clock(t) (linear between frames).
+        int a = int(std::floor(t)), b = std::min(a + 1, frames - 1);
+        float u = ip.clock[size_t(a)] + (t - float(a)) * (ip.clock[size_t(b)] - ip.clock[size_t(a)]);
+        frames = std::max(1, m_walk_frames[size_t(instance)]);
+        t = std::clamp(u, 0.0f, float(frames - 1));
+    }
     int t0 = int(std::floor(t));
     float f = t - float(t0);
     int t1 = std::min(t0 + 1, frames - 1);
@@ -255,6 +284,23 @@ void PlanEvaluator::evaluate(int instance, float t, float* xyz) const {
             acc[2] += w * tmp[2];
         }
         std::copy(acc, acc + 3, xyz + size_t(v) * 3);
+    }
+    if (const CurveSampler* curve = m_curves[size_t(instance)].get()) {
+        // Bend the body along its path: each vertex keeps its offsets along
+        // and across the forward axis, the along-offset taken on the curve.
+        int a = int(std::floor(t_out)), b = std::min(a + 1, m_plan->frames() - 1);
+        double s = ip.arclength[size_t(a)] + (t_out - float(a)) * (ip.arclength[size_t(b)] - ip.arclength[size_t(a)]);
+        const float fx = std::cos(ip.facing), fz = -std::sin(ip.facing);
+        for (int v = 0; v < d.N; ++v) {
+            float* p = xyz + size_t(v) * 3;
+            double along = p[0] * fx + p[2] * fz, side = -p[0] * fz + p[2] * fx;
+            auto c = curve->position(s + along);
+            auto tg = curve->tangent(s + along);
+            p[0] = float(c[0] - side * tg[1]);
+            p[1] = float(p[1] + c[1]);
+            p[2] = float(c[2] + side * tg[0]);
+        }
+        return;
     }
     if (!ip.root_path.empty()) {
         // Pose the in-place motion at the root (linear between output frames).

@@ -60,6 +60,18 @@ std::vector<Vec3f> group_metadata(const TemplateMotion& tm, const Layer& layer, 
 std::vector<Vec3f> request_target(const TemplateMotion& tm, const InstanceRequest& req,
                                   const SynthesisOptions& options);
 
+/// Walk frames a clocked instance needs: enough for its clock and never fewer than the output.
+int clocked_walk_length(const Locomotion& loco, int frames);
+/// ĉ per walk frame of a clocked instance: the output frame's ĉ where the clock first reaches it.
+std::vector<Vec3f> clocked_target(const Locomotion& loco, const std::vector<Vec3f>& target, int walk_frames);
+/// Root arclength per output frame when the stance feet stay planted: the
+/// planned start plus the stride (`advance` per source frame) of the walk
+/// frames the clock has passed.
+std::vector<float> walked_arclength(const Locomotion& loco, const std::vector<int32_t>& walk,
+                                    const std::vector<float>& advance);
+/// Root poses on the curve (position, tangent heading − facing), one per arclength.
+std::vector<RootPose> curve_root_path(const PathCurve& curve, const std::vector<float>& arclength, float facing);
+
 /// Reference speed (m/s) of |arrow| = 1 for a dynamic template.
 float reference_speed(const TemplateMotion& tm, float speed_ref_mps);
 

@@ -185,7 +185,7 @@ PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates, const 
 
     struct Acc {
         float pop = 0;
-        double over = 0, frames = 0, seam_sum = 0, seam_n = 0, slide_sum = 0, slide_n = 0;
+        double over = 0, frames = 0, seam_sum = 0, seam_n = 0, slide_sum = 0, slide_n = 0, speed_sum = 0, speed_n = 0;
         float seam_max = 0;
     };
     std::vector<Acc> acc(ns);
@@ -223,7 +223,17 @@ PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates, const 
                     a.seam_n += 1;
                     a.seam_max = std::max(a.seam_max, ex);
                 }
-                if (tm.dynamic && t >= 1) {
+                // A clip without ground contact (a flyer) has no feet to slide.
+                const bool grounded = tm.gait.contact || tm.gait.advance.empty();
+                // Scene units: the instance's scale maps template-local units to the world.
+                const double to_world = requests[i].scale > 0 ? double(requests[i].scale) : 1.0;
+                if (tm.dynamic && grounded && t >= 1 && !ip.root_path.empty()) {
+                    const RootPose& r0 = ip.root_path[size_t(t - 1)];
+                    const RootPose& r1 = ip.root_path[size_t(t)];
+                    a.speed_sum += std::hypot(r1.x - r0.x, r1.z - r0.z) * o.fps * to_world;
+                    a.speed_n += 1;
+                }
+                if (tm.dynamic && grounded && t >= 1) {
                     // Foot sliding: lowest 5 % of vertices that touch the ground in both frames.
                     const std::vector<float>& pr = win[(t - 1) % 3];
                     for (int v = 0; v < N; ++v) heights[size_t(v)] = cur[size_t(v) * 3 + 1];
@@ -235,14 +245,15 @@ PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates, const 
                         if (y1 > cut || y0 > ti.ground + ti.contact_eps) continue;
                         float dx = cur[size_t(v) * 3] - pr[size_t(v) * 3];
                         float dz = cur[size_t(v) * 3 + 2] - pr[size_t(v) * 3 + 2];
-                        a.slide_sum += std::sqrt(dx * dx + dz * dz) * o.fps;
+                        a.slide_sum += std::sqrt(dx * dx + dz * dz) * o.fps * to_world;
                         a.slide_n += 1;
                     }
                 }
             }
         }
     });
-    double pop_sum = 0, over = 0, fr = 0, seam_sum = 0, seam_n = 0, slide_sum = 0, slide_n = 0;
+    double pop_sum = 0, over = 0, fr = 0, seam_sum = 0, seam_n = 0, slide_sum = 0, slide_n = 0, speed_sum = 0,
+           speed_n = 0;
     for (const Acc& a : acc) {
         m.pop_ratio = std::max(m.pop_ratio, a.pop);
         pop_sum += a.pop;
@@ -252,6 +263,8 @@ PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates, const 
         seam_n += a.seam_n;
         slide_sum += a.slide_sum;
         slide_n += a.slide_n;
+        speed_sum += a.speed_sum;
+        speed_n += a.speed_n;
         m.seam_stretch_max = std::max(m.seam_stretch_max, a.seam_max);
     }
     m.pop_ratio_mean = float(pop_sum / double(ns));
@@ -268,6 +281,8 @@ PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates, const 
     m.seam_stretch_mean = seam_n > 0 ? float(seam_sum / seam_n) : 0.0f;
     m.foot_sliding_mps = slide_n > 0 ? float(slide_sum / slide_n) : 0.0f;
     m.foot_contacts = int64_t(slide_n);
+    m.body_speed_mps = speed_n > 0 ? float(speed_sum / speed_n) : 0.0f;
+    m.foot_sliding_ratio = slide_n > 0 && m.body_speed_mps > 0 ? m.foot_sliding_mps / m.body_speed_mps : 0.0f;
     return m;
 }
 

@@ -127,6 +127,12 @@ std::string encode_plan(const Plan& plan) {
         for (const GroupTrack& g : ip.groups) w.vec(g.pieces);
         w.vec(ip.root_path);
         w.vec(ip.target_hash);
+        w.vec(ip.clock);
+        w.vec(ip.arclength);
+        w.vec(ip.curve.points);
+        w.pod(uint8_t(ip.curve.loop));
+        w.pod(ip.curve.smooth);
+        w.pod(ip.facing);
     }
     w.pod(hash_bytes(w.bytes().data(), w.bytes().size()));
     return std::move(w.bytes());
@@ -161,6 +167,7 @@ Plan decode_plan(const std::string& bytes, const std::string& name) {
         ip.energy = r.pod<float>();
         ip.resyntheses = r.pod<int32_t>();
         uint32_t groups = r.pod<uint32_t>();
+        int32_t walk = -1;  // shortest group walk
         if (groups > bytes.size()) r.bad("group count");
         ip.groups.resize(groups);
         for (GroupTrack& g : ip.groups) {
@@ -172,10 +179,27 @@ Plan decode_plan(const std::string& bytes, const std::string& name) {
                     r.bad("pieces do not tile the output");
                 t += p.length;
             }
-            if (t != plan.options.frames) r.bad("pieces do not cover the output");
+            // A clocked walk may run longer (or shorter) than the output; the clock is checked below.
+            if (t < plan.options.frames) r.bad("pieces do not cover the output");
+            walk = walk < 0 ? t : std::min(walk, t);
         }
         ip.root_path = r.array<RootPose>();
         ip.target_hash = r.array<uint64_t>();
+        ip.clock = r.array<float>();
+        ip.arclength = r.array<float>();
+        ip.curve.points = r.array<std::array<float, 3>>();
+        ip.curve.loop = r.pod<uint8_t>() != 0;
+        ip.curve.smooth = r.pod<float>();
+        ip.facing = r.pod<float>();
+        if (!ip.clock.empty()) {
+            if (int(ip.clock.size()) != plan.options.frames || int(ip.arclength.size()) != plan.options.frames)
+                r.bad("clock or arclength not one per output frame");
+            for (size_t k = 0; k < ip.clock.size(); ++k)
+                if (!(ip.clock[k] >= 0.0f && ip.clock[k] <= float(walk - 1)) || (k > 0 && ip.clock[k] < ip.clock[k - 1]))
+                    r.bad("clock outside the walk or running backwards");
+            for (float a : ip.arclength)
+                if (!std::isfinite(a)) r.bad("arclength not finite");
+        }
     }
     if (r.in.position() != bytes.size() - 8) r.bad("trailing bytes");
     return plan;

@@ -26,7 +26,7 @@ struct Piece {
 };
 
 struct GroupTrack {
-    std::vector<Piece> pieces;  ///< cover 0..frames-1 in order, without gaps
+    std::vector<Piece> pieces;  ///< cover 0..frames-1 (or the clock's walk frames) in order, without gaps
     bool operator==(const GroupTrack&) const = default;
 };
 
@@ -36,6 +36,13 @@ struct InstancePlan {
     uint64_t seed = 0;
     std::vector<GroupTrack> groups;   ///< S (layered) or 1 (traditional, naive)
     std::vector<RootPose> root_path;  ///< dynamic: one per output frame (else empty)
+    /// Stride-matched path instances (Locomotion): the walk frame per output
+    /// frame, the root's arclength on `curve` per output frame and the heading
+    /// of the in-place motion taken as forward. Empty clock: pieces are output frames.
+    std::vector<float> clock;
+    std::vector<float> arclength;
+    PathCurve curve;
+    float facing = 0.0f;
     /// Hash of the target per block of TARGET_BLOCK output frames (incremental edits).
     std::vector<uint64_t> target_hash;
     float energy_initial = 0.0f;      ///< E of the greedy initial walks (before beam search and hill climbing)
@@ -47,8 +54,8 @@ struct InstancePlan {
 inline constexpr int TARGET_BLOCK = 64;
 
 struct Plan {
-    /// 2: options carry overlap_piece.
-    static constexpr uint32_t VERSION = 3;
+    /// 2: options carry overlap_piece. 4: instances carry clock, arclength, curve, facing.
+    static constexpr uint32_t VERSION = 4;
     std::string scene_hash;  ///< caller-given (stale-plan detection)
     SynthesisOptions options;
     std::vector<InstancePlan> instances;
@@ -99,6 +106,9 @@ public:
 private:
     const Plan* m_plan;  // not owned: templates and plan must outlive the evaluator
     std::vector<std::unique_ptr<TemplateData>> m_data;
+    // Clocked path instances: the curve lookups and the walk length, per instance.
+    std::vector<std::unique_ptr<CurveSampler>> m_curves;
+    std::vector<int32_t> m_walk_frames;
 };
 
 /// Seam weights for one template: per vertex, each group within `band` metres
@@ -128,7 +138,11 @@ struct PlanMetrics {
     int repetition_checked_max = 0;
     int repetition_pairs_over = 0;  ///< instances whose checked run >= options.overlap_run
     float coverage = 0.0f;          ///< mean over templates and groups of the fraction of source frames shown
-    float foot_sliding_mps = 0.0f;  ///< dynamic: mean horizontal speed of ground-contact vertices
+    /// Dynamic: mean horizontal speed of ground-contact vertices, in scene units
+    /// (metres) per second: template-local motion times the instance scale.
+    float foot_sliding_mps = 0.0f;
+    float body_speed_mps = 0.0f;      ///< dynamic with contact: mean root speed, scene units per second
+    float foot_sliding_ratio = 0.0f;  ///< foot_sliding_mps / body_speed_mps (0 without contact or motion)
     int64_t foot_contacts = 0;      ///< vertex-frames foot_sliding_mps averages (0: no contact found, no figure)
     float energy = 0.0f;            ///< mean E per instance
     int64_t pop_frames = 0;         ///< sampled frames with a_t > 2·a_src

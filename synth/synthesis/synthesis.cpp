@@ -657,6 +657,12 @@ std::vector<uint64_t> hash_target(const std::vector<Vec3f>& target, const Instan
         Hasher hs;
         hs.add(target.data() + a, (e - a) * sizeof(Vec3f));
         if (req.root_path.size() >= e) hs.add(req.root_path.data() + a, (e - a) * sizeof(RootPose));
+        const Locomotion& lc = req.locomotion;
+        if (lc.clock.size() >= e && lc.arclength.size() >= e) {
+            hs.add(lc.clock.data() + a, (e - a) * sizeof(float)).add(lc.arclength.data() + a, (e - a) * sizeof(float));
+            hs.add_pod(lc.phase).add_pod(lc.facing).add_pod(lc.lock).add_pod(lc.natural_target).add_pod(lc.curve.loop);
+            hs.add(lc.curve.points.data(), lc.curve.points.size() * sizeof(lc.curve.points[0])).add_pod(lc.curve.smooth);
+        }
         h[b] = hs.digest();
     }
     return h;
@@ -682,6 +688,11 @@ InstancePlan synthesize_instance(const Context& ctx, int index, uint64_t seed,
     const TemplateMotion& tm = (*ctx.templates)[size_t(req.template_index)];
     const TemplatePrep& prep = ctx.preps[size_t(req.template_index)];
     std::vector<Vec3f> target = request_target(tm, req, o);
+    // Stride-matched path instance: the walk runs on its own clock, so it
+    // spans the walk frames the clock reaches, and its target is read there.
+    const Locomotion* loco = tm.dynamic && !req.locomotion.clock.empty() ? &req.locomotion : nullptr;
+    const int n = loco ? clocked_walk_length(*loco, o.frames) : o.frames;
+    std::vector<Vec3f> walk_target = loco ? clocked_target(*loco, target, n) : target;
 
     InstancePlan ip;
     ip.template_index = req.template_index;
@@ -704,11 +715,23 @@ InstancePlan synthesize_instance(const Context& ctx, int index, uint64_t seed,
     }
 
     Rng rng(seed);
-    std::vector<int32_t> w(size_t(o.frames)), contact_walk;
+    std::vector<int32_t> w(static_cast<size_t>(n)), contact_walk;
     double e0 = 0, e1 = 0;
     for (size_t gi = 0; gi < prep.groups.size(); ++gi) {
         const GroupPrep& g = prep.groups[gi];
-        Objective obj{&g, &target, avoid ? &(*avoid)[gi] : nullptr, o.alpha, o.beta, o.repel};
+        std::vector<int32_t> avoid_walk;
+        if (avoid) {
+            avoid_walk = (*avoid)[gi];
+            avoid_walk.resize(size_t(n), -1);
+        }
+        std::vector<Vec3f> group_target;
+        if (loco && loco->natural_target) {
+            // An in-place cycle aims at its own cycle from its phase: playing on is free.
+            group_target.resize(size_t(n));
+            for (int j = 0; j < n; ++j) group_target[size_t(j)] = g.meta[size_t((loco->phase + j) % g.F)];
+        }
+        const std::vector<Vec3f>& tgt = group_target.empty() ? walk_target : group_target;
+        Objective obj{&g, &tgt, avoid ? &avoid_walk : nullptr, o.alpha, o.beta, o.repel};
         // E as reported leaves out the re-synthesis repulsion.
         Objective plain = obj;
         plain.avoid = nullptr;
@@ -717,21 +740,34 @@ InstancePlan synthesize_instance(const Context& ctx, int index, uint64_t seed,
             // The source looped from a random start, cut at the wrap (a group
             // that does not move shows the same pose whatever it plays).
             int start = int(grng.below(uint32_t(g.F)));
-            for (int t = 0; t < o.frames; ++t) w[size_t(t)] = (start + t) % g.F;
+            if (loco) start = ((loco->phase % g.F) + g.F) % g.F;
+            for (int t = 0; t < n; ++t) w[size_t(t)] = (start + t) % g.F;
             float e = plain.energy(w);
             e0 += e * g.weight;
             e1 += e * g.weight;
             ip.groups.push_back(encode_walk(*g.layer, w, true));
+            if (int(gi) == prep.contact_group) contact_walk = w;
             continue;
         }
-        initial_walk(obj, choose_start(obj, tm.dynamic, o.initial_window, o.frames, grng), w);
+        int start = choose_start(obj, tm.dynamic, o.initial_window, n, grng);
+        if (loco) {
+            // Neighbours start at different phases (the first usable frame from it).
+            for (int k = 0; k < g.F; ++k) {
+                int p = (loco->phase + k) % g.F;
+                if (g.alive[size_t(p)] && g.is_viable(p, g.min_piece)) {
+                    start = p;
+                    break;
+                }
+            }
+        }
+        initial_walk(obj, start, w);
         float e_greedy = plain.energy(w);
         e0 += e_greedy * g.weight;
         bool from_prev = false;
         if (prev) {
             // Edit: keep the previous walk (re-optimised where the constraints
             // changed) unless the fresh greedy walk is already better.
-            std::vector<int32_t> pw = track_walk(prev->groups[gi], o.frames);
+            std::vector<int32_t> pw = track_walk(prev->groups[gi], n);
             if (plain.energy(pw) <= e_greedy) {
                 w.swap(pw);
                 from_prev = true;
@@ -745,15 +781,25 @@ InstancePlan synthesize_instance(const Context& ctx, int index, uint64_t seed,
         } else {
             // One beam search over the whole output from the chosen start (the
             // greedy walk stays in the beam), then windowed replacements.
-            if (o.frames > 2 && o.beam > 0) improve_window(obj, w, 0, o.frames - 1, true, o.beam, o.good_enough, scratch);
+            if (n > 2 && o.beam > 0) improve_window(obj, w, 0, n - 1, true, o.beam, o.good_enough, scratch);
             hill_climb(obj, w, attempts, o.window, o.beam, o.good_enough, nullptr, grng, scratch);
         }
         e1 += plain.energy(w) * g.weight;
         ip.groups.push_back(encode_walk(*g.layer, w, false));
         if (int(gi) == prep.contact_group) contact_walk = w;
     }
-    if (tm.dynamic && o.foot_lock && o.method != Method::naive && req.root_path.size() >= 2 && !prep.advance.empty())
+    if (loco) {
+        ip.clock = loco->clock;
+        ip.curve = loco->curve;
+        ip.facing = loco->facing;
+        ip.arclength = loco->arclength;
+        if (loco->lock && tm.gait.contact && o.foot_lock && !contact_walk.empty())
+            ip.arclength = walked_arclength(*loco, contact_walk, tm.gait.advance);
+        ip.root_path = curve_root_path(ip.curve, ip.arclength, ip.facing);
+    } else if (tm.dynamic && o.foot_lock && o.method != Method::naive && req.root_path.size() >= 2 &&
+               !prep.advance.empty()) {
         lock_feet(ip.root_path, contact_walk, prep.advance, prep.lock_window);
+    }
     ip.energy_initial = float(e0);
     ip.energy = float(e1);
     return ip;

@@ -20,6 +20,9 @@
 // RootPose, extract_root_motion, authored_heading, in_place_positions,
 // root_advance: the root motion synthesis splits off a dynamic source.
 #include "rootmotion/root_motion.h"
+// Gait (facing, natural speed, stride per frame) and the curve a walker bends along.
+#include "rootmotion/gait.h"
+#include "rootmotion/path_curve.h"
 
 namespace synth {
 
@@ -53,6 +56,23 @@ struct TemplateMotion {
     std::vector<Vec3f> metadata;          ///< arrow c per source frame (F; empty = anim->metadata or zero)
     std::vector<int32_t> group_of_vertex; ///< N entries in 0..S-1 (layered)
     bool dynamic = false;                 ///< self-moving: root motion is split off (see RootPose, rootmotion/root_motion.h)
+    Gait gait;                            ///< dynamic: facing, natural speed and stride (rootmotion/gait.h)
+};
+
+/// Stride-matched path following of one dynamic instance (scene/crowd plans it):
+/// the walk is played on its own clock, and the body is bent along `curve`.
+struct Locomotion {
+    PathCurve curve;               ///< root space (world / instance scale)
+    std::vector<float> clock;      ///< walk frame shown at each output frame (from 0, non-decreasing); empty = off
+    std::vector<float> arclength;  ///< planned root arclength on `curve` per output frame (root space)
+    float facing = 0.0f;           ///< heading of the in-place motion taken as forward (gait heading − yaw offset)
+    int32_t phase = 0;             ///< source frame the walk starts at (neighbours differ)
+    /// Stance feet planted: the root advances by the stride of the frames the
+    /// walk actually shows (else it keeps `arclength`, as for a flyer).
+    bool lock = true;
+    /// The walk aims at the clip's own cycle (an in-place clip: speed is the clock's job).
+    bool natural_target = true;
+    bool operator==(const Locomotion&) const = default;
 };
 
 struct InstanceRequest {
@@ -67,6 +87,8 @@ struct InstanceRequest {
     /// moves along these samples (by arc length) at its own pace, meeting their
     /// timing at the end of every gait window. Ignored for stationary templates.
     std::vector<RootPose> root_path;
+    Locomotion locomotion;  ///< dynamic path instances (clock empty = the root_path rules above)
+    float scale = 1.0f;     ///< world / template-local units: metrics report in scene units
     uint64_t seed = 1;
 };
 

@@ -1,0 +1,299 @@
+#include "crowd/crowd.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "base/error.h"
+#include "scene/constraints.h"
+#include "scene/random.h"
+
+namespace synth {
+namespace {
+
+constexpr double GOLDEN = 0.6180339887498949;
+
+double max_scale(const PathDesc& p) { return std::max(p.scale.min, p.scale.max); }
+
+double path_length(const PathDesc& p) {
+    double L = 0;
+    for (size_t i = 1; i < p.points.size(); ++i)
+        L += std::hypot(p.points[i][0] - p.points[i - 1][0], p.points[i][1] - p.points[i - 1][1]);
+    if (p.loop && p.points.size() > 2)
+        L += std::hypot(p.points.front()[0] - p.points.back()[0], p.points.front()[1] - p.points.back()[1]);
+    return L;
+}
+
+// Stride done over the natural cycle from `phase`, at walk time u (source frames).
+struct Stride {
+    const std::vector<float>* advance = nullptr;
+    int phase = 0;
+    double cycle = 0;  // one pass of the clip
+    double at(double u) const {
+        const std::vector<float>& a = *advance;
+        const int F = int(a.size());
+        if (F == 0) return 0;
+        double whole = std::floor(u / F);
+        double rest = u - whole * F;
+        double d = whole * cycle;
+        int k = int(std::floor(rest));
+        for (int i = 1; i <= k; ++i) d += a[size_t((phase + i) % F)];
+        d += (rest - k) * a[size_t((phase + k + 1) % F)];
+        return d;
+    }
+};
+
+struct Walker {
+    int instance = -1, path = -1, slot = 0, tmpl = -1;
+    double scale = 1, yaw = 0;
+    double stop = 1e300;  // open paths: where it stops (world arclength)
+    double height_lo = 0, height_hi = 0;
+    std::vector<double> s;      // world arclength per output frame
+    std::vector<float> clock;   // walk frames per output frame
+    std::array<double, 4> reach{};  // world bounds of its path, grown by its body
+};
+
+}  // namespace
+
+double path_yaw_offset(const TemplateDesc& t, uint64_t seed) {
+    if (!t.yaw_deg_given) return 0.0;
+    SplitMix64 r(seed);
+    return r.uniform(t.yaw_deg.min, t.yaw_deg.max) * M_PI / 180.0;
+}
+
+PathCurve world_curve(const PathDesc& path, double smooth) {
+    PathCurve c;
+    for (size_t i = 0; i < path.points.size(); ++i) {
+        double y = i < path.heights.size() ? path.heights[i] : 0.0;
+        c.points.push_back({float(path.points[i][0]), float(y), float(path.points[i][1])});
+    }
+    if (path.loop && !c.points.empty()) c.points.push_back(c.points.front());
+    c.loop = path.loop;
+    c.smooth = float(smooth);
+    return c;
+}
+
+GroundBox path_footprint(const CurveSampler& curve, const Gait& gait, double scale, double s, double margin,
+                         double yaw_offset) {
+    GroundBox b;
+    double mid = 0.5 * (gait.front + gait.back) * scale, side_mid = 0.5 * (gait.left + gait.right) * scale;
+    double h = curve.heading(s) + yaw_offset;
+    b.u = {std::cos(h), -std::sin(h)};
+    b.v = {-b.u[1], b.u[0]};
+    auto p = curve.position(s);
+    b.center = {p[0] + b.u[0] * mid + b.v[0] * side_mid, p[2] + b.u[1] * mid + b.v[1] * side_mid};
+    double L = gait.length() * scale, W = gait.width() * scale;
+    b.hu = 0.5 * L + margin * L;
+    b.hv = 0.5 * W + margin * L;
+    return b;
+}
+
+std::vector<std::string> fit_paths(SceneDesc& scene, const std::vector<CrowdTemplate>& templates,
+                                   const CrowdOptions& o) {
+    std::vector<std::string> warnings;
+    for (size_t pi = 0; pi < scene.paths.size(); ++pi) {
+        PathDesc& p = scene.paths[pi];
+        if (p.template_index < 0 || size_t(p.template_index) >= templates.size() || p.points.size() < 2) continue;
+        const Gait& g = templates[size_t(p.template_index)].gait;
+        const std::string& name = scene.templates[size_t(p.template_index)].name;
+        double body = g.length() * max_scale(p);
+        if (!(body > 0)) continue;
+        double need = body * (1.0 + o.margin), length = path_length(p);
+        if (p.spacing > 0 && p.spacing < need) {
+            warnings.push_back(str_cat(p.loc.str(), ": path[", pi, "] (\"", name, "\"): spacing ", p.spacing,
+                                       " is shorter than a body (", body, " + ", int(std::lround(o.margin * 100)),
+                                       " % margin); using ", need));
+            p.spacing = need;
+        } else if (p.spacing <= 0) {
+            double automatic = p.loop ? length / p.count : length / (2.0 * p.count);
+            p.spacing = std::max(automatic, need);
+        }
+        int fit = p.loop ? int(std::floor(length / p.spacing + 1e-9)) : int(std::floor(length / p.spacing + 1e-9)) + 1;
+        fit = std::max(1, fit);
+        if (p.count > fit) {
+            warnings.push_back(str_cat(p.loc.str(), ": path[", pi, "] (\"", name, "\"): ", p.count,
+                                       " instances asked but only ", fit, " fit its length ", length, " at spacing ",
+                                       p.spacing, " (body ", body, " + margin); placing ", fit));
+            p.count = fit;
+        }
+    }
+    return warnings;
+}
+
+CrowdPlan plan_crowd(const SceneDesc& scene, const std::vector<Instance>& instances,
+                     const std::vector<CrowdTemplate>& templates, const CrowdOptions& o) {
+    CrowdPlan out;
+    out.locomotion.resize(instances.size());
+    const int T = scene.frames;
+    const double fps = scene.fps;
+    std::vector<PathTrack> tracks;
+    std::vector<CurveSampler> curves;
+    std::vector<PathCurve> world;
+    for (const PathDesc& p : scene.paths) {
+        tracks.emplace_back(p, fps);
+        const Gait* g = p.template_index >= 0 && size_t(p.template_index) < templates.size()
+                            ? &templates[size_t(p.template_index)].gait
+                            : nullptr;
+        double smooth = g ? 0.5 * g->length() * max_scale(p) : 0.0;
+        world.push_back(world_curve(p, smooth));
+        curves.emplace_back(world.back());
+    }
+    std::vector<uint8_t> warned_rate(scene.paths.size(), 0);
+
+    std::vector<Walker> walkers;
+    for (size_t i = 0; i < instances.size(); ++i) {
+        const Instance& inst = instances[i];
+        if (inst.path_index < 0 || size_t(inst.path_index) >= scene.paths.size()) continue;
+        const PathDesc& p = scene.paths[size_t(inst.path_index)];
+        if (p.points.size() < 2 || inst.template_index < 0) continue;
+        const CrowdTemplate& ct = templates[size_t(inst.template_index)];
+        const Gait& g = ct.gait;
+        const PathTrack& track = tracks[size_t(inst.path_index)];
+        const CurveSampler& curve = curves[size_t(inst.path_index)];
+        Walker w;
+        w.instance = int(i);
+        w.path = inst.path_index;
+        w.slot = inst.path_slot;
+        w.tmpl = inst.template_index;
+        w.scale = inst.scale;
+        w.yaw = path_yaw_offset(scene.templates[size_t(inst.template_index)],
+                                derive_seed(scene.seed, uint64_t(i), 13));
+        double start = (track.count() - 1 - w.slot) * track.spacing();
+        if (!p.loop) {
+            w.stop = std::max(0.0, track.length() - w.slot * track.spacing());
+            start = std::min(start, w.stop);
+        }
+        int F = std::max(1, ct.source_frames);
+        Locomotion& lc = out.locomotion[i];
+        // Neighbours on a path, and paths among themselves, start at spread phases.
+        lc.phase = int(std::floor(std::fmod(0.5 + w.slot * GOLDEN + w.path * 0.2763932, 1.0) * F)) % F;
+        lc.facing = float(g.heading - w.yaw);
+        lc.lock = g.contact;
+        lc.natural_target = !g.from_root_motion;
+        Stride stride{&g.advance, lc.phase, 0.0};
+        for (float a : g.advance) stride.cycle += a;
+        const bool strided = g.natural_speed > 0 && stride.cycle > 0;
+        if (!strided && !g.contact) {
+            // A flyer: the clip plays as authored and is carried along at the path's speed.
+        }
+        double v0 = g.natural_speed * w.scale;  // world units per second at rate 1
+        double lo_y = 1e30, hi_y = -1e30;
+        for (const auto& q : world[size_t(w.path)].points) {
+            lo_y = std::min(lo_y, double(q[1]));
+            hi_y = std::max(hi_y, double(q[1]));
+        }
+        w.height_lo = lo_y;
+        w.height_hi = hi_y + 1.0 * g.length() * w.scale;  // a body stands about its length tall at most
+        // Where its path can take it: world bounds grown by its body.
+        double grow = (std::max(std::abs(g.front), std::abs(g.back)) + std::max(std::abs(g.left), std::abs(g.right))) *
+                      w.scale;
+        w.reach = {1e300, 1e300, -1e300, -1e300};
+        for (const auto& q : world[size_t(w.path)].points) {
+            w.reach[0] = std::min(w.reach[0], q[0] - grow);
+            w.reach[1] = std::min(w.reach[1], q[2] - grow);
+            w.reach[2] = std::max(w.reach[2], q[0] + grow);
+            w.reach[3] = std::max(w.reach[3], q[2] + grow);
+        }
+        if (!p.loop) {  // open ends continue straight a little
+            for (int c = 0; c < 2; ++c) {
+                w.reach[size_t(c)] -= grow;
+                w.reach[size_t(c) + 2] += grow;
+            }
+        }
+
+        // The pace the path asks for, per frame: source frames per output frame
+        // and world distance per output frame at full pace.
+        std::vector<double> du(size_t(T), 0.0);
+        for (int t = 0; t < T; ++t) {
+            double v = track.speed_at(t);
+            double rate = 1.0;
+            if (strided) {
+                double want = v0 > 0 ? v / v0 : 1.0;
+                if (v > 0 && (want < o.rate_min - 1e-9 || want > o.rate_max + 1e-9) && !warned_rate[size_t(w.path)]) {
+                    warned_rate[size_t(w.path)] = 1;
+                    out.warnings.push_back(str_cat(
+                        p.loc.str(), ": path[", w.path, "] speed ", v, " asks \"",
+                        scene.templates[size_t(w.tmpl)].name, "\" to play at ", want, " x its natural speed ", v0,
+                        " (limits ", o.rate_min, "..", o.rate_max, "): it keeps the nearest limit, feet planted, ",
+                        want > 1 ? "falling behind its path's timing" : "ahead of its path's timing"));
+                }
+                rate = v > 0 ? std::clamp(want, o.rate_min, o.rate_max) : 0.0;
+            } else {
+                rate = v > 0 ? 1.0 : 0.0;
+            }
+            du[size_t(t)] = rate * double(ct.source_fps) / fps;
+        }
+        auto step_of = [&](int t, double u, double m, double s) {
+            // (new u, new s) after one output frame at pace multiplier m.
+            double nu = u + m * du[size_t(t)];
+            double ns = strided ? s + w.scale * (stride.at(nu) - stride.at(u)) : s + m * track.speed_at(t) / fps;
+            if (ns > w.stop) {
+                double part = ns > s ? (w.stop - s) / (ns - s) : 0.0;
+                nu = u + part * (nu - u);
+                ns = w.stop;
+            }
+            return std::pair<double, double>{nu, ns};
+        };
+        // Higher-priority walkers this one may meet.
+        std::vector<const Walker*> others;
+        for (const Walker& q : walkers)
+            if (q.reach[0] <= w.reach[2] && w.reach[0] <= q.reach[2] && q.reach[1] <= w.reach[3] &&
+                w.reach[1] <= q.reach[3] && q.height_lo <= w.height_hi && w.height_lo <= q.height_hi)
+                others.push_back(&q);
+        auto clear = [&](double s, int t) {
+            if (others.empty()) return true;
+            GroundBox me = path_footprint(curve, g, w.scale, s, o.footprint_margin, w.yaw);
+            for (const Walker* q : others) {
+                const CrowdTemplate& qt = templates[size_t(q->tmpl)];
+                GroundBox b = path_footprint(curves[size_t(q->path)], qt.gait, q->scale, q->s[size_t(t)],
+                                             o.footprint_margin, q->yaw);
+                if (boxes_overlap(me, b)) return false;
+            }
+            return true;
+        };
+        w.s.assign(size_t(T), start);
+        w.clock.assign(size_t(T), 0.0f);
+        double u = 0, s = start, m = 1.0;
+        const double dm = 1.0 / std::max(1, o.ramp_frames);
+        for (int t = 1; t < T; ++t) {
+            double chosen = std::max(0.0, m - dm);
+            if (!others.empty()) {
+                for (double cand : {std::min(1.0, m + dm), m, std::max(0.0, m - dm)}) {
+                    // Safe when braking from this pace and then standing stays clear for the horizon.
+                    double cu = u, cs = s, cm = cand;
+                    bool ok = true;
+                    for (int k = 0; k < o.horizon && t + k < T && ok; ++k) {
+                        auto [nu, ns] = step_of(t + k, cu, cm, cs);
+                        cu = nu;
+                        cs = ns;
+                        ok = clear(cs, t + k);
+                        cm = std::max(0.0, cm - dm);
+                    }
+                    if (ok) {
+                        chosen = cand;
+                        break;
+                    }
+                }
+            } else {
+                chosen = std::min(1.0, m + dm);
+            }
+            m = chosen;
+            auto [nu, ns] = step_of(t, u, m, s);
+            u = nu;
+            s = ns;
+            w.s[size_t(t)] = s;
+            w.clock[size_t(t)] = float(u);
+        }
+        // Root space: world divided by the instance scale.
+        lc.curve = world[size_t(w.path)];
+        for (auto& q : lc.curve.points)
+            for (float& c : q) c = float(c / w.scale);
+        lc.curve.smooth = float(lc.curve.smooth / w.scale);
+        lc.clock = w.clock;
+        lc.arclength.resize(size_t(T));
+        for (int t = 0; t < T; ++t) lc.arclength[size_t(t)] = float(w.s[size_t(t)] / w.scale);
+        walkers.push_back(std::move(w));
+    }
+    return out;
+}
+
+}  // namespace synth

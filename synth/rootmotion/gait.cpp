@@ -1,0 +1,264 @@
+#include "rootmotion/gait.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <numeric>
+
+namespace synth {
+namespace {
+
+// Vertices of the clip's own mirror plane: the vertical plane through the
+// centroid with normal n (x, z) maps the mean pose onto itself this well
+// (mean distance of each reflected vertex to the nearest vertex).
+double mirror_error(const std::vector<float>& mean_pose, int n, double cx, double cz, double nx, double nz) {
+    double err = 0;
+    for (int v = 0; v < n; ++v) {
+        double x = mean_pose[size_t(v) * 3] - cx, y = mean_pose[size_t(v) * 3 + 1],
+               z = mean_pose[size_t(v) * 3 + 2] - cz;
+        double d = x * nx + z * nz;
+        double rx = x - 2 * d * nx, rz = z - 2 * d * nz;
+        double best = 1e300;
+        for (int u = 0; u < n; ++u) {
+            double ex = mean_pose[size_t(u) * 3] - cx - rx, ey = mean_pose[size_t(u) * 3 + 1] - y,
+                   ez = mean_pose[size_t(u) * 3 + 2] - cz - rz;
+            best = std::min(best, ex * ex + ey * ey + ez * ez);
+        }
+        err += std::sqrt(best);
+    }
+    return err / std::max(1, n);
+}
+
+// Facing of a clip without stance feet (a flyer): the horizontal axis lying in
+// the body's mirror plane (wings flap symmetrically), pointing to the end that
+// moves least (the head leads; tails and trailing wing edges swing).
+float mirror_heading(const std::vector<float>& X, int F, int n) {
+    std::vector<float> mean(size_t(n) * 3, 0.0f);
+    for (int f = 0; f < F; ++f)
+        for (size_t k = 0; k < mean.size(); ++k) mean[k] += X[size_t(f) * n * 3 + k] / float(F);
+    double cx = 0, cz = 0;
+    for (int v = 0; v < n; ++v) {
+        cx += mean[size_t(v) * 3] / n;
+        cz += mean[size_t(v) * 3 + 2] / n;
+    }
+    // Candidate mirror normals every 5 degrees (a half turn covers all planes).
+    double best_err = 1e300, best_a = 0;
+    int stride = std::max(1, n / 400);  // bound the O(n²) test on big meshes
+    std::vector<float> sub;
+    for (int v = 0; v < n; v += stride) sub.insert(sub.end(), mean.begin() + v * 3, mean.begin() + v * 3 + 3);
+    int m = int(sub.size() / 3);
+    for (int k = 0; k < 36; ++k) {
+        double a = M_PI * k / 36.0;
+        double e = mirror_error(sub, m, cx, cz, std::cos(a), std::sin(a));
+        if (e < best_err) {
+            best_err = e;
+            best_a = a;
+        }
+    }
+    // Forward lies in the plane: perpendicular to its normal.
+    double fx = -std::sin(best_a), fz = std::cos(best_a);
+    // Sign: per vertex motion (spread over frames) on either half along forward.
+    double front_motion = 0, back_motion = 0, front_n = 0, back_n = 0;
+    for (int v = 0; v < n; ++v) {
+        double s2 = 0;
+        for (int f = 0; f < F; ++f)
+            for (int c = 0; c < 3; ++c) {
+                double d = X[(size_t(f) * n + v) * 3 + c] - mean[size_t(v) * 3 + c];
+                s2 += d * d;
+            }
+        double along = (mean[size_t(v) * 3] - cx) * fx + (mean[size_t(v) * 3 + 2] - cz) * fz;
+        double side = std::abs((mean[size_t(v) * 3] - cx) * -fz + (mean[size_t(v) * 3 + 2] - cz) * fx);
+        (void)side;
+        if (along > 0) {
+            front_motion += std::sqrt(s2 / F);
+            front_n += 1;
+        } else {
+            back_motion += std::sqrt(s2 / F);
+            back_n += 1;
+        }
+    }
+    if (front_n > 0 && back_n > 0 && front_motion / front_n > back_motion / back_n) {
+        fx = -fx;
+        fz = -fz;
+    }
+    return float(std::atan2(-fz, fx));
+}
+
+void fill_extents(Gait& g, const std::vector<float>& X, size_t count) {
+    const float fx = std::cos(g.heading), fz = -std::sin(g.heading);
+    g.back = g.right = 1e30f;
+    g.front = g.left = -1e30f;
+    for (size_t i = 0; i + 2 < count; i += 3) {
+        float x = X[i], z = X[i + 2];
+        float along = x * fx + z * fz, side = -x * fz + z * fx;
+        g.back = std::min(g.back, along);
+        g.front = std::max(g.front, along);
+        g.right = std::min(g.right, side);
+        g.left = std::max(g.left, side);
+    }
+    if (g.back > g.front) g.back = g.front = g.right = g.left = 0.0f;
+}
+
+}  // namespace
+
+Gait estimate_gait(const MeshAnimation& anim) {
+    Gait g;
+    const int F = anim.num_frames, n = anim.num_vertices;
+    if (F < 2 || n < 1) return g;
+    std::vector<RootPose> root = extract_root_motion(anim);
+    std::vector<float> X = in_place_positions(anim, root);
+    auto P = [&](int f, int v) { return X.data() + (size_t(f) * n + v) * 3; };
+
+    // The ground: a low percentile of the per-frame lowest points (one vertex
+    // dipping once does not move it); heights in units of the body's own height.
+    std::vector<float> lows(static_cast<size_t>(F)), heights(static_cast<size_t>(F));
+    for (int f = 0; f < F; ++f) {
+        float mn = 1e30f, mx_y = -1e30f;
+        for (int v = 0; v < n; ++v) {
+            mn = std::min(mn, P(f, v)[1]);
+            mx_y = std::max(mx_y, P(f, v)[1]);
+        }
+        lows[size_t(f)] = mn;
+        heights[size_t(f)] = mx_y - mn;
+    }
+    std::vector<float> sorted_lows = lows;
+    std::sort(sorted_lows.begin(), sorted_lows.end());
+    const float ground = sorted_lows[size_t(0.1 * (F - 1))];
+    std::vector<float> sorted_h = heights;
+    std::nth_element(sorted_h.begin(), sorted_h.begin() + F / 2, sorted_h.end());
+    const float body_h = std::max(1e-9f, sorted_h[size_t(F / 2)]);
+    const float band = ground + 0.04f * body_h;
+    g.ground = ground;
+    auto b = anim.bounds();
+    const double size = std::max(1e-12, double(std::hypot(b[1][0] - b[0][0], b[1][2] - b[0][2])));
+
+    // Does the clip loop? Its wrap step is then a step like the others.
+    double step_sum = 0, wrap = 0;
+    for (int v = 0; v < n; ++v) {
+        for (int f = 1; f < F; ++f) step_sum += std::hypot(P(f, v)[0] - P(f - 1, v)[0], P(f, v)[2] - P(f - 1, v)[2]);
+        wrap += std::hypot(P(0, v)[0] - P(F - 1, v)[0], P(0, v)[2] - P(F - 1, v)[2]);
+    }
+    const bool loops = F >= 3 && wrap <= 2.0 * step_sum / (F - 1);
+    const int steps = loops ? F : F - 1;
+    int grounded = 0;
+    for (int f = 0; f < F; ++f) grounded += lows[size_t(f)] <= band;
+
+    // Feet: vertices that reach the ground. A foot in an in-place cycle moves
+    // backward while down and forward while up, so the covariance of its
+    // height with its horizontal velocity points forward (summed over feet:
+    // no thresholds on speed, no cluster to pick).
+    double cx = 0, cz = 0;
+    // Candidates reach a tenth of the body's height (a part that stays low at
+    // one height adds nothing: its velocities sum to zero over the cycle).
+    std::vector<int> feet;
+    size_t touching = 0;  // vertices that reach the ground itself
+    for (int v = 0; v < n; ++v) {
+        float mn = 1e30f;
+        for (int f = 0; f < F; ++f) mn = std::min(mn, P(f, v)[1]);
+        if (mn <= ground + 0.1f * body_h) feet.push_back(v);
+        touching += mn <= band;
+    }
+    for (int v : feet) {
+        double ym = 0;
+        for (int f = 0; f < F; ++f) ym += P(f, v)[1] / F;
+        for (int f = 0; f < F; ++f) {
+            int a = f - 1, c = f + 1;
+            if (loops) {
+                a = (a + F) % F;
+                c %= F;
+            } else {
+                a = std::max(a, 0);
+                c = std::min(c, F - 1);
+            }
+            // Only the foot's time near the ground counts (a lowness weight):
+            // a belly or tail that stays low and still adds nothing.
+            double low = std::max(0.0, double(ground) + 0.25 * body_h - P(f, v)[1]);
+            (void)ym;
+            cx -= low * (P(c, v)[0] - P(a, v)[0]);
+            cz -= low * (P(c, v)[2] - P(a, v)[2]);
+        }
+    }
+    g.advance.assign(size_t(F), 0.0f);
+    const double c_len = std::hypot(cx, cz);
+    if (c_len > 0 && !feet.empty()) {
+        const float fx = float(cx / c_len), fz = float(cz / c_len);
+        // Stance: a foot on the ground in two frames running; its backward step is the advance.
+        std::vector<std::vector<float>> per_frame(static_cast<size_t>(F));
+        for (int f = loops ? 0 : 1; f < F; ++f) {
+            int prev = f == 0 ? F - 1 : f - 1;
+            for (int v : feet)
+                if (P(f, v)[1] <= band && P(prev, v)[1] <= band)
+                    per_frame[size_t(f)].push_back(-((P(f, v)[0] - P(prev, v)[0]) * fx + (P(f, v)[2] - P(prev, v)[2]) * fz));
+        }
+        int seen = 0;
+        double total = 0;
+        for (int f = 0; f < F; ++f) {
+            auto& st = per_frame[size_t(f)];
+            if (st.empty()) continue;
+            std::nth_element(st.begin(), st.begin() + long(st.size() / 2), st.end());
+            float adv = st[st.size() / 2];
+            if (!(adv > 0)) continue;
+            g.advance[size_t(f)] = adv;
+            total += adv;
+            ++seen;
+        }
+        g.support = float(seen) / float(steps);
+        float mean_adv = seen ? float(total / seen) : 0.0f;
+        // Frames without a planted foot (a leap's flight) carry on at the stance pace.
+        for (int f = 0; f < F; ++f)
+            if (g.advance[size_t(f)] <= 0) g.advance[size_t(f)] = mean_adv;
+        if (!loops) g.advance[0] = mean_adv;
+        // Ground contact: the body is on the ground in a good share of frames and
+        // its feet push backward there.
+        // A stride shorter than a tenth of the body is no walk (a fish's fins).
+        const double stride = double(mean_adv) * F;
+        g.contact = seen > 0 && stride >= 0.1 * size &&
+                    (double(grounded) / F >= 0.3 || double(touching) >= 0.03 * n);
+        if (std::getenv("BL_GAIT_DEBUG"))
+            std::fprintf(stderr, "gait: F %d grounded %.2f support %.2f feet %zu stride/body %.2f\n", F,
+                         double(grounded) / F, g.support, feet.size(), mean_adv * F / size);
+        if (g.contact) {
+            g.heading = std::atan2(-fz, fx);
+            g.natural_speed = mean_adv * anim.fps;
+        }
+    }
+    if (!g.contact) g.advance.assign(size_t(F), 0.0f);
+
+    // A clip that travels on its own: its root says where and how fast.
+    double net = std::hypot(root.back().x - root.front().x, root.back().z - root.front().z);
+    if (net > 0.25 * size) {
+        g.from_root_motion = true;
+        g.heading = authored_heading(root);
+        g.advance = root_advance(root);
+        double s = 0;
+        for (float a : g.advance) s += a;
+        g.natural_speed = float(s / F * anim.fps);
+    } else if (!g.contact) {
+        g.heading = mirror_heading(X, F, n);
+    }
+    fill_extents(g, X, X.size());
+    return g;
+}
+
+Gait estimate_gait(const MeshAnimation& anim, const float forward_xz[2], float natural_speed) {
+    Gait g = estimate_gait(anim);
+    if (forward_xz && (forward_xz[0] != 0.0f || forward_xz[1] != 0.0f)) {
+        g.heading = std::atan2(-forward_xz[1], forward_xz[0]);
+        std::vector<float> X = in_place_positions(anim, extract_root_motion(anim));
+        fill_extents(g, X, X.size());
+    }
+    if (natural_speed > 0.0f && !g.advance.empty()) {
+        double s = 0;
+        for (float a : g.advance) s += a;
+        double target = double(natural_speed) / anim.fps * double(g.advance.size());
+        if (s > 0)
+            for (float& a : g.advance) a = float(a * target / s);
+        else
+            std::fill(g.advance.begin(), g.advance.end(), natural_speed / anim.fps);
+        g.natural_speed = natural_speed;
+    }
+    return g;
+}
+
+}  // namespace synth

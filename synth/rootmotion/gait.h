@@ -1,0 +1,50 @@
+// Gait of a dynamic source, read from the motion itself: which way the body
+// faces, how fast it walks, how far each source frame carries it and how big
+// the body is on the ground. An in-place cycle says this through its stance
+// feet: vertices on the ground, momentarily still relative to each other,
+// slide backward at the walking speed. A clip that travels says it through its
+// root motion, which wins where present.
+#pragma once
+
+#include <vector>
+
+#include "io/mesh_anim.h"
+#include "rootmotion/root_motion.h"
+
+namespace synth {
+
+struct Gait {
+    /// Ground contact found (stance feet, or a travelling root): foot lock and
+    /// the sliding metric apply. False for a flyer or a clip that never steps.
+    bool contact = false;
+    bool from_root_motion = false;  ///< facing and speed came from the clip's own travel
+    /// Facing of the in-place motion (in_place_positions), RootPose convention:
+    /// forward = (cos h, 0, −sin h).
+    float heading = 0.0f;
+    /// Ground speed the clip walks at as authored, source units per second (0 without contact).
+    float natural_speed = 0.0f;
+    /// Per source frame f: ground distance the body advances from f − 1 to f
+    /// (source units, >= 0); entry 0 is the wrap step. Sums to one clip's stride.
+    std::vector<float> advance;
+    /// Frames with stance feet seen (fraction of F): how well the estimate is supported.
+    float support = 0.0f;
+    /// Lowest point of the in-place motion (y, source units).
+    float ground = 0.0f;
+    /// Extent of the in-place body over all frames along forward (back, front)
+    /// and across it (right, left), source units, about the root.
+    float back = 0.0f, front = 0.0f, right = 0.0f, left = 0.0f;
+
+    float length() const { return front - back; }
+    float width() const { return left - right; }
+};
+
+/// Facing, natural speed, per-frame advance and ground extents of a dynamic source.
+Gait estimate_gait(const MeshAnimation& anim);
+
+/// The same with the scene's overrides applied: `forward` (x, z of a template-
+/// local direction, zero = keep the estimate) and `natural_speed` (source units
+/// per second, <= 0 = keep). A new speed rescales `advance`; a new forward
+/// recomputes the extents.
+Gait estimate_gait(const MeshAnimation& anim, const float forward_xz[2], float natural_speed);
+
+}  // namespace synth
