@@ -222,10 +222,12 @@ CrowdPlan plan_crowd(const SceneDesc& scene, const std::vector<Instance>& instan
             }
             du[size_t(t)] = rate * double(ct.source_fps) / fps;
         }
+        bool clamped = false;
         auto step_of = [&](int t, double u, double m, double s) {
             // (new u, new s) after one output frame at pace multiplier m.
             double nu = u + m * du[size_t(t)];
             double ns = strided ? s + w.scale * (stride.at(nu) - stride.at(u)) : s + m * track.speed_at(t) / fps;
+            clamped = ns > w.stop;
             if (ns > w.stop) {
                 double part = ns > s ? (w.stop - s) / (ns - s) : 0.0;
                 nu = u + part * (nu - u);
@@ -243,6 +245,13 @@ CrowdPlan plan_crowd(const SceneDesc& scene, const std::vector<Instance>& instan
             if (others.empty()) return true;
             GroundBox me = path_footprint(curve, g, w.scale, s, o.footprint_margin, w.yaw);
             for (const Walker* q : others) {
+                if (q->path == w.path) {
+                    // On its own path a walker follows the one ahead; one coming up
+                    // behind (the loop's leader, lapping) is not its to dodge.
+                    double gap = q->s[size_t(t)] - s;
+                    if (p.loop && track.length() > 0) gap = std::remainder(gap, track.length());
+                    if (gap < 0) continue;
+                }
                 const CrowdTemplate& qt = templates[size_t(q->tmpl)];
                 GroundBox b = path_footprint(curves[size_t(q->path)], qt.gait, q->scale, q->s[size_t(t)],
                                              o.footprint_margin, q->yaw);
@@ -256,16 +265,18 @@ CrowdPlan plan_crowd(const SceneDesc& scene, const std::vector<Instance>& instan
         const double dm = 1.0 / std::max(1, o.ramp_frames);
         for (int t = 1; t < T; ++t) {
             double chosen = std::max(0.0, m - dm);
-            if (!others.empty()) {
+            if (!others.empty() || w.stop < 1e299) {
                 for (double cand : {std::min(1.0, m + dm), m, std::max(0.0, m - dm)}) {
                     // Safe when braking from this pace and then standing stays clear for the horizon.
                     double cu = u, cs = s, cm = cand;
                     bool ok = true;
                     for (int k = 0; k < o.horizon && t + k < T && ok; ++k) {
                         auto [nu, ns] = step_of(t + k, cu, cm, cs);
+                        // An open path's end is met at a standstill, not at full pace.
+                        ok = !(clamped && cm > dm + 1e-9);
                         cu = nu;
                         cs = ns;
-                        ok = clear(cs, t + k);
+                        ok = ok && clear(cs, t + k);
                         cm = std::max(0.0, cm - dm);
                     }
                     if (ok) {

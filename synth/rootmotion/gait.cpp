@@ -187,19 +187,25 @@ Gait estimate_gait(const MeshAnimation& anim) {
         std::vector<std::vector<float>> per_frame(static_cast<size_t>(F));
         for (int f = loops ? 0 : 1; f < F; ++f) {
             int prev = f == 0 ? F - 1 : f - 1;
+            // The body stands on whatever is lowest in these frames, unless it is aloft.
+            float floor_f = std::max(lows[size_t(f)], lows[size_t(prev)]);
+            if (floor_f > ground + 0.1f * body_h) continue;
+            float cut = floor_f + 0.04f * body_h;
             for (int v : feet)
-                if (P(f, v)[1] <= band && P(prev, v)[1] <= band)
+                if (P(f, v)[1] <= cut && P(prev, v)[1] <= cut)
                     per_frame[size_t(f)].push_back(-((P(f, v)[0] - P(prev, v)[0]) * fx + (P(f, v)[2] - P(prev, v)[2]) * fz));
         }
         int seen = 0;
         double total = 0;
+        std::vector<uint8_t> planted(static_cast<size_t>(F), 0);
         for (int f = 0; f < F; ++f) {
             auto& st = per_frame[size_t(f)];
             if (st.empty()) continue;
             std::nth_element(st.begin(), st.begin() + long(st.size() / 2), st.end());
-            float adv = st[st.size() / 2];
-            if (!(adv > 0)) continue;
+            // A planted body that does not push (a toad sitting between hops) advances 0.
+            float adv = std::max(0.0f, st[st.size() / 2]);
             g.advance[size_t(f)] = adv;
+            planted[size_t(f)] = 1;
             total += adv;
             ++seen;
         }
@@ -207,17 +213,17 @@ Gait estimate_gait(const MeshAnimation& anim) {
         float mean_adv = seen ? float(total / seen) : 0.0f;
         // Frames without a planted foot (a leap's flight) carry on at the stance pace.
         for (int f = 0; f < F; ++f)
-            if (g.advance[size_t(f)] <= 0) g.advance[size_t(f)] = mean_adv;
+            if (!planted[size_t(f)]) g.advance[size_t(f)] = mean_adv;
         if (!loops) g.advance[0] = mean_adv;
+        double cycle = 0;
+        for (int f = loops ? 0 : 1; f < F; ++f) cycle += g.advance[size_t(f)];
+        mean_adv = float(cycle / steps);
         // Ground contact: the body is on the ground in a good share of frames and
         // its feet push backward there.
         // A stride shorter than a tenth of the body is no walk (a fish's fins).
         const double stride = double(mean_adv) * F;
         g.contact = seen > 0 && stride >= 0.1 * size &&
                     (double(grounded) / F >= 0.3 || double(touching) >= 0.03 * n);
-        if (std::getenv("BL_GAIT_DEBUG"))
-            std::fprintf(stderr, "gait: F %d grounded %.2f support %.2f feet %zu stride/body %.2f\n", F,
-                         double(grounded) / F, g.support, feet.size(), mean_adv * F / size);
         if (g.contact) {
             g.heading = std::atan2(-fz, fx);
             g.natural_speed = mean_adv * anim.fps;

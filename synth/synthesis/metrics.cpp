@@ -157,6 +157,8 @@ PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates, const 
         auto b = A.bounds();
         ti_info.ground = b[0][1];
         ti_info.contact_eps = 0.02f * (b[1][1] - b[0][1]);
+        // A walker's ground as its gait found it (a low percentile of the frames' lowest points).
+        if (tm.dynamic && tm.gait.contact) ti_info.ground = tm.gait.ground;
         if (o.method == Method::layered && int(tm.group_of_vertex.size()) == A.num_vertices) {
             std::vector<std::array<int32_t, 2>> es;
             for (const auto& t : A.triangles)

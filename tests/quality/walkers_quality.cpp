@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -233,7 +234,15 @@ int main(int argc, char** argv) {
                         boxes.push_back(bx);
                     }
                     for (size_t i = 0; i < boxes.size(); ++i)
-                        for (size_t j = i + 1; j < boxes.size(); ++j) r.overlaps += boxes_overlap(boxes[i], boxes[j]);
+                        for (size_t j = i + 1; j < boxes.size(); ++j) {
+                            bool o = boxes_overlap(boxes[i], boxes[j]);
+                            r.overlaps += o;
+                            if (o && std::getenv("BL_QUALITY_DEBUG"))
+                                std::fprintf(stderr, "overlap t %d: %zu (%.2f %.2f) %zu (%.2f %.2f) s %.2f %.2f\n", t, i,
+                                             boxes[i].center[0], boxes[i].center[1], j, boxes[j].center[0],
+                                             boxes[j].center[1], plan.instances[i].arclength[size_t(t)] * scale,
+                                             plan.instances[j].arclength[size_t(t)] * scale);
+                        }
                 }
                 rows.push_back(r);
                 std::fprintf(stderr, "%s %s done\n", clip.name.c_str(), sh.c_str());
