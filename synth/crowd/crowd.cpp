@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 
 #include "base/error.h"
 #include "scene/constraints.h"
@@ -165,7 +166,12 @@ CrowdPlan plan_crowd(const SceneDesc& scene, const std::vector<Instance>& instan
         int F = std::max(1, ct.source_frames);
         Locomotion& lc = out.locomotion[i];
         // Neighbours on a path, and paths among themselves, start at spread phases.
-        lc.phase = int(std::floor(std::fmod(0.5 + w.slot * GOLDEN + w.path * 0.2763932, 1.0) * F)) % F;
+        // A golden-ratio step coprime with F: up to F instances all differ, and
+        // neighbours differ by about 0.38 or 0.62 of a cycle.
+        int step = std::max(1, int(std::lround(F * GOLDEN)));
+        while (F > 1 && std::gcd(step, F) != 1) ++step;
+        int offset = int(std::floor(std::fmod(0.5 + w.path * GOLDEN * GOLDEN, 1.0) * F));
+        lc.phase = int((int64_t(w.slot) * step + offset) % F);
         lc.facing = float(g.heading - w.yaw);
         lc.lock = g.contact;
         lc.natural_target = !g.from_root_motion;

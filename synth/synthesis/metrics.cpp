@@ -85,6 +85,13 @@ PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates, const 
         const InstancePlan& ip = plan.instances[i];
         const TemplateMotion& tm = templates[size_t(ip.template_index)];
         std::vector<Vec3f> target = detail::request_target(tm, requests[i], o);
+        if (!ip.clock.empty() && !requests[i].locomotion.clock.empty()) {
+            // A clocked walk's pieces count walk frames: read the target where the clock is.
+            int walk = frames;
+            for (const GroupTrack& g : ip.groups)
+                if (!g.pieces.empty()) walk = std::max(walk, g.pieces.back().out_start + g.pieces.back().length);
+            target = detail::clocked_target(requests[i].locomotion, target, walk);
+        }
         auto& u = used[size_t(ip.template_index)];
         if (u.empty()) u.assign(ip.groups.size(), std::vector<uint8_t>(size_t(tm.anim->num_frames), 0));
         double ci = 0;

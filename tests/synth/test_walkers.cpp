@@ -93,7 +93,7 @@ std::vector<int> shown_frames(const Plan& plan, int i) {
     const InstancePlan& ip = plan.instances[size_t(i)];
     int wf = 0;
     for (const Piece& p : ip.groups[0].pieces) wf = std::max(wf, p.out_start + p.length);
-    std::vector<int> walk(size_t(wf));
+    std::vector<int> walk(static_cast<size_t>(wf));
     for (const Piece& p : ip.groups[0].pieces)
         for (int k = 0; k < p.length; ++k) walk[size_t(p.out_start + k)] = p.src_start + k;
     std::vector<int> out;
