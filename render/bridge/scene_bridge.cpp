@@ -104,6 +104,8 @@ SceneForRender build(std::shared_ptr<const synth::RenderFiles> files, const std:
             synth::instance_world_positions(*placement, *e, instance, float(time), xyz);
         };
         const int groups = animated[size_t(ti)]->num_groups;
+        // A walker bent along its path has no rigid pose: it stays its own mesh.
+        if (!out.evaluator->bends(instance))
         m.state = [placement, keep, e, instance, groups](double time, GroupMix* mixes, float xform[12]) {
             synth::PlanEvaluator::Mix local[16];
             std::vector<synth::PlanEvaluator::Mix> heap;
