@@ -186,13 +186,13 @@ Plan decode_plan(const std::string& bytes, const std::string& name) {
                 // The last piece may end (with the output) before its blend does.
                 const int32_t blend_max = k + 1 == g.pieces.size() ? detail::MAX_PIECE_BLEND : p.length;
                 if (p.out_start != t || p.length < 1 || p.src_start < 0 || p.blend < 0 || p.blend > blend_max ||
-                    t + p.length > plan.options.frames)
+                    t + p.length > std::numeric_limits<int32_t>::max())
                     r.bad("pieces do not tile the output");
                 t += p.length;
             }
             // A clocked walk may run longer (or shorter) than the output; the clock is checked below.
             if (t < plan.options.frames) r.bad("pieces do not cover the output");
-            walk = walk < 0 ? t : std::min(walk, t);
+            walk = walk < 0 ? int32_t(t) : std::min(walk, int32_t(t));
         }
         ip.root_path = r.array<RootPose>();
         ip.target_hash = r.array<uint64_t>();
