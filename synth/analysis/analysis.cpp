@@ -68,13 +68,7 @@ Analysis compute(const MeshAnimation& anim, const AnalysisOptions& opt) {
     a.num_vertices = anim.num_vertices;
     a.num_frames = anim.num_frames;
 
-    auto t0 = Clock::now();
-    a.seg = segment_animation(anim, opt.segment);
-    a.seconds.segmentation = since(t0);
-    if (a.seg.group_of_vertex.size() != size_t(anim.num_vertices) || a.seg.num_groups < 1)
-        fail(Exit::internal, FileLoc{anim.source_name}, "segmentation returned ", a.seg.group_of_vertex.size(),
-             " group ids and ", a.seg.num_groups, " groups for ", anim.num_vertices, " vertices");
-
+    // Graph rules first: the segmentation prices its groupings with them.
     auto t1 = Clock::now();
     GraphOptions gopt = opt.graph;
     if (!gopt.remove_root_motion)
@@ -86,8 +80,20 @@ Analysis compute(const MeshAnimation& anim, const AnalysisOptions& opt) {
     a.loops = gopt.loop == LoopMode::detect ? detect_loop(anim, 4.0f, gopt.remove_root_motion)
                                             : gopt.loop == LoopMode::loop;
     gopt.loop = a.loops ? LoopMode::loop : LoopMode::clamp;
+    double graph_setup = since(t1);
+
+    auto t0 = Clock::now();
+    SegmentOptions sopt = opt.segment;
+    sopt.graph = gopt;
+    a.seg = segment_animation(anim, sopt);
+    a.seconds.segmentation = since(t0);
+    if (a.seg.group_of_vertex.size() != size_t(anim.num_vertices) || a.seg.num_groups < 1)
+        fail(Exit::internal, FileLoc{anim.source_name}, "segmentation returned ", a.seg.group_of_vertex.size(),
+             " group ids and ", a.seg.num_groups, " groups for ", anim.num_vertices, " vertices");
+
+    t1 = Clock::now();
     resolve_metadata(anim, opt, a.loops, a);
-    a.seconds.metadata = since(t1);
+    a.seconds.metadata = since(t1) + graph_setup;
 
     auto t2 = Clock::now();
     a.layers = build_layers(anim, a.seg.group_of_vertex, a.seg.num_groups, gopt, &a.whole);
@@ -130,13 +136,15 @@ std::vector<int> Analysis::group_sizes() const {
 
 std::string analysis_key(const MeshAnimation& anim, const AnalysisOptions& o) {
     Hasher h;
-    h.add("backlot-analysis-v3");
+    h.add("backlot-analysis-v4");
     h.add(anim.content_hash());
     const SegmentOptions& s = o.segment;
     h.add_pod(s.concave_exponent).add_pod(s.samples_per_frame).add_pod(s.max_frames).add_pod(s.alpha);
     h.add_pod(s.groups).add_pod(s.seed);
     h.add_pod(s.levels_per_sample).add_pod(s.max_sample_segments).add_pod(s.cut_threshold);
-    h.add_pod(s.max_segments).add_pod(s.max_group_scan).add_pod(s.max_motion_frames);
+    h.add_pod(s.max_segments).add_pod(s.max_motion_frames);
+    h.add_pod(int(s.rule)).add_pod(s.min_group_fraction).add_pod(s.min_group_vertices).add_pod(s.max_groups);
+    h.add_pod(s.min_split_distance).add_pod(s.motion_split_fraction);
     const GraphOptions& g = o.graph;
     h.add_pod(g.window).add_pod(g.position_weight).add_pod(g.velocity_weight).add_pod(g.threshold);
     h.add_pod(g.min_coverage).add_pod(g.max_threshold);

@@ -17,7 +17,7 @@ namespace synth {
 namespace {
 
 constexpr char MAGIC[8] = {'B', 'L', 'A', 'N', 'L', 'Y', 'S', '1'};
-constexpr uint32_t VERSION = 5;  // 5: graphs of dynamic sources compare frames with the heading out too
+constexpr uint32_t VERSION = 6;  // 6: segmentation keeps both S choices and the per-S evidence
 constexpr size_t HEADER = 8 + 4 + 4 + 8 + 8 + 8;
 
 using Writer = BinaryWriter;
@@ -85,6 +85,23 @@ std::string encode_analysis(const Analysis& a, const std::string& key) {
     w.pod(int32_t(s.frames_used));
     w.pod(int32_t(s.num_samples));
     w.pod(s.max_motion_difference);
+    w.pod(int32_t(s.transitions_groups));
+    w.pod(int32_t(s.alpha_groups));
+    w.pod(int32_t(s.rule));
+    w.pod(uint8_t(s.groups_given));
+    w.pod(int32_t(s.min_group_size));
+    w.pod(uint8_t(s.has_static_group));
+    w.pod(uint64_t(s.evidence.size()));
+    for (const auto& e : s.evidence) {
+        w.pod(int32_t(e.groups));
+        w.vec(e.sizes);
+        w.pod(int32_t(e.transitions));
+        w.pod(int32_t(e.new_transitions));
+        w.pod(int32_t(e.parent_transitions));
+        w.pod(e.split_distance);
+        w.pod(e.closest);
+        w.pod(uint8_t(e.pays));
+    }
     w.pod(s.seconds);
     w.vec(a.metadata);
     w.pod(int32_t(a.metadata_origin));
@@ -152,6 +169,28 @@ bool decode_analysis(const std::string& bytes, const std::string& key, Analysis&
         s.frames_used = r.pod<int32_t>();
         s.num_samples = r.pod<int32_t>();
         s.max_motion_difference = r.pod<double>();
+        s.transitions_groups = r.pod<int32_t>();
+        s.alpha_groups = r.pod<int32_t>();
+        int32_t rule = r.pod<int32_t>();
+        if (rule < 0 || rule > int32_t(GroupRule::alpha)) throw Truncated();
+        s.rule = GroupRule(rule);
+        s.groups_given = r.pod<uint8_t>() != 0;
+        s.min_group_size = r.pod<int32_t>();
+        s.has_static_group = r.pod<uint8_t>() != 0;
+        uint64_t nev = r.pod<uint64_t>();
+        if (nev > 4096) throw Truncated();
+        for (uint64_t i = 0; i < nev; ++i) {
+            GroupEvidence e;
+            e.groups = r.pod<int32_t>();
+            e.sizes = r.vec<int>();
+            e.transitions = r.pod<int32_t>();
+            e.new_transitions = r.pod<int32_t>();
+            e.parent_transitions = r.pod<int32_t>();
+            e.split_distance = r.pod<float>();
+            e.closest = r.pod<float>();
+            e.pays = r.pod<uint8_t>() != 0;
+            s.evidence.push_back(std::move(e));
+        }
         s.seconds = r.pod<double>();
         a.metadata = r.vec<Vec3f>();
         int32_t origin = r.pod<int32_t>();

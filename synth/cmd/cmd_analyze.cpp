@@ -1,6 +1,9 @@
 // backlot-synth analyze SOURCE [--json] [-o DIR]: motion analysis (paper §4) of
 // one source; writes DIR/analysis.cache, DIR/analysis.json, DIR/segmentation.png
 // and one cost-matrix picture per layer (DIR/cost_group<g>.png, DIR/cost_whole.png).
+// Where the true parts are known (a sample that has them, or a PREFIX.truth.csv
+// sidecar beside the source, as `backlot-synth sample` writes), the summary
+// gives the adjusted Rand index of the groups against them.
 #include <nlohmann/json.hpp>
 
 #include <chrono>
@@ -14,12 +17,14 @@
 #include "cmd/command.h"
 #include "pipeline/pipeline.h"
 #include "io/mesh_anim.h"
+#include "sample/samples.h"
+#include "scene/scene_parser.h"
 
 namespace synth::cmd {
 namespace {
 
 struct AnalyzeArgs {
-    std::string source, cache, out_dir, kind = "auto", loop = "auto";
+    std::string source, cache, out_dir, kind = "auto", loop = "auto", rule = "transitions", truth;
     float fps = 0;
     bool json = false, no_weld = false, no_cache = false, no_images = false;
     AnalysisOptions options;
@@ -52,19 +57,62 @@ nlohmann::ordered_json graph_json(const MotionGraph& g, int vertices) {
     return j;
 }
 
+/// The source, and its true parts where known (empty otherwise).
+MeshAnimation load_with_truth(const AnalyzeArgs& a, const LoadOptions& lopt, std::vector<int32_t>& truth,
+                              std::string& truth_from) {
+    truth.clear();
+    if (a.source.rfind("sample:", 0) == 0) {
+        std::string error;
+        SourceRef ref = parse_source_ref(a.source, {}, error);
+        if (!error.empty()) fail(Exit::usage, FileLoc{a.source}, error);
+        SampleOptions so;
+        so.vertices = ref.vertices;
+        so.frames = ref.frames;
+        so.parts = ref.parts;
+        if (ref.has_seed) so.seed = ref.seed;
+        SampleDetails d = make_sample_details(ref.sample, so);
+        d.anim.source_name = a.source;
+        truth = std::move(d.truth);
+        if (!truth.empty()) truth_from = "sample";
+        if (!a.truth.empty()) fail(Exit::usage, FileLoc{a.truth}, "--truth is for file sources; this sample knows its own");
+        return std::move(d.anim);
+    }
+    MeshAnimation anim = load_source(a.source, lopt);
+    fs::path sidecar = a.truth;
+    if (sidecar.empty()) {
+        fs::path p(a.source);
+        while (!p.empty() && !p.has_filename()) p = p.parent_path();
+        sidecar = fs::is_directory(p) ? p.parent_path() / (p.filename().string() + ".truth.csv")
+                                      : p.parent_path() / (p.stem().string() + ".truth.csv");
+        std::error_code ec;
+        if (!fs::exists(sidecar, ec)) return anim;
+    }
+    // Labels are per stored vertex; welding maps them onto the mesh's vertices.
+    const bool welded = !anim.vertex_of_stored.empty();
+    std::vector<int32_t> stored =
+        read_truth_csv(sidecar.string(), welded ? int(anim.vertex_of_stored.size()) : anim.num_vertices);
+    truth.assign(anim.num_vertices, 0);
+    for (size_t i = 0; i < stored.size(); ++i) truth[welded ? anim.vertex_of_stored[i] : int(i)] = stored[i];
+    truth_from = sidecar.string();
+    return anim;
+}
+
 int run_analyze(AnalyzeArgs& a) {
     auto t0 = std::chrono::steady_clock::now();
     LoadOptions lopt;
     lopt.cache = a.cache;
     lopt.fps = a.fps;
     lopt.weld = !a.no_weld;
-    MeshAnimation anim = load_source_or_sample(a.source, lopt);
+    std::vector<int32_t> truth;
+    std::string truth_from;
+    MeshAnimation anim = load_with_truth(a, lopt, truth, truth_from);
 
     AnalysisOptions& opt = a.options;
     opt.kind = a.kind == "dynamic" ? ObjectKind::dynamic
                : a.kind == "stationary" ? ObjectKind::stationary
                                         : ObjectKind::unknown;
     opt.graph.loop = a.loop == "yes" ? LoopMode::loop : a.loop == "no" ? LoopMode::clamp : LoopMode::detect;
+    opt.segment.rule = a.rule == "alpha" ? GroupRule::alpha : GroupRule::transitions;
     fs::path dir = a.out_dir.empty() ? default_out_dir(a.source) : fs::path(a.out_dir);
     fs::path cache_file = a.no_cache ? fs::path() : dir / "analysis.cache";
     Analysis r = analyze(anim, opt, cache_file);
@@ -87,6 +135,32 @@ int run_analyze(AnalyzeArgs& a) {
     j["groups"] = r.num_groups();
     j["group_sizes"] = sizes;
     j["segments"] = r.seg.num_segments;
+    {
+        const Segmentation& s = r.seg;
+        nlohmann::ordered_json c;
+        c["rule"] = s.groups_given ? "given" : to_string(s.rule);
+        c["transitions_groups"] = s.transitions_groups > 0 ? nlohmann::ordered_json(s.transitions_groups) : nullptr;
+        c["alpha_groups"] = s.alpha_groups > 0 ? nlohmann::ordered_json(s.alpha_groups) : nullptr;
+        c["alpha"] = opt.segment.alpha;
+        c["min_group_size"] = s.min_group_size;
+        c["static_group"] = s.has_static_group;
+        c["evidence"] = nlohmann::ordered_json::array();
+        for (const auto& e : s.evidence)
+            c["evidence"].push_back({{"groups", e.groups}, {"sizes", e.sizes}, {"transitions", e.transitions},
+                                     {"new_transitions", e.new_transitions},
+                                     {"parent_transitions", e.parent_transitions},
+                                     {"split_distance", e.split_distance}, {"closest", e.closest},
+                                     {"pays", e.pays}});
+        j["group_choice"] = c;
+    }
+    if (!truth.empty()) {
+        int parts = 0;
+        for (int32_t t : truth) parts = std::max(parts, t + 1);
+        j["truth"] = {{"from", truth_from}, {"parts", parts},
+                      {"adjusted_rand_index", adjusted_rand_index(truth, r.seg.group_of_vertex)}};
+    } else {
+        j["truth"] = nullptr;
+    }
     j["metadata"] = to_string(r.metadata_origin);
     j["kind"] = to_string(opt.kind);
     j["window"] = opt.graph.window;
@@ -115,6 +189,12 @@ int run_analyze(AnalyzeArgs& a) {
                 r.loops ? " (loops)" : "");
     std::printf("  segments %d -> groups %d, metadata %s, cache %s\n", r.seg.num_segments, r.num_groups(),
                 to_string(r.metadata_origin), to_string(r.cache));
+    std::printf("  S by rule transitions %d, by rule alpha %d (%s used), floor %d vertices\n",
+                r.seg.transitions_groups, r.seg.alpha_groups,
+                r.seg.groups_given ? "given" : to_string(r.seg.rule), r.seg.min_group_size);
+    if (!truth.empty())
+        std::printf("  adjusted Rand index against the true parts (%s): %.3f\n", truth_from.c_str(),
+                    adjusted_rand_index(truth, r.seg.group_of_vertex));
     std::printf("  %-8s %8s %6s %6s %11s %10s\n", "layer", "vertices", "nodes", "edges", "transitions",
                 "cost/step");
     auto row = [](const std::string& name, const MotionGraph& g, int verts) {
@@ -145,6 +225,13 @@ RegisterCommand reg{{"analyze", "motion analysis: segmentation, metadata, motion
                          sub.add_flag("--no-images", a->no_images, "skip the PNG pictures");
                          sub.add_option("--groups", o.segment.groups, "group count S (0 = automatic)")
                              ->check(CLI::NonNegativeNumber);
+                         sub.add_option("--rule", a->rule,
+                                        "how S is chosen when --groups is 0: transitions (the largest S whose "
+                                        "layers buy transitions) or alpha (the paper's αD rule)")
+                             ->check(CLI::IsMember({"transitions", "alpha"}));
+                         sub.add_option("--truth", a->truth,
+                                        "true part of each vertex (vertex,part CSV; default PREFIX.truth.csv beside "
+                                        "the source when present): report the adjusted Rand index");
                          sub.add_option("--alpha", o.segment.alpha, "grouping threshold α of αD (default 0.6; the paper uses 0.7..0.9 on its own over-segments)")
                              ->check(CLI::Range(0.0f, 1.0f));
                          sub.add_option("--seed", o.segment.seed, "segmentation seed");

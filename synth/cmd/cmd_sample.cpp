@@ -1,5 +1,6 @@
 // backlot-synth sample NAME -o PREFIX [--vertices N] [--frames F] [--seed S] [--json]
-// Writes a built-in sample source as PREFIX.obj + PREFIX.pc2 + PREFIX.meta.csv.
+// Writes a built-in sample source as PREFIX.obj + PREFIX.pc2 + PREFIX.meta.csv,
+// and PREFIX.truth.csv (the true part of each vertex) where the sample knows it.
 // Hidden --time prints the generation time on stderr (for BENCHMARKS.md).
 #include <nlohmann/json.hpp>
 
@@ -21,6 +22,7 @@ struct SampleArgs {
     int vertices = 0;
     int frames = 0;
     uint64_t seed = 1;
+    int parts = 0;
     bool json = false;
     bool time = false;
 };
@@ -30,6 +32,7 @@ int run_sample(const SampleArgs& a) {
     opt.vertices = a.vertices;
     opt.frames = a.frames;
     opt.seed = a.seed;
+    opt.parts = a.parts;
     auto t0 = std::chrono::steady_clock::now();
     SampleDetails d = make_sample_details(a.name, opt);
     double gen_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -38,6 +41,10 @@ int run_sample(const SampleArgs& a) {
     write_obj_pc2(a.prefix, anim);
     std::vector<std::string> files = {a.prefix + ".obj", a.prefix + ".pc2"};
     if (anim.has_metadata()) files.push_back(a.prefix + ".meta.csv");
+    if (!d.truth.empty()) {
+        write_truth_csv(a.prefix + ".truth.csv", d.truth);
+        files.push_back(a.prefix + ".truth.csv");
+    }
     if (a.time) std::fprintf(stderr, "sample %s: generated in %.4f s\n", a.name.c_str(), gen_s);
 
     if (a.json) {
@@ -69,7 +76,7 @@ std::string names_list() {
     return s;
 }
 
-RegisterCommand reg{{"sample", "write a built-in sample source (flag, bamboo, dove) as PREFIX.obj + .pc2 + .meta.csv", 5,
+RegisterCommand reg{{"sample", "write a built-in sample source (flag, bamboo, dove, composite) as PREFIX.obj + .pc2 + .meta.csv (+ .truth.csv)", 5,
                      [](CLI::App& sub) -> std::function<int()> {
                          auto a = std::make_shared<SampleArgs>();
                          sub.add_option("NAME", a->name, "sample: " + names_list())->required();
@@ -80,6 +87,9 @@ RegisterCommand reg{{"sample", "write a built-in sample source (flag, bamboo, do
                          sub.add_option("--frames", a->frames, "frames at 24 fps (default: the paper's length)")
                              ->check(CLI::PositiveNumber);
                          sub.add_option("--seed", a->seed, "random seed (same seed: byte-identical files)");
+                         sub.add_option("--parts", a->parts,
+                                        "independent parts: bamboo stalks, composite strips (default: the sample's)")
+                             ->check(CLI::Range(1, 64));
                          sub.add_flag("--json", a->json, "one JSON object on stdout");
                          // Hidden: generation timing for BENCHMARKS.md.
                          sub.add_flag("--time", a->time, "print the generation time on stderr")->group("");

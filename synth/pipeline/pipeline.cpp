@@ -26,6 +26,7 @@ MeshAnimation make_sample_source(const SourceRef& ref) {
     SampleOptions so;
     so.vertices = ref.vertices;
     so.frames = ref.frames;
+    so.parts = ref.parts;
     if (ref.has_seed) so.seed = ref.seed;
     MeshAnimation a = make_sample(ref.sample, so);
     a.source_name = ref.text;
@@ -118,7 +119,7 @@ void hash_scene(PreparedScene& scene) {
     layout.add_pod(so.alpha).add_pod(so.beta).add_pod(so.overlap_run).add_pod(so.overlap_piece).add_pod(so.initial_window).add_pod(so.iterations);
     layout.add_pod(d.synthesis.window).add_pod(d.synthesis.blend_frames).add_pod(so.min_piece).add_pod(so.seam_band).add_pod(so.beam);
     for (const auto& td : d.templates) {
-        layout.add_pod(td.groups).add_pod(td.analysis_alpha.value_or(-1.0)).add_pod(td.kind);
+        layout.add_pod(td.groups).add_pod(td.analysis_alpha.value_or(-1.0)).add_pod(td.kind).add_pod(td.group_rule);
         for (const ForceKey& k : td.metadata_keys) layout.add_pod(k.frame).add_pod(k.arrow);
     }
     for (const auto& st : scene.templates) layout.add(st.anim.content_hash()).add(st.analysis.source_hash);
@@ -185,6 +186,7 @@ std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_
         ao.kind = td.kind == TemplateKind::dynamic ? ObjectKind::dynamic : ObjectKind::stationary;
         ao.segment.groups = td.groups;
         if (td.analysis_alpha) ao.segment.alpha = float(*td.analysis_alpha);
+        ao.segment.rule = td.group_rule == 1 ? GroupRule::alpha : GroupRule::transitions;
         for (const ForceKey& k : td.metadata_keys)
             ao.metadata_keys.push_back({k.frame, {float(k.arrow[0]), float(k.arrow[1]), float(k.arrow[2])}});
         std::filesystem::path cache;

@@ -29,6 +29,9 @@ constexpr double U_REF = 8.0;           // m/s at which the joints take their de
 constexpr double BEND_BASE = 0.008, BEND_TIP = 0.035;  // rad per joint at U_REF: stiffer at the base
 constexpr double DAMPING_RATIO = 0.12;
 constexpr double REF_HEIGHT = 5.0;
+// Spread of the stalks' own stiffness (factor on the joint springs) and of
+// their delay behind the clump's gusts.
+constexpr double STIFFNESS_MIN = 0.45, STIFFNESS_MAX = 2.2, GUST_DELAY_MAX_S = 1.6;
 
 int stalk_structure_vertices() {
     int leafy = SEGMENTS - int(std::ceil(LEAF_FROM * SEGMENTS));
@@ -78,11 +81,28 @@ double wind_profile(double h) { return std::pow(std::max(h, 0.3) / REF_HEIGHT, 0
 
 SampleDetails make_bamboo(const SampleOptions& o) {
     const int per_stalk = stalk_structure_vertices();
-    const int min_vertices = per_stalk + 7 * 20;
+    const int n_stalks = o.parts > 0 ? o.parts
+                                     : std::max(1, std::min(int(std::lround(o.vertices / 1650.0)), (o.vertices - 140) / per_stalk));
+    const int min_vertices = n_stalks * per_stalk + 7 * 20;
     if (o.vertices < min_vertices)
-        fail(Exit::usage, FileLoc{}, "bamboo needs at least ", min_vertices, " vertices, got ", o.vertices);
-    const int n_stalks = std::max(1, std::min(int(std::lround(o.vertices / 1650.0)), (o.vertices - 140) / per_stalk));
+        fail(Exit::usage, FileLoc{}, "bamboo with ", n_stalks, " stalks needs at least ", min_vertices,
+             " vertices, got ", o.vertices);
     Rng rng(mix_seed(o.seed, 200));
+    // An artist's clump: every stalk its own stiffness and its own delay behind
+    // the gusts (shelter, where the gust front meets it). Both are stratified
+    // over the stalks, so no two sway alike however few there are.
+    std::vector<int> stiff_rank(n_stalks), delay_rank(n_stalks);
+    for (int i = 0; i < n_stalks; ++i) stiff_rank[i] = delay_rank[i] = i;
+    for (int i = n_stalks - 1; i > 0; --i) {
+        std::swap(stiff_rank[i], stiff_rank[int(rng.next() % uint64_t(i + 1))]);
+        std::swap(delay_rank[i], delay_rank[int(rng.next() % uint64_t(i + 1))]);
+    }
+    std::vector<double> stiffness(n_stalks), gust_delay(n_stalks);
+    for (int i = 0; i < n_stalks; ++i) {
+        stiffness[i] = std::exp(std::log(STIFFNESS_MIN) + std::log(STIFFNESS_MAX / STIFFNESS_MIN) *
+                                                              (stiff_rank[i] + rng.uniform(0.2, 0.8)) / n_stalks);
+        gust_delay[i] = GUST_DELAY_MAX_S * (delay_rank[i] + rng.uniform(0.2, 0.8)) / n_stalks;
+    }
 
     // ---- stalks: positions in the clump, sizes, rest curvature, masses
     std::vector<Stalk> stalks(n_stalks);
@@ -120,7 +140,7 @@ SampleDetails make_bamboo(const SampleOptions& o) {
         s.leaf_area.assign(SEGMENTS, 0.0);
         s.leaf_mass.assign(SEGMENTS, 0.0);
         s.delay_s = 0;  // set once the wind is known
-        s.turb_amp = rng.uniform(0.08, 0.18);
+        s.turb_amp = rng.uniform(0.15, 0.3);
         s.turb_seed = mix_seed(o.seed, 1000 + i);
         int first_leafy = int(std::ceil(LEAF_FROM * SEGMENTS));
         for (int j = first_leafy; j < SEGMENTS; ++j)
@@ -188,10 +208,12 @@ SampleDetails make_bamboo(const SampleOptions& o) {
     wp.min_mps = 0.5;
     Wind wind(mix_seed(o.seed, 201), wp, -PREROLL_S - 2, clip_s + 2);
     V3 mean_dir{std::cos(wp.heading_rad), 0, std::sin(wp.heading_rad)};
-    for (auto& s : stalks) s.delay_s = dot(s.base, mean_dir) / wp.speed_mps;
+    for (int i = 0; i < n_stalks; ++i)
+        stalks[i].delay_s = dot(stalks[i].base, mean_dir) / wp.speed_mps + gust_delay[i];
 
     // ---- joint stiffness from the design bend at U_REF, damping, inertia (at rest)
-    for (auto& s : stalks) {
+    for (int si = 0; si < n_stalks; ++si) {
+        Stalk& s = stalks[si];
         std::vector<M3> R(SEGMENTS);
         std::vector<V3> p(SEGMENTS + 1), zero(SEGMENTS);
         forward(s, zero, R, p);
@@ -211,7 +233,7 @@ SampleDetails make_bamboo(const SampleOptions& o) {
             }
             double bend = BEND_BASE + (BEND_TIP - BEND_BASE) * j / double(SEGMENTS - 1);
             // The spring also carries the weight above it, so a bent culm cannot buckle.
-            s.k[j] = torque / bend + 2.0 * grav;
+            s.k[j] = stiffness[si] * torque / bend + 2.0 * grav;
             // The chain above swings with the joint; lumping it as 3x its rigid inertia
             // brings the sway down to the ~1 Hz of real culms.
             s.inertia[j] = 3.0 * inertia;
@@ -297,6 +319,8 @@ SampleDetails make_bamboo(const SampleOptions& o) {
         stalk_first[i + 1] = stalk_first[i] + count;
         anim.parts.push_back({str_cat("stalk", i), stalk_first[i], stalk_first[i + 1]});
     }
+    out.truth.resize(o.vertices);
+    for (int i = 0; i < n_stalks; ++i) std::fill(out.truth.begin() + stalk_first[i], out.truth.begin() + stalk_first[i + 1], i);
     BL_CHECK(stalk_first[n_stalks] == o.vertices);
 
     double ring_cos[SIDES], ring_sin[SIDES];

@@ -117,6 +117,7 @@ inline void put(float* dst, const V3& p) {
 SampleDetails make_flag(const SampleOptions& o);
 SampleDetails make_bamboo(const SampleOptions& o);
 SampleDetails make_dove(const SampleOptions& o);
+SampleDetails make_composite(const SampleOptions& o);
 
 }  // namespace synth::sample
 

@@ -1,6 +1,8 @@
 // Built-in sample sources at the sizes of the paper's Table 1: a simulated flag
 // (wind metadata), a wind-driven bamboo clump (wind metadata) and a walking dove
-// (velocity metadata). Scene files name them as `source = "sample:flag"`.
+// (velocity metadata), and a ground truth for segmentation: a composite sheet
+// of K strips moving independently (no metadata). Scene files name them as
+// `source = "sample:flag"`, `"sample:composite?parts=5&seed=2"`.
 #pragma once
 
 #include <cstdint>
@@ -18,6 +20,9 @@ struct SampleOptions {
     int vertices = 0;
     int frames = 0;    ///< clip length at 24 fps
     uint64_t seed = 1; ///< same seed => byte-identical animation
+    /// Independent parts: bamboo stalks (bamboo1 4, bamboo2 5), composite
+    /// strips (1..6, default 4); 0 = the sample's default. Others ignore it.
+    int parts = 0;
 };
 
 /// A sample plus what the generator knew, for tests and reports.
@@ -32,13 +37,16 @@ struct SampleDetails {
     std::vector<float> unloaded;
     /// Dove only: F by 3 root positions on the ground (the point the velocity arrow moves).
     std::vector<float> root_track;
+    /// Ground-truth motion part of each vertex (N entries) where the generator
+    /// knows one: the stalk (bamboo), the strip (composite); empty otherwise.
+    std::vector<int32_t> truth;
 };
 
-/// Names make_sample accepts: "flag", "bamboo" (= "bamboo1"), "bamboo1", "bamboo2", "dove".
+/// Names make_sample accepts: "flag", "bamboo" (= "bamboo1"), "bamboo1", "bamboo2", "dove", "composite".
 std::vector<std::string> sample_names();
 
 /// Paper sizes of a sample: {vertices, frames} (flag 115 x 300, bamboo1 8188 x 300,
-/// bamboo2 24732 x 400, dove 215 x 20). Throws Exit::usage for an unknown name.
+/// bamboo2 24732 x 400, dove 215 x 20, composite 2000 x 240). Throws Exit::usage for an unknown name.
 std::pair<int, int> sample_default_size(const std::string& name);
 
 /// Generate a sample (validated, NaN-free, deterministic for options.seed).
@@ -47,6 +55,15 @@ std::pair<int, int> sample_default_size(const std::string& name);
 /// Throws Error Exit::usage for an unknown name (listing the valid ones) or a
 /// size the sample cannot be built at.
 MeshAnimation make_sample(const std::string& name, const SampleOptions& options = {});
+
+/// Write ground-truth labels (one part per vertex) as a CSV sidecar:
+/// "# backlot ground truth: part of each vertex", then "vertex,part", then N
+/// rows "v,p" (v = 0..N-1 in the order of the written OBJ). Atomic.
+void write_truth_csv(const std::string& path, const std::vector<int32_t>& truth);
+
+/// Read such a sidecar for a mesh of N vertices; throws Exit::data with
+/// file:line on a malformed row, a vertex out of range or a missing one.
+std::vector<int32_t> read_truth_csv(const std::string& path, int num_vertices);
 
 /// make_sample plus the generator's reference data.
 SampleDetails make_sample_details(const std::string& name, const SampleOptions& options = {});

@@ -34,6 +34,7 @@ struct SourceRef {
     int frames = 0;
     uint64_t seed = 0;
     bool has_seed = false;
+    int parts = 0;  ///< "parts=K": bamboo stalks, composite strips (0 = sample default)
     /// Path source, resolved against the scene file's folder (lexically normal).
     std::filesystem::path path;
     /// The string as written.
@@ -69,6 +70,8 @@ struct TemplateDesc {
     /// Analysis overrides: vertex group count S (0 = automatic) and grouping threshold α.
     int groups = 0;
     std::optional<double> analysis_alpha;
+    /// How S is chosen when automatic: 0 "transitions" (default), 1 "alpha".
+    int group_rule = 0;
     /// The source's per-frame arrow as keys (template-local; replaces a sidecar), or empty.
     std::vector<ForceKey> metadata_keys;
 };

@@ -88,7 +88,7 @@ std::string closest_match(std::string_view word, const std::vector<std::string>&
 
 namespace {
 
-const std::vector<std::string> SAMPLE_NAMES = {"flag", "bamboo", "bamboo1", "bamboo2", "dove"};
+const std::vector<std::string> SAMPLE_NAMES = {"flag", "bamboo", "bamboo1", "bamboo2", "dove", "composite"};
 
 std::string fmt_num(double v) {
     std::ostringstream s;
@@ -598,14 +598,15 @@ private:
 
     // [[template]]
     //   name       string   required, unique; regions and paths use it
-    //   source     string   required: "sample:flag|bamboo|dove[?vertices=N&frames=F&seed=S]"
+    //   source     string   required: "sample:flag|bamboo|bamboo1|bamboo2|dove|composite[?vertices=N&frames=F&seed=S&parts=K]"
     //                       or a SOURCE path relative to the scene file's folder
     //   kind       string   "stationary" (default; driven by forces) | "dynamic" (follows paths)
     //   material   table    { color = [r,g,b] each [0,1] (0.7), two_sided = bool (false),
     //                         transmission [0,1] (0), roughness [0,1] (0.5), texture = path }
     //   scale      [min,max] uniform scale of instances, > 0, default [1, 1]
     //   yaw_deg    [min,max] yaw of instances in degrees about +y, [-3600, 3600], default [0, 360]
-    //   analysis   table    { groups = integer [0, 256] (0 = automatic), alpha = (0, 1] grouping threshold }
+    //   analysis   table    { groups = integer [0, 256] (0 = automatic), alpha = (0, 1] grouping threshold,
+    //                         rule = "transitions" (default) | "alpha": how an automatic S is chosen }
     //   metadata   array    [{ frame, arrow }]: the source's per-frame arrow (wind or velocity) as keys,
     //                       replacing its sidecar; frames strictly increasing, |arrow| <= 1
     void read_template(TableReader t) {
@@ -646,6 +647,7 @@ private:
             at.read_int("groups", d.groups, between(0, 256));
             double alpha = 0;
             if (at.read_number("alpha", alpha, open_closed(0, 1))) d.analysis_alpha = alpha;
+            at.read_choice("rule", {"transitions", "alpha"}, d.group_rule);
             at.finish();
         }
         t.finish();
@@ -994,7 +996,7 @@ SourceRef parse_source_ref(const std::string& text, const fs::path& folder, std:
     std::string_view name = rest.substr(0, rest.find('?'));
     if (std::find(SAMPLE_NAMES.begin(), SAMPLE_NAMES.end(), name) == SAMPLE_NAMES.end()) {
         std::string hint = closest_match(name, SAMPLE_NAMES);
-        error = str_cat("unknown sample \"", name, "\" (samples: flag, bamboo, dove)",
+        error = str_cat("unknown sample \"", name, "\" (samples: flag, bamboo, bamboo1, bamboo2, dove, composite)",
                         hint.empty() ? "" : str_cat("; did you mean \"sample:", hint, "\"?"));
         return ref;
     }
@@ -1009,9 +1011,9 @@ SourceRef parse_source_ref(const std::string& text, const fs::path& folder, std:
         std::string_view key = item.substr(0, eq);
         std::string_view val = eq == std::string_view::npos ? std::string_view() : item.substr(eq + 1);
         uint64_t v = 0;
-        if (key != "vertices" && key != "frames" && key != "seed") {
-            std::string hint = closest_match(key, {"vertices", "frames", "seed"});
-            error = str_cat("unknown sample parameter \"", key, "\" (vertices, frames, seed)",
+        if (key != "vertices" && key != "frames" && key != "seed" && key != "parts") {
+            std::string hint = closest_match(key, {"vertices", "frames", "seed", "parts"});
+            error = str_cat("unknown sample parameter \"", key, "\" (vertices, frames, seed, parts)",
                             hint.empty() ? "" : str_cat("; did you mean \"", hint, "\"?"));
             return ref;
         }
@@ -1021,6 +1023,12 @@ SourceRef parse_source_ref(const std::string& text, const fs::path& folder, std:
         }
         if (key == "seed") {
             ref.seed = v, ref.has_seed = true;
+        } else if (key == "parts") {
+            if (v < 1 || v > 64) {
+                error = str_cat("sample parameter parts = ", v, " is out of range: must be in [1, 64]");
+                return ref;
+            }
+            ref.parts = static_cast<int>(v);
         } else if (key == "vertices") {
             if (v < 3 || v > 10'000'000) {
                 error = str_cat("sample parameter vertices = ", v, " is out of range: must be in [3, 10000000]");

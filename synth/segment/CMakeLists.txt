@@ -1,1 +1,1 @@
-bl_add_module(bl_segment DEPS bl_io PRIVATE_DEPS Eigen3::Eigen)
+bl_add_module(bl_segment DEPS bl_graph bl_io PRIVATE_DEPS bl_rootmotion Eigen3::Eigen)

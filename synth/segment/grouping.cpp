@@ -1,314 +1,518 @@
-// Grouping of over-segments by motion (paper §4.1): kernel k-means on the motion
-// vectors P_j through their Gram matrix, so that a k-means pass costs O(S²)
-// whatever the frame count.
+// Grouping of over-segments by motion (paper §4.1, with phase-sensitive
+// features and an automatic S; see segmentation.h for the rules).
+#include <algorithm>
 #include <limits>
+#include <map>
+#include <numeric>
+#include <set>
 
+#include "base/error.h"
 #include "base/log.h"
 #include "base/parallel.h"
-
 #include "segment/segment_internal.h"
 
 namespace synth::seg {
 namespace {
 
-constexpr int RESTARTS = 4;
-constexpr int MAX_ITERATIONS = 100;
+// A segment none of whose vertices moves by more than this fraction of the
+// liveliest vertex's RMS is static.
+constexpr double STATIC_FRACTION = 0.01;
+// Segment features are unit length down to this fraction of the liveliest
+// segment's motion and shrink with the motion below it (noise has no pattern).
+constexpr double SOFT_FLOOR = 0.05;
+// Clustering runs on at most this many (weighted) points.
+constexpr int MICRO_LIMIT = 128;
+// D over all pairs of moving segments up to this many, else over the leaders.
+constexpr int EXACT_D_LIMIT = 512;
+// Graphs that price a grouping read at most this many vertices of the clip.
+constexpr int PROBE_VERTICES = 4096;
+// A split pays when its groups find this many transitions their parent lacks,
+// and at least this fraction of the parent's count.
+constexpr int MIN_NEW_TRANSITIONS = 3;
+constexpr double MIN_NEW_FRACTION = 0.25;
 
-struct Clustering {
-    std::vector<int32_t> label;
-    int k = 0;
-    double inertia = std::numeric_limits<double>::infinity();
-};
-
-class KernelKMeans {
-public:
-    KernelKMeans(const std::vector<double>& gram, const std::vector<double>& weight)
-        : m_G(gram), m_w(weight), m_n(static_cast<int>(weight.size())) {}
-    double g(int i, int j) const { return m_G[size_t(i) * m_n + j]; }
-
-    /// One k-means run from a k-means++ start; empty when k distinct starts do not exist.
-    Clustering run(int k, Rng& rng) const {
-        Clustering c;
-        c.k = k;
-        // k-means++: each next centre drawn with probability ∝ squared distance.
-        std::vector<int> centre;
-        centre.push_back(rng.range(0, m_n - 1));
-        std::vector<double> d2(m_n);
-        for (int i = 0; i < m_n; ++i) d2[i] = m_w[i] * dist_point(i, centre[0]);
-        while (int(centre.size()) < k) {
-            double total = 0;
-            for (double v : d2) total += v;
-            if (!(total > 0)) return {};
-            double r = rng.uniform() * total;
-            int pick = m_n - 1;
-            for (int i = 0; i < m_n; ++i) {
-                r -= d2[i];
-                if (r < 0 && d2[i] > 0) {
-                    pick = i;
-                    break;
-                }
-            }
-            if (!(d2[pick] > 0)) return {};
-            centre.push_back(pick);
-            for (int i = 0; i < m_n; ++i) d2[i] = std::min(d2[i], m_w[i] * dist_point(i, pick));
-        }
-        c.label.assign(m_n, 0);
-        for (int i = 0; i < m_n; ++i) {
-            double best = std::numeric_limits<double>::infinity();
-            for (int j = 0; j < k; ++j) {
-                double d = dist_point(i, centre[j]);
-                if (d < best) best = d, c.label[i] = j;
-            }
-        }
-        // Lloyd iterations in kernel form.
-        std::vector<double> s(size_t(m_n) * k), q(k), count(k);
-        for (int it = 0; it < MAX_ITERATIONS; ++it) {
-            fix_empty(c.label, k, s, q, count);
-            bool changed = false;
-            for (int i = 0; i < m_n; ++i) {
-                int best_j = c.label[i];
-                double best = dist(i, best_j, s, q, count);
-                for (int j = 0; j < k; ++j) {
-                    double d = dist(i, j, s, q, count);
-                    if (d < best) best = d, best_j = j;
-                }
-                if (best_j != c.label[i]) c.label[i] = best_j, changed = true;
-            }
-            if (!changed) break;
-        }
-        fix_empty(c.label, k, s, q, count);
-        c.inertia = 0;
-        for (int i = 0; i < m_n; ++i) c.inertia += m_w[i] * dist(i, c.label[i], s, q, count);
-        return c;
-    }
-
-    /// Smallest squared distance between two cluster centroids.
-    double min_centroid_distance2(const Clustering& c) const {
-        std::vector<double> s(size_t(m_n) * c.k), q(c.k), count(c.k);
-        stats(c.label, c.k, s, q, count);
-        double best = std::numeric_limits<double>::infinity();
-        for (int a = 0; a < c.k; ++a)
-            for (int b = a + 1; b < c.k; ++b) {
-                double cross = 0;
-                for (int i = 0; i < m_n; ++i)
-                    if (c.label[i] == a) cross += m_w[i] * s[size_t(i) * c.k + b];
-                double d = q[a] + q[b] - 2.0 * cross / (count[a] * count[b]);
-                best = std::min(best, d);
-            }
-        return best;
-    }
-
-    /// Smallest average linkage between two clusters: the weighted mean distance
-    /// between their members (squared, to compare with squared thresholds).
-    double min_average_linkage2(const Clustering& c) const {
-        std::vector<double> sum(size_t(c.k) * c.k, 0.0), count(c.k, 0.0);
-        for (int i = 0; i < m_n; ++i) count[c.label[i]] += m_w[i];
-        for (int i = 0; i < m_n; ++i)
-            for (int j = i + 1; j < m_n; ++j) {
-                int a = c.label[i], b = c.label[j];
-                if (a == b) continue;
-                double d = std::sqrt(dist_point(i, j)) * m_w[i] * m_w[j];
-                sum[size_t(std::min(a, b)) * c.k + std::max(a, b)] += d;
-            }
-        double best = std::numeric_limits<double>::infinity();
-        for (int a = 0; a < c.k; ++a)
-            for (int b = a + 1; b < c.k; ++b) {
-                double mean = sum[size_t(a) * c.k + b] / (count[a] * count[b]);
-                best = std::min(best, mean * mean);
-            }
-        return best;
-    }
-
-private:
-    double dist_point(int i, int j) const { return std::max(0.0, g(i, i) + g(j, j) - 2 * g(i, j)); }
-    double dist(int i, int j, const std::vector<double>& s, const std::vector<double>& q,
-                const std::vector<double>& count) const {
-        if (!(count[j] > 0)) return std::numeric_limits<double>::infinity();
-        size_t k = q.size();
-        return std::max(0.0, g(i, i) - 2.0 * s[i * k + j] / count[j] + q[j]);
-    }
-    /// count[j] = Σ_{l in j} w_l; s[i][j] = Σ_{l in j} w_l G_il; q[j] = |centroid j|².
-    void stats(const std::vector<int32_t>& label, int k, std::vector<double>& s,
-               std::vector<double>& q, std::vector<double>& count) const {
-        std::fill(s.begin(), s.end(), 0.0);
-        std::fill(q.begin(), q.end(), 0.0);
-        std::fill(count.begin(), count.end(), 0.0);
-        for (int l = 0; l < m_n; ++l) count[label[l]] += m_w[l];
-        for (int i = 0; i < m_n; ++i)
-            for (int l = 0; l < m_n; ++l) s[size_t(i) * k + label[l]] += m_w[l] * g(i, l);
-        for (int i = 0; i < m_n; ++i) q[label[i]] += m_w[i] * s[size_t(i) * k + label[i]];
-        for (int j = 0; j < k; ++j)
-            if (count[j] > 0) q[j] /= count[j] * count[j];
-    }
-    /// Refill empty clusters with the point farthest from its centroid, then refresh stats.
-    void fix_empty(std::vector<int32_t>& label, int k, std::vector<double>& s, std::vector<double>& q,
-                   std::vector<double>& count) const {
-        stats(label, k, s, q, count);
-        std::vector<int> members(k);
-        for (int j = 0; j < k; ++j) {
-            if (count[j] > 0) continue;
-            std::fill(members.begin(), members.end(), 0);
-            for (int i = 0; i < m_n; ++i) ++members[label[i]];
-            int far = -1;
-            double far_d = -1;
-            for (int i = 0; i < m_n; ++i) {
-                if (members[label[i]] < 2) continue;
-                double d = dist(i, label[i], s, q, count);
-                if (d > far_d) far_d = d, far = i;
-            }
-            if (far < 0) break;
-            label[far] = j;
-            stats(label, k, s, q, count);
-        }
-    }
-
-    const std::vector<double>& m_G;
-    const std::vector<double>& m_w;
-    int m_n;
-};
-
-}  // namespace
-
-namespace {
-
-constexpr int MICRO_LIMIT = 128;     // k-means runs on at most this many (weighted) points
-constexpr int EXACT_D_LIMIT = 512;   // D over all segment pairs up to this many segments
-
-double distance2(const double* a, const double* b, int F) {
+double dist2(const double* a, const double* b, int W) {
     double acc = 0;
-    for (int t = 0; t < F; ++t) acc += (a[t] - b[t]) * (a[t] - b[t]);
+    for (int i = 0; i < W; ++i) acc += (a[i] - b[i]) * (a[i] - b[i]);
     return acc;
 }
 
-/// Pool many segments into at most MICRO_LIMIT weighted points: farthest-point
-/// traversal picks the leaders (segment 0 first, then always the segment
-/// farthest from all leaders so far), each segment joins its nearest leader.
-/// Segments that move alike (hundreds of leaves) then cost k-means one point.
-std::vector<int32_t> micro_clusters(const std::vector<double>& motion, int S, int F,
-                                    std::vector<int>& leaders) {
-    std::vector<int32_t> micro(S, 0);
-    std::vector<double> nearest(S);
-    leaders.assign(1, 0);
-    for (int i = 0; i < S; ++i) nearest[i] = distance2(&motion[size_t(i) * F], &motion[0], F);
-    while (int(leaders.size()) < MICRO_LIMIT) {
-        int far = 0;
-        for (int i = 1; i < S; ++i)
-            if (nearest[i] > nearest[far]) far = i;
-        if (!(nearest[far] > 0)) break;  // every segment coincides with a leader
-        const int id = static_cast<int>(leaders.size());
-        leaders.push_back(far);
-        const double* c = &motion[size_t(far) * F];
-        parallel_for(0, S, 256, [&](int64_t b, int64_t e) {
-            for (int64_t i = b; i < e; ++i) {
-                double d = distance2(&motion[size_t(i) * F], c, F);
-                if (d < nearest[i]) nearest[i] = d, micro[i] = id;
+/// Centred centroid trajectories (S by W = 3M), softly normalised (unit length
+/// down to SOFT_FLOOR of the liveliest, shrinking below), and per segment the
+/// largest RMS motion of one of its vertices.
+void segment_features(const MotionFrames& x, const std::vector<int32_t>& seg, int S, const std::vector<int>& frames,
+                      std::vector<double>& unit, std::vector<double>& vertex_rms) {
+    const int N = x.num_vertices, M = int(frames.size()), W = 3 * M;
+    std::vector<int> count(S, 0);
+    for (int v = 0; v < N; ++v) ++count[seg[v]];
+    std::vector<double> c(size_t(M) * S * 3, 0.0);
+    parallel_for(0, M, 4, [&](int64_t b, int64_t e) {
+        for (int64_t m = b; m < e; ++m) {
+            const float* P = x.frame(frames[m]);
+            double* cm = c.data() + size_t(m) * S * 3;
+            for (int v = 0; v < N; ++v)
+                for (int a = 0; a < 3; ++a) cm[3 * seg[v] + a] += P[3 * v + a];
+            for (int s = 0; s < S; ++s)
+                for (int a = 0; a < 3; ++a) cm[3 * s + a] /= count[s];
+        }
+    });
+    // Per-vertex RMS about the vertex's mean position.
+    std::vector<double> vr(N, 0.0);
+    parallel_for(0, N, 256, [&](int64_t b, int64_t e) {
+        for (int64_t v = b; v < e; ++v) {
+            double sum[3] = {0, 0, 0}, sq = 0;
+            for (int m = 0; m < M; ++m)
+                for (int a = 0; a < 3; ++a) {
+                    double p = x.frame(frames[m])[3 * v + a];
+                    sum[a] += p;
+                    sq += p * p;
+                }
+            double var = sq / M - (sum[0] * sum[0] + sum[1] * sum[1] + sum[2] * sum[2]) / (double(M) * M);
+            vr[v] = std::sqrt(std::max(0.0, var));
+        }
+    });
+    vertex_rms.assign(S, 0.0);
+    for (int v = 0; v < N; ++v) vertex_rms[seg[v]] = std::max(vertex_rms[seg[v]], vr[v]);
+
+    unit.assign(size_t(S) * W, 0.0);
+    std::vector<double> norm(S, 0.0);
+    for (int s = 0; s < S; ++s) {
+        double mean[3] = {0, 0, 0};
+        for (int m = 0; m < M; ++m)
+            for (int a = 0; a < 3; ++a) mean[a] += c[(size_t(m) * S + s) * 3 + a];
+        double* u = &unit[size_t(s) * W];
+        double n2 = 0;
+        for (int m = 0; m < M; ++m)
+            for (int a = 0; a < 3; ++a) {
+                u[3 * m + a] = c[(size_t(m) * S + s) * 3 + a] - mean[a] / M;
+                n2 += u[3 * m + a] * u[3 * m + a];
             }
-        });
+        norm[s] = std::sqrt(n2);
     }
-    return micro;
+    const double soft = std::max(SOFT_FLOOR * *std::max_element(norm.begin(), norm.end()), 1e-300);
+    for (int s = 0; s < S; ++s) {
+        const double scale = 1.0 / std::max(norm[s], soft);
+        for (int i = 0; i < W; ++i) unit[size_t(s) * W + i] *= scale;
+    }
 }
+
+/// Weighted average-linkage (UPGMA) dendrogram over Q points with distances d.
+struct Dendrogram {
+    std::vector<std::array<int, 2>> merges;  ///< a absorbs b, in order
+    std::vector<double> height;
+
+    void build(std::vector<double> d, std::vector<double> w) {
+        const int Q = int(w.size());
+        std::vector<char> active(Q, 1);
+        merges.clear();
+        height.clear();
+        for (int step = 0; step + 1 < Q; ++step) {
+            int ba = -1, bb = -1;
+            double best = std::numeric_limits<double>::infinity();
+            for (int a = 0; a < Q; ++a) {
+                if (!active[a]) continue;
+                for (int b = a + 1; b < Q; ++b)
+                    if (active[b] && d[size_t(a) * Q + b] < best) best = d[size_t(a) * Q + b], ba = a, bb = b;
+            }
+            merges.push_back({ba, bb});
+            height.push_back(best);
+            for (int c = 0; c < Q; ++c) {
+                if (!active[c] || c == ba || c == bb) continue;
+                double v = (w[ba] * d[size_t(ba) * Q + c] + w[bb] * d[size_t(bb) * Q + c]) / (w[ba] + w[bb]);
+                d[size_t(ba) * Q + c] = d[size_t(c) * Q + ba] = v;
+            }
+            w[ba] += w[bb];
+            active[bb] = 0;
+        }
+    }
+    /// Cluster of each point with m clusters left (0.. numbered by first point).
+    std::vector<int> cut(int Q, int m) const {
+        std::vector<int> parent(Q);
+        std::iota(parent.begin(), parent.end(), 0);
+        auto find = [&](int v) {
+            while (parent[v] != v) v = parent[v] = parent[parent[v]];
+            return v;
+        };
+        for (int i = 0; i < Q - m && i < int(merges.size()); ++i) parent[find(merges[i][1])] = find(merges[i][0]);
+        std::vector<int> id(Q, -1), out(Q);
+        int n = 0;
+        for (int q = 0; q < Q; ++q) {
+            int r = find(q);
+            if (id[r] < 0) id[r] = n++;
+            out[q] = id[r];
+        }
+        return out;
+    }
+};
+
+/// A grouping of the moving points.
+struct Candidate {
+    std::vector<int> group_of_point;
+    int k = 0;
+    double split_distance = 0;
+};
+
+struct Pricing {
+    std::vector<std::pair<int, int>> transitions;
+};
 
 }  // namespace
 
-std::vector<int32_t> group_segments(const std::vector<double>& motion, int S, int F,
-                                    double degenerate_below, const SegmentOptions& options,
-                                    double& max_difference) {
-    max_difference = 0;
-    if (S <= 1) return std::vector<int32_t>(S, 0);
-
-    // ---- weighted points: the segments themselves, or micro-clusters of them
-    std::vector<int> leaders;
-    std::vector<int32_t> micro;
-    if (S <= MICRO_LIMIT) {
-        micro.resize(S);
-        for (int i = 0; i < S; ++i) micro[i] = i, leaders.push_back(i);
-    } else {
-        micro = micro_clusters(motion, S, F, leaders);
+void group_by_motion(const MeshAnimation& anim, const MotionFrames& x, const SegmentOptions& options,
+                     Segmentation& out) {
+    const int N = x.num_vertices;
+    const int S = out.num_segments;
+    const std::vector<int32_t>& seg = out.segment_of_vertex;
+    out.rule = options.rule;
+    out.groups_given = options.groups > 0;
+    const int floor_size = std::min(
+        N, std::max(int(std::ceil(double(options.min_group_fraction) * N)), std::max(1, options.min_group_vertices)));
+    out.min_group_size = floor_size;
+    auto one_group = [&] {
+        out.group_of_segment.assign(S, 0);
+        out.num_groups = 1;
+    };
+    if (options.groups > 0 && options.groups * int64_t(floor_size) > N)
+        fail(Exit::data, FileLoc{anim.source_name}, "cannot make ", options.groups, " groups of at least ",
+             floor_size, " vertices each (the floor: ", options.min_group_fraction * 100, " % of the vertices, at least ",
+             options.min_group_vertices, ") from ", N, " vertices");
+    if (S <= 1 || N == 0) {
+        if (options.groups > 1)
+            fail(Exit::data, FileLoc{anim.source_name}, "cannot make ", options.groups,
+                 " groups: the mesh has one over-segment only, so it forms 1 group");
+        one_group();
+        out.transitions_groups = out.alpha_groups = 1;
+        return;
     }
-    const int Q = static_cast<int>(leaders.size());
-    std::vector<double> X(size_t(Q) * F, 0.0), w(Q, 0.0);
-    for (int i = 0; i < S; ++i) {
-        w[micro[i]] += 1;
-        for (int t = 0; t < F; ++t) X[size_t(micro[i]) * F + t] += motion[size_t(i) * F + t];
+
+    // ---- features
+    std::vector<int> frames = select_frames(x.num_frames, options.max_motion_frames);
+    const int M = int(frames.size()), W = 3 * M;
+    std::vector<double> unit, rms;
+    segment_features(x, seg, S, frames, unit, rms);  // rms: of the liveliest vertex
+    std::vector<int> size(S, 0);
+    for (int32_t s : seg) ++size[s];
+    double top = *std::max_element(rms.begin(), rms.end());
+    auto bounds = anim.bounds();
+    double diag = 0;
+    for (int a = 0; a < 3; ++a) diag += double(bounds[1][a] - bounds[0][a]) * (bounds[1][a] - bounds[0][a]);
+    diag = std::sqrt(diag);
+    const bool degenerate = !(top > 1e-5 * diag);
+    if (degenerate && options.groups <= 1) {
+        one_group();
+        out.transitions_groups = out.alpha_groups = 1;
+        return;
+    }
+
+    // ---- a static group of its own, when it is large enough to stand alone
+    std::vector<int> moving, still;
+    for (int s = 0; s < S; ++s) (!degenerate && rms[s] <= STATIC_FRACTION * top ? still : moving).push_back(s);
+    int still_size = 0;
+    for (int s : still) still_size += size[s];
+    // A still part stands alone; a pinned edge (a banner's top row: every still
+    // vertex next to a moving one) belongs to what it holds. Interior: still
+    // vertices whose mesh neighbours are all still.
+    std::vector<char> still_seg(S, 0), fringe(N, 0);
+    for (int s : still) still_seg[s] = 1;
+    for (const auto& e : out.edges)
+        if (still_seg[seg[e[0]]] != still_seg[seg[e[1]]]) fringe[e[0]] = fringe[e[1]] = 1;
+    int interior = 0;
+    for (int v = 0; v < N; ++v) interior += still_seg[seg[v]] && !fringe[v];
+    const bool static_group = !still.empty() && !moving.empty() && still_size >= floor_size &&
+                              2 * interior >= floor_size && options.groups != 1;
+    if (!static_group) {
+        moving.resize(S);
+        std::iota(moving.begin(), moving.end(), 0);
+        still.clear();
+    }
+    out.has_static_group = static_group;
+    const int extra = static_group ? 1 : 0;
+
+    // ---- pool the moving segments into at most MICRO_LIMIT weighted points
+    const int SM = int(moving.size());
+    std::vector<int> leaders, point_of(SM, 0);
+    {
+        std::vector<double> nearest(SM);
+        leaders.push_back(0);
+        for (int i = 0; i < SM; ++i) nearest[i] = dist2(&unit[size_t(moving[i]) * W], &unit[size_t(moving[0]) * W], W);
+        while (int(leaders.size()) < std::min(SM, MICRO_LIMIT)) {
+            int far = 0;
+            for (int i = 1; i < SM; ++i)
+                if (nearest[i] > nearest[far]) far = i;
+            if (!(nearest[far] > 0)) break;
+            const int id = int(leaders.size());
+            leaders.push_back(far);
+            const double* c = &unit[size_t(moving[far]) * W];
+            parallel_for(0, SM, 256, [&](int64_t b, int64_t e) {
+                for (int64_t i = b; i < e; ++i) {
+                    double d = dist2(&unit[size_t(moving[i]) * W], c, W);
+                    if (d < nearest[i]) nearest[i] = d, point_of[i] = id;
+                }
+            });
+        }
+    }
+    const int Q = int(leaders.size());
+    std::vector<double> pw(Q, 0.0), pc(size_t(Q) * W, 0.0);
+    for (int i = 0; i < SM; ++i) {
+        const double w = size[moving[i]];
+        pw[point_of[i]] += w;
+        const double* u = &unit[size_t(moving[i]) * W];
+        double* c = &pc[size_t(point_of[i]) * W];
+        for (int t = 0; t < W; ++t) c[t] += w * u[t];
     }
     for (int q = 0; q < Q; ++q)
-        for (int t = 0; t < F; ++t) X[size_t(q) * F + t] /= w[q];
+        for (int t = 0; t < W; ++t) pc[size_t(q) * W + t] /= pw[q];
+    std::vector<double> pd(size_t(Q) * Q, 0.0);
+    for (int a = 0; a < Q; ++a)
+        for (int b = a + 1; b < Q; ++b)
+            pd[size_t(a) * Q + b] = pd[size_t(b) * Q + a] = std::sqrt(dist2(&pc[size_t(a) * W], &pc[size_t(b) * W], W));
 
-    // ---- D: over all pairs, or (many segments) over the leaders, which are segments too
+    // ---- D: the largest difference between two moving segments
     double D2 = 0;
-    if (S <= EXACT_D_LIMIT) {
-        for (int i = 0; i < S; ++i)
-            for (int j = i + 1; j < S; ++j)
-                D2 = std::max(D2, distance2(&motion[size_t(i) * F], &motion[size_t(j) * F], F));
+    if (SM <= EXACT_D_LIMIT) {
+        for (int i = 0; i < SM; ++i)
+            for (int j = i + 1; j < SM; ++j)
+                D2 = std::max(D2, dist2(&unit[size_t(moving[i]) * W], &unit[size_t(moving[j]) * W], W));
     } else {
         for (int a = 0; a < Q; ++a)
             for (int b = a + 1; b < Q; ++b)
-                D2 = std::max(D2, distance2(&motion[size_t(leaders[a]) * F],
-                                            &motion[size_t(leaders[b]) * F], F));
+                D2 = std::max(D2, dist2(&unit[size_t(moving[leaders[a]]) * W], &unit[size_t(moving[leaders[b]]) * W], W));
     }
-    max_difference = std::sqrt(D2);
-    if (Q <= 1 || (options.groups <= 0 && max_difference <= degenerate_below))
-        return std::vector<int32_t>(S, 0);
+    out.max_motion_difference = std::sqrt(D2);
 
-    std::vector<double> G(size_t(Q) * Q);
-    for (int i = 0; i < Q; ++i)
-        for (int j = i; j < Q; ++j) {
-            double acc = 0;
-            const double* a = X.data() + size_t(i) * F;
-            const double* b = X.data() + size_t(j) * F;
-            for (int t = 0; t < F; ++t) acc += a[t] * b[t];
-            G[size_t(i) * Q + j] = G[size_t(j) * Q + i] = acc;
+    // ---- every reachable S from the dendrogram, groups under the floor absorbed
+    Dendrogram tree;
+    tree.build(pd, pw);
+    const int wanted_moving = options.groups > 0 ? options.groups - extra : std::max(1, options.max_groups - extra);
+    std::vector<Candidate> cand(2);  // cand[k], k = 1..; S = 1 needs no floor
+    cand[1].k = 1;
+    cand[1].group_of_point.assign(Q, 0);
+    int reachable = 1;
+    for (int m = 2; m <= Q && int(cand.size()) <= wanted_moving; ++m) {
+        std::vector<int> cl = tree.cut(Q, m);
+        std::vector<double> cw(m, 0.0);
+        for (int q = 0; q < Q; ++q) cw[cl[q]] += pw[q];
+        std::vector<int> big_id(m, -1);
+        int big = 0;
+        for (int c = 0; c < m; ++c)
+            if (cw[c] >= floor_size) big_id[c] = big++;
+        reachable = std::max(reachable, big);
+        if (big != int(cand.size())) continue;
+        // Small clusters join the big one nearest by average linkage.
+        std::vector<int> group_of_cluster(big_id);
+        if (big == 0) std::fill(group_of_cluster.begin(), group_of_cluster.end(), 0);
+        if (big > 0 && big < m) {
+            std::vector<double> link(size_t(m) * m, 0.0);
+            for (int a = 0; a < Q; ++a)
+                for (int b = 0; b < Q; ++b) link[size_t(cl[a]) * m + cl[b]] += pw[a] * pw[b] * pd[size_t(a) * Q + b];
+            for (int c = 0; c < m; ++c) {
+                if (big_id[c] >= 0) continue;
+                int best = -1;
+                double best_v = std::numeric_limits<double>::infinity();
+                for (int b = 0; b < m; ++b)
+                    if (big_id[b] >= 0 && link[size_t(c) * m + b] / cw[b] < best_v)
+                        best_v = link[size_t(c) * m + b] / cw[b], best = b;
+                group_of_cluster[c] = big_id[best];
+            }
         }
+        Candidate k;
+        k.k = std::max(1, big);
+        k.group_of_point.resize(Q);
+        for (int q = 0; q < Q; ++q) k.group_of_point[q] = group_of_cluster[cl[q]];
+        k.split_distance = m >= 2 ? tree.height[size_t(Q - m)] : 0.0;
+        cand.push_back(std::move(k));
+    }
+    const int K = int(cand.size()) - 1;  // candidates 1..K
+    if (options.groups > 0 && options.groups - extra > K) {
+        const int most = std::max(reachable, K) + extra;
+        fail(Exit::data, FileLoc{anim.source_name}, "cannot make ", options.groups, " groups of at least ", floor_size,
+             " vertices (the floor: ", options.min_group_fraction * 100, " % of the vertices, at least ",
+             options.min_group_vertices, "): this clip's ", S, " over-segments give at most ", most,
+             " such groups");
+    }
 
-    KernelKMeans km(G, w);
-    auto best_of = [&](int k) {
-        Clustering best;
-        for (int r = 0; r < RESTARTS; ++r) {
-            Rng rng(mix_seed(options.seed, 0x6B6D65616E73ull, uint64_t(k), uint64_t(r)));
-            Clustering c = km.run(k, rng);
-            if (!c.label.empty() && c.inertia < best.inertia) best = std::move(c);
+    // Centroid distances of a candidate's groups, ÷ D (rule alpha).
+    auto closest_ratio = [&](const Candidate& c) {
+        if (c.k < 2 || !(D2 > 0)) return 0.0;
+        std::vector<double> cen(size_t(c.k) * W, 0.0), cw(c.k, 0.0);
+        for (int q = 0; q < Q; ++q) {
+            cw[c.group_of_point[q]] += pw[q];
+            for (int t = 0; t < W; ++t) cen[size_t(c.group_of_point[q]) * W + t] += pw[q] * pc[size_t(q) * W + t];
         }
-        return best;
+        for (int g = 0; g < c.k; ++g)
+            for (int t = 0; t < W; ++t) cen[size_t(g) * W + t] /= cw[g];
+        double best = std::numeric_limits<double>::infinity();
+        for (int a = 0; a < c.k; ++a)
+            for (int b = a + 1; b < c.k; ++b) best = std::min(best, dist2(&cen[size_t(a) * W], &cen[size_t(b) * W], W));
+        return std::sqrt(best / D2);
     };
 
-    Clustering chosen;
-    if (options.groups > 0) {
-        // A manual count above the distinct motions falls back to the largest that works.
-        for (int k = std::min(options.groups, Q); k >= 1 && chosen.label.empty(); --k) chosen = best_of(k);
-    } else {
-        // Every k of the scan is independent: run them in parallel, then take the
-        // largest that passes, exactly as a downward scan would stop.
-        const double threshold2 = double(options.alpha) * options.alpha * D2;
-        const int k_top = std::min(Q, std::max(1, options.max_group_scan));
-        std::vector<Clustering> trial(k_top + 1);
-        std::vector<double> closest(k_top + 1, 0.0);
-        parallel_for(2, k_top + 1, 1, [&](int64_t b, int64_t e) {
-            for (int64_t k = b; k < e; ++k) {
-                trial[k] = best_of(int(k));
-                if (!trial[k].label.empty()) closest[k] = km.min_centroid_distance2(trial[k]);
-            }
-        });
-        for (int k = k_top; k >= 2; --k) {
-            if (trial[k].label.empty()) continue;
-            if (k <= 8 && log_level() >= LogLevel::debug)
-                log_debug(str_cat("segment: k=", k, " closest clusters at ", std::sqrt(closest[k] / D2), " D; average linkage ", std::sqrt(km.min_average_linkage2(trial[k]) / D2), " D"));
-            if (closest[k] > threshold2) {
-                chosen = std::move(trial[k]);
-                break;
-            }
+    // ---- evidence per S
+    std::vector<int> moving_point_of_segment(S, -1);
+    for (int i = 0; i < SM; ++i) moving_point_of_segment[moving[i]] = point_of[i];
+    auto sizes_of = [&](const Candidate& c) {
+        std::vector<int> sz(c.k + extra, 0);
+        for (int i = 0; i < SM; ++i) sz[c.group_of_point[point_of[i]]] += size[moving[i]];
+        if (extra) sz[c.k] = still_size;
+        return sz;
+    };
+    out.evidence.clear();
+    for (int k = 1; k <= K; ++k) {
+        GroupEvidence ev;
+        ev.groups = k + extra;
+        ev.sizes = sizes_of(cand[k]);
+        ev.split_distance = float(cand[k].split_distance);
+        ev.closest = float(closest_ratio(cand[k]));
+        out.evidence.push_back(ev);
+    }
+    int alpha_k = 1;
+    for (int k = K; k >= 2 && std::sqrt(D2) >= options.min_split_distance; --k)
+        if (out.evidence[k - 1].closest > options.alpha) {
+            alpha_k = k;
+            break;
         }
-    }
-    if (chosen.label.empty()) return std::vector<int32_t>(S, 0);
+    out.alpha_groups = alpha_k + extra;
 
-    // Number groups by first appearance so that labels are canonical.
-    std::vector<int32_t> remap(chosen.k, -1), out(S);
-    int next = 0;
-    for (int i = 0; i < S; ++i) {
-        int32_t l = chosen.label[micro[i]];
-        if (remap[l] < 0) remap[l] = next++;
-        out[i] = remap[l];
+    // ---- rule transitions: price each new group with a graph on a vertex probe
+    const bool price = options.groups <= 0 && options.rule == GroupRule::transitions && K >= 2 && x.num_frames >= 4;
+    int transitions_k = 1;
+    if (price) {
+        const int stride = std::max(1, (N + PROBE_VERTICES - 1) / PROBE_VERTICES);
+        std::vector<int32_t> probe_vertex;
+        for (int v = 0; v < N; v += stride) probe_vertex.push_back(v);
+        MeshAnimation probe;
+        probe.source_name = anim.source_name;
+        probe.num_vertices = int(probe_vertex.size());
+        probe.num_frames = x.num_frames;
+        probe.fps = anim.fps;
+        probe.positions.resize(size_t(probe.num_frames) * probe.num_vertices * 3);
+        for (int f = 0; f < probe.num_frames; ++f)
+            for (size_t i = 0; i < probe_vertex.size(); ++i)
+                for (int a = 0; a < 3; ++a)
+                    probe.positions[(size_t(f) * probe.num_vertices + i) * 3 + a] = x.frame(f)[3 * probe_vertex[i] + a];
+        GraphOptions gopt = options.graph;
+        gopt.min_coverage = 0;  // a fixed cost bound: no adaptive doubling
+        gopt.remove_root_motion = false;  // x is in place already
+        if (gopt.loop == LoopMode::detect) gopt.loop = detect_loop(probe) ? LoopMode::loop : LoopMode::clamp;
+
+        std::map<std::vector<int>, std::vector<std::pair<int, int>>> priced;
+        auto transitions_of = [&](const Candidate& c, int g) -> const std::vector<std::pair<int, int>>& {
+            std::vector<int> key;
+            for (int q = 0; q < Q; ++q)
+                if (c.group_of_point[q] == g) key.push_back(q);
+            auto it = priced.find(key);
+            if (it != priced.end()) return it->second;
+            std::vector<char> in(Q, 0);
+            for (int q : key) in[q] = 1;
+            std::vector<int32_t> verts;
+            for (size_t i = 0; i < probe_vertex.size(); ++i) {
+                int p = moving_point_of_segment[seg[probe_vertex[i]]];
+                if (p >= 0 && in[p]) verts.push_back(int32_t(i));
+            }
+            std::vector<std::pair<int, int>> t;
+            if (!verts.empty()) {
+                MotionGraph mg = build_motion_graph(probe, verts, gopt);
+                for (const auto& tr : mg.transitions) t.push_back({tr.from, tr.to});
+            }
+            return priced.emplace(std::move(key), std::move(t)).first->second;
+        };
+        auto same_members = [&](const Candidate& a, int ga, const Candidate& b, int gb) {
+            for (int q = 0; q < Q; ++q)
+                if ((a.group_of_point[q] == ga) != (b.group_of_point[q] == gb)) return false;
+            return true;
+        };
+        out.evidence[0].transitions = int(transitions_of(cand[1], 0).size());
+        for (int k = 2; k <= K; ++k) {
+            const Candidate& c = cand[k];
+            const Candidate& p = cand[k - 1];
+            GroupEvidence& ev = out.evidence[k - 1];
+            // A split of near-identical motions cannot pay: not worth its graphs.
+            if (ev.split_distance < options.min_split_distance) continue;
+            int total = 0, fresh = 0;
+            std::set<int> parents;
+            for (int g = 0; g < c.k; ++g) {
+                const auto& tg = transitions_of(c, g);
+                total += int(tg.size());
+                bool old = false;
+                for (int h = 0; h < p.k && !old; ++h) old = same_members(c, g, p, h);
+                if (old) continue;
+                // The parent: the group of S-1 holding most of this one's vertices.
+                std::vector<double> overlap(p.k, 0.0);
+                for (int q = 0; q < Q; ++q)
+                    if (c.group_of_point[q] == g) overlap[p.group_of_point[q]] += pw[q];
+                int parent = int(std::max_element(overlap.begin(), overlap.end()) - overlap.begin());
+                parents.insert(parent);
+                const auto& tp = transitions_of(p, parent);
+                std::set<std::pair<int, int>> known(tp.begin(), tp.end());
+                for (const auto& [a, b] : tg) {
+                    bool seen = false;
+                    for (int da = -1; da <= 1 && !seen; ++da)
+                        for (int db = -1; db <= 1 && !seen; ++db) seen = known.count({a + da, b + db}) > 0;
+                    fresh += !seen;
+                }
+            }
+            int parent_total = 0;
+            for (int h : parents) parent_total += int(transitions_of(p, h).size());
+            ev.transitions = total;
+            ev.new_transitions = fresh;
+            ev.parent_transitions = parent_total;
+            ev.pays = fresh >= std::max(double(MIN_NEW_TRANSITIONS), MIN_NEW_FRACTION * parent_total) &&
+                      ev.split_distance >= options.min_split_distance;
+            if (ev.pays) transitions_k = k;
+        }
+        out.evidence[0].pays = true;
     }
-    return out;
+    out.transitions_groups = price ? transitions_k + extra : 0;
+
+    int chosen = options.groups > 0                       ? options.groups - extra
+                 : options.rule == GroupRule::transitions ? (price ? transitions_k : alpha_k)
+                                                          : alpha_k;
+    chosen = std::clamp(chosen, 1, K);
+    const Candidate& c = cand[chosen];
+    std::vector<int32_t> raw(S, c.k);  // static segments: label k
+    for (int i = 0; i < SM; ++i) raw[moving[i]] = c.group_of_point[point_of[i]];
+    // Number groups by first vertex so labels are canonical.
+    std::vector<int32_t> remap(c.k + 1, -1);
+    int n = 0;
+    for (int v = 0; v < N; ++v)
+        if (remap[raw[seg[v]]] < 0) remap[raw[seg[v]]] = n++;
+    out.group_of_segment.resize(S);
+    for (int s = 0; s < S; ++s) out.group_of_segment[s] = remap[raw[s]];
+    out.num_groups = n;
+    if (log_level() >= LogLevel::debug)
+        for (const auto& ev : out.evidence)
+            log_debug(str_cat("segment: S=", ev.groups, " transitions ", ev.transitions, " new ", ev.new_transitions,
+                              " of parent ", ev.parent_transitions, " split ", ev.split_distance, " closest ",
+                              ev.closest, " D", ev.pays ? " pays" : ""));
+}
+
+}  // namespace synth::seg
+
+namespace synth {
+
+double adjusted_rand_index(const std::vector<int32_t>& a, const std::vector<int32_t>& b) {
+    if (a.size() != b.size() || a.empty()) return 0.0;
+    std::map<std::pair<int32_t, int32_t>, int64_t> table;
+    std::map<int32_t, int64_t> ra, rb;
+    for (size_t i = 0; i < a.size(); ++i) ++table[{a[i], b[i]}], ++ra[a[i]], ++rb[b[i]];
+    auto c2 = [](int64_t n) { return double(n) * double(n - 1) / 2.0; };
+    double index = 0, sa = 0, sb = 0;
+    for (const auto& [k, n] : table) index += c2(n);
+    for (const auto& [k, n] : ra) sa += c2(n);
+    for (const auto& [k, n] : rb) sb += c2(n);
+    const double total = c2(int64_t(a.size()));
+    const double expected = sa * sb / total;
+    const double maximum = 0.5 * (sa + sb);
+    if (maximum == expected) return 1.0;  // both labelings trivial in the same way
+    return (index - expected) / (maximum - expected);
+}
+
+const char* to_string(GroupRule r) {
+    switch (r) {
+        case GroupRule::transitions: return "transitions";
+        case GroupRule::alpha: return "alpha";
+    }
+    return "?";
 }
 
 }  // namespace synth::seg

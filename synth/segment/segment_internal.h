@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "base/random.h"
@@ -207,10 +208,22 @@ std::vector<int32_t> segment_faces(const MeshAnimation& anim, const Topology& to
                                    const std::vector<float>& edge_partition,
                                    const SegmentOptions& options);
 
-/// k-means grouping of S motion vectors (S by F, row-major). Returns the group
-/// of each segment (0..k-1, numbered by first appearance) and sets `max_difference` (D).
-std::vector<int32_t> group_segments(const std::vector<double>& motion, int num_segments,
-                                    int num_frames, double degenerate_below,
-                                    const SegmentOptions& options, double& max_difference);
+/// The positions motion features read: the animation's own, or in place
+/// (root motion out) for a travelling body. F by N by 3.
+struct MotionFrames {
+    const float* data = nullptr;
+    int num_vertices = 0, num_frames = 0;
+    const float* frame(int f) const { return data + size_t(f) * num_vertices * 3; }
+};
+
+/// Split over-segments larger than options.motion_split_fraction × N by motion
+/// (motion_split.cpp); returns the new vertex labels, renumbered by first vertex.
+std::vector<int32_t> split_by_motion(const Topology& topo, const MotionFrames& x, const std::vector<int32_t>& seg,
+                                     int& num_segments, const SegmentOptions& options);
+
+/// Pass 2 (grouping.cpp): fills out.group_of_segment, num_groups, the S of
+/// each rule, the evidence and D from out.segment_of_vertex.
+void group_by_motion(const MeshAnimation& anim, const MotionFrames& x, const SegmentOptions& options,
+                     Segmentation& out);
 
 }  // namespace synth::seg

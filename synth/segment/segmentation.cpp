@@ -7,6 +7,7 @@
 #include "base/error.h"
 #include "base/log.h"
 #include "base/parallel.h"
+#include "rootmotion/root_motion.h"
 #include "segment/segment_internal.h"
 
 namespace synth {
@@ -58,81 +59,7 @@ std::vector<int32_t> vertices_from_faces(const MeshAnimation& anim, const std::v
     return out;
 }
 
-/// P_j (S by |frames|, row-major): distance of each segment's centroid from its
-/// mean over all frames, at the given frames.
-std::vector<double> motion_vectors(const MeshAnimation& anim, const std::vector<int32_t>& seg, int S,
-                                   const std::vector<int>& frames) {
-    const int N = anim.num_vertices, F = anim.num_frames;
-    std::vector<double> centroid(size_t(F) * S * 3, 0.0);
-    std::vector<int> count(S, 0);
-    for (int v = 0; v < N; ++v) ++count[seg[v]];
-    parallel_for(0, F, 4, [&](int64_t b, int64_t e) {
-        for (int64_t f = b; f < e; ++f) {
-            const float* P = anim.frame(int(f));
-            double* c = centroid.data() + size_t(f) * S * 3;
-            for (int v = 0; v < N; ++v)
-                for (int a = 0; a < 3; ++a) c[3 * seg[v] + a] += P[3 * v + a];
-            for (int s = 0; s < S; ++s)
-                for (int a = 0; a < 3; ++a) c[3 * s + a] /= count[s];
-        }
-    });
-    const int M = static_cast<int>(frames.size());
-    std::vector<double> motion(size_t(S) * M);
-    for (int s = 0; s < S; ++s) {
-        double mean[3] = {0, 0, 0};
-        for (int f = 0; f < F; ++f)
-            for (int a = 0; a < 3; ++a) mean[a] += centroid[(size_t(f) * S + s) * 3 + a];
-        for (double& m : mean) m /= F;
-        for (int m = 0; m < M; ++m) {
-            const double* c = centroid.data() + (size_t(frames[m]) * S + s) * 3;
-            double dx = c[0] - mean[0], dy = c[1] - mean[1], dz = c[2] - mean[2];
-            motion[size_t(s) * M + m] = std::sqrt(dx * dx + dy * dy + dz * dz);
-        }
-    }
-    return motion;
-}
-
 }  // namespace
-
-// Static segments (a flag's pole, a statue's plinth) move by well under 1 % of
-// the liveliest segment: they get a group of their own, and the αD rule groups
-// the moving ones among themselves. k-means on P alone would pull the pole in
-// with the slow cloth beside it and run a group seam through the cloth.
-std::vector<int32_t> group_with_static_split(const std::vector<double>& motion, int S, int M,
-                                             double degenerate_below, const SegmentOptions& options,
-                                             double& max_difference) {
-    constexpr double STATIC_FRACTION = 0.01;
-    std::vector<double> energy(S, 0.0);
-    double top = 0;
-    for (int j = 0; j < S; ++j) {
-        for (int t = 0; t < M; ++t) energy[j] += motion[size_t(j) * M + t] * motion[size_t(j) * M + t];
-        energy[j] = std::sqrt(energy[j]);
-        top = std::max(top, energy[j]);
-    }
-    std::vector<int> moving;
-    for (int j = 0; j < S; ++j)
-        if (energy[j] > STATIC_FRACTION * top) moving.push_back(j);
-    if (options.groups > 0 || moving.empty() || int(moving.size()) == S)
-        return seg::group_segments(motion, S, M, degenerate_below, options, max_difference);
-
-    std::vector<double> sub(moving.size() * size_t(M));
-    for (size_t i = 0; i < moving.size(); ++i)
-        std::copy_n(&motion[size_t(moving[i]) * M], M, &sub[i * M]);
-    std::vector<int32_t> sub_groups =
-        seg::group_segments(sub, int(moving.size()), M, degenerate_below, options, max_difference);
-    // Moving groups keep their labels; the static segments take the next one, and
-    // labels are renumbered by first appearance so they stay canonical.
-    int static_label = 1 + *std::max_element(sub_groups.begin(), sub_groups.end());
-    std::vector<int32_t> raw(S, static_label);
-    for (size_t i = 0; i < moving.size(); ++i) raw[moving[i]] = sub_groups[i];
-    std::vector<int32_t> remap(static_label + 1, -1), out(S);
-    int next = 0;
-    for (int j = 0; j < S; ++j) {
-        if (remap[raw[j]] < 0) remap[raw[j]] = next++;
-        out[j] = remap[raw[j]];
-    }
-    return out;
-}
 
 Segmentation segment_animation(const MeshAnimation& anim, const SegmentOptions& options) {
     auto t0 = std::chrono::steady_clock::now();
@@ -160,18 +87,17 @@ Segmentation segment_animation(const MeshAnimation& anim, const SegmentOptions& 
     out.segment_of_vertex = vertices_from_faces(anim, face_seg, out.num_segments);
     lap("over-segments");
 
-    std::vector<int> motion_frames = seg::select_frames(anim.num_frames, options.max_motion_frames);
-    const int M = static_cast<int>(motion_frames.size());
-    std::vector<double> motion = motion_vectors(anim, out.segment_of_vertex, out.num_segments, motion_frames);
-    auto bounds = anim.bounds();
-    double diag = 0;
-    for (int a = 0; a < 3; ++a) diag += double(bounds[1][a] - bounds[0][a]) * (bounds[1][a] - bounds[0][a]);
-    double degenerate_below = 1e-5 * std::sqrt(diag) * std::sqrt(double(M));
-    out.group_of_segment = group_with_static_split(motion, out.num_segments, M, degenerate_below, options,
-                                                   out.max_motion_difference);
-    lap("motion vectors + k-means");
-    out.num_groups = 0;
-    for (int32_t g : out.group_of_segment) out.num_groups = std::max(out.num_groups, g + 1);
+    // Motion features read positions in place for a travelling body.
+    std::vector<float> in_place;
+    seg::MotionFrames x{anim.positions.data(), anim.num_vertices, anim.num_frames};
+    if (options.graph.remove_root_motion) {
+        in_place = in_place_positions(anim);
+        x.data = in_place.data();
+    }
+    out.segment_of_vertex = seg::split_by_motion(topo, x, out.segment_of_vertex, out.num_segments, options);
+    lap("motion split");
+    seg::group_by_motion(anim, x, options, out);
+    lap("grouping");
 
     out.group_of_vertex.resize(anim.num_vertices);
     for (int v = 0; v < anim.num_vertices; ++v)

@@ -1,6 +1,6 @@
 // Motion-aware segmentation of a deforming mesh (paper §4.1): randomized-cuts
-// over-segmentation over all frames, then k-means grouping of the segments by
-// their motion vectors P_j.
+// over-segmentation over all frames (split further by motion where geometry
+// has no boundaries), then grouping of the segments by their motion.
 //
 // Pass 1, randomized cuts (Golovinskiy & Funkhouser 2008), on the dual graph
 // (triangles as nodes, shared edges as links):
@@ -25,26 +25,51 @@
 // A vertex joins the segment of most of its triangles (ties: the segment of the
 // lowest triangle id); a vertex without triangles is a segment of its own.
 //
-// Pass 2, grouping by motion: P_j(i) = |p_j^i - mean_i p_j^i| (p_j^i = centroid
-// of segment j's vertices in frame i; the mean over all F frames, P_j at up to
-// max_motion_frames evenly spread frames). The difference of two
-// segments, or of two clusters, is the Euclidean distance between their
-// (centroid) motion vectors; D = the largest difference between two segments.
-// k-means (k-means++ seeded, restarts, best inertia) for k from
-// min(S, max_group_scan) down to 1; the first k whose clusters pairwise differ
-// by more than αD wins. Above 128 segments, they are first pooled into 128
-// weighted points (farthest-point leaders, each segment joining its nearest),
-// and above 512 segments D is taken over the leaders (themselves segments). D <= 1e-5 · bbox diagonal ·
-// sqrt(frames of P) (a static or rigidly translating mesh) gives one group.
+// Over-segments that geometry leaves large (a banner, a featureless flag: no
+// crease, so no cut) are split by motion: region growing on the mesh graph
+// from seeds spread in trajectory space, each vertex joining the seed nearest
+// along mesh edges weighted by the difference of their displacement
+// trajectories (motion_split.cpp). Boundaries then follow where the motion
+// changes, and the grouping below merges the pieces that move alike.
+//
+// Pass 2, grouping by motion (grouping.cpp). Feature of a segment: the centred
+// trajectory of its centroid, u_j(t) = p_j^t - mean_t p_j^t at up to
+// max_motion_frames frames (root motion taken out for travelling bodies),
+// normalised to unit length: the distance of two segments is |û_i - û_j| =
+// sqrt(2 (1 - correlation)), so stalks that sway out of step are far apart
+// while the base and the tip of one stalk, in step at different amplitudes,
+// are close. Segments that barely move (< 1 % of the liveliest RMS) form a
+// static group of their own. The moving ones are clustered by weighted
+// average linkage (pooled into at most 128 points by farthest-point leaders
+// first); cutting the dendrogram gives a grouping for every S, and a group
+// under the floor (min_group_fraction of the vertices, at least
+// min_group_vertices) joins its nearest neighbour, so every S reachable has
+// groups of at least the floor. S itself:
+//   - rule transitions (default, the paper's future work "determine these
+//     parameters automatically"): the largest S whose new groups buy layer
+//     transitions: each group of S that is not in S-1 gets a motion graph at a
+//     fixed cost bound (GraphOptions::threshold, no adaptive doubling; on at
+//     most 512 vertices of the group); the S pays when those graphs hold at
+//     least max(3, 25 %) transitions more than the group they came from had
+//     within a frame, and its split separates motions at least
+//     min_split_distance apart;
+//   - rule alpha (the paper's): from the top S down, the first whose group
+//     centroids all differ by more than αD (D: the largest difference between
+//     two segments).
+// Both S are reported, with the per-S evidence.
 #pragma once
 
 #include <array>
 #include <cstdint>
 #include <vector>
 
+#include "graph/motion_graph.h"
 #include "io/mesh_anim.h"
 
 namespace synth {
+
+/// How the group count S is chosen when it is not given.
+enum class GroupRule { transitions, alpha };
 
 struct SegmentOptions {
     /// Concave weight exponent a in w(θ) = min((θ/π)^a, 1).
@@ -60,9 +85,22 @@ struct SegmentOptions {
     /// both into one group where the paper finds two. 0.6 reproduces the paper's
     /// group counts for flag and dove and keeps 2 groups on the real animals.
     float alpha = 0.6f;
-    /// Manual override of the group count S (0 = automatic); clamped to the
-    /// number of over-segments.
+    /// Group count S (0 = automatic). A count that cannot be met with every
+    /// group at or above the floor fails with Exit::data and says how many can.
     int groups = 0;
+    GroupRule rule = GroupRule::transitions;
+    /// Floor on group sizes: max(min_group_fraction × N, min_group_vertices),
+    /// capped at N.
+    float min_group_fraction = 0.03f;
+    int min_group_vertices = 8;
+    /// Largest S the automatic choice considers.
+    int max_groups = 8;
+    /// A split must separate motions at least this far apart (|û_i - û_j|,
+    /// 0..2; 0.2 is a correlation of 0.98) to count under rule transitions.
+    float min_split_distance = 0.2f;
+    /// Graph rules used to price a grouping (rule transitions): window,
+    /// weights, threshold, loop (resolved), root motion. min_coverage is ignored.
+    GraphOptions graph;
     uint64_t seed = 1;
 
     /// Segment counts read from each hierarchical run (one segmentation each).
@@ -73,18 +111,30 @@ struct SegmentOptions {
     float cut_threshold = 0.5f;
     /// Upper bound on over-segments (connected components always stay apart).
     int max_segments = 64;
-    /// The automatic k scan starts at min(segments, this).
-    int max_group_scan = 64;
-    /// Frames of the motion vectors P_j: all, or this many evenly spread (the αD
-    /// test compares distances with each other, so it barely depends on the count).
+    /// Over-segments of at least twice this fraction of the vertices are split
+    /// by motion into pieces of about this fraction.
+    float motion_split_fraction = 1.0f / 40;
+    /// Frames of the motion features: all, or this many evenly spread.
     int max_motion_frames = 128;
+};
+
+/// What one candidate S gave (Segmentation::evidence).
+struct GroupEvidence {
+    int groups = 0;
+    std::vector<int> sizes;       ///< vertices per group
+    int transitions = 0;          ///< layer transitions at the cost bound, all groups
+    int new_transitions = 0;      ///< in the groups new at this S, not in their parent
+    int parent_transitions = 0;   ///< the parent group's, that the new ones are measured against
+    float split_distance = 0;     ///< motion distance between the two sides of the new split
+    float closest = 0;            ///< closest pair of group centroids ÷ D (rule alpha)
+    bool pays = false;            ///< rule transitions accepts this S
 };
 
 struct Segmentation {
     /// Over-segments before grouping: segment per vertex (N), and their count.
     std::vector<int32_t> segment_of_vertex;
     int num_segments = 0;
-    /// Groups after k-means (S): group per vertex (N), in 0..S-1, every group non-empty.
+    /// Groups (S): group per vertex (N), in 0..S-1, every group non-empty.
     std::vector<int32_t> group_of_vertex;
     int num_groups = 0;
     /// Group of each over-segment (num_segments entries).
@@ -99,6 +149,14 @@ struct Segmentation {
     int num_samples = 0;
     /// D (largest motion difference between two segments).
     double max_motion_difference = 0.0;
+    /// S by each rule (0 where not evaluated: a given S, or a clip with one
+    /// segment), the rule used, the floor, and the evidence per S (1..).
+    int transitions_groups = 0, alpha_groups = 0;
+    GroupRule rule = GroupRule::transitions;
+    bool groups_given = false;
+    int min_group_size = 0;
+    bool has_static_group = false;
+    std::vector<GroupEvidence> evidence;
     double seconds = 0.0;
 };
 
@@ -107,5 +165,11 @@ struct Segmentation {
 /// @param[in] anim     a valid MeshAnimation (N vertices, T triangles, F frames)
 /// @param[in] options  see SegmentOptions
 Segmentation segment_animation(const MeshAnimation& anim, const SegmentOptions& options = {});
+
+/// Adjusted Rand index of two labelings of the same items (1 = identical up
+/// to renaming, about 0 for chance). Labels are any non-negative ints.
+double adjusted_rand_index(const std::vector<int32_t>& a, const std::vector<int32_t>& b);
+
+const char* to_string(GroupRule r);
 
 }  // namespace synth

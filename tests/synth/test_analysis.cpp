@@ -596,3 +596,48 @@ TEST(Analysis, StationaryGraphsUseThePositionsAsGiven) {
         EXPECT_NE(in_place.cost, r.whole.cost) << "root motion removal would have changed the graph";
     }
 }
+
+namespace {
+
+TEST(AnalyzeCommand, GroundTruthSidecarAriAndGroupChoice) {
+    // `sample composite` writes PREFIX.truth.csv; analyze of the written files
+    // finds it and reports the ARI beside both S choices and their evidence.
+    TempDir tmp;
+    std::string prefix = (tmp / "comp").string();
+    auto w = bltest::run_synth("sample composite --parts 3 --seed 2 --json -o " + prefix);
+    ASSERT_EQ(w.exit_code, 0) << w.err;
+    ASSERT_TRUE(std::filesystem::exists(prefix + ".truth.csv"));
+    auto r = bltest::run_synth("analyze " + prefix + ".obj --json --no-images -o " + (tmp / "an").string());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    auto j = nlohmann::json::parse(r.out);
+    ASSERT_TRUE(j["truth"].is_object()) << r.out;
+    EXPECT_EQ(j["truth"]["parts"], 3);
+    EXPECT_GE(j["truth"]["adjusted_rand_index"].get<double>(), 0.9);
+    EXPECT_EQ(j["groups"], 3);
+    const auto& c = j["group_choice"];
+    EXPECT_EQ(c["rule"], "transitions");
+    EXPECT_EQ(c["transitions_groups"], 3);
+    EXPECT_TRUE(c["alpha_groups"].is_number());
+    EXPECT_GE(c["evidence"].size(), 3u);
+
+    // The paper's rule on request; an impossible count is an error, not fewer groups.
+    auto a = bltest::run_synth("analyze " + prefix + ".obj --json --no-images --no-cache --rule alpha -o " +
+                               (tmp / "al").string());
+    ASSERT_EQ(a.exit_code, 0) << a.err;
+    auto ja = nlohmann::json::parse(a.out);
+    EXPECT_EQ(ja["group_choice"]["rule"], "alpha");
+    EXPECT_EQ(ja["groups"], ja["group_choice"]["alpha_groups"]);
+    auto bad = bltest::run_synth("analyze " + prefix + ".obj --json --no-images --no-cache --groups 40 -o " +
+                                 (tmp / "bad").string());
+    EXPECT_EQ(bad.exit_code, 65);
+    EXPECT_NE(bad.err.find("cannot make 40 groups"), std::string::npos) << bad.err;
+
+    // A malformed sidecar is a clear error with file and line.
+    std::ofstream(prefix + ".truth.csv") << "vertex,part\n0,1\nx,2\n";
+    auto broken = bltest::run_synth("analyze " + prefix + ".obj --json --no-images --no-cache -o " +
+                                    (tmp / "br").string());
+    EXPECT_EQ(broken.exit_code, 65);
+    EXPECT_NE(broken.err.find("comp.truth.csv:3"), std::string::npos) << broken.err;
+}
+
+}  // namespace

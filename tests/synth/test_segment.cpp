@@ -9,6 +9,7 @@
 #include <set>
 #include <sstream>
 
+#include "base/error.h"
 #include "base/parallel.h"
 #include "segment/segmentation.h"
 #include "test_util.h"
@@ -309,8 +310,128 @@ TEST(Segment, ManualGroupCount) {
         o.groups = g;
         Segmentation s = synth::segment_animation(fx.anim, o);
         expect_valid(fx.anim, s);
-        EXPECT_EQ(s.num_groups, std::min(g, s.num_segments));
+        EXPECT_EQ(s.num_groups, g);
+        EXPECT_TRUE(s.groups_given);
     }
+    // More groups than the floor allows: a clear failure, never fewer groups.
+    o.groups = 40;
+    try {
+        synth::segment_animation(fx.anim, o);
+        ADD_FAILURE() << "40 groups on " << fx.anim.num_vertices << " vertices should fail";
+    } catch (const synth::Error& e) {
+        EXPECT_EQ(e.code(), synth::Exit::data);
+        EXPECT_NE(std::string(e.what()).find("40 groups"), std::string::npos) << e.what();
+    }
+}
+
+/// Sizes of the groups of a segmentation.
+std::vector<int> group_sizes(const Segmentation& s) {
+    std::vector<int> n(s.num_groups, 0);
+    for (int g : s.group_of_vertex) ++n[g];
+    return n;
+}
+
+/// A banner pinned along its top edge, free below, blown by a gusting wind:
+/// a smooth sheet without a crease (randomized cuts find no boundary on it).
+MeshAnimation make_banner(int frames = 120, int nu = 24, int nv = 16) {
+    MeshAnimation m;
+    std::vector<std::vector<float>> fr(frames);
+    add_grid(m, fr, nu, nv, false, [&](double u, double v, int f) {
+        double t = f / 24.0;
+        double gust = 0.6 + 0.4 * std::sin(2 * PI * 0.23 * t) * std::sin(2 * PI * 0.41 * t + 1.0);
+        double hang = v * v;  // the pinned top row (v = 0) never moves
+        double z = hang * (0.25 * gust * std::sin(2 * PI * (1.1 * t - 1.3 * u)) + 0.08 * std::sin(2 * PI * (2.7 * t + 0.9 * u)));
+        double x = 2.0 * u + 0.05 * hang * std::sin(2 * PI * 0.7 * t + 3 * v);
+        return std::array<double, 3>{x, -1.5 * v, z};
+    });
+    finish(m, fr);
+    return m;
+}
+
+TEST(Segment, PinnedBannerIsOverSegmentedAndGrouped) {
+    MeshAnimation m = make_banner();
+    Segmentation s = synth::segment_animation(m);
+    expect_valid(m, s);
+    std::printf("banner: %d segments, %d groups (S by transitions %d, by alpha %d)\n", s.num_segments,
+                s.num_groups, s.transitions_groups, s.alpha_groups);
+    // Geometry has no cut here; the motion split must over-segment the sheet.
+    EXPECT_GE(s.num_segments, 4);
+    EXPECT_GT(s.num_groups, 1);
+    for (int g : {2, 3, 4}) {
+        SegmentOptions o;
+        o.groups = g;
+        Segmentation t = synth::segment_animation(m, o);
+        expect_valid(m, t);
+        EXPECT_EQ(t.num_groups, g);
+    }
+}
+
+TEST(Segment, NoGroupUnderTheFloor) {
+    // A large flap and a tiny one with motions of their own: the tiny one
+    // (under 3 % of the vertices) may not stand as a group.
+    MeshAnimation banner = make_banner(60);
+    Flaps fl = make_flaps();
+    for (const MeshAnimation* m : {&banner, &fl.anim}) {
+        for (int g : {0, 2, 3}) {
+            SegmentOptions o;
+            o.groups = g;
+            o.min_group_fraction = 0.1f;
+            o.min_group_vertices = 8;
+            Segmentation s = synth::segment_animation(*m, o);
+            expect_valid(*m, s);
+            const int floor_size = std::max(8, int(std::ceil(0.1 * m->num_vertices)));
+            EXPECT_EQ(s.min_group_size, floor_size);
+            for (int n : group_sizes(s)) EXPECT_GE(n, floor_size) << "groups " << g;
+        }
+    }
+}
+
+#ifdef BL_HAVE_SAMPLES
+TEST(SegmentSample, CompositeGroundTruthIsRecovered) {
+    // K strips of one sheet, each its own period and phase, one static, widths
+    // 2..10: the groups must be the strips (ARI >= 0.9) and S = K.
+    for (int K = 1; K <= 6; ++K) {
+        SCOPED_TRACE(K);
+        synth::SampleOptions so;
+        so.parts = K;
+        so.seed = 3;
+        synth::SampleDetails d = synth::make_sample_details("composite", so);
+        Segmentation s = synth::segment_animation(d.anim);
+        expect_valid(d.anim, s);
+        double ari = synth::adjusted_rand_index(d.truth, s.group_of_vertex);
+        std::printf("composite K=%d: %d v, %d segments, S %d (transitions %d, alpha %d), ARI %.3f, %.3f s\n", K,
+                    d.anim.num_vertices, s.num_segments, s.num_groups, s.transitions_groups, s.alpha_groups, ari,
+                    s.seconds);
+        EXPECT_EQ(s.num_groups, K);
+        EXPECT_GE(ari, 0.9);
+        for (int n : group_sizes(s)) EXPECT_GE(n, s.min_group_size);
+    }
+}
+
+TEST(SegmentSample, CompositeGroupsGivenAreExact) {
+    synth::SampleOptions so;
+    so.parts = 3;
+    synth::SampleDetails d = synth::make_sample_details("composite", so);
+    for (int g = 1; g <= 5; ++g) {
+        SegmentOptions o;
+        o.groups = g;
+        Segmentation s = synth::segment_animation(d.anim, o);
+        expect_valid(d.anim, s);
+        EXPECT_EQ(s.num_groups, g);
+    }
+}
+#endif
+
+TEST(Segment, AdjustedRandIndex) {
+    std::vector<int32_t> a = {0, 0, 0, 1, 1, 1, 2, 2};
+    std::vector<int32_t> renamed = {5, 5, 5, 3, 3, 3, 9, 9};
+    EXPECT_DOUBLE_EQ(synth::adjusted_rand_index(a, renamed), 1.0);
+    std::vector<int32_t> one(8, 0);
+    EXPECT_LT(synth::adjusted_rand_index(a, one), 0.01);
+    std::vector<int32_t> off = {0, 0, 1, 1, 1, 1, 2, 2};
+    double r = synth::adjusted_rand_index(a, off);
+    EXPECT_GT(r, 0.3);
+    EXPECT_LT(r, 1.0);
 }
 
 TEST(Segment, SameSeedSameResultAtAnyThreadCount) {
