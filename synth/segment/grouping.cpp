@@ -25,7 +25,7 @@ constexpr int MICRO_LIMIT = 128;
 // D over all pairs of moving segments up to this many, else over the leaders.
 constexpr int EXACT_D_LIMIT = 512;
 // Graphs that price a grouping read at most this many vertices of the clip.
-constexpr int PROBE_VERTICES = 4096;
+constexpr int PROBE_VERTICES = 1536;
 // A split pays when its groups find this many transitions their parent lacks,
 // and at least this fraction of the parent's count.
 constexpr int MIN_NEW_TRANSITIONS = 3;

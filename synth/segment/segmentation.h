@@ -96,8 +96,10 @@ struct SegmentOptions {
     /// Largest S the automatic choice considers.
     int max_groups = 8;
     /// A split must separate motions at least this far apart (|û_i - û_j|,
-    /// 0..2; 0.2 is a correlation of 0.98) to count under rule transitions.
-    float min_split_distance = 0.2f;
+    /// 0..2; 0.35 is a correlation of 0.94) to count under rule transitions:
+    /// parts of one body in step (a stalk's leaves and culm) stay together
+    /// even where a split would buy a few transitions.
+    float min_split_distance = 0.35f;
     /// Graph rules used to price a grouping (rule transitions): window,
     /// weights, threshold, loop (resolved), root motion. min_coverage is ignored.
     GraphOptions graph;
