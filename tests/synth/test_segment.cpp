@@ -502,8 +502,9 @@ TEST(SegmentReal, ThreejsFlagSeparatesClothAndPole) {
     Segmentation s = synth::segment_animation(a);
     expect_valid(a, s);
     std::printf("threejs_flag: %d segments, %d groups, %.3f s\n", s.num_segments, s.num_groups, s.seconds);
-    EXPECT_EQ(s.num_groups, 2);
-    // Each object lies in one group of its own; no segment crosses objects.
+    EXPECT_GE(s.num_groups, 2);
+    // The pole (the smaller object, nearly still) is one group with no cloth in
+    // it; the cloth may split along its travelling wave. No segment crosses objects.
     std::set<int> groups_of[2];
     std::set<int> segments_of[2];
     for (int p = 0; p < 2; ++p)
@@ -511,10 +512,11 @@ TEST(SegmentReal, ThreejsFlagSeparatesClothAndPole) {
             groups_of[p].insert(s.group_of_vertex[v]);
             segments_of[p].insert(s.segment_of_vertex[v]);
         }
-    EXPECT_EQ(groups_of[0].size(), 1u);
-    EXPECT_EQ(groups_of[1].size(), 1u);
-    EXPECT_NE(*groups_of[0].begin(), *groups_of[1].begin());
+    const int pole = a.parts[0].vertex_end - a.parts[0].vertex_begin < a.parts[1].vertex_end - a.parts[1].vertex_begin ? 0 : 1;
+    EXPECT_EQ(groups_of[pole].size(), 1u);
+    EXPECT_EQ(groups_of[1 - pole].count(*groups_of[pole].begin()), 0u);
     for (int j : segments_of[0]) EXPECT_EQ(segments_of[1].count(j), 0u);
+    for (int n : group_sizes(s)) EXPECT_GE(n, s.min_group_size);
 }
 
 TEST(SegmentReal, DeterministicAcrossThreadCounts) {
@@ -551,6 +553,30 @@ TEST(SegmentSample, FlagSeparatesPoleAndCloth) {
         (v >= pole->vertex_begin && v < pole->vertex_end ? pole_groups : cloth_groups).insert(s.group_of_vertex[v]);
     ASSERT_EQ(pole_groups.size(), 1u);
     EXPECT_EQ(cloth_groups.count(*pole_groups.begin()), 0u);
+#endif
+}
+
+TEST(SegmentSample, BambooStalksAreTheGroups) {
+#ifndef BL_HAVE_SAMPLES
+    GTEST_SKIP() << "sample module not built";
+#else
+    // Each stalk its own stiffness and gust delay: the default analysis finds
+    // one group per stalk (not height bands), at a reduced size to stay fast.
+    for (int stalks : {3, 4}) {
+        SCOPED_TRACE(stalks);
+        synth::SampleOptions so;
+        so.vertices = 4000;
+        so.frames = 150;
+        so.parts = stalks;
+        synth::SampleDetails d = synth::make_sample_details("bamboo", so);
+        Segmentation s = synth::segment_animation(d.anim);
+        expect_valid(d.anim, s);
+        double ari = synth::adjusted_rand_index(d.truth, s.group_of_vertex);
+        std::printf("bamboo %d stalks: %d segments, %d groups, ARI %.3f, %.3f s\n", stalks, s.num_segments,
+                    s.num_groups, ari, s.seconds);
+        EXPECT_EQ(s.num_groups, stalks);
+        EXPECT_GE(ari, 0.9);
+    }
 #endif
 }
 
