@@ -232,7 +232,7 @@ RegisterCommand reg{{"analyze", "motion analysis: segmentation, metadata, motion
                          sub.add_option("--truth", a->truth,
                                         "true part of each vertex (vertex,part CSV; default PREFIX.truth.csv beside "
                                         "the source when present): report the adjusted Rand index");
-                         sub.add_option("--alpha", o.segment.alpha, "grouping threshold α of αD (default 0.6; the paper uses 0.7..0.9 on its own over-segments)")
+                         sub.add_option("--alpha", o.segment.alpha, "threshold α of --rule alpha, αD (default 0.6; the paper uses 0.7..0.9 on its own over-segments)")
                              ->check(CLI::Range(0.0f, 1.0f));
                          sub.add_option("--seed", o.segment.seed, "segmentation seed");
                          sub.add_option("--window", o.graph.window, "window half-width n of the transition cost")

@@ -122,7 +122,11 @@ void hash_scene(PreparedScene& scene) {
         layout.add_pod(td.groups).add_pod(td.analysis_alpha.value_or(-1.0)).add_pod(td.kind).add_pod(td.group_rule);
         for (const ForceKey& k : td.metadata_keys) layout.add_pod(k.frame).add_pod(k.arrow);
     }
-    for (const auto& st : scene.templates) layout.add(st.anim.content_hash()).add(st.analysis.source_hash);
+    // The groups themselves: a plan made for other groups (another analysis version) is stale.
+    for (const auto& st : scene.templates)
+        layout.add(st.anim.content_hash())
+            .add(st.analysis.source_hash)
+            .add(st.analysis.seg.group_of_vertex.data(), st.analysis.seg.group_of_vertex.size() * sizeof(int32_t));
     for (const auto& inst : scene.instances)
         layout.add_pod(inst.template_index).add_pod(inst.position).add_pod(inst.yaw).add_pod(inst.scale);
     scene.layout_hash = layout.hex();

@@ -81,8 +81,10 @@ double wind_profile(double h) { return std::pow(std::max(h, 0.3) / REF_HEIGHT, 0
 
 SampleDetails make_bamboo(const SampleOptions& o) {
     const int per_stalk = stalk_structure_vertices();
+    // The paper's clumps: 4 stalks (bamboo1), 5 from 20,000 vertices (bamboo2),
+    // fewer where the vertex budget cannot hold them.
     const int n_stalks = o.parts > 0 ? o.parts
-                                     : std::max(1, std::min(int(std::lround(o.vertices / 1650.0)), (o.vertices - 140) / per_stalk));
+                                     : std::max(1, std::min(o.vertices >= 20000 ? 5 : 4, (o.vertices - 140) / per_stalk));
     const int min_vertices = n_stalks * per_stalk + 7 * 20;
     if (o.vertices < min_vertices)
         fail(Exit::usage, FileLoc{}, "bamboo with ", n_stalks, " stalks needs at least ", min_vertices,

@@ -13,18 +13,18 @@ namespace {
 
 struct Entry {
     const char* name;
-    int vertices, frames, parts;
+    int vertices, frames;
     SampleDetails (*make)(const SampleOptions&);
 };
 
 // Paper's Table 1 sizes.
 constexpr Entry ENTRIES[] = {
-    {"flag", 115, 300, 0, sample::make_flag},
-    {"bamboo", 8188, 300, 4, sample::make_bamboo},
-    {"bamboo1", 8188, 300, 4, sample::make_bamboo},
-    {"bamboo2", 24732, 400, 5, sample::make_bamboo},
-    {"dove", 215, 20, 0, sample::make_dove},
-    {"composite", 2000, 240, 4, sample::make_composite},
+    {"flag", 115, 300, sample::make_flag},
+    {"bamboo", 8188, 300, sample::make_bamboo},
+    {"bamboo1", 8188, 300, sample::make_bamboo},
+    {"bamboo2", 24732, 400, sample::make_bamboo},
+    {"dove", 215, 20, sample::make_dove},
+    {"composite", 2000, 240, sample::make_composite},
 };
 
 const Entry& find_entry(const std::string& name) {
@@ -57,7 +57,6 @@ SampleDetails make_sample_details(const std::string& name, const SampleOptions& 
     if (o.vertices == 0) o.vertices = e.vertices;
     if (o.frames == 0) o.frames = e.frames;
     if (options.parts < 0) fail(Exit::usage, FileLoc{}, "parts must be positive, got ", options.parts);
-    if (o.parts == 0) o.parts = e.parts;
     if (double(o.vertices) * o.frames > 2.0e8)
         fail(Exit::usage, FileLoc{}, "sample of ", o.vertices, " vertices x ", o.frames,
              " frames is too large (limit 2e8 vertex-frames)");

@@ -20,8 +20,9 @@ struct SampleOptions {
     int vertices = 0;
     int frames = 0;    ///< clip length at 24 fps
     uint64_t seed = 1; ///< same seed => byte-identical animation
-    /// Independent parts: bamboo stalks (bamboo1 4, bamboo2 5), composite
-    /// strips (1..6, default 4); 0 = the sample's default. Others ignore it.
+    /// Independent parts: bamboo stalks (default 4, 5 from 20,000 vertices,
+    /// fewer where the vertices cannot hold them), composite strips (1..6,
+    /// default 4); 0 = the default. Other samples ignore it.
     int parts = 0;
 };
 

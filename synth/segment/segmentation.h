@@ -79,11 +79,10 @@ struct SegmentOptions {
     int samples_per_frame = 0;
     /// Frames used for the partition function; evenly subsampled above this budget.
     int max_frames = 64;
-    /// Grouping threshold α of αD. The paper uses 0.7..0.9 on its own
-    /// over-segments; on ours the closest pair of clusters at k = 2 sits at 0.65 D
-    /// (sample flag: pole vs cloth) and 0.68 D (sample dove), so 0.8 would merge
-    /// both into one group where the paper finds two. 0.6 reproduces the paper's
-    /// group counts for flag and dove and keeps 2 groups on the real animals.
+    /// Threshold α of rule alpha (the paper's αD; it uses 0.7..0.9 on its own
+    /// features). On ours (softly normalised trajectories) 0.6 gives S = K on
+    /// every composite ground truth, 2 groups on the sample flag and 2-3 on the
+    /// real animals.
     float alpha = 0.6f;
     /// Group count S (0 = automatic). A count that cannot be met with every
     /// group at or above the floor fails with Exit::data and says how many can.
