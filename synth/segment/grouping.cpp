@@ -206,18 +206,19 @@ void group_by_motion(const MeshAnimation& anim, const MotionFrames& x, const Seg
 
     // ---- a static group of its own, when it is large enough to stand alone
     std::vector<int> moving, still;
-    for (int s = 0; s < S; ++s) (!degenerate && rms[s] <= STATIC_FRACTION * top ? still : moving).push_back(s);
-    int still_size = 0;
-    for (int s : still) still_size += size[s];
-    // A still part stands alone; a pinned edge (a banner's top row: every still
-    // vertex next to a moving one) belongs to what it holds. Interior: still
-    // vertices whose mesh neighbours are all still.
+    // A still part stands alone; a pinned edge (a banner's top row, a flag's
+    // hoist: every still vertex next to a moving one) belongs to what it holds.
+    // Interior: still vertices whose mesh neighbours are all still; a still
+    // segment without one is such an edge and moves with the rest.
     std::vector<char> still_seg(S, 0), fringe(N, 0);
-    for (int s : still) still_seg[s] = 1;
+    for (int s = 0; s < S; ++s) still_seg[s] = !degenerate && rms[s] <= STATIC_FRACTION * top;
     for (const auto& e : out.edges)
         if (still_seg[seg[e[0]]] != still_seg[seg[e[1]]]) fringe[e[0]] = fringe[e[1]] = 1;
-    int interior = 0;
-    for (int v = 0; v < N; ++v) interior += still_seg[seg[v]] && !fringe[v];
+    std::vector<int> seg_interior(S, 0);
+    for (int v = 0; v < N; ++v) seg_interior[seg[v]] += still_seg[seg[v]] && !fringe[v];
+    for (int s = 0; s < S; ++s) (still_seg[s] && seg_interior[s] > 0 ? still : moving).push_back(s);
+    int still_size = 0, interior = 0;
+    for (int s : still) still_size += size[s], interior += seg_interior[s];
     const bool static_group = !still.empty() && !moving.empty() && still_size >= floor_size &&
                               2 * interior >= floor_size && options.groups != 1;
     if (!static_group) {
