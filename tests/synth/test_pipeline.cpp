@@ -186,6 +186,8 @@ seed = 5
 [[template]]
 name = "flag"
 source = "sample:flag"
+# The cloth in two layers besides the pole (the automatic S keeps the cloth whole).
+analysis = { groups = 3 }
 [[region]]
 template = "flag"
 polygon = [[-6, -6], [6, -6], [6, 6], [-6, 6]]

@@ -221,7 +221,13 @@ TEST(Sample, BambooTipsDeflectDownwindAndBaseStays) {
         }
         EXPECT_GT(mean, 0.05) << p.name << ": tip mean downwind deflection (m)";
     }
-    EXPECT_GT(pearson(deflection, strength), 0.5);
+    // Stalks meet each gust up to 1.6 s late (their own delay): the best lag.
+    double best = -1;
+    for (int lag = 0; lag <= 40; ++lag) {
+        std::vector<double> d2(deflection.begin() + lag, deflection.end()), s2(strength.begin(), strength.end() - lag);
+        best = std::max(best, pearson(d2, s2));
+    }
+    EXPECT_GT(best, 0.5);
 }
 
 TEST(Sample, DoveRootAdvancesAtRecordedSpeed) {
@@ -357,7 +363,7 @@ TEST(Sample, CliBambooSameBytesAtAnyThreadCount) {
     EXPECT_EQ(j["sample"], "bamboo");
     EXPECT_EQ(j["vertices"].get<int>(), 2000);
     EXPECT_EQ(j["frames"].get<int>(), 12);
-    EXPECT_EQ(j["files"].size(), 3u);
+    EXPECT_EQ(j["files"].size(), 4u);  // obj, pc2, meta.csv, truth.csv
     EXPECT_EQ(slurp(p1 + ".pc2"), slurp(p2 + ".pc2"));
     EXPECT_EQ(slurp(p1 + ".obj"), slurp(p2 + ".obj"));
 }
