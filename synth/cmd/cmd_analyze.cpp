@@ -8,7 +8,6 @@
 
 #include <chrono>
 #include <cstdio>
-#include <regex>
 
 #include "analysis/analysis.h"
 #include "analysis/images.h"
@@ -19,6 +18,7 @@
 #include "io/mesh_anim.h"
 #include "sample/samples.h"
 #include "scene/scene_parser.h"
+#include "io/name_pattern.h"
 
 namespace synth::cmd {
 namespace {
@@ -35,7 +35,7 @@ fs::path default_out_dir(const std::string& source) {
     fs::path p(source);
     while (!p.empty() && !p.has_filename()) p = p.parent_path();
     std::string stem = fs::is_directory(p) ? p.filename().string() : p.stem().string();
-    stem = std::regex_replace(stem, std::regex("[._-]?(%0?[0-9]*d|#+)$"), "");
+    stem = strip_pattern_token(stem);
     if (stem.empty()) stem = "source";
     return fs::path("out") / stem / "analysis";
 }
