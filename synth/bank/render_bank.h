@@ -56,7 +56,8 @@ struct FileStamp {
 };
 
 struct RenderSceneFile {
-    static constexpr uint32_t VERSION = 1;
+    /// 2: background, ground, budget caps, start_frame and fps.
+    static constexpr uint32_t VERSION = 2;
     std::string plan_key;        ///< Plan::scene_hash of the plan it was written with
     uint64_t bank_checksum = 0;  ///< TemplateBank::checksum it goes with
     int32_t method = 0;          ///< SynthMethod
@@ -65,6 +66,8 @@ struct RenderSceneFile {
     std::string name;
     uint64_t seed = 0;
     int32_t frames = 0;
+    int32_t start_frame = 0;  ///< [scene] start_frame: file and header numbers
+    double fps = 24.0;
     std::vector<TemplateLook> looks;  ///< per template
     std::vector<Instance> instances;
     std::vector<std::string> instance_names;
