@@ -30,6 +30,7 @@ MeshAnimation make_sample_source(const SourceRef& ref) {
     SampleOptions so;
     so.vertices = ref.vertices;
     so.frames = ref.frames;
+    so.parts = ref.parts;
     if (ref.has_seed) so.seed = ref.seed;
     try {
         MeshAnimation a = make_sample(ref.sample, so);
@@ -129,10 +130,14 @@ void hash_scene(PreparedScene& scene) {
     layout.add(PIPELINE_VERSION).add_pod(d.seed).add(encode_options(so));
     layout.add_pod(d.synthesis.window).add_pod(d.synthesis.blend_frames);
     for (const auto& td : d.templates) {
-        layout.add_pod(td.groups).add_pod(td.analysis_alpha.value_or(-1.0)).add_pod(td.kind);
+        layout.add_pod(td.groups).add_pod(td.analysis_alpha.value_or(-1.0)).add_pod(td.kind).add_pod(td.group_rule);
         for (const ForceKey& k : td.metadata_keys) layout.add_pod(k.frame).add_pod(k.arrow);
     }
-    for (const auto& st : scene.templates) layout.add(st.anim.content_hash()).add(st.analysis.source_hash);
+    // The groups themselves: a plan made for other groups (another analysis version) is stale.
+    for (const auto& st : scene.templates)
+        layout.add(st.anim.content_hash())
+            .add(st.analysis.source_hash)
+            .add(st.analysis.seg.group_of_vertex.data(), st.analysis.seg.group_of_vertex.size() * sizeof(int32_t));
     for (const auto& inst : scene.instances)
         layout.add_pod(inst.template_index).add_pod(inst.position).add_pod(inst.yaw).add_pod(inst.scale);
     scene.layout_hash = layout.hex();
@@ -206,6 +211,7 @@ std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_
         ao.kind = td.kind == TemplateKind::dynamic ? ObjectKind::dynamic : ObjectKind::stationary;
         ao.segment.groups = td.groups;
         if (td.analysis_alpha) ao.segment.alpha = float(*td.analysis_alpha);
+        ao.segment.rule = td.group_rule == 1 ? GroupRule::alpha : GroupRule::transitions;
         for (const ForceKey& k : td.metadata_keys)
             ao.metadata_keys.push_back({k.frame, {float(k.arrow[0]), float(k.arrow[1]), float(k.arrow[2])}});
         std::filesystem::path cache;
