@@ -51,7 +51,7 @@ void RenderScene::validate() const {
     for (const auto& mesh : meshes) {
         auto where = [&] { return synth::str_cat("mesh '", mesh.name, "'"); };
         const auto& tris = mesh.tris();
-        if (mesh.animated && (mesh.animated->num_vertices != mesh.num_vertices || !mesh.state ||
+        if (mesh.animated && (mesh.animated->num_vertices != mesh.num_vertices ||
                               mesh.animated->seam_offsets.size() != size_t(mesh.num_vertices) + 1))
             fail(Exit::data, loc, where(), ": its animated template does not match it");
         if (mesh.material < 0 || size_t(mesh.material) >= materials.size())

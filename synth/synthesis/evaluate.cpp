@@ -167,6 +167,12 @@ PlanEvaluator::PlanEvaluator(const std::vector<TemplateMotion>& templates, const
         d->seams = compute_seam_weights(*tm.anim, gov, d->S, band);
         split_solo(*d);
     }
+    init_walks();
+}
+
+// Per instance, the walk length and curve lookups of clocked path walks.
+void PlanEvaluator::init_walks() {
+    const Plan& plan = *m_plan;
     m_curves.resize(plan.instances.size());
     m_walk_frames.assign(plan.instances.size(), 0);
     for (size_t i = 0; i < plan.instances.size(); ++i) {
@@ -187,6 +193,7 @@ PlanEvaluator::PlanEvaluator(const std::vector<EvaluatorTemplate>& templates, co
         BL_CHECK(int(d->loops.size()) == d->S && d->seams.offsets.size() == size_t(d->N) + 1);
         split_solo(*d);
     }
+    init_walks();
 }
 
 namespace {

@@ -139,6 +139,7 @@ public:
     PlanEvaluator& operator=(const PlanEvaluator&) = delete;
 
 private:
+    void init_walks();
     const Plan* m_plan;  // not owned: templates and plan must outlive the evaluator
     std::vector<std::unique_ptr<TemplateData>> m_data;
     // Clocked path instances: the curve lookups and the walk length, per instance.
