@@ -1,4 +1,5 @@
 #include "embree/accel.h"
+#include "embree/vertex_normals.h"
 
 #include <embree3/rtcore.h>
 
@@ -20,28 +21,6 @@ double seconds_since(Clock::time_point t0) {
 // Embree drops triangles with non-finite or huge coordinates without a word.
 constexpr float MAX_COORD = 1e18f;
 
-// Area-weighted vertex normals (sum of unnormalized face normals).
-void vertex_normals(const AccelObject& obj, const float* P, float* out) {
-    const size_t n3 = size_t(obj.num_vertices) * 3;
-    std::fill(out, out + n3, 0.0f);
-    for (int i = 0; i < obj.num_triangles; ++i) {
-        const auto& t = obj.triangles[i];
-        const float* a = P + size_t(t[0]) * 3;
-        const float* b = P + size_t(t[1]) * 3;
-        const float* c = P + size_t(t[2]) * 3;
-        const float e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
-        const float e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
-        const float n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
-                            e1[0] * e2[1] - e1[1] * e2[0]};
-        for (int k = 0; k < 3; ++k)
-            for (int a3 = 0; a3 < 3; ++a3) out[size_t(t[k]) * 3 + a3] += n[a3];
-    }
-    for (size_t v = 0; v < n3; v += 3) {
-        float l = std::sqrt(out[v] * out[v] + out[v + 1] * out[v + 1] + out[v + 2] * out[v + 2]);
-        // Isolated or degenerate vertices keep a zero normal: shading falls back to flat.
-        if (l > 0) out[v] /= l, out[v + 1] /= l, out[v + 2] /= l;
-    }
-}
 }  // namespace
 
 /// Owned buffers of one geometry; vertex buffers carry one float of padding
@@ -334,7 +313,9 @@ void SceneAccel::update_at(double frame) {
             fill(st.open, t_open);
             fill(st.close, t_close);
             fill(st.next, t_open + 1.0);
-            if (!st.normals.empty() && !bad[i]) vertex_normals(obj, st.open.data(), st.normals.data());
+            if (!st.normals.empty() && !bad[i])
+                area_weighted_normals(obj.triangles, size_t(obj.num_triangles), st.open.data(), size_t(obj.num_vertices),
+                                      st.normals.data());
         }
     });
     // Report the lowest-numbered bad mesh so the message is thread-independent.

@@ -1,4 +1,5 @@
 #include "embree/shared_geometry.h"
+#include "embree/vertex_normals.h"
 
 #include <embree3/rtcore.h>
 
@@ -259,26 +260,6 @@ void evaluate_part(const AnimatedTemplate& t, const TemplatePart& part, const Gr
     }
 }
 
-// Area-weighted vertex normals over the part's normal triangles (accel.cpp's sum).
-void part_normals(const TemplatePart& part, const float* P, float* out) {
-    const size_t n3 = part.vertices.size() * 3;
-    std::fill(out, out + n3, 0.0f);
-    for (const Tri& t : part.normal_triangles) {
-        const float* a = P + size_t(t[0]) * 3;
-        const float* b = P + size_t(t[1]) * 3;
-        const float* c = P + size_t(t[2]) * 3;
-        const float e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
-        const float e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
-        const float n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
-                            e1[0] * e2[1] - e1[1] * e2[0]};
-        for (int k = 0; k < 3; ++k)
-            for (int a3 = 0; a3 < 3; ++a3) out[size_t(t[k]) * 3 + a3] += n[a3];
-    }
-    for (size_t v = 0; v < n3; v += 3) {
-        float l = std::sqrt(out[v] * out[v] + out[v + 1] * out[v + 1] + out[v + 2] * out[v + 2]);
-        if (l > 0) out[v] /= l, out[v + 1] /= l, out[v + 2] /= l;
-    }
-}
 
 }  // namespace
 
@@ -483,7 +464,8 @@ void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObje
             en.bytes = int64_t((en.open.size() + en.close.size()) * sizeof(float)) + 256;
             if (en.positions_only || en.bad) continue;
             en.normals.assign(n3, 0.0f);
-            part_normals(part, en.open.data(), en.normals.data());
+            area_weighted_normals(part.normal_triangles.data(), part.normal_triangles.size(), en.open.data(),
+                                  part.vertices.size(), en.normals.data());
             en.time_steps = two ? 2 : 1;
             en.scene = rtcNewScene(dev);
             // A function of the key alone, so hits never depend on the frames rendered before.
