@@ -11,19 +11,24 @@
 namespace synth::detail {
 
 BlendFitter::BlendFitter(const float* X, int num_vertices, int num_frames, bool loops,
-                         const std::vector<int32_t>& vertices, int max_probe)
+                         const std::vector<int32_t>& vertices, int max_probe, const std::vector<float>* influence)
     : m_F(num_frames), m_loops(loops) {
     // Evenly spaced probe of the group (all of it when small): the RMS over it
-    // estimates the group's RMS.
+    // estimates the group's RMS. With influence weights: of the whole mesh.
     std::vector<int32_t> all;
     const std::vector<int32_t>* v = &vertices;
-    if (vertices.empty()) {
+    if (influence && int(influence->size()) != num_vertices) influence = nullptr;
+    if (vertices.empty() || influence) {
         all.resize(size_t(num_vertices));
         for (int i = 0; i < num_vertices; ++i) all[size_t(i)] = i;
         v = &all;
     }
     const size_t n = v->size(), take = std::min(n, size_t(std::max(1, max_probe)));
     m_P = int(take);
+    if (influence) {
+        m_W.resize(take);
+        for (size_t k = 0; k < take; ++k) m_W[k] = (*influence)[size_t((*v)[k * n / take])];
+    }
     m_X.resize(size_t(m_F) * take * 3);
     for (int f = 0; f < m_F; ++f)
         for (size_t k = 0; k < take; ++k) {
@@ -63,8 +68,8 @@ BlendFitter::Mix BlendFitter::blended(int p, int to, int j, int k) const {
     if (j < 0) return pure(wrap(p + 1 + j));
     if (j >= k) return pure(to + j);
     float a = blend_weight(j, k);
-    int32_t frames[4];
-    float weights[4];
+    int32_t frames[MAX_CONTINUATION];
+    float weights[MAX_CONTINUATION];
     int n = continuation(p + 1 + j, m_F, m_loops, frames, weights);
     Mix m;
     for (int i = 0; i < n; ++i) m.add(frame(frames[i]), a * weights[i]);
@@ -84,6 +89,35 @@ float BlendFitter::accel(const Mix& a, const Mix& b, const Mix& c) const {
     return float(std::sqrt(s / std::max(1, m_P)));
 }
 
+float BlendFitter::accel_whole(int p, int to, int j, int k) const {
+    Mix b[3], o[3];
+    for (int i = 0; i < 3; ++i) {
+        b[i] = blended(p, to, j - 1 + i, k);
+        int32_t frames[MAX_CONTINUATION];
+        float weights[MAX_CONTINUATION];
+        if (p + j + i < 0) {
+            o[i] = pure(wrap(p + j + i));
+            continue;
+        }
+        int n = continuation(p + j + i, m_F, m_loops, frames, weights);
+        for (int c = 0; c < n; ++c) o[i].add(frame(frames[c]), weights[c]);
+    }
+    static constexpr float STENCIL[3] = {1.0f, -2.0f, 1.0f};
+    double s = 0;
+    for (int v = 0; v < m_P; ++v)
+        for (int c = 0; c < 3; ++c) {
+            const int i = v * 3 + c;
+            float db = 0.0f, dout = 0.0f;
+            for (int r = 0; r < 3; ++r) {
+                for (int q = 0; q < b[r].n; ++q) db += STENCIL[r] * b[r].w[q] * b[r].x[q][i];
+                for (int q = 0; q < o[r].n; ++q) dout += STENCIL[r] * o[r].w[q] * o[r].x[q][i];
+            }
+            float d = dout + m_W[size_t(v)] * (db - dout);
+            s += double(d) * d;
+        }
+    return float(std::sqrt(s / std::max(1, m_P)));
+}
+
 float BlendFitter::rms_distance(const Mix& a, const Mix& b) const {
     double s = 0;
     for (int i = 0; i < m_P * 3; ++i) {
@@ -96,8 +130,8 @@ float BlendFitter::rms_distance(const Mix& a, const Mix& b) const {
 }
 
 float BlendFitter::distance(int p, int to) const {
-    int32_t frames[4];
-    float weights[4];
+    int32_t frames[MAX_CONTINUATION];
+    float weights[MAX_CONTINUATION];
     int n = continuation(p + 1, m_F, m_loops, frames, weights);
     Mix cont;
     for (int i = 0; i < n; ++i) cont.add(frame(frames[i]), weights[i]);
@@ -110,7 +144,8 @@ float BlendFitter::peak(int p, int to, int k) const {
     float top = 0.0f;
     const bool open_start = !m_loops && p == 0;  // no frame before p: no a_t at p
     for (int j = open_start ? 0 : -1; j <= k; ++j)
-        top = std::max(top, accel(blended(p, to, j - 1, k), blended(p, to, j, k), blended(p, to, j + 1, k)));
+        top = std::max(top, m_W.empty() ? accel(blended(p, to, j - 1, k), blended(p, to, j, k), blended(p, to, j + 1, k))
+                                        : accel_whole(p, to, j, k));
     return top;
 }
 

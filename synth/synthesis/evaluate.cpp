@@ -12,7 +12,7 @@ namespace synth {
 using Method = SynthesisOptions::Method;
 
 PlanEvaluator::SeamWeights compute_seam_weights(const MeshAnimation& anim, const std::vector<int32_t>& group_of_vertex,
-                                                int num_groups, float band) {
+                                                int num_groups, float band, const std::vector<uint8_t>& still) {
     int N = anim.num_vertices;
     PlanEvaluator::SeamWeights sw;
     sw.offsets.assign(size_t(N) + 1, 0);
@@ -53,6 +53,7 @@ PlanEvaluator::SeamWeights compute_seam_weights(const MeshAnimation& anim, const
         std::vector<int32_t> touched;
         using Item = std::pair<float, int32_t>;
         for (int g = 0; g < num_groups; ++g) {
+            if (size_t(g) < still.size() && still[size_t(g)]) continue;
             // Multi-source Dijkstra from g's boundary vertices, bounded by the band.
             std::priority_queue<Item, std::vector<Item>, std::greater<Item>> pq;
             for (int v = 0; v < N; ++v) {
@@ -106,6 +107,30 @@ PlanEvaluator::SeamWeights compute_seam_weights(const MeshAnimation& anim, const
     return sw;
 }
 
+namespace detail {
+PlanEvaluator::SeamWeights template_seam_weights(const TemplateMotion& tm, Method method, float seam_band) {
+    const int N = tm.anim->num_vertices, S = group_count(tm, method);
+    std::vector<int32_t> gov(size_t(N), 0);
+    if (method == Method::layered) {
+        if (int(tm.group_of_vertex.size()) == N) {
+            gov = tm.group_of_vertex;
+        } else {
+            for (int g = 0; g < S; ++g)
+                for (int32_t v : tm.layers[size_t(g)].vertices) gov[size_t(v)] = g;
+        }
+    }
+    float band = 0.0f;
+    if (method == Method::layered && S > 1 && seam_band > 0.0f) {
+        auto b = tm.anim->bounds();
+        float dx = b[1][0] - b[0][0], dy = b[1][1] - b[0][1], dz = b[1][2] - b[0][2];
+        band = seam_band * std::sqrt(dx * dx + dy * dy + dz * dz);
+    }
+    std::vector<uint8_t> still(size_t(S), 0);
+    for (int g = 0; g < S; ++g) still[size_t(g)] = !layer_for(tm, method, g).responds;
+    return compute_seam_weights(*tm.anim, gov, S, band, still);
+}
+}  // namespace detail
+
 namespace {
 // Walk frames every group of a plan instance covers.
 int walk_frames_of(const InstancePlan& ip) {
@@ -149,22 +174,7 @@ PlanEvaluator::PlanEvaluator(const std::vector<TemplateMotion>& templates, const
             d->X = d->in_place.data();
         }
         for (int g = 0; g < d->S; ++g) d->loops.push_back(detail::layer_for(tm, method, g).loops);
-        std::vector<int32_t> gov(size_t(d->N), 0);
-        if (method == Method::layered) {
-            if (int(tm.group_of_vertex.size()) == d->N) {
-                gov = tm.group_of_vertex;
-            } else {
-                for (int g = 0; g < d->S; ++g)
-                    for (int32_t v : tm.layers[size_t(g)].vertices) gov[size_t(v)] = g;
-            }
-        }
-        float band = 0.0f;
-        if (method == Method::layered && d->S > 1 && plan.options.seam_band > 0.0f) {
-            auto b = tm.anim->bounds();
-            float dx = b[1][0] - b[0][0], dy = b[1][1] - b[0][1], dz = b[1][2] - b[0][2];
-            band = plan.options.seam_band * std::sqrt(dx * dx + dy * dy + dz * dz);
-        }
-        d->seams = compute_seam_weights(*tm.anim, gov, d->S, band);
+        d->seams = detail::template_seam_weights(tm, method, plan.options.seam_band);
         split_solo(*d);
     }
     init_walks();
@@ -251,8 +261,8 @@ void track_at(const GroupTrack& track, int t, int F, bool loops, float scale, Fr
         // The motion we left keeps playing from its last frame and fades out
         // (carried on past the clip's end: detail::continuation).
         float a = blend_weight(i, p.blend);
-        int32_t frames[4];
-        float weights[4];
+        int32_t frames[detail::MAX_CONTINUATION];
+        float weights[detail::MAX_CONTINUATION];
         int nc = detail::continuation(prev.src_start + prev.length + i, F, loops, frames, weights);
         for (int c = 0; c < nc; ++c) mix.add(frames[c], scale * a * weights[c]);
         mix.add(src, scale * (1.0f - a));
@@ -268,7 +278,6 @@ void PlanEvaluator::group_mixes(int instance, float t, Mix* mixes) const {
     const TemplateData& d = *m_data[size_t(ip.template_index)];
     int frames = m_plan->frames();
     t = std::clamp(t, 0.0f, float(frames - 1));
-    const float t_out = t;
     if (!ip.clock.empty()) {
         // A clocked walk: output frame t shows walk time clock(t) (linear between frames).
         int a = int(std::floor(t)), b = std::min(a + 1, frames - 1);

@@ -79,28 +79,41 @@ std::vector<RootPose> curve_root_path(const PathCurve& curve, const std::vector<
 /// Reference speed (m/s) of |arrow| = 1 for a dynamic template.
 float reference_speed(const TemplateMotion& tm, float speed_ref_mps);
 
-/// How far the edges across the seam of groups g < h stretch (RMS over a
-/// probe of them, relative to rest length) when g shows frame q and h frame r:
+/// The seam weights the evaluator blends a template's groups with (one definition for both).
+PlanEvaluator::SeamWeights template_seam_weights(const TemplateMotion& tm, SynthesisOptions::Method method,
+                                                 float seam_band);
+
+/// How far the edges across the seam of groups g < h leave the range of
+/// lengths they take in the source (relative to rest length; DESIGN.md's seam
+/// stretch) when g shows frame q and h frame r, the seam band blended as the
+/// evaluator blends it: the largest over a probe of the edges,
 /// stretch[q·F + r] (seam_coupling.cpp).
 struct SeamCoupling {
     int g = 0, h = 0, F = 0;
     std::vector<float> stretch;
 };
 /// Every pair of groups that share an edge; X as the evaluator plays it.
-std::vector<SeamCoupling> seam_couplings(const TemplateMotion& tm, const float* X, int num_groups, int max_edges = 48);
+std::vector<SeamCoupling> seam_couplings(const TemplateMotion& tm, const float* X, int num_groups,
+                                         const PlanEvaluator::SeamWeights& seams, int max_edges = 64);
 /// Per output frame t and source frame q of `group`: weight × the stretch
 /// against every other group whose walk is given (non-empty), cost[t·F + q];
 /// empty when no such group shares a seam with it.
 void seam_costs(const std::vector<SeamCoupling>& couplings, int group, const std::vector<std::vector<int32_t>>& walks,
                 float weight, int F, int frames, std::vector<float>& cost);
 
+/// The most terms continuation() returns.
+inline constexpr int MAX_CONTINUATION = 2;
+
 /// The outgoing motion of a blend at source index j >= 0, which may run past
-/// the clip's end: up to 2 (frame, weight) terms, returned count. Inside the
-/// clip it is frame j. Past the end (a loop's own wrap, a jump from its last
-/// frames, an open clip's end) the motion carries on with its last step,
-/// X[F−1] + (j − F + 1)·(X[F−1] − X[F−2]): position and velocity stay
-/// continuous, where replaying frame 0 would jump in velocity at a loop's seam
-/// and clamping would freeze it.
+/// the clip's end: up to MAX_CONTINUATION (frame, weight) terms, returned
+/// count. Inside the clip it is frame j. Past the end (a loop's own wrap, a
+/// jump from its last frames, an open clip's end) the motion carries on with
+/// its last step, X[F−1] + (j − F + 1)·(X[F−1] − X[F−2]): position and
+/// velocity stay continuous, where replaying frame 0 would jump in velocity at
+/// a loop's seam and clamping would freeze it. (Playing a loop on from its
+/// start instead, offset to carry on from the last frame, keeps the loop's own
+/// motion but not its velocity: on a loop whose seam jumps in velocity, as the
+/// eagle's does, fading that mismatch out bends the mesh further than this.)
 inline int continuation(int j, int F, bool loops, int32_t* frames, float* weights) {
     (void)loops;
     if (j < F || F < 2) {
@@ -122,8 +135,14 @@ class BlendFitter {
 public:
     /// @param[in] X         F by N by 3 positions as the evaluator plays them
     /// @param[in] vertices  the group (empty = all N)
+    /// @param[in] influence optional: N weights the group's motion has at each
+    ///                      vertex (the seam band carries it onto its
+    ///                      neighbours). Then the probe spans the whole mesh and
+    ///                      a_t is the whole mesh's while the group jumps and
+    ///                      the rest plays on (what the metric measures),
+    ///                      rather than the group's own.
     BlendFitter(const float* X, int num_vertices, int num_frames, bool loops, const std::vector<int32_t>& vertices,
-                int max_probe = 128);
+                int max_probe = 128, const std::vector<float>* influence = nullptr);
     /// 99th percentile of the probe's a_t over the clip.
     float a_src() const { return m_a_src; }
     /// Largest a_t from the frame before p to the first frame after a blend of k frames.
@@ -141,19 +160,23 @@ public:
 private:
     struct Mix {
         int n = 0;
-        const float* x[5];
-        float w[5];
+        const float* x[MAX_CONTINUATION + 1];
+        float w[MAX_CONTINUATION + 1];
         void add(const float* f, float weight) { x[n] = f, w[n++] = weight; }
     };
     Mix pure(int f) const;
     Mix blended(int p, int to, int j, int k) const;
     float accel(const Mix& a, const Mix& b, const Mix& c) const;
+    // Whole-mesh a_t at output frame j of a jump (influence probes): the
+    // outgoing motion everywhere, the group's blend where it reaches.
+    float accel_whole(int p, int to, int j, int k) const;
     float rms_distance(const Mix& a, const Mix& b) const;
     const float* frame(int f) const;
     int wrap(int f) const;
     int m_F = 0, m_P = 0;
     bool m_loops = false;
     std::vector<float> m_X;  // F by P by 3
+    std::vector<float> m_W;  // P influence weights (empty: the probe is the group's own)
     float m_a_src = 0.0f;
     float m_mean_step = 0.0f;
 };

@@ -113,12 +113,12 @@ public:
 
     /// Source frames (and weights) one group shows at some time: its vertices
     /// are at sum_k weight[k] * frame[k] of local_frames.
-    /// Up to 2 output frames (motion blur) × (a blend's continuation, up to 4
+    /// Up to 2 output frames (motion blur) × (a blend's continuation, up to 5
     /// terms, and the new piece).
     struct Mix {
         int n = 0;
-        int32_t frame[10];
-        float weight[10];
+        int32_t frame[12];
+        float weight[12];
         void add(int32_t f, float w);
     };
     /// What evaluate blends at t: one Mix per group of the instance's template.
@@ -159,10 +159,14 @@ struct EvaluatorTemplate {
 
 /// Seam weights for one template: per vertex, each group within `band` metres
 /// along mesh edges (multi-source Dijkstra from every group), weighted by
-/// 1 − 3s² + 2s³ with s = distance/band, normalised; at most 4 groups.
+/// 1 − 3s² + 2s³ with s = distance/band, normalised; at most 4 groups. A group
+/// flagged still (`still`, per group; empty = none) lends its frames to no
+/// other group's vertices: it shows the same pose whatever it plays, so its
+/// frames would only replay its neighbours at other times.
 PlanEvaluator::SeamWeights compute_seam_weights(const MeshAnimation& anim,
                                                 const std::vector<int32_t>& group_of_vertex,
-                                                int num_groups, float band);
+                                                int num_groups, float band,
+                                                const std::vector<uint8_t>& still = {});
 
 /// DESIGN.md "Metrics". Per-vertex metrics (acceleration, pops, seam stretch,
 /// foot sliding) are averaged over an evenly spaced sample of at most

@@ -1,8 +1,10 @@
 // Seam coupling of the layered method (issue 12): when neighbouring groups
-// show different source frames, the edges across their seam stretch. The
-// walks of an instance's groups are searched one after another; each later
-// group pays, per output frame, for the stretch its frame would cause against
-// the frames the groups before it already show there.
+// show different source frames, the edges across their seam may take lengths
+// the source never shows. The walks of an instance's groups are searched one
+// after another; each later group pays, per output frame, for the seam
+// stretch its frame would cause against the frames the groups before it
+// already show there, measured as the metric measures it (DESIGN.md) on the
+// positions the evaluator blends across the seam band.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -11,11 +13,12 @@
 
 namespace synth::detail {
 
-std::vector<SeamCoupling> seam_couplings(const TemplateMotion& tm, const float* X, int num_groups, int max_edges) {
+std::vector<SeamCoupling> seam_couplings(const TemplateMotion& tm, const float* X, int num_groups,
+                                         const PlanEvaluator::SeamWeights& seams, int max_edges) {
     std::vector<SeamCoupling> out;
     const MeshAnimation& a = *tm.anim;
     const int N = a.num_vertices, F = a.num_frames;
-    if (num_groups < 2 || int(tm.group_of_vertex.size()) != N || !X) return out;
+    if (num_groups < 2 || int(tm.group_of_vertex.size()) != N || !X || seams.offsets.size() != size_t(N) + 1) return out;
     // Seam edges per pair of groups (g < h), deduplicated.
     std::vector<std::array<int32_t, 2>> edges;
     for (const auto& t : a.triangles)
@@ -25,6 +28,18 @@ std::vector<SeamCoupling> seam_couplings(const TemplateMotion& tm, const float* 
         }
     std::sort(edges.begin(), edges.end());
     edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+    auto at = [&](int f, int v) { return X + (size_t(f) * size_t(N) + size_t(v)) * 3; };
+    // The weight of group `g` at vertex v as the evaluator blends it, where
+    // only g and h play apart: the other groups' share goes with v's own group.
+    auto weight_of = [&](int v, int g, int h) {
+        float wg = 0.0f, wh = 0.0f, rest = 0.0f;
+        for (int32_t k = seams.offsets[size_t(v)]; k < seams.offsets[size_t(v) + 1]; ++k) {
+            int32_t grp = seams.groups[size_t(k)];
+            float w = seams.weights[size_t(k)];
+            (grp == g ? wg : grp == h ? wh : rest) += w;
+        }
+        return tm.group_of_vertex[size_t(v)] == g ? wg + rest : wg;
+    };
     for (int g = 0; g < num_groups; ++g)
         for (int h = g + 1; h < num_groups; ++h) {
             std::vector<std::array<int32_t, 2>> pair;  // (vertex of g, vertex of h)
@@ -34,36 +49,46 @@ std::vector<SeamCoupling> seam_couplings(const TemplateMotion& tm, const float* 
                 else if (ge == h && he == g) pair.push_back({e[1], e[0]});
             }
             if (pair.empty()) continue;
-            // Evenly spaced probe of the seam's edges.
+            // Evenly spaced probe of the seam's edges. With g at frame q and h at
+            // frame r an edge (u, v) is U_q + V_r: U_q = w_u·X_q(u) − w_v·X_q(v)
+            // (w: g's weights), V_r the same with h's weights and frame r.
             const size_t take = std::min(pair.size(), size_t(std::max(1, max_edges)));
-            std::vector<std::array<int32_t, 2>> probe(take);
-            std::vector<float> rest(take);
+            struct Probe {
+                std::vector<float> U, V;  // F by 3
+                float lo = 1e30f, hi = 0.0f, rest = 1e-6f;
+            };
+            std::vector<Probe> probe(take);
             for (size_t k = 0; k < take; ++k) {
-                probe[k] = pair[k * pair.size() / take];
-                const float *p = X + size_t(probe[k][0]) * 3, *q = X + size_t(probe[k][1]) * 3;
-                float len = std::sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2]));
-                rest[k] = std::max(len, 1e-6f);
+                const int u = pair[k * pair.size() / take][0], v = pair[k * pair.size() / take][1];
+                const float ug = weight_of(u, g, h), vg = weight_of(v, g, h);
+                Probe& p = probe[k];
+                p.U.resize(size_t(F) * 3), p.V.resize(size_t(F) * 3);
+                for (int f = 0; f < F; ++f) {
+                    const float *xu = at(f, u), *xv = at(f, v);
+                    float len = 0.0f;
+                    for (int c = 0; c < 3; ++c) {
+                        p.U[size_t(f) * 3 + c] = ug * xu[c] - vg * xv[c];
+                        p.V[size_t(f) * 3 + c] = (1.0f - ug) * xu[c] - (1.0f - vg) * xv[c];
+                        len += (xu[c] - xv[c]) * (xu[c] - xv[c]);
+                    }
+                    len = std::sqrt(len);
+                    if (f == 0) p.rest = std::max(len, 1e-6f);
+                    p.lo = std::min(p.lo, len), p.hi = std::max(p.hi, len);
+                }
             }
             SeamCoupling c;
             c.g = g, c.h = h, c.F = F;
             c.stretch.assign(size_t(F) * size_t(F), 0.0f);
-            // Where g shows frame q and h frame r, each seam vertex sits where
-            // its own group puts it: the edge moves by about how far each end
-            // is from where the other group's frame would put it.
-            auto moved = [&](int v, int q, int r) {
-                const float *p = X + (size_t(q) * size_t(N) + size_t(v)) * 3, *s = X + (size_t(r) * size_t(N) + size_t(v)) * 3;
-                return std::sqrt((p[0] - s[0]) * (p[0] - s[0]) + (p[1] - s[1]) * (p[1] - s[1]) + (p[2] - s[2]) * (p[2] - s[2]));
-            };
             for (int q = 0; q < F; ++q)
-                for (int r = q + 1; r < F; ++r) {
-                    double sum = 0;
-                    for (size_t k = 0; k < take; ++k) {
-                        double d = 0.5 * (moved(probe[k][0], q, r) + moved(probe[k][1], q, r)) / rest[k];
-                        sum += d * d;
+                for (int r = 0; r < F; ++r) {
+                    float worst = 0.0f;
+                    for (const Probe& p : probe) {
+                        const float *U = p.U.data() + size_t(q) * 3, *V = p.V.data() + size_t(r) * 3;
+                        float x = U[0] + V[0], y = U[1] + V[1], z = U[2] + V[2];
+                        float len = std::sqrt(x * x + y * y + z * z);
+                        worst = std::max(worst, std::max({0.0f, len - p.hi, p.lo - len}) / p.rest);
                     }
-                    float v = float(std::sqrt(sum / double(take)));
-                    c.stretch[size_t(q) * F + r] = v;
-                    c.stretch[size_t(r) * F + q] = v;
+                    c.stretch[size_t(q) * F + r] = worst;
                 }
             out.push_back(std::move(c));
         }

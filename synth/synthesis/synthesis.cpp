@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <memory>
 
 #include "base/error.h"
 #include "base/hash.h"
@@ -201,9 +202,14 @@ bool compute_viable(GroupPrep& g, int m) {
     return false;
 }
 
-// Cost per unit of seam stretch (relative to rest length) per output frame,
-// in E's units: a 10 % stretch weighs like a 0.2 mismatch of the arrow.
-constexpr float SEAM_WEIGHT = 2.0f;
+// Cost per unit of seam stretch (how far a seam edge leaves its source range,
+// relative to rest length) per output frame, in E's units: a 5 % stretch
+// weighs like a full mismatch of the arrow, so the groups keep to frames
+// whose seams the source could show.
+constexpr float SEAM_WEIGHT = 20.0f;
+
+// The beam of the DP over the whole output, in multiples of SynthesisOptions::beam.
+constexpr int WHOLE_BEAM_FACTOR = 4;
 
 struct TemplatePrep {
     std::vector<GroupPrep> groups;
@@ -299,14 +305,27 @@ constexpr float POP_LIMIT = 1.8f;
 
 // Blend per edge of `out` (−1 − k_max: no blend up to the longest keeps the
 // jump under the bound), from Eq. 1's length upwards.
+// With `whole` (layered, the seam band carrying the group onto its
+// neighbours), a blend must also keep the whole mesh's a_t under the bound.
 std::vector<std::vector<int32_t>> fit_blends(const std::vector<std::vector<LayerEdge>>& out,
-                                             const detail::BlendFitter& fitter, int F) {
+                                             const detail::BlendFitter& fitter, int F,
+                                             const detail::BlendFitter* whole = nullptr) {
     const int k_max = std::clamp(F / 2, 1, MAX_BLEND);
     std::vector<std::vector<int32_t>> blend(static_cast<size_t>(F));
     for (int p = 0; p < F; ++p)
         for (const LayerEdge& e : out[size_t(p)]) {
             // A loop's own wrap is fitted too: its seam may be a small jump.
             int k = e.to == p + 1 ? 0 : fitter.fit(p, e.to, e.blend_frames, k_max, POP_LIMIT);
+            // Both bounds: each fit is the shortest from its floor, so step the
+            // floor up to the longer until both agree.
+            for (int guard = 0; whole && k >= 0 && e.to != p + 1 && guard < 2 * MAX_BLEND; ++guard) {
+                int kw = whole->fit(p, e.to, k, k_max, POP_LIMIT);
+                if (kw == k || kw < 0) {
+                    k = kw;
+                    break;
+                }
+                k = fitter.fit(p, e.to, kw, k_max, POP_LIMIT);
+            }
             // Unfit: if the graph must admit it, the longest blend pops least.
             blend[size_t(p)].push_back(k >= 0 ? k : -1 - k_max);
         }
@@ -362,6 +381,17 @@ bool add_turn(std::vector<std::vector<LayerEdge>>& out, std::vector<uint8_t>& al
     return true;
 }
 
+// Per group: the weight its motion has at each vertex as the evaluator blends
+// the seam band (1 inside the group away from its seams, 0 far outside).
+std::vector<std::vector<float>> group_influence(const PlanEvaluator::SeamWeights& sw, int N, int S) {
+    std::vector<std::vector<float>> w(size_t(S), std::vector<float>(size_t(N), 0.0f));
+    if (sw.offsets.size() != size_t(N) + 1) return {};
+    for (int v = 0; v < N; ++v)
+        for (int32_t k = sw.offsets[size_t(v)]; k < sw.offsets[size_t(v) + 1]; ++k)
+            if (sw.groups[size_t(k)] >= 0 && sw.groups[size_t(k)] < S) w[size_t(sw.groups[size_t(k)])][size_t(v)] += sw.weights[size_t(k)];
+    return w;
+}
+
 // The CSR edges of g: the natural step and every transition whose blend fits
 // in a piece of m frames (all of them when `any_blend`).
 void build_edges(GroupPrep& g, const std::vector<std::vector<LayerEdge>>& out,
@@ -390,7 +420,7 @@ void build_edges(GroupPrep& g, const std::vector<std::vector<LayerEdge>>& out,
 }
 
 GroupPrep prepare_group(const TemplateMotion& tm, const Layer& layer, float weight, float speed_ref, float beta,
-                        int min_piece, const float* X) {
+                        int min_piece, const float* X, const std::vector<float>* influence = nullptr) {
     GroupPrep g;
     g.layer = &layer;
     g.F = layer.num_frames;
@@ -414,7 +444,11 @@ GroupPrep prepare_group(const TemplateMotion& tm, const Layer& layer, float weig
                  " frames (the clip is short or does not loop); playing it from late frames back to early ones "
                  "with a blended turn instead");
         }
-        blend = fit_blends(out, fitter, g.F);
+        std::unique_ptr<detail::BlendFitter> whole;
+        if (influence && layer.responds)
+            whole = std::make_unique<detail::BlendFitter>(X, tm.anim->num_vertices, g.F, layer.loops, layer.vertices, 128,
+                                                          influence);
+        blend = fit_blends(out, fitter, g.F, whole.get());
         std::vector<int32_t> fitted;  // blends of the jumps that fit (unfit ones are < 0)
         for (int p = 0; p < g.F; ++p)
             for (size_t k = 0; k < out[size_t(p)].size(); ++k)
@@ -483,11 +517,30 @@ struct Objective {
         if (seam) c += seam[size_t(t) * size_t(g->F) + size_t(q)];
         return c;
     }
+    // Layered: the seam cost of a jump's blend, entered at output frame t from
+    // source frame p. While it blends, the group shows its outgoing motion
+    // fading out beside the new piece; a seam edge then lies between where
+    // each would put it, so the outgoing frames must suit the neighbours too
+    // (weighted by how much of them is shown).
+    float blend_seam(int p, int k, int t) const {
+        if (!seam || k <= 0) return 0.0f;
+        const int F = g->F, frames = int(target->size());
+        float c = 0.0f;
+        for (int j = 0; j < k && t + j < frames; ++j) {
+            int f = p + 1 + j;
+            f = g->layer->loops ? f % F : std::min(f, F - 1);
+            c += blend_weight(j, k) * seam[size_t(t + j) * size_t(F) + size_t(f)];
+        }
+        return c;
+    }
+    float edge_cost(int p, int32_t k, int t) const {
+        return g->e_jump[size_t(k)] ? g->e_cost[size_t(k)] + blend_seam(p, g->e_blend[size_t(k)], t) : g->e_cost[size_t(k)];
+    }
     float step(int p, int q, int t) const {
         float ec = beta;  // naive loops may jump without an edge
         for (int32_t k = g->e_start[size_t(p)]; k < g->e_start[size_t(p) + 1]; ++k)
             if (g->e_to[size_t(k)] == q) {
-                ec = g->e_cost[size_t(k)];
+                ec = edge_cost(p, k, t);
                 break;
             }
         return ec + node(q, t);
@@ -589,6 +642,7 @@ float improve_window(const Objective& obj, std::vector<int32_t>& w, int t0, int 
         const int32_t* e_start = obj.g->e_start.data();
         const int32_t* e_to = obj.g->e_to.data();
         const float* e_cost = obj.g->e_cost.data();
+        const bool has_seam = obj.seam != nullptr;
         uint32_t* stamp = s.stamp.data();
         int32_t* slot_of = s.slot.data();
         int32_t lo = s.level_at[size_t(i)], hi = s.level_at[size_t(i) + 1];
@@ -599,7 +653,7 @@ float improve_window(const Objective& obj, std::vector<int32_t>& w, int t0, int 
                 int32_t to = e_to[ei];
                 int32_t age = obj.g->next_age(cur.age, ei);
                 if (age == 0) continue;
-                float c = cur.cost + e_cost[ei];
+                float c = cur.cost + (has_seam ? obj.edge_cost(cur.node, ei, t) : e_cost[ei]);
                 // Costs are non-negative: a prefix already as bad as the current window cannot win.
                 if (c >= bound) continue;
                 if (s.node_stamp[size_t(to)] != s.epoch) {
@@ -719,7 +773,7 @@ void initial_walk(const Objective& obj, int start, std::vector<int32_t>& w) {
         float best_c = INF;
         for (int32_t k = g.e_start[size_t(p)]; k < g.edges_end(p, age); ++k) {
             if (g.next_age(age, k) == 0) continue;
-            float c = g.e_cost[size_t(k)] + obj.node(g.e_to[size_t(k)], int(t));
+            float c = obj.edge_cost(p, k, int(t)) + obj.node(g.e_to[size_t(k)], int(t));
             if (c < best_c) {
                 best_c = c;
                 best = g.e_to[size_t(k)];
@@ -884,7 +938,7 @@ float exact_walk(const Objective& obj, std::vector<int32_t>& w) {
                     int na = g.next_age(a, k);
                     if (na == 0) continue;
                     int to = g.e_to[size_t(k)];
-                    float c = c0 + g.e_cost[size_t(k)] + obj.node(to, t);
+                    float c = c0 + obj.edge_cost(p, k, t) + obj.node(to, t);
                     size_t st = id(to, na);
                     if (c < next[st]) {
                         next[st] = c;
@@ -1032,7 +1086,10 @@ InstancePlan synthesize_instance(const Context& ctx, int index, uint64_t seed,
         } else {
             // One beam search over the whole output from the chosen start (the
             // greedy walk stays in the beam), then windowed replacements.
-            if (n > 2 && o.beam > 0) improve_window(obj, w, 0, n - 1, true, o.beam, o.good_enough, scratch);
+            // The whole-output pass is one DP: a wider beam there costs little
+            // beside the windows and keeps E within 2 % of the exact optimum.
+            if (n > 2 && o.beam > 0)
+                improve_window(obj, w, 0, n - 1, true, WHOLE_BEAM_FACTOR * o.beam, o.good_enough, scratch);
             hill_climb(obj, w, attempts, o.window, o.beam, o.good_enough, nullptr, grng, scratch);
         }
         e1 += plain.energy(w) * g.weight;
@@ -1051,6 +1108,36 @@ InstancePlan synthesize_instance(const Context& ctx, int index, uint64_t seed,
     } else if (tm.dynamic && o.foot_lock && o.method != Method::naive && req.root_path.size() >= 2 &&
                !prep.advance.empty()) {
         lock_feet(ip.root_path, contact_walk, prep.advance, prep.lock_window);
+    }
+    // Layered: each group was searched against the groups before it only. A
+    // second pass searches each responding group again against the final
+    // walks of all its neighbours (the current walk stays in the beam, so no
+    // group's E rises): a group early in the order now makes room for the
+    // seams of the ones after it.
+    if (o.method == Method::layered && !prep.couplings.empty() && !loco && !prev) {
+        double e_all = 0;
+        for (size_t gi = 0; gi < prep.groups.size(); ++gi) {
+            const GroupPrep& g = prep.groups[gi];
+            std::vector<int32_t> avoid_walk;
+            if (avoid) {
+                avoid_walk = (*avoid)[gi];
+                avoid_walk.resize(size_t(n), -1);
+            }
+            Objective obj{&g, &walk_target, avoid ? &avoid_walk : nullptr, o.alpha, o.beta, o.repel};
+            std::vector<std::vector<int32_t>> others = done;
+            others[gi].clear();
+            detail::seam_costs(prep.couplings, int(gi), others, SEAM_WEIGHT, g.F, n, seam);
+            if (!seam.empty()) obj.seam = seam.data();
+            Objective plain = obj;
+            plain.avoid = nullptr;
+            if (g.layer->responds && o.method != Method::naive && !seam.empty() && n > 2 && o.beam > 0) {
+                std::vector<int32_t>& wg = done[gi];
+                if (improve_window(obj, wg, 0, n - 1, true, WHOLE_BEAM_FACTOR * o.beam, o.good_enough, scratch) > 0.0f)
+                    ip.groups[gi] = encode_walk(g, wg, false);
+            }
+            e_all += plain.energy(done[gi]) * g.weight;
+        }
+        e1 = e_all;
     }
     if (o.method == Method::layered) harmonize_blends(ip);
     ip.energy_initial = float(e0);
@@ -1094,11 +1181,17 @@ Plan synthesize(const std::vector<TemplateMotion>& templates, const std::vector<
             if (tm.dynamic) in_place = in_place_positions(*tm.anim);
             X = tm.dynamic ? in_place.data() : tm.anim->positions.data();
         }
+        PlanEvaluator::SeamWeights seams;
+        std::vector<std::vector<float>> influence;
+        if (options.method == Method::layered && S > 1) {
+            seams = detail::template_seam_weights(tm, options.method, options.seam_band);
+            if (X) influence = group_influence(seams, tm.anim->num_vertices, S);
+        }
         for (int g = 0; g < S; ++g) {
             const Layer& layer = layer_for(tm, options.method, g);
             float share = group_share(tm, options.method, g);
-            tp.groups.push_back(
-                prepare_group(tm, layer, share, options.speed_ref_mps, options.beta, options.min_piece, X));
+            tp.groups.push_back(prepare_group(tm, layer, share, options.speed_ref_mps, options.beta, options.min_piece, X,
+                                              influence.empty() ? nullptr : &influence[size_t(g)]));
             if (tp.groups.back().pops && layer.responds)
                 warn(tm.anim->source_name, ": group ", g, " of ", S, " has no walk whose transitions all stay under ",
                      POP_LIMIT, "x the clip's natural acceleration; transitions may pop (a longer or looping source helps)");
@@ -1110,7 +1203,7 @@ Plan synthesize(const std::vector<TemplateMotion>& templates, const std::vector<
             // About a gait cycle: short clips are one or two cycles.
             tp.lock_window = std::clamp(tm.anim->num_frames, 8, 48);
         }
-        if (options.method == Method::layered && S > 1) tp.couplings = detail::seam_couplings(tm, X, S);
+        if (options.method == Method::layered && S > 1) tp.couplings = detail::seam_couplings(tm, X, S, seams);
         ctx.preps.push_back(std::move(tp));
     }
     for (const InstanceRequest& r : requests)
@@ -1184,8 +1277,12 @@ GroupPrep prepare_for_check(const TemplateMotion& tm, const SynthesisOptions& o,
         if (tm.dynamic && in_place.empty()) in_place = in_place_positions(*tm.anim);
         X = tm.dynamic ? in_place.data() : tm.anim->positions.data();
     }
+    std::vector<std::vector<float>> influence;
+    const int S = group_count(tm, o.method);
+    if (o.method == Method::layered && S > 1 && X)
+        influence = group_influence(detail::template_seam_weights(tm, o.method, o.seam_band), tm.anim->num_vertices, S);
     return prepare_group(tm, layer_for(tm, o.method, group), group_share(tm, o.method, group), o.speed_ref_mps, o.beta,
-                         o.min_piece, X);
+                         o.min_piece, X, influence.empty() ? nullptr : &influence[size_t(group)]);
 }
 
 }  // namespace
@@ -1229,16 +1326,20 @@ OptimalityGap optimality_gap(const std::vector<TemplateMotion>& templates, const
             for (int g = 0; g < S; ++g) gp.push_back(prepare_for_check(tm, o, g, in_place[size_t(ip.template_index)]));
             if (o.method == Method::layered && S > 1 && has_positions(*tm.anim))
                 couplings[size_t(ip.template_index)] = detail::seam_couplings(
-                    tm, tm.dynamic ? in_place[size_t(ip.template_index)].data() : tm.anim->positions.data(), S);
+                    tm, tm.dynamic ? in_place[size_t(ip.template_index)].data() : tm.anim->positions.data(), S,
+                    detail::template_seam_weights(tm, o.method, o.seam_band));
         }
         std::vector<Vec3f> target = request_target(tm, requests[i], o);
-        // The groups before each one hold their walks, as synthesis saw them.
-        std::vector<std::vector<int32_t>> before(ip.groups.size());
+        // Every other group holds its final walk (synthesis' second pass
+        // searched each group against all its neighbours).
+        std::vector<std::vector<int32_t>> walks(ip.groups.size());
+        for (size_t g = 0; g < ip.groups.size(); ++g) walks[g] = track_walk(ip.groups[g], o.frames);
         bool checked = false;
         for (size_t g = 0; g < ip.groups.size() && g < gp.size(); ++g) {
-            std::vector<int32_t> w = track_walk(ip.groups[g], o.frames);
-            detail::seam_costs(couplings[size_t(ip.template_index)], int(g), before, SEAM_WEIGHT, gp[g].F, o.frames, seam);
-            before[g] = w;
+            std::vector<int32_t> w = walks[g];
+            std::vector<std::vector<int32_t>> others = walks;
+            others[g].clear();
+            detail::seam_costs(couplings[size_t(ip.template_index)], int(g), others, SEAM_WEIGHT, gp[g].F, o.frames, seam);
             if (!gp[g].layer->responds) continue;
             Objective obj{&gp[g], &target, nullptr, o.alpha, o.beta, o.repel};
             if (!seam.empty()) obj.seam = seam.data();

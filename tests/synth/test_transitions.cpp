@@ -168,9 +168,7 @@ TEST_F(FlagCompare, NoTransitionPopsUnderATurningWind) {
     for (SynthMethod m : {SynthMethod::traditional, SynthMethod::layered}) {
         const PlanMetrics& pm = method(m).measures.metrics;
         EXPECT_LE(pm.pop_ratio, 2.0f) << to_string(m) << ": max over sampled instances";
-        // Issue 12 asks for 10 %; the sample flag's layered seams measure about 15 % (the
-        // quality table in BENCHMARKS.md), so this holds what is reached, not the target.
-        EXPECT_LE(pm.seam_stretch_max, 0.20f) << to_string(m);
+        EXPECT_LE(pm.seam_stretch_max, 0.10f) << to_string(m);
         EXPECT_GT(pm.transitions_per_instance, 1.0f) << to_string(m) << ": the walks do jump";
     }
 }
@@ -194,6 +192,39 @@ TEST_F(FlagCompare, ConstraintErrorNearTheOracle) {
         EXPECT_LE(gap, 0.02f) << m << ": the search is within 2 % of the exact optimum";
         EXPECT_TRUE(json[m]["oracle_ratio"].is_number()) << m;
     }
+}
+
+// The ground-truth composite (sample:composite, five strips swinging with
+// their own periods, one still, welded into one sheet): its layers play the
+// strips apart, so its seams and its whole-mesh pops are where layered
+// synthesis fails first (a group's jump carried onto its neighbours by the
+// seam band, neighbours showing frames whose seams the source never shows).
+TEST(Transitions, CompositeLayersNeitherPopNorTearTheirSeams) {
+    fs::path dir = fs::temp_directory_path() / ("bl_t12c_" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    fs::path scene = dir / "composite.toml";
+    std::ofstream(scene) << "version = 1\n[scene]\nname = \"t12c\"\nframes = 240\nfps = 24\nseed = 3\n"
+                            "[[template]]\nname = \"sheet\"\nsource = \"sample:composite?parts=5\"\n"
+                            "kind = \"stationary\"\n"
+                            "[[region]]\ntemplate = \"sheet\"\npolygon = [[-8, -8], [8, -8], [8, 8], [-8, 8]]\n"
+                            "count = 4\n"
+                            "[output]\nfolder = \""
+                         << (dir / "out").string() << "\"\n";
+    CompareOptions co;
+    co.max_sampled = 4;
+    CompareResult r = run_compare(scene, co);
+    fs::remove_all(dir);
+    bool seen = false;
+    for (const MethodResult& m : r.methods) {
+        if (m.method != SynthMethod::layered) continue;
+        seen = true;
+        const PlanMetrics& pm = m.measures.metrics;
+        EXPECT_GT(pm.transitions_per_instance, 2.0f) << "the strips' walks do part";
+        EXPECT_LE(pm.pop_ratio, 2.0f) << "max over sampled instances, whole mesh";
+        EXPECT_LE(pm.seam_stretch_max, 0.10f);
+    }
+    EXPECT_TRUE(seen);
 }
 
 // A 30-frame arm that swings once and never comes back (no loop, no frame
