@@ -77,7 +77,11 @@ Analysis compute(const MeshAnimation& anim, const AnalysisOptions& opt) {
     if (gopt.remove_root_motion && opt.kind == ObjectKind::unknown)
         info(anim.source_name, ": the centroid travels; motion graphs compare frames in place (root path and turn out)");
     a.root_motion_removed = gopt.remove_root_motion;
-    a.loops = gopt.loop == LoopMode::detect ? detect_loop(anim, 4.0f, gopt.remove_root_motion)
+    if (a.root_motion_removed) {
+        a.root = compute_root_motion(anim);
+        gopt.in_place = &a.root.in_place;
+    }
+    a.loops = gopt.loop == LoopMode::detect ? detect_loop(anim, 4.0f, gopt.remove_root_motion, gopt.in_place)
                                             : gopt.loop == LoopMode::loop;
     gopt.loop = a.loops ? LoopMode::loop : LoopMode::clamp;
     double graph_setup = since(t1);
@@ -175,6 +179,7 @@ Analysis analyze(const MeshAnimation& anim, const AnalysisOptions& options, cons
                 why = e.what();
             }
             if (ok) {
+                if (!cached.root.empty()) cached.root = root_motion_from_track(anim, std::move(cached.root.track));
                 cached.cache = CacheStatus::hit;
                 cached.seconds = {};
                 cached.seconds.cache = cached.seconds.total = since(t0);

@@ -14,6 +14,7 @@
 #include "analysis/metadata.h"
 #include "graph/motion_graph.h"
 #include "io/mesh_anim.h"
+#include "rootmotion/root_motion.h"
 #include "segment/segmentation.h"
 
 namespace synth {
@@ -56,6 +57,9 @@ struct Analysis {
     /// set for dynamic objects, and for objects of unknown kind whose centroid
     /// travels (see travels()).
     bool root_motion_removed = false;
+    /// With root_motion_removed: the root track, in-place frames, heading and
+    /// speeds, computed here once for every later stage (else empty).
+    RootMotion root;
     /// seg.num_groups layers; layer g covers the vertices of group g.
     std::vector<MotionGraph> layers;
     MotionGraph whole;

@@ -17,7 +17,8 @@ namespace synth {
 namespace {
 
 constexpr char MAGIC[8] = {'B', 'L', 'A', 'N', 'L', 'Y', 'S', '1'};
-constexpr uint32_t VERSION = 6;  // 6: segmentation keeps both S choices and the per-S evidence
+// 6: segmentation keeps both S choices and the per-S evidence. 7: the root track (RootMotion).
+constexpr uint32_t VERSION = 7;
 constexpr size_t HEADER = 8 + 4 + 4 + 8 + 8 + 8;
 
 using Writer = BinaryWriter;
@@ -107,6 +108,7 @@ std::string encode_analysis(const Analysis& a, const std::string& key) {
     w.pod(int32_t(a.metadata_origin));
     w.pod(uint8_t(a.loops));
     w.pod(uint8_t(a.root_motion_removed));
+    w.vec(a.root.track);
     w.pod(uint64_t(a.layers.size()));
     for (const auto& g : a.layers) put_graph(w, g);
     put_graph(w, a.whole);
@@ -198,6 +200,9 @@ bool decode_analysis(const std::string& bytes, const std::string& key, Analysis&
         a.metadata_origin = MetadataOrigin(origin);
         a.loops = r.pod<uint8_t>() != 0;
         a.root_motion_removed = r.pod<uint8_t>() != 0;
+        // The rest of RootMotion follows from the track and the clip (analyze() fills it in).
+        a.root.track = r.vec<RootPose>();
+        if (!a.root.track.empty() && a.root.track.size() != size_t(a.num_frames)) throw Truncated();
         uint64_t layers = r.pod<uint64_t>();
         if (layers != uint64_t(std::max(0, s.num_groups))) throw Truncated();
         for (uint64_t i = 0; i < layers; ++i) a.layers.push_back(get_graph(r));

@@ -167,7 +167,7 @@ int run_analyze(AnalyzeArgs& a) {
     j["kind"] = to_string(opt.kind);
     {
         // Facing and walking speed read from the motion (rootmotion/gait.h).
-        Gait gait = estimate_gait(anim);
+        Gait gait = r.root.empty() ? estimate_gait(anim) : estimate_gait(anim, r.root);
         j["forward"] = {std::cos(gait.heading), 0.0, -std::sin(gait.heading)};
         j["natural_speed"] = gait.natural_speed;
         j["ground_contact"] = gait.contact;

@@ -24,11 +24,14 @@ inline int frame_at(int i, int nf, bool loops) {
 // synthesis plays a dynamic source in (rootmotion/root_motion.h).
 class Frames {
 public:
-    Frames(const MeshAnimation& anim, bool remove_root_motion) : m_anim(&anim) {
-        if (remove_root_motion) m_in_place = in_place_positions(anim);
+    Frames(const MeshAnimation& anim, bool remove_root_motion, const std::vector<float>* in_place = nullptr)
+        : m_anim(&anim) {
+        if (remove_root_motion && in_place) m_given = in_place->data();
+        else if (remove_root_motion) m_in_place = in_place_positions(anim);
     }
+    Frames(const MeshAnimation& anim, const GraphOptions& o) : Frames(anim, o.remove_root_motion, o.in_place) {}
     const float* frame(int f) const {
-        const float* base = m_in_place.empty() ? m_anim->positions.data() : m_in_place.data();
+        const float* base = m_given ? m_given : m_in_place.empty() ? m_anim->positions.data() : m_in_place.data();
         return base + size_t(f) * m_anim->num_vertices * 3;
     }
     Vec3f vertex(int f, int v) const {
@@ -37,11 +40,12 @@ public:
     }
     int num_frames() const { return m_anim->num_frames; }
     int num_vertices() const { return m_anim->num_vertices; }
-    bool in_place() const { return !m_in_place.empty(); }
+    bool in_place() const { return m_given || !m_in_place.empty(); }
 
 private:
     const MeshAnimation* m_anim;
-    std::vector<float> m_in_place;  // empty: the source's positions
+    std::vector<float> m_in_place;  // empty: the source's positions (or m_given's)
+    const float* m_given = nullptr;  // in-place frames computed by the caller
 };
 
 // Central-difference velocity of vertex v at frame f, per frame. At the ends of
@@ -416,9 +420,9 @@ void check_graph_frames(const MeshAnimation& anim) {
              " (trim or subsample the clip)");
 }
 
-bool detect_loop(const MeshAnimation& anim, float factor, bool remove_root_motion) {
+bool detect_loop(const MeshAnimation& anim, float factor, bool remove_root_motion, const std::vector<float>* in_place) {
     if (anim.num_frames < 3) return false;
-    return loops_by_distance(Frames(anim, remove_root_motion), factor);
+    return loops_by_distance(Frames(anim, remove_root_motion, in_place), factor);
 }
 
 MotionGraph build_motion_graph(const MeshAnimation& anim, const std::vector<int32_t>& vertices,
@@ -434,7 +438,7 @@ MotionGraph build_motion_graph(const MeshAnimation& anim, const std::vector<int3
     for (int32_t v : *verts)
         if (v < 0 || v >= anim.num_vertices)
             fail(Exit::internal, FileLoc{anim.source_name}, "vertex ", v, " out of range");
-    const Frames x(anim, options.remove_root_motion);
+    const Frames x(anim, options);
     bool loops = resolve_loop(x, options);
     Workspace ws;
     Gram G;
@@ -456,7 +460,7 @@ std::vector<MotionGraph> build_layers(const MeshAnimation& anim, const std::vect
                  num_groups - 1);
         members[g].push_back(v);
     }
-    const Frames x(anim, options.remove_root_motion);
+    const Frames x(anim, options);
     bool loops = resolve_loop(x, options);
     std::vector<MotionGraph> layers;
     Workspace ws;
@@ -478,7 +482,7 @@ double brute_force_cost(const MeshAnimation& anim, const std::vector<int32_t>& v
         verts.resize(anim.num_vertices);
         std::iota(verts.begin(), verts.end(), 0);
     }
-    const Frames x(anim, options.remove_root_motion);
+    const Frames x(anim, options);
     double sum = 0;
     for (int k = -options.window; k <= options.window; ++k) {
         int a = frame_at(p + k, nf, loops), b = frame_at(q + k, nf, loops);

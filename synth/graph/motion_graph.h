@@ -67,6 +67,10 @@ struct GraphOptions {
     /// walking a curve): their frames repeat only once the root's path and turn
     /// are taken out, and synthesis puts a path back in.
     bool remove_root_motion = false;
+    /// With remove_root_motion: the in-place frames (F by N by 3) the analysis
+    /// already computed (RootMotion::in_place), so no stage extracts them again;
+    /// nullptr = computed here. Not part of any cache key: it is a function of the clip.
+    const std::vector<float>* in_place = nullptr;
 };
 
 struct Transition {
@@ -120,7 +124,8 @@ struct MotionGraph {
 /// request), i.e. the last frame is about "one step away" from the first. In
 /// place, the seam may also measure against the mean of the two steps beside
 /// it (a travelling body's in-place steps are uneven).
-bool detect_loop(const MeshAnimation& anim, float factor = 4.0f, bool remove_root_motion = false);
+bool detect_loop(const MeshAnimation& anim, float factor = 4.0f, bool remove_root_motion = false,
+                 const std::vector<float>* in_place = nullptr);
 
 /// Build one motion graph over a vertex subset (empty = all vertices).
 /// @param[in] anim      F frames of N vertices

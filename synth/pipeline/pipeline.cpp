@@ -56,18 +56,6 @@ MeshAnimation load_template_source(const TemplateDesc& t) {
     }
 }
 
-// Authored travel direction and top speed of a dynamic source, from its root track.
-void root_speed_and_heading(const MeshAnimation& anim, float& top_speed, float& heading) {
-    std::vector<RootPose> root = extract_root_motion(anim);
-    top_speed = 0;
-    heading = 0;
-    if (root.size() < 2) return;
-    for (size_t f = 1; f < root.size(); ++f)
-        top_speed = std::max(top_speed, float(std::hypot(root[f].x - root[f - 1].x, root[f].z - root[f - 1].z) * anim.fps));
-    // The heading the in-place motion faces (in_place_positions).
-    heading = authored_heading(root);
-}
-
 Vec3f rotate_y(const Vec3d& v, double angle) {
     double c = std::cos(angle), s = std::sin(angle);
     return {float(c * v[0] + s * v[2]), float(v[1]), float(-s * v[0] + c * v[2])};
@@ -104,6 +92,7 @@ TemplateMotion motion_from_analysis(const MeshAnimation& anim, const Analysis& a
     TemplateMotion m;
     m.anim = &anim;
     m.dynamic = dynamic;
+    if (dynamic) m.root = &a.root;  // analysis computed it (kind dynamic removes root motion)
     m.metadata = a.metadata;
     m.group_of_vertex = a.seg.group_of_vertex;
     std::vector<std::vector<int32_t>> members(size_t(a.num_groups()));
@@ -217,7 +206,6 @@ std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_
         std::filesystem::path cache;
         if (opt.analysis_cache) cache = ps->out_dir / "cache" / (td.name + ".analysis");
         st.analysis = analyze(st.anim, ao, cache);
-        if (td.kind == TemplateKind::dynamic) root_speed_and_heading(st.anim, st.max_speed_mps, st.authored_heading);
     }
     for (int i = 0; i < T; ++i)
         ps->motions.push_back(motion_from_analysis(ps->templates[size_t(i)].anim, ps->templates[size_t(i)].analysis,
@@ -229,8 +217,8 @@ std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_
         if (td.kind != TemplateKind::dynamic) continue;
         float fw[2] = {0.0f, 0.0f};
         if (td.forward) fw[0] = float((*td.forward)[0]), fw[1] = float((*td.forward)[2]);
-        ps->motions[size_t(i)].gait =
-            estimate_gait(ps->templates[size_t(i)].anim, fw, float(td.natural_speed.value_or(0.0)));
+        const SceneTemplate& st = ps->templates[size_t(i)];
+        ps->motions[size_t(i)].gait = estimate_gait(st.anim, st.analysis.root, fw, float(td.natural_speed.value_or(0.0)));
         crowd[size_t(i)] = {ps->motions[size_t(i)].gait, ps->templates[size_t(i)].anim.fps,
                             ps->templates[size_t(i)].anim.num_frames, true};
         ps->templates[size_t(i)].authored_heading = ps->motions[size_t(i)].gait.heading;

@@ -35,9 +35,8 @@ struct PipelineOptions {
 struct SceneTemplate {
     MeshAnimation anim;
     Analysis analysis;
-    /// Dynamic templates: top ground speed of the source's root (m/s), and the
-    /// heading it walks along as authored (radians, RootPose convention).
-    float max_speed_mps = 0.0f;
+    /// Dynamic templates: the heading the gait walks along (Gait::heading: the
+    /// scene's forward or the estimate; radians, RootPose convention).
     float authored_heading = 0.0f;
 };
 

@@ -6,6 +6,8 @@
 #include <cstdlib>
 #include <numeric>
 
+#include "base/error.h"
+
 namespace synth {
 namespace {
 
@@ -102,12 +104,15 @@ void fill_extents(Gait& g, const std::vector<float>& X, size_t count) {
 
 }  // namespace
 
-Gait estimate_gait(const MeshAnimation& anim) {
+Gait estimate_gait(const MeshAnimation& anim) { return estimate_gait(anim, compute_root_motion(anim)); }
+
+Gait estimate_gait(const MeshAnimation& anim, const RootMotion& motion) {
     Gait g;
     const int F = anim.num_frames, n = anim.num_vertices;
     if (F < 2 || n < 1) return g;
-    std::vector<RootPose> root = extract_root_motion(anim);
-    std::vector<float> X = in_place_positions(anim, root);
+    BL_CHECK(int(motion.track.size()) == F);
+    const std::vector<RootPose>& root = motion.track;
+    const std::vector<float>& X = motion.in_place;
     auto P = [&](int f, int v) { return X.data() + (size_t(f) * n + v) * 3; };
 
     // The ground: a low percentile of the per-frame lowest points (one vertex
@@ -235,8 +240,8 @@ Gait estimate_gait(const MeshAnimation& anim) {
     double net = std::hypot(root.back().x - root.front().x, root.back().z - root.front().z);
     if (net > 0.25 * size) {
         g.from_root_motion = true;
-        g.heading = authored_heading(root);
-        g.advance = root_advance(root);
+        g.heading = motion.heading;
+        g.advance = motion.advance;
         double s = 0;
         for (float a : g.advance) s += a;
         g.natural_speed = float(s / F * anim.fps);
@@ -247,12 +252,12 @@ Gait estimate_gait(const MeshAnimation& anim) {
     return g;
 }
 
-Gait estimate_gait(const MeshAnimation& anim, const float forward_xz[2], float natural_speed) {
-    Gait g = estimate_gait(anim);
+Gait estimate_gait(const MeshAnimation& anim, const RootMotion& root, const float forward_xz[2],
+                   float natural_speed) {
+    Gait g = estimate_gait(anim, root);
     if (forward_xz && (forward_xz[0] != 0.0f || forward_xz[1] != 0.0f)) {
         g.heading = std::atan2(-forward_xz[1], forward_xz[0]);
-        std::vector<float> X = in_place_positions(anim, extract_root_motion(anim));
-        fill_extents(g, X, X.size());
+        fill_extents(g, root.in_place, root.in_place.size());
     }
     if (natural_speed > 0.0f && !g.advance.empty()) {
         double s = 0;

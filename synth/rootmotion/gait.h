@@ -38,13 +38,17 @@ struct Gait {
     float width() const { return left - right; }
 };
 
-/// Facing, natural speed, per-frame advance and ground extents of a dynamic source.
+/// Facing, natural speed, per-frame advance and ground extents of a dynamic
+/// source, from its root motion as analysis computed it (Analysis::root).
+Gait estimate_gait(const MeshAnimation& anim, const RootMotion& root);
+/// For a clip without an analysis: estimate_gait(anim, compute_root_motion(anim)).
 Gait estimate_gait(const MeshAnimation& anim);
 
 /// The same with the scene's overrides applied: `forward` (x, z of a template-
 /// local direction, zero = keep the estimate) and `natural_speed` (source units
 /// per second, <= 0 = keep). A new speed rescales `advance`; a new forward
 /// recomputes the extents.
-Gait estimate_gait(const MeshAnimation& anim, const float forward_xz[2], float natural_speed);
+Gait estimate_gait(const MeshAnimation& anim, const RootMotion& root, const float forward_xz[2],
+                   float natural_speed);
 
 }  // namespace synth

@@ -42,6 +42,23 @@ std::vector<float> in_place_positions(const MeshAnimation& anim, const std::vect
 /// in_place_positions(anim, extract_root_motion(anim)).
 std::vector<float> in_place_positions(const MeshAnimation& anim);
 
+/// Everything later stages read about a source's root, computed once
+/// (analysis; its cache keeps `track`) and never again: synthesis, the
+/// evaluator, the metrics, the gait and the pipeline all take it from here.
+struct RootMotion {
+    std::vector<RootPose> track;  ///< per source frame (extract_root_motion)
+    std::vector<float> in_place;  ///< F by N by 3: in_place_positions(anim, track)
+    float heading = 0.0f;         ///< authored_heading(track): the heading the in-place motion faces
+    float top_speed = 0.0f;       ///< fastest ground speed of the root over one frame step, units per second
+    std::vector<float> advance;   ///< root_advance(track)
+    bool empty() const { return track.empty(); }
+};
+
+/// The root motion of `anim` from a track already extracted (a cache hit).
+RootMotion root_motion_from_track(const MeshAnimation& anim, std::vector<RootPose> track);
+/// root_motion_from_track(anim, extract_root_motion(anim)).
+RootMotion compute_root_motion(const MeshAnimation& anim);
+
 /// Ground distance the root of a dynamic source advances into each frame f
 /// from f − 1 (metres, the step's component along the heading, >= 0); entry 0
 /// is the wrap step F−1 → 0 (a loop) estimated from its neighbours.

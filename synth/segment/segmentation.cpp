@@ -90,7 +90,9 @@ Segmentation segment_animation(const MeshAnimation& anim, const SegmentOptions& 
     // Motion features read positions in place for a travelling body.
     std::vector<float> in_place;
     seg::MotionFrames x{anim.positions.data(), anim.num_vertices, anim.num_frames};
-    if (options.graph.remove_root_motion) {
+    if (options.graph.remove_root_motion && options.graph.in_place) {
+        x.data = options.graph.in_place->data();
+    } else if (options.graph.remove_root_motion) {
         in_place = in_place_positions(anim);
         x.data = in_place.data();
     }

@@ -122,7 +122,6 @@ int walk_frames_of(const InstancePlan& ip) {
 struct PlanEvaluator::TemplateData {
     int N = 0, F = 0, S = 1;
     const float* X = nullptr;     // F by N by 3 frames evaluated (in-place for dynamic)
-    std::vector<float> in_place;  // dynamic: the in-place motion (in_place_positions)
     std::vector<uint8_t> loops;   // per group
     SeamWeights seams;
     std::vector<std::vector<int32_t>> solo;  // per group: vertices shown by that group alone
@@ -143,11 +142,7 @@ PlanEvaluator::PlanEvaluator(const std::vector<TemplateMotion>& templates, const
         d->N = tm.anim->num_vertices;
         d->F = tm.anim->num_frames;
         d->S = detail::group_count(tm, method);
-        d->X = tm.anim->positions.data();
-        if (tm.dynamic) {
-            d->in_place = in_place_positions(*tm.anim, extract_root_motion(*tm.anim));
-            d->X = d->in_place.data();
-        }
+        d->X = tm.played_frames();
         for (int g = 0; g < d->S; ++g) d->loops.push_back(detail::layer_for(tm, method, g).loops);
         std::vector<int32_t> gov(size_t(d->N), 0);
         if (method == Method::layered) {

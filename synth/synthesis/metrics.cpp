@@ -52,8 +52,7 @@ float source_acceleration(const MeshAnimation& anim) {
 float natural_acceleration(const TemplateMotion& tm) {
     const MeshAnimation& A = *tm.anim;
     if (!tm.dynamic) return source_acceleration(A);
-    std::vector<float> src = in_place_positions(A, extract_root_motion(A));
-    return percentile99(acceleration_track(src.data(), A.num_frames, A.num_vertices));
+    return percentile99(acceleration_track(tm.played_frames(), A.num_frames, A.num_vertices));
 }
 
 std::vector<size_t> sampled_instances(size_t n, int max_sampled) {

@@ -17,6 +17,13 @@ namespace synth {
 using Method = SynthesisOptions::Method;
 using namespace detail;
 
+const RootMotion& TemplateMotion::root_motion() const {
+    if (!root || root->track.size() != size_t(anim ? anim->num_frames : -1))
+        fail(Exit::internal, FileLoc{anim ? anim->source_name : std::string()},
+             "synthesis: a dynamic template without its root motion (Analysis::root)");
+    return *root;
+}
+
 float blend_weight(int p, int k) {
     if (k <= 0) return 0.0f;
     // k + 1 intervals: the weight is 1 just before the blend and 0 just after
@@ -37,10 +44,7 @@ std::vector<int32_t> track_walk(const GroupTrack& track, int frames) {
 
 float reference_speed(const TemplateMotion& tm, float speed_ref_mps) {
     if (speed_ref_mps > 0.0f) return speed_ref_mps;
-    std::vector<RootPose> root = extract_root_motion(*tm.anim);
-    float top = 0.0f;
-    for (size_t f = 1; f < root.size(); ++f)
-        top = std::max(top, std::hypot(root[f].x - root[f - 1].x, root[f].z - root[f - 1].z) * tm.anim->fps);
+    float top = tm.root_motion().top_speed;
     return top > 1e-6f ? top : 1.0f;
 }
 
@@ -58,7 +62,7 @@ std::vector<Vec3f> group_metadata(const TemplateMotion& tm, const Layer& layer, 
         if (c.empty()) c.assign(size_t(F), Vec3f{0, 0, 0});
         return c;
     }
-    std::vector<RootPose> root = extract_root_motion(*tm.anim);
+    const std::vector<RootPose>& root = tm.root_motion().track;
     if (c.empty()) {
         // Without authored arrows, a creature's arrow is its own root velocity.
         c.assign(size_t(F), Vec3f{0, 0, 0});
@@ -72,7 +76,7 @@ std::vector<Vec3f> group_metadata(const TemplateMotion& tm, const Layer& layer, 
     }
     // Arrows of a dynamic source are seen from its in-place motion, which faces
     // the authored heading in every frame (in_place_positions).
-    float h_ref = authored_heading(root);
+    float h_ref = tm.root_motion().heading;
     for (int f = 0; f < F; ++f) {
         float d = root[size_t(f)].heading - h_ref;
         float cs = std::cos(d), sn = std::sin(d);
@@ -1084,16 +1088,12 @@ Plan synthesize(const std::vector<TemplateMotion>& templates, const std::vector<
         TemplatePrep tp;
         int S = group_count(tm, options.method);
         if (S < 1) fail(Exit::internal, FileLoc{}, "synthesis: template '", tm.anim->source_name, "' has no layers");
-        // Blends are fitted on the positions the evaluator plays (in place for
-        // a dynamic template); naive looping cuts and needs none.
-        std::vector<float> in_place;
+        // Blends are fitted on the positions the evaluator plays; naive looping
+        // cuts and needs none. Without positions (a caller that only walks graphs)
+        // blends stay Eq. 1's; so do a dynamic template's, whose planted feet a
+        // crossfade would slide.
         const float* X = nullptr;
-        // Without positions (a caller that only walks graphs) blends stay Eq. 1's;
-        // so do a dynamic template's, whose planted feet a crossfade would slide.
-        if (options.method != Method::naive && !tm.dynamic && has_positions(*tm.anim)) {
-            if (tm.dynamic) in_place = in_place_positions(*tm.anim);
-            X = tm.dynamic ? in_place.data() : tm.anim->positions.data();
-        }
+        if (options.method != Method::naive && !tm.dynamic && has_positions(*tm.anim)) X = tm.played_frames();
         for (int g = 0; g < S; ++g) {
             const Layer& layer = layer_for(tm, options.method, g);
             float share = group_share(tm, options.method, g);
@@ -1104,9 +1104,8 @@ Plan synthesize(const std::vector<TemplateMotion>& templates, const std::vector<
                      POP_LIMIT, "x the clip's natural acceleration; transitions may pop (a longer or looping source helps)");
         }
         if (tm.dynamic && tm.anim->num_frames >= 2) {
-            std::vector<RootPose> root = extract_root_motion(*tm.anim);
-            tp.advance = root_advance(root);
-            tp.contact_group = find_contact_group(tm, options.method, in_place_positions(*tm.anim, root));
+            tp.advance = tm.root_motion().advance;
+            tp.contact_group = find_contact_group(tm, options.method, tm.root_motion().in_place);
             // About a gait cycle: short clips are one or two cycles.
             tp.lock_window = std::clamp(tm.anim->num_frames, 8, 48);
         }
@@ -1178,12 +1177,9 @@ Plan synthesize(const std::vector<TemplateMotion>& templates, const std::vector<
 namespace {
 
 // One group prepared as synthesize() prepares it (blends fitted).
-GroupPrep prepare_for_check(const TemplateMotion& tm, const SynthesisOptions& o, int group, std::vector<float>& in_place) {
+GroupPrep prepare_for_check(const TemplateMotion& tm, const SynthesisOptions& o, int group) {
     const float* X = nullptr;
-    if (o.method != Method::naive && !tm.dynamic && has_positions(*tm.anim)) {
-        if (tm.dynamic && in_place.empty()) in_place = in_place_positions(*tm.anim);
-        X = tm.dynamic ? in_place.data() : tm.anim->positions.data();
-    }
+    if (o.method != Method::naive && !tm.dynamic && has_positions(*tm.anim)) X = tm.played_frames();
     return prepare_group(tm, layer_for(tm, o.method, group), group_share(tm, o.method, group), o.speed_ref_mps, o.beta,
                          o.min_piece, X);
 }
@@ -1192,8 +1188,7 @@ GroupPrep prepare_for_check(const TemplateMotion& tm, const SynthesisOptions& o,
 
 WalkOptimum optimal_walk(const TemplateMotion& tm, int group, const std::vector<Vec3f>& target, int start,
                          const SynthesisOptions& options) {
-    std::vector<float> in_place;
-    GroupPrep g = prepare_for_check(tm, options, group, in_place);
+    GroupPrep g = prepare_for_check(tm, options, group);
     Objective obj{&g, &target, nullptr, options.alpha, options.beta, options.repel};
     WalkOptimum r;
     r.walk.assign(size_t(options.frames), start);
@@ -1203,8 +1198,7 @@ WalkOptimum optimal_walk(const TemplateMotion& tm, int group, const std::vector<
 
 float walk_energy(const TemplateMotion& tm, int group, const std::vector<Vec3f>& target,
                   const std::vector<int32_t>& walk, const SynthesisOptions& options) {
-    std::vector<float> in_place;
-    GroupPrep g = prepare_for_check(tm, options, group, in_place);
+    GroupPrep g = prepare_for_check(tm, options, group);
     Objective obj{&g, &target, nullptr, options.alpha, options.beta, options.repel};
     return obj.energy(walk);
 }
@@ -1217,7 +1211,6 @@ OptimalityGap optimality_gap(const std::vector<TemplateMotion>& templates, const
     // Groups prepared once per template, on first use.
     std::vector<std::vector<GroupPrep>> preps(templates.size());
     std::vector<std::vector<detail::SeamCoupling>> couplings(templates.size());
-    std::vector<std::vector<float>> in_place(templates.size());
     std::vector<float> seam;
     double e_plan = 0, e_opt = 0;
     for (size_t i : instances) {
@@ -1226,10 +1219,11 @@ OptimalityGap optimality_gap(const std::vector<TemplateMotion>& templates, const
         auto& gp = preps[size_t(ip.template_index)];
         if (gp.empty()) {
             const int S = group_count(tm, o.method);
-            for (int g = 0; g < S; ++g) gp.push_back(prepare_for_check(tm, o, g, in_place[size_t(ip.template_index)]));
+            for (int g = 0; g < S; ++g) gp.push_back(prepare_for_check(tm, o, g));
+            // The positions synthesize() couples seams on (none for a dynamic template).
             if (o.method == Method::layered && S > 1 && has_positions(*tm.anim))
-                couplings[size_t(ip.template_index)] = detail::seam_couplings(
-                    tm, tm.dynamic ? in_place[size_t(ip.template_index)].data() : tm.anim->positions.data(), S);
+                couplings[size_t(ip.template_index)] =
+                    detail::seam_couplings(tm, tm.dynamic ? nullptr : tm.anim->positions.data(), S);
         }
         std::vector<Vec3f> target = request_target(tm, requests[i], o);
         // The groups before each one hold their walks, as synthesis saw them.

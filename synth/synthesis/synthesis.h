@@ -51,7 +51,8 @@ struct Layer {
     bool responds = true;
 };
 
-/// Everything synthesis needs about one template.
+/// Everything synthesis needs about one template: the facts analysis computed
+/// once (layers, arrows, root motion, gait); no later stage recomputes them.
 struct TemplateMotion {
     const MeshAnimation* anim = nullptr;  ///< source clip (positions F by N by 3, triangles)
     std::vector<Layer> layers;            ///< S per-group layers (method layered)
@@ -59,7 +60,15 @@ struct TemplateMotion {
     std::vector<Vec3f> metadata;          ///< arrow c per source frame (F; empty = anim->metadata or zero)
     std::vector<int32_t> group_of_vertex; ///< N entries in 0..S-1 (layered)
     bool dynamic = false;                 ///< self-moving: root motion is split off (see RootPose, rootmotion/root_motion.h)
+    /// Dynamic: the root track, in-place clip, heading and top speed (Analysis::root);
+    /// not owned, must outlive every use, as `anim`.
+    const RootMotion* root = nullptr;
     Gait gait;                            ///< dynamic: facing, natural speed and stride (rootmotion/gait.h)
+
+    /// *root; a dynamic template without one is a caller's bug (Exit::internal).
+    const RootMotion& root_motion() const;
+    /// The frames synthesis plays (F by N by 3): the in-place clip of a dynamic template, else the source's.
+    const float* played_frames() const { return dynamic ? root_motion().in_place.data() : anim->positions.data(); }
 };
 
 /// Stride-matched path following of one dynamic instance (scene/crowd plans it):

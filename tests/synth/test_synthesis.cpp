@@ -649,6 +649,8 @@ TEST(Synthesis, DynamicInstanceFollowsItsRootPath) {
     a.metadata.clear();
     s->tm.metadata.clear();
     s->tm.dynamic = true;
+    const RootMotion root = compute_root_motion(a);  // what analysis computes for a dynamic template
+    s->tm.root = &root;
     std::vector<TemplateMotion> tms = {s->tm};
     std::vector<InstanceRequest> req(1);
     SynthesisOptions o = options(Method::traditional, 200);
@@ -730,6 +732,7 @@ TEST(Synthesis, ExtractedHeadingOfARotatedSourceIsItsYaw) {
 // lifted, while the other foot stands. Period P frames, F = 4P.
 struct Walker {
     MeshAnimation anim, in_place;
+    RootMotion root;
     TemplateMotion tm;
 };
 
@@ -774,6 +777,8 @@ std::unique_ptr<Walker> make_walker(int P = 24) {
     w->tm.anim = &a;
     w->tm.whole = build_layer(w->in_place, all, true, 3, 0);
     w->tm.dynamic = true;
+    w->root = compute_root_motion(a);
+    w->tm.root = &w->root;
     return w;
 }
 
