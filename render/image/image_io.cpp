@@ -9,6 +9,7 @@
 #include <jpeglib.h>
 #include <png.h>
 
+#include <algorithm>
 #include <csetjmp>
 #include <cstring>
 #include <fstream>
@@ -157,6 +158,64 @@ Rgb8Image decode_png_or_jpeg(const uint8_t* bytes, size_t size, const std::strin
     return img;
 }
 
+namespace {
+
+// OpenEXR 3.1 allocates what a header claims before it compares the claim with
+// the file: an attribute of "1.7 GB" in a 1 KB file was a 1.7 GB allocation
+// (fuzz finding), and a huge data window sizes the line-offset table. So the
+// header is walked here first: every attribute must fit in the file, and the
+// data window must be within `max_pixels`. "" when it is fine.
+std::string exr_header_problem(const std::filesystem::path& path, int64_t max_pixels) {
+    std::error_code ec;
+    const uint64_t file_size = std::filesystem::file_size(path, ec);
+    if (ec) return "cannot read its size";
+    std::ifstream in(path, std::ios::binary);
+    char head[8];
+    if (!in.read(head, sizeof head)) return "the header is truncated";
+    uint64_t pos = sizeof head;
+    // Attribute and type names are NUL-terminated, at most 255 characters.
+    auto read_name = [&](std::string& name) {
+        name.clear();
+        for (char c; in.get(c);) {
+            ++pos;
+            if (c == '\0') return true;
+            if (name.size() == 255) return false;
+            name += c;
+        }
+        return false;
+    };
+    std::string name, type;
+    for (int count = 0;; ++count) {
+        if (count > 100000) return "the header has too many attributes";
+        if (!read_name(name)) return "the header is truncated or has an overlong attribute name";
+        if (name.empty()) return "";  // end of the header
+        if (!read_name(type)) return "the header is truncated or has an overlong type name";
+        uint8_t le[4];
+        if (!in.read(reinterpret_cast<char*>(le), 4)) return "the header is truncated";
+        pos += 4;
+        const int32_t size = int32_t(uint32_t(le[0]) | uint32_t(le[1]) << 8 | uint32_t(le[2]) << 16 |
+                                     uint32_t(le[3]) << 24);
+        if (size < 0 || uint64_t(size) > file_size - pos)
+            return "header attribute \"" + name + "\" claims " + std::to_string(size) + " bytes, more than the file holds";
+        if (name == "dataWindow" && type == "box2i" && size == 16) {
+            int32_t box[4];
+            uint8_t b[16];
+            if (!in.read(reinterpret_cast<char*>(b), 16)) return "the header is truncated";
+            for (int k = 0; k < 4; ++k)
+                box[k] = int32_t(uint32_t(b[4 * k]) | uint32_t(b[4 * k + 1]) << 8 | uint32_t(b[4 * k + 2]) << 16 |
+                                 uint32_t(b[4 * k + 3]) << 24);
+            const int64_t w = int64_t(box[2]) - box[0] + 1, h = int64_t(box[3]) - box[1] + 1;
+            if (w <= 0 || h <= 0 || w > max_pixels || h > max_pixels || w * h > max_pixels)
+                return "EXR size " + std::to_string(w) + "x" + std::to_string(h) + " is outside the allowed range";
+        } else if (!in.seekg(size, std::ios::cur)) {
+            return "the header is truncated";
+        }
+        pos += uint64_t(size);
+    }
+}
+
+}  // namespace
+
 RgbfImage read_exr_rgb(const std::filesystem::path& path, int64_t max_pixels) {
     FileLoc loc{path.string()};
     std::error_code ec;
@@ -167,6 +226,7 @@ RgbfImage read_exr_rgb(const std::filesystem::path& path, int64_t max_pixels) {
     // Never read deep EXRs (CVE-2023-5841 in Debian's OpenEXR 3.1.5).
     if (deep) fail(Exit::data, loc, "deep EXR images are not accepted");
     if (multipart) fail(Exit::data, loc, "multi-part EXR images are not accepted");
+    if (std::string why = exr_header_problem(path, max_pixels); !why.empty()) fail(Exit::data, loc, why);
     try {
         Imf::InputFile in(path.c_str());
         const Imath::Box2i dw = in.header().dataWindow();
@@ -248,6 +308,7 @@ std::string exr_frame_problem(const std::filesystem::path& path, int width, int 
         bool tiled = false, deep = false, multipart = false;
         if (!Imf::isOpenExrFile(path.c_str(), tiled, deep, multipart) || deep || multipart)
             return "not a flat OpenEXR file";
+        if (!exr_header_problem(path, std::max(int64_t(width) * height, int64_t(1) << 28)).empty()) return "unreadable";
         Imf::InputFile in(path.c_str());
         const Imath::Box2i dw = in.header().dataWindow();
         if (int64_t(dw.max.x) - dw.min.x + 1 != width || int64_t(dw.max.y) - dw.min.y + 1 != height)

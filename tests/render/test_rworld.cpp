@@ -6,6 +6,7 @@
 
 #include "analysis/png.h"
 #include "base/error.h"
+#include "image/image_io.h"
 #include "io/mesh_anim.h"
 #include "test_util.h"
 #include "world/texture.h"
@@ -77,4 +78,46 @@ TEST(Texture, BadOrMissingImagesAreClearErrors) {
     Texture t = load_texture(dir / "t.png");
     EXPECT_EQ(t.width, 4);
     EXPECT_NEAR(t.texels[5].y, srgb_to_linear(128 / 255.0f), 1e-6f);
+}
+
+namespace {
+
+/// An EXR header: magic, version 2 (single-part scanline), then the attributes.
+std::string exr_head(const std::string& attributes) {
+    return std::string("\x76\x2f\x31\x01\x02\x00\x00\x00", 8) + attributes;
+}
+std::string exr_attribute(const std::string& name, const std::string& type, int32_t size, const std::string& value) {
+    std::string a = name + '\0' + type + '\0';
+    for (int k = 0; k < 4; ++k) a += char(uint32_t(size) >> (8 * k));
+    return a + value;
+}
+std::string read_error(const std::filesystem::path& p) {
+    try {
+        read_exr_rgb(p, int64_t(1) << 22);
+    } catch (const synth::Error& e) {
+        EXPECT_EQ(e.code(), synth::Exit::data) << e.describe();
+        return e.describe();
+    }
+    return "accepted";
+}
+
+}  // namespace
+
+TEST(EnvironmentMap, ExrHeaderClaimsBeyondTheFileAreRefusedBeforeOpenExrAllocates) {
+    // Fuzz finding: OpenEXR 3.1 allocated an attribute's claimed 1.7 GB for a 1 KB file;
+    // a huge data window likewise sizes its line-offset table before any check.
+    bltest::TempDir dir;
+    std::ofstream(dir / "attr.exr", std::ios::binary) << exr_head(exr_attribute("Exif:Ima", "string", 0x7fffff00, "x"));
+    EXPECT_NE(read_error(dir / "attr.exr").find("\"Exif:Ima\" claims 2147483392 bytes"), std::string::npos)
+        << read_error(dir / "attr.exr");
+    std::string box;
+    for (int32_t v : {0, 0, 1 << 30, 1 << 30})
+        for (int k = 0; k < 4; ++k) box += char(uint32_t(v) >> (8 * k));
+    std::ofstream(dir / "window.exr", std::ios::binary)
+        << exr_head(exr_attribute("dataWindow", "box2i", 16, box)) + std::string(1, '\0');
+    EXPECT_NE(read_error(dir / "window.exr").find("EXR size 1073741825x1073741825 is outside the allowed range"),
+              std::string::npos)
+        << read_error(dir / "window.exr");
+    std::ofstream(dir / "cut.exr", std::ios::binary) << exr_head(exr_attribute("owner", "string", 5, "ab"));
+    EXPECT_NE(read_error(dir / "cut.exr").find("claims 5 bytes"), std::string::npos) << read_error(dir / "cut.exr");
 }
