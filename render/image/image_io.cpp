@@ -18,6 +18,7 @@
 #include "base/error.h"
 #include "base/file_util.h"
 #include "base/hash.h"
+#include "image/exr_header_check.h"
 
 namespace render {
 
@@ -157,64 +158,6 @@ Rgb8Image decode_png_or_jpeg(const uint8_t* bytes, size_t size, const std::strin
         fail(Exit::data, loc, "cannot decode the JPEG: ", message);
     return img;
 }
-
-namespace {
-
-// OpenEXR 3.1 allocates what a header claims before it compares the claim with
-// the file: an attribute of "1.7 GB" in a 1 KB file was a 1.7 GB allocation
-// (fuzz finding), and a huge data window sizes the line-offset table. So the
-// header is walked here first: every attribute must fit in the file, and the
-// data window must be within `max_pixels`. "" when it is fine.
-std::string exr_header_problem(const std::filesystem::path& path, int64_t max_pixels) {
-    std::error_code ec;
-    const uint64_t file_size = std::filesystem::file_size(path, ec);
-    if (ec) return "cannot read its size";
-    std::ifstream in(path, std::ios::binary);
-    char head[8];
-    if (!in.read(head, sizeof head)) return "the header is truncated";
-    uint64_t pos = sizeof head;
-    // Attribute and type names are NUL-terminated, at most 255 characters.
-    auto read_name = [&](std::string& name) {
-        name.clear();
-        for (char c; in.get(c);) {
-            ++pos;
-            if (c == '\0') return true;
-            if (name.size() == 255) return false;
-            name += c;
-        }
-        return false;
-    };
-    std::string name, type;
-    for (int count = 0;; ++count) {
-        if (count > 100000) return "the header has too many attributes";
-        if (!read_name(name)) return "the header is truncated or has an overlong attribute name";
-        if (name.empty()) return "";  // end of the header
-        if (!read_name(type)) return "the header is truncated or has an overlong type name";
-        uint8_t le[4];
-        if (!in.read(reinterpret_cast<char*>(le), 4)) return "the header is truncated";
-        pos += 4;
-        const int32_t size = int32_t(uint32_t(le[0]) | uint32_t(le[1]) << 8 | uint32_t(le[2]) << 16 |
-                                     uint32_t(le[3]) << 24);
-        if (size < 0 || uint64_t(size) > file_size - pos)
-            return "header attribute \"" + name + "\" claims " + std::to_string(size) + " bytes, more than the file holds";
-        if (name == "dataWindow" && type == "box2i" && size == 16) {
-            int32_t box[4];
-            uint8_t b[16];
-            if (!in.read(reinterpret_cast<char*>(b), 16)) return "the header is truncated";
-            for (int k = 0; k < 4; ++k)
-                box[k] = int32_t(uint32_t(b[4 * k]) | uint32_t(b[4 * k + 1]) << 8 | uint32_t(b[4 * k + 2]) << 16 |
-                                 uint32_t(b[4 * k + 3]) << 24);
-            const int64_t w = int64_t(box[2]) - box[0] + 1, h = int64_t(box[3]) - box[1] + 1;
-            if (w <= 0 || h <= 0 || w > max_pixels || h > max_pixels || w * h > max_pixels)
-                return "EXR size " + std::to_string(w) + "x" + std::to_string(h) + " is outside the allowed range";
-        } else if (!in.seekg(size, std::ios::cur)) {
-            return "the header is truncated";
-        }
-        pos += uint64_t(size);
-    }
-}
-
-}  // namespace
 
 RgbfImage read_exr_rgb(const std::filesystem::path& path, int64_t max_pixels) {
     FileLoc loc{path.string()};

@@ -108,7 +108,7 @@ TEST(EnvironmentMap, ExrHeaderClaimsBeyondTheFileAreRefusedBeforeOpenExrAllocate
     // a huge data window likewise sizes its line-offset table before any check.
     bltest::TempDir dir;
     std::ofstream(dir / "attr.exr", std::ios::binary) << exr_head(exr_attribute("Exif:Ima", "string", 0x7fffff00, "x"));
-    EXPECT_NE(read_error(dir / "attr.exr").find("\"Exif:Ima\" claims 2147483392 bytes"), std::string::npos)
+    EXPECT_NE(read_error(dir / "attr.exr").find("\"Exif:Ima\" (string) claims 2147483392 bytes"), std::string::npos)
         << read_error(dir / "attr.exr");
     std::string box;
     for (int32_t v : {0, 0, 1 << 30, 1 << 30})
@@ -120,4 +120,17 @@ TEST(EnvironmentMap, ExrHeaderClaimsBeyondTheFileAreRefusedBeforeOpenExrAllocate
         << read_error(dir / "window.exr");
     std::ofstream(dir / "cut.exr", std::ios::binary) << exr_head(exr_attribute("owner", "string", 5, "ab"));
     EXPECT_NE(read_error(dir / "cut.exr").find("claims 5 bytes"), std::string::npos) << read_error(dir / "cut.exr");
+    // Second finding: a channel list that does not end where its size says; OpenEXR read on
+    // and took the next bytes for an attribute size (1.85 GB).
+    std::string channel = std::string("Y") + '\0' + std::string(16, '\1');  // 18 bytes, no terminating empty name
+    std::ofstream(dir / "chlist.exr", std::ios::binary)
+        << exr_head(exr_attribute("channels", "chlist", 19, channel + "r") + "m" + '\0' + "pc" + '\0' + "oess");
+    EXPECT_NE(read_error(dir / "chlist.exr").find("\"channels\" (chlist) does not end within its 19 bytes"),
+              std::string::npos)
+        << read_error(dir / "chlist.exr");
+    // A fixed-size type with another size would put OpenEXR's reading out of step too.
+    std::ofstream(dir / "float.exr", std::ios::binary)
+        << exr_head(exr_attribute("pixelAspectRatio", "float", 9, std::string(9, '\0'))) + std::string(1, '\0');
+    EXPECT_NE(read_error(dir / "float.exr").find("has 9 bytes, its type has 4"), std::string::npos)
+        << read_error(dir / "float.exr");
 }
