@@ -12,6 +12,7 @@
 #include "cmd/command.h"
 #include "compare/compare.h"
 #include "pipeline/pipeline.h"
+#include "scene/options.h"
 
 namespace synth::cmd {
 namespace {
@@ -138,6 +139,7 @@ RegisterCommand reg_run{{"run", "validate a scene, analyse its templates (cached
                              sub.add_flag("--from-scratch", a->from_scratch, "ignore a previous plan");
                              sub.add_flag("--force", a->force, "go on although the scene's estimate is over its budget");
                              sub.add_flag("--json", a->json, "one JSON object on stdout");
+                             sub.footer("\nScene-file keys (backlot-synth options):\n" + options_text());
                              return [a] { return run_run(*a); };
                          }}};
 

@@ -14,6 +14,7 @@
 #include "crowd/crowd.h"
 #include "sample/samples.h"
 #include "scene/constraints.h"
+#include "scene/options.h"
 #include "scene/render_inputs.h"
 #include "scene/scene_parser.h"
 
@@ -102,13 +103,32 @@ TemplateMotion motion_from_analysis(const MeshAnimation& anim, const Analysis& a
     return m;
 }
 
-SynthesisOptions::Method to_method(SynthMethod m) {
-    switch (m) {
-        case SynthMethod::traditional: return SynthesisOptions::Method::traditional;
-        case SynthMethod::naive: return SynthesisOptions::Method::naive;
-        default: return SynthesisOptions::Method::layered;
+}  // namespace
+
+void apply_synthesis_keys(const SynthesisDesc& desc, SynthesisOptions& options) {
+    for (const OptionSpec<SynthesisDesc>& spec : synthesis_option_specs()) {
+        double value = 0;
+        bool plain = std::visit(
+            [&](auto field) {
+                if constexpr (std::is_same_v<decltype(field), std::monostate>) return false;
+                else return value = double(desc.*field), true;
+            },
+            spec.field);
+        bool found = false;
+        for_each_option(options, [&](const char*, const char* key, auto& v) {
+            if (!plain || std::string_view(key) != spec.key) return;
+            using T = std::decay_t<decltype(v)>;
+            if constexpr (std::is_same_v<T, int> || std::is_same_v<T, float>) v = T(value), found = true;
+        });
+        if (!found && !is_analysis_key(spec.key))
+            fail(Exit::internal, FileLoc{}, "[synthesis] ", spec.key, " reaches no option");
     }
 }
+
+bool is_analysis_key(std::string_view key) { return key == "window" || key == "blend_frames"; }
+
+namespace {
+
 
 // The hashes: the layout (what is placed and how it moves) and the constraints on top.
 void hash_scene(PreparedScene& scene) {
@@ -117,7 +137,7 @@ void hash_scene(PreparedScene& scene) {
     Hasher layout;
     // Every synthesis option as the plan encodes it: a changed default makes old plans stale.
     layout.add(PIPELINE_VERSION).add_pod(d.seed).add(encode_options(so));
-    layout.add_pod(d.synthesis.window).add_pod(d.synthesis.blend_frames);
+    layout.add_pod(d.synthesis.cost_window).add_pod(d.synthesis.blend_frames);
     for (const auto& td : d.templates) {
         layout.add_pod(td.groups).add_pod(td.analysis_alpha.value_or(-1.0)).add_pod(td.kind).add_pod(td.group_rule);
         for (const ForceKey& k : td.metadata_keys) layout.add_pod(k.frame).add_pod(k.arrow);
@@ -194,7 +214,7 @@ std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_
             fail(Exit::data, td.source_loc, "template \"", td.name, "\": its source has ", st.anim.num_frames,
                  " frame(s); synthesis needs an animation");
         AnalysisOptions ao;
-        ao.graph.window = d.synthesis.window;
+        ao.graph.window = d.synthesis.cost_window;
         if (d.synthesis.blend_frames > 0)
             ao.graph.blend_max_fraction = float(d.synthesis.blend_frames) / float(st.anim.num_frames);
         ao.kind = td.kind == TemplateKind::dynamic ? ObjectKind::dynamic : ObjectKind::stationary;
@@ -250,16 +270,8 @@ std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_
     SynthesisOptions& so = ps->options;
     so.frames = d.frames;
     so.fps = float(d.fps);
-    so.method = to_method(d.method);
-    so.alpha = float(d.synthesis.alpha);
-    so.beta = float(d.synthesis.beta);
-    so.overlap_run = d.synthesis.overlap_run;
-    so.initial_window = float(d.synthesis.initial_section);
-    so.iterations = d.synthesis.iterations;
-    so.overlap_piece = d.synthesis.overlap_piece;
-    so.min_piece = d.synthesis.min_piece;
-    so.seam_band = float(d.synthesis.seam_band);
-    so.beam = d.synthesis.beam;
+    so.method = d.method;
+    apply_synthesis_keys(d.synthesis, so);
 
     // ---- per-instance requests: the force field or the path
     ForceField field(d.forces);
@@ -316,7 +328,7 @@ std::vector<TemplateSize> template_sizes(const PreparedScene& scene) {
 
 void set_method(PreparedScene& scene, SynthMethod method) {
     scene.desc.method = method;
-    scene.options.method = to_method(method);
+    scene.options.method = method;
     hash_scene(scene);
 }
 

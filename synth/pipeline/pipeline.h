@@ -101,6 +101,14 @@ std::optional<Plan> fresh_plan(const PreparedScene& scene);
 void instance_world_positions(const PreparedScene& scene, const Plan& plan, const PlanEvaluator& eval,
                               int instance, float t, float* xyz);
 
+/// Set the SynthesisOptions that [synthesis] keys name (synthesis/synthesis.h
+/// for_each_option gives each option's key); the analysis keys (window,
+/// blend_frames) set the motion graphs instead. Exit::internal for a key that
+/// reaches neither: a new key must be wired, not dropped.
+void apply_synthesis_keys(const SynthesisDesc& desc, SynthesisOptions& options);
+/// The [synthesis] keys that shape the analysis rather than the walk.
+bool is_analysis_key(std::string_view key);
+
 /// Human-readable instance name for outputs ("flag.0012").
 std::string instance_name(const PreparedScene& scene, int instance);
 

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "base/error.h"
+#include "base/synth_method.h"
 
 namespace synth {
 
@@ -32,7 +33,6 @@ struct Range {
     double min = 0, max = 0;
 };
 
-enum class SynthMethod { layered, traditional, naive };
 enum class TemplateKind { stationary, dynamic };
 
 /// Where a template's animation comes from: a built-in sample or a SOURCE path.
@@ -192,7 +192,7 @@ struct SynthesisDesc {
     double alpha = 1.0;            ///< weight of the constraint cost (Eq. 2)
     double beta = 0.1;             ///< cost per transition (Eq. 2)
     int iterations = 16;           ///< replacement windows per group per 1,000 output frames
-    int window = 2;                ///< frame-distance window k
+    int cost_window = 2;           ///< key `window`: k of the transition cost D (GraphOptions::window)
     int blend_frames = 0;          ///< B_max, longest transition blend (frames); 0 = 0.1 F
     double initial_section = 0.1;  ///< fraction of F scanned for the initial piece
     int overlap_run = 100;         ///< overlap (frames) with a neighbour that triggers a redo

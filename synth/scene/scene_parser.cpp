@@ -3,6 +3,8 @@
 // reference, with examples, is SCENE_FILE.md.
 #include "scene/scene_parser.h"
 
+#include "scene/options.h"
+
 #include <toml++/toml.h>
 
 #include <algorithm>
@@ -482,6 +484,24 @@ bool read_path_points(TableReader& t, std::string_view key, std::vector<Vec2d>& 
 }
 
 /// The scene parser proper: one instance per file.
+template <typename Desc>
+void read_specs(TableReader& t, const std::vector<OptionSpec<Desc>>& specs, Desc& d) {
+    for (const OptionSpec<Desc>& s : specs) {
+        const Limits lim{s.range.lo, s.range.hi, s.range.lo_open, s.range.hi_open};
+        std::visit(
+            [&](auto field) {
+                using F = decltype(field);
+                if constexpr (std::is_same_v<F, double Desc::*>)
+                    t.read_number(s.key, d.*field, lim);
+                else if constexpr (std::is_same_v<F, bool Desc::*>)
+                    t.read_bool(s.key, d.*field);
+                else if constexpr (!std::is_same_v<F, std::monostate>)
+                    t.read_int(s.key, d.*field, lim);
+            },
+            s.field);
+    }
+}
+
 class SceneReader {
 public:
     SceneReader(Reporter& rep, SceneDesc& scene) : m_rep(rep), m_s(scene) {}
@@ -631,32 +651,11 @@ private:
         t.finish();
     }
 
-    // [synthesis]
-    //   alpha            number   weight of the constraint cost in Eq. 2, >= 0, default 1
-    //   beta             number   cost per transition in Eq. 2, >= 0, default 0.1
-    //   iterations       integer  replacement windows per group per 1,000 output frames, [0, 1e9], default 16
-    //   window           integer  frame-distance window k (frames), [1, 64], default 2
-    //   blend_frames     integer  B_max, the longest transition blend (frames); 0 = 0.1 F (paper), [0, 1000], default 0
-    //   initial_section  number   fraction of the source scanned for the initial piece, (0, 1], default 0.1
-    //   overlap_run      integer  frames shown in step with a neighbour that trigger a redo, >= 1, default 100
-    //   overlap_piece    integer  only pieces at least this long are compared with the nearest neighbour, >= 1, default 100
-    //   min_piece        integer  frames a piece plays before the next transition, [1, 10000], default 8
-    //   seam_band        number   seam blend band, fraction of the template's bounding-box diagonal, [0, 1], default 0.15
-    //   beam             integer  states kept per frame by the walk search, [1, 1024], default 16
+    // [synthesis]: every key is described once, in scene/options.cpp.
     void read_synthesis(TableReader t) {
         SynthesisDesc& y = m_s.synthesis;
         y.loc = t.loc();
-        t.read_number("alpha", y.alpha, between(0, 1e6));
-        t.read_number("beta", y.beta, between(0, 1e6));
-        t.read_int("iterations", y.iterations, between(0, 100000));
-        t.read_int("window", y.window, between(1, 64));
-        t.read_int("blend_frames", y.blend_frames, between(0, 1000));
-        t.read_number("initial_section", y.initial_section, open_closed(0, 1));
-        t.read_int("overlap_run", y.overlap_run, between(1, 1e9));
-        t.read_int("overlap_piece", y.overlap_piece, between(1, 1e9));
-        t.read_int("min_piece", y.min_piece, between(1, 10000));
-        t.read_number("seam_band", y.seam_band, between(0, 1));
-        t.read_int("beam", y.beam, between(1, 1024));
+        read_specs(t, synthesis_option_specs(), y);
         t.finish();
     }
 
@@ -992,31 +991,12 @@ private:
         if (ul == 0 || length3(c) <= 1e-9 * dl * ul) m_rep.error(loc, "camera up is parallel to the view direction");
     }
 
-    // [render]
-    //   width, height          integer  pixels, [1, 32768], default 1280 x 720
-    //   spp                    integer  samples per pixel, [1, 1000000], default 64
-    //   max_depth              integer  path length (bounces), [1, 1000], default 8
-    //   geometry_cache_mb      integer  shared-geometry cache budget, [0, 16777216] MB, 0 (default) = a quarter of memory
-    //   sun                    table    { direction = [x,y,z] towards the sun, non-zero (default [0.3, 1, -0.5]),
-    //                                     angular_diameter_deg (0, 90] (0.53), intensity >= 0 (3) }
-    //   environment            string   lat-long HDR/EXR path relative to the scene file (optional)
-    //   environment_intensity  number   >= 0, default 1
-    //   exposure               number   EV stops, [-30, 30], default 0
-    //   shutter                number   motion-blur shutter as a fraction of a frame, [0, 1], default 0
-    //   dwaa                   boolean  DWAA-compress beauty RGB (data channels stay lossless), default false
-    //   dwaa_level             number   DWA compression level, (0, 1000], default 45
-    //   max_memory_gb          number   budget: refuse scenes estimated above it (GB), [0, 1e6], 0 = physical memory
-    //   max_rays               number   budget: refuse scenes estimated above it (rays), (0, 1e21], default 1e15
-    //   background             string   "sky" (opaque, A = 1) | "transparent" (A = 0, RGB = 0; still lights)
-    //   ground                 string   "visible" | "shadow_catcher" (shadow channel only) | "hidden"
+    // [render]: the plain keys are described once, in scene/options.cpp (with sun,
+    // environment, background and ground, which are read here by hand).
     void read_render(TableReader t) {
         RenderDesc& r = m_s.render;
         r.loc = t.loc();
-        t.read_int("width", r.width, between(1, 32768));
-        t.read_int("height", r.height, between(1, 32768));
-        t.read_int("spp", r.spp, between(1, 1'000'000));
-        t.read_int("max_depth", r.max_depth, between(1, 1000));
-        t.read_int("geometry_cache_mb", r.geometry_cache_mb, between(0, 1 << 24));
+        read_specs(t, render_option_specs(), r);  // the plain keys; sun, environment and the choices below
         if (auto s = t.get_table("sun")) {
             TableReader st(m_rep, *s, "render.sun", "render.sun");
             Vec3d dir = r.sun.direction;
@@ -1039,13 +1019,6 @@ private:
                 r.environment = resolve(env);
             r.environment_loc = m_rep.loc(*t.get("environment"));
         }
-        t.read_number("environment_intensity", r.environment_intensity, between(0, MAX_INTENSITY));
-        t.read_number("exposure", r.exposure, between(-30, 30));
-        t.read_number("shutter", r.shutter, between(0, 1));
-        t.read_bool("dwaa", r.dwaa);
-        t.read_number("dwaa_level", r.dwaa_level, open_closed(0, 1000));
-        t.read_number("max_memory_gb", r.max_memory_gb, between(0, 1e6));
-        t.read_number("max_rays", r.max_rays, open_closed(0, 1e21));
         int choice = 0;
         if (t.read_choice("background", {"sky", "transparent"}, choice)) r.background = static_cast<Background>(choice);
         if (t.read_choice("ground", {"visible", "shadow_catcher", "hidden"}, choice)) r.ground = static_cast<GroundMode>(choice);

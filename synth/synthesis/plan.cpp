@@ -60,49 +60,38 @@ struct Reader {
     }
 };
 
+// Fields as for_each_option lists them: ints as int32, floats, the method and
+// flags as one byte.
+static_assert(sizeof(SynthesisOptions) == 72,
+              "a new SynthesisOptions field: list it in for_each_option (synthesis.h), then update this size");
 void write_options(Writer& w, const SynthesisOptions& o) {
-    w.pod(int32_t(o.frames));
-    w.pod(o.fps);
-    w.pod(uint8_t(o.method));
-    w.pod(o.alpha);
-    w.pod(o.beta);
-    w.pod(int32_t(o.iterations));
-    w.pod(int32_t(o.window));
-    w.pod(int32_t(o.beam));
-    w.pod(o.good_enough);
-    w.pod(int32_t(o.overlap_run));
-    w.pod(int32_t(o.overlap_piece));
-    w.pod(int32_t(o.overlap_attempts));
-    w.pod(o.repel);
-    w.pod(o.seam_band);
-    w.pod(o.initial_window);
-    w.pod(o.speed_ref_mps);
-    w.pod(uint8_t(o.foot_lock));
-    w.pod(int32_t(o.min_piece));
+    for_each_option(o, [&](const char*, const char*, const auto& v) {
+        using T = std::decay_t<decltype(v)>;
+        if constexpr (std::is_same_v<T, bool> || std::is_same_v<T, SynthesisOptions::Method>)
+            w.pod(uint8_t(v));
+        else if constexpr (std::is_same_v<T, int>)
+            w.pod(int32_t(v));
+        else
+            w.pod(v);
+    });
 }
 
 SynthesisOptions read_options(Reader& r) {
     SynthesisOptions o;
-    o.frames = r.pod<int32_t>();
-    o.fps = r.pod<float>();
-    uint8_t m = r.pod<uint8_t>();
-    if (m > 2) r.bad("unknown method");
-    o.method = SynthesisOptions::Method(m);
-    o.alpha = r.pod<float>();
-    o.beta = r.pod<float>();
-    o.iterations = r.pod<int32_t>();
-    o.window = r.pod<int32_t>();
-    o.beam = r.pod<int32_t>();
-    o.good_enough = r.pod<float>();
-    o.overlap_run = r.pod<int32_t>();
-    o.overlap_piece = r.pod<int32_t>();
-    o.overlap_attempts = r.pod<int32_t>();
-    o.repel = r.pod<float>();
-    o.seam_band = r.pod<float>();
-    o.initial_window = r.pod<float>();
-    o.speed_ref_mps = r.pod<float>();
-    o.foot_lock = r.pod<uint8_t>() != 0;
-    o.min_piece = r.pod<int32_t>();
+    for_each_option(o, [&](const char*, const char*, auto& v) {
+        using T = std::decay_t<decltype(v)>;
+        if constexpr (std::is_same_v<T, bool>) {
+            v = r.pod<uint8_t>() != 0;
+        } else if constexpr (std::is_same_v<T, SynthesisOptions::Method>) {
+            uint8_t m = r.pod<uint8_t>();
+            if (m > 2) r.bad("unknown method");
+            v = T(m);
+        } else if constexpr (std::is_same_v<T, int>) {
+            v = r.pod<int32_t>();
+        } else {
+            v = r.pod<T>();
+        }
+    });
     if (o.frames < 1) r.bad("frames < 1");
     return o;
 }

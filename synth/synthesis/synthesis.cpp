@@ -1032,12 +1032,12 @@ InstancePlan synthesize_instance(const Context& ctx, int index, uint64_t seed,
         if (from_prev) {
             size_t nc = size_t(std::count(changed.begin(), changed.end(), uint8_t(1)));
             attempts = int(std::ceil(double(attempts) * double(nc) / double(std::max<size_t>(1, changed.size()))));
-            hill_climb(obj, w, attempts, o.window, o.beam, o.good_enough, &changed, grng, scratch);
+            hill_climb(obj, w, attempts, o.replace_span, o.beam, o.good_enough, &changed, grng, scratch);
         } else {
             // One beam search over the whole output from the chosen start (the
             // greedy walk stays in the beam), then windowed replacements.
             if (n > 2 && o.beam > 0) improve_window(obj, w, 0, n - 1, true, o.beam, o.good_enough, scratch);
-            hill_climb(obj, w, attempts, o.window, o.beam, o.good_enough, nullptr, grng, scratch);
+            hill_climb(obj, w, attempts, o.replace_span, o.beam, o.good_enough, nullptr, grng, scratch);
         }
         e1 += plain.energy(w) * g.weight;
         ip.groups.push_back(encode_walk(g, w, false));

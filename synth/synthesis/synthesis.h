@@ -19,6 +19,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "base/synth_method.h"
 #include "io/mesh_anim.h"
 // RootPose, extract_root_motion, authored_heading, in_place_positions,
 // root_advance: the root motion synthesis splits off a dynamic source.
@@ -105,7 +106,7 @@ struct InstanceRequest {
 };
 
 struct SynthesisOptions {
-    enum class Method : uint8_t { layered = 0, traditional = 1, naive = 2 };
+    using Method = SynthMethod;  // base/synth_method.h
     int frames = 240;                 ///< F̂: output frames
     float fps = 24.0f;                ///< output rate (speeds of root paths)
     Method method = Method::layered;
@@ -114,7 +115,9 @@ struct SynthesisOptions {
     /// Replacement attempts per group per 1,000 output frames (scaled to F̂): half
     /// sweep the output in order (stride >= L/2), half pick random windows.
     int iterations = 16;
-    int window = 16;                  ///< L: output frames one replacement spans
+    /// L: output frames one subsequence replacement spans (not the scene file's
+    /// `window`, which is the transition cost's k: GraphOptions::window).
+    int replace_span = 16;
     /// Nodes kept per step of the DPs: the initial beam search over the whole
     /// output and each window's (0 = greedy initial walk and exact window DPs).
     int beam = 16;
@@ -141,6 +144,33 @@ struct SynthesisOptions {
 
     bool operator==(const SynthesisOptions&) const = default;
 };
+
+/// Every field of SynthesisOptions once, in the order the plan encodes them,
+/// with the scene-file key of [synthesis] that sets it ("" = none): the plan's
+/// encoding and decoding (plan.cpp), and so the scene hash, and the pipeline's
+/// copy from the scene file all walk this list; a new option is added here.
+/// f(name, scene_key, field&) for SynthesisOptions or const SynthesisOptions.
+template <typename Options, typename F>
+void for_each_option(Options& o, F&& f) {
+    f("frames", "", o.frames);  // [scene] frames
+    f("fps", "", o.fps);        // [scene] fps
+    f("method", "", o.method);  // [scene] method
+    f("alpha", "alpha", o.alpha);
+    f("beta", "beta", o.beta);
+    f("iterations", "iterations", o.iterations);
+    f("replace_span", "", o.replace_span);
+    f("beam", "beam", o.beam);
+    f("good_enough", "", o.good_enough);
+    f("overlap_run", "overlap_run", o.overlap_run);
+    f("overlap_piece", "overlap_piece", o.overlap_piece);
+    f("overlap_attempts", "", o.overlap_attempts);
+    f("repel", "", o.repel);
+    f("seam_band", "seam_band", o.seam_band);
+    f("initial_window", "initial_section", o.initial_window);
+    f("speed_ref_mps", "", o.speed_ref_mps);
+    f("foot_lock", "", o.foot_lock);
+    f("min_piece", "min_piece", o.min_piece);
+}
 
 struct Plan;  // plan.h
 

@@ -213,7 +213,7 @@ void BM_HillClimbBudget(benchmark::State& state) {
     auto req = requests(64, 1000);
     SynthesisOptions o;
     o.frames = 1000;
-    o.window = int(state.range(0));
+    o.replace_span = int(state.range(0));
     o.beam = int(state.range(1));
     o.iterations = int(state.range(2));
     set_thread_count(1);

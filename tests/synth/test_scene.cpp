@@ -144,7 +144,7 @@ TEST(SceneParse, EveryKeyIsRead) {
     EXPECT_EQ(s.synthesis.alpha, 2.5);
     EXPECT_EQ(s.synthesis.beta, 0.25);
     EXPECT_EQ(s.synthesis.iterations, 200);
-    EXPECT_EQ(s.synthesis.window, 3);
+    EXPECT_EQ(s.synthesis.cost_window, 3);
     EXPECT_EQ(s.synthesis.blend_frames, 6);
     EXPECT_EQ(s.synthesis.initial_section, 0.2);
     EXPECT_EQ(s.synthesis.overlap_run, 80);

@@ -1,0 +1,59 @@
+// The scene file's option keys of [synthesis] and [render], described once:
+// name, type, default (the struct's own initializer), range and doc. The parser
+// reads by these tables, and the reference tables (SCENE_FILE.md, the README)
+// and `backlot-synth options` are printed from them.
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "scene/scene_desc.h"
+
+namespace synth {
+
+/// The values a number may take: [lo, hi], either end open or unbounded.
+struct OptionRange {
+    double lo = -std::numeric_limits<double>::infinity();
+    double hi = std::numeric_limits<double>::infinity();
+    bool lo_open = false, hi_open = false;
+};
+
+/// One key of a table whose struct is `Desc`. A key that is not a plain value
+/// (a sub-table, a path, a choice) has no field: the parser reads it by hand,
+/// and type_text/default_text describe it.
+template <typename Desc>
+struct OptionSpec {
+    const char* key;
+    std::variant<std::monostate, int Desc::*, int64_t Desc::*, double Desc::*, bool Desc::*> field;
+    OptionRange range;
+    const char* doc;
+    const char* type_text = nullptr;     ///< without a field: the type as the docs say it
+    const char* default_text = nullptr;  ///< overrides the printed default ("0.1 F", "1280 x 720")
+    const char* range_text = nullptr;    ///< overrides the printed range
+};
+
+/// The keys of [synthesis], in the order the docs list them.
+const std::vector<OptionSpec<SynthesisDesc>>& synthesis_option_specs();
+/// The keys of [render], in the order the docs list them.
+const std::vector<OptionSpec<RenderDesc>>& render_option_specs();
+
+/// "integer", "number", "boolean" or the spec's type_text.
+template <typename Desc>
+std::string option_type(const OptionSpec<Desc>& spec);
+/// The default as the docs print it: the struct's initializer, or default_text.
+template <typename Desc>
+std::string option_default(const OptionSpec<Desc>& spec);
+/// "[0, 1]", "(0, 1000]", ">= 1", or range_text.
+template <typename Desc>
+std::string option_range(const OptionSpec<Desc>& spec);
+
+/// The Markdown reference table of one section ("synthesis" or "render"):
+/// | key | type | default | range | meaning |. Throws Exit::usage for another section.
+std::string options_markdown(const std::string& section);
+/// Every section as plain text (one key per line) for `backlot-synth options`.
+std::string options_text();
+
+}  // namespace synth
