@@ -76,7 +76,7 @@ std::string names_list() {
     return s;
 }
 
-RegisterCommand reg{{"sample", "write a built-in sample source (flag, bamboo, dove, composite) as PREFIX.obj + .pc2 + .meta.csv (+ .truth.csv)", 5,
+RegisterCommand reg{{"sample", "write a built-in sample source (flag, bamboo, dove, quadruped, composite) as PREFIX.obj + .pc2 + .meta.csv (+ .truth.csv)", 5,
                      [](CLI::App& sub) -> std::function<int()> {
                          auto a = std::make_shared<SampleArgs>();
                          sub.add_option("NAME", a->name, "sample: " + names_list())->required();

@@ -247,17 +247,18 @@ CrowdPlan plan_crowd(const SceneDesc& scene, const std::vector<Instance>& instan
             if (q.reach[0] <= w.reach[2] && w.reach[0] <= q.reach[2] && q.reach[1] <= w.reach[3] &&
                 w.reach[1] <= q.reach[3] && q.height_lo <= w.height_hi && w.height_lo <= q.height_hi)
                 others.push_back(&q);
+        // On its own path a walker follows the ones ahead of it now; one behind
+        // it now (the loop's leader, coming round) is not its to dodge, even
+        // where it would pass a walker that brakes in the look-ahead: braking
+        // cannot get out of the way of what comes from behind, and the walkers
+        // of one path keep their spacing by walking at the same rate.
+        std::vector<uint8_t> behind(others.size(), 0);
         auto clear = [&](double s, int t) {
             if (others.empty()) return true;
             GroundBox me = path_footprint(curve, g, w.scale, s, o.footprint_margin, w.yaw);
-            for (const Walker* q : others) {
-                if (q->path == w.path) {
-                    // On its own path a walker follows the one ahead; one coming up
-                    // behind (the loop's leader, lapping) is not its to dodge.
-                    double gap = q->s[size_t(t)] - s;
-                    if (p.loop && track.length() > 0) gap = std::remainder(gap, track.length());
-                    if (gap < 0) continue;
-                }
+            for (size_t k = 0; k < others.size(); ++k) {
+                const Walker* q = others[k];
+                if (behind[k]) continue;
                 const CrowdTemplate& qt = templates[size_t(q->tmpl)];
                 GroundBox b = path_footprint(curves[size_t(q->path)], qt.gait, q->scale, q->s[size_t(t)],
                                              o.footprint_margin, q->yaw);
@@ -270,6 +271,13 @@ CrowdPlan plan_crowd(const SceneDesc& scene, const std::vector<Instance>& instan
         double u = 0, s = start, m = 1.0;
         const double dm = 1.0 / std::max(1, o.ramp_frames);
         for (int t = 1; t < T; ++t) {
+            for (size_t k = 0; k < others.size(); ++k) {
+                const Walker* q = others[k];
+                if (q->path != w.path) continue;
+                double gap = q->s[size_t(t - 1)] - s;
+                if (p.loop && track.length() > 0) gap = std::remainder(gap, track.length());
+                behind[k] = gap < 0;
+            }
             double chosen = std::max(0.0, m - dm);
             if (!others.empty() || w.stop < 1e299) {
                 for (double cand : {std::min(1.0, m + dm), m, std::max(0.0, m - dm)}) {

@@ -31,8 +31,8 @@ double mirror_error(const std::vector<float>& mean_pose, int n, double cx, doubl
 }
 
 // Facing of a clip without stance feet (a flyer): the horizontal axis lying in
-// the body's mirror plane (wings flap symmetrically), pointing to the end that
-// moves least (the head leads; tails and trailing wing edges swing).
+// the body's mirror plane (wings flap symmetrically), pointing the way the wing
+// tips sweep on the downstroke; without a wing beat, to the end that moves least.
 float mirror_heading(const std::vector<float>& X, int F, int n) {
     std::vector<float> mean(size_t(n) * 3, 0.0f);
     for (int f = 0; f < F; ++f)
@@ -58,7 +58,34 @@ float mirror_heading(const std::vector<float>& X, int F, int n) {
     }
     // Forward lies in the plane: perpendicular to its normal.
     double fx = -std::sin(best_a), fz = std::cos(best_a);
-    // Sign: per vertex motion (spread over frames) on either half along forward.
+    // Sign, first from the wing beat: a flapping wing's tip sweeps forward on
+    // the downstroke and back on the upstroke (the stroke plane tilts forward),
+    // so over the cycle the tips' downward and forward motions go together.
+    double reach = 0;
+    for (int v = 0; v < n; ++v)
+        reach = std::max(reach, std::abs((mean[size_t(v) * 3] - cx) * -fz + (mean[size_t(v) * 3 + 2] - cz) * fx));
+    double beat = 0, beat_abs = 0;
+    for (int v = 0; v < n && reach > 0; ++v) {
+        double side = std::abs((mean[size_t(v) * 3] - cx) * -fz + (mean[size_t(v) * 3 + 2] - cz) * fx);
+        if (side < 0.7 * reach) continue;  // the tips
+        for (int f = 0; f < F; ++f) {
+            int p = f == 0 ? F - 1 : f - 1;
+            const float* a = X.data() + (size_t(f) * n + v) * 3;
+            const float* b = X.data() + (size_t(p) * n + v) * 3;
+            double dy = a[1] - b[1], along = (a[0] - b[0]) * fx + (a[2] - b[2]) * fz;
+            beat -= dy * along;
+            beat_abs += std::abs(dy * along);
+        }
+    }
+    if (beat_abs > 0 && std::abs(beat) >= 0.2 * beat_abs) {
+        if (beat < 0) {
+            fx = -fx;
+            fz = -fz;
+        }
+        return float(std::atan2(-fz, fx));
+    }
+    // No wing beat (a fish, a glide): the end that moves least leads (tails
+    // and trailing edges swing).
     double front_motion = 0, back_motion = 0, front_n = 0, back_n = 0;
     for (int v = 0; v < n; ++v) {
         double s2 = 0;
@@ -184,16 +211,25 @@ Gait estimate_gait(const MeshAnimation& anim) {
     if (c_len > 0 && !feet.empty()) {
         const float fx = float(cx / c_len), fz = float(cz / c_len);
         // Stance: a foot on the ground in two frames running; its backward step is the advance.
-        std::vector<std::vector<float>> per_frame(static_cast<size_t>(F));
+        // Stance: a foot touching the ground in two frames running; its
+        // backward step is the advance. Each step counts by how low it stays
+        // (fully within the contact band, fading out to twice it), and the
+        // frame takes the weighted median: a few low vertices of a lifting or
+        // landing foot do not outvote the foot that carries the body.
+        std::vector<std::vector<std::pair<float, float>>> per_frame(static_cast<size_t>(F));
+        const float reach = 2.0f * 0.04f * body_h;
         for (int f = loops ? 0 : 1; f < F; ++f) {
             int prev = f == 0 ? F - 1 : f - 1;
             // The body stands on whatever is lowest in these frames, unless it is aloft.
             float floor_f = std::max(lows[size_t(f)], lows[size_t(prev)]);
             if (floor_f > ground + 0.1f * body_h) continue;
-            float cut = floor_f + 0.04f * body_h;
-            for (int v : feet)
-                if (P(f, v)[1] <= cut && P(prev, v)[1] <= cut)
-                    per_frame[size_t(f)].push_back(-((P(f, v)[0] - P(prev, v)[0]) * fx + (P(f, v)[2] - P(prev, v)[2]) * fz));
+            for (int v : feet) {
+                float hi = std::max(P(f, v)[1], P(prev, v)[1]) - ground;
+                float w = hi <= 0.5f * reach ? 1.0f : 2.0f * (1.0f - hi / reach);
+                if (w <= 0.0f) continue;
+                per_frame[size_t(f)].push_back(
+                    {-((P(f, v)[0] - P(prev, v)[0]) * fx + (P(f, v)[2] - P(prev, v)[2]) * fz), w});
+            }
         }
         int seen = 0;
         double total = 0;
@@ -201,9 +237,19 @@ Gait estimate_gait(const MeshAnimation& anim) {
         for (int f = 0; f < F; ++f) {
             auto& st = per_frame[size_t(f)];
             if (st.empty()) continue;
-            std::nth_element(st.begin(), st.begin() + long(st.size() / 2), st.end());
+            std::sort(st.begin(), st.end());
+            double all = 0, acc = 0;
+            for (auto& e : st) all += e.second;
+            float med = st.back().first;
+            for (auto& e : st) {
+                acc += e.second;
+                if (acc >= 0.5 * all) {
+                    med = e.first;
+                    break;
+                }
+            }
             // A planted body that does not push (a toad sitting between hops) advances 0.
-            float adv = std::max(0.0f, st[st.size() / 2]);
+            float adv = std::max(0.0f, med);
             g.advance[size_t(f)] = adv;
             planted[size_t(f)] = 1;
             total += adv;
@@ -265,6 +311,159 @@ Gait estimate_gait(const MeshAnimation& anim, const float forward_xz[2], float n
         g.natural_speed = natural_speed;
     }
     return g;
+}
+
+}  // namespace synth
+
+namespace synth {
+namespace {
+
+// Share of the body's height above the ground within which a vertex touches it.
+constexpr float CONTACT_BAND = 0.04f;
+// Frames over which a foot's correction fades in before and out after a contact.
+constexpr int LOCK_FADE = 2;
+// The correction reaches the leg above within this share of the body's height.
+constexpr float LOCK_REACH = 0.25f;
+
+}  // namespace
+
+float plant_stance_feet(const Gait& g, std::vector<float>& X, int F, int N) {
+    if (!g.contact || F < 2 || N < 1 || g.advance.size() != size_t(F) || X.size() != size_t(F) * N * 3) return 0.0f;
+    auto P = [&](int f, int v) { return X.data() + (size_t(f) * N + v) * 3; };
+    std::vector<float> heights(static_cast<size_t>(F));
+    for (int f = 0; f < F; ++f) {
+        float lo = 1e30f, hi = -1e30f;
+        for (int v = 0; v < N; ++v) {
+            lo = std::min(lo, P(f, v)[1]);
+            hi = std::max(hi, P(f, v)[1]);
+        }
+        heights[size_t(f)] = hi - lo;
+    }
+    std::nth_element(heights.begin(), heights.begin() + F / 2, heights.end());
+    const float body_h = std::max(1e-9f, heights[size_t(F / 2)]);
+    const float top = g.ground + CONTACT_BAND * body_h;
+    double step_sum = 0, wrap = 0;
+    for (int v = 0; v < N; ++v) {
+        for (int f = 1; f < F; ++f) step_sum += std::hypot(P(f, v)[0] - P(f - 1, v)[0], P(f, v)[2] - P(f - 1, v)[2]);
+        wrap += std::hypot(P(0, v)[0] - P(F - 1, v)[0], P(0, v)[2] - P(F - 1, v)[2]);
+    }
+    const bool loops = F >= 3 && wrap <= 2.0 * step_sum / (F - 1);
+    const float fx = std::cos(g.heading), fz = -std::sin(g.heading);
+
+    // Own corrections (x, z) and their weights per frame and vertex.
+    std::vector<float> corr(size_t(F) * N * 2, 0.0f), weight(size_t(F) * N, 0.0f);
+    auto put = [&](int f, int v, float cx, float cz, float w) {
+        size_t k = size_t(f) * N + v;
+        if (w <= weight[k]) return;
+        weight[k] = w;
+        corr[k * 2] = cx;
+        corr[k * 2 + 1] = cz;
+    };
+    float largest = 0.0f;
+    std::vector<uint8_t> down(static_cast<size_t>(F));
+    std::vector<int> run;
+    for (int v = 0; v < N; ++v) {
+        // down[f]: touching in prev(f) and f (f = 0 only for a loop: the wrap step).
+        int count = 0;
+        for (int f = 0; f < F; ++f) {
+            int prev = f == 0 ? F - 1 : f - 1;
+            down[size_t(f)] = (f > 0 || loops) && P(f, v)[1] <= top && P(prev, v)[1] <= top;
+            count += down[size_t(f)];
+        }
+        // Never lifting (a belly, a dragged tail): no foot, and a loop cannot plant it.
+        if (count == 0 || (loops && count == F)) continue;
+        int start = 0;
+        if (loops)
+            while (down[size_t(start)]) ++start;  // begin scanning at a lifted step
+        auto plant = [&]() {
+            if (run.empty()) return;
+            // Contact frames: the one before the first planted step, then each step's frame.
+            const int first = loops ? (run[0] + F - 1) % F : run[0] - 1;
+            std::vector<int> frames{first};
+            frames.insert(frames.end(), run.begin(), run.end());
+            std::vector<double> qx(frames.size(), 0.0), qz(frames.size(), 0.0);
+            double ox = 0, oz = 0;
+            for (size_t j = 0; j < frames.size(); ++j) {
+                if (j > 0) {
+                    double a = g.advance[size_t(frames[j])];
+                    qx[j] = qx[j - 1] - a * fx;
+                    qz[j] = qz[j - 1] - a * fz;
+                }
+                ox += (P(frames[j], v)[0] - qx[j]) / double(frames.size());
+                oz += (P(frames[j], v)[2] - qz[j]) / double(frames.size());
+            }
+            for (size_t j = 0; j < frames.size(); ++j) {
+                float cx = float(ox + qx[j] - P(frames[j], v)[0]), cz = float(oz + qz[j] - P(frames[j], v)[2]);
+                largest = std::max(largest, std::hypot(cx, cz));
+                put(frames[j], v, cx, cz, 1.0f);
+            }
+            // Fade in before the contact and out after it.
+            const float* c0 = &corr[(size_t(frames.front()) * N + v) * 2];
+            const float* c1 = &corr[(size_t(frames.back()) * N + v) * 2];
+            float in[2] = {c0[0], c0[1]}, out[2] = {c1[0], c1[1]};
+            for (int k = 1; k <= LOCK_FADE; ++k) {
+                float w = 1.0f - float(k) / float(LOCK_FADE + 1);
+                int b = frames.front() - k, a = frames.back() + k;
+                if (loops) {
+                    b = (b % F + F) % F;
+                    a %= F;
+                }
+                if (b >= 0 && b < F) put(b, v, in[0] * w, in[1] * w, w);
+                if (a >= 0 && a < F) put(a, v, out[0] * w, out[1] * w, w);
+            }
+            run.clear();
+        };
+        for (int k = 0; k < F; ++k) {
+            int f = loops ? (start + k) % F : k;
+            if (down[size_t(f)])
+                run.push_back(f);
+            else
+                plant();
+        }
+        plant();
+    }
+    if (largest == 0.0f) return 0.0f;
+
+    // The leg follows its foot: vertices without a correction of their own take
+    // the distance-weighted corrections of the touching ones nearby.
+    const float reach = LOCK_REACH * body_h, legs = g.ground + 2.0f * LOCK_REACH * body_h;
+    std::vector<float> out = corr;
+    std::vector<int> seeds;
+    for (int f = 0; f < F; ++f) {
+        seeds.clear();
+        for (int v = 0; v < N; ++v)
+            if (weight[size_t(f) * N + v] > 0.0f) seeds.push_back(v);
+        if (seeds.empty()) continue;
+        for (int u = 0; u < N; ++u) {
+            size_t ku = size_t(f) * N + u;
+            if (weight[ku] >= 1.0f || P(f, u)[1] > legs) continue;
+            double sx = 0, sz = 0, sw = weight[ku];
+            sx = corr[ku * 2] * sw;
+            sz = corr[ku * 2 + 1] * sw;
+            for (int s : seeds) {
+                if (s == u) continue;
+                const float* a = P(f, u);
+                const float* b = P(f, s);
+                float d = std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) +
+                                    (a[2] - b[2]) * (a[2] - b[2]));
+                if (d >= reach) continue;
+                double w = (1.0 - d / reach) * (1.0 - d / reach) * weight[size_t(f) * N + s];
+                sx += w * corr[(size_t(f) * N + s) * 2];
+                sz += w * corr[(size_t(f) * N + s) * 2 + 1];
+                sw += w;
+            }
+            double norm = std::max(1.0, sw);
+            out[ku * 2] = float(sx / norm);
+            out[ku * 2 + 1] = float(sz / norm);
+        }
+    }
+    for (int f = 0; f < F; ++f)
+        for (int v = 0; v < N; ++v) {
+            size_t k = size_t(f) * N + v;
+            P(f, v)[0] += out[k * 2];
+            P(f, v)[2] += out[k * 2 + 1];
+        }
+    return largest;
 }
 
 }  // namespace synth

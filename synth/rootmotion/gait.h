@@ -47,4 +47,15 @@ Gait estimate_gait(const MeshAnimation& anim);
 /// recomputes the extents.
 Gait estimate_gait(const MeshAnimation& anim, const float forward_xz[2], float natural_speed);
 
+/// Plants the stance feet of a walker's in-place motion X (F by N by 3, as
+/// in_place_positions gives it): while a vertex touches the ground in two
+/// frames running, its ground-plane step becomes exactly the body's advance
+/// backward (no sideways drift), so with the root moving by `advance` it stands
+/// still in the world. The correction is centred over each contact (the foot
+/// stays where the clip puts it on average), fades out over two frames either
+/// side, and carries over to the leg above with a weight falling off with
+/// distance, so the mesh bends rather than tears. Returns the largest
+/// correction (source units). No-op without ground contact.
+float plant_stance_feet(const Gait& gait, std::vector<float>& X, int F, int N);
+
 }  // namespace synth

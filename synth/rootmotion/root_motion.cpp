@@ -8,6 +8,10 @@
 
 namespace synth {
 
+// Largest centroid excursion (fraction of the ground-plane size) that still
+// counts as swaying in place rather than travelling.
+constexpr double IN_PLACE_SWAY = 0.1;
+
 std::vector<RootPose> extract_root_motion(const MeshAnimation& anim) {
     const int F = anim.num_frames, n = anim.num_vertices;
     std::vector<RootPose> root(size_t(std::max(0, F)));
@@ -26,6 +30,25 @@ std::vector<RootPose> extract_root_motion(const MeshAnimation& anim) {
         root[size_t(f)].z = float(cz[size_t(f)]);
     }
     if (F < 2) return root;
+    auto b = anim.bounds();
+    double size = std::hypot(b[1][0] - b[0][0], b[1][2] - b[0][2]);
+    {
+        // A clip played in place (its centroid only sways with the limbs) keeps
+        // one fixed root: taking out the sway, or the body's yaw wobble, would
+        // move the planted feet of the source (a crab's or a centipede's stance
+        // feet are still in the file, not once turned back frame by frame).
+        double mx = 0, mz = 0;
+        for (int f = 0; f < F; ++f) {
+            mx += cx[size_t(f)] / F;
+            mz += cz[size_t(f)] / F;
+        }
+        double reach = 0;
+        for (int f = 0; f < F; ++f) reach = std::max(reach, std::hypot(cx[size_t(f)] - mx, cz[size_t(f)] - mz));
+        if (reach <= IN_PLACE_SWAY * std::max(size, 1e-12)) {
+            for (RootPose& r : root) r = {float(mx), float(mz), 0.0f};
+            return root;
+        }
+    }
 
     // The steadiest half: distance to the centroid (rotation-invariant) varies least.
     std::vector<std::pair<double, int>> spread(static_cast<size_t>(n));
@@ -88,8 +111,6 @@ std::vector<RootPose> extract_root_motion(const MeshAnimation& anim) {
         tz += sn * dx + c * dz;
         travelled += std::hypot(dx, dz);
     }
-    auto b = anim.bounds();
-    double size = std::hypot(b[1][0] - b[0][0], b[1][2] - b[0][2]);
     double h0 = std::hypot(tx, tz) > 1e-3 * std::max(size, 1e-9) && std::hypot(tx, tz) > 0.05 * travelled
                     ? std::atan2(-tz, tx)
                     : 0.0;

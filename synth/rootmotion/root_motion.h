@@ -26,7 +26,8 @@ struct RootPose {
 /// offset makes the heading point along the travel as seen from the body (the
 /// sum of the centroid's steps turned into the body's frame), so a walk that
 /// turns has the heading of its tangent and a creature walking sideways (a
-/// crab) heads where it goes. A clip that does not travel keeps frame 0 at 0.
+/// crab) heads where it goes. A clip played in place (its centroid sways by at most
+/// a tenth of its ground size) keeps one fixed root: its mean centroid, heading 0.
 std::vector<RootPose> extract_root_motion(const MeshAnimation& anim);
 
 /// The heading a dynamic source's in-place motion faces: the mean of its

@@ -118,6 +118,7 @@ SampleDetails make_flag(const SampleOptions& o);
 SampleDetails make_bamboo(const SampleOptions& o);
 SampleDetails make_dove(const SampleOptions& o);
 SampleDetails make_composite(const SampleOptions& o);
+SampleDetails make_quadruped(const SampleOptions& o);
 
 }  // namespace synth::sample
 

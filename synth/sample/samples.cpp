@@ -25,6 +25,7 @@ constexpr Entry ENTRIES[] = {
     {"bamboo2", 24732, 400, sample::make_bamboo},
     {"dove", 215, 20, sample::make_dove},
     {"composite", 2000, 240, sample::make_composite},
+    {"quadruped", 216, 24, sample::make_quadruped},
 };
 
 const Entry& find_entry(const std::string& name) {

@@ -43,7 +43,8 @@ struct SampleDetails {
     std::vector<int32_t> truth;
 };
 
-/// Names make_sample accepts: "flag", "bamboo" (= "bamboo1"), "bamboo1", "bamboo2", "dove", "composite".
+/// Names make_sample accepts: "flag", "bamboo" (= "bamboo1"), "bamboo1", "bamboo2", "dove", "composite",
+/// "quadruped" (an in-place walk cycle, 24 frames; its vertex count is fixed: `vertices` is ignored).
 std::vector<std::string> sample_names();
 
 /// Paper sizes of a sample: {vertices, frames} (flag 115 x 300, bamboo1 8188 x 300,

@@ -90,7 +90,7 @@ std::string closest_match(std::string_view word, const std::vector<std::string>&
 
 namespace {
 
-const std::vector<std::string> SAMPLE_NAMES = {"flag", "bamboo", "bamboo1", "bamboo2", "dove", "composite"};
+const std::vector<std::string> SAMPLE_NAMES = {"flag", "bamboo", "bamboo1", "bamboo2", "dove", "composite", "quadruped"};
 
 std::string fmt_num(double v) {
     std::ostringstream s;
@@ -662,7 +662,7 @@ private:
 
     // [[template]]
     //   name       string   required, unique; regions and paths use it
-    //   source     string   required: "sample:flag|bamboo|bamboo1|bamboo2|dove|composite[?vertices=N&frames=F&seed=S&parts=K]"
+    //   source     string   required: "sample:flag|bamboo|bamboo1|bamboo2|dove|composite|quadruped[?vertices=N&frames=F&seed=S&parts=K]"
     //                       or a SOURCE path relative to the scene file's folder
     //   kind       string   "stationary" (default; driven by forces) | "dynamic" (follows paths)
     //   material   table    { color = [r,g,b] each [0,1] (0.7), two_sided = bool (false),
@@ -1093,7 +1093,7 @@ SourceRef parse_source_ref(const std::string& text, const fs::path& folder, std:
     std::string_view name = rest.substr(0, rest.find('?'));
     if (std::find(SAMPLE_NAMES.begin(), SAMPLE_NAMES.end(), name) == SAMPLE_NAMES.end()) {
         std::string hint = closest_match(name, SAMPLE_NAMES);
-        error = str_cat("unknown sample \"", name, "\" (samples: flag, bamboo, bamboo1, bamboo2, dove, composite)",
+        error = str_cat("unknown sample \"", name, "\" (samples: flag, bamboo, bamboo1, bamboo2, dove, composite, quadruped)",
                         hint.empty() ? "" : str_cat("; did you mean \"sample:", hint, "\"?"));
         return ref;
     }

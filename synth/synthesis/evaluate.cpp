@@ -146,6 +146,8 @@ PlanEvaluator::PlanEvaluator(const std::vector<TemplateMotion>& templates, const
         d->X = tm.anim->positions.data();
         if (tm.dynamic) {
             d->in_place = in_place_positions(*tm.anim, extract_root_motion(*tm.anim));
+            // A walker's stance feet step back exactly at the stride the root advances by.
+            plant_stance_feet(tm.gait, d->in_place, d->F, d->N);
             d->X = d->in_place.data();
         }
         for (int g = 0; g < d->S; ++g) d->loops.push_back(detail::layer_for(tm, method, g).loops);

@@ -53,6 +53,7 @@ float natural_acceleration(const TemplateMotion& tm) {
     const MeshAnimation& A = *tm.anim;
     if (!tm.dynamic) return source_acceleration(A);
     std::vector<float> src = in_place_positions(A, extract_root_motion(A));
+    plant_stance_feet(tm.gait, src, A.num_frames, A.num_vertices);
     return percentile99(acceleration_track(src.data(), A.num_frames, A.num_vertices));
 }
 
@@ -150,6 +151,9 @@ PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates, const 
         float a_src = 0;
         std::vector<Edge> seam;
         float ground = 0, contact_eps = 0;
+        // Vertices that leave the ground somewhere in the cycle: feet. One that
+        // never lifts (a belly, a dragged tail) slides by nature, not by a lock.
+        std::vector<uint8_t> lifts;
         bool ready = false;
     };
     std::vector<TplInfo> info(templates.size());
@@ -166,6 +170,14 @@ PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates, const 
         ti_info.contact_eps = 0.02f * (b[1][1] - b[0][1]);
         // A walker's ground as its gait found it (a low percentile of the frames' lowest points).
         if (tm.dynamic && tm.gait.contact) ti_info.ground = tm.gait.ground;
+        ti_info.lifts.assign(size_t(A.num_vertices), 0);
+        {
+            std::vector<float> src = tm.dynamic ? in_place_positions(A) : A.positions;
+            for (int f = 0; f < A.num_frames; ++f)
+                for (int v = 0; v < A.num_vertices; ++v)
+                    if (src[(size_t(f) * A.num_vertices + v) * 3 + 1] > ti_info.ground + ti_info.contact_eps)
+                        ti_info.lifts[size_t(v)] = 1;
+        }
         if (o.method == Method::layered && int(tm.group_of_vertex.size()) == A.num_vertices) {
             std::vector<std::array<int32_t, 2>> es;
             for (const auto& t : A.triangles)
@@ -251,7 +263,7 @@ PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates, const 
                     float cut = std::min(heights[kth], ti.ground + ti.contact_eps);
                     for (int v = 0; v < N; ++v) {
                         float y0 = pr[size_t(v) * 3 + 1], y1 = cur[size_t(v) * 3 + 1];
-                        if (y1 > cut || y0 > ti.ground + ti.contact_eps) continue;
+                        if (y1 > cut || y0 > ti.ground + ti.contact_eps || !ti.lifts[size_t(v)]) continue;
                         float dx = cur[size_t(v) * 3] - pr[size_t(v) * 3];
                         float dz = cur[size_t(v) * 3 + 2] - pr[size_t(v) * 3 + 2];
                         a.slide_sum += std::sqrt(dx * dx + dz * dz) * o.fps * to_world;

@@ -183,6 +183,12 @@ int main(int argc, char** argv) {
                     r.speed = m.body_speed_mps;
                     r.slide_ratio = m.foot_sliding_ratio;
                 }
+                if (std::getenv("BL_QUALITY_DEBUG"))
+                    for (size_t i = 0; i < plan.instances.size(); ++i) {
+                        std::fprintf(stderr, "instance %zu s:", i);
+                        for (int t = 0; t < frames; t += 8) std::fprintf(stderr, " %.1f", plan.instances[i].arclength[size_t(t)] * scale);
+                        std::fprintf(stderr, "\n");
+                    }
                 // Lock-step: longest run of output frames two instances show the same source frame (group 0).
                 PlanEvaluator eval(ps->motions, plan);
                 std::vector<std::vector<int>> shown(plan.instances.size(), std::vector<int>(size_t(frames), -1));
@@ -209,6 +215,25 @@ int main(int argc, char** argv) {
                 // Footprints: each instance's world vertices boxed in its heading frame.
                 int N = a.num_vertices;
                 std::vector<float> xyz(size_t(N) * 3);
+                // Cross-check of the sliding metric straight from the world positions.
+                double wsum = 0, wn = 0;
+                std::vector<float> prev_xyz(size_t(N) * 3);
+                for (size_t i = 0; i < plan.instances.size() && !flyer; ++i) {
+                    const double s = ps->instances[i].scale;
+                    const double top = (ps->motions[0].gait.ground + 0.02 * (b[1][1] - b[0][1])) * s;
+                    for (int t = 0; t < frames; ++t) {
+                        instance_world_positions(*ps, plan, eval, int(i), float(t), xyz.data());
+                        if (t > 0)
+                            for (int v = 0; v < N; ++v)
+                                if (xyz[size_t(v) * 3 + 1] <= top && prev_xyz[size_t(v) * 3 + 1] <= top) {
+                                    wsum += std::hypot(xyz[size_t(v) * 3] - prev_xyz[size_t(v) * 3],
+                                                       xyz[size_t(v) * 3 + 2] - prev_xyz[size_t(v) * 3 + 2]) * 24.0;
+                                    wn += 1;
+                                }
+                        prev_xyz = xyz;
+                    }
+                }
+                if (wn > 0) std::fprintf(stderr, "%s %s world check: %.0f contacts, sliding %.3f m/s\n", clip.name.c_str(), sh.c_str(), wn, wsum / wn);
                 for (int t = 0; t < frames; ++t) {
                     std::vector<GroundBox> boxes;
                     for (size_t i = 0; i < plan.instances.size(); ++i) {
@@ -245,7 +270,7 @@ int main(int argc, char** argv) {
                         }
                 }
                 rows.push_back(r);
-                std::fprintf(stderr, "%s %s done\n", clip.name.c_str(), sh.c_str());
+                std::fprintf(stderr, "%s %s done: contacts %lld speed %.3f\n", clip.name.c_str(), sh.c_str(), (long long)m.foot_contacts, m.body_speed_mps);
             }
         } catch (const Error& e) {
             std::fprintf(stderr, "%s: %s\n", clip.name.c_str(), e.what());

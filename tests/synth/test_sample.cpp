@@ -384,7 +384,7 @@ TEST(Sample, SceneFilesParseAndNameBuiltInSamples) {
     // scenes/*.toml validate, and their sample sources are samples we make.
     auto names = synth::sample_names();
     int samples = 0;
-    for (std::string scene : {"flags", "bamboo", "doves"}) {
+    for (std::string scene : {"flags", "bamboo", "doves", "herd"}) {
         auto result = synth::parse_scene_file(bltest::test_data() / ".." / ".." / "scenes" / (scene + ".toml"));
         for (const auto& dg : result.diagnostics) ADD_FAILURE() << dg.str();
         ASSERT_TRUE(result.ok()) << scene;
@@ -397,5 +397,5 @@ TEST(Sample, SceneFilesParseAndNameBuiltInSamples) {
             EXPECT_GT(t.source.frames ? t.source.frames : f, 0);
         }
     }
-    EXPECT_EQ(samples, 4);
+    EXPECT_EQ(samples, 6);  // herd: the flags and sample:quadruped
 }

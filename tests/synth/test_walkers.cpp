@@ -8,6 +8,7 @@
 #include "io/mesh_anim.h"
 #include "pipeline/pipeline.h"
 #include "rootmotion/gait.h"
+#include "sample/samples.h"
 #include "scene/scene_parser.h"
 #include "synthesis/plan.h"
 #include "test_util.h"
@@ -60,6 +61,131 @@ TEST(Walkers, FacingOfTurnedClipsWithinTenDegrees) {
             EXPECT_LT(angle_deg(g.heading, -M_PI / 2 + th), 10.0) << name << " turned " << deg;
             EXPECT_NEAR(g.natural_speed, g0.natural_speed, 0.15 * g0.natural_speed) << name << " " << deg;
         }
+    }
+}
+
+// Flyers have no stance feet: the facing comes from the wing beat (tips sweep
+// forward on the downstroke). The "3 Dreams of Black" birds face +z in their files.
+TEST(Walkers, FacingOfTurnedFlyersWithinTenDegrees) {
+    BL_REQUIRE_SHARED_DATA();
+    for (const char* name : {"hummingbird", "raven", "vulture", "eagle", "owl"}) {
+        MeshAnimation a = load_source(clip(name).string());
+        for (double deg : {0.0, 71.0, 164.0, 229.0, 305.0}) {
+            MeshAnimation b = a;
+            double th = deg * M_PI / 180;
+            turn(b, th);
+            Gait g = estimate_gait(b);
+            EXPECT_FALSE(g.contact) << name;
+            EXPECT_LT(angle_deg(g.heading, -M_PI / 2 + th), 10.0) << name << " turned " << deg;
+        }
+    }
+}
+
+// The built-in in-place walker: facing and natural speed from its stance feet
+// whichever way it is turned (it faces +z and walks 1.2 m/s as generated).
+TEST(Walkers, SampleQuadrupedFacingAndSpeedFromItsFeet) {
+    MeshAnimation a = make_sample("quadruped");
+    for (double deg : {0.0, 58.0, 147.0, 212.0, 333.0}) {
+        MeshAnimation b = a;
+        double th = deg * M_PI / 180;
+        turn(b, th);
+        Gait g = estimate_gait(b);
+        ASSERT_TRUE(g.contact) << deg;
+        EXPECT_FALSE(g.from_root_motion);
+        EXPECT_LT(angle_deg(g.heading, -M_PI / 2 + th), 5.0) << "turned " << deg;
+        EXPECT_NEAR(g.natural_speed, 1.2, 0.12) << "turned " << deg;
+        EXPECT_GT(g.length(), 1.4);
+    }
+}
+
+// Sliding / speed of one walker clip on a straight and a curved path (scene
+// units per second, the instance scale applied).
+void expect_planted(const fs::path& dir, const fs::path& source, double scale, double v0, const char* what) {
+    // Long enough that the walkers are still under way after 96 frames.
+    const double k = std::max(1.0, 1.2 * v0 * 5.0 / 16.0);
+    auto pt = [k](double x, double z) { return "[" + std::to_string(k * x) + ", " + std::to_string(k * z) + "]"; };
+    for (int curved = 0; curved < 2; ++curved) {
+        std::string pts = curved ? "points = [" + pt(-8, 0) + ", " + pt(-4, 2.5) + ", " + pt(0, 3.4) + ", " +
+                                       pt(4, 2.5) + ", " + pt(8, 0) + "]\n"
+                                 : "points = [" + pt(-10, 0) + ", " + pt(10, 0) + "]\n";
+        fs::path f = write_scene(dir, source.string(), scale,
+                                 "count = 3\n" + pts + "speed = " + std::to_string(1.2 * v0) + "\n");
+        PipelineOptions po;
+        po.out_dir = dir / (std::string(what) + (curved ? "_curved" : "_straight"));
+        auto ps = prepare_scene(f, po);
+        SynthesisRun run = synthesize_scene(*ps, false);
+        PlanMetrics m = compute_metrics(ps->motions, ps->requests, run.plan);
+        ASSERT_GT(m.foot_contacts, 0) << what;
+        EXPECT_GT(m.body_speed_mps, 0.5 * v0) << what;
+        EXPECT_LE(m.foot_sliding_ratio, 0.2) << what << (curved ? " curved" : " straight") << ": sliding "
+                                             << m.foot_sliding_mps << " m/s at " << m.body_speed_mps << " m/s";
+    }
+}
+
+TEST(Walkers, SampleQuadrupedKeepsItsFeetPlantedOnStraightAndCurvedPaths) {
+    bltest::TempDir dir;
+    MeshAnimation a = make_sample("quadruped");
+    turn(a, 2.3);
+    write_obj_pc2((dir / "beast").string(), a);
+    expect_planted(dir.path(), dir / "beast.obj", 1.0, estimate_gait(a).natural_speed, "quadruped");
+}
+
+// A hopper, a galloper with a flight phase, a many-legged crawler whose body
+// wobbles and a sideways walker: the stance lock holds for each.
+TEST(Walkers, HoppersCrawlersAndGallopersKeepTheirFeetPlanted) {
+    BL_REQUIRE_SHARED_DATA();
+    bltest::TempDir dir;
+    for (const char* name : {"rabbit", "mountainlion", "centipede", "crab", "toad"}) {
+        MeshAnimation a = load_source(clip(name).string());
+        turn(a, 0.7);
+        write_obj_pc2((dir / name).string(), a);
+        expect_planted(dir.path(), dir / (std::string(name) + ".obj"), 0.01, estimate_gait(a).natural_speed * 0.01,
+                       name);
+    }
+}
+
+// Outside the rate limits the walker keeps the nearest limit and the scene warns.
+TEST(Walkers, RateOutsideTheLimitsWarnsAndKeepsTheNearestLimit) {
+    for (double speed : {3.0, 0.3}) {
+        SceneDesc d;
+        d.frames = 48;
+        d.fps = 24;
+        d.templates.push_back({});
+        d.templates[0].name = "beast";
+        d.templates[0].kind = TemplateKind::dynamic;
+        CrowdTemplate ct;
+        ct.gait.contact = true;
+        ct.gait.natural_speed = 1.0;
+        ct.gait.advance.assign(12, 1.0f / 12.0f);  // 1 unit per second at 12 fps
+        ct.source_fps = 12;
+        ct.source_frames = 12;
+        ct.gait.back = -0.5;
+        ct.gait.front = 0.5;
+        ct.gait.left = 0.2;
+        ct.gait.right = -0.2;
+        ct.dynamic = true;
+        PathDesc p;
+        p.loc = FileLoc{"fast.toml", 9, 1};
+        p.template_index = 0;
+        p.count = 1;
+        p.points = {{-50, 0}, {50, 0}};
+        p.scale = {1, 1};
+        p.speed.push_back(SpeedKey{{}, 0, speed});
+        d.paths.push_back(p);
+        ASSERT_TRUE(fit_paths(d, {ct}).empty());
+        std::vector<TemplateFootprint> fp = {{{-0.5, -0.2}, {0.5, 0.2}}};
+        PlacementResult placed = place_scene_instances(d, fp);
+        ASSERT_EQ(placed.instances.size(), 1u);
+        CrowdPlan cp = plan_crowd(d, placed.instances, {ct});
+        ASSERT_EQ(cp.warnings.size(), 1u) << speed;
+        EXPECT_NE(cp.warnings[0].find("fast.toml:9:1"), std::string::npos) << cp.warnings[0];
+        EXPECT_NE(cp.warnings[0].find("limits 0.6..1.6"), std::string::npos) << cp.warnings[0];
+        const Locomotion& lc = cp.locomotion[0];
+        // Source frames per output frame at full pace: the clamped rate x 12 / 24.
+        double rate = (lc.clock[40] - lc.clock[20]) / 20.0 * 24.0 / 12.0;
+        EXPECT_NEAR(rate, speed > 1 ? 1.6 : 0.6, 1e-3) << speed;
+        // Feet stay planted: the body covers the stride of the frames it shows.
+        EXPECT_NEAR(lc.arclength[40] - lc.arclength[20], (lc.clock[40] - lc.clock[20]) / 12.0, 1e-3);
     }
 }
 
@@ -210,6 +336,58 @@ TEST(Walkers, FootprintsNeverOverlapWhereTwoPathsCross) {
     }
     EXPECT_EQ(overlaps, 0);
     EXPECT_TRUE(someone_waited);  // the lower-priority herd yields at the crossing
+}
+
+// A loop: the leader comes round behind the last walker. Nobody stops for it
+// (braking cannot dodge what comes from behind) and no footprints overlap.
+TEST(Walkers, LoopWalkersKeepTheirSpacingAndNeverOverlap) {
+    SceneDesc d;
+    d.frames = 240;
+    d.fps = 24;
+    d.templates.push_back({});
+    d.templates[0].name = "beast";
+    d.templates[0].kind = TemplateKind::dynamic;
+    CrowdTemplate ct;
+    ct.gait.contact = true;
+    ct.gait.natural_speed = 1.0;
+    // A stride that surges and slows within the cycle, as real ones do.
+    for (int f = 0; f < 12; ++f) ct.gait.advance.push_back(float((1.0 + 0.6 * std::sin(2 * M_PI * f / 12)) / 12.0));
+    ct.source_fps = 12;
+    ct.source_frames = 12;
+    ct.gait.back = -0.8;
+    ct.gait.front = 0.8;
+    ct.gait.left = 0.3;
+    ct.gait.right = -0.3;
+    ct.dynamic = true;
+    PathDesc p;
+    p.template_index = 0;
+    p.count = 5;
+    const double R = 2.0;
+    for (int k = 0; k < 24; ++k) p.points.push_back({R * std::cos(2 * M_PI * k / 24), R * std::sin(2 * M_PI * k / 24)});
+    p.loop = true;
+    p.scale = {1, 1};
+    p.speed.push_back(SpeedKey{{}, 0, 1.0});
+    d.paths.push_back(p);
+    ASSERT_TRUE(fit_paths(d, {ct}).empty());
+    std::vector<TemplateFootprint> fp = {{{-0.8, -0.3}, {0.8, 0.3}}};
+    PlacementResult placed = place_scene_instances(d, fp);
+    ASSERT_EQ(placed.instances.size(), 5u);
+    CrowdPlan cp = plan_crowd(d, placed.instances, {ct});
+    CurveSampler curve(world_curve(d.paths[0], 0.8));
+    int overlaps = 0;
+    for (int t = 0; t < d.frames; ++t) {
+        std::vector<GroundBox> boxes;
+        for (size_t i = 0; i < 5; ++i)
+            boxes.push_back(path_footprint(curve, ct.gait, 1.0, cp.locomotion[i].arclength[size_t(t)], 0.0));
+        for (size_t i = 0; i < boxes.size(); ++i)
+            for (size_t j = i + 1; j < boxes.size(); ++j) overlaps += boxes_overlap(boxes[i], boxes[j]);
+    }
+    EXPECT_EQ(overlaps, 0);
+    // Each walks about as far as the others (10 s at about 1 unit/s).
+    for (size_t i = 0; i < 5; ++i) {
+        double walked = cp.locomotion[i].arclength.back() - cp.locomotion[i].arclength.front();
+        EXPECT_GT(walked, 8.0) << "instance " << i;
+    }
 }
 
 TEST(Walkers, FlyerIsCarriedAtThePathsHeightWithoutFootLock) {
