@@ -9,6 +9,7 @@
 #include <jpeglib.h>
 #include <png.h>
 
+#include <algorithm>
 #include <csetjmp>
 #include <cstring>
 #include <fstream>
@@ -17,6 +18,7 @@
 #include "base/error.h"
 #include "base/file_util.h"
 #include "base/hash.h"
+#include "image/exr_header_check.h"
 
 namespace render {
 
@@ -167,6 +169,7 @@ RgbfImage read_exr_rgb(const std::filesystem::path& path, int64_t max_pixels) {
     // Never read deep EXRs (CVE-2023-5841 in Debian's OpenEXR 3.1.5).
     if (deep) fail(Exit::data, loc, "deep EXR images are not accepted");
     if (multipart) fail(Exit::data, loc, "multi-part EXR images are not accepted");
+    if (std::string why = exr_header_problem(path, max_pixels); !why.empty()) fail(Exit::data, loc, why);
     try {
         Imf::InputFile in(path.c_str());
         const Imath::Box2i dw = in.header().dataWindow();
@@ -248,6 +251,7 @@ std::string exr_frame_problem(const std::filesystem::path& path, int width, int 
         bool tiled = false, deep = false, multipart = false;
         if (!Imf::isOpenExrFile(path.c_str(), tiled, deep, multipart) || deep || multipart)
             return "not a flat OpenEXR file";
+        if (!exr_header_problem(path, std::max(int64_t(width) * height, int64_t(1) << 28)).empty()) return "unreadable";
         Imf::InputFile in(path.c_str());
         const Imath::Box2i dw = in.header().dataWindow();
         if (int64_t(dw.max.x) - dw.min.x + 1 != width || int64_t(dw.max.y) - dw.min.y + 1 != height)

@@ -52,9 +52,7 @@ float source_acceleration(const MeshAnimation& anim) {
 float natural_acceleration(const TemplateMotion& tm) {
     const MeshAnimation& A = *tm.anim;
     if (!tm.dynamic) return source_acceleration(A);
-    std::vector<float> src = in_place_positions(A, extract_root_motion(A));
-    plant_stance_feet(tm.gait, src, A.num_frames, A.num_vertices);
-    return percentile99(acceleration_track(src.data(), A.num_frames, A.num_vertices));
+    return percentile99(acceleration_track(tm.played_frames(), A.num_frames, A.num_vertices));
 }
 
 std::vector<size_t> sampled_instances(size_t n, int max_sampled) {
@@ -228,9 +226,17 @@ PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates, const 
                 if (t >= 2) {
                     float at = frame_acceleration(win[(t - 2) % 3].data(), win[(t - 1) % 3].data(), cur.data(), N);
                     // Dynamic: the root path is included (uniform root motion adds nothing).
-                    float ratio = ti.a_src > 0 ? at / ti.a_src : 0.0f;
+                    // A stride-matched walk played faster than authored accelerates by the
+                    // rate squared with no pop at all: its natural level is the clip's at
+                    // that rate (never below the authored one: slow playback earns nothing).
+                    float natural = ti.a_src;
+                    if (ip.clock.size() == size_t(frames) && t - 2 >= 0) {
+                        float step = 0.5f * (ip.clock[size_t(t)] - ip.clock[size_t(t - 2)]);
+                        natural *= std::max(1.0f, step * step);  // source frames per output frame, squared
+                    }
+                    float ratio = natural > 0 ? at / natural : 0.0f;
                     a.pop = std::max(a.pop, ratio);
-                    a.over += at > 2.0f * ti.a_src ? 1 : 0;
+                    a.over += at > 2.0f * natural ? 1 : 0;
                     if (tracks) (*tracks)[size_t(k)][size_t(t - 1)] = ratio;
                     a.frames += 1;
                 }

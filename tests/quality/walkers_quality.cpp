@@ -291,7 +291,7 @@ int main(int argc, char** argv) {
             continue;
         }
         bool ok = r.heading_err <= 10 && (r.flyer || (r.slide_ratio >= 0 && r.slide_ratio <= 0.2)) &&
-                  r.overlap_run < 100 && r.overlaps == 0;
+                  r.overlap_run < 100 && r.overlaps == 0 && r.pop <= 2.0;
         all_ok &= ok;
         std::printf("| %s | %s | %s | %d | %.1f | %s | %s | %s | %d | %d | %.2f |\n", r.clip.c_str(), r.shape.c_str(),
                     r.flyer ? "flyer (no contact)" : "walker", r.instances, r.heading_err,
@@ -299,7 +299,7 @@ int main(int argc, char** argv) {
                     r.slide_ratio >= 0 ? fmt(r.slide_ratio, 3).c_str() : "null", r.overlap_run, r.overlaps, r.pop);
     }
     std::printf("\nTargets: heading error <= 10 deg; walkers' sliding / speed <= 0.2; max_overlap_run < 100; no "
-                "footprint overlaps. %s\n",
+                "footprint overlaps; pop ratio <= 2.0. %s\n",
                 all_ok ? "Every row meets them." : "NOT every row meets them.");
     return all_ok ? 0 : 1;
 }
