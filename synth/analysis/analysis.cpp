@@ -154,6 +154,8 @@ std::string analysis_key(const MeshAnimation& anim, const AnalysisOptions& o) {
     h.add_pod(g.min_coverage).add_pod(g.max_threshold);
     h.add_pod(g.blend_max_fraction).add_pod(int(g.loop)).add_pod(g.remove_root_motion);
     h.add_pod(int(o.kind));
+    // Rules that change the result for the same inputs: 1 = clips swaying in place keep one fixed root.
+    h.add_pod(uint32_t(1));
     h.add_pod(uint64_t(o.metadata_keys.size()));
     for (const auto& k : o.metadata_keys) h.add_pod(k.frame).add_pod(k.arrow);
     return h.hex();
