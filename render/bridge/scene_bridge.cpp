@@ -81,6 +81,13 @@ SceneForRender build(std::shared_ptr<const synth::RenderFiles> files, const std:
         at->seam_offsets = src.seam_offsets;
         at->seam_groups = src.seam_groups;
         at->seam_weights = src.seam_weights;
+        for (const synth::BankLod& l : src.lods) {
+            TemplateLevel level;
+            level.triangles = l.triangles;
+            level.error = l.error;
+            if (!l.corner_uvs.empty()) level.corner_uvs = std::shared_ptr<const std::vector<float>>(files, &l.corner_uvs);
+            at->levels.push_back(std::move(level));
+        }
         animated[ti] = std::move(at);
     }
 

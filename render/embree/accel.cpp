@@ -251,7 +251,7 @@ SceneAccel::SceneAccel(Device& device, const RenderScene& scene, const AccelOpti
         std::vector<int> mesh_of_object;
         m_shared = std::make_unique<SharedGeometry>(device, scene, m_rtc, m_blurred, options.motion_vectors,
                                                     options.geometry_cache_bytes, options.max_seam_fraction,
-                                                    m_objects, mesh_of_object);
+                                                    options.lod, m_objects, mesh_of_object);
         for (size_t i = m_storage.size(); i < m_objects.size(); ++i) m_objects[i].shared = true;
         m_storage.resize(m_objects.size());
     }

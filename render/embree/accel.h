@@ -47,6 +47,9 @@ struct AccelOptions {
     /// never shared, and thousands of tiny per-instance scenes cost more than
     /// refitting one flat scene (20,000 flags: 4-5 s instead of 3.2 s a frame).
     double max_seam_fraction = 0.5;
+    /// Shared templates with levels of detail draw each instance at the
+    /// coarsest level whose error projects within lod.max_pixels (shared_geometry.h).
+    LodChoice lod;
 };
 
 /// What the integrator needs per Embree geometry (geomID = index).

@@ -175,11 +175,26 @@ std::vector<TemplatePart> split_template(const AnimatedTemplate& t) {
 }
 
 struct SharedGeometry::TemplateInfo {
-    const AnimatedTemplate* tmpl = nullptr;
+    const AnimatedTemplate* tmpl = nullptr;  ///< the template, or level_tmpl for a coarser level
+    AnimatedTemplate level_tmpl;             ///< a coarser level: the template with the level's triangles
     std::vector<TemplatePart> parts;
     /// Per distinct corner-UV array its instances carry: per part, T by 3 by 2.
     std::vector<std::pair<const std::vector<float>*, std::vector<std::vector<float>>>> uvs;
     int template_index = 0;
+    int level = 0;
+    const std::vector<float>* level_uvs = nullptr;  ///< a coarser level's corner UVs
+    // The full template's info only:
+    std::vector<std::unique_ptr<TemplateInfo>> coarser;  ///< levels 1, 2, ... (when LOD is on)
+    std::vector<float> errors;                           ///< their errors
+    size_t slots = 0;                                    ///< most parts of any level
+    float center[3] = {0, 0, 0}, radius = 0;             ///< local bounds over every frame
+
+    TemplateInfo& at(int l) { return l == 0 ? *this : *coarser[size_t(l) - 1]; }
+    /// The corner UVs a mesh's parts at this level take theirs from (null: none).
+    const std::vector<float>* uv_source(const Mesh& mesh) const {
+        if (!mesh.corner_uvs) return nullptr;
+        return level == 0 ? mesh.corner_uvs.get() : level_uvs;
+    }
 
     const std::vector<float>* part_uvs(const std::vector<float>* corner_uvs, size_t part) {
         if (!corner_uvs) return nullptr;
@@ -198,7 +213,7 @@ struct SharedGeometry::TemplateInfo {
 struct SharedGeometry::Ref {
     int mesh = 0;       ///< index into RenderScene::meshes
     int local_mesh = 0; ///< index into m_meshes
-    int part = 0;
+    int part = 0;       ///< part slot: the part of that number at the instance's level, if it has one
 };
 
 struct SharedGeometry::Entry {
@@ -272,13 +287,46 @@ bool SharedGeometry::worth_sharing(const std::vector<TemplatePart>& parts, doubl
     return double(seam) <= max_seam_fraction * double(all);
 }
 
+double projected_pixels(const CameraState& cam, int width, int height, Vec3 center, float radius, double length) {
+    const double z_min = double(camera_depth(cam, center)) - double(radius);
+    const double tan_y = double(cam.tan_half_fov), tan_x = tan_y * double(width) / double(height);
+    if (!(z_min > 1e-6) || !(tan_y > 0)) return INFINITY;
+    const double focal = 0.5 * double(height) / tan_y;
+    return focal * std::sqrt(1 + tan_x * tan_x + tan_y * tan_y) * length / z_min;
+}
+
+float max_stretch(const float xf[12]) {
+    // A^T A's largest eigenvalue is at most its largest absolute row sum.
+    double ata[3][3];
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+            ata[i][j] = double(xf[i]) * xf[j] + double(xf[4 + i]) * xf[4 + j] + double(xf[8 + i]) * xf[8 + j];
+    double worst = 0;
+    for (int i = 0; i < 3; ++i) worst = std::max(worst, std::abs(ata[i][0]) + std::abs(ata[i][1]) + std::abs(ata[i][2]));
+    // Rounded up a hair: the bound must not understate.
+    return float(std::sqrt(worst) * (1 + 1e-6));
+}
+
+int choose_level(const std::vector<float>& errors, float stretch, const CameraState& cam, int width, int height,
+                 Vec3 center, float radius, double max_pixels) {
+    int level = 0;
+    for (size_t l = 0; l < errors.size(); ++l)
+        if (projected_pixels(cam, width, height, center, radius, double(errors[l]) * stretch) <= max_pixels)
+            level = int(l) + 1;
+        else
+            break;
+    return level;
+}
+
 SharedGeometry::SharedGeometry(Device& device, const RenderScene& scene, RTCSceneTy* top, bool blurred,
                                bool motion_vectors, int64_t cache_bytes, double max_seam_fraction,
-                               std::vector<AccelObject>& objects, std::vector<int>& mesh_of_object)
+                               const LodChoice& lod, std::vector<AccelObject>& objects,
+                               std::vector<int>& mesh_of_object)
     : m_device(device),
       m_scene(scene),
       m_blurred(blurred),
       m_motion_vectors(motion_vectors),
+      m_lod(lod),
       m_budget(cache_bytes > 0 ? cache_bytes : default_geometry_cache_bytes()) {
     RTCDevice dev = device.handle();
     m_first_object = objects.size();
@@ -299,14 +347,59 @@ SharedGeometry::SharedGeometry(Device& device, const RenderScene& scene, RTCScen
             info->tmpl = mesh.animated.get();
             info->parts = std::move(parts);
             info->template_index = int(ti);
+            info->slots = info->parts.size();
+            const AnimatedTemplate& t = *mesh.animated;
+            if (lod.enabled && !t.levels.empty()) {
+                for (size_t l = 0; l < t.levels.size(); ++l) {
+                    auto c = std::make_unique<TemplateInfo>();
+                    c->level_tmpl.name = t.name;
+                    c->level_tmpl.num_vertices = t.num_vertices;
+                    c->level_tmpl.num_frames = t.num_frames;
+                    c->level_tmpl.num_groups = t.num_groups;
+                    c->level_tmpl.frames = t.frames;
+                    c->level_tmpl.triangles = t.levels[l].triangles;
+                    c->level_tmpl.seam_offsets = t.seam_offsets;
+                    c->level_tmpl.seam_groups = t.seam_groups;
+                    c->level_tmpl.seam_weights = t.seam_weights;
+                    c->tmpl = &c->level_tmpl;
+                    c->parts = split_template(c->level_tmpl);
+                    c->template_index = int(ti);
+                    c->level = int(l) + 1;
+                    c->level_uvs = t.levels[l].corner_uvs.get();
+                    info->slots = std::max(info->slots, c->parts.size());
+                    info->errors.push_back(t.levels[l].error);
+                    info->coarser.push_back(std::move(c));
+                }
+                // A sphere holding the template at every frame.
+                float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+                const size_t n = size_t(t.num_frames) * size_t(t.num_vertices);
+                for (size_t i = 0; i < n; ++i)
+                    for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], t.frames[i * 3 + size_t(k)]),
+                                                hi[k] = std::max(hi[k], t.frames[i * 3 + size_t(k)]);
+                double r2 = 0;
+                for (int k = 0; k < 3; ++k) info->center[k] = 0.5f * (lo[k] + hi[k]);
+                for (size_t i = 0; i < n; ++i) {
+                    double d2 = 0;
+                    for (int k = 0; k < 3; ++k) {
+                        const double d = double(t.frames[i * 3 + size_t(k)]) - info->center[k];
+                        d2 += d * d;
+                    }
+                    r2 = std::max(r2, d2);
+                }
+                info->radius = float(std::sqrt(r2) * (1 + 1e-6));
+                // Non-finite frames: no level choice (the update reports them).
+                if (!std::isfinite(info->radius)) info->errors.clear();
+            }
             m_templates.push_back(std::move(info));
         }
         TemplateInfo& info = *m_templates[ti];
         const int local_mesh = int(m_meshes.size());
         m_meshes.push_back(int(mi));
         m_mesh_template.push_back(int(ti));
-        for (size_t p = 0; p < info.parts.size(); ++p) {
-            const TemplatePart& part = info.parts[p];
+        for (size_t p = 0; p < info.slots; ++p) {
+            // Slots past the full template's parts start empty: a coarser level fills them.
+            static const TemplatePart none;
+            const TemplatePart& part = p < info.parts.size() ? info.parts[p] : none;
             AccelObject obj;
             obj.mesh = &mesh;
             obj.material = mesh.material;
@@ -315,7 +408,7 @@ SharedGeometry::SharedGeometry(Device& device, const RenderScene& scene, RTCScen
             obj.num_vertices = int(part.vertices.size());
             obj.triangles = part.triangles.data();
             obj.num_triangles = int(part.triangles.size());
-            const std::vector<float>* uv = info.part_uvs(mesh.corner_uvs.get(), p);
+            const std::vector<float>* uv = p < info.parts.size() ? info.part_uvs(mesh.corner_uvs.get(), p) : nullptr;
             obj.corner_uvs = uv ? uv->data() : nullptr;
             obj.moving = !mesh.is_static();
             RTCGeometry g = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_INSTANCE);
@@ -327,6 +420,7 @@ SharedGeometry::SharedGeometry(Device& device, const RenderScene& scene, RTCScen
             mesh_of_object.push_back(int(mi));
         }
     }
+    m_enabled.assign(m_refs.size(), 1);
     m_xform.resize(m_refs.size());
     m_xform_next.resize(m_refs.size());
     device.check("creating the instance geometries");
@@ -363,6 +457,32 @@ void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObje
                 xf_next[size_t(i)] = xf_open[size_t(i)];
         }
     });
+    // ---- per instance: its level of detail for this shutter (the finer of open and close)
+    std::vector<int> level(n_meshes, 0);
+    if (m_lod.enabled) {
+        const CameraState cam_open = evaluate_camera(m_scene.camera, t_open);
+        const CameraState cam_close = blur ? evaluate_camera(m_scene.camera, t_close) : cam_open;
+        synth::parallel_for(0, int64_t(n_meshes), 256, [&](int64_t b, int64_t e) {
+            for (int64_t i = b; i < e; ++i) {
+                const TemplateInfo& info = *m_templates[size_t(m_mesh_template[size_t(i)])];
+                if (info.errors.empty()) continue;
+                auto at = [&](const std::array<float, 12>& xf, const CameraState& cam) {
+                    const float s = max_stretch(xf.data());
+                    const Vec3 c{xf[0] * info.center[0] + xf[1] * info.center[1] + xf[2] * info.center[2] + xf[3],
+                                 xf[4] * info.center[0] + xf[5] * info.center[1] + xf[6] * info.center[2] + xf[7],
+                                 xf[8] * info.center[0] + xf[9] * info.center[1] + xf[10] * info.center[2] + xf[11]};
+                    return choose_level(info.errors, s, cam, m_lod.width, m_lod.height, c, info.radius * s,
+                                        m_lod.max_pixels);
+                };
+                int l = at(xf_open[size_t(i)], cam_open);
+                if (blur && l > 0) l = std::min(l, at(xf_close[size_t(i)], cam_close));
+                level[size_t(i)] = l;
+            }
+        });
+    }
+    auto level_info = [&](size_t local_mesh) -> TemplateInfo& {
+        return m_templates[size_t(m_mesh_template[local_mesh])]->at(level[local_mesh]);
+    };
     // ---- keys, one per reference (and one for its motion-vector positions)
     auto part_mixes = [&](const std::vector<GroupMix>& all, size_t mesh, const TemplatePart& part) {
         std::vector<GroupMix> out;
@@ -373,10 +493,12 @@ void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObje
     synth::parallel_for(0, int64_t(n_refs), 256, [&](int64_t b, int64_t e) {
         for (int64_t r = b; r < e; ++r) {
             const Ref& ref = m_refs[size_t(r)];
-            const TemplateInfo& info = *m_templates[size_t(m_mesh_template[size_t(ref.local_mesh)])];
+            const TemplateInfo& info = level_info(size_t(ref.local_mesh));
+            if (size_t(ref.part) >= info.parts.size()) continue;  // no such part at this level
             const TemplatePart& part = info.parts[size_t(ref.part)];
             std::string key;
             key.append(reinterpret_cast<const char*>(&info.template_index), sizeof(int));
+            key.append(reinterpret_cast<const char*>(&info.level), sizeof(int));
             key.append(reinterpret_cast<const char*>(&ref.part), sizeof(int));
             std::string next = key;
             key.push_back('S');
@@ -409,7 +531,7 @@ void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObje
         if (it == m_cache.end()) {
             const Ref& ref = m_refs[r];
             auto e = std::make_unique<Entry>();
-            e->info = m_templates[size_t(m_mesh_template[size_t(ref.local_mesh)])].get();
+            e->info = &level_info(size_t(ref.local_mesh));
             e->part = ref.part;
             e->positions_only = positions_only;
             const TemplatePart& part = e->info->parts[size_t(ref.part)];
@@ -428,6 +550,7 @@ void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObje
         return e;
     };
     for (size_t r = 0; r < n_refs; ++r) {
+        if (keys[r].empty()) continue;
         entry[r] = lookup(keys[r], r, false, &mix_open, blur ? &mix_close : nullptr);
         if (m_motion_vectors)
             next_entry[r] = lookup(next_keys[r], r, true,
@@ -521,17 +644,32 @@ void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObje
     for (size_t r = 0; r < n_refs; ++r) {
         const Ref& ref = m_refs[r];
         const size_t mi = size_t(ref.local_mesh);
-        Entry& en = *entry[r];
         RTCGeometry g = m_instances[r];
+        AccelObject& obj = objects[m_first_object + r];
+        if (!entry[r]) {  // a part slot this instance's level does not have
+            if (m_enabled[r]) rtcDisableGeometry(g);
+            m_enabled[r] = 0;
+            obj.num_triangles = 0;
+            continue;
+        }
+        Entry& en = *entry[r];
+        TemplateInfo& info = level_info(mi);
+        const TemplatePart& part = info.parts[size_t(ref.part)];
+        obj.num_vertices = int(part.vertices.size());
+        obj.triangles = part.triangles.data();
+        obj.num_triangles = int(part.triangles.size());
+        const std::vector<float>* uv = info.part_uvs(info.uv_source(*obj.mesh), size_t(ref.part));
+        obj.corner_uvs = uv ? uv->data() : nullptr;
         rtcSetGeometryInstancedScene(g, en.scene);
         const bool moves = blur && std::memcmp(xf_open[mi].data(), xf_close[mi].data(), sizeof(float) * 12) != 0;
         rtcSetGeometryTimeStepCount(g, moves ? 2u : 1u);
         rtcSetGeometryTransform(g, 0, RTC_FORMAT_FLOAT3X4_ROW_MAJOR, xf_open[mi].data());
         if (moves) rtcSetGeometryTransform(g, 1, RTC_FORMAT_FLOAT3X4_ROW_MAJOR, xf_close[mi].data());
         rtcCommitGeometry(g);
+        if (!m_enabled[r]) rtcEnableGeometry(g);
+        m_enabled[r] = 1;
         m_xform[r] = xf_open[mi];
         m_xform_next[r] = xf_next[mi];
-        AccelObject& obj = objects[m_first_object + r];
         obj.open = en.open.data();
         obj.close = en.close.empty() ? obj.open : en.close.data();
         obj.next = next_entry[r] ? next_entry[r]->open.data() : obj.open;
@@ -541,7 +679,13 @@ void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObje
     }
     m_device.check("updating the instances");
     // ---- statistics, then evict the least recently used beyond the budget
+    for (size_t i = 0; i < n_meshes; ++i) {
+        if (level[i] > 0) m_stats.coarse++;
+        for (const TemplatePart& p : m_templates[size_t(m_mesh_template[i])]->parts)
+            m_stats.triangles_full += int64_t(p.triangles.size());
+    }
     for (size_t r = 0; r < n_refs; ++r) {
+        if (!entry[r]) continue;
         const Entry& en = *entry[r];
         const TemplatePart& part = en.info->parts[size_t(en.part)];
         const int64_t nt = int64_t(part.triangles.size());

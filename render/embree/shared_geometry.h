@@ -21,6 +21,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "camera/camera.h"
 #include "embree/device.h"
 #include "world/render_scene.h"
 
@@ -47,6 +48,33 @@ struct TemplatePart {
 /// Split a template into parts. Every triangle is in exactly one part.
 std::vector<TemplatePart> split_template(const AnimatedTemplate& tmpl);
 
+/// Level-of-detail choice: per instance and frame, the coarsest level of its
+/// template whose geometric error (TemplateLevel::error, scaled by the
+/// instance's transform) projects to at most `max_pixels` on the film.
+struct LodChoice {
+    bool enabled = false;
+    double max_pixels = 0.5;
+    int width = 0, height = 0;  ///< film size in pixels
+};
+
+/// Upper bound, in pixels of a width by height film, of how far a
+/// displacement of `length` world units at any point of the sphere (center,
+/// radius) in view moves that point's image: f * sqrt(1 + tx^2 + ty^2) *
+/// length / z_min, with f the focal length in pixels, tx, ty the tangents of
+/// the half field of view and z_min the sphere's nearest depth; +inf when the
+/// sphere reaches the camera plane.
+double projected_pixels(const CameraState& cam, int width, int height, Vec3 center, float radius, double length);
+
+/// Upper bound of how much the 3 by 4 row-major transform `xf` stretches a
+/// length (its largest singular value, bounded by Gershgorin on A^T A).
+float max_stretch(const float xf[12]);
+
+/// The coarsest level (1-based into `errors`, 0 = the full template) whose
+/// error times `stretch` projects within `max_pixels` for the sphere; errors
+/// are non-decreasing.
+int choose_level(const std::vector<float>& errors, float stretch, const CameraState& cam, int width, int height,
+                 Vec3 center, float radius, double max_pixels);
+
 /// What sharing achieved in one update (the accel's last frame).
 struct SharingStats {
     int64_t references = 0;          ///< (instance, part) pairs drawn
@@ -59,6 +87,8 @@ struct SharingStats {
     int64_t triangles_blend = 0;     ///< triangles drawn from transition blends (more frames than playback)
     int64_t cache_bytes = 0;         ///< estimated bytes held by the cache after the update
     int64_t evicted = 0;             ///< entries evicted in this update
+    int64_t coarse = 0;              ///< instances drawn at a coarser level of detail
+    int64_t triangles_full = 0;      ///< triangles drawn had every instance been at full detail
 };
 
 /// The shared-geometry half of a SceneAccel: owns the bottom-level scenes and
@@ -71,7 +101,7 @@ public:
     /// Only meshes whose template has at most max_seam_fraction of its
     /// triangles in seam parts are instanced (shares() tells which).
     SharedGeometry(Device& device, const RenderScene& scene, RTCSceneTy* top, bool blurred,
-                   bool motion_vectors, int64_t cache_bytes, double max_seam_fraction,
+                   bool motion_vectors, int64_t cache_bytes, double max_seam_fraction, const LodChoice& lod,
                    std::vector<AccelObject>& objects, std::vector<int>& mesh_of_object);
     /// Whether a template is shared under a seam limit (splits it: cache the answer).
     static bool worth_sharing(const std::vector<TemplatePart>& parts, double max_seam_fraction);
@@ -96,11 +126,13 @@ private:
     Device& m_device;
     const RenderScene& m_scene;
     bool m_blurred, m_motion_vectors;
+    LodChoice m_lod;
     int64_t m_budget;
     std::vector<std::unique_ptr<TemplateInfo>> m_templates;
     std::vector<int> m_meshes;              ///< instanced mesh indices
     std::vector<int> m_mesh_template;       ///< per instanced mesh: index into m_templates
-    std::vector<Ref> m_refs;                ///< per (instanced mesh, part), object order
+    std::vector<Ref> m_refs;                ///< per (instanced mesh, part slot), object order
+    std::vector<uint8_t> m_enabled;         ///< per ref: its instance geometry is enabled
     std::vector<RTCGeometryTy*> m_instances;  ///< per ref
     std::vector<std::array<float, 12>> m_xform, m_xform_next;  ///< per ref
     std::unordered_map<std::string, std::unique_ptr<Entry>> m_cache;

@@ -36,6 +36,7 @@ void RenderSettings::validate() const {
         fail(Exit::usage, loc, "cryptomatte ranks must be even, 0..16");
     if (tile_size < 1) fail(Exit::usage, loc, "tile size must be positive");
     if (!(clamp >= 0)) fail(Exit::usage, loc, "clamp must be >= 0");
+    if (!(lod_max_pixels > 0 && lod_max_pixels <= 1e6)) fail(Exit::usage, loc, "LOD pixel error must be in (0, 1e6]");
 }
 
 namespace {
@@ -155,7 +156,8 @@ struct FrameRenderer::Impl {
           accel(device, s,
                 AccelOptions{rs.preview, rs.motion_blur, rs.motion_vectors, rs.refit_final_triangles,
                              int64_t(rs.width) * rs.height * rs.spp, rs.sweep_samples_per_triangle,
-                             rs.instancing, rs.geometry_cache_mb * (int64_t(1) << 20), rs.max_seam_fraction}),
+                             rs.instancing, rs.geometry_cache_mb * (int64_t(1) << 20), rs.max_seam_fraction,
+                             LodChoice{rs.lod, rs.lod_max_pixels, rs.width, rs.height}}),
           sun(s.sun),
           env(Environment::build(s.environment, s.sun)) {
         float sun_power = sun.enabled() ? luminance(sun.irradiance()) : 0.0f;
@@ -465,7 +467,11 @@ struct FrameRenderer::Impl {
                                         st->triangles_stored, " stored, ", st->triangles_unique, " unique, ",
                                         st->triangles_seam, " in seams, ", st->triangles_blend,
                                         " in blends; cache ", st->cache_bytes >> 20, " MB, ",
-                                        st->evicted, " evicted; ");
+                                        st->evicted, " evicted; ",
+                                        settings.lod ? synth::str_cat("lod: ", st->coarse, " instances coarser, ",
+                                                                      st->triangles_drawn, " of ", st->triangles_full,
+                                                                      " full-detail triangles; ")
+                                                     : std::string());
             synth::log_debug(synth::str_cat("frame ", frame, ": ", shared, "update ", img.build_seconds,
                                             " s, render ", img.render_seconds, " s"));
         }

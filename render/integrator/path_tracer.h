@@ -30,6 +30,10 @@ struct RenderSettings {
     bool instancing = true;
     int64_t geometry_cache_mb = 0;  ///< shared-geometry cache budget (0 = a quarter of memory)
     double max_seam_fraction = 0.5;  ///< templates more seam than this stay flat (AccelOptions)
+    /// Levels of detail for shared templates ([render] lod): each instance at
+    /// the coarsest level whose geometric error projects within lod_max_pixels.
+    bool lod = false;
+    double lod_max_pixels = 0.5;
 
     /// Throws synth::Error (Exit::usage) on nonsense values.
     void validate() const;

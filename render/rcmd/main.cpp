@@ -1,7 +1,7 @@
 // backlot-render: thin driver.
 //   backlot-render SCENE.toml [--frames RANGE] [--chunk K/N] [--spp N] [--width W --height H]
 //                  [--threads N] [--skip-existing] [--out DIR] [--preview] [--method M]
-//                  [--vp x y z --vi x y z [--vu x y z] [--fov F]] [--no-instancing] [-v]
+//                  [--vp x y z --vi x y z [--vu x y z] [--fov F]] [--no-instancing] [--lod|--no-lod] [-v]
 // renders the scene's frames from OUT's render files alone (render_scene.bin,
 // template_bank.bin, plan.bin; backlot-synth run writes them), preparing the
 // scene (and synthesizing) first only when they are missing or stale. A
@@ -120,6 +120,7 @@ struct SceneArgs {
     std::string scene, frames, chunk, out, method, compression = "zip";
     int spp = 0, width = 0, height = 0;
     bool skip_existing = false, preview = false, json = false, force = false;
+    bool lod_override = false;  ///< --lod / --no-lod given: settings.lod holds it, not the scene's
     // --vp/--vi/--vu/--fov in scene mode: one fixed pinhole camera instead of
     // the scene's (compare's close-ups of one instance).
     std::vector<float> vp, vi, vu;
@@ -171,6 +172,7 @@ int run_scene(const SceneArgs& a, RenderSettings settings) {
     settings.preview = a.preview;
     settings.motion_blur = rd.shutter > 0;
     settings.geometry_cache_mb = rd.geometry_cache_mb;
+    if (!a.lod_override) settings.lod = rd.lod;
     settings.transparent_background = rd.background == synth::Background::transparent;
     settings.validate();
     const bool dwaa = rd.dwaa;
@@ -276,6 +278,9 @@ int main(int argc, char** argv) {
     app.add_flag("--preview", preview, "LOW-quality BVH (refit mode)");
     app.add_flag("--no-instancing", no_instancing,
                  "one flat scene of every instance's mesh instead of shared instanced geometry");
+    bool lod = false, no_lod = false;
+    app.add_flag("--lod", lod, "levels of detail for shared instances (error <= 0.5 px), whatever [render] lod says");
+    app.add_flag("--no-lod", no_lod, "every instance at full detail, whatever [render] lod says");
     app.add_flag("--json", json, "print timings as JSON on stdout");
     app.add_flag("-v,--verbose", verbose, "per-frame details (shared geometry) on stderr");
     app.add_flag("-q,--quiet", quiet, "only errors on stderr");
@@ -292,6 +297,8 @@ int main(int argc, char** argv) {
     settings.height = size[1];
     settings.preview = preview;
     settings.instancing = !no_instancing;
+    settings.lod = lod;
+    sa.lod_override = lod || no_lod;
     return synth::run_reporting_errors([&] {
         if (sa.scene.empty() == obj.empty())
             synth::fail(Exit::usage, {}, "give a scene file, or --obj FILE -o OUT for the benchmark mode");

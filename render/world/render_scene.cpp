@@ -73,6 +73,19 @@ void RenderScene::validate() const {
         if (mesh.animated && mesh.triangles.empty()) {
             if (std::find(checked.begin(), checked.end(), mesh.animated.get()) != checked.end()) continue;
             checked.push_back(mesh.animated.get());
+            float previous = 0;
+            for (const TemplateLevel& level : mesh.animated->levels) {
+                if (level.triangles.empty() || !(level.error >= previous) || !std::isfinite(level.error))
+                    fail(Exit::data, loc, where(), ": its template's levels of detail are empty or out of order");
+                previous = level.error;
+                if (level.corner_uvs && level.corner_uvs->size() != level.triangles.size() * 6)
+                    fail(Exit::data, loc, where(), ": a level of detail's corner UVs do not match its triangles");
+                for (const auto& tr : level.triangles)
+                    for (int32_t v : tr)
+                        if (v < 0 || v >= mesh.num_vertices)
+                            fail(Exit::data, loc, where(), ": a level of detail has vertex index ", v, " outside [0, ",
+                                 mesh.num_vertices, ")");
+            }
         }
         for (size_t t = 0; t < tris.size(); ++t)
             for (int c = 0; c < 3; ++c)

@@ -48,6 +48,15 @@ struct GroupMix {
 ///   sum_j seam_weights[j] * (sum_k m[seam_groups[j]].weight[k] * frames[m[..].frame[k]][v])
 /// for j in [seam_offsets[v], seam_offsets[v+1]): one entry of weight 1 for a
 /// vertex its group alone moves.
+/// A coarser level of an AnimatedTemplate: triangles over the template's own
+/// vertices (so its frames animate the level by indexing) and the largest
+/// distance, in local units at any frame, of a template vertex from it.
+struct TemplateLevel {
+    std::vector<std::array<int32_t, 3>> triangles;
+    std::shared_ptr<const std::vector<float>> corner_uvs;  ///< T by 3 by 2, or null (no UVs)
+    float error = 0;
+};
+
 struct AnimatedTemplate {
     std::string name;
     int num_vertices = 0, num_frames = 0, num_groups = 1;
@@ -56,6 +65,7 @@ struct AnimatedTemplate {
     std::vector<std::array<int32_t, 3>> triangles;
     std::vector<int32_t> seam_offsets, seam_groups;  ///< N + 1 offsets; group per entry
     std::vector<float> seam_weights;                 ///< weight per entry
+    std::vector<TemplateLevel> levels;  ///< coarser and coarser, errors non-decreasing
 };
 
 /// One instance's state at a (fractional) frame: a mix per group of its

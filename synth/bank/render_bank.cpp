@@ -3,6 +3,7 @@
 #include <sys/stat.h>
 
 #include <bit>
+#include <cmath>
 #include <cstring>
 
 #include "base/binary_io.h"
@@ -10,6 +11,7 @@
 #include "base/file_util.h"
 #include "base/hash.h"
 #include "base/log.h"
+#include "lod/lod.h"
 #include "scene/scene_parser.h"
 #include "synthesis/internal.h"
 
@@ -21,7 +23,8 @@ namespace {
 
 constexpr char BANK_MAGIC[8] = {'B', 'L', 'B', 'A', 'N', 'K', '\0', '\0'};
 constexpr char SCENE_MAGIC[8] = {'B', 'L', 'R', 'S', 'C', 'N', '\0', '\0'};
-constexpr uint32_t BANK_VERSION = 1;
+// 2: levels of detail per template.
+constexpr uint32_t BANK_VERSION = 2;
 
 // Errors name the file and the byte, like the plan's reader.
 struct Reader {
@@ -105,6 +108,27 @@ FileStamp stamp_file(const std::filesystem::path& path) {
 
 // ---- building -------------------------------------------------------------------
 
+namespace {
+
+// Decimated once here, so no render decimates. A template whose UVs differ
+// between the corners of one vertex (a UV seam) has no per-vertex UV for the
+// levels to keep: it gets none.
+void add_lods(BankTemplate& t) {
+    std::vector<LodLevel> levels = build_lods(t.num_vertices, t.triangles, t.frames.data(), t.num_frames);
+    for (LodLevel& l : levels) {
+        BankLod lod;
+        if (!t.corner_uvs.empty()) {
+            lod.corner_uvs = lod_corner_uvs(t.num_vertices, t.triangles, t.corner_uvs, l.triangles);
+            if (lod.corner_uvs.empty()) return;
+        }
+        lod.triangles = std::move(l.triangles);
+        lod.error = l.error;
+        t.lods.push_back(std::move(lod));
+    }
+}
+
+}  // namespace
+
 TemplateBank make_template_bank(const PreparedScene& ps, const PlanEvaluator& eval) {
     TemplateBank bank;
     const SynthesisOptions::Method plan_method = ps.options.method;
@@ -125,6 +149,7 @@ TemplateBank make_template_bank(const PreparedScene& ps, const PlanEvaluator& ev
         t.seam_offsets = sw.offsets;
         t.seam_groups = sw.groups;
         t.seam_weights = sw.weights;
+        add_lods(t);
         bank.templates.push_back(std::move(t));
     }
     return bank;
@@ -229,6 +254,12 @@ std::string encode_template_bank(const TemplateBank& bank) {
         w.vec(t.seam_offsets);
         w.vec(t.seam_groups);
         w.vec(t.seam_weights);
+        w.pod(uint64_t(t.lods.size()));
+        for (const BankLod& l : t.lods) {
+            w.vec(l.triangles);
+            w.vec(l.corner_uvs);
+            w.pod(l.error);
+        }
     }
     return finish(w);
 }
@@ -268,6 +299,24 @@ TemplateBank decode_template_bank(const std::string& bytes, const std::string& n
                 r.bad("seam weights per vertex");
         for (int32_t g : t.seam_groups)
             if (g < 0 || g >= S) r.bad("seam group out of range");
+        const uint64_t levels = r.pod<uint64_t>();
+        if (levels > 64) r.bad("level-of-detail count");
+        float previous = 0;
+        for (uint64_t l = 0; l < levels; ++l) {
+            BankLod lod;
+            lod.triangles = r.vec<std::array<int32_t, 3>>();
+            lod.corner_uvs = r.vec<float>();
+            lod.error = r.pod<float>();
+            if (lod.triangles.empty()) r.bad("level of detail without triangles");
+            for (const auto& tr : lod.triangles)
+                for (int32_t v : tr)
+                    if (v < 0 || v >= N) r.bad("level-of-detail vertex out of range");
+            if (lod.corner_uvs.size() != (t.corner_uvs.empty() ? 0 : lod.triangles.size() * 6))
+                r.bad("level-of-detail corner UVs");
+            if (!(lod.error >= previous) || !std::isfinite(lod.error)) r.bad("level-of-detail errors");
+            previous = lod.error;
+            t.lods.push_back(std::move(lod));
+        }
         bank.templates.push_back(std::move(t));
     }
     if (!r.in.done()) r.bad("trailing bytes");
@@ -313,6 +362,7 @@ std::string encode_render_scene(const RenderSceneFile& rs) {
     w.pod(d.environment_intensity), w.pod(d.exposure), w.pod(d.shutter), w.pod(uint8_t(d.dwaa)), w.pod(d.dwaa_level);
     w.pod(uint8_t(d.background)), w.pod(uint8_t(d.ground)), w.pod(d.max_memory_gb), w.pod(d.max_rays);
     w.pod(int32_t(rs.start_frame)), w.pod(rs.fps);
+    w.pod(uint8_t(d.lod));
     return finish(w);
 }
 
@@ -374,6 +424,9 @@ RenderSceneFile decode_render_scene(const std::string& bytes, const std::string&
     d.max_memory_gb = r.pod<double>(), d.max_rays = r.pod<double>();
     rs.start_frame = r.pod<int32_t>();
     rs.fps = r.pod<double>();
+    const uint8_t lod = r.pod<uint8_t>();
+    if (lod > 1) r.bad("lod");
+    d.lod = lod != 0;
     if (!r.in.done()) r.bad("trailing bytes");
     return rs;
 }

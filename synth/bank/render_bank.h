@@ -22,6 +22,14 @@
 
 namespace synth {
 
+/// A coarser level of a template (synth/lod): triangles over the template's
+/// own vertices, so its frames animate it by indexing.
+struct BankLod {
+    std::vector<std::array<int32_t, 3>> triangles;
+    std::vector<float> corner_uvs;  ///< T by 3 by 2 when the template has UVs
+    float error = 0;                ///< local units, over every frame (lod/lod.h)
+};
+
 struct BankTemplate {
     std::string name;
     int32_t num_vertices = 0, num_frames = 0, num_groups = 1;
@@ -31,6 +39,7 @@ struct BankTemplate {
     std::vector<uint8_t> loops;     ///< per group
     std::vector<int32_t> seam_offsets, seam_groups;
     std::vector<float> seam_weights;
+    std::vector<BankLod> lods;  ///< coarser and coarser, errors non-decreasing (may be empty)
 };
 
 struct TemplateBank {
@@ -56,8 +65,8 @@ struct FileStamp {
 };
 
 struct RenderSceneFile {
-    /// 2: background, ground, budget caps, start_frame and fps.
-    static constexpr uint32_t VERSION = 2;
+    /// 2: background, ground, budget caps, start_frame and fps. 3: [render] lod.
+    static constexpr uint32_t VERSION = 3;
     std::string plan_key;        ///< Plan::scene_hash of the plan it was written with
     uint64_t bank_checksum = 0;  ///< TemplateBank::checksum it goes with
     int32_t method = 0;          ///< SynthMethod

@@ -171,6 +171,7 @@ struct RenderDesc {
     int max_depth = 8;
     /// Budget of the renderer's shared-geometry cache in MB (0 = a quarter of memory).
     int64_t geometry_cache_mb = 0;
+    bool lod = false;  ///< levels of detail for shared instances (render only)
     SunDesc sun;
     std::filesystem::path environment;  ///< optional lat-long HDR/EXR (resolved), empty = sky colour
     FileLoc environment_loc;            ///< where `environment` is written

@@ -997,6 +997,7 @@ private:
     //   spp                    integer  samples per pixel, [1, 1000000], default 64
     //   max_depth              integer  path length (bounces), [1, 1000], default 8
     //   geometry_cache_mb      integer  shared-geometry cache budget, [0, 16777216] MB, 0 (default) = a quarter of memory
+    //   lod                    boolean  levels of detail for shared instances (error <= 0.5 px), default false
     //   sun                    table    { direction = [x,y,z] towards the sun, non-zero (default [0.3, 1, -0.5]),
     //                                     angular_diameter_deg (0, 90] (0.53), intensity >= 0 (3) }
     //   environment            string   lat-long HDR/EXR path relative to the scene file (optional)
@@ -1017,6 +1018,7 @@ private:
         t.read_int("spp", r.spp, between(1, 1'000'000));
         t.read_int("max_depth", r.max_depth, between(1, 1000));
         t.read_int("geometry_cache_mb", r.geometry_cache_mb, between(0, 1 << 24));
+        t.read_bool("lod", r.lod);
         if (auto s = t.get_table("sun")) {
             TableReader st(m_rep, *s, "render.sun", "render.sun");
             Vec3d dir = r.sun.direction;

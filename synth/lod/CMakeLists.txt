@@ -1,0 +1,2 @@
+find_package(OpenMesh REQUIRED)
+bl_add_module(bl_lod DEPS bl_base PRIVATE_DEPS OpenMeshCore OpenMeshTools)
