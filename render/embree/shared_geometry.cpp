@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <numeric>
@@ -435,6 +436,14 @@ void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObje
     const size_t n_refs = m_refs.size();
     const size_t n_meshes = m_meshes.size();
     const bool blur = m_blurred;
+    // Phase times for -v (where a frame's update goes).
+    auto phase_start = std::chrono::steady_clock::now();
+    std::string phases;
+    auto phase = [&](const char* name) {
+        const auto now = std::chrono::steady_clock::now();
+        phases += synth::str_cat(name, " ", std::chrono::duration<double, std::milli>(now - phase_start).count(), " ms, ");
+        phase_start = now;
+    };
     // ---- per instance: mixes and transforms at open, close and one frame on
     std::vector<size_t> mix_base(n_meshes + 1, 0);
     for (size_t i = 0; i < n_meshes; ++i)
@@ -457,6 +466,7 @@ void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObje
                 xf_next[size_t(i)] = xf_open[size_t(i)];
         }
     });
+    phase("states");
     // ---- per instance: its level of detail for this shutter (the finer of open and close)
     std::vector<int> level(n_meshes, 0);
     if (m_lod.enabled) {
@@ -483,6 +493,7 @@ void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObje
     auto level_info = [&](size_t local_mesh) -> TemplateInfo& {
         return m_templates[size_t(m_mesh_template[local_mesh])]->at(level[local_mesh]);
     };
+    phase("levels");
     // ---- keys, one per reference (and one for its motion-vector positions)
     auto part_mixes = [&](const std::vector<GroupMix>& all, size_t mesh, const TemplatePart& part) {
         std::vector<GroupMix> out;
@@ -520,6 +531,7 @@ void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObje
             }
         }
     });
+    phase("keys");
     // ---- look up; what is missing is built below
     std::vector<Entry*> entry(n_refs, nullptr), next_entry(n_refs, nullptr), to_build;
     // Frames plain playback mixes at shutter open: one at a whole frame, two between.
@@ -557,6 +569,7 @@ void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObje
                                    moving[size_t(m_refs[r].local_mesh)] ? &mix_next : &mix_open, nullptr);
     }
     m_stats.built = int64_t(to_build.size());
+    phase("lookup");
     // ---- build (parallel: positions, normals, bottom-level BVH)
     RTCDevice dev = m_device.handle();
     synth::parallel_for(0, int64_t(to_build.size()), 1, [&](int64_t b, int64_t e) {
@@ -640,6 +653,7 @@ void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObje
                                 m_scene.meshes[size_t(m_meshes[i])].name, "': non-finite or huge placement near frame ",
                                 t_open);
 
+    phase("build");
     // ---- the instances: geometry, transforms at open (and close)
     for (size_t r = 0; r < n_refs; ++r) {
         const Ref& ref = m_refs[r];
@@ -678,6 +692,7 @@ void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObje
         obj.xform_next = m_xform_next[r].data();
     }
     m_device.check("updating the instances");
+    phase("check");
     // ---- statistics, then evict the least recently used beyond the budget
     for (size_t i = 0; i < n_meshes; ++i) {
         if (level[i] > 0) m_stats.coarse++;
@@ -726,6 +741,8 @@ void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObje
         }
     }
     m_stats.cache_bytes = m_bytes;
+    phase("stats");
+    if (synth::log_level() >= synth::LogLevel::debug) synth::log_debug("shared update: " + phases);
 }
 
 }  // namespace render

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <random>
 
+#include "base/parallel.h"
 #include "bridge/scene_bridge.h"
 #include "camera/camera.h"
 #include "embree/accel.h"
@@ -92,10 +93,12 @@ TEST(LodChoice, TheChosenLevelIsTheCoarsestWithinThePixelBound) {
         const int l = choose_level(errors, stretch, cam, 1280, 720, center, radius, 0.5);
         ASSERT_GE(l, 0);
         ASSERT_LE(l, 3);
-        if (l > 0)
+        if (l > 0) {
             EXPECT_LE(projected_pixels(cam, 1280, 720, center, radius, errors[size_t(l) - 1] * stretch), 0.5);
-        if (l < 3)
+        }
+        if (l < 3) {
             EXPECT_GT(projected_pixels(cam, 1280, 720, center, radius, errors[size_t(l)] * stretch), 0.5);
+        }
         (l > 0 ? coarse : full)++;
     }
     EXPECT_GT(coarse, 50);
@@ -213,4 +216,28 @@ TEST(LodRender, GroveWithLevelsOfDetailDiffersFromFullDetailByLessThanItsNoise) 
     RecordProperty("lod_rms", std::to_string(lod_diff));
     RecordProperty("noise_rms", std::to_string(noise_diff));
     std::printf("over %zu clump pixels: LOD vs full RMS %.5f, two seeds of full %.5f\n", a.size() / 3, lod_diff, noise_diff);
+}
+
+TEST(LodRender, PixelsIndependentOfThreadsAndOfFramesRenderedBefore) {
+    TempDir dir;
+    const auto file = dir / "scene.toml";
+    std::ofstream(file) << GROVE;
+    synth::PipelineOptions po;
+    po.out_dir = dir / "out";
+    auto prepared = synth::prepare_scene(file, po);
+    SceneForRender sr = build_render_scene(*prepared, synth::synthesize_scene(*prepared, false).plan);
+    RenderSettings rs;
+    rs.width = 64, rs.height = 36, rs.spp = 2, rs.max_path_length = 3, rs.lod = true;
+    const int before = synth::thread_count();
+    synth::set_thread_count(1);
+    FrameImage one = FrameRenderer(sr.scene, rs).render(6);
+    synth::set_thread_count(2);
+    FrameRenderer r(sr.scene, rs);
+    r.render(11);
+    r.render(1);
+    const FrameImage two = r.render(6);
+    synth::set_thread_count(before);
+    EXPECT_EQ(one.rgba, two.rgba);
+    EXPECT_EQ(one.crypto_instance, two.crypto_instance);
+    EXPECT_EQ(one.motion, two.motion);
 }
