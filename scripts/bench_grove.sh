@@ -12,7 +12,11 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 KIND=${1:?bamboo or flag} COUNT=${2:?count} W=${3:-1280} H=${4:-720} SPP=${5:-16} FRAMES=${6:-4}
 BIN_DIR=${BIN_DIR:-build/bin} CAP_GB=${CAP_GB:-12} FLAT=${FLAT:-1} LOD=${LOD:-1}
-RUNS=${RUNS:-shared $([[ $LOD == 1 ]] && echo lod) $([[ $FLAT == 1 ]] && echo flat)}
+if [[ -z ${RUNS:-} ]]; then
+  RUNS=shared
+  if [[ $LOD == 1 ]]; then RUNS+=" lod"; fi
+  if [[ $FLAT == 1 ]]; then RUNS+=" flat"; fi
+fi
 OUT=out/bench_grove
 mkdir -p "$OUT"
 SCENE="$OUT/${KIND}${COUNT}.toml"
@@ -98,8 +102,9 @@ for f in frames:
     print(f"   frame {n}: {refs} instance parts on {dist} BLAS ({built} built), triangles drawn {int(drawn)/1e6:.2f} M, "
           f"stored {int(stored)/1e6:.3f} M, unique {100*int(uniq)/max(1,int(drawn)):.2f} %, seams {100*int(seam)/max(1,int(drawn)):.2f} %, blends {100*int(blend)/max(1,int(drawn)):.2f} %, cache {mb} MB")
 times = [(int(a), float(b), float(c)) for a, b, c in re.findall(r"frame (\d+): .*?update ([\d.e-]+) s, render ([\d.e-]+) s", text)]
+cpu = dict((int(a), float(b)) for a, b in re.findall(r"frame (\d+): .*?update CPU ([\d.e-]+) s", text))
 for n, u, r in times:
-    print(f"   frame {n}: update {u:.3f} s, render {r:.3f} s")
+    print(f"   frame {n}: update {u:.3f} s" + (f" ({cpu[n]:.3f} CPU s)" if n in cpu else "") + f", render {r:.3f} s")
 if times:
     later = [u for n, u, r in times[1:]] or [times[0][1]]
     print(f"   first update {times[0][1]:.3f} s, later updates max {max(later):.3f} s, "

@@ -1,6 +1,7 @@
 #include "integrator/path_tracer.h"
 
 #include <embree3/rtcore.h>
+#include <sys/resource.h>
 
 #include <algorithm>
 #include <atomic>
@@ -42,6 +43,14 @@ void RenderSettings::validate() const {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// User + system CPU seconds of the whole process: the work a phase does,
+// whatever else the machine is running (wall time on a shared machine is not).
+double process_cpu_seconds() {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
 
 inline float power_heuristic(float a, float b) {
     float a2 = a * a, b2 = b * b;
@@ -395,9 +404,11 @@ struct FrameRenderer::Impl {
         img.template_names = template_names;
 
         const auto t0 = Clock::now();
+        const double cpu0 = process_cpu_seconds();
         accel.update(frame);
         if (rs.motion_vectors) update_previous_positions(frame + scene.camera.shutter_open - 1.0);
         img.build_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+        const double update_cpu = process_cpu_seconds() - cpu0;
 
         FrameContext fc;
         fc.frame = frame;
@@ -473,7 +484,7 @@ struct FrameRenderer::Impl {
                                                                       " full-detail triangles; ")
                                                      : std::string());
             synth::log_debug(synth::str_cat("frame ", frame, ": ", shared, "update ", img.build_seconds,
-                                            " s, render ", img.render_seconds, " s"));
+                                            " s, render ", img.render_seconds, " s, update CPU ", update_cpu, " s"));
         }
         return img;
     }
