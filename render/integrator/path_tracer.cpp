@@ -1,6 +1,7 @@
 #include "integrator/path_tracer.h"
 
 #include <embree3/rtcore.h>
+#include <sys/resource.h>
 
 #include <algorithm>
 #include <atomic>
@@ -36,11 +37,20 @@ void RenderSettings::validate() const {
         fail(Exit::usage, loc, "cryptomatte ranks must be even, 0..16");
     if (tile_size < 1) fail(Exit::usage, loc, "tile size must be positive");
     if (!(clamp >= 0)) fail(Exit::usage, loc, "clamp must be >= 0");
+    if (!(lod_max_pixels > 0 && lod_max_pixels <= 1e6)) fail(Exit::usage, loc, "LOD pixel error must be in (0, 1e6]");
 }
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// User + system CPU seconds of the whole process: the work a phase does,
+// whatever else the machine is running (wall time on a shared machine is not).
+double process_cpu_seconds() {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
 
 inline float power_heuristic(float a, float b) {
     float a2 = a * a, b2 = b * b;
@@ -155,7 +165,8 @@ struct FrameRenderer::Impl {
           accel(device, s,
                 AccelOptions{rs.preview, rs.motion_blur, rs.motion_vectors, rs.refit_final_triangles,
                              int64_t(rs.width) * rs.height * rs.spp, rs.sweep_samples_per_triangle,
-                             rs.instancing, rs.geometry_cache_mb * (int64_t(1) << 20), rs.max_seam_fraction}),
+                             rs.instancing, rs.geometry_cache_mb * (int64_t(1) << 20), rs.max_seam_fraction,
+                             LodChoice{rs.lod, rs.lod_max_pixels, rs.width, rs.height}}),
           sun(s.sun),
           env(Environment::build(s.environment, s.sun)) {
         float sun_power = sun.enabled() ? luminance(sun.irradiance()) : 0.0f;
@@ -393,9 +404,11 @@ struct FrameRenderer::Impl {
         img.template_names = template_names;
 
         const auto t0 = Clock::now();
+        const double cpu0 = process_cpu_seconds();
         accel.update(frame);
         if (rs.motion_vectors) update_previous_positions(frame + scene.camera.shutter_open - 1.0);
         img.build_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+        const double update_cpu = process_cpu_seconds() - cpu0;
 
         FrameContext fc;
         fc.frame = frame;
@@ -465,9 +478,13 @@ struct FrameRenderer::Impl {
                                         st->triangles_stored, " stored, ", st->triangles_unique, " unique, ",
                                         st->triangles_seam, " in seams, ", st->triangles_blend,
                                         " in blends; cache ", st->cache_bytes >> 20, " MB, ",
-                                        st->evicted, " evicted; ");
+                                        st->evicted, " evicted; ",
+                                        settings.lod ? synth::str_cat("lod: ", st->coarse, " instances coarser, ",
+                                                                      st->triangles_drawn, " of ", st->triangles_full,
+                                                                      " full-detail triangles; ")
+                                                     : std::string());
             synth::log_debug(synth::str_cat("frame ", frame, ": ", shared, "update ", img.build_seconds,
-                                            " s, render ", img.render_seconds, " s"));
+                                            " s, render ", img.render_seconds, " s, update CPU ", update_cpu, " s"));
         }
         return img;
     }

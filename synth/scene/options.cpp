@@ -116,6 +116,10 @@ const std::vector<OptionSpec<RenderDesc>>& render_option_specs() {
         {"geometry_cache_mb", &R::geometry_cache_mb, between(0, 1 << 24),
          "MB the renderer keeps of shared instance geometry (least recently used evicted first); 0 = a quarter of "
          "the machine's memory"},
+        {"lod", &R::lod, none(),
+         "levels of detail for shared instances: each instance, per frame, at the coarsest level of its template "
+         "whose geometric error projects to <= 0.5 px (`--lod` / `--no-lod` override); render only, so the plan "
+         "stays valid"},
         {"sun", {}, none(),
          "`direction` `[x, y, z]` towards the sun, non-zero (default `[0.3, 1, -0.5]`, normalised); "
          "`angular_diameter_deg` (0, 90] (0.53); `intensity` [0, 10⁶] (3)",
