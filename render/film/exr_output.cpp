@@ -99,12 +99,6 @@ void ensure_parent(const std::filesystem::path& path) {
 
 }  // namespace
 
-std::vector<std::string> exr_channel_names(const FrameImage& img, const ExrOptions& options) {
-    std::vector<std::string> names;
-    for (const auto& c : channels_of(img, options)) names.push_back(c.name);
-    return names;
-}
-
 std::string cryptomatte_manifest(const std::vector<std::string>& names) {
     nlohmann::ordered_json j = nlohmann::ordered_json::object();
     for (const auto& n : names) j[n] = hex8(cryptomatte_id(n));

@@ -29,9 +29,6 @@ struct ExrOptions {
 constexpr const char* CRYPTO_INSTANCE_LAYER = "CryptoInstance";
 constexpr const char* CRYPTO_TEMPLATE_LAYER = "CryptoTemplate";
 
-/// Channel list in file order, e.g. R G B A Z N.X ... CryptoInstance00.r ...
-std::vector<std::string> exr_channel_names(const FrameImage& img, const ExrOptions& options);
-
 /// Write `img` to `path` (.exr). Channels: R,G,B,A half; everything else float.
 /// Header: worldToCamera/worldToNDC (OpenEXR's conventions), chromaticities
 /// (Rec.709, D65), framesPerSecond, software ("Backlot VERSION"),

@@ -12,6 +12,8 @@
 #include <array>
 #include <cstdint>
 
+#include "base/random.h"
+
 namespace render {
 
 namespace sobol_detail {
@@ -69,13 +71,7 @@ inline uint32_t laine_karras(uint32_t x, uint32_t seed) {
 inline float to_unit(uint32_t x) { return static_cast<float>(x >> 8) * 0x1p-24f; }
 }  // namespace sobol_detail
 
-/// 64-bit mix (SplitMix64 finalizer).
-inline uint64_t mix64(uint64_t x) {
-    x += 0x9E3779B97F4A7C15ull;
-    x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-    x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-    return x ^ (x >> 31);
-}
+using synth::mix64;  // base/random.h: the one 64-bit mixer
 
 /// Sobol dimension 0 (van der Corput) and 1 of index i, as 32-bit fractions.
 inline uint32_t sobol_dim0(uint32_t i) { return sobol_detail::reverse_bits(i); }

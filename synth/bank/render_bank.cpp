@@ -23,37 +23,7 @@ constexpr char BANK_MAGIC[8] = {'B', 'L', 'B', 'A', 'N', 'K', '\0', '\0'};
 constexpr char SCENE_MAGIC[8] = {'B', 'L', 'R', 'S', 'C', 'N', '\0', '\0'};
 constexpr uint32_t BANK_VERSION = 1;
 
-// Errors name the file and the byte, like the plan's reader.
-struct Reader {
-    BinaryReader in;
-    const std::string& name;
-    [[noreturn]] void bad(const char* what) const {
-        fail(Exit::data, FileLoc{name}, "corrupt render file: ", what, " at byte ", in.position());
-    }
-    template <typename T>
-    T pod() {
-        try {
-            return in.pod<T>();
-        } catch (const BinaryTruncated&) {
-            bad("truncated");
-        }
-    }
-    template <typename T>
-    std::vector<T> vec() {
-        try {
-            return in.vec<T>();
-        } catch (const BinaryTruncated&) {
-            bad("array longer than the file");
-        }
-    }
-    std::string str() {
-        try {
-            return in.str();
-        } catch (const BinaryTruncated&) {
-            bad("string longer than the file");
-        }
-    }
-};
+using Reader = CheckedReader;  // errors name the file and the byte (base/binary_io.h)
 
 // Magic, version; returns the reader past them after checking the trailing checksum.
 Reader open_checked(const std::string& bytes, const std::string& name, const char magic[8], uint32_t version,
@@ -64,7 +34,7 @@ Reader open_checked(const std::string& bytes, const std::string& name, const cha
     std::memcpy(&sum, bytes.data() + bytes.size() - 8, 8);
     if (sum != hash_bytes(bytes.data(), bytes.size() - 8))
         fail(Exit::data, FileLoc{name}, "corrupt ", what, ": checksum mismatch");
-    Reader r{BinaryReader(bytes.data(), bytes.size() - 8), name};
+    Reader r{BinaryReader(bytes.data(), bytes.size() - 8), name, "render file"};
     r.in.skip(8);
     const uint32_t v = r.pod<uint32_t>();
     if (v != version)

@@ -11,6 +11,8 @@
 #include <type_traits>
 #include <vector>
 
+#include "base/error.h"
+
 namespace synth {
 
 class BinaryWriter {
@@ -86,6 +88,41 @@ private:
     }
     const char* m_p;
     size_t m_n, m_at = 0;
+};
+
+/// A BinaryReader whose errors name the file and the byte offset: "corrupt
+/// KIND: truncated at byte N" (Exit::data), for the plan and the render files.
+struct CheckedReader {
+    BinaryReader in;
+    const std::string& name;  ///< the file (or buffer) read, for the message
+    const char* kind;         ///< what it holds: "plan", "render file"
+
+    [[noreturn]] void bad(const char* what) const {
+        fail(Exit::data, FileLoc{name}, "corrupt ", kind, ": ", what, " at byte ", in.position());
+    }
+    template <typename T>
+    T pod() {
+        try {
+            return in.pod<T>();
+        } catch (const BinaryTruncated&) {
+            bad("truncated");
+        }
+    }
+    template <typename T>
+    std::vector<T> vec() {
+        try {
+            return in.vec<T>();
+        } catch (const BinaryTruncated&) {
+            bad("array longer than the file");
+        }
+    }
+    std::string str() {
+        try {
+            return in.str();
+        } catch (const BinaryTruncated&) {
+            bad("string longer than the file");
+        }
+    }
 };
 
 }  // namespace synth

@@ -233,7 +233,7 @@ int run_export_scene(const ExportSceneArgs& a) {
         m.positions.resize(size_t(F) * m.num_vertices * 3);
         std::vector<float> world(size_t(m.num_vertices) * 3);
         for (int f = 0; f < F; ++f) {
-            instance_world_positions(*scene, run.plan, eval, i, float(f), world.data());
+            instance_world_positions(*scene, eval, i, float(f), world.data());
             // Scene axes (y up) to Blender's (z up): (x, y, z) -> (x, -z, y).
             float* o = m.frame(f);
             for (int v = 0; v < m.num_vertices; ++v) {

@@ -122,7 +122,7 @@ int run_export(const ExportArgs& a) {
     out.parts = src.parts;
     out.positions.resize(size_t(out.num_frames) * out.num_vertices * 3);
     for (int f = 0; f < out.num_frames; ++f)
-        instance_world_positions(*scene, run.plan, eval, a.instance, float(f), out.frame(f));
+        instance_world_positions(*scene, eval, a.instance, float(f), out.frame(f));
     write_obj_pc2(a.prefix, out);
     std::printf("exported %s: %d vertices x %d frames -> %s.obj + %s.pc2\n",
                 instance_name(*scene, a.instance).c_str(), out.num_vertices, out.num_frames, a.prefix.c_str(),

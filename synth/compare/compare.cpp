@@ -385,7 +385,7 @@ CompareResult run_compare(const fs::path& scene_file, const CompareOptions& opt)
             if (k == 0 && res.wrap_first >= 0)
                 for (int f = 0; f < res.strip_frames; ++f) these.push_back(res.wrap_first + f);
             for (int f : these) {
-                instance_world_positions(*ps, plans[k], eval, res.strip_instance, float(f), xyz.data());
+                instance_world_positions(*ps, eval, res.strip_instance, float(f), xyz.data());
                 for (size_t v = 0; v < nv; ++v)
                     for (size_t a = 0; a < 3; ++a)
                         if (std::isfinite(xyz[v * 3 + a]))

@@ -376,9 +376,7 @@ SynthesisRun synthesize_scene(const PreparedScene& scene, bool reuse) {
     return run;
 }
 
-void instance_world_positions(const PreparedScene& scene, const Plan& plan, const PlanEvaluator& eval, int instance,
-                              float t, float* xyz) {
-    (void)plan;
+void instance_world_positions(const PreparedScene& scene, const PlanEvaluator& eval, int instance, float t, float* xyz) {
     instance_world_positions(scene.instances[size_t(instance)], eval, instance, t, xyz);
 }
 

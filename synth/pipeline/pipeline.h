@@ -98,8 +98,8 @@ std::optional<Plan> fresh_plan(const PreparedScene& scene);
 /// World-space vertex positions of `instance` at output frame `t` (fractional
 /// allowed): local animation from the evaluator, then root pose (dynamic), yaw,
 /// scale and position. @param[out] xyz  N by 3
-void instance_world_positions(const PreparedScene& scene, const Plan& plan, const PlanEvaluator& eval,
-                              int instance, float t, float* xyz);
+void instance_world_positions(const PreparedScene& scene, const PlanEvaluator& eval, int instance, float t,
+                              float* xyz);
 
 /// Set the SynthesisOptions that [synthesis] keys name (synthesis/synthesis.h
 /// for_each_option gives each option's key); the analysis keys (window,

@@ -89,7 +89,7 @@ SampleDetails make_bamboo(const SampleOptions& o) {
     if (o.vertices < min_vertices)
         fail(Exit::usage, FileLoc{}, "bamboo with ", n_stalks, " stalks needs at least ", min_vertices,
              " vertices, got ", o.vertices);
-    Rng rng(mix_seed(o.seed, 200));
+    Rng rng(sample_seed(o.seed, 200));
     // An artist's clump: every stalk its own stiffness and its own delay behind
     // the gusts (shelter, where the gust front meets it). Both are stratified
     // over the stalks, so no two sway alike however few there are.
@@ -143,7 +143,7 @@ SampleDetails make_bamboo(const SampleOptions& o) {
         s.leaf_mass.assign(SEGMENTS, 0.0);
         s.delay_s = 0;  // set once the wind is known
         s.turb_amp = rng.uniform(0.15, 0.3);
-        s.turb_seed = mix_seed(o.seed, 1000 + i);
+        s.turb_seed = sample_seed(o.seed, 1000 + i);
         int first_leafy = int(std::ceil(LEAF_FROM * SEGMENTS));
         for (int j = first_leafy; j < SEGMENTS; ++j)
             for (int t = 0; t < TWIGS_PER_NODE; ++t) {
@@ -208,7 +208,7 @@ SampleDetails make_bamboo(const SampleOptions& o) {
     wp.speed_swing = 2.5;
     wp.gust_mps = 4.0;
     wp.min_mps = 0.5;
-    Wind wind(mix_seed(o.seed, 201), wp, -PREROLL_S - 2, clip_s + 2);
+    Wind wind(sample_seed(o.seed, 201), wp, -PREROLL_S - 2, clip_s + 2);
     V3 mean_dir{std::cos(wp.heading_rad), 0, std::sin(wp.heading_rad)};
     for (int i = 0; i < n_stalks; ++i)
         stalks[i].delay_s = dot(stalks[i].base, mean_dir) / wp.speed_mps + gust_delay[i];

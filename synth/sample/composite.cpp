@@ -45,7 +45,7 @@ SampleDetails make_composite(const SampleOptions& o) {
         used += cols[k];
     }
     const int nx = used + 1;  // vertex columns
-    Rng rng(mix_seed(o.seed, 300));
+    Rng rng(sample_seed(o.seed, 300));
     double phase[MAX_PARTS], phase2[MAX_PARTS], period[MAX_PARTS], amp[MAX_PARTS];
     for (int k = 0; k < K; ++k) {
         phase[k] = rng.uniform(0, 2 * M_PI);

@@ -94,7 +94,7 @@ SampleDetails make_dove(const SampleOptions& o) {
             }
     }
     const int F = o.frames;
-    Rng rng(mix_seed(o.seed, 300));
+    Rng rng(sample_seed(o.seed, 300));
     Gait g;
     g.clip_s = F / FPS;
     const int cycles = std::max(1, int(std::lround(F / CYCLE_FRAMES)));

@@ -155,7 +155,7 @@ SampleDetails make_flag(const SampleOptions& o) {
     for (int v = 0; v < nc; ++v) inv_mass[v] = (v % nx == 0) ? 0.0 : 1.0 / mass[v];
 
     // ---- wind
-    Rng rng(mix_seed(o.seed, 100));
+    Rng rng(sample_seed(o.seed, 100));
     const double clip_s = o.frames / FPS;
     Wind::Params wp;
     wp.heading_rad = rng.uniform(-0.35, 0.35);
@@ -163,7 +163,7 @@ SampleDetails make_flag(const SampleOptions& o) {
     wp.speed_mps = rng.uniform(2.5, 3.5);
     wp.speed_swing = 2.3;
     wp.gust_mps = 3.0;
-    Wind wind(mix_seed(o.seed, 101), wp, -PREROLL_S, clip_s);
+    Wind wind(sample_seed(o.seed, 101), wp, -PREROLL_S, clip_s);
     // Travelling ripples in the wind make the cloth flutter rather than settle.
     const double ripple_k = 2 * M_PI / rng.uniform(0.7, 1.0), ripple_phase = rng.uniform(0, 2 * M_PI);
     const double ripple_k2 = 2 * M_PI / rng.uniform(0.3, 0.45), ripple_phase2 = rng.uniform(0, 2 * M_PI);

@@ -25,10 +25,10 @@ M3 rot_x(double a) { return rotation({a, 0, 0}); }
 M3 rot_y(double a) { return rotation({0, a, 0}); }
 M3 rot_z(double a) { return rotation({0, 0, a}); }
 
-uint64_t mix_seed(uint64_t seed, uint64_t purpose) {
-    Rng r(seed * 0x2545F4914F6CDD1Dull + purpose * 0x9E3779B97F4A7C15ull + 0x1234567ull);
-    r.next();
-    return r.next();
+uint64_t sample_seed(uint64_t seed, uint64_t purpose) {
+    // The second output of SplitMix64(x), as the samples were first drawn.
+    return mix64(seed * 0x2545F4914F6CDD1Dull + purpose * 0x9E3779B97F4A7C15ull + 0x1234567ull +
+                 0x9E3779B97F4A7C15ull);
 }
 
 SmoothNoise::SmoothNoise(uint64_t seed, double period_s, double duration_s) : m_period(period_s) {
@@ -53,9 +53,9 @@ double SmoothNoise::operator()(double t) const {
 
 Wind::Wind(uint64_t seed, const Params& p, double t_begin, double t_end)
     : m_p(p),
-      m_speed_noise(mix_seed(seed, 1), 2.5, std::max(t_end, 0.0) + 10),
-      m_heading_noise(mix_seed(seed, 2), 4.0, std::max(t_end, 0.0) + 10) {
-    Rng rng(mix_seed(seed, 3));
+      m_speed_noise(sample_seed(seed, 1), 2.5, std::max(t_end, 0.0) + 10),
+      m_heading_noise(sample_seed(seed, 2), 4.0, std::max(t_end, 0.0) + 10) {
+    Rng rng(sample_seed(seed, 3));
     // Gusts as a renewal process: exponential gaps, raised-cosine bumps of 1-3 s.
     double t = t_begin - 3.0;
     while (t < t_end) {

@@ -63,8 +63,8 @@ M3 rot_z(double a);
 /// The project generator (base/random.h).
 using Rng = SplitMix64;
 
-/// Derive an independent stream seed from (seed, purpose).
-uint64_t mix_seed(uint64_t seed, uint64_t purpose);
+/// Derive an independent stream seed from (seed, purpose), on base/random.h's mix64.
+uint64_t sample_seed(uint64_t seed, uint64_t purpose);
 
 /// Smooth value noise in [-1, 1]: random knots every `period_s`, Catmull-Rom between.
 class SmoothNoise {

@@ -11,10 +11,7 @@ namespace synth {
 /// A seed for stream `stream` of `seed` (e.g. scene seed + region index), so
 /// that neighbouring streams are uncorrelated.
 inline uint64_t derive_seed(uint64_t seed, uint64_t stream, uint64_t salt = 0) {
-    SplitMix64 a(seed ^ (salt * 0xD1B54A32D192ED03ull));
-    uint64_t s = a.next();
-    SplitMix64 b(s + stream * 0x9E3779B97F4A7C15ull);
-    return b.next();
+    return mix64(mix64(seed ^ (salt * 0xD1B54A32D192ED03ull)) + stream * 0x9E3779B97F4A7C15ull);
 }
 
 }  // namespace synth

@@ -185,7 +185,7 @@ std::vector<float> partition_function(const MeshAnimation& anim, const Topology&
             frame_capacities(anim, topo, frame, options.concave_exponent, normal, area, capacity);
             dual_graph(topo, area.data(), capacity.data(), nullptr, faces);
             for (int run = 0; run < runs; ++run) {
-                Rng rng(mix_seed(options.seed, uint64_t(frame), uint64_t(run)));
+                Rng rng(cut_seed(options.seed, uint64_t(frame), uint64_t(run)));
                 for (auto& k : levels) k = C + rng.range(1, K);
                 std::sort(levels.begin(), levels.end(), std::greater<int>());
                 // Bulk matching passes down to a few times the largest level, then the heap.

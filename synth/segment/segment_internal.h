@@ -18,7 +18,7 @@ namespace synth::seg {
 using Rng = SplitMix64;
 
 /// Seed of an independent stream for a tuple of integers.
-uint64_t mix_seed(uint64_t seed, uint64_t a, uint64_t b = 0, uint64_t c = 0);
+uint64_t cut_seed(uint64_t seed, uint64_t a, uint64_t b = 0, uint64_t c = 0);
 
 /// Frame-independent connectivity.
 struct Topology {

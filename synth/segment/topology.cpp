@@ -5,13 +5,9 @@
 
 namespace synth::seg {
 
-uint64_t mix_seed(uint64_t seed, uint64_t a, uint64_t b, uint64_t c) {
-    Rng r(seed ^ 0x5EED5EED5EED5EEDull);
-    uint64_t h = r.next();
-    for (uint64_t v : {a, b, c}) {
-        Rng s(h ^ (v * 0x9E3779B97F4A7C15ull + 0x632BE59BD9B4E019ull));
-        h = s.next();
-    }
+uint64_t cut_seed(uint64_t seed, uint64_t a, uint64_t b, uint64_t c) {
+    uint64_t h = mix64(seed ^ 0x5EED5EED5EED5EEDull);  // base/random.h
+    for (uint64_t v : {a, b, c}) h = mix64(h ^ (v * 0x9E3779B97F4A7C15ull + 0x632BE59BD9B4E019ull));
     return h;
 }
 

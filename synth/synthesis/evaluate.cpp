@@ -263,7 +263,6 @@ void PlanEvaluator::group_mixes(int instance, float t, Mix* mixes) const {
     const TemplateData& d = *m_data[size_t(ip.template_index)];
     int frames = m_plan->frames();
     t = std::clamp(t, 0.0f, float(frames - 1));
-    const float t_out = t;
     if (!ip.clock.empty()) {
         // A clocked walk: output frame t shows walk time clock(t) (linear between frames).
         int a = int(std::floor(t)), b = std::min(a + 1, frames - 1);

@@ -17,12 +17,6 @@ inline constexpr int32_t MAX_PIECE_BLEND = 1 << 16;
 /// The project generator (base/random.h).
 using Rng = SplitMix64;
 
-inline uint64_t mix_seed(uint64_t a, uint64_t b) {
-    Rng r(a ^ (b * 0xD1B54A32D192ED03ull));
-    r.next();
-    return r.next();
-}
-
 inline float arrow_distance(const Vec3f& a, const Vec3f& b) {
     float dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
     return std::sqrt(dx * dx + dy * dy + dz * dz);

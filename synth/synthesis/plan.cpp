@@ -35,30 +35,7 @@ constexpr char MAGIC[8] = {'B', 'L', 'P', 'L', 'A', 'N', '\0', '\0'};
 
 using Writer = BinaryWriter;
 
-// The plan's reader: a BinaryReader whose errors name the plan and the byte.
-struct Reader {
-    BinaryReader in;
-    const std::string& name;
-    [[noreturn]] void bad(const char* what) const {
-        fail(Exit::data, FileLoc{name}, "corrupt plan: ", what, " at byte ", in.position());
-    }
-    template <typename T>
-    T pod() {
-        try {
-            return in.pod<T>();
-        } catch (const BinaryTruncated&) {
-            bad("truncated");
-        }
-    }
-    template <typename T>
-    std::vector<T> array() {
-        try {
-            return in.vec<T>();
-        } catch (const BinaryTruncated&) {
-            bad("array longer than the file");
-        }
-    }
-};
+using Reader = CheckedReader;  // errors name the plan and the byte
 
 // Fields as for_each_option lists them: ints as int32, floats, the method and
 // flags as one byte.
@@ -134,7 +111,7 @@ std::string encode_plan(const Plan& plan) {
 }
 
 Plan decode_plan(const std::string& bytes, const std::string& name) {
-    Reader r{BinaryReader(bytes.data(), bytes.size()), name};
+    Reader r{BinaryReader(bytes.data(), bytes.size()), name, "plan"};
     if (bytes.size() < sizeof(MAGIC) + 12 || std::memcmp(bytes.data(), MAGIC, sizeof(MAGIC)) != 0)
         fail(Exit::data, FileLoc{name}, "not a Backlot plan file");
     uint64_t sum;
@@ -166,7 +143,7 @@ Plan decode_plan(const std::string& bytes, const std::string& name) {
         if (groups > bytes.size()) r.bad("group count");
         ip.groups.resize(groups);
         for (GroupTrack& g : ip.groups) {
-            g.pieces = r.array<Piece>();
+            g.pieces = r.vec<Piece>();
             // Pieces must tile the output frames so that evaluation never reads outside.
             // 64-bit sum: lengths near 2^31 overflowed int (UBSan, found by fuzz_plan).
             int64_t t = 0;
@@ -183,11 +160,11 @@ Plan decode_plan(const std::string& bytes, const std::string& name) {
             if (t < plan.options.frames) r.bad("pieces do not cover the output");
             walk = walk < 0 ? int32_t(t) : std::min(walk, int32_t(t));
         }
-        ip.root_path = r.array<RootPose>();
-        ip.target_hash = r.array<uint64_t>();
-        ip.clock = r.array<float>();
-        ip.arclength = r.array<float>();
-        ip.curve.points = r.array<std::array<float, 3>>();
+        ip.root_path = r.vec<RootPose>();
+        ip.target_hash = r.vec<uint64_t>();
+        ip.clock = r.vec<float>();
+        ip.arclength = r.vec<float>();
+        ip.curve.points = r.vec<std::array<float, 3>>();
         ip.curve.loop = r.pod<uint8_t>() != 0;
         ip.curve.smooth = r.pod<float>();
         ip.facing = r.pod<float>();

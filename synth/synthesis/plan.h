@@ -57,9 +57,8 @@ struct InstancePlan {
 inline constexpr int TARGET_BLOCK = 64;
 
 struct Plan {
-    /// 2: options carry overlap_piece. 4: blend weights over k + 1 intervals
-    /// (no blend frame is a cut) and blends fitted to the pop bound. 5: instances
-    /// carry clock, arclength, curve, facing.
+    /// 4: blend weights over k + 1 intervals (no blend frame is a cut) and blends
+    /// fitted to the pop bound. 5: instances carry clock, arclength, curve, facing.
     static constexpr uint32_t VERSION = 5;
     std::string scene_hash;  ///< caller-given (stale-plan detection)
     SynthesisOptions options;

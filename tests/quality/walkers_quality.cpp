@@ -212,7 +212,7 @@ int main(int argc, char** argv) {
                 for (int t = 0; t < frames; ++t) {
                     std::vector<GroundBox> boxes;
                     for (size_t i = 0; i < plan.instances.size(); ++i) {
-                        instance_world_positions(*ps, plan, eval, int(i), float(t), xyz.data());
+                        instance_world_positions(*ps, eval, int(i), float(t), xyz.data());
                         const RootPose& rp = plan.instances[i].root_path[size_t(t)];
                         double h = rp.heading + (ps->motions[0].gait.heading);
                         GroundBox bx;

@@ -313,7 +313,7 @@ speed = 0.15
     const int n = eval.num_vertices(0);
     std::vector<float> xyz(size_t(n) * 3);
     auto centroid = [&](int t) {
-        synth::instance_world_positions(*scene, run.plan, eval, 0, float(t), xyz.data());
+        synth::instance_world_positions(*scene, eval, 0, float(t), xyz.data());
         double x = 0, z = 0;
         for (int v = 0; v < n; ++v) {
             x += xyz[size_t(v) * 3];

@@ -14,11 +14,7 @@
 #include "segment/segmentation.h"
 #include "test_util.h"
 
-// The built-in samples arrive from another branch; their tests switch on with it.
-#if __has_include("sample/samples.h")
 #include "sample/samples.h"
-#define BL_HAVE_SAMPLES 1
-#endif
 
 namespace {
 
@@ -386,7 +382,6 @@ TEST(Segment, NoGroupUnderTheFloor) {
     }
 }
 
-#ifdef BL_HAVE_SAMPLES
 TEST(SegmentSample, CompositeGroundTruthIsRecovered) {
     // K strips of one sheet, each its own period and phase, one static, widths
     // 2..10: the groups must be the strips (ARI >= 0.9) and S = K.
@@ -420,7 +415,6 @@ TEST(SegmentSample, CompositeGroupsGivenAreExact) {
         EXPECT_EQ(s.num_groups, g);
     }
 }
-#endif
 
 TEST(Segment, AdjustedRandIndex) {
     std::vector<int32_t> a = {0, 0, 0, 1, 1, 1, 2, 2};
@@ -531,9 +525,6 @@ TEST(SegmentReal, DeterministicAcrossThreadCounts) {
 namespace {
 
 TEST(SegmentSample, FlagSeparatesPoleAndCloth) {
-#ifndef BL_HAVE_SAMPLES
-    GTEST_SKIP() << "sample module not built";
-#else
     MeshAnimation a = synth::make_sample("flag", {});
     Segmentation s = synth::segment_animation(a);
     expect_valid(a, s);
@@ -547,13 +538,9 @@ TEST(SegmentSample, FlagSeparatesPoleAndCloth) {
         (v >= pole->vertex_begin && v < pole->vertex_end ? pole_groups : cloth_groups).insert(s.group_of_vertex[v]);
     ASSERT_EQ(pole_groups.size(), 1u);
     EXPECT_EQ(cloth_groups.count(*pole_groups.begin()), 0u);
-#endif
 }
 
 TEST(SegmentSample, BambooStalksAreTheGroups) {
-#ifndef BL_HAVE_SAMPLES
-    GTEST_SKIP() << "sample module not built";
-#else
     // Each stalk its own stiffness and gust delay: the default analysis finds
     // one group per stalk (not height bands), at a reduced size to stay fast.
     for (int stalks : {3, 4}) {
@@ -571,19 +558,14 @@ TEST(SegmentSample, BambooStalksAreTheGroups) {
         EXPECT_EQ(s.num_groups, stalks);
         EXPECT_GE(ari, 0.9);
     }
-#endif
 }
 
 TEST(SegmentSample, DoveIsCovered) {
-#ifndef BL_HAVE_SAMPLES
-    GTEST_SKIP() << "sample module not built";
-#else
     MeshAnimation a = synth::make_sample("dove", {});
     Segmentation s = synth::segment_animation(a);
     expect_valid(a, s);
     EXPECT_GE(s.num_segments, 2);
     std::printf("sample dove: %d segments, %d groups, %.3f s\n", s.num_segments, s.num_groups, s.seconds);
-#endif
 }
 
 }  // namespace

@@ -227,7 +227,7 @@ TEST(Walkers, FlyerIsCarriedAtThePathsHeightWithoutFootLock) {
     PlanEvaluator eval(ps->motions, run.plan);
     std::vector<float> xyz(size_t(ps->templates[0].anim.num_vertices) * 3);
     for (int t = 0; t < 48; t += 8) {
-        instance_world_positions(*ps, run.plan, eval, 0, float(t), xyz.data());
+        instance_world_positions(*ps, eval, 0, float(t), xyz.data());
         double ymin = 1e30, ymax = -1e30;
         for (size_t v = 1; v < xyz.size(); v += 3) {
             ymin = std::min(ymin, double(xyz[v]));
