@@ -79,7 +79,27 @@ const char* sniff_image_type(const uint8_t* b, size_t n) {
 
 namespace {
 
+// libpng allocates a chunk's declared length before reading it (fuzz finding: a
+// 332-byte PNG whose tEXt chunk claimed 1.7 GB took 1.6 GB and 12 s), so every
+// chunk up to IEND must first fit in the bytes there are.
+void check_png_chunks(const uint8_t* bytes, size_t size, const FileLoc& loc) {
+    size_t at = 8;
+    while (at < size) {
+        if (size - at < 12) fail(Exit::data, loc, "cannot decode the PNG: truncated chunk at byte ", at);
+        const uint32_t length = uint32_t(bytes[at]) << 24 | uint32_t(bytes[at + 1]) << 16 |
+                                uint32_t(bytes[at + 2]) << 8 | bytes[at + 3];
+        const std::string type(reinterpret_cast<const char*>(bytes + at + 4), 4);
+        if (length > size - at - 12)
+            fail(Exit::data, loc, "cannot decode the PNG: chunk ", type, " at byte ", at, " claims ", length,
+                 " bytes, more than the file holds");
+        at += size_t(length) + 12;
+        if (type == "IEND") return;
+    }
+    fail(Exit::data, loc, "cannot decode the PNG: no IEND chunk");
+}
+
 Rgb8Image decode_png(const uint8_t* bytes, size_t size, const FileLoc& loc, int max_side) {
+    check_png_chunks(bytes, size, loc);
     png_image pi;
     std::memset(&pi, 0, sizeof pi);
     pi.version = PNG_IMAGE_VERSION;

@@ -134,3 +134,18 @@ TEST(EnvironmentMap, ExrHeaderClaimsBeyondTheFileAreRefusedBeforeOpenExrAllocate
     EXPECT_NE(read_error(dir / "float.exr").find("has 9 bytes, its type has 4"), std::string::npos)
         << read_error(dir / "float.exr");
 }
+
+TEST(Texture, PngChunkClaimingMoreThanTheFileIsRefusedBeforeLibpngAllocates) {
+    // Fuzz finding: a 332-byte PNG whose tEXt chunk claimed 1.7 GB took 1.6 GB and 12 s.
+    synth::RgbImage img(4, 4, 128);
+    auto bytes = png_bytes(img);
+    const uint8_t chunk[] = {0x64, 0x64, 0x68, 0x68, 't', 'E', 'X', 't', 'a', 'b', 'c'};
+    bytes.insert(bytes.begin() + 33, std::begin(chunk), std::end(chunk));  // after IHDR
+    try {
+        decode_texture(bytes.data(), bytes.size(), "long_text.png");
+        ADD_FAILURE() << "accepted";
+    } catch (const synth::Error& e) {
+        EXPECT_EQ(e.code(), synth::Exit::data);
+        EXPECT_NE(e.describe().find("chunk tEXt at byte 33 claims 1684301928 bytes"), std::string::npos) << e.describe();
+    }
+}
