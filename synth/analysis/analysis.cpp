@@ -158,6 +158,7 @@ std::string analysis_key(const MeshAnimation& anim, const AnalysisOptions& o) {
 Analysis analyze(const MeshAnimation& anim, const AnalysisOptions& options, const std::filesystem::path& cache_file) {
     auto t0 = Clock::now();
     check_graph_frames(anim);  // before any work: the graphs are frames² in memory
+    check_graph_memory(anim, options.segment.groups > 0 ? options.segment.groups : options.segment.max_groups);
     std::string key;
     CacheStatus status = CacheStatus::off;
     if (!cache_file.empty()) {

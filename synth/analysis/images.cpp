@@ -91,24 +91,41 @@ RgbImage render_segmentation(const MeshAnimation& anim, const std::vector<int32_
 RgbImage render_cost_matrix(const MotionGraph& g, int scale) {
     const int nf = g.num_frames;
     if (scale <= 0) scale = std::clamp((256 + nf - 1) / std::max(nf, 1), 1, 16);
-    RgbImage img(nf * scale, nf * scale);
+    // A long clip gets one pixel per block of `bin` x `bin` cells (a 10,000-frame
+    // clip made 10,000² pictures: 300 MB each and minutes of PNG encoding).
+    const int bin = nf > MAX_COST_PICTURE_SIDE ? (nf + MAX_COST_PICTURE_SIDE - 1) / MAX_COST_PICTURE_SIDE : 1;
+    if (bin > 1) scale = 1;
+    const int cells = (nf + bin - 1) / bin;
+    RgbImage img(cells * scale, cells * scale);
     float dmax = 0;
     for (float d : g.cost) dmax = std::max(dmax, d);
-    std::vector<uint8_t> mark(size_t(nf) * nf, 0);
-    for (const auto& t : g.transitions) mark[size_t(t.from) * nf + t.to] = 1;
+    // Per block: its lowest cost (valleys are what transitions come from) and flags.
+    const size_t nb = size_t(cells) * cells;
+    std::vector<float> low(nb, std::numeric_limits<float>::infinity());
+    enum : uint8_t { TRANSITION = 1, WINDOW = 2, DEAD = 4 };
+    std::vector<uint8_t> flags(nb, 0);
+    for (const auto& t : g.transitions) flags[size_t(t.from / bin) * cells + t.to / bin] |= TRANSITION;
     for (int p = 0; p < nf; ++p)
         for (int q = 0; q < nf; ++q) {
-            float v = dmax > 0 ? std::sqrt(g.at(p, q) / dmax) : 0.0f;
-            float rgb[3] = {v, v, v};
+            const size_t b = size_t(p / bin) * cells + q / bin;
+            low[b] = std::min(low[b], g.at(p, q));
             int gap = std::abs(p - q);
             if (g.loops) gap = std::min(gap, nf - gap);
-            if (gap <= g.window) rgb[1] = 0.25f + 0.75f * rgb[1], rgb[0] *= 0.7f, rgb[2] *= 0.7f;
-            if (!g.alive.empty() && (!g.alive[p] || !g.alive[q])) rgb[2] = 0.3f + 0.7f * rgb[2];
-            if (mark[size_t(p) * nf + q]) rgb[0] = 1, rgb[1] = 0.1f, rgb[2] = 0.1f;
+            if (gap <= g.window) flags[b] |= WINDOW;
+            if (!g.alive.empty() && (!g.alive[p] || !g.alive[q])) flags[b] |= DEAD;
+        }
+    for (int bp = 0; bp < cells; ++bp)
+        for (int bq = 0; bq < cells; ++bq) {
+            const size_t b = size_t(bp) * cells + bq;
+            float v = dmax > 0 ? std::sqrt(low[b] / dmax) : 0.0f;
+            float rgb[3] = {v, v, v};
+            if (flags[b] & WINDOW) rgb[1] = 0.25f + 0.75f * rgb[1], rgb[0] *= 0.7f, rgb[2] *= 0.7f;
+            if (flags[b] & DEAD) rgb[2] = 0.3f + 0.7f * rgb[2];
+            if (flags[b] & TRANSITION) rgb[0] = 1, rgb[1] = 0.1f, rgb[2] = 0.1f;
             // Row p from the top, column q from the left.
             for (int yy = 0; yy < scale; ++yy)
                 for (int xx = 0; xx < scale; ++xx) {
-                    uint8_t* o = img.at(q * scale + xx, p * scale + yy);
+                    uint8_t* o = img.at(bq * scale + xx, bp * scale + yy);
                     for (int c = 0; c < 3; ++c) o[c] = uint8_t(std::clamp(rgb[c], 0.0f, 1.0f) * 255 + 0.5f);
                 }
         }

@@ -25,10 +25,15 @@ std::array<uint8_t, 3> group_color(int g);
 RgbImage render_segmentation(const MeshAnimation& anim, const std::vector<int32_t>& group_of_vertex,
                              int frame = 0, int size = 512);
 
+/// Longest side of a cost-matrix picture: longer clips show blocks of frames.
+inline constexpr int MAX_COST_PICTURE_SIDE = 2048;
+
 /// The F by F cost matrix as grey levels (black = D 0, white = the largest D,
 /// square-root scale), each cell `scale` pixels wide (automatic: at least 256
 /// pixels overall); kept transitions red, frames outside the kept component
-/// tinted blue, the excluded band |p − q| ≤ n tinted green.
+/// tinted blue, the excluded band |p − q| ≤ n tinted green. Over
+/// MAX_COST_PICTURE_SIDE frames, each pixel is a square block of frames
+/// showing its lowest cost, red when it holds a transition.
 RgbImage render_cost_matrix(const MotionGraph& graph, int scale = 0);
 
 /// Write DIR/segmentation.png, DIR/cost_group<g>.png per layer and

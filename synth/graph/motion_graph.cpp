@@ -1,5 +1,7 @@
 #include "graph/motion_graph.h"
 
+#include <unistd.h>
+
 #include <Eigen/Core>
 
 #include <algorithm>
@@ -96,14 +98,22 @@ struct Workspace {
     std::vector<float> dist;
 };
 
+// Chunks of at least 512 vertices; each holds an F by F float partial: at most 8
+// of them, and at most 1 GiB together (10,000 frames: 2 chunks, not 8 x 400 MB).
+int gram_chunks(int nf, int n) {
+    constexpr int MIN_CHUNK = 512;
+    const int max_chunks = int(std::clamp<int64_t>((int64_t(1) << 28) / std::max<int64_t>(1, int64_t(nf) * nf), 1, 8));
+    const int chunk = std::max(MIN_CHUNK, (n + max_chunks - 1) / max_chunks);
+    return std::max(1, (n + chunk - 1) / chunk);
+}
+
 // Computed in a fixed number of chunks (never dependent on the thread count)
 // whose partial sums are added in order: deterministic at any thread count.
 void group_gram(const Frames& x, const std::vector<int32_t>& verts, Workspace& ws, Gram& G) {
     const int nf = x.num_frames();
-    constexpr int MAX_CHUNKS = 8, MIN_CHUNK = 512;
     const int n = static_cast<int>(verts.size());
-    const int chunk = std::max(MIN_CHUNK, (n + MAX_CHUNKS - 1) / MAX_CHUNKS);
-    const int chunks = std::max(1, (n + chunk - 1) / chunk);
+    const int chunks = gram_chunks(nf, n);
+    const int chunk = (n + chunks - 1) / chunks;
     if (int(ws.partial.size()) < chunks) ws.partial.resize(chunks), ws.positions.resize(chunks);
     parallel_for(0, chunks, 1, [&](int64_t b, int64_t e) {
         for (int64_t c = b; c < e; ++c) {
@@ -416,6 +426,24 @@ void check_graph_frames(const MeshAnimation& anim) {
              " (trim or subsample the clip)");
 }
 
+uint64_t graph_memory_bytes(int frames, int vertices, int groups) {
+    const uint64_t cells = uint64_t(std::max(frames, 0)) * uint64_t(std::max(frames, 0));
+    const uint64_t floats = uint64_t(gram_chunks(frames, std::max(vertices, 1))) + 1 + uint64_t(std::max(groups, 1)) + 1;
+    return cells * (2 * sizeof(double) + floats * sizeof(float));
+}
+
+void check_graph_memory(const MeshAnimation& anim, int groups, uint64_t cap_bytes) {
+    if (cap_bytes == 0) {
+        const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGESIZE);
+        cap_bytes = pages > 0 && page > 0 ? uint64_t(pages) * uint64_t(page) : uint64_t(16) << 30;
+    }
+    const uint64_t need = graph_memory_bytes(anim.num_frames, anim.num_vertices, groups);
+    if (need > cap_bytes)
+        fail(Exit::data, FileLoc{anim.source_name}, "motion graphs of ", anim.num_frames, " frames in ", groups,
+             " groups need about ", std::round(double(need) / 1e8) / 10, " GB (frames² per group), more than the ",
+             std::round(double(cap_bytes) / 1e8) / 10, " GB of memory here (use fewer groups or a shorter clip)");
+}
+
 bool detect_loop(const MeshAnimation& anim, float factor, bool remove_root_motion) {
     if (anim.num_frames < 3) return false;
     return loops_by_distance(Frames(anim, remove_root_motion), factor);
@@ -445,6 +473,7 @@ MotionGraph build_motion_graph(const MeshAnimation& anim, const std::vector<int3
 std::vector<MotionGraph> build_layers(const MeshAnimation& anim, const std::vector<int32_t>& group_of_vertex,
                                       int num_groups, const GraphOptions& options, MotionGraph* whole) {
     check_frames(anim);
+    check_graph_memory(anim, num_groups);
     if (group_of_vertex.size() != size_t(anim.num_vertices))
         fail(Exit::internal, FileLoc{anim.source_name}, "group_of_vertex has ", group_of_vertex.size(),
              " entries for ", anim.num_vertices, " vertices");

@@ -38,6 +38,15 @@ inline constexpr int MAX_GRAPH_FRAMES = 10000;
 /// Throws Exit::data (naming the source) when it has more than MAX_GRAPH_FRAMES frames.
 void check_graph_frames(const MeshAnimation& anim);
 
+/// Bytes build_layers holds at once for F frames of N vertices in S groups: two
+/// F² double Gram matrices, the chunk partials and the distance matrix (F²
+/// floats each) and S + 1 cost matrices (F² floats each). 10,000 frames, 20
+/// vertices, S = 2: 3.6 GB (measured peak RSS of `analyze`: 3.64 GB).
+uint64_t graph_memory_bytes(int frames, int vertices, int groups);
+/// Throws Exit::data (naming the source, the need and the cap) when
+/// graph_memory_bytes exceeds `cap_bytes` (0: this machine's physical memory).
+void check_graph_memory(const MeshAnimation& anim, int groups, uint64_t cap_bytes = 0);
+
 struct GraphOptions {
     /// Window half-width n of D; transitions with |p − q| ≤ n are dropped
     /// (|p − q| measured around the loop for a looping clip).

@@ -490,6 +490,44 @@ TEST(Analysis, PicturesShowGroupsAndCosts) {
     }
 }
 
+TEST(AnalysisPictures, LongClipCostMatrixShowsBlocksOfFrames) {
+    // A 10,000-frame clip drew 10,000² pixels per layer (300 MB, minutes of PNG encoding).
+    MotionGraph g;
+    g.num_frames = MAX_COST_PICTURE_SIDE + 52;  // blocks of 2 x 2 frames
+    const int nf = g.num_frames;
+    g.cost.assign(size_t(nf) * nf, 1.0f);
+    g.cost[size_t(1001) * nf + 301] = 0.0f;  // a valley, inside block (500, 150)
+    g.transitions.push_back({1001, 301});
+    RgbImage img = render_cost_matrix(g);
+    EXPECT_EQ(img.width, (nf + 1) / 2);
+    EXPECT_EQ(img.height, img.width);
+    EXPECT_EQ(img.at(150, 500)[0], 255);  // red: the block holds a transition
+    EXPECT_LT(img.at(150, 500)[1], 64);
+    EXPECT_EQ(img.at(151, 500)[0], 255);  // white elsewhere (the largest cost)
+    EXPECT_EQ(img.at(151, 500)[1], 255);
+}
+
+TEST(AnalysisMemory, GraphMemoryIsEstimatedAndCappedBeforeAnyWork) {
+    // Memory of analysis grows as frames² per group: S groups of a 10,000-frame clip
+    // hold S + 6 matrices of 10⁸ cells (measured: 3.64 GB peak for 20 vertices, S = 2).
+    EXPECT_EQ(graph_memory_bytes(10000, 20, 2), uint64_t(100000000) * (16 + 5 * 4));
+    EXPECT_GT(graph_memory_bytes(10000, 20, 8), graph_memory_bytes(10000, 20, 2));
+    EXPECT_LT(graph_memory_bytes(10000, 100000, 2), graph_memory_bytes(10000, 20, 2) + uint64_t(500000000));
+    MeshAnimation anim = make_sample("flag");
+    anim.source_name = "long_flag";
+    check_graph_memory(anim, 4, uint64_t(1) << 30);  // a few hundred frames: well under
+    anim.num_frames = 9000;  // the count alone decides (no frame is read)
+    try {
+        check_graph_memory(anim, 4, uint64_t(1) << 30);
+        ADD_FAILURE() << "9000 frames in 4 groups fit in 1 GiB?";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.code(), Exit::data);
+        EXPECT_NE(e.describe().find("long_flag: motion graphs of 9000 frames in 4 groups need about 3.6 GB"),
+                  std::string::npos) << e.describe();
+        EXPECT_NE(e.describe().find("more than the 1.1 GB"), std::string::npos) << e.describe();
+    }
+}
+
 // ---- the command ------------------------------------------------------------------
 
 TEST(AnalyzeCommand, JsonCachePicturesAndCorruption) {
