@@ -14,6 +14,7 @@
 #include "crowd/crowd.h"
 #include "sample/samples.h"
 #include "scene/constraints.h"
+#include "scene/options.h"
 #include "scene/render_inputs.h"
 #include "scene/scene_parser.h"
 
@@ -56,18 +57,6 @@ MeshAnimation load_template_source(const TemplateDesc& t) {
     }
 }
 
-// Authored travel direction and top speed of a dynamic source, from its root track.
-void root_speed_and_heading(const MeshAnimation& anim, float& top_speed, float& heading) {
-    std::vector<RootPose> root = extract_root_motion(anim);
-    top_speed = 0;
-    heading = 0;
-    if (root.size() < 2) return;
-    for (size_t f = 1; f < root.size(); ++f)
-        top_speed = std::max(top_speed, float(std::hypot(root[f].x - root[f - 1].x, root[f].z - root[f - 1].z) * anim.fps));
-    // The heading the in-place motion faces (in_place_positions).
-    heading = authored_heading(root);
-}
-
 Vec3f rotate_y(const Vec3d& v, double angle) {
     double c = std::cos(angle), s = std::sin(angle);
     return {float(c * v[0] + s * v[2]), float(v[1]), float(-s * v[0] + c * v[2])};
@@ -104,6 +93,7 @@ TemplateMotion motion_from_analysis(const MeshAnimation& anim, const Analysis& a
     TemplateMotion m;
     m.anim = &anim;
     m.dynamic = dynamic;
+    if (dynamic) m.root = &a.root;  // analysis computed it (kind dynamic removes root motion)
     m.metadata = a.metadata;
     m.group_of_vertex = a.seg.group_of_vertex;
     std::vector<std::vector<int32_t>> members(size_t(a.num_groups()));
@@ -113,13 +103,32 @@ TemplateMotion motion_from_analysis(const MeshAnimation& anim, const Analysis& a
     return m;
 }
 
-SynthesisOptions::Method to_method(SynthMethod m) {
-    switch (m) {
-        case SynthMethod::traditional: return SynthesisOptions::Method::traditional;
-        case SynthMethod::naive: return SynthesisOptions::Method::naive;
-        default: return SynthesisOptions::Method::layered;
+}  // namespace
+
+void apply_synthesis_keys(const SynthesisDesc& desc, SynthesisOptions& options) {
+    for (const OptionSpec<SynthesisDesc>& spec : synthesis_option_specs()) {
+        double value = 0;
+        bool plain = std::visit(
+            [&](auto field) {
+                if constexpr (std::is_same_v<decltype(field), std::monostate>) return false;
+                else return value = double(desc.*field), true;
+            },
+            spec.field);
+        bool found = false;
+        for_each_option(options, [&](const char*, const char* key, auto& v) {
+            if (!plain || std::string_view(key) != spec.key) return;
+            using T = std::decay_t<decltype(v)>;
+            if constexpr (std::is_same_v<T, int> || std::is_same_v<T, float>) v = T(value), found = true;
+        });
+        if (!found && !is_analysis_key(spec.key))
+            fail(Exit::internal, FileLoc{}, "[synthesis] ", spec.key, " reaches no option");
     }
 }
+
+bool is_analysis_key(std::string_view key) { return key == "window" || key == "blend_frames"; }
+
+namespace {
+
 
 // The hashes: the layout (what is placed and how it moves) and the constraints on top.
 void hash_scene(PreparedScene& scene) {
@@ -128,7 +137,7 @@ void hash_scene(PreparedScene& scene) {
     Hasher layout;
     // Every synthesis option as the plan encodes it: a changed default makes old plans stale.
     layout.add(PIPELINE_VERSION).add_pod(d.seed).add(encode_options(so));
-    layout.add_pod(d.synthesis.window).add_pod(d.synthesis.blend_frames);
+    layout.add_pod(d.synthesis.cost_window).add_pod(d.synthesis.blend_frames);
     for (const auto& td : d.templates) {
         layout.add_pod(td.groups).add_pod(td.analysis_alpha.value_or(-1.0)).add_pod(td.kind).add_pod(td.group_rule);
         for (const ForceKey& k : td.metadata_keys) layout.add_pod(k.frame).add_pod(k.arrow);
@@ -205,7 +214,7 @@ std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_
             fail(Exit::data, td.source_loc, "template \"", td.name, "\": its source has ", st.anim.num_frames,
                  " frame(s); synthesis needs an animation");
         AnalysisOptions ao;
-        ao.graph.window = d.synthesis.window;
+        ao.graph.window = d.synthesis.cost_window;
         if (d.synthesis.blend_frames > 0)
             ao.graph.blend_max_fraction = float(d.synthesis.blend_frames) / float(st.anim.num_frames);
         ao.kind = td.kind == TemplateKind::dynamic ? ObjectKind::dynamic : ObjectKind::stationary;
@@ -217,7 +226,6 @@ std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_
         std::filesystem::path cache;
         if (opt.analysis_cache) cache = ps->out_dir / "cache" / (td.name + ".analysis");
         st.analysis = analyze(st.anim, ao, cache);
-        if (td.kind == TemplateKind::dynamic) root_speed_and_heading(st.anim, st.max_speed_mps, st.authored_heading);
     }
     for (int i = 0; i < T; ++i)
         ps->motions.push_back(motion_from_analysis(ps->templates[size_t(i)].anim, ps->templates[size_t(i)].analysis,
@@ -229,8 +237,8 @@ std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_
         if (td.kind != TemplateKind::dynamic) continue;
         float fw[2] = {0.0f, 0.0f};
         if (td.forward) fw[0] = float((*td.forward)[0]), fw[1] = float((*td.forward)[2]);
-        ps->motions[size_t(i)].gait =
-            estimate_gait(ps->templates[size_t(i)].anim, fw, float(td.natural_speed.value_or(0.0)));
+        const SceneTemplate& st = ps->templates[size_t(i)];
+        ps->motions[size_t(i)].gait = estimate_gait(st.anim, st.analysis.root, fw, float(td.natural_speed.value_or(0.0)));
         crowd[size_t(i)] = {ps->motions[size_t(i)].gait, ps->templates[size_t(i)].anim.fps,
                             ps->templates[size_t(i)].anim.num_frames, true};
         ps->templates[size_t(i)].authored_heading = ps->motions[size_t(i)].gait.heading;
@@ -262,16 +270,8 @@ std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_
     SynthesisOptions& so = ps->options;
     so.frames = d.frames;
     so.fps = float(d.fps);
-    so.method = to_method(d.method);
-    so.alpha = float(d.synthesis.alpha);
-    so.beta = float(d.synthesis.beta);
-    so.overlap_run = d.synthesis.overlap_run;
-    so.initial_window = float(d.synthesis.initial_section);
-    so.iterations = d.synthesis.iterations;
-    so.overlap_piece = d.synthesis.overlap_piece;
-    so.min_piece = d.synthesis.min_piece;
-    so.seam_band = float(d.synthesis.seam_band);
-    so.beam = d.synthesis.beam;
+    so.method = d.method;
+    apply_synthesis_keys(d.synthesis, so);
 
     // ---- per-instance requests: the force field or the path
     ForceField field(d.forces);
@@ -328,7 +328,7 @@ std::vector<TemplateSize> template_sizes(const PreparedScene& scene) {
 
 void set_method(PreparedScene& scene, SynthMethod method) {
     scene.desc.method = method;
-    scene.options.method = to_method(method);
+    scene.options.method = method;
     hash_scene(scene);
 }
 

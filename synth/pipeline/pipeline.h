@@ -35,9 +35,8 @@ struct PipelineOptions {
 struct SceneTemplate {
     MeshAnimation anim;
     Analysis analysis;
-    /// Dynamic templates: top ground speed of the source's root (m/s), and the
-    /// heading it walks along as authored (radians, RootPose convention).
-    float max_speed_mps = 0.0f;
+    /// Dynamic templates: the heading the gait walks along (Gait::heading: the
+    /// scene's forward or the estimate; radians, RootPose convention).
     float authored_heading = 0.0f;
 };
 
@@ -101,6 +100,14 @@ std::optional<Plan> fresh_plan(const PreparedScene& scene);
 /// scale and position. @param[out] xyz  N by 3
 void instance_world_positions(const PreparedScene& scene, const Plan& plan, const PlanEvaluator& eval,
                               int instance, float t, float* xyz);
+
+/// Set the SynthesisOptions that [synthesis] keys name (synthesis/synthesis.h
+/// for_each_option gives each option's key); the analysis keys (window,
+/// blend_frames) set the motion graphs instead. Exit::internal for a key that
+/// reaches neither: a new key must be wired, not dropped.
+void apply_synthesis_keys(const SynthesisDesc& desc, SynthesisOptions& options);
+/// The [synthesis] keys that shape the analysis rather than the walk.
+bool is_analysis_key(std::string_view key);
 
 /// Human-readable instance name for outputs ("flag.0012").
 std::string instance_name(const PreparedScene& scene, int instance);
