@@ -238,7 +238,13 @@ std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_
         float fw[2] = {0.0f, 0.0f};
         if (td.forward) fw[0] = float((*td.forward)[0]), fw[1] = float((*td.forward)[2]);
         const SceneTemplate& st = ps->templates[size_t(i)];
-        ps->motions[size_t(i)].gait = estimate_gait(st.anim, st.analysis.root, fw, float(td.natural_speed.value_or(0.0)));
+        TemplateMotion& tm = ps->motions[size_t(i)];
+        tm.gait = estimate_gait(st.anim, st.analysis.root, fw, float(td.natural_speed.value_or(0.0)));
+        // Its stance feet step back exactly at the stride the root advances by.
+        if (tm.gait.contact && !st.analysis.root.empty()) {
+            tm.planted = st.analysis.root.in_place;
+            plant_stance_feet(tm.gait, tm.planted, st.anim.num_frames, st.anim.num_vertices);
+        }
         crowd[size_t(i)] = {ps->motions[size_t(i)].gait, ps->templates[size_t(i)].anim.fps,
                             ps->templates[size_t(i)].anim.num_frames, true};
         ps->templates[size_t(i)].authored_heading = ps->motions[size_t(i)].gait.heading;

@@ -149,6 +149,9 @@ PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates, const 
         float a_src = 0;
         std::vector<Edge> seam;
         float ground = 0, contact_eps = 0;
+        // Vertices that leave the ground somewhere in the cycle: feet. One that
+        // never lifts (a belly, a dragged tail) slides by nature, not by a lock.
+        std::vector<uint8_t> lifts;
         bool ready = false;
     };
     std::vector<TplInfo> info(templates.size());
@@ -165,6 +168,14 @@ PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates, const 
         ti_info.contact_eps = 0.02f * (b[1][1] - b[0][1]);
         // A walker's ground as its gait found it (a low percentile of the frames' lowest points).
         if (tm.dynamic && tm.gait.contact) ti_info.ground = tm.gait.ground;
+        ti_info.lifts.assign(size_t(A.num_vertices), 0);
+        {
+            std::vector<float> src = tm.dynamic ? in_place_positions(A) : A.positions;
+            for (int f = 0; f < A.num_frames; ++f)
+                for (int v = 0; v < A.num_vertices; ++v)
+                    if (src[(size_t(f) * A.num_vertices + v) * 3 + 1] > ti_info.ground + ti_info.contact_eps)
+                        ti_info.lifts[size_t(v)] = 1;
+        }
         if (o.method == Method::layered && int(tm.group_of_vertex.size()) == A.num_vertices) {
             std::vector<std::array<int32_t, 2>> es;
             for (const auto& t : A.triangles)
@@ -215,9 +226,17 @@ PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates, const 
                 if (t >= 2) {
                     float at = frame_acceleration(win[(t - 2) % 3].data(), win[(t - 1) % 3].data(), cur.data(), N);
                     // Dynamic: the root path is included (uniform root motion adds nothing).
-                    float ratio = ti.a_src > 0 ? at / ti.a_src : 0.0f;
+                    // A stride-matched walk played faster than authored accelerates by the
+                    // rate squared with no pop at all: its natural level is the clip's at
+                    // that rate (never below the authored one: slow playback earns nothing).
+                    float natural = ti.a_src;
+                    if (ip.clock.size() == size_t(frames) && t - 2 >= 0) {
+                        float step = 0.5f * (ip.clock[size_t(t)] - ip.clock[size_t(t - 2)]);
+                        natural *= std::max(1.0f, step * step);  // source frames per output frame, squared
+                    }
+                    float ratio = natural > 0 ? at / natural : 0.0f;
                     a.pop = std::max(a.pop, ratio);
-                    a.over += at > 2.0f * ti.a_src ? 1 : 0;
+                    a.over += at > 2.0f * natural ? 1 : 0;
                     if (tracks) (*tracks)[size_t(k)][size_t(t - 1)] = ratio;
                     a.frames += 1;
                 }
@@ -250,7 +269,7 @@ PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates, const 
                     float cut = std::min(heights[kth], ti.ground + ti.contact_eps);
                     for (int v = 0; v < N; ++v) {
                         float y0 = pr[size_t(v) * 3 + 1], y1 = cur[size_t(v) * 3 + 1];
-                        if (y1 > cut || y0 > ti.ground + ti.contact_eps) continue;
+                        if (y1 > cut || y0 > ti.ground + ti.contact_eps || !ti.lifts[size_t(v)]) continue;
                         float dx = cur[size_t(v) * 3] - pr[size_t(v) * 3];
                         float dz = cur[size_t(v) * 3 + 2] - pr[size_t(v) * 3 + 2];
                         a.slide_sum += std::sqrt(dx * dx + dz * dz) * o.fps * to_world;

@@ -65,11 +65,18 @@ struct TemplateMotion {
     /// not owned, must outlive every use, as `anim`.
     const RootMotion* root = nullptr;
     Gait gait;                            ///< dynamic: facing, natural speed and stride (rootmotion/gait.h)
+    /// Dynamic with ground contact: the in-place clip with its stance feet
+    /// planted against gait.advance (plant_stance_feet), set with the gait;
+    /// empty = the root motion's in-place clip as it is.
+    std::vector<float> planted;
 
     /// *root; a dynamic template without one is a caller's bug (Exit::internal).
     const RootMotion& root_motion() const;
     /// The frames synthesis plays (F by N by 3): the in-place clip of a dynamic template, else the source's.
-    const float* played_frames() const { return dynamic ? root_motion().in_place.data() : anim->positions.data(); }
+    const float* played_frames() const {
+        if (!dynamic) return anim->positions.data();
+        return planted.empty() ? root_motion().in_place.data() : planted.data();
+    }
 };
 
 /// Stride-matched path following of one dynamic instance (scene/crowd plans it):
