@@ -222,7 +222,7 @@ int main(int argc, char** argv) {
                     const double s = ps->instances[i].scale;
                     const double top = (ps->motions[0].gait.ground + 0.02 * (b[1][1] - b[0][1])) * s;
                     for (int t = 0; t < frames; ++t) {
-                        instance_world_positions(*ps, plan, eval, int(i), float(t), xyz.data());
+                        instance_world_positions(*ps, eval, int(i), float(t), xyz.data());
                         if (t > 0)
                             for (int v = 0; v < N; ++v)
                                 if (xyz[size_t(v) * 3 + 1] <= top && prev_xyz[size_t(v) * 3 + 1] <= top) {
