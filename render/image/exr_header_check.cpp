@@ -126,12 +126,10 @@ std::string exr_header_problem(const std::filesystem::path& path, int64_t max_pi
             if (size < 8 || !r.u32(w) || !r.u32(h) || uint64_t(w) * h * 4 + 8 != uint64_t(size))
                 return what + " does not hold its " + size_text(w, h) + " pixels";
         } else if (type == "idmanifest") {
-            // The value starts with its uncompressed size, which OpenEXR allocates.
-            uint8_t b[8];
-            if (size < 8 || !r.bytes(b, 8)) return what + " is truncated";
-            uint64_t raw = 0;
-            for (int k = 7; k >= 0; --k) raw = raw << 8 | b[k];
-            if (raw > (uint64_t(1) << 26)) return what + " claims " + std::to_string(raw) + " uncompressed bytes (at most 64 MiB)";
+            // OpenEXR 3.1 reads an ID manifest's value past its declared size (fuzz: the next
+            // attribute then claimed 1.7 GB), so this walk can't follow it; an image used as a
+            // texture has no use for one.
+            return what + ": ID manifests are not accepted in images read by the renderer";
         }
         // Strings and unknown (opaque) types: the declared size, which fits.
         if (r.pos > end || !r.skip(end - r.pos)) return truncated;
