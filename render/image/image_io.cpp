@@ -203,11 +203,12 @@ RgbfImage read_exr_rgb(const std::filesystem::path& path, int64_t max_pixels) {
         const bool grey = !ch.findChannel("R") && ch.findChannel("Y");
         Imf::FrameBuffer fb;
         // The slice base is offset so that data-window pixel (min.x, min.y) lands at index 0.
-        char* base = reinterpret_cast<char*>(img.rgb.data()) -
-                     (int64_t(dw.min.x) + int64_t(dw.min.y) * w) * int64_t(3 * sizeof(float));
+        // In integers: a far-off window origin (fuzz: min.x near -2^31) overflows pointer arithmetic.
+        const uintptr_t base = reinterpret_cast<uintptr_t>(img.rgb.data()) -
+                               uintptr_t((int64_t(dw.min.x) + int64_t(dw.min.y) * w) * int64_t(3 * sizeof(float)));
         const char* names[3] = {"R", "G", "B"};
         for (int c = 0; c < 3; ++c)
-            fb.insert(grey ? "Y" : names[c], Imf::Slice(Imf::FLOAT, base + c * sizeof(float), 3 * sizeof(float),
+            fb.insert(grey ? "Y" : names[c], Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(base + c * sizeof(float)), 3 * sizeof(float),
                                                         size_t(w) * 3 * sizeof(float), 1, 1, 0.0));
         in.setFrameBuffer(fb);
         in.readPixels(dw.min.y, dw.max.y);
