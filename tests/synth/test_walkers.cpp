@@ -31,6 +31,28 @@ double angle_deg(double a, double b) { return std::abs(std::remainder(a - b, 2 *
 
 fs::path clip(const std::string& name) { return bltest::shared_data() / "pc2" / (name + ".obj"); }
 
+// A one-template scene of a contact walker at 1 unit per second (12 fps, 12 frames) whose ground
+// footprint is half_length ahead and behind and half_width to each side.
+CrowdTemplate beast_scene(SceneDesc& d, int frames, double half_length, double half_width) {
+    d.frames = frames;
+    d.fps = 24;
+    d.templates.push_back({});
+    d.templates[0].name = "beast";
+    d.templates[0].kind = TemplateKind::dynamic;
+    CrowdTemplate ct;
+    ct.gait.contact = true;
+    ct.gait.natural_speed = 1.0;
+    ct.gait.advance.assign(12, 1.0f / 12.0f);  // 1 unit per second at 12 fps
+    ct.source_fps = 12;
+    ct.source_frames = 12;
+    ct.gait.back = -half_length;
+    ct.gait.front = half_length;
+    ct.gait.left = half_width;
+    ct.gait.right = -half_width;
+    ct.dynamic = true;
+    return ct;
+}
+
 // A scene with one walker template on one path; returns its path.
 fs::path write_scene(const fs::path& dir, const std::string& source, double scale, const std::string& path_body,
                      int frames = 96, const std::string& method = "layered") {
@@ -148,22 +170,7 @@ TEST(Walkers, HoppersCrawlersAndGallopersKeepTheirFeetPlanted) {
 TEST(Walkers, RateOutsideTheLimitsWarnsAndKeepsTheNearestLimit) {
     for (double speed : {3.0, 0.3}) {
         SceneDesc d;
-        d.frames = 48;
-        d.fps = 24;
-        d.templates.push_back({});
-        d.templates[0].name = "beast";
-        d.templates[0].kind = TemplateKind::dynamic;
-        CrowdTemplate ct;
-        ct.gait.contact = true;
-        ct.gait.natural_speed = 1.0;
-        ct.gait.advance.assign(12, 1.0f / 12.0f);  // 1 unit per second at 12 fps
-        ct.source_fps = 12;
-        ct.source_frames = 12;
-        ct.gait.back = -0.5;
-        ct.gait.front = 0.5;
-        ct.gait.left = 0.2;
-        ct.gait.right = -0.2;
-        ct.dynamic = true;
+        CrowdTemplate ct = beast_scene(d, 48, 0.5, 0.2);
         PathDesc p;
         p.loc = FileLoc{"fast.toml", 9, 1};
         p.template_index = 0;
@@ -285,22 +292,7 @@ TEST(Walkers, SpacingWarningNamesThePathAndHowManyFit) {
 
 TEST(Walkers, FootprintsNeverOverlapWhereTwoPathsCross) {
     SceneDesc d;
-    d.frames = 240;
-    d.fps = 24;
-    d.templates.push_back({});
-    d.templates[0].name = "beast";
-    d.templates[0].kind = TemplateKind::dynamic;
-    CrowdTemplate ct;
-    ct.gait.contact = true;
-    ct.gait.natural_speed = 1.0;
-    ct.gait.advance.assign(12, 1.0f / 12.0f);  // 1 unit per second at 12 fps
-    ct.source_fps = 12;
-    ct.source_frames = 12;
-    ct.gait.back = -0.8;
-    ct.gait.front = 0.8;
-    ct.gait.left = 0.3;
-    ct.gait.right = -0.3;
-    ct.dynamic = true;
+    CrowdTemplate ct = beast_scene(d, 240, 0.8, 0.3);
     // Two herds timed to meet at the origin.
     for (int k = 0; k < 2; ++k) {
         PathDesc p;
