@@ -220,14 +220,15 @@ struct SharedGeometry::Ref {
 struct SharedGeometry::Entry {
     const TemplateInfo* info = nullptr;
     int part = 0;
-    bool positions_only = false;  ///< motion-vector positions one frame on: no scene
+    bool positions_only = false;  ///< blurred motion-vector positions one frame on: no scene
     std::vector<GroupMix> mix_open, mix_close;  ///< per part group (build inputs; cleared once built)
     std::vector<float> open, close, normals;    ///< part vertices by 3 (+1 float of padding)
     RTCScene scene = nullptr;
     int time_steps = 1;
     int64_t bytes = 0;
-    uint64_t last_used = 0;
-    int users = 0;
+    uint64_t last_used = 0;  ///< update that last needed it (drawn, or for motion vectors)
+    uint64_t drawn_at = 0;   ///< update that last drew it
+    int users = 0;           ///< references drawing it in update drawn_at
     int64_t bad = 0;  ///< first non-finite value + 1 (0 = fine)
     /// Mixes more source frames than plain playback (a transition blend): shown
     /// by one instance for one frame, so built fast (LOW) rather than well.
@@ -513,6 +514,11 @@ void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObje
             key.append(reinterpret_cast<const char*>(&ref.part), sizeof(int));
             std::string next = key;
             key.push_back('S');
+            // Unblurred, the positions one frame on are the next frame's open
+            // geometry: keyed as that scene, so they are built once, a frame
+            // ahead, and the next update finds them (the plan's next frames are
+            // prebuilt while this one renders from the cache).
+            next.push_back(blur ? 'P' : 'S');
             if (!part.still) {
                 for (int32_t g : part.groups) append_mix(key, mix_open[mix_base[size_t(ref.local_mesh)] + size_t(g)]);
                 if (blur) {
@@ -523,7 +529,6 @@ void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObje
             }
             keys[size_t(r)] = std::move(key);
             if (m_motion_vectors) {
-                next.push_back('P');
                 const std::vector<GroupMix>& src = moving[size_t(ref.local_mesh)] ? mix_next : mix_open;
                 if (!part.still)
                     for (int32_t g : part.groups) append_mix(next, src[mix_base[size_t(ref.local_mesh)] + size_t(g)]);
@@ -537,8 +542,8 @@ void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObje
     // Frames plain playback mixes at shutter open: one at a whole frame, two between.
     const int playback_frames = t_open == std::floor(t_open) ? 1 : 2;
     m_stats = SharingStats{};
-    auto lookup = [&](const std::string& key, size_t r, bool positions_only, const std::vector<GroupMix>* open_src,
-                      const std::vector<GroupMix>* close_src) {
+    auto lookup = [&](const std::string& key, size_t r, bool drawn, bool positions_only,
+                      const std::vector<GroupMix>* open_src, const std::vector<GroupMix>* close_src) {
         auto it = m_cache.find(key);
         if (it == m_cache.end()) {
             const Ref& ref = m_refs[r];
@@ -556,16 +561,19 @@ void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObje
             it = m_cache.emplace(key, std::move(e)).first;
         }
         Entry* e = it->second.get();
-        if (e->last_used != m_serial) e->users = 0;
         e->last_used = m_serial;
-        ++e->users;
+        if (drawn) {
+            if (e->drawn_at != m_serial) e->users = 0;
+            e->drawn_at = m_serial;
+            ++e->users;
+        }
         return e;
     };
     for (size_t r = 0; r < n_refs; ++r) {
         if (keys[r].empty()) continue;
-        entry[r] = lookup(keys[r], r, false, &mix_open, blur ? &mix_close : nullptr);
+        entry[r] = lookup(keys[r], r, true, false, &mix_open, blur ? &mix_close : nullptr);
         if (m_motion_vectors)
-            next_entry[r] = lookup(next_keys[r], r, true,
+            next_entry[r] = lookup(next_keys[r], r, false, blur,
                                    moving[size_t(m_refs[r].local_mesh)] ? &mix_next : &mix_open, nullptr);
     }
     m_stats.built = int64_t(to_build.size());
@@ -712,7 +720,7 @@ void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObje
     }
     std::vector<Entry*> used;
     for (auto& [key, e] : m_cache)
-        if (e->last_used == m_serial && !e->positions_only) used.push_back(e.get());
+        if (e->drawn_at == m_serial) used.push_back(e.get());
     m_stats.distinct = int64_t(used.size());
     for (Entry* e : used) m_stats.triangles_stored += int64_t(e->info->parts[size_t(e->part)].triangles.size());
     if (m_bytes > m_budget) {

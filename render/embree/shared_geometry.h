@@ -10,8 +10,10 @@
 // bottom-level scene per distinct key (template, part, mixes at shutter open
 // and close), built lazily in parallel, kept across frames and LRU-evicted
 // under a byte budget. Per frame only the top-level scene of instances is
-// rebuilt. Geometry is unique per frame only where mixes are: blends of
-// transitions and, unless whole instances play in step, seam bands.
+// rebuilt. With motion vectors, the positions one frame on are the next
+// frame's geometry, so unblurred they are built as its scenes a frame ahead.
+// Geometry is unique per frame only where mixes are: blends of transitions
+// and, unless whole instances play in step, seam bands.
 #pragma once
 
 #include <array>
@@ -79,7 +81,8 @@ int choose_level(const std::vector<float>& errors, float stretch, const CameraSt
 struct SharingStats {
     int64_t references = 0;          ///< (instance, part) pairs drawn
     int64_t distinct = 0;            ///< distinct bottom-level scenes they use
-    int64_t built = 0;               ///< of which built this frame
+    int64_t built = 0;               ///< scenes built in this update: for this frame, and with motion vectors
+                                     ///< the next one's (or, blurred, its positions), needed for them
     int64_t triangles_drawn = 0;     ///< triangles of all references (= the flat scene's)
     int64_t triangles_stored = 0;    ///< triangles of the distinct scenes
     int64_t triangles_unique = 0;    ///< triangles of scenes only one reference uses

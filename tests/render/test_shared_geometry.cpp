@@ -200,6 +200,59 @@ TEST(SharedGeometry, PixelsIndependentOfThreadsAndOfFramesRenderedBefore) {
     EXPECT_EQ(one.motion, two.motion);
 }
 
+// Unblurred, the motion-vector positions one frame on are the next frame's
+// scenes: frame t's update builds them, frame t+1's finds them, and no pixel
+// depends on which update built what.
+TEST(SharedGeometry, UnblurredMotionVectorsBuildTheNextFramesScenesAhead) {
+    TempDir dir;
+    Prepared p = prepare(dir, GROVE);
+    AccelOptions ahead_opts;
+    ahead_opts.motion_blur = false;
+    ahead_opts.max_seam_fraction = 1.0;
+    AccelOptions lazy_opts = ahead_opts;
+    lazy_opts.motion_vectors = false;
+    Device device;
+    SceneAccel ahead(device, p.render.scene, ahead_opts), lazy(device, p.render.scene, lazy_opts);
+    ahead.update(3);
+    lazy.update(3);
+    const int64_t lazy3 = lazy.sharing()->built;
+    lazy.update(4);
+    ASSERT_GT(lazy.sharing()->built, 0) << "the flags wave: frame 4 shows scenes frame 3 did not";
+    EXPECT_EQ(ahead.sharing()->built, lazy3 + lazy.sharing()->built) << "frame 3 built frame 4's new scenes";
+    ahead.update(4);
+    EXPECT_EQ(ahead.sharing()->distinct, lazy.sharing()->distinct);
+    EXPECT_EQ(ahead.sharing()->triangles_unique, lazy.sharing()->triangles_unique) << "only drawn uses count";
+
+    RenderSettings rs = settings_for(p.scene->desc, true);
+    rs.motion_blur = false;
+    const int before = synth::thread_count();
+    synth::set_thread_count(1);
+    FrameImage one;
+    {
+        FrameRenderer r(p.render.scene, rs);
+        one = r.render(7);
+    }
+    synth::set_thread_count(2);
+    FrameRenderer r(p.render.scene, rs);
+    r.render(30);
+    r.render(6);  // builds frame 7's scenes ahead
+    const FrameImage two = r.render(7);
+    synth::set_thread_count(before);
+    EXPECT_EQ(one.rgba, two.rgba);
+    EXPECT_EQ(one.motion, two.motion);
+    rs.instancing = false;
+    FrameRenderer flat(p.render.scene, rs);
+    const FrameImage f = flat.render(7);
+    ASSERT_EQ(f.motion.size(), two.motion.size());
+    // The forward pair (channels 2, 3): shared parts mirror it backwards (MatchesTheFlatScene).
+    double mdiff = 0, msum = 0;
+    for (size_t i = 2; i < f.motion.size(); i += 4)
+        for (size_t c = i; c < i + 2; ++c)
+            mdiff += std::abs(two.motion[c] - f.motion[c]), msum += std::abs(f.motion[c]);
+    EXPECT_GT(msum, 0.0);
+    EXPECT_LT(mdiff, 1e-2 * msum) << "motion vectors as the flat scene's";
+}
+
 TEST(SharedGeometry, CacheKeepsGeometryAcrossFramesAndEvictsUnderItsBudget) {
     TempDir dir;
     Prepared p = prepare(dir, GROVE);
