@@ -6,7 +6,8 @@
 # (--no-instancing) under the same address-space cap.
 # Reports per-frame scene update (evaluation + BVH), render time and peak RSS.
 # Usage: scripts/bench_grove.sh bamboo|flag COUNT [W=1280] [H=720] [SPP=16] [FRAMES=4]
-# Env: SCENE_FRAMES=24 frames of the scene; SCENE_ONLY=1 stops after synthesis; FLAT=0 skips the flat run; LOD=0 the LOD run; RUNS="shared lod flat" picks and orders them; CAP_GB=12 caps each render's address space
+# Env: SCENE_FRAMES=24 frames of the scene; ENVIRONMENT=FILE.exr lights it with that lat-long map
+# (relative to the scene file) instead of the default sky; SCENE_ONLY=1 stops after synthesis; FLAT=0 skips the flat run; LOD=0 the LOD run; RUNS="shared lod flat" picks and orders them; CAP_GB=12 caps each render's address space
 # (ulimit -v); BIN_DIR=build/bin.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -21,9 +22,9 @@ OUT=out/bench_grove
 mkdir -p "$OUT"
 SCENE="$OUT/${KIND}${COUNT}.toml"
 # Square region holding COUNT footprints at about 40 % coverage.
-python3 - "$SCENE" "$KIND" "$COUNT" "${SCENE_FRAMES:-24}" <<'PY'
+python3 - "$SCENE" "$KIND" "$COUNT" "${SCENE_FRAMES:-24}" "${ENVIRONMENT:-}" <<'PY'
 import math, sys
-path, kind, count, frames = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
+path, kind, count, frames, env = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4]), sys.argv[5]
 foot = 3.4 if kind == "bamboo" else 2.6           # metres per instance, roughly (placement keeps footprints apart)
 half = math.sqrt(count * foot * foot / 0.4) / 2
 if kind == "bamboo":
@@ -70,7 +71,7 @@ width = 1280
 height = 720
 spp = 16
 max_depth = 4
-''')
+''' + (f'environment = "{env}"\n' if env else ''))
 PY
 echo "== machine: $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg); scene $SCENE"
 /usr/bin/time -f "synth: %e s wall, peak RSS %M KB" "$BIN_DIR/backlot-synth" run "$SCENE" --json >"$OUT/${KIND}${COUNT}.synth.json"
