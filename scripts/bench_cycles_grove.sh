@@ -19,8 +19,9 @@
 # reused while the scene file and backlot-synth are unchanged (REEXPORT=1
 # forces it). Only FRAME + 1 frames are synthesized and baked.
 # Usage: scripts/bench_cycles_grove.sh [COUNT=1000] [W=1280] [H=720] [SPP=16] [FRAME=1]
-# Env: RUNS="cycles shared lod" (renders, in that order); THREADS=2; NICE=5;
-#      BLENDER=blender; BIN_DIR=build/bin; REEXPORT=1
+# Env: RUNS="cycles shared lod" (renders, in that order); THREADS=2; NICE=5 (each
+#      renderer's niceness: start the script itself without nice); BLENDER=blender;
+#      BIN_DIR=build/bin; REEXPORT=1
 set -euo pipefail
 cd "$(dirname "$0")/.."
 COUNT=${1:-1000} W=${2:-1280} H=${3:-720} SPP=${4:-16} FRAME=${5:-1}
