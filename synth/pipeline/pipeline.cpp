@@ -140,6 +140,7 @@ void hash_scene(PreparedScene& scene) {
     layout.add_pod(d.synthesis.cost_window).add_pod(d.synthesis.blend_frames);
     for (const auto& td : d.templates) {
         layout.add_pod(td.groups).add_pod(td.analysis_alpha.value_or(-1.0)).add_pod(td.kind).add_pod(td.group_rule);
+        layout.add_pod(td.locomotion);
         for (const ForceKey& k : td.metadata_keys) layout.add_pod(k.frame).add_pod(k.arrow);
     }
     // The groups themselves: a plan made for other groups (another analysis version) is stale.
@@ -239,7 +240,11 @@ std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_
         if (td.forward) fw[0] = float((*td.forward)[0]), fw[1] = float((*td.forward)[2]);
         const SceneTemplate& st = ps->templates[size_t(i)];
         TemplateMotion& tm = ps->motions[size_t(i)];
-        tm.gait = estimate_gait(st.anim, st.analysis.root, fw, float(td.natural_speed.value_or(0.0)));
+        const GaitMode mode = td.locomotion == 1 ? GaitMode::walk : td.locomotion == 2 ? GaitMode::fly : GaitMode::detect;
+        tm.gait = estimate_gait(st.anim, st.analysis.root, fw, float(td.natural_speed.value_or(0.0)), mode);
+        if (mode == GaitMode::walk && !tm.gait.contact)
+            warn(td.loc.str(), ": template \"", td.name, "\": locomotion = \"walk\" but no part of its clip stands on the "
+                 "ground in two frames running; it is carried along its path like a flyer (no foot lock)");
         // Its stance feet step back exactly at the stride the root advances by.
         if (tm.gait.contact && !st.analysis.root.empty()) {
             tm.planted = st.analysis.root.in_place;

@@ -1,6 +1,7 @@
 #include "rootmotion/gait.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -133,7 +134,7 @@ void fill_extents(Gait& g, const std::vector<float>& X, size_t count) {
 
 Gait estimate_gait(const MeshAnimation& anim) { return estimate_gait(anim, compute_root_motion(anim)); }
 
-Gait estimate_gait(const MeshAnimation& anim, const RootMotion& motion) {
+Gait estimate_gait(const MeshAnimation& anim, const RootMotion& motion, GaitMode mode) {
     Gait g;
     const int F = anim.num_frames, n = anim.num_vertices;
     if (F < 2 || n < 1) return g;
@@ -223,17 +224,34 @@ Gait estimate_gait(const MeshAnimation& anim, const RootMotion& motion) {
         // landing foot do not outvote the foot that carries the body.
         std::vector<std::vector<std::pair<float, float>>> per_frame(static_cast<size_t>(F));
         const float reach = 2.0f * 0.04f * body_h;
+        // What touches the ground moves with it: along the walk, all contacts
+        // of a frame alike. Off that motion (sideways from the contacts' common
+        // step, and up or down) a stance foot moves less than along it; a wing
+        // tip at the bottom of its stroke, the lowest part of a flying bird,
+        // sweeps in and up faster than it moves back (../shared/data: the
+        // walkers at most 0.51 of their along motion, the birds 1.29 and more).
+        double off_ground = 0, along_ground = 0;
+        std::vector<std::array<float, 3>> strict;  // (along, sideways, up) steps within the contact band
         for (int f = loops ? 0 : 1; f < F; ++f) {
             int prev = f == 0 ? F - 1 : f - 1;
             // The body stands on whatever is lowest in these frames, unless it is aloft.
             float floor_f = std::max(lows[size_t(f)], lows[size_t(prev)]);
             if (floor_f > ground + 0.1f * body_h) continue;
+            strict.clear();
             for (int v : feet) {
                 float hi = std::max(P(f, v)[1], P(prev, v)[1]) - ground;
                 float w = hi <= 0.5f * reach ? 1.0f : 2.0f * (1.0f - hi / reach);
                 if (w <= 0.0f) continue;
-                per_frame[size_t(f)].push_back(
-                    {-((P(f, v)[0] - P(prev, v)[0]) * fx + (P(f, v)[2] - P(prev, v)[2]) * fz), w});
+                const float dx = P(f, v)[0] - P(prev, v)[0], dz = P(f, v)[2] - P(prev, v)[2];
+                const float back = -(dx * fx + dz * fz);
+                per_frame[size_t(f)].push_back({back, w});
+                if (w >= 1.0f) strict.push_back({back, -dx * fz + dz * fx, P(f, v)[1] - P(prev, v)[1]});
+            }
+            double side = 0;
+            for (const auto& e : strict) side += e[1] / double(strict.size());
+            for (const auto& e : strict) {
+                off_ground += std::abs(e[1] - side) + std::abs(e[2]);
+                along_ground += std::abs(e[0]);
             }
         }
         int seen = 0;
@@ -273,8 +291,10 @@ Gait estimate_gait(const MeshAnimation& anim, const RootMotion& motion) {
         // its feet push backward there.
         // A stride shorter than a tenth of the body is no walk (a fish's fins).
         const double stride = double(mean_adv) * F;
-        g.contact = seen > 0 && stride >= 0.1 * size &&
-                    (double(grounded) / F >= 0.3 || double(touching) >= 0.03 * n);
+        const bool detected = seen > 0 && stride >= 0.1 * size &&
+                              (double(grounded) / F >= 0.3 || double(touching) >= 0.03 * n) &&
+                              off_ground <= along_ground;
+        g.contact = mode == GaitMode::walk ? seen > 0 && stride > 0 : mode == GaitMode::fly ? false : detected;
         if (g.contact) {
             g.heading = std::atan2(-fz, fx);
             g.natural_speed = mean_adv * anim.fps;
@@ -299,8 +319,8 @@ Gait estimate_gait(const MeshAnimation& anim, const RootMotion& motion) {
 }
 
 Gait estimate_gait(const MeshAnimation& anim, const RootMotion& root, const float forward_xz[2],
-                   float natural_speed) {
-    Gait g = estimate_gait(anim, root);
+                   float natural_speed, GaitMode mode) {
+    Gait g = estimate_gait(anim, root, mode);
     if (forward_xz && (forward_xz[0] != 0.0f || forward_xz[1] != 0.0f)) {
         g.heading = std::atan2(-forward_xz[1], forward_xz[0]);
         fill_extents(g, root.in_place, root.in_place.size());

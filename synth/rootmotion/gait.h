@@ -38,9 +38,16 @@ struct Gait {
     float width() const { return left - right; }
 };
 
+/// Whether a clip walks: `detect` reads it from the motion (stance feet that
+/// move with the ground), `walk` and `fly` are the scene's word for it
+/// (template key `locomotion`).
+enum class GaitMode { detect, walk, fly };
+
 /// Facing, natural speed, per-frame advance and ground extents of a dynamic
 /// source, from its root motion as analysis computed it (Analysis::root).
-Gait estimate_gait(const MeshAnimation& anim, const RootMotion& root);
+/// `walk` keeps the stance feet found even where the detection says no ground
+/// contact (none found: still none); `fly` ignores them.
+Gait estimate_gait(const MeshAnimation& anim, const RootMotion& root, GaitMode mode = GaitMode::detect);
 /// For a clip without an analysis: estimate_gait(anim, compute_root_motion(anim)).
 Gait estimate_gait(const MeshAnimation& anim);
 
@@ -49,7 +56,7 @@ Gait estimate_gait(const MeshAnimation& anim);
 /// per second, <= 0 = keep). A new speed rescales `advance`; a new forward
 /// recomputes the extents.
 Gait estimate_gait(const MeshAnimation& anim, const RootMotion& root, const float forward_xz[2],
-                   float natural_speed);
+                   float natural_speed, GaitMode mode = GaitMode::detect);
 
 /// Plants the stance feet of a walker's in-place motion X (F by N by 3, as
 /// in_place_positions gives it): while a vertex touches the ground in two

@@ -84,6 +84,8 @@ struct TemplateDesc {
     /// (source units per second) instead of the estimates (rootmotion/gait.h).
     std::optional<Vec3d> forward;
     std::optional<double> natural_speed;
+    /// Dynamic: 0 "detect" (ground contact read from the motion), 1 "walk", 2 "fly" (rootmotion/gait.h GaitMode).
+    int locomotion = 0;
     /// Analysis overrides: vertex group count S (0 = automatic) and grouping threshold α.
     int groups = 0;
     std::optional<double> analysis_alpha;

@@ -674,6 +674,8 @@ private:
     //                       default: estimated from the stance feet (analyze --json "forward")
     //   natural_speed number dynamic: walking speed of the source as authored, source units per
     //                       second, > 0; default: estimated (analyze --json "natural_speed")
+    //   locomotion string   dynamic: "detect" (default: ground contact read from the stance feet,
+    //                       analyze --json "ground_contact") | "walk" | "fly" (no foot lock)
     //   metadata   array    [{ frame, arrow }]: the source's per-frame arrow (wind or velocity) as keys,
     //                       replacing its sidecar; frames strictly increasing, |arrow| <= 1
     void read_template(TableReader t) {
@@ -719,6 +721,7 @@ private:
             }
             double ns = 0;
             if (t.read_number("natural_speed", ns, above(0))) d.natural_speed = ns;
+            t.read_choice("locomotion", {"detect", "walk", "fly"}, d.locomotion);
         }
         if (const toml::node* mk = t.get("metadata")) read_arrow_keys(t, "metadata", *mk, d.metadata_keys);
         if (auto a = t.get_table("analysis")) {

@@ -427,4 +427,73 @@ TEST(Walkers, PathPointsTakeAnOptionalHeight) {
     EXPECT_FALSE(bad.ok());
 }
 
+// Every creature of ../shared/data is read as its README says it moves,
+// whichever way it is turned: walkers, crawlers and hoppers stand on stance
+// feet that move with the ground; birds (whose lowest parts, the wing tips at
+// the bottom of the stroke, reach "the ground" too) and the fish have no
+// ground contact. The built-in walking dove and quadruped walk.
+TEST(Walkers, EveryClipIsReadAsWalkingOrFlyingWhicheverWayItFaces) {
+    BL_REQUIRE_SHARED_DATA();
+    const fs::path data = bltest::shared_data();
+    struct Case {
+        fs::path source;
+        bool walks;
+    };
+    std::vector<Case> cases;
+    for (const char* w : {"bearBrown", "centipede", "chowchow", "crab", "deer", "fox", "gator", "goat",
+                          "mountainlion", "rabbit", "raccoon", "toad"})
+        cases.push_back({clip(w), true});
+    for (const char* f : {"eagle", "fish1", "hummingbird", "owl", "raven", "vulture"}) cases.push_back({clip(f), false});
+    cases.push_back({data / "objseq" / "wolf", true});
+    cases.push_back({data / "objseq" / "flamingo", false});
+    cases.push_back({data / "gltf" / "Horse.glb", true});
+    cases.push_back({data / "gltf" / "Flamingo.glb", false});
+    cases.push_back({data / "gltf" / "Parrot.glb", false});
+    for (const Case& c : cases) {
+        MeshAnimation a = load_source(c.source.string());
+        for (double deg : {0.0, 83.0, 197.0, 289.0}) {
+            MeshAnimation b = a;
+            turn(b, deg * M_PI / 180);
+            Gait g = estimate_gait(b);
+            EXPECT_EQ(g.contact, c.walks) << c.source.filename() << " turned " << deg;
+            // All of them face +z in their files.
+            EXPECT_LT(angle_deg(g.heading, -M_PI / 2 + deg * M_PI / 180), 10.0)
+                << c.source.filename() << " turned " << deg;
+        }
+    }
+    for (const char* s : {"dove", "quadruped"}) EXPECT_TRUE(estimate_gait(make_sample(s)).contact) << s;
+}
+
+// The scene's word wins over the detection: `locomotion = "fly"` carries a
+// walker without a foot lock, `"walk"` plants the stance feet of a clip read
+// as a flyer; anything else is an error at its line.
+TEST(Walkers, LocomotionKeyOverridesTheDetection) {
+    BL_REQUIRE_SHARED_DATA();
+    bltest::TempDir dir;
+    auto scene = [&](const std::string& source, const std::string& locomotion) {
+        fs::path f = dir / "loco.toml";
+        std::ofstream o(f);
+        o << "version = 1\n[scene]\nname = \"l\"\nframes = 24\nfps = 24\n[[template]]\nname = \"t\"\nsource = \""
+          << source << "\"\nkind = \"dynamic\"\nscale = [0.01, 0.01]\nlocomotion = \"" << locomotion
+          << "\"\n[[path]]\ntemplate = \"t\"\npoints = [[-5, 0], [5, 0]]\nspeed = 1\n";
+        return f;
+    };
+    PipelineOptions po;
+    po.out_dir = dir / "out";
+    EXPECT_TRUE(prepare_scene(scene(clip("goat").string(), "detect"), po)->motions[0].gait.contact);
+    EXPECT_FALSE(prepare_scene(scene(clip("goat").string(), "fly"), po)->motions[0].gait.contact);
+    const std::string parrot = (bltest::shared_data() / "gltf" / "Parrot.glb").string();
+    EXPECT_FALSE(prepare_scene(scene(parrot, "detect"), po)->motions[0].gait.contact);
+    EXPECT_TRUE(prepare_scene(scene(parrot, "walk"), po)->motions[0].gait.contact);
+    auto bad = parse_scene_string(
+        "version = 1\n[scene]\nname = \"p\"\n[[template]]\nname = \"b\"\nsource = \"sample:dove\"\nkind = "
+        "\"dynamic\"\nlocomotion = \"swim\"\n",
+        "p.toml", ".");
+    ASSERT_FALSE(bad.ok());
+    bool named = false;
+    for (const auto& dg : bad.diagnostics)
+        named |= dg.message.find("locomotion") != std::string::npos && dg.message.find("\"walk\"") != std::string::npos;
+    EXPECT_TRUE(named);
+}
+
 }  // namespace
