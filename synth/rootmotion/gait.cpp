@@ -284,6 +284,29 @@ Gait estimate_gait(const MeshAnimation& anim, const RootMotion& motion, GaitMode
         for (int f = 0; f < F; ++f)
             if (!planted[size_t(f)]) g.advance[size_t(f)] = mean_adv;
         if (!loops) g.advance[0] = mean_adv;
+        // The body keeps its momentum: a frame in which no foot pushes (or one
+        // that lands late) slows it rather than stopping it dead for a frame
+        // and surging the next, which shakes the whole mesh (the gator's
+        // stance alternates 0 and 16 cm a frame: a pop of 2.15 at rate 1).
+        // A [1 4 1] / 6 kernel over the cycle keeps the stride; the stance
+        // lock (plant_stance_feet) then matches the feet to it. A wider one
+        // ([1 2 1] / 4) shakes less but corrects hoppers' feet more (toad:
+        // sliding 0.12 -> 0.17 of the speed against 0.15 here).
+        {
+            std::vector<float> a = g.advance;
+            const int first = loops ? 0 : 1;
+            for (int f = first; f < F; ++f) {
+                int b = f - 1, c = f + 1;
+                if (loops) {
+                    b = (b + F) % F;
+                    c %= F;
+                } else {
+                    b = std::max(b, first);
+                    c = std::min(c, F - 1);
+                }
+                g.advance[size_t(f)] = (a[size_t(b)] + 4.0f * a[size_t(f)] + a[size_t(c)]) / 6.0f;
+            }
+        }
         double cycle = 0;
         for (int f = loops ? 0 : 1; f < F; ++f) cycle += g.advance[size_t(f)];
         mean_adv = float(cycle / steps);

@@ -496,4 +496,33 @@ TEST(Walkers, LocomotionKeyOverridesTheDetection) {
     EXPECT_TRUE(named);
 }
 
+// A crawl whose stance feet push in some frames and not in others (the gator:
+// 0 and 16 cm a frame) walks with its body's momentum, not in jerks: played
+// at its natural rate round a loop, it does not pop.
+TEST(Walkers, UnevenStanceDoesNotShakeTheBody) {
+    BL_REQUIRE_SHARED_DATA();
+    bltest::TempDir dir;
+    MeshAnimation a = load_source(clip("gator").string());
+    Gait g = estimate_gait(a);
+    ASSERT_TRUE(g.contact);
+    float lo = *std::min_element(g.advance.begin(), g.advance.end());
+    float hi = *std::max_element(g.advance.begin(), g.advance.end());
+    EXPECT_GT(lo, 0.0f);  // never stopped dead for a frame
+    EXPECT_LT(hi, 2.5f * g.natural_speed / a.fps);
+    const double scale = 0.01, v0 = g.natural_speed * scale, R = 4.0;
+    std::string pts;
+    for (int k = 0; k < 24; ++k)
+        pts += (k ? ", [" : "[") + std::to_string(R * std::cos(2 * M_PI * k / 24)) + ", " +
+               std::to_string(R * std::sin(2 * M_PI * k / 24)) + "]";
+    fs::path f = write_scene(dir.path(), clip("gator").string(), scale,
+                             "count = 3\nloop = true\npoints = [" + pts + "]\nspeed = " + std::to_string(v0) + "\n");
+    PipelineOptions po;
+    po.out_dir = dir / "out";
+    auto ps = prepare_scene(f, po);
+    SynthesisRun run = synthesize_scene(*ps, false);
+    PlanMetrics m = compute_metrics(ps->motions, ps->requests, run.plan);
+    EXPECT_LE(m.pop_ratio, 2.0);
+    EXPECT_LE(m.foot_sliding_ratio, 0.2);
+}
+
 }  // namespace
