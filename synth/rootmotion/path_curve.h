@@ -28,14 +28,20 @@ public:
     explicit CurveSampler(const PathCurve& curve);
     double length() const { return m_length; }
     bool empty() const { return m_pts.size() < 2; }
-    /// Position (x, y, z) at arclength s.
+    /// Position (x, y, z) at arclength s: the polyline averaged over
+    /// [s − smooth, s + smooth], so its corners are rounded (a body bent along
+    /// it turns its vertices' velocities gradually, not at once at each
+    /// point). Straight stretches and open ends are unchanged.
     std::array<double, 3> position(double s) const;
-    /// Unit tangent (x, z) averaged over [s − smooth, s + smooth].
+    /// Unit tangent (x, z) averaged over [s − smooth, s + smooth]: the
+    /// direction in which position(s) moves.
     std::array<double, 2> tangent(double s) const;
     /// RootPose heading of the tangent at s (tangent = (cos h, −sin h)).
     double heading(double s) const;
 
 private:
+    /// The polyline itself at arclength s (loops wrap; open ends continue straight, heights held).
+    std::array<double, 3> on_polyline(double s) const;
     std::vector<std::array<double, 3>> m_pts;
     std::vector<double> m_cum;
     double m_length = 0.0, m_smooth = 0.0;
