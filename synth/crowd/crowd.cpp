@@ -216,10 +216,12 @@ CrowdPlan plan_crowd(const SceneDesc& scene, const std::vector<Instance>& instan
                 double want = v0 > 0 ? v / v0 : 1.0;
                 if (v > 0 && (want < o.rate_min - 1e-9 || want > o.rate_max + 1e-9) && !warned_rate[size_t(w.path)]) {
                     warned_rate[size_t(w.path)] = 1;
+                    const double kept = std::clamp(want, o.rate_min, o.rate_max);
                     out.warnings.push_back(str_cat(
                         p.loc.str(), ": path[", w.path, "] speed ", v, " asks \"",
                         scene.templates[size_t(w.tmpl)].name, "\" to play at ", want, " x its natural speed ", v0,
-                        " (limits ", o.rate_min, "..", o.rate_max, "): it keeps the nearest limit, feet planted, ",
+                        " (limits ", o.rate_min, "..", o.rate_max, "): it plays at ", kept, " x (", kept * v0,
+                        " per second), feet planted, ",
                         want > 1 ? "falling behind its path's timing" : "ahead of its path's timing"));
                 }
                 rate = v > 0 ? std::clamp(want, o.rate_min, o.rate_max) : 0.0;

@@ -187,6 +187,9 @@ TEST(Walkers, RateOutsideTheLimitsWarnsAndKeepsTheNearestLimit) {
         ASSERT_EQ(cp.warnings.size(), 1u) << speed;
         EXPECT_NE(cp.warnings[0].find("fast.toml:9:1"), std::string::npos) << cp.warnings[0];
         EXPECT_NE(cp.warnings[0].find("limits 0.6..1.6"), std::string::npos) << cp.warnings[0];
+        EXPECT_NE(cp.warnings[0].find("\"beast\""), std::string::npos) << cp.warnings[0];
+        EXPECT_NE(cp.warnings[0].find(speed > 1 ? "plays at 1.6 x" : "plays at 0.6 x"), std::string::npos)
+            << cp.warnings[0];
         const Locomotion& lc = cp.locomotion[0];
         // Source frames per output frame at full pace: the clamped rate x 12 / 24.
         double rate = (lc.clock[40] - lc.clock[20]) / 20.0 * 24.0 / 12.0;
