@@ -170,7 +170,17 @@ int main(int argc, char** argv) {
                 auto ps = prepare_scene(scene, po);
                 SynthesisRun run = synthesize_scene(*ps, false);
                 const Plan& plan = run.plan;
-                PlanMetrics m = compute_metrics(ps->motions, ps->requests, plan);
+                std::vector<std::vector<float>> pop_tracks;
+                PlanMetrics m = compute_metrics(ps->motions, ps->requests, plan, 64, &pop_tracks);
+                if (std::getenv("BL_QUALITY_DEBUG"))
+                    for (size_t i = 0; i < pop_tracks.size(); ++i)
+                        for (int t = 0; t < frames; ++t)
+                            if (pop_tracks[i][size_t(t)] > 1.8f)
+                                std::fprintf(stderr, "pop instance %zu t %d ratio %.2f clock %.2f %.2f %.2f s %.3f %.3f %.3f\n", i, t,
+                                             pop_tracks[i][size_t(t)], plan.instances[i].clock[size_t(std::max(0, t - 1))],
+                                             plan.instances[i].clock[size_t(t)], plan.instances[i].clock[size_t(std::min(frames - 1, t + 1))],
+                                             plan.instances[i].arclength[size_t(std::max(0, t - 1))], plan.instances[i].arclength[size_t(t)],
+                                             plan.instances[i].arclength[size_t(std::min(frames - 1, t + 1))]);
                 Row r;
                 r.clip = clip.name;
                 r.shape = sh;
@@ -189,6 +199,14 @@ int main(int argc, char** argv) {
                         for (int t = 0; t < frames; t += 8) std::fprintf(stderr, " %.1f", plan.instances[i].arclength[size_t(t)] * scale);
                         std::fprintf(stderr, "\n");
                     }
+                if (std::getenv("BL_QUALITY_DEBUG"))
+                    for (size_t i = 0; i < plan.instances.size(); ++i)
+                        for (size_t gi = 0; gi < plan.instances[i].groups.size(); ++gi) {
+                            std::fprintf(stderr, "pieces %zu g%zu:", i, gi);
+                            for (const Piece& p : plan.instances[i].groups[gi].pieces)
+                                std::fprintf(stderr, " [%d+%d @%d b%d]", p.src_start, p.length, p.out_start, p.blend);
+                            std::fprintf(stderr, "\n");
+                        }
                 // Lock-step: longest run of output frames two instances show the same source frame (group 0).
                 PlanEvaluator eval(ps->motions, plan);
                 std::vector<std::vector<int>> shown(plan.instances.size(), std::vector<int>(size_t(frames), -1));
