@@ -8,6 +8,7 @@
 #include "io/mesh_anim.h"
 #include "pipeline/pipeline.h"
 #include "rootmotion/gait.h"
+#include "rootmotion/path_curve.h"
 #include "sample/samples.h"
 #include "scene/scene_parser.h"
 #include "synthesis/plan.h"
@@ -526,6 +527,35 @@ TEST(Walkers, UnevenStanceDoesNotShakeTheBody) {
     PlanMetrics m = compute_metrics(ps->motions, ps->requests, run.plan);
     EXPECT_LE(m.pop_ratio, 2.0);
     EXPECT_LE(m.foot_sliding_ratio, 0.2);
+}
+
+// A path's corners are rounded over the tangent's window: a body bent along it
+// turns its vertices' velocities gradually, while straight stretches (and an
+// open path's straight continuations) stay exactly where the points put them.
+TEST(Walkers, PathCornersAreRoundedAndStraightsKept) {
+    PathCurve c;
+    c.points = {{0, 0, 0}, {10, 0, 0}, {10, 0, 10}};  // a right angle at s = 10
+    c.smooth = 1.0f;
+    CurveSampler cs(c);
+    for (double s : {-3.0, 2.0, 8.5, 11.5, 18.0, 23.0}) {
+        auto p = cs.position(s);
+        double ex = s <= 10 ? s : 10.0, ez = s <= 10 ? 0.0 : s - 10;
+        EXPECT_NEAR(p[0], ex, 1e-9) << s;
+        EXPECT_NEAR(p[2], ez, 1e-9) << s;
+    }
+    // Through the corner the direction of travel turns by at most the step's
+    // share of the 90 degrees spread over the window (2 units).
+    const double ds = 0.01;
+    double worst = 0;
+    for (double s = 8.0; s < 12.0; s += ds) {
+        auto a = cs.position(s - ds), b = cs.position(s), d = cs.position(s + ds);
+        double h0 = std::atan2(b[2] - a[2], b[0] - a[0]), h1 = std::atan2(d[2] - b[2], d[0] - b[0]);
+        worst = std::max(worst, std::abs(std::remainder(h1 - h0, 2 * M_PI)));
+        // It moves the way tangent() points.
+        auto tg = cs.tangent(s);
+        EXPECT_LT(std::abs(std::remainder(std::atan2(tg[1], tg[0]) - std::atan2(d[2] - a[2], d[0] - a[0]), 2 * M_PI)), 5e-3) << s;
+    }
+    EXPECT_LT(worst, 2.0 * (M_PI / 2) * ds / 2.0);
 }
 
 }  // namespace
