@@ -24,8 +24,9 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-// Bumped whenever the way a scene becomes a plan changes, so old plans go stale.
-constexpr const char* PIPELINE_VERSION = "backlot-pipeline-5";
+// Bumped whenever the way a scene becomes a plan, or a plan is evaluated, changes, so old
+// plans (and the render banks baked from them) go stale. 6: path corners rounded.
+constexpr const char* PIPELINE_VERSION = "backlot-pipeline-6";
 
 MeshAnimation make_sample_source(const SourceRef& ref) {
     SampleOptions so;
