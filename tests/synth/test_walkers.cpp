@@ -8,6 +8,7 @@
 #include "io/mesh_anim.h"
 #include "pipeline/pipeline.h"
 #include "rootmotion/gait.h"
+#include "rootmotion/path_curve.h"
 #include "sample/samples.h"
 #include "scene/scene_parser.h"
 #include "synthesis/plan.h"
@@ -187,6 +188,9 @@ TEST(Walkers, RateOutsideTheLimitsWarnsAndKeepsTheNearestLimit) {
         ASSERT_EQ(cp.warnings.size(), 1u) << speed;
         EXPECT_NE(cp.warnings[0].find("fast.toml:9:1"), std::string::npos) << cp.warnings[0];
         EXPECT_NE(cp.warnings[0].find("limits 0.6..1.6"), std::string::npos) << cp.warnings[0];
+        EXPECT_NE(cp.warnings[0].find("\"beast\""), std::string::npos) << cp.warnings[0];
+        EXPECT_NE(cp.warnings[0].find(speed > 1 ? "plays at 1.6 x" : "plays at 0.6 x"), std::string::npos)
+            << cp.warnings[0];
         const Locomotion& lc = cp.locomotion[0];
         // Source frames per output frame at full pace: the clamped rate x 12 / 24.
         double rate = (lc.clock[40] - lc.clock[20]) / 20.0 * 24.0 / 12.0;
@@ -425,6 +429,133 @@ TEST(Walkers, PathPointsTakeAnOptionalHeight) {
         "\"dynamic\"\nforward = [0, 1, 0]\n",
         "p.toml", ".");
     EXPECT_FALSE(bad.ok());
+}
+
+// Every creature of ../shared/data is read as its README says it moves,
+// whichever way it is turned: walkers, crawlers and hoppers stand on stance
+// feet that move with the ground; birds (whose lowest parts, the wing tips at
+// the bottom of the stroke, reach "the ground" too) and the fish have no
+// ground contact. The built-in walking dove and quadruped walk.
+TEST(Walkers, EveryClipIsReadAsWalkingOrFlyingWhicheverWayItFaces) {
+    BL_REQUIRE_SHARED_DATA();
+    const fs::path data = bltest::shared_data();
+    struct Case {
+        fs::path source;
+        bool walks;
+    };
+    std::vector<Case> cases;
+    for (const char* w : {"bearBrown", "centipede", "chowchow", "crab", "deer", "fox", "gator", "goat",
+                          "mountainlion", "rabbit", "raccoon", "toad"})
+        cases.push_back({clip(w), true});
+    for (const char* f : {"eagle", "fish1", "hummingbird", "owl", "raven", "vulture"}) cases.push_back({clip(f), false});
+    cases.push_back({data / "objseq" / "wolf", true});
+    cases.push_back({data / "objseq" / "flamingo", false});
+    cases.push_back({data / "gltf" / "Horse.glb", true});
+    cases.push_back({data / "gltf" / "Flamingo.glb", false});
+    cases.push_back({data / "gltf" / "Parrot.glb", false});
+    for (const Case& c : cases) {
+        MeshAnimation a = load_source(c.source.string());
+        for (double deg : {0.0, 83.0, 197.0, 289.0}) {
+            MeshAnimation b = a;
+            turn(b, deg * M_PI / 180);
+            Gait g = estimate_gait(b);
+            EXPECT_EQ(g.contact, c.walks) << c.source.filename() << " turned " << deg;
+            // All of them face +z in their files.
+            EXPECT_LT(angle_deg(g.heading, -M_PI / 2 + deg * M_PI / 180), 10.0)
+                << c.source.filename() << " turned " << deg;
+        }
+    }
+    for (const char* s : {"dove", "quadruped"}) EXPECT_TRUE(estimate_gait(make_sample(s)).contact) << s;
+}
+
+// The scene's word wins over the detection: `locomotion = "fly"` carries a
+// walker without a foot lock, `"walk"` plants the stance feet of a clip read
+// as a flyer; anything else is an error at its line.
+TEST(Walkers, LocomotionKeyOverridesTheDetection) {
+    BL_REQUIRE_SHARED_DATA();
+    bltest::TempDir dir;
+    auto scene = [&](const std::string& source, const std::string& locomotion) {
+        fs::path f = dir / "loco.toml";
+        std::ofstream o(f);
+        o << "version = 1\n[scene]\nname = \"l\"\nframes = 24\nfps = 24\n[[template]]\nname = \"t\"\nsource = \""
+          << source << "\"\nkind = \"dynamic\"\nscale = [0.01, 0.01]\nlocomotion = \"" << locomotion
+          << "\"\n[[path]]\ntemplate = \"t\"\npoints = [[-5, 0], [5, 0]]\nspeed = 1\n";
+        return f;
+    };
+    PipelineOptions po;
+    po.out_dir = dir / "out";
+    EXPECT_TRUE(prepare_scene(scene(clip("goat").string(), "detect"), po)->motions[0].gait.contact);
+    EXPECT_FALSE(prepare_scene(scene(clip("goat").string(), "fly"), po)->motions[0].gait.contact);
+    const std::string parrot = (bltest::shared_data() / "gltf" / "Parrot.glb").string();
+    EXPECT_FALSE(prepare_scene(scene(parrot, "detect"), po)->motions[0].gait.contact);
+    EXPECT_TRUE(prepare_scene(scene(parrot, "walk"), po)->motions[0].gait.contact);
+    auto bad = parse_scene_string(
+        "version = 1\n[scene]\nname = \"p\"\n[[template]]\nname = \"b\"\nsource = \"sample:dove\"\nkind = "
+        "\"dynamic\"\nlocomotion = \"swim\"\n",
+        "p.toml", ".");
+    ASSERT_FALSE(bad.ok());
+    bool named = false;
+    for (const auto& dg : bad.diagnostics)
+        named |= dg.message.find("locomotion") != std::string::npos && dg.message.find("\"walk\"") != std::string::npos;
+    EXPECT_TRUE(named);
+}
+
+// A crawl whose stance feet push in some frames and not in others (the gator:
+// 0 and 16 cm a frame) walks with its body's momentum, not in jerks: played
+// at its natural rate round a loop, it does not pop.
+TEST(Walkers, UnevenStanceDoesNotShakeTheBody) {
+    BL_REQUIRE_SHARED_DATA();
+    bltest::TempDir dir;
+    MeshAnimation a = load_source(clip("gator").string());
+    Gait g = estimate_gait(a);
+    ASSERT_TRUE(g.contact);
+    float lo = *std::min_element(g.advance.begin(), g.advance.end());
+    float hi = *std::max_element(g.advance.begin(), g.advance.end());
+    EXPECT_GT(lo, 0.0f);  // never stopped dead for a frame
+    EXPECT_LT(hi, 2.5f * g.natural_speed / a.fps);
+    const double scale = 0.01, v0 = g.natural_speed * scale, R = 4.0;
+    std::string pts;
+    for (int k = 0; k < 24; ++k)
+        pts += (k ? ", [" : "[") + std::to_string(R * std::cos(2 * M_PI * k / 24)) + ", " +
+               std::to_string(R * std::sin(2 * M_PI * k / 24)) + "]";
+    fs::path f = write_scene(dir.path(), clip("gator").string(), scale,
+                             "count = 3\nloop = true\npoints = [" + pts + "]\nspeed = " + std::to_string(v0) + "\n");
+    PipelineOptions po;
+    po.out_dir = dir / "out";
+    auto ps = prepare_scene(f, po);
+    SynthesisRun run = synthesize_scene(*ps, false);
+    PlanMetrics m = compute_metrics(ps->motions, ps->requests, run.plan);
+    EXPECT_LE(m.pop_ratio, 2.0);
+    EXPECT_LE(m.foot_sliding_ratio, 0.2);
+}
+
+// A path's corners are rounded over the tangent's window: a body bent along it
+// turns its vertices' velocities gradually, while straight stretches (and an
+// open path's straight continuations) stay exactly where the points put them.
+TEST(Walkers, PathCornersAreRoundedAndStraightsKept) {
+    PathCurve c;
+    c.points = {{0, 0, 0}, {10, 0, 0}, {10, 0, 10}};  // a right angle at s = 10
+    c.smooth = 1.0f;
+    CurveSampler cs(c);
+    for (double s : {-3.0, 2.0, 8.5, 11.5, 18.0, 23.0}) {
+        auto p = cs.position(s);
+        double ex = s <= 10 ? s : 10.0, ez = s <= 10 ? 0.0 : s - 10;
+        EXPECT_NEAR(p[0], ex, 1e-9) << s;
+        EXPECT_NEAR(p[2], ez, 1e-9) << s;
+    }
+    // Through the corner the direction of travel turns by at most the step's
+    // share of the 90 degrees spread over the window (2 units).
+    const double ds = 0.01;
+    double worst = 0;
+    for (double s = 8.0; s < 12.0; s += ds) {
+        auto a = cs.position(s - ds), b = cs.position(s), d = cs.position(s + ds);
+        double h0 = std::atan2(b[2] - a[2], b[0] - a[0]), h1 = std::atan2(d[2] - b[2], d[0] - b[0]);
+        worst = std::max(worst, std::abs(std::remainder(h1 - h0, 2 * M_PI)));
+        // It moves the way tangent() points.
+        auto tg = cs.tangent(s);
+        EXPECT_LT(std::abs(std::remainder(std::atan2(tg[1], tg[0]) - std::atan2(d[2] - a[2], d[0] - a[0]), 2 * M_PI)), 5e-3) << s;
+    }
+    EXPECT_LT(worst, 2.0 * (M_PI / 2) * ds / 2.0);
 }
 
 }  // namespace
