@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <queue>
@@ -45,16 +46,27 @@ PlanEvaluator::SeamWeights compute_seam_weights(const MeshAnimation& anim, const
             adj_len[size_t(fill[size_t(e[1])]++)] = len;
         }
     }
-    // Per vertex: (group, raw weight); own group 1, others fall off with distance.
+    // Per vertex: (group, raw weight); own group 1, and the group whose seam
+    // is nearest, falling off with distance. A band reaches into the groups
+    // next to its own only (never through one into the next), and only over
+    // the part of them nearer its seam than any other: across a narrow group
+    // between two others, each band ends half-way, and a still group's seam
+    // (which lends nothing) bounds its neighbours' bands too. Otherwise a
+    // narrow group's vertices would mix its own poses from the times each
+    // neighbour shows and leave the shapes it has in the source.
     std::vector<std::vector<std::pair<int32_t, float>>> near(static_cast<size_t>(N));
     for (int v = 0; v < N; ++v) near[size_t(v)].push_back({group_of_vertex[size_t(v)], 1.0f});
     if (band > 0.0f && num_groups > 1) {
-        std::vector<float> dist(size_t(N), std::numeric_limits<float>::infinity());
+        const float inf = std::numeric_limits<float>::infinity();
+        // The two nearest foreign seams of each vertex: (distance, group).
+        std::vector<std::array<std::pair<float, int32_t>, 2>> seam_at(
+            size_t(N), {std::make_pair(inf, int32_t(-1)), std::make_pair(inf, int32_t(-1))});
+        std::vector<float> dist(size_t(N), inf);
         std::vector<int32_t> touched;
         using Item = std::pair<float, int32_t>;
+        const float reach = 2.0f * band;  // far enough to see the second seam inside the band
         for (int g = 0; g < num_groups; ++g) {
-            if (size_t(g) < still.size() && still[size_t(g)]) continue;
-            // Multi-source Dijkstra from g's boundary vertices, bounded by the band.
+            // Multi-source Dijkstra from g's boundary vertices into its neighbours.
             std::priority_queue<Item, std::vector<Item>, std::greater<Item>> pq;
             for (int v = 0; v < N; ++v) {
                 if (group_of_vertex[size_t(v)] != g) continue;
@@ -70,12 +82,15 @@ PlanEvaluator::SeamWeights compute_seam_weights(const MeshAnimation& anim, const
                 auto [d, v] = pq.top();
                 pq.pop();
                 if (d > dist[size_t(v)]) continue;
+                const int32_t gv = group_of_vertex[size_t(v)];
                 for (int32_t k = adj_start[size_t(v)]; k < adj_start[size_t(v) + 1]; ++k) {
                     int32_t u = adj[size_t(k)];
-                    if (group_of_vertex[size_t(u)] == g) continue;
+                    const int32_t gu = group_of_vertex[size_t(u)];
+                    // Out of g, then within the group entered.
+                    if (gu == g || (gv != g && gu != gv)) continue;
                     float nd = d + adj_len[size_t(k)];
-                    if (nd < band && nd < dist[size_t(u)]) {
-                        if (dist[size_t(u)] == std::numeric_limits<float>::infinity()) touched.push_back(u);
+                    if (nd < reach && nd < dist[size_t(u)]) {
+                        if (dist[size_t(u)] == inf) touched.push_back(u);
                         dist[size_t(u)] = nd;
                         pq.push({nd, u});
                     }
@@ -83,13 +98,25 @@ PlanEvaluator::SeamWeights compute_seam_weights(const MeshAnimation& anim, const
             }
             for (int32_t v : touched) {
                 if (group_of_vertex[size_t(v)] != g) {
-                    float s = dist[size_t(v)] / band;
-                    float w = 1.0f - 3.0f * s * s + 2.0f * s * s * s;
-                    if (w > 1e-4f) near[size_t(v)].push_back({g, w});
+                    auto& s2 = seam_at[size_t(v)];
+                    std::pair<float, int32_t> c{dist[size_t(v)], g};
+                    if (c < s2[0]) s2[1] = s2[0], s2[0] = c;
+                    else if (c < s2[1]) s2[1] = c;
                 }
-                dist[size_t(v)] = std::numeric_limits<float>::infinity();
+                dist[size_t(v)] = inf;
             }
             touched.clear();
+        }
+        for (int v = 0; v < N; ++v) {
+            const auto& s2 = seam_at[size_t(v)];
+            const int32_t g = s2[0].second;
+            if (g < 0 || (size_t(g) < still.size() && still[size_t(g)])) continue;
+            // The band, or half the way to the next seam where that is nearer.
+            const float b = std::min(band, 0.5f * (s2[0].first + s2[1].first));
+            if (!(s2[0].first < b)) continue;
+            float sd = s2[0].first / b;
+            float w = 1.0f - 3.0f * sd * sd + 2.0f * sd * sd * sd;
+            if (w > 1e-4f) near[size_t(v)].push_back({g, w});
         }
     }
     for (int v = 0; v < N; ++v) {
@@ -244,7 +271,7 @@ namespace {
 using FrameMix = PlanEvaluator::Mix;
 
 // Source frames (and weights) one track shows at integer output frame t.
-void track_at(const GroupTrack& track, int t, int F, bool loops, float scale, FrameMix& mix) {
+void track_at(const GroupTrack& track, int t, int F, float scale, FrameMix& mix) {
     auto it = std::upper_bound(track.pieces.begin(), track.pieces.end(), t,
                                [](int tt, const Piece& p) { return tt < p.out_start; });
     size_t k = size_t(it - track.pieces.begin()) - 1;
@@ -254,11 +281,11 @@ void track_at(const GroupTrack& track, int t, int F, bool loops, float scale, Fr
     if (k > 0 && i < p.blend) {
         const Piece& prev = track.pieces[k - 1];
         // The motion we left keeps playing from its last frame and fades out
-        // (carried on past the clip's end: detail::continuation).
+        // (past the clip's end as the piece says: detail::continuation).
         float a = blend_weight(i, p.blend);
         int32_t frames[detail::MAX_CONTINUATION];
         float weights[detail::MAX_CONTINUATION];
-        int nc = detail::continuation(prev.src_start + prev.length + i, F, loops, frames, weights);
+        int nc = detail::continuation(prev.src_start + prev.length + i, F, p.past_end, frames, weights);
         for (int c = 0; c < nc; ++c) mix.add(frames[c], scale * a * weights[c]);
         mix.add(src, scale * (1.0f - a));
     } else {
@@ -285,8 +312,8 @@ void PlanEvaluator::group_mixes(int instance, float t, Mix* mixes) const {
     int t1 = std::min(t0 + 1, frames - 1);
     for (int g = 0; g < d.S; ++g) {
         mixes[g] = Mix{};
-        track_at(ip.groups[size_t(g)], t0, d.F, d.loops[size_t(g)], 1.0f - f, mixes[size_t(g)]);
-        if (f > 0.0f) track_at(ip.groups[size_t(g)], t1, d.F, d.loops[size_t(g)], f, mixes[size_t(g)]);
+        track_at(ip.groups[size_t(g)], t0, d.F, 1.0f - f, mixes[size_t(g)]);
+        if (f > 0.0f) track_at(ip.groups[size_t(g)], t1, d.F, f, mixes[size_t(g)]);
     }
 }
 

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -101,17 +102,29 @@ inline constexpr int MAX_CONTINUATION = 2;
 /// The outgoing motion of a blend at source index j >= 0, which may run past
 /// the clip's end: up to MAX_CONTINUATION (frame, weight) terms, returned
 /// count. Inside the clip it is frame j. Past the end (a loop's own wrap, a
-/// jump from its last frames, an open clip's end) the motion carries on with
-/// its last step, X[F−1] + (j − F + 1)·(X[F−1] − X[F−2]): position and
-/// velocity stay continuous, where replaying frame 0 would jump in velocity at
-/// a loop's seam and clamping would freeze it. (Playing a loop on from its
-/// start instead, offset to carry on from the last frame, keeps the loop's own
-/// motion but not its velocity: on a loop whose seam jumps in velocity, as the
-/// eagle's does, fading that mismatch out bends the mesh further than this.)
-inline int continuation(int j, int F, bool loops, int32_t* frames, float* weights) {
-    (void)loops;
+/// jump from its last frames, an open clip's end) `past_end` (Piece::past_end)
+/// says how it goes on:
+/// - carry_on: with its last step, X[F−1] + (j − F + 1)·(X[F−1] − X[F−2]):
+///   position and velocity stay continuous, but a curved motion (a wing's
+///   swing) leaves the shapes the clip has, more the longer the blend;
+/// - backwards: the clip played back from its last frame, X[2F − 2 − j]: only
+///   poses the clip has (velocity reverses: right where the clip ends at a
+///   turning point, as a wing beat's loop may);
+/// - loop_on: a looping layer's own next frames, X[j − F] (its wrap as it is).
+/// BlendFitter tries each and keeps the one whose fitted blend bends the mesh least.
+inline int continuation(int j, int F, int32_t past_end, int32_t* frames, float* weights) {
     if (j < F || F < 2) {
         frames[0] = std::clamp(j, 0, F - 1);
+        weights[0] = 1.0f;
+        return 1;
+    }
+    if (past_end == PAST_END_BACKWARDS) {
+        frames[0] = std::max(0, 2 * (F - 1) - j);
+        weights[0] = 1.0f;
+        return 1;
+    }
+    if (past_end == PAST_END_LOOP_ON) {
+        frames[0] = j % F;
         weights[0] = 1.0f;
         return 1;
     }
@@ -135,21 +148,30 @@ public:
     ///                      a_t is the whole mesh's while the group jumps and
     ///                      the rest plays on (what the metric measures),
     ///                      rather than the group's own.
+    /// @param[in] triangles optional: the mesh, for bend() (an edge probe of
+    ///                      the group's edges, or of those its motion reaches)
     BlendFitter(const float* X, int num_vertices, int num_frames, bool loops, const std::vector<int32_t>& vertices,
-                int max_probe = 128, const std::vector<float>* influence = nullptr);
+                int max_probe = 128, const std::vector<float>* influence = nullptr,
+                const std::vector<std::array<int32_t, 3>>* triangles = nullptr);
     /// 99th percentile of the probe's a_t over the clip.
     float a_src() const { return m_a_src; }
     /// Largest a_t from the frame before p to the first frame after a blend of k frames.
-    float peak(int p, int to, int k) const;
+    float peak(int p, int to, int k, int32_t past_end = PAST_END_CARRY_ON) const;
     /// Largest a_t of the source itself at the same frames of both streams.
     float natural_peak(int p, int to, int k) const;
     /// Shortest blend k in [k_min, k_max] whose peak stays within
     /// max(limit·a_src, the source's own peak there); −1 when none does.
-    int fit(int p, int to, int k_min, int k_max, float limit) const;
+    int fit(int p, int to, int k_min, int k_max, float limit, int32_t past_end = PAST_END_CARRY_ON) const;
+    /// How far the blend bends the mesh: over the edge probe and the blend's
+    /// frames, the most an edge's length leaves the range it takes in the
+    /// source, relative to its rest length (DESIGN.md's seam stretch, on every
+    /// edge; 0 without triangles).
+    float bend(int p, int to, int k, int32_t past_end) const;
     /// RMS distance (probe) between the outgoing motion's next frame after p and frame `to`.
     float distance(int p, int to) const;
     /// Mean RMS distance of a natural step (probe).
     float mean_step() const { return m_mean_step; }
+    bool loops() const { return m_loops; }
 
 private:
     struct Mix {
@@ -159,11 +181,13 @@ private:
         void add(const float* f, float weight) { x[n] = f, w[n++] = weight; }
     };
     Mix pure(int f) const;
-    Mix blended(int p, int to, int j, int k) const;
+    Mix blended(int p, int to, int j, int k, int32_t past_end) const;
+    // The rest of the mesh at output frame j of a jump: the outgoing motion played on.
+    Mix played_on(int p, int j, int32_t past_end) const;
     float accel(const Mix& a, const Mix& b, const Mix& c) const;
     // Whole-mesh a_t at output frame j of a jump (influence probes): the
     // outgoing motion everywhere, the group's blend where it reaches.
-    float accel_whole(int p, int to, int j, int k) const;
+    float accel_whole(int p, int to, int j, int k, int32_t past_end) const;
     float rms_distance(const Mix& a, const Mix& b) const;
     const float* frame(int f) const;
     int wrap(int f) const;
@@ -173,6 +197,13 @@ private:
     std::vector<float> m_W;  // P influence weights (empty: the probe is the group's own)
     float m_a_src = 0.0f;
     float m_mean_step = 0.0f;
+    // Edge probe (bend): per edge its ends' positions over the clip (F by 2
+    // by 3), their influence weights, and the source's range of its length.
+    struct ProbeEdge {
+        float wu = 1.0f, wv = 1.0f, lo = 0.0f, hi = 0.0f, rest = 1.0f;
+    };
+    std::vector<ProbeEdge> m_edges;
+    std::vector<float> m_EX;  // F by E by 2 by 3
 };
 
 }  // namespace synth::detail

@@ -152,6 +152,7 @@ Plan decode_plan(const std::string& bytes, const std::string& name) {
                 // The last piece may end (with the output) before its blend does.
                 const int32_t blend_max = k + 1 == g.pieces.size() ? detail::MAX_PIECE_BLEND : p.length;
                 if (p.out_start != t || p.length < 1 || p.src_start < 0 || p.blend < 0 || p.blend > blend_max ||
+                    p.past_end < PAST_END_CARRY_ON || p.past_end > PAST_END_LOOP_ON ||
                     t + p.length > std::numeric_limits<int32_t>::max())
                     r.bad("pieces do not tile the output");
                 t += p.length;

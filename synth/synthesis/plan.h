@@ -13,10 +13,16 @@
 
 namespace synth {
 
+/// Piece::past_end: how a blend's outgoing motion goes on past the clip's
+/// end (detail::continuation): with its last step, the clip played backwards,
+/// or a looping layer's wrap.
+inline constexpr int32_t PAST_END_CARRY_ON = 0, PAST_END_BACKWARDS = 1, PAST_END_LOOP_ON = 2;
+
 /// Output frames [out_start, out_start + length) show source frames
 /// src_start, src_start + 1, ... . A piece after the first is entered by a
 /// transition from the previous piece's last frame p, blended over `blend`
-/// frames: frame i < blend shows α(i)·X[p+1+i] + (1 − α(i))·X[src_start+i].
+/// frames: frame i < blend shows α(i)·X[p+1+i] + (1 − α(i))·X[src_start+i]
+/// (X[p+1+i] past the clip's end as `past_end` says).
 struct Piece {
     int32_t out_start = 0;
     int32_t src_start = 0;
@@ -25,6 +31,7 @@ struct Piece {
     /// short of its blend, whose weights still run over all `blend` frames);
     /// 0 for the first piece.
     int32_t blend = 0;
+    int32_t past_end = PAST_END_CARRY_ON;  ///< int32: the plan file holds pieces as they lie in memory, no padding
     bool operator==(const Piece&) const = default;
 };
 
@@ -59,7 +66,8 @@ inline constexpr int TARGET_BLOCK = 64;
 struct Plan {
     /// 4: blend weights over k + 1 intervals (no blend frame is a cut) and blends
     /// fitted to the pop bound. 5: instances carry clock, arclength, curve, facing.
-    static constexpr uint32_t VERSION = 5;
+    /// 6: pieces carry past_end.
+    static constexpr uint32_t VERSION = 6;
     std::string scene_hash;  ///< caller-given (stale-plan detection)
     SynthesisOptions options;
     std::vector<InstancePlan> instances;
@@ -156,9 +164,11 @@ struct EvaluatorTemplate {
     PlanEvaluator::SeamWeights seams;
 };
 
-/// Seam weights for one template: per vertex, each group within `band` metres
-/// along mesh edges (multi-source Dijkstra from every group), weighted by
-/// 1 − 3s² + 2s³ with s = distance/band, normalised; at most 4 groups. A group
+/// Seam weights for one template: per vertex, its own group and the group
+/// whose seam is nearest along mesh edges (multi-source Dijkstra from every
+/// group into the groups beside it, never across a third), if within `band`
+/// metres or half the way to the vertex's next seam, whichever is nearer:
+/// weighted 1 − 3s² + 2s³ with s = distance/that, normalised. A group
 /// flagged still (`still`, per group; empty = none) lends its frames to no
 /// other group's vertices: it shows the same pose whatever it plays, so its
 /// frames would only replay its neighbours at other times.

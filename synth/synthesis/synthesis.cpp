@@ -132,6 +132,7 @@ struct GroupPrep {
     std::vector<float> e_cost;
     std::vector<uint8_t> e_jump;  // 1 unless p → p+1
     std::vector<int32_t> e_blend; // frames the jump is blended over (0 for the natural step)
+    std::vector<int32_t> e_past_end;  // how its outgoing motion goes on past the clip's end (Piece::past_end)
     bool pops = false;            // no walk keeps every transition under the pop bound
     bool turned = false;          // a blended turn was added (add_turn): the graph was too sparse
     // Shortest piece m: SynthesisOptions::min_piece, or less where the layer
@@ -206,6 +207,14 @@ bool compute_viable(GroupPrep& g, int m) {
     return false;
 }
 
+// A fitted blend: its frames (−1 − k_max: no blend up to the longest keeps
+// the jump under the bound) and how its outgoing motion goes on past the
+// clip's end (Piece::past_end).
+struct FittedBlend {
+    int32_t frames = 0;
+    int32_t past_end = PAST_END_CARRY_ON;
+};
+
 // Cost per unit of seam stretch (how far a seam edge leaves its source range,
 // relative to rest length) per output frame, in E's units: a 5 % stretch
 // weighs like a full mismatch of the arrow, so the groups keep to frames
@@ -218,6 +227,10 @@ constexpr int WHOLE_BEAM_FACTOR = 4;
 struct TemplatePrep {
     std::vector<GroupPrep> groups;
     std::vector<detail::SeamCoupling> couplings;  // layered, S > 1
+    // Layered, S > 1: per frame p, the jumps p → to every group's graph has,
+    // fitted on the whole mesh (harmonize_blends: when all groups take one
+    // together, the mesh jumps as a whole).
+    std::vector<std::vector<std::pair<int32_t, FittedBlend>>> together;
     // Dynamic: the source root's advance into each frame, the group whose walk
     // drives the root (it holds the ground contacts) and the re-timing window.
     std::vector<float> advance;
@@ -307,31 +320,56 @@ bool has_positions(const MeshAnimation& a) {
 constexpr int MAX_BLEND = 24;
 constexpr float POP_LIMIT = 1.8f;
 
-// Blend per edge of `out` (−1 − k_max: no blend up to the longest keeps the
-// jump under the bound), from Eq. 1's length upwards.
+// Blend per edge of `out`, from Eq. 1's length upwards.
 // With `whole` (layered, the seam band carrying the group onto its
 // neighbours), a blend must also keep the whole mesh's a_t under the bound.
-std::vector<std::vector<int32_t>> fit_blends(const std::vector<std::vector<LayerEdge>>& out,
-                                             const detail::BlendFitter& fitter, int F,
-                                             const detail::BlendFitter* whole = nullptr) {
+// A blend whose outgoing motion may run past the clip's end is fitted with
+// each way of going on (detail::continuation); of those that fit, the one
+// that bends the mesh least (BlendFitter::bend) is kept, carrying on first
+// on a tie.
+std::vector<std::vector<FittedBlend>> fit_blends(const std::vector<std::vector<LayerEdge>>& out,
+                                                 const detail::BlendFitter& fitter, int F,
+                                                 const detail::BlendFitter* whole = nullptr) {
     const int k_max = std::clamp(F / 2, 1, MAX_BLEND);
-    std::vector<std::vector<int32_t>> blend(static_cast<size_t>(F));
+    auto fit_one = [&](int p, const LayerEdge& e, int32_t past_end) {
+        // A loop's own wrap is fitted too: its seam may be a small jump.
+        int k = fitter.fit(p, e.to, e.blend_frames, k_max, POP_LIMIT, past_end);
+        // Both bounds: each fit is the shortest from its floor, so step the
+        // floor up to the longer until both agree.
+        for (int guard = 0; whole && k >= 0 && guard < 2 * MAX_BLEND; ++guard) {
+            int kw = whole->fit(p, e.to, k, k_max, POP_LIMIT, past_end);
+            if (kw == k || kw < 0) {
+                k = kw;
+                break;
+            }
+            k = fitter.fit(p, e.to, kw, k_max, POP_LIMIT, past_end);
+        }
+        return k;
+    };
+    const detail::BlendFitter& shape = whole ? *whole : fitter;
+    std::vector<std::vector<FittedBlend>> blend(static_cast<size_t>(F));
     for (int p = 0; p < F; ++p)
         for (const LayerEdge& e : out[size_t(p)]) {
-            // A loop's own wrap is fitted too: its seam may be a small jump.
-            int k = e.to == p + 1 ? 0 : fitter.fit(p, e.to, e.blend_frames, k_max, POP_LIMIT);
-            // Both bounds: each fit is the shortest from its floor, so step the
-            // floor up to the longer until both agree.
-            for (int guard = 0; whole && k >= 0 && e.to != p + 1 && guard < 2 * MAX_BLEND; ++guard) {
-                int kw = whole->fit(p, e.to, k, k_max, POP_LIMIT);
-                if (kw == k || kw < 0) {
-                    k = kw;
-                    break;
+            if (e.to == p + 1) {
+                blend[size_t(p)].push_back({0, PAST_END_CARRY_ON});
+                continue;
+            }
+            FittedBlend best{fit_one(p, e, PAST_END_CARRY_ON), PAST_END_CARRY_ON};
+            // The outgoing motion reaches past the end (the whole-mesh a_t
+            // reads two frames beyond the blend): the other ways may do better.
+            if (p + k_max + 2 >= F) {
+                float best_bend = best.frames >= 0 ? shape.bend(p, e.to, best.frames, best.past_end) : INF;
+                for (int32_t way : {PAST_END_BACKWARDS, PAST_END_LOOP_ON}) {
+                    if (way == PAST_END_LOOP_ON && !fitter.loops()) continue;
+                    int k = fit_one(p, e, way);
+                    if (k < 0) continue;
+                    float b = shape.bend(p, e.to, k, way);
+                    if (b < best_bend) best = {k, way}, best_bend = b;
                 }
-                k = fitter.fit(p, e.to, kw, k_max, POP_LIMIT);
             }
             // Unfit: if the graph must admit it, the longest blend pops least.
-            blend[size_t(p)].push_back(k >= 0 ? k : -1 - k_max);
+            if (best.frames < 0) best = {-1 - k_max, PAST_END_CARRY_ON};
+            blend[size_t(p)].push_back(best);
         }
     return blend;
 }
@@ -399,25 +437,27 @@ std::vector<std::vector<float>> group_influence(const PlanEvaluator::SeamWeights
 // The CSR edges of g: the natural step and every transition whose blend fits
 // in a piece of m frames (all of them when `any_blend`).
 void build_edges(GroupPrep& g, const std::vector<std::vector<LayerEdge>>& out,
-                 const std::vector<std::vector<int32_t>>& blend, int m, bool any_blend, float beta) {
+                 const std::vector<std::vector<FittedBlend>>& blend, int m, bool any_blend, float beta) {
     g.e_start.assign(1, 0);
     g.e_to.clear();
     g.e_cost.clear();
     g.e_jump.clear();
     g.e_blend.clear();
+    g.e_past_end.clear();
     for (int p = 0; p < g.F; ++p) {
         // The natural step first: a young piece may only take it (see first_jump).
         for (int pass = 0; pass < 2; ++pass)
             for (size_t k = 0; k < out[size_t(p)].size(); ++k) {
                 const LayerEdge& e = out[size_t(p)][k];
                 if ((e.to == p + 1) != (pass == 0)) continue;
-                int b = blend.empty() ? e.blend_frames : blend[size_t(p)][k];
+                int b = blend.empty() ? e.blend_frames : blend[size_t(p)][k].frames;
                 if (e.to != p + 1 && !any_blend && (b < 0 || b > m)) continue;
                 if (b < 0) b = -1 - b;
                 g.e_to.push_back(e.to);
                 g.e_cost.push_back(e.to == p + 1 ? 0.0f : std::max(0.0f, e.cost) * g.inv_step + beta);
                 g.e_jump.push_back(e.to == p + 1 ? 0 : 1);
                 g.e_blend.push_back(b);
+                g.e_past_end.push_back(blend.empty() ? PAST_END_CARRY_ON : blend[size_t(p)][k].past_end);
             }
         g.e_start.push_back(int32_t(g.e_to.size()));
     }
@@ -437,10 +477,11 @@ GroupPrep prepare_group(const TemplateMotion& tm, const Layer& layer, float weig
         for (const LayerEdge& e : layer.out[size_t(p)])
             if (e.to < 0 || e.to >= g.F) fail(Exit::internal, FileLoc{}, "synthesis: edge ", p, " -> ", e.to, " out of range");
     std::vector<std::vector<LayerEdge>> out = layer.out;
-    std::vector<std::vector<int32_t>> blend;
+    std::vector<std::vector<FittedBlend>> blend;
     int longest = 0, usual = 0;
     if (X) {
-        detail::BlendFitter fitter(X, tm.anim->num_vertices, g.F, layer.loops, layer.vertices);
+        detail::BlendFitter fitter(X, tm.anim->num_vertices, g.F, layer.loops, layer.vertices, 128, nullptr,
+                                   &tm.anim->triangles);
         int kept = int(std::count(g.alive.begin(), g.alive.end(), uint8_t(1)));
         if (layer.responds && g.F >= 4 && 2 * kept < g.F && add_turn(out, g.alive, fitter, g.F, layer.frame_step_cost)) {
             g.turned = true;
@@ -451,12 +492,12 @@ GroupPrep prepare_group(const TemplateMotion& tm, const Layer& layer, float weig
         std::unique_ptr<detail::BlendFitter> whole;
         if (influence && layer.responds)
             whole = std::make_unique<detail::BlendFitter>(X, tm.anim->num_vertices, g.F, layer.loops, layer.vertices, 128,
-                                                          influence);
+                                                          influence, &tm.anim->triangles);
         blend = fit_blends(out, fitter, g.F, whole.get());
         std::vector<int32_t> fitted;  // blends of the jumps that fit (unfit ones are < 0)
         for (int p = 0; p < g.F; ++p)
             for (size_t k = 0; k < out[size_t(p)].size(); ++k)
-                if (out[size_t(p)][k].to != p + 1 && blend[size_t(p)][k] >= 0) fitted.push_back(blend[size_t(p)][k]);
+                if (out[size_t(p)][k].to != p + 1 && blend[size_t(p)][k].frames >= 0) fitted.push_back(blend[size_t(p)][k].frames);
         if (!fitted.empty()) {
             std::sort(fitted.begin(), fitted.end());
             longest = fitted.back();
@@ -500,11 +541,53 @@ GroupPrep prepare_group(const TemplateMotion& tm, const Layer& layer, float weig
     return g;
 }
 
+// Layered: the jumps every responding group's graph has (a loop's wrap, where
+// the groups play in step), fitted on the whole mesh as the traditional
+// method fits them (TemplatePrep::together).
+std::vector<std::vector<std::pair<int32_t, FittedBlend>>> together_blends(const TemplateMotion& tm, const float* X,
+                                                                          const std::vector<GroupPrep>& groups) {
+    const int F = tm.anim->num_frames;
+    std::vector<std::vector<std::pair<int32_t, FittedBlend>>> out;
+    if (!X || groups.size() < 2) return out;
+    std::vector<const GroupPrep*> moving;
+    for (const GroupPrep& g : groups)
+        if (g.layer->responds && g.F == F) moving.push_back(&g);
+    if (moving.empty()) return out;
+    std::vector<std::vector<LayerEdge>> shared(static_cast<size_t>(F));
+    size_t n = 0;
+    for (int p = 0; p < F; ++p)
+        for (int32_t k = moving[0]->e_start[size_t(p)]; k < moving[0]->e_start[size_t(p) + 1]; ++k) {
+            const int32_t to = moving[0]->e_to[size_t(k)];
+            if (!moving[0]->e_jump[size_t(k)]) continue;
+            bool all = true;
+            int32_t floor = 0;
+            for (const GroupPrep* g : moving) {
+                bool has = false;
+                for (int32_t e = g->e_start[size_t(p)]; e < g->e_start[size_t(p) + 1] && !has; ++e)
+                    has = g->e_to[size_t(e)] == to;
+                // Eq. 1's length, the fit's floor, as the groups' graphs give it.
+                for (const LayerEdge& le : g->layer->out[size_t(p)])
+                    if (le.to == to) floor = std::max(floor, le.blend_frames);
+                all = all && has;
+            }
+            if (all) shared[size_t(p)].push_back({to, 0.0f, floor}), ++n;
+        }
+    if (n == 0) return out;
+    const bool loops = moving[0]->layer->loops;
+    detail::BlendFitter whole(X, tm.anim->num_vertices, F, loops, {}, 128, nullptr, &tm.anim->triangles);
+    std::vector<std::vector<FittedBlend>> fitted = fit_blends(shared, whole, F);
+    out.resize(size_t(F));
+    for (int p = 0; p < F; ++p)
+        for (size_t k = 0; k < shared[size_t(p)].size(); ++k)
+            if (fitted[size_t(p)][k].frames >= 0) out[size_t(p)].push_back({shared[size_t(p)][k].to, fitted[size_t(p)][k]});
+    return out;
+}
+
 // The blend of the walk's step p → q (0 for the natural step or an edge the group lacks).
-int edge_blend(const GroupPrep& g, int p, int q) {
+FittedBlend edge_blend(const GroupPrep& g, int p, int q) {
     for (int32_t k = g.e_start[size_t(p)]; k < g.e_start[size_t(p) + 1]; ++k)
-        if (g.e_to[size_t(k)] == q) return g.e_blend[size_t(k)];
-    return 0;
+        if (g.e_to[size_t(k)] == q) return {g.e_blend[size_t(k)], g.e_past_end[size_t(k)]};
+    return {};
 }
 
 // Everything one group's optimisation reads: the E terms at (frame, output t).
@@ -526,19 +609,25 @@ struct Objective {
     // fading out beside the new piece; a seam edge then lies between where
     // each would put it, so the outgoing frames must suit the neighbours too
     // (weighted by how much of them is shown).
-    float blend_seam(int p, int k, int t) const {
+    float blend_seam(int p, int k, int32_t past_end, int t) const {
         if (!seam || k <= 0) return 0.0f;
         const int F = g->F, frames = int(target->size());
         float c = 0.0f;
         for (int j = 0; j < k && t + j < frames; ++j) {
+            // The outgoing frame shown (past the end: the nearest the continuation has).
             int f = p + 1 + j;
-            f = g->layer->loops ? f % F : std::min(f, F - 1);
+            if (f >= F)
+                f = past_end == PAST_END_BACKWARDS ? std::max(0, 2 * (F - 1) - f)
+                    : past_end == PAST_END_LOOP_ON || g->layer->loops ? f % F
+                                                                      : F - 1;
             c += blend_weight(j, k) * seam[size_t(t + j) * size_t(F) + size_t(f)];
         }
         return c;
     }
     float edge_cost(int p, int32_t k, int t) const {
-        return g->e_jump[size_t(k)] ? g->e_cost[size_t(k)] + blend_seam(p, g->e_blend[size_t(k)], t) : g->e_cost[size_t(k)];
+        return g->e_jump[size_t(k)]
+                   ? g->e_cost[size_t(k)] + blend_seam(p, g->e_blend[size_t(k)], g->e_past_end[size_t(k)], t)
+                   : g->e_cost[size_t(k)];
     }
     float step(int p, int q, int t) const {
         float ec = beta;  // naive loops may jump without an edge
@@ -852,7 +941,8 @@ GroupTrack encode_walk(const GroupPrep& g, const std::vector<int32_t>& w, bool c
         p.src_start = w[t];
         p.length = 1;
         if (t > 0 && !cut) {
-            p.blend = edge_blend(g, w[t - 1], w[t]);
+            FittedBlend b = edge_blend(g, w[t - 1], w[t]);
+            p.blend = b.frames, p.past_end = b.past_end;
         }
         track.pieces.push_back(p);
     }
@@ -867,7 +957,7 @@ GroupTrack encode_walk(const GroupPrep& g, const std::vector<int32_t>& w, bool c
 // Layered: groups that take the same jump at the same output frame blend it
 // over the same frames (the longest any of them fitted, as far as each piece
 // holds it), so that their seams do not part while one group is still blending.
-void harmonize_blends(InstancePlan& ip) {
+void harmonize_blends(InstancePlan& ip, const TemplatePrep& prep) {
     if (ip.groups.size() < 2) return;
     struct Jump {
         int32_t out, from, to;
@@ -876,22 +966,50 @@ void harmonize_blends(InstancePlan& ip) {
         }
         bool operator==(const Jump& o) const { return out == o.out && from == o.from && to == o.to; }
     };
-    std::vector<std::pair<Jump, int32_t>> all;
-    for (const GroupTrack& g : ip.groups)
+    auto responds = [&](size_t g) { return g >= prep.groups.size() || prep.groups[g].layer->responds; };
+    size_t moving = 0;
+    for (size_t g = 0; g < ip.groups.size(); ++g) moving += responds(g);
+    // Per jump its blends (frames, past_end, responding group): the longest
+    // first, then by way of going on past the end.
+    std::vector<std::pair<Jump, std::array<int32_t, 3>>> all;
+    for (size_t gi = 0; gi < ip.groups.size(); ++gi) {
+        const GroupTrack& g = ip.groups[gi];
         for (size_t k = 1; k < g.pieces.size(); ++k) {
             const Piece& a = g.pieces[k - 1];
             const Piece& b = g.pieces[k];
-            all.push_back({{b.out_start, a.src_start + a.length - 1, b.src_start}, b.blend});
+            all.push_back({{b.out_start, a.src_start + a.length - 1, b.src_start}, {b.blend, b.past_end, int32_t(responds(gi))}});
         }
-    std::sort(all.begin(), all.end(), [](const auto& x, const auto& y) { return x.first < y.first || (x.first == y.first && x.second > y.second); });
+    }
+    std::sort(all.begin(), all.end(), [](const auto& x, const auto& y) {
+        if (!(x.first == y.first)) return x.first < y.first;
+        return x.second[0] != y.second[0] ? x.second[0] > y.second[0] : x.second[1] < y.second[1];
+    });
+    // The blend every group of one jump takes: the longest any of them fitted,
+    // or, where all the moving groups take it together, the whole mesh's fit.
+    std::vector<std::pair<Jump, std::array<int32_t, 2>>> chosen;
+    for (size_t i = 0; i < all.size();) {
+        size_t e = i;
+        size_t takers = 0;
+        while (e < all.size() && all[e].first == all[i].first) takers += size_t(all[e++].second[2]);
+        std::array<int32_t, 2> c = {all[i].second[0], all[i].second[1]};
+        const Jump& j = all[i].first;
+        if (takers == moving && moving > 1 && size_t(j.from) < prep.together.size())
+            for (const auto& [to, fb] : prep.together[size_t(j.from)])
+                if (to == j.to) c = {fb.frames, fb.past_end};
+        chosen.push_back({j, c});
+        i = e;
+    }
     for (GroupTrack& g : ip.groups)
         for (size_t k = 1; k < g.pieces.size(); ++k) {
             const Piece& a = g.pieces[k - 1];
             Piece& b = g.pieces[k];
             Jump j{b.out_start, a.src_start + a.length - 1, b.src_start};
-            auto it = std::lower_bound(all.begin(), all.end(), j, [](const auto& x, const Jump& y) { return x.first < y; });
+            auto it = std::lower_bound(chosen.begin(), chosen.end(), j, [](const auto& x, const Jump& y) { return x.first < y; });
             const int32_t most = k + 1 == g.pieces.size() ? detail::MAX_PIECE_BLEND : b.length;
-            if (it != all.end() && it->first == j) b.blend = std::clamp(it->second, b.blend, most);
+            if (it != chosen.end() && it->first == j) {
+                b.blend = std::clamp(it->second[0], 0, most);
+                b.past_end = it->second[1];
+            }
         }
 }
 
@@ -1143,7 +1261,7 @@ InstancePlan synthesize_instance(const Context& ctx, int index, uint64_t seed,
         }
         e1 = e_all;
     }
-    if (o.method == Method::layered) harmonize_blends(ip);
+    if (o.method == Method::layered) harmonize_blends(ip, prep);
     ip.energy_initial = float(e0);
     ip.energy = float(e1);
     return ip;
@@ -1202,7 +1320,10 @@ Plan synthesize(const std::vector<TemplateMotion>& templates, const std::vector<
             // About a gait cycle: short clips are one or two cycles.
             tp.lock_window = std::clamp(tm.anim->num_frames, 8, 48);
         }
-        if (options.method == Method::layered && S > 1) tp.couplings = detail::seam_couplings(tm, X, S, seams);
+        if (options.method == Method::layered && S > 1) {
+            tp.couplings = detail::seam_couplings(tm, X, S, seams);
+            tp.together = together_blends(tm, X, tp.groups);
+        }
         ctx.preps.push_back(std::move(tp));
     }
     for (const InstanceRequest& r : requests)

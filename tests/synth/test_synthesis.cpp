@@ -241,10 +241,14 @@ TEST(Synthesis, EvaluateBlendsWithKovarWeights) {
                 int cont = q.src_start + q.length + b;
                 float a = blend_weight(b, p.blend);
                 for (int v = 0; v < N * 3; ++v) {
-                    // Past the clip's end the outgoing motion carries on with its last step.
+                    // Past the clip's end the outgoing motion carries on with its
+                    // last step, plays the clip backwards or loops on (Piece::past_end).
                     float past = float(cont - (F - 1));
                     float out = cont < F ? s->anim.frame(cont)[v]
-                                         : (1 + past) * s->anim.frame(F - 1)[v] - past * s->anim.frame(F - 2)[v];
+                                : p.past_end == PAST_END_BACKWARDS ? s->anim.frame(std::max(0, 2 * (F - 1) - cont))[v]
+                                : p.past_end == PAST_END_LOOP_ON
+                                    ? s->anim.frame(cont % F)[v]
+                                    : (1 + past) * s->anim.frame(F - 1)[v] - past * s->anim.frame(F - 2)[v];
                     float want = a * out + (1 - a) * s->anim.frame(p.src_start + b)[v];
                     ASSERT_NEAR(x[size_t(v)], want, 1e-5f);
                 }

@@ -194,38 +194,170 @@ TEST_F(FlagCompare, ConstraintErrorNearTheOracle) {
     }
 }
 
-// The ground-truth composite (sample:composite, four strips swinging with
-// their own periods, one still, welded into one sheet; at five and six strips
-// the seams still reach 11-16 %, BENCHMARKS.md's quality table): its layers play the
-// strips apart, so its seams and its whole-mesh pops are where layered
-// synthesis fails first (a group's jump carried onto its neighbours by the
-// seam band, neighbours showing frames whose seams the source never shows).
+// The ground-truth composite (sample:composite, strips swinging with their
+// own periods, one still, welded into one sheet), with four and with six
+// strips: its layers play the strips apart, so its seams and its whole-mesh
+// pops are where layered synthesis fails first (a group's jump carried onto
+// its neighbours by the seam band, neighbours showing frames whose seams the
+// source never shows, and with six strips a seam band wider than the narrow
+// strips: 16 % before the bands stopped half-way across a strip).
 TEST(Transitions, CompositeLayersNeitherPopNorTearTheirSeams) {
-    fs::path dir = fs::temp_directory_path() / ("bl_t12c_" + std::to_string(::getpid()));
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-    fs::path scene = dir / "composite.toml";
-    std::ofstream(scene) << "version = 1\n[scene]\nname = \"t12c\"\nframes = 240\nfps = 24\nseed = 3\n"
-                            "[[template]]\nname = \"sheet\"\nsource = \"sample:composite?parts=4\"\n"
-                            "kind = \"stationary\"\n"
-                            "[[region]]\ntemplate = \"sheet\"\npolygon = [[-8, -8], [8, -8], [8, 8], [-8, 8]]\n"
-                            "count = 4\n"
-                            "[output]\nfolder = \""
-                         << (dir / "out").string() << "\"\n";
-    CompareOptions co;
-    co.max_sampled = 4;
-    CompareResult r = run_compare(scene, co);
-    fs::remove_all(dir);
-    bool seen = false;
-    for (const MethodResult& m : r.methods) {
-        if (m.method != SynthMethod::layered) continue;
-        seen = true;
-        const PlanMetrics& pm = m.measures.metrics;
-        EXPECT_GT(pm.transitions_per_instance, 2.0f) << "the strips' walks do part";
-        EXPECT_LE(pm.pop_ratio, 2.0f) << "max over sampled instances, whole mesh";
-        EXPECT_LE(pm.seam_stretch_max, 0.10f);
+    for (int parts : {4, 6}) {
+        fs::path dir = fs::temp_directory_path() / ("bl_t12c_" + std::to_string(::getpid()));
+        fs::remove_all(dir);
+        fs::create_directories(dir);
+        fs::path scene = dir / "composite.toml";
+        std::ofstream(scene) << "version = 1\n[scene]\nname = \"t12c\"\nframes = 240\nfps = 24\nseed = 3\n"
+                                "[[template]]\nname = \"sheet\"\nsource = \"sample:composite?parts="
+                             << parts
+                             << "\"\nkind = \"stationary\"\n"
+                                "[[region]]\ntemplate = \"sheet\"\npolygon = [[-8, -8], [8, -8], [8, 8], [-8, 8]]\n"
+                                "count = 4\n"
+                                "[output]\nfolder = \""
+                             << (dir / "out").string() << "\"\n";
+        CompareOptions co;
+        co.max_sampled = 4;
+        CompareResult r = run_compare(scene, co);
+        fs::remove_all(dir);
+        bool seen = false;
+        for (const MethodResult& m : r.methods) {
+            if (m.method != SynthMethod::layered) continue;
+            seen = true;
+            const PlanMetrics& pm = m.measures.metrics;
+            EXPECT_GT(pm.transitions_per_instance, 2.0f) << parts << " strips: the strips' walks do part";
+            EXPECT_LE(pm.pop_ratio, 2.0f) << parts << " strips: max over sampled instances, whole mesh";
+            EXPECT_LE(pm.seam_stretch_max, 0.10f) << parts << " strips";
+        }
+        EXPECT_TRUE(seen);
     }
-    EXPECT_TRUE(seen);
+}
+
+// A wing beat whose loop ends at a turning point (as the eagle's of
+// ../shared/data does): the up-stroke slows into the top at the last frame and
+// frame 0 is already on the way down, so the loop's own wrap jumps in
+// velocity (2.3 a_src played as it is). A rigid strip of 14 vertices rotating
+// about z. Each group's graph has only the clip's own steps and its wrap,
+// whose blend Eq. 1 sets at 5 frames at least.
+struct Wing {
+    MeshAnimation anim;
+    TemplateMotion tm;
+};
+
+std::unique_ptr<Wing> make_wing() {
+    auto w = std::make_unique<Wing>();
+    MeshAnimation& a = w->anim;
+    // Angle steps per frame (down-stroke slowing into the bottom, up-stroke
+    // slowing into the top), in units of 1/90 of 3.5 rad.
+    const float steps[] = {9.29f, 9.51f,  9.69f,  9.77f,  9.76f,  9.54f,  7.98f,  6.04f,  4.91f,
+                           4.13f, 3.36f,  2.92f,  -3.80f, -5.06f, -6.24f, -7.22f, -7.79f, -7.95f,
+                           -7.81f, -7.31f, -8.26f, -7.97f, -5.12f, -3.56f, -2.87f};
+    const int F = int(std::size(steps)) + 1, segs = 6;
+    a.num_frames = F;
+    a.num_vertices = 2 * (segs + 1);
+    a.fps = 24;
+    a.source_name = "wing";
+    for (int i = 0; i < segs; ++i) {
+        int v = 2 * i;
+        a.triangles.push_back({v, v + 1, v + 2});
+        a.triangles.push_back({v + 1, v + 3, v + 2});
+    }
+    a.positions.resize(size_t(F) * size_t(a.num_vertices) * 3);
+    float angle = 0.0f;
+    for (int f = 0; f < F; ++f) {
+        if (f > 0) angle -= steps[f - 1] * 3.5f / 90.0f;
+        for (int i = 0; i <= segs; ++i)
+            for (int side = 0; side < 2; ++side) {
+                float* p = a.frame(f) + size_t(2 * i + side) * 3;
+                float r = 0.2f + 0.15f * float(i);
+                p[0] = r * std::cos(angle);
+                p[1] = r * std::sin(angle);
+                p[2] = side ? 0.1f : -0.1f;
+            }
+    }
+    Layer L;
+    L.num_frames = F;
+    L.loops = true;
+    L.frame_step_cost = 1.0f;
+    L.out.resize(size_t(F));
+    for (int p = 0; p + 1 < F; ++p) L.out[size_t(p)].push_back({p + 1, 0.0f, 0});
+    L.out[size_t(F - 1)].push_back({0, 0.0f, 5});
+    w->tm.anim = &a;
+    w->tm.whole = L;
+    // Two groups, the inner and the outer half of the strip, playing the same motion.
+    w->tm.group_of_vertex.resize(size_t(a.num_vertices));
+    for (int g = 0; g < 2; ++g) {
+        Layer G = L;
+        for (int v = 0; v < a.num_vertices; ++v)
+            if ((v / 2 > segs / 2) == (g == 1)) G.vertices.push_back(v);
+        for (int32_t v : G.vertices) w->tm.group_of_vertex[size_t(v)] = g;
+        w->tm.layers.push_back(G);
+    }
+    return w;
+}
+
+// The largest excess of any edge over the range of lengths it takes in the
+// source, relative to its rest length (the seam stretch, on every edge).
+float worst_bend(const MeshAnimation& a, const std::vector<TemplateMotion>& tms, const Plan& plan) {
+    std::vector<std::array<float, 3>> range;  // lo, hi, rest per edge (a, b)
+    std::vector<std::array<int32_t, 2>> edges;
+    for (const auto& t : a.triangles)
+        for (int c = 0; c < 3; ++c) edges.push_back({std::min(t[size_t(c)], t[size_t((c + 1) % 3)]),
+                                                    std::max(t[size_t(c)], t[size_t((c + 1) % 3)])});
+    auto len = [](const float* x, int u, int v) {
+        float d = 0;
+        for (int c = 0; c < 3; ++c) d += (x[u * 3 + c] - x[v * 3 + c]) * (x[u * 3 + c] - x[v * 3 + c]);
+        return std::sqrt(d);
+    };
+    for (const auto& e : edges) {
+        std::array<float, 3> r = {1e30f, 0.0f, len(a.frame(0), e[0], e[1])};
+        for (int f = 0; f < a.num_frames; ++f) {
+            r[0] = std::min(r[0], len(a.frame(f), e[0], e[1]));
+            r[1] = std::max(r[1], len(a.frame(f), e[0], e[1]));
+        }
+        range.push_back(r);
+    }
+    PlanEvaluator ev(tms, plan);
+    std::vector<float> x(size_t(a.num_vertices) * 3);
+    float worst = 0.0f;
+    for (size_t i = 0; i < plan.instances.size(); ++i)
+        for (int t = 0; t < plan.frames(); ++t) {
+            ev.evaluate(int(i), float(t), x.data());
+            for (size_t k = 0; k < edges.size(); ++k) {
+                float l = len(x.data(), edges[k][0], edges[k][1]);
+                worst = std::max(worst, std::max({0.0f, l - range[k][1], range[k][0] - l}) / range[k][2]);
+            }
+        }
+    return worst;
+}
+
+TEST(Transitions, LoopWrapAtATurningPointIsBlendedWithoutBendingTheWing) {
+    auto w = make_wing();
+    std::vector<TemplateMotion> tms = {w->tm};
+    std::vector<InstanceRequest> req(3);
+    for (size_t i = 0; i < req.size(); ++i) req[i].ground_xz = {3.0f * float(i), 0.0f}, req[i].seed = 7 + i;
+    for (Method m : {Method::traditional, Method::layered}) {
+        SynthesisOptions o;
+        o.method = m;
+        o.frames = 120;
+        Plan plan = synthesize(tms, req, o);
+        int wraps = 0;
+        for (const InstancePlan& ip : plan.instances)
+            for (const GroupTrack& g : ip.groups)
+                for (size_t k = 1; k < g.pieces.size(); ++k) {
+                    const Piece& p = g.pieces[k];
+                    if (p.src_start != 0) continue;
+                    ++wraps;
+                    EXPECT_GE(p.blend, 5) << "Eq. 1's floor";
+                    // Carried on with its last step, 5 frames of the wing's
+                    // swing bend it by 13 %; played back from the top it keeps its shape.
+                    EXPECT_EQ(p.past_end, PAST_END_BACKWARDS) << to_string(m);
+                }
+        EXPECT_GT(wraps, 0);
+        EXPECT_LE(worst_bend(w->anim, tms, plan), 0.02f) << to_string(m);
+        PlanMetrics pm = compute_metrics(tms, req, plan);
+        EXPECT_LE(pm.pop_ratio, 2.0f) << to_string(m);
+        EXPECT_LE(pm.seam_stretch_max, 0.02f) << to_string(m);
+    }
 }
 
 // A 30-frame arm that swings once and never comes back (no loop, no frame
