@@ -46,27 +46,26 @@ PlanEvaluator::SeamWeights compute_seam_weights(const MeshAnimation& anim, const
             adj_len[size_t(fill[size_t(e[1])]++)] = len;
         }
     }
-    // Per vertex: (group, raw weight); own group 1, and the group whose seam
-    // is nearest, falling off with distance. A band reaches into the groups
-    // next to its own only (never through one into the next), and only over
-    // the part of them nearer its seam than any other: across a narrow group
-    // between two others, each band ends half-way, and a still group's seam
-    // (which lends nothing) bounds its neighbours' bands too. Otherwise a
-    // narrow group's vertices would mix its own poses from the times each
-    // neighbour shows and leave the shapes it has in the source.
+    // Per vertex: (group, raw weight); own group 1, others fall off with
+    // distance. A still group lends no frames, and its seams bound the other
+    // bands: no band crosses a still group, and one that reaches towards a
+    // still group's seam ends half-way to it, so that the vertices beside a
+    // still group show their own group's motion alone (their neighbours'
+    // frames would play their own poses at other times there, and the seam
+    // with the group that cannot follow would tear).
     std::vector<std::vector<std::pair<int32_t, float>>> near(static_cast<size_t>(N));
     for (int v = 0; v < N; ++v) near[size_t(v)].push_back({group_of_vertex[size_t(v)], 1.0f});
     if (band > 0.0f && num_groups > 1) {
         const float inf = std::numeric_limits<float>::infinity();
-        // The two nearest foreign seams of each vertex: (distance, group).
-        std::vector<std::array<std::pair<float, int32_t>, 2>> seam_at(
-            size_t(N), {std::make_pair(inf, int32_t(-1)), std::make_pair(inf, int32_t(-1))});
+        auto is_still = [&](int32_t g) { return size_t(g) < still.size() && still[size_t(g)] != 0; };
+        // Per vertex: (distance, group) of every other group's seam within reach.
+        std::vector<std::vector<std::pair<float, int32_t>>> seams_at{size_t(N)};
         std::vector<float> dist(size_t(N), inf);
         std::vector<int32_t> touched;
         using Item = std::pair<float, int32_t>;
-        const float reach = 2.0f * band;  // far enough to see the second seam inside the band
+        const float reach = 2.0f * band;  // a still seam up to here still shortens a band
         for (int g = 0; g < num_groups; ++g) {
-            // Multi-source Dijkstra from g's boundary vertices into its neighbours.
+            // Multi-source Dijkstra from g's boundary vertices, bounded by the reach.
             std::priority_queue<Item, std::vector<Item>, std::greater<Item>> pq;
             for (int v = 0; v < N; ++v) {
                 if (group_of_vertex[size_t(v)] != g) continue;
@@ -83,11 +82,10 @@ PlanEvaluator::SeamWeights compute_seam_weights(const MeshAnimation& anim, const
                 pq.pop();
                 if (d > dist[size_t(v)]) continue;
                 const int32_t gv = group_of_vertex[size_t(v)];
+                if (gv != g && is_still(gv)) continue;  // into a still group, not through it
                 for (int32_t k = adj_start[size_t(v)]; k < adj_start[size_t(v) + 1]; ++k) {
                     int32_t u = adj[size_t(k)];
-                    const int32_t gu = group_of_vertex[size_t(u)];
-                    // Out of g, then within the group entered.
-                    if (gu == g || (gv != g && gu != gv)) continue;
+                    if (group_of_vertex[size_t(u)] == g) continue;
                     float nd = d + adj_len[size_t(k)];
                     if (nd < reach && nd < dist[size_t(u)]) {
                         if (dist[size_t(u)] == inf) touched.push_back(u);
@@ -97,26 +95,26 @@ PlanEvaluator::SeamWeights compute_seam_weights(const MeshAnimation& anim, const
                 }
             }
             for (int32_t v : touched) {
-                if (group_of_vertex[size_t(v)] != g) {
-                    auto& s2 = seam_at[size_t(v)];
-                    std::pair<float, int32_t> c{dist[size_t(v)], g};
-                    if (c < s2[0]) s2[1] = s2[0], s2[0] = c;
-                    else if (c < s2[1]) s2[1] = c;
-                }
+                if (group_of_vertex[size_t(v)] != g) seams_at[size_t(v)].push_back({dist[size_t(v)], g});
                 dist[size_t(v)] = inf;
             }
             touched.clear();
         }
         for (int v = 0; v < N; ++v) {
-            const auto& s2 = seam_at[size_t(v)];
-            const int32_t g = s2[0].second;
-            if (g < 0 || (size_t(g) < still.size() && still[size_t(g)])) continue;
-            // The band, or half the way to the next seam where that is nearer.
-            const float b = std::min(band, 0.5f * (s2[0].first + s2[1].first));
-            if (!(s2[0].first < b)) continue;
-            float sd = s2[0].first / b;
-            float w = 1.0f - 3.0f * sd * sd + 2.0f * sd * sd * sd;
-            if (w > 1e-4f) near[size_t(v)].push_back({g, w});
+            float to_still = inf;
+            for (auto [d, g] : seams_at[size_t(v)])
+                if (is_still(g)) to_still = std::min(to_still, d);
+            for (auto [d, g] : seams_at[size_t(v)]) {
+                if (is_still(g)) continue;
+                // Against moving groups' seams the bands overlap:
+                // narrow groups side by side (a banner cut into stripes) need
+                // the band's width to part smoothly.
+                const float b = std::min(band, 0.5f * (d + to_still));
+                if (!(d < b)) continue;
+                float sd = d / b;
+                float w = 1.0f - 3.0f * sd * sd + 2.0f * sd * sd * sd;
+                if (w > 1e-4f) near[size_t(v)].push_back({g, w});
+            }
         }
     }
     for (int v = 0; v < N; ++v) {

@@ -164,14 +164,15 @@ struct EvaluatorTemplate {
     PlanEvaluator::SeamWeights seams;
 };
 
-/// Seam weights for one template: per vertex, its own group and the group
-/// whose seam is nearest along mesh edges (multi-source Dijkstra from every
-/// group into the groups beside it, never across a third), if within `band`
-/// metres or half the way to the vertex's next seam, whichever is nearer:
-/// weighted 1 − 3s² + 2s³ with s = distance/that, normalised. A group
-/// flagged still (`still`, per group; empty = none) lends its frames to no
-/// other group's vertices: it shows the same pose whatever it plays, so its
-/// frames would only replay its neighbours at other times.
+/// Seam weights for one template: per vertex, each group within `band`
+/// metres along mesh edges (multi-source Dijkstra from every group), weighted
+/// by 1 − 3s² + 2s³ with s = distance/band, normalised; at most 4 groups. A
+/// group flagged still (`still`, per group; empty = none) lends its frames to
+/// no other group's vertices: it shows the same pose whatever it plays, so its
+/// frames would only replay its neighbours at other times. Its seams bound the
+/// other bands: none crosses it, and one reaching towards its seam ends
+/// half-way there (s = distance / min(band, half the way)), so the vertices
+/// beside it show their own group alone.
 PlanEvaluator::SeamWeights compute_seam_weights(const MeshAnimation& anim,
                                                 const std::vector<int32_t>& group_of_vertex,
                                                 int num_groups, float band,

@@ -216,10 +216,11 @@ struct FittedBlend {
 };
 
 // Cost per unit of seam stretch (how far a seam edge leaves its source range,
-// relative to rest length) per output frame, in E's units: a 5 % stretch
+// relative to rest length) per output frame, in E's units: a 3.3 % stretch
 // weighs like a full mismatch of the arrow, so the groups keep to frames
-// whose seams the source could show.
-constexpr float SEAM_WEIGHT = 20.0f;
+// whose seams the source could show (20, a 5 % stretch, left the six-strip
+// composite's narrow strips at 10.4 % while two neighbours blended at once).
+constexpr float SEAM_WEIGHT = 30.0f;
 
 // The beam of the DP over the whole output, in multiples of SynthesisOptions::beam.
 constexpr int WHOLE_BEAM_FACTOR = 4;

@@ -199,8 +199,9 @@ TEST_F(FlagCompare, ConstraintErrorNearTheOracle) {
 // strips: its layers play the strips apart, so its seams and its whole-mesh
 // pops are where layered synthesis fails first (a group's jump carried onto
 // its neighbours by the seam band, neighbours showing frames whose seams the
-// source never shows, and with six strips a seam band wider than the narrow
-// strips: 16 % before the bands stopped half-way across a strip).
+// source never shows, and with six strips bands that crossed the still strip
+// and covered a narrow one, mixing its poses from three times: 16 % before
+// a still group's seam bounded the bands).
 TEST(Transitions, CompositeLayersNeitherPopNorTearTheirSeams) {
     for (int parts : {4, 6}) {
         fs::path dir = fs::temp_directory_path() / ("bl_t12c_" + std::to_string(::getpid()));
