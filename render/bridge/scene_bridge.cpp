@@ -1,6 +1,7 @@
 #include "bridge/scene_bridge.h"
 
 #include <cmath>
+#include <iterator>
 
 #include "base/log.h"
 #include "pipeline/instance_xform.h"
@@ -121,6 +122,8 @@ SceneForRender build(std::shared_ptr<const synth::RenderFiles> files, const std:
                 heap.resize(size_t(groups));
                 mx = heap.data();
             }
+            static_assert(std::size(synth::PlanEvaluator::Mix{}.frame) <= size_t(GroupMix::CAPACITY),
+                          "a group's mix must fit the render side's");
             e->group_mixes(instance, float(time), mx);
             for (int g = 0; g < groups; ++g) {
                 mixes[g].n = mx[g].n;

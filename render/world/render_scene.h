@@ -36,10 +36,13 @@ struct Material {
 
 /// Source frames one vertex group shows at some time, and their weights:
 /// a vertex of the group is at sum_k weight[k] * frames[frame[k]].
+/// As many terms as synthesis can blend (PlanEvaluator::Mix: two clips of a
+/// blend, each interpolated or carried on past its end, at a fractional time).
 struct GroupMix {
+    static constexpr int CAPACITY = 12;
     int n = 0;
-    int32_t frame[4] = {0, 0, 0, 0};
-    float weight[4] = {0, 0, 0, 0};
+    int32_t frame[CAPACITY] = {};
+    float weight[CAPACITY] = {};
 };
 
 /// A template's animation in its own local space, shared by all its instances

@@ -315,6 +315,17 @@ bool has_positions(const MeshAnimation& a) {
     return a.num_vertices > 0 && a.positions.size() >= size_t(a.num_frames) * size_t(a.num_vertices) * 3;
 }
 
+// Blends are fitted on the positions the evaluator plays; naive looping cuts
+// and needs none. Without positions (a caller that only walks graphs) blends
+// stay Eq. 1's; so do a walker's, whose planted feet a crossfade would slide.
+// A flyer (gait estimated, no ground contact) has no feet to slide: its loop
+// wrap is blended like a stationary clip's.
+bool fits_blends(const TemplateMotion& tm, Method method) {
+    if (method == Method::naive || !has_positions(*tm.anim)) return false;
+    const bool flyer = !tm.gait.contact && !tm.gait.advance.empty();
+    return !tm.dynamic || flyer;
+}
+
 // Frames of the largest blend fitted and the pop bound (issue 12): a
 // transition is blended long enough that a_t stays within POP_LIMIT × a_src
 // of the group (a margin under the 2 × a_src the metrics count as a pop).
@@ -1294,12 +1305,7 @@ Plan synthesize(const std::vector<TemplateMotion>& templates, const std::vector<
         TemplatePrep tp;
         int S = group_count(tm, options.method);
         if (S < 1) fail(Exit::internal, FileLoc{}, "synthesis: template '", tm.anim->source_name, "' has no layers");
-        // Blends are fitted on the positions the evaluator plays; naive looping
-        // cuts and needs none. Without positions (a caller that only walks graphs)
-        // blends stay Eq. 1's; so do a dynamic template's, whose planted feet a
-        // crossfade would slide.
-        const float* X = nullptr;
-        if (options.method != Method::naive && !tm.dynamic && has_positions(*tm.anim)) X = tm.played_frames();
+        const float* X = fits_blends(tm, options.method) ? tm.played_frames() : nullptr;
         PlanEvaluator::SeamWeights seams;
         std::vector<std::vector<float>> influence;
         if (options.method == Method::layered && S > 1) {
@@ -1393,8 +1399,7 @@ namespace {
 
 // One group prepared as synthesize() prepares it (blends fitted).
 GroupPrep prepare_for_check(const TemplateMotion& tm, const SynthesisOptions& o, int group) {
-    const float* X = nullptr;
-    if (o.method != Method::naive && !tm.dynamic && has_positions(*tm.anim)) X = tm.played_frames();
+    const float* X = fits_blends(tm, o.method) ? tm.played_frames() : nullptr;
     std::vector<std::vector<float>> influence;
     const int S = group_count(tm, o.method);
     if (o.method == Method::layered && S > 1 && X)

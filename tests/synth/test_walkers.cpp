@@ -412,6 +412,24 @@ TEST(Walkers, FlyerIsCarriedAtThePathsHeightWithoutFootLock) {
     }
 }
 
+// A flyer has no feet a crossfade would slide, so its loop wrap is blended
+// like a stationary clip's: the eagle, whose wrap jumps at 2.14 x the clip's own
+// acceleration, does not pop on its path (it did when played raw).
+TEST(Walkers, FlyersLoopWrapIsBlendedOnItsPath) {
+    BL_REQUIRE_SHARED_DATA();
+    bltest::TempDir dir;
+    fs::path f = write_scene(dir.path(), clip("eagle").string(), 0.01,
+                             "count = 2\npoints = [[-6, 5, 0], [6, 5, 1]]\nspeed = 1.5\n", 96);
+    PipelineOptions po;
+    po.out_dir = dir / "out";
+    auto ps = prepare_scene(f, po);
+    ASSERT_FALSE(ps->motions[0].gait.contact);
+    SynthesisRun run = synthesize_scene(*ps, false);
+    PlanMetrics m = compute_metrics(ps->motions, ps->requests, run.plan);
+    EXPECT_LE(m.pop_ratio, 2.0);
+    EXPECT_GT(m.pop_ratio, 0.0);
+}
+
 TEST(Walkers, PathPointsTakeAnOptionalHeight) {
     auto r = parse_scene_string(
         "version = 1\n[scene]\nname = \"p\"\n[[template]]\nname = \"b\"\nsource = \"sample:dove\"\nkind = "
