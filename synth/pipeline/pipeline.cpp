@@ -107,13 +107,8 @@ TemplateMotion motion_from_analysis(const MeshAnimation& anim, const Analysis& a
 
 void apply_synthesis_keys(const SynthesisDesc& desc, SynthesisOptions& options) {
     for (const OptionSpec<SynthesisDesc>& spec : synthesis_option_specs()) {
-        double value = 0;
-        bool plain = std::visit(
-            [&](auto field) {
-                if constexpr (std::is_same_v<decltype(field), std::monostate>) return false;
-                else return value = double(desc.*field), true;
-            },
-            spec.field);
+        const double value = option_value(spec, desc);
+        const bool plain = !std::holds_alternative<std::monostate>(spec.field);
         bool found = false;
         for_each_option(options, [&](const char*, const char* key, auto& v) {
             if (!plain || std::string_view(key) != spec.key) return;
@@ -139,7 +134,7 @@ void hash_scene(PreparedScene& scene) {
     layout.add(PIPELINE_VERSION).add_pod(d.seed).add(encode_options(so));
     layout.add_pod(d.synthesis.cost_window).add_pod(d.synthesis.blend_frames);
     for (const auto& td : d.templates) {
-        layout.add_pod(td.groups).add_pod(td.analysis_alpha.value_or(-1.0)).add_pod(td.kind).add_pod(td.group_rule);
+        layout.add_pod(td.analysis.groups).add_pod(td.analysis.alpha.value_or(-1.0)).add_pod(td.kind).add_pod(td.analysis.rule);
         for (const ForceKey& k : td.metadata_keys) layout.add_pod(k.frame).add_pod(k.arrow);
     }
     // The groups themselves: a plan made for other groups (another analysis version) is stale.
@@ -218,9 +213,9 @@ std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_
         if (d.synthesis.blend_frames > 0)
             ao.graph.blend_max_fraction = float(d.synthesis.blend_frames) / float(st.anim.num_frames);
         ao.kind = td.kind == TemplateKind::dynamic ? ObjectKind::dynamic : ObjectKind::stationary;
-        ao.segment.groups = td.groups;
-        if (td.analysis_alpha) ao.segment.alpha = float(*td.analysis_alpha);
-        ao.segment.rule = td.group_rule == 1 ? GroupRule::alpha : GroupRule::transitions;
+        ao.segment.groups = td.analysis.groups;
+        if (td.analysis.alpha) ao.segment.alpha = float(*td.analysis.alpha);
+        ao.segment.rule = td.analysis.rule == 1 ? GroupRule::alpha : GroupRule::transitions;
         for (const ForceKey& k : td.metadata_keys)
             ao.metadata_keys.push_back({k.frame, {float(k.arrow[0]), float(k.arrow[1]), float(k.arrow[2])}});
         std::filesystem::path cache;

@@ -8,13 +8,13 @@
 namespace synth {
 namespace {
 
-constexpr double INF = std::numeric_limits<double>::infinity();
 constexpr OptionRange between(double lo, double hi) { return {lo, hi, false, false}; }
 constexpr OptionRange open_closed(double lo, double hi) { return {lo, hi, true, false}; }
 constexpr OptionRange none() { return {}; }
 
 using S = SynthesisDesc;
 using R = RenderDesc;
+using A = AnalysisDesc;
 
 // Numbers as the reference tables write them: 100 000, 10⁶, −30, 0.15.
 std::string doc_number(double v) {
@@ -54,8 +54,8 @@ std::string markdown_rows(const std::vector<OptionSpec<Desc>>& specs) {
 }
 
 template <typename Desc>
-std::string text_rows(const char* section, const std::vector<OptionSpec<Desc>>& specs) {
-    std::string out = str_cat("[", section, "]\n");
+std::string text_rows(const char* header, const std::vector<OptionSpec<Desc>>& specs) {
+    std::string out = str_cat(header, "\n");
     for (const auto& s : specs) {
         std::string head = str_cat("  ", s.key, " (", option_type(s), ", default ", option_default(s));
         std::string range = option_range(s);
@@ -63,6 +63,9 @@ std::string text_rows(const char* section, const std::vector<OptionSpec<Desc>>& 
     }
     return out;
 }
+
+// A choice as the reference tables write it: `"alpha"`.
+std::string quoted(const std::string& choice) { return str_cat("`\"", choice, "\"`"); }
 
 }  // namespace
 
@@ -146,13 +149,32 @@ const std::vector<OptionSpec<RenderDesc>>& render_option_specs() {
     return specs;
 }
 
+// A [[template]]'s `analysis` table: how its motion is cut into vertex groups
+// (segment/segmentation.h SegmentOptions; pipeline.cpp hands them over).
+const std::vector<OptionSpec<AnalysisDesc>>& analysis_option_specs() {
+    static const std::vector<OptionSpec<A>> specs = {
+        {"groups", &A::groups, between(0, 256),
+         "number of vertex groups S; 0 = automatic; a count that cannot be met with every group at or above the "
+         "floor, 3 % of the vertices and at least 8, fails with an error saying how many can"},
+        {"rule", &A::rule, none(),
+         "how an automatic S is chosen: `\"transitions\"`, the largest S whose extra groups buy layer transitions at "
+         "bounded cost; `\"alpha\"`, the paper's αD rule",
+         nullptr, nullptr, nullptr, {"transitions", "alpha"}},
+        {"alpha", &A::alpha, open_closed(0, 1), "grouping threshold α of the `alpha` rule", nullptr,
+         "0.6 (the analysis default)"},
+    };
+    return specs;
+}
+
 template <typename Desc>
 std::string option_type(const OptionSpec<Desc>& spec) {
     if (spec.type_text) return spec.type_text;
+    if (!spec.choices.empty()) return "string";
     return std::visit(
         [](auto field) -> std::string {
             using F = decltype(field);
-            if constexpr (std::is_same_v<F, double Desc::*>) return "number";
+            if constexpr (std::is_same_v<F, double Desc::*> || std::is_same_v<F, std::optional<double> Desc::*>)
+                return "number";
             else if constexpr (std::is_same_v<F, bool Desc::*>) return "boolean";
             else if constexpr (std::is_same_v<F, std::monostate>) return "";
             else return "integer";
@@ -164,10 +186,12 @@ template <typename Desc>
 std::string option_default(const OptionSpec<Desc>& spec) {
     if (spec.default_text) return spec.default_text;
     static const Desc defaults{};
+    if (!spec.choices.empty()) return quoted(spec.choices.at(size_t(option_value(spec, defaults))));
     return std::visit(
         [](auto field) -> std::string {
             using F = decltype(field);
-            if constexpr (std::is_same_v<F, std::monostate>) return "";
+            if constexpr (std::is_same_v<F, std::monostate> || std::is_same_v<F, std::optional<double> Desc::*>)
+                return "";
             else if constexpr (std::is_same_v<F, bool Desc::*>) return defaults.*field ? "true" : "false";
             else return doc_number(double(defaults.*field));
         },
@@ -177,6 +201,11 @@ std::string option_default(const OptionSpec<Desc>& spec) {
 template <typename Desc>
 std::string option_range(const OptionSpec<Desc>& spec) {
     if (spec.range_text) return spec.range_text;
+    if (!spec.choices.empty()) {
+        std::string out;
+        for (const std::string& c : spec.choices) out += str_cat(out.empty() ? "" : " \\| ", quoted(c));
+        return out;
+    }
     const OptionRange& r = spec.range;
     bool lo = std::isfinite(r.lo), hi = std::isfinite(r.hi);
     if (lo && hi)
@@ -192,15 +221,20 @@ template std::string option_default(const OptionSpec<SynthesisDesc>&);
 template std::string option_default(const OptionSpec<RenderDesc>&);
 template std::string option_range(const OptionSpec<SynthesisDesc>&);
 template std::string option_range(const OptionSpec<RenderDesc>&);
+template std::string option_type(const OptionSpec<AnalysisDesc>&);
+template std::string option_default(const OptionSpec<AnalysisDesc>&);
+template std::string option_range(const OptionSpec<AnalysisDesc>&);
 
 std::string options_markdown(const std::string& section) {
     if (section == "synthesis") return markdown_rows(synthesis_option_specs());
     if (section == "render") return markdown_rows(render_option_specs());
-    fail(Exit::usage, FileLoc{}, "options: no generated table for [", section, "] (synthesis, render)");
+    if (section == "analysis") return markdown_rows(analysis_option_specs());
+    fail(Exit::usage, FileLoc{}, "options: no generated table for [", section, "] (synthesis, render, analysis)");
 }
 
 std::string options_text() {
-    return text_rows("synthesis", synthesis_option_specs()) + "\n" + text_rows("render", render_option_specs());
+    return text_rows("[synthesis]", synthesis_option_specs()) + "\n" + text_rows("[render]", render_option_specs()) +
+           "\n" + text_rows("[[template]] analysis = { ... }", analysis_option_specs());
 }
 
 }  // namespace synth

@@ -69,6 +69,13 @@ struct ForceKey {
     Vec3d arrow = {0, 0, 0};
 };
 
+/// A template's `analysis` table: overrides of its motion analysis (keys in scene/options.cpp).
+struct AnalysisDesc {
+    int groups = 0;               ///< vertex group count S (0 = automatic)
+    std::optional<double> alpha;  ///< grouping threshold α; empty = the analysis default
+    int rule = 0;                 ///< how an automatic S is chosen: 0 "transitions", 1 "alpha"
+};
+
 struct TemplateDesc {
     FileLoc loc;
     std::string name;
@@ -84,11 +91,7 @@ struct TemplateDesc {
     /// (source units per second) instead of the estimates (rootmotion/gait.h).
     std::optional<Vec3d> forward;
     std::optional<double> natural_speed;
-    /// Analysis overrides: vertex group count S (0 = automatic) and grouping threshold α.
-    int groups = 0;
-    std::optional<double> analysis_alpha;
-    /// How S is chosen when automatic: 0 "transitions" (default), 1 "alpha".
-    int group_rule = 0;
+    AnalysisDesc analysis;
     /// The source's per-frame arrow as keys (template-local; replaces a sidecar), or empty.
     std::vector<ForceKey> metadata_keys;
 };

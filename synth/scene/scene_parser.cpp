@@ -491,11 +491,17 @@ void read_specs(TableReader& t, const std::vector<OptionSpec<Desc>>& specs, Desc
         std::visit(
             [&](auto field) {
                 using F = decltype(field);
+                double v = 0;
                 if constexpr (std::is_same_v<F, double Desc::*>)
                     t.read_number(s.key, d.*field, lim);
-                else if constexpr (std::is_same_v<F, bool Desc::*>)
+                else if constexpr (std::is_same_v<F, std::optional<double> Desc::*>) {
+                    if (t.read_number(s.key, v, lim)) d.*field = v;
+                } else if constexpr (std::is_same_v<F, bool Desc::*>)
                     t.read_bool(s.key, d.*field);
-                else if constexpr (!std::is_same_v<F, std::monostate>)
+                else if constexpr (std::is_same_v<F, int Desc::*>) {
+                    if (s.choices.empty()) t.read_int(s.key, d.*field, lim);
+                    else t.read_choice(s.key, s.choices, d.*field);
+                } else if constexpr (!std::is_same_v<F, std::monostate>)
                     t.read_int(s.key, d.*field, lim);
             },
             s.field);
@@ -668,8 +674,7 @@ private:
     //                         transmission [0,1] (0), roughness [0,1] (0.5), texture = path }
     //   scale      [min,max] uniform scale of instances, > 0, default [1, 1]
     //   yaw_deg    [min,max] yaw of instances in degrees about +y, [-3600, 3600], default [0, 360]
-    //   analysis   table    { groups = integer [0, 256] (0 = automatic), alpha = (0, 1] grouping threshold,
-    //                         rule = "transitions" (default) | "alpha": how an automatic S is chosen }
+    //   analysis   table    { groups, rule, alpha }: scene/options.cpp describes them
     //   forward    [x,y,z]  dynamic: the source's forward axis (template-local, horizontal part used);
     //                       default: estimated from the stance feet (analyze --json "forward")
     //   natural_speed number dynamic: walking speed of the source as authored, source units per
@@ -722,11 +727,9 @@ private:
         }
         if (const toml::node* mk = t.get("metadata")) read_arrow_keys(t, "metadata", *mk, d.metadata_keys);
         if (auto a = t.get_table("analysis")) {
+            // Every key is described once, in scene/options.cpp.
             TableReader at(m_rep, *a, t.key_path("analysis"), t.key_path("analysis"));
-            at.read_int("groups", d.groups, between(0, 256));
-            double alpha = 0;
-            if (at.read_number("alpha", alpha, open_closed(0, 1))) d.analysis_alpha = alpha;
-            at.read_choice("rule", {"transitions", "alpha"}, d.group_rule);
+            read_specs(at, analysis_option_specs(), d.analysis);
             at.finish();
         }
         t.finish();

@@ -1,6 +1,7 @@
 // The one description of the scene file's option keys (scene/options.h): the
 // parser reads every key by it, every [synthesis] key reaches the encoded
 // options (or the analysis), and the reference tables are generated from it.
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -8,6 +9,7 @@
 #include "pipeline/pipeline.h"
 #include "scene/options.h"
 #include "scene/scene_parser.h"
+#include "segment/segmentation.h"
 #include "synthesis/plan.h"
 #include "test_util.h"
 
@@ -33,15 +35,6 @@ double other_value(const OptionSpec<Desc>& spec, double def) {
     return v;
 }
 
-template <typename Desc>
-double value_of(const OptionSpec<Desc>& spec, const Desc& d) {
-    return std::visit(
-        [&](auto field) -> double {
-            if constexpr (std::is_same_v<decltype(field), std::monostate>) return 0.0;
-            else return double(d.*field);
-        },
-        spec.field);
-}
 
 template <typename Desc>
 bool is_integer(const OptionSpec<Desc>& spec) {
@@ -52,17 +45,20 @@ bool is_integer(const OptionSpec<Desc>& spec) {
 template <typename Desc>
 void expect_every_key_parsed(const char* section, const std::vector<OptionSpec<Desc>>& specs,
                              const Desc& (*pick)(const SceneDesc&)) {
-    const Desc defaults{};
+    static const Desc defaults{};  // static: gcc 12 sees a value-initialised local as maybe uninitialised
     for (const auto& spec : specs) {
         if (std::holds_alternative<std::monostate>(spec.field)) continue;
-        double def = value_of(spec, defaults);
+        double def = option_value(spec, defaults);
         std::string text;
         double want = 0;
-        if (option_type(spec) == "boolean") {
+        if (!spec.choices.empty()) {
+            want = def == 0 ? 1 : 0;
+            text = str_cat("\"", spec.choices.at(size_t(want)), "\"");
+        } else if (option_type(spec) == "boolean") {
             want = def == 0 ? 1 : 0;
             text = want ? "true" : "false";
         } else {
-            want = other_value(spec, def);
+            want = other_value(spec, std::isnan(def) ? spec.range.hi : def);  // an empty optional: any value
             if (is_integer(spec)) want = std::floor(want);
             std::ostringstream s;
             s.precision(17);
@@ -76,7 +72,7 @@ void expect_every_key_parsed(const char* section, const std::vector<OptionSpec<D
                     " = ", text, "\n"),
             "snippet.toml", "/scenes");
         ASSERT_TRUE(r.ok()) << section << "." << spec.key << " = " << text;
-        EXPECT_EQ(value_of(spec, pick(r.scene)), want) << section << "." << spec.key;
+        EXPECT_EQ(option_value(spec, pick(r.scene)), want) << section << "." << spec.key;
         EXPECT_NE(want, def) << section << "." << spec.key;
     }
 }
@@ -88,6 +84,31 @@ TEST(SceneOptions, ParserReadsEveryDescribedKey) {
                                            [](const SceneDesc& s) -> const SynthesisDesc& { return s.synthesis; });
     expect_every_key_parsed<RenderDesc>("render", render_option_specs(),
                                         [](const SceneDesc& s) -> const RenderDesc& { return s.render; });
+    expect_every_key_parsed<AnalysisDesc>(
+        "template.analysis", analysis_option_specs(),
+        [](const SceneDesc& s) -> const AnalysisDesc& { return s.templates.at(0).analysis; });
+}
+
+TEST(SceneOptions, AnalysisKeysReachTheSegmentation) {
+    // The printed default of `alpha` is the segmentation's own, and a written
+    // key is what the analysis is run with (pipeline.cpp hands them over).
+    const auto& specs = analysis_option_specs();
+    auto alpha = std::find_if(specs.begin(), specs.end(), [](const auto& s) { return std::string(s.key) == "alpha"; });
+    ASSERT_NE(alpha, specs.end());
+    EXPECT_EQ(option_default(*alpha).rfind(str_cat(SegmentOptions{}.alpha), 0), 0u) << option_default(*alpha);
+    SceneParseResult r = parse_scene_string(
+        "version = 1\n[[template]]\nname = \"flag\"\nsource = \"sample:flag\"\n"
+        "analysis = { groups = 3, rule = \"alpha\", alpha = 0.8 }\n",
+        "snippet.toml", "/scenes");
+    ASSERT_TRUE(r.ok());
+    const AnalysisDesc& a = r.scene.templates.at(0).analysis;
+    EXPECT_EQ(a.groups, 3);
+    EXPECT_EQ(a.rule, 1);
+    EXPECT_EQ(a.alpha, 0.8);
+    SceneParseResult bad = parse_scene_string(
+        "version = 1\n[[template]]\nname = \"flag\"\nsource = \"sample:flag\"\nanalysis = { rule = \"alfa\" }\n",
+        "snippet.toml", "/scenes");
+    EXPECT_FALSE(bad.ok());
 }
 
 TEST(SceneOptions, EverySynthesisKeyReachesTheEncodedOptionsOrTheAnalysis) {
@@ -98,7 +119,10 @@ TEST(SceneOptions, EverySynthesisKeyReachesTheEncodedOptionsOrTheAnalysis) {
         SynthesisDesc d;
         std::visit(
             [&](auto field) {
-                if constexpr (!std::is_same_v<decltype(field), std::monostate>) {
+                using F = decltype(field);
+                if constexpr (std::is_same_v<F, std::optional<double> SynthesisDesc::*>) {
+                    d.*field = other_value(spec, spec.range.hi);
+                } else if constexpr (!std::is_same_v<F, std::monostate>) {
                     using T = std::decay_t<decltype(d.*field)>;
                     d.*field = T(other_value(spec, double(d.*field)));
                 }
@@ -141,7 +165,7 @@ TEST(SceneOptions, ReferenceTablesAreTheGeneratedOnes) {
     for (const char* doc : {"synth/scene/SCENE_FILE.md", "README.md"}) {
         const std::string text = read_text(root / doc);
         ASSERT_FALSE(text.empty()) << doc;
-        for (const char* section : {"synthesis", "render"})
+        for (const char* section : {"synthesis", "render", "analysis"})
             EXPECT_NE(text.find(options_markdown(section)), std::string::npos)
                 << doc << ": the [" << section << "] table differs from `backlot-synth options --markdown " << section
                 << "`; paste its output";

@@ -168,9 +168,9 @@ TEST(SceneParse, EveryKeyIsRead) {
     EXPECT_EQ(bamboo.scale.min, 0.8);
     EXPECT_EQ(bamboo.scale.max, 1.2);
     EXPECT_EQ(bamboo.yaw_deg.min, -45);
-    EXPECT_EQ(bamboo.groups, 3);
-    ASSERT_TRUE(bamboo.analysis_alpha.has_value());
-    EXPECT_EQ(*bamboo.analysis_alpha, 0.85);
+    EXPECT_EQ(bamboo.analysis.groups, 3);
+    ASSERT_TRUE(bamboo.analysis.alpha.has_value());
+    EXPECT_EQ(*bamboo.analysis.alpha, 0.85);
     ASSERT_EQ(bamboo.metadata_keys.size(), 2u);
     EXPECT_EQ(bamboo.metadata_keys[1].frame, 150);
     EXPECT_EQ(bamboo.metadata_keys[1].arrow, (Vec3d{0, 0, 0.9}));
