@@ -13,7 +13,7 @@ namespace synth {
 namespace {
 
 using Rgb = std::array<uint8_t, 3>;
-constexpr Rgb BLACK{0, 0, 0}, WHITE{255, 255, 255}, RED{220, 30, 30}, YELLOW{255, 215, 0}, GREY{110, 110, 110};
+constexpr Rgb BLACK{0, 0, 0}, RED{220, 30, 30}, YELLOW{255, 215, 0}, GREY{110, 110, 110};
 
 void put(RgbImage& img, int x, int y, Rgb c) {
     if (x < 0 || y < 0 || x >= img.width || y >= img.height) return;

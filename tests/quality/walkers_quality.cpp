@@ -135,9 +135,18 @@ int main(int argc, char** argv) {
                 double y = flyer ? 2.0 * B + 1.0 : 0.0;
                 std::string pts;
                 auto pt = [&](double x, double z) {
+                    // Appended piece by piece: gcc 12 warns (-Wrestrict, a false
+                    // positive) on "[" + std::string&&.
                     if (!pts.empty()) pts += ", ";
-                    pts += flyer ? "[" + fmt(x, 3) + ", " + fmt(y, 3) + ", " + fmt(z, 3) + "]"
-                                 : "[" + fmt(x, 3) + ", " + fmt(z, 3) + "]";
+                    pts += "[";
+                    pts += fmt(x, 3);
+                    if (flyer) {
+                        pts += ", ";
+                        pts += fmt(y, 3);
+                    }
+                    pts += ", ";
+                    pts += fmt(z, 3);
+                    pts += "]";
                 };
                 double speed = flyer ? 1.5 * B : v0 * (sh == "straight" ? 1.25 : sh == "curved" ? 0.8 : 1.0);
                 int count = 4;
