@@ -21,22 +21,13 @@ Material material_for(const synth::TemplateLook& t) {
     return m;
 }
 
-// The one builder both entry points share, so a render from OUT alone is the
-// render of the prepared scene.
-SceneForRender build(std::shared_ptr<const synth::RenderFiles> files, const std::filesystem::path& environment) {
-    SceneForRender out;
-    out.files = files;
-    out.plan = std::shared_ptr<const synth::Plan>(files, &files->plan);
-    out.templates =
-        std::make_shared<const std::vector<synth::EvaluatorTemplate>>(synth::evaluator_templates(files->bank));
-    out.evaluator = std::make_shared<const synth::PlanEvaluator>(*out.templates, *out.plan);
+using TemplateUvs = std::vector<std::shared_ptr<const std::vector<float>>>;
+
+// ---- materials: one per template, plus the ground; per template, the UVs its
+// texture needs (null: no texture)
+TemplateUvs add_materials(const std::shared_ptr<const synth::RenderFiles>& files, RenderScene& rs) {
     const synth::RenderSceneFile& d = files->scene;
     const synth::TemplateBank& bank = files->bank;
-    RenderScene& rs = out.scene;
-    rs.name = d.name;
-    rs.seed = d.seed;
-
-    // ---- materials: one per template, plus the ground
     // A texture (the scene's material.texture, else the image a glTF source
     // embeds) needs UVs from the source; its instances share one UV array.
     rs.materials.clear();
@@ -64,9 +55,14 @@ SceneForRender build(std::shared_ptr<const synth::RenderFiles> files, const std:
     rs.ground.enabled = d.render.ground != synth::GroundMode::hidden;
     rs.ground.shadow_catcher = d.render.ground == synth::GroundMode::shadow_catcher;
     rs.ground.material = int(rs.materials.size()) - 1;
+    return template_uvs;
+}
 
-    // ---- per template, its local animation as the plan's mixes index it, so
-    // the accel can share geometry between instances showing the same frames
+// ---- per template, its local animation as the plan's mixes index it, so
+// the accel can share geometry between instances showing the same frames
+std::vector<std::shared_ptr<const AnimatedTemplate>> animated_templates(
+    const std::shared_ptr<const synth::RenderFiles>& files) {
+    const synth::TemplateBank& bank = files->bank;
     std::vector<std::shared_ptr<const AnimatedTemplate>> animated(bank.templates.size());
     for (size_t ti = 0; ti < bank.templates.size(); ++ti) {
         const synth::BankTemplate& src = bank.templates[ti];
@@ -90,8 +86,16 @@ SceneForRender build(std::shared_ptr<const synth::RenderFiles> files, const std:
         }
         animated[ti] = std::move(at);
     }
+    return animated;
+}
 
-    // ---- one mesh per instance, evaluated from the plan
+// ---- one mesh per instance, evaluated from the plan
+void add_instance_meshes(SceneForRender& out, const std::shared_ptr<const synth::RenderFiles>& files,
+                         const std::vector<std::shared_ptr<const AnimatedTemplate>>& animated,
+                         const TemplateUvs& template_uvs) {
+    const synth::RenderSceneFile& d = files->scene;
+    const synth::TemplateBank& bank = files->bank;
+    RenderScene& rs = out.scene;
     for (size_t i = 0; i < d.instances.size(); ++i) {
         const int ti = d.instances[i].template_index;
         Mesh m;
@@ -130,8 +134,11 @@ SceneForRender build(std::shared_ptr<const synth::RenderFiles> files, const std:
         };
         rs.meshes.push_back(std::move(m));
     }
+}
 
-    // ---- camera keys from [camera]
+// ---- camera keys from [camera]
+CameraDesc camera_keys(const synth::RenderSceneFile& d) {
+    CameraDesc camera;
     CameraKey base;
     base.position = vec3(d.camera.position);
     base.look_at = vec3(d.camera.look_at);
@@ -140,7 +147,7 @@ SceneForRender build(std::shared_ptr<const synth::RenderFiles> files, const std:
     base.aperture_radius = float(d.camera.aperture * 0.5);
     base.focus_distance = float(d.camera.focus_distance);
     if (d.camera.keys.empty()) {
-        rs.camera.keys = {base};
+        camera.keys = {base};
     } else {
         for (const auto& k : d.camera.keys) {
             CameraKey ck = base;
@@ -148,14 +155,17 @@ SceneForRender build(std::shared_ptr<const synth::RenderFiles> files, const std:
             ck.position = vec3(k.position);
             ck.look_at = vec3(k.look_at);
             ck.fov_deg = float(k.fov_deg);
-            rs.camera.keys.push_back(ck);
+            camera.keys.push_back(ck);
         }
     }
     // The shutter is centred on the frame: [t - s/2, t + s/2].
-    rs.camera.shutter_open = float(-0.5 * d.render.shutter);
-    rs.camera.shutter_close = float(0.5 * d.render.shutter);
+    camera.shutter_open = float(-0.5 * d.render.shutter);
+    camera.shutter_close = float(0.5 * d.render.shutter);
+    return camera;
+}
 
-    // ---- sun and sky (or an environment map)
+// ---- sun and sky (or an environment map)
+void add_lights(const synth::RenderSceneFile& d, const std::filesystem::path& environment, RenderScene& rs) {
     rs.sun.enabled = d.render.sun.intensity > 0;
     rs.sun.direction = normalize(vec3(d.render.sun.direction));
     rs.sun.angular_diameter_deg = float(d.render.sun.angular_diameter_deg);
@@ -170,6 +180,25 @@ SceneForRender build(std::shared_ptr<const synth::RenderFiles> files, const std:
         rs.environment.kind = EnvironmentDesc::Kind::sky;
         rs.environment.sky_scale *= float(d.render.environment_intensity) * exposure;
     }
+}
+
+// The one builder both entry points share, so a render from OUT alone is the
+// render of the prepared scene.
+SceneForRender build(std::shared_ptr<const synth::RenderFiles> files, const std::filesystem::path& environment) {
+    SceneForRender out;
+    out.files = files;
+    out.plan = std::shared_ptr<const synth::Plan>(files, &files->plan);
+    out.templates =
+        std::make_shared<const std::vector<synth::EvaluatorTemplate>>(synth::evaluator_templates(files->bank));
+    out.evaluator = std::make_shared<const synth::PlanEvaluator>(*out.templates, *out.plan);
+    const synth::RenderSceneFile& d = files->scene;
+    RenderScene& rs = out.scene;
+    rs.name = d.name;
+    rs.seed = d.seed;
+    const TemplateUvs template_uvs = add_materials(files, rs);
+    add_instance_meshes(out, files, animated_templates(files), template_uvs);
+    rs.camera = camera_keys(d);
+    add_lights(d, environment, rs);
     rs.validate();
     return out;
 }

@@ -140,6 +140,63 @@ void swept_occluded(const RTCOccludedFunctionNArguments* args) {
 }
 }  // namespace
 
+void SceneAccel::add_object(AccelObject obj, std::unique_ptr<Storage> st, const float* static_pos, bool sweep) {
+    RTCDevice dev = m_device.handle();
+    const size_t n3 = size_t(obj.num_vertices) * 3;
+    st->open.assign(n3 + 1, 0.0f);
+    if (static_pos) std::copy(static_pos, static_pos + n3, st->open.begin());
+    if (obj.mesh && obj.mesh->smooth_normals) st->normals.assign(n3, 0.0f);
+    if (obj.moving) {
+        if (m_blurred) st->close.assign(n3 + 1, 0.0f);
+        if (m_options.motion_vectors) st->next.assign(n3 + 1, 0.0f);
+    }
+    st->time_steps = (obj.moving && m_blurred) ? 2 : 1;
+    size_t tri_count = size_t(obj.num_triangles);
+    if (sweep && st->time_steps == 2) {
+        st->swept = true;
+        st->tris = obj.triangles;
+        RTCGeometry g = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_USER);
+        rtcSetGeometryUserPrimitiveCount(g, static_cast<unsigned>(tri_count));
+        rtcSetGeometryUserData(g, st.get());
+        rtcSetGeometryBoundsFunction(g, swept_bounds, nullptr);
+        rtcSetGeometryIntersectFunction(g, swept_intersect);
+        rtcSetGeometryOccludedFunction(g, swept_occluded);
+        rtcSetGeometryBuildQuality(g, RTC_BUILD_QUALITY_REFIT);
+        rtcCommitGeometry(g);
+        unsigned id = rtcAttachGeometry(m_rtc, g);
+        BL_CHECK(id == m_objects.size());
+        st->geom = g;
+        obj.open = st->open.data();
+        obj.close = st->close.data();
+        obj.next = st->next.empty() ? obj.open : st->next.data();
+        obj.normals = st->normals.empty() ? nullptr : st->normals.data();
+        m_objects.push_back(obj);
+        m_storage.push_back(std::move(st));
+        return;
+    }
+    RTCGeometry g = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
+    rtcSetGeometryTimeStepCount(g, static_cast<unsigned>(st->time_steps));
+    rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, st->open.data(), 0,
+                               3 * sizeof(float), static_cast<size_t>(obj.num_vertices));
+    if (st->time_steps == 2)
+        rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 1, RTC_FORMAT_FLOAT3,
+                                   st->close.data(), 0, 3 * sizeof(float),
+                                   static_cast<size_t>(obj.num_vertices));
+    rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, obj.triangles, 0,
+                               3 * sizeof(int32_t), tri_count);
+    if (m_refit && obj.moving) rtcSetGeometryBuildQuality(g, RTC_BUILD_QUALITY_REFIT);
+    rtcCommitGeometry(g);
+    unsigned id = rtcAttachGeometry(m_rtc, g);
+    BL_CHECK(id == m_objects.size());
+    st->geom = g;
+    obj.open = st->open.data();
+    obj.close = st->close.empty() ? obj.open : st->close.data();
+    obj.next = st->next.empty() ? obj.open : st->next.data();
+    obj.normals = st->normals.empty() ? nullptr : st->normals.data();
+    m_objects.push_back(obj);
+    m_storage.push_back(std::move(st));
+}
+
 SceneAccel::SceneAccel(Device& device, const RenderScene& scene, const AccelOptions& options)
     : m_device(device), m_render_scene(scene), m_options(options) {
     scene.validate();
@@ -177,61 +234,6 @@ SceneAccel::SceneAccel(Device& device, const RenderScene& scene, const AccelOpti
     const bool sweep = m_refit && (options.preview || double(options.samples_per_frame) <=
                                                           options.sweep_samples_per_triangle * double(moving_triangles));
 
-    auto add = [&](AccelObject obj, std::unique_ptr<Storage> st, const float* static_pos) {
-        const size_t n3 = size_t(obj.num_vertices) * 3;
-        st->open.assign(n3 + 1, 0.0f);
-        if (static_pos) std::copy(static_pos, static_pos + n3, st->open.begin());
-        if (obj.mesh && obj.mesh->smooth_normals) st->normals.assign(n3, 0.0f);
-        if (obj.moving) {
-            if (m_blurred) st->close.assign(n3 + 1, 0.0f);
-            if (options.motion_vectors) st->next.assign(n3 + 1, 0.0f);
-        }
-        st->time_steps = (obj.moving && m_blurred) ? 2 : 1;
-        size_t tri_count = size_t(obj.num_triangles);
-        if (sweep && st->time_steps == 2) {
-            st->swept = true;
-            st->tris = obj.triangles;
-            RTCGeometry g = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_USER);
-            rtcSetGeometryUserPrimitiveCount(g, static_cast<unsigned>(tri_count));
-            rtcSetGeometryUserData(g, st.get());
-            rtcSetGeometryBoundsFunction(g, swept_bounds, nullptr);
-            rtcSetGeometryIntersectFunction(g, swept_intersect);
-            rtcSetGeometryOccludedFunction(g, swept_occluded);
-            rtcSetGeometryBuildQuality(g, RTC_BUILD_QUALITY_REFIT);
-            rtcCommitGeometry(g);
-            unsigned id = rtcAttachGeometry(m_rtc, g);
-            BL_CHECK(id == m_objects.size());
-            st->geom = g;
-            obj.open = st->open.data();
-            obj.close = st->close.data();
-            obj.next = st->next.empty() ? obj.open : st->next.data();
-            obj.normals = st->normals.empty() ? nullptr : st->normals.data();
-            m_objects.push_back(obj);
-            m_storage.push_back(std::move(st));
-            return;
-        }
-        RTCGeometry g = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
-        rtcSetGeometryTimeStepCount(g, static_cast<unsigned>(st->time_steps));
-        rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, st->open.data(), 0,
-                                   3 * sizeof(float), static_cast<size_t>(obj.num_vertices));
-        if (st->time_steps == 2)
-            rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 1, RTC_FORMAT_FLOAT3,
-                                       st->close.data(), 0, 3 * sizeof(float),
-                                       static_cast<size_t>(obj.num_vertices));
-        rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, obj.triangles, 0,
-                                   3 * sizeof(int32_t), tri_count);
-        if (m_refit && obj.moving) rtcSetGeometryBuildQuality(g, RTC_BUILD_QUALITY_REFIT);
-        rtcCommitGeometry(g);
-        unsigned id = rtcAttachGeometry(m_rtc, g);
-        BL_CHECK(id == m_objects.size());
-        st->geom = g;
-        obj.open = st->open.data();
-        obj.close = st->close.empty() ? obj.open : st->close.data();
-        obj.next = st->next.empty() ? obj.open : st->next.data();
-        obj.normals = st->normals.empty() ? nullptr : st->normals.data();
-        m_objects.push_back(obj);
-        m_storage.push_back(std::move(st));
-    };
 
     for (const Mesh& mesh : scene.meshes) {
         if (!flat(mesh)) continue;
@@ -245,7 +247,7 @@ SceneAccel::SceneAccel(Device& device, const RenderScene& scene, const AccelOpti
         obj.num_triangles = int(mesh.tris().size());
         obj.corner_uvs = mesh.corner_uvs ? mesh.corner_uvs->data() : nullptr;
         obj.moving = !mesh.is_static();
-        add(obj, std::make_unique<Storage>(), nullptr);
+        add_object(obj, std::make_unique<Storage>(), nullptr, sweep);
     }
     if (instancing) {
         std::vector<int> mesh_of_object;
@@ -266,7 +268,7 @@ SceneAccel::SceneAccel(Device& device, const RenderScene& scene, const AccelOpti
         obj.triangles = st->ground_tris.data();
         obj.num_triangles = 2;
         m_ground_id = static_cast<int>(m_objects.size());
-        add(obj, std::move(st), quad);
+        add_object(obj, std::move(st), quad, sweep);
     }
     device.check("building the Embree scene");
 }

@@ -109,6 +109,8 @@ public:
     struct Storage;  ///< per-geometry buffers (public for accel.cpp's Embree callbacks)
 
 private:
+    /// Attaches one flat geometry (swept: a user geometry over the shutter) and its buffers.
+    void add_object(AccelObject obj, std::unique_ptr<Storage> st, const float* static_pos, bool sweep);
     Device& m_device;
     const RenderScene& m_render_scene;
     AccelOptions m_options;

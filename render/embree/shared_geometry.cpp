@@ -53,6 +53,63 @@ int64_t default_geometry_cache_bytes() {
     return int64_t(pages) * page / 4;
 }
 
+namespace {
+
+// One part's local vertices and triangles, the triangles that decide its
+// vertex normals, its groups (a seam part: every group its vertices blend)
+// and whether any source frame moves it. local and tri_seen come back cleared.
+void fill_part(const AnimatedTemplate& t, const std::vector<int32_t>& inc_start, const std::vector<int32_t>& inc,
+               std::vector<int32_t>& local, std::vector<uint8_t>& tri_seen, TemplatePart& part) {
+    const auto& tris = t.triangles;
+    const size_t stride = size_t(t.num_vertices) * 3;
+    auto local_of = [&](int32_t v) {
+        if (local[size_t(v)] < 0) {
+            local[size_t(v)] = int32_t(part.vertices.size());
+            part.vertices.push_back(v);
+        }
+        return local[size_t(v)];
+    };
+    for (int32_t i : part.source_triangles) {
+        const Tri& tr = tris[size_t(i)];
+        part.triangles.push_back({local_of(tr[0]), local_of(tr[1]), local_of(tr[2])});
+    }
+    std::vector<int32_t> support;
+    const size_t own = part.vertices.size();
+    for (size_t k = 0; k < own; ++k) {
+        const int32_t v = part.vertices[k];
+        for (int32_t j = inc_start[size_t(v)]; j < inc_start[size_t(v) + 1]; ++j)
+            if (!tri_seen[size_t(inc[size_t(j)])]) {
+                tri_seen[size_t(inc[size_t(j)])] = 1;
+                support.push_back(inc[size_t(j)]);
+            }
+    }
+    std::sort(support.begin(), support.end());
+    for (int32_t i : support) {
+        tri_seen[size_t(i)] = 0;
+        const Tri& tr = tris[size_t(i)];
+        part.normal_triangles.push_back({local_of(tr[0]), local_of(tr[1]), local_of(tr[2])});
+    }
+    if (part.seam) {
+        for (int32_t v : part.vertices)
+            for (int32_t j = t.seam_offsets[size_t(v)]; j < t.seam_offsets[size_t(v) + 1]; ++j)
+                part.groups.push_back(t.seam_groups[size_t(j)]);
+        std::sort(part.groups.begin(), part.groups.end());
+        part.groups.erase(std::unique(part.groups.begin(), part.groups.end()), part.groups.end());
+    }
+    // A part no source frame moves (a flag's pole) needs one geometry for all.
+    part.still = true;
+    for (int f = 1; f < t.num_frames && part.still; ++f)
+        for (int32_t v : part.vertices)
+            if (std::memcmp(t.frames + size_t(f) * stride + size_t(v) * 3, t.frames + size_t(v) * 3,
+                            3 * sizeof(float)) != 0) {
+                part.still = false;
+                break;
+            }
+    for (int32_t v : part.vertices) local[size_t(v)] = -1;
+}
+
+}  // namespace
+
 std::vector<TemplatePart> split_template(const AnimatedTemplate& t) {
     const int N = t.num_vertices;
     const auto& tris = t.triangles;
@@ -125,53 +182,7 @@ std::vector<TemplatePart> split_template(const AnimatedTemplate& t) {
     }
     std::vector<int32_t> local(size_t(N), -1);
     std::vector<uint8_t> tri_seen(tris.size(), 0);
-    const size_t stride = size_t(N) * 3;
-    for (TemplatePart& part : parts) {
-        auto local_of = [&](int32_t v) {
-            if (local[size_t(v)] < 0) {
-                local[size_t(v)] = int32_t(part.vertices.size());
-                part.vertices.push_back(v);
-            }
-            return local[size_t(v)];
-        };
-        for (int32_t i : part.source_triangles) {
-            const Tri& tr = tris[size_t(i)];
-            part.triangles.push_back({local_of(tr[0]), local_of(tr[1]), local_of(tr[2])});
-        }
-        std::vector<int32_t> support;
-        const size_t own = part.vertices.size();
-        for (size_t k = 0; k < own; ++k) {
-            const int32_t v = part.vertices[k];
-            for (int32_t j = inc_start[size_t(v)]; j < inc_start[size_t(v) + 1]; ++j)
-                if (!tri_seen[size_t(inc[size_t(j)])]) {
-                    tri_seen[size_t(inc[size_t(j)])] = 1;
-                    support.push_back(inc[size_t(j)]);
-                }
-        }
-        std::sort(support.begin(), support.end());
-        for (int32_t i : support) {
-            tri_seen[size_t(i)] = 0;
-            const Tri& tr = tris[size_t(i)];
-            part.normal_triangles.push_back({local_of(tr[0]), local_of(tr[1]), local_of(tr[2])});
-        }
-        if (part.seam) {
-            for (int32_t v : part.vertices)
-                for (int32_t j = t.seam_offsets[size_t(v)]; j < t.seam_offsets[size_t(v) + 1]; ++j)
-                    part.groups.push_back(t.seam_groups[size_t(j)]);
-            std::sort(part.groups.begin(), part.groups.end());
-            part.groups.erase(std::unique(part.groups.begin(), part.groups.end()), part.groups.end());
-        }
-        // A part no source frame moves (a flag's pole) needs one geometry for all.
-        part.still = true;
-        for (int f = 1; f < t.num_frames && part.still; ++f)
-            for (int32_t v : part.vertices)
-                if (std::memcmp(t.frames + size_t(f) * stride + size_t(v) * 3, t.frames + size_t(v) * 3,
-                                3 * sizeof(float)) != 0) {
-                    part.still = false;
-                    break;
-                }
-        for (int32_t v : part.vertices) local[size_t(v)] = -1;
-    }
+    for (TemplatePart& part : parts) fill_part(t, inc_start, inc, local, tri_seen, part);
     return parts;
 }
 
@@ -431,82 +442,97 @@ SharedGeometry::~SharedGeometry() {
     for (RTCGeometry g : m_instances) rtcReleaseGeometry(g);
 }
 
-void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObject>& objects) {
-    ++m_serial;
-    const size_t n_refs = m_refs.size();
+struct SharedGeometry::Update {
+    double t_open, t_close;
+    bool blur;
+    std::vector<size_t> mix_base;  ///< per instanced mesh: its first group mix (n_meshes + 1)
+    std::vector<GroupMix> mix_open, mix_close, mix_next;
+    std::vector<std::array<float, 12>> xf_open, xf_close, xf_next;
+    std::vector<uint8_t> moving;
+    std::vector<int> level;  ///< per instanced mesh: its level of detail
+    std::vector<std::string> keys, next_keys;
+    std::vector<Entry*> entry, next_entry, to_build;
+    int playback_frames = 1;
+};
+
+namespace {
+
+std::vector<GroupMix> part_mixes(const std::vector<GroupMix>& all, size_t first, const TemplatePart& part) {
+    std::vector<GroupMix> out;
+    for (int32_t g : part.groups) out.push_back(all[first + size_t(g)]);
+    return out;
+}
+
+}  // namespace
+
+// ---- per instance: mixes and transforms at open, close and one frame on
+void SharedGeometry::instance_states(Update& u) const {
     const size_t n_meshes = m_meshes.size();
-    const bool blur = m_blurred;
-    // Phase times for -v (where a frame's update goes).
-    auto phase_start = std::chrono::steady_clock::now();
-    std::string phases;
-    auto phase = [&](const char* name) {
-        const auto now = std::chrono::steady_clock::now();
-        phases += synth::str_cat(name, " ", std::chrono::duration<double, std::milli>(now - phase_start).count(), " ms, ");
-        phase_start = now;
-    };
-    // ---- per instance: mixes and transforms at open, close and one frame on
-    std::vector<size_t> mix_base(n_meshes + 1, 0);
+    u.mix_base.assign(n_meshes + 1, 0);
     for (size_t i = 0; i < n_meshes; ++i)
-        mix_base[i + 1] = mix_base[i] + size_t(m_templates[size_t(m_mesh_template[i])]->tmpl->num_groups);
-    std::vector<GroupMix> mix_open(mix_base[n_meshes]), mix_close, mix_next;
-    if (blur) mix_close.resize(mix_base[n_meshes]);
-    if (m_motion_vectors) mix_next.resize(mix_base[n_meshes]);
-    std::vector<std::array<float, 12>> xf_close(blur ? n_meshes : 0);
-    std::vector<std::array<float, 12>> xf_open(n_meshes), xf_next(n_meshes);
-    std::vector<uint8_t> moving(n_meshes, 0);
+        u.mix_base[i + 1] = u.mix_base[i] + size_t(m_templates[size_t(m_mesh_template[i])]->tmpl->num_groups);
+    u.mix_open.resize(u.mix_base[n_meshes]);
+    if (u.blur) u.mix_close.resize(u.mix_base[n_meshes]);
+    if (m_motion_vectors) u.mix_next.resize(u.mix_base[n_meshes]);
+    u.xf_close.resize(u.blur ? n_meshes : 0);
+    u.xf_open.resize(n_meshes), u.xf_next.resize(n_meshes);
+    u.moving.assign(n_meshes, 0);
     synth::parallel_for(0, int64_t(n_meshes), 64, [&](int64_t b, int64_t e) {
         for (int64_t i = b; i < e; ++i) {
             const Mesh& mesh = m_scene.meshes[size_t(m_meshes[size_t(i)])];
-            mesh.state(t_open, &mix_open[mix_base[size_t(i)]], xf_open[size_t(i)].data());
-            if (blur) mesh.state(t_close, &mix_close[mix_base[size_t(i)]], xf_close[size_t(i)].data());
-            moving[size_t(i)] = !mesh.is_static();
-            if (m_motion_vectors && moving[size_t(i)])
-                mesh.state(t_open + 1.0, &mix_next[mix_base[size_t(i)]], xf_next[size_t(i)].data());
+            mesh.state(u.t_open, &u.mix_open[u.mix_base[size_t(i)]], u.xf_open[size_t(i)].data());
+            if (u.blur) mesh.state(u.t_close, &u.mix_close[u.mix_base[size_t(i)]], u.xf_close[size_t(i)].data());
+            u.moving[size_t(i)] = !mesh.is_static();
+            if (m_motion_vectors && u.moving[size_t(i)])
+                mesh.state(u.t_open + 1.0, &u.mix_next[u.mix_base[size_t(i)]], u.xf_next[size_t(i)].data());
             else
-                xf_next[size_t(i)] = xf_open[size_t(i)];
+                u.xf_next[size_t(i)] = u.xf_open[size_t(i)];
         }
     });
-    phase("states");
-    // ---- per instance: its level of detail for this shutter (the finer of open and close)
-    std::vector<int> level(n_meshes, 0);
-    if (m_lod.enabled) {
-        const CameraState cam_open = evaluate_camera(m_scene.camera, t_open);
-        const CameraState cam_close = blur ? evaluate_camera(m_scene.camera, t_close) : cam_open;
-        synth::parallel_for(0, int64_t(n_meshes), 256, [&](int64_t b, int64_t e) {
-            for (int64_t i = b; i < e; ++i) {
-                const TemplateInfo& info = *m_templates[size_t(m_mesh_template[size_t(i)])];
-                if (info.errors.empty()) continue;
-                auto at = [&](const std::array<float, 12>& xf, const CameraState& cam) {
-                    const float s = max_stretch(xf.data());
-                    const Vec3 c{xf[0] * info.center[0] + xf[1] * info.center[1] + xf[2] * info.center[2] + xf[3],
-                                 xf[4] * info.center[0] + xf[5] * info.center[1] + xf[6] * info.center[2] + xf[7],
-                                 xf[8] * info.center[0] + xf[9] * info.center[1] + xf[10] * info.center[2] + xf[11]};
-                    return choose_level(info.errors, s, cam, m_lod.width, m_lod.height, c, info.radius * s,
-                                        m_lod.max_pixels);
-                };
-                int l = at(xf_open[size_t(i)], cam_open);
-                if (blur && l > 0) l = std::min(l, at(xf_close[size_t(i)], cam_close));
-                level[size_t(i)] = l;
-            }
-        });
-    }
-    auto level_info = [&](size_t local_mesh) -> TemplateInfo& {
-        return m_templates[size_t(m_mesh_template[local_mesh])]->at(level[local_mesh]);
-    };
-    phase("levels");
-    // ---- keys, one per reference (and one for its motion-vector positions)
-    auto part_mixes = [&](const std::vector<GroupMix>& all, size_t mesh, const TemplatePart& part) {
-        std::vector<GroupMix> out;
-        for (int32_t g : part.groups) out.push_back(all[mix_base[mesh] + size_t(g)]);
-        return out;
-    };
-    std::vector<std::string> keys(n_refs), next_keys(m_motion_vectors ? n_refs : 0);
+}
+
+// ---- per instance: its level of detail for this shutter (the finer of open and close)
+void SharedGeometry::choose_levels(Update& u) const {
+    const size_t n_meshes = m_meshes.size();
+    u.level.assign(n_meshes, 0);
+    if (!m_lod.enabled) return;
+    const CameraState cam_open = evaluate_camera(m_scene.camera, u.t_open);
+    const CameraState cam_close = u.blur ? evaluate_camera(m_scene.camera, u.t_close) : cam_open;
+    synth::parallel_for(0, int64_t(n_meshes), 256, [&](int64_t b, int64_t e) {
+        for (int64_t i = b; i < e; ++i) {
+            const TemplateInfo& info = *m_templates[size_t(m_mesh_template[size_t(i)])];
+            if (info.errors.empty()) continue;
+            auto at = [&](const std::array<float, 12>& xf, const CameraState& cam) {
+                const float s = max_stretch(xf.data());
+                const Vec3 c{xf[0] * info.center[0] + xf[1] * info.center[1] + xf[2] * info.center[2] + xf[3],
+                             xf[4] * info.center[0] + xf[5] * info.center[1] + xf[6] * info.center[2] + xf[7],
+                             xf[8] * info.center[0] + xf[9] * info.center[1] + xf[10] * info.center[2] + xf[11]};
+                return choose_level(info.errors, s, cam, m_lod.width, m_lod.height, c, info.radius * s,
+                                    m_lod.max_pixels);
+            };
+            int l = at(u.xf_open[size_t(i)], cam_open);
+            if (u.blur && l > 0) l = std::min(l, at(u.xf_close[size_t(i)], cam_close));
+            u.level[size_t(i)] = l;
+        }
+    });
+}
+
+SharedGeometry::TemplateInfo& SharedGeometry::level_info(const Update& u, size_t local_mesh) const {
+    return m_templates[size_t(m_mesh_template[local_mesh])]->at(u.level[local_mesh]);
+}
+
+// ---- keys, one per reference (and one for its motion-vector positions)
+void SharedGeometry::make_keys(Update& u) const {
+    const size_t n_refs = m_refs.size();
+    u.keys.assign(n_refs, {});
+    u.next_keys.assign(m_motion_vectors ? n_refs : 0, {});
     synth::parallel_for(0, int64_t(n_refs), 256, [&](int64_t b, int64_t e) {
         for (int64_t r = b; r < e; ++r) {
             const Ref& ref = m_refs[size_t(r)];
-            const TemplateInfo& info = level_info(size_t(ref.local_mesh));
+            const TemplateInfo& info = level_info(u, size_t(ref.local_mesh));
             if (size_t(ref.part) >= info.parts.size()) continue;  // no such part at this level
             const TemplatePart& part = info.parts[size_t(ref.part)];
+            const size_t first = u.mix_base[size_t(ref.local_mesh)];
             std::string key;
             key.append(reinterpret_cast<const char*>(&info.template_index), sizeof(int));
             key.append(reinterpret_cast<const char*>(&info.level), sizeof(int));
@@ -514,160 +540,149 @@ void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObje
             std::string next = key;
             key.push_back('S');
             if (!part.still) {
-                for (int32_t g : part.groups) append_mix(key, mix_open[mix_base[size_t(ref.local_mesh)] + size_t(g)]);
-                if (blur) {
+                for (int32_t g : part.groups) append_mix(key, u.mix_open[first + size_t(g)]);
+                if (u.blur) {
                     key.push_back('|');
-                    for (int32_t g : part.groups)
-                        append_mix(key, mix_close[mix_base[size_t(ref.local_mesh)] + size_t(g)]);
+                    for (int32_t g : part.groups) append_mix(key, u.mix_close[first + size_t(g)]);
                 }
             }
-            keys[size_t(r)] = std::move(key);
+            u.keys[size_t(r)] = std::move(key);
             if (m_motion_vectors) {
                 next.push_back('P');
-                const std::vector<GroupMix>& src = moving[size_t(ref.local_mesh)] ? mix_next : mix_open;
+                const std::vector<GroupMix>& src = u.moving[size_t(ref.local_mesh)] ? u.mix_next : u.mix_open;
                 if (!part.still)
-                    for (int32_t g : part.groups) append_mix(next, src[mix_base[size_t(ref.local_mesh)] + size_t(g)]);
-                next_keys[size_t(r)] = std::move(next);
+                    for (int32_t g : part.groups) append_mix(next, src[first + size_t(g)]);
+                u.next_keys[size_t(r)] = std::move(next);
             }
         }
     });
-    phase("keys");
-    // ---- look up; what is missing is built below
-    std::vector<Entry*> entry(n_refs, nullptr), next_entry(n_refs, nullptr), to_build;
-    // Frames plain playback mixes at shutter open: one at a whole frame, two between.
-    const int playback_frames = t_open == std::floor(t_open) ? 1 : 2;
-    m_stats = SharingStats{};
-    auto lookup = [&](const std::string& key, size_t r, bool positions_only, const std::vector<GroupMix>* open_src,
-                      const std::vector<GroupMix>* close_src) {
-        auto it = m_cache.find(key);
-        if (it == m_cache.end()) {
-            const Ref& ref = m_refs[r];
-            auto e = std::make_unique<Entry>();
-            e->info = &level_info(size_t(ref.local_mesh));
-            e->part = ref.part;
-            e->positions_only = positions_only;
-            const TemplatePart& part = e->info->parts[size_t(ref.part)];
-            if (!part.still) {
-                e->mix_open = part_mixes(*open_src, size_t(ref.local_mesh), part);
-                if (close_src) e->mix_close = part_mixes(*close_src, size_t(ref.local_mesh), part);
-                for (const GroupMix& m : e->mix_open) e->blend = e->blend || m.n > playback_frames;
-            }
-            to_build.push_back(e.get());
-            it = m_cache.emplace(key, std::move(e)).first;
+}
+
+// ---- look up one key; what is missing joins u.to_build
+SharedGeometry::Entry* SharedGeometry::look_up(Update& u, const std::string& key, size_t r, bool positions_only,
+                                               const std::vector<GroupMix>* open_src,
+                                               const std::vector<GroupMix>* close_src) {
+    auto it = m_cache.find(key);
+    if (it == m_cache.end()) {
+        const Ref& ref = m_refs[r];
+        auto e = std::make_unique<Entry>();
+        e->info = &level_info(u, size_t(ref.local_mesh));
+        e->part = ref.part;
+        e->positions_only = positions_only;
+        const TemplatePart& part = e->info->parts[size_t(ref.part)];
+        if (!part.still) {
+            const size_t first = u.mix_base[size_t(ref.local_mesh)];
+            e->mix_open = part_mixes(*open_src, first, part);
+            if (close_src) e->mix_close = part_mixes(*close_src, first, part);
+            for (const GroupMix& m : e->mix_open) e->blend = e->blend || m.n > u.playback_frames;
         }
-        Entry* e = it->second.get();
-        if (e->last_used != m_serial) e->users = 0;
-        e->last_used = m_serial;
-        ++e->users;
-        return e;
-    };
-    for (size_t r = 0; r < n_refs; ++r) {
-        if (keys[r].empty()) continue;
-        entry[r] = lookup(keys[r], r, false, &mix_open, blur ? &mix_close : nullptr);
-        if (m_motion_vectors)
-            next_entry[r] = lookup(next_keys[r], r, true,
-                                   moving[size_t(m_refs[r].local_mesh)] ? &mix_next : &mix_open, nullptr);
+        u.to_build.push_back(e.get());
+        it = m_cache.emplace(key, std::move(e)).first;
     }
-    m_stats.built = int64_t(to_build.size());
-    phase("lookup");
-    // ---- build (parallel: positions, normals, bottom-level BVH)
+    Entry* e = it->second.get();
+    if (e->last_used != m_serial) e->users = 0;
+    e->last_used = m_serial;
+    ++e->users;
+    return e;
+}
+
+// ---- build one entry: positions, normals, bottom-level BVH
+void SharedGeometry::build_entry(Entry& en) const {
     RTCDevice dev = m_device.handle();
-    synth::parallel_for(0, int64_t(to_build.size()), 1, [&](int64_t b, int64_t e) {
-        for (int64_t k = b; k < e; ++k) {
-            Entry& en = *to_build[size_t(k)];
-            const AnimatedTemplate& t = *en.info->tmpl;
-            const TemplatePart& part = en.info->parts[size_t(en.part)];
-            const size_t n3 = part.vertices.size() * 3;
-            auto fill = [&](std::vector<float>& buf, const std::vector<GroupMix>& mixes) {
-                buf.assign(n3 + 1, 0.0f);
-                if (part.still) {
-                    for (size_t i = 0; i < part.vertices.size(); ++i)
-                        std::memcpy(&buf[i * 3], t.frames + size_t(part.vertices[i]) * 3, 3 * sizeof(float));
-                } else {
-                    evaluate_part(t, part, mixes.data(), buf.data());
-                }
-                for (size_t i = 0; i < n3 && !en.bad; ++i)
-                    if (!(std::abs(buf[i]) <= MAX_COORD)) en.bad = int64_t(i) + 1;
-            };
-            fill(en.open, en.mix_open);
-            bool two = false;
-            if (!en.positions_only && !part.still && !en.mix_close.empty()) {
-                for (size_t g = 0; g < en.mix_open.size(); ++g) two = two || !same_mix(en.mix_open[g], en.mix_close[g]);
-                if (two) fill(en.close, en.mix_close);
-            }
-            en.mix_open.clear(), en.mix_close.clear();
-            en.mix_open.shrink_to_fit(), en.mix_close.shrink_to_fit();
-            en.bytes = int64_t((en.open.size() + en.close.size()) * sizeof(float)) + 256;
-            if (en.positions_only || en.bad) continue;
-            en.normals.assign(n3, 0.0f);
-            area_weighted_normals(part.normal_triangles.data(), part.normal_triangles.size(), en.open.data(),
-                                  part.vertices.size(), en.normals.data());
-            en.time_steps = two ? 2 : 1;
-            en.scene = rtcNewScene(dev);
-            // A function of the key alone, so hits never depend on the frames rendered before.
-            rtcSetSceneBuildQuality(en.scene, en.blend ? RTC_BUILD_QUALITY_LOW : RTC_BUILD_QUALITY_MEDIUM);
-            RTCGeometry g = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
-            rtcSetGeometryTimeStepCount(g, unsigned(en.time_steps));
-            rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, en.open.data(), 0,
-                                       3 * sizeof(float), part.vertices.size());
-            if (two)
-                rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 1, RTC_FORMAT_FLOAT3, en.close.data(), 0,
-                                           3 * sizeof(float), part.vertices.size());
-            rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                       const_cast<Tri*>(part.triangles.data()), 0, 3 * sizeof(int32_t),
-                                       part.triangles.size());
-            rtcCommitGeometry(g);
-            rtcAttachGeometry(en.scene, g);
-            rtcReleaseGeometry(g);
-            rtcCommitScene(en.scene);
-            // Embree reports no per-scene size: about 64 bytes of BVH per triangle and time step.
-            en.bytes += int64_t(en.normals.size() * sizeof(float)) +
-                        int64_t(part.triangles.size()) * 64 * en.time_steps;
+    const AnimatedTemplate& t = *en.info->tmpl;
+    const TemplatePart& part = en.info->parts[size_t(en.part)];
+    const size_t n3 = part.vertices.size() * 3;
+    auto fill = [&](std::vector<float>& buf, const std::vector<GroupMix>& mixes) {
+        buf.assign(n3 + 1, 0.0f);
+        if (part.still) {
+            for (size_t i = 0; i < part.vertices.size(); ++i)
+                std::memcpy(&buf[i * 3], t.frames + size_t(part.vertices[i]) * 3, 3 * sizeof(float));
+        } else {
+            evaluate_part(t, part, mixes.data(), buf.data());
         }
-    });
-    m_device.check("building shared geometry");
-    for (Entry* e : to_build) m_bytes += e->bytes;
-    // Report the lowest-numbered mesh showing bad positions (thread-independent).
+        for (size_t i = 0; i < n3 && !en.bad; ++i)
+            if (!(std::abs(buf[i]) <= MAX_COORD)) en.bad = int64_t(i) + 1;
+    };
+    fill(en.open, en.mix_open);
+    bool two = false;
+    if (!en.positions_only && !part.still && !en.mix_close.empty()) {
+        for (size_t g = 0; g < en.mix_open.size(); ++g) two = two || !same_mix(en.mix_open[g], en.mix_close[g]);
+        if (two) fill(en.close, en.mix_close);
+    }
+    en.mix_open.clear(), en.mix_close.clear();
+    en.mix_open.shrink_to_fit(), en.mix_close.shrink_to_fit();
+    en.bytes = int64_t((en.open.size() + en.close.size()) * sizeof(float)) + 256;
+    if (en.positions_only || en.bad) return;
+    en.normals.assign(n3, 0.0f);
+    area_weighted_normals(part.normal_triangles.data(), part.normal_triangles.size(), en.open.data(),
+                          part.vertices.size(), en.normals.data());
+    en.time_steps = two ? 2 : 1;
+    en.scene = rtcNewScene(dev);
+    // A function of the key alone, so hits never depend on the frames rendered before.
+    rtcSetSceneBuildQuality(en.scene, en.blend ? RTC_BUILD_QUALITY_LOW : RTC_BUILD_QUALITY_MEDIUM);
+    RTCGeometry g = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
+    rtcSetGeometryTimeStepCount(g, unsigned(en.time_steps));
+    rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, en.open.data(), 0,
+                               3 * sizeof(float), part.vertices.size());
+    if (two)
+        rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 1, RTC_FORMAT_FLOAT3, en.close.data(), 0,
+                                   3 * sizeof(float), part.vertices.size());
+    rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                               const_cast<Tri*>(part.triangles.data()), 0, 3 * sizeof(int32_t),
+                               part.triangles.size());
+    rtcCommitGeometry(g);
+    rtcAttachGeometry(en.scene, g);
+    rtcReleaseGeometry(g);
+    rtcCommitScene(en.scene);
+    // Embree reports no per-scene size: about 64 bytes of BVH per triangle and time step.
+    en.bytes += int64_t(en.normals.size() * sizeof(float)) + int64_t(part.triangles.size()) * 64 * en.time_steps;
+}
+
+// Reports the lowest-numbered mesh showing bad positions (thread-independent),
+// then any non-finite or huge placement.
+void SharedGeometry::check_built(const Update& u) {
+    const size_t n_refs = m_refs.size(), n_meshes = m_meshes.size();
     for (size_t r = 0; r < n_refs; ++r)
-        for (Entry* e : {entry[r], next_entry[r]})
+        for (Entry* e : {u.entry[r], u.next_entry[r]})
             if (e && e->bad) {
                 const Mesh& mesh = m_scene.meshes[size_t(m_refs[r].mesh)];
                 const TemplatePart& part = e->info->parts[size_t(e->part)];
                 const int64_t k = e->bad - 1;
                 const int32_t vertex = part.vertices[size_t(k / 3)];
                 // Nothing unbuilt may stay in the cache for a later frame.
-                for (Entry* b : to_build) m_bytes -= b->bytes;
+                for (Entry* b : u.to_build) m_bytes -= b->bytes;
                 for (auto it = m_cache.begin(); it != m_cache.end();)
-                    it = std::find(to_build.begin(), to_build.end(), it->second.get()) != to_build.end()
+                    it = std::find(u.to_build.begin(), u.to_build.end(), it->second.get()) != u.to_build.end()
                              ? m_cache.erase(it)
                              : std::next(it);
                 synth::fail(synth::Exit::data, synth::FileLoc{m_scene.name}, "mesh '", mesh.name, "': vertex ",
                             vertex, " has a non-finite or huge ", "xyz"[k % 3],
-                            " coordinate near frame ", t_open);
+                            " coordinate near frame ", u.t_open);
             }
     for (size_t i = 0; i < n_meshes; ++i)
-        for (const auto* xf : {&xf_open[i], &xf_next[i], blur ? &xf_close[i] : &xf_open[i]})
+        for (const auto* xf : {&u.xf_open[i], &u.xf_next[i], u.blur ? &u.xf_close[i] : &u.xf_open[i]})
             for (float x : *xf)
                 if (!(std::abs(x) <= MAX_COORD))
                     synth::fail(synth::Exit::data, synth::FileLoc{m_scene.name}, "mesh '",
                                 m_scene.meshes[size_t(m_meshes[i])].name, "': non-finite or huge placement near frame ",
-                                t_open);
+                                u.t_open);
+}
 
-    phase("build");
-    // ---- the instances: geometry, transforms at open (and close)
-    for (size_t r = 0; r < n_refs; ++r) {
+// ---- the instances: geometry, transforms at open (and close)
+void SharedGeometry::set_instances(const Update& u, std::vector<AccelObject>& objects) {
+    for (size_t r = 0; r < m_refs.size(); ++r) {
         const Ref& ref = m_refs[r];
         const size_t mi = size_t(ref.local_mesh);
         RTCGeometry g = m_instances[r];
         AccelObject& obj = objects[m_first_object + r];
-        if (!entry[r]) {  // a part slot this instance's level does not have
+        if (!u.entry[r]) {  // a part slot this instance's level does not have
             if (m_enabled[r]) rtcDisableGeometry(g);
             m_enabled[r] = 0;
             obj.num_triangles = 0;
             continue;
         }
-        Entry& en = *entry[r];
-        TemplateInfo& info = level_info(mi);
+        Entry& en = *u.entry[r];
+        TemplateInfo& info = level_info(u, mi);
         const TemplatePart& part = info.parts[size_t(ref.part)];
         obj.num_vertices = int(part.vertices.size());
         obj.triangles = part.triangles.data();
@@ -675,33 +690,34 @@ void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObje
         const std::vector<float>* uv = info.part_uvs(info.uv_source(*obj.mesh), size_t(ref.part));
         obj.corner_uvs = uv ? uv->data() : nullptr;
         rtcSetGeometryInstancedScene(g, en.scene);
-        const bool moves = blur && std::memcmp(xf_open[mi].data(), xf_close[mi].data(), sizeof(float) * 12) != 0;
+        const bool moves = u.blur && std::memcmp(u.xf_open[mi].data(), u.xf_close[mi].data(), sizeof(float) * 12) != 0;
         rtcSetGeometryTimeStepCount(g, moves ? 2u : 1u);
-        rtcSetGeometryTransform(g, 0, RTC_FORMAT_FLOAT3X4_ROW_MAJOR, xf_open[mi].data());
-        if (moves) rtcSetGeometryTransform(g, 1, RTC_FORMAT_FLOAT3X4_ROW_MAJOR, xf_close[mi].data());
+        rtcSetGeometryTransform(g, 0, RTC_FORMAT_FLOAT3X4_ROW_MAJOR, u.xf_open[mi].data());
+        if (moves) rtcSetGeometryTransform(g, 1, RTC_FORMAT_FLOAT3X4_ROW_MAJOR, u.xf_close[mi].data());
         rtcCommitGeometry(g);
         if (!m_enabled[r]) rtcEnableGeometry(g);
         m_enabled[r] = 1;
-        m_xform[r] = xf_open[mi];
-        m_xform_next[r] = xf_next[mi];
+        m_xform[r] = u.xf_open[mi];
+        m_xform_next[r] = u.xf_next[mi];
         obj.open = en.open.data();
         obj.close = en.close.empty() ? obj.open : en.close.data();
-        obj.next = next_entry[r] ? next_entry[r]->open.data() : obj.open;
+        obj.next = u.next_entry[r] ? u.next_entry[r]->open.data() : obj.open;
         obj.normals = obj.mesh && obj.mesh->smooth_normals ? en.normals.data() : nullptr;
         obj.xform = m_xform[r].data();
         obj.xform_next = m_xform_next[r].data();
     }
-    m_device.check("updating the instances");
-    phase("check");
-    // ---- statistics, then evict the least recently used beyond the budget
-    for (size_t i = 0; i < n_meshes; ++i) {
-        if (level[i] > 0) m_stats.coarse++;
+}
+
+// ---- statistics, then evict the least recently used beyond the budget
+void SharedGeometry::count_and_evict(const Update& u) {
+    for (size_t i = 0; i < m_meshes.size(); ++i) {
+        if (u.level[i] > 0) m_stats.coarse++;
         for (const TemplatePart& p : m_templates[size_t(m_mesh_template[i])]->parts)
             m_stats.triangles_full += int64_t(p.triangles.size());
     }
-    for (size_t r = 0; r < n_refs; ++r) {
-        if (!entry[r]) continue;
-        const Entry& en = *entry[r];
+    for (size_t r = 0; r < m_refs.size(); ++r) {
+        if (!u.entry[r]) continue;
+        const Entry& en = *u.entry[r];
         const TemplatePart& part = en.info->parts[size_t(en.part)];
         const int64_t nt = int64_t(part.triangles.size());
         m_stats.references++;
@@ -741,6 +757,53 @@ void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObje
         }
     }
     m_stats.cache_bytes = m_bytes;
+}
+
+void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObject>& objects) {
+    ++m_serial;
+    const size_t n_refs = m_refs.size();
+    Update u;
+    u.t_open = t_open, u.t_close = t_close, u.blur = m_blurred;
+    // Phase times for -v (where a frame's update goes).
+    auto phase_start = std::chrono::steady_clock::now();
+    std::string phases;
+    auto phase = [&](const char* name) {
+        const auto now = std::chrono::steady_clock::now();
+        phases += synth::str_cat(name, " ", std::chrono::duration<double, std::milli>(now - phase_start).count(), " ms, ");
+        phase_start = now;
+    };
+    instance_states(u);
+    phase("states");
+    choose_levels(u);
+    phase("levels");
+    make_keys(u);
+    phase("keys");
+    // ---- look up; what is missing is built below
+    u.entry.assign(n_refs, nullptr), u.next_entry.assign(n_refs, nullptr);
+    // Frames plain playback mixes at shutter open: one at a whole frame, two between.
+    u.playback_frames = t_open == std::floor(t_open) ? 1 : 2;
+    m_stats = SharingStats{};
+    for (size_t r = 0; r < n_refs; ++r) {
+        if (u.keys[r].empty()) continue;
+        u.entry[r] = look_up(u, u.keys[r], r, false, &u.mix_open, u.blur ? &u.mix_close : nullptr);
+        if (m_motion_vectors)
+            u.next_entry[r] = look_up(u, u.next_keys[r], r, true,
+                                      u.moving[size_t(m_refs[r].local_mesh)] ? &u.mix_next : &u.mix_open, nullptr);
+    }
+    m_stats.built = int64_t(u.to_build.size());
+    phase("lookup");
+    // ---- build (parallel)
+    synth::parallel_for(0, int64_t(u.to_build.size()), 1, [&](int64_t b, int64_t e) {
+        for (int64_t k = b; k < e; ++k) build_entry(*u.to_build[size_t(k)]);
+    });
+    m_device.check("building shared geometry");
+    for (Entry* e : u.to_build) m_bytes += e->bytes;
+    check_built(u);
+    phase("build");
+    set_instances(u, objects);
+    m_device.check("updating the instances");
+    phase("check");
+    count_and_evict(u);
     phase("stats");
     if (synth::log_level() >= synth::LogLevel::debug) synth::log_debug("shared update: " + phases);
 }

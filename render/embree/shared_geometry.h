@@ -123,6 +123,17 @@ public:
 private:
     struct TemplateInfo;
     struct Ref;
+    struct Update;  ///< update()'s state for one shutter (shared_geometry.cpp)
+    void instance_states(Update& u) const;
+    void choose_levels(Update& u) const;
+    TemplateInfo& level_info(const Update& u, size_t local_mesh) const;
+    void make_keys(Update& u) const;
+    Entry* look_up(Update& u, const std::string& key, size_t r, bool positions_only,
+                   const std::vector<GroupMix>* open_src, const std::vector<GroupMix>* close_src);
+    void build_entry(Entry& en) const;
+    void check_built(const Update& u);
+    void set_instances(const Update& u, std::vector<AccelObject>& objects);
+    void count_and_evict(const Update& u);
     Device& m_device;
     const RenderScene& m_scene;
     bool m_blurred, m_motion_vectors;

@@ -207,6 +207,150 @@ struct FrameRenderer::Impl {
         double t_open, t_close;
     };
 
+    // ---- escaped: environment and sun, MIS-weighted after a bounce
+    void add_escaped(Color& L, const Color& beta, Vec3 d, int bounce, float prev_pdf, FirstHit& first) const {
+        if (bounce == 0) {
+            // The sky is opaque content, or transparent (A = 0, RGB = 0: premultiplied).
+            if (!settings.transparent_background) {
+                L += env.eval(d) + sun.eval(d);
+                first.coverage = 1;
+            }
+            return;
+        }
+        if (!env.black()) {
+            float w = power_heuristic(prev_pdf, (1 - p_sun) * env.pdf(d));
+            L += beta * env.eval(d) * w;
+        }
+        if (sun.enabled()) {
+            float ps = sun.pdf(d);
+            if (ps > 0) L += beta * sun.radiance() * power_heuristic(prev_pdf, p_sun * ps);
+        }
+    }
+
+    /// Shading normal: the interpolated vertex normal on the side of wo; flat
+    /// (ng) when it would face away from the viewer.
+    Vec3 shading_normal(const AccelObject& obj, const RTCRayHit& rh, Vec3 ng, Vec3 wo) const {
+        Vec3 n = ng;
+        if (obj.normals) {
+            const auto& tri = obj.triangles[rh.hit.primID];
+            Vec3 ns = xform_normal(obj.xform, bary(obj.normals, tri, rh.hit.u, rh.hit.v));
+            if (dot(ns, ng) < 0) ns = -ns;
+            ns = normalize(ns);
+            if (dot(ns, ns) > 0.5f && dot(ns, wo) > 1e-3f) n = ns;
+        }
+        return n;
+    }
+
+    /// The surface colour at the hit: the material's base or its texture, times the template's tint.
+    Color surface_albedo(const AccelObject& obj, const Material& mat, const RTCRayHit& rh) const {
+        Color base = mat.base;
+        if (mat.texture >= 0 && obj.corner_uvs) {
+            const float* c = obj.corner_uvs + size_t(rh.hit.primID) * 6;
+            const float w = 1 - rh.hit.u - rh.hit.v;
+            base = scene.textures[size_t(mat.texture)].lookup(
+                w * c[0] + rh.hit.u * c[2] + rh.hit.v * c[4], w * c[1] + rh.hit.u * c[3] + rh.hit.v * c[5]);
+        }
+        return base * scene.template_tint(obj.template_id);
+    }
+
+    // ---- AOVs of the first hit: coverage, object, depth, normal, albedo, position, motion
+    void record_first_hit(const FrameContext& fc, unsigned object, const RTCRayHit& rh, Vec3 p, Vec3 n,
+                          const Color& albedo, bool catcher, FirstHit& first) const {
+        const AccelObject& obj = accel.object(object);
+        first.hit = true;
+        first.coverage = catcher ? 0.0f : 1.0f;
+        first.catcher = catcher;
+        first.object = object;
+        first.depth = camera_depth(fc.cam_open, p);
+        first.normal = n;
+        first.albedo = albedo;
+        first.position = p;
+        // Static geometry under a static camera has zero motion exactly.
+        if (settings.motion_vectors && (obj.moving || !fc.camera_static)) record_motion(fc, object, rh, first);
+    }
+
+    /// Screen-space motion of the first hit to the frames before and after.
+    void record_motion(const FrameContext& fc, unsigned object, const RTCRayHit& rh, FirstHit& first) const {
+        const AccelObject& obj = accel.object(object);
+        const auto& tri = obj.triangles[rh.hit.primID];
+        // World positions at open and one frame later; shared geometry
+        // goes through its instance transforms.
+        Vec3 p0 = xform_point(obj.xform, bary(obj.open, tri, rh.hit.u, rh.hit.v));
+        Vec3 pn = xform_point(obj.xform_next, bary(obj.next, tri, rh.hit.u, rh.hit.v));
+        // One frame earlier: flat moving meshes were evaluated there; shared
+        // parts have no earlier transform kept, so their backward vector is
+        // the forward one mirrored (exact for uniform motion).
+        Vec3 pp = p0;
+        if (obj.moving && !obj.xform && object < prev.size() && !prev[object].empty())
+            pp = bary(prev[object].data(), tri, rh.hit.u, rh.hit.v);
+        else if (obj.xform)
+            pp = p0 * 2.0f - pn;
+        float x0, y0, xp, yp, xn, yn;
+        const int W = settings.width, H = settings.height;
+        if (camera_project(fc.cam_open, W, H, p0, x0, y0)) {
+            // A neighbour behind its camera has no screen position: no vector there.
+            if (camera_project(fc.cam_prev, W, H, pp, xp, yp))
+                first.motion[0] = xp - x0, first.motion[1] = yp - y0;
+            if (camera_project(fc.cam_next, W, H, pn, xn, yn))
+                first.motion[2] = xn - x0, first.motion[3] = yn - y0;
+        }
+    }
+
+    /// Where a path is at one surface interaction.
+    struct Vertex {
+        Vec3 p, ng, n;
+        const Material* mat;
+        Color albedo;
+        Frame frame;
+        Vec3 wo_l;
+        bool catcher, last;
+    };
+
+    // ---- next-event estimation: one light sample, the sun or the environment;
+    // adds beta times its contribution to L.
+    void add_light_sample(Color& L, const Color& beta, const Vertex& v, float time, PixelSampler& sampler,
+                          FirstHit& first, uint64_t& rays, RTCIntersectContext& ctx) const {
+        // Draw the light choice only when there is a choice to make.
+        const bool both = p_sun > 0 && p_sun < 1;
+        float u_light = both ? sampler.get_1d() : 0.5f;
+        auto ul = sampler.get_2d();
+        bool pick_sun = both ? u_light < p_sun : p_sun >= 1;
+        float pdf_l = 0, p_pick = pick_sun ? p_sun : 1 - p_sun;
+        Color le;
+        Vec3 wi;
+        if (pick_sun) {
+            wi = sun.sample(ul[0], ul[1], pdf_l);
+            le = sun.radiance();
+        } else {
+            wi = env.sample(ul[0], ul[1], pdf_l, le);
+        }
+        // A direction on different sides of the shading and geometric
+        // normals would leak light through the surface: skip it.
+        if (!(pdf_l > 0 && max_component(le) > 0 && (dot(wi, v.n) > 0) == (dot(wi, v.ng) > 0))) return;
+        float pdf_b;
+        Color f = bsdf_eval(*v.mat, v.albedo, v.wo_l, v.frame.to_local(wi), pdf_b);
+        const float unshadowed = v.catcher ? luminance(f * le) / (p_pick * pdf_l) : 0.0f;
+        first.light_unshadowed += unshadowed;
+        const Vec3 so = offset_origin(v.p, v.ng, wi);
+        BL_DCHECK(ray_is_valid(so, wi, 0, INFINITY, time));
+        if (!(max_component(f) > 0 && ray_is_valid(so, wi, 0, INFINITY, time))) return;
+        RTCRay sr;
+        sr.org_x = so.x, sr.org_y = so.y, sr.org_z = so.z;
+        sr.dir_x = wi.x, sr.dir_y = wi.y, sr.dir_z = wi.z;
+        sr.tnear = 0, sr.tfar = INFINITY, sr.time = time;
+        sr.mask = 0xFFFFFFFFu, sr.id = 0, sr.flags = 0;
+        rtcOccluded1(accel.handle(), &ctx, &sr);
+        ++rays;
+        if (sr.tfar >= 0) {
+            first.light_received += unshadowed;
+            float pl = p_pick * pdf_l;
+            // On the last interaction no BSDF ray follows: the light
+            // sample alone carries this path length.
+            float w = v.last ? 1.0f : power_heuristic(pl, pdf_b);
+            L += beta * f * le * (w / pl);
+        }
+    }
+
     /// Continues a path whose camera ray (o, d) was already intersected: `rh`
     /// holds that first hit; bounces are traced one ray at a time.
     Color trace(const FrameContext& fc, Vec3 o, Vec3 d, float time, PixelSampler& sampler,
@@ -231,25 +375,8 @@ struct FrameRenderer::Impl {
                 rtcIntersect1(rtc, &ctx, &rh);
                 ++rays;
             }
-
-            // ---- escaped: environment and sun, MIS-weighted after a bounce
             if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) {
-                if (bounce == 0) {
-                    // The sky is opaque content, or transparent (A = 0, RGB = 0: premultiplied).
-                    if (!settings.transparent_background) {
-                        L += env.eval(d) + sun.eval(d);
-                        first.coverage = 1;
-                    }
-                    break;
-                }
-                if (!env.black()) {
-                    float w = power_heuristic(prev_pdf, (1 - p_sun) * env.pdf(d));
-                    L += beta * env.eval(d) * w;
-                }
-                if (sun.enabled()) {
-                    float ps = sun.pdf(d);
-                    if (ps > 0) L += beta * sun.radiance() * power_heuristic(prev_pdf, p_sun * ps);
-                }
+                add_escaped(L, beta, d, bounce, prev_pdf, first);
                 break;
             }
 
@@ -260,112 +387,17 @@ struct FrameRenderer::Impl {
             Vec3 ng = normalize(xform_normal(obj.xform, Vec3{rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z}));
             const Vec3 wo = -d;
             if (dot(ng, wo) < 0) ng = -ng;  // every surface is two-sided
-            // Shading normal: interpolated vertex normal on the side of wo; flat when
-            // it would face away from the viewer.
-            Vec3 n = ng;
-            if (obj.normals) {
-                const auto& tri = obj.triangles[rh.hit.primID];
-                Vec3 ns = xform_normal(obj.xform, bary(obj.normals, tri, rh.hit.u, rh.hit.v));
-                if (dot(ns, ng) < 0) ns = -ns;
-                ns = normalize(ns);
-                if (dot(ns, ns) > 0.5f && dot(ns, wo) > 1e-3f) n = ns;
-            }
+            const Vec3 n = shading_normal(obj, rh, ng, wo);
             const Material& mat = scene.materials[size_t(obj.material)];
-            Color base = mat.base;
-            if (mat.texture >= 0 && obj.corner_uvs) {
-                const float* c = obj.corner_uvs + size_t(rh.hit.primID) * 6;
-                const float w = 1 - rh.hit.u - rh.hit.v;
-                base = scene.textures[size_t(mat.texture)].lookup(
-                    w * c[0] + rh.hit.u * c[2] + rh.hit.v * c[4], w * c[1] + rh.hit.u * c[3] + rh.hit.v * c[5]);
-            }
-            const Color albedo = base * scene.template_tint(obj.template_id);
-
+            const Color albedo = surface_albedo(obj, mat, rh);
             const bool catcher = bounce == 0 && scene.ground.shadow_catcher && obj.mesh == nullptr;
-            if (bounce == 0) {
-                first.hit = true;
-                first.coverage = catcher ? 0.0f : 1.0f;
-                first.catcher = catcher;
-                first.object = object;
-                first.depth = camera_depth(fc.cam_open, p);
-                first.normal = n;
-                first.albedo = albedo;
-                first.position = p;
-                // Static geometry under a static camera has zero motion exactly.
-                if (settings.motion_vectors && (obj.moving || !fc.camera_static)) {
-                    const auto& tri = obj.triangles[rh.hit.primID];
-                    // World positions at open and one frame later; shared geometry
-                    // goes through its instance transforms.
-                    Vec3 p0 = xform_point(obj.xform, bary(obj.open, tri, rh.hit.u, rh.hit.v));
-                    Vec3 pn = xform_point(obj.xform_next, bary(obj.next, tri, rh.hit.u, rh.hit.v));
-                    // One frame earlier: flat moving meshes were evaluated there; shared
-                    // parts have no earlier transform kept, so their backward vector is
-                    // the forward one mirrored (exact for uniform motion).
-                    Vec3 pp = p0;
-                    if (obj.moving && !obj.xform && object < prev.size() && !prev[object].empty())
-                        pp = bary(prev[object].data(), tri, rh.hit.u, rh.hit.v);
-                    else if (obj.xform)
-                        pp = p0 * 2.0f - pn;
-                    float x0, y0, xp, yp, xn, yn;
-                    const int W = settings.width, H = settings.height;
-                    if (camera_project(fc.cam_open, W, H, p0, x0, y0)) {
-                        // A neighbour behind its camera has no screen position: no vector there.
-                        if (camera_project(fc.cam_prev, W, H, pp, xp, yp))
-                            first.motion[0] = xp - x0, first.motion[1] = yp - y0;
-                        if (camera_project(fc.cam_next, W, H, pn, xn, yn))
-                            first.motion[2] = xn - x0, first.motion[3] = yn - y0;
-                    }
-                }
-            }
+            if (bounce == 0) record_first_hit(fc, object, rh, p, n, albedo, catcher, first);
             if (!has_lights) break;
 
             const Frame frame = Frame::from_normal(n);
-            const Vec3 wo_l = frame.to_local(wo);
             const bool last = bounce + 1 >= max_len;
-
-            // ---- next-event estimation: one light sample, the sun or the environment
-            {
-                // Draw the light choice only when there is a choice to make.
-                const bool both = p_sun > 0 && p_sun < 1;
-                float u_light = both ? sampler.get_1d() : 0.5f;
-                auto ul = sampler.get_2d();
-                bool pick_sun = both ? u_light < p_sun : p_sun >= 1;
-                float pdf_l = 0, p_pick = pick_sun ? p_sun : 1 - p_sun;
-                Color le;
-                Vec3 wi;
-                if (pick_sun) {
-                    wi = sun.sample(ul[0], ul[1], pdf_l);
-                    le = sun.radiance();
-                } else {
-                    wi = env.sample(ul[0], ul[1], pdf_l, le);
-                }
-                // A direction on different sides of the shading and geometric
-                // normals would leak light through the surface: skip it.
-                if (pdf_l > 0 && max_component(le) > 0 && (dot(wi, n) > 0) == (dot(wi, ng) > 0)) {
-                    float pdf_b;
-                    Color f = bsdf_eval(mat, albedo, wo_l, frame.to_local(wi), pdf_b);
-                    const float unshadowed = catcher ? luminance(f * le) / (p_pick * pdf_l) : 0.0f;
-                    first.light_unshadowed += unshadowed;
-                    const Vec3 so = offset_origin(p, ng, wi);
-                    BL_DCHECK(ray_is_valid(so, wi, 0, INFINITY, time));
-                    if (max_component(f) > 0 && ray_is_valid(so, wi, 0, INFINITY, time)) {
-                        RTCRay sr;
-                        sr.org_x = so.x, sr.org_y = so.y, sr.org_z = so.z;
-                        sr.dir_x = wi.x, sr.dir_y = wi.y, sr.dir_z = wi.z;
-                        sr.tnear = 0, sr.tfar = INFINITY, sr.time = time;
-                        sr.mask = 0xFFFFFFFFu, sr.id = 0, sr.flags = 0;
-                        rtcOccluded1(rtc, &ctx, &sr);
-                        ++rays;
-                        if (sr.tfar >= 0) {
-                            first.light_received += unshadowed;
-                            float pl = p_pick * pdf_l;
-                            // On the last interaction no BSDF ray follows: the light
-                            // sample alone carries this path length.
-                            float w = last ? 1.0f : power_heuristic(pl, pdf_b);
-                            L += beta * f * le * (w / pl);
-                        }
-                    }
-                }
-            }
+            const Vertex v{p, ng, n, &mat, albedo, frame, frame.to_local(wo), catcher, last};
+            add_light_sample(L, beta, v, time, sampler, first, rays, ctx);
             // A shadow catcher's own radiance is not part of the image.
             if (last || catcher) {
                 if (catcher) L = Color{};
@@ -375,7 +407,7 @@ struct FrameRenderer::Impl {
             // ---- continue the path by sampling the BSDF
             float u_lobe = mat.type == MaterialType::diffuse ? 0.5f : sampler.get_1d();
             auto ub = sampler.get_2d();
-            BsdfSample bs = bsdf_sample(mat, albedo, wo_l, u_lobe, ub[0], ub[1]);
+            BsdfSample bs = bsdf_sample(mat, albedo, v.wo_l, u_lobe, ub[0], ub[1]);
             if (bs.pdf <= 0 || max_component(bs.weight) <= 0) break;
             beta *= bs.weight;
             prev_pdf = bs.pdf;
@@ -509,6 +541,56 @@ struct FrameRenderer::Impl {
     // intersected as one coherent packet, then each path continues alone. Every
     // pixel still sums its samples in index order with its own sampler, so the
     // result is the per-pixel loop's, independent of blocks and threads.
+    // One sample's radiance and first-hit AOVs into its pixel's sums.
+    void accumulate(const FirstHit& first, const Color& L, float inv_spp, PixelAccum& a) const {
+        a.sum += L;
+        a.coverage += first.coverage;
+        if (first.catcher) {
+            ++a.catcher_hits;
+            a.unshadowed += first.light_unshadowed;
+            a.received += first.light_received;
+        }
+        if (first.hit) {
+            ++a.hits;
+            a.zmin = std::min(a.zmin, first.depth);
+            a.nsum += first.normal;
+            a.asum += first.albedo;
+            a.psum += first.position;
+            for (int k = 0; k < 4; ++k) a.msum[k] += first.motion[k];
+            if (settings.crypto_ranks > 0) {
+                a.ci.add(instance_id[first.object], inv_spp);
+                a.ct.add(template_id[first.object], inv_spp);
+            }
+        }
+    }
+
+    // A pixel's sums as the frame's channels at pixel index i.
+    void write_pixel(PixelAccum& a, size_t i, float inv_spp, FrameImage& img) const {
+        const RenderSettings& rs = settings;
+        float* c = &img.rgba[i * 4];
+        c[0] = a.sum.x * inv_spp, c[1] = a.sum.y * inv_spp, c[2] = a.sum.z * inv_spp;
+        c[3] = a.coverage * inv_spp;
+        // Ratio of sums over the ground's samples (less noisy than a mean of
+        // ratios), weighted by how much of the pixel the ground covers.
+        if (!img.shadow.empty() && a.catcher_hits && a.unshadowed > 0)
+            img.shadow[i] = float(a.catcher_hits * inv_spp *
+                                  std::clamp(1.0 - a.received / a.unshadowed, 0.0, 1.0));
+        if (a.hits) {
+            const float ih = 1.0f / a.hits;
+            img.depth[i] = a.zmin;
+            for (int k = 0; k < 3; ++k) {
+                img.normal[i * 3 + k] = a.nsum[k] * ih;
+                img.albedo[i * 3 + k] = a.asum[k] * ih;
+                img.position[i * 3 + k] = a.psum[k] * ih;
+            }
+            for (int k = 0; k < 4; ++k) img.motion[i * 4 + k] = a.msum[k] * ih;
+        }
+        if (rs.crypto_ranks > 0) {
+            a.ci.write(&img.crypto_instance[i * rs.crypto_ranks * 2], rs.crypto_ranks);
+            a.ct.write(&img.crypto_template[i * rs.crypto_ranks * 2], rs.crypto_ranks);
+        }
+    }
+
     void render_block(const FrameContext& fc, FrameImage& img, int bx, int by, uint64_t& rays,
                       uint64_t& drop, uint64_t& bad_camera) const {
         const RenderSettings& rs = settings;
@@ -596,55 +678,13 @@ struct FrameRenderer::Impl {
                     float lum = luminance(L);
                     if (lum > rs.clamp) L *= rs.clamp / lum;
                 }
-                PixelAccum& a = acc[lane];
-                a.sum += L;
-                a.coverage += first.coverage;
-                if (first.catcher) {
-                    ++a.catcher_hits;
-                    a.unshadowed += first.light_unshadowed;
-                    a.received += first.light_received;
-                }
-                if (first.hit) {
-                    ++a.hits;
-                    a.zmin = std::min(a.zmin, first.depth);
-                    a.nsum += first.normal;
-                    a.asum += first.albedo;
-                    a.psum += first.position;
-                    for (int k = 0; k < 4; ++k) a.msum[k] += first.motion[k];
-                    if (rs.crypto_ranks > 0) {
-                        a.ci.add(instance_id[first.object], inv_spp);
-                        a.ct.add(template_id[first.object], inv_spp);
-                    }
-                }
+                accumulate(first, L, inv_spp, acc[lane]);
             }
         }
         for (int lane = 0; lane < LANES; ++lane) {
             if (!valid[lane]) continue;
             const int px = bx + lane % BLOCK, py = by + lane / BLOCK;
-            PixelAccum& a = acc[lane];
-            const size_t i = size_t(py) * rs.width + px;
-            float* c = &img.rgba[i * 4];
-            c[0] = a.sum.x * inv_spp, c[1] = a.sum.y * inv_spp, c[2] = a.sum.z * inv_spp;
-            c[3] = a.coverage * inv_spp;
-            // Ratio of sums over the ground's samples (less noisy than a mean of
-            // ratios), weighted by how much of the pixel the ground covers.
-            if (!img.shadow.empty() && a.catcher_hits && a.unshadowed > 0)
-                img.shadow[i] = float(a.catcher_hits * inv_spp *
-                                      std::clamp(1.0 - a.received / a.unshadowed, 0.0, 1.0));
-            if (a.hits) {
-                const float ih = 1.0f / a.hits;
-                img.depth[i] = a.zmin;
-                for (int k = 0; k < 3; ++k) {
-                    img.normal[i * 3 + k] = a.nsum[k] * ih;
-                    img.albedo[i * 3 + k] = a.asum[k] * ih;
-                    img.position[i * 3 + k] = a.psum[k] * ih;
-                }
-                for (int k = 0; k < 4; ++k) img.motion[i * 4 + k] = a.msum[k] * ih;
-            }
-            if (rs.crypto_ranks > 0) {
-                a.ci.write(&img.crypto_instance[i * rs.crypto_ranks * 2], rs.crypto_ranks);
-                a.ct.write(&img.crypto_template[i * rs.crypto_ranks * 2], rs.crypto_ranks);
-            }
+            write_pixel(acc[lane], size_t(py) * rs.width + px, inv_spp, img);
         }
     }
 };

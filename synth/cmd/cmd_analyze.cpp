@@ -99,6 +99,51 @@ MeshAnimation load_with_truth(const AnalyzeArgs& a, const LoadOptions& lopt, std
     return anim;
 }
 
+// How the number of groups was chosen: the rule, both rules' S and the evidence per S.
+nlohmann::ordered_json group_choice_json(const Segmentation& s, float alpha) {
+    nlohmann::ordered_json c;
+    c["rule"] = s.groups_given ? "given" : to_string(s.rule);
+    c["transitions_groups"] = s.transitions_groups > 0 ? nlohmann::ordered_json(s.transitions_groups) : nullptr;
+    c["alpha_groups"] = s.alpha_groups > 0 ? nlohmann::ordered_json(s.alpha_groups) : nullptr;
+    c["alpha"] = alpha;
+    c["min_group_size"] = s.min_group_size;
+    c["static_group"] = s.has_static_group;
+    c["evidence"] = nlohmann::ordered_json::array();
+    for (const auto& e : s.evidence)
+        c["evidence"].push_back({{"groups", e.groups}, {"sizes", e.sizes}, {"transitions", e.transitions},
+                                 {"new_transitions", e.new_transitions},
+                                 {"parent_transitions", e.parent_transitions},
+                                 {"split_distance", e.split_distance}, {"closest", e.closest},
+                                 {"pays", e.pays}});
+    return c;
+}
+
+// The human-readable summary of `analyze` (without --json).
+void print_summary(const AnalyzeArgs& a, const Analysis& r, const std::vector<int32_t>& truth,
+                   const std::string& truth_from, const std::vector<int>& sizes, double total, const fs::path& dir) {
+    std::printf("%s: %d vertices, %d frames%s\n", a.source.c_str(), r.num_vertices, r.num_frames,
+                r.loops ? " (loops)" : "");
+    std::printf("  segments %d -> groups %d, metadata %s, cache %s\n", r.seg.num_segments, r.num_groups(),
+                to_string(r.metadata_origin), to_string(r.cache));
+    std::printf("  S by rule transitions %d, by rule alpha %d (%s used), floor %d vertices\n",
+                r.seg.transitions_groups, r.seg.alpha_groups,
+                r.seg.groups_given ? "given" : to_string(r.seg.rule), r.seg.min_group_size);
+    if (!truth.empty())
+        std::printf("  adjusted Rand index against the true parts (%s): %.3f\n", truth_from.c_str(),
+                    adjusted_rand_index(truth, r.seg.group_of_vertex));
+    std::printf("  %-8s %8s %6s %6s %11s %10s\n", "layer", "vertices", "nodes", "edges", "transitions",
+                "cost/step");
+    auto row = [](const std::string& name, const MotionGraph& g, int verts) {
+        std::printf("  %-8s %8d %6d %6d %11d %10.3f%s\n", name.c_str(), verts, g.stats.nodes, g.stats.edges,
+                    g.stats.transitions, g.stats.mean_cost_ratio, g.empty() ? "  EMPTY" : "");
+    };
+    for (size_t g = 0; g < r.layers.size(); ++g) row("group" + std::to_string(g), r.layers[g], sizes[g]);
+    row("whole", r.whole, r.num_vertices);
+    std::printf("  seconds: segmentation %.3f, graphs %.3f, total %.3f\n", r.seconds.segmentation,
+                r.seconds.graphs, total);
+    std::printf("  wrote %s\n", dir.string().c_str());
+}
+
 int run_analyze(AnalyzeArgs& a) {
     auto t0 = std::chrono::steady_clock::now();
     LoadOptions lopt;
@@ -137,24 +182,7 @@ int run_analyze(AnalyzeArgs& a) {
     j["groups"] = r.num_groups();
     j["group_sizes"] = sizes;
     j["segments"] = r.seg.num_segments;
-    {
-        const Segmentation& s = r.seg;
-        nlohmann::ordered_json c;
-        c["rule"] = s.groups_given ? "given" : to_string(s.rule);
-        c["transitions_groups"] = s.transitions_groups > 0 ? nlohmann::ordered_json(s.transitions_groups) : nullptr;
-        c["alpha_groups"] = s.alpha_groups > 0 ? nlohmann::ordered_json(s.alpha_groups) : nullptr;
-        c["alpha"] = opt.segment.alpha;
-        c["min_group_size"] = s.min_group_size;
-        c["static_group"] = s.has_static_group;
-        c["evidence"] = nlohmann::ordered_json::array();
-        for (const auto& e : s.evidence)
-            c["evidence"].push_back({{"groups", e.groups}, {"sizes", e.sizes}, {"transitions", e.transitions},
-                                     {"new_transitions", e.new_transitions},
-                                     {"parent_transitions", e.parent_transitions},
-                                     {"split_distance", e.split_distance}, {"closest", e.closest},
-                                     {"pays", e.pays}});
-        j["group_choice"] = c;
-    }
+    j["group_choice"] = group_choice_json(r.seg, opt.segment.alpha);
     if (!truth.empty()) {
         int parts = 0;
         for (int32_t t : truth) parts = std::max(parts, t + 1);
@@ -197,27 +225,7 @@ int run_analyze(AnalyzeArgs& a) {
         std::printf("%s\n", j.dump().c_str());
         return 0;
     }
-    std::printf("%s: %d vertices, %d frames%s\n", a.source.c_str(), r.num_vertices, r.num_frames,
-                r.loops ? " (loops)" : "");
-    std::printf("  segments %d -> groups %d, metadata %s, cache %s\n", r.seg.num_segments, r.num_groups(),
-                to_string(r.metadata_origin), to_string(r.cache));
-    std::printf("  S by rule transitions %d, by rule alpha %d (%s used), floor %d vertices\n",
-                r.seg.transitions_groups, r.seg.alpha_groups,
-                r.seg.groups_given ? "given" : to_string(r.seg.rule), r.seg.min_group_size);
-    if (!truth.empty())
-        std::printf("  adjusted Rand index against the true parts (%s): %.3f\n", truth_from.c_str(),
-                    adjusted_rand_index(truth, r.seg.group_of_vertex));
-    std::printf("  %-8s %8s %6s %6s %11s %10s\n", "layer", "vertices", "nodes", "edges", "transitions",
-                "cost/step");
-    auto row = [](const std::string& name, const MotionGraph& g, int verts) {
-        std::printf("  %-8s %8d %6d %6d %11d %10.3f%s\n", name.c_str(), verts, g.stats.nodes, g.stats.edges,
-                    g.stats.transitions, g.stats.mean_cost_ratio, g.empty() ? "  EMPTY" : "");
-    };
-    for (size_t g = 0; g < r.layers.size(); ++g) row("group" + std::to_string(g), r.layers[g], sizes[g]);
-    row("whole", r.whole, r.num_vertices);
-    std::printf("  seconds: segmentation %.3f, graphs %.3f, total %.3f\n", r.seconds.segmentation,
-                r.seconds.graphs, total);
-    std::printf("  wrote %s\n", dir.string().c_str());
+    print_summary(a, r, truth, truth_from, sizes, total, dir);
     return 0;
 }
 

@@ -142,6 +142,60 @@ std::string log_tail(const fs::path& log) {
     return out;
 }
 
+// Blender is built with or without its Alembic and USD modules (Debian's 3.4.1
+// has neither): ask it before any synthesis.
+void check_blender_module(const fs::path& blender, const std::string& fmt) {
+    const std::string module = fmt == "abc" ? "alembic" : "usd";
+    const fs::path probe_log = fs::temp_directory_path() / ("backlot-blender-probe-" + std::to_string(::getpid()));
+    const int rc = run_blender(blender,
+                               {"-b", "--factory-startup", "-noaudio", "--python-exit-code", "1", "--python-expr",
+                                "import bpy, sys; sys.exit(0 if getattr(bpy.app.build_options, '" + module +
+                                    "', False) else 3)"},
+                               probe_log);
+    const std::string tail = log_tail(probe_log);
+    std::error_code rm;
+    fs::remove(probe_log, rm);
+    if (rc == 3)
+        fail(Exit::no_input, {}, "this Blender (", blender.string(), ") was built without ",
+             fmt == "abc" ? "Alembic" : "USD", " support, so it cannot write ", fmt,
+             "; give a Blender that has it with --blender PATH (blender.org builds do), or use --format blend");
+    if (rc != 0)
+        fail(Exit::internal, {}, "Blender (", blender.string(), ") did not start (status ", rc, "): ", tail);
+}
+
+// One instance baked to world space over F frames: OBJ (topology) in `work`,
+// PC2 (the frames) in `cache_dir`; its entry of the job's "objects".
+nlohmann::ordered_json bake_instance(const PreparedScene& scene, const PlanEvaluator& eval, int i, int F,
+                                     const fs::path& work, const fs::path& cache_dir) {
+    const int ti = scene.instances[size_t(i)].template_index;
+    const MeshAnimation& src = scene.templates[size_t(ti)].anim;
+    MeshAnimation m;
+    m.num_vertices = src.num_vertices;
+    m.num_frames = F;
+    m.fps = float(scene.desc.fps);
+    m.triangles = src.triangles;
+    m.corner_uvs = src.corner_uvs;
+    m.positions.resize(size_t(F) * m.num_vertices * 3);
+    std::vector<float> world(size_t(m.num_vertices) * 3);
+    for (int f = 0; f < F; ++f) {
+        instance_world_positions(scene, eval, i, float(f), world.data());
+        // Scene axes (y up) to Blender's (z up): (x, y, z) -> (x, -z, y).
+        float* o = m.frame(f);
+        for (int v = 0; v < m.num_vertices; ++v) {
+            o[v * 3] = world[size_t(v) * 3];
+            o[v * 3 + 1] = -world[size_t(v) * 3 + 2] + 0.0f;
+            o[v * 3 + 2] = world[size_t(v) * 3 + 1];
+        }
+    }
+    const std::string name = instance_name(scene, i);
+    const std::string file = "i" + std::to_string(i);
+    write_obj(work / (file + ".obj"), m, 0);
+    write_pc2(cache_dir / (file + ".pc2"), m);
+    return {{"name", name},
+            {"obj", fs::absolute(work / (file + ".obj")).string()},
+            {"pc2", fs::absolute(cache_dir / (file + ".pc2")).string()}};
+}
+
 int run_export_scene(const ExportSceneArgs& a) {
     const fs::path output(a.output);
     std::string fmt = a.format;
@@ -158,26 +212,7 @@ int run_export_scene(const ExportSceneArgs& a) {
         fail(Exit::no_input, {}, "export-scene needs Blender (", a.blender.empty() ? "blender" : a.blender,
              " not found on PATH): it writes ", fmt, " through Blender's own exporter; scripts/setup --tests installs it");
 
-    // Blender is built with or without its Alembic and USD modules (Debian's 3.4.1
-    // has neither): ask it before any synthesis.
-    if (fmt != "blend") {
-        const std::string module = fmt == "abc" ? "alembic" : "usd";
-        const fs::path probe_log = fs::temp_directory_path() / ("backlot-blender-probe-" + std::to_string(::getpid()));
-        const int rc = run_blender(blender,
-                                   {"-b", "--factory-startup", "-noaudio", "--python-exit-code", "1", "--python-expr",
-                                    "import bpy, sys; sys.exit(0 if getattr(bpy.app.build_options, '" + module +
-                                        "', False) else 3)"},
-                                   probe_log);
-        const std::string tail = log_tail(probe_log);
-        std::error_code rm;
-        fs::remove(probe_log, rm);
-        if (rc == 3)
-            fail(Exit::no_input, {}, "this Blender (", blender.string(), ") was built without ",
-                 fmt == "abc" ? "Alembic" : "USD", " support, so it cannot write ", fmt,
-                 "; give a Blender that has it with --blender PATH (blender.org builds do), or use --format blend");
-        if (rc != 0)
-            fail(Exit::internal, {}, "Blender (", blender.string(), ") did not start (status ", rc, "): ", tail);
-    }
+    if (fmt != "blend") check_blender_module(blender, fmt);
 
     PipelineOptions po;
     if (!a.method.empty()) {
@@ -221,35 +256,8 @@ int run_export_scene(const ExportSceneArgs& a) {
     job["frame_end"] = scene->desc.start_frame + F - 1;
     job["fps"] = scene->desc.fps;
     job["objects"] = nlohmann::json::array();
-    for (int i = 0; i < int(scene->instances.size()); ++i) {
-        const int ti = scene->instances[size_t(i)].template_index;
-        const MeshAnimation& src = scene->templates[size_t(ti)].anim;
-        MeshAnimation m;
-        m.num_vertices = src.num_vertices;
-        m.num_frames = F;
-        m.fps = float(scene->desc.fps);
-        m.triangles = src.triangles;
-        m.corner_uvs = src.corner_uvs;
-        m.positions.resize(size_t(F) * m.num_vertices * 3);
-        std::vector<float> world(size_t(m.num_vertices) * 3);
-        for (int f = 0; f < F; ++f) {
-            instance_world_positions(*scene, eval, i, float(f), world.data());
-            // Scene axes (y up) to Blender's (z up): (x, y, z) -> (x, -z, y).
-            float* o = m.frame(f);
-            for (int v = 0; v < m.num_vertices; ++v) {
-                o[v * 3] = world[size_t(v) * 3];
-                o[v * 3 + 1] = -world[size_t(v) * 3 + 2] + 0.0f;
-                o[v * 3 + 2] = world[size_t(v) * 3 + 1];
-            }
-        }
-        const std::string name = instance_name(*scene, i);
-        const std::string file = "i" + std::to_string(i);
-        write_obj(work / (file + ".obj"), m, 0);
-        write_pc2(cache_dir / (file + ".pc2"), m);
-        job["objects"].push_back({{"name", name},
-                                  {"obj", fs::absolute(work / (file + ".obj")).string()},
-                                  {"pc2", fs::absolute(cache_dir / (file + ".pc2")).string()}});
-    }
+    for (int i = 0; i < int(scene->instances.size()); ++i)
+        job["objects"].push_back(bake_instance(*scene, eval, i, F, work, cache_dir));
     // Blender writes a temp name in the output's folder; the rename publishes it whole.
     const fs::path temp = out_dir / (".tmp-" + std::to_string(::getpid()) + "-" + output.filename().string());
     job["output"] = fs::absolute(temp).string();

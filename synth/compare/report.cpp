@@ -748,14 +748,63 @@ show(0);window.addEventListener('load',function(){show(cur);});
 
 }  // namespace
 
+namespace {
+
+// A PNG file as a data: URI, so the page stands alone.
+std::string png_data_uri(const fs::path& p) {
+    std::vector<uint8_t> bytes = read_file_bytes(p, uint64_t(1) << 28);
+    return "data:image/png;base64," + base64(std::string(bytes.begin(), bytes.end()));
+}
+
+// The flipbook: the methods' renders of the same frames in step, with their jumps and the acceleration trace.
+void write_flipbook(std::ostream& h, const CompareResult& r, const ReportInputs& in) {
+    const RenderedFrames& rf = in.rendered;
+    h << "<h2>Flipbook: frames " << r.flipbook_first << "&ndash;" << r.flipbook_first + r.flipbook_frames - 1
+      << "</h2>\n<div id='flipbook' data-first='" << r.flipbook_first << "' data-count='" << r.flipbook_frames
+      << "' data-cols='" << rf.columns << "' data-w='" << rf.frame_width << "' data-h='" << rf.frame_height
+      << "' data-fps='" << fmt(in.scene ? in.scene->desc.fps : 24.0, 6) << "'>\n<div class='fb-views'>";
+    nlohmann::json notes = nlohmann::json::array();
+    for (size_t k = 0; k < r.methods.size() && k < rf.sprites.size(); ++k) {
+        const MethodResult& m = r.methods[k];
+        h << "<div class='fb-view'><div class='fb-title' style='color:" << method_color(m.method) << "'>"
+          << to_string(m.method) << "</div><canvas id='fb-canvas-" << k << "' width='" << rf.frame_width
+          << "' height='" << rf.frame_height << "' style='width:" << rf.frame_width * rf.display_scale << "px;height:"
+          << rf.frame_height * rf.display_scale << "px'></canvas><div class='fb-note' id='fb-note-" << k
+          << "'></div></div>";
+        nlohmann::json per = nlohmann::json::array();
+        for (int t = r.flipbook_first; t < r.flipbook_first + r.flipbook_frames; ++t) {
+            std::string s;
+            for (const std::string& l : jump_lines(m.track, t, m.method == SynthMethod::layered))
+                s += (s.empty() ? "" : "  ") + l;
+            per.push_back(s);
+        }
+        notes.push_back(per);
+    }
+    h << "</div>\n<div class='fb-controls'><button id='fb-back'>&#9664; back</button><button id='fb-play'>play"
+         "</button><button id='fb-step'>step &#9654;</button><input type='range' id='fb-slider' min='0' max='"
+      << r.flipbook_frames - 1 << "' value='0'><span id='fb-frame'></span></div>\n";
+    h << flipbook_accel_svg(r);
+    for (size_t k = 0; k < rf.sprites.size(); ++k) {
+        h << "<img class='sprite' id='fb-sprite-" << k << "' alt='flipbook frames of "
+          << to_string(r.methods[k].method) << "' src='" << png_data_uri(rf.sprites[k]) << "'>";
+    }
+    // JSON inside a script element: "</" could end it early.
+    std::string notes_text = notes.dump();
+    for (size_t at = 0; (at = notes_text.find("</", at)) != std::string::npos;) notes_text.replace(at, 2, "<\\/");
+    h << "<script type='application/json' id='fb-notes'>" << notes_text << "</script>\n";
+    h << "<p class='note'>The three methods' renders of the same output frames, in step (the same camera as the "
+         "strips; stored at " << (rf.display_scale > 1 ? "half size" : "full size")
+      << "). Play/pause, step back and forward (or the arrow keys and space), or drag on the trace. Under each view, in red, the jumps of that frame (group: p&rarr;q). The trace is the instance's "
+         "acceleration a<sub>t</sub> / a<sub>src</sub> (log scale); the black line is the frame shown, the band "
+         "the strips' frames.</p></div>\n";
+}
+
+}  // namespace
+
 void write_report_html(const fs::path& path, const CompareResult& r, const ReportInputs& in) {
     std::ostringstream h;
-    auto data_uri = [&](const fs::path& p) {
-        std::vector<uint8_t> bytes = read_file_bytes(p, uint64_t(1) << 28);
-        return "data:image/png;base64," + base64(std::string(bytes.begin(), bytes.end()));
-    };
     auto image = [&](const fs::path& p, const std::string& alt, const std::string& cls) {
-        h << "<img class='" << cls << "' alt='" << html_escape(alt) << "' src='" << data_uri(p) << "'>";
+        h << "<img class='" << cls << "' alt='" << html_escape(alt) << "' src='" << png_data_uri(p) << "'>";
     };
     auto svg_inline = [&](const fs::path& p) {
         std::vector<uint8_t> bytes = read_file_bytes(p, uint64_t(1) << 28);
@@ -812,47 +861,7 @@ void write_report_html(const fs::path& path, const CompareResult& r, const Repor
               << " of the naive plan, captioned with the source frame shown.";
         h << "</figcaption></figure>\n";
     }
-    if (!in.rendered.sprites.empty()) {
-        const RenderedFrames& rf = in.rendered;
-        h << "<h2>Flipbook: frames " << r.flipbook_first << "&ndash;" << r.flipbook_first + r.flipbook_frames - 1
-          << "</h2>\n<div id='flipbook' data-first='" << r.flipbook_first << "' data-count='" << r.flipbook_frames
-          << "' data-cols='" << rf.columns << "' data-w='" << rf.frame_width << "' data-h='" << rf.frame_height
-          << "' data-fps='" << fmt(in.scene ? in.scene->desc.fps : 24.0, 6) << "'>\n<div class='fb-views'>";
-        nlohmann::json notes = nlohmann::json::array();
-        for (size_t k = 0; k < r.methods.size() && k < rf.sprites.size(); ++k) {
-            const MethodResult& m = r.methods[k];
-            h << "<div class='fb-view'><div class='fb-title' style='color:" << method_color(m.method) << "'>"
-              << to_string(m.method) << "</div><canvas id='fb-canvas-" << k << "' width='" << rf.frame_width
-              << "' height='" << rf.frame_height << "' style='width:" << rf.frame_width * rf.display_scale << "px;height:"
-              << rf.frame_height * rf.display_scale << "px'></canvas><div class='fb-note' id='fb-note-" << k
-              << "'></div></div>";
-            nlohmann::json per = nlohmann::json::array();
-            for (int t = r.flipbook_first; t < r.flipbook_first + r.flipbook_frames; ++t) {
-                std::string s;
-                for (const std::string& l : jump_lines(m.track, t, m.method == SynthMethod::layered))
-                    s += (s.empty() ? "" : "  ") + l;
-                per.push_back(s);
-            }
-            notes.push_back(per);
-        }
-        h << "</div>\n<div class='fb-controls'><button id='fb-back'>&#9664; back</button><button id='fb-play'>play"
-             "</button><button id='fb-step'>step &#9654;</button><input type='range' id='fb-slider' min='0' max='"
-          << r.flipbook_frames - 1 << "' value='0'><span id='fb-frame'></span></div>\n";
-        h << flipbook_accel_svg(r);
-        for (size_t k = 0; k < rf.sprites.size(); ++k) {
-            h << "<img class='sprite' id='fb-sprite-" << k << "' alt='flipbook frames of "
-              << to_string(r.methods[k].method) << "' src='" << data_uri(rf.sprites[k]) << "'>";
-        }
-        // JSON inside a script element: "</" could end it early.
-        std::string notes_text = notes.dump();
-        for (size_t at = 0; (at = notes_text.find("</", at)) != std::string::npos;) notes_text.replace(at, 2, "<\\/");
-        h << "<script type='application/json' id='fb-notes'>" << notes_text << "</script>\n";
-        h << "<p class='note'>The three methods' renders of the same output frames, in step (the same camera as the "
-             "strips; stored at " << (rf.display_scale > 1 ? "half size" : "full size")
-          << "). Play/pause, step back and forward (or the arrow keys and space), or drag on the trace. Under each view, in red, the jumps of that frame (group: p&rarr;q). The trace is the instance's "
-             "acceleration a<sub>t</sub> / a<sub>src</sub> (log scale); the black line is the frame shown, the band "
-             "the strips' frames.</p></div>\n";
-    }
+    if (!in.rendered.sprites.empty()) write_flipbook(h, r, in);
     auto section = [&](const std::string& key, const std::string& title) {
         bool any = false;
         for (const ReportPicture& p : in.pictures) {

@@ -376,6 +376,28 @@ private:
     Mat4 static_local(int node) const;
     void read_texture(MeshAnimation& out, const std::vector<int>& materials);
 
+    /// What read_geometry gathers over the primitives.
+    struct Geometry {
+        std::vector<Segment> segments;
+        std::vector<float> uvs;  ///< T x 3 x 2, filled per triangle when any primitive has them
+        bool any_uvs = false;
+        std::vector<int> materials;
+        size_t degenerate = 0;
+        int32_t total = 0;
+    };
+    std::vector<Segment> read_geometry(MeshAnimation& out);
+    void read_primitive(int ni, size_t pi, const std::string& base_name, int targets, MeshAnimation& out,
+                        Geometry& g);
+    std::vector<std::array<uint32_t, 3>> primitive_triangles(const tg::Primitive& prim, const std::string& what,
+                                                             size_t n) const;
+    std::vector<double> primitive_uvs(const tg::Primitive& prim, const std::string& what, size_t n, bool* found);
+    std::vector<double> animation_times(const LoadOptions& options, float* fps);
+    /// Per frame and mesh node (slot j of m_mesh_nodes): morph weights and world matrix.
+    void node_poses(const std::vector<double>& times, std::vector<std::vector<double>>& frame_weights,
+                    std::vector<Mat4>& frame_world) const;
+    void bake(MeshAnimation& out, const std::vector<Segment>& segments, const std::vector<double>& times) const;
+    void weld(MeshAnimation& out) const;
+
     fs::path m_path;
     const tg::Model& m;
     FileLoc m_loc;
@@ -798,19 +820,9 @@ void GltfReader::read_texture(MeshAnimation& out, const std::vector<int>& materi
     out.texture_mime = mime;
 }
 
-MeshAnimation GltfReader::read(const LoadOptions& options) {
-    check_header();
-    collect_nodes();
-
-    // ---- geometry: one segment per primitive of every mesh node ----------------
-    MeshAnimation out;
-    out.source_name = m_path.string();
-    std::vector<Segment> segments;
-    std::vector<float> uvs;  // T x 3 x 2, filled per triangle when any primitive has them
-    bool any_uvs = false;
-    std::vector<int> materials;
-    size_t degenerate = 0;
-    int32_t total = 0;
+// ---- geometry: one segment per primitive of every mesh node ----------------
+std::vector<Segment> GltfReader::read_geometry(MeshAnimation& out) {
+    Geometry g;
     for (int ni : m_mesh_nodes) {
         const auto& node = m.nodes[ni];
         const auto& mesh = m.meshes[node.mesh];
@@ -819,98 +831,124 @@ MeshAnimation GltfReader::read(const LoadOptions& options) {
                                       : !mesh.name.empty() ? mesh.name
                                                            : str_cat("mesh", node.mesh);
         if (mesh.primitives.empty()) bad("mesh ", node.mesh, " has no primitives");
-        for (size_t pi = 0; pi < mesh.primitives.size(); ++pi) {
-            const auto& prim = mesh.primitives[pi];
-            const std::string what = str_cat("mesh ", node.mesh, " primitive ", pi);
-            if (prim.mode != TINYGLTF_MODE_TRIANGLES && prim.mode != TINYGLTF_MODE_TRIANGLE_STRIP &&
-                prim.mode != TINYGLTF_MODE_TRIANGLE_FAN)
-                bad(what, " has mode ", mode_name(prim.mode), " (", prim.mode,
-                    "), expected TRIANGLES, TRIANGLE_STRIP or TRIANGLE_FAN");
-            if (int(prim.targets.size()) != targets)
-                bad(what, " has ", prim.targets.size(), " morph targets, primitive 0 has ", targets);
-            auto pos_it = prim.attributes.find("POSITION");
-            if (pos_it == prim.attributes.end()) bad(what, " has no POSITION attribute");
-            Segment seg;
-            seg.node = ni;
-            seg.name = mesh.primitives.size() > 1 ? str_cat(base_name, "/", pi) : base_name;
-            seg.first_vertex = total;
-            size_t n = 0;
-            seg.base = read_numbers<float>(pos_it->second, TINYGLTF_TYPE_VEC3, false, what + " POSITION", &n);
-            if (n > size_t(INT32_MAX / 2) - size_t(total)) bad(what, " has too many vertices (", n, ")");
-            seg.num_vertices = int(n);
-            seg.deltas.resize(targets);
-            for (int k = 0; k < targets; ++k) {
-                auto it = prim.targets[k].find("POSITION");
-                if (it == prim.targets[k].end()) continue;  // moves normals only
-                seg.deltas[k] = read_floats(it->second, TINYGLTF_TYPE_VEC3, str_cat(what, " morph target ", k, " POSITION"), n);
-            }
-            // Corners, before triangulation of strips and fans.
-            std::vector<uint32_t> corners;
-            if (prim.indices >= 0) {
-                corners = read_indices(prim.indices, what + " indices");
-                for (size_t i = 0; i < corners.size(); ++i)
-                    if (corners[i] >= n)
-                        bad("accessor ", prim.indices, " (", what, " indices) index ", i, " is ", corners[i],
-                            ", but the primitive has ", n, " vertices");
-            } else {
-                corners.resize(n);
-                for (size_t i = 0; i < n; ++i) corners[i] = uint32_t(i);
-            }
-            std::vector<std::array<uint32_t, 3>> tris;
-            if (prim.mode == TINYGLTF_MODE_TRIANGLES) {
-                if (corners.size() % 3 != 0)
-                    bad(what, " has ", corners.size(), " corners, not a multiple of 3 for TRIANGLES");
-                for (size_t i = 0; i + 2 < corners.size(); i += 3) tris.push_back({corners[i], corners[i + 1], corners[i + 2]});
-            } else if (prim.mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
-                // Every other triangle is flipped to keep one winding.
-                for (size_t i = 0; i + 2 < corners.size(); ++i)
-                    tris.push_back(i % 2 == 0 ? std::array<uint32_t, 3>{corners[i], corners[i + 1], corners[i + 2]}
-                                              : std::array<uint32_t, 3>{corners[i + 1], corners[i], corners[i + 2]});
-            } else {
-                for (size_t i = 1; i + 1 < corners.size(); ++i) tris.push_back({corners[0], corners[i], corners[i + 1]});
-            }
-            // Texture coordinates of the set the base-colour texture samples.
-            int uv_set = 0;
-            if (prim.material >= 0) {
-                const auto& mat = at(m.materials, prim.material, what + " material");
-                if (mat.pbrMetallicRoughness.baseColorTexture.index >= 0)
-                    uv_set = mat.pbrMetallicRoughness.baseColorTexture.texCoord;
-            }
-            materials.push_back(prim.material);
-            std::vector<double> tc;
-            auto uv_it = prim.attributes.find(str_cat("TEXCOORD_", uv_set));
-            if (uv_it != prim.attributes.end()) {
-                size_t uv_count = 0;
-                tc = read_numbers(uv_it->second, TINYGLTF_TYPE_VEC2, true, str_cat(what, " TEXCOORD_", uv_set), &uv_count);
-                if (uv_count != n) bad("accessor ", uv_it->second, " (", what, " TEXCOORD_", uv_set, ") has ", uv_count,
-                                       " elements, expected ", n, " like POSITION");
-                if (!any_uvs) uvs.assign(out.triangles.size() * 6, 0.0f);
-                any_uvs = true;
-            }
-            for (const auto& t : tris) {
-                if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) {
-                    ++degenerate;
-                    continue;
-                }
-                out.triangles.push_back({total + int32_t(t[0]), total + int32_t(t[1]), total + int32_t(t[2])});
-                if (!any_uvs) continue;
-                for (int c = 0; c < 3; ++c) {
-                    // glTF puts v = 0 at the image top, OBJ at the bottom.
-                    uvs.push_back(tc.empty() ? 0.0f : float(tc[t[c] * 2]));
-                    uvs.push_back(tc.empty() ? 0.0f : float(1.0 - tc[t[c] * 2 + 1]));
-                }
-            }
-            out.parts.push_back({seg.name, total, total + seg.num_vertices});
-            total += seg.num_vertices;
-            segments.push_back(std::move(seg));
+        for (size_t pi = 0; pi < mesh.primitives.size(); ++pi) read_primitive(ni, pi, base_name, targets, out, g);
+    }
+    if (g.degenerate) warn(m_loc.str(), ": dropped ", g.degenerate, " triangles that repeat a vertex index");
+    if (out.triangles.empty()) bad("the meshes hold no triangles");
+    if (g.any_uvs) out.corner_uvs = std::move(g.uvs);
+    read_texture(out, g.materials);
+    out.num_vertices = g.total;
+    return std::move(g.segments);
+}
+
+void GltfReader::read_primitive(int ni, size_t pi, const std::string& base_name, int targets, MeshAnimation& out,
+                                Geometry& g) {
+    const auto& node = m.nodes[ni];
+    const auto& mesh = m.meshes[node.mesh];
+    const auto& prim = mesh.primitives[pi];
+    const std::string what = str_cat("mesh ", node.mesh, " primitive ", pi);
+    if (prim.mode != TINYGLTF_MODE_TRIANGLES && prim.mode != TINYGLTF_MODE_TRIANGLE_STRIP &&
+        prim.mode != TINYGLTF_MODE_TRIANGLE_FAN)
+        bad(what, " has mode ", mode_name(prim.mode), " (", prim.mode,
+            "), expected TRIANGLES, TRIANGLE_STRIP or TRIANGLE_FAN");
+    if (int(prim.targets.size()) != targets)
+        bad(what, " has ", prim.targets.size(), " morph targets, primitive 0 has ", targets);
+    auto pos_it = prim.attributes.find("POSITION");
+    if (pos_it == prim.attributes.end()) bad(what, " has no POSITION attribute");
+    const int32_t total = g.total;
+    Segment seg;
+    seg.node = ni;
+    seg.name = mesh.primitives.size() > 1 ? str_cat(base_name, "/", pi) : base_name;
+    seg.first_vertex = total;
+    size_t n = 0;
+    seg.base = read_numbers<float>(pos_it->second, TINYGLTF_TYPE_VEC3, false, what + " POSITION", &n);
+    if (n > size_t(INT32_MAX / 2) - size_t(total)) bad(what, " has too many vertices (", n, ")");
+    seg.num_vertices = int(n);
+    seg.deltas.resize(targets);
+    for (int k = 0; k < targets; ++k) {
+        auto it = prim.targets[k].find("POSITION");
+        if (it == prim.targets[k].end()) continue;  // moves normals only
+        seg.deltas[k] = read_floats(it->second, TINYGLTF_TYPE_VEC3, str_cat(what, " morph target ", k, " POSITION"), n);
+    }
+    const std::vector<std::array<uint32_t, 3>> tris = primitive_triangles(prim, what, n);
+    g.materials.push_back(prim.material);
+    bool has_uvs = false;
+    const std::vector<double> tc = primitive_uvs(prim, what, n, &has_uvs);
+    if (has_uvs) {
+        if (!g.any_uvs) g.uvs.assign(out.triangles.size() * 6, 0.0f);
+        g.any_uvs = true;
+    }
+    for (const auto& t : tris) {
+        if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) {
+            ++g.degenerate;
+            continue;
+        }
+        out.triangles.push_back({total + int32_t(t[0]), total + int32_t(t[1]), total + int32_t(t[2])});
+        if (!g.any_uvs) continue;
+        for (int c = 0; c < 3; ++c) {
+            // glTF puts v = 0 at the image top, OBJ at the bottom.
+            g.uvs.push_back(tc.empty() ? 0.0f : float(tc[t[c] * 2]));
+            g.uvs.push_back(tc.empty() ? 0.0f : float(1.0 - tc[t[c] * 2 + 1]));
         }
     }
-    if (degenerate) warn(m_loc.str(), ": dropped ", degenerate, " triangles that repeat a vertex index");
-    if (out.triangles.empty()) bad("the meshes hold no triangles");
-    if (any_uvs) out.corner_uvs = std::move(uvs);
-    read_texture(out, materials);
+    out.parts.push_back({seg.name, total, total + seg.num_vertices});
+    g.total += seg.num_vertices;
+    g.segments.push_back(std::move(seg));
+}
 
-    // ---- the animation ------------------------------------------------------
+// Corners (indexed or not), then triangulation of strips and fans.
+std::vector<std::array<uint32_t, 3>> GltfReader::primitive_triangles(const tg::Primitive& prim,
+                                                                     const std::string& what, size_t n) const {
+    std::vector<uint32_t> corners;
+    if (prim.indices >= 0) {
+        corners = read_indices(prim.indices, what + " indices");
+        for (size_t i = 0; i < corners.size(); ++i)
+            if (corners[i] >= n)
+                bad("accessor ", prim.indices, " (", what, " indices) index ", i, " is ", corners[i],
+                    ", but the primitive has ", n, " vertices");
+    } else {
+        corners.resize(n);
+        for (size_t i = 0; i < n; ++i) corners[i] = uint32_t(i);
+    }
+    std::vector<std::array<uint32_t, 3>> tris;
+    if (prim.mode == TINYGLTF_MODE_TRIANGLES) {
+        if (corners.size() % 3 != 0)
+            bad(what, " has ", corners.size(), " corners, not a multiple of 3 for TRIANGLES");
+        for (size_t i = 0; i + 2 < corners.size(); i += 3) tris.push_back({corners[i], corners[i + 1], corners[i + 2]});
+    } else if (prim.mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
+        // Every other triangle is flipped to keep one winding.
+        for (size_t i = 0; i + 2 < corners.size(); ++i)
+            tris.push_back(i % 2 == 0 ? std::array<uint32_t, 3>{corners[i], corners[i + 1], corners[i + 2]}
+                                      : std::array<uint32_t, 3>{corners[i + 1], corners[i], corners[i + 2]});
+    } else {
+        for (size_t i = 1; i + 1 < corners.size(); ++i) tris.push_back({corners[0], corners[i], corners[i + 1]});
+    }
+    return tris;
+}
+
+// Texture coordinates of the set the base-colour texture samples (n x 2); *found: the primitive has them.
+std::vector<double> GltfReader::primitive_uvs(const tg::Primitive& prim, const std::string& what, size_t n,
+                                              bool* found) {
+    int uv_set = 0;
+    if (prim.material >= 0) {
+        const auto& mat = at(m.materials, prim.material, what + " material");
+        if (mat.pbrMetallicRoughness.baseColorTexture.index >= 0)
+            uv_set = mat.pbrMetallicRoughness.baseColorTexture.texCoord;
+    }
+    std::vector<double> tc;
+    auto uv_it = prim.attributes.find(str_cat("TEXCOORD_", uv_set));
+    if (uv_it != prim.attributes.end()) {
+        size_t uv_count = 0;
+        tc = read_numbers(uv_it->second, TINYGLTF_TYPE_VEC2, true, str_cat(what, " TEXCOORD_", uv_set), &uv_count);
+        if (uv_count != n) bad("accessor ", uv_it->second, " (", what, " TEXCOORD_", uv_set, ") has ", uv_count,
+                               " elements, expected ", n, " like POSITION");
+        *found = true;
+    }
+    return tc;
+}
+
+// ---- the animation: the first that moves the mesh, sampled at the frame times
+std::vector<double> GltfReader::animation_times(const LoadOptions& options, float* fps) {
     int chosen = -1;
     std::vector<std::string> ignored;
     for (size_t ai = 0; ai < m.animations.size(); ++ai) {
@@ -926,23 +964,17 @@ MeshAnimation GltfReader::read(const LoadOptions& options) {
         for (const auto& s : ignored) names += (names.empty() ? "" : ", ") + s;
         warn(m_loc.str(), ": baking animation ", chosen, "; ignoring the other animations (", names, ")");
     }
-    std::vector<double> times;
     if (chosen < 0) {
         warn(m_loc.str(), ": no animation moves the mesh; read as a single frame");
-        times = {0.0};
-        out.fps = options.fps > 0 ? options.fps : 24.0f;
-    } else {
-        times = sample_times(options, &out.fps);
+        *fps = options.fps > 0 ? options.fps : 24.0f;
+        return {0.0};
     }
+    return sample_times(options, fps);
+}
 
-    // ---- bake ---------------------------------------------------------------
-    if (times.size() > MAX_BAKED_FLOATS / 3 / size_t(total))
-        bad("baking ", times.size(), " frames of ", total, " vertices is more than this reader holds (",
-            MAX_BAKED_FLOATS, " coordinates)");
+void GltfReader::node_poses(const std::vector<double>& times, std::vector<std::vector<double>>& frame_weights,
+                            std::vector<Mat4>& frame_world) const {
     const int nf = int(times.size());
-    out.num_vertices = total;
-    out.num_frames = nf;
-    out.positions.assign(size_t(nf) * total * 3, 0.0f);
     // Static node state; tracks overwrite their part of it per frame.
     const size_t num_nodes = m.nodes.size();
     std::vector<std::array<double, 3>> trans(num_nodes), scale(num_nodes);
@@ -978,10 +1010,8 @@ MeshAnimation GltfReader::read(const LoadOptions& options) {
 
     // Per frame and mesh node: its morph weights and world matrix (cheap, serial).
     const size_t num_mesh_nodes = m_mesh_nodes.size();
-    std::vector<int> mesh_slot(num_nodes, -1);
-    for (size_t j = 0; j < num_mesh_nodes; ++j) mesh_slot[m_mesh_nodes[j]] = int(j);
-    std::vector<std::vector<double>> frame_weights(size_t(nf) * num_mesh_nodes);
-    std::vector<Mat4> frame_world(size_t(nf) * num_mesh_nodes);
+    frame_weights.assign(size_t(nf) * num_mesh_nodes, {});
+    frame_world.assign(size_t(nf) * num_mesh_nodes, Mat4{});
     for (int f = 0; f < nf; ++f) {
         weights = default_weights;
         for (const auto& track : m_tracks) {
@@ -1001,6 +1031,24 @@ MeshAnimation GltfReader::read(const LoadOptions& options) {
             frame_world[size_t(f) * num_mesh_nodes + j] = world[m_mesh_nodes[j]];
         }
     }
+}
+
+// ---- bake ---------------------------------------------------------------
+void GltfReader::bake(MeshAnimation& out, const std::vector<Segment>& segments,
+                      const std::vector<double>& times) const {
+    const int32_t total = out.num_vertices;
+    if (times.size() > MAX_BAKED_FLOATS / 3 / size_t(total))
+        bad("baking ", times.size(), " frames of ", total, " vertices is more than this reader holds (",
+            MAX_BAKED_FLOATS, " coordinates)");
+    const int nf = int(times.size());
+    out.num_frames = nf;
+    out.positions.assign(size_t(nf) * total * 3, 0.0f);
+    std::vector<std::vector<double>> frame_weights;
+    std::vector<Mat4> frame_world;
+    node_poses(times, frame_weights, frame_world);
+    const size_t num_mesh_nodes = m_mesh_nodes.size();
+    std::vector<int> mesh_slot(m.nodes.size(), -1);
+    for (size_t j = 0; j < num_mesh_nodes; ++j) mesh_slot[m_mesh_nodes[j]] = int(j);
     // Vertices: frames are independent, each writes only its own slice.
     parallel_for(0, nf, 1, [&](int64_t f_begin, int64_t f_end) {
         std::vector<std::pair<const float*, double>> active;
@@ -1035,28 +1083,39 @@ MeshAnimation GltfReader::read(const LoadOptions& options) {
         if (!std::isfinite(out.positions[i]))
             bad("baked position of vertex ", (i / 3) % total, " at frame ", i / 3 / total,
                 " is not finite (weights or transforms overflow)");
+}
 
-    // ---- weld seams ---------------------------------------------------------
-    if (options.weld) {
-        weld_by_position(out);
-        // Welding can collapse a zero-area triangle whose corners were split.
-        size_t kept = 0, dropped = 0;
-        for (size_t t = 0; t < out.triangles.size(); ++t) {
-            const auto& tri = out.triangles[t];
-            if (tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2]) {
-                ++dropped;
-                continue;
-            }
-            out.triangles[kept] = tri;
-            if (!out.corner_uvs.empty()) std::copy_n(&out.corner_uvs[t * 6], 6, &out.corner_uvs[kept * 6]);
-            ++kept;
+// ---- weld seams ---------------------------------------------------------
+void GltfReader::weld(MeshAnimation& out) const {
+    weld_by_position(out);
+    // Welding can collapse a zero-area triangle whose corners were split.
+    size_t kept = 0, dropped = 0;
+    for (size_t t = 0; t < out.triangles.size(); ++t) {
+        const auto& tri = out.triangles[t];
+        if (tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2]) {
+            ++dropped;
+            continue;
         }
-        if (dropped) {
-            warn(m_loc.str(), ": dropped ", dropped, " zero-area triangles collapsed by welding");
-            out.triangles.resize(kept);
-            if (!out.corner_uvs.empty()) out.corner_uvs.resize(kept * 6);
-        }
+        out.triangles[kept] = tri;
+        if (!out.corner_uvs.empty()) std::copy_n(&out.corner_uvs[t * 6], 6, &out.corner_uvs[kept * 6]);
+        ++kept;
     }
+    if (dropped) {
+        warn(m_loc.str(), ": dropped ", dropped, " zero-area triangles collapsed by welding");
+        out.triangles.resize(kept);
+        if (!out.corner_uvs.empty()) out.corner_uvs.resize(kept * 6);
+    }
+}
+
+MeshAnimation GltfReader::read(const LoadOptions& options) {
+    check_header();
+    collect_nodes();
+    MeshAnimation out;
+    out.source_name = m_path.string();
+    const std::vector<Segment> segments = read_geometry(out);
+    const std::vector<double> times = animation_times(options, &out.fps);
+    bake(out, segments, times);
+    if (options.weld) weld(out);
     out.validate();
     return out;
 }

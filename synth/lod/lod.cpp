@@ -136,6 +136,119 @@ double point_triangle_distance(const double p[3], const double a[3], const doubl
     return edges;
 }
 
+namespace {
+
+// Pose quadrics of every face at each of pq's poses (boundary edges get side planes).
+void add_pose_quadrics(LodMesh& mesh, PoseQuadrics& pq) {
+    const float* frames = pq.frames;
+    const size_t stride = pq.stride;
+    for (const auto& f : mesh.faces()) {
+        int32_t v[3];
+        bool boundary[3];
+        int k = 0;
+        for (const auto& h : mesh.fh_range(f)) {
+            v[k] = mesh.from_vertex_handle(h).idx();
+            boundary[k] = mesh.is_boundary(mesh.opposite_halfedge_handle(h));
+            ++k;
+        }
+        for (int pose = 0; pose < pq.poses; ++pose) {
+            double p[3][3];
+            for (int j = 0; j < 3; ++j) load(frames + size_t(pq.frame[size_t(pose)]) * stride + size_t(v[j]) * 3, p[j]);
+            const size_t P = size_t(pq.poses);
+            add_face_quadrics(p, boundary, &pq.q[size_t(v[0]) * P + size_t(pose)], &pq.q[size_t(v[1]) * P + size_t(pose)],
+                              &pq.q[size_t(v[2]) * P + size_t(pose)]);
+        }
+    }
+}
+
+// The decimated mesh's faces (plus the kept ones) as a level, sorted; in_level: its vertices.
+void level_triangles(LodMesh& mesh, const std::vector<Tri>& kept, int N, LodLevel& out,
+                     std::vector<uint8_t>& in_level) {
+    for (const auto& f : mesh.faces()) {
+        Tri t;
+        int k = 0;
+        for (const auto& v : mesh.fv_range(f)) t[size_t(k++)] = v.idx();
+        out.triangles.push_back(t);
+    }
+    out.triangles.insert(out.triangles.end(), kept.begin(), kept.end());
+    // Faces of OpenMesh's order are deterministic; sort for a canonical bank.
+    std::sort(out.triangles.begin(), out.triangles.end());
+    in_level.assign(size_t(N), 0);
+    for (const Tri& t : out.triangles)
+        for (int32_t v : t) in_level[size_t(v)] = 1;
+    for (uint8_t b : in_level) out.vertices += b;
+}
+
+// The level's geometric error: over every removed vertex and frame, the
+// distance to the faces around its representative (see build_lods).
+double level_error(const LodLevel& out, const std::vector<uint8_t>& used, const std::vector<uint8_t>& in_level,
+                   const PoseQuadrics& pq, int N, const float* frames, int num_frames) {
+    const size_t stride = size_t(N) * 3;
+    // Faces around each surviving vertex (CSR).
+    std::vector<int32_t> start(size_t(N) + 1, 0), around;
+    for (const Tri& t : out.triangles)
+        for (int32_t v : t) start[size_t(v) + 1]++;
+    for (int v = 0; v < N; ++v) start[size_t(v) + 1] += start[size_t(v)];
+    around.resize(size_t(start[size_t(N)]));
+    {
+        std::vector<int32_t> fill(start.begin(), start.end() - 1);
+        for (size_t i = 0; i < out.triangles.size(); ++i)
+            for (int32_t v : out.triangles[i]) around[size_t(fill[size_t(v)]++)] = int32_t(i);
+    }
+    // Each removed vertex's representative: the surviving vertex its collapses led to.
+    std::vector<int32_t> rep(static_cast<size_t>(N));
+    for (int v = 0; v < N; ++v) {
+        int32_t r = v;
+        while (pq.into[size_t(r)] >= 0) r = pq.into[size_t(r)];
+        rep[size_t(v)] = r;
+    }
+    // Error: per template vertex and frame, the distance to the faces
+    // around its representative. The distance to the representative
+    // itself bounds it, so a frame is skipped when that is already within
+    // the running maximum (the maximum is exact whatever the chunking).
+    const int chunks = 64;
+    std::vector<double> chunk_max(size_t(chunks), 0.0);
+    synth::parallel_for(0, chunks, 1, [&](int64_t b, int64_t e) {
+        for (int64_t c = b; c < e; ++c) {
+            double m = 0;
+            for (int64_t v = c * N / chunks; v < (c + 1) * N / chunks; ++v) {
+                const int32_t r = rep[size_t(v)];
+                if (!used[size_t(v)] || in_level[size_t(v)]) continue;
+                for (int f = 0; f < num_frames; ++f) {
+                    const float* X = frames + size_t(f) * stride;
+                    double p[3], q[3], d[3];
+                    load(X + size_t(v) * 3, p), load(X + size_t(r) * 3, q);
+                    sub(p, q, d);
+                    const double bound = std::sqrt(dot3(d, d));
+                    if (bound <= m) continue;
+                    double best = bound;
+                    auto to_face = [&](const Tri& t) {
+                        double a[3], bb[3], cc[3];
+                        load(X + size_t(t[0]) * 3, a), load(X + size_t(t[1]) * 3, bb), load(X + size_t(t[2]) * 3, cc);
+                        return point_triangle_distance(p, a, bb, cc);
+                    };
+                    // Faces around the representative, then (only when those are
+                    // farther than the running maximum) around its neighbours too.
+                    for (int32_t j = start[size_t(r)]; j < start[size_t(r) + 1]; ++j)
+                        best = std::min(best, to_face(out.triangles[size_t(around[size_t(j)])]));
+                    if (best <= m) continue;
+                    for (int32_t j = start[size_t(r)]; j < start[size_t(r) + 1] && best > m; ++j) {
+                        const Tri& rt = out.triangles[size_t(around[size_t(j)])];
+                        for (int32_t n : rt)
+                            for (int32_t i = start[size_t(n)]; i < start[size_t(n) + 1]; ++i)
+                                best = std::min(best, to_face(out.triangles[size_t(around[size_t(i)])]));
+                    }
+                    m = std::max(m, best);
+                }
+            }
+            chunk_max[size_t(c)] = m;
+        }
+    });
+    return *std::max_element(chunk_max.begin(), chunk_max.end());
+}
+
+}  // namespace
+
 std::vector<LodLevel> build_lods(int num_vertices, const std::vector<Tri>& triangles, const float* frames,
                                  int num_frames, const LodOptions& opt) {
     std::vector<LodLevel> levels;
@@ -175,23 +288,7 @@ std::vector<LodLevel> build_lods(int num_vertices, const std::vector<Tri>& trian
     pq.into.assign(size_t(N), -1);
     pq.frames = frames;
     pq.stride = stride;
-    for (const auto& f : mesh.faces()) {
-        int32_t v[3];
-        bool boundary[3];
-        int k = 0;
-        for (const auto& h : mesh.fh_range(f)) {
-            v[k] = mesh.from_vertex_handle(h).idx();
-            boundary[k] = mesh.is_boundary(mesh.opposite_halfedge_handle(h));
-            ++k;
-        }
-        for (int pose = 0; pose < pq.poses; ++pose) {
-            double p[3][3];
-            for (int j = 0; j < 3; ++j) load(frames + size_t(pq.frame[size_t(pose)]) * stride + size_t(v[j]) * 3, p[j]);
-            const size_t P = size_t(pq.poses);
-            add_face_quadrics(p, boundary, &pq.q[size_t(v[0]) * P + size_t(pose)], &pq.q[size_t(v[1]) * P + size_t(pose)],
-                              &pq.q[size_t(v[2]) * P + size_t(pose)]);
-        }
-    }
+    add_pose_quadrics(mesh, pq);
 
     OpenMesh::Decimater::DecimaterT<LodMesh> decimater(mesh);
     typename ModPoseQuadricT<LodMesh>::Handle quadric;
@@ -226,81 +323,9 @@ std::vector<LodLevel> build_lods(int num_vertices, const std::vector<Tri>& trian
         alive -= int64_t(done);
         mesh.update_face_normals();
         LodLevel out;
-        for (const auto& f : mesh.faces()) {
-            Tri t;
-            int k = 0;
-            for (const auto& v : mesh.fv_range(f)) t[size_t(k++)] = v.idx();
-            out.triangles.push_back(t);
-        }
-        out.triangles.insert(out.triangles.end(), kept.begin(), kept.end());
-        // Faces of OpenMesh's order are deterministic; sort for a canonical bank.
-        std::sort(out.triangles.begin(), out.triangles.end());
-        std::vector<uint8_t> in_level(size_t(N), 0);
-        for (const Tri& t : out.triangles)
-            for (int32_t v : t) in_level[size_t(v)] = 1;
-        for (uint8_t b : in_level) out.vertices += b;
-
-        // Faces around each surviving vertex (CSR).
-        std::vector<int32_t> start(size_t(N) + 1, 0), around;
-        for (const Tri& t : out.triangles)
-            for (int32_t v : t) start[size_t(v) + 1]++;
-        for (int v = 0; v < N; ++v) start[size_t(v) + 1] += start[size_t(v)];
-        around.resize(size_t(start[size_t(N)]));
-        {
-            std::vector<int32_t> fill(start.begin(), start.end() - 1);
-            for (size_t i = 0; i < out.triangles.size(); ++i)
-                for (int32_t v : out.triangles[i]) around[size_t(fill[size_t(v)]++)] = int32_t(i);
-        }
-        // Each removed vertex's representative: the surviving vertex its collapses led to.
-        std::vector<int32_t> rep(static_cast<size_t>(N));
-        for (int v = 0; v < N; ++v) {
-            int32_t r = v;
-            while (pq.into[size_t(r)] >= 0) r = pq.into[size_t(r)];
-            rep[size_t(v)] = r;
-        }
-        // Error: per template vertex and frame, the distance to the faces
-        // around its representative. The distance to the representative
-        // itself bounds it, so a frame is skipped when that is already within
-        // the running maximum (the maximum is exact whatever the chunking).
-        const int chunks = 64;
-        std::vector<double> chunk_max(size_t(chunks), 0.0);
-        synth::parallel_for(0, chunks, 1, [&](int64_t b, int64_t e) {
-            for (int64_t c = b; c < e; ++c) {
-                double m = 0;
-                for (int64_t v = c * N / chunks; v < (c + 1) * N / chunks; ++v) {
-                    const int32_t r = rep[size_t(v)];
-                    if (!used[size_t(v)] || in_level[size_t(v)]) continue;
-                    for (int f = 0; f < num_frames; ++f) {
-                        const float* X = frames + size_t(f) * stride;
-                        double p[3], q[3], d[3];
-                        load(X + size_t(v) * 3, p), load(X + size_t(r) * 3, q);
-                        sub(p, q, d);
-                        const double bound = std::sqrt(dot3(d, d));
-                        if (bound <= m) continue;
-                        double best = bound;
-                        auto to_face = [&](const Tri& t) {
-                            double a[3], bb[3], cc[3];
-                            load(X + size_t(t[0]) * 3, a), load(X + size_t(t[1]) * 3, bb), load(X + size_t(t[2]) * 3, cc);
-                            return point_triangle_distance(p, a, bb, cc);
-                        };
-                        // Faces around the representative, then (only when those are
-                        // farther than the running maximum) around its neighbours too.
-                        for (int32_t j = start[size_t(r)]; j < start[size_t(r) + 1]; ++j)
-                            best = std::min(best, to_face(out.triangles[size_t(around[size_t(j)])]));
-                        if (best <= m) continue;
-                        for (int32_t j = start[size_t(r)]; j < start[size_t(r) + 1] && best > m; ++j) {
-                            const Tri& rt = out.triangles[size_t(around[size_t(j)])];
-                            for (int32_t n : rt)
-                                for (int32_t i = start[size_t(n)]; i < start[size_t(n) + 1]; ++i)
-                                    best = std::min(best, to_face(out.triangles[size_t(around[size_t(i)])]));
-                        }
-                        m = std::max(m, best);
-                    }
-                }
-                chunk_max[size_t(c)] = m;
-            }
-        });
-        const double err = *std::max_element(chunk_max.begin(), chunk_max.end());
+        std::vector<uint8_t> in_level;
+        level_triangles(mesh, kept, N, out, in_level);
+        const double err = level_error(out, used, in_level, pq, N, frames, num_frames);
         // Rounded up to a float so the stored bound never understates; a
         // coarser level claims no less than a finer one (both stay bounds).
         float e = float(err);

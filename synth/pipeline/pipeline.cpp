@@ -169,20 +169,11 @@ MeshAnimation load_source_or_sample(const std::string& text, const LoadOptions& 
     return make_sample_source(ref);
 }
 
-std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_file, const PipelineOptions& opt) {
-    auto t0 = Clock::now();
-    auto ps = std::make_unique<PreparedScene>();
-    ps->desc = load_scene(scene_file);
-    check_render_inputs(ps->desc);  // before hours of analysis and synthesis
-    SceneDesc& d = ps->desc;
-    if (opt.method) d.method = *opt.method;
-    // Budgets before any work: counts, frames and sizes as written (file sources not loaded yet).
-    enforce_budget(d, estimate_budget(d, {}, opt.render), opt.force, opt.check_rays);
-    ps->out_dir = !opt.out_dir.empty()        ? opt.out_dir
-                  : d.output_folder.has_value() ? *d.output_folder
-                                                : std::filesystem::path("out") / d.name;
+namespace {
 
-    // ---- templates: load (in parallel: bamboo generation dominates) and analyse
+// ---- templates: load (in parallel: bamboo generation dominates)
+void load_templates(PreparedScene* ps) {
+    const SceneDesc& d = ps->desc;
     const int T = int(d.templates.size());
     ps->templates.resize(size_t(T));
     std::vector<std::exception_ptr> errors(static_cast<size_t>(T));
@@ -197,11 +188,12 @@ std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_
     });
     for (auto& err : errors)
         if (err) std::rethrow_exception(err);
-    ps->seconds_load = since(t0);
-    ps->estimate = estimate_budget(d, template_sizes(*ps), opt.render);
-    enforce_budget(d, ps->estimate, opt.force, opt.check_rays);
+}
 
-    auto t1 = Clock::now();
+// ---- and analyse (cached)
+void analyse_templates(PreparedScene* ps, const PipelineOptions& opt) {
+    const SceneDesc& d = ps->desc;
+    const int T = int(d.templates.size());
     for (int i = 0; i < T; ++i) {
         const TemplateDesc& td = d.templates[size_t(i)];
         SceneTemplate& st = ps->templates[size_t(i)];
@@ -225,7 +217,12 @@ std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_
     for (int i = 0; i < T; ++i)
         ps->motions.push_back(motion_from_analysis(ps->templates[size_t(i)].anim, ps->templates[size_t(i)].analysis,
                                                    d.templates[size_t(i)].kind == TemplateKind::dynamic));
-    // Dynamic templates: facing, natural speed and stride from the motion (or the scene's overrides).
+}
+
+// Dynamic templates: facing, natural speed and stride from the motion (or the scene's overrides).
+std::vector<CrowdTemplate> template_gaits(PreparedScene* ps) {
+    const SceneDesc& d = ps->desc;
+    const int T = int(d.templates.size());
     std::vector<CrowdTemplate> crowd(static_cast<size_t>(T));
     for (int i = 0; i < T; ++i) {
         const TemplateDesc& td = d.templates[size_t(i)];
@@ -244,10 +241,12 @@ std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_
                             ps->templates[size_t(i)].anim.num_frames, true};
         ps->templates[size_t(i)].authored_heading = ps->motions[size_t(i)].gait.heading;
     }
-    for (const std::string& w : fit_paths(d, crowd)) warn(w);
-    ps->seconds_analysis = since(t1);
+    return crowd;
+}
 
-    // ---- placement
+// ---- placement
+void place_instances(PreparedScene* ps) {
+    const SceneDesc& d = ps->desc;
     std::vector<TemplateFootprint> footprints;
     for (const auto& st : ps->templates) {
         auto b = st.anim.bounds();
@@ -266,15 +265,11 @@ std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_
     }
     check_world_extent(d, template_radius, ps->instances);
     ps->placement = std::move(placed.regions);
+}
 
-    // ---- synthesis options from [scene] and [synthesis]
-    SynthesisOptions& so = ps->options;
-    so.frames = d.frames;
-    so.fps = float(d.fps);
-    so.method = d.method;
-    apply_synthesis_keys(d.synthesis, so);
-
-    // ---- per-instance requests: the force field or the path
+// ---- per-instance requests: the force field or the path
+void make_requests(PreparedScene* ps) {
+    const SceneDesc& d = ps->desc;
     ForceField field(d.forces);
     std::vector<PathTrack> tracks;
     for (const auto& p : d.paths) tracks.emplace_back(p, d.fps);
@@ -307,6 +302,44 @@ std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_
             }
         }
     });
+}
+
+}  // namespace
+
+std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_file, const PipelineOptions& opt) {
+    auto t0 = Clock::now();
+    auto ps = std::make_unique<PreparedScene>();
+    ps->desc = load_scene(scene_file);
+    check_render_inputs(ps->desc);  // before hours of analysis and synthesis
+    SceneDesc& d = ps->desc;
+    if (opt.method) d.method = *opt.method;
+    // Budgets before any work: counts, frames and sizes as written (file sources not loaded yet).
+    enforce_budget(d, estimate_budget(d, {}, opt.render), opt.force, opt.check_rays);
+    ps->out_dir = !opt.out_dir.empty()        ? opt.out_dir
+                  : d.output_folder.has_value() ? *d.output_folder
+                                                : std::filesystem::path("out") / d.name;
+
+    load_templates(ps.get());
+    ps->seconds_load = since(t0);
+    ps->estimate = estimate_budget(d, template_sizes(*ps), opt.render);
+    enforce_budget(d, ps->estimate, opt.force, opt.check_rays);
+
+    auto t1 = Clock::now();
+    analyse_templates(ps.get(), opt);
+    std::vector<CrowdTemplate> crowd = template_gaits(ps.get());
+    for (const std::string& w : fit_paths(d, crowd)) warn(w);
+    ps->seconds_analysis = since(t1);
+
+    place_instances(ps.get());
+
+    // ---- synthesis options from [scene] and [synthesis]
+    SynthesisOptions& so = ps->options;
+    so.frames = d.frames;
+    so.fps = float(d.fps);
+    so.method = d.method;
+    apply_synthesis_keys(d.synthesis, so);
+
+    make_requests(ps.get());
 
     // Path instances: stride-matched clocks, phases and waits (crowd/crowd.h).
     CrowdPlan cp = plan_crowd(d, ps->instances, crowd);

@@ -77,6 +77,264 @@ V3 touchdown(const Gait& g, int leg, double t_down) {
     return g.root(t_down) + g.frame(t_down) * local;
 }
 
+/// The body's frame at one instant: the root's world frame, then the body's
+/// bob, waddle roll and pitch about its centre.
+struct BodyFrame {
+    double phase;
+    V3 root;
+    M3 W;
+    double bob;
+    M3 body_rot;
+    V3 body_c;
+
+    V3 world(const V3& local) const { return root + W * local; }
+    V3 body(const V3& rel) const { return world(body_c + body_rot * rel); }  // rel: from body centre
+};
+
+/// Every vertex of the bird at time t, in a fixed order.
+struct DovePose {
+    const Gait& g;
+    int body_sides, body_rings;
+    double head_amp;
+
+    void operator()(double t, std::vector<V3>& P) const {
+        P.clear();
+        const BodyFrame b = body_frame(t);
+        add_body(b, P);
+        add_head(b, P);
+        add_wings(b, P);
+        add_tail(b, P);
+        for (int leg = 0; leg < 2; ++leg) add_leg(b, t, leg, P);
+    }
+
+    BodyFrame body_frame(double t) const {
+        BodyFrame b;
+        b.phase = frac(t / g.cycle_s);
+        b.root = g.root(t);
+        b.W = g.frame(t);
+        // Body: bob twice a cycle (lowest at mid-stance), waddle roll, slight pitch.
+        b.bob = 0.005 * std::cos(4 * M_PI * b.phase);
+        double roll = 0.05 * std::sin(2 * M_PI * b.phase);
+        double pitch = -0.26 + 0.03 * std::sin(4 * M_PI * b.phase + 0.5);
+        b.body_rot = rot_z(roll) * rot_x(pitch);
+        b.body_c = BODY_CENTRE + V3{0, b.bob, 0};
+        return b;
+    }
+
+    // Body ellipsoid (poles along z).
+    void add_body(const BodyFrame& b, std::vector<V3>& P) const {
+        P.push_back(b.body({0, 0, BODY_AXES.z}));
+        for (int i = 1; i <= body_rings; ++i) {
+            double th = M_PI * i / (body_rings + 1);
+            for (int k = 0; k < body_sides; ++k) {
+                double ph = 2 * M_PI * k / body_sides;
+                P.push_back(b.body({BODY_AXES.x * std::sin(th) * std::cos(ph),
+                                    BODY_AXES.y * std::sin(th) * std::sin(ph), BODY_AXES.z * std::cos(th)}));
+            }
+        }
+        P.push_back(b.body({0, 0, -BODY_AXES.z}));
+    }
+
+    // Head, neck and beak.
+    void add_head(const BodyFrame& b, std::vector<V3>& P) const {
+        // Head: hold (world-still) then thrust, once per step; a small nod.
+        double q = frac(2 * b.phase);
+        double z_off = q < 0.6 ? head_amp * (1 - 2 * q / 0.6) : -head_amp + 2 * head_amp * smoothstep((q - 0.6) / 0.4);
+        V3 head_c = HEAD_REST + V3{0, b.bob + 0.004 * std::sin(2 * M_PI * q), z_off};
+        double nod = 0.12 * std::sin(2 * M_PI * q + 0.8);
+        M3 head_rot = rot_x(-nod);
+        auto head = [&](const V3& rel) { return b.world(head_c + head_rot * rel); };
+        P.push_back(head({0, 0, HEAD_R}));
+        for (int i = 1; i <= HEAD_RINGS; ++i) {
+            double th = M_PI * i / (HEAD_RINGS + 1);
+            for (int k = 0; k < HEAD_SIDES; ++k) {
+                double ph = 2 * M_PI * k / HEAD_SIDES;
+                P.push_back(head({HEAD_R * 0.9 * std::sin(th) * std::cos(ph), HEAD_R * std::sin(th) * std::sin(ph),
+                                  HEAD_R * 1.1 * std::cos(th)}));
+            }
+        }
+        P.push_back(head({0, 0, -HEAD_R}));
+        // Neck: rings from the shoulders to under the head, following both.
+        V3 neck_a = b.body_c + b.body_rot * V3{0, 0.025, 0.055}, neck_b = head_c + head_rot * V3{0, -0.012, -0.006};
+        V3 neck_axis = normalized(neck_b - neck_a);
+        V3 neck_u = normalized(cross(neck_axis, V3{1, 0, 0})), neck_w = cross(neck_u, neck_axis);
+        for (int r = 0; r < NECK_RINGS; ++r) {
+            double u = r / double(NECK_RINGS - 1);
+            V3 c = neck_a * (1 - u) + neck_b * u;
+            double rad = 0.02 * (1 - u) + 0.014 * u;
+            for (int k = 0; k < NECK_SIDES; ++k) {
+                double ph = 2 * M_PI * k / NECK_SIDES;
+                // Rings across the neck's axis; a little narrower side to side.
+                P.push_back(b.world(c + (neck_w * (0.85 * std::cos(ph)) + neck_u * std::sin(ph)) * rad));
+            }
+        }
+        // Beak: a four-sided cone.
+        for (int k = 0; k < 4; ++k) {
+            double ph = 2 * M_PI * k / 4 + M_PI / 4;
+            P.push_back(head({0.005 * std::cos(ph), -0.004 + 0.004 * std::sin(ph), HEAD_R * 0.95}));
+        }
+        P.push_back(head({0, -0.007, HEAD_R + 0.017}));
+    }
+
+    // Folded wings along the body's sides, past its rear; tips twitch with the steps.
+    void add_wings(const BodyFrame& b, std::vector<V3>& P) const {
+        double twitch = 0.03 * std::sin(4 * M_PI * b.phase + 1.3);
+        for (int side = 0; side < 2; ++side) {
+            double sx = side == 0 ? 1 : -1;
+            for (int r = 0; r < WING_ROWS; ++r)
+                for (int c = 0; c < WING_COLS; ++c) {
+                    double u = c / double(WING_COLS - 1), v = r / double(WING_ROWS - 1);
+                    double z = 0.045 - 0.175 * u;
+                    double y_top = 0.032 - 0.02 * u, y_bot = -0.012 + 0.022 * u;
+                    double y = y_top * (1 - v) + y_bot * v;
+                    double e = 1 - (y / BODY_AXES.y) * (y / BODY_AXES.y) - (z / BODY_AXES.z) * (z / BODY_AXES.z);
+                    double x = BODY_AXES.x * std::sqrt(std::max(e, 0.0)) + 0.004 + 0.003 * v;
+                    x = std::max(x, 0.012 + 0.01 * (1 - u));
+                    V3 rel{sx * x, y + twitch * u * u * 0.5, z};
+                    P.push_back(b.body(rel));
+                }
+        }
+    }
+
+    // Tail: a fan behind the body, pumping once per step.
+    void add_tail(const BodyFrame& b, std::vector<V3>& P) const {
+        double pump = 0.1 * std::sin(4 * M_PI * b.phase + 2.0);
+        M3 tail_rot = rot_x(0.2 - pump);  // held a little above the body's axis
+        V3 tail_base{0, 0.022, -0.07};
+        for (int r = 0; r < 2; ++r)
+            for (int c = 0; c < TAIL_COLS; ++c) {
+                double u = c / double(TAIL_COLS - 1) * 2 - 1;
+                double len = r == 0 ? 0.0 : 0.1, half = r == 0 ? 0.014 : 0.035;
+                V3 rel{u * half, -0.004 * u * u - 0.01 * r, -len};
+                P.push_back(b.body(tail_base + tail_rot * rel));
+            }
+    }
+
+    // Legs: feet planted in stance, swung in an arc; two-bone IK to the hips.
+    void add_leg(const BodyFrame& b, double t, int leg, std::vector<V3>& P) const {
+        const M3& W = b.W;
+        double lp = frac(b.phase + 0.5 * leg);
+        V3 foot;
+        double curl = 0;
+        if (lp < DUTY) {
+            foot = touchdown(g, leg, t - lp * g.cycle_s);
+        } else {
+            double s = (lp - DUTY) / (1 - DUTY);
+            double t_lift = t - (lp - DUTY) * g.cycle_s;
+            V3 a = touchdown(g, leg, t_lift - DUTY * g.cycle_s);
+            V3 bb = touchdown(g, leg, t + (1 - lp) * g.cycle_s);
+            foot = a * (1 - smoothstep(s)) + bb * smoothstep(s) + V3{0, FOOT_LIFT * std::sin(M_PI * s), 0};
+            curl = 0.8 * std::sin(M_PI * s);
+        }
+        foot.y += FOOT_H;
+        V3 hip = b.body(HIP[leg] - BODY_CENTRE);
+        V3 d = foot - hip;
+        double dist = std::clamp(length(d), std::abs(THIGH - SHANK) + 1e-3, THIGH + SHANK - 1e-3);
+        V3 axis = normalized(d);
+        // The bird's ankle points backwards: bend in the plane of the leg and the heading.
+        V3 back = -(W * V3{0, 0, 1});
+        V3 perp = normalized(back - axis * dot(back, axis));
+        double a = (THIGH * THIGH - SHANK * SHANK + dist * dist) / (2 * dist);
+        double h = std::sqrt(std::max(THIGH * THIGH - a * a, 0.0));
+        V3 heel = hip + axis * a + perp * h;
+        V3 foot_pt = hip + axis * dist;
+        V3 joints[3] = {hip, heel, foot_pt};
+        for (int j = 0; j < 3; ++j) {
+            V3 dir = normalized(j == 0 ? heel - hip : j == 1 ? foot_pt - hip : foot_pt - heel);
+            V3 u1 = normalized(cross(dir, W * V3{1, 0, 0}));
+            if (length(u1) < 0.5) u1 = W * V3{0, 0, 1};
+            V3 u2 = cross(dir, u1);
+            double rad = j == 0 ? 0.006 : 0.0035;
+            for (int k = 0; k < LEG_SIDES; ++k) {
+                double ph = 2 * M_PI * k / LEG_SIDES;
+                P.push_back(joints[j] + (u1 * std::cos(ph) + u2 * std::sin(ph)) * rad);
+            }
+        }
+        // Foot: a centre and four toes (three forward, one back), curled in swing.
+        V3 centre = foot_pt - V3{0, FOOT_H * 0.8, 0};
+        P.push_back(centre);
+        const double toe_yaw[TOES] = {-0.45, 0.0, 0.45, M_PI};
+        const double toe_len[TOES] = {0.026, 0.032, 0.026, 0.018};
+        for (int k = 0; k < TOES; ++k) {
+            M3 R = W * rot_y(toe_yaw[k]) * rot_x(curl * (k == 3 ? -1 : 1));
+            P.push_back(centre + R * V3{0, 0, toe_len[k]});
+            P.push_back(centre + R * V3{0.004, 0, toe_len[k] * 0.25});
+        }
+    }
+};
+
+/// Triangles over the posed vertices, part by part in the pose's order: each
+/// call takes the next vertices from `v` on and names them as one part.
+struct DoveTopology {
+    const std::vector<V3>& P;
+    MeshBuilder& mb;
+    std::vector<MeshAnimation::Part>& parts;
+    int v = 0;
+
+    void sphere(int sides, int rings, const std::string& name) {
+        int v0 = v;
+        V3 centre = (P[v0] + P[v0 + sides * rings + 1]) * 0.5;
+        auto ring = [&](int i, int k) { return v0 + 1 + (i - 1) * sides + (k % sides); };
+        for (int k = 0; k < sides; ++k) mb.tri_facing_away(v0, ring(1, k), ring(1, k + 1), centre);
+        for (int i = 1; i < rings; ++i)
+            for (int k = 0; k < sides; ++k) {
+                mb.tri_facing_away(ring(i, k), ring(i, k + 1), ring(i + 1, k + 1), centre);
+                mb.tri_facing_away(ring(i, k), ring(i + 1, k + 1), ring(i + 1, k), centre);
+            }
+        int last = v0 + sides * rings + 1;
+        for (int k = 0; k < sides; ++k) mb.tri_facing_away(last, ring(rings, k), ring(rings, k + 1), centre);
+        v = last + 1;
+        parts.push_back({name, v0, v});
+    }
+    void tube(int sides, int rings, const std::string& name) {
+        int v0 = v;
+        for (int r = 0; r + 1 < rings; ++r) {
+            V3 c{};
+            for (int k = 0; k < sides; ++k) c += P[v0 + r * sides + k] + P[v0 + (r + 1) * sides + k];
+            c = c * (0.5 / sides);
+            for (int k = 0; k < sides; ++k) {
+                int a = v0 + r * sides + k, b = v0 + r * sides + (k + 1) % sides;
+                int cc = b + sides, d = a + sides;
+                mb.tri_facing_away(a, b, cc, c);
+                mb.tri_facing_away(a, cc, d, c);
+            }
+        }
+        v = v0 + sides * rings;
+        if (!name.empty()) parts.push_back({name, v0, v});
+    }
+    void grid(int rows, int cols, const V3& away_from, const std::string& name) {
+        int v0 = v;
+        for (int r = 0; r + 1 < rows; ++r)
+            for (int c = 0; c + 1 < cols; ++c) {
+                int a = v0 + r * cols + c, b = a + 1, cc = b + cols, d = a + cols;
+                mb.tri_facing_away(a, b, cc, away_from);
+                mb.tri_facing_away(a, cc, d, away_from);
+            }
+        v = v0 + rows * cols;
+        parts.push_back({name, v0, v});
+    }
+    void beak() {
+        int v0 = v;
+        V3 c{};
+        for (int k = 0; k < 5; ++k) c += P[v0 + k];
+        c = c * 0.2;
+        for (int k = 0; k < 4; ++k) mb.tri_facing_away(v0 + k, v0 + (k + 1) % 4, v0 + 4, c);
+        mb.tri_facing_away(v0, v0 + 1, v0 + 2, c);
+        mb.tri_facing_away(v0, v0 + 2, v0 + 3, c);
+        v = v0 + 5;
+        parts.push_back({"beak", v0, v});
+    }
+    void leg(const std::string& name) {
+        int v0 = v;
+        tube(LEG_SIDES, 3, "");
+        int centre = v;
+        V3 below = P[centre] - V3{0, 1, 0};
+        for (int k = 0; k < TOES; ++k) mb.tri_facing_away(centre, centre + 1 + 2 * k, centre + 2 + 2 * k, below);
+        v = centre + 1 + 2 * TOES;
+        parts.push_back({name, v0, v});
+    }
+};
+
 }  // namespace
 
 SampleDetails make_dove(const SampleOptions& o) {
@@ -114,150 +372,7 @@ SampleDetails make_dove(const SampleOptions& o) {
     anim.fps = float(FPS);
 
     // ---- pose: every vertex of the bird at time t, in a fixed order
-    auto pose = [&](double t, std::vector<V3>& P) {
-        P.clear();
-        const double phase = frac(t / g.cycle_s);
-        const V3 root = g.root(t);
-        const M3 W = g.frame(t);
-        auto world = [&](const V3& local) { return root + W * local; };
-        // Body: bob twice a cycle (lowest at mid-stance), waddle roll, slight pitch.
-        double bob = 0.005 * std::cos(4 * M_PI * phase);
-        double roll = 0.05 * std::sin(2 * M_PI * phase);
-        double pitch = -0.26 + 0.03 * std::sin(4 * M_PI * phase + 0.5);
-        M3 body_rot = rot_z(roll) * rot_x(pitch);
-        V3 body_c = BODY_CENTRE + V3{0, bob, 0};
-        auto body = [&](const V3& rel) { return world(body_c + body_rot * rel); };  // rel: from body centre
-
-        // Body ellipsoid (poles along z).
-        P.push_back(body({0, 0, BODY_AXES.z}));
-        for (int i = 1; i <= body_rings; ++i) {
-            double th = M_PI * i / (body_rings + 1);
-            for (int k = 0; k < body_sides; ++k) {
-                double ph = 2 * M_PI * k / body_sides;
-                P.push_back(body({BODY_AXES.x * std::sin(th) * std::cos(ph), BODY_AXES.y * std::sin(th) * std::sin(ph),
-                                  BODY_AXES.z * std::cos(th)}));
-            }
-        }
-        P.push_back(body({0, 0, -BODY_AXES.z}));
-
-        // Head: hold (world-still) then thrust, once per step; a small nod.
-        double q = frac(2 * phase);
-        double z_off = q < 0.6 ? head_amp * (1 - 2 * q / 0.6) : -head_amp + 2 * head_amp * smoothstep((q - 0.6) / 0.4);
-        V3 head_c = HEAD_REST + V3{0, bob + 0.004 * std::sin(2 * M_PI * q), z_off};
-        double nod = 0.12 * std::sin(2 * M_PI * q + 0.8);
-        M3 head_rot = rot_x(-nod);
-        auto head = [&](const V3& rel) { return world(head_c + head_rot * rel); };
-        P.push_back(head({0, 0, HEAD_R}));
-        for (int i = 1; i <= HEAD_RINGS; ++i) {
-            double th = M_PI * i / (HEAD_RINGS + 1);
-            for (int k = 0; k < HEAD_SIDES; ++k) {
-                double ph = 2 * M_PI * k / HEAD_SIDES;
-                P.push_back(head({HEAD_R * 0.9 * std::sin(th) * std::cos(ph), HEAD_R * std::sin(th) * std::sin(ph),
-                                  HEAD_R * 1.1 * std::cos(th)}));
-            }
-        }
-        P.push_back(head({0, 0, -HEAD_R}));
-        // Neck: rings from the shoulders to under the head, following both.
-        V3 neck_a = body_c + body_rot * V3{0, 0.025, 0.055}, neck_b = head_c + head_rot * V3{0, -0.012, -0.006};
-        V3 neck_axis = normalized(neck_b - neck_a);
-        V3 neck_u = normalized(cross(neck_axis, V3{1, 0, 0})), neck_w = cross(neck_u, neck_axis);
-        for (int r = 0; r < NECK_RINGS; ++r) {
-            double u = r / double(NECK_RINGS - 1);
-            V3 c = neck_a * (1 - u) + neck_b * u;
-            double rad = 0.02 * (1 - u) + 0.014 * u;
-            for (int k = 0; k < NECK_SIDES; ++k) {
-                double ph = 2 * M_PI * k / NECK_SIDES;
-                // Rings across the neck's axis; a little narrower side to side.
-                P.push_back(world(c + (neck_w * (0.85 * std::cos(ph)) + neck_u * std::sin(ph)) * rad));
-            }
-        }
-        // Beak: a four-sided cone.
-        for (int k = 0; k < 4; ++k) {
-            double ph = 2 * M_PI * k / 4 + M_PI / 4;
-            P.push_back(head({0.005 * std::cos(ph), -0.004 + 0.004 * std::sin(ph), HEAD_R * 0.95}));
-        }
-        P.push_back(head({0, -0.007, HEAD_R + 0.017}));
-
-        // Folded wings along the body's sides, past its rear; tips twitch with the steps.
-        double twitch = 0.03 * std::sin(4 * M_PI * phase + 1.3);
-        for (int side = 0; side < 2; ++side) {
-            double sx = side == 0 ? 1 : -1;
-            for (int r = 0; r < WING_ROWS; ++r)
-                for (int c = 0; c < WING_COLS; ++c) {
-                    double u = c / double(WING_COLS - 1), v = r / double(WING_ROWS - 1);
-                    double z = 0.045 - 0.175 * u;
-                    double y_top = 0.032 - 0.02 * u, y_bot = -0.012 + 0.022 * u;
-                    double y = y_top * (1 - v) + y_bot * v;
-                    double e = 1 - (y / BODY_AXES.y) * (y / BODY_AXES.y) - (z / BODY_AXES.z) * (z / BODY_AXES.z);
-                    double x = BODY_AXES.x * std::sqrt(std::max(e, 0.0)) + 0.004 + 0.003 * v;
-                    x = std::max(x, 0.012 + 0.01 * (1 - u));
-                    V3 rel{sx * x, y + twitch * u * u * 0.5, z};
-                    P.push_back(body(rel));
-                }
-        }
-        // Tail: a fan behind the body, pumping once per step.
-        double pump = 0.1 * std::sin(4 * M_PI * phase + 2.0);
-        M3 tail_rot = rot_x(0.2 - pump);  // held a little above the body's axis
-        V3 tail_base{0, 0.022, -0.07};
-        for (int r = 0; r < 2; ++r)
-            for (int c = 0; c < TAIL_COLS; ++c) {
-                double u = c / double(TAIL_COLS - 1) * 2 - 1;
-                double len = r == 0 ? 0.0 : 0.1, half = r == 0 ? 0.014 : 0.035;
-                V3 rel{u * half, -0.004 * u * u - 0.01 * r, -len};
-                P.push_back(body(tail_base + tail_rot * rel));
-            }
-
-        // Legs: feet planted in stance, swung in an arc; two-bone IK to the hips.
-        for (int leg = 0; leg < 2; ++leg) {
-            double lp = frac(phase + 0.5 * leg);
-            V3 foot;
-            double curl = 0;
-            if (lp < DUTY) {
-                foot = touchdown(g, leg, t - lp * g.cycle_s);
-            } else {
-                double s = (lp - DUTY) / (1 - DUTY);
-                double t_lift = t - (lp - DUTY) * g.cycle_s;
-                V3 a = touchdown(g, leg, t_lift - DUTY * g.cycle_s);
-                V3 b = touchdown(g, leg, t + (1 - lp) * g.cycle_s);
-                foot = a * (1 - smoothstep(s)) + b * smoothstep(s) + V3{0, FOOT_LIFT * std::sin(M_PI * s), 0};
-                curl = 0.8 * std::sin(M_PI * s);
-            }
-            foot.y += FOOT_H;
-            V3 hip = body(HIP[leg] - BODY_CENTRE);
-            V3 d = foot - hip;
-            double dist = std::clamp(length(d), std::abs(THIGH - SHANK) + 1e-3, THIGH + SHANK - 1e-3);
-            V3 axis = normalized(d);
-            // The bird's ankle points backwards: bend in the plane of the leg and the heading.
-            V3 back = -(W * V3{0, 0, 1});
-            V3 perp = normalized(back - axis * dot(back, axis));
-            double a = (THIGH * THIGH - SHANK * SHANK + dist * dist) / (2 * dist);
-            double h = std::sqrt(std::max(THIGH * THIGH - a * a, 0.0));
-            V3 heel = hip + axis * a + perp * h;
-            V3 foot_pt = hip + axis * dist;
-            V3 joints[3] = {hip, heel, foot_pt};
-            for (int j = 0; j < 3; ++j) {
-                V3 dir = normalized(j == 0 ? heel - hip : j == 1 ? foot_pt - hip : foot_pt - heel);
-                V3 u1 = normalized(cross(dir, W * V3{1, 0, 0}));
-                if (length(u1) < 0.5) u1 = W * V3{0, 0, 1};
-                V3 u2 = cross(dir, u1);
-                double rad = j == 0 ? 0.006 : 0.0035;
-                for (int k = 0; k < LEG_SIDES; ++k) {
-                    double ph = 2 * M_PI * k / LEG_SIDES;
-                    P.push_back(joints[j] + (u1 * std::cos(ph) + u2 * std::sin(ph)) * rad);
-                }
-            }
-            // Foot: a centre and four toes (three forward, one back), curled in swing.
-            V3 centre = foot_pt - V3{0, FOOT_H * 0.8, 0};
-            P.push_back(centre);
-            const double toe_yaw[TOES] = {-0.45, 0.0, 0.45, M_PI};
-            const double toe_len[TOES] = {0.026, 0.032, 0.026, 0.018};
-            for (int k = 0; k < TOES; ++k) {
-                M3 R = W * rot_y(toe_yaw[k]) * rot_x(curl * (k == 3 ? -1 : 1));
-                P.push_back(centre + R * V3{0, 0, toe_len[k]});
-                P.push_back(centre + R * V3{0.004, 0, toe_len[k] * 0.25});
-            }
-        }
-    };
+    const DovePose pose{g, body_sides, body_rings, head_amp};
 
     // ---- topology from frame 0
     std::vector<V3> P;
@@ -266,77 +381,18 @@ SampleDetails make_dove(const SampleOptions& o) {
     BL_CHECK(n == FIXED_VERTICES + body_sides * body_rings);
     MeshBuilder mb;
     mb.rest = P;
-    int v = 0;
-    auto sphere = [&](int sides, int rings, const std::string& name) {
-        int v0 = v;
-        V3 centre = (P[v0] + P[v0 + sides * rings + 1]) * 0.5;
-        auto ring = [&](int i, int k) { return v0 + 1 + (i - 1) * sides + (k % sides); };
-        for (int k = 0; k < sides; ++k) mb.tri_facing_away(v0, ring(1, k), ring(1, k + 1), centre);
-        for (int i = 1; i < rings; ++i)
-            for (int k = 0; k < sides; ++k) {
-                mb.tri_facing_away(ring(i, k), ring(i, k + 1), ring(i + 1, k + 1), centre);
-                mb.tri_facing_away(ring(i, k), ring(i + 1, k + 1), ring(i + 1, k), centre);
-            }
-        int last = v0 + sides * rings + 1;
-        for (int k = 0; k < sides; ++k) mb.tri_facing_away(last, ring(rings, k), ring(rings, k + 1), centre);
-        v = last + 1;
-        anim.parts.push_back({name, v0, v});
-    };
-    auto tube = [&](int sides, int rings, const std::string& name) {
-        int v0 = v;
-        for (int r = 0; r + 1 < rings; ++r) {
-            V3 c{};
-            for (int k = 0; k < sides; ++k) c += P[v0 + r * sides + k] + P[v0 + (r + 1) * sides + k];
-            c = c * (0.5 / sides);
-            for (int k = 0; k < sides; ++k) {
-                int a = v0 + r * sides + k, b = v0 + r * sides + (k + 1) % sides;
-                int cc = b + sides, d = a + sides;
-                mb.tri_facing_away(a, b, cc, c);
-                mb.tri_facing_away(a, cc, d, c);
-            }
-        }
-        v = v0 + sides * rings;
-        if (!name.empty()) anim.parts.push_back({name, v0, v});
-    };
-    auto grid = [&](int rows, int cols, const V3& away_from, const std::string& name) {
-        int v0 = v;
-        for (int r = 0; r + 1 < rows; ++r)
-            for (int c = 0; c + 1 < cols; ++c) {
-                int a = v0 + r * cols + c, b = a + 1, cc = b + cols, d = a + cols;
-                mb.tri_facing_away(a, b, cc, away_from);
-                mb.tri_facing_away(a, cc, d, away_from);
-            }
-        v = v0 + rows * cols;
-        anim.parts.push_back({name, v0, v});
-    };
+    DoveTopology topo{P, mb, anim.parts};
     V3 body_centre_0 = (P[0] + P[body_sides * body_rings + 1]) * 0.5;
-    sphere(body_sides, body_rings, "body");
-    sphere(HEAD_SIDES, HEAD_RINGS, "head");
-    tube(NECK_SIDES, NECK_RINGS, "neck");
-    {
-        int v0 = v;
-        V3 c{};
-        for (int k = 0; k < 5; ++k) c += P[v0 + k];
-        c = c * 0.2;
-        for (int k = 0; k < 4; ++k) mb.tri_facing_away(v0 + k, v0 + (k + 1) % 4, v0 + 4, c);
-        mb.tri_facing_away(v0, v0 + 1, v0 + 2, c);
-        mb.tri_facing_away(v0, v0 + 2, v0 + 3, c);
-        v = v0 + 5;
-        anim.parts.push_back({"beak", v0, v});
-    }
-    grid(WING_ROWS, WING_COLS, body_centre_0, "wing_left");
-    grid(WING_ROWS, WING_COLS, body_centre_0, "wing_right");
-    grid(2, TAIL_COLS, body_centre_0 - V3{0, 1, 0}, "tail");
-    for (int leg = 0; leg < 2; ++leg) {
-        int v0 = v;
-        tube(LEG_SIDES, 3, "");
-        int centre = v;
-        V3 below = P[centre] - V3{0, 1, 0};
-        for (int k = 0; k < TOES; ++k) mb.tri_facing_away(centre, centre + 1 + 2 * k, centre + 2 + 2 * k, below);
-        v = centre + 1 + 2 * TOES;
-        anim.parts.push_back({leg == 0 ? "leg_left" : "leg_right", v0, v});
-    }
-    BL_CHECK(v == n);
+    topo.sphere(body_sides, body_rings, "body");
+    topo.sphere(HEAD_SIDES, HEAD_RINGS, "head");
+    topo.tube(NECK_SIDES, NECK_RINGS, "neck");
+    topo.beak();
+    topo.grid(WING_ROWS, WING_COLS, body_centre_0, "wing_left");
+    topo.grid(WING_ROWS, WING_COLS, body_centre_0, "wing_right");
+    topo.grid(2, TAIL_COLS, body_centre_0 - V3{0, 1, 0}, "tail");
+    topo.leg("leg_left");
+    topo.leg("leg_right");
+    BL_CHECK(topo.v == n);
 
     // ---- frames
     anim.num_vertices = n;

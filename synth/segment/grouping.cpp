@@ -152,188 +152,196 @@ struct Candidate {
     double split_distance = 0;
 };
 
-struct Pricing {
-    std::vector<std::pair<int, int>> transitions;
-};
+/// group_by_motion's state, section by section: features, the static group,
+/// the pooled points, D, the candidates per S, their evidence and pricing.
+struct Grouping {
+    const MeshAnimation& anim;
+    const MotionFrames& x;
+    const SegmentOptions& options;
+    Segmentation& out;
+    const int N, S;
+    const std::vector<int32_t>& seg;
+    int floor_size = 0;
+    // features
+    int M = 0, W = 0;
+    std::vector<double> unit, rms;
+    std::vector<int> size;
+    bool degenerate = false;
+    // the static group
+    std::vector<int> moving, still;
+    int still_size = 0, extra = 0;
+    // pooled points
+    int SM = 0, Q = 0;
+    std::vector<int> leaders, point_of;
+    std::vector<double> pw, pc, pd;
+    double D2 = 0;
+    // candidates 1..K
+    std::vector<Candidate> cand;
+    int K = 0, reachable = 1;
+    std::vector<int> moving_point_of_segment;
+    // pricing
+    std::vector<int32_t> probe_vertex;
+    MeshAnimation probe;
+    GraphOptions gopt;
+    std::map<std::vector<int>, std::vector<std::pair<int, int>>> priced;
 
-}  // namespace
+    Grouping(const MeshAnimation& a, const MotionFrames& frames, const SegmentOptions& o, Segmentation& result)
+        : anim(a), x(frames), options(o), out(result), N(frames.num_vertices), S(result.num_segments),
+          seg(result.segment_of_vertex) {}
 
-void group_by_motion(const MeshAnimation& anim, const MotionFrames& x, const SegmentOptions& options,
-                     Segmentation& out) {
-    const int N = x.num_vertices;
-    const int S = out.num_segments;
-    const std::vector<int32_t>& seg = out.segment_of_vertex;
-    out.rule = options.rule;
-    out.groups_given = options.groups > 0;
-    const int floor_size = std::min(
-        N, std::max(int(std::ceil(double(options.min_group_fraction) * N)), std::max(1, options.min_group_vertices)));
-    out.min_group_size = floor_size;
-    auto one_group = [&] {
+    void one_group() {
         out.group_of_segment.assign(S, 0);
         out.num_groups = 1;
-    };
-    if (options.groups > 0 && options.groups * int64_t(floor_size) > N)
-        fail(Exit::data, FileLoc{anim.source_name}, "cannot make ", options.groups, " groups of at least ",
-             floor_size, " vertices each (the floor: ", options.min_group_fraction * 100, " % of the vertices, at least ",
-             options.min_group_vertices, ") from ", N, " vertices");
-    if (S <= 1 || N == 0) {
-        if (options.groups > 1)
-            fail(Exit::data, FileLoc{anim.source_name}, "cannot make ", options.groups,
-                 " groups: the mesh has one over-segment only, so it forms 1 group");
-        one_group();
-        out.transitions_groups = out.alpha_groups = 1;
-        return;
     }
 
-    // ---- features
-    std::vector<int> frames = select_frames(x.num_frames, options.max_motion_frames);
-    const int M = int(frames.size()), W = 3 * M;
-    std::vector<double> unit, rms;
-    segment_features(x, seg, S, frames, unit, rms);  // rms: of the liveliest vertex
-    std::vector<int> size(S, 0);
-    for (int32_t s : seg) ++size[s];
-    double top = *std::max_element(rms.begin(), rms.end());
-    auto bounds = anim.bounds();
-    double diag = 0;
-    for (int a = 0; a < 3; ++a) diag += double(bounds[1][a] - bounds[0][a]) * (bounds[1][a] - bounds[0][a]);
-    diag = std::sqrt(diag);
-    const bool degenerate = !(top > 1e-5 * diag);
-    if (degenerate && options.groups <= 1) {
-        one_group();
-        out.transitions_groups = out.alpha_groups = 1;
-        return;
+    // ---- features; false when nothing moves (one group)
+    bool features() {
+        std::vector<int> frames = select_frames(x.num_frames, options.max_motion_frames);
+        M = int(frames.size()), W = 3 * M;
+        segment_features(x, seg, S, frames, unit, rms);  // rms: of the liveliest vertex
+        size.assign(S, 0);
+        for (int32_t s : seg) ++size[s];
+        double top = *std::max_element(rms.begin(), rms.end());
+        auto bounds = anim.bounds();
+        double diag = 0;
+        for (int a = 0; a < 3; ++a) diag += double(bounds[1][a] - bounds[0][a]) * (bounds[1][a] - bounds[0][a]);
+        diag = std::sqrt(diag);
+        degenerate = !(top > 1e-5 * diag);
+        if (degenerate && options.groups <= 1) return false;
+        split_static(top);
+        return true;
     }
 
     // ---- a static group of its own, when it is large enough to stand alone
-    std::vector<int> moving, still;
-    // A still part stands alone; a pinned edge (a banner's top row, a flag's
-    // hoist: every still vertex next to a moving one) belongs to what it holds.
-    // Interior: still vertices whose mesh neighbours are all still; a still
-    // segment without one is such an edge and moves with the rest.
-    std::vector<char> still_seg(S, 0), fringe(N, 0);
-    for (int s = 0; s < S; ++s) still_seg[s] = !degenerate && rms[s] <= STATIC_FRACTION * top;
-    for (const auto& e : out.edges)
-        if (still_seg[seg[e[0]]] != still_seg[seg[e[1]]]) fringe[e[0]] = fringe[e[1]] = 1;
-    std::vector<int> seg_interior(S, 0);
-    for (int v = 0; v < N; ++v) seg_interior[seg[v]] += still_seg[seg[v]] && !fringe[v];
-    for (int s = 0; s < S; ++s) (still_seg[s] && seg_interior[s] > 0 ? still : moving).push_back(s);
-    int still_size = 0, interior = 0;
-    for (int s : still) still_size += size[s], interior += seg_interior[s];
-    const bool static_group = !still.empty() && !moving.empty() && still_size >= floor_size &&
-                              2 * interior >= floor_size && options.groups != 1;
-    if (!static_group) {
-        moving.resize(S);
-        std::iota(moving.begin(), moving.end(), 0);
-        still.clear();
+    void split_static(double top) {
+        // A still part stands alone; a pinned edge (a banner's top row, a flag's
+        // hoist: every still vertex next to a moving one) belongs to what it holds.
+        // Interior: still vertices whose mesh neighbours are all still; a still
+        // segment without one is such an edge and moves with the rest.
+        std::vector<char> still_seg(S, 0), fringe(N, 0);
+        for (int s = 0; s < S; ++s) still_seg[s] = !degenerate && rms[s] <= STATIC_FRACTION * top;
+        for (const auto& e : out.edges)
+            if (still_seg[seg[e[0]]] != still_seg[seg[e[1]]]) fringe[e[0]] = fringe[e[1]] = 1;
+        std::vector<int> seg_interior(S, 0);
+        for (int v = 0; v < N; ++v) seg_interior[seg[v]] += still_seg[seg[v]] && !fringe[v];
+        for (int s = 0; s < S; ++s) (still_seg[s] && seg_interior[s] > 0 ? still : moving).push_back(s);
+        int interior = 0;
+        for (int s : still) still_size += size[s], interior += seg_interior[s];
+        const bool static_group = !still.empty() && !moving.empty() && still_size >= floor_size &&
+                                  2 * interior >= floor_size && options.groups != 1;
+        if (!static_group) {
+            moving.resize(S);
+            std::iota(moving.begin(), moving.end(), 0);
+            still.clear();
+        }
+        out.has_static_group = static_group;
+        extra = static_group ? 1 : 0;
     }
-    out.has_static_group = static_group;
-    const int extra = static_group ? 1 : 0;
 
     // ---- pool the moving segments into at most MICRO_LIMIT weighted points
-    const int SM = int(moving.size());
-    std::vector<int> leaders, point_of(SM, 0);
-    {
-        std::vector<double> nearest(SM);
-        leaders.push_back(0);
-        for (int i = 0; i < SM; ++i) nearest[i] = dist2(&unit[size_t(moving[i]) * W], &unit[size_t(moving[0]) * W], W);
-        while (int(leaders.size()) < std::min(SM, MICRO_LIMIT)) {
-            int far = 0;
-            for (int i = 1; i < SM; ++i)
-                if (nearest[i] > nearest[far]) far = i;
-            if (!(nearest[far] > 0)) break;
-            const int id = int(leaders.size());
-            leaders.push_back(far);
-            const double* c = &unit[size_t(moving[far]) * W];
-            parallel_for(0, SM, 256, [&](int64_t b, int64_t e) {
-                for (int64_t i = b; i < e; ++i) {
-                    double d = dist2(&unit[size_t(moving[i]) * W], c, W);
-                    if (d < nearest[i]) nearest[i] = d, point_of[i] = id;
-                }
-            });
-        }
-    }
-    const int Q = int(leaders.size());
-    std::vector<double> pw(Q, 0.0), pc(size_t(Q) * W, 0.0);
-    for (int i = 0; i < SM; ++i) {
-        const double w = size[moving[i]];
-        pw[point_of[i]] += w;
-        const double* u = &unit[size_t(moving[i]) * W];
-        double* c = &pc[size_t(point_of[i]) * W];
-        for (int t = 0; t < W; ++t) c[t] += w * u[t];
-    }
-    for (int q = 0; q < Q; ++q)
-        for (int t = 0; t < W; ++t) pc[size_t(q) * W + t] /= pw[q];
-    std::vector<double> pd(size_t(Q) * Q, 0.0);
-    for (int a = 0; a < Q; ++a)
-        for (int b = a + 1; b < Q; ++b)
-            pd[size_t(a) * Q + b] = pd[size_t(b) * Q + a] = std::sqrt(dist2(&pc[size_t(a) * W], &pc[size_t(b) * W], W));
-
-    // ---- D: the largest difference between two moving segments
-    double D2 = 0;
-    if (SM <= EXACT_D_LIMIT) {
-        for (int i = 0; i < SM; ++i)
-            for (int j = i + 1; j < SM; ++j)
-                D2 = std::max(D2, dist2(&unit[size_t(moving[i]) * W], &unit[size_t(moving[j]) * W], W));
-    } else {
-        for (int a = 0; a < Q; ++a)
-            for (int b = a + 1; b < Q; ++b)
-                D2 = std::max(D2, dist2(&unit[size_t(moving[leaders[a]]) * W], &unit[size_t(moving[leaders[b]]) * W], W));
-    }
-    out.max_motion_difference = std::sqrt(D2);
-
-    // ---- every reachable S from the dendrogram, groups under the floor absorbed
-    Dendrogram tree;
-    tree.build(pd, pw);
-    const int wanted_moving = options.groups > 0 ? options.groups - extra : std::max(1, options.max_groups - extra);
-    std::vector<Candidate> cand(2);  // cand[k], k = 1..; S = 1 needs no floor
-    cand[1].k = 1;
-    cand[1].group_of_point.assign(Q, 0);
-    int reachable = 1;
-    for (int m = 2; m <= Q && int(cand.size()) <= wanted_moving; ++m) {
-        std::vector<int> cl = tree.cut(Q, m);
-        std::vector<double> cw(m, 0.0);
-        for (int q = 0; q < Q; ++q) cw[cl[q]] += pw[q];
-        std::vector<int> big_id(m, -1);
-        int big = 0;
-        for (int c = 0; c < m; ++c)
-            if (cw[c] >= floor_size) big_id[c] = big++;
-        reachable = std::max(reachable, big);
-        if (big != int(cand.size())) continue;
-        // Small clusters join the big one nearest by average linkage.
-        std::vector<int> group_of_cluster(big_id);
-        if (big == 0) std::fill(group_of_cluster.begin(), group_of_cluster.end(), 0);
-        if (big > 0 && big < m) {
-            std::vector<double> link(size_t(m) * m, 0.0);
-            for (int a = 0; a < Q; ++a)
-                for (int b = 0; b < Q; ++b) link[size_t(cl[a]) * m + cl[b]] += pw[a] * pw[b] * pd[size_t(a) * Q + b];
-            for (int c = 0; c < m; ++c) {
-                if (big_id[c] >= 0) continue;
-                int best = -1;
-                double best_v = std::numeric_limits<double>::infinity();
-                for (int b = 0; b < m; ++b)
-                    if (big_id[b] >= 0 && link[size_t(c) * m + b] / cw[b] < best_v)
-                        best_v = link[size_t(c) * m + b] / cw[b], best = b;
-                group_of_cluster[c] = big_id[best];
+    void pool_points() {
+        SM = int(moving.size());
+        point_of.assign(SM, 0);
+        {
+            std::vector<double> nearest(SM);
+            leaders.push_back(0);
+            for (int i = 0; i < SM; ++i) nearest[i] = dist2(&unit[size_t(moving[i]) * W], &unit[size_t(moving[0]) * W], W);
+            while (int(leaders.size()) < std::min(SM, MICRO_LIMIT)) {
+                int far = 0;
+                for (int i = 1; i < SM; ++i)
+                    if (nearest[i] > nearest[far]) far = i;
+                if (!(nearest[far] > 0)) break;
+                const int id = int(leaders.size());
+                leaders.push_back(far);
+                const double* c = &unit[size_t(moving[far]) * W];
+                parallel_for(0, SM, 256, [&](int64_t b, int64_t e) {
+                    for (int64_t i = b; i < e; ++i) {
+                        double d = dist2(&unit[size_t(moving[i]) * W], c, W);
+                        if (d < nearest[i]) nearest[i] = d, point_of[i] = id;
+                    }
+                });
             }
         }
-        Candidate k;
-        k.k = std::max(1, big);
-        k.group_of_point.resize(Q);
-        for (int q = 0; q < Q; ++q) k.group_of_point[q] = group_of_cluster[cl[q]];
-        k.split_distance = m >= 2 ? tree.height[size_t(Q - m)] : 0.0;
-        cand.push_back(std::move(k));
+        Q = int(leaders.size());
+        pw.assign(Q, 0.0), pc.assign(size_t(Q) * W, 0.0);
+        for (int i = 0; i < SM; ++i) {
+            const double w = size[moving[i]];
+            pw[point_of[i]] += w;
+            const double* u = &unit[size_t(moving[i]) * W];
+            double* c = &pc[size_t(point_of[i]) * W];
+            for (int t = 0; t < W; ++t) c[t] += w * u[t];
+        }
+        for (int q = 0; q < Q; ++q)
+            for (int t = 0; t < W; ++t) pc[size_t(q) * W + t] /= pw[q];
+        pd.assign(size_t(Q) * Q, 0.0);
+        for (int a = 0; a < Q; ++a)
+            for (int b = a + 1; b < Q; ++b)
+                pd[size_t(a) * Q + b] = pd[size_t(b) * Q + a] = std::sqrt(dist2(&pc[size_t(a) * W], &pc[size_t(b) * W], W));
     }
-    const int K = int(cand.size()) - 1;  // candidates 1..K
-    if (options.groups > 0 && options.groups - extra > K) {
-        const int most = std::max(reachable, K) + extra;
-        fail(Exit::data, FileLoc{anim.source_name}, "cannot make ", options.groups, " groups of at least ", floor_size,
-             " vertices (the floor: ", options.min_group_fraction * 100, " % of the vertices, at least ",
-             options.min_group_vertices, "): this clip's ", S, " over-segments give at most ", most,
-             " such groups");
+
+    // ---- D: the largest difference between two moving segments
+    void max_difference() {
+        D2 = 0;
+        if (SM <= EXACT_D_LIMIT) {
+            for (int i = 0; i < SM; ++i)
+                for (int j = i + 1; j < SM; ++j)
+                    D2 = std::max(D2, dist2(&unit[size_t(moving[i]) * W], &unit[size_t(moving[j]) * W], W));
+        } else {
+            for (int a = 0; a < Q; ++a)
+                for (int b = a + 1; b < Q; ++b)
+                    D2 = std::max(D2, dist2(&unit[size_t(moving[leaders[a]]) * W], &unit[size_t(moving[leaders[b]]) * W], W));
+        }
+        out.max_motion_difference = std::sqrt(D2);
+    }
+
+    // ---- every reachable S from the dendrogram, groups under the floor absorbed
+    void candidates() {
+        Dendrogram tree;
+        tree.build(pd, pw);
+        const int wanted_moving = options.groups > 0 ? options.groups - extra : std::max(1, options.max_groups - extra);
+        cand.resize(2);  // cand[k], k = 1..; S = 1 needs no floor
+        cand[1].k = 1;
+        cand[1].group_of_point.assign(Q, 0);
+        reachable = 1;
+        for (int m = 2; m <= Q && int(cand.size()) <= wanted_moving; ++m) {
+            std::vector<int> cl = tree.cut(Q, m);
+            std::vector<double> cw(m, 0.0);
+            for (int q = 0; q < Q; ++q) cw[cl[q]] += pw[q];
+            std::vector<int> big_id(m, -1);
+            int big = 0;
+            for (int c = 0; c < m; ++c)
+                if (cw[c] >= floor_size) big_id[c] = big++;
+            reachable = std::max(reachable, big);
+            if (big != int(cand.size())) continue;
+            // Small clusters join the big one nearest by average linkage.
+            std::vector<int> group_of_cluster(big_id);
+            if (big == 0) std::fill(group_of_cluster.begin(), group_of_cluster.end(), 0);
+            if (big > 0 && big < m) {
+                std::vector<double> link(size_t(m) * m, 0.0);
+                for (int a = 0; a < Q; ++a)
+                    for (int b = 0; b < Q; ++b) link[size_t(cl[a]) * m + cl[b]] += pw[a] * pw[b] * pd[size_t(a) * Q + b];
+                for (int c = 0; c < m; ++c) {
+                    if (big_id[c] >= 0) continue;
+                    int best = -1;
+                    double best_v = std::numeric_limits<double>::infinity();
+                    for (int b = 0; b < m; ++b)
+                        if (big_id[b] >= 0 && link[size_t(c) * m + b] / cw[b] < best_v)
+                            best_v = link[size_t(c) * m + b] / cw[b], best = b;
+                    group_of_cluster[c] = big_id[best];
+                }
+            }
+            Candidate k;
+            k.k = std::max(1, big);
+            k.group_of_point.resize(Q);
+            for (int q = 0; q < Q; ++q) k.group_of_point[q] = group_of_cluster[cl[q]];
+            k.split_distance = m >= 2 ? tree.height[size_t(Q - m)] : 0.0;
+            cand.push_back(std::move(k));
+        }
+        K = int(cand.size()) - 1;  // candidates 1..K
     }
 
     // Centroid distances of a candidate's groups, ÷ D (rule alpha).
-    auto closest_ratio = [&](const Candidate& c) {
+    double closest_ratio(const Candidate& c) const {
         if (c.k < 2 || !(D2 > 0)) return 0.0;
         std::vector<double> cen(size_t(c.k) * W, 0.0), cw(c.k, 0.0);
         for (int q = 0; q < Q; ++q) {
@@ -346,42 +354,41 @@ void group_by_motion(const MeshAnimation& anim, const MotionFrames& x, const Seg
         for (int a = 0; a < c.k; ++a)
             for (int b = a + 1; b < c.k; ++b) best = std::min(best, dist2(&cen[size_t(a) * W], &cen[size_t(b) * W], W));
         return std::sqrt(best / D2);
-    };
+    }
 
-    // ---- evidence per S
-    std::vector<int> moving_point_of_segment(S, -1);
-    for (int i = 0; i < SM; ++i) moving_point_of_segment[moving[i]] = point_of[i];
-    auto sizes_of = [&](const Candidate& c) {
+    std::vector<int> sizes_of(const Candidate& c) const {
         std::vector<int> sz(c.k + extra, 0);
         for (int i = 0; i < SM; ++i) sz[c.group_of_point[point_of[i]]] += size[moving[i]];
         if (extra) sz[c.k] = still_size;
         return sz;
-    };
-    out.evidence.clear();
-    for (int k = 1; k <= K; ++k) {
-        GroupEvidence ev;
-        ev.groups = k + extra;
-        ev.sizes = sizes_of(cand[k]);
-        ev.split_distance = float(cand[k].split_distance);
-        ev.closest = float(closest_ratio(cand[k]));
-        out.evidence.push_back(ev);
     }
-    int alpha_k = 1;
-    for (int k = K; k >= 2 && std::sqrt(D2) >= options.min_split_distance; --k)
-        if (out.evidence[k - 1].closest > options.alpha) {
-            alpha_k = k;
-            break;
+
+    // ---- evidence per S; returns the S of rule alpha (moving groups)
+    int evidence() {
+        moving_point_of_segment.assign(S, -1);
+        for (int i = 0; i < SM; ++i) moving_point_of_segment[moving[i]] = point_of[i];
+        out.evidence.clear();
+        for (int k = 1; k <= K; ++k) {
+            GroupEvidence ev;
+            ev.groups = k + extra;
+            ev.sizes = sizes_of(cand[k]);
+            ev.split_distance = float(cand[k].split_distance);
+            ev.closest = float(closest_ratio(cand[k]));
+            out.evidence.push_back(ev);
         }
-    out.alpha_groups = alpha_k + extra;
+        int alpha_k = 1;
+        for (int k = K; k >= 2 && std::sqrt(D2) >= options.min_split_distance; --k)
+            if (out.evidence[k - 1].closest > options.alpha) {
+                alpha_k = k;
+                break;
+            }
+        return alpha_k;
+    }
 
     // ---- rule transitions: price each new group with a graph on a vertex probe
-    const bool price = options.groups <= 0 && options.rule == GroupRule::transitions && K >= 2 && x.num_frames >= 4;
-    int transitions_k = 1;
-    if (price) {
+    void make_probe() {
         const int stride = std::max(1, (N + PROBE_VERTICES - 1) / PROBE_VERTICES);
-        std::vector<int32_t> probe_vertex;
         for (int v = 0; v < N; v += stride) probe_vertex.push_back(v);
-        MeshAnimation probe;
         probe.source_name = anim.source_name;
         probe.num_vertices = int(probe_vertex.size());
         probe.num_frames = x.num_frames;
@@ -391,95 +398,157 @@ void group_by_motion(const MeshAnimation& anim, const MotionFrames& x, const Seg
             for (size_t i = 0; i < probe_vertex.size(); ++i)
                 for (int a = 0; a < 3; ++a)
                     probe.positions[(size_t(f) * probe.num_vertices + i) * 3 + a] = x.frame(f)[3 * probe_vertex[i] + a];
-        GraphOptions gopt = options.graph;
+        gopt = options.graph;
         gopt.min_coverage = 0;  // a fixed cost bound: no adaptive doubling
         gopt.remove_root_motion = false;  // x is in place already
         if (gopt.loop == LoopMode::detect) gopt.loop = detect_loop(probe) ? LoopMode::loop : LoopMode::clamp;
-
-        std::map<std::vector<int>, std::vector<std::pair<int, int>>> priced;
-        auto transitions_of = [&](const Candidate& c, int g) -> const std::vector<std::pair<int, int>>& {
-            std::vector<int> key;
-            for (int q = 0; q < Q; ++q)
-                if (c.group_of_point[q] == g) key.push_back(q);
-            auto it = priced.find(key);
-            if (it != priced.end()) return it->second;
-            std::vector<char> in(Q, 0);
-            for (int q : key) in[q] = 1;
-            std::vector<int32_t> verts;
-            for (size_t i = 0; i < probe_vertex.size(); ++i) {
-                int p = moving_point_of_segment[seg[probe_vertex[i]]];
-                if (p >= 0 && in[p]) verts.push_back(int32_t(i));
-            }
-            std::vector<std::pair<int, int>> t;
-            if (!verts.empty()) {
-                MotionGraph mg = build_motion_graph(probe, verts, gopt);
-                for (const auto& tr : mg.transitions) t.push_back({tr.from, tr.to});
-            }
-            return priced.emplace(std::move(key), std::move(t)).first->second;
-        };
-        auto same_members = [&](const Candidate& a, int ga, const Candidate& b, int gb) {
-            for (int q = 0; q < Q; ++q)
-                if ((a.group_of_point[q] == ga) != (b.group_of_point[q] == gb)) return false;
-            return true;
-        };
-        out.evidence[0].transitions = int(transitions_of(cand[1], 0).size());
-        for (int k = 2; k <= K; ++k) {
-            const Candidate& c = cand[k];
-            const Candidate& p = cand[k - 1];
-            GroupEvidence& ev = out.evidence[k - 1];
-            // A split of near-identical motions cannot pay: not worth its graphs.
-            if (ev.split_distance < options.min_split_distance) continue;
-            int total = 0, fresh = 0;
-            std::set<int> parents;
-            for (int g = 0; g < c.k; ++g) {
-                const auto& tg = transitions_of(c, g);
-                total += int(tg.size());
-                bool old = false;
-                for (int h = 0; h < p.k && !old; ++h) old = same_members(c, g, p, h);
-                if (old) continue;
-                // The parent: the group of S-1 holding most of this one's vertices.
-                std::vector<double> overlap(p.k, 0.0);
-                for (int q = 0; q < Q; ++q)
-                    if (c.group_of_point[q] == g) overlap[p.group_of_point[q]] += pw[q];
-                int parent = int(std::max_element(overlap.begin(), overlap.end()) - overlap.begin());
-                parents.insert(parent);
-                const auto& tp = transitions_of(p, parent);
-                std::set<std::pair<int, int>> known(tp.begin(), tp.end());
-                for (const auto& [a, b] : tg) {
-                    bool seen = false;
-                    for (int da = -1; da <= 1 && !seen; ++da)
-                        for (int db = -1; db <= 1 && !seen; ++db) seen = known.count({a + da, b + db}) > 0;
-                    fresh += !seen;
-                }
-            }
-            int parent_total = 0;
-            for (int h : parents) parent_total += int(transitions_of(p, h).size());
-            ev.transitions = total;
-            ev.new_transitions = fresh;
-            ev.parent_transitions = parent_total;
-            ev.pays = fresh >= std::max(double(MIN_NEW_TRANSITIONS), MIN_NEW_FRACTION * parent_total) &&
-                      ev.split_distance >= options.min_split_distance;
-            if (ev.pays) transitions_k = k;
-        }
-        out.evidence[0].pays = true;
     }
+
+    /// The transitions of group g of candidate c, on the probe (memoised by members).
+    const std::vector<std::pair<int, int>>& transitions_of(const Candidate& c, int g) {
+        std::vector<int> key;
+        for (int q = 0; q < Q; ++q)
+            if (c.group_of_point[q] == g) key.push_back(q);
+        auto it = priced.find(key);
+        if (it != priced.end()) return it->second;
+        std::vector<char> in(Q, 0);
+        for (int q : key) in[q] = 1;
+        std::vector<int32_t> verts;
+        for (size_t i = 0; i < probe_vertex.size(); ++i) {
+            int p = moving_point_of_segment[seg[probe_vertex[i]]];
+            if (p >= 0 && in[p]) verts.push_back(int32_t(i));
+        }
+        std::vector<std::pair<int, int>> t;
+        if (!verts.empty()) {
+            MotionGraph mg = build_motion_graph(probe, verts, gopt);
+            for (const auto& tr : mg.transitions) t.push_back({tr.from, tr.to});
+        }
+        return priced.emplace(std::move(key), std::move(t)).first->second;
+    }
+
+    bool same_members(const Candidate& a, int ga, const Candidate& b, int gb) const {
+        for (int q = 0; q < Q; ++q)
+            if ((a.group_of_point[q] == ga) != (b.group_of_point[q] == gb)) return false;
+        return true;
+    }
+
+    /// Prices the split from S = k - 1 to k into out.evidence[k - 1]; true when it pays.
+    bool price_split(int k) {
+        const Candidate& c = cand[k];
+        const Candidate& p = cand[k - 1];
+        GroupEvidence& ev = out.evidence[k - 1];
+        // A split of near-identical motions cannot pay: not worth its graphs.
+        if (ev.split_distance < options.min_split_distance) return false;
+        int total = 0, fresh = 0;
+        std::set<int> parents;
+        for (int g = 0; g < c.k; ++g) {
+            const auto& tg = transitions_of(c, g);
+            total += int(tg.size());
+            bool old = false;
+            for (int h = 0; h < p.k && !old; ++h) old = same_members(c, g, p, h);
+            if (old) continue;
+            // The parent: the group of S-1 holding most of this one's vertices.
+            std::vector<double> overlap(p.k, 0.0);
+            for (int q = 0; q < Q; ++q)
+                if (c.group_of_point[q] == g) overlap[p.group_of_point[q]] += pw[q];
+            int parent = int(std::max_element(overlap.begin(), overlap.end()) - overlap.begin());
+            parents.insert(parent);
+            const auto& tp = transitions_of(p, parent);
+            std::set<std::pair<int, int>> known(tp.begin(), tp.end());
+            for (const auto& [a, b] : tg) {
+                bool seen = false;
+                for (int da = -1; da <= 1 && !seen; ++da)
+                    for (int db = -1; db <= 1 && !seen; ++db) seen = known.count({a + da, b + db}) > 0;
+                fresh += !seen;
+            }
+        }
+        int parent_total = 0;
+        for (int h : parents) parent_total += int(transitions_of(p, h).size());
+        ev.transitions = total;
+        ev.new_transitions = fresh;
+        ev.parent_transitions = parent_total;
+        ev.pays = fresh >= std::max(double(MIN_NEW_TRANSITIONS), MIN_NEW_FRACTION * parent_total) &&
+                  ev.split_distance >= options.min_split_distance;
+        return ev.pays;
+    }
+
+    /// The S of rule transitions (moving groups).
+    int price_transitions() {
+        make_probe();
+        int transitions_k = 1;
+        out.evidence[0].transitions = int(transitions_of(cand[1], 0).size());
+        for (int k = 2; k <= K; ++k)
+            if (price_split(k)) transitions_k = k;
+        out.evidence[0].pays = true;
+        return transitions_k;
+    }
+
+    // ---- the chosen candidate's groups, numbered by first vertex so labels are canonical
+    void label(int chosen) {
+        const Candidate& c = cand[chosen];
+        std::vector<int32_t> raw(S, c.k);  // static segments: label k
+        for (int i = 0; i < SM; ++i) raw[moving[i]] = c.group_of_point[point_of[i]];
+        std::vector<int32_t> remap(c.k + 1, -1);
+        int n = 0;
+        for (int v = 0; v < N; ++v)
+            if (remap[raw[seg[v]]] < 0) remap[raw[seg[v]]] = n++;
+        out.group_of_segment.resize(S);
+        for (int s = 0; s < S; ++s) out.group_of_segment[s] = remap[raw[s]];
+        out.num_groups = n;
+    }
+};
+
+}  // namespace
+
+void group_by_motion(const MeshAnimation& anim, const MotionFrames& x, const SegmentOptions& options,
+                     Segmentation& out) {
+    Grouping gr(anim, x, options, out);
+    const int N = gr.N, S = gr.S;
+    out.rule = options.rule;
+    out.groups_given = options.groups > 0;
+    const int floor_size = std::min(
+        N, std::max(int(std::ceil(double(options.min_group_fraction) * N)), std::max(1, options.min_group_vertices)));
+    out.min_group_size = floor_size;
+    gr.floor_size = floor_size;
+    if (options.groups > 0 && options.groups * int64_t(floor_size) > N)
+        fail(Exit::data, FileLoc{anim.source_name}, "cannot make ", options.groups, " groups of at least ",
+             floor_size, " vertices each (the floor: ", options.min_group_fraction * 100, " % of the vertices, at least ",
+             options.min_group_vertices, ") from ", N, " vertices");
+    if (S <= 1 || N == 0) {
+        if (options.groups > 1)
+            fail(Exit::data, FileLoc{anim.source_name}, "cannot make ", options.groups,
+                 " groups: the mesh has one over-segment only, so it forms 1 group");
+        gr.one_group();
+        out.transitions_groups = out.alpha_groups = 1;
+        return;
+    }
+    if (!gr.features()) {
+        gr.one_group();
+        out.transitions_groups = out.alpha_groups = 1;
+        return;
+    }
+    gr.pool_points();
+    gr.max_difference();
+    gr.candidates();
+    const int K = gr.K, extra = gr.extra;
+    if (options.groups > 0 && options.groups - extra > K) {
+        const int most = std::max(gr.reachable, K) + extra;
+        fail(Exit::data, FileLoc{anim.source_name}, "cannot make ", options.groups, " groups of at least ", floor_size,
+             " vertices (the floor: ", options.min_group_fraction * 100, " % of the vertices, at least ",
+             options.min_group_vertices, "): this clip's ", S, " over-segments give at most ", most,
+             " such groups");
+    }
+    const int alpha_k = gr.evidence();
+    out.alpha_groups = alpha_k + extra;
+    const bool price = options.groups <= 0 && options.rule == GroupRule::transitions && K >= 2 && x.num_frames >= 4;
+    const int transitions_k = price ? gr.price_transitions() : 1;
     out.transitions_groups = price ? transitions_k + extra : 0;
 
     int chosen = options.groups > 0                       ? options.groups - extra
                  : options.rule == GroupRule::transitions ? (price ? transitions_k : alpha_k)
                                                           : alpha_k;
     chosen = std::clamp(chosen, 1, K);
-    const Candidate& c = cand[chosen];
-    std::vector<int32_t> raw(S, c.k);  // static segments: label k
-    for (int i = 0; i < SM; ++i) raw[moving[i]] = c.group_of_point[point_of[i]];
-    // Number groups by first vertex so labels are canonical.
-    std::vector<int32_t> remap(c.k + 1, -1);
-    int n = 0;
-    for (int v = 0; v < N; ++v)
-        if (remap[raw[seg[v]]] < 0) remap[raw[seg[v]]] = n++;
-    out.group_of_segment.resize(S);
-    for (int s = 0; s < S; ++s) out.group_of_segment[s] = remap[raw[s]];
-    out.num_groups = n;
+    gr.label(chosen);
     if (log_level() >= LogLevel::debug)
         for (const auto& ev : out.evidence)
             log_debug(str_cat("segment: S=", ev.groups, " transitions ", ev.transitions, " new ", ev.new_transitions,

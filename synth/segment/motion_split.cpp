@@ -22,39 +22,37 @@ constexpr double SOFT_FLOOR = 0.05;
 // Softly normalised trajectories this far apart (0..2) are different motions.
 constexpr double HETEROGENEOUS = 0.5;
 
-}  // namespace
+/// Softly normalised displacement trajectories of the vertices to split (rows
+/// in vertex order), and their distance.
+struct Trajectories {
+    int W = 0;
+    std::vector<int32_t> row;          ///< per vertex: its row, or -1
+    std::vector<int32_t> members_all;  ///< the vertices with a row
+    std::vector<float> feat;
 
-std::vector<int32_t> split_by_motion(const Topology& topo, const MotionFrames& x, const std::vector<int32_t>& seg,
-                                     int& num_segments, const SegmentOptions& options) {
+    double dist(int a, int b) const {
+        const float* p = &feat[size_t(row[a]) * W];
+        const float* q = &feat[size_t(row[b]) * W];
+        double acc = 0;
+        for (int i = 0; i < W; ++i) acc += double(p[i] - q[i]) * (p[i] - q[i]);
+        return std::sqrt(acc);
+    }
+};
+
+// Displacement trajectories of the vertices to split.
+Trajectories trajectories(const MotionFrames& x, const std::vector<int32_t>& seg, const std::vector<int>& pieces) {
     const int N = x.num_vertices;
-    if (N == 0 || x.num_frames < 2 || !(options.motion_split_fraction > 0)) return seg;
-    // Pieces of about `target` vertices; a segment under twice that stays
-    // whole unless its vertices move in different ways (then it is cut in two
-    // or more all the same: a cut that geometry placed across a motion boundary).
-    const int target = std::max({int(std::ceil(options.motion_split_fraction * N)), 2 * options.min_group_vertices, 8});
-    std::vector<int> size(num_segments, 0);
-    for (int32_t s : seg) ++size[s];
-    std::vector<int> pieces(num_segments, 1);
-    for (int s = 0; s < num_segments; ++s)
-        if (size[s] >= 2 * std::max(8, options.min_group_vertices)) pieces[s] = std::max(2, size[s] / target);
-    // Vertex adjacency (CSR) inside segments.
-    std::vector<int32_t> begin(N + 1, 0), nbr;
-    for (const auto& e : topo.edges)
-        if (seg[e[0]] == seg[e[1]] && pieces[seg[e[0]]] > 1) ++begin[e[0] + 1], ++begin[e[1] + 1];
-    for (int v = 0; v < N; ++v) begin[v + 1] += begin[v];
-    nbr.resize(begin[N]);
-    std::vector<int32_t> fill(begin.begin(), begin.end() - 1);
-    for (const auto& e : topo.edges)
-        if (seg[e[0]] == seg[e[1]] && pieces[seg[e[0]]] > 1) nbr[fill[e[0]]++] = e[1], nbr[fill[e[1]]++] = e[0];
-
-    // Displacement trajectories of the vertices to split.
+    Trajectories t;
     std::vector<int> frames = select_frames(x.num_frames, FEATURE_FRAMES);
     const int M = int(frames.size()), W = 3 * M;
-    std::vector<int32_t> row(N, -1);
-    std::vector<int32_t> members_all;
+    t.W = W;
+    std::vector<int32_t>& row = t.row;
+    std::vector<int32_t>& members_all = t.members_all;
+    row.assign(N, -1);
     for (int v = 0; v < N; ++v)
         if (pieces[seg[v]] > 1) row[v] = int32_t(members_all.size()), members_all.push_back(v);
-    std::vector<float> feat(members_all.size() * size_t(W));
+    std::vector<float>& feat = t.feat;
+    feat.resize(members_all.size() * size_t(W));
     std::vector<double> norm(members_all.size());
     double top = 0;
     for (size_t r = 0; r < members_all.size(); ++r) {
@@ -80,18 +78,95 @@ std::vector<int32_t> split_by_motion(const Topology& topo, const MotionFrames& x
         const double scale = 1.0 / std::max(norm[r], soft);
         for (int i = 0; i < W; ++i) feat[r * W + i] = float(feat[r * W + i] * scale);
     }
-    auto fdist = [&](int a, int b) {
-        const float* p = &feat[size_t(row[a]) * W];
-        const float* q = &feat[size_t(row[b]) * W];
-        double acc = 0;
-        for (int i = 0; i < W; ++i) acc += double(p[i] - q[i]) * (p[i] - q[i]);
-        return std::sqrt(acc);
-    };
+    return t;
+}
+
+// Farthest-point seeds in trajectory space, from the liveliest vertex; at most
+// `want`, each further than must_differ from the seeds before it.
+std::vector<int32_t> farthest_seeds(const Trajectories& t, const std::vector<int32_t>& mem, int want,
+                                    double must_differ) {
+    std::vector<int32_t> seeds;
+    std::vector<double> nearest(mem.size(), 0.0);
+    size_t first = 0;
+    double best = -1;
+    for (size_t i = 0; i < mem.size(); ++i) {
+        const float* p = &t.feat[size_t(t.row[mem[i]]) * t.W];
+        double n2 = 0;
+        for (int k = 0; k < t.W; ++k) n2 += double(p[k]) * p[k];
+        if (n2 > best) best = n2, first = i;
+    }
+    seeds.push_back(mem[first]);
+    for (size_t i = 0; i < mem.size(); ++i) nearest[i] = t.dist(mem[i], mem[first]);
+    while (int(seeds.size()) < want) {
+        size_t far = 0;
+        for (size_t i = 1; i < mem.size(); ++i)
+            if (nearest[i] > nearest[far]) far = i;
+        if (!(nearest[far] > must_differ)) break;  // the rest moves like a seed
+        seeds.push_back(mem[far]);
+        for (size_t i = 0; i < mem.size(); ++i) nearest[i] = std::min(nearest[i], t.dist(mem[i], mem[far]));
+    }
+    return seeds;
+}
+
+// Multi-source Dijkstra over the segment's edges (CSR begin/nbr); ties broken
+// by vertex id so the cells are deterministic. Fills cell (and dist) of mem.
+void grow_cells(const Trajectories& t, const std::vector<int32_t>& begin, const std::vector<int32_t>& nbr,
+                const std::vector<int32_t>& mem, const std::vector<int32_t>& seeds, double floor_cost,
+                std::vector<double>& dist, std::vector<int32_t>& cell) {
+    using Item = std::pair<double, int32_t>;
+    std::priority_queue<Item, std::vector<Item>, std::greater<Item>> heap;
+    for (int v : mem) dist[v] = std::numeric_limits<double>::infinity(), cell[v] = -1;
+    for (size_t c = 0; c < seeds.size(); ++c) {
+        dist[seeds[c]] = 0;
+        cell[seeds[c]] = int32_t(c);
+        heap.push({0.0, seeds[c]});
+    }
+    while (!heap.empty()) {
+        auto [d, v] = heap.top();
+        heap.pop();
+        if (d > dist[v]) continue;
+        for (int32_t i = begin[v]; i < begin[v + 1]; ++i) {
+            int32_t w = nbr[i];
+            double nd = d + t.dist(v, w) + floor_cost;
+            if (nd < dist[w] || (nd == dist[w] && cell[v] < cell[w])) {
+                dist[w] = nd;
+                cell[w] = cell[v];
+                heap.push({nd, w});
+            }
+        }
+    }
+}
+
+}  // namespace
+
+std::vector<int32_t> split_by_motion(const Topology& topo, const MotionFrames& x, const std::vector<int32_t>& seg,
+                                     int& num_segments, const SegmentOptions& options) {
+    const int N = x.num_vertices;
+    if (N == 0 || x.num_frames < 2 || !(options.motion_split_fraction > 0)) return seg;
+    // Pieces of about `target` vertices; a segment under twice that stays
+    // whole unless its vertices move in different ways (then it is cut in two
+    // or more all the same: a cut that geometry placed across a motion boundary).
+    const int target = std::max({int(std::ceil(options.motion_split_fraction * N)), 2 * options.min_group_vertices, 8});
+    std::vector<int> size(num_segments, 0);
+    for (int32_t s : seg) ++size[s];
+    std::vector<int> pieces(num_segments, 1);
+    for (int s = 0; s < num_segments; ++s)
+        if (size[s] >= 2 * std::max(8, options.min_group_vertices)) pieces[s] = std::max(2, size[s] / target);
+    // Vertex adjacency (CSR) inside segments.
+    std::vector<int32_t> begin(N + 1, 0), nbr;
+    for (const auto& e : topo.edges)
+        if (seg[e[0]] == seg[e[1]] && pieces[seg[e[0]]] > 1) ++begin[e[0] + 1], ++begin[e[1] + 1];
+    for (int v = 0; v < N; ++v) begin[v + 1] += begin[v];
+    nbr.resize(begin[N]);
+    std::vector<int32_t> fill(begin.begin(), begin.end() - 1);
+    for (const auto& e : topo.edges)
+        if (seg[e[0]] == seg[e[1]] && pieces[seg[e[0]]] > 1) nbr[fill[e[0]]++] = e[1], nbr[fill[e[1]]++] = e[0];
+    const Trajectories traj = trajectories(x, seg, pieces);
 
     std::vector<int32_t> out = seg;
     int next_label = num_segments;
     std::vector<std::vector<int32_t>> members(num_segments);
-    for (int v : members_all) members[seg[v]].push_back(v);
+    for (int v : traj.members_all) members[seg[v]].push_back(v);
     std::vector<double> dist(N, 0.0);
     std::vector<int32_t> cell(N, -1);
     // Largest segments first while the segment budget lasts.
@@ -110,59 +185,13 @@ std::vector<int32_t> split_by_motion(const Topology& topo, const MotionFrames& x
         int64_t edges = 0;
         for (int v : mem)
             for (int32_t i = begin[v]; i < begin[v + 1]; ++i)
-                if (nbr[i] > v) mean_edge += fdist(v, nbr[i]), ++edges;
+                if (nbr[i] > v) mean_edge += traj.dist(v, nbr[i]), ++edges;
         mean_edge = edges > 0 ? mean_edge / edges : 0;
         const double floor_cost = std::max(0.05 * mean_edge, 1e-12);
-
-        // Farthest-point seeds in trajectory space, from the liveliest vertex.
-        std::vector<int32_t> seeds;
-        std::vector<double> nearest(mem.size(), 0.0);
-        {
-            size_t first = 0;
-            double best = -1;
-            for (size_t i = 0; i < mem.size(); ++i) {
-                const float* p = &feat[size_t(row[mem[i]]) * W];
-                double n2 = 0;
-                for (int k = 0; k < W; ++k) n2 += double(p[k]) * p[k];
-                if (n2 > best) best = n2, first = i;
-            }
-            seeds.push_back(mem[first]);
-            for (size_t i = 0; i < mem.size(); ++i) nearest[i] = fdist(mem[i], mem[first]);
-            while (int(seeds.size()) < want) {
-                size_t far = 0;
-                for (size_t i = 1; i < mem.size(); ++i)
-                    if (nearest[i] > nearest[far]) far = i;
-                if (!(nearest[far] > must_differ)) break;  // the rest moves like a seed
-                seeds.push_back(mem[far]);
-                for (size_t i = 0; i < mem.size(); ++i) nearest[i] = std::min(nearest[i], fdist(mem[i], mem[far]));
-            }
-        }
+        const std::vector<int32_t> seeds = farthest_seeds(traj, mem, want, must_differ);
         if (seeds.size() < 2) continue;
         budget -= int(seeds.size()) - 1;
-
-        // Multi-source Dijkstra; ties broken by vertex id so the cells are deterministic.
-        using Item = std::pair<double, int32_t>;
-        std::priority_queue<Item, std::vector<Item>, std::greater<Item>> heap;
-        for (int v : mem) dist[v] = std::numeric_limits<double>::infinity(), cell[v] = -1;
-        for (size_t c = 0; c < seeds.size(); ++c) {
-            dist[seeds[c]] = 0;
-            cell[seeds[c]] = int32_t(c);
-            heap.push({0.0, seeds[c]});
-        }
-        while (!heap.empty()) {
-            auto [d, v] = heap.top();
-            heap.pop();
-            if (d > dist[v]) continue;
-            for (int32_t i = begin[v]; i < begin[v + 1]; ++i) {
-                int32_t w = nbr[i];
-                double nd = d + fdist(v, w) + floor_cost;
-                if (nd < dist[w] || (nd == dist[w] && cell[v] < cell[w])) {
-                    dist[w] = nd;
-                    cell[w] = cell[v];
-                    heap.push({nd, w});
-                }
-            }
-        }
+        grow_cells(traj, begin, nbr, mem, seeds, floor_cost, dist, cell);
         // Cell 0 keeps the segment's label; a vertex no seed reached (cannot
         // happen in a connected segment) stays there too.
         std::vector<int32_t> label(seeds.size(), -1);
