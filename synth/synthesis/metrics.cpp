@@ -62,16 +62,14 @@ std::vector<size_t> sampled_instances(size_t n, int max_sampled) {
     return sample;
 }
 
-PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates, const std::vector<InstanceRequest>& requests,
-                            const Plan& plan, int max_sampled, std::vector<std::vector<float>>* tracks) {
-    PlanMetrics m;
-    const SynthesisOptions& o = plan.options;
-    size_t n = plan.instances.size();
-    int frames = o.frames;
-    if (n == 0) return m;
-    BL_CHECK(requests.size() == n);
+namespace {
 
-    // ---- plan-level metrics over every instance --------------------------------
+// ---- plan-level metrics over every instance --------------------------------
+void plan_level_metrics(const std::vector<TemplateMotion>& templates, const std::vector<InstanceRequest>& requests,
+                        const Plan& plan, PlanMetrics& m) {
+    const SynthesisOptions& o = plan.options;
+    const size_t n = plan.instances.size();
+    const int frames = o.frames;
     double cerr = 0, trans = 0, energy = 0;
     std::vector<std::vector<std::vector<uint8_t>>> used(templates.size());
     // Per template and group: the arrows c of its source frames (computed once).
@@ -136,149 +134,148 @@ PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates, const 
         m.repetition_checked_max = std::max(m.repetition_checked_max, rc);
         if (o.overlap_run > 0 && rc >= o.overlap_run) m.repetition_pairs_over++;
     }
+}
 
-    // ---- per-vertex metrics on a sample ------------------------------------------
-    const std::vector<size_t> sample = sampled_instances(n, max_sampled);
-    const size_t ns = sample.size();
-    if (tracks) tracks->assign(ns, std::vector<float>(size_t(frames), 0.0f));
-    m.sampled_instances = int(ns);
-    PlanEvaluator eval(templates, plan);
+// Per template: a_src (dynamic: on the in-place motion), cross-group edges with their source ranges.
+struct TplInfo {
+    float a_src = 0;
+    std::vector<Edge> seam;
+    float ground = 0, contact_eps = 0;
+    // Vertices that leave the ground somewhere in the cycle: feet. One that
+    // never lifts (a belly, a dragged tail) slides by nature, not by a lock.
+    std::vector<uint8_t> lifts;
+    bool ready = false;
+};
 
-    // Per template: a_src (dynamic: on the in-place motion), cross-group edges with their source ranges.
-    struct TplInfo {
-        float a_src = 0;
-        std::vector<Edge> seam;
-        float ground = 0, contact_eps = 0;
-        // Vertices that leave the ground somewhere in the cycle: feet. One that
-        // never lifts (a belly, a dragged tail) slides by nature, not by a lock.
-        std::vector<uint8_t> lifts;
-        bool ready = false;
-    };
-    std::vector<TplInfo> info(templates.size());
-    for (size_t k : sample) {
-        int ti = plan.instances[k].template_index;
-        TplInfo& ti_info = info[size_t(ti)];
-        if (ti_info.ready) continue;
-        ti_info.ready = true;
-        const TemplateMotion& tm = templates[size_t(ti)];
-        const MeshAnimation& A = *tm.anim;
-        ti_info.a_src = natural_acceleration(tm);
-        auto b = A.bounds();
-        ti_info.ground = b[0][1];
-        ti_info.contact_eps = 0.02f * (b[1][1] - b[0][1]);
-        // A walker's ground as its gait found it (a low percentile of the frames' lowest points).
-        if (tm.dynamic && tm.gait.contact) ti_info.ground = tm.gait.ground;
-        ti_info.lifts.assign(size_t(A.num_vertices), 0);
-        {
-            std::vector<float> src = tm.dynamic ? in_place_positions(A) : A.positions;
-            for (int f = 0; f < A.num_frames; ++f)
-                for (int v = 0; v < A.num_vertices; ++v)
-                    if (src[(size_t(f) * A.num_vertices + v) * 3 + 1] > ti_info.ground + ti_info.contact_eps)
-                        ti_info.lifts[size_t(v)] = 1;
+// Cross-group edges of the layered method, with their lengths' range over the source.
+std::vector<Edge> seam_edges(const TemplateMotion& tm) {
+    const MeshAnimation& A = *tm.anim;
+    std::vector<Edge> seam;
+    std::vector<std::array<int32_t, 2>> es;
+    for (const auto& t : A.triangles)
+        for (int c = 0; c < 3; ++c) {
+            int a = t[size_t(c)], bb = t[size_t((c + 1) % 3)];
+            if (tm.group_of_vertex[size_t(a)] != tm.group_of_vertex[size_t(bb)])
+                es.push_back({std::min(a, bb), std::max(a, bb)});
         }
-        if (o.method == Method::layered && int(tm.group_of_vertex.size()) == A.num_vertices) {
-            std::vector<std::array<int32_t, 2>> es;
-            for (const auto& t : A.triangles)
-                for (int c = 0; c < 3; ++c) {
-                    int a = t[size_t(c)], bb = t[size_t((c + 1) % 3)];
-                    if (tm.group_of_vertex[size_t(a)] != tm.group_of_vertex[size_t(bb)])
-                        es.push_back({std::min(a, bb), std::max(a, bb)});
-                }
-            std::sort(es.begin(), es.end());
-            es.erase(std::unique(es.begin(), es.end()), es.end());
-            for (auto& e : es) {
-                Edge ed{e[0], e[1], 0, 1e30f, 0};
-                for (int f = 0; f < A.num_frames; ++f) {
-                    Vec3f p = A.vertex(f, e[0]), q = A.vertex(f, e[1]);
-                    float len = std::sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) +
-                                          (p[2] - q[2]) * (p[2] - q[2]));
-                    if (f == 0) ed.rest = len;
-                    ed.lo = std::min(ed.lo, len);
-                    ed.hi = std::max(ed.hi, len);
-                }
-                if (ed.rest > 0) ti_info.seam.push_back(ed);
+    std::sort(es.begin(), es.end());
+    es.erase(std::unique(es.begin(), es.end()), es.end());
+    for (auto& e : es) {
+        Edge ed{e[0], e[1], 0, 1e30f, 0};
+        for (int f = 0; f < A.num_frames; ++f) {
+            Vec3f p = A.vertex(f, e[0]), q = A.vertex(f, e[1]);
+            float len = std::sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) +
+                                  (p[2] - q[2]) * (p[2] - q[2]));
+            if (f == 0) ed.rest = len;
+            ed.lo = std::min(ed.lo, len);
+            ed.hi = std::max(ed.hi, len);
+        }
+        if (ed.rest > 0) seam.push_back(ed);
+    }
+    return seam;
+}
+
+void fill_template_info(const TemplateMotion& tm, Method method, TplInfo& ti_info) {
+    const MeshAnimation& A = *tm.anim;
+    ti_info.a_src = natural_acceleration(tm);
+    auto b = A.bounds();
+    ti_info.ground = b[0][1];
+    ti_info.contact_eps = 0.02f * (b[1][1] - b[0][1]);
+    // A walker's ground as its gait found it (a low percentile of the frames' lowest points).
+    if (tm.dynamic && tm.gait.contact) ti_info.ground = tm.gait.ground;
+    ti_info.lifts.assign(size_t(A.num_vertices), 0);
+    {
+        std::vector<float> src = tm.dynamic ? in_place_positions(A) : A.positions;
+        for (int f = 0; f < A.num_frames; ++f)
+            for (int v = 0; v < A.num_vertices; ++v)
+                if (src[(size_t(f) * A.num_vertices + v) * 3 + 1] > ti_info.ground + ti_info.contact_eps)
+                    ti_info.lifts[size_t(v)] = 1;
+    }
+    if (method == Method::layered && int(tm.group_of_vertex.size()) == A.num_vertices) ti_info.seam = seam_edges(tm);
+}
+
+/// One sampled instance's sums over its frames.
+struct Acc {
+    float pop = 0;
+    double over = 0, frames = 0, seam_sum = 0, seam_n = 0, slide_sum = 0, slide_n = 0, speed_sum = 0, speed_n = 0;
+    float seam_max = 0;
+};
+
+// ---- per-vertex metrics of one sampled instance (k-th of the sample)
+void sample_instance(const std::vector<TemplateMotion>& templates, const std::vector<InstanceRequest>& requests,
+                     const Plan& plan, const PlanEvaluator& eval, const TplInfo& ti, size_t i, size_t k, Acc& a,
+                     std::vector<std::vector<float>>* tracks) {
+    const SynthesisOptions& o = plan.options;
+    const int frames = o.frames;
+    const InstancePlan& ip = plan.instances[i];
+    const TemplateMotion& tm = templates[size_t(ip.template_index)];
+    int N = tm.anim->num_vertices;
+    std::vector<float> win[3];
+    for (auto& w : win) w.resize(size_t(N) * 3);
+    std::vector<float> heights(static_cast<size_t>(N));
+    // Rolling window of three evaluated frames: memory stays at 3 N.
+    for (int t = 0; t < frames; ++t) {
+        std::vector<float>& cur = win[t % 3];
+        eval.evaluate(int(i), float(t), cur.data());
+        if (t >= 2) {
+            float at = frame_acceleration(win[(t - 2) % 3].data(), win[(t - 1) % 3].data(), cur.data(), N);
+            // Dynamic: the root path is included (uniform root motion adds nothing).
+            // A stride-matched walk played faster than authored accelerates by the
+            // rate squared with no pop at all: its natural level is the clip's at
+            // that rate (never below the authored one: slow playback earns nothing).
+            float natural = ti.a_src;
+            if (ip.clock.size() == size_t(frames) && t - 2 >= 0) {
+                float step = 0.5f * (ip.clock[size_t(t)] - ip.clock[size_t(t - 2)]);
+                natural *= std::max(1.0f, step * step);  // source frames per output frame, squared
+            }
+            float ratio = natural > 0 ? at / natural : 0.0f;
+            a.pop = std::max(a.pop, ratio);
+            a.over += at > 2.0f * natural ? 1 : 0;
+            if (tracks) (*tracks)[k][size_t(t - 1)] = ratio;
+            a.frames += 1;
+        }
+        for (const Edge& ed : ti.seam) {
+            const float* p = cur.data() + size_t(ed.a) * 3;
+            const float* q = cur.data() + size_t(ed.b) * 3;
+            float len = std::sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) +
+                                  (p[2] - q[2]) * (p[2] - q[2]));
+            float ex = std::max({0.0f, len - ed.hi, ed.lo - len}) / ed.rest;
+            a.seam_sum += ex;
+            a.seam_n += 1;
+            a.seam_max = std::max(a.seam_max, ex);
+        }
+        // A clip without ground contact (a flyer) has no feet to slide.
+        const bool grounded = tm.gait.contact || tm.gait.advance.empty();
+        // Scene units: the instance's scale maps template-local units to the world.
+        const double to_world = requests[i].scale > 0 ? double(requests[i].scale) : 1.0;
+        if (tm.dynamic && grounded && t >= 1 && !ip.root_path.empty()) {
+            const RootPose& r0 = ip.root_path[size_t(t - 1)];
+            const RootPose& r1 = ip.root_path[size_t(t)];
+            a.speed_sum += std::hypot(r1.x - r0.x, r1.z - r0.z) * o.fps * to_world;
+            a.speed_n += 1;
+        }
+        if (tm.dynamic && grounded && t >= 1) {
+            // Foot sliding: lowest 5 % of vertices that touch the ground in both frames.
+            const std::vector<float>& pr = win[(t - 1) % 3];
+            for (int v = 0; v < N; ++v) heights[size_t(v)] = cur[size_t(v) * 3 + 1];
+            size_t kth = size_t(std::max(0, int(0.05 * N) - 1));
+            std::nth_element(heights.begin(), heights.begin() + long(kth), heights.end());
+            float cut = std::min(heights[kth], ti.ground + ti.contact_eps);
+            for (int v = 0; v < N; ++v) {
+                float y0 = pr[size_t(v) * 3 + 1], y1 = cur[size_t(v) * 3 + 1];
+                if (y1 > cut || y0 > ti.ground + ti.contact_eps || !ti.lifts[size_t(v)]) continue;
+                float dx = cur[size_t(v) * 3] - pr[size_t(v) * 3];
+                float dz = cur[size_t(v) * 3 + 2] - pr[size_t(v) * 3 + 2];
+                a.slide_sum += std::sqrt(dx * dx + dz * dz) * o.fps * to_world;
+                a.slide_n += 1;
             }
         }
     }
-    if (!templates.empty()) m.a_src = info[size_t(plan.instances[sample[0]].template_index)].a_src;
+}
 
-    struct Acc {
-        float pop = 0;
-        double over = 0, frames = 0, seam_sum = 0, seam_n = 0, slide_sum = 0, slide_n = 0, speed_sum = 0, speed_n = 0;
-        float seam_max = 0;
-    };
-    std::vector<Acc> acc(ns);
-    parallel_for(0, int64_t(ns), 1, [&](int64_t b, int64_t e) {
-        for (int64_t k = b; k < e; ++k) {
-            size_t i = sample[size_t(k)];
-            const InstancePlan& ip = plan.instances[i];
-            const TemplateMotion& tm = templates[size_t(ip.template_index)];
-            const TplInfo& ti = info[size_t(ip.template_index)];
-            int N = tm.anim->num_vertices;
-            std::vector<float> win[3];
-            for (auto& w : win) w.resize(size_t(N) * 3);
-            std::vector<float> heights(static_cast<size_t>(N));
-            Acc& a = acc[size_t(k)];
-            // Rolling window of three evaluated frames: memory stays at 3 N.
-            for (int t = 0; t < frames; ++t) {
-                std::vector<float>& cur = win[t % 3];
-                eval.evaluate(int(i), float(t), cur.data());
-                if (t >= 2) {
-                    float at = frame_acceleration(win[(t - 2) % 3].data(), win[(t - 1) % 3].data(), cur.data(), N);
-                    // Dynamic: the root path is included (uniform root motion adds nothing).
-                    // A stride-matched walk played faster than authored accelerates by the
-                    // rate squared with no pop at all: its natural level is the clip's at
-                    // that rate (never below the authored one: slow playback earns nothing).
-                    float natural = ti.a_src;
-                    if (ip.clock.size() == size_t(frames) && t - 2 >= 0) {
-                        float step = 0.5f * (ip.clock[size_t(t)] - ip.clock[size_t(t - 2)]);
-                        natural *= std::max(1.0f, step * step);  // source frames per output frame, squared
-                    }
-                    float ratio = natural > 0 ? at / natural : 0.0f;
-                    a.pop = std::max(a.pop, ratio);
-                    a.over += at > 2.0f * natural ? 1 : 0;
-                    if (tracks) (*tracks)[size_t(k)][size_t(t - 1)] = ratio;
-                    a.frames += 1;
-                }
-                for (const Edge& ed : ti.seam) {
-                    const float* p = cur.data() + size_t(ed.a) * 3;
-                    const float* q = cur.data() + size_t(ed.b) * 3;
-                    float len = std::sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) +
-                                          (p[2] - q[2]) * (p[2] - q[2]));
-                    float ex = std::max({0.0f, len - ed.hi, ed.lo - len}) / ed.rest;
-                    a.seam_sum += ex;
-                    a.seam_n += 1;
-                    a.seam_max = std::max(a.seam_max, ex);
-                }
-                // A clip without ground contact (a flyer) has no feet to slide.
-                const bool grounded = tm.gait.contact || tm.gait.advance.empty();
-                // Scene units: the instance's scale maps template-local units to the world.
-                const double to_world = requests[i].scale > 0 ? double(requests[i].scale) : 1.0;
-                if (tm.dynamic && grounded && t >= 1 && !ip.root_path.empty()) {
-                    const RootPose& r0 = ip.root_path[size_t(t - 1)];
-                    const RootPose& r1 = ip.root_path[size_t(t)];
-                    a.speed_sum += std::hypot(r1.x - r0.x, r1.z - r0.z) * o.fps * to_world;
-                    a.speed_n += 1;
-                }
-                if (tm.dynamic && grounded && t >= 1) {
-                    // Foot sliding: lowest 5 % of vertices that touch the ground in both frames.
-                    const std::vector<float>& pr = win[(t - 1) % 3];
-                    for (int v = 0; v < N; ++v) heights[size_t(v)] = cur[size_t(v) * 3 + 1];
-                    size_t kth = size_t(std::max(0, int(0.05 * N) - 1));
-                    std::nth_element(heights.begin(), heights.begin() + long(kth), heights.end());
-                    float cut = std::min(heights[kth], ti.ground + ti.contact_eps);
-                    for (int v = 0; v < N; ++v) {
-                        float y0 = pr[size_t(v) * 3 + 1], y1 = cur[size_t(v) * 3 + 1];
-                        if (y1 > cut || y0 > ti.ground + ti.contact_eps || !ti.lifts[size_t(v)]) continue;
-                        float dx = cur[size_t(v) * 3] - pr[size_t(v) * 3];
-                        float dz = cur[size_t(v) * 3 + 2] - pr[size_t(v) * 3 + 2];
-                        a.slide_sum += std::sqrt(dx * dx + dz * dz) * o.fps * to_world;
-                        a.slide_n += 1;
-                    }
-                }
-            }
-        }
-    });
+// The sampled instances' sums into the plan's metrics.
+void add_sampled(const std::vector<Acc>& acc, PlanMetrics& m) {
+    const size_t ns = acc.size();
     double pop_sum = 0, over = 0, fr = 0, seam_sum = 0, seam_n = 0, slide_sum = 0, slide_n = 0, speed_sum = 0,
            speed_n = 0;
     for (const Acc& a : acc) {
@@ -310,6 +307,45 @@ PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates, const 
     m.foot_contacts = int64_t(slide_n);
     m.body_speed_mps = speed_n > 0 ? float(speed_sum / speed_n) : 0.0f;
     m.foot_sliding_ratio = slide_n > 0 && m.body_speed_mps > 0 ? m.foot_sliding_mps / m.body_speed_mps : 0.0f;
+}
+
+}  // namespace
+
+PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates, const std::vector<InstanceRequest>& requests,
+                            const Plan& plan, int max_sampled, std::vector<std::vector<float>>* tracks) {
+    PlanMetrics m;
+    const SynthesisOptions& o = plan.options;
+    size_t n = plan.instances.size();
+    int frames = o.frames;
+    if (n == 0) return m;
+    BL_CHECK(requests.size() == n);
+    plan_level_metrics(templates, requests, plan, m);
+
+    // ---- per-vertex metrics on a sample ------------------------------------------
+    const std::vector<size_t> sample = sampled_instances(n, max_sampled);
+    const size_t ns = sample.size();
+    if (tracks) tracks->assign(ns, std::vector<float>(size_t(frames), 0.0f));
+    m.sampled_instances = int(ns);
+    PlanEvaluator eval(templates, plan);
+    std::vector<TplInfo> info(templates.size());
+    for (size_t k : sample) {
+        int ti = plan.instances[k].template_index;
+        TplInfo& ti_info = info[size_t(ti)];
+        if (ti_info.ready) continue;
+        ti_info.ready = true;
+        fill_template_info(templates[size_t(ti)], o.method, ti_info);
+    }
+    if (!templates.empty()) m.a_src = info[size_t(plan.instances[sample[0]].template_index)].a_src;
+
+    std::vector<Acc> acc(ns);
+    parallel_for(0, int64_t(ns), 1, [&](int64_t b, int64_t e) {
+        for (int64_t k = b; k < e; ++k) {
+            size_t i = sample[size_t(k)];
+            sample_instance(templates, requests, plan, eval, info[size_t(plan.instances[i].template_index)], i,
+                            size_t(k), acc[size_t(k)], tracks);
+        }
+    });
+    add_sampled(acc, m);
     return m;
 }
 
