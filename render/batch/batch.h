@@ -1,3 +1,5 @@
+// Pipeline role: the render driver: decides which frames a process renders and runs
+// render stages 2 to 4 for each.
 // Frame-batch driver: which frames a process renders (ranges, farm chunks,
 // resume), and the per-frame loop writing EXR + PNG preview + contact sheet.
 #pragma once

@@ -1,3 +1,5 @@
+// Pipeline role: render stage 1: a prepared scene and its plan (or a render bank)
+// become the renderer's RenderScene.
 // Builds the renderer's scene from a prepared scene file and its plan: one
 // mesh per instance, evaluated from the plan at any (fractional) frame, the
 // templates' materials, the ground, camera keys, sun and sky.

@@ -1,3 +1,5 @@
+// Pipeline role: used by render stages 2 and 3: the camera at any time from the scene's
+// keys, for camera rays and motion vectors.
 // Keyframed pinhole / thin-lens camera. Image y runs down, x right; right-handed
 // world (right = forward x up).
 #pragma once

@@ -1,3 +1,5 @@
+// Pipeline role: render stage 2, per frame: Embree's geometry refilled from the RenderScene
+// at the frame's times, for the integrator's rays.
 // One flat Embree scene per render: every mesh is a triangle geometry over
 // shared, padded vertex buffers that are refilled each frame (in parallel) and
 // rebuilt (final frames: MEDIUM quality) or refitted (previews: LOW + dynamic).

@@ -1,3 +1,5 @@
+// Pipeline role: render stage 4: a FrameImage written to disk (multi-channel EXR, PNG
+// preview, contact sheet).
 // Frame output: one multi-channel EXR per frame for compositing (beauty, data
 // passes, Cryptomatte), an sRGB PNG preview, and a contact sheet for a batch.
 // Every file is written atomically (temp file in the same folder + rename).

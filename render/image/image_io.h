@@ -1,3 +1,5 @@
+// Pipeline role: the renderer's image files: reads textures and environment maps
+// (render stage 1) and checks and seals the frame EXRs (stage 4).
 // Reading and writing the image files the renderer needs, with libpng,
 // libjpeg and OpenEXR directly (see CMakeLists.txt for why not OIIO).
 #pragma once

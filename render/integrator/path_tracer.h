@@ -1,3 +1,5 @@
+// Pipeline role: render stage 3: traces each pixel's paths through the accel into
+// one FrameImage (beauty and the AOVs).
 // Unidirectional path tracing with next-event estimation (sun + environment),
 // multiple importance sampling (power heuristic) and Russian roulette.
 #pragma once

@@ -1,3 +1,5 @@
+// Pipeline role: used by render stage 3: the sun and sky that the integrator samples for
+// next-event estimation and shows where rays escape.
 // Distant lights: a sun disk and an environment (constant, Preetham sky matching
 // the sun, or an HDR lat-long map), each with sampling and solid-angle pdfs for
 // next-event estimation with multiple importance sampling.

@@ -1,3 +1,5 @@
+// Pipeline role: none: a benchmark of render stage 2 (the per-frame geometry
+// update and BVH commit).
 // Per-frame scene update: mesh evaluation (parallel) plus BVH commit, final
 // (MEDIUM rebuild) vs preview (LOW + refit), with and without motion blur.
 //   backlot-render-bench [FLAGS=400] [RES=32] [FRAMES=5] [THREADS=0]

@@ -1,3 +1,5 @@
+// Pipeline role: the front door of rendering: backlot-render reads a scene (or its
+// render bank) and runs the render stages on its frames.
 // backlot-render: thin driver.
 //   backlot-render SCENE.toml [--frames RANGE] [--chunk K/N] [--spp N] [--width W --height H]
 //                  [--threads N] [--skip-existing] [--out DIR] [--preview] [--method M]

@@ -1,3 +1,5 @@
+// Pipeline role: tests only: an independent reader (OpenImageIO) of what render
+// stage 4 writes.
 // OpenImageIO as the tests' independent reader of the renderer's files.
 #pragma once
 

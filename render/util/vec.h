@@ -1,3 +1,5 @@
+// Pipeline role: no stage of its own: the float vector maths, hashes and samplers that every
+// render stage uses.
 // Small float vector maths for the renderer (no third-party types in headers).
 #pragma once
 

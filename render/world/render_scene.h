@@ -1,3 +1,5 @@
+// Pipeline role: the renderer's input, filled by render stage 1: keyed meshes,
+// materials, textures, camera and lights, as the path tracer sees them.
 // The renderer's own scene description: what one frame needs, independent of
 // the scene-file parser and of motion synthesis (which fill it in).
 #pragma once

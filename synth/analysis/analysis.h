@@ -1,3 +1,5 @@
+// Pipeline role: stage 1, per template: a MeshAnimation becomes vertex groups, metadata
+// and motion graphs, cached next to the outputs, which synthesis walks.
 // Motion analysis of one source animation (paper §4): segmentation into S
 // vertex groups, per-frame metadata, one motion graph per group (the layers)
 // plus the whole-mesh graph of the traditional baseline. The result is cached

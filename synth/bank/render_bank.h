@@ -1,3 +1,5 @@
+// Pipeline role: stage 4, the hand-off to rendering: what a farm node reads instead of
+// the scene's sources (templates, and each frame's playback of the plan).
 // What the renderer needs of a synthesized scene, written next to its plan so
 // that a farm node renders from OUT alone, never reading the scene's sources:
 //   OUT/template_bank.bin  per template: rest topology, corner UVs, the local

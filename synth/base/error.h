@@ -1,3 +1,5 @@
+// Pipeline role: no stage of its own: the base every stage stands on (errors with exit
+// codes, files, hashing, threads, seeds, binary IO).
 // One exception type for every user-facing failure, carrying the exit code of
 // the command-line contract and, where it applies, the place in the input.
 #pragma once

@@ -1,3 +1,5 @@
+// Pipeline role: the front door of synthesis: backlot-synth's subcommands (sample, analyze,
+// run, export, compare, ...) each drive one or more stages.
 // Subcommands of backlot-synth register themselves here, one file each
 // (cmd_info.cpp, cmd_sample.cpp, ...), so that modules add commands without
 // touching main.cpp.

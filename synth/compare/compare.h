@@ -1,3 +1,5 @@
+// Pipeline role: a side branch after stage 3: runs the three synthesis methods on one
+// scene and measures them for metrics.json and the HTML report.
 // Traditional vs layered (vs naive looping) on one scene: the three methods
 // synthesized with the same seed and instances, every DESIGN.md metric for
 // each, and the material of the report (report.h): per-instance tracks,

@@ -1,3 +1,5 @@
+// Pipeline role: inside stage 1 (analysis): the graphs of frames and transitions that
+// synthesis walks, per vertex group and for the whole mesh.
 // Motion graphs of a deforming mesh (paper §4.3): one per vertex group (the
 // "layers") plus the whole-mesh graph of the traditional baseline, built with
 // the same rules.

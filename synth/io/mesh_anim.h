@@ -1,3 +1,5 @@
+// Pipeline role: stage 0, input: every SOURCE form is read into a MeshAnimation here,
+// and every later stage (analysis, synthesis, render bank) starts from one.
 // MeshAnimation: a deforming triangle mesh with fixed connectivity, the source
 // of everything Backlot does, plus the readers and writers for every SOURCE
 // form of the command-line contract.

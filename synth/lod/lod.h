@@ -1,3 +1,5 @@
+// Pipeline role: between stage 1 and rendering: coarser meshes of a template, written with the
+// render bank, that the renderer picks per frame by projected error.
 // Levels of detail of an animated template by quadric half-edge collapse
 // (OpenMesh's Decimater). A half-edge collapse keeps one of the edge's two
 // vertices where it is, so every level's vertices are a subset of the

@@ -1,3 +1,5 @@
+// Pipeline role: the driver of stages 1 to 4 for one scene: parse, analyse (cached),
+// place, constrain, synthesize, then write the plan and the render bank.
 // The scene pipeline shared by backlot-synth and backlot-render: read and
 // validate a scene file, load and analyse its templates (cached), place the
 // instances, evaluate their constraints, synthesize (or reuse a fresh plan) and

@@ -1,3 +1,5 @@
+// Pipeline role: stage 0, input: procedural animations that stand in for artist sources
+// (backlot-synth sample writes them; a scene's "sample:NAME" reads them).
 // Built-in sample sources at the sizes of the paper's Table 1: a simulated flag
 // (wind metadata), a wind-driven bamboo clump (wind metadata) and a walking dove
 // (velocity metadata), and a ground truth for segmentation: a composite sheet

@@ -1,3 +1,5 @@
+// Pipeline role: stage 2 input: the parsed scene file, which the pipeline places,
+// constrains and synthesizes and the renderer frames and lights.
 // SceneDesc: the scene file (v1) as plain structs. Every entry keeps the FileLoc
 // of its table so that later stages (synthesis, render) can point errors at the
 // source. The reference of every key is synth/scene/SCENE_FILE.md.

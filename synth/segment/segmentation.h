@@ -1,3 +1,5 @@
+// Pipeline role: inside stage 1 (analysis): cuts a template's vertices into the groups
+// that get one motion graph (layer) each.
 // Motion-aware segmentation of a deforming mesh (paper §4.1): randomized-cuts
 // over-segmentation over all frames (split further by motion where geometry
 // has no boundaries), then grouping of the segments by their motion.

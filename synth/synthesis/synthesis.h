@@ -1,3 +1,5 @@
+// Pipeline role: stage 3: walks each instance's motion graphs to meet its constraints;
+// the result is the plan that export, compare and the renderer play back.
 // Motion synthesis (paper §6): per instance and vertex group, a walk on the
 // group's motion graph (its "layer") that covers the scene's frames, minimising
 //   E = Σ_transitions D/d_step + α·Σ_t |c(s_t) − ĉ_t| + β·T
