@@ -1,3 +1,5 @@
+// Pipeline role: render stage 2, per frame: Embree's geometry refilled from the RenderScene
+// at the frame's times, for the integrator's rays.
 // One flat Embree scene per render: every mesh is a triangle geometry over
 // shared, padded vertex buffers that are refilled each frame (in parallel) and
 // rebuilt (final frames: MEDIUM quality) or refitted (previews: LOW + dynamic).
@@ -109,6 +111,8 @@ public:
     struct Storage;  ///< per-geometry buffers (public for accel.cpp's Embree callbacks)
 
 private:
+    /// Attaches one flat geometry (swept: a user geometry over the shutter) and its buffers.
+    void add_object(AccelObject obj, std::unique_ptr<Storage> st, const float* static_pos, bool sweep);
     Device& m_device;
     const RenderScene& m_render_scene;
     AccelOptions m_options;
