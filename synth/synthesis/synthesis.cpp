@@ -676,6 +676,7 @@ struct DpScratch {
     std::vector<int32_t> slot;       // F·m: its index in `next`
     std::vector<uint32_t> node_stamp;  // F: epoch of the level that costed the node
     std::vector<float> node_cost;    // F: its constraint cost at this level
+    std::vector<uint64_t> node_best; // F: the cheapest key of the node's states at this level
     std::vector<int32_t> old_age;    // the current walk's ages over the window
     uint32_t epoch = 0;
 };
@@ -720,6 +721,7 @@ float improve_window(const Objective& obj, std::vector<int32_t>& w, int t0, int 
         s.slot.assign(s.stamp.size(), 0);
         s.node_stamp.assign(std::max(size_t(F), s.node_stamp.size()), 0);
         s.node_cost.assign(s.node_stamp.size(), 0.0f);
+        s.node_best.assign(s.node_stamp.size(), 0);
         s.epoch = 0;
     }
     s.old_age.resize(size_t(steps) + 1);
@@ -786,25 +788,30 @@ float improve_window(const Objective& obj, std::vector<int32_t>& w, int t0, int 
             if (s.stamp[size_t(keep)] == s.epoch) forced = s.next[size_t(s.slot[size_t(keep)])];
             // Select on integer keys (non-negative float bits, then state): a total
             // order without floating-point branches.
-            s.keys.clear();
-            for (const Entry& e : s.next) {
+            // The cheapest states, one per source frame (a younger, cheaper copy
+            // of a frame would otherwise crowd out other frames): each node's
+            // cheapest key, then the `beam` cheapest of those in order. The same
+            // states as sorting every key and skipping repeated nodes, without
+            // sorting them all (that sort was a third of the synthesis time).
+            auto key_of = [&](const Entry& e) {
                 uint32_t bits;
                 std::memcpy(&bits, &e.cost, 4);
-                s.keys.push_back((uint64_t(bits) << 32) | uint32_t(state_of(e.node, e.age)));
-            }
-            // The cheapest states, one per source frame: a younger, cheaper copy
-            // of a frame would otherwise crowd out other frames.
-            std::sort(s.keys.begin(), s.keys.end());
+                return (uint64_t(bits) << 32) | uint32_t(state_of(e.node, e.age));
+            };
+            uint64_t* node_best = s.node_best.data();
+            for (const Entry& e : s.next) node_best[e.node] = std::numeric_limits<uint64_t>::max();
+            for (const Entry& e : s.next) node_best[e.node] = std::min(node_best[e.node], key_of(e));
+            s.keys.clear();
+            for (const Entry& e : s.next)
+                if (node_best[e.node] == key_of(e)) s.keys.push_back(node_best[e.node]);
+            const size_t n_kept = std::min(s.keys.size(), size_t(beam));
+            std::partial_sort(s.keys.begin(), s.keys.begin() + std::ptrdiff_t(n_kept), s.keys.end());
             s.kept.clear();
             bool has_forced = false;
-            for (size_t k = 0; k < s.keys.size() && int(s.kept.size()) < beam; ++k) {
+            for (size_t k = 0; k < n_kept; ++k) {
                 int64_t st = int64_t(uint32_t(s.keys[k]));
-                const Entry& e = s.next[size_t(s.slot[size_t(st)])];
-                bool dup = false;
-                for (const Entry& kept : s.kept) dup |= kept.node == e.node;
-                if (dup) continue;
                 has_forced |= st == keep;
-                s.kept.push_back(e);
+                s.kept.push_back(s.next[size_t(s.slot[size_t(st)])]);
             }
             if (forced.node >= 0 && !has_forced) s.kept.push_back(forced);
             s.next.swap(s.kept);

@@ -109,7 +109,7 @@ void bake(benchmark::State& state, const std::string& path, float fps) {
 
 void BM_ReadGltfHorse(benchmark::State& state) {
     // The shared data lies beside the checkout: <root>/../shared/data.
-    fs::path horse = fs::path(__FILE__).parent_path() / "../../../shared/data/gltf/Horse.glb";
+    fs::path horse = fs::path(BL_SHARED_DATA) / "gltf/Horse.glb";
     if (!fs::exists(horse)) {
         state.SkipWithError("shared data absent");
         return;

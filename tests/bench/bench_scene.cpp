@@ -75,9 +75,7 @@ void BM_ForceField(benchmark::State& state) {
 BENCHMARK(BM_ForceField)->Unit(benchmark::kMillisecond);
 
 void BM_ParseDesignExample(benchmark::State& state) {
-    // The fixture beside this source (CMake passes absolute source paths).
-    std::filesystem::path path =
-        std::filesystem::path(__FILE__).parent_path().parent_path() / "data/scenes/meadow.toml";
+    std::filesystem::path path = std::filesystem::path(BL_TEST_DATA) / "scenes/meadow.toml";
     for (auto _ : state) benchmark::DoNotOptimize(synth::parse_scene_file(path).scene.templates.size());
 }
 BENCHMARK(BM_ParseDesignExample)->Unit(benchmark::kMicrosecond);
