@@ -45,6 +45,21 @@ void append_mix(std::string& key, const GroupMix& m) {
     }
 }
 
+// Vertex -> incident triangles (CSR, ascending triangle order).
+void incident_triangles(const std::vector<Tri>& tris, int N, std::vector<int32_t>& inc_start,
+                        std::vector<int32_t>& inc) {
+    inc_start.assign(size_t(N) + 1, 0);
+    for (const Tri& tr : tris)
+        for (int k = 0; k < 3; ++k) inc_start[size_t(tr[size_t(k)]) + 1]++;
+    for (int v = 0; v < N; ++v) inc_start[size_t(v) + 1] += inc_start[size_t(v)];
+    inc.resize(size_t(inc_start[size_t(N)]));
+    {
+        std::vector<int32_t> fill(inc_start.begin(), inc_start.end() - 1);
+        for (size_t i = 0; i < tris.size(); ++i)
+            for (int k = 0; k < 3; ++k) inc[size_t(fill[size_t(tris[i][size_t(k)])]++)] = int32_t(i);
+    }
+}
+
 }  // namespace
 
 int64_t default_geometry_cache_bytes() {
@@ -113,16 +128,8 @@ std::vector<TemplatePart> split_template(const AnimatedTemplate& t) {
         parts[size_t(p)].source_triangles.push_back(int32_t(i));
     }
     // Vertex -> incident triangles (CSR, ascending triangle order).
-    std::vector<int32_t> inc_start(size_t(N) + 1, 0), inc;
-    for (const Tri& tr : tris)
-        for (int k = 0; k < 3; ++k) inc_start[size_t(tr[size_t(k)]) + 1]++;
-    for (int v = 0; v < N; ++v) inc_start[size_t(v) + 1] += inc_start[size_t(v)];
-    inc.resize(size_t(inc_start[size_t(N)]));
-    {
-        std::vector<int32_t> fill(inc_start.begin(), inc_start.end() - 1);
-        for (size_t i = 0; i < tris.size(); ++i)
-            for (int k = 0; k < 3; ++k) inc[size_t(fill[size_t(tris[i][size_t(k)])]++)] = int32_t(i);
-    }
+    std::vector<int32_t> inc_start, inc;
+    incident_triangles(tris, N, inc_start, inc);
     std::vector<int32_t> local(size_t(N), -1);
     std::vector<uint8_t> tri_seen(tris.size(), 0);
     const size_t stride = size_t(N) * 3;
@@ -432,11 +439,31 @@ SharedGeometry::~SharedGeometry() {
     for (RTCGeometry g : m_instances) rtcReleaseGeometry(g);
 }
 
+/// One update's working state, passed from phase to phase.
+struct SharedGeometry::Frame {
+    double t_open = 0, t_close = 0;
+    size_t n_refs = 0, n_meshes = 0;
+    bool blur = false;
+    std::vector<size_t> mix_base;                          ///< per instanced mesh: its first group's mix
+    std::vector<GroupMix> mix_open, mix_close, mix_next;   ///< per (mesh, group)
+    std::vector<std::array<float, 12>> xf_close, xf_open, xf_next;  ///< per instanced mesh
+    std::vector<uint8_t> moving;                           ///< per instanced mesh
+    std::vector<int> level;                                ///< per instanced mesh: its level of detail
+    std::vector<std::string> keys, next_keys;              ///< per ref
+    std::vector<Entry*> entry, next_entry, to_build;       ///< per ref; the entries to build
+};
+
+SharedGeometry::TemplateInfo& SharedGeometry::level_info(const Frame& f, size_t local_mesh) {
+    return m_templates[size_t(m_mesh_template[local_mesh])]->at(f.level[local_mesh]);
+}
+
 void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObject>& objects) {
     ++m_serial;
-    const size_t n_refs = m_refs.size();
-    const size_t n_meshes = m_meshes.size();
-    const bool blur = m_blurred;
+    Frame f;
+    f.t_open = t_open, f.t_close = t_close;
+    f.n_refs = m_refs.size();
+    f.n_meshes = m_meshes.size();
+    f.blur = m_blurred;
     // Phase times for -v (where a frame's update goes).
     auto phase_start = std::chrono::steady_clock::now();
     std::string phases;
@@ -445,35 +472,55 @@ void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObje
         phases += synth::str_cat(name, " ", std::chrono::duration<double, std::milli>(now - phase_start).count(), " ms, ");
         phase_start = now;
     };
+    update_states(f);
+    phase("states");
+    update_levels(f);
+    phase("levels");
+    update_keys(f);
+    phase("keys");
+    update_lookup(f);
+    phase("lookup");
+    update_build(f);
+    phase("build");
+    update_instances(f, objects);
+    phase("check");
+    update_stats(f);
+    phase("stats");
+    if (synth::log_level() >= synth::LogLevel::debug) synth::log_debug("shared update: " + phases);
+}
+
+void SharedGeometry::update_states(Frame& f) {
     // ---- per instance: mixes and transforms at open, close and one frame on
-    std::vector<size_t> mix_base(n_meshes + 1, 0);
-    for (size_t i = 0; i < n_meshes; ++i)
-        mix_base[i + 1] = mix_base[i] + size_t(m_templates[size_t(m_mesh_template[i])]->tmpl->num_groups);
-    std::vector<GroupMix> mix_open(mix_base[n_meshes]), mix_close, mix_next;
-    if (blur) mix_close.resize(mix_base[n_meshes]);
-    if (m_motion_vectors) mix_next.resize(mix_base[n_meshes]);
-    std::vector<std::array<float, 12>> xf_close(blur ? n_meshes : 0);
-    std::vector<std::array<float, 12>> xf_open(n_meshes), xf_next(n_meshes);
-    std::vector<uint8_t> moving(n_meshes, 0);
-    synth::parallel_for(0, int64_t(n_meshes), 64, [&](int64_t b, int64_t e) {
+    f.mix_base.assign(f.n_meshes + 1, 0);
+    for (size_t i = 0; i < f.n_meshes; ++i)
+        f.mix_base[i + 1] = f.mix_base[i] + size_t(m_templates[size_t(m_mesh_template[i])]->tmpl->num_groups);
+    f.mix_open.resize(f.mix_base[f.n_meshes]);
+    if (f.blur) f.mix_close.resize(f.mix_base[f.n_meshes]);
+    if (m_motion_vectors) f.mix_next.resize(f.mix_base[f.n_meshes]);
+    f.xf_close.resize(f.blur ? f.n_meshes : 0);
+    f.xf_open.resize(f.n_meshes), f.xf_next.resize(f.n_meshes);
+    f.moving.assign(f.n_meshes, 0);
+    synth::parallel_for(0, int64_t(f.n_meshes), 64, [&](int64_t b, int64_t e) {
         for (int64_t i = b; i < e; ++i) {
             const Mesh& mesh = m_scene.meshes[size_t(m_meshes[size_t(i)])];
-            mesh.state(t_open, &mix_open[mix_base[size_t(i)]], xf_open[size_t(i)].data());
-            if (blur) mesh.state(t_close, &mix_close[mix_base[size_t(i)]], xf_close[size_t(i)].data());
-            moving[size_t(i)] = !mesh.is_static();
-            if (m_motion_vectors && moving[size_t(i)])
-                mesh.state(t_open + 1.0, &mix_next[mix_base[size_t(i)]], xf_next[size_t(i)].data());
+            mesh.state(f.t_open, &f.mix_open[f.mix_base[size_t(i)]], f.xf_open[size_t(i)].data());
+            if (f.blur) mesh.state(f.t_close, &f.mix_close[f.mix_base[size_t(i)]], f.xf_close[size_t(i)].data());
+            f.moving[size_t(i)] = !mesh.is_static();
+            if (m_motion_vectors && f.moving[size_t(i)])
+                mesh.state(f.t_open + 1.0, &f.mix_next[f.mix_base[size_t(i)]], f.xf_next[size_t(i)].data());
             else
-                xf_next[size_t(i)] = xf_open[size_t(i)];
+                f.xf_next[size_t(i)] = f.xf_open[size_t(i)];
         }
     });
-    phase("states");
+}
+
+void SharedGeometry::update_levels(Frame& f) {
     // ---- per instance: its level of detail for this shutter (the finer of open and close)
-    std::vector<int> level(n_meshes, 0);
+    f.level.assign(f.n_meshes, 0);
     if (m_lod.enabled) {
-        const CameraState cam_open = evaluate_camera(m_scene.camera, t_open);
-        const CameraState cam_close = blur ? evaluate_camera(m_scene.camera, t_close) : cam_open;
-        synth::parallel_for(0, int64_t(n_meshes), 256, [&](int64_t b, int64_t e) {
+        const CameraState cam_open = evaluate_camera(m_scene.camera, f.t_open);
+        const CameraState cam_close = f.blur ? evaluate_camera(m_scene.camera, f.t_close) : cam_open;
+        synth::parallel_for(0, int64_t(f.n_meshes), 256, [&](int64_t b, int64_t e) {
             for (int64_t i = b; i < e; ++i) {
                 const TemplateInfo& info = *m_templates[size_t(m_mesh_template[size_t(i)])];
                 if (info.errors.empty()) continue;
@@ -485,27 +532,21 @@ void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObje
                     return choose_level(info.errors, s, cam, m_lod.width, m_lod.height, c, info.radius * s,
                                         m_lod.max_pixels);
                 };
-                int l = at(xf_open[size_t(i)], cam_open);
-                if (blur && l > 0) l = std::min(l, at(xf_close[size_t(i)], cam_close));
-                level[size_t(i)] = l;
+                int l = at(f.xf_open[size_t(i)], cam_open);
+                if (f.blur && l > 0) l = std::min(l, at(f.xf_close[size_t(i)], cam_close));
+                f.level[size_t(i)] = l;
             }
         });
     }
-    auto level_info = [&](size_t local_mesh) -> TemplateInfo& {
-        return m_templates[size_t(m_mesh_template[local_mesh])]->at(level[local_mesh]);
-    };
-    phase("levels");
+}
+
+void SharedGeometry::update_keys(Frame& f) {
     // ---- keys, one per reference (and one for its motion-vector positions)
-    auto part_mixes = [&](const std::vector<GroupMix>& all, size_t mesh, const TemplatePart& part) {
-        std::vector<GroupMix> out;
-        for (int32_t g : part.groups) out.push_back(all[mix_base[mesh] + size_t(g)]);
-        return out;
-    };
-    std::vector<std::string> keys(n_refs), next_keys(m_motion_vectors ? n_refs : 0);
-    synth::parallel_for(0, int64_t(n_refs), 256, [&](int64_t b, int64_t e) {
+    f.keys.resize(f.n_refs), f.next_keys.resize(m_motion_vectors ? f.n_refs : 0);
+    synth::parallel_for(0, int64_t(f.n_refs), 256, [&](int64_t b, int64_t e) {
         for (int64_t r = b; r < e; ++r) {
             const Ref& ref = m_refs[size_t(r)];
-            const TemplateInfo& info = level_info(size_t(ref.local_mesh));
+            const TemplateInfo& info = level_info(f, size_t(ref.local_mesh));
             if (size_t(ref.part) >= info.parts.size()) continue;  // no such part at this level
             const TemplatePart& part = info.parts[size_t(ref.part)];
             std::string key;
@@ -518,29 +559,36 @@ void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObje
             // geometry: keyed as that scene, so they are built once, a frame
             // ahead, and the next update finds them (the plan's next frames are
             // prebuilt while this one renders from the cache).
-            next.push_back(blur ? 'P' : 'S');
+            next.push_back(f.blur ? 'P' : 'S');
             if (!part.still) {
-                for (int32_t g : part.groups) append_mix(key, mix_open[mix_base[size_t(ref.local_mesh)] + size_t(g)]);
-                if (blur) {
+                for (int32_t g : part.groups) append_mix(key, f.mix_open[f.mix_base[size_t(ref.local_mesh)] + size_t(g)]);
+                if (f.blur) {
                     key.push_back('|');
                     for (int32_t g : part.groups)
-                        append_mix(key, mix_close[mix_base[size_t(ref.local_mesh)] + size_t(g)]);
+                        append_mix(key, f.mix_close[f.mix_base[size_t(ref.local_mesh)] + size_t(g)]);
                 }
             }
-            keys[size_t(r)] = std::move(key);
+            f.keys[size_t(r)] = std::move(key);
             if (m_motion_vectors) {
-                const std::vector<GroupMix>& src = moving[size_t(ref.local_mesh)] ? mix_next : mix_open;
+                const std::vector<GroupMix>& src = f.moving[size_t(ref.local_mesh)] ? f.mix_next : f.mix_open;
                 if (!part.still)
-                    for (int32_t g : part.groups) append_mix(next, src[mix_base[size_t(ref.local_mesh)] + size_t(g)]);
-                next_keys[size_t(r)] = std::move(next);
+                    for (int32_t g : part.groups) append_mix(next, src[f.mix_base[size_t(ref.local_mesh)] + size_t(g)]);
+                f.next_keys[size_t(r)] = std::move(next);
             }
         }
     });
-    phase("keys");
+}
+
+void SharedGeometry::update_lookup(Frame& f) {
     // ---- look up; what is missing is built below
-    std::vector<Entry*> entry(n_refs, nullptr), next_entry(n_refs, nullptr), to_build;
+    auto part_mixes = [&](const std::vector<GroupMix>& all, size_t mesh, const TemplatePart& part) {
+        std::vector<GroupMix> out;
+        for (int32_t g : part.groups) out.push_back(all[f.mix_base[mesh] + size_t(g)]);
+        return out;
+    };
+    f.entry.assign(f.n_refs, nullptr), f.next_entry.assign(f.n_refs, nullptr);
     // Frames plain playback mixes at shutter open: one at a whole frame, two between.
-    const int playback_frames = t_open == std::floor(t_open) ? 1 : 2;
+    const int playback_frames = f.t_open == std::floor(f.t_open) ? 1 : 2;
     m_stats = SharingStats{};
     auto lookup = [&](const std::string& key, size_t r, bool drawn, bool positions_only,
                       const std::vector<GroupMix>* open_src, const std::vector<GroupMix>* close_src) {
@@ -548,7 +596,7 @@ void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObje
         if (it == m_cache.end()) {
             const Ref& ref = m_refs[r];
             auto e = std::make_unique<Entry>();
-            e->info = &level_info(size_t(ref.local_mesh));
+            e->info = &level_info(f, size_t(ref.local_mesh));
             e->part = ref.part;
             e->positions_only = positions_only;
             const TemplatePart& part = e->info->parts[size_t(ref.part)];
@@ -557,7 +605,7 @@ void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObje
                 if (close_src) e->mix_close = part_mixes(*close_src, size_t(ref.local_mesh), part);
                 for (const GroupMix& m : e->mix_open) e->blend = e->blend || m.n > playback_frames;
             }
-            to_build.push_back(e.get());
+            f.to_build.push_back(e.get());
             it = m_cache.emplace(key, std::move(e)).first;
         }
         Entry* e = it->second.get();
@@ -569,20 +617,22 @@ void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObje
         }
         return e;
     };
-    for (size_t r = 0; r < n_refs; ++r) {
-        if (keys[r].empty()) continue;
-        entry[r] = lookup(keys[r], r, true, false, &mix_open, blur ? &mix_close : nullptr);
+    for (size_t r = 0; r < f.n_refs; ++r) {
+        if (f.keys[r].empty()) continue;
+        f.entry[r] = lookup(f.keys[r], r, true, false, &f.mix_open, f.blur ? &f.mix_close : nullptr);
         if (m_motion_vectors)
-            next_entry[r] = lookup(next_keys[r], r, false, blur,
-                                   moving[size_t(m_refs[r].local_mesh)] ? &mix_next : &mix_open, nullptr);
+            f.next_entry[r] = lookup(f.next_keys[r], r, false, f.blur,
+                                   f.moving[size_t(m_refs[r].local_mesh)] ? &f.mix_next : &f.mix_open, nullptr);
     }
-    m_stats.built = int64_t(to_build.size());
-    phase("lookup");
+    m_stats.built = int64_t(f.to_build.size());
+}
+
+void SharedGeometry::update_build(Frame& f) {
     // ---- build (parallel: positions, normals, bottom-level BVH)
     RTCDevice dev = m_device.handle();
-    synth::parallel_for(0, int64_t(to_build.size()), 1, [&](int64_t b, int64_t e) {
+    synth::parallel_for(0, int64_t(f.to_build.size()), 1, [&](int64_t b, int64_t e) {
         for (int64_t k = b; k < e; ++k) {
-            Entry& en = *to_build[size_t(k)];
+            Entry& en = *f.to_build[size_t(k)];
             const AnimatedTemplate& t = *en.info->tmpl;
             const TemplatePart& part = en.info->parts[size_t(en.part)];
             const size_t n3 = part.vertices.size() * 3;
@@ -634,48 +684,49 @@ void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObje
         }
     });
     m_device.check("building shared geometry");
-    for (Entry* e : to_build) m_bytes += e->bytes;
+    for (Entry* e : f.to_build) m_bytes += e->bytes;
     // Report the lowest-numbered mesh showing bad positions (thread-independent).
-    for (size_t r = 0; r < n_refs; ++r)
-        for (Entry* e : {entry[r], next_entry[r]})
+    for (size_t r = 0; r < f.n_refs; ++r)
+        for (Entry* e : {f.entry[r], f.next_entry[r]})
             if (e && e->bad) {
                 const Mesh& mesh = m_scene.meshes[size_t(m_refs[r].mesh)];
                 const TemplatePart& part = e->info->parts[size_t(e->part)];
                 const int64_t k = e->bad - 1;
                 const int32_t vertex = part.vertices[size_t(k / 3)];
                 // Nothing unbuilt may stay in the cache for a later frame.
-                for (Entry* b : to_build) m_bytes -= b->bytes;
+                for (Entry* b : f.to_build) m_bytes -= b->bytes;
                 for (auto it = m_cache.begin(); it != m_cache.end();)
-                    it = std::find(to_build.begin(), to_build.end(), it->second.get()) != to_build.end()
+                    it = std::find(f.to_build.begin(), f.to_build.end(), it->second.get()) != f.to_build.end()
                              ? m_cache.erase(it)
                              : std::next(it);
                 synth::fail(synth::Exit::data, synth::FileLoc{m_scene.name}, "mesh '", mesh.name, "': vertex ",
                             vertex, " has a non-finite or huge ", "xyz"[k % 3],
-                            " coordinate near frame ", t_open);
+                            " coordinate near frame ", f.t_open);
             }
-    for (size_t i = 0; i < n_meshes; ++i)
-        for (const auto* xf : {&xf_open[i], &xf_next[i], blur ? &xf_close[i] : &xf_open[i]})
+    for (size_t i = 0; i < f.n_meshes; ++i)
+        for (const auto* xf : {&f.xf_open[i], &f.xf_next[i], f.blur ? &f.xf_close[i] : &f.xf_open[i]})
             for (float x : *xf)
                 if (!(std::abs(x) <= MAX_COORD))
                     synth::fail(synth::Exit::data, synth::FileLoc{m_scene.name}, "mesh '",
                                 m_scene.meshes[size_t(m_meshes[i])].name, "': non-finite or huge placement near frame ",
-                                t_open);
+                                f.t_open);
+}
 
-    phase("build");
+void SharedGeometry::update_instances(Frame& f, std::vector<AccelObject>& objects) {
     // ---- the instances: geometry, transforms at open (and close)
-    for (size_t r = 0; r < n_refs; ++r) {
+    for (size_t r = 0; r < f.n_refs; ++r) {
         const Ref& ref = m_refs[r];
         const size_t mi = size_t(ref.local_mesh);
         RTCGeometry g = m_instances[r];
         AccelObject& obj = objects[m_first_object + r];
-        if (!entry[r]) {  // a part slot this instance's level does not have
+        if (!f.entry[r]) {  // a part slot this instance's level does not have
             if (m_enabled[r]) rtcDisableGeometry(g);
             m_enabled[r] = 0;
             obj.num_triangles = 0;
             continue;
         }
-        Entry& en = *entry[r];
-        TemplateInfo& info = level_info(mi);
+        Entry& en = *f.entry[r];
+        TemplateInfo& info = level_info(f, mi);
         const TemplatePart& part = info.parts[size_t(ref.part)];
         obj.num_vertices = int(part.vertices.size());
         obj.triangles = part.triangles.data();
@@ -683,33 +734,35 @@ void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObje
         const std::vector<float>* uv = info.part_uvs(info.uv_source(*obj.mesh), size_t(ref.part));
         obj.corner_uvs = uv ? uv->data() : nullptr;
         rtcSetGeometryInstancedScene(g, en.scene);
-        const bool moves = blur && std::memcmp(xf_open[mi].data(), xf_close[mi].data(), sizeof(float) * 12) != 0;
+        const bool moves = f.blur && std::memcmp(f.xf_open[mi].data(), f.xf_close[mi].data(), sizeof(float) * 12) != 0;
         rtcSetGeometryTimeStepCount(g, moves ? 2u : 1u);
-        rtcSetGeometryTransform(g, 0, RTC_FORMAT_FLOAT3X4_ROW_MAJOR, xf_open[mi].data());
-        if (moves) rtcSetGeometryTransform(g, 1, RTC_FORMAT_FLOAT3X4_ROW_MAJOR, xf_close[mi].data());
+        rtcSetGeometryTransform(g, 0, RTC_FORMAT_FLOAT3X4_ROW_MAJOR, f.xf_open[mi].data());
+        if (moves) rtcSetGeometryTransform(g, 1, RTC_FORMAT_FLOAT3X4_ROW_MAJOR, f.xf_close[mi].data());
         rtcCommitGeometry(g);
         if (!m_enabled[r]) rtcEnableGeometry(g);
         m_enabled[r] = 1;
-        m_xform[r] = xf_open[mi];
-        m_xform_next[r] = xf_next[mi];
+        m_xform[r] = f.xf_open[mi];
+        m_xform_next[r] = f.xf_next[mi];
         obj.open = en.open.data();
         obj.close = en.close.empty() ? obj.open : en.close.data();
-        obj.next = next_entry[r] ? next_entry[r]->open.data() : obj.open;
+        obj.next = f.next_entry[r] ? f.next_entry[r]->open.data() : obj.open;
         obj.normals = obj.mesh && obj.mesh->smooth_normals ? en.normals.data() : nullptr;
         obj.xform = m_xform[r].data();
         obj.xform_next = m_xform_next[r].data();
     }
     m_device.check("updating the instances");
-    phase("check");
+}
+
+void SharedGeometry::update_stats(Frame& f) {
     // ---- statistics, then evict the least recently used beyond the budget
-    for (size_t i = 0; i < n_meshes; ++i) {
-        if (level[i] > 0) m_stats.coarse++;
+    for (size_t i = 0; i < f.n_meshes; ++i) {
+        if (f.level[i] > 0) m_stats.coarse++;
         for (const TemplatePart& p : m_templates[size_t(m_mesh_template[i])]->parts)
             m_stats.triangles_full += int64_t(p.triangles.size());
     }
-    for (size_t r = 0; r < n_refs; ++r) {
-        if (!entry[r]) continue;
-        const Entry& en = *entry[r];
+    for (size_t r = 0; r < f.n_refs; ++r) {
+        if (!f.entry[r]) continue;
+        const Entry& en = *f.entry[r];
         const TemplatePart& part = en.info->parts[size_t(en.part)];
         const int64_t nt = int64_t(part.triangles.size());
         m_stats.references++;
@@ -749,8 +802,6 @@ void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObje
         }
     }
     m_stats.cache_bytes = m_bytes;
-    phase("stats");
-    if (synth::log_level() >= synth::LogLevel::debug) synth::log_debug("shared update: " + phases);
 }
 
 }  // namespace render

@@ -126,6 +126,16 @@ public:
 private:
     struct TemplateInfo;
     struct Ref;
+    struct Frame;
+    TemplateInfo& level_info(const Frame& f, size_t local_mesh);
+    // update()'s phases, in order.
+    void update_states(Frame& f);
+    void update_levels(Frame& f);
+    void update_keys(Frame& f);
+    void update_lookup(Frame& f);
+    void update_build(Frame& f);
+    void update_instances(Frame& f, std::vector<AccelObject>& objects);
+    void update_stats(Frame& f);
     Device& m_device;
     const RenderScene& m_scene;
     bool m_blurred, m_motion_vectors;

@@ -120,15 +120,124 @@ std::vector<std::string> fit_paths(SceneDesc& scene, const std::vector<CrowdTemp
     return warnings;
 }
 
-CrowdPlan plan_crowd(const SceneDesc& scene, const std::vector<Instance>& instances,
-                     const std::vector<CrowdTemplate>& templates, const CrowdOptions& o) {
-    CrowdPlan out;
-    out.locomotion.resize(instances.size());
+namespace {
+
+// A walker's identity on its path, and where on it it starts (world arclength).
+Walker new_walker(const SceneDesc& scene, const Instance& inst, size_t i, const PathDesc& p, const PathTrack& track,
+                  double& start) {
+    Walker w;
+    w.instance = int(i);
+    w.path = inst.path_index;
+    w.slot = inst.path_slot;
+    w.tmpl = inst.template_index;
+    w.scale = inst.scale;
+    w.yaw = path_yaw_offset(scene.templates[size_t(inst.template_index)],
+                            derive_seed(scene.seed, uint64_t(i), 13));
+    start = (track.count() - 1 - w.slot) * track.spacing();
+    if (!p.loop) {
+        w.stop = std::max(0.0, track.length() - w.slot * track.spacing());
+        start = std::min(start, w.stop);
+    }
+    return w;
+}
+
+// Neighbours on a path, and paths among themselves, start at spread phases.
+void start_locomotion(Locomotion& lc, const Walker& w, const Gait& g, int F) {
+    // A golden-ratio step coprime with F: up to F instances all differ, and
+    // neighbours differ by about 0.38 or 0.62 of a cycle.
+    int step = std::max(1, int(std::lround(F * GOLDEN)));
+    while (F > 1 && std::gcd(step, F) != 1) ++step;
+    int offset = int(std::floor(std::fmod(0.5 + w.path * GOLDEN * GOLDEN, 1.0) * F));
+    lc.phase = int((int64_t(w.slot) * step + offset) % F);
+    lc.facing = float(g.heading - w.yaw);
+    lc.lock = g.contact;
+    lc.natural_target = !g.from_root_motion;
+}
+
+// Heights and ground bounds a walker's path can take it to.
+void walker_reach(Walker& w, const PathCurve& curve, const Gait& g, bool loop) {
+    double lo_y = 1e30, hi_y = -1e30;
+    for (const auto& q : curve.points) {
+        lo_y = std::min(lo_y, double(q[1]));
+        hi_y = std::max(hi_y, double(q[1]));
+    }
+    w.height_lo = lo_y;
+    w.height_hi = hi_y + 1.0 * g.length() * w.scale;  // a body stands about its length tall at most
+    // Where its path can take it: world bounds grown by its body.
+    double grow = (std::max(std::abs(g.front), std::abs(g.back)) + std::max(std::abs(g.left), std::abs(g.right))) *
+                  w.scale;
+    w.reach = {1e300, 1e300, -1e300, -1e300};
+    for (const auto& q : curve.points) {
+        w.reach[0] = std::min(w.reach[0], q[0] - grow);
+        w.reach[1] = std::min(w.reach[1], q[2] - grow);
+        w.reach[2] = std::max(w.reach[2], q[0] + grow);
+        w.reach[3] = std::max(w.reach[3], q[2] + grow);
+    }
+    if (!loop) {  // open ends continue straight a little
+        for (int c = 0; c < 2; ++c) {
+            w.reach[size_t(c)] -= grow;
+            w.reach[size_t(c) + 2] += grow;
+        }
+    }
+}
+
+// The walker's curve, clock and arclength in root space (world divided by the instance scale).
+void finish_locomotion(Locomotion& lc, const Walker& w, const PathCurve& world, int T) {
+    lc.curve = world;
+    for (auto& q : lc.curve.points)
+        for (float& c : q) c = float(c / w.scale);
+    lc.curve.smooth = float(lc.curve.smooth / w.scale);
+    lc.clock = w.clock;
+    lc.arclength.resize(size_t(T));
+    for (int t = 0; t < T; ++t) lc.arclength[size_t(t)] = float(w.s[size_t(t)] / w.scale);
+}
+
+// Source frames per output frame the path asks for (its speed over the natural
+// one, within the rate limits: warned once per path where it asks for more).
+std::vector<double> path_pace(const SceneDesc& scene, const PathDesc& p, const PathTrack& track, const CrowdTemplate& ct,
+                              const Walker& w, bool strided, double v0, const CrowdOptions& o,
+                              std::vector<uint8_t>& warned_rate, std::vector<std::string>& warnings) {
     const int T = scene.frames;
     const double fps = scene.fps;
-    std::vector<PathTrack> tracks;
-    std::vector<CurveSampler> curves;
-    std::vector<PathCurve> world;
+    std::vector<double> du(size_t(T), 0.0);
+    for (int t = 0; t < T; ++t) {
+        double v = track.speed_at(t);
+        double rate = 1.0;
+        if (strided) {
+            double want = v0 > 0 ? v / v0 : 1.0;
+            if (v > 0 && (want < o.rate_min - 1e-9 || want > o.rate_max + 1e-9) && !warned_rate[size_t(w.path)]) {
+                warned_rate[size_t(w.path)] = 1;
+                const double kept = std::clamp(want, o.rate_min, o.rate_max);
+                warnings.push_back(str_cat(
+                    p.loc.str(), ": path[", w.path, "] speed ", v, " asks \"",
+                    scene.templates[size_t(w.tmpl)].name, "\" to play at ", want, " x its natural speed ", v0,
+                    " (limits ", o.rate_min, "..", o.rate_max, "): it plays at ", kept, " x (", kept * v0,
+                    " per second), feet planted, ",
+                    want > 1 ? "falling behind its path's timing" : "ahead of its path's timing"));
+            }
+            rate = v > 0 ? std::clamp(want, o.rate_min, o.rate_max) : 0.0;
+        } else {
+            rate = v > 0 ? 1.0 : 0.0;
+        }
+        du[size_t(t)] = rate * double(ct.source_fps) / fps;
+    }
+    return du;
+}
+
+// Higher-priority walkers whose reach meets this one's.
+std::vector<const Walker*> may_meet(const std::vector<Walker>& walkers, const Walker& w) {
+    std::vector<const Walker*> others;
+    for (const Walker& q : walkers)
+        if (q.reach[0] <= w.reach[2] && w.reach[0] <= q.reach[2] && q.reach[1] <= w.reach[3] &&
+            w.reach[1] <= q.reach[3] && q.height_lo <= w.height_hi && w.height_lo <= q.height_hi)
+            others.push_back(&q);
+    return others;
+}
+
+// Per path: its timing, its world curve (smoothed over half a body) and a sampler of it.
+void path_curves(const SceneDesc& scene, const std::vector<CrowdTemplate>& templates, std::vector<PathTrack>& tracks,
+                 std::vector<CurveSampler>& curves, std::vector<PathCurve>& world) {
+    const double fps = scene.fps;
     for (const PathDesc& p : scene.paths) {
         tracks.emplace_back(p, fps);
         const Gait* g = p.template_index >= 0 && size_t(p.template_index) < templates.size()
@@ -138,6 +247,20 @@ CrowdPlan plan_crowd(const SceneDesc& scene, const std::vector<Instance>& instan
         world.push_back(world_curve(p, smooth));
         curves.emplace_back(world.back());
     }
+}
+
+}  // namespace
+
+CrowdPlan plan_crowd(const SceneDesc& scene, const std::vector<Instance>& instances,
+                     const std::vector<CrowdTemplate>& templates, const CrowdOptions& o) {
+    CrowdPlan out;
+    out.locomotion.resize(instances.size());
+    const int T = scene.frames;
+    const double fps = scene.fps;
+    std::vector<PathTrack> tracks;
+    std::vector<CurveSampler> curves;
+    std::vector<PathCurve> world;
+    path_curves(scene, templates, tracks, curves, world);
     std::vector<uint8_t> warned_rate(scene.paths.size(), 0);
 
     std::vector<Walker> walkers;
@@ -150,31 +273,11 @@ CrowdPlan plan_crowd(const SceneDesc& scene, const std::vector<Instance>& instan
         const Gait& g = ct.gait;
         const PathTrack& track = tracks[size_t(inst.path_index)];
         const CurveSampler& curve = curves[size_t(inst.path_index)];
-        Walker w;
-        w.instance = int(i);
-        w.path = inst.path_index;
-        w.slot = inst.path_slot;
-        w.tmpl = inst.template_index;
-        w.scale = inst.scale;
-        w.yaw = path_yaw_offset(scene.templates[size_t(inst.template_index)],
-                                derive_seed(scene.seed, uint64_t(i), 13));
-        double start = (track.count() - 1 - w.slot) * track.spacing();
-        if (!p.loop) {
-            w.stop = std::max(0.0, track.length() - w.slot * track.spacing());
-            start = std::min(start, w.stop);
-        }
+        double start = 0;
+        Walker w = new_walker(scene, inst, i, p, track, start);
         int F = std::max(1, ct.source_frames);
         Locomotion& lc = out.locomotion[i];
-        // Neighbours on a path, and paths among themselves, start at spread phases.
-        // A golden-ratio step coprime with F: up to F instances all differ, and
-        // neighbours differ by about 0.38 or 0.62 of a cycle.
-        int step = std::max(1, int(std::lround(F * GOLDEN)));
-        while (F > 1 && std::gcd(step, F) != 1) ++step;
-        int offset = int(std::floor(std::fmod(0.5 + w.path * GOLDEN * GOLDEN, 1.0) * F));
-        lc.phase = int((int64_t(w.slot) * step + offset) % F);
-        lc.facing = float(g.heading - w.yaw);
-        lc.lock = g.contact;
-        lc.natural_target = !g.from_root_motion;
+        start_locomotion(lc, w, g, F);
         Stride stride{&g.advance, lc.phase, 0.0};
         for (float a : g.advance) stride.cycle += a;
         const bool strided = g.natural_speed > 0 && stride.cycle > 0;
@@ -182,54 +285,11 @@ CrowdPlan plan_crowd(const SceneDesc& scene, const std::vector<Instance>& instan
             // A flyer: the clip plays as authored and is carried along at the path's speed.
         }
         double v0 = g.natural_speed * w.scale;  // world units per second at rate 1
-        double lo_y = 1e30, hi_y = -1e30;
-        for (const auto& q : world[size_t(w.path)].points) {
-            lo_y = std::min(lo_y, double(q[1]));
-            hi_y = std::max(hi_y, double(q[1]));
-        }
-        w.height_lo = lo_y;
-        w.height_hi = hi_y + 1.0 * g.length() * w.scale;  // a body stands about its length tall at most
-        // Where its path can take it: world bounds grown by its body.
-        double grow = (std::max(std::abs(g.front), std::abs(g.back)) + std::max(std::abs(g.left), std::abs(g.right))) *
-                      w.scale;
-        w.reach = {1e300, 1e300, -1e300, -1e300};
-        for (const auto& q : world[size_t(w.path)].points) {
-            w.reach[0] = std::min(w.reach[0], q[0] - grow);
-            w.reach[1] = std::min(w.reach[1], q[2] - grow);
-            w.reach[2] = std::max(w.reach[2], q[0] + grow);
-            w.reach[3] = std::max(w.reach[3], q[2] + grow);
-        }
-        if (!p.loop) {  // open ends continue straight a little
-            for (int c = 0; c < 2; ++c) {
-                w.reach[size_t(c)] -= grow;
-                w.reach[size_t(c) + 2] += grow;
-            }
-        }
+        walker_reach(w, world[size_t(w.path)], g, p.loop);
 
         // The pace the path asks for, per frame: source frames per output frame
         // and world distance per output frame at full pace.
-        std::vector<double> du(size_t(T), 0.0);
-        for (int t = 0; t < T; ++t) {
-            double v = track.speed_at(t);
-            double rate = 1.0;
-            if (strided) {
-                double want = v0 > 0 ? v / v0 : 1.0;
-                if (v > 0 && (want < o.rate_min - 1e-9 || want > o.rate_max + 1e-9) && !warned_rate[size_t(w.path)]) {
-                    warned_rate[size_t(w.path)] = 1;
-                    const double kept = std::clamp(want, o.rate_min, o.rate_max);
-                    out.warnings.push_back(str_cat(
-                        p.loc.str(), ": path[", w.path, "] speed ", v, " asks \"",
-                        scene.templates[size_t(w.tmpl)].name, "\" to play at ", want, " x its natural speed ", v0,
-                        " (limits ", o.rate_min, "..", o.rate_max, "): it plays at ", kept, " x (", kept * v0,
-                        " per second), feet planted, ",
-                        want > 1 ? "falling behind its path's timing" : "ahead of its path's timing"));
-                }
-                rate = v > 0 ? std::clamp(want, o.rate_min, o.rate_max) : 0.0;
-            } else {
-                rate = v > 0 ? 1.0 : 0.0;
-            }
-            du[size_t(t)] = rate * double(ct.source_fps) / fps;
-        }
+        const std::vector<double> du = path_pace(scene, p, track, ct, w, strided, v0, o, warned_rate, out.warnings);
         bool clamped = false;
         auto step_of = [&](int t, double u, double m, double s) {
             // (new u, new s) after one output frame at pace multiplier m.
@@ -244,11 +304,7 @@ CrowdPlan plan_crowd(const SceneDesc& scene, const std::vector<Instance>& instan
             return std::pair<double, double>{nu, ns};
         };
         // Higher-priority walkers this one may meet.
-        std::vector<const Walker*> others;
-        for (const Walker& q : walkers)
-            if (q.reach[0] <= w.reach[2] && w.reach[0] <= q.reach[2] && q.reach[1] <= w.reach[3] &&
-                w.reach[1] <= q.reach[3] && q.height_lo <= w.height_hi && w.height_lo <= q.height_hi)
-                others.push_back(&q);
+        const std::vector<const Walker*> others = may_meet(walkers, w);
         // On its own path a walker follows the ones ahead of it now; one behind
         // it now (the loop's leader, coming round) is not its to dodge, even
         // where it would pass a walker that brakes in the look-ahead: braking
@@ -310,14 +366,7 @@ CrowdPlan plan_crowd(const SceneDesc& scene, const std::vector<Instance>& instan
             w.s[size_t(t)] = s;
             w.clock[size_t(t)] = float(u);
         }
-        // Root space: world divided by the instance scale.
-        lc.curve = world[size_t(w.path)];
-        for (auto& q : lc.curve.points)
-            for (float& c : q) c = float(c / w.scale);
-        lc.curve.smooth = float(lc.curve.smooth / w.scale);
-        lc.clock = w.clock;
-        lc.arclength.resize(size_t(T));
-        for (int t = 0; t < T; ++t) lc.arclength[size_t(t)] = float(w.s[size_t(t)] / w.scale);
+        finish_locomotion(lc, w, world[size_t(w.path)], T);
         walkers.push_back(std::move(w));
     }
     return out;

@@ -130,68 +130,36 @@ void fill_extents(Gait& g, const std::vector<float>& X, size_t count) {
     if (g.back > g.front) g.back = g.front = g.right = g.left = 0.0f;
 }
 
-}  // namespace
-
-Gait estimate_gait(const MeshAnimation& anim) { return estimate_gait(anim, compute_root_motion(anim)); }
-
-Gait estimate_gait(const MeshAnimation& anim, const RootMotion& motion, GaitMode mode) {
-    Gait g;
-    const int F = anim.num_frames, n = anim.num_vertices;
-    if (F < 2 || n < 1) return g;
-    BL_CHECK(int(motion.track.size()) == F);
-    const std::vector<RootPose>& root = motion.track;
-    const std::vector<float>& X = motion.in_place;
+// Does an in-place clip loop? Its wrap step is then a step like the others.
+bool clip_loops(const std::vector<float>& X, int F, int n) {
     auto P = [&](int f, int v) { return X.data() + (size_t(f) * n + v) * 3; };
-
-    // The ground: a low percentile of the per-frame lowest points (one vertex
-    // dipping once does not move it); heights in units of the body's own height.
-    std::vector<float> lows(static_cast<size_t>(F)), heights(static_cast<size_t>(F));
-    for (int f = 0; f < F; ++f) {
-        float mn = 1e30f, mx_y = -1e30f;
-        for (int v = 0; v < n; ++v) {
-            mn = std::min(mn, P(f, v)[1]);
-            mx_y = std::max(mx_y, P(f, v)[1]);
-        }
-        lows[size_t(f)] = mn;
-        heights[size_t(f)] = mx_y - mn;
-    }
-    std::vector<float> sorted_lows = lows;
-    std::sort(sorted_lows.begin(), sorted_lows.end());
-    const float ground = sorted_lows[size_t(0.1 * (F - 1))];
-    std::vector<float> sorted_h = heights;
-    std::nth_element(sorted_h.begin(), sorted_h.begin() + F / 2, sorted_h.end());
-    const float body_h = std::max(1e-9f, sorted_h[size_t(F / 2)]);
-    const float band = ground + 0.04f * body_h;
-    g.ground = ground;
-    auto b = anim.bounds();
-    const double size = std::max(1e-12, double(std::hypot(b[1][0] - b[0][0], b[1][2] - b[0][2])));
-
-    // Does the clip loop? Its wrap step is then a step like the others.
     double step_sum = 0, wrap = 0;
     for (int v = 0; v < n; ++v) {
         for (int f = 1; f < F; ++f) step_sum += std::hypot(P(f, v)[0] - P(f - 1, v)[0], P(f, v)[2] - P(f - 1, v)[2]);
         wrap += std::hypot(P(0, v)[0] - P(F - 1, v)[0], P(0, v)[2] - P(F - 1, v)[2]);
     }
-    const bool loops = F >= 3 && wrap <= 2.0 * step_sum / (F - 1);
-    const int steps = loops ? F : F - 1;
-    int grounded = 0;
-    for (int f = 0; f < F; ++f) grounded += lows[size_t(f)] <= band;
+    return F >= 3 && wrap <= 2.0 * step_sum / (F - 1);
+}
 
-    // Feet: vertices that reach the ground. A foot in an in-place cycle moves
-    // backward while down and forward while up, so the covariance of its
-    // height with its horizontal velocity points forward (summed over feet:
-    // no thresholds on speed, no cluster to pick).
-    double cx = 0, cz = 0;
-    // Candidates reach a tenth of the body's height (a part that stays low at
-    // one height adds nothing: its velocities sum to zero over the cycle).
+// Vertices that reach a tenth of the body's height above the ground;
+// `touching` counts those that reach the contact band.
+std::vector<int> low_vertices(const std::vector<float>& X, int F, int n, float ground, float body_h, float band,
+                              size_t& touching) {
+    auto P = [&](int f, int v) { return X.data() + (size_t(f) * n + v) * 3; };
     std::vector<int> feet;
-    size_t touching = 0;  // vertices that reach the ground itself
     for (int v = 0; v < n; ++v) {
         float mn = 1e30f;
         for (int f = 0; f < F; ++f) mn = std::min(mn, P(f, v)[1]);
         if (mn <= ground + 0.1f * body_h) feet.push_back(v);
         touching += mn <= band;
     }
+    return feet;
+}
+
+// Adds each foot's lowness-weighted forward velocity to (cx, cz).
+void feet_forward(const std::vector<float>& X, int F, int n, bool loops, float ground, float body_h,
+                  const std::vector<int>& feet, double& cx, double& cz) {
+    auto P = [&](int f, int v) { return X.data() + (size_t(f) * n + v) * 3; };
     for (int v : feet) {
         double ym = 0;
         for (int f = 0; f < F; ++f) ym += P(f, v)[1] / F;
@@ -212,6 +180,141 @@ Gait estimate_gait(const MeshAnimation& anim, const RootMotion& motion, GaitMode
             cz -= low * (P(c, v)[2] - P(a, v)[2]);
         }
     }
+}
+
+// Per frame, each foot's backward step with its lowness weight; sums the
+// contacts' motion off and along the ground.
+void stance_steps(const std::vector<float>& X, int F, int n, bool loops, const std::vector<float>& lows, float ground,
+                  float body_h, float reach, const std::vector<int>& feet, float fx, float fz,
+                  std::vector<std::vector<std::pair<float, float>>>& per_frame, double& off_ground,
+                  double& along_ground) {
+    auto P = [&](int f, int v) { return X.data() + (size_t(f) * n + v) * 3; };
+    std::vector<std::array<float, 3>> strict;  // (along, sideways, up) steps within the contact band
+    for (int f = loops ? 0 : 1; f < F; ++f) {
+        int prev = f == 0 ? F - 1 : f - 1;
+        // The body stands on whatever is lowest in these frames, unless it is aloft.
+        float floor_f = std::max(lows[size_t(f)], lows[size_t(prev)]);
+        if (floor_f > ground + 0.1f * body_h) continue;
+        strict.clear();
+        for (int v : feet) {
+            float hi = std::max(P(f, v)[1], P(prev, v)[1]) - ground;
+            float w = hi <= 0.5f * reach ? 1.0f : 2.0f * (1.0f - hi / reach);
+            if (w <= 0.0f) continue;
+            const float dx = P(f, v)[0] - P(prev, v)[0], dz = P(f, v)[2] - P(prev, v)[2];
+            const float back = -(dx * fx + dz * fz);
+            per_frame[size_t(f)].push_back({back, w});
+            if (w >= 1.0f) strict.push_back({back, -dx * fz + dz * fx, P(f, v)[1] - P(prev, v)[1]});
+        }
+        double side = 0;
+        for (const auto& e : strict) side += e[1] / double(strict.size());
+        for (const auto& e : strict) {
+            off_ground += std::abs(e[1] - side) + std::abs(e[2]);
+            along_ground += std::abs(e[0]);
+        }
+    }
+}
+
+// A [1 4 1] / 6 kernel over the cycle (see estimate_gait).
+void smooth_advance(std::vector<float>& advance, int F, bool loops) {
+    std::vector<float> a = advance;
+    const int first = loops ? 0 : 1;
+    for (int f = first; f < F; ++f) {
+        int b = f - 1, c = f + 1;
+        if (loops) {
+            b = (b + F) % F;
+            c %= F;
+        } else {
+            b = std::max(b, first);
+            c = std::min(c, F - 1);
+        }
+        advance[size_t(f)] = (a[size_t(b)] + 4.0f * a[size_t(f)] + a[size_t(c)]) / 6.0f;
+    }
+}
+
+// Per frame with a planted foot: the weighted median of its feet's backward
+// steps (at least 0) into advance, marked in `planted`, summed into total.
+void median_advance(std::vector<std::vector<std::pair<float, float>>>& per_frame, int F, std::vector<float>& advance,
+                    std::vector<uint8_t>& planted, int& seen, double& total) {
+    for (int f = 0; f < F; ++f) {
+        auto& st = per_frame[size_t(f)];
+        if (st.empty()) continue;
+        std::sort(st.begin(), st.end());
+        double all = 0, acc = 0;
+        for (auto& e : st) all += e.second;
+        float med = st.back().first;
+        for (auto& e : st) {
+            acc += e.second;
+            if (acc >= 0.5 * all) {
+                med = e.first;
+                break;
+            }
+        }
+        // A planted body that does not push (a toad sitting between hops) advances 0.
+        float adv = std::max(0.0f, med);
+        advance[size_t(f)] = adv;
+        planted[size_t(f)] = 1;
+        total += adv;
+        ++seen;
+    }
+}
+
+// Per frame: the lowest point and the height of the body.
+void frame_lows(const std::vector<float>& X, int F, int n, std::vector<float>& lows, std::vector<float>& heights) {
+    auto P = [&](int f, int v) { return X.data() + (size_t(f) * n + v) * 3; };
+    for (int f = 0; f < F; ++f) {
+        float mn = 1e30f, mx_y = -1e30f;
+        for (int v = 0; v < n; ++v) {
+            mn = std::min(mn, P(f, v)[1]);
+            mx_y = std::max(mx_y, P(f, v)[1]);
+        }
+        lows[size_t(f)] = mn;
+        heights[size_t(f)] = mx_y - mn;
+    }
+}
+
+}  // namespace
+
+Gait estimate_gait(const MeshAnimation& anim) { return estimate_gait(anim, compute_root_motion(anim)); }
+
+Gait estimate_gait(const MeshAnimation& anim, const RootMotion& motion, GaitMode mode) {
+    Gait g;
+    const int F = anim.num_frames, n = anim.num_vertices;
+    if (F < 2 || n < 1) return g;
+    BL_CHECK(int(motion.track.size()) == F);
+    const std::vector<RootPose>& root = motion.track;
+    const std::vector<float>& X = motion.in_place;
+
+    // The ground: a low percentile of the per-frame lowest points (one vertex
+    // dipping once does not move it); heights in units of the body's own height.
+    std::vector<float> lows(static_cast<size_t>(F)), heights(static_cast<size_t>(F));
+    frame_lows(X, F, n, lows, heights);
+    std::vector<float> sorted_lows = lows;
+    std::sort(sorted_lows.begin(), sorted_lows.end());
+    const float ground = sorted_lows[size_t(0.1 * (F - 1))];
+    std::vector<float> sorted_h = heights;
+    std::nth_element(sorted_h.begin(), sorted_h.begin() + F / 2, sorted_h.end());
+    const float body_h = std::max(1e-9f, sorted_h[size_t(F / 2)]);
+    const float band = ground + 0.04f * body_h;
+    g.ground = ground;
+    auto b = anim.bounds();
+    const double size = std::max(1e-12, double(std::hypot(b[1][0] - b[0][0], b[1][2] - b[0][2])));
+
+    // Does the clip loop? Its wrap step is then a step like the others.
+    const bool loops = clip_loops(X, F, n);
+    const int steps = loops ? F : F - 1;
+    int grounded = 0;
+    for (int f = 0; f < F; ++f) grounded += lows[size_t(f)] <= band;
+
+    // Feet: vertices that reach the ground. A foot in an in-place cycle moves
+    // backward while down and forward while up, so the covariance of its
+    // height with its horizontal velocity points forward (summed over feet:
+    // no thresholds on speed, no cluster to pick).
+    double cx = 0, cz = 0;
+    // Candidates reach a tenth of the body's height (a part that stays low at
+    // one height adds nothing: its velocities sum to zero over the cycle).
+    size_t touching = 0;  // vertices that reach the ground itself
+    const std::vector<int> feet = low_vertices(X, F, n, ground, body_h, band, touching);
+    feet_forward(X, F, n, loops, ground, body_h, feet, cx, cz);
     g.advance.assign(size_t(F), 0.0f);
     const double c_len = std::hypot(cx, cz);
     if (c_len > 0 && !feet.empty()) {
@@ -231,53 +334,11 @@ Gait estimate_gait(const MeshAnimation& anim, const RootMotion& motion, GaitMode
         // sweeps in and up faster than it moves back (../shared/data: the
         // walkers at most 0.51 of their along motion, the birds 1.29 and more).
         double off_ground = 0, along_ground = 0;
-        std::vector<std::array<float, 3>> strict;  // (along, sideways, up) steps within the contact band
-        for (int f = loops ? 0 : 1; f < F; ++f) {
-            int prev = f == 0 ? F - 1 : f - 1;
-            // The body stands on whatever is lowest in these frames, unless it is aloft.
-            float floor_f = std::max(lows[size_t(f)], lows[size_t(prev)]);
-            if (floor_f > ground + 0.1f * body_h) continue;
-            strict.clear();
-            for (int v : feet) {
-                float hi = std::max(P(f, v)[1], P(prev, v)[1]) - ground;
-                float w = hi <= 0.5f * reach ? 1.0f : 2.0f * (1.0f - hi / reach);
-                if (w <= 0.0f) continue;
-                const float dx = P(f, v)[0] - P(prev, v)[0], dz = P(f, v)[2] - P(prev, v)[2];
-                const float back = -(dx * fx + dz * fz);
-                per_frame[size_t(f)].push_back({back, w});
-                if (w >= 1.0f) strict.push_back({back, -dx * fz + dz * fx, P(f, v)[1] - P(prev, v)[1]});
-            }
-            double side = 0;
-            for (const auto& e : strict) side += e[1] / double(strict.size());
-            for (const auto& e : strict) {
-                off_ground += std::abs(e[1] - side) + std::abs(e[2]);
-                along_ground += std::abs(e[0]);
-            }
-        }
+        stance_steps(X, F, n, loops, lows, ground, body_h, reach, feet, fx, fz, per_frame, off_ground, along_ground);
         int seen = 0;
         double total = 0;
         std::vector<uint8_t> planted(static_cast<size_t>(F), 0);
-        for (int f = 0; f < F; ++f) {
-            auto& st = per_frame[size_t(f)];
-            if (st.empty()) continue;
-            std::sort(st.begin(), st.end());
-            double all = 0, acc = 0;
-            for (auto& e : st) all += e.second;
-            float med = st.back().first;
-            for (auto& e : st) {
-                acc += e.second;
-                if (acc >= 0.5 * all) {
-                    med = e.first;
-                    break;
-                }
-            }
-            // A planted body that does not push (a toad sitting between hops) advances 0.
-            float adv = std::max(0.0f, med);
-            g.advance[size_t(f)] = adv;
-            planted[size_t(f)] = 1;
-            total += adv;
-            ++seen;
-        }
+        median_advance(per_frame, F, g.advance, planted, seen, total);
         g.support = float(seen) / float(steps);
         float mean_adv = seen ? float(total / seen) : 0.0f;
         // Frames without a planted foot (a leap's flight) carry on at the stance pace.
@@ -292,21 +353,7 @@ Gait estimate_gait(const MeshAnimation& anim, const RootMotion& motion, GaitMode
         // lock (plant_stance_feet) then matches the feet to it. A wider one
         // ([1 2 1] / 4) shakes less but corrects hoppers' feet more (toad:
         // sliding 0.12 -> 0.17 of the speed against 0.15 here).
-        {
-            std::vector<float> a = g.advance;
-            const int first = loops ? 0 : 1;
-            for (int f = first; f < F; ++f) {
-                int b = f - 1, c = f + 1;
-                if (loops) {
-                    b = (b + F) % F;
-                    c %= F;
-                } else {
-                    b = std::max(b, first);
-                    c = std::min(c, F - 1);
-                }
-                g.advance[size_t(f)] = (a[size_t(b)] + 4.0f * a[size_t(f)] + a[size_t(c)]) / 6.0f;
-            }
-        }
+        smooth_advance(g.advance, F, loops);
         double cycle = 0;
         for (int f = loops ? 0 : 1; f < F; ++f) cycle += g.advance[size_t(f)];
         mean_adv = float(cycle / steps);
@@ -373,6 +420,50 @@ constexpr int LOCK_FADE = 2;
 // The correction reaches the leg above within this share of the body's height.
 constexpr float LOCK_REACH = 0.25f;
 
+// Moves every vertex by its correction: its own, or near a foot (up to the
+// legs' height) the distance-weighted corrections of the touching ones.
+void follow_feet(const Gait& g, std::vector<float>& X, int F, int N, float body_h, const std::vector<float>& corr,
+                 const std::vector<float>& weight) {
+    auto P = [&](int f, int v) { return X.data() + (size_t(f) * N + v) * 3; };
+    const float reach = LOCK_REACH * body_h, legs = g.ground + 2.0f * LOCK_REACH * body_h;
+    std::vector<float> out = corr;
+    std::vector<int> seeds;
+    for (int f = 0; f < F; ++f) {
+        seeds.clear();
+        for (int v = 0; v < N; ++v)
+            if (weight[size_t(f) * N + v] > 0.0f) seeds.push_back(v);
+        if (seeds.empty()) continue;
+        for (int u = 0; u < N; ++u) {
+            size_t ku = size_t(f) * N + u;
+            if (weight[ku] >= 1.0f || P(f, u)[1] > legs) continue;
+            double sx = 0, sz = 0, sw = weight[ku];
+            sx = corr[ku * 2] * sw;
+            sz = corr[ku * 2 + 1] * sw;
+            for (int s : seeds) {
+                if (s == u) continue;
+                const float* a = P(f, u);
+                const float* b = P(f, s);
+                float d = std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) +
+                                    (a[2] - b[2]) * (a[2] - b[2]));
+                if (d >= reach) continue;
+                double w = (1.0 - d / reach) * (1.0 - d / reach) * weight[size_t(f) * N + s];
+                sx += w * corr[(size_t(f) * N + s) * 2];
+                sz += w * corr[(size_t(f) * N + s) * 2 + 1];
+                sw += w;
+            }
+            double norm = std::max(1.0, sw);
+            out[ku * 2] = float(sx / norm);
+            out[ku * 2 + 1] = float(sz / norm);
+        }
+    }
+    for (int f = 0; f < F; ++f)
+        for (int v = 0; v < N; ++v) {
+            size_t k = size_t(f) * N + v;
+            P(f, v)[0] += out[k * 2];
+            P(f, v)[2] += out[k * 2 + 1];
+        }
+}
+
 }  // namespace
 
 float plant_stance_feet(const Gait& g, std::vector<float>& X, int F, int N) {
@@ -390,12 +481,7 @@ float plant_stance_feet(const Gait& g, std::vector<float>& X, int F, int N) {
     std::nth_element(heights.begin(), heights.begin() + F / 2, heights.end());
     const float body_h = std::max(1e-9f, heights[size_t(F / 2)]);
     const float top = g.ground + CONTACT_BAND * body_h;
-    double step_sum = 0, wrap = 0;
-    for (int v = 0; v < N; ++v) {
-        for (int f = 1; f < F; ++f) step_sum += std::hypot(P(f, v)[0] - P(f - 1, v)[0], P(f, v)[2] - P(f - 1, v)[2]);
-        wrap += std::hypot(P(0, v)[0] - P(F - 1, v)[0], P(0, v)[2] - P(F - 1, v)[2]);
-    }
-    const bool loops = F >= 3 && wrap <= 2.0 * step_sum / (F - 1);
+    const bool loops = clip_loops(X, F, N);
     const float fx = std::cos(g.heading), fz = -std::sin(g.heading);
 
     // Own corrections (x, z) and their weights per frame and vertex.
@@ -474,43 +560,7 @@ float plant_stance_feet(const Gait& g, std::vector<float>& X, int F, int N) {
 
     // The leg follows its foot: vertices without a correction of their own take
     // the distance-weighted corrections of the touching ones nearby.
-    const float reach = LOCK_REACH * body_h, legs = g.ground + 2.0f * LOCK_REACH * body_h;
-    std::vector<float> out = corr;
-    std::vector<int> seeds;
-    for (int f = 0; f < F; ++f) {
-        seeds.clear();
-        for (int v = 0; v < N; ++v)
-            if (weight[size_t(f) * N + v] > 0.0f) seeds.push_back(v);
-        if (seeds.empty()) continue;
-        for (int u = 0; u < N; ++u) {
-            size_t ku = size_t(f) * N + u;
-            if (weight[ku] >= 1.0f || P(f, u)[1] > legs) continue;
-            double sx = 0, sz = 0, sw = weight[ku];
-            sx = corr[ku * 2] * sw;
-            sz = corr[ku * 2 + 1] * sw;
-            for (int s : seeds) {
-                if (s == u) continue;
-                const float* a = P(f, u);
-                const float* b = P(f, s);
-                float d = std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) +
-                                    (a[2] - b[2]) * (a[2] - b[2]));
-                if (d >= reach) continue;
-                double w = (1.0 - d / reach) * (1.0 - d / reach) * weight[size_t(f) * N + s];
-                sx += w * corr[(size_t(f) * N + s) * 2];
-                sz += w * corr[(size_t(f) * N + s) * 2 + 1];
-                sw += w;
-            }
-            double norm = std::max(1.0, sw);
-            out[ku * 2] = float(sx / norm);
-            out[ku * 2 + 1] = float(sz / norm);
-        }
-    }
-    for (int f = 0; f < F; ++f)
-        for (int v = 0; v < N; ++v) {
-            size_t k = size_t(f) * N + v;
-            P(f, v)[0] += out[k * 2];
-            P(f, v)[2] += out[k * 2 + 1];
-        }
+    follow_feet(g, X, F, N, body_h, corr, weight);
     return largest;
 }
 

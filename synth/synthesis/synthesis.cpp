@@ -680,11 +680,6 @@ struct DpScratch {
     uint32_t epoch = 0;
 };
 
-// Best path of exactly `steps` steps from w[t0], ending at w[t0+steps] (or
-// anywhere when free_end), scored by the objective; replaces the window when
-// it beats the current one. Each level keeps the `beam` cheapest nodes (0 =
-// all: exact) plus the current walk's node, so the current window always
-// survives and a replacement never raises E. Returns the drop in E (>= 0).
 // Frames the piece through output frame t has played (capped at m).
 // (The first piece counts as fully aged: the walk may leave it at any time.)
 int piece_age(const std::vector<int32_t>& w, int t, int m) {
@@ -694,6 +689,62 @@ int piece_age(const std::vector<int32_t>& w, int t, int m) {
     return k == 0 ? m : age;
 }
 
+// Sizes the DP's per-state stamps for F frames by m ages, and records the
+// current walk's piece ages over the window.
+void prepare_scratch(DpScratch& s, const std::vector<int32_t>& w, int t0, int steps, int F, int m) {
+    const size_t states = size_t(F) * size_t(m);
+    if (s.stamp.size() < states || s.node_stamp.size() < size_t(F)) {
+        s.stamp.assign(std::max(states, s.stamp.size()), 0);
+        s.slot.assign(s.stamp.size(), 0);
+        s.node_stamp.assign(std::max(size_t(F), s.node_stamp.size()), 0);
+        s.node_cost.assign(s.node_stamp.size(), 0.0f);
+        s.epoch = 0;
+    }
+    s.old_age.resize(size_t(steps) + 1);
+    s.old_age[0] = piece_age(w, t0, m);
+    for (int i = 1; i <= steps; ++i)
+        s.old_age[size_t(i)] = w[size_t(t0 + i)] == w[size_t(t0 + i - 1)] + 1 ? std::min(m, s.old_age[size_t(i - 1)] + 1) : 1;
+}
+
+// Cuts a level to the `beam` cheapest states, one per source frame, plus the
+// current walk's state at step i (t = t0 + i + 1).
+void keep_beam(DpScratch& s, const std::vector<int32_t>& w, int t, int i, int m, int beam) {
+    using Entry = DpScratch::Entry;
+    auto state_of = [m](int32_t node, int32_t age) { return int64_t(node) * m + (age - 1); };
+    int64_t keep = state_of(w[size_t(t)], s.old_age[size_t(i + 1)]);
+    Entry forced{-1, 0, 0.0f, -1};
+    if (s.stamp[size_t(keep)] == s.epoch) forced = s.next[size_t(s.slot[size_t(keep)])];
+    // Select on integer keys (non-negative float bits, then state): a total
+    // order without floating-point branches.
+    s.keys.clear();
+    for (const Entry& e : s.next) {
+        uint32_t bits;
+        std::memcpy(&bits, &e.cost, 4);
+        s.keys.push_back((uint64_t(bits) << 32) | uint32_t(state_of(e.node, e.age)));
+    }
+    // The cheapest states, one per source frame: a younger, cheaper copy
+    // of a frame would otherwise crowd out other frames.
+    std::sort(s.keys.begin(), s.keys.end());
+    s.kept.clear();
+    bool has_forced = false;
+    for (size_t k = 0; k < s.keys.size() && int(s.kept.size()) < beam; ++k) {
+        int64_t st = int64_t(uint32_t(s.keys[k]));
+        const Entry& e = s.next[size_t(s.slot[size_t(st)])];
+        bool dup = false;
+        for (const Entry& kept : s.kept) dup |= kept.node == e.node;
+        if (dup) continue;
+        has_forced |= st == keep;
+        s.kept.push_back(e);
+    }
+    if (forced.node >= 0 && !has_forced) s.kept.push_back(forced);
+    s.next.swap(s.kept);
+}
+
+// Best path of exactly `steps` steps from w[t0], ending at w[t0+steps] (or
+// anywhere when free_end), scored by the objective; replaces the window when
+// it beats the current one. Each level keeps the `beam` cheapest nodes (0 =
+// all: exact) plus the current walk's node, so the current window always
+// survives and a replacement never raises E. Returns the drop in E (>= 0).
 float improve_window(const Objective& obj, std::vector<int32_t>& w, int t0, int steps, bool free_end, int beam,
                      float good_enough, DpScratch& s) {
     using Entry = DpScratch::Entry;
@@ -714,18 +765,7 @@ float improve_window(const Objective& obj, std::vector<int32_t>& w, int t0, int 
         if (k + 1 < n) end_age_needed = std::max(1, m - (k - t_end));
     }
 
-    const size_t states = size_t(F) * size_t(m);
-    if (s.stamp.size() < states || s.node_stamp.size() < size_t(F)) {
-        s.stamp.assign(std::max(states, s.stamp.size()), 0);
-        s.slot.assign(s.stamp.size(), 0);
-        s.node_stamp.assign(std::max(size_t(F), s.node_stamp.size()), 0);
-        s.node_cost.assign(s.node_stamp.size(), 0.0f);
-        s.epoch = 0;
-    }
-    s.old_age.resize(size_t(steps) + 1);
-    s.old_age[0] = piece_age(w, t0, m);
-    for (int i = 1; i <= steps; ++i)
-        s.old_age[size_t(i)] = w[size_t(t0 + i)] == w[size_t(t0 + i - 1)] + 1 ? std::min(m, s.old_age[size_t(i - 1)] + 1) : 1;
+    prepare_scratch(s, w, t0, steps, F, m);
     s.entries.clear();
     if (beam > 0) s.entries.reserve(size_t(steps + 1) * size_t(beam + 1));
     s.level_at.clear();
@@ -780,35 +820,7 @@ float improve_window(const Objective& obj, std::vector<int32_t>& w, int t0, int 
             }
         }
         if (s.next.empty()) return 0.0f;
-        if (beam > 0 && int(s.next.size()) > beam) {
-            int64_t keep = state_of(w[size_t(t)], s.old_age[size_t(i + 1)]);
-            Entry forced{-1, 0, 0.0f, -1};
-            if (s.stamp[size_t(keep)] == s.epoch) forced = s.next[size_t(s.slot[size_t(keep)])];
-            // Select on integer keys (non-negative float bits, then state): a total
-            // order without floating-point branches.
-            s.keys.clear();
-            for (const Entry& e : s.next) {
-                uint32_t bits;
-                std::memcpy(&bits, &e.cost, 4);
-                s.keys.push_back((uint64_t(bits) << 32) | uint32_t(state_of(e.node, e.age)));
-            }
-            // The cheapest states, one per source frame: a younger, cheaper copy
-            // of a frame would otherwise crowd out other frames.
-            std::sort(s.keys.begin(), s.keys.end());
-            s.kept.clear();
-            bool has_forced = false;
-            for (size_t k = 0; k < s.keys.size() && int(s.kept.size()) < beam; ++k) {
-                int64_t st = int64_t(uint32_t(s.keys[k]));
-                const Entry& e = s.next[size_t(s.slot[size_t(st)])];
-                bool dup = false;
-                for (const Entry& kept : s.kept) dup |= kept.node == e.node;
-                if (dup) continue;
-                has_forced |= st == keep;
-                s.kept.push_back(e);
-            }
-            if (forced.node >= 0 && !has_forced) s.kept.push_back(forced);
-            s.next.swap(s.kept);
-        }
+        if (beam > 0 && int(s.next.size()) > beam) keep_beam(s, w, t, i, m, beam);
         s.entries.insert(s.entries.end(), s.next.begin(), s.next.end());
         s.level_at.push_back(int32_t(s.entries.size()));
     }
@@ -1105,6 +1117,91 @@ int attempts_for(const SynthesisOptions& o) {
     return std::max(1, int(std::lround(double(o.iterations) * o.frames / 1000.0)));
 }
 
+// An instance's plan before its walks: its identity, its given root path
+// (dynamic) and the hashes of its target's blocks.
+InstancePlan new_instance_plan(const InstanceRequest& req, const TemplateMotion& tm, const SynthesisOptions& o,
+                               const std::vector<Vec3f>& target) {
+    InstancePlan ip;
+    ip.template_index = req.template_index;
+    ip.ground_xz = req.ground_xz;
+    ip.seed = req.seed;
+    if (tm.dynamic) {
+        ip.root_path.resize(size_t(o.frames));
+        for (int t = 0; t < o.frames; ++t)
+            ip.root_path[size_t(t)] = req.root_path.empty()
+                                          ? RootPose{}
+                                          : req.root_path[size_t(std::min<int>(t, int(req.root_path.size()) - 1))];
+    }
+    ip.target_hash = hash_target(target, req);
+    return ip;
+}
+
+// A responding group's first frame: the shared start where it can start there too.
+int group_start(const Objective& obj, const GroupPrep& g, bool dynamic, const SynthesisOptions& o,
+                const Locomotion* loco, int shared_start, int n, Rng& grng) {
+    int start = shared_start;
+    if (start < 0 || !g.alive[size_t(start)] || !g.is_viable(start, g.min_piece))
+        start = choose_start(obj, dynamic, o.initial_window, n, grng);
+    if (loco) {
+        // Neighbours start at different phases (the first usable frame from it).
+        for (int k = 0; k < g.F; ++k) {
+            int p = (loco->phase + k) % g.F;
+            if (g.alive[size_t(p)] && g.is_viable(p, g.min_piece)) {
+                start = p;
+                break;
+            }
+        }
+    }
+    return start;
+}
+
+// The root path of a dynamic instance: along its curve (path-following), or
+// its given path with the feet locked.
+void finish_root(InstancePlan& ip, const TemplateMotion& tm, const InstanceRequest& req, const SynthesisOptions& o,
+                 const TemplatePrep& prep, const Locomotion* loco, const std::vector<int32_t>& contact_walk) {
+    if (loco) {
+        ip.clock = loco->clock;
+        ip.curve = loco->curve;
+        ip.facing = loco->facing;
+        ip.arclength = loco->arclength;
+        if (loco->lock && tm.gait.contact && o.foot_lock && !contact_walk.empty())
+            ip.arclength = walked_arclength(*loco, contact_walk, tm.gait.advance);
+        ip.root_path = curve_root_path(ip.curve, ip.arclength, ip.facing);
+    } else if (tm.dynamic && o.foot_lock && o.method != Method::naive && req.root_path.size() >= 2 &&
+               !prep.advance.empty()) {
+        lock_feet(ip.root_path, contact_walk, prep.advance, prep.lock_window);
+    }
+}
+
+// The layered method's second pass (see synthesize_instance); returns E over all groups.
+double second_pass(const TemplatePrep& prep, const SynthesisOptions& o, const std::vector<std::vector<int32_t>>* avoid,
+                   const std::vector<Vec3f>& walk_target, int n, std::vector<std::vector<int32_t>>& done,
+                   std::vector<float>& seam, DpScratch& scratch, InstancePlan& ip) {
+    double e_all = 0;
+    for (size_t gi = 0; gi < prep.groups.size(); ++gi) {
+        const GroupPrep& g = prep.groups[gi];
+        std::vector<int32_t> avoid_walk;
+        if (avoid) {
+            avoid_walk = (*avoid)[gi];
+            avoid_walk.resize(size_t(n), -1);
+        }
+        Objective obj{&g, &walk_target, avoid ? &avoid_walk : nullptr, o.alpha, o.beta, o.repel};
+        std::vector<std::vector<int32_t>> others = done;
+        others[gi].clear();
+        detail::seam_costs(prep.couplings, int(gi), others, SEAM_WEIGHT, g.F, n, seam);
+        if (!seam.empty()) obj.seam = seam.data();
+        Objective plain = obj;
+        plain.avoid = nullptr;
+        if (g.layer->responds && o.method != Method::naive && !seam.empty() && n > 2 && o.beam > 0) {
+            std::vector<int32_t>& wg = done[gi];
+            if (improve_window(obj, wg, 0, n - 1, true, WHOLE_BEAM_FACTOR * o.beam, o.good_enough, scratch) > 0.0f)
+                ip.groups[gi] = encode_walk(g, wg, false);
+        }
+        e_all += plain.energy(done[gi]) * g.weight;
+    }
+    return e_all;
+}
+
 // One instance from scratch (or from `prev`'s walks, optimising only the changed blocks).
 InstancePlan synthesize_instance(const Context& ctx, int index, uint64_t seed,
                                  const std::vector<std::vector<int32_t>>* avoid, const InstancePlan* prev,
@@ -1120,18 +1217,7 @@ InstancePlan synthesize_instance(const Context& ctx, int index, uint64_t seed,
     const int n = loco ? clocked_walk_length(*loco, o.frames) : o.frames;
     std::vector<Vec3f> walk_target = loco ? clocked_target(*loco, target, n) : target;
 
-    InstancePlan ip;
-    ip.template_index = req.template_index;
-    ip.ground_xz = req.ground_xz;
-    ip.seed = req.seed;
-    if (tm.dynamic) {
-        ip.root_path.resize(size_t(o.frames));
-        for (int t = 0; t < o.frames; ++t)
-            ip.root_path[size_t(t)] = req.root_path.empty()
-                                          ? RootPose{}
-                                          : req.root_path[size_t(std::min<int>(t, int(req.root_path.size()) - 1))];
-    }
-    ip.target_hash = hash_target(target, req);
+    InstancePlan ip = new_instance_plan(req, tm, o, target);
 
     std::vector<uint8_t> changed;
     if (prev) {
@@ -1185,19 +1271,7 @@ InstancePlan synthesize_instance(const Context& ctx, int index, uint64_t seed,
         // Groups start in step (the first responding group's start, where the
         // others can start there too): a group's own near-tie pick would put
         // its seams out of phase from the first frame.
-        int start = shared_start;
-        if (start < 0 || !g.alive[size_t(start)] || !g.is_viable(start, g.min_piece))
-            start = choose_start(obj, tm.dynamic, o.initial_window, n, grng);
-        if (loco) {
-            // Neighbours start at different phases (the first usable frame from it).
-            for (int k = 0; k < g.F; ++k) {
-                int p = (loco->phase + k) % g.F;
-                if (g.alive[size_t(p)] && g.is_viable(p, g.min_piece)) {
-                    start = p;
-                    break;
-                }
-            }
-        }
+        const int start = group_start(obj, g, tm.dynamic, o, loco, shared_start, n, grng);
         if (shared_start < 0) shared_start = start;
         initial_walk(obj, start, w);
         float e_greedy = plain.energy(w);
@@ -1231,48 +1305,14 @@ InstancePlan synthesize_instance(const Context& ctx, int index, uint64_t seed,
         done[gi] = w;
         if (int(gi) == prep.contact_group) contact_walk = w;
     }
-    if (loco) {
-        ip.clock = loco->clock;
-        ip.curve = loco->curve;
-        ip.facing = loco->facing;
-        ip.arclength = loco->arclength;
-        if (loco->lock && tm.gait.contact && o.foot_lock && !contact_walk.empty())
-            ip.arclength = walked_arclength(*loco, contact_walk, tm.gait.advance);
-        ip.root_path = curve_root_path(ip.curve, ip.arclength, ip.facing);
-    } else if (tm.dynamic && o.foot_lock && o.method != Method::naive && req.root_path.size() >= 2 &&
-               !prep.advance.empty()) {
-        lock_feet(ip.root_path, contact_walk, prep.advance, prep.lock_window);
-    }
+    finish_root(ip, tm, req, o, prep, loco, contact_walk);
     // Layered: each group was searched against the groups before it only. A
     // second pass searches each responding group again against the final
     // walks of all its neighbours (the current walk stays in the beam, so no
     // group's E rises): a group early in the order now makes room for the
     // seams of the ones after it.
-    if (o.method == Method::layered && !prep.couplings.empty() && !loco && !prev) {
-        double e_all = 0;
-        for (size_t gi = 0; gi < prep.groups.size(); ++gi) {
-            const GroupPrep& g = prep.groups[gi];
-            std::vector<int32_t> avoid_walk;
-            if (avoid) {
-                avoid_walk = (*avoid)[gi];
-                avoid_walk.resize(size_t(n), -1);
-            }
-            Objective obj{&g, &walk_target, avoid ? &avoid_walk : nullptr, o.alpha, o.beta, o.repel};
-            std::vector<std::vector<int32_t>> others = done;
-            others[gi].clear();
-            detail::seam_costs(prep.couplings, int(gi), others, SEAM_WEIGHT, g.F, n, seam);
-            if (!seam.empty()) obj.seam = seam.data();
-            Objective plain = obj;
-            plain.avoid = nullptr;
-            if (g.layer->responds && o.method != Method::naive && !seam.empty() && n > 2 && o.beam > 0) {
-                std::vector<int32_t>& wg = done[gi];
-                if (improve_window(obj, wg, 0, n - 1, true, WHOLE_BEAM_FACTOR * o.beam, o.good_enough, scratch) > 0.0f)
-                    ip.groups[gi] = encode_walk(g, wg, false);
-            }
-            e_all += plain.energy(done[gi]) * g.weight;
-        }
-        e1 = e_all;
-    }
+    if (o.method == Method::layered && !prep.couplings.empty() && !loco && !prev)
+        e1 = second_pass(prep, o, avoid, walk_target, n, done, seam, scratch, ip);
     if (o.method == Method::layered) harmonize_blends(ip, prep);
     ip.energy_initial = float(e0);
     ip.energy = float(e1);
