@@ -1,3 +1,5 @@
+// Pipeline role: stage 2, before synthesis: [[path]] instances are fitted to their paths and
+// each gets the clock, phase and arclength along its path that synthesis follows.
 // Crowd rules for [[path]] instances (issue 13): bodies fit their path
 // (spacing >= body length + margin, or fewer instances with a warning), each
 // instance walks at its own stride-matched rate v / v0 within limits, starts

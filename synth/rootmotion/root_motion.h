@@ -1,3 +1,5 @@
+// Pipeline role: stage 1 (analysis), per dynamic template: its root track and heading (the gait
+// is read from them as the scene is prepared) and the in-place motion the graphs work in.
 // Root motion of a self-moving (dynamic) source: the ground-plane track and
 // heading of its body, and the in-place motion that remains once both are
 // taken out. Synthesis plays the in-place motion and puts a path back in; the
