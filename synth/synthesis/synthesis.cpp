@@ -1117,6 +1117,15 @@ int attempts_for(const SynthesisOptions& o) {
     return std::max(1, int(std::lround(double(o.iterations) * o.frames / 1000.0)));
 }
 
+std::vector<int32_t> avoid_walk_of(const std::vector<std::vector<int32_t>>* avoid, size_t gi, int n) {
+    std::vector<int32_t> avoid_walk;
+    if (avoid) {
+        avoid_walk = (*avoid)[gi];
+        avoid_walk.resize(size_t(n), -1);
+    }
+    return avoid_walk;
+}
+
 // An instance's plan before its walks: its identity, its given root path
 // (dynamic) and the hashes of its target's blocks.
 InstancePlan new_instance_plan(const InstanceRequest& req, const TemplateMotion& tm, const SynthesisOptions& o,
@@ -1180,11 +1189,7 @@ double second_pass(const TemplatePrep& prep, const SynthesisOptions& o, const st
     double e_all = 0;
     for (size_t gi = 0; gi < prep.groups.size(); ++gi) {
         const GroupPrep& g = prep.groups[gi];
-        std::vector<int32_t> avoid_walk;
-        if (avoid) {
-            avoid_walk = (*avoid)[gi];
-            avoid_walk.resize(size_t(n), -1);
-        }
+        std::vector<int32_t> avoid_walk = avoid_walk_of(avoid, gi, n);
         Objective obj{&g, &walk_target, avoid ? &avoid_walk : nullptr, o.alpha, o.beta, o.repel};
         std::vector<std::vector<int32_t>> others = done;
         others[gi].clear();
@@ -1234,11 +1239,7 @@ InstancePlan synthesize_instance(const Context& ctx, int index, uint64_t seed,
     std::vector<float> seam;
     for (size_t gi = 0; gi < prep.groups.size(); ++gi) {
         const GroupPrep& g = prep.groups[gi];
-        std::vector<int32_t> avoid_walk;
-        if (avoid) {
-            avoid_walk = (*avoid)[gi];
-            avoid_walk.resize(size_t(n), -1);
-        }
+        std::vector<int32_t> avoid_walk = avoid_walk_of(avoid, gi, n);
         std::vector<Vec3f> group_target;
         if (loco && loco->natural_target) {
             // An in-place cycle aims at its own cycle from its phase: playing on is free.
