@@ -1,7 +1,10 @@
 #include "lod/lod.h"
 
+// QuadricT.hh uses vector_traits without including it: the mesh and traits
+// headers come first, in their own block (clang-format sorts within a block).
 #include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
 #include <OpenMesh/Core/Utils/vector_traits.hh>
+
 #include <OpenMesh/Core/Geometry/QuadricT.hh>
 #include <OpenMesh/Tools/Decimater/DecimaterT.hh>
 #include <OpenMesh/Tools/Decimater/ModBaseT.hh>
