@@ -5,6 +5,7 @@
 
 #include "base/log.h"
 #include "pipeline/instance_xform.h"
+#include "scene/constraints.h"
 
 namespace render {
 namespace {
@@ -139,28 +140,10 @@ void add_instance_meshes(SceneForRender& out, const std::shared_ptr<const synth:
     }
 }
 
-// ---- camera keys from [camera]
+// ---- camera keys from [camera]: the scene side's keys, evaluated by the same camera_pose_at
 CameraDesc camera_keys(const synth::RenderSceneFile& d) {
     CameraDesc camera;
-    CameraKey base;
-    base.position = vec3(d.camera.position);
-    base.look_at = vec3(d.camera.look_at);
-    base.up = vec3(d.camera.up);
-    base.fov_deg = float(d.camera.fov_deg);
-    base.aperture_radius = float(d.camera.aperture * 0.5);
-    base.focus_distance = float(d.camera.focus_distance);
-    if (d.camera.keys.empty()) {
-        camera.keys = {base};
-    } else {
-        for (const auto& k : d.camera.keys) {
-            CameraKey ck = base;
-            ck.time = k.frame;
-            ck.position = vec3(k.position);
-            ck.look_at = vec3(k.look_at);
-            ck.fov_deg = float(k.fov_deg);
-            camera.keys.push_back(ck);
-        }
-    }
+    camera.keys = synth::camera_pose_keys(d.camera);
     // The shutter is centred on the frame: [t - s/2, t + s/2].
     camera.shutter_open = float(-0.5 * d.render.shutter);
     camera.shutter_close = float(0.5 * d.render.shutter);

@@ -1,70 +1,66 @@
 #include "camera/camera.h"
 
-#include <algorithm>
 #include <cmath>
 
 #include "base/error.h"
 
 namespace render {
 
-CameraKey camera_key_at(const CameraDesc& desc, double time) {
-    CameraKey k;
-    if (!desc.keys.empty()) {
-        const auto& keys = desc.keys;
-        if (time <= keys.front().time) {
-            k = keys.front();
-        } else if (time >= keys.back().time) {
-            k = keys.back();
-        } else {
-            auto it = std::upper_bound(keys.begin(), keys.end(), time,
-                                       [](double t, const CameraKey& key) { return t < key.time; });
-            const CameraKey& b = *it;
-            const CameraKey& a = *(it - 1);
-            float s = static_cast<float>((time - a.time) / std::max(1e-12, b.time - a.time));
-            k.position = lerp(a.position, b.position, s);
-            k.look_at = lerp(a.look_at, b.look_at, s);
-            k.up = lerp(a.up, b.up, s);
-            k.fov_deg = a.fov_deg + (b.fov_deg - a.fov_deg) * s;
-            k.aperture_radius = a.aperture_radius + (b.aperture_radius - a.aperture_radius) * s;
-            k.focus_distance = a.focus_distance + (b.focus_distance - a.focus_distance) * s;
-        }
-    }
-    return k;
+namespace {
+
+using V3 = std::array<double, 3>;
+
+V3 sub(const V3& a, const V3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+double dot3(const V3& a, const V3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+V3 cross3(const V3& a, const V3& b) {
+    return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+V3 unit(const V3& v) {
+    const double l = std::sqrt(dot3(v, v));
+    return {v[0] / l, v[1] / l, v[2] / l};
+}
+Vec3 to_float(const V3& v) { return {float(v[0]), float(v[1]), float(v[2])}; }
+
+}  // namespace
+
+CameraState camera_state(const CameraKey& k) {
+    // The pose rounded to float first, then the basis in float: a still camera
+    // gives the same rays, bit for bit, as when keys were kept in float.
+    const Vec3 position = to_float(k.position), look_at = to_float(k.look_at);
+    CameraState c;
+    c.position = position;
+    c.forward = normalize(look_at - position);
+    c.right = normalize(cross(c.forward, to_float(k.up)));
+    c.up = cross(c.right, c.forward);
+    c.tan_half_fov = std::tan(0.5f * float(k.fov_deg) * PI / 180.0f);
+    c.aperture_radius = float(k.aperture_radius);
+    c.focus_distance = k.focus_distance > 0 ? float(k.focus_distance) : length(look_at - position);
+    if (!(c.focus_distance > 0)) c.focus_distance = 1;
+    return c;
 }
 
 CameraState evaluate_camera(const CameraDesc& desc, double time) {
-    const CameraKey k = camera_key_at(desc, time);
-    CameraState c;
-    c.position = k.position;
-    c.forward = normalize(k.look_at - k.position);
-    c.right = normalize(cross(c.forward, k.up));
-    c.up = cross(c.right, c.forward);
-    c.tan_half_fov = std::tan(0.5f * k.fov_deg * PI / 180.0f);
-    c.aperture_radius = k.aperture_radius;
-    c.focus_distance = k.focus_distance > 0 ? k.focus_distance : length(k.look_at - k.position);
-    if (!(c.focus_distance > 0)) c.focus_distance = 1;
-    return c;
+    return camera_state(synth::camera_pose_at(desc.keys, time));
 }
 
 namespace {
 
 // Embree's limit on ray origins (see integrator/ray_check.h), with room for lens offsets.
-constexpr float CAMERA_COORD_LIMIT = 1e18f;
+constexpr double CAMERA_COORD_LIMIT = 1e18;
 
-bool bounded(Vec3 v, float limit) {
-    return std::abs(v.x) <= limit && std::abs(v.y) <= limit && std::abs(v.z) <= limit;
+bool bounded(const V3& v, double limit) {
+    return std::abs(v[0]) <= limit && std::abs(v[1]) <= limit && std::abs(v[2]) <= limit;
 }
-
-}  // namespace
 
 // What is wrong with one key's geometry and lens ("" = nothing).
 std::string key_problem(const CameraKey& k) {
     if (!bounded(k.position, CAMERA_COORD_LIMIT)) return "position is non-finite or huge";
     if (!bounded(k.look_at, CAMERA_COORD_LIMIT)) return "look_at is non-finite or huge";
-    if (!bounded(k.up, CAMERA_COORD_LIMIT) || !(dot(k.up, k.up) > 0)) return "up is zero, non-finite or huge";
-    const Vec3 view = k.look_at - k.position;
-    if (!(dot(view, view) > 0)) return "look_at equals position";
-    if (!(length(cross(normalize(view), normalize(k.up))) > 1e-6f)) return "up is parallel to the view direction";
+    if (!bounded(k.up, CAMERA_COORD_LIMIT) || !(dot3(k.up, k.up) > 0)) return "up is zero, non-finite or huge";
+    const V3 view = sub(k.look_at, k.position);
+    if (!(dot3(view, view) > 0)) return "look_at equals position";
+    const V3 side = cross3(unit(view), unit(k.up));
+    if (!(std::sqrt(dot3(side, side)) > 1e-6)) return "up is parallel to the view direction";
     if (!(k.fov_deg > 0 && k.fov_deg < 180)) return "fov_deg must be in (0, 180)";
     if (!(k.aperture_radius >= 0 && k.aperture_radius <= CAMERA_COORD_LIMIT))
         return "aperture must be finite and >= 0";
@@ -73,8 +69,10 @@ std::string key_problem(const CameraKey& k) {
     return "";
 }
 
+}  // namespace
+
 std::string camera_problem_at(const CameraDesc& desc, double time) {
-    return key_problem(camera_key_at(desc, time));
+    return key_problem(synth::camera_pose_at(desc.keys, time));
 }
 
 std::string camera_desc_problem(const CameraDesc& desc) {

@@ -7,20 +7,17 @@
 #include <string>
 #include <vector>
 
+#include "base/camera_pose.h"
 #include "util/vec.h"
 
 namespace render {
 
-/// One camera key; keys are interpolated linearly in time (frames).
-struct CameraKey {
-    double time = 0;            ///< frame number of the key
-    Vec3 position{0, 0, -10};
-    Vec3 look_at{0, 0, 0};
-    Vec3 up{0, 1, 0};
-    float fov_deg = 40;          ///< vertical field of view
-    float aperture_radius = 0;   ///< lens radius in scene units (0 = pinhole)
-    float focus_distance = 0;    ///< 0 = distance from position to look_at
-};
+/// One camera key: the scene's keyed values (base/camera_pose.h), in double;
+/// time in frames. Keys are interpolated by synth::camera_pose_at, the camera
+/// evaluation the scene side (compare's framing) uses too.
+using CameraKey = synth::CameraPose;
+/// A key's point or direction from a render vector.
+inline std::array<double, 3> key_point(Vec3 v) { return {v.x, v.y, v.z}; }
 
 struct CameraDesc {
     std::vector<CameraKey> keys;  ///< sorted by time; empty = the default key
@@ -36,8 +33,9 @@ struct CameraState {
     float focus_distance = 1;
 };
 
-/// The key at `time`: keys interpolated linearly, clamped at the ends.
-CameraKey camera_key_at(const CameraDesc& desc, double time);
+/// Ray-ready basis and lens of one pose (rounded to float, the renderer's precision).
+CameraState camera_state(const CameraKey& pose);
+/// camera_state(synth::camera_pose_at(desc.keys, time)).
 CameraState evaluate_camera(const CameraDesc& desc, double time);
 
 /// "" when the camera at `time` can make valid rays, else what is wrong

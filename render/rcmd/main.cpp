@@ -65,9 +65,9 @@ int run_obj(const std::string& obj_path, RenderSettings settings, const std::vec
     const auto t0 = Clock::now();
     RenderScene scene = scene_from_obj(obj_path);
     CameraKey key;
-    if (!vp.empty()) key.position = vec_of(vp);
-    if (!vi.empty()) key.look_at = vec_of(vi);
-    if (!vu.empty()) key.up = vec_of(vu);
+    if (!vp.empty()) key.position = key_point(vec_of(vp));
+    if (!vi.empty()) key.look_at = key_point(vec_of(vi));
+    if (!vu.empty()) key.up = key_point(vec_of(vu));
     key.fov_deg = fov;
     scene.camera.keys = {key};
     scene.environment.kind = EnvironmentDesc::Kind::constant;
@@ -206,9 +206,9 @@ int run_scene(const SceneArgs& a, RenderSettings settings) {
     if (!a.vp.empty() || !a.vi.empty()) {
         CameraKey key = sfr.scene.camera.keys.empty() ? CameraKey{} : sfr.scene.camera.keys.front();
         key.time = 0;
-        key.position = vec_of(a.vp);
-        key.look_at = vec_of(a.vi);
-        if (!a.vu.empty()) key.up = vec_of(a.vu);
+        key.position = key_point(vec_of(a.vp));
+        key.look_at = key_point(vec_of(a.vi));
+        if (!a.vu.empty()) key.up = key_point(vec_of(a.vu));
         if (a.fov > 0) key.fov_deg = a.fov;
         key.aperture_radius = 0;
         key.focus_distance = 0;

@@ -409,7 +409,7 @@ CompareResult run_compare(const fs::path& scene_file, const CompareOptions& opt)
             const CameraPose view = camera_at(ps->desc.camera, res.strip_first + 0.5 * res.strip_frames);
             const Vec3d dir = {view.look_at[0] - view.position[0], view.look_at[1] - view.position[1],
                                view.look_at[2] - view.position[2]};
-            res.camera = frame_box(lo, hi, dir, ps->desc.camera.up, view.fov_deg,
+            res.camera = frame_box(lo, hi, dir, view.up, view.fov_deg,
                                    double(opt.render_width) / double(opt.render_height));
         }
     }

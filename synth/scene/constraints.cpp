@@ -203,19 +203,30 @@ Vec3d PathTrack::velocity_arrow(int k, double frame, double max_source_speed) co
 
 // ---- camera ------------------------------------------------------------------------
 
+std::vector<CameraPose> camera_pose_keys(const CameraDesc& camera) {
+    CameraPose base;
+    base.position = camera.position;
+    base.look_at = camera.look_at;
+    base.up = camera.up;
+    base.fov_deg = camera.fov_deg;
+    base.aperture_radius = 0.5 * camera.aperture;  // the scene file gives the lens diameter
+    base.focus_distance = camera.focus_distance;
+    if (camera.keys.empty()) return {base};
+    std::vector<CameraPose> keys;
+    keys.reserve(camera.keys.size());
+    for (const CameraKey& k : camera.keys) {
+        CameraPose p = base;
+        p.time = k.frame;
+        p.position = k.position;
+        p.look_at = k.look_at;
+        p.fov_deg = k.fov_deg;
+        keys.push_back(p);
+    }
+    return keys;
+}
+
 CameraPose camera_at(const CameraDesc& camera, double frame) {
-    if (camera.keys.empty()) return {camera.position, camera.look_at, camera.fov_deg};
-    // Not a structured binding: clang 14 (the fuzz build) cannot capture one.
-    const auto located = locate(camera.keys, frame);
-    const auto i = located.first;
-    const double s = located.second;
-    const CameraKey& a = camera.keys[i];
-    if (s == 0.0) return {a.position, a.look_at, a.fov_deg};
-    const CameraKey& b = camera.keys[i + 1];
-    auto lerp3 = [s](const Vec3d& x, const Vec3d& y) {
-        return Vec3d{x[0] + (y[0] - x[0]) * s, x[1] + (y[1] - x[1]) * s, x[2] + (y[2] - x[2]) * s};
-    };
-    return {lerp3(a.position, b.position), lerp3(a.look_at, b.look_at), a.fov_deg + (b.fov_deg - a.fov_deg) * s};
+    return camera_pose_at(camera_pose_keys(camera), frame);
 }
 
 }  // namespace synth

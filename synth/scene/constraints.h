@@ -7,6 +7,7 @@
 
 #include <vector>
 
+#include "base/camera_pose.h"
 #include "scene/scene_desc.h"
 
 namespace synth {
@@ -91,13 +92,12 @@ private:
     bool m_loop = false;
 };
 
-struct CameraPose {
-    Vec3d position = {0, 0, 0};
-    Vec3d look_at = {0, 0, 1};
-    double fov_deg = 40.0;
-};
+/// The scene file's camera as the keys of the one camera evaluation
+/// (base/camera_pose.h): [camera] alone is one key; keyed fields (position,
+/// look_at, fov) come from each key, the rest (up, lens) from [camera].
+std::vector<CameraPose> camera_pose_keys(const CameraDesc& camera);
 
-/// The camera at `frame`: [camera] values without keys, else linear between keys.
+/// The camera at `frame`: camera_pose_at(camera_pose_keys(camera), frame).
 CameraPose camera_at(const CameraDesc& camera, double frame);
 
 }  // namespace synth

@@ -48,9 +48,9 @@ inline render::CameraDesc look(render::Vec3 pos, render::Vec3 at, float fov = 40
                                render::Vec3 up = {0, 1, 0}) {
     render::CameraDesc c;
     render::CameraKey k;
-    k.position = pos;
-    k.look_at = at;
-    k.up = up;
+    k.position = render::key_point(pos);
+    k.look_at = render::key_point(at);
+    k.up = render::key_point(up);
     k.fov_deg = fov;
     c.keys = {k};
     return c;
