@@ -194,13 +194,6 @@ PathPose PathTrack::pose(int k, double frame) const {
     return p;
 }
 
-Vec3d PathTrack::velocity_arrow(int k, double frame, double max_source_speed) const {
-    BL_CHECK(max_source_speed > 0);
-    PathPose p = pose(k, frame);
-    double t = std::min(1.0, p.speed / max_source_speed);
-    return scaled(p.heading, t);
-}
-
 // ---- camera ------------------------------------------------------------------------
 
 std::vector<CameraPose> camera_pose_keys(const CameraDesc& camera) {

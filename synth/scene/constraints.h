@@ -75,10 +75,6 @@ public:
     PathPose point_at(double s) const;
     /// The pose of instance k (0 <= k < count) at `frame`.
     PathPose pose(int k, double frame) const;
-    /// Desired velocity arrow of instance k: heading · speed / max_source_speed,
-    /// clipped to length 1; zero once stopped.
-    /// @param[in] max_source_speed  fastest speed (m/s) the template's source shows, > 0
-    Vec3d velocity_arrow(int k, double frame, double max_source_speed) const;
 
 private:
     std::vector<Vec2d> m_points;  // closed loops repeat the first point at the end

@@ -824,9 +824,7 @@ TEST(Constraints, StraightPathAtConstantSpeed) {
     }
     // Half-way through a second at 12 frames.
     EXPECT_NEAR(t.pose(1, 12).position[0], 1.0, 1e-12);
-    expect_near3(t.velocity_arrow(1, 24, 4.0), {0.5, 0, 0});
-    expect_near3(t.velocity_arrow(1, 24, 1.0), {1, 0, 0});      // clipped to 1
-    expect_near3(t.velocity_arrow(0, 24 * 6, 4.0), {0, 0, 0});  // stopped
+    EXPECT_NEAR(t.pose(1, 24).speed, 2.0, 1e-12);
     EXPECT_EQ(t.pose(0, 24 * 6).speed, 0.0);
 }
 
