@@ -3,11 +3,11 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
-#include <sys/wait.h>
 
 namespace bltest {
 
@@ -18,9 +18,9 @@ inline fs::path shared_data() { return fs::path(BL_SHARED_DATA); }
 inline fs::path bin_dir() { return fs::path(BL_BIN_DIR); }
 
 /// Skip the current test (with a message) when ../shared/data is absent.
-#define BL_REQUIRE_SHARED_DATA()                                                       \
-    do {                                                                               \
-        if (!std::filesystem::exists(::bltest::shared_data()))                         \
+#define BL_REQUIRE_SHARED_DATA()                                                      \
+    do {                                                                              \
+        if (!std::filesystem::exists(::bltest::shared_data()))                        \
             GTEST_SKIP() << "shared data folder absent: " << ::bltest::shared_data(); \
     } while (0)
 
@@ -57,8 +57,8 @@ struct RunResult {
 /// Run a shell command line, capturing stdout and stderr separately.
 inline RunResult run_command(const std::string& cmdline) {
     static int counter = 0;
-    fs::path base = fs::temp_directory_path() /
-                    ("bl_run_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+    fs::path base =
+        fs::temp_directory_path() / ("bl_run_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
     std::string out_file = base.string() + ".out", err_file = base.string() + ".err";
     int status = std::system((cmdline + " >" + out_file + " 2>" + err_file + " </dev/null").c_str());
     RunResult r;

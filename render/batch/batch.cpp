@@ -154,8 +154,13 @@ std::string frame_identity(const RenderScene& scene, const RenderSettings& rs, c
     add_string(h, scene.ground.name);
     h.add_pod(scene.camera.shutter_open).add_pod(scene.camera.shutter_close);
     for (const CameraKey& k : scene.camera.keys)
-        h.add_pod(k.time).add_pod(k.position).add_pod(k.look_at).add_pod(k.up).add_pod(k.fov_deg)
-            .add_pod(k.aperture_radius).add_pod(k.focus_distance);
+        h.add_pod(k.time)
+            .add_pod(k.position)
+            .add_pod(k.look_at)
+            .add_pod(k.up)
+            .add_pod(k.fov_deg)
+            .add_pod(k.aperture_radius)
+            .add_pod(k.focus_distance);
     h.add_pod(scene.camera.keys.size());
     h.add_pod(scene.sun.enabled).add_pod(scene.sun.direction).add_pod(scene.sun.angular_diameter_deg);
     h.add_pod(scene.sun.irradiance);
@@ -189,7 +194,10 @@ namespace {
 class Progress {
 public:
     explicit Progress(size_t total)
-        : m_total(total), m_tty(isatty(2)), m_start(Clock::now()), m_last(m_start),
+        : m_total(total),
+          m_tty(isatty(2)),
+          m_start(Clock::now()),
+          m_last(m_start),
           m_silent(synth::log_level() < synth::LogLevel::info) {}
     ~Progress() {
         if (m_tty && m_printed) std::fputc('\n', stderr);
@@ -208,10 +216,12 @@ public:
                          std::chrono::duration<double>(now - m_last).count() >= 30 || finished == m_total;
         if (!due) return;
         char line[200];
-        std::snprintf(line, sizeof line, "render: %zu/%zu frames (%d%%), frame %d took %.2f s, ETA %dm%02ds",
-                      finished, m_total, percent, frame, frame_seconds, int(eta) / 60, int(eta) % 60);
-        if (m_tty) std::fprintf(stderr, "\r%-100s", line);
-        else std::fprintf(stderr, "%s\n", line);
+        std::snprintf(line, sizeof line, "render: %zu/%zu frames (%d%%), frame %d took %.2f s, ETA %dm%02ds", finished,
+                      m_total, percent, frame, frame_seconds, int(eta) / 60, int(eta) % 60);
+        if (m_tty)
+            std::fprintf(stderr, "\r%-100s", line);
+        else
+            std::fprintf(stderr, "%s\n", line);
         std::fflush(stderr);
         m_printed = true;
         m_last = now;
@@ -249,11 +259,11 @@ public:
             if (fd < 0) {
                 // The folder may vanish between the two calls (another process's cleanup).
                 if (errno == ENOENT && attempt < 100) continue;
-                fail(Exit::cant_create, FileLoc{m_path.string()}, "cannot create the frame lock: ", std::strerror(errno));
+                fail(Exit::cant_create, FileLoc{m_path.string()},
+                     "cannot create the frame lock: ", std::strerror(errno));
             }
             int rc;
-            while ((rc = ::flock(fd, LOCK_EX | (wait ? 0 : LOCK_NB))) != 0 && errno == EINTR) {
-            }
+            while ((rc = ::flock(fd, LOCK_EX | (wait ? 0 : LOCK_NB))) != 0 && errno == EINTR) {}
             if (rc != 0) {
                 const int err = errno;
                 ::close(fd);
@@ -261,8 +271,9 @@ public:
                 if (err == ENOLCK || err == EOPNOTSUPP || err == ENOSYS || err == EINVAL) {
                     // A file system without locks (some NFS set-ups): render unclaimed, as before claims.
                     static bool warned = false;
-                    if (!warned) synth::warn("frame locks unsupported on ", m_path.parent_path().string(), ": ",
-                                             std::strerror(err), "; concurrent renders may repeat work");
+                    if (!warned)
+                        synth::warn("frame locks unsupported on ", m_path.parent_path().string(), ": ",
+                                    std::strerror(err), "; concurrent renders may repeat work");
                     warned = true;
                     ::unlink(m_path.c_str());
                     return true;
@@ -312,8 +323,8 @@ void remove_frame_temps(const std::filesystem::path& target) {
 
 }  // namespace
 
-BatchResult render_batch(const RenderScene& scene, const std::vector<int>& frames,
-                         const RenderSettings& settings, const BatchOutput& out) {
+BatchResult render_batch(const RenderScene& scene, const std::vector<int>& frames, const RenderSettings& settings,
+                         const BatchOutput& out) {
     const auto t0 = std::chrono::steady_clock::now();
     BatchResult result;
     ExrOptions exr_options = out.exr;
@@ -329,7 +340,8 @@ BatchResult render_batch(const RenderScene& scene, const std::vector<int>& frame
     auto keep = [&](int f) {
         result.skipped.push_back(f);
         progress.skipped();
-        if (!out.preview_dir.empty() && std::filesystem::exists(frame_png_path(out, f))) previews[f] = frame_png_path(out, f);
+        if (!out.preview_dir.empty() && std::filesystem::exists(frame_png_path(out, f)))
+            previews[f] = frame_png_path(out, f);
     };
     auto render_claimed = [&](int f) {
         const auto exr = frame_exr_path(out, f);

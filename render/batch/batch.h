@@ -30,7 +30,7 @@ struct BatchOutput {
     std::string prefix = "scene";
     int pad = 4;
     ExrOptions exr;
-    bool skip_existing = false;  ///< keep complete, current frames (resume)
+    bool skip_existing = false;           ///< keep complete, current frames (resume)
     std::filesystem::path contact_sheet;  ///< PNG of this batch's previews ("" = none)
     /// What the meshes' evaluate callbacks show (the plan), for frame_identity.
     std::string plan_identity;
@@ -67,7 +67,7 @@ struct BatchResult {
 /// folder (farm chunks, a repeated command) claim each frame with a lock: a
 /// frame another process is rendering is waited for at the end and kept when it
 /// comes out complete and current. Temp files of dead processes are removed.
-BatchResult render_batch(const RenderScene& scene, const std::vector<int>& frames,
-                         const RenderSettings& settings, const BatchOutput& out);
+BatchResult render_batch(const RenderScene& scene, const std::vector<int>& frames, const RenderSettings& settings,
+                         const BatchOutput& out);
 
 }  // namespace render

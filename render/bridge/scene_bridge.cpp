@@ -16,7 +16,8 @@ Material material_for(const synth::TemplateLook& t) {
     Material m;
     m.name = t.name;
     // Two-sided thin sheets (flags, leaves) scatter light through as well.
-    m.type = t.material.two_sided ? MaterialType::thin : (t.material.roughness < 0.35 ? MaterialType::glossy : MaterialType::diffuse);
+    m.type = t.material.two_sided ? MaterialType::thin
+                                  : (t.material.roughness < 0.35 ? MaterialType::glossy : MaterialType::diffuse);
     m.base = Color{float(t.material.color[0]), float(t.material.color[1]), float(t.material.color[2])};
     m.transmission = float(t.material.two_sided && t.material.transmission == 0 ? 0.25 : t.material.transmission);
     m.roughness = float(t.material.roughness);
@@ -83,7 +84,8 @@ std::vector<std::shared_ptr<const AnimatedTemplate>> animated_templates(
             TemplateLevel level;
             level.triangles = l.triangles;
             level.error = l.error;
-            if (!l.corner_uvs.empty()) level.corner_uvs = std::shared_ptr<const std::vector<float>>(files, &l.corner_uvs);
+            if (!l.corner_uvs.empty())
+                level.corner_uvs = std::shared_ptr<const std::vector<float>>(files, &l.corner_uvs);
             at->levels.push_back(std::move(level));
         }
         animated[ti] = std::move(at);
@@ -119,23 +121,24 @@ void add_instance_meshes(SceneForRender& out, const std::shared_ptr<const synth:
         const int groups = animated[size_t(ti)]->num_groups;
         // A walker bent along its path has no rigid pose: it stays its own mesh.
         if (!out.evaluator->bends(instance))
-        m.state = [placement, keep, e, instance, groups](double time, GroupMix* mixes, float xform[12]) {
-            synth::PlanEvaluator::Mix local[16];
-            std::vector<synth::PlanEvaluator::Mix> heap;
-            synth::PlanEvaluator::Mix* mx = local;
-            if (groups > 16) {
-                heap.resize(size_t(groups));
-                mx = heap.data();
-            }
-            static_assert(std::size(synth::PlanEvaluator::Mix{}.frame) <= size_t(GroupMix::CAPACITY),
-                          "a group's mix must fit the render side's");
-            e->group_mixes(instance, float(time), mx);
-            for (int g = 0; g < groups; ++g) {
-                mixes[g].n = mx[g].n;
-                for (int k = 0; k < mx[g].n; ++k) mixes[g].frame[k] = mx[g].frame[k], mixes[g].weight[k] = mx[g].weight[k];
-            }
-            synth::instance_transform(*placement, *e, instance, float(time), xform);
-        };
+            m.state = [placement, keep, e, instance, groups](double time, GroupMix* mixes, float xform[12]) {
+                synth::PlanEvaluator::Mix local[16];
+                std::vector<synth::PlanEvaluator::Mix> heap;
+                synth::PlanEvaluator::Mix* mx = local;
+                if (groups > 16) {
+                    heap.resize(size_t(groups));
+                    mx = heap.data();
+                }
+                static_assert(std::size(synth::PlanEvaluator::Mix{}.frame) <= size_t(GroupMix::CAPACITY),
+                              "a group's mix must fit the render side's");
+                e->group_mixes(instance, float(time), mx);
+                for (int g = 0; g < groups; ++g) {
+                    mixes[g].n = mx[g].n;
+                    for (int k = 0; k < mx[g].n; ++k)
+                        mixes[g].frame[k] = mx[g].frame[k], mixes[g].weight[k] = mx[g].weight[k];
+                }
+                synth::instance_transform(*placement, *e, instance, float(time), xform);
+            };
         rs.meshes.push_back(std::move(m));
     }
 }

@@ -62,8 +62,7 @@ std::string key_problem(const CameraKey& k) {
     const V3 side = cross3(unit(view), unit(k.up));
     if (!(std::sqrt(dot3(side, side)) > 1e-6)) return "up is parallel to the view direction";
     if (!(k.fov_deg > 0 && k.fov_deg < 180)) return "fov_deg must be in (0, 180)";
-    if (!(k.aperture_radius >= 0 && k.aperture_radius <= CAMERA_COORD_LIMIT))
-        return "aperture must be finite and >= 0";
+    if (!(k.aperture_radius >= 0 && k.aperture_radius <= CAMERA_COORD_LIMIT)) return "aperture must be finite and >= 0";
     if (!(k.focus_distance >= 0 && k.focus_distance <= CAMERA_COORD_LIMIT))
         return "focus distance must be finite and >= 0";
     return "";
@@ -90,8 +89,8 @@ std::string camera_desc_problem(const CameraDesc& desc) {
     return "";
 }
 
-void camera_ray(const CameraState& cam, int width, int height, float fx, float fy, float lu,
-                float lv, Vec3& origin, Vec3& dir) {
+void camera_ray(const CameraState& cam, int width, int height, float fx, float fy, float lu, float lv, Vec3& origin,
+                Vec3& dir) {
     // Film coordinates without divisions: this runs once per camera sample.
     const float ty = cam.tan_half_fov, tx = ty * static_cast<float>(width) / static_cast<float>(height);
     const float sx = (fx * (2.0f / float(width)) - 1.0f) * tx;

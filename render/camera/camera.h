@@ -48,8 +48,8 @@ std::string camera_desc_problem(const CameraDesc& desc);
 
 /// Primary ray through film point (fx, fy) in pixels of a width by height image,
 /// lens sample (lu, lv) in [0,1)^2. Direction is normalized.
-void camera_ray(const CameraState& cam, int width, int height, float fx, float fy, float lu,
-                float lv, Vec3& origin, Vec3& dir);
+void camera_ray(const CameraState& cam, int width, int height, float fx, float fy, float lu, float lv, Vec3& origin,
+                Vec3& dir);
 
 /// Project a world point to film pixels; returns false if behind the camera.
 bool camera_project(const CameraState& cam, int width, int height, Vec3 p, float& fx, float& fy);

@@ -3,10 +3,10 @@
 
 #include <embree3/rtcore.h>
 
-#include <atomic>
-#include <chrono>
 #include <algorithm>
+#include <atomic>
 #include <cfloat>
+#include <chrono>
 #include <cmath>
 
 #include "base/error.h"
@@ -15,9 +15,7 @@
 namespace render {
 namespace {
 using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) {
-    return std::chrono::duration<double>(Clock::now() - t0).count();
-}
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 // Embree drops triangles with non-finite or huge coordinates without a word.
 constexpr float MAX_COORD = 1e18f;
 
@@ -71,8 +69,8 @@ void swept_bounds(const RTCBoundsFunctionArguments* args) {
 // Moeller-Trumbore against the triangle at `time`, with Embree's conventions:
 // u, v weight vertices 1 and 2, Ng = (v1 - v0) x (v2 - v0) unnormalized.
 // Returns false on a miss; else t, u, v and Ng.
-bool swept_hit(const SceneAccel::Storage& st, unsigned prim, const float org[3], const float dir[3],
-               float time, float tnear, float tfar, float& t_out, float& u_out, float& v_out, float ng[3]) {
+bool swept_hit(const SceneAccel::Storage& st, unsigned prim, const float org[3], const float dir[3], float time,
+               float tnear, float tfar, float& t_out, float& u_out, float& v_out, float ng[3]) {
     const Tri& tri = st.tris[prim];
     float p[3][3];
     for (int k = 0; k < 3; ++k) {
@@ -176,14 +174,13 @@ void SceneAccel::add_object(AccelObject obj, std::unique_ptr<Storage> st, const 
     }
     RTCGeometry g = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
     rtcSetGeometryTimeStepCount(g, static_cast<unsigned>(st->time_steps));
-    rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, st->open.data(), 0,
-                               3 * sizeof(float), static_cast<size_t>(obj.num_vertices));
+    rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, st->open.data(), 0, 3 * sizeof(float),
+                               static_cast<size_t>(obj.num_vertices));
     if (st->time_steps == 2)
-        rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 1, RTC_FORMAT_FLOAT3,
-                                   st->close.data(), 0, 3 * sizeof(float),
-                                   static_cast<size_t>(obj.num_vertices));
-    rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, obj.triangles, 0,
-                               3 * sizeof(int32_t), tri_count);
+        rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 1, RTC_FORMAT_FLOAT3, st->close.data(), 0,
+                                   3 * sizeof(float), static_cast<size_t>(obj.num_vertices));
+    rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, obj.triangles, 0, 3 * sizeof(int32_t),
+                               tri_count);
     if (m_refit && obj.moving) rtcSetGeometryBuildQuality(g, RTC_BUILD_QUALITY_REFIT);
     rtcCommitGeometry(g);
     unsigned id = rtcAttachGeometry(m_rtc, g);
@@ -219,8 +216,8 @@ SceneAccel::SceneAccel(Device& device, const RenderScene& scene, const AccelOpti
     int64_t moving_triangles = 0;
     for (const Mesh& mesh : scene.meshes)
         if (!mesh.is_static() && flat(mesh)) moving_triangles += int64_t(mesh.tris().size());
-    m_refit = options.preview ||
-              (options.refit_final_triangles > 0 && moving_triangles >= options.refit_final_triangles);
+    m_refit =
+        options.preview || (options.refit_final_triangles > 0 && moving_triangles >= options.refit_final_triangles);
     if (m_refit) {
         // Embree 3 keeps one BVH per geometry under a SAH top level only for LOW
         // scenes; moving geometries are marked REFIT below, static ones keep MEDIUM.
@@ -231,9 +228,9 @@ SceneAccel::SceneAccel(Device& device, const RenderScene& scene, const AccelOpti
     }
     const bool shutter = scene.camera.shutter_close > scene.camera.shutter_open;
     m_blurred = options.motion_blur && shutter;
-    const bool sweep = m_refit && (options.preview || double(options.samples_per_frame) <=
-                                                          options.sweep_samples_per_triangle * double(moving_triangles));
-
+    const bool sweep =
+        m_refit && (options.preview ||
+                    double(options.samples_per_frame) <= options.sweep_samples_per_triangle * double(moving_triangles));
 
     for (const Mesh& mesh : scene.meshes) {
         if (!flat(mesh)) continue;
@@ -316,17 +313,17 @@ void SceneAccel::update_at(double frame) {
             fill(st.close, t_close);
             fill(st.next, t_open + 1.0);
             if (!st.normals.empty() && !bad[i])
-                area_weighted_normals(obj.triangles, size_t(obj.num_triangles), st.open.data(), size_t(obj.num_vertices),
-                                      st.normals.data());
+                area_weighted_normals(obj.triangles, size_t(obj.num_triangles), st.open.data(),
+                                      size_t(obj.num_vertices), st.normals.data());
         }
     });
     // Report the lowest-numbered bad mesh so the message is thread-independent.
     for (int i = 0; i < n; ++i)
         if (bad[i]) {
             const int64_t k = bad[i] - 1;
-            synth::fail(synth::Exit::data, synth::FileLoc{m_render_scene.name}, "mesh '",
-                        m_objects[i].mesh->name, "': vertex ", k / 3, " has a non-finite or huge ",
-                        "xyz"[k % 3], " coordinate at frame ", bad_time[i]);
+            synth::fail(synth::Exit::data, synth::FileLoc{m_render_scene.name}, "mesh '", m_objects[i].mesh->name,
+                        "': vertex ", k / 3, " has a non-finite or huge ", "xyz"[k % 3], " coordinate at frame ",
+                        bad_time[i]);
         }
     if (m_shared) m_shared->update(t_open, m_blurred ? t_close : t_open, m_objects);
     m_eval_s = seconds_since(t0);

@@ -60,11 +60,11 @@ struct AccelObject {
     int material = 0, instance = -1, template_id = -1;
     int num_vertices = 0;
     const std::array<int32_t, 3>* triangles = nullptr;
-    bool moving = false;         ///< has distinct open/close/next buffers
-    const float* open = nullptr;   ///< N by 3 at shutter open
-    const float* close = nullptr;  ///< N by 3 at shutter close (== open when not blurred)
-    const float* next = nullptr;   ///< N by 3 one frame after open (== open when static)
-    const float* normals = nullptr;  ///< N by 3 unit vertex normals at open (null = flat)
+    bool moving = false;                ///< has distinct open/close/next buffers
+    const float* open = nullptr;        ///< N by 3 at shutter open
+    const float* close = nullptr;       ///< N by 3 at shutter close (== open when not blurred)
+    const float* next = nullptr;        ///< N by 3 one frame after open (== open when static)
+    const float* normals = nullptr;     ///< N by 3 unit vertex normals at open (null = flat)
     const float* corner_uvs = nullptr;  ///< T by 3 by 2 (null = no UVs)
     int num_triangles = 0;
     /// Shared (instanced) geometry: the buffers above are local; these 3 by 4

@@ -12,13 +12,20 @@ namespace {
 
 const char* error_name(RTCError code) {
     switch (code) {
-        case RTC_ERROR_NONE: return "none";
-        case RTC_ERROR_UNKNOWN: return "unknown";
-        case RTC_ERROR_INVALID_ARGUMENT: return "invalid argument";
-        case RTC_ERROR_INVALID_OPERATION: return "invalid operation";
-        case RTC_ERROR_OUT_OF_MEMORY: return "out of memory";
-        case RTC_ERROR_UNSUPPORTED_CPU: return "unsupported CPU";
-        case RTC_ERROR_CANCELLED: return "cancelled";
+        case RTC_ERROR_NONE:
+            return "none";
+        case RTC_ERROR_UNKNOWN:
+            return "unknown";
+        case RTC_ERROR_INVALID_ARGUMENT:
+            return "invalid argument";
+        case RTC_ERROR_INVALID_OPERATION:
+            return "invalid operation";
+        case RTC_ERROR_OUT_OF_MEMORY:
+            return "out of memory";
+        case RTC_ERROR_UNSUPPORTED_CPU:
+            return "unsupported CPU";
+        case RTC_ERROR_CANCELLED:
+            return "cancelled";
     }
     return "?";
 }
@@ -62,8 +69,8 @@ Device::Device(const std::string& config) {
         const RTCError code = rtcGetDeviceError(nullptr);
         // A forced ISA this CPU lacks, or a bad config string, is the user's setting, not a bug.
         if (full != config)
-            synth::fail(synth::Exit::usage, synth::FileLoc{}, "Embree refuses the device configuration '", full,
-                        "' (", error_name(code), "; set by ", ISA_ENV, " / ", CONFIG_ENV, ")");
+            synth::fail(synth::Exit::usage, synth::FileLoc{}, "Embree refuses the device configuration '", full, "' (",
+                        error_name(code), "; set by ", ISA_ENV, " / ", CONFIG_ENV, ")");
         synth::fail(synth::Exit::internal, synth::FileLoc{}, "cannot create the Embree device: ", error_name(code));
     }
     rtcSetDeviceErrorFunction(m_device, error_callback, this);
@@ -74,8 +81,8 @@ Device::~Device() {
 }
 
 void Device::record_error(int code, const char* message) {
-    std::string text = std::string("Embree error (") + error_name(static_cast<RTCError>(code)) +
-                       "): " + (message ? message : "");
+    std::string text =
+        std::string("Embree error (") + error_name(static_cast<RTCError>(code)) + "): " + (message ? message : "");
     {
         std::lock_guard<std::mutex> lock(m_mutex);
         m_last_error = text;
@@ -96,8 +103,7 @@ void Device::check(const char* what) {
         std::lock_guard<std::mutex> lock(m_mutex);
         if (m_errors == m_checked && code == RTC_ERROR_NONE) return;
         m_checked = m_errors;
-        message = m_last_error.empty() ? std::string("Embree error (") + error_name(code) + ")"
-                                       : m_last_error;
+        message = m_last_error.empty() ? std::string("Embree error (") + error_name(code) + ")" : m_last_error;
     }
     synth::fail(synth::Exit::internal, synth::FileLoc{}, what, ": ", message);
 }

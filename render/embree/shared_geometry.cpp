@@ -219,15 +219,15 @@ struct SharedGeometry::TemplateInfo {
 };
 
 struct SharedGeometry::Ref {
-    int mesh = 0;       ///< index into RenderScene::meshes
-    int local_mesh = 0; ///< index into m_meshes
-    int part = 0;       ///< part slot: the part of that number at the instance's level, if it has one
+    int mesh = 0;        ///< index into RenderScene::meshes
+    int local_mesh = 0;  ///< index into m_meshes
+    int part = 0;        ///< part slot: the part of that number at the instance's level, if it has one
 };
 
 struct SharedGeometry::Entry {
     const TemplateInfo* info = nullptr;
     int part = 0;
-    bool positions_only = false;  ///< blurred motion-vector positions one frame on: no scene
+    bool positions_only = false;                ///< blurred motion-vector positions one frame on: no scene
     std::vector<GroupMix> mix_open, mix_close;  ///< per part group (build inputs; cleared once built)
     std::vector<float> open, close, normals;    ///< part vertices by 3 (+1 float of padding)
     RTCScene scene = nullptr;
@@ -236,7 +236,7 @@ struct SharedGeometry::Entry {
     uint64_t last_used = 0;  ///< update that last needed it (drawn, or for motion vectors)
     uint64_t drawn_at = 0;   ///< update that last drew it
     int users = 0;           ///< references drawing it in update drawn_at
-    int64_t bad = 0;  ///< first non-finite value + 1 (0 = fine)
+    int64_t bad = 0;         ///< first non-finite value + 1 (0 = fine)
     /// Mixes more source frames than plain playback (a transition blend): shown
     /// by one instance for one frame, so built fast (LOW) rather than well.
     bool blend = false;
@@ -284,7 +284,6 @@ void evaluate_part(const AnimatedTemplate& t, const TemplatePart& part, const Gr
     }
 }
 
-
 }  // namespace
 
 bool SharedGeometry::worth_sharing(const std::vector<TemplatePart>& parts, double max_seam_fraction) {
@@ -311,7 +310,8 @@ float max_stretch(const float xf[12]) {
         for (int j = 0; j < 3; ++j)
             ata[i][j] = double(xf[i]) * xf[j] + double(xf[4 + i]) * xf[4 + j] + double(xf[8 + i]) * xf[8 + j];
     double worst = 0;
-    for (int i = 0; i < 3; ++i) worst = std::max(worst, std::abs(ata[i][0]) + std::abs(ata[i][1]) + std::abs(ata[i][2]));
+    for (int i = 0; i < 3; ++i)
+        worst = std::max(worst, std::abs(ata[i][0]) + std::abs(ata[i][1]) + std::abs(ata[i][2]));
     // Rounded up a hair: the bound must not understate.
     return float(std::sqrt(worst) * (1 + 1e-6));
 }
@@ -328,9 +328,8 @@ int choose_level(const std::vector<float>& errors, float stretch, const CameraSt
 }
 
 SharedGeometry::SharedGeometry(Device& device, const RenderScene& scene, RTCSceneTy* top, bool blurred,
-                               bool motion_vectors, int64_t cache_bytes, double max_seam_fraction,
-                               const LodChoice& lod, std::vector<AccelObject>& objects,
-                               std::vector<int>& mesh_of_object)
+                               bool motion_vectors, int64_t cache_bytes, double max_seam_fraction, const LodChoice& lod,
+                               std::vector<AccelObject>& objects, std::vector<int>& mesh_of_object)
     : m_device(device),
       m_scene(scene),
       m_blurred(blurred),
@@ -383,8 +382,9 @@ SharedGeometry::SharedGeometry(Device& device, const RenderScene& scene, RTCScen
                 float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
                 const size_t n = size_t(t.num_frames) * size_t(t.num_vertices);
                 for (size_t i = 0; i < n; ++i)
-                    for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], t.frames[i * 3 + size_t(k)]),
-                                                hi[k] = std::max(hi[k], t.frames[i * 3 + size_t(k)]);
+                    for (int k = 0; k < 3; ++k)
+                        lo[k] = std::min(lo[k], t.frames[i * 3 + size_t(k)]),
+                        hi[k] = std::max(hi[k], t.frames[i * 3 + size_t(k)]);
                 double r2 = 0;
                 for (int k = 0; k < 3; ++k) info->center[k] = 0.5f * (lo[k] + hi[k]);
                 for (size_t i = 0; i < n; ++i) {
@@ -444,13 +444,13 @@ struct SharedGeometry::Frame {
     double t_open = 0, t_close = 0;
     size_t n_refs = 0, n_meshes = 0;
     bool blur = false;
-    std::vector<size_t> mix_base;                          ///< per instanced mesh: its first group's mix
-    std::vector<GroupMix> mix_open, mix_close, mix_next;   ///< per (mesh, group)
+    std::vector<size_t> mix_base;                                   ///< per instanced mesh: its first group's mix
+    std::vector<GroupMix> mix_open, mix_close, mix_next;            ///< per (mesh, group)
     std::vector<std::array<float, 12>> xf_close, xf_open, xf_next;  ///< per instanced mesh
-    std::vector<uint8_t> moving;                           ///< per instanced mesh
-    std::vector<int> level;                                ///< per instanced mesh: its level of detail
-    std::vector<std::string> keys, next_keys;              ///< per ref
-    std::vector<Entry*> entry, next_entry, to_build;       ///< per ref; the entries to build
+    std::vector<uint8_t> moving;                                    ///< per instanced mesh
+    std::vector<int> level;                                         ///< per instanced mesh: its level of detail
+    std::vector<std::string> keys, next_keys;                       ///< per ref
+    std::vector<Entry*> entry, next_entry, to_build;                ///< per ref; the entries to build
 };
 
 SharedGeometry::TemplateInfo& SharedGeometry::level_info(const Frame& f, size_t local_mesh) {
@@ -469,7 +469,8 @@ void SharedGeometry::update(double t_open, double t_close, std::vector<AccelObje
     std::string phases;
     auto phase = [&](const char* name) {
         const auto now = std::chrono::steady_clock::now();
-        phases += synth::str_cat(name, " ", std::chrono::duration<double, std::milli>(now - phase_start).count(), " ms, ");
+        phases +=
+            synth::str_cat(name, " ", std::chrono::duration<double, std::milli>(now - phase_start).count(), " ms, ");
         phase_start = now;
     };
     update_states(f);
@@ -561,7 +562,8 @@ void SharedGeometry::update_keys(Frame& f) {
             // prebuilt while this one renders from the cache).
             next.push_back(f.blur ? 'P' : 'S');
             if (!part.still) {
-                for (int32_t g : part.groups) append_mix(key, f.mix_open[f.mix_base[size_t(ref.local_mesh)] + size_t(g)]);
+                for (int32_t g : part.groups)
+                    append_mix(key, f.mix_open[f.mix_base[size_t(ref.local_mesh)] + size_t(g)]);
                 if (f.blur) {
                     key.push_back('|');
                     for (int32_t g : part.groups)
@@ -622,7 +624,7 @@ void SharedGeometry::update_lookup(Frame& f) {
         f.entry[r] = lookup(f.keys[r], r, true, false, &f.mix_open, f.blur ? &f.mix_close : nullptr);
         if (m_motion_vectors)
             f.next_entry[r] = lookup(f.next_keys[r], r, false, f.blur,
-                                   f.moving[size_t(m_refs[r].local_mesh)] ? &f.mix_next : &f.mix_open, nullptr);
+                                     f.moving[size_t(m_refs[r].local_mesh)] ? &f.mix_next : &f.mix_open, nullptr);
     }
     m_stats.built = int64_t(f.to_build.size());
 }
@@ -679,8 +681,8 @@ void SharedGeometry::update_build(Frame& f) {
             rtcReleaseGeometry(g);
             rtcCommitScene(en.scene);
             // Embree reports no per-scene size: about 64 bytes of BVH per triangle and time step.
-            en.bytes += int64_t(en.normals.size() * sizeof(float)) +
-                        int64_t(part.triangles.size()) * 64 * en.time_steps;
+            en.bytes +=
+                int64_t(en.normals.size() * sizeof(float)) + int64_t(part.triangles.size()) * 64 * en.time_steps;
         }
     });
     m_device.check("building shared geometry");
@@ -699,9 +701,8 @@ void SharedGeometry::update_build(Frame& f) {
                     it = std::find(f.to_build.begin(), f.to_build.end(), it->second.get()) != f.to_build.end()
                              ? m_cache.erase(it)
                              : std::next(it);
-                synth::fail(synth::Exit::data, synth::FileLoc{m_scene.name}, "mesh '", mesh.name, "': vertex ",
-                            vertex, " has a non-finite or huge ", "xyz"[k % 3],
-                            " coordinate near frame ", f.t_open);
+                synth::fail(synth::Exit::data, synth::FileLoc{m_scene.name}, "mesh '", mesh.name, "': vertex ", vertex,
+                            " has a non-finite or huge ", "xyz"[k % 3], " coordinate near frame ", f.t_open);
             }
     for (size_t i = 0; i < f.n_meshes; ++i)
         for (const auto* xf : {&f.xf_open[i], &f.xf_next[i], f.blur ? &f.xf_close[i] : &f.xf_open[i]})
@@ -780,9 +781,8 @@ void SharedGeometry::update_stats(Frame& f) {
         std::vector<std::pair<uint64_t, const std::string*>> old;
         for (auto& [key, e] : m_cache)
             if (e->last_used != m_serial) old.push_back({e->last_used, &key});
-        std::sort(old.begin(), old.end(), [](auto& a, auto& b) {
-            return a.first != b.first ? a.first < b.first : *a.second < *b.second;
-        });
+        std::sort(old.begin(), old.end(),
+                  [](auto& a, auto& b) { return a.first != b.first ? a.first < b.first : *a.second < *b.second; });
         std::vector<std::string> drop;
         int64_t bytes = m_bytes;
         for (auto& [used_at, key] : old) {
@@ -797,8 +797,8 @@ void SharedGeometry::update_stats(Frame& f) {
         m_stats.evicted = int64_t(drop.size());
         if (m_bytes > m_budget && !m_warned) {
             m_warned = true;
-            synth::warn("one frame needs ", m_bytes >> 20, " MB of shared geometry, more than the ",
-                        m_budget >> 20, " MB geometry cache ([render] geometry_cache_mb)");
+            synth::warn("one frame needs ", m_bytes >> 20, " MB of shared geometry, more than the ", m_budget >> 20,
+                        " MB geometry cache ([render] geometry_cache_mb)");
         }
     }
     m_stats.cache_bytes = m_bytes;

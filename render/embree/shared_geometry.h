@@ -43,8 +43,8 @@ struct TemplatePart {
     /// Triangles incident to the part's vertices (part-local, template order):
     /// what its area-weighted vertex normals sum, as the flat path sums them.
     std::vector<std::array<int32_t, 3>> normal_triangles;
-    bool seam = false;      ///< a seam band (several groups), not one group's own
-    bool still = false;     ///< every source frame has the same positions here
+    bool seam = false;   ///< a seam band (several groups), not one group's own
+    bool still = false;  ///< every source frame has the same positions here
 };
 
 /// Split a template into parts. Every triangle is in exactly one part.
@@ -79,19 +79,19 @@ int choose_level(const std::vector<float>& errors, float stretch, const CameraSt
 
 /// What sharing achieved in one update (the accel's last frame).
 struct SharingStats {
-    int64_t references = 0;          ///< (instance, part) pairs drawn
-    int64_t distinct = 0;            ///< distinct bottom-level scenes they use
-    int64_t built = 0;               ///< scenes built in this update: for this frame, and with motion vectors
-                                     ///< the next one's (or, blurred, its positions), needed for them
-    int64_t triangles_drawn = 0;     ///< triangles of all references (= the flat scene's)
-    int64_t triangles_stored = 0;    ///< triangles of the distinct scenes
-    int64_t triangles_unique = 0;    ///< triangles of scenes only one reference uses
-    int64_t triangles_seam = 0;      ///< triangles drawn from seam parts
-    int64_t triangles_blend = 0;     ///< triangles drawn from transition blends (more frames than playback)
-    int64_t cache_bytes = 0;         ///< estimated bytes held by the cache after the update
-    int64_t evicted = 0;             ///< entries evicted in this update
-    int64_t coarse = 0;              ///< instances drawn at a coarser level of detail
-    int64_t triangles_full = 0;      ///< triangles drawn had every instance been at full detail
+    int64_t references = 0;        ///< (instance, part) pairs drawn
+    int64_t distinct = 0;          ///< distinct bottom-level scenes they use
+    int64_t built = 0;             ///< scenes built in this update: for this frame, and with motion vectors
+                                   ///< the next one's (or, blurred, its positions), needed for them
+    int64_t triangles_drawn = 0;   ///< triangles of all references (= the flat scene's)
+    int64_t triangles_stored = 0;  ///< triangles of the distinct scenes
+    int64_t triangles_unique = 0;  ///< triangles of scenes only one reference uses
+    int64_t triangles_seam = 0;    ///< triangles drawn from seam parts
+    int64_t triangles_blend = 0;   ///< triangles drawn from transition blends (more frames than playback)
+    int64_t cache_bytes = 0;       ///< estimated bytes held by the cache after the update
+    int64_t evicted = 0;           ///< entries evicted in this update
+    int64_t coarse = 0;            ///< instances drawn at a coarser level of detail
+    int64_t triangles_full = 0;    ///< triangles drawn had every instance been at full detail
 };
 
 /// The shared-geometry half of a SceneAccel: owns the bottom-level scenes and
@@ -103,8 +103,8 @@ public:
     /// AccelObject each to `objects`. `mesh_of_object` gets the mesh index per object.
     /// Only meshes whose template has at most max_seam_fraction of its
     /// triangles in seam parts are instanced (shares() tells which).
-    SharedGeometry(Device& device, const RenderScene& scene, RTCSceneTy* top, bool blurred,
-                   bool motion_vectors, int64_t cache_bytes, double max_seam_fraction, const LodChoice& lod,
+    SharedGeometry(Device& device, const RenderScene& scene, RTCSceneTy* top, bool blurred, bool motion_vectors,
+                   int64_t cache_bytes, double max_seam_fraction, const LodChoice& lod,
                    std::vector<AccelObject>& objects, std::vector<int>& mesh_of_object);
     /// Whether a template is shared under a seam limit (splits it: cache the answer).
     static bool worth_sharing(const std::vector<TemplatePart>& parts, double max_seam_fraction);
@@ -142,11 +142,11 @@ private:
     LodChoice m_lod;
     int64_t m_budget;
     std::vector<std::unique_ptr<TemplateInfo>> m_templates;
-    std::vector<int> m_meshes;              ///< instanced mesh indices
-    std::vector<int> m_mesh_template;       ///< per instanced mesh: index into m_templates
-    std::vector<Ref> m_refs;                ///< per (instanced mesh, part slot), object order
-    std::vector<uint8_t> m_enabled;         ///< per ref: its instance geometry is enabled
-    std::vector<RTCGeometryTy*> m_instances;  ///< per ref
+    std::vector<int> m_meshes;                                 ///< instanced mesh indices
+    std::vector<int> m_mesh_template;                          ///< per instanced mesh: index into m_templates
+    std::vector<Ref> m_refs;                                   ///< per (instanced mesh, part slot), object order
+    std::vector<uint8_t> m_enabled;                            ///< per ref: its instance geometry is enabled
+    std::vector<RTCGeometryTy*> m_instances;                   ///< per ref
     std::vector<std::array<float, 12>> m_xform, m_xform_next;  ///< per ref
     std::unordered_map<std::string, std::unique_ptr<Entry>> m_cache;
     size_t m_first_object = 0;  ///< object (and top-level geomID) of the first ref

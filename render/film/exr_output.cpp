@@ -49,8 +49,7 @@ std::vector<Channel> channels_of(const FrameImage& img, const ExrOptions& o) {
         const char* xyz[3] = {"X", "Y", "Z"};
         const char* rgb[3] = {"R", "G", "B"};
         for (int c = 0; c < 3; ++c) ch.push_back({std::string("N.") + xyz[c], &img.normal, 3, c, false});
-        for (int c = 0; c < 3; ++c)
-            ch.push_back({std::string("albedo.") + rgb[c], &img.albedo, 3, c, false});
+        for (int c = 0; c < 3; ++c) ch.push_back({std::string("albedo.") + rgb[c], &img.albedo, 3, c, false});
         for (int c = 0; c < 3; ++c) ch.push_back({std::string("P.") + xyz[c], &img.position, 3, c, false});
         // img.motion holds (prev - now, next - now) in image axes (y down); the
         // compositors want y up. Blender's Vector pass: X,Y = now - previous,
@@ -66,13 +65,13 @@ std::vector<Channel> channels_of(const FrameImage& img, const ExrOptions& o) {
             ch.push_back({"backward.v", &img.motion, 4, 1, false, -1});
         }
     }
-    if (img.shadow.size() == img.pixels()) ch.push_back({"shadow.A", &img.shadow, 1, 0, false});  // a matte: Blender and Nuke read layer "shadow"
+    if (img.shadow.size() == img.pixels())
+        ch.push_back({"shadow.A", &img.shadow, 1, 0, false});  // a matte: Blender and Nuke read layer "shadow"
     if (o.cryptomatte && img.crypto_ranks > 0) {
         const int stride = img.crypto_ranks * 2;
         const char* rgba_l[4] = {"r", "g", "b", "a"};
-        for (const auto& [layer, data] :
-             {std::pair{CRYPTO_INSTANCE_LAYER, &img.crypto_instance},
-              std::pair{CRYPTO_TEMPLATE_LAYER, &img.crypto_template}}) {
+        for (const auto& [layer, data] : {std::pair{CRYPTO_INSTANCE_LAYER, &img.crypto_instance},
+                                          std::pair{CRYPTO_TEMPLATE_LAYER, &img.crypto_template}}) {
             for (int l = 0; l < img.crypto_ranks / 2; ++l) {
                 char idx[16];
                 std::snprintf(idx, sizeof idx, "%02d", l);
@@ -119,8 +118,8 @@ void write_frame_exr(const std::filesystem::path& path, const FrameImage& img, c
     for (const auto& c : ch) header.channels().insert(c.name, Imf::Channel(c.half ? Imf::HALF : Imf::FLOAT));
     auto m44 = [](const Mat4& m) {
         const std::array<float, 16> r = exr_matrix(m);
-        return Imath::M44f(r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8], r[9], r[10], r[11], r[12],
-                           r[13], r[14], r[15]);
+        return Imath::M44f(r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8], r[9], r[10], r[11], r[12], r[13],
+                           r[14], r[15]);
     };
     Imf::addWorldToCamera(header, m44(img.world_to_camera));
     Imf::addWorldToNDC(header, m44(img.world_to_ndc));
@@ -168,8 +167,9 @@ void write_frame_exr(const std::filesystem::path& path, const FrameImage& img, c
             fb.insert(c.name, Imf::Slice(Imf::HALF, reinterpret_cast<char*>(halves.back().data()), sizeof(Imath::half),
                                          sizeof(Imath::half) * img.width));
         } else {
-            fb.insert(c.name, Imf::Slice(Imf::FLOAT, const_cast<char*>(reinterpret_cast<const char*>(base)),
-                                         size_t(c.stride) * sizeof(float), size_t(c.stride) * img.width * sizeof(float)));
+            fb.insert(c.name,
+                      Imf::Slice(Imf::FLOAT, const_cast<char*>(reinterpret_cast<const char*>(base)),
+                                 size_t(c.stride) * sizeof(float), size_t(c.stride) * img.width * sizeof(float)));
         }
     }
     // Encoded in memory, so the checksum of the finished bytes can go into the
@@ -220,7 +220,8 @@ void write_preview_png(const std::filesystem::path& path, const FrameImage& img)
         for (size_t i = 0; i < img.pixels(); ++i) {
             const float a = std::clamp(img.rgba[i * 4 + 3], 0.0f, 1.0f);
             for (int c = 0; c < 3; ++c)
-                px[i * 4 + c] = a > 0 ? static_cast<uint8_t>(std::lround(linear_to_srgb(img.rgba[i * 4 + c] / a) * 255.0f)) : 0;
+                px[i * 4 + c] =
+                    a > 0 ? static_cast<uint8_t>(std::lround(linear_to_srgb(img.rgba[i * 4 + c] / a) * 255.0f)) : 0;
             px[i * 4 + 3] = static_cast<uint8_t>(std::lround(a * 255.0f));
         }
         write_png_rgba_file(path, img.width, img.height, px);
@@ -257,8 +258,8 @@ std::vector<float> resize_rgb(const std::vector<float>& src, int sw, int sh, int
 
 }  // namespace
 
-void write_contact_sheet(const std::filesystem::path& path,
-                         const std::vector<std::filesystem::path>& images, int columns, int thumb_width) {
+void write_contact_sheet(const std::filesystem::path& path, const std::vector<std::filesystem::path>& images,
+                         int columns, int thumb_width) {
     FileLoc loc{path.string()};
     if (images.empty()) fail(Exit::usage, loc, "contact sheet: no images");
     if (columns < 1 || thumb_width < 8) fail(Exit::usage, loc, "contact sheet: bad layout");

@@ -18,7 +18,7 @@ struct ExrOptions {
     /// Cryptomatte keep exact values because DWA only compresses those names lossily).
     std::string compression = "zip";
     int dwa_level = 45;
-    bool data_passes = true;   ///< Z, N, albedo, P, motion
+    bool data_passes = true;  ///< Z, N, albedo, P, motion
     bool cryptomatte = true;
     int frame_offset = 0;  ///< the scene's start_frame: header frame = image frame + this
     double fps = 24;       ///< framesPerSecond (as a rational: 24000/1001 for 23.976)
@@ -41,8 +41,7 @@ constexpr const char* CRYPTO_TEMPLATE_LAYER = "CryptoTemplate";
 /// all in pixels with y up.
 /// Written atomically and durably (fsync before the rename). Throws synth::Error
 /// Exit::cant_create / Exit::io naming `path` on failure (no file left behind).
-void write_frame_exr(const std::filesystem::path& path, const FrameImage& img,
-                     const ExrOptions& options = {});
+void write_frame_exr(const std::filesystem::path& path, const FrameImage& img, const ExrOptions& options = {});
 
 /// Cryptomatte manifest JSON {"name": "hex id", ...} for names.
 std::string cryptomatte_manifest(const std::vector<std::string>& names);
@@ -53,9 +52,8 @@ void write_preview_png(const std::filesystem::path& path, const FrameImage& img)
 
 /// Grid of previews (PNG, JPEG or EXR files) scaled to `thumb_width`
 /// pixels wide, `columns` per row, into one PNG. Missing inputs are errors.
-void write_contact_sheet(const std::filesystem::path& path,
-                         const std::vector<std::filesystem::path>& images, int columns = 4,
-                         int thumb_width = 320);
+void write_contact_sheet(const std::filesystem::path& path, const std::vector<std::filesystem::path>& images,
+                         int columns = 4, int thumb_width = 320);
 
 /// framesPerSecond as a rational: whole rates exactly, NTSC rates (23.976,
 /// 29.97, 59.94) as N*1000/1001, others to 1/1000.

@@ -52,11 +52,30 @@ struct HeaderReader {
 // declares: a declared size that differs puts its reading out of step.
 int fixed_size(std::string_view type) {
     static constexpr std::pair<std::string_view, int> SIZES[] = {
-        {"box2i", 16},   {"box2f", 16},    {"chromaticities", 32}, {"compression", 1}, {"deepImageState", 1},
-        {"double", 8},   {"envmap", 1},    {"float", 4},           {"int", 4},         {"keycode", 28},
-        {"lineOrder", 1}, {"m33f", 36},    {"m33d", 72},           {"m44f", 64},       {"m44d", 128},
-        {"rational", 8}, {"tiledesc", 9},  {"timecode", 8},        {"v2i", 8},         {"v2f", 8},
-        {"v2d", 16},     {"v3i", 12},      {"v3f", 12},            {"v3d", 24},
+        {"box2i", 16},
+        {"box2f", 16},
+        {"chromaticities", 32},
+        {"compression", 1},
+        {"deepImageState", 1},
+        {"double", 8},
+        {"envmap", 1},
+        {"float", 4},
+        {"int", 4},
+        {"keycode", 28},
+        {"lineOrder", 1},
+        {"m33f", 36},
+        {"m33d", 72},
+        {"m44f", 64},
+        {"m44d", 128},
+        {"rational", 8},
+        {"tiledesc", 9},
+        {"timecode", 8},
+        {"v2i", 8},
+        {"v2f", 8},
+        {"v2d", 16},
+        {"v3i", 12},
+        {"v3f", 12},
+        {"v3d", 24},
     };
     for (const auto& [t, n] : SIZES)
         if (t == type) return n;
@@ -89,7 +108,8 @@ std::string exr_header_problem(const std::filesystem::path& path, int64_t max_pi
             return what + " claims " + std::to_string(size) + " bytes, more than the file holds";
         const uint64_t end = r.pos + uint64_t(size);
         if (const int fixed = fixed_size(type); fixed >= 0) {
-            if (size != fixed) return what + " has " + std::to_string(size) + " bytes, its type has " + std::to_string(fixed);
+            if (size != fixed)
+                return what + " has " + std::to_string(size) + " bytes, its type has " + std::to_string(fixed);
             if (type == "box2i" && attr == "dataWindow") {
                 int32_t b[4];
                 for (int32_t& v : b)
@@ -108,9 +128,11 @@ std::string exr_header_problem(const std::filesystem::path& path, int64_t max_pi
             // OpenEXR reads channels up to an empty name, whatever the size says.
             std::string channel;
             for (;;) {
-                if (r.pos >= end || !r.name(channel)) return what + " does not end within its " + std::to_string(size) + " bytes";
+                if (r.pos >= end || !r.name(channel))
+                    return what + " does not end within its " + std::to_string(size) + " bytes";
                 if (channel.empty()) break;
-                if (end - r.pos < 16 || !r.skip(16)) return what + " does not end within its " + std::to_string(size) + " bytes";
+                if (end - r.pos < 16 || !r.skip(16))
+                    return what + " does not end within its " + std::to_string(size) + " bytes";
             }
             if (r.pos != end) return what + " ends before its " + std::to_string(size) + " bytes";
         } else if (type == "stringvector") {

@@ -51,8 +51,7 @@ void write_png_file(const std::filesystem::path& path, const Rgb8Image& image) {
     synth::write_file_atomic(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 
-void write_png_rgba_file(const std::filesystem::path& path, int width, int height,
-                         const std::vector<uint8_t>& rgba) {
+void write_png_rgba_file(const std::filesystem::path& path, int width, int height, const std::vector<uint8_t>& rgba) {
     if (width <= 0 || height <= 0 || rgba.size() != size_t(width) * height * 4)
         fail(Exit::internal, FileLoc{path.string()}, "PNG image is empty or inconsistent");
     png_image pi;
@@ -86,8 +85,8 @@ void check_png_chunks(const uint8_t* bytes, size_t size, const FileLoc& loc) {
     size_t at = 8;
     while (at < size) {
         if (size - at < 12) fail(Exit::data, loc, "cannot decode the PNG: truncated chunk at byte ", at);
-        const uint32_t length = uint32_t(bytes[at]) << 24 | uint32_t(bytes[at + 1]) << 16 |
-                                uint32_t(bytes[at + 2]) << 8 | bytes[at + 3];
+        const uint32_t length =
+            uint32_t(bytes[at]) << 24 | uint32_t(bytes[at + 1]) << 16 | uint32_t(bytes[at + 2]) << 8 | bytes[at + 3];
         const std::string type(reinterpret_cast<const char*>(bytes + at + 4), 4);
         if (length > size - at - 12)
             fail(Exit::data, loc, "cannot decode the PNG: chunk ", type, " at byte ", at, " claims ", length,
@@ -184,8 +183,7 @@ RgbfImage read_exr_rgb(const std::filesystem::path& path, int64_t max_pixels) {
     std::error_code ec;
     if (!std::filesystem::is_regular_file(path, ec)) fail(Exit::no_input, loc, "image not found");
     bool tiled = false, deep = false, multipart = false;
-    if (!Imf::isOpenExrFile(path.c_str(), tiled, deep, multipart))
-        fail(Exit::data, loc, "not an OpenEXR file");
+    if (!Imf::isOpenExrFile(path.c_str(), tiled, deep, multipart)) fail(Exit::data, loc, "not an OpenEXR file");
     // Never read deep EXRs (CVE-2023-5841 in Debian's OpenEXR 3.1.5).
     if (deep) fail(Exit::data, loc, "deep EXR images are not accepted");
     if (multipart) fail(Exit::data, loc, "multi-part EXR images are not accepted");
@@ -208,8 +206,8 @@ RgbfImage read_exr_rgb(const std::filesystem::path& path, int64_t max_pixels) {
                                uintptr_t((int64_t(dw.min.x) + int64_t(dw.min.y) * w) * int64_t(3 * sizeof(float)));
         const char* names[3] = {"R", "G", "B"};
         for (int c = 0; c < 3; ++c)
-            fb.insert(grey ? "Y" : names[c], Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(base + c * sizeof(float)), 3 * sizeof(float),
-                                                        size_t(w) * 3 * sizeof(float), 1, 1, 0.0));
+            fb.insert(grey ? "Y" : names[c], Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(base + c * sizeof(float)),
+                                                        3 * sizeof(float), size_t(w) * 3 * sizeof(float), 1, 1, 0.0));
         in.setFrameBuffer(fb);
         in.readPixels(dw.min.y, dw.max.y);
         return img;
@@ -261,8 +259,7 @@ void seal_exr_checksum(std::string& bytes) {
     bytes.replace(at + prefix.size(), digest.size(), digest);
 }
 
-std::string exr_frame_problem(const std::filesystem::path& path, int width, int height,
-                              const std::string& identity) {
+std::string exr_frame_problem(const std::filesystem::path& path, int width, int height, const std::string& identity) {
     std::error_code ec;
     if (!std::filesystem::is_regular_file(path, ec)) return "missing";
     const uint64_t size = std::filesystem::file_size(path, ec);

@@ -30,14 +30,12 @@ void write_png_file(const std::filesystem::path& path, const Rgb8Image& image);
 
 /// An 8-bit RGBA PNG (straight alpha, 4 bytes per pixel, row 0 at the top),
 /// written atomically. Throws synth::Error (Exit::internal / cant_create / io).
-void write_png_rgba_file(const std::filesystem::path& path, int width, int height,
-                         const std::vector<uint8_t>& rgba);
+void write_png_rgba_file(const std::filesystem::path& path, int width, int height, const std::vector<uint8_t>& rgba);
 
 /// Decode PNG or JPEG bytes (type from the first bytes) to 8-bit RGB: grey
 /// is expanded, alpha dropped, 16-bit reduced. Images with a side over
 /// `max_side` are refused. Throws synth::Error (Exit::data) naming `what`.
-Rgb8Image decode_png_or_jpeg(const uint8_t* bytes, size_t size, const std::string& what,
-                             int max_side = 16384);
+Rgb8Image decode_png_or_jpeg(const uint8_t* bytes, size_t size, const std::string& what, int max_side = 16384);
 /// "png", "jpeg" or "" from the first bytes.
 const char* sniff_image_type(const uint8_t* bytes, size_t size);
 

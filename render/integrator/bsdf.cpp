@@ -59,7 +59,8 @@ Color bsdf_eval(const Material& m, Color albedo, Vec3 wo, Vec3 wi, float& pdf) {
             pdf = w * c;
             return albedo * (w * c);
         }
-        case MaterialType::glossy: return glossy_eval(m, albedo, wo, wi, pdf);
+        case MaterialType::glossy:
+            return glossy_eval(m, albedo, wo, wi, pdf);
     }
     pdf = 0;
     return {};

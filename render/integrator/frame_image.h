@@ -12,7 +12,7 @@ namespace render {
 
 struct FrameImage {
     int width = 0, height = 0;
-    int frame = 0;         ///< 0-based scene frame (file and header numbers add start_frame)
+    int frame = 0;  ///< 0-based scene frame (file and header numbers add start_frame)
     int spp = 0;
     uint64_t seed = 0;
     std::string scene_name;
@@ -41,9 +41,9 @@ struct FrameImage {
 
     Mat4 world_to_camera, world_to_ndc;  ///< at the frame time (column-vector convention)
 
-    double render_seconds = 0;  ///< tracing time
-    double build_seconds = 0;   ///< mesh evaluation + BVH
-    uint64_t rays = 0;          ///< camera, bounce and shadow rays traced
+    double render_seconds = 0;     ///< tracing time
+    double build_seconds = 0;      ///< mesh evaluation + BVH
+    uint64_t rays = 0;             ///< camera, bounce and shadow rays traced
     uint64_t dropped_samples = 0;  ///< non-finite path results discarded
 
     size_t pixels() const { return size_t(width) * height; }

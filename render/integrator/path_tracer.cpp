@@ -31,8 +31,7 @@ void RenderSettings::validate() const {
     if (width < 1 || height < 1 || width > 32768 || height > 32768)
         fail(Exit::usage, loc, "image size ", width, "x", height, " is out of range");
     if (spp < 1 || spp > (1 << 20)) fail(Exit::usage, loc, "spp must be in [1, 2^20]");
-    if (max_path_length < 1 || max_path_length > 1024)
-        fail(Exit::usage, loc, "max path length must be in [1, 1024]");
+    if (max_path_length < 1 || max_path_length > 1024) fail(Exit::usage, loc, "max path length must be in [1, 1024]");
     if (crypto_ranks < 0 || crypto_ranks > 16 || crypto_ranks % 2)
         fail(Exit::usage, loc, "cryptomatte ranks must be even, 0..16");
     if (tile_size < 1) fail(Exit::usage, loc, "tile size must be positive");
@@ -88,8 +87,7 @@ struct CryptoAccum {
         // Sort by coverage, ties by id, so output is independent of sample order.
         for (int i = 1; i < n; ++i)
             for (int j = i; j > 0; --j) {
-                bool swap = weight[j] > weight[j - 1] ||
-                            (weight[j] == weight[j - 1] && id[j] < id[j - 1]);
+                bool swap = weight[j] > weight[j - 1] || (weight[j] == weight[j - 1] && id[j] < id[j - 1]);
                 if (!swap) break;
                 std::swap(weight[j], weight[j - 1]);
                 std::swap(id[j], id[j - 1]);
@@ -111,8 +109,7 @@ inline Vec3 bary(const float* v, const std::array<int32_t, 3>& t, float u, float
     const float* b = v + size_t(t[1]) * 3;
     const float* c = v + size_t(t[2]) * 3;
     float s = 1 - u - w;
-    return {s * a[0] + u * b[0] + w * c[0], s * a[1] + u * b[1] + w * c[1],
-            s * a[2] + u * b[2] + w * c[2]};
+    return {s * a[0] + u * b[0] + w * c[0], s * a[1] + u * b[1] + w * c[1], s * a[2] + u * b[2] + w * c[2]};
 }
 
 // Shared geometry's local buffers to world space (3 by 4 row-major; no-op when null).
@@ -164,15 +161,17 @@ struct FrameRenderer::Impl {
           settings(rs),
           accel(device, s,
                 AccelOptions{rs.preview, rs.motion_blur, rs.motion_vectors, rs.refit_final_triangles,
-                             int64_t(rs.width) * rs.height * rs.spp, rs.sweep_samples_per_triangle,
-                             rs.instancing, rs.geometry_cache_mb * (int64_t(1) << 20), rs.max_seam_fraction,
+                             int64_t(rs.width) * rs.height * rs.spp, rs.sweep_samples_per_triangle, rs.instancing,
+                             rs.geometry_cache_mb * (int64_t(1) << 20), rs.max_seam_fraction,
                              LodChoice{rs.lod, rs.lod_max_pixels, rs.width, rs.height}}),
           sun(s.sun),
           env(Environment::build(s.environment, s.sun)) {
         float sun_power = sun.enabled() ? luminance(sun.irradiance()) : 0.0f;
         float env_power = env.black() ? 0.0f : PI * env.mean_luminance();
-        if (sun.enabled() && env_power <= 0) p_sun = 1;
-        else if (sun.enabled()) p_sun = std::clamp(sun_power / (sun_power + env_power), 0.05f, 0.95f);
+        if (sun.enabled() && env_power <= 0)
+            p_sun = 1;
+        else if (sun.enabled())
+            p_sun = std::clamp(sun_power / (sun_power + env_power), 0.05f, 0.95f);
         has_lights = sun.enabled() || !env.black();
         // Cryptomatte names per geometry: the instance/template, else the mesh name.
         std::unordered_set<std::string> seen_instances, seen_templates;
@@ -200,9 +199,9 @@ struct FrameRenderer::Impl {
     struct FrameContext {
         int frame;
         bool blurred;
-        bool camera_moves;     ///< within the shutter (per-sample camera)
-        bool camera_static;    ///< one key: no camera motion at all
-        bool lens;             ///< some key has an aperture: draw lens samples
+        bool camera_moves;   ///< within the shutter (per-sample camera)
+        bool camera_static;  ///< one key: no camera motion at all
+        bool lens;           ///< some key has an aperture: draw lens samples
         CameraState cam_open, cam_prev, cam_next;
         double t_open, t_close;
     };
@@ -247,8 +246,8 @@ struct FrameRenderer::Impl {
         if (mat.texture >= 0 && obj.corner_uvs) {
             const float* c = obj.corner_uvs + size_t(rh.hit.primID) * 6;
             const float w = 1 - rh.hit.u - rh.hit.v;
-            base = scene.textures[size_t(mat.texture)].lookup(
-                w * c[0] + rh.hit.u * c[2] + rh.hit.v * c[4], w * c[1] + rh.hit.u * c[3] + rh.hit.v * c[5]);
+            base = scene.textures[size_t(mat.texture)].lookup(w * c[0] + rh.hit.u * c[2] + rh.hit.v * c[4],
+                                                              w * c[1] + rh.hit.u * c[3] + rh.hit.v * c[5]);
         }
         return base * scene.template_tint(obj.template_id);
     }
@@ -289,10 +288,8 @@ struct FrameRenderer::Impl {
         const int W = settings.width, H = settings.height;
         if (camera_project(fc.cam_open, W, H, p0, x0, y0)) {
             // A neighbour behind its camera has no screen position: no vector there.
-            if (camera_project(fc.cam_prev, W, H, pp, xp, yp))
-                first.motion[0] = xp - x0, first.motion[1] = yp - y0;
-            if (camera_project(fc.cam_next, W, H, pn, xn, yn))
-                first.motion[2] = xn - x0, first.motion[3] = yn - y0;
+            if (camera_project(fc.cam_prev, W, H, pp, xp, yp)) first.motion[0] = xp - x0, first.motion[1] = yp - y0;
+            if (camera_project(fc.cam_next, W, H, pn, xn, yn)) first.motion[2] = xn - x0, first.motion[3] = yn - y0;
         }
     }
 
@@ -353,8 +350,8 @@ struct FrameRenderer::Impl {
 
     /// Continues a path whose camera ray (o, d) was already intersected: `rh`
     /// holds that first hit; bounces are traced one ray at a time.
-    Color trace(const FrameContext& fc, Vec3 o, Vec3 d, float time, PixelSampler& sampler,
-                FirstHit& first, uint64_t& rays, RTCRayHit& rh) const {
+    Color trace(const FrameContext& fc, Vec3 o, Vec3 d, float time, PixelSampler& sampler, FirstHit& first,
+                uint64_t& rays, RTCRayHit& rh) const {
         RTCScene rtc = accel.handle();
         RTCIntersectContext ctx;
         rtcInitIntersectContext(&ctx);
@@ -485,8 +482,7 @@ struct FrameRenderer::Impl {
                 const int x0 = int(tile % tiles_x) * ts, y0 = int(tile / tiles_x) * ts;
                 const int x1 = std::min(W, x0 + ts), y1 = std::min(H, y0 + ts);
                 for (int by = y0; by < y1; by += BLOCK)
-                    for (int bx = x0; bx < x1; bx += BLOCK)
-                        render_block(fc, img, bx, by, rays, drop, bad);
+                    for (int bx = x0; bx < x1; bx += BLOCK) render_block(fc, img, bx, by, rays, drop, bad);
             }
             total_rays += rays;
             dropped += drop;
@@ -500,23 +496,20 @@ struct FrameRenderer::Impl {
             fail(Exit::data, FileLoc{scene.name}, "frame ", frame, ": the camera makes ", bad_camera.load(),
                  " non-finite or out-of-range rays (check its position, look_at, up, fov, aperture and "
                  "focus distance)");
-        if (img.dropped_samples)
-            synth::warn("frame ", frame, ": ", img.dropped_samples, " non-finite samples dropped");
+        if (img.dropped_samples) synth::warn("frame ", frame, ": ", img.dropped_samples, " non-finite samples dropped");
         if (synth::log_level() >= synth::LogLevel::debug) {
             std::string shared;
             if (const SharingStats* st = accel.sharing())
-                shared = synth::str_cat("shared geometry: ", st->references, " instance parts on ", st->distinct,
-                                        " scenes (", st->built, " built), ", st->triangles_drawn, " triangles drawn, ",
-                                        st->triangles_stored, " stored, ", st->triangles_unique, " unique, ",
-                                        st->triangles_seam, " in seams, ", st->triangles_blend,
-                                        " in blends; cache ", st->cache_bytes >> 20, " MB, ",
-                                        st->evicted, " evicted; ",
-                                        settings.lod ? synth::str_cat("lod: ", st->coarse, " instances coarser, ",
-                                                                      st->triangles_drawn, " of ", st->triangles_full,
-                                                                      " full-detail triangles; ")
-                                                     : std::string());
-            synth::log_debug(synth::str_cat("frame ", frame, ": ", shared, "update ", img.build_seconds,
-                                            " s, render ", img.render_seconds, " s, update CPU ", update_cpu, " s"));
+                shared = synth::str_cat(
+                    "shared geometry: ", st->references, " instance parts on ", st->distinct, " scenes (", st->built,
+                    " built), ", st->triangles_drawn, " triangles drawn, ", st->triangles_stored, " stored, ",
+                    st->triangles_unique, " unique, ", st->triangles_seam, " in seams, ", st->triangles_blend,
+                    " in blends; cache ", st->cache_bytes >> 20, " MB, ", st->evicted, " evicted; ",
+                    settings.lod ? synth::str_cat("lod: ", st->coarse, " instances coarser, ", st->triangles_drawn,
+                                                  " of ", st->triangles_full, " full-detail triangles; ")
+                                 : std::string());
+            synth::log_debug(synth::str_cat("frame ", frame, ": ", shared, "update ", img.build_seconds, " s, render ",
+                                            img.render_seconds, " s, update CPU ", update_cpu, " s"));
         }
         return img;
     }
@@ -573,8 +566,7 @@ struct FrameRenderer::Impl {
         // Ratio of sums over the ground's samples (less noisy than a mean of
         // ratios), weighted by how much of the pixel the ground covers.
         if (!img.shadow.empty() && a.catcher_hits && a.unshadowed > 0)
-            img.shadow[i] = float(a.catcher_hits * inv_spp *
-                                  std::clamp(1.0 - a.received / a.unshadowed, 0.0, 1.0));
+            img.shadow[i] = float(a.catcher_hits * inv_spp * std::clamp(1.0 - a.received / a.unshadowed, 0.0, 1.0));
         if (a.hits) {
             const float ih = 1.0f / a.hits;
             img.depth[i] = a.zmin;
@@ -591,8 +583,8 @@ struct FrameRenderer::Impl {
         }
     }
 
-    void render_block(const FrameContext& fc, FrameImage& img, int bx, int by, uint64_t& rays,
-                      uint64_t& drop, uint64_t& bad_camera) const {
+    void render_block(const FrameContext& fc, FrameImage& img, int bx, int by, uint64_t& rays, uint64_t& drop,
+                      uint64_t& bad_camera) const {
         const RenderSettings& rs = settings;
         PixelSampler samplers[LANES];
         PixelAccum acc[LANES];
@@ -630,13 +622,11 @@ struct FrameRenderer::Impl {
                 const auto uf = sampler.get_2d();
                 const auto ul = fc.lens ? sampler.get_2d() : std::array<float, 2>{0.5f, 0.5f};
                 const float ut = fc.blurred ? clamp_ray_time(sampler.get_1d()) : 0.0f;
-                const CameraState cam =
-                    fc.camera_moves
-                        ? evaluate_camera(scene.camera, fc.t_open + (fc.t_close - fc.t_open) * ut)
-                        : fc.cam_open;
+                const CameraState cam = fc.camera_moves
+                                            ? evaluate_camera(scene.camera, fc.t_open + (fc.t_close - fc.t_open) * ut)
+                                            : fc.cam_open;
                 const int px = bx + lane % BLOCK, py = by + lane / BLOCK;
-                camera_ray(cam, rs.width, rs.height, px + uf[0], py + uf[1], ul[0], ul[1], org[lane],
-                           dir[lane]);
+                camera_ray(cam, rs.width, rs.height, px + uf[0], py + uf[1], ul[0], ul[1], org[lane], dir[lane]);
                 times[lane] = ut;
                 if (!ray_is_valid(org[lane], dir[lane], 0, INFINITY, ut)) {
                     set_lane_inactive(packet, lane);

@@ -20,15 +20,14 @@ constexpr float RAY_COORD_LIMIT = 1.8e18f;
 
 inline bool ray_vector_ok(Vec3 v) {
     // Written so that NaN fails.
-    return std::abs(v.x) <= RAY_COORD_LIMIT && std::abs(v.y) <= RAY_COORD_LIMIT &&
-           std::abs(v.z) <= RAY_COORD_LIMIT;
+    return std::abs(v.x) <= RAY_COORD_LIMIT && std::abs(v.y) <= RAY_COORD_LIMIT && std::abs(v.z) <= RAY_COORD_LIMIT;
 }
 
 /// Finite, bounded origin and a non-zero bounded direction, 0 <= tnear <= tfar
 /// and time in [0, 1].
 inline bool ray_is_valid(Vec3 org, Vec3 dir, float tnear, float tfar, float time) {
-    return ray_vector_ok(org) && ray_vector_ok(dir) && dot(dir, dir) > 0 && tnear >= 0 && tnear <= tfar &&
-           time >= 0 && time <= 1;
+    return ray_vector_ok(org) && ray_vector_ok(dir) && dot(dir, dir) > 0 && tnear >= 0 && tnear <= tfar && time >= 0 &&
+           time <= 1;
 }
 
 /// A shutter time in [0, 1] (NaN reads 0), as motion-blur BVHs require.

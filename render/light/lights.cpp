@@ -57,20 +57,19 @@ struct Perez {
     float A, B, C, D, E;
     float f(float cos_theta, float gamma) const {
         float cg = std::cos(gamma);
-        return (1 + A * std::exp(B / std::max(cos_theta, 0.01f))) *
-               (1 + C * std::exp(D * gamma) + E * cg * cg);
+        return (1 + A * std::exp(B / std::max(cos_theta, 0.01f))) * (1 + C * std::exp(D * gamma) + E * cg * cg);
     }
 };
 }  // namespace
 
 Color preetham_sky(Vec3 dir, Vec3 sun, float T) {
     // Coefficients from Preetham, Shirley, Smits 1999 (appendix A.2).
-    Perez pY{0.1787f * T - 1.4630f, -0.3554f * T + 0.4275f, -0.0227f * T + 5.3251f,
-             0.1206f * T - 2.5771f, -0.0670f * T + 0.3703f};
-    Perez px{-0.0193f * T - 0.2592f, -0.0665f * T + 0.0008f, -0.0004f * T + 0.2125f,
-             -0.0641f * T - 0.8989f, -0.0033f * T + 0.0452f};
-    Perez py{-0.0167f * T - 0.2608f, -0.0950f * T + 0.0092f, -0.0079f * T + 0.2102f,
-             -0.0441f * T - 1.6537f, -0.0109f * T + 0.0529f};
+    Perez pY{0.1787f * T - 1.4630f, -0.3554f * T + 0.4275f, -0.0227f * T + 5.3251f, 0.1206f * T - 2.5771f,
+             -0.0670f * T + 0.3703f};
+    Perez px{-0.0193f * T - 0.2592f, -0.0665f * T + 0.0008f, -0.0004f * T + 0.2125f, -0.0641f * T - 0.8989f,
+             -0.0033f * T + 0.0452f};
+    Perez py{-0.0167f * T - 0.2608f, -0.0950f * T + 0.0092f, -0.0079f * T + 0.2102f, -0.0441f * T - 1.6537f,
+             -0.0109f * T + 0.0529f};
     // The model is only defined with the sun above the horizon.
     float ts = std::acos(std::clamp(sun.y, 0.02f, 1.0f));
     float ts2 = ts * ts, ts3 = ts2 * ts;
@@ -109,7 +108,8 @@ Environment Environment::build(const EnvironmentDesc& desc, const SunDesc& sun_d
     env.m_kind = desc.kind;
     env.m_rotation = desc.map_rotation_deg * PI / 180.0f;
     switch (desc.kind) {
-        case EnvironmentDesc::Kind::none: return env;
+        case EnvironmentDesc::Kind::none:
+            return env;
         case EnvironmentDesc::Kind::constant:
             env.m_constant = desc.constant;
             env.m_mean = luminance(desc.constant);
@@ -122,16 +122,14 @@ Environment Environment::build(const EnvironmentDesc& desc, const SunDesc& sun_d
             for (int j = 0; j < env.m_h; ++j)
                 for (int i = 0; i < env.m_w; ++i) {
                     Vec3 d = latlong_direction((i + 0.5f) / env.m_w, (j + 0.5f) / env.m_h);
-                    env.m_pixels[size_t(j) * env.m_w + i] =
-                        preetham_sky(d, sun, desc.turbidity) * desc.sky_scale;
+                    env.m_pixels[size_t(j) * env.m_w + i] = preetham_sky(d, sun, desc.turbidity) * desc.sky_scale;
                 }
             env.m_rotation = 0;
             break;
         }
         case EnvironmentDesc::Kind::map: {
             FileLoc loc{desc.map_path};
-            if (!std::filesystem::exists(desc.map_path))
-                fail(Exit::no_input, loc, "environment map not found");
+            if (!std::filesystem::exists(desc.map_path)) fail(Exit::no_input, loc, "environment map not found");
             // Only flat OpenEXR (deep and multi-part files are refused by the reader).
             RgbfImage img = read_exr_rgb(desc.map_path, desc.max_map_pixels);
             env.m_w = img.width, env.m_h = img.height;
@@ -189,9 +187,12 @@ inline int find_interval(const float* cdf, int n, float u) {
 
 Color Environment::eval(Vec3 dir) const {
     switch (m_kind) {
-        case EnvironmentDesc::Kind::none: return {};
-        case EnvironmentDesc::Kind::constant: return m_constant;
-        default: break;
+        case EnvironmentDesc::Kind::none:
+            return {};
+        case EnvironmentDesc::Kind::constant:
+            return m_constant;
+        default:
+            break;
     }
     float u, v;
     latlong_uv(rotate_y(dir, -m_rotation), u, v);
@@ -202,9 +203,12 @@ Color Environment::eval(Vec3 dir) const {
 
 float Environment::pdf(Vec3 dir) const {
     switch (m_kind) {
-        case EnvironmentDesc::Kind::none: return 0;
-        case EnvironmentDesc::Kind::constant: return 1.0f / (4 * PI);
-        default: break;
+        case EnvironmentDesc::Kind::none:
+            return 0;
+        case EnvironmentDesc::Kind::constant:
+            return 1.0f / (4 * PI);
+        default:
+            break;
     }
     float u, v;
     latlong_uv(rotate_y(dir, -m_rotation), u, v);

@@ -14,20 +14,20 @@ namespace render {
 
 struct SunDesc {
     bool enabled = false;
-    Vec3 direction{0, 1, 0};        ///< towards the sun (normalized on use)
+    Vec3 direction{0, 1, 0};  ///< towards the sun (normalized on use)
     float angular_diameter_deg = 0.53f;
-    Color irradiance{3, 3, 3};      ///< perpendicular irradiance of the whole disk
+    Color irradiance{3, 3, 3};  ///< perpendicular irradiance of the whole disk
 };
 
 struct EnvironmentDesc {
     enum class Kind { none, constant, sky, map };
     Kind kind = Kind::constant;
-    Color constant{0, 0, 0};        ///< radiance for Kind::constant
-    float turbidity = 3;            ///< Preetham sky, 2..10
-    float sky_scale = 0.05f;        ///< multiplies the sky's kcd/m^2 luminance
-    std::string map_path;           ///< lat-long EXR for Kind::map
+    Color constant{0, 0, 0};  ///< radiance for Kind::constant
+    float turbidity = 3;      ///< Preetham sky, 2..10
+    float sky_scale = 0.05f;  ///< multiplies the sky's kcd/m^2 luminance
+    std::string map_path;     ///< lat-long EXR for Kind::map
     float map_scale = 1;
-    float map_rotation_deg = 0;     ///< about +y
+    float map_rotation_deg = 0;        ///< about +y
     int max_map_pixels = 8192 * 4096;  ///< larger maps are refused
 };
 
@@ -73,10 +73,10 @@ private:
     EnvironmentDesc::Kind m_kind = EnvironmentDesc::Kind::none;
     Color m_constant;
     int m_w = 0, m_h = 0;
-    std::vector<Color> m_pixels;      ///< m_h rows by m_w
-    std::vector<float> m_row_cdf;     ///< m_h + 1
-    std::vector<float> m_col_cdf;     ///< m_h by (m_w + 1)
-    float m_rotation = 0;             ///< radians about +y
+    std::vector<Color> m_pixels;   ///< m_h rows by m_w
+    std::vector<float> m_row_cdf;  ///< m_h + 1
+    std::vector<float> m_col_cdf;  ///< m_h by (m_w + 1)
+    float m_rotation = 0;          ///< radians about +y
     float m_mean = 0;
     void build_tables();
 };

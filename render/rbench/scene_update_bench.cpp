@@ -160,9 +160,7 @@ int main(int argc, char** argv) {
         if (std::strcmp(argv[i], "--blur") == 0) blur_modes = true;
         if (std::strncmp(argv[i], "--mode=", 7) == 0) only = argv[i] + 7;
     }
-    auto arg = [&](int i, int def) {
-        return argc > a0 + i && argv[a0 + i][0] != '-' ? std::atoi(argv[a0 + i]) : def;
-    };
+    auto arg = [&](int i, int def) { return argc > a0 + i && argv[a0 + i][0] != '-' ? std::atoi(argv[a0 + i]) : def; };
     RenderScene scene;
     int frames = 5;
     if (bamboo) {
@@ -191,8 +189,7 @@ int main(int argc, char** argv) {
         }
     }
     std::printf("%s: %zu meshes, %.0f triangles, %d threads, best of %d frames\n",
-                bamboo ? "bamboo1 playback" : "flags", scene.meshes.size(), tris, synth::thread_count(),
-                frames);
+                bamboo ? "bamboo1 playback" : "flags", scene.meshes.size(), tris, synth::thread_count(), frames);
     std::printf("%-30s %10s %10s %10s %14s %12s\n", "mode", "eval_ms", "bvh_ms", "total_ms", "Mtris/s(bvh)",
                 "Mrays/s(1t)");
     struct Mode {
@@ -226,15 +223,15 @@ int main(int argc, char** argv) {
                 t = std::min(t, accel.last_eval_seconds() + accel.last_build_seconds());
             }
             char mode[64];
-            std::snprintf(mode, sizeof mode, "%s%s%s", md.name, accel.refits() ? " (refit)" : "",
-                          blur ? " +blur" : "");
+            std::snprintf(mode, sizeof mode, "%s%s%s", md.name, accel.refits() ? " (refit)" : "", blur ? " +blur" : "");
             if (const SharingStats* st = accel.sharing())
-                std::printf("  [%s: %lld instance parts on %lld scenes, %lld built in the last frame, %.2f M of "
-                            "%.2f M triangles stored, cache %lld MB]\n",
-                            mode, (long long)st->references, (long long)st->distinct, (long long)st->built,
-                            st->triangles_stored * 1e-6, st->triangles_drawn * 1e-6, (long long)(st->cache_bytes >> 20));
-            std::printf("%-30s %10.1f %10.1f %10.1f %14.1f %12.2f\n", mode, e * 1e3, b * 1e3, t * 1e3,
-                        tris / b * 1e-6, trace_mrays(accel, lo, hi, 1 << 18));
+                std::printf(
+                    "  [%s: %lld instance parts on %lld scenes, %lld built in the last frame, %.2f M of "
+                    "%.2f M triangles stored, cache %lld MB]\n",
+                    mode, (long long)st->references, (long long)st->distinct, (long long)st->built,
+                    st->triangles_stored * 1e-6, st->triangles_drawn * 1e-6, (long long)(st->cache_bytes >> 20));
+            std::printf("%-30s %10.1f %10.1f %10.1f %14.1f %12.2f\n", mode, e * 1e3, b * 1e3, t * 1e3, tris / b * 1e-6,
+                        trace_mrays(accel, lo, hi, 1 << 18));
         }
     return 0;
 }

@@ -19,21 +19,21 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
-#include <filesystem>
 #include <ctime>
+#include <filesystem>
 #include <new>
 
+#include "bank/render_bank.h"
 #include "base/error.h"
 #include "base/file_util.h"
 #include "base/hash.h"
 #include "base/log.h"
 #include "base/parallel.h"
 #include "base/version.h"
+#include "batch/batch.h"
+#include "bridge/scene_bridge.h"
 #include "film/exr_output.h"
 #include "integrator/path_tracer.h"
-#include "batch/batch.h"
-#include "bank/render_bank.h"
-#include "bridge/scene_bridge.h"
 #include "pipeline/pipeline.h"
 #include "scene/scene_parser.h"
 #include "world/obj_scene.h"
@@ -52,10 +52,9 @@ double cpu_seconds() {
 Vec3 vec_of(const std::vector<float>& v, size_t at = 0) { return {v[at], v[at + 1], v[at + 2]}; }
 
 int run_obj(const std::string& obj_path, RenderSettings settings, const std::vector<float>& vp,
-            const std::vector<float>& vi, const std::vector<float>& vu, float fov,
-            const std::vector<float>& sun, const std::vector<float>& dirlight,
-            const std::vector<float>& ambient, const std::string& out, const std::string& compression,
-            int repeat, bool json) {
+            const std::vector<float>& vi, const std::vector<float>& vu, float fov, const std::vector<float>& sun,
+            const std::vector<float>& dirlight, const std::vector<float>& ambient, const std::string& out,
+            const std::string& compression, int repeat, bool json) {
     using Clock = std::chrono::steady_clock;
     const std::filesystem::path out_path(out);
     std::string ext = out_path.extension().string();
@@ -104,16 +103,17 @@ int run_obj(const std::string& obj_path, RenderSettings settings, const std::vec
     for (const auto& m : scene.meshes) tris += m.triangles.size();
     const double mrays = img.rays / best * 1e-6;
     if (json) {
-        std::printf("{\"triangles\": %zu, \"width\": %d, \"height\": %d, \"spp\": %d, \"threads\": %d, "
-                    "\"load_s\": %.4f, \"build_s\": %.4f, \"render_s\": %.4f, \"render_mean_s\": %.4f, "
-                    "\"render_cpu_s\": %.4f, \"rays\": %llu, \"mrays_per_s\": %.3f, \"mpaths_per_cpu_s\": %.3f}\n",
-                    tris, settings.width, settings.height, settings.spp, synth::thread_count(), load_s,
-                    img.build_seconds, best, total / repeat, best_cpu, static_cast<unsigned long long>(img.rays), mrays,
-                    double(img.pixels()) * settings.spp / best_cpu * 1e-6);
+        std::printf(
+            "{\"triangles\": %zu, \"width\": %d, \"height\": %d, \"spp\": %d, \"threads\": %d, "
+            "\"load_s\": %.4f, \"build_s\": %.4f, \"render_s\": %.4f, \"render_mean_s\": %.4f, "
+            "\"render_cpu_s\": %.4f, \"rays\": %llu, \"mrays_per_s\": %.3f, \"mpaths_per_cpu_s\": %.3f}\n",
+            tris, settings.width, settings.height, settings.spp, synth::thread_count(), load_s, img.build_seconds, best,
+            total / repeat, best_cpu, static_cast<unsigned long long>(img.rays), mrays,
+            double(img.pixels()) * settings.spp / best_cpu * 1e-6);
     } else {
-        synth::info(tris, " triangles, ", settings.width, "x", settings.height, " at ", settings.spp,
-                    " spp on ", synth::thread_count(), " threads: build ", img.build_seconds, " s, render ",
-                    best, " s, ", mrays, " Mrays/s");
+        synth::info(tris, " triangles, ", settings.width, "x", settings.height, " at ", settings.spp, " spp on ",
+                    synth::thread_count(), " threads: build ", img.build_seconds, " s, render ", best, " s, ", mrays,
+                    " Mrays/s");
     }
     return 0;
 }
@@ -137,16 +137,20 @@ int run_scene(const SceneArgs& a, RenderSettings settings) {
     po.render = {a.width, a.height, a.spp, 0};
     po.check_rays = false;  // checked below, for the frames this process renders
     if (!a.method.empty()) {
-        if (a.method == "layered") po.method = synth::SynthMethod::layered;
-        else if (a.method == "traditional") po.method = synth::SynthMethod::traditional;
-        else if (a.method == "naive") po.method = synth::SynthMethod::naive;
-        else synth::fail(Exit::usage, {}, "--method must be layered, traditional or naive");
+        if (a.method == "layered")
+            po.method = synth::SynthMethod::layered;
+        else if (a.method == "traditional")
+            po.method = synth::SynthMethod::traditional;
+        else if (a.method == "naive")
+            po.method = synth::SynthMethod::naive;
+        else
+            synth::fail(Exit::usage, {}, "--method must be layered, traditional or naive");
     }
     // The scene file alone (parsing reads no source) says where OUT is; the
     // render files there stand for the scene unless it or a source changed.
     synth::SceneDesc desc = synth::load_scene(a.scene);
     if (po.method) desc.method = *po.method;
-    const std::filesystem::path out_dir = !po.out_dir.empty()         ? po.out_dir
+    const std::filesystem::path out_dir = !po.out_dir.empty()              ? po.out_dir
                                           : desc.output_folder.has_value() ? *desc.output_folder
                                                                            : std::filesystem::path("out") / desc.name;
     std::string why;
@@ -162,7 +166,9 @@ int run_scene(const SceneArgs& a, RenderSettings settings) {
         }
         synth::write_render_files(*prepared, *plan);
         files = synth::fresh_render_files(a.scene, out_dir, desc.method, &why);
-        if (!files) synth::fail(Exit::internal, synth::FileLoc{out_dir.string()}, "render files just written are unusable: ", why);
+        if (!files)
+            synth::fail(Exit::internal, synth::FileLoc{out_dir.string()},
+                        "render files just written are unusable: ", why);
     }
     const synth::RenderDesc& rd = files->scene.render;
     const int scene_frames = files->scene.frames;
@@ -226,13 +232,14 @@ int run_scene(const SceneArgs& a, RenderSettings settings) {
     out.exr.fps = files->scene.fps;
     // One contact sheet per chunk, so farm tasks never write the same file.
     out.contact_sheet = out_dir / (n > 1 ? "contact_sheet." + std::to_string(k) + "of" + std::to_string(n) + ".png"
-                                                   : std::string("contact_sheet.png"));
+                                         : std::string("contact_sheet.png"));
     BatchResult r = render_batch(sfr.scene, frames, settings, out);
     if (a.json) {
-        std::printf("{\"scene\": \"%s\", \"frames\": %zu, \"rendered\": %zu, \"skipped\": %zu, \"seconds\": %.3f, "
-                    "\"out\": \"%s\"}\n",
-                    scene_name.c_str(), frames.size(), r.rendered.size(), r.skipped.size(), r.seconds,
-                    out_dir.string().c_str());
+        std::printf(
+            "{\"scene\": \"%s\", \"frames\": %zu, \"rendered\": %zu, \"skipped\": %zu, \"seconds\": %.3f, "
+            "\"out\": \"%s\"}\n",
+            scene_name.c_str(), frames.size(), r.rendered.size(), r.skipped.size(), r.seconds,
+            out_dir.string().c_str());
     }
     synth::info("rendered ", r.rendered.size(), " frame(s), skipped ", r.skipped.size(), " complete one(s) in ",
                 r.seconds, " s -> ", out.frames_dir.string());
@@ -257,8 +264,10 @@ int main(int argc, char** argv) {
     app.add_option("--chunk", sa.chunk, "K/N: render the K-th of N equal chunks of the frames");
     app.add_option("--width", sa.width, "image width (default: the scene's)")->check(CLI::PositiveNumber);
     app.add_option("--height", sa.height, "image height (default: the scene's)")->check(CLI::PositiveNumber);
-    app.add_flag("--force", sa.force, "render although the scene's estimate is over its budget ([render] max_memory_gb, max_rays)");
-    app.add_flag("--skip-existing", sa.skip_existing, "keep complete, current frames; re-render missing, damaged or stale ones");
+    app.add_flag("--force", sa.force,
+                 "render although the scene's estimate is over its budget ([render] max_memory_gb, max_rays)");
+    app.add_flag("--skip-existing", sa.skip_existing,
+                 "keep complete, current frames; re-render missing, damaged or stale ones");
     app.add_option("--out", sa.out, "output folder (default out/<scene name>)");
     app.add_option("--method", sa.method, "synthesis method when synthesizing: layered, traditional, naive");
     app.add_option("--obj", obj, "static OBJ scene (benchmark/debug mode)");

@@ -5,8 +5,8 @@
 namespace render {
 
 std::string test_reader_description() {
-    return std::string("OpenImageIO ") + OIIO_VERSION_STRING + " (exr: " +
-           (OIIO::is_imageio_format_name("openexr") ? "yes" : "no") + ")";
+    return std::string("OpenImageIO ") + OIIO_VERSION_STRING +
+           " (exr: " + (OIIO::is_imageio_format_name("openexr") ? "yes" : "no") + ")";
 }
 
 }  // namespace render

@@ -6,9 +6,7 @@
 #include <cstring>
 
 namespace render {
-uint32_t murmur3_32(std::string_view bytes) {
-    return Imf::IDManifest::MurmurHash32(std::string(bytes));
-}
+uint32_t murmur3_32(std::string_view bytes) { return Imf::IDManifest::MurmurHash32(std::string(bytes)); }
 
 uint32_t cryptomatte_id(std::string_view name) {
     uint32_t h = murmur3_32(name);
@@ -29,8 +27,6 @@ std::string hex8(uint32_t id) {
     return buf;
 }
 
-std::string cryptomatte_key(std::string_view layer_name) {
-    return hex8(murmur3_32(layer_name)).substr(0, 7);
-}
+std::string cryptomatte_key(std::string_view layer_name) { return hex8(murmur3_32(layer_name)).substr(0, 7); }
 
 }  // namespace render

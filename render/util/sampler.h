@@ -77,14 +77,14 @@ using synth::mix64;  // base/random.h: the one 64-bit mixer
 inline uint32_t sobol_dim0(uint32_t i) { return sobol_detail::reverse_bits(i); }
 inline uint32_t sobol_dim1(uint32_t i) {
     using sobol_detail::DIM1_TABLES;
-    return DIM1_TABLES.t[0][i & 255u] ^ DIM1_TABLES.t[1][(i >> 8) & 255u] ^
-           DIM1_TABLES.t[2][(i >> 16) & 255u] ^ DIM1_TABLES.t[3][i >> 24];
+    return DIM1_TABLES.t[0][i & 255u] ^ DIM1_TABLES.t[1][(i >> 8) & 255u] ^ DIM1_TABLES.t[2][(i >> 16) & 255u] ^
+           DIM1_TABLES.t[3][i >> 24];
 }
 /// reverse_bits(sobol_dim1(reverse_bits(z))), by table.
 inline uint32_t sobol_dim1_reversed(uint32_t z) {
     using sobol_detail::DIM1_TABLES;
-    return DIM1_TABLES.r[0][z & 255u] ^ DIM1_TABLES.r[1][(z >> 8) & 255u] ^
-           DIM1_TABLES.r[2][(z >> 16) & 255u] ^ DIM1_TABLES.r[3][z >> 24];
+    return DIM1_TABLES.r[0][z & 255u] ^ DIM1_TABLES.r[1][(z >> 8) & 255u] ^ DIM1_TABLES.r[2][(z >> 16) & 255u] ^
+           DIM1_TABLES.r[3][z >> 24];
 }
 
 /// Nested uniform (Owen) scramble of a 32-bit fraction, keyed by seed.
@@ -121,8 +121,7 @@ public:
         // x = owen_scramble(sobol_dim0(i), hi): the two reversals in between cancel.
         const uint32_t x = reverse_bits(laine_karras(reverse_bits(z), hi));
         // y = owen_scramble(sobol_dim1(i), ...) = reverse_bits(laine_karras(rev(dim1(rev(z)))).
-        const uint32_t y = reverse_bits(
-            laine_karras(sobol_dim1_reversed(z), (lo ^ hi) * 0x9E3779B9u + 0x7F4A7C15u));
+        const uint32_t y = reverse_bits(laine_karras(sobol_dim1_reversed(z), (lo ^ hi) * 0x9E3779B9u + 0x7F4A7C15u));
         return {to_unit(x), to_unit(y)};
     }
 

@@ -62,10 +62,18 @@ inline void sincos_turns(float u, float& s, float& c) {
     constexpr float H = 0.70710678118654752f;
     const float sa = (sx + cx) * H, ca = (cx - sx) * H;  // sin, cos of pi/4 + x
     switch (q) {
-        case 0: s = sa, c = ca; break;
-        case 1: s = ca, c = -sa; break;
-        case 2: s = -sa, c = -ca; break;
-        default: s = -ca, c = sa; break;
+        case 0:
+            s = sa, c = ca;
+            break;
+        case 1:
+            s = ca, c = -sa;
+            break;
+        case 2:
+            s = -sa, c = -ca;
+            break;
+        default:
+            s = -ca, c = sa;
+            break;
     }
 }
 
@@ -76,8 +84,7 @@ struct Frame {
         float sign = std::copysign(1.0f, n.z);
         float a = -1.0f / (sign + n.z);
         float b = n.x * n.y * a;
-        return {Vec3{1.0f + sign * n.x * n.x * a, sign * b, -sign * n.x},
-                Vec3{b, sign + n.y * n.y * a, -n.y}, n};
+        return {Vec3{1.0f + sign * n.x * n.x * a, sign * b, -sign * n.x}, Vec3{b, sign + n.y * n.y * a, -n.y}, n};
     }
     Vec3 to_local(Vec3 v) const { return {dot(v, s), dot(v, t), dot(v, n)}; }
     Vec3 to_world(Vec3 v) const { return s * v.x + t * v.y + n * v.z; }

@@ -44,15 +44,16 @@ RenderScene scene_from_obj(const std::filesystem::path& path, const ObjSceneOpti
         m.triangles = obj.triangles;
         scene.meshes.push_back(std::move(m));
     } else {
-        for (const auto& part : obj.parts) scene.meshes.push_back(make_mesh(part.name, part.vertex_begin, part.vertex_end));
+        for (const auto& part : obj.parts)
+            scene.meshes.push_back(make_mesh(part.name, part.vertex_begin, part.vertex_end));
         for (const auto& t : obj.triangles) {
             int p = part_of[size_t(t[0])];
             int vb = obj.parts[size_t(p)].vertex_begin;
             scene.meshes[size_t(p)].triangles.push_back({t[0] - vb, t[1] - vb, t[2] - vb});
         }
-        scene.meshes.erase(std::remove_if(scene.meshes.begin(), scene.meshes.end(),
-                                          [](const Mesh& m) { return m.triangles.empty(); }),
-                           scene.meshes.end());
+        scene.meshes.erase(
+            std::remove_if(scene.meshes.begin(), scene.meshes.end(), [](const Mesh& m) { return m.triangles.empty(); }),
+            scene.meshes.end());
     }
     return scene;
 }

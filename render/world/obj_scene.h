@@ -14,7 +14,7 @@ struct MeshAnimation;
 namespace render {
 
 struct ObjSceneOptions {
-    Material material;   ///< used for every mesh
+    Material material;        ///< used for every mesh
     bool split_parts = true;  ///< one mesh per "o"/"g" part when parts are vertex-disjoint
 };
 

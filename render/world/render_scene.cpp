@@ -62,14 +62,14 @@ void RenderScene::validate() const {
             fail(Exit::data, loc, where(), ": template index ", mesh.template_id, " out of range");
         if (mesh.num_vertices <= 0) fail(Exit::data, loc, where(), ": no vertices");
         if (mesh.corner_uvs && mesh.corner_uvs->size() != tris.size() * 6)
-            fail(Exit::data, loc, where(), ": ", mesh.corner_uvs->size(), " corner UV values for ",
-                 tris.size(), " triangles (expected 6 per triangle)");
+            fail(Exit::data, loc, where(), ": ", mesh.corner_uvs->size(), " corner UV values for ", tris.size(),
+                 " triangles (expected 6 per triangle)");
         // Embree rejects empty buffers; a builder should leave empty meshes out.
         if (tris.empty()) fail(Exit::data, loc, where(), ": no triangles");
         const size_t n3 = size_t(mesh.num_vertices) * 3;
         if (!mesh.evaluate && (mesh.positions.empty() || mesh.positions.size() % n3 != 0))
-            fail(Exit::data, loc, where(), ": ", mesh.positions.size(),
-                 " position values are not a whole number of ", mesh.num_vertices, "-vertex keys");
+            fail(Exit::data, loc, where(), ": ", mesh.positions.size(), " position values are not a whole number of ",
+                 mesh.num_vertices, "-vertex keys");
         if (mesh.animated && mesh.triangles.empty()) {
             if (std::find(checked.begin(), checked.end(), mesh.animated.get()) != checked.end()) continue;
             checked.push_back(mesh.animated.get());
@@ -90,8 +90,8 @@ void RenderScene::validate() const {
         for (size_t t = 0; t < tris.size(); ++t)
             for (int c = 0; c < 3; ++c)
                 if (tris[t][c] < 0 || tris[t][c] >= mesh.num_vertices)
-                    fail(Exit::data, loc, where(), ": triangle ", t, " has vertex index ",
-                         tris[t][c], " outside [0, ", mesh.num_vertices, ")");
+                    fail(Exit::data, loc, where(), ": triangle ", t, " has vertex index ", tris[t][c], " outside [0, ",
+                         mesh.num_vertices, ")");
     }
     if (ground.enabled && (ground.material < 0 || size_t(ground.material) >= materials.size()))
         fail(Exit::data, loc, "ground: material index out of range");

@@ -65,12 +65,12 @@ struct TemplateLevel {
 struct AnimatedTemplate {
     std::string name;
     int num_vertices = 0, num_frames = 0, num_groups = 1;
-    const float* frames = nullptr;           ///< F by N by 3 local positions
+    const float* frames = nullptr;             ///< F by N by 3 local positions
     std::shared_ptr<const void> frames_owner;  ///< keeps `frames` alive
     std::vector<std::array<int32_t, 3>> triangles;
     std::vector<int32_t> seam_offsets, seam_groups;  ///< N + 1 offsets; group per entry
     std::vector<float> seam_weights;                 ///< weight per entry
-    std::vector<TemplateLevel> levels;  ///< coarser and coarser, errors non-decreasing
+    std::vector<TemplateLevel> levels;               ///< coarser and coarser, errors non-decreasing
 };
 
 /// One instance's state at a (fractional) frame: a mix per group of its
@@ -80,10 +80,10 @@ using InstanceStateFn = std::function<void(double time, GroupMix* mixes, float x
 
 /// A triangle mesh whose vertices may move over time.
 struct Mesh {
-    std::string name;          ///< for messages
-    int material = 0;          ///< index into RenderScene::materials
-    int instance = -1;         ///< index into RenderScene::instance_names (-1 = none)
-    int template_id = -1;      ///< index into RenderScene::template_names (-1 = none)
+    std::string name;      ///< for messages
+    int material = 0;      ///< index into RenderScene::materials
+    int instance = -1;     ///< index into RenderScene::instance_names (-1 = none)
+    int template_id = -1;  ///< index into RenderScene::template_names (-1 = none)
     int num_vertices = 0;
     std::vector<std::array<int32_t, 3>> triangles;  ///< T by 3, counter-clockwise
     /// Shade with area-weighted vertex normals recomputed each frame (cloth,

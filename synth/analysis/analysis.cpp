@@ -50,14 +50,16 @@ void report_empty_layers(const MeshAnimation& anim, const Analysis& a) {
                  " vertices) is empty: no frame can be played forever (the clip does not loop and no "
                  "transition under the threshold leads back); raise --threshold");
     if (a.whole.empty())
-        warn(anim.source_name, ": the whole-mesh graph is empty: the clip does not loop and no transition "
-                               "under the threshold leads back");
+        warn(anim.source_name,
+             ": the whole-mesh graph is empty: the clip does not loop and no transition "
+             "under the threshold leads back");
     // A moving layer that keeps a sliver of the clip will loop those few frames.
     for (size_t g = 0; g < a.layers.size(); ++g) {
         const MotionGraph& l = a.layers[g];
         if (!l.empty() && l.frame_step_cost > 0 && l.stats.nodes < l.num_frames / 4)
             warn(anim.source_name, ": layer ", g, " keeps only ", l.stats.nodes, " of ", l.num_frames,
-                 " frames (threshold ", l.threshold_used, "x the frame step): the clip has few frames that "
+                 " frames (threshold ", l.threshold_used,
+                 "x the frame step): the clip has few frames that "
                  "look alike; output will repeat them. A longer or looping source helps.");
     }
 }
@@ -72,10 +74,10 @@ Analysis compute(const MeshAnimation& anim, const AnalysisOptions& opt) {
     auto t1 = Clock::now();
     GraphOptions gopt = opt.graph;
     if (!gopt.remove_root_motion)
-        gopt.remove_root_motion =
-            opt.kind == ObjectKind::dynamic || (opt.kind == ObjectKind::unknown && travels(anim));
+        gopt.remove_root_motion = opt.kind == ObjectKind::dynamic || (opt.kind == ObjectKind::unknown && travels(anim));
     if (gopt.remove_root_motion && opt.kind == ObjectKind::unknown)
-        info(anim.source_name, ": the centroid travels; motion graphs compare frames in place (root path and turn out)");
+        info(anim.source_name,
+             ": the centroid travels; motion graphs compare frames in place (root path and turn out)");
     a.root_motion_removed = gopt.remove_root_motion;
     if (a.root_motion_removed) {
         a.root = compute_root_motion(anim);
@@ -212,29 +214,40 @@ Analysis analyze(const MeshAnimation& anim, const AnalysisOptions& options, cons
 
 const char* to_string(CacheStatus s) {
     switch (s) {
-        case CacheStatus::off: return "off";
-        case CacheStatus::miss: return "miss";
-        case CacheStatus::hit: return "hit";
-        case CacheStatus::rebuilt: return "rebuilt";
+        case CacheStatus::off:
+            return "off";
+        case CacheStatus::miss:
+            return "miss";
+        case CacheStatus::hit:
+            return "hit";
+        case CacheStatus::rebuilt:
+            return "rebuilt";
     }
     return "?";
 }
 
 const char* to_string(MetadataOrigin m) {
     switch (m) {
-        case MetadataOrigin::none: return "none";
-        case MetadataOrigin::source: return "source";
-        case MetadataOrigin::keys: return "keys";
-        case MetadataOrigin::estimated: return "estimated";
+        case MetadataOrigin::none:
+            return "none";
+        case MetadataOrigin::source:
+            return "source";
+        case MetadataOrigin::keys:
+            return "keys";
+        case MetadataOrigin::estimated:
+            return "estimated";
     }
     return "?";
 }
 
 const char* to_string(ObjectKind k) {
     switch (k) {
-        case ObjectKind::unknown: return "unknown";
-        case ObjectKind::stationary: return "stationary";
-        case ObjectKind::dynamic: return "dynamic";
+        case ObjectKind::unknown:
+            return "unknown";
+        case ObjectKind::stationary:
+            return "stationary";
+        case ObjectKind::dynamic:
+            return "dynamic";
     }
     return "?";
 }

@@ -96,8 +96,7 @@ Analysis analyze(const MeshAnimation& anim, const AnalysisOptions& options,
 std::string encode_analysis(const Analysis& a, const std::string& key);
 /// Parse a cache file's bytes. Returns false with `why` set when the bytes are
 /// corrupt, of another version, or carry another key (`stale` set then).
-bool decode_analysis(const std::string& bytes, const std::string& key, Analysis& out, std::string& why,
-                     bool& stale);
+bool decode_analysis(const std::string& bytes, const std::string& key, Analysis& out, std::string& why, bool& stale);
 
 const char* to_string(CacheStatus s);
 const char* to_string(MetadataOrigin m);

@@ -124,8 +124,7 @@ std::string encode_analysis(const Analysis& a, const std::string& key) {
     return h.bytes() + payload;
 }
 
-bool decode_analysis(const std::string& bytes, const std::string& key, Analysis& out, std::string& why,
-                     bool& stale) {
+bool decode_analysis(const std::string& bytes, const std::string& key, Analysis& out, std::string& why, bool& stale) {
     stale = false;
     if (bytes.size() < HEADER || std::memcmp(bytes.data(), MAGIC, 8) != 0) {
         why = "not an analysis cache (bad header)";

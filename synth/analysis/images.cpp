@@ -14,12 +14,24 @@ std::array<uint8_t, 3> group_color(int g) {
     double f = h - i, p = v * (1 - s), q = v * (1 - s * f), t = v * (1 - s * (1 - f));
     double r, gg, b;
     switch (i % 6) {
-        case 0: r = v, gg = t, b = p; break;
-        case 1: r = q, gg = v, b = p; break;
-        case 2: r = p, gg = v, b = t; break;
-        case 3: r = p, gg = q, b = v; break;
-        case 4: r = t, gg = p, b = v; break;
-        default: r = v, gg = p, b = q; break;
+        case 0:
+            r = v, gg = t, b = p;
+            break;
+        case 1:
+            r = q, gg = v, b = p;
+            break;
+        case 2:
+            r = p, gg = v, b = t;
+            break;
+        case 3:
+            r = p, gg = q, b = v;
+            break;
+        case 4:
+            r = t, gg = p, b = v;
+            break;
+        default:
+            r = v, gg = p, b = q;
+            break;
     }
     return {uint8_t(r * 255 + 0.5), uint8_t(gg * 255 + 0.5), uint8_t(b * 255 + 0.5)};
 }
@@ -37,8 +49,10 @@ RgbImage render_segmentation(const MeshAnimation& anim, const std::vector<int32_
     for (int a = 1; a < 3; ++a)
         if (hi[a] - lo[a] < hi[depth] - lo[depth]) depth = a;
     int ax_u, ax_v;
-    if (depth == 1) ax_u = 0, ax_v = 2;
-    else ax_u = depth == 0 ? 2 : 0, ax_v = 1;
+    if (depth == 1)
+        ax_u = 0, ax_v = 2;
+    else
+        ax_u = depth == 0 ? 2 : 0, ax_v = 1;
     float eu = std::max(hi[ax_u] - lo[ax_u], 1e-12f), ev = std::max(hi[ax_v] - lo[ax_v], 1e-12f);
     const int margin = 8;
     float scale = float(size - 2 * margin) / std::max(eu, ev);
@@ -60,7 +74,8 @@ RgbImage render_segmentation(const MeshAnimation& anim, const std::vector<int32_
         if (std::abs(area) < 1e-12f) continue;
         // Flat shading from the normal's component along the view axis.
         float e1[3], e2[3];
-        for (int a = 0; a < 3; ++a) e1[a] = P[t[1] * 3 + a] - P[t[0] * 3 + a], e2[a] = P[t[2] * 3 + a] - P[t[0] * 3 + a];
+        for (int a = 0; a < 3; ++a)
+            e1[a] = P[t[1] * 3 + a] - P[t[0] * 3 + a], e2[a] = P[t[2] * 3 + a] - P[t[0] * 3 + a];
         float n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
         float nl = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
         float shade = 0.35f + 0.65f * (nl > 0 ? std::abs(n[depth]) / nl : 0.0f);

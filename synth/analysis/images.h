@@ -22,8 +22,8 @@ std::array<uint8_t, 3> group_color(int g);
 /// shaded; each pixel takes the group colour of the nearest triangle corner.
 /// @param[in] group_of_vertex  N group ids
 /// @param[in] size             pixels along the longer image side
-RgbImage render_segmentation(const MeshAnimation& anim, const std::vector<int32_t>& group_of_vertex,
-                             int frame = 0, int size = 512);
+RgbImage render_segmentation(const MeshAnimation& anim, const std::vector<int32_t>& group_of_vertex, int frame = 0,
+                             int size = 512);
 
 /// Longest side of a cost-matrix picture: longer clips show blocks of frames.
 inline constexpr int MAX_COST_PICTURE_SIDE = 2048;

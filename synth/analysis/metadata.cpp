@@ -25,8 +25,7 @@ Vec3f slerp(const Vec3f& u, const Vec3f& w, float s) {
         perp = scaled(perp, 1.0f / length(perp));
         // Rotate u by s·π towards perp.
         double a = s * M_PI;
-        return {float(std::cos(a) * u[0] + std::sin(a) * perp[0]),
-                float(std::cos(a) * u[1] + std::sin(a) * perp[1]),
+        return {float(std::cos(a) * u[0] + std::sin(a) * perp[0]), float(std::cos(a) * u[1] + std::sin(a) * perp[1]),
                 float(std::cos(a) * u[2] + std::sin(a) * perp[2])};
     }
     double sw = std::sin(omega);
@@ -58,12 +57,10 @@ std::vector<Vec3f> interpolate_metadata_keys(std::vector<MetadataKey> keys, int 
         const auto& k = keys[i];
         if (k.frame < 0 || k.frame >= num_frames)
             fail(Exit::data, FileLoc{}, "metadata key at frame ", k.frame, " outside 0..", num_frames - 1);
-        if (i && keys[i - 1].frame == k.frame)
-            fail(Exit::data, FileLoc{}, "two metadata keys at frame ", k.frame);
+        if (i && keys[i - 1].frame == k.frame) fail(Exit::data, FileLoc{}, "two metadata keys at frame ", k.frame);
         float len = length(k.arrow);
         if (!std::isfinite(len) || len > 1.0f + 1e-4f)
-            fail(Exit::data, FileLoc{}, "metadata key at frame ", k.frame, " has length ", len,
-                 ", expected <= 1");
+            fail(Exit::data, FileLoc{}, "metadata key at frame ", k.frame, " has length ", len, ", expected <= 1");
     }
     std::vector<Vec3f> out(num_frames);
     size_t next = 0;

@@ -79,8 +79,6 @@ RgbImage read_png(const std::filesystem::path& path) {
     return decode_png(std::string(b.begin(), b.end()), path.string());
 }
 
-void write_png(const std::filesystem::path& path, const RgbImage& image) {
-    write_file_atomic(path, encode_png(image));
-}
+void write_png(const std::filesystem::path& path, const RgbImage& image) { write_file_atomic(path, encode_png(image)); }
 
 }  // namespace synth

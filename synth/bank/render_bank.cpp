@@ -41,7 +41,8 @@ Reader open_checked(const std::string& bytes, const std::string& name, const cha
     r.in.skip(8);
     const uint32_t v = r.pod<uint32_t>();
     if (v != version)
-        fail(Exit::data, FileLoc{name}, what, " version ", v, " (this build reads ", version, "): rerun backlot-synth run");
+        fail(Exit::data, FileLoc{name}, what, " version ", v, " (this build reads ", version,
+             "): rerun backlot-synth run");
     return r;
 }
 
@@ -185,7 +186,8 @@ void write_render_files(const PreparedScene& ps, const Plan& plan) {
     std::filesystem::create_directories(ps.out_dir);
     if (!rs.render.environment.empty()) {
         const auto bytes = read_file_bytes(ps.desc.render.environment, uint64_t(8) << 30);
-        write_file_atomic(ps.out_dir / rs.render.environment, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+        write_file_atomic(ps.out_dir / rs.render.environment,
+                          std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
     }
     // The bank first: a render scene on disk always has its bank.
     write_file_atomic(template_bank_path(ps.out_dir), bank_bytes);
@@ -253,7 +255,8 @@ TemplateBank decode_template_bank(const std::string& bytes, const std::string& n
         t.seam_weights = r.vec<float>();
         // Everything the evaluator and the accel index must be in range.
         const int64_t N = t.num_vertices, F = t.num_frames, S = t.num_groups;
-        if (N < 1 || F < 1 || S < 1 || t.frames.size() != size_t(N * F * 3)) r.bad("frames do not match the template's size");
+        if (N < 1 || F < 1 || S < 1 || t.frames.size() != size_t(N * F * 3))
+            r.bad("frames do not match the template's size");
         if (t.loops.size() != size_t(S)) r.bad("group loops");
         if (!t.corner_uvs.empty() && t.corner_uvs.size() != t.triangles.size() * 6) r.bad("corner UVs");
         if (t.triangles.empty()) r.bad("no triangles");

@@ -52,8 +52,8 @@ struct TemplateBank {
 /// A template's look: what the bridge turns into a material (and texture).
 struct TemplateLook {
     std::string name;
-    std::string where;  ///< its scene-file location, for warnings
-    Material material;  ///< material.texture is not read: see texture_bytes
+    std::string where;                   ///< its scene-file location, for warnings
+    Material material;                   ///< material.texture is not read: see texture_bytes
     std::vector<uint8_t> texture_bytes;  ///< encoded PNG/JPEG (scene texture, else the source's), or empty
     std::string texture_name;
 };
@@ -119,8 +119,7 @@ struct RenderFiles {
     TemplateBank bank;
     Plan plan;
 };
-std::optional<RenderFiles> fresh_render_files(const std::filesystem::path& scene_file,
-                                              const std::filesystem::path& out, SynthMethod method,
-                                              std::string* why_not = nullptr);
+std::optional<RenderFiles> fresh_render_files(const std::filesystem::path& scene_file, const std::filesystem::path& out,
+                                              SynthMethod method, std::string* why_not = nullptr);
 
 }  // namespace synth

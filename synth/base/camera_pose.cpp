@@ -12,8 +12,8 @@ CameraPose camera_pose_at(const std::vector<CameraPose>& keys, double time) {
     } else if (time >= keys.back().time) {
         p = keys.back();
     } else {
-        auto it = std::upper_bound(keys.begin(), keys.end(), time,
-                                   [](double t, const CameraPose& k) { return t < k.time; });
+        auto it =
+            std::upper_bound(keys.begin(), keys.end(), time, [](double t, const CameraPose& k) { return t < k.time; });
         const CameraPose& b = *it;
         const CameraPose& a = *(it - 1);
         // Equal times cannot reach here (time < b.time and time >= a.time), the guard keeps s finite.

@@ -16,9 +16,9 @@ struct CameraPose {
     std::array<double, 3> position{0, 0, -10};
     std::array<double, 3> look_at{0, 0, 0};
     std::array<double, 3> up{0, 1, 0};
-    double fov_deg = 40;          ///< vertical field of view
-    double aperture_radius = 0;   ///< lens radius in scene units (0 = pinhole)
-    double focus_distance = 0;    ///< 0 = distance from position to look_at
+    double fov_deg = 40;         ///< vertical field of view
+    double aperture_radius = 0;  ///< lens radius in scene units (0 = pinhole)
+    double focus_distance = 0;   ///< 0 = distance from position to look_at
 };
 
 /// The camera at `time` from keys sorted by time: linear between neighbours,

@@ -69,11 +69,11 @@ template <typename... Args>
 int run_reporting_errors(const std::function<int()>& body);
 
 /// Internal invariant check that stays in release builds (cheap checks only).
-#define BL_CHECK(cond)                                                                       \
-    do {                                                                                     \
-        if (!(cond))                                                                         \
-            ::synth::fail(::synth::Exit::internal, ::synth::FileLoc{__FILE__, __LINE__, 0},  \
-                          "internal check failed: " #cond);                                  \
+#define BL_CHECK(cond)                                                                      \
+    do {                                                                                    \
+        if (!(cond))                                                                        \
+            ::synth::fail(::synth::Exit::internal, ::synth::FileLoc{__FILE__, __LINE__, 0}, \
+                          "internal check failed: " #cond);                                 \
     } while (0)
 
 #ifdef NDEBUG

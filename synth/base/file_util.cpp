@@ -31,8 +31,7 @@ uint64_t file_size_checked(const fs::path& path) {
 std::vector<uint8_t> read_file_bytes(const fs::path& path, uint64_t max_bytes) {
     uint64_t size = file_size_checked(path);
     if (size > max_bytes)
-        fail(Exit::data, {path.string()}, "file is ", size, " bytes, more than the limit of ",
-             max_bytes);
+        fail(Exit::data, {path.string()}, "file is ", size, " bytes, more than the limit of ", max_bytes);
     std::vector<uint8_t> bytes(size);
     FILE* f = std::fopen(path.c_str(), "rb");
     if (!f) fail(Exit::io, {path.string()}, "cannot open: ", std::strerror(errno));
@@ -50,8 +49,7 @@ std::string read_file_text(const fs::path& path, uint64_t max_bytes) {
 void reject_export_junk(const fs::path& path, const std::vector<uint8_t>& head, std::string_view what) {
     std::string_view text(reinterpret_cast<const char*>(head.data()), head.size());
     if (text.substr(0, 9) == "DUMMIFILE" || text.find("export failed") != std::string_view::npos)
-        fail(Exit::data, {path.string()}, "not ", what,
-             ": the file is a placeholder left by a failed export (\"",
+        fail(Exit::data, {path.string()}, "not ", what, ": the file is a placeholder left by a failed export (\"",
              std::string(text.substr(0, std::min<size_t>(40, text.find('\n')))), "\")");
 }
 
@@ -101,17 +99,14 @@ void install_signal_cleanup() {
 
 fs::path temp_path_for(const fs::path& target) {
     fs::path dir = target.parent_path();
-    std::string name = target.stem().string() + ".tmp." + std::to_string(::getpid()) +
-                       target.extension().string();
+    std::string name = target.stem().string() + ".tmp." + std::to_string(::getpid()) + target.extension().string();
     return dir / name;
 }
 
 AtomicFile::AtomicFile(fs::path target) : m_target(std::move(target)) {
     std::error_code ec;
     if (!m_target.parent_path().empty()) fs::create_directories(m_target.parent_path(), ec);
-    if (ec)
-        fail(Exit::cant_create, {m_target.parent_path().string()}, "cannot create folder: ",
-             ec.message());
+    if (ec) fail(Exit::cant_create, {m_target.parent_path().string()}, "cannot create folder: ", ec.message());
     m_temp = temp_path_for(m_target);
     m_slot = register_cleanup(m_temp);
 }

@@ -52,8 +52,7 @@ Hasher& Hasher::add(const void* data, size_t bytes) {
 }
 
 uint64_t Hasher::digest() const {
-    uint64_t h = rotl(m_lanes[0], 1) + rotl(m_lanes[1], 7) + rotl(m_lanes[2], 12) +
-                 rotl(m_lanes[3], 18);
+    uint64_t h = rotl(m_lanes[0], 1) + rotl(m_lanes[1], 7) + rotl(m_lanes[2], 12) + rotl(m_lanes[3], 18);
     h ^= m_total * 0x9E3779B97F4A7C15ull;
     for (size_t i = 0; i < m_tail_len; ++i) h = mix_lane(h, m_tail[i] + (uint64_t(i) << 8));
     return finalize(h);

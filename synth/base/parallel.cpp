@@ -17,19 +17,17 @@ int g_threads = 0;
 void set_thread_count(int threads) {
     int cores = std::max(1, static_cast<int>(tbb::info::default_concurrency()));
     g_threads = threads <= 0 ? cores : threads;
-    g_control = std::make_unique<tbb::global_control>(
-        tbb::global_control::max_allowed_parallelism, static_cast<size_t>(g_threads));
+    g_control = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                      static_cast<size_t>(g_threads));
 }
 
 int thread_count() {
     if (g_threads > 0) return g_threads;
-    return std::max(1, static_cast<int>(
-                           tbb::global_control::active_value(
-                               tbb::global_control::max_allowed_parallelism)));
+    return std::max(1,
+                    static_cast<int>(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism)));
 }
 
-void parallel_for(int64_t begin, int64_t end, int64_t grain,
-                  const std::function<void(int64_t, int64_t)>& body) {
+void parallel_for(int64_t begin, int64_t end, int64_t grain, const std::function<void(int64_t, int64_t)>& body) {
     if (end <= begin) return;
     grain = std::max<int64_t>(1, grain);
     if (thread_count() == 1 || end - begin <= grain) {

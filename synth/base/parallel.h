@@ -16,7 +16,6 @@ int thread_count();
 
 /// Run body(begin_i, end_i) over [begin, end) in chunks of about `grain` items.
 /// The split never influences results: callers write disjoint outputs.
-void parallel_for(int64_t begin, int64_t end, int64_t grain,
-                  const std::function<void(int64_t, int64_t)>& body);
+void parallel_for(int64_t begin, int64_t end, int64_t grain, const std::function<void(int64_t, int64_t)>& body);
 
 }  // namespace synth

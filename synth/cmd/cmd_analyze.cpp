@@ -15,12 +15,12 @@
 #include "base/file_util.h"
 #include "base/log.h"
 #include "cmd/command.h"
-#include "pipeline/pipeline.h"
 #include "io/mesh_anim.h"
+#include "io/name_pattern.h"
+#include "pipeline/pipeline.h"
+#include "rootmotion/gait.h"
 #include "sample/samples.h"
 #include "scene/scene_parser.h"
-#include "io/name_pattern.h"
-#include "rootmotion/gait.h"
 
 namespace synth::cmd {
 namespace {
@@ -76,7 +76,8 @@ MeshAnimation load_with_truth(const AnalyzeArgs& a, const LoadOptions& lopt, std
         d.anim.source_name = a.source;
         truth = std::move(d.truth);
         if (!truth.empty()) truth_from = "sample";
-        if (!a.truth.empty()) fail(Exit::usage, FileLoc{a.truth}, "--truth is for file sources; this sample knows its own");
+        if (!a.truth.empty())
+            fail(Exit::usage, FileLoc{a.truth}, "--truth is for file sources; this sample knows its own");
         return std::move(d.anim);
     }
     MeshAnimation anim = load_source(a.source, lopt);
@@ -110,10 +111,13 @@ nlohmann::ordered_json group_choice_json(const Segmentation& s, float alpha) {
     c["static_group"] = s.has_static_group;
     c["evidence"] = nlohmann::ordered_json::array();
     for (const auto& e : s.evidence)
-        c["evidence"].push_back({{"groups", e.groups}, {"sizes", e.sizes}, {"transitions", e.transitions},
+        c["evidence"].push_back({{"groups", e.groups},
+                                 {"sizes", e.sizes},
+                                 {"transitions", e.transitions},
                                  {"new_transitions", e.new_transitions},
                                  {"parent_transitions", e.parent_transitions},
-                                 {"split_distance", e.split_distance}, {"closest", e.closest},
+                                 {"split_distance", e.split_distance},
+                                 {"closest", e.closest},
                                  {"pays", e.pays}});
     return c;
 }
@@ -125,22 +129,20 @@ void print_summary(const AnalyzeArgs& a, const Analysis& r, const std::vector<in
                 r.loops ? " (loops)" : "");
     std::printf("  segments %d -> groups %d, metadata %s, cache %s\n", r.seg.num_segments, r.num_groups(),
                 to_string(r.metadata_origin), to_string(r.cache));
-    std::printf("  S by rule transitions %d, by rule alpha %d (%s used), floor %d vertices\n",
-                r.seg.transitions_groups, r.seg.alpha_groups,
-                r.seg.groups_given ? "given" : to_string(r.seg.rule), r.seg.min_group_size);
+    std::printf("  S by rule transitions %d, by rule alpha %d (%s used), floor %d vertices\n", r.seg.transitions_groups,
+                r.seg.alpha_groups, r.seg.groups_given ? "given" : to_string(r.seg.rule), r.seg.min_group_size);
     if (!truth.empty())
         std::printf("  adjusted Rand index against the true parts (%s): %.3f\n", truth_from.c_str(),
                     adjusted_rand_index(truth, r.seg.group_of_vertex));
-    std::printf("  %-8s %8s %6s %6s %11s %10s\n", "layer", "vertices", "nodes", "edges", "transitions",
-                "cost/step");
+    std::printf("  %-8s %8s %6s %6s %11s %10s\n", "layer", "vertices", "nodes", "edges", "transitions", "cost/step");
     auto row = [](const std::string& name, const MotionGraph& g, int verts) {
         std::printf("  %-8s %8d %6d %6d %11d %10.3f%s\n", name.c_str(), verts, g.stats.nodes, g.stats.edges,
                     g.stats.transitions, g.stats.mean_cost_ratio, g.empty() ? "  EMPTY" : "");
     };
     for (size_t g = 0; g < r.layers.size(); ++g) row("group" + std::to_string(g), r.layers[g], sizes[g]);
     row("whole", r.whole, r.num_vertices);
-    std::printf("  seconds: segmentation %.3f, graphs %.3f, total %.3f\n", r.seconds.segmentation,
-                r.seconds.graphs, total);
+    std::printf("  seconds: segmentation %.3f, graphs %.3f, total %.3f\n", r.seconds.segmentation, r.seconds.graphs,
+                total);
     std::printf("  wrote %s\n", dir.string().c_str());
 }
 
@@ -155,7 +157,7 @@ int run_analyze(AnalyzeArgs& a) {
     MeshAnimation anim = load_with_truth(a, lopt, truth, truth_from);
 
     AnalysisOptions& opt = a.options;
-    opt.kind = a.kind == "dynamic" ? ObjectKind::dynamic
+    opt.kind = a.kind == "dynamic"      ? ObjectKind::dynamic
                : a.kind == "stationary" ? ObjectKind::stationary
                                         : ObjectKind::unknown;
     opt.graph.loop = a.loop == "yes" ? LoopMode::loop : a.loop == "no" ? LoopMode::clamp : LoopMode::detect;
@@ -167,7 +169,8 @@ int run_analyze(AnalyzeArgs& a) {
     // ---- pictures -----------------------------------------------------------
     std::vector<std::string> images;
     if (!a.no_images)
-        for (const auto& p : write_analysis_pictures(anim, r, dir, r.cache == CacheStatus::hit ? cache_file : fs::path()))
+        for (const auto& p :
+             write_analysis_pictures(anim, r, dir, r.cache == CacheStatus::hit ? cache_file : fs::path()))
             images.push_back(p.string());
 
     // ---- summary ------------------------------------------------------------
@@ -186,7 +189,8 @@ int run_analyze(AnalyzeArgs& a) {
     if (!truth.empty()) {
         int parts = 0;
         for (int32_t t : truth) parts = std::max(parts, t + 1);
-        j["truth"] = {{"from", truth_from}, {"parts", parts},
+        j["truth"] = {{"from", truth_from},
+                      {"parts", parts},
                       {"adjusted_rand_index", adjusted_rand_index(truth, r.seg.group_of_vertex)}};
     } else {
         j["truth"] = nullptr;
@@ -216,9 +220,12 @@ int run_analyze(AnalyzeArgs& a) {
     j["out_dir"] = dir.string();
     j["images"] = images;
     double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    j["seconds"] = {{"segmentation", r.seconds.segmentation}, {"metadata", r.seconds.metadata},
-                    {"graphs", r.seconds.graphs},             {"cache", r.seconds.cache},
-                    {"analysis", r.seconds.total},            {"total", total}};
+    j["seconds"] = {{"segmentation", r.seconds.segmentation},
+                    {"metadata", r.seconds.metadata},
+                    {"graphs", r.seconds.graphs},
+                    {"cache", r.seconds.cache},
+                    {"analysis", r.seconds.total},
+                    {"total", total}};
     write_file_atomic(dir / "analysis.json", j.dump(2) + "\n");
 
     if (a.json) {
@@ -229,49 +236,45 @@ int run_analyze(AnalyzeArgs& a) {
     return 0;
 }
 
-RegisterCommand reg{{"analyze", "motion analysis: segmentation, metadata, motion-graph layers; cache + pictures", 30,
-                     [](CLI::App& sub) -> std::function<int()> {
-                         auto a = std::make_shared<AnalyzeArgs>();
-                         auto& o = a->options;
-                         sub.add_option("SOURCE", a->source, "x.obj (+x.pc2), x.####.obj, folder, .gltf/.glb")
-                             ->required();
-                         sub.add_option("-o,--out", a->out_dir, "output folder (default out/<stem>/analysis)");
-                         sub.add_option("--cache", a->cache, "point cache for a rest OBJ (.pc2 or .mdd)");
-                         sub.add_option("--fps", a->fps, "bake glTF animations at this rate")
-                             ->check(CLI::PositiveNumber);
-                         sub.add_flag("--no-weld", a->no_weld, "keep vertices split at UV seams");
-                         sub.add_flag("--json", a->json, "one JSON object on stdout");
-                         sub.add_flag("--no-cache", a->no_cache, "neither read nor write the analysis cache");
-                         sub.add_flag("--no-images", a->no_images, "skip the PNG pictures");
-                         sub.add_option("--groups", o.segment.groups, "group count S (0 = automatic)")
-                             ->check(CLI::NonNegativeNumber);
-                         sub.add_option("--rule", a->rule,
-                                        "how S is chosen when --groups is 0: transitions (the largest S whose "
-                                        "layers buy transitions) or alpha (the paper's αD rule)")
-                             ->check(CLI::IsMember({"transitions", "alpha"}));
-                         sub.add_option("--truth", a->truth,
-                                        "true part of each vertex (vertex,part CSV; default PREFIX.truth.csv beside "
-                                        "the source when present): report the adjusted Rand index");
-                         sub.add_option("--alpha", o.segment.alpha, "threshold α of --rule alpha, αD (default 0.6; the paper uses 0.7..0.9 on its own over-segments)")
-                             ->check(CLI::Range(0.0f, 1.0f));
-                         sub.add_option("--seed", o.segment.seed, "segmentation seed");
-                         sub.add_option("--window", o.graph.window, "window half-width n of the transition cost")
-                             ->check(CLI::Range(0, 64));
-                         sub.add_option("--threshold", o.graph.threshold,
-                                        "transition threshold, in units of the mean frame-step cost")
-                             ->check(CLI::PositiveNumber);
-                         sub.add_option("--position-weight", o.graph.position_weight, "α of D_v")
-                             ->check(CLI::NonNegativeNumber);
-                         sub.add_option("--velocity-weight", o.graph.velocity_weight, "β of D_v̂")
-                             ->check(CLI::NonNegativeNumber);
-                         sub.add_option("--blend-max", o.graph.blend_max_fraction, "B_max as a fraction of F")
-                             ->check(CLI::Range(0.0f, 1.0f));
-                         sub.add_option("--loop", a->loop, "source loops: auto, yes, no")
-                             ->check(CLI::IsMember({"auto", "yes", "no"}));
-                         sub.add_option("--kind", a->kind, "auto, stationary or dynamic (root-velocity metadata)")
-                             ->check(CLI::IsMember({"auto", "stationary", "dynamic"}));
-                         return [a] { return run_analyze(*a); };
-                     }}};
+RegisterCommand reg{
+    {"analyze", "motion analysis: segmentation, metadata, motion-graph layers; cache + pictures", 30,
+     [](CLI::App& sub) -> std::function<int()> {
+         auto a = std::make_shared<AnalyzeArgs>();
+         auto& o = a->options;
+         sub.add_option("SOURCE", a->source, "x.obj (+x.pc2), x.####.obj, folder, .gltf/.glb")->required();
+         sub.add_option("-o,--out", a->out_dir, "output folder (default out/<stem>/analysis)");
+         sub.add_option("--cache", a->cache, "point cache for a rest OBJ (.pc2 or .mdd)");
+         sub.add_option("--fps", a->fps, "bake glTF animations at this rate")->check(CLI::PositiveNumber);
+         sub.add_flag("--no-weld", a->no_weld, "keep vertices split at UV seams");
+         sub.add_flag("--json", a->json, "one JSON object on stdout");
+         sub.add_flag("--no-cache", a->no_cache, "neither read nor write the analysis cache");
+         sub.add_flag("--no-images", a->no_images, "skip the PNG pictures");
+         sub.add_option("--groups", o.segment.groups, "group count S (0 = automatic)")->check(CLI::NonNegativeNumber);
+         sub.add_option("--rule", a->rule,
+                        "how S is chosen when --groups is 0: transitions (the largest S whose "
+                        "layers buy transitions) or alpha (the paper's αD rule)")
+             ->check(CLI::IsMember({"transitions", "alpha"}));
+         sub.add_option("--truth", a->truth,
+                        "true part of each vertex (vertex,part CSV; default PREFIX.truth.csv beside "
+                        "the source when present): report the adjusted Rand index");
+         sub.add_option(
+                "--alpha", o.segment.alpha,
+                "threshold α of --rule alpha, αD (default 0.6; the paper uses 0.7..0.9 on its own over-segments)")
+             ->check(CLI::Range(0.0f, 1.0f));
+         sub.add_option("--seed", o.segment.seed, "segmentation seed");
+         sub.add_option("--window", o.graph.window, "window half-width n of the transition cost")
+             ->check(CLI::Range(0, 64));
+         sub.add_option("--threshold", o.graph.threshold, "transition threshold, in units of the mean frame-step cost")
+             ->check(CLI::PositiveNumber);
+         sub.add_option("--position-weight", o.graph.position_weight, "α of D_v")->check(CLI::NonNegativeNumber);
+         sub.add_option("--velocity-weight", o.graph.velocity_weight, "β of D_v̂")->check(CLI::NonNegativeNumber);
+         sub.add_option("--blend-max", o.graph.blend_max_fraction, "B_max as a fraction of F")
+             ->check(CLI::Range(0.0f, 1.0f));
+         sub.add_option("--loop", a->loop, "source loops: auto, yes, no")->check(CLI::IsMember({"auto", "yes", "no"}));
+         sub.add_option("--kind", a->kind, "auto, stationary or dynamic (root-velocity metadata)")
+             ->check(CLI::IsMember({"auto", "stationary", "dynamic"}));
+         return [a] { return run_analyze(*a); };
+     }}};
 
 }  // namespace
 }  // namespace synth::cmd

@@ -138,7 +138,8 @@ std::string log_tail(const fs::path& log) {
     for (std::string l; std::getline(in, l);)
         if (!l.empty()) lines.push_back(l);
     std::string out;
-    for (size_t i = lines.size() > 4 ? lines.size() - 4 : 0; i < lines.size(); ++i) out += (out.empty() ? "" : " | ") + lines[i];
+    for (size_t i = lines.size() > 4 ? lines.size() - 4 : 0; i < lines.size(); ++i)
+        out += (out.empty() ? "" : " | ") + lines[i];
     return out;
 }
 
@@ -147,11 +148,11 @@ std::string log_tail(const fs::path& log) {
 void check_blender_module(const fs::path& blender, const std::string& fmt) {
     const std::string module = fmt == "abc" ? "alembic" : "usd";
     const fs::path probe_log = fs::temp_directory_path() / ("backlot-blender-probe-" + std::to_string(::getpid()));
-    const int rc = run_blender(blender,
-                               {"-b", "--factory-startup", "-noaudio", "--python-exit-code", "1", "--python-expr",
-                                "import bpy, sys; sys.exit(0 if getattr(bpy.app.build_options, '" + module +
-                                    "', False) else 3)"},
-                               probe_log);
+    const int rc =
+        run_blender(blender,
+                    {"-b", "--factory-startup", "-noaudio", "--python-exit-code", "1", "--python-expr",
+                     "import bpy, sys; sys.exit(0 if getattr(bpy.app.build_options, '" + module + "', False) else 3)"},
+                    probe_log);
     const std::string tail = log_tail(probe_log);
     std::error_code rm;
     fs::remove(probe_log, rm);
@@ -159,8 +160,7 @@ void check_blender_module(const fs::path& blender, const std::string& fmt) {
         fail(Exit::no_input, {}, "this Blender (", blender.string(), ") was built without ",
              fmt == "abc" ? "Alembic" : "USD", " support, so it cannot write ", fmt,
              "; give a Blender that has it with --blender PATH (blender.org builds do), or use --format blend");
-    if (rc != 0)
-        fail(Exit::internal, {}, "Blender (", blender.string(), ") did not start (status ", rc, "): ", tail);
+    if (rc != 0) fail(Exit::internal, {}, "Blender (", blender.string(), ") did not start (status ", rc, "): ", tail);
 }
 
 // One instance baked to world space over F frames: OBJ (topology) in `work`,
@@ -210,16 +210,21 @@ int run_export_scene(const ExportSceneArgs& a) {
     const fs::path blender = find_on_path(a.blender.empty() ? "blender" : a.blender);
     if (blender.empty())
         fail(Exit::no_input, {}, "export-scene needs Blender (", a.blender.empty() ? "blender" : a.blender,
-             " not found on PATH): it writes ", fmt, " through Blender's own exporter; scripts/setup --tests installs it");
+             " not found on PATH): it writes ", fmt,
+             " through Blender's own exporter; scripts/setup --tests installs it");
 
     if (fmt != "blend") check_blender_module(blender, fmt);
 
     PipelineOptions po;
     if (!a.method.empty()) {
-        if (a.method == "layered") po.method = SynthMethod::layered;
-        else if (a.method == "traditional") po.method = SynthMethod::traditional;
-        else if (a.method == "naive") po.method = SynthMethod::naive;
-        else fail(Exit::usage, {}, "--method must be layered, traditional or naive, got \"", a.method, "\"");
+        if (a.method == "layered")
+            po.method = SynthMethod::layered;
+        else if (a.method == "traditional")
+            po.method = SynthMethod::traditional;
+        else if (a.method == "naive")
+            po.method = SynthMethod::naive;
+        else
+            fail(Exit::usage, {}, "--method must be layered, traditional or naive, got \"", a.method, "\"");
     }
     po.out_dir = a.out;
     auto scene = prepare_scene(a.scene, po);
@@ -235,7 +240,8 @@ int run_export_scene(const ExportSceneArgs& a) {
     // (it references them) in <stem>_cache/ next to it.
     const fs::path work = out_dir / (".backlot-export-" + std::to_string(::getpid()));
     fs::remove_all(work, ec);
-    if (!fs::create_directories(work, ec)) fail(Exit::cant_create, FileLoc{work.string()}, "cannot create a work folder");
+    if (!fs::create_directories(work, ec))
+        fail(Exit::cant_create, FileLoc{work.string()}, "cannot create a work folder");
     struct Cleanup {
         fs::path p;
         ~Cleanup() {
@@ -246,7 +252,8 @@ int run_export_scene(const ExportSceneArgs& a) {
     const fs::path cache_dir = fmt == "blend" ? out_dir / (output.stem().string() + "_cache") : work;
     if (fmt == "blend") {
         fs::create_directories(cache_dir, ec);
-        if (!fs::is_directory(cache_dir, ec)) fail(Exit::cant_create, FileLoc{cache_dir.string()}, "cannot create the cache folder");
+        if (!fs::is_directory(cache_dir, ec))
+            fail(Exit::cant_create, FileLoc{cache_dir.string()}, "cannot create the cache folder");
     }
 
     const int F = run.plan.frames();

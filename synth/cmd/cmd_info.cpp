@@ -4,8 +4,8 @@
 #include <cstdio>
 
 #include "cmd/command.h"
-#include "pipeline/pipeline.h"
 #include "io/mesh_anim.h"
+#include "pipeline/pipeline.h"
 
 namespace synth::cmd {
 namespace {
@@ -35,8 +35,8 @@ int run_info(const InfoArgs& a) {
     j["metadata"] = anim.has_metadata();
     j["uvs"] = anim.has_uvs();
     j["texture"] = !anim.texture_bytes.empty();
-    j["stored_vertices"] = anim.vertex_of_stored.empty() ? anim.num_vertices
-                                                        : static_cast<int>(anim.vertex_of_stored.size());
+    j["stored_vertices"] =
+        anim.vertex_of_stored.empty() ? anim.num_vertices : static_cast<int>(anim.vertex_of_stored.size());
     j["parts"] = static_cast<int>(anim.parts.size());
     j["bounds"] = {{b[0][0], b[0][1], b[0][2]}, {b[1][0], b[1][1], b[1][2]}};
     j["hash"] = anim.content_hash();
@@ -46,26 +46,25 @@ int run_info(const InfoArgs& a) {
         std::printf("%s\n", a.source.c_str());
         std::printf("  vertices   %d (%d as stored)\n", anim.num_vertices, j["stored_vertices"].get<int>());
         std::printf("  triangles  %d\n", anim.num_triangles());
-        std::printf("  frames     %d at %g fps (%.3g s)\n", anim.num_frames, anim.fps,
-                    anim.num_frames / anim.fps);
+        std::printf("  frames     %d at %g fps (%.3g s)\n", anim.num_frames, anim.fps, anim.num_frames / anim.fps);
         std::printf("  metadata   %s\n", anim.has_metadata() ? "yes" : "no");
         std::printf("  uvs        %s\n", anim.has_uvs() ? "yes" : "no");
-        std::printf("  bounds     [%g %g %g] .. [%g %g %g]\n", b[0][0], b[0][1], b[0][2], b[1][0],
-                    b[1][1], b[1][2]);
+        std::printf("  bounds     [%g %g %g] .. [%g %g %g]\n", b[0][0], b[0][1], b[0][2], b[1][0], b[1][1], b[1][2]);
     }
     return 0;
 }
 
-RegisterCommand reg{{"info", "load a source animation and print its vertices, triangles, frames, fps, metadata", 10,
-                     [](CLI::App& sub) -> std::function<int()> {
-                         auto a = std::make_shared<InfoArgs>();
-                         sub.add_option("SOURCE", a->source, "x.obj (+x.pc2), x.####.obj, folder, .gltf/.glb")->required();
-                         sub.add_option("--cache", a->cache, "point cache for a rest OBJ (.pc2 or .mdd)");
-                         sub.add_option("--fps", a->fps, "bake glTF animations at this rate")->check(CLI::PositiveNumber);
-                         sub.add_flag("--no-weld", a->no_weld, "keep vertices split at UV seams");
-                         sub.add_flag("--json", a->json, "one JSON object on stdout");
-                         return [a] { return run_info(*a); };
-                     }}};
+RegisterCommand reg{
+    {"info", "load a source animation and print its vertices, triangles, frames, fps, metadata", 10,
+     [](CLI::App& sub) -> std::function<int()> {
+         auto a = std::make_shared<InfoArgs>();
+         sub.add_option("SOURCE", a->source, "x.obj (+x.pc2), x.####.obj, folder, .gltf/.glb")->required();
+         sub.add_option("--cache", a->cache, "point cache for a rest OBJ (.pc2 or .mdd)");
+         sub.add_option("--fps", a->fps, "bake glTF animations at this rate")->check(CLI::PositiveNumber);
+         sub.add_flag("--no-weld", a->no_weld, "keep vertices split at UV seams");
+         sub.add_flag("--json", a->json, "one JSON object on stdout");
+         return [a] { return run_info(*a); };
+     }}};
 
 }  // namespace
 }  // namespace synth::cmd

@@ -6,8 +6,8 @@
 #include <algorithm>
 #include <cstdio>
 
-#include "base/error.h"
 #include "bank/render_bank.h"
+#include "base/error.h"
 #include "base/log.h"
 #include "cmd/command.h"
 #include "compare/compare.h"
@@ -74,7 +74,9 @@ int run_run(const RunArgs& a) {
     const BudgetEstimate& e = scene->estimate;
     j["estimate"] = {{"bytes", e.bytes()},
                      {"bytes_parts",
-                      {{"synthesis", e.synthesis_bytes}, {"analysis", e.analysis_bytes}, {"geometry", e.geometry_bytes},
+                      {{"synthesis", e.synthesis_bytes},
+                       {"analysis", e.analysis_bytes},
+                       {"geometry", e.geometry_bytes},
                        {"film", e.film_bytes}}},
                      {"paths", e.paths},
                      {"rays", e.rays},
@@ -85,13 +87,15 @@ int run_run(const RunArgs& a) {
     } else {
         std::printf("%s: %zu instances x %d frames (%s)%s\n", scene->desc.name.c_str(), run.plan.instances.size(),
                     run.plan.frames(), to_string(scene->desc.method),
-                    run.reused ? ", plan up to date" : run.incremental ? ", re-optimised" : "");
+                    run.reused        ? ", plan up to date"
+                    : run.incremental ? ", re-optimised"
+                                      : "");
         std::printf("  transitions/instance %.2f  constraint error %.3f  pop ratio %.2f (max)  seam stretch %.4f\n",
                     m.transitions_per_instance, m.constraint_error, m.pop_ratio, m.seam_stretch_mean);
         std::printf("  longest overlap with a neighbour %d frames  coverage %.2f\n", m.repetition_max, m.coverage);
         std::printf("  plan %s (%zu bytes)  %.2f s load, %.2f s analysis, %.2f s synthesis\n",
-                    scene->plan_path().string().c_str(), run.plan_bytes, scene->seconds_load,
-                    scene->seconds_analysis, run.seconds);
+                    scene->plan_path().string().c_str(), run.plan_bytes, scene->seconds_load, scene->seconds_analysis,
+                    run.seconds);
     }
     return 0;
 }
@@ -121,38 +125,37 @@ int run_export(const ExportArgs& a) {
     out.corner_uvs = src.corner_uvs;
     out.parts = src.parts;
     out.positions.resize(size_t(out.num_frames) * out.num_vertices * 3);
-    for (int f = 0; f < out.num_frames; ++f)
-        instance_world_positions(*scene, eval, a.instance, float(f), out.frame(f));
+    for (int f = 0; f < out.num_frames; ++f) instance_world_positions(*scene, eval, a.instance, float(f), out.frame(f));
     write_obj_pc2(a.prefix, out);
-    std::printf("exported %s: %d vertices x %d frames -> %s.obj + %s.pc2\n",
-                instance_name(*scene, a.instance).c_str(), out.num_vertices, out.num_frames, a.prefix.c_str(),
-                a.prefix.c_str());
+    std::printf("exported %s: %d vertices x %d frames -> %s.obj + %s.pc2\n", instance_name(*scene, a.instance).c_str(),
+                out.num_vertices, out.num_frames, a.prefix.c_str(), a.prefix.c_str());
     return 0;
 }
 
-RegisterCommand reg_run{{"run", "validate a scene, analyse its templates (cached), synthesize, write the plan", 30,
-                         [](CLI::App& sub) -> std::function<int()> {
-                             auto a = std::make_shared<RunArgs>();
-                             sub.add_option("SCENE", a->scene, "scene file (TOML)")->required();
-                             sub.add_option("--method", a->method, "layered, traditional or naive (default: the scene's)");
-                             sub.add_option("--out", a->out, "output folder (default out/<scene name>)");
-                             sub.add_flag("--from-scratch", a->from_scratch, "ignore a previous plan");
-                             sub.add_flag("--force", a->force, "go on although the scene's estimate is over its budget");
-                             sub.add_flag("--json", a->json, "one JSON object on stdout");
-                             sub.footer("\nScene-file keys (backlot-synth options):\n" + options_text());
-                             return [a] { return run_run(*a); };
-                         }}};
+RegisterCommand reg_run{
+    {"run", "validate a scene, analyse its templates (cached), synthesize, write the plan", 30,
+     [](CLI::App& sub) -> std::function<int()> {
+         auto a = std::make_shared<RunArgs>();
+         sub.add_option("SCENE", a->scene, "scene file (TOML)")->required();
+         sub.add_option("--method", a->method, "layered, traditional or naive (default: the scene's)");
+         sub.add_option("--out", a->out, "output folder (default out/<scene name>)");
+         sub.add_flag("--from-scratch", a->from_scratch, "ignore a previous plan");
+         sub.add_flag("--force", a->force, "go on although the scene's estimate is over its budget");
+         sub.add_flag("--json", a->json, "one JSON object on stdout");
+         sub.footer("\nScene-file keys (backlot-synth options):\n" + options_text());
+         return [a] { return run_run(*a); };
+     }}};
 
-RegisterCommand reg_export{{"export", "bake one instance to OBJ + PC2 for a DCC", 40,
-                            [](CLI::App& sub) -> std::function<int()> {
-                                auto a = std::make_shared<ExportArgs>();
-                                sub.add_option("SCENE", a->scene, "scene file (TOML)")->required();
-                                sub.add_option("--instance", a->instance, "instance index")->required();
-                                sub.add_option("-o,--output", a->prefix, "output prefix (PREFIX.obj, PREFIX.pc2)")->required();
-                                sub.add_option("--method", a->method, "layered, traditional or naive");
-                                sub.add_option("--out", a->out, "scene output folder (default out/<scene name>)");
-                                return [a] { return run_export(*a); };
-                            }}};
+RegisterCommand reg_export{
+    {"export", "bake one instance to OBJ + PC2 for a DCC", 40, [](CLI::App& sub) -> std::function<int()> {
+         auto a = std::make_shared<ExportArgs>();
+         sub.add_option("SCENE", a->scene, "scene file (TOML)")->required();
+         sub.add_option("--instance", a->instance, "instance index")->required();
+         sub.add_option("-o,--output", a->prefix, "output prefix (PREFIX.obj, PREFIX.pc2)")->required();
+         sub.add_option("--method", a->method, "layered, traditional or naive");
+         sub.add_option("--out", a->out, "scene output folder (default out/<scene name>)");
+         return [a] { return run_export(*a); };
+     }}};
 
 }  // namespace
 }  // namespace synth::cmd

@@ -76,11 +76,14 @@ std::string names_list() {
     return s;
 }
 
-RegisterCommand reg{{"sample", "write a built-in sample source (flag, bamboo, dove, quadruped, composite) as PREFIX.obj + .pc2 + .meta.csv (+ .truth.csv)", 5,
-                     [](CLI::App& sub) -> std::function<int()> {
+RegisterCommand reg{{"sample",
+                     "write a built-in sample source (flag, bamboo, dove, quadruped, composite) as PREFIX.obj + .pc2 + "
+                     ".meta.csv (+ .truth.csv)",
+                     5, [](CLI::App& sub) -> std::function<int()> {
                          auto a = std::make_shared<SampleArgs>();
                          sub.add_option("NAME", a->name, "sample: " + names_list())->required();
-                         sub.add_option("-o,--output", a->prefix, "output prefix (PREFIX.obj, PREFIX.pc2, PREFIX.meta.csv)")
+                         sub.add_option("-o,--output", a->prefix,
+                                        "output prefix (PREFIX.obj, PREFIX.pc2, PREFIX.meta.csv)")
                              ->required();
                          sub.add_option("--vertices", a->vertices, "target vertex count (default: the paper's size)")
                              ->check(CLI::PositiveNumber);

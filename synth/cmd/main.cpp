@@ -32,8 +32,7 @@ int main(int argc, char** argv) {
     app.add_flag("-v,--verbose", verbose, "debug output on stderr");
 
     auto& registry = cmd::command_registry();
-    std::sort(registry.begin(), registry.end(),
-              [](const auto& a, const auto& b) { return a.order < b.order; });
+    std::sort(registry.begin(), registry.end(), [](const auto& a, const auto& b) { return a.order < b.order; });
     std::vector<std::pair<CLI::App*, std::function<int()>>> runners;
     for (auto& info : registry) {
         CLI::App* sub = app.add_subcommand(info.name, info.description);

@@ -110,7 +110,8 @@ PlanMeasures measure_plan(const std::vector<TemplateMotion>& templates, const st
     // ---- transitions taken, over every instance ---------------------------------
     double ratio_sum = 0;
     std::vector<std::vector<double>> step_cache(templates.size());
-    for (size_t t = 0; t < templates.size(); ++t) step_cache[t].assign(std::max<size_t>(1, templates[t].layers.size()), -1.0);
+    for (size_t t = 0; t < templates.size(); ++t)
+        step_cache[t].assign(std::max<size_t>(1, templates[t].layers.size()), -1.0);
     for (const InstancePlan& ip : plan.instances) {
         const size_t ti = size_t(ip.template_index);
         const TemplateMotion& tm = templates[ti];
@@ -122,7 +123,8 @@ PlanMeasures measure_plan(const std::vector<TemplateMotion>& templates, const st
             for (size_t k = 1; k < pieces.size(); ++k) {
                 int p = pieces[k - 1].src_start + pieces[k - 1].length - 1, q = pieces[k].src_start;
                 if (natural_step(L, p, q)) continue;
-                ratio_sum += transition_ratio(*tm.anim, L, p, q, step_cache[ti][std::min(g, step_cache[ti].size() - 1)]);
+                ratio_sum +=
+                    transition_ratio(*tm.anim, L, p, q, step_cache[ti][std::min(g, step_cache[ti].size() - 1)]);
                 pm.transitions_taken++;
                 taken[g].push_back({p, q});
             }
@@ -196,7 +198,8 @@ InstanceTrack instance_track(const std::vector<TemplateMotion>& templates, const
     for (size_t g = 0; g < ip.groups.size(); ++g) tr.walks.push_back(plan_walk(plan, instance, int(g)));
     tr.jumps = track_jumps(templates[size_t(ip.template_index)], plan.options.method, ip);
     for (const TrackJump& j : tr.jumps)
-        if (tr.transition_frames.empty() || tr.transition_frames.back() != j.frame) tr.transition_frames.push_back(j.frame);
+        if (tr.transition_frames.empty() || tr.transition_frames.back() != j.frame)
+            tr.transition_frames.push_back(j.frame);
     return tr;
 }
 
@@ -274,8 +277,11 @@ CloseupCamera frame_box(const Vec3d& lo, const Vec3d& hi, const Vec3d& view, con
 
 nlohmann::ordered_json plan_metrics_json(const PlanMetrics& m) {
     nlohmann::ordered_json j;
-    j["pop_ratio"] = {{"median", m.pop_ratio_median}, {"mean", m.pop_ratio_mean}, {"max", m.pop_ratio},
-                      {"fraction_over_2x", m.pop_fraction}, {"sampled_instances", m.sampled_instances}};
+    j["pop_ratio"] = {{"median", m.pop_ratio_median},
+                      {"mean", m.pop_ratio_mean},
+                      {"max", m.pop_ratio},
+                      {"fraction_over_2x", m.pop_fraction},
+                      {"sampled_instances", m.sampled_instances}};
     j["seam_stretch"] = {{"mean", m.seam_stretch_mean}, {"max", m.seam_stretch_max}};
     j["constraint_error"] = m.constraint_error;
     j["transitions_per_instance"] = m.transitions_per_instance;
@@ -286,8 +292,9 @@ nlohmann::ordered_json plan_metrics_json(const PlanMetrics& m) {
     j["foot_sliding_mps"] = m.foot_contacts > 0 ? nlohmann::ordered_json(m.foot_sliding_mps) : nlohmann::ordered_json();
     j["foot_contacts"] = m.foot_contacts;
     j["foot_sliding_unit"] = "scene units (m) per second";
-    j["foot_sliding_per_body_speed"] =
-        m.foot_contacts > 0 && m.body_speed_mps > 0 ? nlohmann::ordered_json(m.foot_sliding_ratio) : nlohmann::ordered_json();
+    j["foot_sliding_per_body_speed"] = m.foot_contacts > 0 && m.body_speed_mps > 0
+                                           ? nlohmann::ordered_json(m.foot_sliding_ratio)
+                                           : nlohmann::ordered_json();
     j["energy"] = m.energy;
     return j;
 }
@@ -302,9 +309,11 @@ std::string compare_json(const CompareResult& r) {
         o["graph_transitions_per_layer"] = m.measures.graph_transitions;
         o["graph_cost_ratio"] = m.measures.graph_cost_ratio;
         o["oracle_constraint_error"] = m.oracle_error;
-        o["oracle_ratio"] = m.oracle_error > 0 ? nlohmann::ordered_json(m.measures.metrics.constraint_error / m.oracle_error)
-                                               : nlohmann::ordered_json();
-        o["optimality_gap"] = m.optimality.instances > 0 ? nlohmann::ordered_json(m.optimality.gap) : nlohmann::ordered_json();
+        o["oracle_ratio"] = m.oracle_error > 0
+                                ? nlohmann::ordered_json(m.measures.metrics.constraint_error / m.oracle_error)
+                                : nlohmann::ordered_json();
+        o["optimality_gap"] =
+            m.optimality.instances > 0 ? nlohmann::ordered_json(m.optimality.gap) : nlohmann::ordered_json();
         o["seconds"] = m.seconds;
         o["plan_bytes"] = m.plan_bytes;
         j[to_string(m.method)] = o;
@@ -389,7 +398,8 @@ CompareResult run_compare(const fs::path& scene_file, const CompareOptions& opt)
                 for (size_t v = 0; v < nv; ++v)
                     for (size_t a = 0; a < 3; ++a)
                         if (std::isfinite(xyz[v * 3 + a]))
-                            vlo[v][a] = std::min(vlo[v][a], xyz[v * 3 + a]), vhi[v][a] = std::max(vhi[v][a], xyz[v * 3 + a]);
+                            vlo[v][a] = std::min(vlo[v][a], xyz[v * 3 + a]),
+                            vhi[v][a] = std::max(vhi[v][a], xyz[v * 3 + a]);
             }
         }
         auto travel = [&](size_t v) {
@@ -403,14 +413,15 @@ CompareResult run_compare(const fs::path& scene_file, const CompareOptions& opt)
         for (size_t v = 0; v < vlo.size(); ++v) {
             const double t = travel(v);
             if (t < 0 || (most > 0 && t < 0.2 * most)) continue;  // a still instance keeps every vertex
-            for (size_t a = 0; a < 3; ++a) lo[a] = std::min(lo[a], double(vlo[v][a])), hi[a] = std::max(hi[a], double(vhi[v][a]));
+            for (size_t a = 0; a < 3; ++a)
+                lo[a] = std::min(lo[a], double(vlo[v][a])), hi[a] = std::max(hi[a], double(vhi[v][a]));
         }
         if (lo[0] <= hi[0]) {
             const CameraPose view = camera_at(ps->desc.camera, res.strip_first + 0.5 * res.strip_frames);
             const Vec3d dir = {view.look_at[0] - view.position[0], view.look_at[1] - view.position[1],
                                view.look_at[2] - view.position[2]};
-            res.camera = frame_box(lo, hi, dir, view.up, view.fov_deg,
-                                   double(opt.render_width) / double(opt.render_height));
+            res.camera =
+                frame_box(lo, hi, dir, view.up, view.fov_deg, double(opt.render_width) / double(opt.render_height));
         }
     }
 

@@ -7,8 +7,8 @@
 #pragma once
 
 #include <array>
-#include <optional>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -72,13 +72,13 @@ InstanceTrack instance_track(const std::vector<TemplateMotion>& templates, const
 struct CompareOptions {
     std::filesystem::path out_dir;  ///< the scene's output folder (default out/<scene>); compare/ goes inside
     int max_sampled = 64;
-    int optimality_sampled = 8;     ///< instances whose walks are checked against the exact optimum of E
-    int strip_instance = 0;         ///< instance of the strips, timelines and acceleration plots
-    int strip_first = -1;           ///< first strip frame (−1: around the instance's worst traditional pop)
+    int optimality_sampled = 8;  ///< instances whose walks are checked against the exact optimum of E
+    int strip_instance = 0;      ///< instance of the strips, timelines and acceleration plots
+    int strip_first = -1;        ///< first strip frame (−1: around the instance's worst traditional pop)
     int strip_frames = 8;
-    bool render = false;            ///< render the strips with backlot-render
-    bool scene_camera = false;      ///< render through the scene's camera, not a close-up of the instance
-    int flipbook_frames = 48;       ///< frames of the report's flipbook around the strips (0: none)
+    bool render = false;               ///< render the strips with backlot-render
+    bool scene_camera = false;         ///< render through the scene's camera, not a close-up of the instance
+    int flipbook_frames = 48;          ///< frames of the report's flipbook around the strips (0: none)
     std::filesystem::path render_exe;  ///< backlot-render (default: beside this executable)
     int render_width = 320, render_height = 180, render_spp = 16;
 };
@@ -99,13 +99,13 @@ CloseupCamera frame_box(const Vec3d& lo, const Vec3d& hi, const Vec3d& view, con
 struct MethodResult {
     SynthMethod method = SynthMethod::layered;
     PlanMeasures measures;
-    InstanceTrack track;   ///< of CompareOptions::strip_instance
+    InstanceTrack track;  ///< of CompareOptions::strip_instance
     /// Constraint error of the per-frame oracle under this method's metadata
     /// (oracle_constraint_error) and the plan's gap to the exact optimum of E
     /// from the same starts on a sample of instances (naive: none).
     float oracle_error = 0.0f;
     OptimalityGap optimality;
-    double seconds = 0;    ///< synthesis wall time
+    double seconds = 0;  ///< synthesis wall time
     size_t plan_bytes = 0;
     std::filesystem::path plan_path;
 };

@@ -143,7 +143,8 @@ RgbImage cost_matrix_figure(const MotionGraph& g, const std::vector<std::array<i
 
     // ---- marks: big enough to see whatever the clip length
     const double dot_r = std::max(2.2, cell * 0.6), ring_r = dot_r + 3.5;
-    for (const Transition& t : g.transitions) annulus(img, left + pixel_of(t.to), top + pixel_of(t.from), 0, dot_r, RED);
+    for (const Transition& t : g.transitions)
+        annulus(img, left + pixel_of(t.to), top + pixel_of(t.from), 0, dot_r, RED);
     for (const auto& t : taken) {
         const double cx = left + pixel_of(t[1]), cy = top + pixel_of(t[0]);
         annulus(img, cx, cy, ring_r - 3.0, ring_r + 1.0, BLACK);
@@ -226,8 +227,8 @@ std::vector<GroupStats> group_stats(const MeshAnimation& a, const std::vector<in
 RgbImage segmentation_figure(const RgbImage& pic, const std::vector<GroupStats>& groups, float fps) {
     std::vector<std::string> lines;
     for (size_t g = 0; g < groups.size(); ++g)
-        lines.push_back("GROUP " + std::to_string(g) + ": " + std::to_string(groups[g].vertices) + " VERTICES, MOTION " +
-                        number(groups[g].mean_motion) + "/FRAME" +
+        lines.push_back("GROUP " + std::to_string(g) + ": " + std::to_string(groups[g].vertices) +
+                        " VERTICES, MOTION " + number(groups[g].mean_motion) + "/FRAME" +
                         (fps > 0 ? " (" + number(groups[g].mean_motion * fps) + "/S)" : std::string()));
     int tw = 0;
     for (const auto& l : lines) tw = std::max(tw, text_width(l, 1));
@@ -289,7 +290,8 @@ RgbImage compose_strips(const std::vector<StripRow>& rows) {
                 std::copy(cell.image.at(0, y), cell.image.at(0, y) + size_t(tw) * 3, img.at(x0, y0 + y));
             if (cell.marked) frame_rect(img, x0, y0, tw, th, ts + 1, RED);
             for (size_t k = 0; k < cell.lines.size(); ++k)
-                text_clipped(img, x0 + 2, y0 + th + 4 + int(k) * line_h, cell.lines[k], k == 0 ? BLACK : RED, ts, tw - 2);
+                text_clipped(img, x0 + 2, y0 + th + 4 + int(k) * line_h, cell.lines[k], k == 0 ? BLACK : RED, ts,
+                             tw - 2);
         }
         y0 += th + 4 + row_lines[r] * line_h + gap;
     }

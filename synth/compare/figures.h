@@ -26,10 +26,10 @@ RgbImage cost_matrix_figure(const MotionGraph& graph, const std::vector<std::arr
 /// whether the layer is uniform (every frame about as far from every other as
 /// from its own successor: nothing to choose between, a plain picture).
 struct CostSummary {
-    double median_ratio = 0;   ///< median D(p, q) / natural step over |p − q| > n
-    double spread = 0;         ///< (90th − 10th percentile) / median
-    bool uniform = false;      ///< spread < 0.25, or the natural step is ~0
-    bool still = false;        ///< the natural step is ~0 against the whole mesh's
+    double median_ratio = 0;  ///< median D(p, q) / natural step over |p − q| > n
+    double spread = 0;        ///< (90th − 10th percentile) / median
+    bool uniform = false;     ///< spread < 0.25, or the natural step is ~0
+    bool still = false;       ///< the natural step is ~0 against the whole mesh's
 };
 CostSummary summarize_costs(const MotionGraph& graph, const MotionGraph* whole = nullptr);
 

@@ -47,9 +47,7 @@ const uint8_t* glyph_rows(char c) {
 
 }  // namespace
 
-int text_width(std::string_view text, int scale) {
-    return text.empty() ? 0 : (int(text.size()) * 6 - 1) * scale;
-}
+int text_width(std::string_view text, int scale) { return text.empty() ? 0 : (int(text.size()) * 6 - 1) * scale; }
 
 void draw_text(RgbImage& img, int x, int y, std::string_view text, std::array<uint8_t, 3> color, int scale) {
     for (size_t i = 0; i < text.size(); ++i) {

@@ -4,13 +4,13 @@
 #include <sys/wait.h>
 
 #include <algorithm>
-#include <cmath>
-#include <cstdio>
-#include <sstream>
 #include <cctype>
 #include <cerrno>
+#include <cmath>
+#include <cstdio>
 #include <functional>
 #include <map>
+#include <sstream>
 
 #include "analysis/images.h"
 #include "base/error.h"
@@ -30,9 +30,12 @@ namespace {
 // One colour per method, the same in every plot and the table.
 const char* method_color(SynthMethod m) {
     switch (m) {
-        case SynthMethod::naive: return "#8c8c8c";
-        case SynthMethod::traditional: return "#d62728";
-        case SynthMethod::layered: return "#1f77b4";
+        case SynthMethod::naive:
+            return "#8c8c8c";
+        case SynthMethod::traditional:
+            return "#d62728";
+        case SynthMethod::layered:
+            return "#1f77b4";
     }
     return "#000";
 }
@@ -53,11 +56,20 @@ std::string html_escape(const std::string& s) {
     std::string o;
     for (char c : s) {
         switch (c) {
-            case '&': o += "&amp;"; break;
-            case '<': o += "&lt;"; break;
-            case '>': o += "&gt;"; break;
-            case '"': o += "&quot;"; break;
-            default: o += c;
+            case '&':
+                o += "&amp;";
+                break;
+            case '<':
+                o += "&lt;";
+                break;
+            case '>':
+                o += "&gt;";
+                break;
+            case '"':
+                o += "&quot;";
+                break;
+            default:
+                o += c;
         }
     }
     return o;
@@ -129,14 +141,14 @@ public:
     }
     void dots(const std::vector<std::array<double, 2>>& pts, const std::string& color, double r = 2.5) {
         for (const auto& p : pts)
-            m_body << "<circle cx='" << fmt(px(p[0]), 6) << "' cy='" << fmt(py(p[1]), 6) << "' r='" << r
-                   << "' fill='" << color << "'/>";
+            m_body << "<circle cx='" << fmt(px(p[0]), 6) << "' cy='" << fmt(py(p[1]), 6) << "' r='" << r << "' fill='"
+                   << color << "'/>";
     }
     void hline(double y, const std::string& color, const std::string& label) {
         m_body << "<line x1='" << L << "' x2='" << W - R << "' y1='" << fmt(py(y), 6) << "' y2='" << fmt(py(y), 6)
                << "' stroke='" << color << "' stroke-dasharray='4 3'/>";
-        m_body << "<text x='" << W - R - 4 << "' y='" << fmt(py(y) - 3, 6) << "' text-anchor='end' font-size='11' fill='"
-               << color << "'>" << html_escape(label) << "</text>";
+        m_body << "<text x='" << W - R - 4 << "' y='" << fmt(py(y) - 3, 6)
+               << "' text-anchor='end' font-size='11' fill='" << color << "'>" << html_escape(label) << "</text>";
     }
     void vband(double xa, double xb, const std::string& color) {
         m_body << "<rect x='" << fmt(px(xa), 6) << "' y='" << T << "' width='" << fmt(px(xb) - px(xa), 6)
@@ -146,7 +158,8 @@ public:
         double x = L + 8;
         for (const auto& [label, color] : entries) {
             m_body << "<rect x='" << x << "' y='" << T + 6 << "' width='14' height='4' fill='" << color << "'/>";
-            m_body << "<text x='" << x + 18 << "' y='" << T + 12 << "' font-size='11'>" << html_escape(label) << "</text>";
+            m_body << "<text x='" << x + 18 << "' y='" << T + 12 << "' font-size='11'>" << html_escape(label)
+                   << "</text>";
             x += 26 + 6.5 * double(label.size());
         }
     }
@@ -156,9 +169,9 @@ public:
     static constexpr int bottom() { return H - B; }
     std::string str(const std::string& id = "") const {
         std::ostringstream o;
-        o << "<svg xmlns='http://www.w3.org/2000/svg'" << (id.empty() ? "" : " id='" + id + "'") << " viewBox='0 0 " << W << " " << H << "' width='" << W
-          << "' height='" << H << "' font-family='sans-serif'><rect width='100%' height='100%' fill='white'/>"
-          << m_body.str() << "</svg>\n";
+        o << "<svg xmlns='http://www.w3.org/2000/svg'" << (id.empty() ? "" : " id='" + id + "'") << " viewBox='0 0 "
+          << W << " " << H << "' width='" << W << "' height='" << H
+          << "' font-family='sans-serif'><rect width='100%' height='100%' fill='white'/>" << m_body.str() << "</svg>\n";
         return o.str();
     }
 
@@ -235,7 +248,8 @@ std::string timeline_svg(const CompareResult& r) {
         const bool layered = m.method == SynthMethod::layered;
         for (size_t g = 0; g < m.track.walks.size(); ++g) {
             const auto& w = m.track.walks[g];
-            std::string color = layered && m.track.walks.size() > 1 ? hex_color(group_color(int(g))) : method_color(m.method);
+            std::string color =
+                layered && m.track.walks.size() > 1 ? hex_color(group_color(int(g))) : method_color(m.method);
             std::vector<std::array<double, 2>> pts, jumps;
             for (size_t t = 0; t < w.size(); ++t) {
                 if (t > 0 && w[t] != w[t - 1] + 1) {
@@ -269,7 +283,8 @@ std::string acceleration_svg(const CompareResult& r) {
         std::vector<std::array<double, 2>> pts, marks;
         for (size_t t = 1; t + 1 < m.track.accel.size(); ++t) pts.push_back({double(t), double(m.track.accel[t])});
         for (int t : m.track.transition_frames)
-            if (t >= 1 && size_t(t) + 1 < m.track.accel.size()) marks.push_back({double(t), double(m.track.accel[size_t(t)])});
+            if (t >= 1 && size_t(t) + 1 < m.track.accel.size())
+                marks.push_back({double(t), double(m.track.accel[size_t(t)])});
         plot.line(pts, method_color(m.method), 1.2);
         plot.dots(marks, method_color(m.method), 2.5);
         legend.push_back({std::string(to_string(m.method)) + " (dots: transitions)", method_color(m.method)});
@@ -295,9 +310,9 @@ std::string transition_profile_svg(const CompareResult& r) {
         for (int d = -R; d <= R; ++d) pts.push_back({double(d), double(m.measures.profile[size_t(d + R)])});
         plot.line(pts, method_color(m.method), 1.8);
         plot.dots(pts, method_color(m.method), 2.0);
-        legend.push_back({std::string(to_string(m.method)) + " (" + std::to_string(m.measures.profile_transitions) +
-                              " transitions)",
-                          method_color(m.method)});
+        legend.push_back(
+            {std::string(to_string(m.method)) + " (" + std::to_string(m.measures.profile_transitions) + " transitions)",
+             method_color(m.method)});
     }
     plot.legend(legend);
     return plot.str();
@@ -315,18 +330,17 @@ std::string cost_caption(const MotionGraph& g, const MotionGraph& whole, size_t 
       << "layer's natural step (the mean D of playing on, p &rarr; p + 1). " << g.transitions.size()
       << " graph transitions (red dots: local minima of D under " << fmt(g.threshold_used, 3) << " natural steps), "
       << taken << " of them taken by " << taken_by << " (yellow rings).";
-    if (cs.still)
-    {
+    if (cs.still) {
         const double share = whole.frame_step_cost > 0 ? g.frame_step_cost / whole.frame_step_cost : 0.0;
         c << " <b>Uniform layer:</b> this group "
           << (share > 0 ? "barely moves (its natural step costs " + fmt(share, 2) + " of the whole mesh's)"
                         : std::string("does not move at all"))
           << ", so every frame looks like every other: the matrix is flat (its graph keeps only what it needs, "
              "the rest tinted blue) and any jump it takes is invisible.";
-    }
-    else if (cs.uniform)
+    } else if (cs.uniform)
         c << " <b>Uniform layer:</b> away from the diagonal every frame is about as far from every other (the middle "
-             "80% of D lies within " << fmt(100 * cs.spread, 2) << "% of its median, " << fmt(cs.median_ratio, 3)
+             "80% of D lies within "
+          << fmt(100 * cs.spread, 2) << "% of its median, " << fmt(cs.median_ratio, 3)
           << " natural steps): the group's motion does not repeat, so the graph finds few distinctly cheap jumps "
              "and those it has cost about as much as any other.";
     else
@@ -347,12 +361,14 @@ std::vector<ReportPicture> write_compare_pictures(const PreparedScene& scene, co
         fs::path seg = r.dir / ("segmentation_" + stem + ".png");
         write_png(seg, segmentation_figure(render_segmentation(st.anim, st.analysis.seg.group_of_vertex),
                                            group_stats(st.anim, st.analysis.seg.group_of_vertex, groups), st.anim.fps));
-        pics.push_back({seg, name + ": segmentation",
-                        std::to_string(groups) + " vertex groups (colours) on source frame 0, seen along its thinnest "
-                        "axis. Legend: vertices per group and their mean motion, the mean distance a vertex moves "
-                        "from one source frame to the next (in the clip's units; per second at its frame rate). Each "
-                        "group is one layer below.",
-                        "segmentation"});
+        pics.push_back(
+            {seg, name + ": segmentation",
+             std::to_string(groups) +
+                 " vertex groups (colours) on source frame 0, seen along its thinnest "
+                 "axis. Legend: vertices per group and their mean motion, the mean distance a vertex moves "
+                 "from one source frame to the next (in the clip's units; per second at its frame rate). Each "
+                 "group is one layer below.",
+             "segmentation"});
         for (int g = 0; g < groups; ++g) {
             const MotionGraph& graph = st.analysis.layers[size_t(g)];
             std::vector<std::array<int32_t, 2>> taken;
@@ -400,8 +416,8 @@ std::vector<std::string> jump_lines(const InstanceTrack& track, int t, bool by_g
     std::vector<std::string> lines;
     for (const TrackJump& j : track.jumps)
         if (j.frame == t)
-            lines.push_back((by_group ? "G" + std::to_string(j.group) : std::string("ALL")) + ": " + std::to_string(j.from) +
-                            "->" + std::to_string(j.to));
+            lines.push_back((by_group ? "G" + std::to_string(j.group) : std::string("ALL")) + ": " +
+                            std::to_string(j.from) + "->" + std::to_string(j.to));
     return lines;
 }
 
@@ -417,7 +433,8 @@ RenderedFrames render_strips(const fs::path& scene_file, const CompareResult& r,
         std::error_code ec;
         exe = fs::read_symlink("/proc/self/exe", ec).parent_path() / "backlot-render";
     }
-    if (!fs::exists(exe)) fail(Exit::no_input, FileLoc{exe.string()}, "--render needs backlot-render beside backlot-synth");
+    if (!fs::exists(exe))
+        fail(Exit::no_input, FileLoc{exe.string()}, "--render needs backlot-render beside backlot-synth");
     // One contiguous range holds the strips and the flipbook; naive adds the wrap.
     int first = r.strip_first, last = r.strip_first + r.strip_frames - 1;
     if (r.flipbook_frames > 0)
@@ -426,9 +443,9 @@ RenderedFrames render_strips(const fs::path& scene_file, const CompareResult& r,
     if (r.camera) {
         auto num = [](double v) { return fmt(v, 9); };
         const CloseupCamera& c = *r.camera;
-        camera = {"--vp", num(c.position[0]), num(c.position[1]), num(c.position[2]),
-                  "--vi", num(c.look_at[0]),  num(c.look_at[1]),  num(c.look_at[2]),
-                  "--vu", num(c.up[0]),       num(c.up[1]),       num(c.up[2]),
+        camera = {"--vp",  num(c.position[0]), num(c.position[1]), num(c.position[2]),
+                  "--vi",  num(c.look_at[0]),  num(c.look_at[1]),  num(c.look_at[2]),
+                  "--vu",  num(c.up[0]),       num(c.up[1]),       num(c.up[2]),
                   "--fov", num(c.fov_deg)};
     }
     std::vector<std::map<int, RgbImage>> shots(r.methods.size());
@@ -444,13 +461,19 @@ RenderedFrames render_strips(const fs::path& scene_file, const CompareResult& r,
         }
         info("rendering frames ", range, " for ", to_string(m.method));
         // No --skip-existing: frames left by an earlier run may show an older plan.
-        std::vector<std::string> args = {exe.string(), scene_file.string(), "--method", to_string(m.method), "--out",
-                                         dir.string(), "--frames", range, "--width", std::to_string(opt.render_width),
-                                         "--height", std::to_string(opt.render_height), "--spp",
-                                         std::to_string(opt.render_spp), "-q"};
+        std::vector<std::string> args = {exe.string(), scene_file.string(),
+                                         "--method",   to_string(m.method),
+                                         "--out",      dir.string(),
+                                         "--frames",   range,
+                                         "--width",    std::to_string(opt.render_width),
+                                         "--height",   std::to_string(opt.render_height),
+                                         "--spp",      std::to_string(opt.render_spp),
+                                         "-q"};
         args.insert(args.end(), camera.begin(), camera.end());
         int rc = run_process(args);
-        if (rc != 0) fail(Exit::internal, FileLoc{exe.string()}, "rendering the ", to_string(m.method), " frames failed (exit ", rc, ")");
+        if (rc != 0)
+            fail(Exit::internal, FileLoc{exe.string()}, "rendering the ", to_string(m.method), " frames failed (exit ",
+                 rc, ")");
         for (int f : frames) {
             if (shots[k].count(f)) continue;
             char buf[32];
@@ -514,7 +537,7 @@ RenderedFrames render_strips(const fs::path& scene_file, const CompareResult& r,
 namespace {
 
 struct MetricInfo {
-    const char* key;         // dotted path in a method's object of metrics.json
+    const char* key;  // dotted path in a method's object of metrics.json
     const char* label;
     int better;              // -1 lower, +1 higher, 0 neither
     const char* definition;  // HTML
@@ -525,17 +548,21 @@ struct MetricInfo {
 const MetricInfo METRICS[] = {
     {"pop_ratio", "pop ratio", -1,
      "max<sub>t</sub> a<sub>t</sub> / a<sub>src</sub> per instance: a<sub>t</sub> is the RMS over vertices of "
-     "&#8214;x<sub>t+1</sub> &minus; 2x<sub>t</sub> + x<sub>t&minus;1</sub>&#8214; (template space), a<sub>src</sub> the "
-     "99th percentile of a<sub>t</sub> over the source clip. Natural playback is about 1; a visible pop is many times it."},
+     "&#8214;x<sub>t+1</sub> &minus; 2x<sub>t</sub> + x<sub>t&minus;1</sub>&#8214; (template space), a<sub>src</sub> "
+     "the "
+     "99th percentile of a<sub>t</sub> over the source clip. Natural playback is about 1; a visible pop is many times "
+     "it."},
     {"pop_ratio.median", "pop ratio, median", -1, "median over the sampled instances of the pop ratio."},
     {"pop_ratio.mean", "pop ratio, mean", -1, "mean over the sampled instances of the pop ratio."},
-    {"pop_ratio.max", "pop ratio, max", -1, "the largest pop ratio of any sampled instance: the worst pop of the scene."},
+    {"pop_ratio.max", "pop ratio, max", -1,
+     "the largest pop ratio of any sampled instance: the worst pop of the scene."},
     {"pop_ratio.fraction_over_2x", "popped fraction", -1,
      "fraction of the sampled instances' frames with a<sub>t</sub> &gt; 2 a<sub>src</sub>."},
     {"pop_ratio.sampled_instances", "sampled instances", 0,
      "instances whose vertices were evaluated for the per-vertex metrics (at most <code>--sampled</code>, evenly "
      "spaced); the other metrics use every instance."},
-    {"pop_frames", "pop frames", -1, "frames of the sampled instances with a<sub>t</sub> &gt; 2 a<sub>src</sub>, counted."},
+    {"pop_frames", "pop frames", -1,
+     "frames of the sampled instances with a<sub>t</sub> &gt; 2 a<sub>src</sub>, counted."},
     {"seam_stretch", "seam stretch", -1,
      "over mesh edges whose two vertices lie in different groups: how far the edge's length leaves the range it takes "
      "in the source, over its rest length. 0 by construction for one-group methods."},
@@ -637,8 +664,7 @@ std::string metrics_table_html(const nlohmann::ordered_json& metrics) {
         std::string style;
         for (SynthMethod m : order)
             if (c == to_string(m)) style = std::string(" style='color:") + method_color(m) + "'";
-        h << "<th" << style << ">"
-          << html_escape(c) << "</th>";
+        h << "<th" << style << ">" << html_escape(c) << "</th>";
     }
     h << "<th class='def'>definition</th></tr>\n";
     std::string last_parent;
@@ -663,22 +689,28 @@ std::string metrics_table_html(const nlohmann::ordered_json& metrics) {
         if (info && info->better != 0)
             for (size_t c = 0; c < columns.size(); ++c)
                 if (is_method(columns[c]) && std::isfinite(nums[c]))
-                    best = std::isnan(best) ? nums[c] : (info->better < 0 ? std::min(best, nums[c]) : std::max(best, nums[c]));
+                    best = std::isnan(best) ? nums[c]
+                                            : (info->better < 0 ? std::min(best, nums[c]) : std::max(best, nums[c]));
         int present = 0;
         for (size_t c = 0; c < columns.size(); ++c) present += is_method(columns[c]) && !values[c].empty();
         h << "<tr><td>" << (info ? html_escape(info->label) : html_escape(path)) << "</td>";
         for (size_t c = 0; c < columns.size(); ++c)
-            h << "<td" << (present > 1 && std::isfinite(best) && nums[c] == best && is_method(columns[c]) ? " class='best'" : "")
+            h << "<td"
+              << (present > 1 && std::isfinite(best) && nums[c] == best && is_method(columns[c]) ? " class='best'" : "")
               << ">" << values[c] << "</td>";
         h << "<td class='def'>";
         // The first row of a group ("pop_ratio.median") defines the group too.
         const size_t dot = path.rfind('.');
         const std::string parent = dot == std::string::npos ? std::string() : path.substr(0, dot);
         const MetricInfo* group = parent.empty() ? nullptr : metric_info(parent);
-        if (group && parent != last_parent) h << "<i>" << html_escape(group->label) << "</i>: " << group->definition << "<br>";
+        if (group && parent != last_parent)
+            h << "<i>" << html_escape(group->label) << "</i>: " << group->definition << "<br>";
         last_parent = parent;
-        if (info) h << info->definition << " <code class='key'>" << html_escape(path) << "</code>";
-        else h << "<code>" << html_escape(path) << "</code> as metrics.json gives it (no definition is recorded for this key).";
+        if (info)
+            h << info->definition << " <code class='key'>" << html_escape(path) << "</code>";
+        else
+            h << "<code>" << html_escape(path)
+              << "</code> as metrics.json gives it (no definition is recorded for this key).";
         h << "</td></tr>\n";
     }
     h << "</table>\n";
@@ -693,7 +725,8 @@ std::string flipbook_accel_svg(const CompareResult& r) {
     const int f0 = r.flipbook_first, f1 = r.flipbook_first + r.flipbook_frames - 1;
     double ymax = 3;
     for (const MethodResult& m : r.methods)
-        for (int t = f0; t <= f1 && size_t(t) < m.track.accel.size(); ++t) ymax = std::max(ymax, double(m.track.accel[size_t(t)]) * 1.2);
+        for (int t = f0; t <= f1 && size_t(t) < m.track.accel.size(); ++t)
+            ymax = std::max(ymax, double(m.track.accel[size_t(t)]) * 1.2);
     SvgPlot plot("Instance " + std::to_string(r.strip_instance) + ": a_t / a_src over the flipbook (drag to scrub)",
                  "output frame", "a_t / a_src", f0, std::max(f1, f0 + 1), 0.05, ymax, true);
     plot.vband(r.strip_first - 0.5, r.strip_first + r.strip_frames - 0.5, "#ffbf00");
@@ -712,10 +745,11 @@ std::string flipbook_accel_svg(const CompareResult& r) {
         legend.push_back({std::string(to_string(m.method)) + " (dots: transitions)", method_color(m.method)});
     }
     plot.legend(legend);
-    plot.raw("<line id='fb-cursor' data-f0='" + std::to_string(f0) + "' data-f1='" + std::to_string(std::max(f1, f0 + 1)) +
-             "' data-x0='" + fmt(plot.px(f0), 6) + "' data-x1='" + fmt(plot.px(std::max(f1, f0 + 1)), 6) + "' x1='" +
-             fmt(plot.px(f0), 6) + "' x2='" + fmt(plot.px(f0), 6) + "' y1='" + std::to_string(SvgPlot::top()) + "' y2='" +
-             std::to_string(SvgPlot::bottom()) + "' stroke='#000' stroke-width='2'/>");
+    plot.raw("<line id='fb-cursor' data-f0='" + std::to_string(f0) + "' data-f1='" +
+             std::to_string(std::max(f1, f0 + 1)) + "' data-x0='" + fmt(plot.px(f0), 6) + "' data-x1='" +
+             fmt(plot.px(std::max(f1, f0 + 1)), 6) + "' x1='" + fmt(plot.px(f0), 6) + "' x2='" + fmt(plot.px(f0), 6) +
+             "' y1='" + std::to_string(SvgPlot::top()) + "' y2='" + std::to_string(SvgPlot::bottom()) +
+             "' stroke='#000' stroke-width='2'/>");
     return plot.str("fb-accel");
 }
 
@@ -767,9 +801,9 @@ void write_flipbook(std::ostream& h, const CompareResult& r, const ReportInputs&
     for (size_t k = 0; k < r.methods.size() && k < rf.sprites.size(); ++k) {
         const MethodResult& m = r.methods[k];
         h << "<div class='fb-view'><div class='fb-title' style='color:" << method_color(m.method) << "'>"
-          << to_string(m.method) << "</div><canvas id='fb-canvas-" << k << "' width='" << rf.frame_width
-          << "' height='" << rf.frame_height << "' style='width:" << rf.frame_width * rf.display_scale << "px;height:"
-          << rf.frame_height * rf.display_scale << "px'></canvas><div class='fb-note' id='fb-note-" << k
+          << to_string(m.method) << "</div><canvas id='fb-canvas-" << k << "' width='" << rf.frame_width << "' height='"
+          << rf.frame_height << "' style='width:" << rf.frame_width * rf.display_scale
+          << "px;height:" << rf.frame_height * rf.display_scale << "px'></canvas><div class='fb-note' id='fb-note-" << k
           << "'></div></div>";
         nlohmann::json per = nlohmann::json::array();
         for (int t = r.flipbook_first; t < r.flipbook_first + r.flipbook_frames; ++t) {
@@ -785,16 +819,18 @@ void write_flipbook(std::ostream& h, const CompareResult& r, const ReportInputs&
       << r.flipbook_frames - 1 << "' value='0'><span id='fb-frame'></span></div>\n";
     h << flipbook_accel_svg(r);
     for (size_t k = 0; k < rf.sprites.size(); ++k) {
-        h << "<img class='sprite' id='fb-sprite-" << k << "' alt='flipbook frames of "
-          << to_string(r.methods[k].method) << "' src='" << png_data_uri(rf.sprites[k]) << "'>";
+        h << "<img class='sprite' id='fb-sprite-" << k << "' alt='flipbook frames of " << to_string(r.methods[k].method)
+          << "' src='" << png_data_uri(rf.sprites[k]) << "'>";
     }
     // JSON inside a script element: "</" could end it early.
     std::string notes_text = notes.dump();
     for (size_t at = 0; (at = notes_text.find("</", at)) != std::string::npos;) notes_text.replace(at, 2, "<\\/");
     h << "<script type='application/json' id='fb-notes'>" << notes_text << "</script>\n";
     h << "<p class='note'>The three methods' renders of the same output frames, in step (the same camera as the "
-         "strips; stored at " << (rf.display_scale > 1 ? "half size" : "full size")
-      << "). Play/pause, step back and forward (or the arrow keys and space), or drag on the trace. Under each view, in red, the jumps of that frame (group: p&rarr;q). The trace is the instance's "
+         "strips; stored at "
+      << (rf.display_scale > 1 ? "half size" : "full size")
+      << "). Play/pause, step back and forward (or the arrow keys and space), or drag on the trace. Under each view, "
+         "in red, the jumps of that frame (group: p&rarr;q). The trace is the instance's "
          "acceleration a<sub>t</sub> / a<sub>src</sub> (log scale); the black line is the frame shown, the band "
          "the strips' frames.</p></div>\n";
 }
@@ -831,7 +867,8 @@ void write_report_html(const fs::path& path, const CompareResult& r, const Repor
          "<b>traditional</b> walks one motion graph of the whole mesh, <b>layered</b> walks one graph per vertex group "
          "(the paper's method).</p>\n";
 
-    h << "<h2>Metrics</h2>\n" << metrics_table_html(nlohmann::ordered_json::parse(compare_json(r)))
+    h << "<h2>Metrics</h2>\n"
+      << metrics_table_html(nlohmann::ordered_json::parse(compare_json(r)))
       << "<p class='note'>Bold: the best of the methods where lower or higher is better. The same numbers are in "
          "metrics.json beside this page.</p>\n";
 
@@ -857,7 +894,8 @@ void write_report_html(const fs::path& path, const CompareResult& r, const Repor
              "mesh). ";
         if (r.wrap_first >= 0)
             h << "The top row is the source played naively (looped) around its wrap, as in the paper's Fig. 8: "
-                 "output frames " << r.wrap_first << "&ndash;" << r.wrap_first + r.strip_frames - 1
+                 "output frames "
+              << r.wrap_first << "&ndash;" << r.wrap_first + r.strip_frames - 1
               << " of the naive plan, captioned with the source frame shown.";
         h << "</figcaption></figure>\n";
     }
@@ -869,8 +907,10 @@ void write_report_html(const fs::path& path, const CompareResult& r, const Repor
             if (!any) h << "<h2>" << html_escape(title) << "</h2>\n";
             any = true;
             h << "<figure>";
-            if (p.path.extension() == ".svg") svg_inline(p.path);
-            else image(p.path, p.title, key == "cost" ? "matrix" : "seg");
+            if (p.path.extension() == ".svg")
+                svg_inline(p.path);
+            else
+                image(p.path, p.title, key == "cost" ? "matrix" : "seg");
             h << "<figcaption><b>" << html_escape(p.title) << "</b>: " << p.caption << "</figcaption></figure>\n";
         }
     };

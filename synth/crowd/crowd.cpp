@@ -48,8 +48,8 @@ struct Walker {
     double scale = 1, yaw = 0;
     double stop = 1e300;  // open paths: where it stops (world arclength)
     double height_lo = 0, height_hi = 0;
-    std::vector<double> s;      // world arclength per output frame
-    std::vector<float> clock;   // walk frames per output frame
+    std::vector<double> s;          // world arclength per output frame
+    std::vector<float> clock;       // walk frames per output frame
     std::array<double, 4> reach{};  // world bounds of its path, grown by its body
 };
 
@@ -131,8 +131,7 @@ Walker new_walker(const SceneDesc& scene, const Instance& inst, size_t i, const 
     w.slot = inst.path_slot;
     w.tmpl = inst.template_index;
     w.scale = inst.scale;
-    w.yaw = path_yaw_offset(scene.templates[size_t(inst.template_index)],
-                            derive_seed(scene.seed, uint64_t(i), 13));
+    w.yaw = path_yaw_offset(scene.templates[size_t(inst.template_index)], derive_seed(scene.seed, uint64_t(i), 13));
     start = (track.count() - 1 - w.slot) * track.spacing();
     if (!p.loop) {
         w.stop = std::max(0.0, track.length() - w.slot * track.spacing());
@@ -164,8 +163,8 @@ void walker_reach(Walker& w, const PathCurve& curve, const Gait& g, bool loop) {
     w.height_lo = lo_y;
     w.height_hi = hi_y + 1.0 * g.length() * w.scale;  // a body stands about its length tall at most
     // Where its path can take it: world bounds grown by its body.
-    double grow = (std::max(std::abs(g.front), std::abs(g.back)) + std::max(std::abs(g.left), std::abs(g.right))) *
-                  w.scale;
+    double grow =
+        (std::max(std::abs(g.front), std::abs(g.back)) + std::max(std::abs(g.left), std::abs(g.right))) * w.scale;
     w.reach = {1e300, 1e300, -1e300, -1e300};
     for (const auto& q : curve.points) {
         w.reach[0] = std::min(w.reach[0], q[0] - grow);
@@ -194,8 +193,8 @@ void finish_locomotion(Locomotion& lc, const Walker& w, const PathCurve& world, 
 
 // Source frames per output frame the path asks for (its speed over the natural
 // one, within the rate limits: warned once per path where it asks for more).
-std::vector<double> path_pace(const SceneDesc& scene, const PathDesc& p, const PathTrack& track, const CrowdTemplate& ct,
-                              const Walker& w, bool strided, double v0, const CrowdOptions& o,
+std::vector<double> path_pace(const SceneDesc& scene, const PathDesc& p, const PathTrack& track,
+                              const CrowdTemplate& ct, const Walker& w, bool strided, double v0, const CrowdOptions& o,
                               std::vector<uint8_t>& warned_rate, std::vector<std::string>& warnings) {
     const int T = scene.frames;
     const double fps = scene.fps;
@@ -209,10 +208,9 @@ std::vector<double> path_pace(const SceneDesc& scene, const PathDesc& p, const P
                 warned_rate[size_t(w.path)] = 1;
                 const double kept = std::clamp(want, o.rate_min, o.rate_max);
                 warnings.push_back(str_cat(
-                    p.loc.str(), ": path[", w.path, "] speed ", v, " asks \"",
-                    scene.templates[size_t(w.tmpl)].name, "\" to play at ", want, " x its natural speed ", v0,
-                    " (limits ", o.rate_min, "..", o.rate_max, "): it plays at ", kept, " x (", kept * v0,
-                    " per second), feet planted, ",
+                    p.loc.str(), ": path[", w.path, "] speed ", v, " asks \"", scene.templates[size_t(w.tmpl)].name,
+                    "\" to play at ", want, " x its natural speed ", v0, " (limits ", o.rate_min, "..", o.rate_max,
+                    "): it plays at ", kept, " x (", kept * v0, " per second), feet planted, ",
                     want > 1 ? "falling behind its path's timing" : "ahead of its path's timing"));
             }
             rate = v > 0 ? std::clamp(want, o.rate_min, o.rate_max) : 0.0;

@@ -22,10 +22,10 @@ struct CrowdOptions {
     /// Playback rate limits (v / v0): outside them the walker keeps the
     /// nearest limit (feet stay planted; it falls behind or leads its path).
     double rate_min = 0.6, rate_max = 1.6;
-    double margin = 0.15;  ///< spacing: body length × (1 + margin)
+    double margin = 0.15;            ///< spacing: body length × (1 + margin)
     double footprint_margin = 0.05;  ///< waits keep this fraction of the body around each footprint
-    int ramp_frames = 6;   ///< frames from full pace to standing (and back)
-    int horizon = 48;      ///< frames a wait must stay clear ahead
+    int ramp_frames = 6;             ///< frames from full pace to standing (and back)
+    int horizon = 48;                ///< frames a wait must stay clear ahead
 };
 
 /// Per template (SceneDesc::templates order): its gait and source clip rate.

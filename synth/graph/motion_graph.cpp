@@ -28,8 +28,10 @@ class Frames {
 public:
     Frames(const MeshAnimation& anim, bool remove_root_motion, const std::vector<float>* in_place = nullptr)
         : m_anim(&anim) {
-        if (remove_root_motion && in_place) m_given = in_place->data();
-        else if (remove_root_motion) m_in_place = in_place_positions(anim);
+        if (remove_root_motion && in_place)
+            m_given = in_place->data();
+        else if (remove_root_motion)
+            m_in_place = in_place_positions(anim);
     }
     Frames(const MeshAnimation& anim, const GraphOptions& o) : Frames(anim, o.remove_root_motion, o.in_place) {}
     const float* frame(int f) const {
@@ -46,7 +48,7 @@ public:
 
 private:
     const MeshAnimation* m_anim;
-    std::vector<float> m_in_place;  // empty: the source's positions (or m_given's)
+    std::vector<float> m_in_place;   // empty: the source's positions (or m_given's)
     const float* m_given = nullptr;  // in-place frames computed by the caller
 };
 
@@ -242,8 +244,7 @@ std::vector<uint8_t> largest_scc(const std::vector<std::vector<int>>& adj) {
                 mn = std::min(mn, w);
                 if (w == done) break;
             }
-            bool cyclic = size > 1 ||
-                          std::find(adj[done].begin(), adj[done].end(), done) != adj[done].end();
+            bool cyclic = size > 1 || std::find(adj[done].begin(), adj[done].end(), done) != adj[done].end();
             comp_size.push_back(size);
             comp_min.push_back(mn);
             comp_cyclic.push_back(cyclic);
@@ -284,8 +285,8 @@ MotionGraph graph_from_gram(const Gram& G, bool loops, const GraphOptions& opt, 
         }
     g.frame_step_cost = steps ? float(step_sum / steps) : 0.0f;
     // Candidates are gathered once under the largest threshold the coverage rule may reach.
-    const double limit = double(std::max(opt.threshold, opt.min_coverage > 0 ? opt.max_threshold : opt.threshold)) *
-                         g.frame_step_cost;
+    const double limit =
+        double(std::max(opt.threshold, opt.min_coverage > 0 ? opt.max_threshold : opt.threshold)) * g.frame_step_cost;
 
     // ---- candidate transitions: local minima of D under the threshold ------
     // Minima in the 8-neighbourhood among the allowed entries (|p − q| > n).
@@ -432,7 +433,8 @@ void check_graph_frames(const MeshAnimation& anim) {
 
 uint64_t graph_memory_bytes(int frames, int vertices, int groups) {
     const uint64_t cells = uint64_t(std::max(frames, 0)) * uint64_t(std::max(frames, 0));
-    const uint64_t floats = uint64_t(gram_chunks(frames, std::max(vertices, 1))) + 1 + uint64_t(std::max(groups, 1)) + 1;
+    const uint64_t floats =
+        uint64_t(gram_chunks(frames, std::max(vertices, 1))) + 1 + uint64_t(std::max(groups, 1)) + 1;
     return cells * (2 * sizeof(double) + floats * sizeof(float));
 }
 
@@ -479,8 +481,8 @@ std::vector<MotionGraph> build_layers(const MeshAnimation& anim, const std::vect
     check_frames(anim);
     check_graph_memory(anim, num_groups);
     if (group_of_vertex.size() != size_t(anim.num_vertices))
-        fail(Exit::internal, FileLoc{anim.source_name}, "group_of_vertex has ", group_of_vertex.size(),
-             " entries for ", anim.num_vertices, " vertices");
+        fail(Exit::internal, FileLoc{anim.source_name}, "group_of_vertex has ", group_of_vertex.size(), " entries for ",
+             anim.num_vertices, " vertices");
     std::vector<std::vector<int32_t>> members(std::max(0, num_groups));
     for (int v = 0; v < anim.num_vertices; ++v) {
         int g = group_of_vertex[v];
@@ -503,8 +505,8 @@ std::vector<MotionGraph> build_layers(const MeshAnimation& anim, const std::vect
     return layers;
 }
 
-double brute_force_cost(const MeshAnimation& anim, const std::vector<int32_t>& vertices,
-                        const GraphOptions& options, bool loops, int p, int q) {
+double brute_force_cost(const MeshAnimation& anim, const std::vector<int32_t>& vertices, const GraphOptions& options,
+                        bool loops, int p, int q) {
     const int nf = anim.num_frames;
     std::vector<int32_t> verts = vertices;
     if (verts.empty()) {

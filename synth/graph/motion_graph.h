@@ -155,7 +155,7 @@ std::vector<MotionGraph> build_layers(const MeshAnimation& anim, const std::vect
                                       int num_groups, const GraphOptions& options, MotionGraph* whole);
 
 /// The brute-force D(p, q), straight from the definition (tests, small clips).
-double brute_force_cost(const MeshAnimation& anim, const std::vector<int32_t>& vertices,
-                        const GraphOptions& options, bool loops, int p, int q);
+double brute_force_cost(const MeshAnimation& anim, const std::vector<int32_t>& vertices, const GraphOptions& options,
+                        bool loops, int p, int q);
 
 }  // namespace synth

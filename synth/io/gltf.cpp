@@ -87,64 +87,98 @@ Mat4 compose_trs(const double* t, const double* q, const double* s) {
 
 const char* component_name(int c) {
     switch (c) {
-        case TINYGLTF_COMPONENT_TYPE_BYTE: return "BYTE";
-        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return "UNSIGNED_BYTE";
-        case TINYGLTF_COMPONENT_TYPE_SHORT: return "SHORT";
-        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: return "UNSIGNED_SHORT";
-        case TINYGLTF_COMPONENT_TYPE_INT: return "INT";
-        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: return "UNSIGNED_INT";
-        case TINYGLTF_COMPONENT_TYPE_FLOAT: return "FLOAT";
-        case TINYGLTF_COMPONENT_TYPE_DOUBLE: return "DOUBLE";
-        default: return "unknown";
+        case TINYGLTF_COMPONENT_TYPE_BYTE:
+            return "BYTE";
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
+            return "UNSIGNED_BYTE";
+        case TINYGLTF_COMPONENT_TYPE_SHORT:
+            return "SHORT";
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT:
+            return "UNSIGNED_SHORT";
+        case TINYGLTF_COMPONENT_TYPE_INT:
+            return "INT";
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT:
+            return "UNSIGNED_INT";
+        case TINYGLTF_COMPONENT_TYPE_FLOAT:
+            return "FLOAT";
+        case TINYGLTF_COMPONENT_TYPE_DOUBLE:
+            return "DOUBLE";
+        default:
+            return "unknown";
     }
 }
 
 const char* type_name(int t) {
     switch (t) {
-        case TINYGLTF_TYPE_SCALAR: return "SCALAR";
-        case TINYGLTF_TYPE_VEC2: return "VEC2";
-        case TINYGLTF_TYPE_VEC3: return "VEC3";
-        case TINYGLTF_TYPE_VEC4: return "VEC4";
-        case TINYGLTF_TYPE_MAT2: return "MAT2";
-        case TINYGLTF_TYPE_MAT3: return "MAT3";
-        case TINYGLTF_TYPE_MAT4: return "MAT4";
-        default: return "unknown";
+        case TINYGLTF_TYPE_SCALAR:
+            return "SCALAR";
+        case TINYGLTF_TYPE_VEC2:
+            return "VEC2";
+        case TINYGLTF_TYPE_VEC3:
+            return "VEC3";
+        case TINYGLTF_TYPE_VEC4:
+            return "VEC4";
+        case TINYGLTF_TYPE_MAT2:
+            return "MAT2";
+        case TINYGLTF_TYPE_MAT3:
+            return "MAT3";
+        case TINYGLTF_TYPE_MAT4:
+            return "MAT4";
+        default:
+            return "unknown";
     }
 }
 
 int component_size(int c) {
     switch (c) {
         case TINYGLTF_COMPONENT_TYPE_BYTE:
-        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return 1;
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
+            return 1;
         case TINYGLTF_COMPONENT_TYPE_SHORT:
-        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: return 2;
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT:
+            return 2;
         case TINYGLTF_COMPONENT_TYPE_INT:
         case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT:
-        case TINYGLTF_COMPONENT_TYPE_FLOAT: return 4;
-        default: return 0;
+        case TINYGLTF_COMPONENT_TYPE_FLOAT:
+            return 4;
+        default:
+            return 0;
     }
 }
 
 int type_width(int t) {
     switch (t) {
-        case TINYGLTF_TYPE_SCALAR: return 1;
-        case TINYGLTF_TYPE_VEC2: return 2;
-        case TINYGLTF_TYPE_VEC3: return 3;
-        case TINYGLTF_TYPE_VEC4: return 4;
-        default: return 0;
+        case TINYGLTF_TYPE_SCALAR:
+            return 1;
+        case TINYGLTF_TYPE_VEC2:
+            return 2;
+        case TINYGLTF_TYPE_VEC3:
+            return 3;
+        case TINYGLTF_TYPE_VEC4:
+            return 4;
+        default:
+            return 0;
     }
 }
 
 const char* mode_name(int m) {
     switch (m) {
-        case TINYGLTF_MODE_POINTS: return "POINTS";
-        case TINYGLTF_MODE_LINE: return "LINES";
-        case TINYGLTF_MODE_LINE_LOOP: return "LINE_LOOP";
-        case TINYGLTF_MODE_LINE_STRIP: return "LINE_STRIP";
-        case TINYGLTF_MODE_TRIANGLES: return "TRIANGLES";
-        case TINYGLTF_MODE_TRIANGLE_STRIP: return "TRIANGLE_STRIP";
-        case TINYGLTF_MODE_TRIANGLE_FAN: return "TRIANGLE_FAN";
-        default: return "unknown";
+        case TINYGLTF_MODE_POINTS:
+            return "POINTS";
+        case TINYGLTF_MODE_LINE:
+            return "LINES";
+        case TINYGLTF_MODE_LINE_LOOP:
+            return "LINE_LOOP";
+        case TINYGLTF_MODE_LINE_STRIP:
+            return "LINE_STRIP";
+        case TINYGLTF_MODE_TRIANGLES:
+            return "TRIANGLES";
+        case TINYGLTF_MODE_TRIANGLE_STRIP:
+            return "TRIANGLE_STRIP";
+        case TINYGLTF_MODE_TRIANGLE_FAN:
+            return "TRIANGLE_FAN";
+        default:
+            return "unknown";
     }
 }
 
@@ -199,8 +233,7 @@ bool guard_allows(FsGuard& g, const std::string& joined) {
     if (uri.empty()) return false;
     if (uri[0] == '/' || uri[0] == '\\') return refuse(std::string("is an absolute path") + allowed);
     if (uri.find(':') != std::string::npos)
-        return refuse("uses a URI scheme other than data: (\"" + uri.substr(0, uri.find(':') + 1) + "\")" +
-                      allowed);
+        return refuse("uses a URI scheme other than data: (\"" + uri.substr(0, uri.find(':') + 1) + "\")" + allowed);
     size_t start = 0;
     while (start <= uri.size()) {
         size_t end = uri.find_first_of("/\\", start);
@@ -245,8 +278,8 @@ bool fs_write(std::string* err, const std::string&, const std::vector<unsigned c
 
 /// Keeps an image's encoded bytes instead of decoding it. Images stored in a
 /// bufferView are copied later, after their bufferView passed the bounds check.
-bool keep_encoded_image(tg::Image* image, const int, std::string*, std::string*, int, int,
-                        const unsigned char* bytes, int size, void*) {
+bool keep_encoded_image(tg::Image* image, const int, std::string*, std::string*, int, int, const unsigned char* bytes,
+                        int size, void*) {
     if (image->bufferView < 0 && bytes && size > 0) image->image.assign(bytes, bytes + size);
     image->as_is = true;
     return true;
@@ -298,8 +331,7 @@ void Track::sample(double t, double* out) const {
         const double* in_tan = values.data() + (k + 1) * stride;
         double u2 = u * u, u3 = u2 * u;
         double h00 = 2 * u3 - 3 * u2 + 1, h10 = u3 - 2 * u2 + u, h01 = -2 * u3 + 3 * u2, h11 = u3 - u2;
-        for (int i = 0; i < width; ++i)
-            out[i] = h00 * a[i] + h10 * dt * out_tan[i] + h01 * b[i] + h11 * dt * in_tan[i];
+        for (int i = 0; i < width; ++i) out[i] = h00 * a[i] + h10 * dt * out_tan[i] + h01 * b[i] + h11 * dt * in_tan[i];
     } else if (path == Path::rotation) {
         // Spherical interpolation along the shorter arc.
         double d = a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3];
@@ -386,8 +418,7 @@ private:
         int32_t total = 0;
     };
     std::vector<Segment> read_geometry(MeshAnimation& out);
-    void read_primitive(int ni, size_t pi, const std::string& base_name, int targets, MeshAnimation& out,
-                        Geometry& g);
+    void read_primitive(int ni, size_t pi, const std::string& base_name, int targets, MeshAnimation& out, Geometry& g);
     std::vector<std::array<uint32_t, 3>> primitive_triangles(const tg::Primitive& prim, const std::string& what,
                                                              size_t n) const;
     std::vector<double> primitive_uvs(const tg::Primitive& prim, const std::string& what, size_t n, bool* found);
@@ -431,7 +462,8 @@ void GltfReader::check_header() {
                 "export without compression");
         bad("extension ", ext, " is required but not supported (extensionsRequired)");
     }
-    if (!m.skins.empty()) bad("skinning is not supported; bake it to a point cache (the file has ", m.skins.size(), " skins)");
+    if (!m.skins.empty())
+        bad("skinning is not supported; bake it to a point cache (the file has ", m.skins.size(), " skins)");
     // tinygltf reports some problems in err even on success (e.g. a buffer
     // without uri); named features above get their own message first.
     if (!m_parse_errors.empty()) bad("invalid glTF: ", m_parse_errors);
@@ -444,7 +476,8 @@ void GltfReader::collect_nodes() {
     for (int i = 0; i < n; ++i)
         for (int c : m.nodes[i].children) {
             at(m.nodes, c, str_cat("node ", i, " child"));
-            if (m_parent[c] >= 0 || c == i) bad("node ", c, " has more than one parent (the node tree is not a forest)");
+            if (m_parent[c] >= 0 || c == i)
+                bad("node ", c, " has more than one parent (the node tree is not a forest)");
             m_parent[c] = i;
         }
     std::vector<int> roots;
@@ -505,8 +538,10 @@ double decode_component(const uint8_t* p, int ct) {
             std::memcpy(&f, p, 4);
             return f;
         }
-        case TINYGLTF_COMPONENT_TYPE_BYTE: return std::max(int8_t(p[0]) / 127.0, -1.0);
-        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return p[0] / 255.0;
+        case TINYGLTF_COMPONENT_TYPE_BYTE:
+            return std::max(int8_t(p[0]) / 127.0, -1.0);
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
+            return p[0] / 255.0;
         case TINYGLTF_COMPONENT_TYPE_SHORT: {
             int16_t s;
             std::memcpy(&s, p, 2);
@@ -517,7 +552,8 @@ double decode_component(const uint8_t* p, int ct) {
             std::memcpy(&s, p, 2);
             return s / 65535.0;
         }
-        default: return 0.0;
+        default:
+            return 0.0;
     }
 }
 
@@ -597,8 +633,7 @@ std::vector<T> GltfReader::read_numbers(int index, int expect_type, bool allow_n
     // Sparse: `n` (index, value) pairs replace elements of the dense data.
     const auto& sp = acc.sparse;
     const std::string sname = name + " sparse";
-    if (sp.count < 1 || size_t(sp.count) > count)
-        bad(sname, " count is ", sp.count, ", expected 1..", count);
+    if (sp.count < 1 || size_t(sp.count) > count) bad(sname, " count is ", sp.count, ", expected 1..", count);
     const size_t n = size_t(sp.count);
     if (!is_index_component(sp.indices.componentType))
         bad(sname, " indices have component type ", component_name(sp.indices.componentType),
@@ -630,7 +665,8 @@ std::vector<float> GltfReader::read_floats(int index, int expect_type, const std
                                            size_t expect_count) const {
     size_t count = 0;
     auto v = read_numbers<float>(index, expect_type, false, what, &count);
-    if (count != expect_count) bad("accessor ", index, " (", what, ") has ", count, " elements, expected ", expect_count);
+    if (count != expect_count)
+        bad("accessor ", index, " (", what, ") has ", count, " elements, expected ", expect_count);
     return v;
 }
 
@@ -641,7 +677,8 @@ std::vector<uint32_t> GltfReader::read_indices(int index, const std::string& wha
     if (acc.type != TINYGLTF_TYPE_SCALAR) bad(name, " has type ", type_name(acc.type), ", expected SCALAR");
     const int ct = acc.componentType;
     if (!is_index_component(ct))
-        bad(name, " has component type ", component_name(ct), ", expected UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT");
+        bad(name, " has component type ", component_name(ct),
+            ", expected UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT");
     if (acc.bufferView < 0) bad(name, " has no bufferView");
     if (acc.count == 0) bad(name, " has count 0");
     size_t length = 0;
@@ -649,26 +686,33 @@ std::vector<uint32_t> GltfReader::read_indices(int index, const std::string& wha
     const size_t elem = size_t(component_size(ct));
     if (m.bufferViews[acc.bufferView].byteStride != 0 && m.bufferViews[acc.bufferView].byteStride != elem)
         bad(name, " lies in bufferView ", acc.bufferView, " with a byteStride, which index data must not have");
-    if (acc.byteOffset > length || elem > length - acc.byteOffset || acc.count - 1 > (length - acc.byteOffset - elem) / elem)
-        bad(name, " runs past its bufferView ", acc.bufferView, ": ", acc.count, " indices of ", elem, " bytes from byte ",
-            acc.byteOffset, " need more than the view's ", length, " bytes");
+    if (acc.byteOffset > length || elem > length - acc.byteOffset ||
+        acc.count - 1 > (length - acc.byteOffset - elem) / elem)
+        bad(name, " runs past its bufferView ", acc.bufferView, ": ", acc.count, " indices of ", elem,
+            " bytes from byte ", acc.byteOffset, " need more than the view's ", length, " bytes");
     charge(acc.count, name);
     std::vector<uint32_t> out(acc.count);
     for (size_t i = 0; i < acc.count; ++i) out[i] = decode_index(bytes + acc.byteOffset + i * elem, elem);
     return out;
 }
 
-int morph_target_count(const tg::Mesh& mesh) { return mesh.primitives.empty() ? 0 : int(mesh.primitives[0].targets.size()); }
+int morph_target_count(const tg::Mesh& mesh) {
+    return mesh.primitives.empty() ? 0 : int(mesh.primitives[0].targets.size());
+}
 
 void GltfReader::read_tracks(const tg::Animation& anim, int ai) {
     for (size_t ci = 0; ci < anim.channels.size(); ++ci) {
         const auto& ch = anim.channels[ci];
         const std::string what = str_cat("animation ", ai, " channel ", ci);
         Track track;
-        if (ch.target_path == "translation") track.path = Path::translation, track.width = 3;
-        else if (ch.target_path == "rotation") track.path = Path::rotation, track.width = 4;
-        else if (ch.target_path == "scale") track.path = Path::scale, track.width = 3;
-        else if (ch.target_path == "weights") track.path = Path::weights;
+        if (ch.target_path == "translation")
+            track.path = Path::translation, track.width = 3;
+        else if (ch.target_path == "rotation")
+            track.path = Path::rotation, track.width = 4;
+        else if (ch.target_path == "scale")
+            track.path = Path::scale, track.width = 3;
+        else if (ch.target_path == "weights")
+            track.path = Path::weights;
         else {
             warn(m_loc.str(), ": ", what, " animates \"", ch.target_path, "\", which is not supported; ignored");
             continue;
@@ -688,10 +732,14 @@ void GltfReader::read_tracks(const tg::Animation& anim, int ai) {
         track.node = ch.target_node;
         const auto& sampler = at(anim.samplers, ch.sampler, what + " sampler");
         const std::string swhat = str_cat("animation ", ai, " sampler ", ch.sampler);
-        if (sampler.interpolation == "LINEAR") track.interp = Interp::linear;
-        else if (sampler.interpolation == "STEP") track.interp = Interp::step;
-        else if (sampler.interpolation == "CUBICSPLINE") track.interp = Interp::cubic;
-        else bad(swhat, " has interpolation \"", sampler.interpolation, "\", expected LINEAR, STEP or CUBICSPLINE");
+        if (sampler.interpolation == "LINEAR")
+            track.interp = Interp::linear;
+        else if (sampler.interpolation == "STEP")
+            track.interp = Interp::step;
+        else if (sampler.interpolation == "CUBICSPLINE")
+            track.interp = Interp::cubic;
+        else
+            bad(swhat, " has interpolation \"", sampler.interpolation, "\", expected LINEAR, STEP or CUBICSPLINE");
         size_t keys = 0;
         track.times = read_numbers(sampler.input, TINYGLTF_TYPE_SCALAR, false, swhat + " input", &keys);
         for (size_t k = 1; k < keys; ++k)
@@ -793,7 +841,8 @@ void GltfReader::read_texture(MeshAnimation& out, const std::vector<int>& materi
         const auto& tex = at(m.textures, ti, str_cat("material ", mi, " base colour texture"));
         if (tex.source < 0) continue;  // only an extension's image source
         at(m.images, tex.source, str_cat("texture ", ti, " source"));
-        if (chosen < 0) chosen = tex.source;
+        if (chosen < 0)
+            chosen = tex.source;
         else if (chosen != tex.source)
             warn(m_loc.str(), ": primitives use different base-colour images; only image ", chosen, " is kept");
     }
@@ -827,7 +876,7 @@ std::vector<Segment> GltfReader::read_geometry(MeshAnimation& out) {
         const auto& node = m.nodes[ni];
         const auto& mesh = m.meshes[node.mesh];
         const int targets = morph_target_count(mesh);
-        const std::string base_name = !node.name.empty() ? node.name
+        const std::string base_name = !node.name.empty()   ? node.name
                                       : !mesh.name.empty() ? mesh.name
                                                            : str_cat("mesh", node.mesh);
         if (mesh.primitives.empty()) bad("mesh ", node.mesh, " has no primitives");
@@ -897,8 +946,8 @@ void GltfReader::read_primitive(int ni, size_t pi, const std::string& base_name,
 }
 
 // Corners (indexed or not), then triangulation of strips and fans.
-std::vector<std::array<uint32_t, 3>> GltfReader::primitive_triangles(const tg::Primitive& prim,
-                                                                     const std::string& what, size_t n) const {
+std::vector<std::array<uint32_t, 3>> GltfReader::primitive_triangles(const tg::Primitive& prim, const std::string& what,
+                                                                     size_t n) const {
     std::vector<uint32_t> corners;
     if (prim.indices >= 0) {
         corners = read_indices(prim.indices, what + " indices");
@@ -912,8 +961,7 @@ std::vector<std::array<uint32_t, 3>> GltfReader::primitive_triangles(const tg::P
     }
     std::vector<std::array<uint32_t, 3>> tris;
     if (prim.mode == TINYGLTF_MODE_TRIANGLES) {
-        if (corners.size() % 3 != 0)
-            bad(what, " has ", corners.size(), " corners, not a multiple of 3 for TRIANGLES");
+        if (corners.size() % 3 != 0) bad(what, " has ", corners.size(), " corners, not a multiple of 3 for TRIANGLES");
         for (size_t i = 0; i + 2 < corners.size(); i += 3) tris.push_back({corners[i], corners[i + 1], corners[i + 2]});
     } else if (prim.mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
         // Every other triangle is flipped to keep one winding.
@@ -940,8 +988,9 @@ std::vector<double> GltfReader::primitive_uvs(const tg::Primitive& prim, const s
     if (uv_it != prim.attributes.end()) {
         size_t uv_count = 0;
         tc = read_numbers(uv_it->second, TINYGLTF_TYPE_VEC2, true, str_cat(what, " TEXCOORD_", uv_set), &uv_count);
-        if (uv_count != n) bad("accessor ", uv_it->second, " (", what, " TEXCOORD_", uv_set, ") has ", uv_count,
-                               " elements, expected ", n, " like POSITION");
+        if (uv_count != n)
+            bad("accessor ", uv_it->second, " (", what, " TEXCOORD_", uv_set, ") has ", uv_count,
+                " elements, expected ", n, " like POSITION");
         *found = true;
     }
     return tc;
@@ -1073,7 +1122,8 @@ void GltfReader::bake(MeshAnimation& out, const std::vector<Segment>& segments,
                     float* dst = frame + size_t(seg.first_vertex + v) * 3;
                     const Mat4& M = world_from_mesh;
                     for (int a = 0; a < 3; ++a)
-                        dst[a] = identity ? float(p[a]) : float(M[a] * p[0] + M[4 + a] * p[1] + M[8 + a] * p[2] + M[12 + a]);
+                        dst[a] =
+                            identity ? float(p[a]) : float(M[a] * p[0] + M[4 + a] * p[1] + M[8 + a] * p[2] + M[12 + a]);
                 }
             }
         }
@@ -1169,7 +1219,8 @@ MeshAnimation read_gltf_checked(const std::filesystem::path& path, const LoadOpt
     if (!guard.violation.empty()) fail(Exit::data, loc, guard.violation);
     if (!ok) {
         std::string msg = one_line(err);
-        fail(Exit::data, loc, "not a valid glTF", binary ? " binary" : "", " file: ", msg.empty() ? "tinygltf failed" : msg);
+        fail(Exit::data, loc, "not a valid glTF", binary ? " binary" : "",
+             " file: ", msg.empty() ? "tinygltf failed" : msg);
     }
     // Warnings of tinygltf stay warnings, with the file named.
     if (!one_line(warn_text).empty()) warn(loc.str(), ": ", printable(one_line(warn_text)));

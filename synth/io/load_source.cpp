@@ -35,9 +35,12 @@ MeshAnimation rest_plus_cache(const fs::path& obj_path, const fs::path& cache_pa
     int n = int(obj.positions.size() / 3);
     std::string ext = lower_ext(cache_path);
     PointCache pc;
-    if (ext == ".pc2") pc = read_pc2(cache_path);
-    else if (ext == ".mdd") pc = read_mdd(cache_path, n);
-    else fail(Exit::usage, {cache_path.string()}, "unknown point cache format \"", ext, "\" (expected .pc2 or .mdd)");
+    if (ext == ".pc2")
+        pc = read_pc2(cache_path);
+    else if (ext == ".mdd")
+        pc = read_mdd(cache_path, n);
+    else
+        fail(Exit::usage, {cache_path.string()}, "unknown point cache format \"", ext, "\" (expected .pc2 or .mdd)");
     if (pc.num_points != n)
         fail(Exit::data, {cache_path.string()}, "cache has ", pc.num_points, " points but the rest mesh ",
              obj_path.filename().string(), " has ", n, " vertices");
@@ -114,7 +117,8 @@ MeshAnimation load_source(const std::string& source, const LoadOptions& opt) {
         fs::path obj = fs::path(path).replace_extension(".obj");
         file_size_checked(path);
         if (!fs::exists(obj, ec))
-            fail(Exit::no_input, {obj.string()}, "a point cache needs its rest mesh beside it (", obj.filename().string(), ")");
+            fail(Exit::no_input, {obj.string()}, "a point cache needs its rest mesh beside it (",
+                 obj.filename().string(), ")");
         anim = rest_plus_cache(obj, path);
     } else {
         file_size_checked(path);
@@ -127,8 +131,8 @@ MeshAnimation load_source(const std::string& source, const LoadOptions& opt) {
     if (opt.read_metadata) {
         // A plain file's sidecar keeps its whole stem ("bamboo1.meta.csv"); only
         // sequences drop their frame number.
-        fs::path meta = sequence ? metadata_path_for(source)
-                                 : path.parent_path() / (path.stem().string() + ".meta.csv");
+        fs::path meta =
+            sequence ? metadata_path_for(source) : path.parent_path() / (path.stem().string() + ".meta.csv");
         if (fs::exists(meta, ec)) anim.metadata = read_metadata_csv(meta, anim.num_frames);
     }
     anim.validate();
@@ -142,7 +146,8 @@ void write_obj_pc2(const std::string& prefix, const MeshAnimation& anim) {
 }
 
 void write_obj_sequence(const std::string& pattern, const MeshAnimation& anim) {
-    if (std::count(pattern.begin(), pattern.end(), '%') != 1 || pattern.find('d', pattern.find('%')) == std::string::npos)
+    if (std::count(pattern.begin(), pattern.end(), '%') != 1 ||
+        pattern.find('d', pattern.find('%')) == std::string::npos)
         fail(Exit::usage, {pattern}, "expected a printf pattern with one integer field, such as x.%04d.obj");
     std::vector<char> buf(pattern.size() + 32);
     for (int f = 0; f < anim.num_frames; ++f) {

@@ -54,8 +54,7 @@ void MeshAnimation::validate() const {
             fail(Exit::data, loc, "non-finite coordinate at frame ", f, ", vertex ", v);
         }
     if (!corner_uvs.empty() && corner_uvs.size() != triangles.size() * 6)
-        fail(Exit::internal, loc, "corner uvs hold ", corner_uvs.size(), " floats, expected ",
-             triangles.size() * 6);
+        fail(Exit::internal, loc, "corner uvs hold ", corner_uvs.size(), " floats, expected ", triangles.size() * 6);
     if (!metadata.empty()) {
         if (metadata.size() != size_t(num_frames))
             fail(Exit::data, loc, "metadata has ", metadata.size(), " arrows for ", num_frames, " frames");

@@ -60,11 +60,14 @@ std::vector<Vec3f> interpolate_arrow_keys(const std::vector<std::pair<int, Vec3f
     std::vector<Vec3f> out(num_frames, Vec3f{0, 0, 0});
     if (keys.empty()) return out;
     for (int f = 0; f < num_frames; ++f) {
-        auto it = std::lower_bound(keys.begin(), keys.end(), f,
-                                   [](const auto& k, int frame) { return k.first < frame; });
-        if (it == keys.begin()) out[f] = keys.front().second;
-        else if (it == keys.end()) out[f] = keys.back().second;
-        else if (it->first == f) out[f] = it->second;
+        auto it =
+            std::lower_bound(keys.begin(), keys.end(), f, [](const auto& k, int frame) { return k.first < frame; });
+        if (it == keys.begin())
+            out[f] = keys.front().second;
+        else if (it == keys.end())
+            out[f] = keys.back().second;
+        else if (it->first == f)
+            out[f] = it->second;
         else {
             auto prev = std::prev(it);
             float t = float(f - prev->first) / float(it->first - prev->first);
@@ -93,15 +96,18 @@ std::vector<Vec3f> read_metadata_csv(const std::filesystem::path& path, int num_
         size_t pos = 0;
         for (int k = 0; k < 4; ++k) {
             size_t comma = line.find(',', pos);
-            std::string_view field = trim(line.substr(pos, comma == std::string_view::npos ? std::string_view::npos : comma - pos));
+            std::string_view field =
+                trim(line.substr(pos, comma == std::string_view::npos ? std::string_view::npos : comma - pos));
             auto [ptr, ec] = std::from_chars(field.data(), field.data() + field.size(), vals[k]);
             if (ec != std::errc() || ptr != field.data() + field.size() || field.empty())
                 fail(Exit::data, FileLoc{name, line_no, int(pos) + 1}, "expected 4 numbers \"frame,x,y,z\", found \"",
                      field, "\" in field ", k + 1);
             if (k < 3 && comma == std::string_view::npos)
-                fail(Exit::data, FileLoc{name, line_no, 0}, "expected 4 comma-separated fields \"frame,x,y,z\", found ", k + 1);
+                fail(Exit::data, FileLoc{name, line_no, 0}, "expected 4 comma-separated fields \"frame,x,y,z\", found ",
+                     k + 1);
             if (k == 3 && comma != std::string_view::npos)
-                fail(Exit::data, FileLoc{name, line_no, int(comma) + 1}, "expected 4 fields \"frame,x,y,z\", found more");
+                fail(Exit::data, FileLoc{name, line_no, int(comma) + 1},
+                     "expected 4 fields \"frame,x,y,z\", found more");
             pos = comma + 1;
         }
         if (vals[0] != std::floor(vals[0]) || vals[0] < 0 || vals[0] >= num_frames)

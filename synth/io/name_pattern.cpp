@@ -10,7 +10,8 @@ bool is_separator(char c) { return c == '.' || c == '_' || c == '-'; }
 bool iequals(std::string_view a, std::string_view b) {
     if (a.size() != b.size()) return false;
     for (size_t i = 0; i < a.size(); ++i)
-        if (std::tolower(static_cast<unsigned char>(a[i])) != std::tolower(static_cast<unsigned char>(b[i]))) return false;
+        if (std::tolower(static_cast<unsigned char>(a[i])) != std::tolower(static_cast<unsigned char>(b[i])))
+            return false;
     return true;
 }
 
@@ -48,7 +49,8 @@ std::optional<NumberedName> split_numbered_obj(std::string_view name) {
 }
 
 std::optional<PrintfName> split_printf(std::string_view name) {
-    for (size_t pct = name.rfind('%'); pct != std::string_view::npos; pct = pct ? name.rfind('%', pct - 1) : std::string_view::npos) {
+    for (size_t pct = name.rfind('%'); pct != std::string_view::npos;
+         pct = pct ? name.rfind('%', pct - 1) : std::string_view::npos) {
         size_t i = pct + 1;
         bool zero = i < name.size() && name[i] == '0';
         if (zero) ++i;

@@ -40,7 +40,9 @@ public:
 
     ObjMesh parse() {
         std::vector<uint8_t> bytes = read_file_bytes(m_path);
-        reject_export_junk(m_path, std::vector<uint8_t>(bytes.begin(), bytes.begin() + std::min<size_t>(bytes.size(), 64)), "an OBJ file");
+        reject_export_junk(m_path,
+                           std::vector<uint8_t>(bytes.begin(), bytes.begin() + std::min<size_t>(bytes.size(), 64)),
+                           "an OBJ file");
         std::string_view text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
         // A UTF-8 byte-order mark is legal and must not swallow the first vertex.
         if (text.substr(0, 3) == "\xEF\xBB\xBF") text.remove_prefix(3);
@@ -65,9 +67,7 @@ private:
         fail(Exit::data, FileLoc{m_path.string(), m_line, col}, msg);
     }
 
-    void note(const std::string& msg) {
-        m_mesh.warnings.push_back(str_cat(m_path.string(), ":", m_line, ": ", msg));
-    }
+    void note(const std::string& msg) { m_mesh.warnings.push_back(str_cat(m_path.string(), ":", m_line, ": ", msg)); }
 
     float parse_float(LineCursor& c, const char* what) {
         c.skip_space();
@@ -93,8 +93,8 @@ private:
         if (idx == 0) error(col, str_cat(kind, " index 0 is invalid (OBJ indices start at 1)"));
         long long resolved = idx > 0 ? idx - 1 : static_cast<long long>(count) + idx;
         if (idx < 0 && resolved < 0)
-            error(col, str_cat("relative ", kind, " index ", idx, " reaches before the first ", kind,
-                               " (only ", count, " defined so far)"));
+            error(col, str_cat("relative ", kind, " index ", idx, " reaches before the first ", kind, " (only ", count,
+                               " defined so far)"));
         if (resolved >= static_cast<long long>(count))
             error(col, str_cat(kind, " index ", idx, " is out of range (", count, " defined so far)"));
         return static_cast<int32_t>(resolved);
@@ -162,18 +162,20 @@ private:
             int32_t t = -1;
             if (s1 != std::string_view::npos) {
                 size_t s2 = tok.find('/', s1 + 1);
-                std::string_view ttok = tok.substr(s1 + 1, s2 == std::string_view::npos ? std::string_view::npos : s2 - s1 - 1);
+                std::string_view ttok =
+                    tok.substr(s1 + 1, s2 == std::string_view::npos ? std::string_view::npos : s2 - s1 - 1);
                 if (!ttok.empty()) t = resolve_index(ttok, col, nuvs, "texture coordinate");
             }
             m_corner_t.push_back(t);
         }
-        if (m_corner_v.size() < 3)
-            error(1, str_cat("a face needs at least 3 vertices, found ", m_corner_v.size()));
+        if (m_corner_v.size() < 3) error(1, str_cat("a face needs at least 3 vertices, found ", m_corner_v.size()));
         bool has_t = m_corner_t[0] >= 0;
         for (int32_t t : m_corner_t)
             if ((t >= 0) != has_t) error(1, "a face mixes corners with and without texture coordinates");
-        if (m_mesh.polygons == 0) m_faces_have_uvs = has_t;
-        else if (has_t != m_faces_have_uvs) m_uvs_consistent = false;
+        if (m_mesh.polygons == 0)
+            m_faces_have_uvs = has_t;
+        else if (has_t != m_faces_have_uvs)
+            m_uvs_consistent = false;
         ++m_mesh.polygons;
         // Fan triangulation: deterministic, so every frame of a sequence triangulates alike.
         for (size_t k = 1; k + 1 < m_corner_v.size(); ++k) {
@@ -195,8 +197,8 @@ private:
         close_part();
         if (m_mesh.positions.empty()) fail(Exit::data, {m_path.string()}, "OBJ file has no vertices");
         if (m_degenerate)
-            m_mesh.warnings.push_back(str_cat(m_path.string(), ": dropped ", m_degenerate,
-                                              " degenerate triangle(s) that repeat a vertex"));
+            m_mesh.warnings.push_back(
+                str_cat(m_path.string(), ": dropped ", m_degenerate, " degenerate triangle(s) that repeat a vertex"));
         if (m_faces_have_uvs && m_uvs_consistent) m_mesh.corner_uvs = std::move(m_tri_uv);
         // A single part spanning everything says nothing.
         if (m_mesh.parts.size() == 1 && m_mesh.parts[0].vertex_begin == 0 &&
@@ -240,7 +242,8 @@ void write_obj(const std::filesystem::path& path, const MeshAnimation& anim, int
     };
     std::vector<const MeshAnimation::Part*> parts;
     for (const auto& part : anim.parts)
-        if (part.vertex_begin < part.vertex_end && part.vertex_begin >= 0 && part.vertex_end <= N) parts.push_back(&part);
+        if (part.vertex_begin < part.vertex_end && part.vertex_begin >= 0 && part.vertex_end <= N)
+            parts.push_back(&part);
     std::stable_sort(parts.begin(), parts.end(), [](auto* a, auto* b) { return a->vertex_begin < b->vertex_begin; });
     std::vector<Segment> segments;
     int at = 0;
@@ -264,8 +267,10 @@ void write_obj(const std::filesystem::path& path, const MeshAnimation& anim, int
     for (size_t k = 0; k < segments.size(); ++k) {
         const Segment& seg = segments[k];
         // A nameless stretch after a named part would join that part's object.
-        if (!seg.name.empty()) out += "o " + seg.name + "\n";
-        else if (k > 0) out += "o unnamed_" + std::to_string(seg.begin) + "\n";
+        if (!seg.name.empty())
+            out += "o " + seg.name + "\n";
+        else if (k > 0)
+            out += "o unnamed_" + std::to_string(seg.begin) + "\n";
         for (int v = seg.begin; v < seg.end; ++v) {
             // %.9g round-trips every float exactly.
             int n = std::snprintf(buf, sizeof buf, "v %.9g %.9g %.9g\n", p[v * 3], p[v * 3 + 1], p[v * 3 + 2]);

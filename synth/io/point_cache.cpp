@@ -46,8 +46,8 @@ void read_exact(const std::filesystem::path& path, uint64_t offset, void* dst, u
 void check_finite(const std::filesystem::path& path, const std::vector<float>& pos, int points) {
     for (size_t i = 0; i < pos.size(); ++i)
         if (!std::isfinite(pos[i]))
-            fail(Exit::data, {path.string()}, "non-finite coordinate at frame ", i / 3 / points,
-                 ", point ", (i / 3) % points);
+            fail(Exit::data, {path.string()}, "non-finite coordinate at frame ", i / 3 / points, ", point ",
+                 (i / 3) % points);
 }
 
 }  // namespace
@@ -57,8 +57,7 @@ PointCache read_pc2(const std::filesystem::path& path) {
     uint64_t size = file_size_checked(path);
     auto head = read_head(path, PC2_HEADER);
     reject_export_junk(path, head, "a PC2 point cache");
-    if (size < PC2_HEADER)
-        fail(Exit::data, {name}, "truncated PC2 header: ", size, " bytes, expected at least 32");
+    if (size < PC2_HEADER) fail(Exit::data, {name}, "truncated PC2 header: ", size, " bytes, expected at least 32");
     if (std::memcmp(head.data(), "POINTCACHE2\0", 12) != 0)
         fail(Exit::data, {name}, "not a PC2 file: expected the signature \"POINTCACHE2\"");
     int32_t version = load_le<int32_t>(&head[12]);
@@ -75,11 +74,12 @@ PointCache read_pc2(const std::filesystem::path& path) {
     // division first, so a wrapped product never matches the file size.
     if (uint64_t(points) > (size - PC2_HEADER) / 12 / uint64_t(samples))
         fail(Exit::data, {name}, "PC2 header promises ", points, " points x ", samples, " samples (",
-             12.0 * double(points) * double(samples) + PC2_HEADER, " bytes) but the file has ", size, " bytes (truncated)");
+             12.0 * double(points) * double(samples) + PC2_HEADER, " bytes) but the file has ", size,
+             " bytes (truncated)");
     uint64_t expected = PC2_HEADER + uint64_t(12) * uint64_t(points) * uint64_t(samples);
     if (size != expected)
-        fail(Exit::data, {name}, "PC2 header promises ", points, " points x ", samples, " samples (",
-             expected, " bytes) but the file has ", size, " bytes", size < expected ? " (truncated)" : "");
+        fail(Exit::data, {name}, "PC2 header promises ", points, " points x ", samples, " samples (", expected,
+             " bytes) but the file has ", size, " bytes", size < expected ? " (truncated)" : "");
     PointCache pc;
     pc.num_points = points;
     pc.num_frames = samples;
@@ -106,17 +106,18 @@ PointCache read_mdd(const std::filesystem::path& path, int expected_points) {
     // As for PC2: rule out products past 2^64 before computing them.
     if (uint64_t(points) > (size - 8) / 12 / uint64_t(frames))
         fail(Exit::data, {name}, "MDD header promises ", frames, " frames x ", points, " points (",
-             8 + 4.0 * double(frames) + 12.0 * double(points) * double(frames), " bytes) but the file has ", size, " bytes");
+             8 + 4.0 * double(frames) + 12.0 * double(points) * double(frames), " bytes) but the file has ", size,
+             " bytes");
     uint64_t plain = 8 + 4 * uint64_t(frames) + 12 * uint64_t(points) * uint64_t(frames);
     uint64_t with_rest = plain + 12 * uint64_t(points);
     bool extra_rest = false;
-    if (size == with_rest) extra_rest = true;
+    if (size == with_rest)
+        extra_rest = true;
     else if (size != plain)
-        fail(Exit::data, {name}, "MDD header promises ", frames, " frames x ", points, " points (",
-             plain, " bytes, or ", with_rest, " with a rest frame) but the file has ", size, " bytes");
+        fail(Exit::data, {name}, "MDD header promises ", frames, " frames x ", points, " points (", plain,
+             " bytes, or ", with_rest, " with a rest frame) but the file has ", size, " bytes");
     if (expected_points > 0 && points != expected_points)
-        fail(Exit::data, {name}, "MDD has ", points, " points but the rest mesh has ", expected_points,
-             " vertices");
+        fail(Exit::data, {name}, "MDD has ", points, " points but the rest mesh has ", expected_points, " vertices");
     std::vector<uint8_t> raw(size - 8);
     read_exact(path, 8, raw.data(), raw.size());
     PointCache pc;

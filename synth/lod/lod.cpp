@@ -36,11 +36,11 @@ using Quadric = OpenMesh::Geometry::Quadricd;
 /// poses of (Q0 + Q1) at v1's position in that pose (v1 stays where it is).
 struct PoseQuadrics {
     int poses = 0;
-    std::vector<int> frame;      ///< source frame of each pose
-    std::vector<Quadric> q;      ///< vertex-major: q[v * poses + k]
-    std::vector<int32_t> into;   ///< the vertex each removed vertex collapsed into (-1: alive)
+    std::vector<int> frame;     ///< source frame of each pose
+    std::vector<Quadric> q;     ///< vertex-major: q[v * poses + k]
+    std::vector<int32_t> into;  ///< the vertex each removed vertex collapsed into (-1: alive)
     const float* frames = nullptr;
-    size_t stride = 0;           ///< floats per frame
+    size_t stride = 0;  ///< floats per frame
 };
 
 template <class MeshT>
@@ -72,7 +72,9 @@ public:
 };
 
 void load(const float* p, double out[3]) { out[0] = p[0], out[1] = p[1], out[2] = p[2]; }
-void sub(const double a[3], const double b[3], double o[3]) { o[0] = a[0] - b[0], o[1] = a[1] - b[1], o[2] = a[2] - b[2]; }
+void sub(const double a[3], const double b[3], double o[3]) {
+    o[0] = a[0] - b[0], o[1] = a[1] - b[1], o[2] = a[2] - b[2];
+}
 double dot3(const double a[3], const double b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 void cross3(const double a[3], const double b[3], double o[3]) {
     o[0] = a[1] * b[2] - a[2] * b[1], o[1] = a[2] * b[0] - a[0] * b[2], o[2] = a[0] * b[1] - a[1] * b[0];
@@ -123,8 +125,8 @@ double point_triangle_distance(const double p[3], const double a[3], const doubl
     sub(b, a, ab), sub(c, a, ac);
     cross3(ab, ac, n);
     const double n2 = dot3(n, n);
-    const double edges = std::min({point_segment_distance(p, a, b), point_segment_distance(p, b, c),
-                                   point_segment_distance(p, c, a)});
+    const double edges =
+        std::min({point_segment_distance(p, a, b), point_segment_distance(p, b, c), point_segment_distance(p, c, a)});
     if (!(n2 > 0)) return edges;
     // Inside the prism over the triangle: the distance to its plane.
     double ap[3], bp[3], cp[3], bc[3], ca[3], t[3];
@@ -158,8 +160,8 @@ void add_pose_quadrics(LodMesh& mesh, PoseQuadrics& pq) {
             double p[3][3];
             for (int j = 0; j < 3; ++j) load(frames + size_t(pq.frame[size_t(pose)]) * stride + size_t(v[j]) * 3, p[j]);
             const size_t P = size_t(pq.poses);
-            add_face_quadrics(p, boundary, &pq.q[size_t(v[0]) * P + size_t(pose)], &pq.q[size_t(v[1]) * P + size_t(pose)],
-                              &pq.q[size_t(v[2]) * P + size_t(pose)]);
+            add_face_quadrics(p, boundary, &pq.q[size_t(v[0]) * P + size_t(pose)],
+                              &pq.q[size_t(v[1]) * P + size_t(pose)], &pq.q[size_t(v[2]) * P + size_t(pose)]);
         }
     }
 }
@@ -266,8 +268,8 @@ std::vector<LodLevel> build_lods(int num_vertices, const std::vector<Tri>& trian
     mesh.request_face_normals();
     std::vector<LodMesh::VertexHandle> vh(static_cast<size_t>(N));
     for (int v = 0; v < N; ++v)
-        vh[size_t(v)] = mesh.add_vertex(LodMesh::Point(frames[size_t(v) * 3], frames[size_t(v) * 3 + 1],
-                                                       frames[size_t(v) * 3 + 2]));
+        vh[size_t(v)] = mesh.add_vertex(
+            LodMesh::Point(frames[size_t(v) * 3], frames[size_t(v) * 3 + 1], frames[size_t(v) * 3 + 2]));
     // Faces OpenMesh refuses (non-manifold, repeated) stay in every level as
     // they are, their vertices locked so nothing collapses them away.
     std::vector<Tri> kept;

@@ -22,8 +22,8 @@ namespace synth {
 
 struct LodLevel {
     std::vector<std::array<int32_t, 3>> triangles;  ///< indices into the template's vertices
-    int32_t vertices = 0;  ///< distinct vertices its triangles use
-    float error = 0;       ///< local units, over every source frame (see above)
+    int32_t vertices = 0;                           ///< distinct vertices its triangles use
+    float error = 0;                                ///< local units, over every source frame (see above)
 };
 
 struct LodOptions {
@@ -44,8 +44,8 @@ std::vector<LodLevel> build_lods(int num_vertices, const std::vector<std::array<
 
 /// The largest distance of any template vertex, at any frame, from `level`'s
 /// triangles (brute force over all of them: for tests and checks only).
-float brute_force_lod_error(int num_vertices, const std::vector<std::array<int32_t, 3>>& triangles,
-                            const float* frames, int num_frames, const std::vector<std::array<int32_t, 3>>& level);
+float brute_force_lod_error(int num_vertices, const std::vector<std::array<int32_t, 3>>& triangles, const float* frames,
+                            int num_frames, const std::vector<std::array<int32_t, 3>>& level);
 
 /// Corner UVs (T by 3 by 2) for `level` from the template's, or empty when a
 /// vertex has different UVs on different corners (a UV seam: no per-vertex UV).

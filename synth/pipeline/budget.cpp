@@ -16,9 +16,9 @@ namespace {
 
 // Bytes of the structures the estimate models (measured on this code base's
 // containers; approximate by design).
-constexpr double FILM_BYTES_PER_PIXEL = 192;  // 28 float channels + Cryptomatte ranks + EXR encode buffers
-constexpr double BYTES_PER_VERTEX = 48;       // open, close and next positions + normals (float3 each)
-constexpr double BYTES_PER_TRIANGLE = 76;     // indices + BVH nodes and primitive references
+constexpr double FILM_BYTES_PER_PIXEL = 192;     // 28 float channels + Cryptomatte ranks + EXR encode buffers
+constexpr double BYTES_PER_VERTEX = 48;          // open, close and next positions + normals (float3 each)
+constexpr double BYTES_PER_TRIANGLE = 76;        // indices + BVH nodes and primitive references
 constexpr double BYTES_PER_INSTANCE_FRAME = 16;  // target arrow (float3) + walk entry per output frame
 constexpr double BYTES_PER_ROOT_POSE = 12;       // dynamic instances: RootPose per frame (request and plan)
 constexpr double BYTES_PER_FORCE_FRAME = 24;     // the field's arrows per frame (double3)
@@ -57,7 +57,8 @@ BudgetEstimate estimate_budget(const SceneDesc& d, const std::vector<TemplateSiz
     BudgetEstimate e;
     e.templates_known = loaded.size() == d.templates.size();
     std::vector<TemplateSize> sizes(d.templates.size());
-    for (size_t i = 0; i < d.templates.size(); ++i) sizes[i] = e.templates_known ? loaded[i] : unloaded_size(d.templates[i]);
+    for (size_t i = 0; i < d.templates.size(); ++i)
+        sizes[i] = e.templates_known ? loaded[i] : unloaded_size(d.templates[i]);
 
     const double frames = d.frames;
     double stationary = 0, dynamic = 0;
@@ -105,9 +106,9 @@ void enforce_budget(const SceneDesc& d, const BudgetEstimate& e, bool force, boo
     }
     if (check_rays && e.rays > d.render.max_rays) {
         if (!problem.empty()) problem += "; it also ";
-        problem += str_cat("needs up to ", sci(e.rays), " rays (", sci(e.paths), " camera paths over ", e.frames,
-                           " frames x ", 2 * d.render.max_depth, "), over the cap of ", sci(d.render.max_rays),
-                           " ([render] max_rays)");
+        problem +=
+            str_cat("needs up to ", sci(e.rays), " rays (", sci(e.paths), " camera paths over ", e.frames, " frames x ",
+                    2 * d.render.max_depth, "), over the cap of ", sci(d.render.max_rays), " ([render] max_rays)");
     }
     if (problem.empty()) return;
     FileLoc loc = d.render.loc.file.empty() ? FileLoc{d.file.string()} : d.render.loc;

@@ -13,14 +13,14 @@
 namespace synth {
 
 struct BudgetEstimate {
-    double synthesis_bytes = 0;  ///< per-instance targets and root paths, the plan
-    double analysis_bytes = 0;   ///< template clips and their frames² cost matrices
-    double geometry_bytes = 0;   ///< render: every instance's vertices and BVH
-    double film_bytes = 0;       ///< render: one frame's channels
-    double paths = 0;            ///< camera paths: pixels × spp × frames
-    double rays = 0;             ///< upper bound: paths × 2 rays (continuation + shadow) × max_depth
-    int64_t instances = 0;       ///< requested (regions' and paths' counts)
-    int64_t frames = 0;          ///< frames the rays are counted for
+    double synthesis_bytes = 0;    ///< per-instance targets and root paths, the plan
+    double analysis_bytes = 0;     ///< template clips and their frames² cost matrices
+    double geometry_bytes = 0;     ///< render: every instance's vertices and BVH
+    double film_bytes = 0;         ///< render: one frame's channels
+    double paths = 0;              ///< camera paths: pixels × spp × frames
+    double rays = 0;               ///< upper bound: paths × 2 rays (continuation + shadow) × max_depth
+    int64_t instances = 0;         ///< requested (regions' and paths' counts)
+    int64_t frames = 0;            ///< frames the rays are counted for
     bool templates_known = false;  ///< false: file sources not loaded yet (their geometry counts 0)
 
     double bytes() const { return synthesis_bytes + analysis_bytes + geometry_bytes + film_bytes; }

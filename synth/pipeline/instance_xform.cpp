@@ -4,8 +4,7 @@
 
 namespace synth {
 
-void instance_transform(const PreparedScene& scene, const PlanEvaluator& eval, int instance, float t,
-                        float m[12]) {
+void instance_transform(const PreparedScene& scene, const PlanEvaluator& eval, int instance, float t, float m[12]) {
     instance_transform(scene.instances[size_t(instance)], eval, instance, t, m);
 }
 

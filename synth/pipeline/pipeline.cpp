@@ -53,8 +53,9 @@ MeshAnimation load_template_source(const TemplateDesc& t) {
     } catch (const Error& e) {
         // Point at the scene line too: the template's source is where to look.
         throw Error(e.code(), e.loc().file.empty() ? t.source_loc : e.loc(),
-                    e.loc().file.empty() ? std::string(e.what())
-                                         : str_cat(e.what(), " (template \"", t.name, "\" at ", t.source_loc.str(), ")"));
+                    e.loc().file.empty()
+                        ? std::string(e.what())
+                        : str_cat(e.what(), " (template \"", t.name, "\" at ", t.source_loc.str(), ")"));
     }
 }
 
@@ -99,7 +100,8 @@ TemplateMotion motion_from_analysis(const MeshAnimation& anim, const Analysis& a
     m.group_of_vertex = a.seg.group_of_vertex;
     std::vector<std::vector<int32_t>> members(size_t(a.num_groups()));
     for (int v = 0; v < anim.num_vertices; ++v) members[size_t(a.seg.group_of_vertex[size_t(v)])].push_back(v);
-    for (int g = 0; g < a.num_groups(); ++g) m.layers.push_back(layer_from_graph(a.layers[size_t(g)], members[size_t(g)]));
+    for (int g = 0; g < a.num_groups(); ++g)
+        m.layers.push_back(layer_from_graph(a.layers[size_t(g)], members[size_t(g)]));
     m.whole = layer_from_graph(a.whole, {});
     return m;
 }
@@ -125,7 +127,6 @@ bool is_analysis_key(std::string_view key) { return key == "window" || key == "b
 
 namespace {
 
-
 // The hashes: the layout (what is placed and how it moves) and the constraints on top.
 void hash_scene(PreparedScene& scene) {
     const SceneDesc& d = scene.desc;
@@ -135,7 +136,10 @@ void hash_scene(PreparedScene& scene) {
     layout.add(PIPELINE_VERSION).add_pod(d.seed).add(encode_options(so));
     layout.add_pod(d.synthesis.cost_window).add_pod(d.synthesis.blend_frames);
     for (const auto& td : d.templates) {
-        layout.add_pod(td.analysis.groups).add_pod(td.analysis.alpha.value_or(-1.0)).add_pod(td.kind).add_pod(td.analysis.rule);
+        layout.add_pod(td.analysis.groups)
+            .add_pod(td.analysis.alpha.value_or(-1.0))
+            .add_pod(td.kind)
+            .add_pod(td.analysis.rule);
         layout.add_pod(td.locomotion);
         for (const ForceKey& k : td.metadata_keys) layout.add_pod(k.frame).add_pod(k.arrow);
     }
@@ -153,7 +157,8 @@ void hash_scene(PreparedScene& scene) {
         full.add(r.target.data(), r.target.size() * sizeof(Vec3f));
         full.add(r.root_path.data(), r.root_path.size() * sizeof(RootPose));
         const Locomotion& lc = r.locomotion;
-        full.add(lc.clock.data(), lc.clock.size() * sizeof(float)).add(lc.arclength.data(), lc.arclength.size() * sizeof(float));
+        full.add(lc.clock.data(), lc.clock.size() * sizeof(float))
+            .add(lc.arclength.data(), lc.arclength.size() * sizeof(float));
         full.add(lc.curve.points.data(), lc.curve.points.size() * sizeof(lc.curve.points[0]));
         full.add_pod(lc.curve.smooth).add_pod(lc.curve.loop).add_pod(lc.facing).add_pod(lc.phase).add_pod(lc.lock);
         full.add_pod(lc.natural_target).add_pod(r.scale);
@@ -233,10 +238,13 @@ std::vector<CrowdTemplate> template_gaits(PreparedScene* ps) {
         if (td.forward) fw[0] = float((*td.forward)[0]), fw[1] = float((*td.forward)[2]);
         const SceneTemplate& st = ps->templates[size_t(i)];
         TemplateMotion& tm = ps->motions[size_t(i)];
-        const GaitMode mode = td.locomotion == 1 ? GaitMode::walk : td.locomotion == 2 ? GaitMode::fly : GaitMode::detect;
+        const GaitMode mode = td.locomotion == 1   ? GaitMode::walk
+                              : td.locomotion == 2 ? GaitMode::fly
+                                                   : GaitMode::detect;
         tm.gait = estimate_gait(st.anim, st.analysis.root, fw, float(td.natural_speed.value_or(0.0)), mode);
         if (mode == GaitMode::walk && !tm.gait.contact)
-            warn(td.loc.str(), ": template \"", td.name, "\": locomotion = \"walk\" but no part of its clip stands on the "
+            warn(td.loc.str(), ": template \"", td.name,
+                 "\": locomotion = \"walk\" but no part of its clip stands on the "
                  "ground in two frames running; it is carried along its path like a flyer (no foot lock)");
         // Its stance feet step back exactly at the stride the root advances by.
         if (tm.gait.contact && !st.analysis.root.empty()) {
@@ -297,7 +305,8 @@ void make_requests(PreparedScene* ps) {
                 for (int f = 0; f < d.frames; ++f) {
                     PathPose pose = track.pose(inst.path_slot, f);
                     // Root positions are divided by the scale that the world transform applies.
-                    r.root_path[size_t(f)] = {float(pose.position[0] / inst.scale), float(pose.position[2] / inst.scale),
+                    r.root_path[size_t(f)] = {float(pose.position[0] / inst.scale),
+                                              float(pose.position[2] / inst.scale),
                                               float(pose.yaw - st.authored_heading)};
                 }
             } else if (field.size() > 0) {
@@ -321,7 +330,7 @@ std::unique_ptr<PreparedScene> prepare_scene(const std::filesystem::path& scene_
     if (opt.method) d.method = *opt.method;
     // Budgets before any work: counts, frames and sizes as written (file sources not loaded yet).
     enforce_budget(d, estimate_budget(d, {}, opt.render), opt.force, opt.check_rays);
-    ps->out_dir = !opt.out_dir.empty()        ? opt.out_dir
+    ps->out_dir = !opt.out_dir.empty()          ? opt.out_dir
                   : d.output_folder.has_value() ? *d.output_folder
                                                 : std::filesystem::path("out") / d.name;
 
@@ -416,7 +425,8 @@ SynthesisRun synthesize_scene(const PreparedScene& scene, bool reuse) {
     return run;
 }
 
-void instance_world_positions(const PreparedScene& scene, const PlanEvaluator& eval, int instance, float t, float* xyz) {
+void instance_world_positions(const PreparedScene& scene, const PlanEvaluator& eval, int instance, float t,
+                              float* xyz) {
     instance_world_positions(scene.instances[size_t(instance)], eval, instance, t, xyz);
 }
 

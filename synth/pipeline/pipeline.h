@@ -47,8 +47,8 @@ struct SceneTemplate {
 struct PreparedScene {
     SceneDesc desc;
     std::filesystem::path out_dir;
-    std::string scene_hash;   ///< everything that shapes the plan
-    std::string layout_hash;  ///< the same without the constraints (incremental edits)
+    std::string scene_hash;                ///< everything that shapes the plan
+    std::string layout_hash;               ///< the same without the constraints (incremental edits)
     std::vector<SceneTemplate> templates;  ///< parallel to desc.templates
     std::vector<TemplateMotion> motions;   ///< parallel to desc.templates
     std::vector<Instance> instances;
@@ -100,8 +100,7 @@ std::optional<Plan> fresh_plan(const PreparedScene& scene);
 /// World-space vertex positions of `instance` at output frame `t` (fractional
 /// allowed): local animation from the evaluator, then root pose (dynamic), yaw,
 /// scale and position. @param[out] xyz  N by 3
-void instance_world_positions(const PreparedScene& scene, const PlanEvaluator& eval, int instance, float t,
-                              float* xyz);
+void instance_world_positions(const PreparedScene& scene, const PlanEvaluator& eval, int instance, float t, float* xyz);
 
 /// Set the SynthesisOptions that [synthesis] keys name (synthesis/synthesis.h
 /// for_each_option gives each option's key); the analysis keys (window,

@@ -388,8 +388,8 @@ Gait estimate_gait(const MeshAnimation& anim, const RootMotion& motion, GaitMode
     return g;
 }
 
-Gait estimate_gait(const MeshAnimation& anim, const RootMotion& root, const float forward_xz[2],
-                   float natural_speed, GaitMode mode) {
+Gait estimate_gait(const MeshAnimation& anim, const RootMotion& root, const float forward_xz[2], float natural_speed,
+                   GaitMode mode) {
     Gait g = estimate_gait(anim, root, mode);
     if (forward_xz && (forward_xz[0] != 0.0f || forward_xz[1] != 0.0f)) {
         g.heading = std::atan2(-forward_xz[1], forward_xz[0]);

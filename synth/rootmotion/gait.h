@@ -55,8 +55,8 @@ Gait estimate_gait(const MeshAnimation& anim);
 /// local direction, zero = keep the estimate) and `natural_speed` (source units
 /// per second, <= 0 = keep). A new speed rescales `advance`; a new forward
 /// recomputes the extents.
-Gait estimate_gait(const MeshAnimation& anim, const RootMotion& root, const float forward_xz[2],
-                   float natural_speed, GaitMode mode = GaitMode::detect);
+Gait estimate_gait(const MeshAnimation& anim, const RootMotion& root, const float forward_xz[2], float natural_speed,
+                   GaitMode mode = GaitMode::detect);
 
 /// Plants the stance feet of a walker's in-place motion X (F by N by 3, as
 /// in_place_positions gives it): while a vertex touches the ground in two

@@ -171,12 +171,14 @@ RootMotion root_motion_from_track(const MeshAnimation& anim, std::vector<RootPos
     m.in_place = in_place_positions(anim, m.track);
     m.heading = authored_heading(m.track);
     for (size_t f = 1; f < m.track.size(); ++f)
-        m.top_speed = std::max(m.top_speed, std::hypot(m.track[f].x - m.track[f - 1].x, m.track[f].z - m.track[f - 1].z) *
-                                                anim.fps);
+        m.top_speed = std::max(m.top_speed,
+                               std::hypot(m.track[f].x - m.track[f - 1].x, m.track[f].z - m.track[f - 1].z) * anim.fps);
     m.advance = root_advance(m.track);
     return m;
 }
 
-RootMotion compute_root_motion(const MeshAnimation& anim) { return root_motion_from_track(anim, extract_root_motion(anim)); }
+RootMotion compute_root_motion(const MeshAnimation& anim) {
+    return root_motion_from_track(anim, extract_root_motion(anim));
+}
 
 }  // namespace synth

@@ -19,14 +19,14 @@ namespace {
 constexpr double FPS = 24.0;
 constexpr int SUBSTEPS = 4;
 constexpr double PREROLL_S = 4.0;
-constexpr int SEGMENTS = 18;     // internodes per stalk
-constexpr int SIDES = 8;         // culm cross-section
-constexpr int RINGS_PER_SEG = 3; // node bulge, just above it, just below the next node
+constexpr int SEGMENTS = 18;      // internodes per stalk
+constexpr int SIDES = 8;          // culm cross-section
+constexpr int RINGS_PER_SEG = 3;  // node bulge, just above it, just below the next node
 constexpr int TWIGS_PER_NODE = 2, TWIG_VERTS = 6;
 constexpr double LEAF_FROM = 0.45;  // leafy nodes start at this fraction of the stalk
 constexpr double RHO_AIR = 1.2, CD_CULM = 1.0, CD_LEAVES = 0.35;
-constexpr double CULM_DENSITY = 350.0;  // kg/m^3 of a hollow-averaged culm
-constexpr double U_REF = 8.0;           // m/s at which the joints take their design bend
+constexpr double CULM_DENSITY = 350.0;                 // kg/m^3 of a hollow-averaged culm
+constexpr double U_REF = 8.0;                          // m/s at which the joints take their design bend
 constexpr double BEND_BASE = 0.008, BEND_TIP = 0.035;  // rad per joint at U_REF: stiffer at the base
 constexpr double DAMPING_RATIO = 0.12;
 constexpr double REF_HEIGHT = 5.0;
@@ -40,16 +40,16 @@ int stalk_structure_vertices() {
 }
 
 struct Leaf {
-    int stations;          // 3 or 4 pairs, plus the tip
-    double along;          // position on the twig (m)
+    int stations;  // 3 or 4 pairs, plus the tip
+    double along;  // position on the twig (m)
     double length, width, droop;
-    V3 dir, lateral;       // rest direction and width axis, in the segment frame
+    V3 dir, lateral;  // rest direction and width axis, in the segment frame
     double freq, phase_roll, phase_pitch, amp;
 };
 
 struct Twig {
-    int segment;           // rigid with this internode (its bottom node)
-    V3 origin, dir;        // in the segment frame
+    int segment;     // rigid with this internode (its bottom node)
+    V3 origin, dir;  // in the segment frame
     double length;
     std::vector<Leaf> leaves;
     std::vector<V3> local_vertices;  // TWIG_VERTS, in the segment frame
@@ -119,7 +119,8 @@ std::vector<Stalk> make_stalks(int n_stalks, uint64_t seed, Rng& rng) {
         s.base = bases[i];
         double height = rng.uniform(5.0, 8.0), r0 = rng.uniform(0.03, 0.045);
         // Lean away from the clump's centre, arching further with height.
-        V3 out = length(s.base) > 1e-6 ? normalized(s.base) : V3{std::cos(rng.uniform(0, 6.3)), 0, std::sin(rng.uniform(0, 6.3))};
+        V3 out = length(s.base) > 1e-6 ? normalized(s.base)
+                                       : V3{std::cos(rng.uniform(0, 6.3)), 0, std::sin(rng.uniform(0, 6.3))};
         double lean = rng.uniform(0.03, 0.12), arch = rng.uniform(0.0, 0.012);
         V3 lean_axis = cross(V3{0, 1, 0}, out);  // rotating about it tilts towards `out`
         for (int j = 0; j < SEGMENTS; ++j) {
@@ -205,7 +206,8 @@ void set_joint_springs(Stalk& s, double stiffness) {
             V3 c = (p[m] + p[m + 1]) * 0.5;
             double h = c.y, lever = length(c - p[j]);
             double u = U_REF * wind_profile(h);
-            double force = 0.5 * RHO_AIR * u * u * (CD_CULM * 2 * s.radius[m] * s.seg_len[m] + CD_LEAVES * s.leaf_area[m]);
+            double force =
+                0.5 * RHO_AIR * u * u * (CD_CULM * 2 * s.radius[m] * s.seg_len[m] + CD_LEAVES * s.leaf_area[m]);
             torque += force * (c.y - p[j].y);
             inertia += (s.mass[m] + s.leaf_mass[m]) * lever * lever;
             grav += (s.mass[m] + s.leaf_mass[m]) * 9.81 * (c.y - p[j].y);
@@ -242,8 +244,7 @@ void simulate_stalk(const Stalk& s, int64_t si, const Wind& wind, double clip_s,
     const int preroll_steps = int(std::lround(PREROLL_S * FPS)) * SUBSTEPS;
     const int total_steps = preroll_steps + (F - 1) * SUBSTEPS;
     SmoothNoise turb(s.turb_seed, 1.3, clip_s + 2);
-    std::vector<V3> theta(SEGMENTS), omega(SEGMENTS), p(SEGMENTS + 1), prev_c(SEGMENTS), force(SEGMENTS),
-        app(SEGMENTS);
+    std::vector<V3> theta(SEGMENTS), omega(SEGMENTS), p(SEGMENTS + 1), prev_c(SEGMENTS), force(SEGMENTS), app(SEGMENTS);
     std::vector<M3> R(SEGMENTS);
     forward(s, theta, R, p);
     for (int j = 0; j < SEGMENTS; ++j) prev_c[j] = (p[j] + p[j + 1]) * 0.5;
@@ -307,7 +308,8 @@ void add_twig_prisms(std::vector<Stalk>& stalks) {
 struct RingTable {
     double cos[SIDES], sin[SIDES];
     RingTable() {
-        for (int k = 0; k < SIDES; ++k) cos[k] = std::cos(2 * M_PI * k / SIDES), sin[k] = std::sin(2 * M_PI * k / SIDES);
+        for (int k = 0; k < SIDES; ++k)
+            cos[k] = std::cos(2 * M_PI * k / SIDES), sin[k] = std::sin(2 * M_PI * k / SIDES);
     }
 };
 
@@ -416,8 +418,8 @@ SampleDetails make_bamboo(const SampleOptions& o) {
     const int per_stalk = stalk_structure_vertices();
     // The paper's clumps: 4 stalks (bamboo1), 5 from 20,000 vertices (bamboo2),
     // fewer where the vertex budget cannot hold them.
-    const int n_stalks = o.parts > 0 ? o.parts
-                                     : std::max(1, std::min(o.vertices >= 20000 ? 5 : 4, (o.vertices - 140) / per_stalk));
+    const int n_stalks =
+        o.parts > 0 ? o.parts : std::max(1, std::min(o.vertices >= 20000 ? 5 : 4, (o.vertices - 140) / per_stalk));
     const int min_vertices = n_stalks * per_stalk + 7 * 20;
     if (o.vertices < min_vertices)
         fail(Exit::usage, FileLoc{}, "bamboo with ", n_stalks, " stalks needs at least ", min_vertices,
@@ -439,8 +441,7 @@ SampleDetails make_bamboo(const SampleOptions& o) {
     wp.min_mps = 0.5;
     Wind wind(sample_seed(o.seed, 201), wp, -PREROLL_S - 2, clip_s + 2);
     V3 mean_dir{std::cos(wp.heading_rad), 0, std::sin(wp.heading_rad)};
-    for (int i = 0; i < n_stalks; ++i)
-        stalks[i].delay_s = dot(stalks[i].base, mean_dir) / wp.speed_mps + gust_delay[i];
+    for (int i = 0; i < n_stalks; ++i) stalks[i].delay_s = dot(stalks[i].base, mean_dir) / wp.speed_mps + gust_delay[i];
     for (int si = 0; si < n_stalks; ++si) set_joint_springs(stalks[si], stiffness[si]);
 
     // ---- simulate every stalk (independent: in parallel, each writes its own frames)
@@ -467,7 +468,8 @@ SampleDetails make_bamboo(const SampleOptions& o) {
         anim.parts.push_back({str_cat("stalk", i), stalk_first[i], stalk_first[i + 1]});
     }
     out.truth.resize(o.vertices);
-    for (int i = 0; i < n_stalks; ++i) std::fill(out.truth.begin() + stalk_first[i], out.truth.begin() + stalk_first[i + 1], i);
+    for (int i = 0; i < n_stalks; ++i)
+        std::fill(out.truth.begin() + stalk_first[i], out.truth.begin() + stalk_first[i + 1], i);
     BL_CHECK(stalk_first[n_stalks] == o.vertices);
     add_twig_prisms(stalks);
     const RingTable ring;

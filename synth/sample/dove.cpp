@@ -22,8 +22,8 @@ constexpr int HEAD_SIDES = 8, HEAD_RINGS = 5, NECK_SIDES = 6, NECK_RINGS = 3;
 constexpr int WING_ROWS = 3, WING_COLS = 5, TAIL_COLS = 5;
 constexpr int LEG_SIDES = 3, TOES = 4;
 // Everything but the body ellipsoid's rings; the body takes the rest of the budget.
-constexpr int FIXED_VERTICES = (HEAD_SIDES * HEAD_RINGS + 2) + NECK_SIDES * NECK_RINGS + 5 +
-                               2 * WING_ROWS * WING_COLS + 2 * TAIL_COLS + 2 * (3 * LEG_SIDES + 1 + 2 * TOES) + 2;
+constexpr int FIXED_VERTICES = (HEAD_SIDES * HEAD_RINGS + 2) + NECK_SIDES * NECK_RINGS + 5 + 2 * WING_ROWS * WING_COLS +
+                               2 * TAIL_COLS + 2 * (3 * LEG_SIDES + 1 + 2 * TOES) + 2;
 
 // Body-local frame: x left, y up, z forward; origin on the ground under the body.
 const V3 BODY_CENTRE{0, 0.105, 0};

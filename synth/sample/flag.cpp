@@ -14,12 +14,12 @@ namespace {
 
 constexpr double FLAG_W = 1.5, FLAG_H = 1.0;  // metres
 constexpr double FLAG_TOP = 2.95, POLE_H = 3.0, POLE_R = 0.03;
-constexpr int POLE_SIDES = 8;                 // two rings: 16 vertices
+constexpr int POLE_SIDES = 8;  // two rings: 16 vertices
 constexpr double FPS = 24.0;
 constexpr int SUBSTEPS = 16, ITERATIONS = 1;
 constexpr int MAX_VERTICES = 1000;  // finer grids would need more substeps to stay stable
 constexpr double PREROLL_S = 3.0;
-constexpr double AREA_DENSITY = 0.3;           // kg/m^2, a sturdy flag fabric
+constexpr double AREA_DENSITY = 0.3;  // kg/m^2, a sturdy flag fabric
 constexpr double RHO_AIR = 1.2, C_NORMAL = 1.2, C_TANGENT = 0.05;
 constexpr double DAMPING_PER_S = 0.4;
 // XPBD compliances (m/N): stretch is hard, shear and bending soft so the cloth drapes.
@@ -67,8 +67,9 @@ void add_cloth(const Grid& g, MeshBuilder& mb, std::vector<float>& uvs) {
         for (int i = 0; i + 1 < nx; ++i) {
             int a = cid(i, j), b = cid(i + 1, j), c = cid(i + 1, j + 1), d = cid(i, j + 1);
             // Alternate the diagonal so the cloth has no preferred shear direction.
-            std::array<std::array<int, 3>, 2> q = ((i + j) % 2 == 0) ? std::array<std::array<int, 3>, 2>{{{a, b, c}, {a, c, d}}}
-                                                                     : std::array<std::array<int, 3>, 2>{{{a, b, d}, {b, c, d}}};
+            std::array<std::array<int, 3>, 2> q = ((i + j) % 2 == 0)
+                                                      ? std::array<std::array<int, 3>, 2>{{{a, b, c}, {a, c, d}}}
+                                                      : std::array<std::array<int, 3>, 2>{{{a, b, d}, {b, c, d}}};
             for (auto& t : q) {
                 mb.tri_facing(t[0], t[1], t[2], {0, 0, 1});
                 for (int k = 0; k < 3; ++k) {
@@ -320,7 +321,8 @@ SampleDetails make_flag(const SampleOptions& o) {
     };
     for (int step = 0; step <= total_steps; ++step) {
         double t = -PREROLL_S + step * sim.dt;
-        if (step >= preroll_steps && (step - preroll_steps) % SUBSTEPS == 0) record((step - preroll_steps) / SUBSTEPS, t);
+        if (step >= preroll_steps && (step - preroll_steps) % SUBSTEPS == 0)
+            record((step - preroll_steps) / SUBSTEPS, t);
         if (step == total_steps) break;
         sim.step(t);
     }

@@ -38,7 +38,8 @@ void ellipsoid(std::vector<V3>& P, const V3& c, const V3& ax, int rings, int sid
         double a = M_PI * r / (rings + 1);
         for (int s = 0; s < sides; ++s) {
             double b = 2 * M_PI * s / sides;
-            P.push_back(c + V3{ax.x * std::sin(a) * std::cos(b), ax.y * std::sin(a) * std::sin(b), -ax.z * std::cos(a)});
+            P.push_back(c +
+                        V3{ax.x * std::sin(a) * std::cos(b), ax.y * std::sin(a) * std::sin(b), -ax.z * std::cos(a)});
         }
     }
     P.push_back(c + V3{0, 0, ax.z});

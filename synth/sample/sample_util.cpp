@@ -27,8 +27,7 @@ M3 rot_z(double a) { return rotation({0, 0, a}); }
 
 uint64_t sample_seed(uint64_t seed, uint64_t purpose) {
     // The second output of SplitMix64(x), as the samples were first drawn.
-    return mix64(seed * 0x2545F4914F6CDD1Dull + purpose * 0x9E3779B97F4A7C15ull + 0x1234567ull +
-                 0x9E3779B97F4A7C15ull);
+    return mix64(seed * 0x2545F4914F6CDD1Dull + purpose * 0x9E3779B97F4A7C15ull + 0x1234567ull + 0x9E3779B97F4A7C15ull);
 }
 
 SmoothNoise::SmoothNoise(uint64_t seed, double period_s, double duration_s) : m_period(period_s) {

@@ -3,13 +3,13 @@
 // them), smooth 1-D noise and the drifting, gusting wind both plants share.
 #pragma once
 
-#include <cmath>
 #include <array>
+#include <cmath>
 #include <cstdint>
 
-#include "base/random.h"
 #include <utility>
 #include <vector>
+#include "base/random.h"
 
 #include "sample/samples.h"
 
@@ -21,8 +21,18 @@ struct V3 {
     V3 operator-(const V3& o) const { return {x - o.x, y - o.y, z - o.z}; }
     V3 operator*(double s) const { return {x * s, y * s, z * s}; }
     V3 operator-() const { return {-x, -y, -z}; }
-    V3& operator+=(const V3& o) { x += o.x; y += o.y; z += o.z; return *this; }
-    V3& operator-=(const V3& o) { x -= o.x; y -= o.y; z -= o.z; return *this; }
+    V3& operator+=(const V3& o) {
+        x += o.x;
+        y += o.y;
+        z += o.z;
+        return *this;
+    }
+    V3& operator-=(const V3& o) {
+        x -= o.x;
+        y -= o.y;
+        z -= o.z;
+        return *this;
+    }
 };
 inline double dot(const V3& a, const V3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
 inline V3 cross(const V3& a, const V3& b) {
@@ -81,12 +91,12 @@ private:
 class Wind {
 public:
     struct Params {
-        double heading_rad = 0;     ///< mean direction, angle from +x towards +z
-        double heading_swing = 0.7; ///< drift amplitude (rad)
-        double speed_mps = 4.0;     ///< mean speed
-        double speed_swing = 1.5;   ///< drift amplitude of the speed
-        double gust_mps = 3.5;      ///< typical extra speed of a gust
-        double gust_every_s = 3.0;  ///< mean time between gusts
+        double heading_rad = 0;      ///< mean direction, angle from +x towards +z
+        double heading_swing = 0.7;  ///< drift amplitude (rad)
+        double speed_mps = 4.0;      ///< mean speed
+        double speed_swing = 1.5;    ///< drift amplitude of the speed
+        double gust_mps = 3.5;       ///< typical extra speed of a gust
+        double gust_every_s = 3.0;   ///< mean time between gusts
         double min_mps = 0.4;
     };
     Wind(uint64_t seed, const Params& p, double t_begin, double t_end);

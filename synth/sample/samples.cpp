@@ -19,12 +19,9 @@ struct Entry {
 
 // Paper's Table 1 sizes.
 constexpr Entry ENTRIES[] = {
-    {"flag", 115, 300, sample::make_flag},
-    {"bamboo", 8188, 300, sample::make_bamboo},
-    {"bamboo1", 8188, 300, sample::make_bamboo},
-    {"bamboo2", 24732, 400, sample::make_bamboo},
-    {"dove", 215, 20, sample::make_dove},
-    {"composite", 2000, 240, sample::make_composite},
+    {"flag", 115, 300, sample::make_flag},          {"bamboo", 8188, 300, sample::make_bamboo},
+    {"bamboo1", 8188, 300, sample::make_bamboo},    {"bamboo2", 24732, 400, sample::make_bamboo},
+    {"dove", 215, 20, sample::make_dove},           {"composite", 2000, 240, sample::make_composite},
     {"quadruped", 216, 24, sample::make_quadruped},
 };
 

@@ -20,8 +20,8 @@ struct SampleOptions {
     /// Target vertex count. Flag: cloth grid (nearest grid, 22..1000); bamboo:
     /// stalks and leaves (exact, >= 681); dove: body tessellation (nearest, >= 161).
     int vertices = 0;
-    int frames = 0;    ///< clip length at 24 fps
-    uint64_t seed = 1; ///< same seed => byte-identical animation
+    int frames = 0;     ///< clip length at 24 fps
+    uint64_t seed = 1;  ///< same seed => byte-identical animation
     /// Independent parts: bamboo stalks (default 4, 5 from 20,000 vertices,
     /// fewer where the vertices cannot hold them), composite strips (1..6,
     /// default 4); 0 = the default. Other samples ignore it.

@@ -7,15 +7,9 @@ namespace synth {
 
 namespace {
 
-double norm(const Vec3d& v) {
-    return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-}
-Vec3d scaled(const Vec3d& v, double s) {
-    return {v[0] * s, v[1] * s, v[2] * s};
-}
-double dot(const Vec3d& a, const Vec3d& b) {
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
+double norm(const Vec3d& v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
+Vec3d scaled(const Vec3d& v, double s) { return {v[0] * s, v[1] * s, v[2] * s}; }
+double dot(const Vec3d& a, const Vec3d& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
 /// Index i of the key interval [keys[i], keys[i+1]] holding `frame` and the
 /// fraction s in it; frames outside give (0, 0) or (last, 0): hold.
@@ -218,8 +212,6 @@ std::vector<CameraPose> camera_pose_keys(const CameraDesc& camera) {
     return keys;
 }
 
-CameraPose camera_at(const CameraDesc& camera, double frame) {
-    return camera_pose_at(camera_pose_keys(camera), frame);
-}
+CameraPose camera_at(const CameraDesc& camera, double frame) { return camera_pose_at(camera_pose_keys(camera), frame); }
 
 }  // namespace synth

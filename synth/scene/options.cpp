@@ -123,12 +123,17 @@ const std::vector<OptionSpec<RenderDesc>>& render_option_specs() {
          "levels of detail for shared instances: each instance, per frame, at the coarsest level of its template "
          "whose geometric error projects to <= 0.5 px (`--lod` / `--no-lod` override); render only, so the plan "
          "stays valid"},
-        {"sun", {}, none(),
+        {"sun",
+         {},
+         none(),
          "`direction` `[x, y, z]` towards the sun, non-zero (default `[0.3, 1, -0.5]`, normalised); "
          "`angular_diameter_deg` (0, 90] (0.53); `intensity` [0, 10⁶] (3)",
-         "table", "see meaning", ""},
+         "table",
+         "see meaning",
+         ""},
         {"environment", {}, none(), "lat-long HDR/EXR, relative to the scene file", "string", "none", ""},
-        {"environment_intensity", &R::environment_intensity, between(0, MAX_INTENSITY), "multiplier of the environment"},
+        {"environment_intensity", &R::environment_intensity, between(0, MAX_INTENSITY),
+         "multiplier of the environment"},
         {"exposure", &R::exposure, between(-30, 30), "EV stops"},
         {"shutter", &R::shutter, between(0, 1), "motion-blur shutter as a fraction of a frame (0 = off)"},
         {"dwaa", &R::dwaa, none(), "DWAA-compress the beauty R, G, B (data channels stay lossless)"},
@@ -137,14 +142,22 @@ const std::vector<OptionSpec<RenderDesc>>& render_option_specs() {
          "budget: refuse scenes whose estimated peak memory is above it (0 = this machine's physical memory); see "
          "\"Limits and budgets\""},
         {"max_rays", &R::max_rays, open_closed(0, 1e21), "budget: refuse scenes whose ray count is above it"},
-        {"background", {}, none(),
+        {"background",
+         {},
+         none(),
          "`\"sky\"`: the sky is opaque content (A = 1, its radiance in RGB); `\"transparent\"`: A = 0 and RGB = 0 "
          "where camera rays escape — the sky still lights the scene",
-         "string", "`\"sky\"`", "`\"sky\"` \\| `\"transparent\"`"},
-        {"ground", {}, none(),
+         "string",
+         "`\"sky\"`",
+         "`\"sky\"` \\| `\"transparent\"`"},
+        {"ground",
+         {},
+         none(),
          "`\"shadow_catcher\"`: the ground is left out of RGB and A and its shadowing is written as the `shadow` "
          "layer (1 = full shadow, 0 = lit); it still bounces light; `\"hidden\"`: no ground at all",
-         "string", "`\"visible\"`", "`\"visible\"` \\| `\"shadow_catcher\"` \\| `\"hidden\"`"},
+         "string",
+         "`\"visible\"`",
+         "`\"visible\"` \\| `\"shadow_catcher\"` \\| `\"hidden\"`"},
     };
     return specs;
 }
@@ -156,10 +169,15 @@ const std::vector<OptionSpec<AnalysisDesc>>& analysis_option_specs() {
         {"groups", &A::groups, between(0, 256),
          "number of vertex groups S; 0 = automatic; a count that cannot be met with every group at or above the "
          "floor, 3 % of the vertices and at least 8, fails with an error saying how many can"},
-        {"rule", &A::rule, none(),
+        {"rule",
+         &A::rule,
+         none(),
          "how an automatic S is chosen: `\"transitions\"`, the largest S whose extra groups buy layer transitions at "
          "bounded cost; `\"alpha\"`, the paper's αD rule",
-         nullptr, nullptr, nullptr, {"transitions", "alpha"}},
+         nullptr,
+         nullptr,
+         nullptr,
+         {"transitions", "alpha"}},
         {"alpha", &A::alpha, open_closed(0, 1), "grouping threshold α of the `alpha` rule", nullptr,
          "0.6 (the analysis default)"},
     };
@@ -175,9 +193,12 @@ std::string option_type(const OptionSpec<Desc>& spec) {
             using F = decltype(field);
             if constexpr (std::is_same_v<F, double Desc::*> || std::is_same_v<F, std::optional<double> Desc::*>)
                 return "number";
-            else if constexpr (std::is_same_v<F, bool Desc::*>) return "boolean";
-            else if constexpr (std::is_same_v<F, std::monostate>) return "";
-            else return "integer";
+            else if constexpr (std::is_same_v<F, bool Desc::*>)
+                return "boolean";
+            else if constexpr (std::is_same_v<F, std::monostate>)
+                return "";
+            else
+                return "integer";
         },
         spec.field);
 }
@@ -192,8 +213,10 @@ std::string option_default(const OptionSpec<Desc>& spec) {
             using F = decltype(field);
             if constexpr (std::is_same_v<F, std::monostate> || std::is_same_v<F, std::optional<double> Desc::*>)
                 return "";
-            else if constexpr (std::is_same_v<F, bool Desc::*>) return defaults.*field ? "true" : "false";
-            else return doc_number(double(defaults.*field));
+            else if constexpr (std::is_same_v<F, bool Desc::*>)
+                return defaults.*field ? "true" : "false";
+            else
+                return doc_number(double(defaults.*field));
         },
         spec.field);
 }

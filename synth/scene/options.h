@@ -40,7 +40,7 @@ struct OptionSpec {
     const char* type_text = nullptr;     ///< without a field: the type as the docs say it
     const char* default_text = nullptr;  ///< overrides the printed default ("0.1 F", "1280 x 720")
     const char* range_text = nullptr;    ///< overrides the printed range
-    std::vector<std::string> choices;  ///< an int field: the strings it may name (no "= {}": gcc 12 ICEs)
+    std::vector<std::string> choices;    ///< an int field: the strings it may name (no "= {}": gcc 12 ICEs)
 };
 
 /// The keys of [synthesis], in the order the docs list them.
@@ -57,10 +57,12 @@ double option_value(const OptionSpec<Desc>& spec, const Desc& d) {
     return std::visit(
         [&](auto field) -> double {
             using F = decltype(field);
-            if constexpr (std::is_same_v<F, std::monostate>) return std::numeric_limits<double>::quiet_NaN();
+            if constexpr (std::is_same_v<F, std::monostate>)
+                return std::numeric_limits<double>::quiet_NaN();
             else if constexpr (std::is_same_v<F, std::optional<double> Desc::*>)
                 return (d.*field).value_or(std::numeric_limits<double>::quiet_NaN());
-            else return double(d.*field);
+            else
+                return double(d.*field);
         },
         spec.field);
 }

@@ -7,7 +7,6 @@
 
 namespace synth {
 
-
 /// A seed for stream `stream` of `seed` (e.g. scene seed + region index), so
 /// that neighbouring streams are uncorrelated.
 inline uint64_t derive_seed(uint64_t seed, uint64_t stream, uint64_t salt = 0) {

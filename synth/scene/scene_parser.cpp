@@ -44,17 +44,13 @@ const char* to_string(SynthMethod m) {
     return "?";
 }
 
-const char* to_string(TemplateKind k) {
-    return k == TemplateKind::dynamic ? "dynamic" : "stationary";
-}
+const char* to_string(TemplateKind k) { return k == TemplateKind::dynamic ? "dynamic" : "stationary"; }
 
 std::string Diagnostic::str() const {
     return loc.str() + (severity == Severity::error ? ": error: " : ": warning: ") + message;
 }
 
-bool SceneParseResult::ok() const {
-    return error_count() == 0;
-}
+bool SceneParseResult::ok() const { return error_count() == 0; }
 
 int SceneParseResult::error_count() const {
     return static_cast<int>(std::count_if(diagnostics.begin(), diagnostics.end(), [](const Diagnostic& d) {
@@ -92,7 +88,8 @@ std::string closest_match(std::string_view word, const std::vector<std::string>&
 
 namespace {
 
-const std::vector<std::string> SAMPLE_NAMES = {"flag", "bamboo", "bamboo1", "bamboo2", "dove", "composite", "quadruped"};
+const std::vector<std::string> SAMPLE_NAMES = {"flag", "bamboo",    "bamboo1",  "bamboo2",
+                                               "dove", "composite", "quadruped"};
 
 std::string fmt_num(double v) {
     std::ostringstream s;
@@ -121,28 +118,14 @@ struct Limits {
         return "finite";
     }
 };
-Limits any() {
-    return {};
-}
-Limits at_least(double lo) {
-    return {lo, std::numeric_limits<double>::infinity(), false, false};
-}
-Limits above(double lo) {
-    return {lo, std::numeric_limits<double>::infinity(), true, false};
-}
-Limits between(double lo, double hi) {
-    return {lo, hi, false, false};
-}
-Limits open_closed(double lo, double hi) {
-    return {lo, hi, true, false};
-}
-Limits open_open(double lo, double hi) {
-    return {lo, hi, true, true};
-}
+Limits any() { return {}; }
+Limits at_least(double lo) { return {lo, std::numeric_limits<double>::infinity(), false, false}; }
+Limits above(double lo) { return {lo, std::numeric_limits<double>::infinity(), true, false}; }
+Limits between(double lo, double hi) { return {lo, hi, false, false}; }
+Limits open_closed(double lo, double hi) { return {lo, hi, true, false}; }
+Limits open_open(double lo, double hi) { return {lo, hi, true, true}; }
 /// Scene-space positions and directions (metres): |x| <= MAX_SCENE_COORD.
-Limits coord() {
-    return between(-MAX_SCENE_COORD, MAX_SCENE_COORD);
-}
+Limits coord() { return between(-MAX_SCENE_COORD, MAX_SCENE_COORD); }
 
 const char* type_name(toml::node_type t) {
     switch (t) {
@@ -387,9 +370,7 @@ private:
     std::vector<std::string> m_known;
 };
 
-double length3(const Vec3d& v) {
-    return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-}
+double length3(const Vec3d& v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
 
 // ---- geometry checks for polygons ----------------------------------------------
 
@@ -499,8 +480,10 @@ void read_specs(TableReader& t, const std::vector<OptionSpec<Desc>>& specs, Desc
                 } else if constexpr (std::is_same_v<F, bool Desc::*>)
                     t.read_bool(s.key, d.*field);
                 else if constexpr (std::is_same_v<F, int Desc::*>) {
-                    if (s.choices.empty()) t.read_int(s.key, d.*field, lim);
-                    else t.read_choice(s.key, s.choices, d.*field);
+                    if (s.choices.empty())
+                        t.read_int(s.key, d.*field, lim);
+                    else
+                        t.read_choice(s.key, s.choices, d.*field);
                 } else if constexpr (!std::is_same_v<F, std::monostate>)
                     t.read_int(s.key, d.*field, lim);
             },
@@ -667,7 +650,8 @@ private:
 
     // [[template]]
     //   name       string   required, unique; regions and paths use it
-    //   source     string   required: "sample:flag|bamboo|bamboo1|bamboo2|dove|composite|quadruped[?vertices=N&frames=F&seed=S&parts=K]"
+    //   source     string   required:
+    //   "sample:flag|bamboo|bamboo1|bamboo2|dove|composite|quadruped[?vertices=N&frames=F&seed=S&parts=K]"
     //                       or a SOURCE path relative to the scene file's folder
     //   kind       string   "stationary" (default; driven by forces) | "dynamic" (follows paths)
     //   material   table    { color = [r,g,b] each [0,1] (0.7), two_sided = bool (false),
@@ -816,7 +800,8 @@ private:
     void read_arrow_keys(TableReader& t, const char* key, const toml::node& keys, std::vector<ForceKey>& out) {
         auto a = keys.as_array();
         if (!a || !a->is_array_of_tables() || a->empty()) {
-            m_rep.error(m_rep.loc(keys), "\"", t.key_path(key), "\" must be a non-empty array of { frame = ..., arrow = [x, y, z] }");
+            m_rep.error(m_rep.loc(keys), "\"", t.key_path(key),
+                        "\" must be a non-empty array of { frame = ..., arrow = [x, y, z] }");
             return;
         }
         for (size_t i = 0; i < a->size(); ++i) {
@@ -1027,7 +1012,8 @@ private:
         }
         int choice = 0;
         if (t.read_choice("background", {"sky", "transparent"}, choice)) r.background = static_cast<Background>(choice);
-        if (t.read_choice("ground", {"visible", "shadow_catcher", "hidden"}, choice)) r.ground = static_cast<GroundMode>(choice);
+        if (t.read_choice("ground", {"visible", "shadow_catcher", "hidden"}, choice))
+            r.ground = static_cast<GroundMode>(choice);
         t.finish();
     }
 
@@ -1072,7 +1058,8 @@ SourceRef parse_source_ref(const std::string& text, const fs::path& folder, std:
     std::string_view name = rest.substr(0, rest.find('?'));
     if (std::find(SAMPLE_NAMES.begin(), SAMPLE_NAMES.end(), name) == SAMPLE_NAMES.end()) {
         std::string hint = closest_match(name, SAMPLE_NAMES);
-        error = str_cat("unknown sample \"", name, "\" (samples: flag, bamboo, bamboo1, bamboo2, dove, composite, quadruped)",
+        error = str_cat("unknown sample \"", name,
+                        "\" (samples: flag, bamboo, bamboo1, bamboo2, dove, composite, quadruped)",
                         hint.empty() ? "" : str_cat("; did you mean \"sample:", hint, "\"?"));
         return ref;
     }
@@ -1128,11 +1115,16 @@ namespace {
 std::string one_line(std::string_view text) {
     std::string out;
     for (char c : text) {
-        if (c == '\n') out += "\\n";
-        else if (c == '\r') out += "\\r";
-        else if (c == '\t') out += "\\t";
-        else if (static_cast<unsigned char>(c) < 0x20) out += '?';
-        else out += c;
+        if (c == '\n')
+            out += "\\n";
+        else if (c == '\r')
+            out += "\\r";
+        else if (c == '\t')
+            out += "\\t";
+        else if (static_cast<unsigned char>(c) < 0x20)
+            out += '?';
+        else
+            out += c;
     }
     return out;
 }
@@ -1192,8 +1184,6 @@ SceneDesc take_scene_or_throw(SceneParseResult&& result) {
     return std::move(result.scene);
 }
 
-SceneDesc load_scene(const fs::path& path) {
-    return take_scene_or_throw(parse_scene_file(path));
-}
+SceneDesc load_scene(const fs::path& path) { return take_scene_or_throw(parse_scene_file(path)); }
 
 }  // namespace synth

@@ -31,8 +31,10 @@ TomlScanProblem prescan_toml(std::string_view text) {
             const bool triple = text.substr(i, 3) == std::string_view(c == '"' ? "\"\"\"" : "'''");
             size_t j = i + (triple ? 3 : 1);
             for (; j < text.size(); ++j) {
-                if (text[j] == '\n') ++line, col = 0;
-                else ++col;
+                if (text[j] == '\n')
+                    ++line, col = 0;
+                else
+                    ++col;
                 if (c == '"' && text[j] == '\\') {
                     ++j;
                     if (j < text.size() && text[j] == '\n') ++line, col = 0;

@@ -186,7 +186,12 @@ struct Grouping {
     std::map<std::vector<int>, std::vector<std::pair<int, int>>> priced;
 
     Grouping(const MeshAnimation& a, const MotionFrames& frames, const SegmentOptions& o, Segmentation& result)
-        : anim(a), x(frames), options(o), out(result), N(frames.num_vertices), S(result.num_segments),
+        : anim(a),
+          x(frames),
+          options(o),
+          out(result),
+          N(frames.num_vertices),
+          S(result.num_segments),
           seg(result.segment_of_vertex) {}
 
     void one_group() {
@@ -245,7 +250,8 @@ struct Grouping {
         {
             std::vector<double> nearest(SM);
             leaders.push_back(0);
-            for (int i = 0; i < SM; ++i) nearest[i] = dist2(&unit[size_t(moving[i]) * W], &unit[size_t(moving[0]) * W], W);
+            for (int i = 0; i < SM; ++i)
+                nearest[i] = dist2(&unit[size_t(moving[i]) * W], &unit[size_t(moving[0]) * W], W);
             while (int(leaders.size()) < std::min(SM, MICRO_LIMIT)) {
                 int far = 0;
                 for (int i = 1; i < SM; ++i)
@@ -276,7 +282,8 @@ struct Grouping {
         pd.assign(size_t(Q) * Q, 0.0);
         for (int a = 0; a < Q; ++a)
             for (int b = a + 1; b < Q; ++b)
-                pd[size_t(a) * Q + b] = pd[size_t(b) * Q + a] = std::sqrt(dist2(&pc[size_t(a) * W], &pc[size_t(b) * W], W));
+                pd[size_t(a) * Q + b] = pd[size_t(b) * Q + a] =
+                    std::sqrt(dist2(&pc[size_t(a) * W], &pc[size_t(b) * W], W));
     }
 
     // ---- D: the largest difference between two moving segments
@@ -289,7 +296,8 @@ struct Grouping {
         } else {
             for (int a = 0; a < Q; ++a)
                 for (int b = a + 1; b < Q; ++b)
-                    D2 = std::max(D2, dist2(&unit[size_t(moving[leaders[a]]) * W], &unit[size_t(moving[leaders[b]]) * W], W));
+                    D2 = std::max(
+                        D2, dist2(&unit[size_t(moving[leaders[a]]) * W], &unit[size_t(moving[leaders[b]]) * W], W));
         }
         out.max_motion_difference = std::sqrt(D2);
     }
@@ -319,7 +327,8 @@ struct Grouping {
             if (big > 0 && big < m) {
                 std::vector<double> link(size_t(m) * m, 0.0);
                 for (int a = 0; a < Q; ++a)
-                    for (int b = 0; b < Q; ++b) link[size_t(cl[a]) * m + cl[b]] += pw[a] * pw[b] * pd[size_t(a) * Q + b];
+                    for (int b = 0; b < Q; ++b)
+                        link[size_t(cl[a]) * m + cl[b]] += pw[a] * pw[b] * pd[size_t(a) * Q + b];
                 for (int c = 0; c < m; ++c) {
                     if (big_id[c] >= 0) continue;
                     int best = -1;
@@ -399,7 +408,7 @@ struct Grouping {
                 for (int a = 0; a < 3; ++a)
                     probe.positions[(size_t(f) * probe.num_vertices + i) * 3 + a] = x.frame(f)[3 * probe_vertex[i] + a];
         gopt = options.graph;
-        gopt.min_coverage = 0;  // a fixed cost bound: no adaptive doubling
+        gopt.min_coverage = 0;            // a fixed cost bound: no adaptive doubling
         gopt.remove_root_motion = false;  // x is in place already
         if (gopt.loop == LoopMode::detect) gopt.loop = detect_loop(probe) ? LoopMode::loop : LoopMode::clamp;
     }
@@ -511,8 +520,8 @@ void group_by_motion(const MeshAnimation& anim, const MotionFrames& x, const Seg
     out.min_group_size = floor_size;
     gr.floor_size = floor_size;
     if (options.groups > 0 && options.groups * int64_t(floor_size) > N)
-        fail(Exit::data, FileLoc{anim.source_name}, "cannot make ", options.groups, " groups of at least ",
-             floor_size, " vertices each (the floor: ", options.min_group_fraction * 100, " % of the vertices, at least ",
+        fail(Exit::data, FileLoc{anim.source_name}, "cannot make ", options.groups, " groups of at least ", floor_size,
+             " vertices each (the floor: ", options.min_group_fraction * 100, " % of the vertices, at least ",
              options.min_group_vertices, ") from ", N, " vertices");
     if (S <= 1 || N == 0) {
         if (options.groups > 1)
@@ -535,8 +544,7 @@ void group_by_motion(const MeshAnimation& anim, const MotionFrames& x, const Seg
         const int most = std::max(gr.reachable, K) + extra;
         fail(Exit::data, FileLoc{anim.source_name}, "cannot make ", options.groups, " groups of at least ", floor_size,
              " vertices (the floor: ", options.min_group_fraction * 100, " % of the vertices, at least ",
-             options.min_group_vertices, "): this clip's ", S, " over-segments give at most ", most,
-             " such groups");
+             options.min_group_vertices, "): this clip's ", S, " over-segments give at most ", most, " such groups");
     }
     const int alpha_k = gr.evidence();
     out.alpha_groups = alpha_k + extra;
@@ -579,10 +587,12 @@ double adjusted_rand_index(const std::vector<int32_t>& a, const std::vector<int3
 
 const char* to_string(GroupRule r) {
     switch (r) {
-        case GroupRule::transitions: return "transitions";
-        case GroupRule::alpha: return "alpha";
+        case GroupRule::transitions:
+            return "transitions";
+        case GroupRule::alpha:
+            return "alpha";
     }
     return "?";
 }
 
-}  // namespace synth::seg
+}  // namespace synth

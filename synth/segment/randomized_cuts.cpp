@@ -22,9 +22,7 @@ struct Vec3d {
 };
 inline Vec3d load(const float* p, int32_t v) { return {p[3 * v], p[3 * v + 1], p[3 * v + 2]}; }
 inline Vec3d sub(Vec3d a, Vec3d b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-inline Vec3d cross(Vec3d a, Vec3d b) {
-    return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-}
+inline Vec3d cross(Vec3d a, Vec3d b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
 inline double dot(Vec3d a, Vec3d b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
 inline double norm(Vec3d a) { return std::sqrt(dot(a, a)); }
 
@@ -96,8 +94,8 @@ struct Coarsener {
             for (int32_t li = g.begin[i]; li < g.begin[i + 1]; ++li) {
                 const Link& l = g.links[li];
                 if (match[l.other] >= 0 || l.other == i) continue;
-                double key = l.w0 * (1.0 / g.weight[i] + 1.0 / g.weight[l.other]) *
-                             (1.0 + JITTER * (2.0 * rng.uniform() - 1.0));
+                double key =
+                    l.w0 * (1.0 / g.weight[i] + 1.0 / g.weight[l.other]) * (1.0 + JITTER * (2.0 * rng.uniform() - 1.0));
                 if (key > best_key) best_key = key, best = l.other;
             }
             match[i] = best >= 0 ? best : i;
@@ -151,9 +149,8 @@ struct Coarsener {
 
 }  // namespace
 
-std::vector<float> partition_function(const MeshAnimation& anim, const Topology& topo,
-                                      const SegmentOptions& options, const std::vector<int>& frames,
-                                      int& num_samples) {
+std::vector<float> partition_function(const MeshAnimation& anim, const Topology& topo, const SegmentOptions& options,
+                                      const std::vector<int>& frames, int& num_samples) {
     const int E = static_cast<int>(topo.edges.size());
     const int T = topo.num_faces;
     const int M = static_cast<int>(frames.size());
@@ -162,8 +159,7 @@ std::vector<float> partition_function(const MeshAnimation& anim, const Topology&
     const int K = std::min(options.max_sample_segments, T / MIN_FACES_PER_SAMPLE_SEGMENT);
     if (T < 2 || M == 0 || K < 1 || topo.dual_faces.empty()) return std::vector<float>(E, 0.0f);
 
-    const int runs = options.samples_per_frame > 0 ? options.samples_per_frame
-                                                   : std::max(1, (64 + M - 1) / M);
+    const int runs = options.samples_per_frame > 0 ? options.samples_per_frame : std::max(1, (64 + M - 1) / M);
     const int L = std::max(1, options.levels_per_sample);
     const int C = topo.num_face_components;
     std::mutex mutex;
@@ -242,8 +238,7 @@ std::vector<float> partition_function(const MeshAnimation& anim, const Topology&
 }
 
 std::vector<int32_t> segment_faces(const MeshAnimation& anim, const Topology& topo,
-                                   const std::vector<float>& edge_partition,
-                                   const SegmentOptions& options) {
+                                   const std::vector<float>& edge_partition, const SegmentOptions& options) {
     const int T = topo.num_faces;
     const int Dn = static_cast<int>(topo.dual_faces.size());
     // Boundary statistics per dual link: length × P and length (rest frame).

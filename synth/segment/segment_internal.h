@@ -92,8 +92,7 @@ private:
         bool operator<(const Cand& o) const { return key < o.key; }
     };
     bool valid(const Cand& c) const {
-        return m_parent[c.a] == c.a && m_parent[c.b] == c.b && m_version[c.a] == c.va &&
-               m_version[c.b] == c.vb;
+        return m_parent[c.a] == c.a && m_parent[c.b] == c.b && m_version[c.a] == c.va && m_version[c.b] == c.vb;
     }
     template <typename Key>
     void push(int32_t a, const Link& l, Key&& key) {
@@ -199,14 +198,12 @@ inline bool Agglomerator::peek(float& key) {
 std::vector<int> select_frames(int num_frames, int max_frames);
 
 /// Partition function per mesh edge (topo.edges order), and the sample count.
-std::vector<float> partition_function(const MeshAnimation& anim, const Topology& topo,
-                                      const SegmentOptions& options, const std::vector<int>& frames,
-                                      int& num_samples);
+std::vector<float> partition_function(const MeshAnimation& anim, const Topology& topo, const SegmentOptions& options,
+                                      const std::vector<int>& frames, int& num_samples);
 
 /// Over-segments per face from the partition function; returns the face labels (0..).
 std::vector<int32_t> segment_faces(const MeshAnimation& anim, const Topology& topo,
-                                   const std::vector<float>& edge_partition,
-                                   const SegmentOptions& options);
+                                   const std::vector<float>& edge_partition, const SegmentOptions& options);
 
 /// The positions motion features read: the animation's own, or in place
 /// (root motion out) for a travelling body. F by N by 3.

@@ -102,8 +102,7 @@ Segmentation segment_animation(const MeshAnimation& anim, const SegmentOptions& 
     lap("grouping");
 
     out.group_of_vertex.resize(anim.num_vertices);
-    for (int v = 0; v < anim.num_vertices; ++v)
-        out.group_of_vertex[v] = out.group_of_segment[out.segment_of_vertex[v]];
+    for (int v = 0; v < anim.num_vertices; ++v) out.group_of_vertex[v] = out.group_of_segment[out.segment_of_vertex[v]];
     for (const auto& e : out.edges)
         if (out.group_of_vertex[e[0]] != out.group_of_vertex[e[1]]) out.boundary_edges.push_back(e);
 

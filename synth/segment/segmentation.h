@@ -124,13 +124,13 @@ struct SegmentOptions {
 /// What one candidate S gave (Segmentation::evidence).
 struct GroupEvidence {
     int groups = 0;
-    std::vector<int> sizes;       ///< vertices per group
-    int transitions = 0;          ///< layer transitions at the cost bound, all groups
-    int new_transitions = 0;      ///< in the groups new at this S, not in their parent
-    int parent_transitions = 0;   ///< the parent group's, that the new ones are measured against
-    float split_distance = 0;     ///< motion distance between the two sides of the new split
-    float closest = 0;            ///< closest pair of group centroids ÷ D (rule alpha)
-    bool pays = false;            ///< rule transitions accepts this S
+    std::vector<int> sizes;      ///< vertices per group
+    int transitions = 0;         ///< layer transitions at the cost bound, all groups
+    int new_transitions = 0;     ///< in the groups new at this S, not in their parent
+    int parent_transitions = 0;  ///< the parent group's, that the new ones are measured against
+    float split_distance = 0;    ///< motion distance between the two sides of the new split
+    float closest = 0;           ///< closest pair of group centroids ÷ D (rule alpha)
+    bool pays = false;           ///< rule transitions accepts this S
 };
 
 struct Segmentation {

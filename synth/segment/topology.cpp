@@ -116,9 +116,8 @@ std::vector<int> select_frames(int num_frames, int max_frames) {
     }
     // Evenly spread, first and last included.
     for (int i = 0; i < max_frames; ++i)
-        frames.push_back(max_frames == 1 ? 0
-                                         : int((int64_t(i) * (num_frames - 1) + (max_frames - 1) / 2) /
-                                               (max_frames - 1)));
+        frames.push_back(
+            max_frames == 1 ? 0 : int((int64_t(i) * (num_frames - 1) + (max_frames - 1) / 2) / (max_frames - 1)));
     return frames;
 }
 

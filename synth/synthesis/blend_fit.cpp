@@ -58,7 +58,8 @@ BlendFitter::BlendFitter(const float* X, int num_vertices, int num_frames, bool 
     for (const auto& t : *triangles)
         for (int c = 0; c < 3; ++c) {
             int32_t u = t[size_t(c)], w = t[size_t((c + 1) % 3)];
-            if (u < 0 || w < 0 || u >= num_vertices || w >= num_vertices || !(reach[size_t(u)] || reach[size_t(w)])) continue;
+            if (u < 0 || w < 0 || u >= num_vertices || w >= num_vertices || !(reach[size_t(u)] || reach[size_t(w)]))
+                continue;
             edges.push_back({std::min(u, w), std::max(u, w)});
         }
     std::sort(edges.begin(), edges.end());

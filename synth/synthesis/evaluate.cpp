@@ -39,7 +39,8 @@ PlanEvaluator::SeamWeights compute_seam_weights(const MeshAnimation& anim, const
         std::vector<int32_t> fill(adj_start.begin(), adj_start.end() - 1);
         for (auto& e : edges) {
             Vec3f a = anim.vertex(0, e[0]), b = anim.vertex(0, e[1]);
-            float len = std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
+            float len = std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) +
+                                  (a[2] - b[2]) * (a[2] - b[2]));
             adj[size_t(fill[size_t(e[0])])] = e[1];
             adj_len[size_t(fill[size_t(e[0])]++)] = len;
             adj[size_t(fill[size_t(e[1])])] = e[0];
@@ -171,8 +172,8 @@ int walk_frames_of(const InstancePlan& ip) {
 
 struct PlanEvaluator::TemplateData {
     int N = 0, F = 0, S = 1;
-    const float* X = nullptr;     // F by N by 3 frames evaluated (in-place for dynamic)
-    std::vector<uint8_t> loops;   // per group
+    const float* X = nullptr;    // F by N by 3 frames evaluated (in-place for dynamic)
+    std::vector<uint8_t> loops;  // per group
     SeamWeights seams;
     std::vector<std::vector<int32_t>> solo;  // per group: vertices shown by that group alone
     std::vector<int32_t> mixed;              // vertices blended across groups
@@ -183,8 +184,7 @@ namespace {
 void split_solo(PlanEvaluator::TemplateData& d);
 }  // namespace
 
-PlanEvaluator::PlanEvaluator(const std::vector<TemplateMotion>& templates, const Plan& plan)
-    : m_plan(&plan) {
+PlanEvaluator::PlanEvaluator(const std::vector<TemplateMotion>& templates, const Plan& plan) : m_plan(&plan) {
     Method method = plan.options.method;
     for (const TemplateMotion& tm : templates) {
         m_data.push_back(std::make_unique<TemplateData>());
@@ -239,7 +239,6 @@ void split_solo(PlanEvaluator::TemplateData& d) {
 }  // namespace
 
 PlanEvaluator::~PlanEvaluator() = default;
-
 
 int PlanEvaluator::num_vertices(int instance) const {
     return m_data[size_t(m_plan->instances[size_t(instance)].template_index)]->N;

@@ -76,8 +76,8 @@ void plan_level_metrics(const std::vector<TemplateMotion>& templates, const std:
     std::vector<std::vector<std::vector<Vec3f>>> metas(templates.size());
     for (size_t ti = 0; ti < templates.size(); ++ti)
         for (int g = 0; g < detail::group_count(templates[ti], o.method); ++g)
-            metas[ti].push_back(detail::group_metadata(templates[ti], detail::layer_for(templates[ti], o.method, g),
-                                                       o.speed_ref_mps));
+            metas[ti].push_back(
+                detail::group_metadata(templates[ti], detail::layer_for(templates[ti], o.method, g), o.speed_ref_mps));
     for (size_t i = 0; i < n; ++i) {
         const InstancePlan& ip = plan.instances[i];
         const TemplateMotion& tm = templates[size_t(ip.template_index)];
@@ -98,9 +98,10 @@ void plan_level_metrics(const std::vector<TemplateMotion>& templates, const std:
             const GroupTrack& tr = ip.groups[g];
             const Layer& L = detail::layer_for(tm, o.method, int(g));
             for (size_t k = 1; k < tr.pieces.size(); ++k)
-                trans += natural_step(L, tr.pieces[k - 1].src_start + tr.pieces[k - 1].length - 1, tr.pieces[k].src_start)
-                             ? 0.0
-                             : 1.0;
+                trans +=
+                    natural_step(L, tr.pieces[k - 1].src_start + tr.pieces[k - 1].length - 1, tr.pieces[k].src_start)
+                        ? 0.0
+                        : 1.0;
             double cg = 0;
             for (const Piece& p : tr.pieces)
                 for (int k = 0; k < p.length; ++k) {

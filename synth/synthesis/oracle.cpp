@@ -17,8 +17,8 @@ float oracle_constraint_error(const std::vector<TemplateMotion>& templates,
     std::vector<std::vector<std::vector<Vec3f>>> arrows(templates.size());
     for (size_t ti = 0; ti < templates.size(); ++ti)
         for (int g = 0; g < detail::group_count(templates[ti], options.method); ++g)
-            arrows[ti].push_back(detail::group_metadata(templates[ti], detail::layer_for(templates[ti], options.method, g),
-                                                        options.speed_ref_mps));
+            arrows[ti].push_back(detail::group_metadata(
+                templates[ti], detail::layer_for(templates[ti], options.method, g), options.speed_ref_mps));
     double sum = 0;
     for (const InstanceRequest& req : requests) {
         const TemplateMotion& tm = templates[size_t(req.template_index)];

@@ -116,11 +116,13 @@ Plan decode_plan(const std::string& bytes, const std::string& name) {
         fail(Exit::data, FileLoc{name}, "not a Backlot plan file");
     uint64_t sum;
     std::memcpy(&sum, bytes.data() + bytes.size() - 8, 8);
-    if (sum != hash_bytes(bytes.data(), bytes.size() - 8)) fail(Exit::data, FileLoc{name}, "corrupt plan: checksum mismatch");
+    if (sum != hash_bytes(bytes.data(), bytes.size() - 8))
+        fail(Exit::data, FileLoc{name}, "corrupt plan: checksum mismatch");
     r.in.skip(sizeof(MAGIC));
     uint32_t version = r.pod<uint32_t>();
     if (version != Plan::VERSION)
-        fail(Exit::data, FileLoc{name}, "plan version ", version, " (this build reads ", Plan::VERSION, "): rerun synth");
+        fail(Exit::data, FileLoc{name}, "plan version ", version, " (this build reads ", Plan::VERSION,
+             "): rerun synth");
     Plan plan;
     try {
         plan.scene_hash = r.in.str();
@@ -173,7 +175,8 @@ Plan decode_plan(const std::string& bytes, const std::string& name) {
             if (int(ip.clock.size()) != plan.options.frames || int(ip.arclength.size()) != plan.options.frames)
                 r.bad("clock or arclength not one per output frame");
             for (size_t k = 0; k < ip.clock.size(); ++k)
-                if (!(ip.clock[k] >= 0.0f && ip.clock[k] <= float(walk - 1)) || (k > 0 && ip.clock[k] < ip.clock[k - 1]))
+                if (!(ip.clock[k] >= 0.0f && ip.clock[k] <= float(walk - 1)) ||
+                    (k > 0 && ip.clock[k] < ip.clock[k - 1]))
                     r.bad("clock outside the walk or running backwards");
             for (float a : ip.arclength)
                 if (!std::isfinite(a)) r.bad("arclength not finite");

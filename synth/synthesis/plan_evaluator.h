@@ -89,9 +89,7 @@ struct EvaluatorTemplate {
 /// other bands: none crosses it, and one reaching towards its seam ends
 /// half-way there (s = distance / min(band, half the way)), so the vertices
 /// beside it show their own group alone.
-PlanEvaluator::SeamWeights compute_seam_weights(const MeshAnimation& anim,
-                                                const std::vector<int32_t>& group_of_vertex,
-                                                int num_groups, float band,
-                                                const std::vector<uint8_t>& still = {});
+PlanEvaluator::SeamWeights compute_seam_weights(const MeshAnimation& anim, const std::vector<int32_t>& group_of_vertex,
+                                                int num_groups, float band, const std::vector<uint8_t>& still = {});
 
 }  // namespace synth

@@ -55,9 +55,9 @@ struct InstancePlan {
     float facing = 0.0f;
     /// Hash of the target per block of TARGET_BLOCK output frames (incremental edits).
     std::vector<uint64_t> target_hash;
-    float energy_initial = 0.0f;      ///< E of the greedy initial walks (before beam search and hill climbing)
-    float energy = 0.0f;              ///< E after it
-    int32_t resyntheses = 0;          ///< neighbour-check re-syntheses it took
+    float energy_initial = 0.0f;  ///< E of the greedy initial walks (before beam search and hill climbing)
+    float energy = 0.0f;          ///< E after it
+    int32_t resyntheses = 0;      ///< neighbour-check re-syntheses it took
     bool operator==(const InstancePlan&) const = default;
 };
 

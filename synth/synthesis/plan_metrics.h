@@ -15,16 +15,16 @@ namespace synth {
 /// `max_sampled` instances; the others use every instance.
 struct PlanMetrics {
     int sampled_instances = 0;
-    float a_src = 0.0f;             ///< 99th percentile of the source's a_t (first sampled template)
-    float pop_ratio = 0.0f;         ///< max over sampled instances of max_t a_t / a_src(template)
-    float pop_ratio_mean = 0.0f;    ///< mean over sampled instances
-    float pop_ratio_median = 0.0f;  ///< median over sampled instances
-    float pop_fraction = 0.0f;      ///< fraction of sampled frames with a_t > 2·a_src
-    float seam_stretch_mean = 0.0f; ///< mean over cross-group edges and frames of excess/rest length
+    float a_src = 0.0f;              ///< 99th percentile of the source's a_t (first sampled template)
+    float pop_ratio = 0.0f;          ///< max over sampled instances of max_t a_t / a_src(template)
+    float pop_ratio_mean = 0.0f;     ///< mean over sampled instances
+    float pop_ratio_median = 0.0f;   ///< median over sampled instances
+    float pop_fraction = 0.0f;       ///< fraction of sampled frames with a_t > 2·a_src
+    float seam_stretch_mean = 0.0f;  ///< mean over cross-group edges and frames of excess/rest length
     float seam_stretch_max = 0.0f;
-    float constraint_error = 0.0f;  ///< mean over instances, frames (and groups, by vertex count) of |c − ĉ|
+    float constraint_error = 0.0f;          ///< mean over instances, frames (and groups, by vertex count) of |c − ĉ|
     float transitions_per_instance = 0.0f;  ///< summed over groups (a looping clip's wrap is no transition)
-    int repetition_max = 0;         ///< longest shared run with the nearest same-template neighbour
+    int repetition_max = 0;                 ///< longest shared run with the nearest same-template neighbour
     /// Longest shared run as the neighbour check counts it (frames inside pieces
     /// of at least options.overlap_piece frames); <= repetition_max.
     int repetition_checked_max = 0;
@@ -35,10 +35,10 @@ struct PlanMetrics {
     float foot_sliding_mps = 0.0f;
     float body_speed_mps = 0.0f;      ///< dynamic with contact: mean root speed, scene units per second
     float foot_sliding_ratio = 0.0f;  ///< foot_sliding_mps / body_speed_mps (0 without contact or motion)
-    int64_t foot_contacts = 0;      ///< vertex-frames foot_sliding_mps averages (0: no contact found, no figure)
-    float energy = 0.0f;            ///< mean E per instance
-    int64_t pop_frames = 0;         ///< sampled frames with a_t > 2·a_src
-    int64_t sampled_frames = 0;     ///< a_t values looked at (sampled instances × (F̂ − 2))
+    int64_t foot_contacts = 0;        ///< vertex-frames foot_sliding_mps averages (0: no contact found, no figure)
+    float energy = 0.0f;              ///< mean E per instance
+    int64_t pop_frames = 0;           ///< sampled frames with a_t > 2·a_src
+    int64_t sampled_frames = 0;       ///< a_t values looked at (sampled instances × (F̂ − 2))
 };
 
 /// The instances compute_metrics samples for per-vertex metrics: at most
@@ -47,9 +47,8 @@ std::vector<size_t> sampled_instances(size_t instances, int max_sampled);
 
 /// @param[out] tracks  optional: per sampled instance (sampled_instances order),
 ///                     a_t / a_src at each output frame (0 at the first and last)
-PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates,
-                            const std::vector<InstanceRequest>& requests, const Plan& plan,
-                            int max_sampled = 64, std::vector<std::vector<float>>* tracks = nullptr);
+PlanMetrics compute_metrics(const std::vector<TemplateMotion>& templates, const std::vector<InstanceRequest>& requests,
+                            const Plan& plan, int max_sampled = 64, std::vector<std::vector<float>>* tracks = nullptr);
 
 /// The constraint error of the per-frame oracle: at every output frame the
 /// source frame whose arrow is nearest ĉ, smoothness ignored; averaged as PlanMetrics::constraint_error.

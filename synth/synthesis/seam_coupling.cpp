@@ -18,13 +18,15 @@ std::vector<SeamCoupling> seam_couplings(const TemplateMotion& tm, const float* 
     std::vector<SeamCoupling> out;
     const MeshAnimation& a = *tm.anim;
     const int N = a.num_vertices, F = a.num_frames;
-    if (num_groups < 2 || int(tm.group_of_vertex.size()) != N || !X || seams.offsets.size() != size_t(N) + 1) return out;
+    if (num_groups < 2 || int(tm.group_of_vertex.size()) != N || !X || seams.offsets.size() != size_t(N) + 1)
+        return out;
     // Seam edges per pair of groups (g < h), deduplicated.
     std::vector<std::array<int32_t, 2>> edges;
     for (const auto& t : a.triangles)
         for (int k = 0; k < 3; ++k) {
             int u = t[size_t(k)], v = t[size_t((k + 1) % 3)];
-            if (tm.group_of_vertex[size_t(u)] != tm.group_of_vertex[size_t(v)]) edges.push_back({std::min(u, v), std::max(u, v)});
+            if (tm.group_of_vertex[size_t(u)] != tm.group_of_vertex[size_t(v)])
+                edges.push_back({std::min(u, v), std::max(u, v)});
         }
     std::sort(edges.begin(), edges.end());
     edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
@@ -45,8 +47,10 @@ std::vector<SeamCoupling> seam_couplings(const TemplateMotion& tm, const float* 
             std::vector<std::array<int32_t, 2>> pair;  // (vertex of g, vertex of h)
             for (const auto& e : edges) {
                 int ge = tm.group_of_vertex[size_t(e[0])], he = tm.group_of_vertex[size_t(e[1])];
-                if (ge == g && he == h) pair.push_back({e[0], e[1]});
-                else if (ge == h && he == g) pair.push_back({e[1], e[0]});
+                if (ge == g && he == h)
+                    pair.push_back({e[0], e[1]});
+                else if (ge == h && he == g)
+                    pair.push_back({e[1], e[0]});
             }
             if (pair.empty()) continue;
             // Evenly spaced probe of the seam's edges. With g at frame q and h at

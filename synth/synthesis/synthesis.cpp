@@ -130,11 +130,11 @@ struct GroupPrep {
     // Edges flattened (CSR) with their E cost: 0 for p → p+1, D/d_step + β otherwise.
     std::vector<int32_t> e_start, e_to;
     std::vector<float> e_cost;
-    std::vector<uint8_t> e_jump;  // 1 unless p → p+1
-    std::vector<int32_t> e_blend; // frames the jump is blended over (0 for the natural step)
+    std::vector<uint8_t> e_jump;      // 1 unless p → p+1
+    std::vector<int32_t> e_blend;     // frames the jump is blended over (0 for the natural step)
     std::vector<int32_t> e_past_end;  // how its outgoing motion goes on past the clip's end (Piece::past_end)
-    bool pops = false;            // no walk keeps every transition under the pop bound
-    bool turned = false;          // a blended turn was added (add_turn): the graph was too sparse
+    bool pops = false;                // no walk keeps every transition under the pop bound
+    bool turned = false;              // a blended turn was added (add_turn): the graph was too sparse
     // Shortest piece m: SynthesisOptions::min_piece, or less where the layer
     // cannot be walked forever with pieces that long.
     int min_piece = 1;
@@ -287,7 +287,8 @@ void lock_feet(std::vector<RootPose>& path, const std::vector<int32_t>& walk, co
         double D = L[size_t(t1)] - L[size_t(t0)], part = 0;
         for (int t = t0 + 1; t <= t1; ++t) {
             part += advance[size_t(walk[size_t(t)])];
-            cum[size_t(t)] = A > 1e-12 ? L[size_t(t0)] + D * part / A : L[size_t(t0)] + D * double(t - t0) / double(t1 - t0);
+            cum[size_t(t)] =
+                A > 1e-12 ? L[size_t(t0)] + D * part / A : L[size_t(t0)] + D * double(t - t0) / double(t1 - t0);
         }
         cum[size_t(t1)] = L[size_t(t1)];
     }
@@ -406,7 +407,9 @@ bool add_turn(std::vector<std::vector<LayerEdge>>& out, std::vector<uint8_t>& al
     if (pairs.empty()) return false;
     const size_t tries = std::min<size_t>(8, pairs.size());
     std::partial_sort(pairs.begin(), pairs.begin() + std::ptrdiff_t(tries), pairs.end(),
-                      [](const Pair& a, const Pair& b) { return a.d < b.d || (a.d == b.d && a.p * 4096 + a.to < b.p * 4096 + b.to); });
+                      [](const Pair& a, const Pair& b) {
+                          return a.d < b.d || (a.d == b.d && a.p * 4096 + a.to < b.p * 4096 + b.to);
+                      });
     int best = -1, best_k = 0;
     float best_peak = std::numeric_limits<float>::infinity();
     bool best_fits = false;
@@ -442,7 +445,8 @@ std::vector<std::vector<float>> group_influence(const PlanEvaluator::SeamWeights
     if (sw.offsets.size() != size_t(N) + 1) return {};
     for (int v = 0; v < N; ++v)
         for (int32_t k = sw.offsets[size_t(v)]; k < sw.offsets[size_t(v) + 1]; ++k)
-            if (sw.groups[size_t(k)] >= 0 && sw.groups[size_t(k)] < S) w[size_t(sw.groups[size_t(k)])][size_t(v)] += sw.weights[size_t(k)];
+            if (sw.groups[size_t(k)] >= 0 && sw.groups[size_t(k)] < S)
+                w[size_t(sw.groups[size_t(k)])][size_t(v)] += sw.weights[size_t(k)];
     return w;
 }
 
@@ -487,7 +491,8 @@ GroupPrep prepare_group(const TemplateMotion& tm, const Layer& layer, float weig
     g.alive = layer.alive.empty() ? std::vector<uint8_t>(size_t(g.F), 1) : layer.alive;
     for (int p = 0; p < g.F; ++p)
         for (const LayerEdge& e : layer.out[size_t(p)])
-            if (e.to < 0 || e.to >= g.F) fail(Exit::internal, FileLoc{}, "synthesis: edge ", p, " -> ", e.to, " out of range");
+            if (e.to < 0 || e.to >= g.F)
+                fail(Exit::internal, FileLoc{}, "synthesis: edge ", p, " -> ", e.to, " out of range");
     std::vector<std::vector<LayerEdge>> out = layer.out;
     std::vector<std::vector<FittedBlend>> blend;
     int longest = 0, usual = 0;
@@ -495,7 +500,8 @@ GroupPrep prepare_group(const TemplateMotion& tm, const Layer& layer, float weig
         detail::BlendFitter fitter(X, tm.anim->num_vertices, g.F, layer.loops, layer.vertices, 128, nullptr,
                                    &tm.anim->triangles);
         int kept = int(std::count(g.alive.begin(), g.alive.end(), uint8_t(1)));
-        if (layer.responds && g.F >= 4 && 2 * kept < g.F && add_turn(out, g.alive, fitter, g.F, layer.frame_step_cost)) {
+        if (layer.responds && g.F >= 4 && 2 * kept < g.F &&
+            add_turn(out, g.alive, fitter, g.F, layer.frame_step_cost)) {
             g.turned = true;
             warn(tm.anim->source_name, ": a graph keeps ", kept, " of ", g.F,
                  " frames (the clip is short or does not loop); playing it from late frames back to early ones "
@@ -503,13 +509,14 @@ GroupPrep prepare_group(const TemplateMotion& tm, const Layer& layer, float weig
         }
         std::unique_ptr<detail::BlendFitter> whole;
         if (influence && layer.responds)
-            whole = std::make_unique<detail::BlendFitter>(X, tm.anim->num_vertices, g.F, layer.loops, layer.vertices, 128,
-                                                          influence, &tm.anim->triangles);
+            whole = std::make_unique<detail::BlendFitter>(X, tm.anim->num_vertices, g.F, layer.loops, layer.vertices,
+                                                          128, influence, &tm.anim->triangles);
         blend = fit_blends(out, fitter, g.F, whole.get());
         std::vector<int32_t> fitted;  // blends of the jumps that fit (unfit ones are < 0)
         for (int p = 0; p < g.F; ++p)
             for (size_t k = 0; k < out[size_t(p)].size(); ++k)
-                if (out[size_t(p)][k].to != p + 1 && blend[size_t(p)][k].frames >= 0) fitted.push_back(blend[size_t(p)][k].frames);
+                if (out[size_t(p)][k].to != p + 1 && blend[size_t(p)][k].frames >= 0)
+                    fitted.push_back(blend[size_t(p)][k].frames);
         if (!fitted.empty()) {
             std::sort(fitted.begin(), fitted.end());
             longest = fitted.back();
@@ -591,7 +598,8 @@ std::vector<std::vector<std::pair<int32_t, FittedBlend>>> together_blends(const 
     out.resize(size_t(F));
     for (int p = 0; p < F; ++p)
         for (size_t k = 0; k < shared[size_t(p)].size(); ++k)
-            if (fitted[size_t(p)][k].frames >= 0) out[size_t(p)].push_back({shared[size_t(p)][k].to, fitted[size_t(p)][k]});
+            if (fitted[size_t(p)][k].frames >= 0)
+                out[size_t(p)].push_back({shared[size_t(p)][k].to, fitted[size_t(p)][k]});
     return out;
 }
 
@@ -629,7 +637,7 @@ struct Objective {
             // The outgoing frame shown (past the end: the nearest the continuation has).
             int f = p + 1 + j;
             if (f >= F)
-                f = past_end == PAST_END_BACKWARDS ? std::max(0, 2 * (F - 1) - f)
+                f = past_end == PAST_END_BACKWARDS                    ? std::max(0, 2 * (F - 1) - f)
                     : past_end == PAST_END_LOOP_ON || g->layer->loops ? f % F
                                                                       : F - 1;
             c += blend_weight(j, k) * seam[size_t(t + j) * size_t(F) + size_t(f)];
@@ -668,16 +676,16 @@ struct DpScratch {
         float cost;
         int32_t parent;  // index into the previous level
     };
-    std::vector<Entry> entries;      // all levels, flat
-    std::vector<int32_t> level_at;   // level i occupies [level_at[i], level_at[i+1])
+    std::vector<Entry> entries;     // all levels, flat
+    std::vector<int32_t> level_at;  // level i occupies [level_at[i], level_at[i+1])
     std::vector<Entry> next, kept;
     std::vector<uint64_t> keys;
-    std::vector<uint32_t> stamp;     // F·m: epoch of the last level that saw the state
-    std::vector<int32_t> slot;       // F·m: its index in `next`
+    std::vector<uint32_t> stamp;       // F·m: epoch of the last level that saw the state
+    std::vector<int32_t> slot;         // F·m: its index in `next`
     std::vector<uint32_t> node_stamp;  // F: epoch of the level that costed the node
-    std::vector<float> node_cost;    // F: its constraint cost at this level
-    std::vector<uint64_t> node_best; // F: the cheapest key of the node's states at this level
-    std::vector<int32_t> old_age;    // the current walk's ages over the window
+    std::vector<float> node_cost;      // F: its constraint cost at this level
+    std::vector<uint64_t> node_best;   // F: the cheapest key of the node's states at this level
+    std::vector<int32_t> old_age;      // the current walk's ages over the window
     uint32_t epoch = 0;
 };
 
@@ -705,7 +713,8 @@ void prepare_scratch(DpScratch& s, const std::vector<int32_t>& w, int t0, int st
     s.old_age.resize(size_t(steps) + 1);
     s.old_age[0] = piece_age(w, t0, m);
     for (int i = 1; i <= steps; ++i)
-        s.old_age[size_t(i)] = w[size_t(t0 + i)] == w[size_t(t0 + i - 1)] + 1 ? std::min(m, s.old_age[size_t(i - 1)] + 1) : 1;
+        s.old_age[size_t(i)] =
+            w[size_t(t0 + i)] == w[size_t(t0 + i - 1)] + 1 ? std::min(m, s.old_age[size_t(i - 1)] + 1) : 1;
 }
 
 // Cuts a level to the `beam` cheapest states, one per source frame, plus the
@@ -945,7 +954,8 @@ void hill_climb(const Objective& obj, std::vector<int32_t>& w, int attempts, int
             int b = a;
             while (b + 1 < n && hot[size_t(b + 1)]) ++b;
             int end = std::min(n - 1, b + 1);
-            if (end - a >= 2 || end == n - 1) improve_window(obj, w, a, end - a, end == n - 1, beam, good_enough, scratch);
+            if (end - a >= 2 || end == n - 1)
+                improve_window(obj, w, a, end - a, end == n - 1, beam, good_enough, scratch);
             ++swept;
             a = b + 1;
         }
@@ -981,7 +991,8 @@ GroupTrack encode_walk(const GroupPrep& g, const std::vector<int32_t>& w, bool c
     // the output's end may cut one (its weights keep their full length).
     for (size_t k = 0; k + 1 < track.pieces.size(); ++k)
         track.pieces[k].blend = std::clamp(track.pieces[k].blend, 0, track.pieces[k].length);
-    if (!track.pieces.empty()) track.pieces.back().blend = std::clamp(track.pieces.back().blend, 0, detail::MAX_PIECE_BLEND);
+    if (!track.pieces.empty())
+        track.pieces.back().blend = std::clamp(track.pieces.back().blend, 0, detail::MAX_PIECE_BLEND);
     return track;
 }
 
@@ -1008,7 +1019,8 @@ void harmonize_blends(InstancePlan& ip, const TemplatePrep& prep) {
         for (size_t k = 1; k < g.pieces.size(); ++k) {
             const Piece& a = g.pieces[k - 1];
             const Piece& b = g.pieces[k];
-            all.push_back({{b.out_start, a.src_start + a.length - 1, b.src_start}, {b.blend, b.past_end, int32_t(responds(gi))}});
+            all.push_back(
+                {{b.out_start, a.src_start + a.length - 1, b.src_start}, {b.blend, b.past_end, int32_t(responds(gi))}});
         }
     }
     std::sort(all.begin(), all.end(), [](const auto& x, const auto& y) {
@@ -1035,7 +1047,8 @@ void harmonize_blends(InstancePlan& ip, const TemplatePrep& prep) {
             const Piece& a = g.pieces[k - 1];
             Piece& b = g.pieces[k];
             Jump j{b.out_start, a.src_start + a.length - 1, b.src_start};
-            auto it = std::lower_bound(chosen.begin(), chosen.end(), j, [](const auto& x, const Jump& y) { return x.first < y; });
+            auto it = std::lower_bound(chosen.begin(), chosen.end(), j,
+                                       [](const auto& x, const Jump& y) { return x.first < y; });
             const int32_t most = k + 1 == g.pieces.size() ? detail::MAX_PIECE_BLEND : b.length;
             if (it != chosen.end() && it->first == j) {
                 b.blend = std::clamp(it->second[0], 0, most);
@@ -1056,7 +1069,8 @@ std::vector<uint64_t> hash_target(const std::vector<Vec3f>& target, const Instan
         if (lc.clock.size() >= e && lc.arclength.size() >= e) {
             hs.add(lc.clock.data() + a, (e - a) * sizeof(float)).add(lc.arclength.data() + a, (e - a) * sizeof(float));
             hs.add_pod(lc.phase).add_pod(lc.facing).add_pod(lc.lock).add_pod(lc.natural_target).add_pod(lc.curve.loop);
-            hs.add(lc.curve.points.data(), lc.curve.points.size() * sizeof(lc.curve.points[0])).add_pod(lc.curve.smooth);
+            hs.add(lc.curve.points.data(), lc.curve.points.size() * sizeof(lc.curve.points[0]))
+                .add_pod(lc.curve.smooth);
         }
         h[b] = hs.digest();
     }
@@ -1363,11 +1377,12 @@ Plan synthesize(const std::vector<TemplateMotion>& templates, const std::vector<
         for (int g = 0; g < S; ++g) {
             const Layer& layer = layer_for(tm, options.method, g);
             float share = group_share(tm, options.method, g);
-            tp.groups.push_back(prepare_group(tm, layer, share, options.speed_ref_mps, options.beta, options.min_piece, X,
-                                              influence.empty() ? nullptr : &influence[size_t(g)]));
+            tp.groups.push_back(prepare_group(tm, layer, share, options.speed_ref_mps, options.beta, options.min_piece,
+                                              X, influence.empty() ? nullptr : &influence[size_t(g)]));
             if (tp.groups.back().pops && layer.responds)
                 warn(tm.anim->source_name, ": group ", g, " of ", S, " has no walk whose transitions all stay under ",
-                     POP_LIMIT, "x the clip's natural acceleration; transitions may pop (a longer or looping source helps)");
+                     POP_LIMIT,
+                     "x the clip's natural acceleration; transitions may pop (a longer or looping source helps)");
         }
         if (tm.dynamic && tm.anim->num_frames >= 2) {
             tp.advance = tm.root_motion().advance;
@@ -1432,7 +1447,8 @@ Plan synthesize(const std::vector<TemplateMotion>& templates, const std::vector<
             while (ip.resyntheses < options.overlap_attempts &&
                    shared_run(templates, plan, int(i), j, options.overlap_piece) >= options.overlap_run) {
                 std::vector<std::vector<int32_t>> avoid;
-                for (const GroupTrack& g : plan.instances[size_t(j)].groups) avoid.push_back(track_walk(g, options.frames));
+                for (const GroupTrack& g : plan.instances[size_t(j)].groups)
+                    avoid.push_back(track_walk(g, options.frames));
                 int tries = ip.resyntheses + 1;
                 uint64_t seed = mix_seed(requests[i].seed, uint64_t(tries));
                 ip = synthesize_instance(ctx, int(i), seed, &avoid, nullptr, scratch);
@@ -1508,7 +1524,8 @@ OptimalityGap optimality_gap(const std::vector<TemplateMotion>& templates, const
             std::vector<int32_t> w = walks[g];
             std::vector<std::vector<int32_t>> others = walks;
             others[g].clear();
-            detail::seam_costs(couplings[size_t(ip.template_index)], int(g), others, SEAM_WEIGHT, gp[g].F, o.frames, seam);
+            detail::seam_costs(couplings[size_t(ip.template_index)], int(g), others, SEAM_WEIGHT, gp[g].F, o.frames,
+                               seam);
             if (!gp[g].layer->responds) continue;
             Objective obj{&gp[g], &target, nullptr, o.alpha, o.beta, o.repel};
             if (!seam.empty()) obj.seam = seam.data();

@@ -42,13 +42,13 @@ struct LayerEdge {
 
 /// A motion graph over the source frames for one vertex group.
 struct Layer {
-    int num_frames = 0;                         ///< F (of the source clip)
-    std::vector<std::vector<LayerEdge>> out;    ///< F lists; every alive node has >= 1 edge, to alive nodes
-    std::vector<uint8_t> alive;                 ///< F flags (empty = all alive)
-    std::vector<int32_t> vertices;              ///< the group's vertices (ascending)
-    float frame_step_cost = 1.0f;               ///< mean D of a natural step: the unit of D in E
-    bool loops = false;                         ///< the clip is a loop (blend continuations wrap)
-    std::vector<Vec3f> metadata;                ///< optional per-frame arrow of this group (empty = template's)
+    int num_frames = 0;                       ///< F (of the source clip)
+    std::vector<std::vector<LayerEdge>> out;  ///< F lists; every alive node has >= 1 edge, to alive nodes
+    std::vector<uint8_t> alive;               ///< F flags (empty = all alive)
+    std::vector<int32_t> vertices;            ///< the group's vertices (ascending)
+    float frame_step_cost = 1.0f;             ///< mean D of a natural step: the unit of D in E
+    bool loops = false;                       ///< the clip is a loop (blend continuations wrap)
+    std::vector<Vec3f> metadata;              ///< optional per-frame arrow of this group (empty = template's)
     /// False for a group that does not move (a flag's pole): it plays on, but its
     /// frames say nothing about the force, so it weighs nothing in E and metrics.
     bool responds = true;
@@ -59,14 +59,14 @@ struct Layer {
 struct TemplateMotion {
     const MeshAnimation* anim = nullptr;  ///< source clip (positions F by N by 3, triangles)
     std::vector<Layer> layers;            ///< S per-group layers (method layered)
-    Layer whole;                          ///< whole-mesh graph (methods traditional, naive); vertices may be empty = all
-    std::vector<Vec3f> metadata;          ///< arrow c per source frame (F; empty = anim->metadata or zero)
-    std::vector<int32_t> group_of_vertex; ///< N entries in 0..S-1 (layered)
-    bool dynamic = false;                 ///< self-moving: root motion is split off (see RootPose, rootmotion/root_motion.h)
+    Layer whole;                  ///< whole-mesh graph (methods traditional, naive); vertices may be empty = all
+    std::vector<Vec3f> metadata;  ///< arrow c per source frame (F; empty = anim->metadata or zero)
+    std::vector<int32_t> group_of_vertex;  ///< N entries in 0..S-1 (layered)
+    bool dynamic = false;  ///< self-moving: root motion is split off (see RootPose, rootmotion/root_motion.h)
     /// Dynamic: the root track, in-place clip, heading and top speed (Analysis::root);
     /// not owned, must outlive every use, as `anim`.
     const RootMotion* root = nullptr;
-    Gait gait;                            ///< dynamic: facing, natural speed and stride (rootmotion/gait.h)
+    Gait gait;  ///< dynamic: facing, natural speed and stride (rootmotion/gait.h)
     /// Dynamic with ground contact: the in-place clip with its stance feet
     /// planted against gait.advance (plant_stance_feet), set with the gait;
     /// empty = the root motion's in-place clip as it is.
@@ -116,11 +116,11 @@ struct InstanceRequest {
 
 struct SynthesisOptions {
     using Method = SynthMethod;  // base/synth_method.h
-    int frames = 240;                 ///< F̂: output frames
-    float fps = 24.0f;                ///< output rate (speeds of root paths)
+    int frames = 240;            ///< F̂: output frames
+    float fps = 24.0f;           ///< output rate (speeds of root paths)
     Method method = Method::layered;
-    float alpha = 1.0f;               ///< weight of Σ_t |c − ĉ| (arrows are unitless, |.| <= 1)
-    float beta = 0.5f;                ///< cost of one transition, in natural frame steps
+    float alpha = 1.0f;  ///< weight of Σ_t |c − ĉ| (arrows are unitless, |.| <= 1)
+    float beta = 0.5f;   ///< cost of one transition, in natural frame steps
     /// Replacement attempts per group per 1,000 output frames (scaled to F̂): half
     /// sweep the output in order (stride >= L/2), half pick random windows.
     int iterations = 16;
@@ -132,19 +132,19 @@ struct SynthesisOptions {
     int beam = 16;
     /// Windows whose current cost is below this per frame (E units) are left alone.
     float good_enough = 0.02f;
-    int overlap_run = 100;            ///< repeats this long with the nearest duplicate are re-synthesized
+    int overlap_run = 100;  ///< repeats this long with the nearest duplicate are re-synthesized
     /// Only pieces (runs of source frames without a transition) at least this
     /// long are compared with the nearest duplicate (the paper: 100, the scene
     /// file's default); 1 compares every frame (stricter than the paper).
     int overlap_piece = 1;
-    int overlap_attempts = 3;         ///< re-syntheses per instance at most
-    float repel = 0.5f;               ///< re-synthesis: cost per frame shared with the duplicate
-    float seam_band = 0.15f;          ///< seam blend band, fraction of the bounding-box diagonal (0 = off)
+    int overlap_attempts = 3;  ///< re-syntheses per instance at most
+    float repel = 0.5f;        ///< re-synthesis: cost per frame shared with the duplicate
+    float seam_band = 0.15f;   ///< seam blend band, fraction of the bounding-box diagonal (0 = off)
     /// Frames a piece plays before the walk may jump again (1 = any): keeps a
     /// group from dithering between a few frames that match the force best.
     int min_piece = 8;
-    float initial_window = 0.1f;      ///< initial section: windows of this fraction of F
-    float speed_ref_mps = 0.0f;       ///< dynamic: speed of |arrow| = 1 (0 = the source's top root speed)
+    float initial_window = 0.1f;  ///< initial section: windows of this fraction of F
+    float speed_ref_mps = 0.0f;   ///< dynamic: speed of |arrow| = 1 (0 = the source's top root speed)
     /// Dynamic (layered, traditional): re-time each instance's root along its
     /// path so that it advances by what the source's root advanced in the frames
     /// the ground-contact group plays (scaled per gait window to keep the path's
@@ -192,9 +192,8 @@ struct Plan;  // plan.h
 ///                       whose constraints may since have changed: instances
 ///                       with unchanged targets are kept, the others are
 ///                       re-optimised from their previous walks (nullptr = scratch)
-Plan synthesize(const std::vector<TemplateMotion>& templates,
-                const std::vector<InstanceRequest>& requests, const SynthesisOptions& options,
-                const Plan* previous = nullptr);
+Plan synthesize(const std::vector<TemplateMotion>& templates, const std::vector<InstanceRequest>& requests,
+                const SynthesisOptions& options, const Plan* previous = nullptr);
 
 /// The exact minimum of E (the energy synthesize() minimises, without the
 /// neighbour repulsion) over every walk of group `group` that starts at source
@@ -221,9 +220,8 @@ struct OptimalityGap {
     int instances = 0;
     float plan_energy = 0.0f, optimal_energy = 0.0f, gap = 0.0f;
 };
-OptimalityGap optimality_gap(const std::vector<TemplateMotion>& templates,
-                             const std::vector<InstanceRequest>& requests, const Plan& plan,
-                             const std::vector<size_t>& instances);
+OptimalityGap optimality_gap(const std::vector<TemplateMotion>& templates, const std::vector<InstanceRequest>& requests,
+                             const Plan& plan, const std::vector<size_t>& instances);
 
 /// Kovar's C¹ blend: weight of the outgoing (continuation) motion at blend
 /// frame p of k: α(p) = 2s³ − 3s² + 1 with s = (p+1)/(k+1) (α(−1) = 1, α(k) = 0,

@@ -71,13 +71,20 @@ std::string synthetic_glb(int w, int targets) {
     }
     int t_in = add(append(bin, times), times.size() * 4, 5126, keys, "SCALAR");
     int w_out = add(append(bin, weights), weights.size() * 4, 5126, int(weights.size()), "SCALAR");
-    std::string json = "{\"asset\":{\"version\":\"2.0\"},\"scene\":0,\"scenes\":[{\"nodes\":[0]}],"
-                       "\"nodes\":[{\"mesh\":0}],\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0},"
-                       "\"indices\":1,\"targets\":[" + target_list + "]}]}],"
-                       "\"animations\":[{\"samplers\":[{\"input\":" + std::to_string(t_in) + ",\"output\":" +
-                       std::to_string(w_out) + "}],\"channels\":[{\"sampler\":0,\"target\":{\"node\":0,\"path\":"
-                       "\"weights\"}}]}],\"buffers\":[{\"byteLength\":" + std::to_string(bin.size()) + "}],"
-                       "\"bufferViews\":[" + views + "],\"accessors\":[" + accessors + "]}";
+    std::string json =
+        "{\"asset\":{\"version\":\"2.0\"},\"scene\":0,\"scenes\":[{\"nodes\":[0]}],"
+        "\"nodes\":[{\"mesh\":0}],\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0},"
+        "\"indices\":1,\"targets\":[" +
+        target_list +
+        "]}]}],"
+        "\"animations\":[{\"samplers\":[{\"input\":" +
+        std::to_string(t_in) + ",\"output\":" + std::to_string(w_out) +
+        "}],\"channels\":[{\"sampler\":0,\"target\":{\"node\":0,\"path\":"
+        "\"weights\"}}]}],\"buffers\":[{\"byteLength\":" +
+        std::to_string(bin.size()) +
+        "}],"
+        "\"bufferViews\":[" +
+        views + "],\"accessors\":[" + accessors + "]}";
     while (json.size() % 4) json += ' ';
     while (bin.size() % 4) bin.push_back(0);
     auto u32 = [](std::ofstream& f, uint32_t x) { f.write(reinterpret_cast<const char*>(&x), 4); };

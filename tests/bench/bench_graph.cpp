@@ -123,7 +123,8 @@ BENCHMARK(BM_Analyze)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->UseRealT
 void BM_AnalyzeCacheHit(benchmark::State& state) {
     const auto& a = bench_mesh(int(state.range(0)));
     state.SetLabel(SIZES[state.range(0)].name);
-    fs::path cache = fs::temp_directory_path() / "backlot-bench" / (std::string(SIZES[state.range(0)].name) + ".analysis");
+    fs::path cache =
+        fs::temp_directory_path() / "backlot-bench" / (std::string(SIZES[state.range(0)].name) + ".analysis");
     fs::create_directories(cache.parent_path());
     fs::remove(cache);
     synth::analyze(a, synth::AnalysisOptions{}, cache);

@@ -130,10 +130,7 @@ void BM_SynthesizeInstance(benchmark::State& state) {
     state.SetLabel(std::string(m.name) + (method == Method::layered ? " layered" : " traditional"));
     state.counters["pieces"] = double(pieces);
 }
-BENCHMARK(BM_SynthesizeInstance)
-    ->ArgsProduct({{0, 1, 2, 3}, {0, 1}})
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
+BENCHMARK(BM_SynthesizeInstance)->ArgsProduct({{0, 1, 2, 3}, {0, 1}})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // 10,000 flag instances × 1,000 frames at 2 threads; plan size reported.
 void BM_SynthesizeScene10k(benchmark::State& state) {
@@ -155,7 +152,12 @@ void BM_SynthesizeScene10k(benchmark::State& state) {
     state.counters["plan_MB"] = double(bytes) / 1e6;
     state.counters["resyntheses"] = redone;
 }
-BENCHMARK(BM_SynthesizeScene10k)->Arg(2)->MeasureProcessCPUTime()->Unit(benchmark::kSecond)->UseRealTime()->Iterations(1);
+BENCHMARK(BM_SynthesizeScene10k)
+    ->Arg(2)
+    ->MeasureProcessCPUTime()
+    ->Unit(benchmark::kSecond)
+    ->UseRealTime()
+    ->Iterations(1);
 
 // Interactive edit: 10 % of 1,000 instances get a changed wind over 100 frames.
 void BM_Incremental(benchmark::State& state) {
@@ -231,11 +233,11 @@ void BM_HillClimbBudget(benchmark::State& state) {
     state.counters["greedy_E"] = e0 / double(req.size());
 }
 BENCHMARK(BM_HillClimbBudget)
-    ->Args({16, 4, 16})   // the defaults
-    ->Args({16, 4, 0})    // beam pass only
+    ->Args({16, 4, 16})  // the defaults
+    ->Args({16, 4, 0})   // beam pass only
     ->Args({16, 8, 16})
     ->Args({16, 16, 16})
-    ->Args({16, 0, 48})   // greedy walk + exact window DP only (no beam pass)
+    ->Args({16, 0, 48})  // greedy walk + exact window DP only (no beam pass)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

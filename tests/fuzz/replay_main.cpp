@@ -19,9 +19,15 @@ struct Target {
     fuzz::TargetFn fn;
 };
 const Target TARGETS[] = {
-    {"obj", fuzz::obj},         {"pc2", fuzz::pc2},       {"mdd", fuzz::mdd},
-    {"obj_sequence", fuzz::obj_sequence}, {"gltf", fuzz::gltf}, {"metadata", fuzz::metadata},
-    {"scene", fuzz::scene},     {"plan", fuzz::plan},     {"analysis_cache", fuzz::analysis_cache},
+    {"obj", fuzz::obj},
+    {"pc2", fuzz::pc2},
+    {"mdd", fuzz::mdd},
+    {"obj_sequence", fuzz::obj_sequence},
+    {"gltf", fuzz::gltf},
+    {"metadata", fuzz::metadata},
+    {"scene", fuzz::scene},
+    {"plan", fuzz::plan},
+    {"analysis_cache", fuzz::analysis_cache},
     {"texture", fuzz::texture},
 };
 
@@ -63,7 +69,9 @@ int main(int argc, char** argv) {
         std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
         std::string what;
         fuzz::Outcome o = fuzz::classify(fn, bytes.data(), bytes.size(), &what);
-        const char* label = o == fuzz::Outcome::accepted ? "accepted" : o == fuzz::Outcome::rejected ? "rejected" : "BUG";
+        const char* label = o == fuzz::Outcome::accepted   ? "accepted"
+                            : o == fuzz::Outcome::rejected ? "rejected"
+                                                           : "BUG";
         std::printf("%s %s: %s%s%s\n", target.c_str(), f.filename().c_str(), label, what.empty() ? "" : ": ",
                     what.substr(0, 300).c_str());
         if (o == fuzz::Outcome::bug) ++bugs;

@@ -133,10 +133,12 @@ void debug_pops(const Plan& plan, const std::vector<std::vector<float>>& pop_tra
         for (size_t i = 0; i < pop_tracks.size(); ++i)
             for (int t = 0; t < frames; ++t)
                 if (pop_tracks[i][size_t(t)] > 1.8f)
-                    std::fprintf(stderr, "pop instance %zu t %d ratio %.2f clock %.2f %.2f %.2f s %.3f %.3f %.3f\n", i, t,
-                                 pop_tracks[i][size_t(t)], plan.instances[i].clock[size_t(std::max(0, t - 1))],
-                                 plan.instances[i].clock[size_t(t)], plan.instances[i].clock[size_t(std::min(frames - 1, t + 1))],
-                                 plan.instances[i].arclength[size_t(std::max(0, t - 1))], plan.instances[i].arclength[size_t(t)],
+                    std::fprintf(stderr, "pop instance %zu t %d ratio %.2f clock %.2f %.2f %.2f s %.3f %.3f %.3f\n", i,
+                                 t, pop_tracks[i][size_t(t)], plan.instances[i].clock[size_t(std::max(0, t - 1))],
+                                 plan.instances[i].clock[size_t(t)],
+                                 plan.instances[i].clock[size_t(std::min(frames - 1, t + 1))],
+                                 plan.instances[i].arclength[size_t(std::max(0, t - 1))],
+                                 plan.instances[i].arclength[size_t(t)],
                                  plan.instances[i].arclength[size_t(std::min(frames - 1, t + 1))]);
 }
 
@@ -145,7 +147,8 @@ void debug_walks(const Plan& plan, int frames, double scale) {
     if (std::getenv("BL_QUALITY_DEBUG"))
         for (size_t i = 0; i < plan.instances.size(); ++i) {
             std::fprintf(stderr, "instance %zu s:", i);
-            for (int t = 0; t < frames; t += 8) std::fprintf(stderr, " %.1f", plan.instances[i].arclength[size_t(t)] * scale);
+            for (int t = 0; t < frames; t += 8)
+                std::fprintf(stderr, " %.1f", plan.instances[i].arclength[size_t(t)] * scale);
             std::fprintf(stderr, "\n");
         }
     if (std::getenv("BL_QUALITY_DEBUG"))
@@ -206,13 +209,16 @@ int world_checks(const PreparedScene& ps, const PlanEvaluator& eval, const Plan&
                 for (int v = 0; v < N; ++v)
                     if (xyz[size_t(v) * 3 + 1] <= top && prev_xyz[size_t(v) * 3 + 1] <= top) {
                         wsum += std::hypot(xyz[size_t(v) * 3] - prev_xyz[size_t(v) * 3],
-                                           xyz[size_t(v) * 3 + 2] - prev_xyz[size_t(v) * 3 + 2]) * 24.0;
+                                           xyz[size_t(v) * 3 + 2] - prev_xyz[size_t(v) * 3 + 2]) *
+                                24.0;
                         wn += 1;
                     }
             prev_xyz = xyz;
         }
     }
-    if (wn > 0) std::fprintf(stderr, "%s %s world check: %.0f contacts, sliding %.3f m/s\n", name.c_str(), sh.c_str(), wn, wsum / wn);
+    if (wn > 0)
+        std::fprintf(stderr, "%s %s world check: %.0f contacts, sliding %.3f m/s\n", name.c_str(), sh.c_str(), wn,
+                     wsum / wn);
     for (int t = 0; t < frames; ++t) {
         std::vector<GroundBox> boxes;
         for (size_t i = 0; i < plan.instances.size(); ++i) {
@@ -243,8 +249,8 @@ int world_checks(const PreparedScene& ps, const PlanEvaluator& eval, const Plan&
                 overlaps += o;
                 if (o && std::getenv("BL_QUALITY_DEBUG"))
                     std::fprintf(stderr, "overlap t %d: %zu (%.2f %.2f) %zu (%.2f %.2f) s %.2f %.2f\n", t, i,
-                                 boxes[i].center[0], boxes[i].center[1], j, boxes[j].center[0],
-                                 boxes[j].center[1], plan.instances[i].arclength[size_t(t)] * scale,
+                                 boxes[i].center[0], boxes[i].center[1], j, boxes[j].center[0], boxes[j].center[1],
+                                 plan.instances[i].arclength[size_t(t)] * scale,
                                  plan.instances[j].arclength[size_t(t)] * scale);
             }
     }
@@ -253,8 +259,9 @@ int world_checks(const PreparedScene& ps, const PlanEvaluator& eval, const Plan&
 
 // The table on stdout; whether every row meets the targets.
 bool print_table(const std::vector<Row>& rows) {
-    std::printf("| clip | path | kind | instances | heading error (deg) | foot sliding (m/s) | body speed (m/s) | "
-                "sliding / speed | max_overlap_run | footprint overlaps | pop ratio |\n");
+    std::printf(
+        "| clip | path | kind | instances | heading error (deg) | foot sliding (m/s) | body speed (m/s) | "
+        "sliding / speed | max_overlap_run | footprint overlaps | pop ratio |\n");
     std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
     bool all_ok = true;
     for (const Row& r : rows) {
@@ -271,9 +278,10 @@ bool print_table(const std::vector<Row>& rows) {
                     r.slide >= 0 ? fmt(r.slide, 3).c_str() : "null", r.slide >= 0 ? fmt(r.speed, 3).c_str() : "—",
                     r.slide_ratio >= 0 ? fmt(r.slide_ratio, 3).c_str() : "null", r.overlap_run, r.overlaps, r.pop);
     }
-    std::printf("\nTargets: heading error <= 10 deg; walkers' sliding / speed <= 0.2; max_overlap_run < 100; no "
-                "footprint overlaps; pop ratio <= 2.0. %s\n",
-                all_ok ? "Every row meets them." : "NOT every row meets them.");
+    std::printf(
+        "\nTargets: heading error <= 10 deg; walkers' sliding / speed <= 0.2; max_overlap_run < 100; no "
+        "footprint overlaps; pop ratio <= 2.0. %s\n",
+        all_ok ? "Every row meets them." : "NOT every row meets them.");
     return all_ok;
 }
 
@@ -290,9 +298,12 @@ int main(int argc, char** argv) {
     double ref_x = 0, ref_z = 1;
     for (int i = 3; i + 1 < argc; i += 2) {
         std::string k = argv[i];
-        if (k == "--frames") frames = std::max(24, std::atoi(argv[i + 1]));
-        else if (k == "--only") only = argv[i + 1];
-        else if (k == "--reference-forward") std::sscanf(argv[i + 1], "%lf,%lf", &ref_x, &ref_z);
+        if (k == "--frames")
+            frames = std::max(24, std::atoi(argv[i + 1]));
+        else if (k == "--only")
+            only = argv[i + 1];
+        else if (k == "--reference-forward")
+            std::sscanf(argv[i + 1], "%lf,%lf", &ref_x, &ref_z);
         else {
             std::fprintf(stderr, "backlot-quality-walkers: unknown option %s\n", k.c_str());
             return 64;
@@ -361,7 +372,8 @@ int main(int argc, char** argv) {
                 r.overlap_run = lockstep_run(plan, frames);
                 r.overlaps = world_checks(*ps, eval, plan, a, frames, flyer, scale, clip.name, sh);
                 rows.push_back(r);
-                std::fprintf(stderr, "%s %s done: contacts %lld speed %.3f\n", clip.name.c_str(), sh.c_str(), (long long)m.foot_contacts, m.body_speed_mps);
+                std::fprintf(stderr, "%s %s done: contacts %lld speed %.3f\n", clip.name.c_str(), sh.c_str(),
+                             (long long)m.foot_contacts, m.body_speed_mps);
             }
         } catch (const Error& e) {
             std::fprintf(stderr, "%s: %s\n", clip.name.c_str(), e.what());

@@ -9,8 +9,8 @@
 namespace bltest {
 
 /// UV sphere of `radius` at `center` (closed, convex).
-inline render::Mesh sphere_mesh(const std::string& name, render::Vec3 center, float radius,
-                                int rings = 24, int segments = 48) {
+inline render::Mesh sphere_mesh(const std::string& name, render::Vec3 center, float radius, int rings = 24,
+                                int segments = 48) {
     render::Mesh m;
     m.name = name;
     for (int r = 0; r <= rings; ++r) {
@@ -44,8 +44,7 @@ inline render::Mesh quad_mesh(const std::string& name, float x0, float x1, float
 }
 
 /// Camera at `pos` looking at `at`.
-inline render::CameraDesc look(render::Vec3 pos, render::Vec3 at, float fov = 40,
-                               render::Vec3 up = {0, 1, 0}) {
+inline render::CameraDesc look(render::Vec3 pos, render::Vec3 at, float fov = 40, render::Vec3 up = {0, 1, 0}) {
     render::CameraDesc c;
     render::CameraKey k;
     k.position = render::key_point(pos);

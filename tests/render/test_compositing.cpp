@@ -98,7 +98,7 @@ ReadFrame read(const fs::path& path) {
 }
 
 ReadFrame render_and_read(const fs::path& dir, const RenderScene& s, int frame, const RenderSettings& rs,
-                      const ExrOptions& eo = {}) {
+                          const ExrOptions& eo = {}) {
     FrameImage img = render_frame(s, frame, rs);
     const fs::path path = dir / ("f" + std::to_string(frame) + ".exr");
     write_frame_exr(path, img, eo);

@@ -48,7 +48,9 @@ std::string slurp(const fs::path& p) {
     return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
-void spit(const fs::path& p, const std::string& bytes) { std::ofstream(p, std::ios::binary | std::ios::trunc) << bytes; }
+void spit(const fs::path& p, const std::string& bytes) {
+    std::ofstream(p, std::ios::binary | std::ios::trunc) << bytes;
+}
 
 // A process id that is certainly not running: a child that has exited and been reaped.
 long dead_pid() {
@@ -275,7 +277,7 @@ TEST(FarmFaults, SigkillMidBatchThenResumeCountsNoBrokenFrame) {
     auto r = run_command(cmd + " --skip-existing --json");
     ASSERT_EQ(r.exit_code, 0) << r.err;
     auto j = nlohmann::json::parse(r.out);
-    EXPECT_EQ(j["skipped"], kept - 1);       // all but the truncated one
+    EXPECT_EQ(j["skipped"], kept - 1);  // all but the truncated one
     EXPECT_EQ(j["rendered"], 6 - kept + 1);
     EXPECT_NE(r.err.find("farm.0000.exr"), std::string::npos) << "the resume should say why frame 0 is redone";
     for (int f = 0; f < 6; ++f) EXPECT_EQ(exr_frame_problem(t.frame("k", f), 96, 64), "") << f;
@@ -327,8 +329,8 @@ TEST(FarmFaults, FullDiskIsExit74NamingTheFileWithNoPartialFile) {
     fs::create_directories(frames);
     fs::create_directories(copy);
     // The frames folder becomes a small tmpfs, seen only by this command.
-    auto r = run_command("unshare -m bash -c 'mount -t tmpfs -o size=" + size + " tmpfs " + frames.string() + " || exit 99; " +
-                         t.cmd("d", "--frames 0-5") + "; rc=$?; ls -a " + frames.string() + " > " +
+    auto r = run_command("unshare -m bash -c 'mount -t tmpfs -o size=" + size + " tmpfs " + frames.string() +
+                         " || exit 99; " + t.cmd("d", "--frames 0-5") + "; rc=$?; ls -a " + frames.string() + " > " +
                          (t.dir / "listing").string() + "; cp " + frames.string() + "/*.exr " + copy.string() +
                          "/ 2>/dev/null; exit $rc'");
     if (r.exit_code == 99) GTEST_SKIP() << "tmpfs mount refused: " << r.err;

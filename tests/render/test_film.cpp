@@ -7,8 +7,8 @@
 #include <fstream>
 #include <map>
 
-#include "base/error.h"
 #include <nlohmann/json.hpp>
+#include "base/error.h"
 
 #include "film/exr_output.h"
 #include "integrator/path_tracer.h"
@@ -66,9 +66,10 @@ TEST(Exr, ChannelsTypesAndMetadataReadBack) {
     const OIIO::ImageSpec& spec = in->spec();
     EXPECT_EQ(spec.width, 32);
     EXPECT_EQ(spec.height, 24);
-    std::vector<std::string> want = {"R", "G", "B", "A", "Z", "N.X", "N.Y", "N.Z", "albedo.R", "albedo.G",
-                                     "albedo.B", "P.X", "P.Y", "P.Z", "Vector.X", "Vector.Y", "Vector.Z",
-                                     "Vector.W", "forward.u", "forward.v", "backward.u", "backward.v"};
+    std::vector<std::string> want = {"R",         "G",         "B",          "A",         "Z",        "N.X",
+                                     "N.Y",       "N.Z",       "albedo.R",   "albedo.G",  "albedo.B", "P.X",
+                                     "P.Y",       "P.Z",       "Vector.X",   "Vector.Y",  "Vector.Z", "Vector.W",
+                                     "forward.u", "forward.v", "backward.u", "backward.v"};
     for (const char* layer : {"CryptoInstance", "CryptoTemplate"})
         for (const char* l : {"00", "01"})
             for (const char* c : {"r", "g", "b", "a"}) want.push_back(std::string(layer) + l + "." + c);

@@ -6,9 +6,9 @@
 #include <cmath>
 #include <cstring>
 
+#include "analysis/png.h"
 #include "base/error.h"
 #include "base/parallel.h"
-#include "analysis/png.h"
 #include "integrator/path_tracer.h"
 #include "render_fixtures.h"
 #include "test_util.h"

@@ -194,7 +194,8 @@ TEST(LodRender, GroveWithLevelsOfDetailDiffersFromFullDetailByLessThanItsNoise) 
     const size_t ranks = size_t(full.crypto_ranks);
     auto shows_clump = [&](const FrameImage& img, size_t i) {
         for (size_t k = 0; k < ranks; ++k) {
-            const float id = img.crypto_instance[(i * ranks + k) * 2], cover = img.crypto_instance[(i * ranks + k) * 2 + 1];
+            const float id = img.crypto_instance[(i * ranks + k) * 2],
+                        cover = img.crypto_instance[(i * ranks + k) * 2 + 1];
             uint32_t bits;
             std::memcpy(&bits, &id, 4);
             if (cover >= 0.1f && bits != ground && bits != 0) return true;
@@ -215,7 +216,8 @@ TEST(LodRender, GroveWithLevelsOfDetailDiffersFromFullDetailByLessThanItsNoise) 
     EXPECT_LT(lod_diff, noise_diff) << "LOD vs full " << lod_diff << ", two seeds of full " << noise_diff;
     RecordProperty("lod_rms", std::to_string(lod_diff));
     RecordProperty("noise_rms", std::to_string(noise_diff));
-    std::printf("over %zu clump pixels: LOD vs full RMS %.5f, two seeds of full %.5f\n", a.size() / 3, lod_diff, noise_diff);
+    std::printf("over %zu clump pixels: LOD vs full RMS %.5f, two seeds of full %.5f\n", a.size() / 3, lod_diff,
+                noise_diff);
 }
 
 TEST(LodRender, PixelsIndependentOfThreadsAndOfFramesRenderedBefore) {

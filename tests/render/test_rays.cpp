@@ -34,8 +34,10 @@ public:
         ::setenv(name, value.c_str(), 1);
     }
     ~ScopedEnv() {
-        if (m_had) ::setenv(m_name, m_old.c_str(), 1);
-        else ::unsetenv(m_name);
+        if (m_had)
+            ::setenv(m_name, m_old.c_str(), 1);
+        else
+            ::unsetenv(m_name);
     }
 
 private:
@@ -116,8 +118,8 @@ RenderScene feature_scene() {
                    Material{"ball", MaterialType::glossy, {0.2f, 0.4f, 0.8f}, 0, 0.3f, 0.04f}};
     s.materials[0].texture = 0;
     Mesh floor = bltest::quad_mesh("floor", -3, 3, -3, 3);
-    floor.corner_uvs = std::make_shared<const std::vector<float>>(
-        std::vector<float>{0, 0, 2, 2, 2, 0, 0, 0, 0, 2, 2, 2});
+    floor.corner_uvs =
+        std::make_shared<const std::vector<float>>(std::vector<float>{0, 0, 2, 2, 2, 0, 0, 0, 0, 2, 2, 2});
     s.meshes.push_back(std::move(floor));
     Mesh ball = bltest::sphere_mesh("ball", {0, 0.6f, 0}, 0.5f, 12, 24);
     const std::vector<float> rest = ball.positions;
@@ -300,7 +302,8 @@ TEST(EmbreeIsa, ForcedIsaIsTheOneEmbreeEnables) {
         const char* widest;      // must be enabled
         const char* next_wider;  // must not be
     };
-    for (const Want& w : {Want{"sse4.2", "SSE4.2", "AVX"}, Want{"avx2", "AVX2", "AVX512"}, Want{"avx512", "AVX512", ""}}) {
+    for (const Want& w :
+         {Want{"sse4.2", "SSE4.2", "AVX"}, Want{"avx2", "AVX2", "AVX512"}, Want{"avx512", "AVX512", ""}}) {
         if (std::find(isas.begin(), isas.end(), w.isa) == isas.end()) {
             std::printf("skipping %s: not supported by this CPU\n", w.isa);
             continue;
@@ -355,7 +358,8 @@ TEST(EmbreeIsa, FramesAgreeAcrossIsas) {
         double diff = 0, level = 0;
         size_t alpha_same = 0;
         for (size_t i = 0; i < a.pixels(); ++i) {
-            for (int c = 0; c < 3; ++c) diff += std::abs(a.rgba[i * 4 + c] - b.rgba[i * 4 + c]), level += a.rgba[i * 4 + c];
+            for (int c = 0; c < 3; ++c)
+                diff += std::abs(a.rgba[i * 4 + c] - b.rgba[i * 4 + c]), level += a.rgba[i * 4 + c];
             alpha_same += a.rgba[i * 4 + 3] == b.rgba[i * 4 + 3];
         }
         EXPECT_LT(diff / level, 0.02) << isas[0] << " vs " << isas[k];

@@ -17,9 +17,7 @@ std::string write_obj(const bltest::TempDir& tmp) {
     return path;
 }
 
-std::string render_cmd(const std::string& args) {
-    return (bltest::bin_dir() / "backlot-render").string() + " " + args;
-}
+std::string render_cmd(const std::string& args) { return (bltest::bin_dir() / "backlot-render").string() + " " + args; }
 
 }  // namespace
 

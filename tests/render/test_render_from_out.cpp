@@ -69,8 +69,8 @@ shutter = 0.5
 )";
     }
     bltest::RunResult render(const std::string& extra = "") const {
-        return run_command(bin("backlot-render") + " " + scene.string() + " --out " + out.string() +
-                           " --frames 2-3 " + extra);
+        return run_command(bin("backlot-render") + " " + scene.string() + " --out " + out.string() + " --frames 2-3 " +
+                           extra);
     }
     fs::path frame(int f) const {
         char name[32];

@@ -1,6 +1,6 @@
 // Embree scene building: validation of what Embree is handed, errors, refit.
-#include <gtest/gtest.h>
 #include <embree3/rtcore.h>
+#include <gtest/gtest.h>
 
 #include <cmath>
 #include <limits>
@@ -8,8 +8,8 @@
 #include "base/error.h"
 #include "embree/accel.h"
 #include "io/mesh_anim.h"
-#include "world/obj_scene.h"
 #include "render_fixtures.h"
+#include "world/obj_scene.h"
 
 using namespace render;
 

@@ -146,6 +146,7 @@ TEST(Texture, PngChunkClaimingMoreThanTheFileIsRefusedBeforeLibpngAllocates) {
         ADD_FAILURE() << "accepted";
     } catch (const synth::Error& e) {
         EXPECT_EQ(e.code(), synth::Exit::data);
-        EXPECT_NE(e.describe().find("chunk tEXt at byte 33 claims 1684301928 bytes"), std::string::npos) << e.describe();
+        EXPECT_NE(e.describe().find("chunk tEXt at byte 33 claims 1684301928 bytes"), std::string::npos)
+            << e.describe();
     }
 }

@@ -65,9 +65,7 @@ spp = 2
 max_depth = 3
 )";
 
-std::string render_cmd(const std::string& args) {
-    return (bltest::bin_dir() / "backlot-render").string() + " " + args;
-}
+std::string render_cmd(const std::string& args) { return (bltest::bin_dir() / "backlot-render").string() + " " + args; }
 
 std::vector<float> read_pixels(const fs::path& exr) {
     auto in = OIIO::ImageInput::open(exr.string());
@@ -127,8 +125,8 @@ TEST(SceneRender, SkipExistingRerendersOnlyMissingEmptyOrCorruptFrames) {
     TinyScene t;
     ASSERT_EQ(t.render("r", "--frames 0-3").exit_code, 0);
     fs::remove(t.frame("r", 1));
-    std::ofstream(t.frame("r", 2), std::ios::trunc).close();             // 0 bytes
-    std::ofstream(t.frame("r", 3), std::ios::trunc) << "not an exr";     // junk
+    std::ofstream(t.frame("r", 2), std::ios::trunc).close();          // 0 bytes
+    std::ofstream(t.frame("r", 3), std::ios::trunc) << "not an exr";  // junk
     auto r = t.render("r", "--frames 0-3 --skip-existing --json");
     ASSERT_EQ(r.exit_code, 0) << r.err;
     auto j = nlohmann::json::parse(r.out);
@@ -152,7 +150,8 @@ TEST(SceneRender, SigtermMidBatchLeavesNoPartialFileAndResumeFinishes) {
     TinyScene t;
     fs::path frames = t.dir / "k" / "frames", pidfile = t.dir / "pid";
     // A batch slow enough to interrupt: more samples per frame.
-    std::string cmd = render_cmd(t.scene.string() + " --out " + (t.dir / "k").string() + " --spp 48 --width 96 --height 64");
+    std::string cmd =
+        render_cmd(t.scene.string() + " --out " + (t.dir / "k").string() + " --spp 48 --width 96 --height 64");
     ASSERT_EQ(std::system((cmd + " >/dev/null 2>&1 & echo $! > " + pidfile.string()).c_str()), 0);
     pid_t pid = 0;
     for (int i = 0; i < 100 && pid == 0; ++i) {
@@ -227,14 +226,16 @@ max_depth = 2
         std::ofstream(dir / "textured.toml") << s;
     };
     write_scene("blue.png");
-    auto r = run_command(render_cmd((dir / "textured.toml").string() + " --out " + (dir / "o").string() + " --frames 0"));
+    auto r =
+        run_command(render_cmd((dir / "textured.toml").string() + " --out " + (dir / "o").string() + " --frames 0"));
     ASSERT_EQ(r.exit_code, 0) << r.err;
     auto in = OIIO::ImageInput::open((dir / "o" / "frames" / "textured.0000.exr").string());
     ASSERT_TRUE(in);
     const auto& spec = in->spec();
     std::vector<float> px(size_t(spec.width) * spec.height * spec.nchannels);
     ASSERT_TRUE(in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, px.data()));
-    const int ar = spec.channelindex("albedo.R"), ag = spec.channelindex("albedo.G"), ab = spec.channelindex("albedo.B");
+    const int ar = spec.channelindex("albedo.R"), ag = spec.channelindex("albedo.G"),
+              ab = spec.channelindex("albedo.B");
     auto lin = [](float b) { return b <= 0.04045f ? b / 12.92f : std::pow((b + 0.055f) / 1.055f, 2.4f); };
     const float want[3] = {lin(40 / 255.0f), lin(160 / 255.0f), lin(220 / 255.0f)};
     int textured = 0, template_colour = 0;

@@ -265,8 +265,8 @@ TEST(SharedGeometry, CacheKeepsGeometryAcrossFramesAndEvictsUnderItsBudget) {
     ASSERT_TRUE(accel.sharing());
     const SharingStats first = *accel.sharing();
     EXPECT_EQ(first.references % int64_t(p.render.scene.meshes.size()), 0) << "every instance has all parts";
-    EXPECT_EQ(first.triangles_drawn, int64_t(p.render.scene.meshes.size()) *
-                                         int64_t(p.render.scene.meshes[0].tris().size()));
+    EXPECT_EQ(first.triangles_drawn,
+              int64_t(p.render.scene.meshes.size()) * int64_t(p.render.scene.meshes[0].tris().size()));
     EXPECT_GT(first.built, 0);
     // The poles hold still: one shared scene for all of them.
     EXPECT_LT(first.distinct, first.references);

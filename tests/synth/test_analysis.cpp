@@ -249,7 +249,9 @@ std::string handmade_png(uint32_t w, uint32_t h, int depth, int color, const std
     ihdr += std::string(3, '\0');
     uLongf zn = compressBound(uLong(rows.size()));
     std::string z(zn, '\0');
-    EXPECT_EQ(compress(reinterpret_cast<Bytef*>(z.data()), &zn, reinterpret_cast<const Bytef*>(rows.data()), uLong(rows.size())), Z_OK);
+    EXPECT_EQ(compress(reinterpret_cast<Bytef*>(z.data()), &zn, reinterpret_cast<const Bytef*>(rows.data()),
+                       uLong(rows.size())),
+              Z_OK);
     z.resize(zn);
     std::string out("\x89PNG\r\n\x1a\n", 8);
     chunk(out, "IHDR", ihdr);
@@ -516,14 +518,15 @@ TEST(AnalysisMemory, GraphMemoryIsEstimatedAndCappedBeforeAnyWork) {
     MeshAnimation anim = make_sample("flag");
     anim.source_name = "long_flag";
     check_graph_memory(anim, 4, uint64_t(1) << 30);  // a few hundred frames: well under
-    anim.num_frames = 9000;  // the count alone decides (no frame is read)
+    anim.num_frames = 9000;                          // the count alone decides (no frame is read)
     try {
         check_graph_memory(anim, 4, uint64_t(1) << 30);
         ADD_FAILURE() << "9000 frames in 4 groups fit in 1 GiB?";
     } catch (const Error& e) {
         EXPECT_EQ(e.code(), Exit::data);
         EXPECT_NE(e.describe().find("long_flag: motion graphs of 9000 frames in 4 groups need about 3.6 GB"),
-                  std::string::npos) << e.describe();
+                  std::string::npos)
+            << e.describe();
         EXPECT_NE(e.describe().find("more than the 1.1 GB"), std::string::npos) << e.describe();
     }
 }
@@ -613,10 +616,11 @@ TEST(RealAnimals, LayersFindMoreAndCheaperTransitionsThanTheWholeMesh) {
         };
         double layer_mean = mean(layer_ratios, layer_ratios.size());
         double layer_best_m = mean(layer_ratios, std::min(m, layer_ratios.size()));
-        std::printf("[ figures  ] %-6s S=%d (segments %d): layers%s -> %zu transitions, mean cost/step %.3f "
-                    "(best %zu: %.3f); whole mesh %zu transitions, mean cost/step %.3f\n",
-                    name, r.num_groups(), r.seg.num_segments, per_layer.c_str(), layer_ratios.size(), layer_mean, m,
-                    layer_best_m, m, r.whole.stats.mean_cost_ratio);
+        std::printf(
+            "[ figures  ] %-6s S=%d (segments %d): layers%s -> %zu transitions, mean cost/step %.3f "
+            "(best %zu: %.3f); whole mesh %zu transitions, mean cost/step %.3f\n",
+            name, r.num_groups(), r.seg.num_segments, per_layer.c_str(), layer_ratios.size(), layer_mean, m,
+            layer_best_m, m, r.whole.stats.mean_cost_ratio);
         // At least as many transitions under the same threshold...
         EXPECT_GE(layer_ratios.size(), m) << name;
         // ...and, counted alike (the whole mesh's number of cheapest ones), cheaper.
@@ -625,7 +629,6 @@ TEST(RealAnimals, LayersFindMoreAndCheaperTransitionsThanTheWholeMesh) {
         }
     }
 }
-
 
 TEST(Analysis, TurningWalkGetsTheStraightWalksGraphs) {
     const MeshAnimation dove = make_sample("dove", SampleOptions{});
@@ -729,8 +732,8 @@ TEST(AnalyzeCommand, GroundTruthSidecarAriAndGroupChoice) {
 
     // A malformed sidecar is a clear error with file and line.
     std::ofstream(prefix + ".truth.csv") << "vertex,part\n0,1\nx,2\n";
-    auto broken = bltest::run_synth("analyze " + prefix + ".obj --json --no-images --no-cache -o " +
-                                    (tmp / "br").string());
+    auto broken =
+        bltest::run_synth("analyze " + prefix + ".obj --json --no-images --no-cache -o " + (tmp / "br").string());
     EXPECT_EQ(broken.exit_code, 65);
     EXPECT_NE(broken.err.find("comp.truth.csv:3"), std::string::npos) << broken.err;
 }

@@ -201,10 +201,11 @@ TEST(BlenderExport, ExportSceneReimportsInEveryFormatLikeExport) {
         // Blender builds without Alembic / USD (Debian's) are refused up front, clearly.
         const bool has_module =
             std::string(fmt) == "blend" ||
-            run_command(std::string("blender -b --factory-startup -noaudio --python-expr \"import bpy, sys; sys.exit(0 if "
-                                    "bpy.app.build_options.") +
-                        (std::string(fmt) == "abc" ? "alembic" : "usd") + " else 3)\"")
-                .exit_code == 0;
+            run_command(
+                std::string("blender -b --factory-startup -noaudio --python-expr \"import bpy, sys; sys.exit(0 if "
+                            "bpy.app.build_options.") +
+                (std::string(fmt) == "abc" ? "alembic" : "usd") + " else 3)\"")
+                    .exit_code == 0;
         if (std::string(fmt) != "blend" && !has_module) {
             EXPECT_EQ(r.exit_code, 66) << fmt << ": " << r.err;
             EXPECT_NE(r.err.find("was built without"), std::string::npos) << r.err;

@@ -119,7 +119,7 @@ TEST(Compare, InjectedJumpGivesItsRatioPopFramesAndCost) {
     // circle elsewhere sits at its natural level.
     ASSERT_EQ(pm.profile.size(), 7u);
     EXPECT_EQ(pm.profile_transitions, 1);
-    EXPECT_NEAR(pm.profile[2], accel(8, 9, 30) / a_src, 1e-3f);  // t0 − 1
+    EXPECT_NEAR(pm.profile[2], accel(8, 9, 30) / a_src, 1e-3f);   // t0 − 1
     EXPECT_NEAR(pm.profile[3], accel(9, 30, 31) / a_src, 1e-3f);  // t0
     EXPECT_NEAR(pm.profile[0], 1.0f, 2e-3f);
     EXPECT_NEAR(pm.profile[6], 1.0f, 2e-3f);
@@ -218,12 +218,13 @@ nlohmann::json read_json(const fs::path& p) {
 
 TEST(Compare, Fig8SceneWritesMetricsForEveryMethod) {
     TempDir tmp;
-    RunResult r = run_synth("compare " + repo_scene("fig8.toml").string() + " --out " + tmp.path().string() + " --json");
+    RunResult r =
+        run_synth("compare " + repo_scene("fig8.toml").string() + " --out " + tmp.path().string() + " --json");
     ASSERT_EQ(r.exit_code, 0) << r.err;
     nlohmann::json out = nlohmann::json::parse(r.out);
     nlohmann::json file = read_json(tmp / "compare/metrics.json");
-    const char* keys[] = {"pop_ratio", "pop_frames", "seam_stretch", "constraint_error", "transitions",
-                          "mean_cost_ratio", "max_overlap_run", "coverage", "seconds"};
+    const char* keys[] = {"pop_ratio",       "pop_frames",      "seam_stretch", "constraint_error", "transitions",
+                          "mean_cost_ratio", "max_overlap_run", "coverage",     "seconds"};
     for (const char* m : {"naive", "traditional", "layered"}) {
         ASSERT_TRUE(file.contains(m)) << m;
         for (const char* k : keys) EXPECT_TRUE(file[m].contains(k)) << m << "." << k;
@@ -248,7 +249,8 @@ TEST(Compare, Fig8SceneWritesMetricsForEveryMethod) {
     EXPECT_FALSE(fs::exists(tmp / "plan.bin")) << "the scene's own plan is left alone";
 
     // Same seed: the same metrics again (all but the timings).
-    RunResult again = run_synth("compare " + repo_scene("fig8.toml").string() + " --out " + tmp.path().string() + " --json");
+    RunResult again =
+        run_synth("compare " + repo_scene("fig8.toml").string() + " --out " + tmp.path().string() + " --json");
     ASSERT_EQ(again.exit_code, 0) << again.err;
     nlohmann::json second = nlohmann::json::parse(again.out);
     for (const char* m : {"naive", "traditional", "layered"}) {
@@ -291,9 +293,11 @@ TEST(Compare, ReportOpensInHeadlessChromiumWithItsImages) {
     EXPECT_EQ(text.find("src='file"), std::string::npos);
     EXPECT_NE(text.find("data:image/png;base64,"), std::string::npos);
 
-    const std::string flags = " --headless --no-sandbox --disable-gpu --disable-background-networking "
-                              "--disable-dev-shm-usage --no-first-run --disable-extensions --hide-scrollbars "
-                              "--user-data-dir=" + (tmp / "profile").string();
+    const std::string flags =
+        " --headless --no-sandbox --disable-gpu --disable-background-networking "
+        "--disable-dev-shm-usage --no-first-run --disable-extensions --hide-scrollbars "
+        "--user-data-dir=" +
+        (tmp / "profile").string();
     RunResult dom = run_command(browser + flags + " --virtual-time-budget=5000 --dump-dom file://" + report.string());
     ASSERT_EQ(dom.exit_code, 0) << dom.err;
     size_t at = dom.out.find("data-images-loaded=\"");
@@ -312,17 +316,20 @@ TEST(Compare, ReportOpensInHeadlessChromiumWithItsImages) {
     {
         std::ofstream o(harness);
         o << "<!doctype html><html><body><iframe id='r' src='report.html' width='1200' height='800'></iframe><script>"
-             "function sig(d){var c=d.getElementById('fb-canvas-2'),x=c.getContext('2d').getImageData(0,0,c.width,c.height).data,"
+             "function sig(d){var "
+             "c=d.getElementById('fb-canvas-2'),x=c.getContext('2d').getImageData(0,0,c.width,c.height).data,"
              "h=0;for(var i=0;i<x.length;++i)h=(h*31+x[i])>>>0;return h;}"
-             "document.getElementById('r').addEventListener('load',function(){var d=this.contentDocument,b=document.body;"
+             "document.getElementById('r').addEventListener('load',function(){var "
+             "d=this.contentDocument,b=document.body;"
              "try{var f0=d.getElementById('fb-frame').textContent,s0=sig(d);d.getElementById('fb-step').click();"
              "var f1=d.getElementById('fb-frame').textContent,s1=sig(d);"
              "b.setAttribute('data-result',[f0,f1,s0!==s1?'pixels-changed':'pixels-same',"
              "d.getElementById('flipbook').getAttribute('data-frame')].join('|'));}"
              "catch(e){b.setAttribute('data-result','error '+e);}});</script></body></html>\n";
     }
-    RunResult step = run_command(browser + flags + " --allow-file-access-from-files --virtual-time-budget=5000 --dump-dom file://" +
-                                 harness.string());
+    RunResult step =
+        run_command(browser + flags + " --allow-file-access-from-files --virtual-time-budget=5000 --dump-dom file://" +
+                    harness.string());
     ASSERT_EQ(step.exit_code, 0) << step.err;
     at = step.out.find("data-result=\"");
     ASSERT_NE(at, std::string::npos) << "the harness ran:\n" << step.out.substr(0, 400);
@@ -367,8 +374,9 @@ TEST(Compare, RenderedStripsNeverReuseOldFrames) {
     // Frames on disk from an earlier run may show an older plan: every
     // --render run renders the strip frames again.
     TempDir tmp;
-    const std::string cmd = "compare " + repo_scene("fig8.toml").string() + " --out " + tmp.path().string() +
-                            " --render --width 32 --height 18 --spp 1 --strip-first 10 --strip-frames 2 --flipbook-frames 0";
+    const std::string cmd =
+        "compare " + repo_scene("fig8.toml").string() + " --out " + tmp.path().string() +
+        " --render --width 32 --height 18 --spp 1 --strip-first 10 --strip-frames 2 --flipbook-frames 0";
     RunResult first = run_synth(cmd);
     ASSERT_EQ(first.exit_code, 0) << first.err;
     const fs::path stale = tmp / "compare/layered/preview/fig8.0010.png";

@@ -73,7 +73,8 @@ TEST(CompareReview, CloseupFramesTheBoxAlongTheView) {
             const double ty = std::tan(fov * 0.5 * PI / 180.0), tx = ty * aspect;
             double fill = 0;
             for (int k = 0; k < 8; ++k) {
-                const Vec3d d = sub({k & 1 ? hi[0] : lo[0], k & 2 ? hi[1] : lo[1], k & 4 ? hi[2] : lo[2]}, cam.position);
+                const Vec3d d =
+                    sub({k & 1 ? hi[0] : lo[0], k & 2 ? hi[1] : lo[1], k & 4 ? hi[2] : lo[2]}, cam.position);
                 const double z = dot(d, f);
                 ASSERT_GT(z, 0) << "corner behind the camera";
                 const double u = dot(d, right) / z / tx, v = dot(d, up) / z / ty;
@@ -144,7 +145,8 @@ TEST(CompareReview, StripsMarkTheFramesThatJump) {
                     ASSERT_TRUE(std::equal(p.begin(), p.end(), s.at(x0 + x, y0 + y)));
                 }
             const uint8_t* corner = s.at(x0, y0);
-            EXPECT_EQ(corner[0] == 220 && corner[1] == 30 && corner[2] == 30, marked) << "red frame at " << r << "," << c;
+            EXPECT_EQ(corner[0] == 220 && corner[1] == 30 && corner[2] == 30, marked)
+                << "red frame at " << r << "," << c;
             int black = 0, red = 0;
             // Caption lines are 11 pixels apart (scale 1): the frame, then the jump.
             const int lines = r == 1 ? 2 : 1;

@@ -84,8 +84,9 @@ TEST(SceneKeys, KeyBeforeStartFrameAndBadChoicesAreErrorsWithTheirLine) {
     EXPECT_NE(errors(r).find("before scene.start_frame = 1001"), std::string::npos) << errors(r);
     auto b = parse("[render]\nbackground = \"transparnt\"\nground = \"catcher\"\n");
     ASSERT_FALSE(b.ok());
-    EXPECT_NE(errors(b).find("s.toml:3:14: error: \"render.background\" = \"transparnt\" is not one of \"sky\", \"transparent\"; "
-                             "did you mean \"transparent\"?"),
+    EXPECT_NE(errors(b).find(
+                  "s.toml:3:14: error: \"render.background\" = \"transparnt\" is not one of \"sky\", \"transparent\"; "
+                  "did you mean \"transparent\"?"),
               std::string::npos)
         << errors(b);
     EXPECT_NE(errors(b).find("s.toml:4:"), std::string::npos) << errors(b);
@@ -200,6 +201,7 @@ TEST(ExportScene, WithoutBlenderFailsNamingIt) {
     EXPECT_NE(r.err.find("Blender"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("/nonexistent/blender"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(dir / "x.abc"));
-    auto bad = run_synth("export-scene " + (dir / "tiny.toml").string() + " --format fbx -o " + (dir / "x.fbx").string());
+    auto bad =
+        run_synth("export-scene " + (dir / "tiny.toml").string() + " --format fbx -o " + (dir / "x.fbx").string());
     EXPECT_EQ(bad.exit_code, 64) << bad.err;
 }

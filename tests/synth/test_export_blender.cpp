@@ -111,7 +111,8 @@ TEST(ExportBlender, MeshCacheModifierReadsTheExportedPc2) {
     std::string pairs;
     for (int i : instances) {
         std::string prefix = (dir / ("inst" + std::to_string(i))).string();
-        auto r = run_synth("export " + (dir / "s.toml").string() + " --instance " + std::to_string(i) + " -o " + prefix + out);
+        auto r = run_synth("export " + (dir / "s.toml").string() + " --instance " + std::to_string(i) + " -o " +
+                           prefix + out);
         ASSERT_EQ(r.exit_code, 0) << r.err;
         ours.push_back(synth::load_source(prefix + ".obj"));
         pairs += " " + prefix + ".obj " + prefix + ".pc2";
@@ -127,7 +128,8 @@ TEST(ExportBlender, MeshCacheModifierReadsTheExportedPc2) {
         if (!list.empty()) list += ',';
         list += std::to_string(f);
     }
-    auto b = run_command("blender -b --factory-startup --python " + (dir / "check.py").string() + " -- " + list + pairs);
+    auto b =
+        run_command("blender -b --factory-startup --python " + (dir / "check.py").string() + " -- " + list + pairs);
     ASSERT_EQ(b.exit_code, 0) << b.out << b.err;
 
     std::map<std::pair<int, int>, BlenderFrame> seen;  // (object, index into frames)

@@ -245,7 +245,8 @@ void check_real(const RealCase& c) {
     // The morph animation really moves the mesh.
     float moved = 0;
     for (int v = 0; v < a.num_vertices; ++v)
-        for (int ax = 0; ax < 3; ++ax) moved = std::max(moved, std::abs(a.vertex(c.frames / 2, v)[ax] - a.vertex(0, v)[ax]));
+        for (int ax = 0; ax < 3; ++ax)
+            moved = std::max(moved, std::abs(a.vertex(c.frames / 2, v)[ax] - a.vertex(0, v)[ax]));
     EXPECT_GT(moved, 1.0f);
     a.validate();
 }
@@ -308,16 +309,24 @@ TEST(GltfBad, Version1) { expect_error("version1.gltf", Exit::data, "expected a 
 TEST(GltfBad, SparseIndexOutOfRange) {
     expect_error("sparse_index_range.gltf", Exit::data, "sparse index 2 is 7, but the accessor has 5 elements");
 }
-TEST(GltfBad, SparseIndicesUnsorted) { expect_error("sparse_unsorted.gltf", Exit::data, "sparse indices must increase"); }
-TEST(GltfBad, SparsePastView) { expect_error("sparse_past_view.gltf", Exit::data, "sparse indices run past bufferView"); }
-TEST(GltfBad, Skinned) { expect_error("skinned.gltf", Exit::data, "skinning is not supported; bake it to a point cache"); }
+TEST(GltfBad, SparseIndicesUnsorted) {
+    expect_error("sparse_unsorted.gltf", Exit::data, "sparse indices must increase");
+}
+TEST(GltfBad, SparsePastView) {
+    expect_error("sparse_past_view.gltf", Exit::data, "sparse indices run past bufferView");
+}
+TEST(GltfBad, Skinned) {
+    expect_error("skinned.gltf", Exit::data, "skinning is not supported; bake it to a point cache");
+}
 TEST(GltfBad, DracoRequired) { expect_error("draco_required.gltf", Exit::data, "KHR_draco_mesh_compression"); }
 TEST(GltfBad, ExtensionRequired) {
     expect_error("extension_required.gltf", Exit::data, "KHR_mesh_quantization is required but not supported");
 }
 TEST(GltfBad, NoMesh) { expect_error("no_mesh.gltf", Exit::data, "holds no mesh"); }
 TEST(GltfBad, LinesMode) { expect_error("lines_mode.gltf", Exit::data, "mode LINES"); }
-TEST(GltfBad, IndexOutOfRange) { expect_error("index_out_of_range.gltf", Exit::data, "is 99, but the primitive has 5"); }
+TEST(GltfBad, IndexOutOfRange) {
+    expect_error("index_out_of_range.gltf", Exit::data, "is 99, but the primitive has 5");
+}
 TEST(GltfBad, NanPosition) { expect_error("nan_position.gltf", Exit::data, "is not finite"); }
 TEST(GltfBad, InfKeyTime) { expect_error("inf_key_time.gltf", Exit::data, "is not finite"); }
 TEST(GltfBad, TimesBackwards) { expect_error("times_backwards.gltf", Exit::data, "input times must increase"); }

@@ -116,7 +116,11 @@ TEST(Graph, BruteForceFollowsTheDefinition) {
     o.velocity_weight = 0.5f;
     // Open clip: velocities (one-sided at the ends) 1, 1.5, 2 along x.
     EXPECT_NEAR(brute_force_cost(a, {}, o, false, 0, 2), 2.0 * 9 + 0.5 * 1.0, 1e-9);
-    MotionGraph g = build_motion_graph(a, {}, [&] { auto p = o; p.loop = LoopMode::clamp; return p; }());
+    MotionGraph g = build_motion_graph(a, {}, [&] {
+        auto p = o;
+        p.loop = LoopMode::clamp;
+        return p;
+    }());
     EXPECT_NEAR(g.at(0, 2), 18.5, 1e-4);
     EXPECT_NEAR(g.at(1, 0), 2.0 * 1 + 0.5 * 0.25, 1e-4);
 }

@@ -34,7 +34,8 @@ std::string quoted(const fs::path& p) {
 
 /// A tiny valid scene; `extra` is appended, `region` replaces the region table.
 std::string scene_text(const std::string& region, const std::string& extra = "", int frames = 24) {
-    return "version = 1\n[scene]\nname = \"h\"\nframes = " + std::to_string(frames) + "\n"
+    return "version = 1\n[scene]\nname = \"h\"\nframes = " + std::to_string(frames) +
+           "\n"
            "[[template]]\nname = \"flag\"\nsource = \"sample:flag?vertices=40&frames=24\"\n" +
            region + "\n" + extra;
 }
@@ -64,18 +65,20 @@ const char* TRIANGLE_OBJ = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
 
 TEST(HostileScene, PolygonCoordinateFarOutIsARangeErrorWithItsKey) {
     TempDir dir;
-    auto r = run_scene(dir, scene_text("[[region]]\ntemplate = \"flag\"\npolygon = [[0, 0], [-1e300, 0], [4, 4]]\ncount = 2\n"));
+    auto r = run_scene(
+        dir, scene_text("[[region]]\ntemplate = \"flag\"\npolygon = [[0, 0], [-1e300, 0], [4, 4]]\ncount = 2\n"));
     EXPECT_EQ(r.exit_code, 65) << r.err;
     EXPECT_NE(r.err.find("s.toml:10:21:"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("\"region[0].polygon[1][0]\" = -1e+300 is out of range: must be in [-1000000, 1000000]"),
-              std::string::npos) << r.err;
+              std::string::npos)
+        << r.err;
 }
 
 TEST(HostileScene, LongSourceStringIsNotParsedRecursively) {
     // std::regex recursed once per character and overflowed the stack.
     TempDir dir;
     std::string name = std::string(6000, 'a') + "_0001.obj";
-    auto r = run_scene(dir, "version = 1\n[[template]]\nname = \"t\"\nsource = \"" + name + "\"\n" + 
+    auto r = run_scene(dir, "version = 1\n[[template]]\nname = \"t\"\nsource = \"" + name + "\"\n" +
                                 "[[region]]\ntemplate = \"t\"\npolygon = [[0, 0], [4, 0], [4, 4]]\ncount = 1\n");
     EXPECT_EQ(r.exit_code, 66) << r.err;
     auto info = run_synth("info " + std::string(3000, 'b') + "_%04d.obj");
@@ -149,15 +152,18 @@ TEST(HostileScene, DeepDottedKeyIsRejectedBeforeToml) {
     EXPECT_EQ(n.exit_code, 65) << n.err;
     EXPECT_NE(n.err.find("nested arrays or tables"), std::string::npos) << n.err;
     // Values, strings and comments with dots and brackets are not keys.
-    EXPECT_EQ(synth::prescan_toml("a = [1.5, 2.5]\n# x.y.z [[[\ns = \"a.b.c.[[\"\n[t.u]\nk = {a.b = 1, c = [0.5]}\n").line, 0);
+    EXPECT_EQ(
+        synth::prescan_toml("a = [1.5, 2.5]\n# x.y.z [[[\ns = \"a.b.c.[[\"\n[t.u]\nk = {a.b = 1, c = [0.5]}\n").line,
+        0);
 }
 
 TEST(HostileScene, SampleSizeOutOfRangeIsBadData) {
     // The generator's "at least 22 vertices" was a usage error (64) though the
     // size comes from the scene file.
     TempDir dir;
-    write_bytes(dir / "s.toml", "version = 1\n[[template]]\nname = \"f\"\nsource = \"sample:flag?vertices=3\"\n"
-                                "[[region]]\ntemplate = \"f\"\npolygon = [[0, 0], [4, 0], [4, 4]]\ncount = 1\n");
+    write_bytes(dir / "s.toml",
+                "version = 1\n[[template]]\nname = \"f\"\nsource = \"sample:flag?vertices=3\"\n"
+                "[[region]]\ntemplate = \"f\"\npolygon = [[0, 0], [4, 0], [4, 4]]\ncount = 1\n");
     auto r = run_synth("run " + quoted(dir / "s.toml") + " --out " + quoted(dir / "out"));
     EXPECT_EQ(r.exit_code, 65) << r.err;
     EXPECT_NE(r.err.find("s.toml:4:"), std::string::npos) << r.err;
@@ -209,12 +215,14 @@ TEST(HostilePc2, LongClipIsRefusedByAnalysisWithTheLimit) {
 TEST(HostileGltf, EmptyGlbBufferIsBadData) {
     // A GLB whose buffer says byteLength 0: tinygltf's .at(0) threw (exit 70).
     TempDir dir;
-    std::string json = R"({"asset":{"version":"2.0"},"buffers":[{"byteLength":0}],"meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],"accessors":[{"componentType":5126,"count":3,"type":"VEC3"}],"nodes":[{"mesh":0}]})";
+    std::string json =
+        R"({"asset":{"version":"2.0"},"buffers":[{"byteLength":0}],"meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],"accessors":[{"componentType":5126,"count":3,"type":"VEC3"}],"nodes":[{"mesh":0}]})";
     while (json.size() % 4) json += ' ';
     std::string bin(4, '\0');
     auto u32 = [](uint32_t v) { return std::string(reinterpret_cast<const char*>(&v), 4); };
-    std::string glb = "glTF" + u32(2) + u32(uint32_t(12 + 8 + json.size() + 8 + bin.size())) + u32(uint32_t(json.size())) +
-                      "JSON" + json + u32(uint32_t(bin.size())) + std::string("BIN\0", 4) + bin;
+    std::string glb = "glTF" + u32(2) + u32(uint32_t(12 + 8 + json.size() + 8 + bin.size())) +
+                      u32(uint32_t(json.size())) + "JSON" + json + u32(uint32_t(bin.size())) + std::string("BIN\0", 4) +
+                      bin;
     write_bytes(dir / "e.glb", glb);
     auto r = run_synth("info " + quoted(dir / "e.glb"));
     EXPECT_EQ(r.exit_code, 65) << r.err;
@@ -226,9 +234,9 @@ TEST(HostileGltf, ImplicitZeroAccessorsCannotExpandASmallFile) {
     TempDir dir;
     std::string targets;
     for (int k = 0; k < 40; ++k) targets += std::string(k ? "," : "") + "{\"POSITION\":1}";
-    std::string json = R"({"asset":{"version":"2.0"},"meshes":[{"primitives":[{"attributes":{"POSITION":0},"targets":[)" +
-                       targets +
-                       R"(]}]}],"accessors":[{"componentType":5126,"count":16000000,"type":"VEC3"},{"componentType":5126,"count":16000000,"type":"VEC3"}],"nodes":[{"mesh":0}]})";
+    std::string json =
+        R"({"asset":{"version":"2.0"},"meshes":[{"primitives":[{"attributes":{"POSITION":0},"targets":[)" + targets +
+        R"(]}]}],"accessors":[{"componentType":5126,"count":16000000,"type":"VEC3"},{"componentType":5126,"count":16000000,"type":"VEC3"}],"nodes":[{"mesh":0}]})";
     write_bytes(dir / "z.gltf", json);
     auto r = run_synth("info " + quoted(dir / "z.gltf"));
     EXPECT_EQ(r.exit_code, 65) << r.err;
@@ -303,8 +311,9 @@ TEST(SceneLimits, DerivedGeometryBeyondTheWorldBoundIsRefusedAtRun) {
     for (int f = 0; f < 2; ++f)
         write_bytes(dir / ("tall_00" + std::to_string(f) + ".obj"),
                     "v 0 0 0\nv 1 0 " + std::to_string(0.1 * f) + "\nv 0 20000000 0\nf 1 2 3\n");
-    auto r = run_scene(dir, "version = 1\n[scene]\nframes = 24\n[[template]]\nname = \"tall\"\nsource = \"tall_%03d.obj\"\n"
-                            "[[region]]\ntemplate = \"tall\"\npolygon = [[0, 0], [40, 0], [40, 40]]\ncount = 1\n");
+    auto r = run_scene(dir,
+                       "version = 1\n[scene]\nframes = 24\n[[template]]\nname = \"tall\"\nsource = \"tall_%03d.obj\"\n"
+                       "[[region]]\ntemplate = \"tall\"\npolygon = [[0, 0], [40, 0], [40, 40]]\ncount = 1\n");
     EXPECT_EQ(r.exit_code, 65) << r.err;
     EXPECT_NE(r.err.find("region[0]: an instance of template \"tall\" at scale 1"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("beyond the 1e+07 m"), std::string::npos) << r.err;

@@ -198,8 +198,7 @@ INSTANTIATE_TEST_SUITE_P(
     SharedData, RealData,
     ::testing::Values(RealClip{"pc2/owl.obj", 315, 626, 20, 0}, RealClip{"pc2/fish1.obj", 118, 232, 19, 0},
                       RealClip{"pc2/crab.obj", 491, 978, 29, 0}, RealClip{"pc2/eagle.obj", 315, 626, 26, 0},
-                      RealClip{"pc2/threejs_flag.obj", 595, 1056, 48, 2},
-                      RealClip{"objseq/flamingo", 273, 542, 14, 0},
+                      RealClip{"pc2/threejs_flag.obj", 595, 1056, 48, 2}, RealClip{"objseq/flamingo", 273, 542, 14, 0},
                       RealClip{"objseq/flamingo/flamingo_flyA_%03d.obj", 273, 542, 14, 0},
                       RealClip{"objseq/wolf/wolfRunA_v009001.obj", 383, 762, 17, 0}),
     [](const auto& info) {
@@ -215,9 +214,9 @@ TEST(RealDataDetail, WolfKeepsItsPolygonsAndFlagItsTwoObjects) {
     EXPECT_EQ(wolf.polygons, 396);
     MeshAnimation flag = load_source((bltest::shared_data() / "pc2/threejs_flag.obj").string());
     ASSERT_EQ(flag.parts.size(), 2u);
-    EXPECT_EQ(flag.parts[0].vertex_end - flag.parts[0].vertex_begin + flag.parts[1].vertex_end -
-                  flag.parts[1].vertex_begin,
-              595);
+    EXPECT_EQ(
+        flag.parts[0].vertex_end - flag.parts[0].vertex_begin + flag.parts[1].vertex_end - flag.parts[1].vertex_begin,
+        595);
 }
 
 TEST(Io, SidecarOfANameEndingInADigitIsFound) {

@@ -47,8 +47,8 @@ TEST(Lod, LevelsUseASubsetOfTheTemplatesVerticesAndStateBoundsThatHoldAtEveryFra
         EXPECT_GT(level.error, 0.0f);
         // The stated error bounds the distance of every template vertex, at every
         // frame (the level animated by indexing those frames), from the level's surface.
-        const float real = synth::brute_force_lod_error(a.num_vertices, a.triangles, a.positions.data(),
-                                                        a.num_frames, level.triangles);
+        const float real = synth::brute_force_lod_error(a.num_vertices, a.triangles, a.positions.data(), a.num_frames,
+                                                        level.triangles);
         EXPECT_LE(real, level.error) << "level " << l + 1;
         EXPECT_GT(real, 0.0f);
         previous = vs;

@@ -35,7 +35,6 @@ double other_value(const OptionSpec<Desc>& spec, double def) {
     return v;
 }
 
-
 template <typename Desc>
 bool is_integer(const OptionSpec<Desc>& spec) {
     return option_type(spec) == "integer";
@@ -67,10 +66,10 @@ void expect_every_key_parsed(const char* section, const std::vector<OptionSpec<D
             if (!is_integer(spec) && text.find('.') == std::string::npos && text.find('e') == std::string::npos)
                 text += ".0";
         }
-        SceneParseResult r = parse_scene_string(
-            str_cat("version = 1\n[[template]]\nname = \"flag\"\nsource = \"sample:flag\"\n[", section, "]\n", spec.key,
-                    " = ", text, "\n"),
-            "snippet.toml", "/scenes");
+        SceneParseResult r =
+            parse_scene_string(str_cat("version = 1\n[[template]]\nname = \"flag\"\nsource = \"sample:flag\"\n[",
+                                       section, "]\n", spec.key, " = ", text, "\n"),
+                               "snippet.toml", "/scenes");
         ASSERT_TRUE(r.ok()) << section << "." << spec.key << " = " << text;
         EXPECT_EQ(option_value(spec, pick(r.scene)), want) << section << "." << spec.key;
         EXPECT_NE(want, def) << section << "." << spec.key;
@@ -147,9 +146,12 @@ TEST(SceneOptions, EncodedOptionsRoundTripEveryField) {
         for_each_option(o, [&](const char*, const char*, auto& v) {
             using T = std::decay_t<decltype(v)>;
             if (k++ != fields) return;
-            if constexpr (std::is_same_v<T, bool>) v = !v;
-            else if constexpr (std::is_same_v<T, SynthesisOptions::Method>) v = SynthesisOptions::Method::naive;
-            else v = v + T(3);
+            if constexpr (std::is_same_v<T, bool>)
+                v = !v;
+            else if constexpr (std::is_same_v<T, SynthesisOptions::Method>)
+                v = SynthesisOptions::Method::naive;
+            else
+                v = v + T(3);
         });
         ++fields;
         Plan p;

@@ -233,9 +233,11 @@ std::string dove_scene(int frames, double speed, const std::string& extra = "") 
     return R"(version = 1
 [scene]
 name = "doves"
-frames = )" + std::to_string(frames) + R"(
+frames = )" +
+           std::to_string(frames) + R"(
 seed = 9
-)" + extra + R"(
+)" + extra +
+           R"(
 [[template]]
 name = "dove"
 source = "sample:dove"
@@ -244,12 +246,14 @@ kind = "dynamic"
 template = "dove"
 count = 3
 points = [[-4, 0], [4, 0]]
-speed = )" + std::to_string(speed) + R"(
+speed = )" +
+           std::to_string(speed) + R"(
 [[path]]
 template = "dove"
 count = 3
 points = [[-4, 3], [0, 3], [2, 5], [2, 8]]
-speed = )" + std::to_string(speed) + R"(
+speed = )" +
+           std::to_string(speed) + R"(
 )";
 }
 
@@ -272,8 +276,9 @@ TEST(Pipeline, DoveFeetStayPlantedWithEveryMethod) {
         synth::Plan plan = synth::synthesize(scene->motions, scene->requests, o);
         return synth::compute_metrics(scene->motions, scene->requests, plan).foot_sliding_mps;
     };
-    float naive = sliding(M::naive, false), layered = sliding(M::layered, true), layered_free = sliding(M::layered, false),
-          trad = sliding(M::traditional, true), trad_free = sliding(M::traditional, false);
+    float naive = sliding(M::naive, false), layered = sliding(M::layered, true),
+          layered_free = sliding(M::layered, false), trad = sliding(M::traditional, true),
+          trad_free = sliding(M::traditional, false);
     std::printf("foot sliding (m/s): naive %.4f, layered %.4f (no lock %.4f), traditional %.4f (no lock %.4f)\n", naive,
                 layered, layered_free, trad, trad_free);
     // Path walkers are stride-matched and bent along their path (crowd/crowd.h):

@@ -36,7 +36,9 @@ double dist(const float* p, const float* q) {
     return std::sqrt(dx * dx + dy * dy + dz * dz);
 }
 
-double arrow_len(const synth::Vec3f& a) { return std::sqrt(double(a[0]) * a[0] + double(a[1]) * a[1] + double(a[2]) * a[2]); }
+double arrow_len(const synth::Vec3f& a) {
+    return std::sqrt(double(a[0]) * a[0] + double(a[1]) * a[1] + double(a[2]) * a[2]);
+}
 
 const MeshAnimation::Part& part(const MeshAnimation& a, const std::string& name) {
     for (const auto& p : a.parts)

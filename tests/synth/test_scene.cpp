@@ -18,9 +18,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-fs::path scenes() {
-    return bltest::test_data() / "scenes";
-}
+fs::path scenes() { return bltest::test_data() / "scenes"; }
 
 std::string read_text(const fs::path& p) {
     std::ifstream in(p, std::ios::binary);
@@ -53,9 +51,7 @@ void expect_near3(const Vec3d& a, const Vec3d& b, double tol = 1e-9) {
     for (int i = 0; i < 3; ++i) EXPECT_NEAR(a[i], b[i], tol) << "component " << i;
 }
 
-double len3(const Vec3d& v) {
-    return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-}
+double len3(const Vec3d& v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
 
 }  // namespace
 

@@ -184,8 +184,8 @@ TEST(Segment, ConcaveHingeCarriesTheHighestPartition) {
     ASSERT_GT(nh, 0);
     hinge /= nh;
     rest /= nr;
-    std::printf("mean partition: hinge %.3f, elsewhere %.3f (%d samples over %d frames)\n", hinge, rest,
-                s.num_samples, s.frames_used);
+    std::printf("mean partition: hinge %.3f, elsewhere %.3f (%d samples over %d frames)\n", hinge, rest, s.num_samples,
+                s.frames_used);
     EXPECT_GT(hinge, 0.8);
     EXPECT_LT(rest, 0.5 * hinge);
 }
@@ -336,7 +336,8 @@ MeshAnimation make_banner(int frames = 120, int nu = 24, int nv = 16) {
         double t = f / 24.0;
         double gust = 0.6 + 0.4 * std::sin(2 * PI * 0.23 * t) * std::sin(2 * PI * 0.41 * t + 1.0);
         double hang = v * v;  // the pinned top row (v = 0) never moves
-        double z = hang * (0.25 * gust * std::sin(2 * PI * (1.1 * t - 1.3 * u)) + 0.08 * std::sin(2 * PI * (2.7 * t + 0.9 * u)));
+        double z = hang * (0.25 * gust * std::sin(2 * PI * (1.1 * t - 1.3 * u)) +
+                           0.08 * std::sin(2 * PI * (2.7 * t + 0.9 * u)));
         double x = 2.0 * u + 0.05 * hang * std::sin(2 * PI * 0.7 * t + 3 * v);
         return std::array<double, 3>{x, -1.5 * v, z};
     });
@@ -348,8 +349,8 @@ TEST(Segment, PinnedBannerIsOverSegmentedAndGrouped) {
     MeshAnimation m = make_banner();
     Segmentation s = synth::segment_animation(m);
     expect_valid(m, s);
-    std::printf("banner: %d segments, %d groups (S by transitions %d, by alpha %d)\n", s.num_segments,
-                s.num_groups, s.transitions_groups, s.alpha_groups);
+    std::printf("banner: %d segments, %d groups (S by transitions %d, by alpha %d)\n", s.num_segments, s.num_groups,
+                s.transitions_groups, s.alpha_groups);
     // Geometry has no cut here; the motion split must over-segment the sheet.
     EXPECT_GE(s.num_segments, 4);
     EXPECT_GT(s.num_groups, 1);
@@ -466,8 +467,8 @@ TEST(SegmentReal, AnimalsGetGroupsAndSensibleSegments) {
         expect_valid(a, s);
         std::vector<int> gs(s.num_groups);
         for (int g : s.group_of_vertex) ++gs[g];
-        std::printf("%-6s %4d v %4d t %3d f: %3d segments, %d groups (sizes", name, a.num_vertices,
-                    a.num_triangles(), a.num_frames, s.num_segments, s.num_groups);
+        std::printf("%-6s %4d v %4d t %3d f: %3d segments, %d groups (sizes", name, a.num_vertices, a.num_triangles(),
+                    a.num_frames, s.num_segments, s.num_groups);
         for (int g : gs) std::printf(" %d", g);
         std::printf("), D %.4g, %d samples, %.3f s\n", s.max_motion_difference, s.num_samples, s.seconds);
         // Limbs, wings and fins are cut off the body, yet the mesh is not shattered.
@@ -502,7 +503,8 @@ TEST(SegmentReal, ThreejsFlagSeparatesClothAndPole) {
     // crosses the two objects, and no group is under the floor.
     std::set<int> segments_of[2];
     for (int p = 0; p < 2; ++p)
-        for (int v = a.parts[p].vertex_begin; v < a.parts[p].vertex_end; ++v) segments_of[p].insert(s.segment_of_vertex[v]);
+        for (int v = a.parts[p].vertex_begin; v < a.parts[p].vertex_end; ++v)
+            segments_of[p].insert(s.segment_of_vertex[v]);
     for (int j : segments_of[0]) EXPECT_EQ(segments_of[1].count(j), 0u);
     for (int n : group_sizes(s)) EXPECT_GE(n, s.min_group_size);
 }

@@ -196,8 +196,10 @@ TEST(Synthesis, NoPieceShorterThanMinPiece) {
                     for (size_t k = 1; k + 1 < g.pieces.size(); ++k) shortest = std::min(shortest, g.pieces[k].length);
                 }
             EXPECT_GT(transitions, 8) << "the walks do jump";
-            if (m == 1) EXPECT_LT(shortest, 12) << "without the rule, shorter pieces occur";
-            else EXPECT_GE(shortest, 12) << "method " << int(method);
+            if (m == 1)
+                EXPECT_LT(shortest, 12) << "without the rule, shorter pieces occur";
+            else
+                EXPECT_GE(shortest, 12) << "method " << int(method);
         }
     }
 }
@@ -244,7 +246,7 @@ TEST(Synthesis, EvaluateBlendsWithKovarWeights) {
                     // Past the clip's end the outgoing motion carries on with its
                     // last step, plays the clip backwards or loops on (Piece::past_end).
                     float past = float(cont - (F - 1));
-                    float out = cont < F ? s->anim.frame(cont)[v]
+                    float out = cont < F                           ? s->anim.frame(cont)[v]
                                 : p.past_end == PAST_END_BACKWARDS ? s->anim.frame(std::max(0, 2 * (F - 1) - cont))[v]
                                 : p.past_end == PAST_END_LOOP_ON
                                     ? s->anim.frame(cont % F)[v]
@@ -427,7 +429,8 @@ TEST(Synthesis, NearestNeighboursMatchBruteForce) {
         float best = 1e30f;
         int bj = -1;
         for (int j = 0; j < 500; ++j) {
-            if (j == i || plan.instances[size_t(j)].template_index != plan.instances[size_t(i)].template_index) continue;
+            if (j == i || plan.instances[size_t(j)].template_index != plan.instances[size_t(i)].template_index)
+                continue;
             float dx = plan.instances[size_t(i)].ground_xz[0] - plan.instances[size_t(j)].ground_xz[0];
             float dz = plan.instances[size_t(i)].ground_xz[1] - plan.instances[size_t(j)].ground_xz[1];
             float d = dx * dx + dz * dz;
@@ -562,8 +565,8 @@ TEST(Synthesis, PopRatioOfCleanLoopAndInjectedJump) {
     EXPECT_NEAR(clean.a_src, a_src, 1e-6f);
 
     // Inject a cut from source frame 9 to 30 at output frame 50.
-    plan.instances[0].groups[0].pieces = {{0, 0, 40, 0}, {40, 0, 10, 0}, {50, 30, 10, 0}, {60, 0, 40, 0},
-                                          {100, 0, 20, 0}};
+    plan.instances[0].groups[0].pieces = {
+        {0, 0, 40, 0}, {40, 0, 10, 0}, {50, 30, 10, 0}, {60, 0, 40, 0}, {100, 0, 20, 0}};
     PlanMetrics jump = compute_metrics(tms, req, plan);
     // Expected: the largest second difference around the cut, from the source frames directly.
     auto accel = [&](int f0, int f1, int f2) {
@@ -705,7 +708,8 @@ TEST(Synthesis, ExtractedHeadingOfARotatedSourceIsItsYaw) {
         }
         std::vector<RootPose> r = extract_root_motion(a);
         for (size_t f = 0; f < r.size(); ++f)
-            EXPECT_NEAR(std::remainder(r[f].heading - r0[f].heading - yaw, 2 * PI), 0.0f, 1e-3f) << "yaw " << yaw << " frame " << f;
+            EXPECT_NEAR(std::remainder(r[f].heading - r0[f].heading - yaw, 2 * PI), 0.0f, 1e-3f)
+                << "yaw " << yaw << " frame " << f;
     }
     // A turning walk: frame f turned by ω f about the origin (the dove walks an
     // arc and turns with it): the heading changes by ω f on top of its own sway.
@@ -752,7 +756,8 @@ std::unique_ptr<Walker> make_walker(int P = 24) {
     float stride = 2.0f * v_mps * float(P) / fps;  // each foot moves this far per period
     for (int f = 0; f < F; ++f) {
         float x = v_mps * float(f) / fps;
-        for (int v = 0; v < body; ++v) a.positions.insert(a.positions.end(), {x + 0.1f * float(v % 4), 1.0f + 0.1f * float(v / 4), 0.0f});
+        for (int v = 0; v < body; ++v)
+            a.positions.insert(a.positions.end(), {x + 0.1f * float(v % 4), 1.0f + 0.1f * float(v / 4), 0.0f});
         for (int foot = 0; foot < 2; ++foot) {
             // Phase in [0, 1): stance in the first half (planted), swing in the second.
             float ph = std::fmod(float(f) / float(P) + 0.5f * float(foot), 1.0f);

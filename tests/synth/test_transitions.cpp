@@ -3,11 +3,11 @@
 // built-in flag sample, tiny hand-made graphs): nothing skips on a fresh clone.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
 #include <cmath>
 #include <fstream>
 #include <functional>
 #include <limits>
-#include <unistd.h>
 
 #include <nlohmann/json.hpp>
 
@@ -51,8 +51,8 @@ std::unique_ptr<Tiny> make_tiny() {
     L.frame_step_cost = 1.0f;
     L.out.resize(5);
     for (int p = 0; p + 1 < 5; ++p) L.out[size_t(p)].push_back({p + 1, 0.0f, 0});
-    L.out[4].push_back({0, 0.0f, 0});   // the loop's wrap
-    L.out[0].push_back({3, 1.0f, 1});   // transitions
+    L.out[4].push_back({0, 0.0f, 0});  // the loop's wrap
+    L.out[0].push_back({3, 1.0f, 1});  // transitions
     L.out[2].push_back({0, 2.0f, 1});
     L.out[3].push_back({1, 0.5f, 1});
     L.out[4].push_back({2, 0.25f, 1});
@@ -74,8 +74,8 @@ float brute_force_optimum(const TemplateMotion& tm, const std::vector<Vec3f>& ta
     auto node = [&](int q, int t) {
         const Vec3f& c = tm.anim->metadata[size_t(q)];
         const Vec3f& h = target[size_t(t)];
-        return o.alpha * std::sqrt((c[0] - h[0]) * (c[0] - h[0]) + (c[1] - h[1]) * (c[1] - h[1]) +
-                                   (c[2] - h[2]) * (c[2] - h[2]));
+        return o.alpha *
+               std::sqrt((c[0] - h[0]) * (c[0] - h[0]) + (c[1] - h[1]) * (c[1] - h[1]) + (c[2] - h[2]) * (c[2] - h[2]));
     };
     float best = std::numeric_limits<float>::infinity();
     std::function<void(int, int, int, float)> go = [&](int t, int p, int age, float e) {
@@ -129,7 +129,9 @@ fs::path write_flag_scene(const fs::path& dir, int frames, int count) {
                          << "\nfps = 24\nseed = 5\n"
                             "[[template]]\nname = \"flag\"\nsource = \"sample:flag\"\nkind = \"stationary\"\n"
                             "[[region]]\ntemplate = \"flag\"\npolygon = [[-12, -12], [12, -12], [12, 12], [-12, 12]]\n"
-                            "count = " << count << "\n"
+                            "count = "
+                         << count
+                         << "\n"
                             "[[force]]\nposition = [-12, 0, 0]\n"
                             "keys = [ { frame = 0, arrow = [0.9, 0.0, 0.0] }, { frame = "
                          << frames / 2 << ", arrow = [0.0, 0.0, 0.8] }, { frame = " << frames - 1
@@ -249,8 +251,8 @@ std::unique_ptr<Wing> make_wing() {
     MeshAnimation& a = w->anim;
     // Angle steps per frame (down-stroke slowing into the bottom, up-stroke
     // slowing into the top), in units of 1/90 of 3.5 rad.
-    const float steps[] = {9.29f, 9.51f,  9.69f,  9.77f,  9.76f,  9.54f,  7.98f,  6.04f,  4.91f,
-                           4.13f, 3.36f,  2.92f,  -3.80f, -5.06f, -6.24f, -7.22f, -7.79f, -7.95f,
+    const float steps[] = {9.29f,  9.51f,  9.69f,  9.77f,  9.76f,  9.54f,  7.98f,  6.04f,  4.91f,
+                           4.13f,  3.36f,  2.92f,  -3.80f, -5.06f, -6.24f, -7.22f, -7.79f, -7.95f,
                            -7.81f, -7.31f, -8.26f, -7.97f, -5.12f, -3.56f, -2.87f};
     const int F = int(std::size(steps)) + 1, segs = 6;
     a.num_frames = F;
@@ -302,8 +304,9 @@ float worst_bend(const MeshAnimation& a, const std::vector<TemplateMotion>& tms,
     std::vector<std::array<float, 3>> range;  // lo, hi, rest per edge (a, b)
     std::vector<std::array<int32_t, 2>> edges;
     for (const auto& t : a.triangles)
-        for (int c = 0; c < 3; ++c) edges.push_back({std::min(t[size_t(c)], t[size_t((c + 1) % 3)]),
-                                                    std::max(t[size_t(c)], t[size_t((c + 1) % 3)])});
+        for (int c = 0; c < 3; ++c)
+            edges.push_back(
+                {std::min(t[size_t(c)], t[size_t((c + 1) % 3)]), std::max(t[size_t(c)], t[size_t((c + 1) % 3)])});
     auto len = [](const float* x, int u, int v) {
         float d = 0;
         for (int c = 0; c < 3; ++c) d += (x[u * 3 + c] - x[v * 3 + c]) * (x[u * 3 + c] - x[v * 3 + c]);
@@ -395,7 +398,8 @@ TEST(Transitions, ShortNonLoopingClipKeepsHalfItsFrames) {
     std::ofstream(scene) << "version = 1\n[scene]\nname = \"arm\"\nframes = 240\nfps = 24\nseed = 3\n"
                             "[[template]]\nname = \"arm\"\nsource = \"arm.obj\"\nkind = \"stationary\"\n"
                             "[[region]]\ntemplate = \"arm\"\npolygon = [[-10, -10], [10, -10], [10, 10], [-10, 10]]\n"
-                            "count = 4\n[output]\nfolder = \"" << (dir.path() / "out").string() << "\"\n";
+                            "count = 4\n[output]\nfolder = \""
+                         << (dir.path() / "out").string() << "\"\n";
     CompareOptions co;
     co.max_sampled = 4;
     CompareResult r = run_compare(scene, co);

@@ -209,8 +209,8 @@ TEST(Walkers, SlidingStaysUnderAFifthOfTheSpeedOnStraightAndCurvedPaths) {
     Gait g = estimate_gait(a);
     double scale = 0.01, v0 = g.natural_speed * scale;
     for (int curved = 0; curved < 2; ++curved) {
-        std::string pts = curved ? "points = [[-8, 0], [-4, 2.5], [0, 3.4], [4, 2.5], [8, 0]]\n"
-                                 : "points = [[-10, 0], [10, 0]]\n";
+        std::string pts =
+            curved ? "points = [[-8, 0], [-4, 2.5], [0, 3.4], [4, 2.5], [8, 0]]\n" : "points = [[-10, 0], [10, 0]]\n";
         fs::path f = write_scene(dir.path(), "goat.obj", scale,
                                  "count = 3\n" + pts + "speed = " + std::to_string(1.2 * v0) + "\n");
         PipelineOptions po;
@@ -220,8 +220,8 @@ TEST(Walkers, SlidingStaysUnderAFifthOfTheSpeedOnStraightAndCurvedPaths) {
         PlanMetrics m = compute_metrics(ps->motions, ps->requests, run.plan);
         ASSERT_GT(m.foot_contacts, 0);
         EXPECT_GT(m.body_speed_mps, 0.5 * v0);
-        EXPECT_LE(m.foot_sliding_ratio, 0.2) << (curved ? "curved" : "straight") << ": sliding "
-                                             << m.foot_sliding_mps << " m/s at " << m.body_speed_mps << " m/s";
+        EXPECT_LE(m.foot_sliding_ratio, 0.2) << (curved ? "curved" : "straight") << ": sliding " << m.foot_sliding_mps
+                                             << " m/s at " << m.body_speed_mps << " m/s";
     }
 }
 
@@ -462,10 +462,11 @@ TEST(Walkers, EveryClipIsReadAsWalkingOrFlyingWhicheverWayItFaces) {
         bool walks;
     };
     std::vector<Case> cases;
-    for (const char* w : {"bearBrown", "centipede", "chowchow", "crab", "deer", "fox", "gator", "goat",
-                          "mountainlion", "rabbit", "raccoon", "toad"})
+    for (const char* w : {"bearBrown", "centipede", "chowchow", "crab", "deer", "fox", "gator", "goat", "mountainlion",
+                          "rabbit", "raccoon", "toad"})
         cases.push_back({clip(w), true});
-    for (const char* f : {"eagle", "fish1", "hummingbird", "owl", "raven", "vulture"}) cases.push_back({clip(f), false});
+    for (const char* f : {"eagle", "fish1", "hummingbird", "owl", "raven", "vulture"})
+        cases.push_back({clip(f), false});
     cases.push_back({data / "objseq" / "wolf", true});
     cases.push_back({data / "objseq" / "flamingo", false});
     cases.push_back({data / "gltf" / "Horse.glb", true});
@@ -571,7 +572,9 @@ TEST(Walkers, PathCornersAreRoundedAndStraightsKept) {
         worst = std::max(worst, std::abs(std::remainder(h1 - h0, 2 * M_PI)));
         // It moves the way tangent() points.
         auto tg = cs.tangent(s);
-        EXPECT_LT(std::abs(std::remainder(std::atan2(tg[1], tg[0]) - std::atan2(d[2] - a[2], d[0] - a[0]), 2 * M_PI)), 5e-3) << s;
+        EXPECT_LT(std::abs(std::remainder(std::atan2(tg[1], tg[0]) - std::atan2(d[2] - a[2], d[0] - a[0]), 2 * M_PI)),
+                  5e-3)
+            << s;
     }
     EXPECT_LT(worst, 2.0 * (M_PI / 2) * ds / 2.0);
 }
