@@ -26,6 +26,9 @@ struct Gait {
     /// Per source frame f: ground distance the body advances from f − 1 to f
     /// (source units, >= 0); entry 0 is the wrap step. Sums to one clip's stride.
     std::vector<float> advance;
+    /// A flyer: its gait was estimated and found no ground contact, so it has
+    /// no feet to lock or slide (a clip whose gait was never estimated is not one).
+    bool flies() const { return !contact && !advance.empty(); }
     /// Frames with stance feet seen (fraction of F): how well the estimate is supported.
     float support = 0.0f;
     /// Lowest point of the in-place motion (y, source units).

@@ -245,8 +245,8 @@ void sample_instance(const std::vector<TemplateMotion>& templates, const std::ve
             a.seam_n += 1;
             a.seam_max = std::max(a.seam_max, ex);
         }
-        // A clip without ground contact (a flyer) has no feet to slide.
-        const bool grounded = tm.gait.contact || tm.gait.advance.empty();
+        // A flyer has no feet to slide.
+        const bool grounded = !tm.gait.flies();
         // Scene units: the instance's scale maps template-local units to the world.
         const double to_world = requests[i].scale > 0 ? double(requests[i].scale) : 1.0;
         if (tm.dynamic && grounded && t >= 1 && !ip.root_path.empty()) {

@@ -323,8 +323,7 @@ bool has_positions(const MeshAnimation& a) {
 // wrap is blended like a stationary clip's.
 bool fits_blends(const TemplateMotion& tm, Method method) {
     if (method == Method::naive || !has_positions(*tm.anim)) return false;
-    const bool flyer = !tm.gait.contact && !tm.gait.advance.empty();
-    return !tm.dynamic || flyer;
+    return !tm.dynamic || tm.gait.flies();
 }
 
 // Frames of the largest blend fitted and the pop bound (issue 12): a
