@@ -222,6 +222,11 @@ struct FittedBlend {
 // composite's narrow strips at 10.4 % while two neighbours blended at once).
 constexpr float SEAM_WEIGHT = 30.0f;
 
+// Layered: the most passes that search each group again against all its
+// neighbours' walks. Each is a round of coordinate descent on the groups' joint
+// E; they stop early once no walk changes (most instances settle in two).
+constexpr int MAX_SECOND_PASSES = 4;
+
 // The beam of the DP over the whole output, in multiples of SynthesisOptions::beam.
 constexpr int WHOLE_BEAM_FACTOR = 4;
 
@@ -665,8 +670,26 @@ struct Objective {
     }
 };
 
-// Scratch of one worker: the window DP's levels.
+// Scratch of one worker's exact whole-output pass (exact_pass). States are
+// stored age-major, (a − 1)·F + p, so that one age's natural steps are one
+// contiguous shifted add.
+struct ExactScratch {
+    std::vector<float> cur, next;   // F·m state costs at t − 1 and t
+    std::vector<float> node;        // F: the node costs at t
+    std::vector<float> mx, my, mz;  // F: the group's metadata arrows, by component
+    std::vector<float> into;        // F·m: the natural step's cost into (q, a), +inf where it may not go
+    // The landable jumps into q, [j_start[q], j_start[q + 1]), cheapest first.
+    std::vector<int32_t> j_start;    // F + 1
+    std::vector<int32_t> j_edge;     // their edge indices in the group's CSR
+    std::vector<int32_t> j_from;     // the frames they leave
+    std::vector<float> j_cost;       // their E costs without the seam
+    std::vector<int32_t> land_from;  // n·F: the frame the best jump into (q, age 1) at t leaves
+    std::vector<uint8_t> aged_from;  // n·F: the age (q, m)'s natural step at t comes from; 0: a jump (m = 1)
+};
+
+// Scratch of one worker: the window DP's levels (and the exact pass's arrays).
 struct DpScratch {
+    ExactScratch exact;
     // A DP state: a source frame and how long its piece has played (capped at
     // the minimum piece length m), so that pieces shorter than m never appear.
     struct Entry {
@@ -1126,6 +1149,224 @@ float exact_walk(const Objective& obj, std::vector<int32_t>& w) {
     return e;
 }
 
+// Past this many (output frame × source frame) parents (80 MB) the exact pass
+// leaves the walk to the beam search.
+constexpr size_t EXACT_PASS_MAX_CELLS = size_t(1) << 24;
+
+// The least of x[0..n): eight independent lanes, so that it vectorises
+// (one running minimum is a chain of dependent instructions).
+float min_of(const float* x, int n) {
+    float lane[8];
+    std::fill(lane, lane + 8, INF);
+    int i = 0;
+    for (; i + 8 <= n; i += 8)
+        for (int k = 0; k < 8; ++k) lane[k] = std::min(lane[k], x[i + k]);
+    float least = INF;
+    for (; i < n; ++i) least = std::min(least, x[i]);
+    for (float v : lane) least = std::min(least, v);
+    return least;
+}
+
+// The constraint costs of every source frame at output frame t (Objective::node, vectorised).
+void node_costs(const Objective& obj, int t, ExactScratch& s) {
+    const int F = obj.g->F;
+    const Vec3f c = (*obj.target)[size_t(t)];
+    const float alpha = obj.alpha;
+    float* node = s.node.data();
+    const float *mx = s.mx.data(), *my = s.my.data(), *mz = s.mz.data();
+    for (int q = 0; q < F; ++q) {
+        const float dx = mx[q] - c[0], dy = my[q] - c[1], dz = mz[q] - c[2];
+        node[q] = alpha * std::sqrt(dx * dx + dy * dy + dz * dz);
+    }
+    if (obj.avoid && (*obj.avoid)[size_t(t)] >= 0 && (*obj.avoid)[size_t(t)] < F)
+        node[(*obj.avoid)[size_t(t)]] += obj.repel;
+    if (obj.seam) {
+        const float* row = obj.seam + size_t(t) * size_t(F);
+        for (int q = 0; q < F; ++q) node[q] += row[q];
+    }
+}
+
+// Sizes the exact pass's arrays for group g over n output frames: the natural
+// steps' costs, the landable jumps and the metadata by component.
+void prepare_exact(const GroupPrep& g, int n, ExactScratch& s) {
+    const int F = g.F, m = g.min_piece;
+    const size_t S = size_t(F) * size_t(m);
+    auto id = [F](int p, int a) { return size_t(a - 1) * size_t(F) + size_t(p); };
+    s.into.assign(S, INF);
+    for (int q = 1; q < F; ++q)
+        if (g.has_next(q - 1))
+            for (int a = std::min(2, m); a <= m; ++a)
+                if (g.is_viable(q, a)) s.into[id(q, a)] = 0.0f;
+    s.j_start.assign(size_t(F) + 1, 0);
+    for (int p = 0; p < F; ++p)
+        for (int32_t k = g.e_start[size_t(p)]; k < g.e_start[size_t(p) + 1]; ++k)
+            if (g.e_jump[size_t(k)] && g.land_ok[size_t(k)]) ++s.j_start[size_t(g.e_to[size_t(k)]) + 1];
+    for (int q = 0; q < F; ++q) s.j_start[size_t(q) + 1] += s.j_start[size_t(q)];
+    const size_t J = size_t(s.j_start[size_t(F)]);
+    s.j_edge.resize(J), s.j_from.resize(J), s.j_cost.resize(J);
+    std::vector<int32_t> fill(s.j_start.begin(), s.j_start.end() - 1);
+    for (int p = 0; p < F; ++p)
+        for (int32_t k = g.e_start[size_t(p)]; k < g.e_start[size_t(p) + 1]; ++k)
+            if (g.e_jump[size_t(k)] && g.land_ok[size_t(k)]) s.j_edge[size_t(fill[size_t(g.e_to[size_t(k)])]++)] = k;
+    for (int q = 0; q < F; ++q) {
+        auto first = s.j_edge.begin() + s.j_start[size_t(q)], last = s.j_edge.begin() + s.j_start[size_t(q) + 1];
+        std::sort(first, last, [&](int32_t a, int32_t b) {
+            return g.e_cost[size_t(a)] != g.e_cost[size_t(b)] ? g.e_cost[size_t(a)] < g.e_cost[size_t(b)] : a < b;
+        });
+    }
+    // The frame each jump leaves: the CSR row holding its edge.
+    std::vector<int32_t> row(g.e_to.size());
+    for (int p = 0; p < F; ++p)
+        for (int32_t k = g.e_start[size_t(p)]; k < g.e_start[size_t(p) + 1]; ++k) row[size_t(k)] = p;
+    for (size_t j = 0; j < J; ++j) {
+        s.j_from[j] = row[size_t(s.j_edge[j])];
+        s.j_cost[j] = g.e_cost[size_t(s.j_edge[j])];
+    }
+    s.mx.resize(size_t(F)), s.my.resize(size_t(F)), s.mz.resize(size_t(F));
+    for (int p = 0; p < F; ++p)
+        s.mx[size_t(p)] = g.meta[size_t(p)][0], s.my[size_t(p)] = g.meta[size_t(p)][1],
+        s.mz[size_t(p)] = g.meta[size_t(p)][2];
+    s.cur.assign(S, INF);
+    s.next.assign(S, INF);
+    s.node.resize(size_t(F));
+    s.land_from.resize(size_t(n) * size_t(F));
+    s.aged_from.resize(size_t(n) * size_t(F));
+}
+
+// The exact minimum of E over every walk of all output frames from w[0] (free
+// end), as exact_walk, at a cost that lets the synthesis run it on every
+// instance. A young piece can only step naturally, so one age's natural steps
+// are one shifted array add (vectorised); only the fully aged states' jumps
+// are relaxed one by one, and a jump's seam cost (a loop over its blend) only
+// when it could still win. A landing no cheaper than an older state of the
+// same frame is dropped: the older state can do all it can. Parents are kept
+// per output frame for the landings and the fully aged states only (the other
+// states have one predecessor). Writes the walk into w and returns its E; INF
+// (w unchanged) when no walk exists or n·F exceeds EXACT_PASS_MAX_CELLS.
+float exact_pass(const Objective& obj, std::vector<int32_t>& w, ExactScratch& s) {
+    const GroupPrep& g = *obj.g;
+    const int F = g.F, m = g.min_piece, n = int(w.size());
+    if (n == 0) return 0.0f;
+    if (size_t(n) * size_t(F) > EXACT_PASS_MAX_CELLS) return INF;
+    const size_t S = size_t(F) * size_t(m);
+    auto id = [F](int p, int a) { return size_t(a - 1) * size_t(F) + size_t(p); };
+    prepare_exact(g, n, s);
+    s.cur[id(w[0], m)] = obj.node(w[0], 0);
+    float* cur = s.cur.data();
+    float* next = s.next.data();
+    const float* into = s.into.data();
+    const float* node = s.node.data();
+    const int32_t* j_start = s.j_start.data();
+    const int32_t* j_from = s.j_from.data();
+    const float* j_cost = s.j_cost.data();
+    const int32_t* j_edge = s.j_edge.data();
+    const bool seam = obj.seam != nullptr;
+    for (int t = 1; t < n; ++t) {
+        node_costs(obj, t, s);
+        int32_t* land_from = s.land_from.data() + size_t(t) * size_t(F);
+        uint8_t* aged_from = s.aged_from.data() + size_t(t) * size_t(F);
+        // Natural steps (q − 1, a − 1) → (q, a), and (q − 1, m) → (q, m); frame 0 has none.
+        for (int a = 1; a <= m; ++a) next[id(0, a)] = INF;
+        aged_from[0] = uint8_t(m);
+        if (m == 1) {
+            for (int q = 1; q < F; ++q) next[q] = cur[q - 1] + into[q] + node[q];
+            std::fill(aged_from + 1, aged_from + F, uint8_t(1));
+        } else {
+            std::fill(next + 1, next + F, INF);
+            for (int a = 2; a < m; ++a) {
+                const float* from = cur + id(0, a - 1);
+                float* to = next + id(0, a);
+                const float* in = into + id(0, a);
+                for (int q = 1; q < F; ++q) to[q] = from[q - 1] + in[q] + node[q];
+            }
+            const float* young = cur + id(0, m - 1);
+            const float* aged = cur + id(0, m);
+            float* to = next + id(0, m);
+            const float* in = into + id(0, m);
+            for (int q = 1; q < F; ++q) {
+                const float a = young[q - 1] + in[q] + node[q];
+                const float b = aged[q - 1] + in[q] + node[q];
+                aged_from[q] = uint8_t(b < a ? m : m - 1);
+                to[q] = std::min(a, b);
+            }
+        }
+        // Jumps out of the fully aged states into age 1, per landing frame q
+        // cheapest first: none from the cheapest aged state can win once its
+        // cost bound does not (then none of the dearer ones can either).
+        std::fill(land_from, land_from + F, -1);
+        const float* free = cur + id(0, m);
+        const float cheapest = min_of(free, F);
+        if (cheapest == INF) {
+            std::swap(cur, next);
+            continue;
+        }
+        float* aged_now = next + id(0, m);
+        for (int q = 0; q < F; ++q) {
+            // A landing no cheaper than q's fully aged state is dropped: that can do all it can.
+            float best = std::min(next[q], aged_now[q]);
+            const float nq = node[q];
+            for (int32_t j = j_start[q]; j < j_start[q + 1]; ++j) {
+                if (cheapest + j_cost[j] + nq >= best) break;
+                const int32_t p = j_from[j];
+                const float c0 = free[p];
+                // Seam costs are non-negative: a jump no cheaper without its seam cost cannot win.
+                const float lower = c0 + j_cost[j] + nq;
+                if (lower >= best) continue;
+                const float c = seam ? c0 + obj.edge_cost(p, j_edge[j], t) + nq : lower;
+                if (c < best) {
+                    best = c;
+                    next[q] = c;
+                    land_from[q] = p;
+                    if (m == 1) aged_from[q] = 0;
+                }
+            }
+        }
+        std::swap(cur, next);
+    }
+    size_t best = S;
+    for (int p = 0; p < F; ++p)
+        for (int a = 1; a <= m; ++a) {
+            const size_t st = id(p, a);
+            if (cur[st] < INF && (best == S || cur[st] < cur[best])) best = st;
+        }
+    if (best == S) return INF;
+    const float e = cur[best];
+    // Back from the cheapest final state.
+    int q = int(best % size_t(F)), a = int(best / size_t(F)) + 1;
+    for (int t = n - 1; t >= 1; --t) {
+        w[size_t(t)] = q;
+        const size_t cell = size_t(t) * size_t(F) + size_t(q);
+        const bool jumped = m == 1 ? s.aged_from[cell] == 0 : a == 1;
+        if (jumped) {
+            q = s.land_from[cell];
+            a = m;
+        } else {
+            a = a == m ? int(s.aged_from[cell]) : a - 1;
+            --q;
+        }
+    }
+    return e;
+}
+
+// The whole-output search from w[0] (free end): the exact pass, or the beam
+// DP at WHOLE_BEAM_FACTOR × the beam where the exact pass's parents would not
+// fit. Replaces w only by a walk of lower E. Returns whether the result is the
+// exact optimum (windowed replacements could not improve it).
+bool search_whole(const Objective& obj, std::vector<int32_t>& w, const SynthesisOptions& o, DpScratch& s) {
+    const int n = int(w.size());
+    if (n < 2) return true;
+    const float have = obj.energy(w);
+    // As improve_window: a walk already this good is kept as it is.
+    if (have - obj.node(w[0], 0) <= std::max(1e-7f, o.good_enough * float(n - 1))) return false;
+    std::vector<int32_t> best = w;
+    if (exact_pass(obj, best, s.exact) == INF) {
+        if (n > 2 && o.beam > 0) improve_window(obj, w, 0, n - 1, true, WHOLE_BEAM_FACTOR * o.beam, o.good_enough, s);
+        return false;
+    }
+    if (obj.energy(best) < have - 1e-5f * (1.0f + have)) w.swap(best);
+    return true;
+}
+
 struct Context {
     const std::vector<TemplateMotion>* templates;
     const std::vector<InstanceRequest>* requests;
@@ -1202,11 +1443,14 @@ void finish_root(InstancePlan& ip, const TemplateMotion& tm, const InstanceReque
     }
 }
 
-// The layered method's second pass (see synthesize_instance); returns E over all groups.
-double second_pass(const TemplatePrep& prep, const SynthesisOptions& o, const std::vector<std::vector<int32_t>>* avoid,
-                   const std::vector<Vec3f>& walk_target, int n, std::vector<std::vector<int32_t>>& done,
-                   std::vector<float>& seam, DpScratch& scratch, InstancePlan& ip) {
-    double e_all = 0;
+// The layered method's later passes (see synthesize_instance): each
+// responding group searched again against the walks all the others have now.
+// Sets e_all to E over all groups; returns whether any walk changed.
+bool second_pass(const TemplatePrep& prep, const SynthesisOptions& o, const std::vector<std::vector<int32_t>>* avoid,
+                 const std::vector<Vec3f>& walk_target, int n, std::vector<std::vector<int32_t>>& done,
+                 std::vector<float>& seam, DpScratch& scratch, InstancePlan& ip, double& e_all) {
+    e_all = 0;
+    bool changed = false;
     for (size_t gi = 0; gi < prep.groups.size(); ++gi) {
         const GroupPrep& g = prep.groups[gi];
         std::vector<int32_t> avoid_walk = avoid_walk_of(avoid, gi, n);
@@ -1217,14 +1461,18 @@ double second_pass(const TemplatePrep& prep, const SynthesisOptions& o, const st
         if (!seam.empty()) obj.seam = seam.data();
         Objective plain = obj;
         plain.avoid = nullptr;
-        if (g.layer->responds && o.method != Method::naive && !seam.empty() && n > 2 && o.beam > 0) {
+        if (g.layer->responds && o.method != Method::naive && !seam.empty() && n > 2) {
             std::vector<int32_t>& wg = done[gi];
-            if (improve_window(obj, wg, 0, n - 1, true, WHOLE_BEAM_FACTOR * o.beam, o.good_enough, scratch) > 0.0f)
+            const std::vector<int32_t> before = wg;
+            search_whole(obj, wg, o, scratch);
+            if (wg != before) {
                 ip.groups[gi] = encode_walk(g, wg, false);
+                changed = true;
+            }
         }
         e_all += plain.energy(done[gi]) * g.weight;
     }
-    return e_all;
+    return changed;
 }
 
 // One instance from scratch (or from `prev`'s walks, optimising only the changed blocks).
@@ -1313,13 +1561,10 @@ InstancePlan synthesize_instance(const Context& ctx, int index, uint64_t seed,
             attempts = int(std::ceil(double(attempts) * double(nc) / double(std::max<size_t>(1, changed.size()))));
             hill_climb(obj, w, attempts, o.replace_span, o.beam, o.good_enough, &changed, grng, scratch);
         } else {
-            // One beam search over the whole output from the chosen start (the
-            // greedy walk stays in the beam), then windowed replacements.
-            // The whole-output pass is one DP: a wider beam there costs little
-            // beside the windows and keeps E within 2 % of the exact optimum.
-            if (n > 2 && o.beam > 0)
-                improve_window(obj, w, 0, n - 1, true, WHOLE_BEAM_FACTOR * o.beam, o.good_enough, scratch);
-            hill_climb(obj, w, attempts, o.replace_span, o.beam, o.good_enough, nullptr, grng, scratch);
+            // The exact optimum over the whole output from the chosen start;
+            // windowed replacements only where that did not run (too large).
+            if (!search_whole(obj, w, o, scratch))
+                hill_climb(obj, w, attempts, o.replace_span, o.beam, o.good_enough, nullptr, grng, scratch);
         }
         e1 += plain.energy(w) * g.weight;
         ip.groups.push_back(encode_walk(g, w, false));
@@ -1327,13 +1572,14 @@ InstancePlan synthesize_instance(const Context& ctx, int index, uint64_t seed,
         if (int(gi) == prep.contact_group) contact_walk = w;
     }
     finish_root(ip, tm, req, o, prep, loco, contact_walk);
-    // Layered: each group was searched against the groups before it only. A
-    // second pass searches each responding group again against the final
-    // walks of all its neighbours (the current walk stays in the beam, so no
-    // group's E rises): a group early in the order now makes room for the
+    // Layered: each group was searched against the groups before it only.
+    // Later passes search each responding group again against the current
+    // walks of all its neighbours (a walk is replaced only by one of lower E),
+    // until none changes: a group early in the order now makes room for the
     // seams of the ones after it.
     if (o.method == Method::layered && !prep.couplings.empty() && !loco && !prev)
-        e1 = second_pass(prep, o, avoid, walk_target, n, done, seam, scratch, ip);
+        for (int pass = 0; pass < MAX_SECOND_PASSES; ++pass)
+            if (!second_pass(prep, o, avoid, walk_target, n, done, seam, scratch, ip, e1)) break;
     if (o.method == Method::layered) harmonize_blends(ip, prep);
     ip.energy_initial = float(e0);
     ip.energy = float(e1);

@@ -1,13 +1,21 @@
 // Motion synthesis throughput (DESIGN.md targets): per instance per 1,000
 // output frames ≤ 5 ms (dove 20 f, flag 300 f), ≤ 20 ms (bamboo1 300 f),
 // ≤ 30 ms (bamboo2 400 f); 10,000 instances × 1,000 frames ≤ 10 s on 2 cores;
-// plan ≤ 100 MB. Layers are synthetic: 3 groups, 3–6 random transitions per node.
+// plan ≤ 100 MB. BM_SynthesizeSample* time the built-in samples as the
+// pipeline analyses them (DESIGN.md's table); BM_SynthesizeInstance and
+// BM_SynthesizeScene10k time synthetic layers (3 groups, 3–6 random
+// transitions per node: ten to thirty times denser than the samples' graphs).
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
 #include <memory>
+#include <string>
 
 #include "base/parallel.h"
+#include "pipeline/pipeline.h"
 #include "synthesis/plan.h"
 #include "synthesis/synthesis.h"
 
@@ -153,6 +161,85 @@ void BM_SynthesizeScene10k(benchmark::State& state) {
     state.counters["resyntheses"] = redone;
 }
 BENCHMARK(BM_SynthesizeScene10k)
+    ->Arg(2)
+    ->MeasureProcessCPUTime()
+    ->Unit(benchmark::kSecond)
+    ->UseRealTime()
+    ->Iterations(1);
+
+// A built-in sample as `backlot-synth run` prepares it (analysed, placed,
+// targets from a wind that turns by 135°), `count` stationary instances ×
+// 1,000 frames; prepared once per (sample, count) and kept.
+const PreparedScene& sample_scene(const std::string& sample, int count) {
+    static std::map<std::pair<std::string, int>, std::unique_ptr<PreparedScene>> scenes;
+    auto& ps = scenes[{sample, count}];
+    if (ps) return *ps;
+    namespace fs = std::filesystem;
+    const fs::path dir = fs::temp_directory_path() / ("bl_bench_" + sample + "_" + std::to_string(count));
+    fs::create_directories(dir);
+    const float half = 1.5f * std::sqrt(float(count)) + 4.0f;  // about 9 m² per instance
+    std::ofstream(dir / "s.toml")
+        << "version = 1\n[scene]\nname = \"bench\"\nframes = 1000\nseed = 7\n"
+        << "[[template]]\nname = \"t\"\nsource = \"sample:" << sample
+        << "\"\nkind = \"stationary\"\n[[region]]\ntemplate = \"t\"\npolygon = [[" << -half << ", " << -half << "], ["
+        << half << ", " << -half << "], [" << half << ", " << half << "], [" << -half << ", " << half
+        << "]]\ncount = " << count
+        << "\n[[force]]\nposition = [0, 0, 0]\nkeys = [ { frame = 0, arrow = [0.9, 0, 0] },"
+           " { frame = 499, arrow = [0, 0, 0.8] }, { frame = 999, arrow = [-0.5, 0, 0.5] } ]\n"
+        << "[output]\nfolder = \"" << (dir / "out").string() << "\"\n";
+    ps = prepare_scene(dir / "s.toml");
+    fs::remove_all(dir);
+    return *ps;
+}
+
+const char* const SAMPLES[] = {"dove", "flag", "bamboo1", "bamboo2"};
+
+// Built-in sample instances × 1,000 frames, single thread, the per-template
+// preparation (blend fits, seam couplings) inside the timing: 1 instance is
+// Table 1's figure; (16 instances − 1) / 15 is the cost of one more instance.
+void BM_SynthesizeSample(benchmark::State& state) {
+    const std::string sample = SAMPLES[state.range(0)];
+    const PreparedScene& ps = sample_scene(sample, int(state.range(2)));
+    SynthesisOptions o = ps.options;
+    o.method = Method(state.range(1));
+    set_thread_count(1);
+    size_t pieces = 0;
+    for (auto _ : state) {
+        Plan p = synthesize(ps.motions, ps.requests, o);
+        pieces = p.num_pieces();
+        benchmark::DoNotOptimize(p.instances.data());
+    }
+    set_thread_count(0);
+    state.SetLabel(sample + (o.method == Method::layered ? " layered" : " traditional"));
+    state.counters["instances"] = double(ps.requests.size());
+    state.counters["groups"] = double(o.method == Method::layered ? ps.motions[0].layers.size() : 1);
+    state.counters["pieces"] = double(pieces);
+}
+BENCHMARK(BM_SynthesizeSample)
+    ->ArgsProduct({{0, 1, 2, 3}, {0, 1}, {1, 16}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// 10,000 built-in flags × 1,000 frames at 2 threads (layered); plan size reported.
+void BM_SynthesizeSampleScene10k(benchmark::State& state) {
+    const PreparedScene& ps = sample_scene("flag", 10000);
+    SynthesisOptions o = ps.options;
+    set_thread_count(int(state.range(0)));
+    size_t bytes = 0;
+    int redone = 0;
+    for (auto _ : state) {
+        Plan p = synthesize(ps.motions, ps.requests, o);
+        bytes = encode_plan(p).size();
+        redone = 0;
+        for (auto& ip : p.instances) redone += ip.resyntheses;
+        benchmark::DoNotOptimize(p.instances.data());
+    }
+    set_thread_count(0);
+    state.counters["instances"] = double(ps.requests.size());
+    state.counters["plan_MB"] = double(bytes) / 1e6;
+    state.counters["resyntheses"] = redone;
+}
+BENCHMARK(BM_SynthesizeSampleScene10k)
     ->Arg(2)
     ->MeasureProcessCPUTime()
     ->Unit(benchmark::kSecond)

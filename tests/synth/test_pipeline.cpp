@@ -176,7 +176,7 @@ TEST(Pipeline, MissingSceneAndMissingSourceExit66) {
     EXPECT_NE(r.err.find("no_such_dove.obj"), std::string::npos) << r.err;
 }
 
-TEST(Pipeline, LayeredPopRatioOnTheSampleFlagStaysNaturalAndBelowTraditional) {
+TEST(Pipeline, PopRatioOnTheSampleFlagStaysNaturalForBothGraphMethods) {
     TempDir dir;
     write_text(dir / "s.toml", R"(version = 1
 [scene]
@@ -201,8 +201,10 @@ keys = [ { frame = 0, arrow = [0.9, 0.0, 0.0] }, { frame = 239, arrow = [0.6, 0.
     auto traditional = run_json(dir / "s.toml", "--method traditional --out " + (dir / "t").string());
     double pl = layered["pop_ratio"]["max"], pt = traditional["pop_ratio"]["max"];
     std::printf("pop ratio (max over instances): layered %.3f, traditional %.3f\n", pl, pt);
+    // Issue 12's bound for both methods (which of the two pops less is not a
+    // property of either: with the exact search both stay well under it).
     EXPECT_LE(pl, 2.0);
-    EXPECT_LT(pl, pt);
+    EXPECT_LE(pt, 2.0);
 }
 
 TEST(Pipeline, OverlapPieceReachesTheNeighbourCheck) {

@@ -14,6 +14,7 @@
 #include "base/file_util.h"
 #include "compare/compare.h"
 #include "io/mesh_anim.h"
+#include "pipeline/pipeline.h"
 #include "synthesis/plan.h"
 #include "synthesis/synthesis.h"
 #include "test_util.h"
@@ -21,6 +22,7 @@
 namespace {
 
 using namespace synth;
+using bltest::TempDir;
 using Method = SynthesisOptions::Method;
 namespace fs = std::filesystem;
 
@@ -120,6 +122,46 @@ TEST(Transitions, ExactDpMatchesBruteForceOnATinyGraph) {
     }
 }
 
+// The source frame a group's track shows at each output frame (its pieces, blends aside).
+std::vector<int32_t> walk_of(const GroupTrack& track, int frames) {
+    std::vector<int32_t> w(size_t(frames), 0);
+    for (const Piece& p : track.pieces)
+        for (int i = 0; i < p.length && p.out_start + i < frames; ++i) w[size_t(p.out_start + i)] = p.src_start + i;
+    return w;
+}
+
+// The synthesis' own whole-output search (the exact pass: a young piece's
+// natural steps as one shifted array, jumps pulled per landing frame) finds
+// the brute-force optimum from the start it chose, for every minimum piece.
+TEST(Transitions, SynthesisSearchReachesTheBruteForceOptimum) {
+    auto tiny = make_tiny();
+    std::vector<TemplateMotion> tms = {tiny->tm};
+    for (int m : {1, 2, 3}) {
+        for (uint64_t seed : {4u, 5u, 6u, 7u}) {
+            SynthesisOptions o;
+            o.method = Method::traditional;
+            o.frames = 10;
+            o.min_piece = m;
+            o.beta = 0.3f;
+            o.good_enough = 0.0f;  // search every walk, however good the greedy one
+            std::vector<InstanceRequest> req(1);
+            req[0].seed = seed;
+            uint64_t x = seed * 0x9E3779B97F4A7C15ull;
+            for (int t = 0; t < o.frames; ++t) {
+                x = x * 6364136223846793005ull + 1442695040888963407ull;
+                float ang = float(x >> 40) / float(1 << 24) * 6.2831853f;
+                req[0].target.push_back({0.7f * std::cos(ang), 0.0f, 0.7f * std::sin(ang)});
+            }
+            Plan plan = synthesize(tms, req, o);
+            std::vector<int32_t> walk = walk_of(plan.instances[0].groups[0], o.frames);
+            float brute = brute_force_optimum(tiny->tm, req[0].target, walk[0], o, m);
+            ASSERT_TRUE(std::isfinite(brute));
+            EXPECT_NEAR(walk_energy(tiny->tm, 0, req[0].target, walk, o), brute, 1e-4f)
+                << "m " << m << " seed " << seed;
+        }
+    }
+}
+
 // The built-in flag (simulated cloth with wind metadata) under a wind that
 // turns by 135°, compared with all three methods.
 fs::path write_flag_scene(const fs::path& dir, int frames, int count) {
@@ -141,6 +183,31 @@ fs::path write_flag_scene(const fs::path& dir, int frames, int count) {
                          << frames - 1 << ", arrow = [0.3, 0.0, 0.7] } ]\n"
                          << "[output]\nfolder = \"" << (dir / "out").string() << "\"\n";
     return scene;
+}
+
+// On the built-in flag (300 frames, its own graph, turning wind) every walk
+// synthesize() returns has the exact DP's E from the same start (instances
+// re-synthesised away from a neighbour minimise another E and are skipped).
+TEST(Transitions, SynthesisSearchMatchesTheExactDpOnTheSampleFlag) {
+    TempDir dir;
+    std::unique_ptr<PreparedScene> ps = prepare_scene(write_flag_scene(dir.path(), 480, 4));
+    SynthesisOptions o = ps->options;
+    o.method = Method::traditional;
+    Plan plan = synthesize(ps->motions, ps->requests, o);
+    int checked = 0;
+    for (size_t i = 0; i < plan.instances.size(); ++i) {
+        if (plan.instances[i].resyntheses > 0) continue;
+        const TemplateMotion& tm = ps->motions[size_t(plan.instances[i].template_index)];
+        std::vector<int32_t> walk = walk_of(plan.instances[i].groups[0], o.frames);
+        const std::vector<Vec3f>& target = ps->requests[i].target;  // stationary: the flow field, one per frame
+        ASSERT_EQ(target.size(), size_t(o.frames));
+        WalkOptimum opt = optimal_walk(tm, 0, target, walk[0], o);
+        ASSERT_TRUE(std::isfinite(opt.energy));
+        EXPECT_LE(walk_energy(tm, 0, target, walk, o), opt.energy * (1.0f + 1e-5f) + 1e-5f) << "instance " << i;
+        EXPECT_GT(plan.instances[i].groups[0].pieces.size(), 3u) << "the walk follows the turning wind";
+        ++checked;
+    }
+    EXPECT_GE(checked, 2);
 }
 
 class FlagCompare : public ::testing::Test {
