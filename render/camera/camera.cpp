@@ -3,23 +3,15 @@
 #include <cmath>
 
 #include "base/error.h"
+#include "base/vec3d.h"
 
 namespace render {
 
 namespace {
 
-using V3 = std::array<double, 3>;
+using synth::Vec3d;
 
-V3 sub(const V3& a, const V3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-double dot3(const V3& a, const V3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-V3 cross3(const V3& a, const V3& b) {
-    return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-V3 unit(const V3& v) {
-    const double l = std::sqrt(dot3(v, v));
-    return {v[0] / l, v[1] / l, v[2] / l};
-}
-Vec3 to_float(const V3& v) { return {float(v[0]), float(v[1]), float(v[2])}; }
+Vec3 to_float(const Vec3d& v) { return {float(v[0]), float(v[1]), float(v[2])}; }
 
 }  // namespace
 
@@ -48,7 +40,7 @@ namespace {
 // Embree's limit on ray origins (see integrator/ray_check.h), with room for lens offsets.
 constexpr double CAMERA_COORD_LIMIT = 1e18;
 
-bool bounded(const V3& v, double limit) {
+bool bounded(const Vec3d& v, double limit) {
     return std::abs(v[0]) <= limit && std::abs(v[1]) <= limit && std::abs(v[2]) <= limit;
 }
 
@@ -56,11 +48,11 @@ bool bounded(const V3& v, double limit) {
 std::string key_problem(const CameraKey& k) {
     if (!bounded(k.position, CAMERA_COORD_LIMIT)) return "position is non-finite or huge";
     if (!bounded(k.look_at, CAMERA_COORD_LIMIT)) return "look_at is non-finite or huge";
-    if (!bounded(k.up, CAMERA_COORD_LIMIT) || !(dot3(k.up, k.up) > 0)) return "up is zero, non-finite or huge";
-    const V3 view = sub(k.look_at, k.position);
-    if (!(dot3(view, view) > 0)) return "look_at equals position";
-    const V3 side = cross3(unit(view), unit(k.up));
-    if (!(std::sqrt(dot3(side, side)) > 1e-6)) return "up is parallel to the view direction";
+    if (!bounded(k.up, CAMERA_COORD_LIMIT) || !(synth::dot(k.up, k.up) > 0)) return "up is zero, non-finite or huge";
+    const Vec3d view = synth::sub(k.look_at, k.position);
+    if (!(synth::dot(view, view) > 0)) return "look_at equals position";
+    const Vec3d side = synth::cross(synth::unit(view), synth::unit(k.up));
+    if (!(synth::norm(side) > 1e-6)) return "up is parallel to the view direction";
     if (!(k.fov_deg > 0 && k.fov_deg < 180)) return "fov_deg must be in (0, 180)";
     if (!(k.aperture_radius >= 0 && k.aperture_radius <= CAMERA_COORD_LIMIT)) return "aperture must be finite and >= 0";
     if (!(k.focus_distance >= 0 && k.focus_distance <= CAMERA_COORD_LIMIT))

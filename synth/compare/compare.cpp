@@ -237,19 +237,10 @@ int choose_wrap_first(const InstanceTrack& track, int frames, int strip_frames) 
 
 CloseupCamera frame_box(const Vec3d& lo, const Vec3d& hi, const Vec3d& view, const Vec3d& up_hint, double fov_deg,
                         double aspect, double margin) {
-    auto sub = [](const Vec3d& a, const Vec3d& b) { return Vec3d{a[0] - b[0], a[1] - b[1], a[2] - b[2]}; };
-    auto dot = [](const Vec3d& a, const Vec3d& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; };
-    auto cross = [](const Vec3d& a, const Vec3d& b) {
-        return Vec3d{a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-    };
-    auto unit = [&](Vec3d a, const Vec3d& fallback) {
-        const double n = std::sqrt(dot(a, a));
-        if (!(n > 1e-12)) return fallback;
-        return Vec3d{a[0] / n, a[1] / n, a[2] / n};
-    };
-    const Vec3d fwd = unit(view, Vec3d{0, 0, 1});
-    Vec3d right = unit(cross(fwd, up_hint), Vec3d{});
-    if (right == Vec3d{}) right = unit(cross(fwd, Vec3d{0, 0, 1}), Vec3d{1, 0, 0});  // looking along up
+    auto unit_or = [](const Vec3d& a, const Vec3d& fallback) { return norm(a) > 1e-12 ? unit(a) : fallback; };
+    const Vec3d fwd = unit_or(view, Vec3d{0, 0, 1});
+    Vec3d right = unit_or(cross(fwd, up_hint), Vec3d{});
+    if (right == Vec3d{}) right = unit_or(cross(fwd, Vec3d{0, 0, 1}), Vec3d{1, 0, 0});  // looking along up
     const Vec3d up = cross(right, fwd);
     const double ty = std::tan(std::clamp(fov_deg, 1.0, 170.0) * 0.5 * 3.14159265358979 / 180.0),
                  tx = ty * std::max(aspect, 1e-3);
@@ -265,7 +256,7 @@ CloseupCamera frame_box(const Vec3d& lo, const Vec3d& hi, const Vec3d& view, con
         dist = std::max({dist, std::abs(u) / tx - w, std::abs(v) / ty - w});
     }
     // Never inside the box, and never a degenerate box at distance 0.
-    const double extent = std::sqrt(dot(sub(hi, lo), sub(hi, lo)));
+    const double extent = norm(sub(hi, lo));
     dist = std::max({dist, 0.5 * extent * 1.01, 1e-3});
     CloseupCamera cam;
     cam.look_at = c;
@@ -418,10 +409,8 @@ CompareResult run_compare(const fs::path& scene_file, const CompareOptions& opt)
         }
         if (lo[0] <= hi[0]) {
             const CameraPose view = camera_at(ps->desc.camera, res.strip_first + 0.5 * res.strip_frames);
-            const Vec3d dir = {view.look_at[0] - view.position[0], view.look_at[1] - view.position[1],
-                               view.look_at[2] - view.position[2]};
-            res.camera =
-                frame_box(lo, hi, dir, view.up, view.fov_deg, double(opt.render_width) / double(opt.render_height));
+            res.camera = frame_box(lo, hi, sub(view.look_at, view.position), view.up, view.fov_deg,
+                                   double(opt.render_width) / double(opt.render_height));
         }
     }
 

@@ -7,10 +7,6 @@ namespace synth {
 
 namespace {
 
-double norm(const Vec3d& v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
-Vec3d scaled(const Vec3d& v, double s) { return {v[0] * s, v[1] * s, v[2] * s}; }
-double dot(const Vec3d& a, const Vec3d& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-
 /// Index i of the key interval [keys[i], keys[i+1]] holding `frame` and the
 /// fraction s in it; frames outside give (0, 0) or (last, 0): hold.
 template <typename Key>
@@ -44,9 +40,8 @@ Vec3d slerp_arrow(const Vec3d& a, const Vec3d& b, double s) {
         if (std::abs(ua[1]) > 0.999) axis = {1, 0, 0};
         double ad = dot(axis, ua);
         axis = {axis[0] - ad * ua[0], axis[1] - ad * ua[1], axis[2] - ad * ua[2]};
-        // The in-plane perpendicular to ua: axis × ua.
-        Vec3d q{axis[1] * ua[2] - axis[2] * ua[1], axis[2] * ua[0] - axis[0] * ua[2],
-                axis[0] * ua[1] - axis[1] * ua[0]};
+        // The in-plane perpendicular to ua.
+        Vec3d q = cross(axis, ua);
         q = scaled(q, 1 / norm(q));
         double ang = M_PI * s;
         dir = {ua[0] * std::cos(ang) + q[0] * std::sin(ang), ua[1] * std::cos(ang) + q[1] * std::sin(ang),
@@ -75,7 +70,7 @@ void ForceField::weights(const Vec3d& position, std::vector<double>& w) const {
     double sum = 0;
     for (size_t k = 0; k < m_forces.size(); ++k) {
         const Vec3d& q = m_forces[k].position;
-        double d = norm({position[0] - q[0], position[1] - q[1], position[2] - q[2]});
+        double d = norm(sub(position, q));
         // Standing on an arrow: 1/d is infinite, so that arrow alone decides.
         if (d < 1e-9) {
             std::fill(w.begin(), w.end(), 0.0);

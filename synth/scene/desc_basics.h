@@ -6,11 +6,11 @@
 #include <array>
 
 #include "base/error.h"
+#include "base/vec3d.h"
 
 namespace synth {
 
 using Vec2d = std::array<double, 2>;  ///< a point on the ground plane: (x, z), metres
-using Vec3d = std::array<double, 3>;  ///< a point or arrow in space: (x, y, z), y up
 
 // Bounds of scene-file numbers (SCENE_FILE.md, "Limits"): far beyond any real
 // scene, small enough that every derived position, area and ray stays finite

@@ -4,6 +4,7 @@
 #include <mutex>
 
 #include "base/parallel.h"
+#include "base/vec3d.h"
 #include "segment/segment_internal.h"
 
 namespace synth::seg {
@@ -17,14 +18,7 @@ constexpr double JITTER = 0.4;
 // A sample never cuts into segments of fewer than about this many triangles on average.
 constexpr int MIN_FACES_PER_SAMPLE_SEGMENT = 8;
 
-struct Vec3d {
-    double x, y, z;
-};
 inline Vec3d load(const float* p, int32_t v) { return {p[3 * v], p[3 * v + 1], p[3 * v + 2]}; }
-inline Vec3d sub(Vec3d a, Vec3d b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-inline Vec3d cross(Vec3d a, Vec3d b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
-inline double dot(Vec3d a, Vec3d b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-inline double norm(Vec3d a) { return std::sqrt(dot(a, a)); }
 
 /// Face areas and dual-link capacities (length × concave weight) of one frame.
 void frame_capacities(const MeshAnimation& anim, const Topology& topo, int frame, float exponent,
@@ -41,7 +35,7 @@ void frame_capacities(const MeshAnimation& anim, const Topology& topo, int frame
         double len = norm(n);
         area[f] = float(0.5 * len);
         area_sum += 0.5 * len;
-        normal[f] = len > 0 ? Vec3d{n.x / len, n.y / len, n.z / len} : Vec3d{0, 0, 0};
+        normal[f] = len > 0 ? Vec3d{n[0] / len, n[1] / len, n[2] / len} : Vec3d{0, 0, 0};
     }
     // Degenerate triangles still need a positive area for the normalised cost.
     float floor_area = float(std::max(1e-30, 1e-6 * area_sum / std::max(1, T)));

@@ -50,16 +50,6 @@ TEST(CompareReview, WrapRowCentresOnTheFirstJump) {
     EXPECT_EQ(choose_wrap_first(t, 40, 8), -1) << "no wrap in the output";
 }
 
-Vec3d sub(const Vec3d& a, const Vec3d& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-double dot(const Vec3d& a, const Vec3d& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-Vec3d cross(const Vec3d& a, const Vec3d& b) {
-    return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-Vec3d unit(const Vec3d& a) {
-    const double n = std::sqrt(dot(a, a));
-    return {a[0] / n, a[1] / n, a[2] / n};
-}
-
 TEST(CompareReview, CloseupFramesTheBoxAlongTheView) {
     const Vec3d lo{-1.0, 0.0, -0.1}, hi{1.0, 2.0, 0.1};
     for (const Vec3d& view : {Vec3d{0, 0, 1}, Vec3d{1, -0.5, 1}, Vec3d{-0.2, -3, 0.1}}) {
