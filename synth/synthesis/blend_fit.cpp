@@ -54,16 +54,9 @@ BlendFitter::BlendFitter(const float* X, int num_vertices, int num_frames, bool 
     for (int32_t u : vertices) reach[size_t(u)] = 1;
     if (influence)
         for (int u = 0; u < num_vertices; ++u) reach[size_t(u)] = (*influence)[size_t(u)] > 0.0f;
-    std::vector<std::array<int32_t, 2>> edges;
-    for (const auto& t : *triangles)
-        for (int c = 0; c < 3; ++c) {
-            int32_t u = t[size_t(c)], w = t[size_t((c + 1) % 3)];
-            if (u < 0 || w < 0 || u >= num_vertices || w >= num_vertices || !(reach[size_t(u)] || reach[size_t(w)]))
-                continue;
-            edges.push_back({std::min(u, w), std::max(u, w)});
-        }
-    std::sort(edges.begin(), edges.end());
-    edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+    const std::vector<std::array<int32_t, 2>> edges = mesh_edges(*triangles, [&](int32_t u, int32_t w) {
+        return u >= 0 && w >= 0 && u < num_vertices && w < num_vertices && (reach[size_t(u)] || reach[size_t(w)]);
+    });
     const size_t ne = std::min(edges.size(), size_t(std::max(1, max_probe)));
     m_edges.resize(ne);
     m_EX.resize(size_t(m_F) * ne * 6);

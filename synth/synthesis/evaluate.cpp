@@ -18,14 +18,8 @@ PlanEvaluator::SeamWeights compute_seam_weights(const MeshAnimation& anim, const
     PlanEvaluator::SeamWeights sw;
     sw.offsets.assign(size_t(N) + 1, 0);
     // Adjacency (CSR) with rest-frame edge lengths.
-    std::vector<std::array<int32_t, 2>> edges;
-    for (const auto& t : anim.triangles)
-        for (int k = 0; k < 3; ++k) {
-            int a = t[size_t(k)], b = t[size_t((k + 1) % 3)];
-            edges.push_back({std::min(a, b), std::max(a, b)});
-        }
-    std::sort(edges.begin(), edges.end());
-    edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+    const std::vector<std::array<int32_t, 2>> edges =
+        detail::mesh_edges(anim.triangles, [](int32_t, int32_t) { return true; });
     std::vector<int32_t> adj_start(size_t(N) + 1, 0), adj;
     std::vector<float> adj_len;
     for (auto& e : edges) {

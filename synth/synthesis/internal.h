@@ -23,6 +23,26 @@ inline float arrow_distance(const Vec3f& a, const Vec3f& b) {
     return std::sqrt(dx * dx + dy * dy + dz * dz);
 }
 
+/// The undirected edges {lo, hi} of `triangles` that `keep(u, v)` accepts,
+/// sorted, each once.
+template <typename Keep>
+std::vector<std::array<int32_t, 2>> mesh_edges(const std::vector<std::array<int32_t, 3>>& triangles, Keep keep) {
+    std::vector<std::array<int32_t, 2>> edges;
+    for (const auto& t : triangles)
+        for (int c = 0; c < 3; ++c) {
+            const int32_t u = t[size_t(c)], v = t[size_t((c + 1) % 3)];
+            if (keep(u, v)) edges.push_back({std::min(u, v), std::max(u, v)});
+        }
+    std::sort(edges.begin(), edges.end());
+    edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+    return edges;
+}
+/// The mesh edges whose ends lie in different groups: a layered template's seams.
+inline std::vector<std::array<int32_t, 2>> cross_group_edges(const TemplateMotion& tm) {
+    const std::vector<int32_t>& g = tm.group_of_vertex;
+    return mesh_edges(tm.anim->triangles, [&](int32_t u, int32_t v) { return g[size_t(u)] != g[size_t(v)]; });
+}
+
 /// The layer group g of template `tm` plays under `method`.
 inline const Layer& layer_for(const TemplateMotion& tm, SynthesisOptions::Method method, int g) {
     return method == SynthesisOptions::Method::layered ? tm.layers[size_t(g)] : tm.whole;

@@ -152,16 +152,7 @@ struct TplInfo {
 std::vector<Edge> seam_edges(const TemplateMotion& tm) {
     const MeshAnimation& A = *tm.anim;
     std::vector<Edge> seam;
-    std::vector<std::array<int32_t, 2>> es;
-    for (const auto& t : A.triangles)
-        for (int c = 0; c < 3; ++c) {
-            int a = t[size_t(c)], bb = t[size_t((c + 1) % 3)];
-            if (tm.group_of_vertex[size_t(a)] != tm.group_of_vertex[size_t(bb)])
-                es.push_back({std::min(a, bb), std::max(a, bb)});
-        }
-    std::sort(es.begin(), es.end());
-    es.erase(std::unique(es.begin(), es.end()), es.end());
-    for (auto& e : es) {
+    for (const auto& e : detail::cross_group_edges(tm)) {
         Edge ed{e[0], e[1], 0, 1e30f, 0};
         for (int f = 0; f < A.num_frames; ++f) {
             Vec3f p = A.vertex(f, e[0]), q = A.vertex(f, e[1]);

@@ -21,15 +21,7 @@ std::vector<SeamCoupling> seam_couplings(const TemplateMotion& tm, const float* 
     if (num_groups < 2 || int(tm.group_of_vertex.size()) != N || !X || seams.offsets.size() != size_t(N) + 1)
         return out;
     // Seam edges per pair of groups (g < h), deduplicated.
-    std::vector<std::array<int32_t, 2>> edges;
-    for (const auto& t : a.triangles)
-        for (int k = 0; k < 3; ++k) {
-            int u = t[size_t(k)], v = t[size_t((k + 1) % 3)];
-            if (tm.group_of_vertex[size_t(u)] != tm.group_of_vertex[size_t(v)])
-                edges.push_back({std::min(u, v), std::max(u, v)});
-        }
-    std::sort(edges.begin(), edges.end());
-    edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+    const std::vector<std::array<int32_t, 2>> edges = cross_group_edges(tm);
     auto at = [&](int f, int v) { return X + (size_t(f) * size_t(N) + size_t(v)) * 3; };
     // The weight of group `g` at vertex v as the evaluator blends it, where
     // only g and h play apart: the other groups' share goes with v's own group.
