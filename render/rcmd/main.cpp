@@ -136,16 +136,7 @@ int run_scene(const SceneArgs& a, RenderSettings settings) {
     po.force = a.force;
     po.render = {a.width, a.height, a.spp, 0};
     po.check_rays = false;  // checked below, for the frames this process renders
-    if (!a.method.empty()) {
-        if (a.method == "layered")
-            po.method = synth::SynthMethod::layered;
-        else if (a.method == "traditional")
-            po.method = synth::SynthMethod::traditional;
-        else if (a.method == "naive")
-            po.method = synth::SynthMethod::naive;
-        else
-            synth::fail(Exit::usage, {}, "--method must be layered, traditional or naive");
-    }
+    po.method = synth::method_option(a.method);
     // The scene file alone (parsing reads no source) says where OUT is; the
     // render files there stand for the scene unless it or a source changed.
     synth::SceneDesc desc = synth::load_scene(a.scene);

@@ -3,11 +3,18 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
+#include <string>
 
 namespace synth {
 
 /// layered: per-group motion graphs (the paper's method); traditional: one
 /// whole-mesh graph; naive: the source looped. The values are stored in plans.
 enum class SynthMethod : uint8_t { layered = 0, traditional = 1, naive = 2 };
+
+/// The value of the command lines' `--method NAME` (backlot-synth's run, export
+/// and export-scene, backlot-render's scene mode): none for an empty NAME (the
+/// scene's method); any name but layered, traditional or naive fails (Exit::usage).
+std::optional<SynthMethod> method_option(const std::string& name);
 
 }  // namespace synth

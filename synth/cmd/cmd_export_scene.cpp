@@ -216,16 +216,7 @@ int run_export_scene(const ExportSceneArgs& a) {
     if (fmt != "blend") check_blender_module(blender, fmt);
 
     PipelineOptions po;
-    if (!a.method.empty()) {
-        if (a.method == "layered")
-            po.method = SynthMethod::layered;
-        else if (a.method == "traditional")
-            po.method = SynthMethod::traditional;
-        else if (a.method == "naive")
-            po.method = SynthMethod::naive;
-        else
-            fail(Exit::usage, {}, "--method must be layered, traditional or naive, got \"", a.method, "\"");
-    }
+    po.method = method_option(a.method);
     po.out_dir = a.out;
     auto scene = prepare_scene(a.scene, po);
     if (scene->instances.empty()) fail(Exit::data, FileLoc{a.scene}, "the scene has no instances to export");

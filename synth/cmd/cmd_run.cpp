@@ -26,17 +26,9 @@ struct RunArgs {
     bool force = false;
 };
 
-std::optional<SynthMethod> parse_method(const std::string& m) {
-    if (m.empty()) return std::nullopt;
-    if (m == "layered") return SynthMethod::layered;
-    if (m == "traditional") return SynthMethod::traditional;
-    if (m == "naive") return SynthMethod::naive;
-    fail(Exit::usage, {}, "--method must be layered, traditional or naive, got \"", m, "\"");
-}
-
 int run_run(const RunArgs& a) {
     PipelineOptions po;
-    po.method = parse_method(a.method);
+    po.method = method_option(a.method);
     po.out_dir = a.out;
     po.force = a.force;
     auto scene = prepare_scene(a.scene, po);
@@ -107,7 +99,7 @@ struct ExportArgs {
 
 int run_export(const ExportArgs& a) {
     PipelineOptions po;
-    po.method = parse_method(a.method);
+    po.method = method_option(a.method);
     po.out_dir = a.out;
     auto scene = prepare_scene(a.scene, po);
     if (a.instance < 0 || size_t(a.instance) >= scene->instances.size())
