@@ -183,37 +183,31 @@ inline int find_interval(const float* cdf, int n, float u) {
     int k = static_cast<int>(std::upper_bound(cdf, cdf + n + 1, u) - cdf) - 1;
     return std::clamp(k, 0, n - 1);
 }
+
+// The texel (i, j) of a w × h lat-long map, turned by `rotation` about +y,
+// that `dir` looks at, and the map's v there (for the latitude's sine).
+struct MapTexel {
+    int i, j;
+    float v;
+};
+MapTexel map_texel(Vec3 dir, float rotation, int w, int h) {
+    float u, v;
+    latlong_uv(rotate_y(dir, -rotation), u, v);
+    return {std::min(w - 1, static_cast<int>(u * w)), std::min(h - 1, static_cast<int>(v * h)), v};
+}
 }  // namespace
 
 Color Environment::eval(Vec3 dir) const {
-    switch (m_kind) {
-        case EnvironmentDesc::Kind::none:
-            return {};
-        case EnvironmentDesc::Kind::constant:
-            return m_constant;
-        default:
-            break;
-    }
-    float u, v;
-    latlong_uv(rotate_y(dir, -m_rotation), u, v);
-    int i = std::min(m_w - 1, static_cast<int>(u * m_w));
-    int j = std::min(m_h - 1, static_cast<int>(v * m_h));
+    if (m_kind == EnvironmentDesc::Kind::none) return {};
+    if (m_kind == EnvironmentDesc::Kind::constant) return m_constant;
+    const auto [i, j, v] = map_texel(dir, m_rotation, m_w, m_h);
     return m_pixels[size_t(j) * m_w + i];
 }
 
 float Environment::pdf(Vec3 dir) const {
-    switch (m_kind) {
-        case EnvironmentDesc::Kind::none:
-            return 0;
-        case EnvironmentDesc::Kind::constant:
-            return 1.0f / (4 * PI);
-        default:
-            break;
-    }
-    float u, v;
-    latlong_uv(rotate_y(dir, -m_rotation), u, v);
-    int i = std::min(m_w - 1, static_cast<int>(u * m_w));
-    int j = std::min(m_h - 1, static_cast<int>(v * m_h));
+    if (m_kind == EnvironmentDesc::Kind::none) return 0;
+    if (m_kind == EnvironmentDesc::Kind::constant) return 1.0f / (4 * PI);
+    const auto [i, j, v] = map_texel(dir, m_rotation, m_w, m_h);
     float p_row = m_row_cdf[j + 1] - m_row_cdf[j];
     const float* cdf = &m_col_cdf[size_t(j) * (m_w + 1)];
     float p_col = cdf[i + 1] - cdf[i];
