@@ -25,10 +25,9 @@
 namespace synth::cmd {
 namespace {
 
-struct AnalyzeArgs {
-    std::string source, cache, out_dir, kind = "auto", loop = "auto", rule = "transitions", truth;
-    float fps = 0;
-    bool json = false, no_weld = false, no_cache = false, no_images = false;
+struct AnalyzeArgs : SourceArgs {
+    std::string out_dir, kind = "auto", loop = "auto", rule = "transitions", truth;
+    bool json = false, no_cache = false, no_images = false;
     AnalysisOptions options;
 };
 
@@ -148,13 +147,9 @@ void print_summary(const AnalyzeArgs& a, const Analysis& r, const std::vector<in
 
 int run_analyze(AnalyzeArgs& a) {
     auto t0 = std::chrono::steady_clock::now();
-    LoadOptions lopt;
-    lopt.cache = a.cache;
-    lopt.fps = a.fps;
-    lopt.weld = !a.no_weld;
     std::vector<int32_t> truth;
     std::string truth_from;
-    MeshAnimation anim = load_with_truth(a, lopt, truth, truth_from);
+    MeshAnimation anim = load_with_truth(a, a.load_options(), truth, truth_from);
 
     AnalysisOptions& opt = a.options;
     opt.kind = a.kind == "dynamic"      ? ObjectKind::dynamic
@@ -241,11 +236,8 @@ RegisterCommand reg{
      [](CLI::App& sub) -> std::function<int()> {
          auto a = std::make_shared<AnalyzeArgs>();
          auto& o = a->options;
-         sub.add_option("SOURCE", a->source, "x.obj (+x.pc2), x.####.obj, folder, .gltf/.glb")->required();
+         a->add_source_options(sub);
          sub.add_option("-o,--out", a->out_dir, "output folder (default out/<stem>/analysis)");
-         sub.add_option("--cache", a->cache, "point cache for a rest OBJ (.pc2 or .mdd)");
-         sub.add_option("--fps", a->fps, "bake glTF animations at this rate")->check(CLI::PositiveNumber);
-         sub.add_flag("--no-weld", a->no_weld, "keep vertices split at UV seams");
          sub.add_flag("--json", a->json, "one JSON object on stdout");
          sub.add_flag("--no-cache", a->no_cache, "neither read nor write the analysis cache");
          sub.add_flag("--no-images", a->no_images, "skip the PNG pictures");

@@ -10,20 +10,12 @@
 namespace synth::cmd {
 namespace {
 
-struct InfoArgs {
-    std::string source;
-    std::string cache;
-    float fps = 0;
+struct InfoArgs : SourceArgs {
     bool json = false;
-    bool no_weld = false;
 };
 
 int run_info(const InfoArgs& a) {
-    LoadOptions opt;
-    opt.cache = a.cache;
-    opt.fps = a.fps;
-    opt.weld = !a.no_weld;
-    MeshAnimation anim = load_source_or_sample(a.source, opt);
+    MeshAnimation anim = load_source_or_sample(a.source, a.load_options());
     auto b = anim.bounds();
     nlohmann::ordered_json j;
     j["source"] = a.source;
@@ -54,17 +46,13 @@ int run_info(const InfoArgs& a) {
     return 0;
 }
 
-RegisterCommand reg{
-    {"info", "load a source animation and print its vertices, triangles, frames, fps, metadata", 10,
-     [](CLI::App& sub) -> std::function<int()> {
-         auto a = std::make_shared<InfoArgs>();
-         sub.add_option("SOURCE", a->source, "x.obj (+x.pc2), x.####.obj, folder, .gltf/.glb")->required();
-         sub.add_option("--cache", a->cache, "point cache for a rest OBJ (.pc2 or .mdd)");
-         sub.add_option("--fps", a->fps, "bake glTF animations at this rate")->check(CLI::PositiveNumber);
-         sub.add_flag("--no-weld", a->no_weld, "keep vertices split at UV seams");
-         sub.add_flag("--json", a->json, "one JSON object on stdout");
-         return [a] { return run_info(*a); };
-     }}};
+RegisterCommand reg{{"info", "load a source animation and print its vertices, triangles, frames, fps, metadata", 10,
+                     [](CLI::App& sub) -> std::function<int()> {
+                         auto a = std::make_shared<InfoArgs>();
+                         a->add_source_options(sub);
+                         sub.add_flag("--json", a->json, "one JSON object on stdout");
+                         return [a] { return run_info(*a); };
+                     }}};
 
 }  // namespace
 }  // namespace synth::cmd

@@ -11,7 +11,32 @@
 #include <string>
 #include <vector>
 
+#include "io/mesh_anim.h"
+
 namespace synth::cmd {
+
+/// The arguments `info` and `analyze` name and load a source animation with.
+struct SourceArgs {
+    std::string source;
+    std::string cache;
+    float fps = 0;
+    bool no_weld = false;
+
+    /// SOURCE, --cache, --fps and --no-weld.
+    void add_source_options(CLI::App& sub) {
+        sub.add_option("SOURCE", source, "x.obj (+x.pc2), x.####.obj, folder, .gltf/.glb")->required();
+        sub.add_option("--cache", cache, "point cache for a rest OBJ (.pc2 or .mdd)");
+        sub.add_option("--fps", fps, "bake glTF animations at this rate")->check(CLI::PositiveNumber);
+        sub.add_flag("--no-weld", no_weld, "keep vertices split at UV seams");
+    }
+    LoadOptions load_options() const {
+        LoadOptions opt;
+        opt.cache = cache;
+        opt.fps = fps;
+        opt.weld = !no_weld;
+        return opt;
+    }
+};
 
 /// Add the options of one subcommand to `sub` and return the function that runs
 /// it once parsed. It returns an exit code and may throw synth::Error.
