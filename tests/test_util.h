@@ -1,4 +1,4 @@
-// Helpers shared by the test executables: fixture paths, running our CLI.
+// Helpers shared by the test executables: fixture paths, running our CLIs, scene files to run them on.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -7,7 +7,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <string>
+#include <utility>
 
 namespace bltest {
 
@@ -79,9 +81,57 @@ inline RunResult run_command(const std::string& cmdline) {
     return r;
 }
 
-/// Run build/bin/backlot-synth with arguments (shell-quoted by the caller).
-inline RunResult run_synth(const std::string& args) {
-    return run_command((bin_dir() / "backlot-synth").string() + " " + args);
+/// build/bin/TOOL followed by ARGS (shell-quoted by the caller), as one command line.
+inline std::string tool_command(const std::string& tool, const std::string& args) {
+    return (bin_dir() / tool).string() + " " + args;
 }
+
+/// Run build/bin/backlot-synth with arguments (shell-quoted by the caller).
+inline RunResult run_synth(const std::string& args) { return run_command(tool_command("backlot-synth", args)); }
+
+/// Run build/bin/backlot-render with arguments (shell-quoted by the caller).
+inline RunResult run_render(const std::string& args) { return run_command(tool_command("backlot-render", args)); }
+
+/// Write `text` to `path` as it stands (no newline translation).
+inline void write_file(const fs::path& path, const std::string& text) { std::ofstream(path, std::ios::binary) << text; }
+
+/// A scene file NAME.toml in a fresh temporary folder, and the CLIs run on it
+/// with their output in a folder beside it: the set-up the render, farm and
+/// Blender tests share. Frames are named after the scene (NAME.####.exr), so
+/// NAME should be the scene's [scene] name.
+class SceneDir {
+public:
+    SceneDir(std::string name, const std::string& toml) : scene(dir / (name + ".toml")), m_name(std::move(name)) {
+        write_file(scene, toml);
+    }
+    TempDir dir;
+    const fs::path scene;
+
+    /// Write another file (a script, a second scene) into the folder; its path.
+    fs::path write(const std::string& file, const std::string& text) const {
+        write_file(dir / file, text);
+        return dir / file;
+    }
+    /// backlot-render SCENE --out DIR/OUT ARGS: the command line, and its run.
+    std::string render_command(const std::string& out, const std::string& args = "") const {
+        return tool_command("backlot-render", scene.string() + " --out " + (dir / out).string() + " " + args);
+    }
+    RunResult render(const std::string& out, const std::string& args = "") const {
+        return run_command(render_command(out, args));
+    }
+    /// backlot-synth COMMAND SCENE ARGS --out DIR/OUT (COMMAND may carry global flags: "-q run").
+    RunResult synth(const std::string& command, const std::string& args = "", const std::string& out = "out") const {
+        return run_synth(command + " " + scene.string() + " " + args + " --out " + (dir / out).string());
+    }
+    /// Frame f as backlot-render writes it into DIR/OUT.
+    fs::path frame(const std::string& out, int f) const {
+        char number[16];
+        std::snprintf(number, sizeof number, "%04d", f);
+        return dir / out / "frames" / (m_name + "." + number + ".exr");
+    }
+
+private:
+    std::string m_name;
+};
 
 }  // namespace bltest

@@ -2,18 +2,16 @@
 // (synth::camera_at, compare's framing), also when built from render_scene.bin alone.
 #include <gtest/gtest.h>
 
-#include <fstream>
 #include <numbers>
 
 #include "bank/render_bank.h"
 #include "bridge/scene_bridge.h"
 #include "camera/camera.h"
 #include "pipeline/pipeline.h"
+#include "render/synthesized_scene.h"
 #include "scene/constraints.h"
-#include "test_util.h"
 
 using namespace render;
-using bltest::TempDir;
 
 namespace {
 
@@ -82,14 +80,9 @@ void expect_same_state(const CameraState& a, const CameraState& b) {
 }  // namespace
 
 TEST(CameraEval, RendererCameraIsTheScenesCameraAtEveryShutterTime) {
-    TempDir dir;
-    const auto file = dir / "scene.toml";
-    std::ofstream(file) << DOF_SCENE;
-    synth::PipelineOptions po;
-    po.out_dir = dir / "out";
-    auto prepared = synth::prepare_scene(file, po);
-    const synth::CameraDesc& scene_camera = prepared->desc.camera;
-    SceneForRender sr = build_render_scene(*prepared, synth::synthesize_scene(*prepared, false).plan);
+    const bltest::SynthesizedScene dof("camera_dof", DOF_SCENE);
+    const synth::CameraDesc& scene_camera = dof.scene->desc.camera;
+    const SceneForRender& sr = dof.render;
     const CameraDesc& cam = sr.scene.camera;
     ASSERT_EQ(cam.keys.size(), 2u);
     EXPECT_EQ(cam.shutter_open, -0.25f);

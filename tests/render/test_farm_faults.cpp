@@ -101,27 +101,15 @@ spp = 2
 max_depth = 3
 )";
 
-struct FarmScene {
-    TempDir dir;
-    fs::path scene = dir / "farm.toml";
-    explicit FarmScene(const std::string& fov = "50") { write(fov); }
-    void write(const std::string& fov) const {
-        std::string s = FARM_SCENE;
-        s.replace(s.find("FOV"), 3, fov);
-        std::ofstream(scene) << s;
-    }
-    std::string cmd(const std::string& out, const std::string& extra) const {
-        return (bltest::bin_dir() / "backlot-render").string() + " " + scene.string() + " --out " +
-               (dir / out).string() + " " + extra;
-    }
-    bltest::RunResult render(const std::string& out, const std::string& extra) const {
-        return run_command(cmd(out, extra));
-    }
-    fs::path frame(const std::string& out, int f) const {
-        char name[32];
-        std::snprintf(name, sizeof name, "farm.%04d.exr", f);
-        return dir / out / "frames" / name;
-    }
+std::string farm_scene(const std::string& fov) {
+    std::string s = FARM_SCENE;
+    s.replace(s.find("FOV"), 3, fov);
+    return s;
+}
+
+struct FarmScene : bltest::SceneDir {
+    explicit FarmScene(const std::string& fov = "50") : SceneDir("farm", farm_scene(fov)) {}
+    void write(const std::string& fov) const { bltest::write_file(scene, farm_scene(fov)); }
 };
 
 }  // namespace
@@ -253,7 +241,7 @@ TEST(FrameCheck, FrameClaimedElsewhereIsWaitedForThenKeptOrRendered) {
 // leaves no temp file.
 TEST(FarmFaults, SigkillMidBatchThenResumeCountsNoBrokenFrame) {
     FarmScene t;
-    const std::string cmd = t.cmd("k", "--spp 12 --width 96 --height 64");
+    const std::string cmd = t.render_command("k", "--spp 12 --width 96 --height 64");
     const fs::path pidfile = t.dir / "pid";
     ASSERT_EQ(std::system((cmd + " >/dev/null 2>&1 & echo $! > " + pidfile.string()).c_str()), 0);
     pid_t pid = 0;
@@ -305,7 +293,7 @@ TEST(FarmFaults, ResumeRerendersFramesOfAnEditedScene) {
 TEST(FarmFaults, FileSizeLimitIsExit74NamingTheFileWithNoPartialFile) {
     FarmScene t;
     ASSERT_EQ(t.render("u", "--frames 0").exit_code, 0);  // plan and caches first, without a limit
-    auto r = run_command("bash -c 'ulimit -f 8; exec " + t.cmd("u", "--frames 1-3") + "'");
+    auto r = run_command("bash -c 'ulimit -f 8; exec " + t.render_command("u", "--frames 1-3") + "'");
     EXPECT_EQ(r.exit_code, 74) << r.err;
     EXPECT_NE(r.err.find("farm.0001.exr"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("too large"), std::string::npos) << r.err;  // strerror(EFBIG)
@@ -330,8 +318,8 @@ TEST(FarmFaults, FullDiskIsExit74NamingTheFileWithNoPartialFile) {
     fs::create_directories(copy);
     // The frames folder becomes a small tmpfs, seen only by this command.
     auto r = run_command("unshare -m bash -c 'mount -t tmpfs -o size=" + size + " tmpfs " + frames.string() +
-                         " || exit 99; " + t.cmd("d", "--frames 0-5") + "; rc=$?; ls -a " + frames.string() + " > " +
-                         (t.dir / "listing").string() + "; cp " + frames.string() + "/*.exr " + copy.string() +
+                         " || exit 99; " + t.render_command("d", "--frames 0-5") + "; rc=$?; ls -a " + frames.string() +
+                         " > " + (t.dir / "listing").string() + "; cp " + frames.string() + "/*.exr " + copy.string() +
                          "/ 2>/dev/null; exit $rc'");
     if (r.exit_code == 99) GTEST_SKIP() << "tmpfs mount refused: " << r.err;
     EXPECT_EQ(r.exit_code, 74) << r.err;
@@ -354,7 +342,8 @@ TEST(FarmFaults, FullDiskIsExit74NamingTheFileWithNoPartialFile) {
 TEST(FarmFaults, TwoRendersIntoOneFolderAtOnceMatchOneAlone) {
     FarmScene t;
     ASSERT_EQ(t.render("alone", "").exit_code, 0);
-    const std::string a = t.cmd("both", "--json"), ja = (t.dir / "a.json").string(), jb = (t.dir / "b.json").string();
+    const std::string a = t.render_command("both", "--json"), ja = (t.dir / "a.json").string(),
+                      jb = (t.dir / "b.json").string();
     auto r = run_command("(" + a + " > " + ja + " 2>/dev/null & pa=$!; " + a + " > " + jb +
                          " 2>/dev/null & pb=$!; wait $pa; ra=$?; wait $pb; rb=$?; exit $((ra + rb)))");
     ASSERT_EQ(r.exit_code, 0) << r.err;

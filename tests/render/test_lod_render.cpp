@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <fstream>
 #include <random>
 
 #include "base/parallel.h"
@@ -14,11 +13,10 @@
 #include "embree/shared_geometry.h"
 #include "integrator/path_tracer.h"
 #include "pipeline/pipeline.h"
-#include "test_util.h"
+#include "render/synthesized_scene.h"
 #include "util/murmur3.h"
 
 using namespace render;
-using bltest::TempDir;
 
 namespace {
 
@@ -155,14 +153,9 @@ double rms(const std::vector<float>& a, const std::vector<float>& b) {
 }  // namespace
 
 TEST(LodRender, GroveWithLevelsOfDetailDiffersFromFullDetailByLessThanItsNoise) {
-    TempDir dir;
-    const auto file = dir / "scene.toml";
-    std::ofstream(file) << GROVE;
-    synth::PipelineOptions po;
-    po.out_dir = dir / "out";
-    auto prepared = synth::prepare_scene(file, po);
-    ASSERT_TRUE(prepared->desc.render.lod) << "[render] lod = true is parsed";
-    SceneForRender sr = build_render_scene(*prepared, synth::synthesize_scene(*prepared, false).plan);
+    const bltest::SynthesizedScene grove("lod_grove", GROVE);
+    ASSERT_TRUE(grove.scene->desc.render.lod) << "[render] lod = true is parsed";
+    const SceneForRender& sr = grove.render;
     ASSERT_FALSE(sr.scene.meshes.empty());
     ASSERT_FALSE(sr.scene.meshes[0].animated->levels.empty()) << "the bank holds levels of detail";
 
@@ -221,13 +214,8 @@ TEST(LodRender, GroveWithLevelsOfDetailDiffersFromFullDetailByLessThanItsNoise) 
 }
 
 TEST(LodRender, PixelsIndependentOfThreadsAndOfFramesRenderedBefore) {
-    TempDir dir;
-    const auto file = dir / "scene.toml";
-    std::ofstream(file) << GROVE;
-    synth::PipelineOptions po;
-    po.out_dir = dir / "out";
-    auto prepared = synth::prepare_scene(file, po);
-    SceneForRender sr = build_render_scene(*prepared, synth::synthesize_scene(*prepared, false).plan);
+    const bltest::SynthesizedScene grove("lod_grove", GROVE);
+    const SceneForRender& sr = grove.render;
     RenderSettings rs;
     rs.width = 64, rs.height = 36, rs.spp = 2, rs.max_path_length = 3, rs.lod = true;
     const int before = synth::thread_count();

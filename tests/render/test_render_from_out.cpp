@@ -7,35 +7,15 @@
 #include <fstream>
 
 #include "bank/render_bank.h"
+#include "render/exr_pixels.h"
 #include "test_util.h"
 
-using bltest::run_command;
-using bltest::TempDir;
+using bltest::exr_pixels;
 namespace fs = std::filesystem;
 
 namespace {
 
-std::string bin(const std::string& tool) { return (bltest::bin_dir() / tool).string(); }
-
-std::vector<float> pixels(const fs::path& exr) {
-    auto in = OIIO::ImageInput::open(exr.string());
-    EXPECT_TRUE(in) << exr;
-    if (!in) return {};
-    const auto& spec = in->spec();
-    std::vector<float> px(size_t(spec.width) * spec.height * spec.nchannels);
-    in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, px.data());
-    return px;
-}
-
-struct FarmScene {
-    TempDir dir;
-    fs::path scene = dir / "farm.toml";
-    fs::path out = dir / "out";
-    FarmScene() {
-        fs::create_directories(dir / "src");
-        auto r = run_command(bin("backlot-synth") + " sample flag -o " + (dir / "src" / "flag").string());
-        EXPECT_EQ(r.exit_code, 0) << r.err;
-        std::ofstream(scene) << R"(version = 1
+const char* FARM_SCENE = R"(version = 1
 [scene]
 name = "farm"
 frames = 8
@@ -67,23 +47,27 @@ spp = 2
 max_depth = 3
 shutter = 0.5
 )";
+
+// A farm node's scene: the flag's source is a file (src/flag.obj), so a test
+// can take it away.
+struct FarmScene : bltest::SceneDir {
+    const fs::path out = dir / "out";
+    FarmScene() : SceneDir("farm", FARM_SCENE) {
+        fs::create_directories(dir / "src");
+        auto r = bltest::run_synth("sample flag -o " + (dir / "src" / "flag").string());
+        EXPECT_EQ(r.exit_code, 0) << r.err;
     }
     bltest::RunResult render(const std::string& extra = "") const {
-        return run_command(bin("backlot-render") + " " + scene.string() + " --out " + out.string() + " --frames 2-3 " +
-                           extra);
+        return SceneDir::render("out", "--frames 2-3 " + extra);
     }
-    fs::path frame(int f) const {
-        char name[32];
-        std::snprintf(name, sizeof name, "farm.%04d.exr", f);
-        return out / "frames" / name;
-    }
+    fs::path frame(int f) const { return SceneDir::frame("out", f); }
 };
 
 }  // namespace
 
 TEST(RenderFromOut, RunWritesRenderFilesAndRenderNeedsNoSources) {
     FarmScene s;
-    auto run = run_command(bin("backlot-synth") + " run " + s.scene.string() + " --out " + s.out.string());
+    auto run = s.synth("run");
     ASSERT_EQ(run.exit_code, 0) << run.err;
     ASSERT_TRUE(fs::exists(synth::render_scene_path(s.out)));
     ASSERT_TRUE(fs::exists(synth::template_bank_path(s.out)));
@@ -95,7 +79,7 @@ TEST(RenderFromOut, RunWritesRenderFilesAndRenderNeedsNoSources) {
     auto first = s.render();
     ASSERT_EQ(first.exit_code, 0) << first.err;
     EXPECT_EQ(first.err.find("preparing"), std::string::npos) << first.err;
-    const auto ref2 = pixels(s.frame(2)), ref3 = pixels(s.frame(3));
+    const auto ref2 = exr_pixels(s.frame(2)), ref3 = exr_pixels(s.frame(3));
     ASSERT_FALSE(ref2.empty());
 
     // A farm node: no sources at all. Same frames, bit for bit.
@@ -103,8 +87,8 @@ TEST(RenderFromOut, RunWritesRenderFilesAndRenderNeedsNoSources) {
     fs::remove_all(s.out / "frames");
     auto farm = s.render();
     ASSERT_EQ(farm.exit_code, 0) << farm.err;
-    EXPECT_EQ(pixels(s.frame(2)), ref2);
-    EXPECT_EQ(pixels(s.frame(3)), ref3);
+    EXPECT_EQ(exr_pixels(s.frame(2)), ref2);
+    EXPECT_EQ(exr_pixels(s.frame(3)), ref3);
 
     // An edited scene makes the files stale: rendering must prepare again,
     // which needs the sources (missing input, exit 66) ...
@@ -116,12 +100,12 @@ TEST(RenderFromOut, RunWritesRenderFilesAndRenderNeedsNoSources) {
     fs::rename(s.dir / "elsewhere", s.dir / "src");
     auto again = s.render();
     ASSERT_EQ(again.exit_code, 0) << again.err;
-    EXPECT_EQ(pixels(s.frame(2)), ref2) << "a comment changes no pixel";
+    EXPECT_EQ(exr_pixels(s.frame(2)), ref2) << "a comment changes no pixel";
 }
 
 TEST(RenderFromOut, CorruptOrMismatchedFilesAreRebuiltNotTrusted) {
     FarmScene s;
-    ASSERT_EQ(run_command(bin("backlot-synth") + " run " + s.scene.string() + " --out " + s.out.string()).exit_code, 0);
+    ASSERT_EQ(s.synth("run").exit_code, 0);
     // A flipped byte fails the bank's checksum: the files are stale, not used.
     const fs::path bank = synth::template_bank_path(s.out);
     std::string bytes;
@@ -144,7 +128,7 @@ TEST(RenderFromOut, CorruptOrMismatchedFilesAreRebuiltNotTrusted) {
 
 TEST(RenderFromOut, FilesRoundTripExactly) {
     FarmScene s;
-    ASSERT_EQ(run_command(bin("backlot-synth") + " run " + s.scene.string() + " --out " + s.out.string()).exit_code, 0);
+    ASSERT_EQ(s.synth("run").exit_code, 0);
     const synth::RenderSceneFile rs = synth::read_render_scene(synth::render_scene_path(s.out));
     EXPECT_EQ(synth::encode_render_scene(rs),
               synth::encode_render_scene(synth::decode_render_scene(synth::encode_render_scene(rs), "x")));

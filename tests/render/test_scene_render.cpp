@@ -11,10 +11,10 @@
 #include <sys/types.h>
 #include <unistd.h>
 
+#include "render/exr_pixels.h"
 #include "test_util.h"
 
 using bltest::run_command;
-using bltest::TempDir;
 namespace fs = std::filesystem;
 
 namespace {
@@ -65,30 +65,10 @@ spp = 2
 max_depth = 3
 )";
 
-std::string render_cmd(const std::string& args) { return (bltest::bin_dir() / "backlot-render").string() + " " + args; }
+using bltest::exr_pixels;
 
-std::vector<float> read_pixels(const fs::path& exr) {
-    auto in = OIIO::ImageInput::open(exr.string());
-    EXPECT_TRUE(in) << exr;
-    if (!in) return {};
-    const auto& spec = in->spec();
-    std::vector<float> px(size_t(spec.width) * spec.height * spec.nchannels);
-    in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, px.data());
-    return px;
-}
-
-struct TinyScene {
-    TempDir dir;
-    fs::path scene;
-    TinyScene() : scene(dir / "tiny.toml") { std::ofstream(scene) << TINY_SCENE; }
-    bltest::RunResult render(const std::string& out, const std::string& extra) const {
-        return run_command(render_cmd(scene.string() + " --out " + (dir / out).string() + " " + extra));
-    }
-    fs::path frame(const std::string& out, int f) const {
-        char name[32];
-        std::snprintf(name, sizeof name, "tiny.%04d.exr", f);
-        return dir / out / "frames" / name;
-    }
+struct TinyScene : bltest::SceneDir {
+    TinyScene() : SceneDir("tiny", TINY_SCENE) {}
 };
 
 }  // namespace
@@ -113,10 +93,10 @@ TEST(SceneRender, FrameAloneEqualsFrameInRangeChunkAndOtherThreadCount) {
     ASSERT_EQ(t.render("all", "--frames 0-5").exit_code, 0);
     ASSERT_EQ(t.render("alone", "--frames 3 --threads 1").exit_code, 0);
     ASSERT_EQ(t.render("chunk", "--chunk 2/2").exit_code, 0);  // frames 3-5
-    auto ref = read_pixels(t.frame("all", 3));
+    auto ref = exr_pixels(t.frame("all", 3));
     ASSERT_FALSE(ref.empty());
-    EXPECT_EQ(read_pixels(t.frame("alone", 3)), ref);
-    EXPECT_EQ(read_pixels(t.frame("chunk", 3)), ref);
+    EXPECT_EQ(exr_pixels(t.frame("alone", 3)), ref);
+    EXPECT_EQ(exr_pixels(t.frame("chunk", 3)), ref);
     EXPECT_FALSE(fs::exists(t.frame("chunk", 2)));
     for (float v : ref) EXPECT_TRUE(std::isfinite(v) || v == std::numeric_limits<float>::max());
 }
@@ -132,16 +112,15 @@ TEST(SceneRender, SkipExistingRerendersOnlyMissingEmptyOrCorruptFrames) {
     auto j = nlohmann::json::parse(r.out);
     EXPECT_EQ(j["rendered"], 3);
     EXPECT_EQ(j["skipped"], 1);
-    EXPECT_FALSE(read_pixels(t.frame("r", 2)).empty());
+    EXPECT_FALSE(exr_pixels(t.frame("r", 2)).empty());
 }
 
 TEST(SceneRender, BadArgumentsAndScenesGetTheContractExitCodes) {
     TinyScene t;
     EXPECT_EQ(t.render("x", "--frames 9").exit_code, 64);
     EXPECT_EQ(t.render("x", "--chunk 3/2").exit_code, 64);
-    EXPECT_EQ(run_command(render_cmd((t.dir / "missing.toml").string())).exit_code, 66);
-    std::ofstream(t.dir / "bad.toml") << "version = 1\n[scene]\nframes = \"many\"\n";
-    auto r = run_command(render_cmd((t.dir / "bad.toml").string()));
+    EXPECT_EQ(bltest::run_render((t.dir / "missing.toml").string()).exit_code, 66);
+    auto r = bltest::run_render(t.write("bad.toml", "version = 1\n[scene]\nframes = \"many\"\n").string());
     EXPECT_EQ(r.exit_code, 65);
     EXPECT_NE(r.err.find("bad.toml:3:"), std::string::npos) << r.err;
 }
@@ -150,8 +129,8 @@ TEST(SceneRender, SigtermMidBatchLeavesNoPartialFileAndResumeFinishes) {
     TinyScene t;
     fs::path frames = t.dir / "k" / "frames", pidfile = t.dir / "pid";
     // A batch slow enough to interrupt: more samples per frame.
-    std::string cmd =
-        render_cmd(t.scene.string() + " --out " + (t.dir / "k").string() + " --spp 48 --width 96 --height 64");
+    std::string cmd = bltest::tool_command(
+        "backlot-render", t.scene.string() + " --out " + (t.dir / "k").string() + " --spp 48 --width 96 --height 64");
     ASSERT_EQ(std::system((cmd + " >/dev/null 2>&1 & echo $! > " + pidfile.string()).c_str()), 0);
     pid_t pid = 0;
     for (int i = 0; i < 100 && pid == 0; ++i) {
@@ -168,7 +147,7 @@ TEST(SceneRender, SigtermMidBatchLeavesNoPartialFileAndResumeFinishes) {
     int complete = 0;
     for (auto& e : fs::directory_iterator(frames)) {
         EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << "temp file left: " << e.path();
-        EXPECT_FALSE(read_pixels(e.path()).empty()) << "unreadable frame: " << e.path();
+        EXPECT_FALSE(exr_pixels(e.path()).empty()) << "unreadable frame: " << e.path();
         ++complete;
     }
     ASSERT_LT(complete, 6) << "the batch finished before the signal; nothing was tested";
@@ -184,18 +163,6 @@ TEST(SceneRender, SigtermMidBatchLeavesNoPartialFileAndResumeFinishes) {
 // colour in linear (the template colour [0.8, 0.1, 0.1] must not show), while
 // a texture file that does not exist is a missing-input error.
 TEST(SceneRender, MaterialTextureBecomesTheBaseColour) {
-    TempDir dir;
-    {
-        // 4 x 4 PNG of one colour, written by OIIO (an independent encoder).
-        auto out = OIIO::ImageOutput::create("png");
-        ASSERT_TRUE(out);
-        OIIO::ImageSpec spec(4, 4, 3, OIIO::TypeDesc::UINT8);
-        ASSERT_TRUE(out->open((dir / "blue.png").string(), spec));
-        std::vector<uint8_t> px(4 * 4 * 3);
-        for (size_t i = 0; i < px.size(); i += 3) px[i] = 40, px[i + 1] = 160, px[i + 2] = 220;
-        ASSERT_TRUE(out->write_image(OIIO::TypeDesc::UINT8, px.data()));
-        out->close();
-    }
     std::string scene = R"(version = 1
 [scene]
 name = "textured"
@@ -220,16 +187,26 @@ height = 32
 spp = 2
 max_depth = 2
 )";
-    auto write_scene = [&](const std::string& tex) {
+    auto with_texture = [&](const std::string& tex) {
         std::string s = scene;
         s.replace(s.find("TEX"), 3, tex);
-        std::ofstream(dir / "textured.toml") << s;
+        return s;
     };
-    write_scene("blue.png");
-    auto r =
-        run_command(render_cmd((dir / "textured.toml").string() + " --out " + (dir / "o").string() + " --frames 0"));
+    bltest::SceneDir t("textured", with_texture("blue.png"));
+    {
+        // 4 x 4 PNG of one colour, written by OIIO (an independent encoder).
+        auto out = OIIO::ImageOutput::create("png");
+        ASSERT_TRUE(out);
+        OIIO::ImageSpec spec(4, 4, 3, OIIO::TypeDesc::UINT8);
+        ASSERT_TRUE(out->open((t.dir / "blue.png").string(), spec));
+        std::vector<uint8_t> px(4 * 4 * 3);
+        for (size_t i = 0; i < px.size(); i += 3) px[i] = 40, px[i + 1] = 160, px[i + 2] = 220;
+        ASSERT_TRUE(out->write_image(OIIO::TypeDesc::UINT8, px.data()));
+        out->close();
+    }
+    auto r = t.render("o", "--frames 0");
     ASSERT_EQ(r.exit_code, 0) << r.err;
-    auto in = OIIO::ImageInput::open((dir / "o" / "frames" / "textured.0000.exr").string());
+    auto in = OIIO::ImageInput::open(t.frame("o", 0).string());
     ASSERT_TRUE(in);
     const auto& spec = in->spec();
     std::vector<float> px(size_t(spec.width) * spec.height * spec.nchannels);
@@ -248,8 +225,8 @@ max_depth = 2
     EXPECT_GT(textured, 20) << "flag pixels with the texture's colour";
     EXPECT_EQ(template_colour, 0);
 
-    write_scene("missing.png");
-    r = run_command(render_cmd((dir / "textured.toml").string() + " --out " + (dir / "m").string() + " --frames 0"));
+    bltest::write_file(t.scene, with_texture("missing.png"));
+    r = t.render("m", "--frames 0");
     EXPECT_EQ(r.exit_code, 66) << r.err;
     EXPECT_NE(r.err.find("missing.png"), std::string::npos) << r.err;
 }

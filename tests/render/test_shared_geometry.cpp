@@ -4,7 +4,6 @@
 // a synthesized scene with blends, seam bands and motion blur.
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <map>
 
 #include "base/parallel.h"
@@ -13,10 +12,9 @@
 #include "embree/shared_geometry.h"
 #include "integrator/path_tracer.h"
 #include "pipeline/pipeline.h"
-#include "test_util.h"
+#include "render/synthesized_scene.h"
 
 using namespace render;
-using bltest::TempDir;
 
 namespace {
 
@@ -59,22 +57,6 @@ max_depth = 3
 shutter = 0.5
 )";
 
-struct Prepared {
-    std::unique_ptr<synth::PreparedScene> scene;
-    SceneForRender render;
-};
-
-Prepared prepare(const TempDir& dir, const char* text) {
-    const auto file = dir / "scene.toml";
-    std::ofstream(file) << text;
-    synth::PipelineOptions po;
-    po.out_dir = dir / "out";
-    Prepared p;
-    p.scene = synth::prepare_scene(file, po);
-    p.render = build_render_scene(*p.scene, synth::synthesize_scene(*p.scene, false).plan);
-    return p;
-}
-
 RenderSettings settings_for(const synth::SceneDesc& d, bool instancing) {
     RenderSettings rs;
     rs.width = d.render.width, rs.height = d.render.height, rs.spp = d.render.spp;
@@ -100,8 +82,7 @@ std::vector<int> blend_frames(const synth::Plan& plan) {
 }  // namespace
 
 TEST(SharedGeometry, SplitPutsEveryTriangleInOnePartAndSeamsWhereGroupsBlend) {
-    TempDir dir;
-    Prepared p = prepare(dir, GROVE);
+    const bltest::SynthesizedScene p("shared", GROVE);
     const Mesh& mesh = p.render.scene.meshes.at(0);
     ASSERT_TRUE(mesh.animated);
     const AnimatedTemplate& t = *mesh.animated;
@@ -132,8 +113,7 @@ TEST(SharedGeometry, SplitPutsEveryTriangleInOnePartAndSeamsWhereGroupsBlend) {
 }
 
 TEST(SharedGeometry, MatchesTheFlatSceneWithBlendsSeamsAndMotionBlur) {
-    TempDir dir;
-    Prepared p = prepare(dir, GROVE);
+    const bltest::SynthesizedScene p("shared", GROVE);
     const synth::SceneDesc& d = p.scene->desc;
     const std::vector<int> blends = blend_frames(*p.render.plan);
     ASSERT_FALSE(blends.empty()) << "the plan should blend some transitions";
@@ -179,8 +159,7 @@ TEST(SharedGeometry, MatchesTheFlatSceneWithBlendsSeamsAndMotionBlur) {
 }
 
 TEST(SharedGeometry, PixelsIndependentOfThreadsAndOfFramesRenderedBefore) {
-    TempDir dir;
-    Prepared p = prepare(dir, GROVE);
+    const bltest::SynthesizedScene p("shared", GROVE);
     const synth::SceneDesc& d = p.scene->desc;
     const int before = synth::thread_count();
     synth::set_thread_count(1);
@@ -204,8 +183,7 @@ TEST(SharedGeometry, PixelsIndependentOfThreadsAndOfFramesRenderedBefore) {
 // scenes: frame t's update builds them, frame t+1's finds them, and no pixel
 // depends on which update built what.
 TEST(SharedGeometry, UnblurredMotionVectorsBuildTheNextFramesScenesAhead) {
-    TempDir dir;
-    Prepared p = prepare(dir, GROVE);
+    const bltest::SynthesizedScene p("shared", GROVE);
     AccelOptions ahead_opts;
     ahead_opts.motion_blur = false;
     ahead_opts.max_seam_fraction = 1.0;
@@ -254,8 +232,7 @@ TEST(SharedGeometry, UnblurredMotionVectorsBuildTheNextFramesScenesAhead) {
 }
 
 TEST(SharedGeometry, CacheKeepsGeometryAcrossFramesAndEvictsUnderItsBudget) {
-    TempDir dir;
-    Prepared p = prepare(dir, GROVE);
+    const bltest::SynthesizedScene p("shared", GROVE);
     AccelOptions ao;
     ao.motion_blur = true;
     ao.max_seam_fraction = 1.0;
@@ -321,8 +298,7 @@ spp = 2
 max_depth = 2
 shutter = 0.8
 )";
-    TempDir dir;
-    Prepared p = prepare(dir, WALK);
+    const bltest::SynthesizedScene p("walk", WALK);
     const synth::SceneDesc& d = p.scene->desc;
     FrameRenderer shared(p.render.scene, settings_for(d, true));
     FrameRenderer flat(p.render.scene, settings_for(d, false));
@@ -350,8 +326,7 @@ shutter = 0.8
 }
 
 TEST(SharedGeometry, TemplatesMostlyInSeamsStayFlat) {
-    TempDir dir;
-    Prepared p = prepare(dir, GROVE);
+    const bltest::SynthesizedScene p("shared", GROVE);
     const auto parts = split_template(*p.render.scene.meshes.at(0).animated);
     size_t seam = 0, all = 0;
     for (const auto& part : parts) all += part.triangles.size(), seam += part.seam ? part.triangles.size() : 0;

@@ -12,7 +12,6 @@
 
 using bltest::run_command;
 using bltest::run_synth;
-using bltest::TempDir;
 namespace fs = std::filesystem;
 
 namespace {
@@ -159,18 +158,15 @@ bool have_blender() { return run_command("command -v blender").exit_code == 0; }
 
 TEST(BlenderCompositor, VectorBlurAndCryptomatteWorkOnOurFrames) {
     if (!have_blender()) GTEST_SKIP() << "blender is not on PATH";
-    TempDir dir;
-    std::ofstream(dir / "comp.toml") << SCENE;
-    std::ofstream(dir / "comp.py") << COMPOSITOR;
-    const std::string render = (bltest::bin_dir() / "backlot-render").string() + " " + (dir / "comp.toml").string() +
-                               " -q --frames 1006 --out " + (dir / "out").string();
-    auto r = run_command(render);
+    const bltest::SceneDir comp("comp", SCENE);
+    const fs::path compositor = comp.write("comp.py", COMPOSITOR);
+    auto r = comp.render("out", "-q --frames 1006");
     ASSERT_EQ(r.exit_code, 0) << r.err;
-    const fs::path exr = dir / "out" / "frames" / "comp.1006.exr";
+    const fs::path exr = comp.frame("out", 1006);
     ASSERT_TRUE(fs::exists(exr));
     // The dove (instance 2, after the region's two flags) walks fast: Vector Blur smears it.
-    auto b = run_command(BLENDER + (dir / "comp.py").string() + " -- " + exr.string() + " " +
-                         (dir / "comp_out").string() + " dove.0002");
+    auto b = run_command(BLENDER + compositor.string() + " -- " + exr.string() + " " +
+                         (comp.dir / "comp_out").string() + " dove.0002");
     ASSERT_EQ(b.exit_code, 0) << b.out.substr(b.out.size() > 3000 ? b.out.size() - 3000 : 0) << b.err;
     EXPECT_NE(b.out.find("SOCKETS"), std::string::npos);
     for (const char* socket : {"Combined", "Depth", "Vector", "shadow"})
@@ -189,15 +185,13 @@ TEST(BlenderCompositor, VectorBlurAndCryptomatteWorkOnOurFrames) {
 
 TEST(BlenderExport, ExportSceneReimportsInEveryFormatLikeExport) {
     if (!have_blender()) GTEST_SKIP() << "blender is not on PATH";
-    TempDir dir;
-    std::ofstream(dir / "comp.toml") << SCENE;
-    std::ofstream(dir / "reimport.py") << REIMPORT;
-    const std::string scene = (dir / "comp.toml").string(), out = " --out " + (dir / "out").string();
+    const bltest::SceneDir comp("comp", SCENE);
+    const fs::path reimport = comp.write("reimport.py", REIMPORT);
     std::string files;
     std::vector<std::string> formats;
     for (const char* fmt : {"abc", "usd", "blend"}) {
-        const fs::path file = dir / "exp" / (std::string("comp.") + fmt);
-        auto r = run_synth("-q export-scene " + scene + " --format " + fmt + " -o " + file.string() + out);
+        const fs::path file = comp.dir / "exp" / (std::string("comp.") + fmt);
+        auto r = comp.synth("-q export-scene", std::string("--format ") + fmt + " -o " + file.string());
         // Blender builds without Alembic / USD (Debian's) are refused up front, clearly.
         const bool has_module =
             std::string(fmt) == "blend" ||
@@ -220,7 +214,7 @@ TEST(BlenderExport, ExportSceneReimportsInEveryFormatLikeExport) {
     }
     // No work files or temp files left beside the outputs (the .blend keeps its caches).
     ASSERT_FALSE(formats.empty());
-    for (auto& e : fs::directory_iterator(dir / "exp")) {
+    for (auto& e : fs::directory_iterator(comp.dir / "exp")) {
         const std::string n = e.path().filename().string();
         EXPECT_TRUE(n == "comp.abc" || n == "comp.usd" || n == "comp.blend" || n == "comp_cache") << n;
     }
@@ -228,13 +222,13 @@ TEST(BlenderExport, ExportSceneReimportsInEveryFormatLikeExport) {
     const std::vector<std::string> names = {"flag.0000", "flag.0001", "dove.0002"};
     std::vector<synth::MeshAnimation> ref;
     for (int i = 0; i < 3; ++i) {
-        const std::string prefix = (dir / ("i" + std::to_string(i))).string();
-        auto r = run_synth("-q export " + scene + " --instance " + std::to_string(i) + " -o " + prefix + out);
+        const std::string prefix = (comp.dir / ("i" + std::to_string(i))).string();
+        auto r = comp.synth("-q export", "--instance " + std::to_string(i) + " -o " + prefix);
         ASSERT_EQ(r.exit_code, 0) << r.err;
         ref.push_back(synth::load_source(prefix + ".obj"));
     }
     const std::vector<int> frames = {1001, 1006, 1012};
-    auto b = run_command(BLENDER + (dir / "reimport.py").string() + " -- 1001,1006,1012" + files);
+    auto b = run_command(BLENDER + reimport.string() + " -- 1001,1006,1012" + files);
     ASSERT_EQ(b.exit_code, 0) << b.err.substr(0, 3000);
     std::map<std::string, int> counts;
     std::map<std::tuple<std::string, std::string, int>, std::vector<float>> seen;

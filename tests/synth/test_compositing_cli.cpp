@@ -146,16 +146,13 @@ TEST(Habits, RunChecksTexturesAndEnvironmentWithTheirLine) {
 }
 
 TEST(Habits, QuietRenderPrintsNothingAndFramesStartAtStartFrame) {
-    bltest::TempDir dir;
-    std::ofstream(dir / "tiny.toml") << TINY;
-    const std::string render = (bltest::bin_dir() / "backlot-render").string() + " " + (dir / "tiny.toml").string() +
-                               " --out " + (dir / "out").string();
+    const bltest::SceneDir tiny("tiny", TINY);
+    const std::string render = tiny.render_command("out");
     auto q = run_command(render + " -q");
     ASSERT_EQ(q.exit_code, 0) << q.err;
     EXPECT_EQ(q.err, "") << "-q prints no progress";
-    for (int f : {1001, 1002, 1003})
-        EXPECT_TRUE(fs::exists(dir / "out" / "frames" / ("tiny." + std::to_string(f) + ".exr"))) << f;
-    EXPECT_FALSE(fs::exists(dir / "out" / "frames" / "tiny.0000.exr"));
+    for (int f : {1001, 1002, 1003}) EXPECT_TRUE(fs::exists(tiny.frame("out", f))) << f;
+    EXPECT_FALSE(fs::exists(tiny.frame("out", 0)));
     // --frames counts in the scene's numbers.
     auto one = run_command(render + " -q --frames 1002");
     EXPECT_EQ(one.exit_code, 0) << one.err;
@@ -193,15 +190,14 @@ TEST(Export, EachPartIsItsOwnObjectWithItsFacesAfterItsVertices) {
 }
 
 TEST(ExportScene, WithoutBlenderFailsNamingIt) {
-    bltest::TempDir dir;
-    std::ofstream(dir / "tiny.toml") << TINY;
-    auto r = run_synth("export-scene " + (dir / "tiny.toml").string() + " --format abc -o " + (dir / "x.abc").string() +
+    const bltest::SceneDir tiny("tiny", TINY);
+    const fs::path& dir = tiny.dir.path();
+    auto r = run_synth("export-scene " + tiny.scene.string() + " --format abc -o " + (dir / "x.abc").string() +
                        " --blender /nonexistent/blender");
     EXPECT_EQ(r.exit_code, 66);
     EXPECT_NE(r.err.find("Blender"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("/nonexistent/blender"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(dir / "x.abc"));
-    auto bad =
-        run_synth("export-scene " + (dir / "tiny.toml").string() + " --format fbx -o " + (dir / "x.fbx").string());
+    auto bad = run_synth("export-scene " + tiny.scene.string() + " --format fbx -o " + (dir / "x.fbx").string());
     EXPECT_EQ(bad.exit_code, 64) << bad.err;
 }

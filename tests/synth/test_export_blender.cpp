@@ -13,7 +13,6 @@
 
 using bltest::run_command;
 using bltest::run_synth;
-using bltest::TempDir;
 namespace fs = std::filesystem;
 
 namespace {
@@ -101,18 +100,15 @@ struct BlenderFrame {
 
 TEST(ExportBlender, MeshCacheModifierReadsTheExportedPc2) {
     if (run_command("command -v blender").exit_code != 0) GTEST_SKIP() << "blender is not on PATH";
-    TempDir dir;
-    std::ofstream(dir / "s.toml") << SCENE;
-    std::ofstream(dir / "check.py") << BLENDER_SCRIPT;
-    const std::string out = " --out " + (dir / "out").string();
+    const bltest::SceneDir scene("blender_export", SCENE);
+    const fs::path check = scene.write("check.py", BLENDER_SCRIPT);
     // Instance 3 is the dove (regions are placed before paths).
     const std::vector<int> instances = {1, 3};
     std::vector<synth::MeshAnimation> ours;
     std::string pairs;
     for (int i : instances) {
-        std::string prefix = (dir / ("inst" + std::to_string(i))).string();
-        auto r = run_synth("export " + (dir / "s.toml").string() + " --instance " + std::to_string(i) + " -o " +
-                           prefix + out);
+        std::string prefix = (scene.dir / ("inst" + std::to_string(i))).string();
+        auto r = scene.synth("export", "--instance " + std::to_string(i) + " -o " + prefix);
         ASSERT_EQ(r.exit_code, 0) << r.err;
         ours.push_back(synth::load_source(prefix + ".obj"));
         pairs += " " + prefix + ".obj " + prefix + ".pc2";
@@ -128,8 +124,7 @@ TEST(ExportBlender, MeshCacheModifierReadsTheExportedPc2) {
         if (!list.empty()) list += ',';
         list += std::to_string(f);
     }
-    auto b =
-        run_command("blender -b --factory-startup --python " + (dir / "check.py").string() + " -- " + list + pairs);
+    auto b = run_command("blender -b --factory-startup --python " + check.string() + " -- " + list + pairs);
     ASSERT_EQ(b.exit_code, 0) << b.out << b.err;
 
     std::map<std::pair<int, int>, BlenderFrame> seen;  // (object, index into frames)
