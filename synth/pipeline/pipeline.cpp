@@ -103,6 +103,7 @@ TemplateMotion motion_from_analysis(const MeshAnimation& anim, const Analysis& a
     for (int g = 0; g < a.num_groups(); ++g)
         m.layers.push_back(layer_from_graph(a.layers[size_t(g)], members[size_t(g)]));
     m.whole = layer_from_graph(a.whole, {});
+    m.clip_bounds = anim.bounds();
     return m;
 }
 
@@ -262,8 +263,8 @@ std::vector<CrowdTemplate> template_gaits(PreparedScene* ps) {
 void place_instances(PreparedScene* ps) {
     const SceneDesc& d = ps->desc;
     std::vector<TemplateFootprint> footprints;
-    for (const auto& st : ps->templates) {
-        auto b = st.anim.bounds();
+    for (const TemplateMotion& tm : ps->motions) {
+        auto b = tm.bounds();
         footprints.push_back({{b[0][0], b[0][2]}, {b[1][0], b[1][2]}});
     }
     PlacementResult placed = place_scene_instances(d, footprints);
@@ -271,8 +272,8 @@ void place_instances(PreparedScene* ps) {
     ps->instances = std::move(placed.instances);
     // Derived geometry: what placement and scale make of finite input must stay traceable.
     std::vector<float> template_radius;
-    for (const auto& st : ps->templates) {
-        auto b = st.anim.bounds();
+    for (const TemplateMotion& tm : ps->motions) {
+        auto b = tm.bounds();
         float r = 0;
         for (int a = 0; a < 3; ++a) r = std::max({r, std::abs(b[0][a]), std::abs(b[1][a])});
         template_radius.push_back(r * std::sqrt(3.0f));

@@ -141,7 +141,7 @@ PlanEvaluator::SeamWeights template_seam_weights(const TemplateMotion& tm, Metho
     }
     float band = 0.0f;
     if (method == Method::layered && S > 1 && seam_band > 0.0f) {
-        auto b = tm.anim->bounds();
+        auto b = tm.bounds();
         float dx = b[1][0] - b[0][0], dy = b[1][1] - b[0][1], dz = b[1][2] - b[0][2];
         band = seam_band * std::sqrt(dx * dx + dy * dy + dz * dz);
     }

@@ -170,7 +170,7 @@ std::vector<Edge> seam_edges(const TemplateMotion& tm) {
 void fill_template_info(const TemplateMotion& tm, Method method, TplInfo& ti_info) {
     const MeshAnimation& A = *tm.anim;
     ti_info.a_src = natural_acceleration(tm);
-    auto b = A.bounds();
+    auto b = tm.bounds();
     ti_info.ground = b[0][1];
     ti_info.contact_eps = 0.02f * (b[1][1] - b[0][1]);
     // A walker's ground as its gait found it (a low percentile of the frames' lowest points).

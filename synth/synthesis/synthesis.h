@@ -19,6 +19,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "base/synth_method.h"
@@ -72,8 +73,15 @@ struct TemplateMotion {
     /// empty = the root motion's in-place clip as it is.
     std::vector<float> planted;
 
+    /// The clip's bounding box over every frame (MeshAnimation::bounds), set
+    /// once where the motion is built (the pipeline): it reads every frame
+    /// (118 MB for bamboo2), and synthesis, metrics and the evaluator each need
+    /// it. Unset: computed on each use.
+    std::optional<std::array<Vec3f, 2>> clip_bounds;
+
     /// *root; a dynamic template without one is a caller's bug (Exit::internal).
     const RootMotion& root_motion() const;
+    std::array<Vec3f, 2> bounds() const { return clip_bounds ? *clip_bounds : anim->bounds(); }
     /// The frames synthesis plays (F by N by 3): the in-place clip of a dynamic template, else the source's.
     const float* played_frames() const {
         if (!dynamic) return anim->positions.data();
