@@ -76,8 +76,8 @@ const std::vector<OptionSpec<SynthesisDesc>>& synthesis_option_specs() {
         {"alpha", &S::alpha, between(0, 1e6), "weight α of the constraint cost in E = ΣD + α Σ\\|c − ĉ\\| + βT"},
         {"beta", &S::beta, between(0, 1e6), "cost β per transition"},
         {"iterations", &S::iterations, between(0, 100000),
-         "subsequence-replacement windows tried per group per 1,000 output frames (after a beam search over the "
-         "whole output)"},
+         "subsequence-replacement windows tried per group per 1,000 output frames where the exact search over the "
+         "whole output does not run (incremental edits; outputs past 2^24 output × source frames)"},
         {"window", &S::cost_window, between(1, 64),
          "window k of the transition cost D (frames); transitions with \\|p − q\\| ≤ k are dropped (not the "
          "replacement span L, which synthesis sets itself)"},
@@ -102,9 +102,10 @@ const std::vector<OptionSpec<SynthesisDesc>>& synthesis_option_specs() {
          "width of the band where neighbouring groups' motions are blended across a seam, as a fraction of the "
          "template's bounding-box diagonal (0 = no blending)"},
         {"beam", &S::beam, between(1, 1024),
-         "walk states kept per output frame by the search over the whole output and by each replacement window: "
-         "more finds lower E, at proportionally more time (`compare` reports the optimality gap to the exact "
-         "optimum; 16 keeps it within about 1 % on the sample flag, 4 left 5–6 %)"},
+         "walk states kept per output frame by each replacement window (incremental edits) and, past the exact "
+         "search's memory bound (2^24 output × source frames), by the search over the whole output at 4 × this; "
+         "more finds lower E at proportionally more time (`compare` reports the optimality gap to the exact "
+         "optimum)"},
     };
     return specs;
 }

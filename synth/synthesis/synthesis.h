@@ -7,10 +7,13 @@
 // layered: plus, per frame, the seam stretch against the groups searched
 // before, seam_coupling.cpp). Transitions are blended as long as keeps them
 // under the pop bound (blend_fit.cpp); ones no blend smooths are not taken.
-// Walk: initial section matched to ĉ, greedy walk, one beam search over the
-// whole output, then repeated subsequence replacement (Schödl & Essa 2002) by a
-// DP over windows of L frames with the ends held. Finally every instance is
-// checked against its nearest duplicate for long repeats.
+// Walk: initial section matched to ĉ, greedy walk, then the exact minimum of E
+// over every walk from that start (a DP over source frame × piece age per
+// output frame); layered, each group is searched again against all its
+// neighbours until no walk changes. Incremental edits (and outputs too large
+// for the exact DP) use repeated subsequence replacement (Schödl & Essa 2002)
+// instead: a beam DP over windows of L frames with the ends held. Finally
+// every instance is checked against its nearest duplicate for long repeats.
 // The result is a Plan (plan.h): pieces of source frames, never baked vertices.
 //
 // This module knows nothing of the scene file or the graph builder: callers fill
@@ -135,8 +138,9 @@ struct SynthesisOptions {
     /// L: output frames one subsequence replacement spans (not the scene file's
     /// `window`, which is the transition cost's k: GraphOptions::window).
     int replace_span = 16;
-    /// Nodes kept per step of the DPs: the initial beam search over the whole
-    /// output and each window's (0 = greedy initial walk and exact window DPs).
+    /// Nodes kept per step of the window DPs (incremental edits) and, at 4 ×,
+    /// of the whole-output beam search where the exact search's parents would
+    /// not fit (0 = exact window DPs).
     int beam = 16;
     /// Windows whose current cost is below this per frame (E units) are left alone.
     float good_enough = 0.02f;
