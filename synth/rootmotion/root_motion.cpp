@@ -5,6 +5,7 @@
 #include <utility>
 
 #include "base/error.h"
+#include "base/memory.h"
 
 namespace synth {
 
@@ -126,19 +127,24 @@ float authored_heading(const std::vector<RootPose>& root) {
 }
 
 std::vector<float> in_place_positions(const MeshAnimation& anim, const std::vector<RootPose>& root) {
-    std::vector<float> X = anim.positions;
     const int F = anim.num_frames, n = anim.num_vertices;
     BL_CHECK(int(root.size()) == F);
+    // The whole clip again (118 MB for bamboo2, rebuilt on every analysis
+    // cache hit): huge pages before the first touch, one pass from the source.
+    std::vector<float> X;
+    resize_large(X, anim.positions.size());
     float h_ref = authored_heading(root);
     for (int f = 0; f < F; ++f) {
         const RootPose& r = root[size_t(f)];
         // Turn by −(heading − h_ref): R_y(−d)(x, z) = (x cos d − z sin d, x sin d + z cos d).
         float d = r.heading - h_ref;
         float c = std::cos(d), s = std::sin(d);
+        const float* src = anim.positions.data() + size_t(f) * n * 3;
         float* p = X.data() + size_t(f) * n * 3;
         for (int v = 0; v < n; ++v) {
-            float x = p[size_t(v) * 3] - r.x, z = p[size_t(v) * 3 + 2] - r.z;
+            float x = src[size_t(v) * 3] - r.x, z = src[size_t(v) * 3 + 2] - r.z;
             p[size_t(v) * 3] = c * x - s * z;
+            p[size_t(v) * 3 + 1] = src[size_t(v) * 3 + 1];
             p[size_t(v) * 3 + 2] = s * x + c * z;
         }
     }
