@@ -857,19 +857,15 @@ float improve_window(const Objective& obj, std::vector<int32_t>& w, int t0, int 
     return old_cost - new_cost;
 }
 
-// Stationary: the start whose first 0.1F frames best match ĉ (near-ties broken
-// by the seed, so neighbours differ); dynamic: frame 0.
-int choose_start(const Objective& obj, bool dynamic, float window_fraction, int frames, Rng& rng) {
+// The starts a stationary group's walk may take, scored by the mean E of
+// playing on from each over the initial section (seams included where the
+// objective has them): (score, frame).
+std::vector<std::pair<float, int>> scored_starts(const Objective& obj, float window_fraction, int frames) {
     const GroupPrep& g = *obj.g;
     // Walks start fully aged; only starts from which a walk can go on qualify.
     bool any_viable = false;
     for (int p = 0; p < g.F; ++p) any_viable |= g.alive[size_t(p)] && g.is_viable(p, g.min_piece);
     auto usable = [&](int p) { return g.alive[size_t(p)] && (!any_viable || g.is_viable(p, g.min_piece)); };
-    if (dynamic) {
-        for (int p = 0; p < g.F; ++p)
-            if (usable(p)) return p;
-        return 0;
-    }
     int W = std::clamp(int(std::lround(window_fraction * float(g.F))), 1, std::max(1, frames));
     bool any_full = false;
     for (int p = 0; p < g.F; ++p) any_full |= usable(p) && g.natural_run[size_t(p)] >= W;
@@ -881,13 +877,30 @@ int choose_start(const Objective& obj, bool dynamic, float window_fraction, int 
         for (int i = 0; i < n; ++i) score += obj.node(p + i, i);
         scored.push_back({score / float(n), p});
     }
+    return scored;
+}
+
+// Near-ties of start scores: within 2 % of the arrow range per frame.
+float start_tie(const Objective& obj) { return 0.02f * std::max(obj.alpha, 1e-3f); }
+
+// Stationary: the start whose first 0.1F frames best match ĉ (near-ties broken
+// by the seed, so neighbours differ); dynamic: frame 0.
+int choose_start(const Objective& obj, bool dynamic, float window_fraction, int frames, Rng& rng) {
+    const GroupPrep& g = *obj.g;
+    if (dynamic) {
+        bool any_viable = false;
+        for (int p = 0; p < g.F; ++p) any_viable |= g.alive[size_t(p)] && g.is_viable(p, g.min_piece);
+        for (int p = 0; p < g.F; ++p)
+            if (g.alive[size_t(p)] && (!any_viable || g.is_viable(p, g.min_piece))) return p;
+        return 0;
+    }
+    std::vector<std::pair<float, int>> scored = scored_starts(obj, window_fraction, frames);
     if (scored.empty()) return 0;
     float best = INF;
     for (auto& sp : scored) best = std::min(best, sp.first);
-    // Near-ties: within 2 % of the arrow range per frame.
     std::vector<int> cands;
     for (auto& sp : scored)
-        if (sp.first <= best + 0.02f * std::max(obj.alpha, 1e-3f)) cands.push_back(sp.second);
+        if (sp.first <= best + start_tie(obj)) cands.push_back(sp.second);
     // Scores that are all non-finite (a target no frame can match) leave no
     // candidate: fall back to the first usable start instead of indexing nothing.
     if (cands.empty()) return scored.front().second;
@@ -1169,8 +1182,21 @@ InstancePlan new_instance_plan(const InstanceRequest& req, const TemplateMotion&
 int group_start(const Objective& obj, const GroupPrep& g, bool dynamic, const SynthesisOptions& o,
                 const Locomotion* loco, int shared_start, int n, Rng& grng) {
     int start = shared_start;
-    if (start < 0 || !g.alive[size_t(start)] || !g.is_viable(start, g.min_piece))
-        start = choose_start(obj, dynamic, o.initial_window, n, grng);
+    if (start < 0 || !g.alive[size_t(start)] || !g.is_viable(start, g.min_piece)) start = -1;
+    if (start >= 0 && obj.seam && !dynamic) {
+        // A group walked before may have started elsewhere (the shared start
+        // was no start of its graph): the shared start must suit its seams as
+        // well as a near-tie would, or the two tear apart from the first
+        // frames (the search keeps each walk's start).
+        std::vector<std::pair<float, int>> scored = scored_starts(obj, o.initial_window, n);
+        float best = INF, shared = INF;
+        for (auto& sp : scored) {
+            best = std::min(best, sp.first);
+            if (sp.second == start) shared = sp.first;
+        }
+        if (shared > best + start_tie(obj)) start = -1;
+    }
+    if (start < 0) start = choose_start(obj, dynamic, o.initial_window, n, grng);
     if (loco) {
         // Neighbours start at different phases (the first usable frame from it).
         for (int k = 0; k < g.F; ++k) {

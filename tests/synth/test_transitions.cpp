@@ -4,7 +4,11 @@
 #include <gtest/gtest.h>
 
 #include <unistd.h>
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <functional>
 #include <limits>
@@ -232,6 +236,56 @@ TEST(Transitions, CompositeLayersNeitherPopNorTearTheirSeams) {
             EXPECT_LE(pm.seam_stretch_max, 0.10f) << parts << " strips";
         }
         EXPECT_TRUE(seen);
+    }
+}
+
+// A stationary scene as scripts/quality writes it: `count` instances of
+// `source` under a wind that turns by 135°, optionally with the clip's own
+// per-frame arrows (`metadata`, TOML keys).
+fs::path write_turning_wind_scene(const fs::path& dir, const std::string& source, double scale, int frames, int count,
+                                  const std::string& metadata = {}) {
+    fs::create_directories(dir);
+    const double side = 3.0 * std::ceil(std::sqrt(double(count))) * 1.2;
+    const int t = frames - 1;
+    std::ofstream f(dir / "scene.toml");
+    f << "version = 1\n[scene]\nname = \"seam\"\nframes = " << frames << "\nfps = 24\nseed = 11\n"
+      << "[[template]]\nname = \"clip\"\nsource = \"" << source << "\"\nkind = \"stationary\"\nscale = [" << scale
+      << ", " << scale << "]\n";
+    if (!metadata.empty()) f << "metadata = [ " << metadata << " ]\n";
+    f << "[[region]]\ntemplate = \"clip\"\npolygon = [[" << -side << ", " << -side << "], [" << side << ", " << -side
+      << "], [" << side << ", " << side << "], [" << -side << ", " << side << "]]\ncount = " << count << "\n"
+      << "[[force]]\nposition = [" << -side
+      << ", 0, 0]\nkeys = [ { frame = 0, arrow = [0.9, 0.0, 0.0] }, { frame = " << t / 2
+      << ", arrow = [0.0, 0.0, 0.8] }, { frame = " << t << ", arrow = [-0.5, 0.0, 0.5] } ]\n"
+      << "[[force]]\nposition = [" << side << ", 0, " << side / 2
+      << "]\nkeys = [ { frame = 0, arrow = [0.6, 0.0, -0.4] }, { frame = " << t << ", arrow = [0.3, 0.0, 0.7] } ]\n"
+      << "[output]\nfolder = \"" << (dir / "out").string() << "\"\n";
+    return dir / "scene.toml";
+}
+
+float layered_seam_max(const CompareResult& r) {
+    for (const MethodResult& m : r.methods)
+        if (m.method == SynthMethod::layered) return m.measures.metrics.seam_stretch_max;
+    ADD_FAILURE() << "no layered result";
+    return 0.0f;
+}
+
+// Longer outputs and more instances than the composite test above, under a
+// turning wind: some instance's strip whose graph cannot start at the shared
+// start frame starts elsewhere, and its neighbour, walked after it, took the
+// shared start regardless of its seam with it (21-23 % with 4 to 6 strips at
+// 600 frames x 16 instances).
+TEST(Transitions, CompositeSeamsHoldOverLongOutputsOfManyInstances) {
+    for (int parts : {4, 5, 6}) {
+        bltest::TempDir dir;
+        fs::path scene =
+            write_turning_wind_scene(dir.path(), "sample:composite?parts=" + std::to_string(parts), 1.0, 600, 16);
+        CompareOptions co;
+        co.max_sampled = 16;
+        co.optimality_sampled = 0;
+        co.flipbook_frames = 0;
+        CompareResult r = run_compare(scene, co);
+        EXPECT_LE(layered_seam_max(r), 0.10f) << parts << " strips";
     }
 }
 
