@@ -232,6 +232,10 @@ struct TemplatePrep {
     // fitted on the whole mesh (harmonize_blends: when all groups take one
     // together, the mesh jumps as a whole).
     std::vector<std::vector<std::pair<int32_t, FittedBlend>>> together;
+    // Layered, S > 1: the walks every responding group's graph can take
+    // (joint_group; F = 0 when none goes on forever) and those groups.
+    GroupPrep joint;
+    std::vector<size_t> moving;
     // Dynamic: the source root's advance into each frame, the group whose walk
     // drives the root (it holds the ground contacts) and the re-timing window.
     std::vector<float> advance;
@@ -557,6 +561,63 @@ GroupPrep prepare_group(const TemplateMotion& tm, const Layer& layer, float weig
     g.land_ok.resize(g.e_to.size());
     for (size_t k = 0; k < g.e_to.size(); ++k) g.land_ok[k] = g.e_jump[k] && g.is_viable(g.e_to[k], 1);
     return g;
+}
+
+// Layered: the graph of the walks all `moving` groups can play together: the
+// steps every one of their graphs has, costed as their sum, with pieces as
+// long as the longest minimum any of them needs. A walk of it is a walk of
+// each of theirs: each state it keeps goes on forever under the longest
+// minimum, so under each group's own. Its nodes carry no cost of their own
+// (the caller's seam array holds them) and its jumps no blend.
+GroupPrep joint_group(const std::vector<GroupPrep>& groups, const std::vector<size_t>& moving) {
+    GroupPrep j;
+    if (moving.size() < 2) return j;
+    const GroupPrep& g0 = groups[moving[0]];
+    j.layer = g0.layer;
+    j.F = g0.F;
+    j.meta = g0.meta;
+    j.alive.assign(size_t(j.F), 1);
+    int m = 1;
+    for (size_t gi : moving) {
+        if (groups[gi].F != j.F) return GroupPrep{};
+        m = std::max(m, groups[gi].min_piece);
+        for (int p = 0; p < j.F; ++p) j.alive[size_t(p)] &= groups[gi].alive[size_t(p)];
+    }
+    j.e_start.assign(1, 0);
+    for (int p = 0; p < j.F; ++p) {
+        for (int pass = 0; pass < 2; ++pass)
+            for (int32_t k = g0.e_start[size_t(p)]; k < g0.e_start[size_t(p) + 1]; ++k) {
+                const int32_t q = g0.e_to[size_t(k)];
+                if ((q == p + 1) != (pass == 0)) continue;
+                float cost = 0.0f;
+                bool all = true;
+                for (size_t gi : moving) {
+                    const GroupPrep& g = groups[gi];
+                    int32_t found = -1;
+                    for (int32_t e = g.e_start[size_t(p)]; e < g.e_start[size_t(p) + 1] && found < 0; ++e)
+                        if (g.e_to[size_t(e)] == q) found = e;
+                    if (found < 0 || (g.e_jump[size_t(found)] && !g.land_ok[size_t(found)])) all = false;
+                    if (!all) break;
+                    cost += g.e_cost[size_t(found)];
+                }
+                if (!all) continue;
+                j.e_to.push_back(q);
+                j.e_cost.push_back(cost);
+                j.e_jump.push_back(q == p + 1 ? 0 : 1);
+                j.e_blend.push_back(0);
+                j.e_past_end.push_back(PAST_END_CARRY_ON);
+            }
+        j.e_start.push_back(int32_t(j.e_to.size()));
+    }
+    j.natural_run.assign(size_t(j.F), 1);
+    for (int p = j.F - 2; p >= 0; --p)
+        for (int32_t k = j.e_start[size_t(p)]; k < j.e_start[size_t(p) + 1]; ++k)
+            if (j.e_to[size_t(k)] == p + 1) j.natural_run[size_t(p)] = 1 + j.natural_run[size_t(p + 1)];
+    j.min_piece = m;
+    if (!compute_viable(j, m)) return GroupPrep{};
+    j.land_ok.resize(j.e_to.size());
+    for (size_t k = 0; k < j.e_to.size(); ++k) j.land_ok[k] = j.e_jump[k] && j.is_viable(j.e_to[k], 1);
+    return j;
 }
 
 // Layered: the jumps every responding group's graph has (a loop's wrap, where
@@ -1228,27 +1289,178 @@ void finish_root(InstancePlan& ip, const TemplateMotion& tm, const InstanceReque
     }
 }
 
+// Whether group g's search could have made walk `w`: its first frame a
+// fully aged start, every step an edge its state may take into a viable state.
+bool walk_valid(const GroupPrep& g, const std::vector<int32_t>& w) {
+    if (w.empty()) return true;
+    const int m = g.min_piece;
+    auto in_range = [&](int32_t f) { return f >= 0 && f < g.F; };
+    if (!in_range(w[0]) || !g.alive[size_t(w[0])] || !g.is_viable(w[0], m)) return false;
+    int age = m;
+    for (size_t t = 1; t < w.size(); ++t) {
+        const int32_t p = w[t - 1], q = w[t];
+        if (!in_range(q)) return false;
+        int next = 0;
+        for (int32_t k = g.e_start[size_t(p)]; k < g.edges_end(p, age) && next == 0; ++k)
+            if (g.e_to[size_t(k)] == q) next = g.next_age(age, k);
+        if (next == 0) return false;
+        age = next;
+    }
+    return true;
+}
+
+// Layered: E of all groups over output frames [t0, t1] as the searches weigh
+// it (each group's steps and nodes, the seam of every pair once).
+double joint_energy(const TemplatePrep& prep, const std::vector<Objective>& objs,
+                    const std::vector<std::vector<int32_t>>& walks, int t0, int t1) {
+    double e = 0;
+    for (size_t gi = 0; gi < objs.size(); ++gi) {
+        const std::vector<int32_t>& w = walks[gi];
+        for (int t = t0; t <= t1; ++t)
+            e += t == 0 ? objs[gi].node(w[0], 0) : objs[gi].step(w[size_t(t - 1)], w[size_t(t)], t);
+    }
+    for (const detail::SeamCoupling& c : prep.couplings) {
+        const std::vector<int32_t>&wg = walks[size_t(c.g)], &wh = walks[size_t(c.h)];
+        for (int t = t0; t <= t1; ++t)
+            e += SEAM_WEIGHT * c.stretch[size_t(wg[size_t(t)]) * size_t(c.F) + size_t(wh[size_t(t)])];
+    }
+    return e;
+}
+
+// Layered: the searches move one group at a time, so groups that parted
+// where each has its own jump stay parted: a group alone that plays back in
+// step with one neighbour tears its seam with the others. (A first group
+// jumps where only its own graph can, the rest follow as their graphs allow,
+// each a frame or two apart: 23 % on a flag's seams.) Here all the responding
+// groups move at once. From where they part, every one plays one walk: one
+// of theirs over the span, or the best walk of the joint graph (the steps all
+// their graphs have) back into step where they are in step again, at the end
+// of this span or of one of the next, or on to the output's end. Whichever
+// lowers E of all groups (seams included) most replaces their walks there.
+bool walk_in_step(const TemplatePrep& prep, const std::vector<Objective>& objs, const SynthesisOptions& o, int n,
+                  std::vector<std::vector<int32_t>>& done, DpScratch& scratch) {
+    const std::vector<size_t>& moving = prep.moving;
+    const GroupPrep& J = prep.joint;
+    if (moving.size() < 2 || prep.couplings.empty() || n < 3) return false;
+    for (size_t gi : moving)
+        if (done[gi].size() != size_t(n)) return false;
+    const int F = prep.groups[moving[0]].F;
+    auto in_step = [&](int t) {
+        for (size_t gi : moving)
+            if (done[gi][size_t(t)] != done[moving[0]][size_t(t)]) return false;
+        return true;
+    };
+    // The groups that play alone (still ones) weigh in through their seams.
+    std::vector<std::vector<int32_t>> still(done.size());
+    for (size_t gi = 0; gi < done.size(); ++gi)
+        if (!prep.groups[gi].layer->responds) still[gi] = done[gi];
+    std::vector<float> node, seam;
+    int node_from = n;  // rows of `node` filled: [node_from, n)
+    auto fill_node = [&](int from) {
+        if (from >= node_from) return;
+        if (node.empty()) node.assign(size_t(n) * size_t(F), 0.0f);
+        for (size_t gi : moving) {
+            detail::seam_costs(prep.couplings, int(gi), still, SEAM_WEIGHT, F, n, seam);
+            for (int t = from; t < node_from; ++t)
+                for (int q = 0; q < F; ++q)
+                    node[size_t(t) * size_t(F) + size_t(q)] +=
+                        objs[gi].node(q, t) + (seam.empty() ? 0.0f : seam[size_t(t) * size_t(F) + size_t(q)]);
+        }
+        node_from = from;
+    };
+    constexpr int MAX_SPANS = 4;  // spans ahead a joint walk may reach across
+    bool changed = false;
+    std::vector<std::vector<int32_t>> trial;
+    for (int a = 1; a < n;) {
+        if (in_step(a) || !in_step(a - 1)) {
+            ++a;
+            continue;
+        }
+        // Ends of this span and of the next ones: frames where they are in step again.
+        std::vector<int> ends;
+        for (int t = a; t < n && int(ends.size()) < MAX_SPANS; ++t)
+            if (!in_step(t) && t + 1 < n && in_step(t + 1)) ends.push_back(t + 1);
+        const int b = ends.empty() ? n - 1 : ends[0] - 1;  // this span: [a, b]
+        // Candidates: the frames all groups play over [a, last] (last + 1 held or the output's end).
+        std::vector<std::vector<int32_t>> cands;
+        for (size_t gi : moving) cands.emplace_back(done[gi].begin() + a, done[gi].begin() + b + 1);
+        std::vector<int32_t> wj = done[moving[0]];
+        int32_t f = wj[size_t(a - 1)];
+        for (int t = a; t < n; ++t) wj[size_t(t)] = f = f + 1 < F ? f + 1 : 0;  // playing on
+        cands.emplace_back(wj.begin() + a, wj.end());
+        if (J.F == F && o.beam > 0) {
+            fill_node(a);
+            // Playing on is where the DP starts from; where a step of it is no
+            // step of the joint graph it must not bound the search.
+            Objective jobj{&J, objs[0].target, nullptr, 0.0f, 1e6f, 0.0f};
+            jobj.seam = node.data();
+            std::vector<int> targets = ends;
+            targets.push_back(n - 1);
+            for (int te : targets) {
+                std::vector<int32_t> w = wj;
+                const bool free_end = te == n - 1;
+                if (!free_end) std::copy(done[moving[0]].begin() + te, done[moving[0]].end(), w.begin() + te);
+                improve_window(jobj, w, a - 1, te - (a - 1), free_end, WHOLE_BEAM_FACTOR * o.beam, 0.0f, scratch);
+                cands.emplace_back(w.begin() + a, w.begin() + (free_end ? n : te));
+            }
+        }
+        double best = 0;  // the drop in E
+        int pick = -1;
+        for (size_t c = 0; c < cands.size(); ++c) {
+            const int last = a + int(cands[c].size()) - 1, t1 = std::min(last + 1, n - 1);
+            trial = done;
+            bool ok = true;
+            for (size_t gi : moving) {
+                std::copy(cands[c].begin(), cands[c].end(), trial[gi].begin() + a);
+                ok = ok && walk_valid(prep.groups[gi], trial[gi]);
+            }
+            if (!ok) continue;
+            double drop = joint_energy(prep, objs, done, a, t1) - joint_energy(prep, objs, trial, a, t1);
+            if (drop > best + 1e-6) best = drop, pick = int(c);
+        }
+        if (pick >= 0) {
+            for (size_t gi : moving)
+                std::copy(cands[size_t(pick)].begin(), cands[size_t(pick)].end(), done[gi].begin() + a);
+            changed = true;
+            a += int(cands[size_t(pick)].size());
+        } else {
+            a = b + 1;
+        }
+    }
+    return changed;
+}
+
 // The layered method's second pass (see synthesize_instance); returns E over all groups.
 double second_pass(const TemplatePrep& prep, const SynthesisOptions& o, const std::vector<std::vector<int32_t>>* avoid,
                    const std::vector<Vec3f>& walk_target, int n, std::vector<std::vector<int32_t>>& done,
                    std::vector<float>& seam, DpScratch& scratch, InstancePlan& ip) {
-    double e_all = 0;
+    std::vector<std::vector<int32_t>> avoid_walks(prep.groups.size());
+    std::vector<Objective> objs;
+    for (size_t gi = 0; gi < prep.groups.size(); ++gi) {
+        avoid_walks[gi] = avoid_walk_of(avoid, gi, n);
+        objs.push_back({&prep.groups[gi], &walk_target, avoid ? &avoid_walks[gi] : nullptr, o.alpha, o.beta, o.repel});
+    }
     for (size_t gi = 0; gi < prep.groups.size(); ++gi) {
         const GroupPrep& g = prep.groups[gi];
-        std::vector<int32_t> avoid_walk = avoid_walk_of(avoid, gi, n);
-        Objective obj{&g, &walk_target, avoid ? &avoid_walk : nullptr, o.alpha, o.beta, o.repel};
+        Objective obj = objs[gi];
         std::vector<std::vector<int32_t>> others = done;
         others[gi].clear();
         detail::seam_costs(prep.couplings, int(gi), others, SEAM_WEIGHT, g.F, n, seam);
         if (!seam.empty()) obj.seam = seam.data();
-        Objective plain = obj;
-        plain.avoid = nullptr;
         if (g.layer->responds && o.method != Method::naive && !seam.empty() && n > 2 && o.beam > 0) {
             std::vector<int32_t>& wg = done[gi];
             if (improve_window(obj, wg, 0, n - 1, true, WHOLE_BEAM_FACTOR * o.beam, o.good_enough, scratch) > 0.0f)
                 ip.groups[gi] = encode_walk(g, wg, false);
         }
-        e_all += plain.energy(done[gi]) * g.weight;
+    }
+    if (walk_in_step(prep, objs, o, n, done, scratch))
+        for (size_t gi = 0; gi < prep.groups.size(); ++gi)
+            if (prep.groups[gi].layer->responds) ip.groups[gi] = encode_walk(prep.groups[gi], done[gi], false);
+    double e_all = 0;
+    for (size_t gi = 0; gi < prep.groups.size(); ++gi) {
+        Objective plain = objs[gi];
+        plain.avoid = nullptr;
+        e_all += plain.energy(done[gi]) * prep.groups[gi].weight;
     }
     return e_all;
 }
@@ -1418,6 +1630,9 @@ Plan synthesize(const std::vector<TemplateMotion>& templates, const std::vector<
         if (options.method == Method::layered && S > 1) {
             tp.couplings = detail::seam_couplings(tm, X, S, seams);
             tp.together = together_blends(tm, X, tp.groups);
+            for (size_t g = 0; g < tp.groups.size(); ++g)
+                if (tp.groups[g].layer->responds) tp.moving.push_back(g);
+            tp.joint = joint_group(tp.groups, tp.moving);
         }
         ctx.preps.push_back(std::move(tp));
     }

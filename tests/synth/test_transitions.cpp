@@ -289,6 +289,87 @@ TEST(Transitions, CompositeSeamsHoldOverLongOutputsOfManyInstances) {
     }
 }
 
+// The three.js flag of ../shared/data (cloth, 48 frames, 8 groups) with the
+// wind arrows scripts/quality annotates it with (the cloth streams downwind of
+// its hoist). Each group's graph has jumps of its own: the first group walked
+// took one near the end that no other could follow, the rest followed as
+// their graphs allowed, a frame or two apart, and no group alone could move
+// back into step (23 % at 1,000 frames x 32 instances, 15 % at 600 x 16).
+TEST(Transitions, GroupsWithTheirOwnJumpsPlayBackInStep) {
+    BL_REQUIRE_SHARED_DATA();
+    const fs::path obj = bltest::shared_data() / "pc2" / "threejs_flag.obj";
+    const fs::path pc2 = bltest::shared_data() / "pc2" / "threejs_flag.pc2";
+    if (!fs::exists(obj) || !fs::exists(pc2)) GTEST_SKIP() << "threejs_flag absent";
+    // The OBJ's vertices by object: the cloth (the larger one) and its hoist.
+    std::vector<int> object;
+    std::vector<std::array<float, 3>> rest;
+    {
+        std::ifstream in(obj);
+        std::string line;
+        int cur = 0;
+        while (std::getline(in, line)) {
+            if (line.rfind("o ", 0) == 0) ++cur;
+            if (line.rfind("v ", 0) != 0) continue;
+            std::array<float, 3> v{};
+            std::sscanf(line.c_str() + 2, "%f %f %f", &v[0], &v[1], &v[2]);
+            rest.push_back(v);
+            object.push_back(cur);
+        }
+    }
+    const int N = int(rest.size());
+    const int cloth_obj =
+        std::count(object.begin(), object.end(), object.front()) * 2 > N ? object.front() : object.back();
+    double ext = 0;
+    for (int c = 0; c < 3; ++c) {
+        float lo = 1e30f, hi = -1e30f;
+        for (const auto& v : rest) lo = std::min(lo, v[size_t(c)]), hi = std::max(hi, v[size_t(c)]);
+        ext = std::max(ext, double(hi - lo));
+    }
+    std::ifstream in(pc2, std::ios::binary);
+    char head[32];
+    in.read(head, 32);
+    int32_t count = 0, samples = 0;
+    std::memcpy(&count, head + 16, 4);
+    std::memcpy(&samples, head + 28, 4);
+    ASSERT_EQ(count, N);
+    std::vector<float> X(size_t(samples) * size_t(N) * 3);
+    in.read(reinterpret_cast<char*>(X.data()), std::streamsize(X.size() * sizeof(float)));
+    ASSERT_TRUE(in.good());
+    std::vector<std::array<double, 2>> offs;
+    for (int f = 0; f < samples; ++f) {
+        double a[2] = {0, 0}, b[2] = {0, 0};
+        int na = 0, nb = 0;
+        for (int v = 0; v < N; ++v) {
+            const float* p = X.data() + (size_t(f) * size_t(N) + size_t(v)) * 3;
+            double* acc = object[size_t(v)] == cloth_obj ? b : a;
+            acc[0] += p[0], acc[1] += p[2];
+            (object[size_t(v)] == cloth_obj ? nb : na)++;
+        }
+        offs.push_back({b[0] / nb - a[0] / na, b[1] / nb - a[1] / na});
+    }
+    double lo = 1e30, hi = 0;
+    for (const auto& o : offs) lo = std::min(lo, std::hypot(o[0], o[1])), hi = std::max(hi, std::hypot(o[0], o[1]));
+    std::string meta;
+    for (int f = 0; f < samples; ++f) {
+        double l = std::hypot(offs[size_t(f)][0], offs[size_t(f)][1]);
+        double tau = 0.3 + 0.6 * (hi > lo ? (l - lo) / (hi - lo) : 0.5);
+        char key[128];
+        std::snprintf(key, sizeof key, "%s{ frame = %d, arrow = [%.4f, 0.0, %.4f] }", f ? ", " : "", f,
+                      tau * offs[size_t(f)][0] / l, tau * offs[size_t(f)][1] / l);
+        meta += key;
+    }
+    for (auto [frames, instances] : {std::pair{1000, 32}, std::pair{600, 16}}) {
+        bltest::TempDir dir;
+        fs::path scene = write_turning_wind_scene(dir.path(), obj.string(), 1.5 / ext, frames, instances, meta);
+        CompareOptions co;
+        co.max_sampled = instances;
+        co.optimality_sampled = 0;
+        co.flipbook_frames = 0;
+        CompareResult r = run_compare(scene, co);
+        EXPECT_LE(layered_seam_max(r), 0.10f) << frames << " frames x " << instances;
+    }
+}
+
 // A wing beat whose loop ends at a turning point (as the eagle's of
 // ../shared/data does): the up-stroke slows into the top at the last frame and
 // frame 0 is already on the way down, so the loop's own wrap jumps in
