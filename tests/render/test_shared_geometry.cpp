@@ -22,11 +22,12 @@ namespace {
 
 // Flags (layered: several groups, seam bands, blended transitions) under a
 // half-frame shutter; stationary, so the instance transforms hold still and
-// only deformation blurs.
+// only deformation blurs. (80 frames: in 40 the groups play on in step,
+// without a transition to blend.)
 const char* GROVE = R"(version = 1
 [scene]
 name = "shared"
-frames = 40
+frames = 80
 fps = 24
 seed = 5
 
