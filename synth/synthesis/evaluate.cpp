@@ -292,6 +292,11 @@ void track_at(const GroupTrack& track, int t, int F, float scale, FrameMix& mix)
 
 }  // namespace
 
+void detail::track_mix(const GroupTrack& track, int t, int F, FrameMix& mix) {
+    mix.n = 0;
+    if (!track.pieces.empty()) track_at(track, t, F, 1.0f, mix);
+}
+
 void PlanEvaluator::group_mixes(int instance, float t, Mix* mixes) const {
     const InstancePlan& ip = m_plan->instances[size_t(instance)];
     const TemplateData& d = *m_data[size_t(ip.template_index)];

@@ -86,7 +86,20 @@ PlanEvaluator::SeamWeights template_seam_weights(const TemplateMotion& tm, Synth
 struct SeamCoupling {
     int g = 0, h = 0, F = 0;
     std::vector<float> stretch;
+    /// The probe's edges: U (g's side) and V (h's side) per frame, F by 3
+    /// each (an edge is U_q + V_r), and the range of its length in the source.
+    struct Probe {
+        std::vector<float> U, V;
+        float lo = 1e30f, hi = 0.0f, rest = 1e-6f;
+    };
+    std::vector<Probe> probes;
 };
+/// The stretch over the probe (as SeamCoupling::stretch) when g shows the
+/// frames of `mg` and h those of `mh`, blended with their weights.
+float mixed_stretch(const SeamCoupling& c, const PlanEvaluator::Mix& mg, const PlanEvaluator::Mix& mh);
+/// The source frames (and weights) `track` shows at integer output frame t,
+/// as PlanEvaluator::group_mixes blends them (F frames in the clip).
+void track_mix(const GroupTrack& track, int t, int F, PlanEvaluator::Mix& mix);
 /// Every pair of groups that share an edge; X as the evaluator plays it.
 std::vector<SeamCoupling> seam_couplings(const TemplateMotion& tm, const float* X, int num_groups,
                                          const PlanEvaluator::SeamWeights& seams, int max_edges = 64);

@@ -57,10 +57,7 @@ std::vector<SeamCoupling> seam_couplings(const TemplateMotion& tm, const float* 
             // frame r an edge (u, v) is U_q + V_r: U_q = w_u·X_q(u) − w_v·X_q(v)
             // (w: g's weights), V_r the same with h's weights and frame r.
             const size_t take = std::min(pair.size(), size_t(std::max(1, max_edges)));
-            struct Probe {
-                std::vector<float> U, V;  // F by 3
-                float lo = 1e30f, hi = 0.0f, rest = 1e-6f;
-            };
+            using Probe = SeamCoupling::Probe;
             std::vector<Probe> probe(take);
             for (size_t k = 0; k < take; ++k) {
                 const int u = pair[k * pair.size() / take][0], v = pair[k * pair.size() / take][1];
@@ -94,9 +91,24 @@ std::vector<SeamCoupling> seam_couplings(const TemplateMotion& tm, const float* 
                     }
                     c.stretch[size_t(q) * F + r] = worst;
                 }
+            c.probes = std::move(probe);
             out.push_back(std::move(c));
         }
     return out;
+}
+
+float mixed_stretch(const SeamCoupling& c, const PlanEvaluator::Mix& mg, const PlanEvaluator::Mix& mh) {
+    float worst = 0.0f;
+    for (const SeamCoupling::Probe& p : c.probes) {
+        float e[3] = {0.0f, 0.0f, 0.0f};
+        for (int k = 0; k < mg.n; ++k)
+            for (int d = 0; d < 3; ++d) e[d] += mg.weight[k] * p.U[size_t(mg.frame[k]) * 3 + size_t(d)];
+        for (int k = 0; k < mh.n; ++k)
+            for (int d = 0; d < 3; ++d) e[d] += mh.weight[k] * p.V[size_t(mh.frame[k]) * 3 + size_t(d)];
+        float len = std::sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
+        worst = std::max(worst, std::max({0.0f, len - p.hi, p.lo - len}) / p.rest);
+    }
+    return worst;
 }
 
 void seam_costs(const std::vector<SeamCoupling>& couplings, int group, const std::vector<std::vector<int32_t>>& walks,

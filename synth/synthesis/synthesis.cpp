@@ -1430,6 +1430,72 @@ bool walk_in_step(const TemplatePrep& prep, const std::vector<Objective>& objs, 
     return changed;
 }
 
+// Layered: the search weighs a blend's seams by the frames it mixes, each
+// alone against the neighbours; the mix itself may tear a seam that neither
+// does (the seam band carries a group's frames onto its neighbour's vertices,
+// and two frames alike for the group may be far apart there: 18 % on a
+// composite's strips, crossing mid-blend). Where a group's blend does, by
+// more than a 1 % stretch over what its frames alone show, the stretch is
+// added to the cost of landing there and the group is searched again (the
+// current walk stays in the beam, so E as now weighed never rises).
+void repair_blend_seams(const TemplatePrep& prep, const SynthesisOptions& o, const std::vector<Objective>& objs, int n,
+                        std::vector<std::vector<int32_t>>& done, std::vector<float>& seam, DpScratch& scratch,
+                        InstancePlan& ip) {
+    constexpr float TOLERATED = 0.01f;
+    const size_t S = prep.groups.size();
+    std::vector<std::vector<std::pair<size_t, float>>> extra(S);  // per group: (t·F + q, cost)
+    PlanEvaluator::Mix mg, mh;
+    constexpr int ROUNDS = 4;  // a walk searched again may blend elsewhere: checked in the next round
+    for (int round = 0; round < ROUNDS; ++round) {
+        std::vector<uint8_t> flagged(S, 0);
+        for (size_t gi : prep.moving) {
+            const GroupTrack& tr = ip.groups[gi];
+            const int F = prep.groups[gi].F;
+            for (size_t k = 1; k < tr.pieces.size(); ++k) {
+                const Piece& p = tr.pieces[k];
+                float over = 0.0f, worst = 0.0f;
+                for (int j = 0; j < p.blend && p.out_start + j < n; ++j) {
+                    const int t = p.out_start + j;
+                    detail::track_mix(tr, t, F, mg);
+                    for (const detail::SeamCoupling& c : prep.couplings) {
+                        const size_t other = size_t(c.g) == gi ? size_t(c.h) : size_t(c.h) == gi ? size_t(c.g) : S;
+                        if (other >= S || ip.groups[other].pieces.empty()) continue;
+                        detail::track_mix(ip.groups[other], t, F, mh);
+                        const bool first = size_t(c.g) == gi;
+                        float s = first ? detail::mixed_stretch(c, mg, mh) : detail::mixed_stretch(c, mh, mg);
+                        const size_t a = size_t(done[size_t(c.g)][size_t(t)]), b = size_t(done[size_t(c.h)][size_t(t)]);
+                        float alone = c.stretch[a * size_t(F) + b];
+                        over += std::max(0.0f, s - alone);
+                        worst = std::max(worst, s - alone);
+                    }
+                }
+                if (worst > TOLERATED) {
+                    extra[gi].push_back({size_t(p.out_start) * size_t(F) + size_t(p.src_start), SEAM_WEIGHT * over});
+                    flagged[gi] = 1;
+                }
+            }
+        }
+        bool any = false;
+        for (size_t gi : prep.moving) {
+            if (!flagged[gi]) continue;
+            const GroupPrep& g = prep.groups[gi];
+            std::vector<std::vector<int32_t>> others = done;
+            others[gi].clear();
+            detail::seam_costs(prep.couplings, int(gi), others, SEAM_WEIGHT, g.F, n, seam);
+            if (seam.empty()) seam.assign(size_t(n) * size_t(g.F), 0.0f);
+            for (const auto& [at, cost] : extra[gi]) seam[at] += cost;
+            Objective obj = objs[gi];
+            obj.seam = seam.data();
+            if (improve_window(obj, done[gi], 0, n - 1, true, WHOLE_BEAM_FACTOR * o.beam, o.good_enough, scratch) >
+                0.0f) {
+                ip.groups[gi] = encode_walk(g, done[gi], false);
+                any = true;
+            }
+        }
+        if (!any) break;
+    }
+}
+
 // The layered method's second pass (see synthesize_instance); returns E over all groups.
 double second_pass(const TemplatePrep& prep, const SynthesisOptions& o, const std::vector<std::vector<int32_t>>* avoid,
                    const std::vector<Vec3f>& walk_target, int n, std::vector<std::vector<int32_t>>& done,
@@ -1456,6 +1522,7 @@ double second_pass(const TemplatePrep& prep, const SynthesisOptions& o, const st
     if (walk_in_step(prep, objs, o, n, done, scratch))
         for (size_t gi = 0; gi < prep.groups.size(); ++gi)
             if (prep.groups[gi].layer->responds) ip.groups[gi] = encode_walk(prep.groups[gi], done[gi], false);
+    if (o.beam > 0 && n > 2) repair_blend_seams(prep, o, objs, n, done, seam, scratch, ip);
     double e_all = 0;
     for (size_t gi = 0; gi < prep.groups.size(); ++gi) {
         Objective plain = objs[gi];

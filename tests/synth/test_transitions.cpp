@@ -271,22 +271,26 @@ float layered_seam_max(const CompareResult& r) {
 }
 
 // Longer outputs and more instances than the composite test above, under a
-// turning wind: some instance's strip whose graph cannot start at the shared
-// start frame starts elsewhere, and its neighbour, walked after it, took the
-// shared start regardless of its seam with it (21-23 % with 4 to 6 strips at
-// 600 frames x 16 instances).
+// turning wind, where two failures showed. Some instance's strip whose graph
+// cannot start at the shared start frame starts elsewhere, and its
+// neighbour, walked after it, took the shared start regardless of its seam
+// with it (21-23 % with 4 to 6 strips at 600 frames x 16 instances). And a
+// strip's one-frame blend between two frames alike for it mixed, in the seam
+// band, two poses of its neighbour's edge far apart: the edge crossed its
+// neighbour mid-blend (18 % with 5 strips at 1,000 frames x 32 instances).
 TEST(Transitions, CompositeSeamsHoldOverLongOutputsOfManyInstances) {
-    for (int parts : {4, 5, 6}) {
-        bltest::TempDir dir;
-        fs::path scene =
-            write_turning_wind_scene(dir.path(), "sample:composite?parts=" + std::to_string(parts), 1.0, 600, 16);
-        CompareOptions co;
-        co.max_sampled = 16;
-        co.optimality_sampled = 0;
-        co.flipbook_frames = 0;
-        CompareResult r = run_compare(scene, co);
-        EXPECT_LE(layered_seam_max(r), 0.10f) << parts << " strips";
-    }
+    for (auto [frames, instances] : {std::pair{600, 16}, std::pair{1000, 32}})
+        for (int parts : {4, 5, 6}) {
+            bltest::TempDir dir;
+            fs::path scene = write_turning_wind_scene(dir.path(), "sample:composite?parts=" + std::to_string(parts),
+                                                      1.0, frames, instances);
+            CompareOptions co;
+            co.max_sampled = instances;
+            co.optimality_sampled = 0;
+            co.flipbook_frames = 0;
+            CompareResult r = run_compare(scene, co);
+            EXPECT_LE(layered_seam_max(r), 0.10f) << parts << " strips, " << frames << " frames x " << instances;
+        }
 }
 
 // The three.js flag of ../shared/data (cloth, 48 frames, 8 groups) with the
