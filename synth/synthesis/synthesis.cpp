@@ -237,6 +237,10 @@ struct TemplatePrep {
     // fitted on the whole mesh (harmonize_blends: when all groups take one
     // together, the mesh jumps as a whole).
     std::vector<std::vector<std::pair<int32_t, FittedBlend>>> together;
+    // Layered, S > 1: the walks every responding group's graph can take
+    // (joint_group; F = 0 when none goes on forever) and those groups.
+    GroupPrep joint;
+    std::vector<size_t> moving;
     // Dynamic: the source root's advance into each frame, the group whose walk
     // drives the root (it holds the ground contacts) and the re-timing window.
     std::vector<float> advance;
@@ -564,6 +568,63 @@ GroupPrep prepare_group(const TemplateMotion& tm, const Layer& layer, float weig
     return g;
 }
 
+// Layered: the graph of the walks all `moving` groups can play together: the
+// steps every one of their graphs has, costed as their sum, with pieces as
+// long as the longest minimum any of them needs. A walk of it is a walk of
+// each of theirs: each state it keeps goes on forever under the longest
+// minimum, so under each group's own. Its nodes carry no cost of their own
+// (the caller's seam array holds them) and its jumps no blend.
+GroupPrep joint_group(const std::vector<GroupPrep>& groups, const std::vector<size_t>& moving) {
+    GroupPrep j;
+    if (moving.size() < 2) return j;
+    const GroupPrep& g0 = groups[moving[0]];
+    j.layer = g0.layer;
+    j.F = g0.F;
+    j.meta = g0.meta;
+    j.alive.assign(size_t(j.F), 1);
+    int m = 1;
+    for (size_t gi : moving) {
+        if (groups[gi].F != j.F) return GroupPrep{};
+        m = std::max(m, groups[gi].min_piece);
+        for (int p = 0; p < j.F; ++p) j.alive[size_t(p)] &= groups[gi].alive[size_t(p)];
+    }
+    j.e_start.assign(1, 0);
+    for (int p = 0; p < j.F; ++p) {
+        for (int pass = 0; pass < 2; ++pass)
+            for (int32_t k = g0.e_start[size_t(p)]; k < g0.e_start[size_t(p) + 1]; ++k) {
+                const int32_t q = g0.e_to[size_t(k)];
+                if ((q == p + 1) != (pass == 0)) continue;
+                float cost = 0.0f;
+                bool all = true;
+                for (size_t gi : moving) {
+                    const GroupPrep& g = groups[gi];
+                    int32_t found = -1;
+                    for (int32_t e = g.e_start[size_t(p)]; e < g.e_start[size_t(p) + 1] && found < 0; ++e)
+                        if (g.e_to[size_t(e)] == q) found = e;
+                    if (found < 0 || (g.e_jump[size_t(found)] && !g.land_ok[size_t(found)])) all = false;
+                    if (!all) break;
+                    cost += g.e_cost[size_t(found)];
+                }
+                if (!all) continue;
+                j.e_to.push_back(q);
+                j.e_cost.push_back(cost);
+                j.e_jump.push_back(q == p + 1 ? 0 : 1);
+                j.e_blend.push_back(0);
+                j.e_past_end.push_back(PAST_END_CARRY_ON);
+            }
+        j.e_start.push_back(int32_t(j.e_to.size()));
+    }
+    j.natural_run.assign(size_t(j.F), 1);
+    for (int p = j.F - 2; p >= 0; --p)
+        for (int32_t k = j.e_start[size_t(p)]; k < j.e_start[size_t(p) + 1]; ++k)
+            if (j.e_to[size_t(k)] == p + 1) j.natural_run[size_t(p)] = 1 + j.natural_run[size_t(p + 1)];
+    j.min_piece = m;
+    if (!compute_viable(j, m)) return GroupPrep{};
+    j.land_ok.resize(j.e_to.size());
+    for (size_t k = 0; k < j.e_to.size(); ++k) j.land_ok[k] = j.e_jump[k] && j.is_viable(j.e_to[k], 1);
+    return j;
+}
+
 // Layered: the jumps every responding group's graph has (a loop's wrap, where
 // the groups play in step), fitted on the whole mesh as the traditional
 // method fits them (TemplatePrep::together).
@@ -880,19 +941,15 @@ float improve_window(const Objective& obj, std::vector<int32_t>& w, int t0, int 
     return old_cost - new_cost;
 }
 
-// Stationary: the start whose first 0.1F frames best match ĉ (near-ties broken
-// by the seed, so neighbours differ); dynamic: frame 0.
-int choose_start(const Objective& obj, bool dynamic, float window_fraction, int frames, Rng& rng) {
+// The starts a stationary group's walk may take, scored by the mean E of
+// playing on from each over the initial section (seams included where the
+// objective has them): (score, frame).
+std::vector<std::pair<float, int>> scored_starts(const Objective& obj, float window_fraction, int frames) {
     const GroupPrep& g = *obj.g;
     // Walks start fully aged; only starts from which a walk can go on qualify.
     bool any_viable = false;
     for (int p = 0; p < g.F; ++p) any_viable |= g.alive[size_t(p)] && g.is_viable(p, g.min_piece);
     auto usable = [&](int p) { return g.alive[size_t(p)] && (!any_viable || g.is_viable(p, g.min_piece)); };
-    if (dynamic) {
-        for (int p = 0; p < g.F; ++p)
-            if (usable(p)) return p;
-        return 0;
-    }
     int W = std::clamp(int(std::lround(window_fraction * float(g.F))), 1, std::max(1, frames));
     bool any_full = false;
     for (int p = 0; p < g.F; ++p) any_full |= usable(p) && g.natural_run[size_t(p)] >= W;
@@ -904,13 +961,30 @@ int choose_start(const Objective& obj, bool dynamic, float window_fraction, int 
         for (int i = 0; i < n; ++i) score += obj.node(p + i, i);
         scored.push_back({score / float(n), p});
     }
+    return scored;
+}
+
+// Near-ties of start scores: within 2 % of the arrow range per frame.
+float start_tie(const Objective& obj) { return 0.02f * std::max(obj.alpha, 1e-3f); }
+
+// Stationary: the start whose first 0.1F frames best match ĉ (near-ties broken
+// by the seed, so neighbours differ); dynamic: frame 0.
+int choose_start(const Objective& obj, bool dynamic, float window_fraction, int frames, Rng& rng) {
+    const GroupPrep& g = *obj.g;
+    if (dynamic) {
+        bool any_viable = false;
+        for (int p = 0; p < g.F; ++p) any_viable |= g.alive[size_t(p)] && g.is_viable(p, g.min_piece);
+        for (int p = 0; p < g.F; ++p)
+            if (g.alive[size_t(p)] && (!any_viable || g.is_viable(p, g.min_piece))) return p;
+        return 0;
+    }
+    std::vector<std::pair<float, int>> scored = scored_starts(obj, window_fraction, frames);
     if (scored.empty()) return 0;
     float best = INF;
     for (auto& sp : scored) best = std::min(best, sp.first);
-    // Near-ties: within 2 % of the arrow range per frame.
     std::vector<int> cands;
     for (auto& sp : scored)
-        if (sp.first <= best + 0.02f * std::max(obj.alpha, 1e-3f)) cands.push_back(sp.second);
+        if (sp.first <= best + start_tie(obj)) cands.push_back(sp.second);
     // Scores that are all non-finite (a target no frame can match) leave no
     // candidate: fall back to the first usable start instead of indexing nothing.
     if (cands.empty()) return scored.front().second;
@@ -1410,8 +1484,21 @@ InstancePlan new_instance_plan(const InstanceRequest& req, const TemplateMotion&
 int group_start(const Objective& obj, const GroupPrep& g, bool dynamic, const SynthesisOptions& o,
                 const Locomotion* loco, int shared_start, int n, Rng& grng) {
     int start = shared_start;
-    if (start < 0 || !g.alive[size_t(start)] || !g.is_viable(start, g.min_piece))
-        start = choose_start(obj, dynamic, o.initial_window, n, grng);
+    if (start < 0 || !g.alive[size_t(start)] || !g.is_viable(start, g.min_piece)) start = -1;
+    if (start >= 0 && obj.seam && !dynamic) {
+        // A group walked before may have started elsewhere (the shared start
+        // was no start of its graph): the shared start must suit its seams as
+        // well as a near-tie would, or the two tear apart from the first
+        // frames (the search keeps each walk's start).
+        std::vector<std::pair<float, int>> scored = scored_starts(obj, o.initial_window, n);
+        float best = INF, shared = INF;
+        for (auto& sp : scored) {
+            best = std::min(best, sp.first);
+            if (sp.second == start) shared = sp.first;
+        }
+        if (shared > best + start_tie(obj)) start = -1;
+    }
+    if (start < 0) start = choose_start(obj, dynamic, o.initial_window, n, grng);
     if (loco) {
         // Neighbours start at different phases (the first usable frame from it).
         for (int k = 0; k < g.F; ++k) {
@@ -1443,25 +1530,243 @@ void finish_root(InstancePlan& ip, const TemplateMotion& tm, const InstanceReque
     }
 }
 
-// The layered method's later passes (see synthesize_instance): each
-// responding group searched again against the walks all the others have now.
-// Sets e_all to E over all groups; returns whether any walk changed.
-bool second_pass(const TemplatePrep& prep, const SynthesisOptions& o, const std::vector<std::vector<int32_t>>* avoid,
-                 const std::vector<Vec3f>& walk_target, int n, std::vector<std::vector<int32_t>>& done,
-                 std::vector<float>& seam, DpScratch& scratch, InstancePlan& ip, double& e_all) {
-    e_all = 0;
+// Whether group g's search could have made walk `w`: its first frame a
+// fully aged start, every step an edge its state may take into a viable state.
+bool walk_valid(const GroupPrep& g, const std::vector<int32_t>& w) {
+    if (w.empty()) return true;
+    const int m = g.min_piece;
+    auto in_range = [&](int32_t f) { return f >= 0 && f < g.F; };
+    if (!in_range(w[0]) || !g.alive[size_t(w[0])] || !g.is_viable(w[0], m)) return false;
+    int age = m;
+    for (size_t t = 1; t < w.size(); ++t) {
+        const int32_t p = w[t - 1], q = w[t];
+        if (!in_range(q)) return false;
+        int next = 0;
+        for (int32_t k = g.e_start[size_t(p)]; k < g.edges_end(p, age) && next == 0; ++k)
+            if (g.e_to[size_t(k)] == q) next = g.next_age(age, k);
+        if (next == 0) return false;
+        age = next;
+    }
+    return true;
+}
+
+// Layered: E of all groups over output frames [t0, t1] as the searches weigh
+// it (each group's steps and nodes, the seam of every pair once).
+double joint_energy(const TemplatePrep& prep, const std::vector<Objective>& objs,
+                    const std::vector<std::vector<int32_t>>& walks, int t0, int t1) {
+    double e = 0;
+    for (size_t gi = 0; gi < objs.size(); ++gi) {
+        const std::vector<int32_t>& w = walks[gi];
+        for (int t = t0; t <= t1; ++t)
+            e += t == 0 ? objs[gi].node(w[0], 0) : objs[gi].step(w[size_t(t - 1)], w[size_t(t)], t);
+    }
+    for (const detail::SeamCoupling& c : prep.couplings) {
+        const std::vector<int32_t>&wg = walks[size_t(c.g)], &wh = walks[size_t(c.h)];
+        for (int t = t0; t <= t1; ++t)
+            e += SEAM_WEIGHT * c.stretch[size_t(wg[size_t(t)]) * size_t(c.F) + size_t(wh[size_t(t)])];
+    }
+    return e;
+}
+
+// Layered: the searches move one group at a time, so groups that parted
+// where each has its own jump stay parted: a group alone that plays back in
+// step with one neighbour tears its seam with the others. (A first group
+// jumps where only its own graph can, the rest follow as their graphs allow,
+// each a frame or two apart: 23 % on a flag's seams.) Here all the responding
+// groups move at once. From where they part, every one plays one walk: one
+// of theirs over the span, or the best walk of the joint graph (the steps all
+// their graphs have) back into step where they are in step again, at the end
+// of this span or of one of the next, or on to the output's end. Whichever
+// lowers E of all groups (seams included) most replaces their walks there.
+bool walk_in_step(const TemplatePrep& prep, const std::vector<Objective>& objs, const SynthesisOptions& o, int n,
+                  std::vector<std::vector<int32_t>>& done, DpScratch& scratch) {
+    const std::vector<size_t>& moving = prep.moving;
+    const GroupPrep& J = prep.joint;
+    if (moving.size() < 2 || prep.couplings.empty() || n < 3) return false;
+    for (size_t gi : moving)
+        if (done[gi].size() != size_t(n)) return false;
+    const int F = prep.groups[moving[0]].F;
+    auto in_step = [&](int t) {
+        for (size_t gi : moving)
+            if (done[gi][size_t(t)] != done[moving[0]][size_t(t)]) return false;
+        return true;
+    };
+    // The groups that play alone (still ones) weigh in through their seams.
+    std::vector<std::vector<int32_t>> still(done.size());
+    for (size_t gi = 0; gi < done.size(); ++gi)
+        if (!prep.groups[gi].layer->responds) still[gi] = done[gi];
+    std::vector<float> node, seam;
+    int node_from = n;  // rows of `node` filled: [node_from, n)
+    auto fill_node = [&](int from) {
+        if (from >= node_from) return;
+        if (node.empty()) node.assign(size_t(n) * size_t(F), 0.0f);
+        for (size_t gi : moving) {
+            detail::seam_costs(prep.couplings, int(gi), still, SEAM_WEIGHT, F, n, seam);
+            for (int t = from; t < node_from; ++t)
+                for (int q = 0; q < F; ++q)
+                    node[size_t(t) * size_t(F) + size_t(q)] +=
+                        objs[gi].node(q, t) + (seam.empty() ? 0.0f : seam[size_t(t) * size_t(F) + size_t(q)]);
+        }
+        node_from = from;
+    };
+    constexpr int MAX_SPANS = 4;  // spans ahead a joint walk may reach across
     bool changed = false;
+    std::vector<std::vector<int32_t>> trial;
+    for (int a = 1; a < n;) {
+        if (in_step(a) || !in_step(a - 1)) {
+            ++a;
+            continue;
+        }
+        // Ends of this span and of the next ones: frames where they are in step again.
+        std::vector<int> ends;
+        for (int t = a; t < n && int(ends.size()) < MAX_SPANS; ++t)
+            if (!in_step(t) && t + 1 < n && in_step(t + 1)) ends.push_back(t + 1);
+        const int b = ends.empty() ? n - 1 : ends[0] - 1;  // this span: [a, b]
+        // Candidates: the frames all groups play over [a, last] (last + 1 held or the output's end).
+        std::vector<std::vector<int32_t>> cands;
+        for (size_t gi : moving) cands.emplace_back(done[gi].begin() + a, done[gi].begin() + b + 1);
+        std::vector<int32_t> wj = done[moving[0]];
+        int32_t f = wj[size_t(a - 1)];
+        for (int t = a; t < n; ++t) wj[size_t(t)] = f = f + 1 < F ? f + 1 : 0;  // playing on
+        cands.emplace_back(wj.begin() + a, wj.end());
+        if (J.F == F && o.beam > 0) {
+            fill_node(a);
+            // Playing on is where the DP starts from; where a step of it is no
+            // step of the joint graph it must not bound the search.
+            Objective jobj{&J, objs[0].target, nullptr, 0.0f, 1e6f, 0.0f};
+            jobj.seam = node.data();
+            std::vector<int> targets = ends;
+            targets.push_back(n - 1);
+            for (int te : targets) {
+                std::vector<int32_t> w = wj;
+                const bool free_end = te == n - 1;
+                if (!free_end) std::copy(done[moving[0]].begin() + te, done[moving[0]].end(), w.begin() + te);
+                improve_window(jobj, w, a - 1, te - (a - 1), free_end, WHOLE_BEAM_FACTOR * o.beam, 0.0f, scratch);
+                cands.emplace_back(w.begin() + a, w.begin() + (free_end ? n : te));
+            }
+        }
+        double best = 0;  // the drop in E
+        int pick = -1;
+        for (size_t c = 0; c < cands.size(); ++c) {
+            const int last = a + int(cands[c].size()) - 1, t1 = std::min(last + 1, n - 1);
+            trial = done;
+            bool ok = true;
+            for (size_t gi : moving) {
+                std::copy(cands[c].begin(), cands[c].end(), trial[gi].begin() + a);
+                ok = ok && walk_valid(prep.groups[gi], trial[gi]);
+            }
+            if (!ok) continue;
+            double drop = joint_energy(prep, objs, done, a, t1) - joint_energy(prep, objs, trial, a, t1);
+            if (drop > best + 1e-6) best = drop, pick = int(c);
+        }
+        if (pick >= 0) {
+            for (size_t gi : moving)
+                std::copy(cands[size_t(pick)].begin(), cands[size_t(pick)].end(), done[gi].begin() + a);
+            changed = true;
+            a += int(cands[size_t(pick)].size());
+        } else {
+            a = b + 1;
+        }
+    }
+    return changed;
+}
+
+// Layered: the search weighs a blend's seams by the frames it mixes, each
+// alone against the neighbours; the mix itself may tear a seam that neither
+// does (the seam band carries a group's frames onto its neighbour's vertices,
+// and two frames alike for the group may be far apart there: 18 % on a
+// composite's strips, crossing mid-blend). Where a group's blend does, by
+// more than a 1 % stretch over what its frames alone show, the stretch is
+// added to the cost of landing there and the group is searched again, by the
+// beam near its current walk (a walk is replaced only by one of lower E as
+// now weighed).
+void repair_blend_seams(const TemplatePrep& prep, const SynthesisOptions& o, const std::vector<Objective>& objs, int n,
+                        std::vector<std::vector<int32_t>>& done, std::vector<float>& seam, DpScratch& scratch,
+                        InstancePlan& ip) {
+    constexpr float TOLERATED = 0.01f;
+    const size_t S = prep.groups.size();
+    std::vector<std::vector<std::pair<size_t, float>>> extra(S);  // per group: (t·F + q, cost)
+    PlanEvaluator::Mix mg, mh;
+    constexpr int ROUNDS = 4;  // a walk searched again may blend elsewhere: checked in the next round
+    for (int round = 0; round < ROUNDS; ++round) {
+        std::vector<uint8_t> flagged(S, 0);
+        for (size_t gi : prep.moving) {
+            const GroupTrack& tr = ip.groups[gi];
+            const int F = prep.groups[gi].F;
+            for (size_t k = 1; k < tr.pieces.size(); ++k) {
+                const Piece& p = tr.pieces[k];
+                float over = 0.0f, worst = 0.0f;
+                for (int j = 0; j < p.blend && p.out_start + j < n; ++j) {
+                    const int t = p.out_start + j;
+                    detail::track_mix(tr, t, F, mg);
+                    for (const detail::SeamCoupling& c : prep.couplings) {
+                        const size_t other = size_t(c.g) == gi ? size_t(c.h) : size_t(c.h) == gi ? size_t(c.g) : S;
+                        if (other >= S || ip.groups[other].pieces.empty()) continue;
+                        detail::track_mix(ip.groups[other], t, F, mh);
+                        const bool first = size_t(c.g) == gi;
+                        float s = first ? detail::mixed_stretch(c, mg, mh) : detail::mixed_stretch(c, mh, mg);
+                        const size_t a = size_t(done[size_t(c.g)][size_t(t)]), b = size_t(done[size_t(c.h)][size_t(t)]);
+                        float alone = c.stretch[a * size_t(F) + b];
+                        over += std::max(0.0f, s - alone);
+                        worst = std::max(worst, s - alone);
+                    }
+                }
+                if (worst > TOLERATED) {
+                    extra[gi].push_back({size_t(p.out_start) * size_t(F) + size_t(p.src_start), SEAM_WEIGHT * over});
+                    flagged[gi] = 1;
+                }
+            }
+        }
+        bool any = false;
+        for (size_t gi : prep.moving) {
+            if (!flagged[gi]) continue;
+            const GroupPrep& g = prep.groups[gi];
+            std::vector<std::vector<int32_t>> others = done;
+            others[gi].clear();
+            detail::seam_costs(prep.couplings, int(gi), others, SEAM_WEIGHT, g.F, n, seam);
+            if (seam.empty()) seam.assign(size_t(n) * size_t(g.F), 0.0f);
+            for (const auto& [at, cost] : extra[gi]) seam[at] += cost;
+            Objective obj = objs[gi];
+            obj.seam = seam.data();
+            // The beam keeps the walk near the current one (which stays in it,
+            // so E as now weighed never rises): the exact search moves it
+            // freely and may blend elsewhere, so the rounds need not settle.
+            if (improve_window(obj, done[gi], 0, n - 1, true, WHOLE_BEAM_FACTOR * o.beam, o.good_enough, scratch) >
+                0.0f) {
+                ip.groups[gi] = encode_walk(g, done[gi], false);
+                any = true;
+            }
+        }
+        if (!any) break;
+    }
+}
+
+// The layered method's later passes (see synthesize_instance): rounds of
+// coordinate descent on the groups' joint E, each responding group searched
+// again (exactly) against the walks all the others have now, until no walk
+// changes; then all groups moved at once where they parted (walk_in_step),
+// and blends whose mix tears a seam re-costed (repair_blend_seams). Returns
+// E over all groups.
+double second_pass(const TemplatePrep& prep, const SynthesisOptions& o, const std::vector<std::vector<int32_t>>* avoid,
+                   const std::vector<Vec3f>& walk_target, int n, std::vector<std::vector<int32_t>>& done,
+                   std::vector<float>& seam, DpScratch& scratch, InstancePlan& ip) {
+    std::vector<std::vector<int32_t>> avoid_walks(prep.groups.size());
+    std::vector<Objective> objs;
     for (size_t gi = 0; gi < prep.groups.size(); ++gi) {
-        const GroupPrep& g = prep.groups[gi];
-        std::vector<int32_t> avoid_walk = avoid_walk_of(avoid, gi, n);
-        Objective obj{&g, &walk_target, avoid ? &avoid_walk : nullptr, o.alpha, o.beta, o.repel};
-        std::vector<std::vector<int32_t>> others = done;
-        others[gi].clear();
-        detail::seam_costs(prep.couplings, int(gi), others, SEAM_WEIGHT, g.F, n, seam);
-        if (!seam.empty()) obj.seam = seam.data();
-        Objective plain = obj;
-        plain.avoid = nullptr;
-        if (g.layer->responds && o.method != Method::naive && !seam.empty() && n > 2) {
+        avoid_walks[gi] = avoid_walk_of(avoid, gi, n);
+        objs.push_back({&prep.groups[gi], &walk_target, avoid ? &avoid_walks[gi] : nullptr, o.alpha, o.beta, o.repel});
+    }
+    for (int round = 0; round < MAX_SECOND_PASSES; ++round) {
+        bool changed = false;
+        for (size_t gi = 0; gi < prep.groups.size(); ++gi) {
+            const GroupPrep& g = prep.groups[gi];
+            if (!g.layer->responds || o.method == Method::naive || n <= 2) continue;
+            std::vector<std::vector<int32_t>> others = done;
+            others[gi].clear();
+            detail::seam_costs(prep.couplings, int(gi), others, SEAM_WEIGHT, g.F, n, seam);
+            if (seam.empty()) continue;
+            Objective obj = objs[gi];
+            obj.seam = seam.data();
             std::vector<int32_t>& wg = done[gi];
             const std::vector<int32_t> before = wg;
             search_whole(obj, wg, o, scratch);
@@ -1470,9 +1775,19 @@ bool second_pass(const TemplatePrep& prep, const SynthesisOptions& o, const std:
                 changed = true;
             }
         }
-        e_all += plain.energy(done[gi]) * g.weight;
+        if (!changed) break;
     }
-    return changed;
+    if (walk_in_step(prep, objs, o, n, done, scratch))
+        for (size_t gi = 0; gi < prep.groups.size(); ++gi)
+            if (prep.groups[gi].layer->responds) ip.groups[gi] = encode_walk(prep.groups[gi], done[gi], false);
+    if (o.beam > 0 && n > 2) repair_blend_seams(prep, o, objs, n, done, seam, scratch, ip);
+    double e_all = 0;
+    for (size_t gi = 0; gi < prep.groups.size(); ++gi) {
+        Objective plain = objs[gi];
+        plain.avoid = nullptr;
+        e_all += plain.energy(done[gi]) * prep.groups[gi].weight;
+    }
+    return e_all;
 }
 
 // One instance from scratch (or from `prev`'s walks, optimising only the changed blocks).
@@ -1578,8 +1893,7 @@ InstancePlan synthesize_instance(const Context& ctx, int index, uint64_t seed,
     // until none changes: a group early in the order now makes room for the
     // seams of the ones after it.
     if (o.method == Method::layered && !prep.couplings.empty() && !loco && !prev)
-        for (int pass = 0; pass < MAX_SECOND_PASSES; ++pass)
-            if (!second_pass(prep, o, avoid, walk_target, n, done, seam, scratch, ip, e1)) break;
+        e1 = second_pass(prep, o, avoid, walk_target, n, done, seam, scratch, ip);
     if (o.method == Method::layered) harmonize_blends(ip, prep);
     ip.energy_initial = float(e0);
     ip.energy = float(e1);
@@ -1638,6 +1952,9 @@ Plan synthesize(const std::vector<TemplateMotion>& templates, const std::vector<
         if (options.method == Method::layered && S > 1) {
             tp.couplings = detail::seam_couplings(tm, X, S, seams);
             tp.together = together_blends(tm, X, tp.groups);
+            for (size_t g = 0; g < tp.groups.size(); ++g)
+                if (tp.groups[g].layer->responds) tp.moving.push_back(g);
+            tp.joint = joint_group(tp.groups, tp.moving);
         }
         ctx.preps.push_back(std::move(tp));
     }
