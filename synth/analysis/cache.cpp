@@ -25,45 +25,43 @@ using Writer = BinaryWriter;
 using Reader = BinaryReader;
 using Truncated = BinaryTruncated;
 
+// Each record's fields in file order, for the writer and the reader alike
+// (put_fields, get_fields); the reader checks them once read.
+constexpr auto graph_fields = [](auto& g, auto&& f) {
+    f(g.num_frames, g.loops, g.window, g.cost, g.frame_step_cost, g.threshold_used, g.transitions,
+      g.candidate_transitions, g.alive);
+};
+// Segmentation up to its rule, and from there to its evidence.
+constexpr auto segmentation_fields = [](auto& s, auto&& f) {
+    f(s.segment_of_vertex, s.num_segments, s.group_of_vertex, s.num_groups, s.group_of_segment, s.edges,
+      s.edge_partition, s.boundary_edges, s.frames_used, s.num_samples, s.max_motion_difference, s.transitions_groups,
+      s.alpha_groups);
+};
+constexpr auto choice_fields = [](auto& s, auto&& f) { f(s.groups_given, s.min_group_size, s.has_static_group); };
+constexpr auto evidence_fields = [](auto& e, auto&& f) {
+    f(e.groups, e.sizes, e.transitions, e.new_transitions, e.parent_transitions, e.split_distance, e.closest, e.pays);
+};
+
 void put_graph(Writer& w, const MotionGraph& g) {
-    w.pod(int32_t(g.num_frames));
-    w.pod(uint8_t(g.loops));
-    w.pod(int32_t(g.window));
-    w.vec(g.cost);
-    w.pod(g.frame_step_cost);
-    w.pod(g.threshold_used);
-    w.vec(g.transitions);
-    w.pod(int32_t(g.candidate_transitions));
-    w.vec(g.alive);
-    w.pod(uint64_t(g.out_edges.size()));
-    for (const auto& e : g.out_edges) w.vec(e);
+    w.put_fields(g, graph_fields);
+    w.list(g.out_edges, [&](const std::vector<int>& e) { w.vec(e); });
     w.pod(g.stats);
 }
 
 MotionGraph get_graph(Reader& r) {
     MotionGraph g;
-    g.num_frames = r.pod<int32_t>();
-    g.loops = r.pod<uint8_t>() != 0;
-    g.window = r.pod<int32_t>();
-    g.cost = r.vec<float>();
-    g.frame_step_cost = r.pod<float>();
-    g.threshold_used = r.pod<float>();
-    g.transitions = r.vec<Transition>();
-    g.candidate_transitions = r.pod<int32_t>();
-    g.alive = r.vec<uint8_t>();
-    uint64_t n = r.pod<uint64_t>();
-    if (n != uint64_t(std::max(0, g.num_frames))) throw Truncated();
-    g.out_edges.resize(n);
-    for (auto& e : g.out_edges) e = r.vec<int>();
+    r.get_fields(g, graph_fields);
+    const uint64_t nf = uint64_t(std::max(0, g.num_frames));
+    r.list(g.out_edges, nf, [&](std::vector<int>& e) { e = r.vec<int>(); });
+    if (g.out_edges.size() != nf) throw Truncated();
     g.stats = r.pod<GraphStats>();
     // Cheap consistency checks: a valid checksum makes these hold unless a bug wrote the file.
-    const size_t nf = size_t(g.num_frames);
     if (g.cost.size() != nf * nf || g.alive.size() != nf) throw Truncated();
     for (const auto& t : g.transitions)
-        if (t.from < 0 || t.to < 0 || size_t(t.from) >= nf || size_t(t.to) >= nf) throw Truncated();
+        if (t.from < 0 || t.to < 0 || uint64_t(t.from) >= nf || uint64_t(t.to) >= nf) throw Truncated();
     for (const auto& e : g.out_edges)
         for (int s : e)
-            if (s < 0 || size_t(s) >= nf) throw Truncated();
+            if (s < 0 || uint64_t(s) >= nf) throw Truncated();
     return g;
 }
 
@@ -71,56 +69,23 @@ MotionGraph get_graph(Reader& r) {
 
 std::string encode_analysis(const Analysis& a, const std::string& key) {
     Writer w;
-    w.str(a.source_hash);
-    w.pod(int32_t(a.num_vertices));
-    w.pod(int32_t(a.num_frames));
+    w.put(a.source_hash, a.num_vertices, a.num_frames);
     const Segmentation& s = a.seg;
-    w.vec(s.segment_of_vertex);
-    w.pod(int32_t(s.num_segments));
-    w.vec(s.group_of_vertex);
-    w.pod(int32_t(s.num_groups));
-    w.vec(s.group_of_segment);
-    w.vec(s.edges);
-    w.vec(s.edge_partition);
-    w.vec(s.boundary_edges);
-    w.pod(int32_t(s.frames_used));
-    w.pod(int32_t(s.num_samples));
-    w.pod(s.max_motion_difference);
-    w.pod(int32_t(s.transitions_groups));
-    w.pod(int32_t(s.alpha_groups));
+    w.put_fields(s, segmentation_fields);
     w.pod(int32_t(s.rule));
-    w.pod(uint8_t(s.groups_given));
-    w.pod(int32_t(s.min_group_size));
-    w.pod(uint8_t(s.has_static_group));
-    w.pod(uint64_t(s.evidence.size()));
-    for (const auto& e : s.evidence) {
-        w.pod(int32_t(e.groups));
-        w.vec(e.sizes);
-        w.pod(int32_t(e.transitions));
-        w.pod(int32_t(e.new_transitions));
-        w.pod(int32_t(e.parent_transitions));
-        w.pod(e.split_distance);
-        w.pod(e.closest);
-        w.pod(uint8_t(e.pays));
-    }
-    w.pod(s.seconds);
-    w.vec(a.metadata);
+    w.put_fields(s, choice_fields);
+    w.list(s.evidence, [&](const GroupEvidence& e) { w.put_fields(e, evidence_fields); });
+    w.put(s.seconds, a.metadata);
     w.pod(int32_t(a.metadata_origin));
-    w.pod(uint8_t(a.loops));
-    w.pod(uint8_t(a.root_motion_removed));
-    w.vec(a.root.track);
-    w.pod(uint64_t(a.layers.size()));
-    for (const auto& g : a.layers) put_graph(w, g);
+    w.put(a.loops, a.root_motion_removed, a.root.track);
+    w.list(a.layers, [&](const MotionGraph& g) { put_graph(w, g); });
     put_graph(w, a.whole);
     const std::string& payload = w.bytes();
 
     Writer h;
-    h.bytes().append(MAGIC, 8);
-    h.pod(VERSION);
-    h.pod(uint32_t(0));
-    h.pod(uint64_t(std::stoull(key, nullptr, 16)));
-    h.pod(uint64_t(payload.size()));
-    h.pod(hash_bytes(payload.data(), payload.size()));
+    h.raw(MAGIC, 8);
+    h.put(VERSION, uint32_t(0), uint64_t(std::stoull(key, nullptr, 16)), uint64_t(payload.size()),
+          hash_bytes(payload.data(), payload.size()));
     return h.bytes() + payload;
 }
 
@@ -131,9 +96,9 @@ bool decode_analysis(const std::string& bytes, const std::string& key, Analysis&
         return false;
     }
     Reader h(bytes.data() + 8, HEADER - 8);
-    uint32_t version = h.pod<uint32_t>();
-    h.pod<uint32_t>();
-    uint64_t file_key = h.pod<uint64_t>(), size = h.pod<uint64_t>(), sum = h.pod<uint64_t>();
+    uint32_t version, zero;
+    uint64_t file_key, size, sum;
+    h.get(version, zero, file_key, size, sum);
     if (version != VERSION) {
         why = str_cat("cache format version ", version, ", expected ", VERSION);
         stale = true;
@@ -155,56 +120,24 @@ bool decode_analysis(const std::string& bytes, const std::string& key, Analysis&
     try {
         Reader r(bytes.data() + HEADER, size);
         Analysis a;
-        a.source_hash = r.str();
-        a.num_vertices = r.pod<int32_t>();
-        a.num_frames = r.pod<int32_t>();
+        r.get(a.source_hash, a.num_vertices, a.num_frames);
         Segmentation& s = a.seg;
-        s.segment_of_vertex = r.vec<int32_t>();
-        s.num_segments = r.pod<int32_t>();
-        s.group_of_vertex = r.vec<int32_t>();
-        s.num_groups = r.pod<int32_t>();
-        s.group_of_segment = r.vec<int32_t>();
-        s.edges = r.vec<std::array<int32_t, 2>>();
-        s.edge_partition = r.vec<float>();
-        s.boundary_edges = r.vec<std::array<int32_t, 2>>();
-        s.frames_used = r.pod<int32_t>();
-        s.num_samples = r.pod<int32_t>();
-        s.max_motion_difference = r.pod<double>();
-        s.transitions_groups = r.pod<int32_t>();
-        s.alpha_groups = r.pod<int32_t>();
-        int32_t rule = r.pod<int32_t>();
+        r.get_fields(s, segmentation_fields);
+        const int32_t rule = r.pod<int32_t>();
         if (rule < 0 || rule > int32_t(GroupRule::alpha)) throw Truncated();
         s.rule = GroupRule(rule);
-        s.groups_given = r.pod<uint8_t>() != 0;
-        s.min_group_size = r.pod<int32_t>();
-        s.has_static_group = r.pod<uint8_t>() != 0;
-        uint64_t nev = r.pod<uint64_t>();
-        if (nev > 4096) throw Truncated();
-        for (uint64_t i = 0; i < nev; ++i) {
-            GroupEvidence e;
-            e.groups = r.pod<int32_t>();
-            e.sizes = r.vec<int>();
-            e.transitions = r.pod<int32_t>();
-            e.new_transitions = r.pod<int32_t>();
-            e.parent_transitions = r.pod<int32_t>();
-            e.split_distance = r.pod<float>();
-            e.closest = r.pod<float>();
-            e.pays = r.pod<uint8_t>() != 0;
-            s.evidence.push_back(std::move(e));
-        }
-        s.seconds = r.pod<double>();
-        a.metadata = r.vec<Vec3f>();
-        int32_t origin = r.pod<int32_t>();
+        r.get_fields(s, choice_fields);
+        r.list(s.evidence, 4096, [&](GroupEvidence& e) { r.get_fields(e, evidence_fields); });
+        r.get(s.seconds, a.metadata);
+        const int32_t origin = r.pod<int32_t>();
         if (origin < 0 || origin > int32_t(MetadataOrigin::estimated)) throw Truncated();
         a.metadata_origin = MetadataOrigin(origin);
-        a.loops = r.pod<uint8_t>() != 0;
-        a.root_motion_removed = r.pod<uint8_t>() != 0;
         // The rest of RootMotion follows from the track and the clip (analyze() fills it in).
-        a.root.track = r.vec<RootPose>();
+        r.get(a.loops, a.root_motion_removed, a.root.track);
         if (!a.root.track.empty() && a.root.track.size() != size_t(a.num_frames)) throw Truncated();
-        uint64_t layers = r.pod<uint64_t>();
-        if (layers != uint64_t(std::max(0, s.num_groups))) throw Truncated();
-        for (uint64_t i = 0; i < layers; ++i) a.layers.push_back(get_graph(r));
+        const uint64_t layers = uint64_t(std::max(0, s.num_groups));
+        r.list(a.layers, layers, [&](MotionGraph& g) { g = get_graph(r); });
+        if (a.layers.size() != layers) throw Truncated();
         a.whole = get_graph(r);
         if (!r.done() || s.group_of_vertex.size() != size_t(a.num_vertices)) throw Truncated();
         out = std::move(a);

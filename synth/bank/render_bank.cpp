@@ -28,41 +28,31 @@ constexpr uint32_t BANK_VERSION = 2;
 
 using Reader = CheckedReader;  // errors name the file and the byte (base/binary_io.h)
 
-// Magic, version; returns the reader past them after checking the trailing checksum.
-Reader open_checked(const std::string& bytes, const std::string& name, const char magic[8], uint32_t version,
-                    const char* what) {
-    if (bytes.size() < 8 + 4 + 8 || std::memcmp(bytes.data(), magic, 8) != 0)
-        fail(Exit::data, FileLoc{name}, "not a Backlot ", what);
-    uint64_t sum;
-    std::memcpy(&sum, bytes.data() + bytes.size() - 8, 8);
-    if (sum != hash_bytes(bytes.data(), bytes.size() - 8))
-        fail(Exit::data, FileLoc{name}, "corrupt ", what, ": checksum mismatch");
-    Reader r{BinaryReader(bytes.data(), bytes.size() - 8), name, "render file"};
-    r.in.skip(8);
-    const uint32_t v = r.pod<uint32_t>();
-    if (v != version)
-        fail(Exit::data, FileLoc{name}, what, " version ", v, " (this build reads ", version,
-             "): rerun backlot-synth run");
-    return r;
-}
-
-std::string finish(BinaryWriter& w) {
-    w.pod(hash_bytes(w.bytes().data(), w.bytes().size()));
-    return std::move(w.bytes());
-}
-
-void put_stamp(BinaryWriter& w, const FileStamp& s) {
-    w.str(s.path);
-    w.pod(s.size);
-    w.pod(s.mtime_ns);
-}
-FileStamp get_stamp(Reader& r) {
-    FileStamp s;
-    s.path = r.str();
-    s.size = r.pod<uint64_t>();
-    s.mtime_ns = r.pod<int64_t>();
-    return s;
-}
+// Each record's fields in file order, for the writer and the reader alike
+// (BinaryWriter::put_fields, CheckedReader::get_fields); a reader checks
+// them once read.
+constexpr auto stamp_fields = [](auto& s, auto&& f) { f(s.path, s.size, s.mtime_ns); };
+constexpr auto template_fields = [](auto& t, auto&& f) {
+    f(t.name, t.num_vertices, t.num_frames, t.num_groups, t.triangles, t.corner_uvs, t.frames, t.loops, t.seam_offsets,
+      t.seam_groups, t.seam_weights);
+};
+constexpr auto lod_fields = [](auto& l, auto&& f) { f(l.triangles, l.corner_uvs, l.error); };
+constexpr auto look_fields = [](auto& l, auto&& f) {
+    f(l.name, l.where, l.material.color, l.material.two_sided, l.material.transmission, l.material.roughness,
+      l.texture_bytes, l.texture_name);
+};
+constexpr auto camera_fields = [](auto& c, auto&& f) {
+    f(c.position, c.look_at, c.up, c.fov_deg, c.aperture, c.focus_distance);
+};
+constexpr auto key_fields = [](auto& k, auto&& f) { f(k.frame, k.position, k.look_at, k.fov_deg); };
+// RenderDesc up to its environment path, and from there to its enums.
+constexpr auto render_fields = [](auto& d, auto&& f) {
+    f(d.width, d.height, d.spp, d.max_depth, d.geometry_cache_mb, d.sun.direction, d.sun.angular_diameter_deg,
+      d.sun.intensity);
+};
+constexpr auto render_light_fields = [](auto& d, auto&& f) {
+    f(d.environment_intensity, d.exposure, d.shutter, d.dwaa, d.dwaa_level);
+};
 
 }  // namespace
 
@@ -213,86 +203,66 @@ std::vector<EvaluatorTemplate> evaluator_templates(const TemplateBank& bank) {
 
 std::string encode_template_bank(const TemplateBank& bank) {
     BinaryWriter w;
-    w.raw(BANK_MAGIC, 8);
-    w.pod(BANK_VERSION);
-    w.pod(uint64_t(bank.templates.size()));
-    for (const BankTemplate& t : bank.templates) {
-        w.str(t.name);
-        w.pod(t.num_vertices), w.pod(t.num_frames), w.pod(t.num_groups);
-        w.vec(t.triangles);
-        w.vec(t.corner_uvs);
-        w.vec(t.frames);
-        w.vec(t.loops);
-        w.vec(t.seam_offsets);
-        w.vec(t.seam_groups);
-        w.vec(t.seam_weights);
-        w.pod(uint64_t(t.lods.size()));
-        for (const BankLod& l : t.lods) {
-            w.vec(l.triangles);
-            w.vec(l.corner_uvs);
-            w.pod(l.error);
-        }
-    }
-    return finish(w);
+    w.header(BANK_MAGIC, BANK_VERSION);
+    w.list(bank.templates, [&](const BankTemplate& t) {
+        w.put_fields(t, template_fields);
+        w.list(t.lods, [&](const BankLod& l) { w.put_fields(l, lod_fields); });
+    });
+    return w.finish_checked();
 }
 
+namespace {
+
+// Everything the evaluator and the accel index read must be in range.
+void check_template(const Reader& r, const BankTemplate& t) {
+    const int64_t N = t.num_vertices, F = t.num_frames, S = t.num_groups;
+    if (N < 1 || F < 1 || S < 1 || t.frames.size() != size_t(N * F * 3))
+        r.bad("frames do not match the template's size");
+    if (t.loops.size() != size_t(S)) r.bad("group loops");
+    if (!t.corner_uvs.empty() && t.corner_uvs.size() != t.triangles.size() * 6) r.bad("corner UVs");
+    if (t.triangles.empty()) r.bad("no triangles");
+    for (const auto& tr : t.triangles)
+        for (int32_t v : tr)
+            if (v < 0 || v >= N) r.bad("triangle vertex out of range");
+    if (t.seam_offsets.size() != size_t(N) + 1 || t.seam_offsets[0] != 0 ||
+        t.seam_groups.size() != t.seam_weights.size() || size_t(t.seam_offsets.back()) != t.seam_groups.size())
+        r.bad("seam weights");
+    for (int64_t v = 0; v < N; ++v)
+        if (t.seam_offsets[size_t(v) + 1] - t.seam_offsets[size_t(v)] < 1 ||
+            t.seam_offsets[size_t(v) + 1] - t.seam_offsets[size_t(v)] > 4)
+            r.bad("seam weights per vertex");
+    for (int32_t g : t.seam_groups)
+        if (g < 0 || g >= S) r.bad("seam group out of range");
+}
+
+// A level of detail of t, whose predecessor's error was `previous`.
+void check_lod(const Reader& r, const BankTemplate& t, const BankLod& lod, float previous) {
+    if (lod.triangles.empty()) r.bad("level of detail without triangles");
+    for (const auto& tr : lod.triangles)
+        for (int32_t v : tr)
+            if (v < 0 || v >= t.num_vertices) r.bad("level-of-detail vertex out of range");
+    if (lod.corner_uvs.size() != (t.corner_uvs.empty() ? 0 : lod.triangles.size() * 6))
+        r.bad("level-of-detail corner UVs");
+    if (!(lod.error >= previous) || !std::isfinite(lod.error)) r.bad("level-of-detail errors");
+}
+
+}  // namespace
+
 TemplateBank decode_template_bank(const std::string& bytes, const std::string& name) {
-    Reader r = open_checked(bytes, name, BANK_MAGIC, BANK_VERSION, "template bank");
+    Reader r = Reader::open(bytes, name, "template bank", BANK_MAGIC, BANK_VERSION);
     TemplateBank bank;
     std::memcpy(&bank.checksum, bytes.data() + bytes.size() - 8, 8);
-    const uint64_t n = r.pod<uint64_t>();
-    if (n > bytes.size()) r.bad("template count");
-    for (uint64_t i = 0; i < n; ++i) {
-        BankTemplate t;
-        t.name = r.str();
-        t.num_vertices = r.pod<int32_t>(), t.num_frames = r.pod<int32_t>(), t.num_groups = r.pod<int32_t>();
-        t.triangles = r.vec<std::array<int32_t, 3>>();
-        t.corner_uvs = r.vec<float>();
-        t.frames = r.vec<float>();
-        t.loops = r.vec<uint8_t>();
-        t.seam_offsets = r.vec<int32_t>();
-        t.seam_groups = r.vec<int32_t>();
-        t.seam_weights = r.vec<float>();
-        // Everything the evaluator and the accel index must be in range.
-        const int64_t N = t.num_vertices, F = t.num_frames, S = t.num_groups;
-        if (N < 1 || F < 1 || S < 1 || t.frames.size() != size_t(N * F * 3))
-            r.bad("frames do not match the template's size");
-        if (t.loops.size() != size_t(S)) r.bad("group loops");
-        if (!t.corner_uvs.empty() && t.corner_uvs.size() != t.triangles.size() * 6) r.bad("corner UVs");
-        if (t.triangles.empty()) r.bad("no triangles");
-        for (const auto& tr : t.triangles)
-            for (int32_t v : tr)
-                if (v < 0 || v >= N) r.bad("triangle vertex out of range");
-        if (t.seam_offsets.size() != size_t(N) + 1 || t.seam_offsets[0] != 0 ||
-            t.seam_groups.size() != t.seam_weights.size() || size_t(t.seam_offsets.back()) != t.seam_groups.size())
-            r.bad("seam weights");
-        for (int64_t v = 0; v < N; ++v)
-            if (t.seam_offsets[size_t(v) + 1] - t.seam_offsets[size_t(v)] < 1 ||
-                t.seam_offsets[size_t(v) + 1] - t.seam_offsets[size_t(v)] > 4)
-                r.bad("seam weights per vertex");
-        for (int32_t g : t.seam_groups)
-            if (g < 0 || g >= S) r.bad("seam group out of range");
-        const uint64_t levels = r.pod<uint64_t>();
-        if (levels > 64) r.bad("level-of-detail count");
+    r.list(bank.templates, bytes.size(), "template count", [&](BankTemplate& t) {
+        r.get_fields(t, template_fields);
+        check_template(r, t);
         float previous = 0;
-        for (uint64_t l = 0; l < levels; ++l) {
-            BankLod lod;
-            lod.triangles = r.vec<std::array<int32_t, 3>>();
-            lod.corner_uvs = r.vec<float>();
-            lod.error = r.pod<float>();
-            if (lod.triangles.empty()) r.bad("level of detail without triangles");
-            for (const auto& tr : lod.triangles)
-                for (int32_t v : tr)
-                    if (v < 0 || v >= N) r.bad("level-of-detail vertex out of range");
-            if (lod.corner_uvs.size() != (t.corner_uvs.empty() ? 0 : lod.triangles.size() * 6))
-                r.bad("level-of-detail corner UVs");
-            if (!(lod.error >= previous) || !std::isfinite(lod.error)) r.bad("level-of-detail errors");
+        r.list(t.lods, 64, "level-of-detail count", [&](BankLod& lod) {
+            r.get_fields(lod, lod_fields);
+            check_lod(r, t, lod, previous);
             previous = lod.error;
-            t.lods.push_back(std::move(lod));
-        }
-        bank.templates.push_back(std::move(t));
-    }
-    if (!r.in.done()) r.bad("trailing bytes");
+        });
+    });
+    r.finish();
     return bank;
 }
 
@@ -300,107 +270,51 @@ TemplateBank decode_template_bank(const std::string& bytes, const std::string& n
 
 std::string encode_render_scene(const RenderSceneFile& rs) {
     BinaryWriter w;
-    w.raw(SCENE_MAGIC, 8);
-    w.pod(RenderSceneFile::VERSION);
-    w.str(rs.plan_key);
-    w.pod(rs.bank_checksum);
-    w.pod(rs.method);
-    put_stamp(w, rs.scene_file);
-    w.pod(uint64_t(rs.sources.size()));
-    for (const FileStamp& s : rs.sources) put_stamp(w, s);
-    w.str(rs.name);
-    w.pod(rs.seed);
-    w.pod(rs.frames);
-    w.pod(uint64_t(rs.looks.size()));
-    for (const TemplateLook& l : rs.looks) {
-        w.str(l.name);
-        w.str(l.where);
-        w.pod(l.material.color), w.pod(uint8_t(l.material.two_sided)), w.pod(l.material.transmission);
-        w.pod(l.material.roughness);
-        w.vec(l.texture_bytes);
-        w.str(l.texture_name);
-    }
-    w.vec(rs.instances);
-    w.pod(uint64_t(rs.instance_names.size()));
-    for (const std::string& n : rs.instance_names) w.str(n);
-    const CameraDesc& c = rs.camera;
-    w.pod(c.position), w.pod(c.look_at), w.pod(c.up), w.pod(c.fov_deg), w.pod(c.aperture), w.pod(c.focus_distance);
-    w.pod(uint64_t(c.keys.size()));
-    for (const CameraKey& k : c.keys) w.pod(k.frame), w.pod(k.position), w.pod(k.look_at), w.pod(k.fov_deg);
+    w.header(SCENE_MAGIC, RenderSceneFile::VERSION);
+    w.put(rs.plan_key, rs.bank_checksum, rs.method);
+    w.put_fields(rs.scene_file, stamp_fields);
+    w.list(rs.sources, [&](const FileStamp& s) { w.put_fields(s, stamp_fields); });
+    w.put(rs.name, rs.seed, rs.frames);
+    w.list(rs.looks, [&](const TemplateLook& l) { w.put_fields(l, look_fields); });
+    w.put(rs.instances, rs.instance_names);
+    w.put_fields(rs.camera, camera_fields);
+    w.list(rs.camera.keys, [&](const CameraKey& k) { w.put_fields(k, key_fields); });
     const RenderDesc& d = rs.render;
-    w.pod(int32_t(d.width)), w.pod(int32_t(d.height)), w.pod(int32_t(d.spp)), w.pod(int32_t(d.max_depth));
-    w.pod(d.geometry_cache_mb);
-    w.pod(d.sun.direction), w.pod(d.sun.angular_diameter_deg), w.pod(d.sun.intensity);
+    w.put_fields(d, render_fields);
     w.str(d.environment.string());
-    w.pod(d.environment_intensity), w.pod(d.exposure), w.pod(d.shutter), w.pod(uint8_t(d.dwaa)), w.pod(d.dwaa_level);
-    w.pod(uint8_t(d.background)), w.pod(uint8_t(d.ground)), w.pod(d.max_memory_gb), w.pod(d.max_rays);
-    w.pod(int32_t(rs.start_frame)), w.pod(rs.fps);
-    w.pod(uint8_t(d.lod));
-    return finish(w);
+    w.put_fields(d, render_light_fields);
+    w.put(uint8_t(d.background), uint8_t(d.ground), d.max_memory_gb, d.max_rays, rs.start_frame, rs.fps, d.lod);
+    return w.finish_checked();
 }
 
 RenderSceneFile decode_render_scene(const std::string& bytes, const std::string& name) {
-    Reader r = open_checked(bytes, name, SCENE_MAGIC, RenderSceneFile::VERSION, "render scene");
+    Reader r = Reader::open(bytes, name, "render scene", SCENE_MAGIC, RenderSceneFile::VERSION);
     RenderSceneFile rs;
-    rs.plan_key = r.str();
-    rs.bank_checksum = r.pod<uint64_t>();
-    rs.method = r.pod<int32_t>();
-    rs.scene_file = get_stamp(r);
-    uint64_t n = r.pod<uint64_t>();
-    if (n > bytes.size()) r.bad("source count");
-    for (uint64_t i = 0; i < n; ++i) rs.sources.push_back(get_stamp(r));
-    rs.name = r.str();
-    rs.seed = r.pod<uint64_t>();
-    rs.frames = r.pod<int32_t>();
-    n = r.pod<uint64_t>();
-    if (n > bytes.size()) r.bad("template count");
-    for (uint64_t i = 0; i < n; ++i) {
-        TemplateLook l;
-        l.name = r.str();
-        l.where = r.str();
-        l.material.color = r.pod<std::array<double, 3>>();
-        l.material.two_sided = r.pod<uint8_t>() != 0;
-        l.material.transmission = r.pod<double>();
-        l.material.roughness = r.pod<double>();
-        l.texture_bytes = r.vec<uint8_t>();
-        l.texture_name = r.str();
-        rs.looks.push_back(std::move(l));
-    }
-    rs.instances = r.vec<Instance>();
-    n = r.pod<uint64_t>();
-    if (n != rs.instances.size()) r.bad("instance names");
-    for (uint64_t i = 0; i < n; ++i) rs.instance_names.push_back(r.str());
+    r.get(rs.plan_key, rs.bank_checksum, rs.method);
+    r.get_fields(rs.scene_file, stamp_fields);
+    r.list(rs.sources, bytes.size(), "source count", [&](FileStamp& s) { r.get_fields(s, stamp_fields); });
+    r.get(rs.name, rs.seed, rs.frames);
+    r.list(rs.looks, bytes.size(), "template count", [&](TemplateLook& l) { r.get_fields(l, look_fields); });
+    r.get(rs.instances, rs.instance_names);
+    if (rs.instance_names.size() != rs.instances.size()) r.bad("instance names");
     for (const Instance& inst : rs.instances)
         if (inst.template_index < 0 || size_t(inst.template_index) >= rs.looks.size()) r.bad("instance template");
     CameraDesc& c = rs.camera;
-    c.position = r.pod<Vec3d>(), c.look_at = r.pod<Vec3d>(), c.up = r.pod<Vec3d>();
-    c.fov_deg = r.pod<double>(), c.aperture = r.pod<double>(), c.focus_distance = r.pod<double>();
-    n = r.pod<uint64_t>();
-    if (n > bytes.size()) r.bad("camera keys");
-    for (uint64_t i = 0; i < n; ++i) {
-        CameraKey k;
-        k.frame = r.pod<int>(), k.position = r.pod<Vec3d>(), k.look_at = r.pod<Vec3d>(), k.fov_deg = r.pod<double>();
-        c.keys.push_back(k);
-    }
+    r.get_fields(c, camera_fields);
+    r.list(c.keys, bytes.size(), "camera keys", [&](CameraKey& k) { r.get_fields(k, key_fields); });
     RenderDesc& d = rs.render;
-    d.width = r.pod<int32_t>(), d.height = r.pod<int32_t>(), d.spp = r.pod<int32_t>(), d.max_depth = r.pod<int32_t>();
-    d.geometry_cache_mb = r.pod<int64_t>();
-    d.sun.direction = r.pod<Vec3d>(), d.sun.angular_diameter_deg = r.pod<double>(), d.sun.intensity = r.pod<double>();
+    r.get_fields(d, render_fields);
     d.environment = r.str();
-    d.environment_intensity = r.pod<double>(), d.exposure = r.pod<double>(), d.shutter = r.pod<double>();
-    d.dwaa = r.pod<uint8_t>() != 0;
-    d.dwaa_level = r.pod<double>();
-    const uint8_t background = r.pod<uint8_t>(), ground = r.pod<uint8_t>();
+    r.get_fields(d, render_light_fields);
+    uint8_t background, ground, lod;
+    r.get(background, ground);
     if (background > uint8_t(Background::transparent)) r.bad("background");
     if (ground > uint8_t(GroundMode::hidden)) r.bad("ground");
     d.background = Background(background), d.ground = GroundMode(ground);
-    d.max_memory_gb = r.pod<double>(), d.max_rays = r.pod<double>();
-    rs.start_frame = r.pod<int32_t>();
-    rs.fps = r.pod<double>();
-    const uint8_t lod = r.pod<uint8_t>();
+    r.get(d.max_memory_gb, d.max_rays, rs.start_frame, rs.fps, lod);
     if (lod > 1) r.bad("lod");
     d.lod = lod != 0;
-    if (!r.in.done()) r.bad("trailing bytes");
+    r.finish();
     return rs;
 }
 

@@ -1,6 +1,7 @@
-// Field-by-field little-endian binary files (playback plans, analysis caches):
-// a writer that appends plain values, vectors and strings, and a reader that
-// checks every read against the bytes left.
+// Field-by-field little-endian binary files (playback plans, analysis caches,
+// render files): a writer that appends plain values, vectors and strings, and a
+// reader that checks every read against the bytes left. put(...) and get(...)
+// take a row of fields, so a writer and its reader list each field once.
 #pragma once
 
 #include <algorithm>
@@ -12,8 +13,54 @@
 #include <vector>
 
 #include "base/error.h"
+#include "base/hash.h"
 
 namespace synth {
+
+namespace detail {
+template <typename T>
+struct IsVector : std::false_type {};
+template <typename T, typename A>
+struct IsVector<std::vector<T, A>> : std::true_type {};
+
+// One field of put/get: bools as one byte, strings and vectors with their
+// uint64 count (a vector of strings item by item), other plain values as they
+// are. Enums are cast by the caller, which fixes their width and checks their range.
+template <typename W, typename T>
+void put_field(W& w, const T& v) {
+    static_assert(!std::is_enum_v<T>, "cast an enum to the width the file gives it");
+    if constexpr (std::is_same_v<T, bool>) {
+        w.pod(uint8_t(v));
+    } else if constexpr (std::is_same_v<T, std::string>) {
+        w.str(v);
+    } else if constexpr (std::is_same_v<T, std::vector<std::string>>) {
+        w.pod(uint64_t(v.size()));
+        for (const std::string& x : v) w.str(x);
+    } else if constexpr (IsVector<T>::value) {
+        w.vec(v);
+    } else {
+        w.pod(v);
+    }
+}
+template <typename R, typename T>
+void get_field(R& r, T& v) {
+    static_assert(!std::is_enum_v<T>, "read an enum's width and check its range");
+    if constexpr (std::is_same_v<T, bool>) {
+        v = r.template pod<uint8_t>() != 0;
+    } else if constexpr (std::is_same_v<T, std::string>) {
+        v = r.str();
+    } else if constexpr (std::is_same_v<T, std::vector<std::string>>) {
+        // Grown as read: a corrupt count runs out of bytes (8 a string at least) first.
+        const uint64_t n = r.template pod<uint64_t>();
+        v.clear();
+        for (uint64_t i = 0; i < n; ++i) v.push_back(r.str());
+    } else if constexpr (IsVector<T>::value) {
+        v = r.template vec<typename T::value_type>();
+    } else {
+        v = r.template pod<T>();
+    }
+}
+}  // namespace detail
 
 class BinaryWriter {
 public:
@@ -35,6 +82,33 @@ public:
         m_out += s;
     }
     void raw(const void* p, size_t n) { m_out.append(static_cast<const char*>(p), n); }
+    /// Each field in turn (detail::put_field).
+    template <typename... T>
+    void put(const T&... v) {
+        (detail::put_field(*this, v), ...);
+    }
+    /// The fields that `fields(x, f)` passes to f, as put writes them: one list
+    /// of a record's fields for its writer and its reader (get_fields).
+    template <typename T, typename Fields>
+    void put_fields(const T& x, const Fields& fields) {
+        fields(x, [this](const auto&... v) { put(v...); });
+    }
+    /// uint64 count, then each item by `each` (vectors of structs).
+    template <typename T, typename F>
+    void list(const std::vector<T>& v, F&& each) {
+        pod(uint64_t(v.size()));
+        for (const T& x : v) each(x);
+    }
+    /// 8 magic bytes and a uint32 version: how the plan and the render files open.
+    void header(const char magic[8], uint32_t version) {
+        raw(magic, 8);
+        pod(version);
+    }
+    /// The bytes with their hash_bytes appended (read by CheckedReader::open).
+    std::string finish_checked() {
+        pod(hash_bytes(m_out.data(), m_out.size()));
+        return std::move(m_out);
+    }
     std::string& bytes() { return m_out; }
 
 private:
@@ -47,7 +121,44 @@ struct BinaryTruncated : std::runtime_error {
     BinaryTruncated() : std::runtime_error("truncated") {}
 };
 
-class BinaryReader {
+/// What BinaryReader and CheckedReader share, over R's pod, vec and str.
+template <typename R>
+class FieldReader {
+public:
+    /// Each field in turn, as BinaryWriter::put wrote them.
+    template <typename... T>
+    void get(T&... v) {
+        (detail::get_field(self(), v), ...);
+    }
+    /// The fields that `fields(x, f)` passes to f (BinaryWriter::put_fields).
+    template <typename T, typename Fields>
+    void get_fields(T& x, const Fields& fields) {
+        fields(x, [this](auto&... v) { get(v...); });
+    }
+    /// A uint64 count of at most `max` items (else R::count_error(what)), each
+    /// read by `each(item)`; grown as read, so that a corrupt count fails on
+    /// the bytes it lacks before it allocates for them.
+    template <typename T, typename F>
+    void list(std::vector<T>& v, uint64_t max, const char* what, F&& each) {
+        const uint64_t n = self().template pod<uint64_t>();
+        if (n > max) self().count_error(what);
+        v.clear();
+        for (uint64_t i = 0; i < n; ++i) {
+            T x;
+            each(x);
+            v.push_back(std::move(x));
+        }
+    }
+    template <typename T, typename F>
+    void list(std::vector<T>& v, uint64_t max, F&& each) {
+        list(v, max, "count", each);
+    }
+
+private:
+    R& self() { return static_cast<R&>(*this); }
+};
+
+class BinaryReader : public FieldReader<BinaryReader> {
 public:
     BinaryReader(const char* p, size_t n) : m_p(p), m_n(n) {}
     template <typename T>
@@ -72,6 +183,7 @@ public:
         m_at += size_t(n);
         return s;
     }
+    [[noreturn]] void count_error(const char*) const { throw BinaryTruncated(); }
     void skip(size_t n) {
         if (n > remaining()) throw BinaryTruncated();
         m_at += n;
@@ -92,10 +204,30 @@ private:
 
 /// A BinaryReader whose errors name the file and the byte offset: "corrupt
 /// KIND: truncated at byte N" (Exit::data), for the plan and the render files.
-struct CheckedReader {
+struct CheckedReader : FieldReader<CheckedReader> {
     BinaryReader in;
     const std::string& name;  ///< the file (or buffer) read, for the message
-    const char* kind;         ///< what it holds: "plan", "render file"
+    const char* kind;         ///< what it holds: "plan", "template bank"
+
+    /// A file written as header(magic, version), the fields, finish_checked():
+    /// checks the magic, the trailing checksum and the version, and returns a
+    /// reader over the fields (the checksum left out).
+    static CheckedReader open(const std::string& bytes, const std::string& name, const char* kind, const char magic[8],
+                              uint32_t version) {
+        if (bytes.size() < 8 + 4 + 8 || std::memcmp(bytes.data(), magic, 8) != 0)
+            fail(Exit::data, FileLoc{name}, "not a Backlot ", kind);
+        uint64_t sum;
+        std::memcpy(&sum, bytes.data() + bytes.size() - 8, 8);
+        if (sum != hash_bytes(bytes.data(), bytes.size() - 8))
+            fail(Exit::data, FileLoc{name}, "corrupt ", kind, ": checksum mismatch");
+        CheckedReader r{{}, BinaryReader(bytes.data(), bytes.size() - 8), name, kind};
+        r.in.skip(8);
+        const uint32_t v = r.pod<uint32_t>();
+        if (v != version)
+            fail(Exit::data, FileLoc{name}, kind, " version ", v, " (this build reads ", version,
+                 "): rerun backlot-synth run");
+        return r;
+    }
 
     [[noreturn]] void bad(const char* what) const {
         fail(Exit::data, FileLoc{name}, "corrupt ", kind, ": ", what, " at byte ", in.position());
@@ -122,6 +254,11 @@ struct CheckedReader {
         } catch (const BinaryTruncated&) {
             bad("string longer than the file");
         }
+    }
+    [[noreturn]] void count_error(const char* what) const { bad(what); }
+    /// Trailing bytes are a corrupt file.
+    void finish() const {
+        if (!in.done()) bad("trailing bytes");
     }
 };
 

@@ -83,46 +83,22 @@ std::string encode_options(const SynthesisOptions& options) {
 
 std::string encode_plan(const Plan& plan) {
     Writer w;
-    w.raw(MAGIC, sizeof(MAGIC));
-    w.pod(Plan::VERSION);
+    w.header(MAGIC, Plan::VERSION);
     w.str(plan.scene_hash);
     write_options(w, plan.options);
     w.pod(uint64_t(plan.instances.size()));
     for (const InstancePlan& ip : plan.instances) {
-        w.pod(ip.template_index);
-        w.pod(ip.ground_xz);
-        w.pod(ip.seed);
-        w.pod(ip.energy_initial);
-        w.pod(ip.energy);
-        w.pod(ip.resyntheses);
+        w.put(ip.template_index, ip.ground_xz, ip.seed, ip.energy_initial, ip.energy, ip.resyntheses);
         w.pod(uint32_t(ip.groups.size()));
         for (const GroupTrack& g : ip.groups) w.vec(g.pieces);
-        w.vec(ip.root_path);
-        w.vec(ip.target_hash);
-        w.vec(ip.clock);
-        w.vec(ip.arclength);
-        w.vec(ip.curve.points);
-        w.pod(uint8_t(ip.curve.loop));
-        w.pod(ip.curve.smooth);
-        w.pod(ip.facing);
+        w.put(ip.root_path, ip.target_hash, ip.clock, ip.arclength, ip.curve.points, ip.curve.loop, ip.curve.smooth,
+              ip.facing);
     }
-    w.pod(hash_bytes(w.bytes().data(), w.bytes().size()));
-    return std::move(w.bytes());
+    return w.finish_checked();
 }
 
 Plan decode_plan(const std::string& bytes, const std::string& name) {
-    Reader r{BinaryReader(bytes.data(), bytes.size()), name, "plan"};
-    if (bytes.size() < sizeof(MAGIC) + 12 || std::memcmp(bytes.data(), MAGIC, sizeof(MAGIC)) != 0)
-        fail(Exit::data, FileLoc{name}, "not a Backlot plan file");
-    uint64_t sum;
-    std::memcpy(&sum, bytes.data() + bytes.size() - 8, 8);
-    if (sum != hash_bytes(bytes.data(), bytes.size() - 8))
-        fail(Exit::data, FileLoc{name}, "corrupt plan: checksum mismatch");
-    r.in.skip(sizeof(MAGIC));
-    uint32_t version = r.pod<uint32_t>();
-    if (version != Plan::VERSION)
-        fail(Exit::data, FileLoc{name}, "plan version ", version, " (this build reads ", Plan::VERSION,
-             "): rerun synth");
+    Reader r = Reader::open(bytes, name, "plan", MAGIC, Plan::VERSION);
     Plan plan;
     try {
         plan.scene_hash = r.in.str();
@@ -134,12 +110,7 @@ Plan decode_plan(const std::string& bytes, const std::string& name) {
     if (n > bytes.size()) r.bad("instance count");
     plan.instances.resize(size_t(n));
     for (InstancePlan& ip : plan.instances) {
-        ip.template_index = r.pod<int32_t>();
-        ip.ground_xz = r.pod<std::array<float, 2>>();
-        ip.seed = r.pod<uint64_t>();
-        ip.energy_initial = r.pod<float>();
-        ip.energy = r.pod<float>();
-        ip.resyntheses = r.pod<int32_t>();
+        r.get(ip.template_index, ip.ground_xz, ip.seed, ip.energy_initial, ip.energy, ip.resyntheses);
         uint32_t groups = r.pod<uint32_t>();
         int32_t walk = -1;  // shortest group walk
         if (groups > bytes.size()) r.bad("group count");
@@ -163,14 +134,8 @@ Plan decode_plan(const std::string& bytes, const std::string& name) {
             if (t < plan.options.frames) r.bad("pieces do not cover the output");
             walk = walk < 0 ? int32_t(t) : std::min(walk, int32_t(t));
         }
-        ip.root_path = r.vec<RootPose>();
-        ip.target_hash = r.vec<uint64_t>();
-        ip.clock = r.vec<float>();
-        ip.arclength = r.vec<float>();
-        ip.curve.points = r.vec<std::array<float, 3>>();
-        ip.curve.loop = r.pod<uint8_t>() != 0;
-        ip.curve.smooth = r.pod<float>();
-        ip.facing = r.pod<float>();
+        r.get(ip.root_path, ip.target_hash, ip.clock, ip.arclength, ip.curve.points, ip.curve.loop, ip.curve.smooth,
+              ip.facing);
         if (!ip.clock.empty()) {
             if (int(ip.clock.size()) != plan.options.frames || int(ip.arclength.size()) != plan.options.frames)
                 r.bad("clock or arclength not one per output frame");
@@ -182,7 +147,7 @@ Plan decode_plan(const std::string& bytes, const std::string& name) {
                 if (!std::isfinite(a)) r.bad("arclength not finite");
         }
     }
-    if (r.in.position() != bytes.size() - 8) r.bad("trailing bytes");
+    r.finish();
     return plan;
 }
 
