@@ -4,6 +4,7 @@
 
 #include <bit>
 #include <cmath>
+#include <cstddef>
 #include <cstring>
 
 #include "base/binary_io.h"
@@ -43,6 +44,15 @@ constexpr auto look_fields = [](auto& l, auto&& f) {
 };
 constexpr auto camera_fields = [](auto& c, auto&& f) {
     f(c.position, c.look_at, c.up, c.fov_deg, c.aperture, c.focus_distance);
+};
+// An Instance field by field in its in-memory layout (the format's), with
+// zeros for the padding: written whole, the padding's bytes were whatever the
+// stack held, and two runs wrote different files.
+static_assert(sizeof(Instance) == 64 && offsetof(Instance, position) == 8 && offsetof(Instance, path_slot) == 56,
+              "Instance's layout is the render scene's: update instance_fields and RenderSceneFile::VERSION");
+constexpr auto instance_fields = [](auto& i, auto&& f) {
+    uint32_t padding = 0;
+    f(i.template_index, padding, i.position, i.yaw, i.scale, i.region_index, i.path_index, i.path_slot, padding);
 };
 constexpr auto key_fields = [](auto& k, auto&& f) { f(k.frame, k.position, k.look_at, k.fov_deg); };
 // RenderDesc up to its environment path, and from there to its enums.
@@ -276,7 +286,8 @@ std::string encode_render_scene(const RenderSceneFile& rs) {
     w.list(rs.sources, [&](const FileStamp& s) { w.put_fields(s, stamp_fields); });
     w.put(rs.name, rs.seed, rs.frames);
     w.list(rs.looks, [&](const TemplateLook& l) { w.put_fields(l, look_fields); });
-    w.put(rs.instances, rs.instance_names);
+    w.list(rs.instances, [&](const Instance& i) { w.put_fields(i, instance_fields); });
+    w.put(rs.instance_names);
     w.put_fields(rs.camera, camera_fields);
     w.list(rs.camera.keys, [&](const CameraKey& k) { w.put_fields(k, key_fields); });
     const RenderDesc& d = rs.render;
@@ -295,7 +306,8 @@ RenderSceneFile decode_render_scene(const std::string& bytes, const std::string&
     r.list(rs.sources, bytes.size(), "source count", [&](FileStamp& s) { r.get_fields(s, stamp_fields); });
     r.get(rs.name, rs.seed, rs.frames);
     r.list(rs.looks, bytes.size(), "template count", [&](TemplateLook& l) { r.get_fields(l, look_fields); });
-    r.get(rs.instances, rs.instance_names);
+    r.list(rs.instances, bytes.size(), "instance count", [&](Instance& i) { r.get_fields(i, instance_fields); });
+    r.get(rs.instance_names);
     if (rs.instance_names.size() != rs.instances.size()) r.bad("instance names");
     for (const Instance& inst : rs.instances)
         if (inst.template_index < 0 || size_t(inst.template_index) >= rs.looks.size()) r.bad("instance template");

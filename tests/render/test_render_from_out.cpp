@@ -4,6 +4,7 @@
 // when they are missing or stale.
 #include <OpenImageIO/imageio.h>
 
+#include <cstring>
 #include <fstream>
 
 #include "bank/render_bank.h"
@@ -141,4 +142,27 @@ TEST(RenderFromOut, FilesRoundTripExactly) {
     const std::string enc = synth::encode_template_bank(bank);
     for (size_t cut : {size_t(3), enc.size() / 3, enc.size() - 1})
         EXPECT_THROW(synth::decode_template_bank(enc.substr(0, cut), "cut"), synth::Error);
+}
+
+// The same scene gives the same bytes: an instance's padding (after
+// template_index and after path_slot) is written as zeros, not as whatever
+// memory held (two runs of one scene wrote different render scenes).
+TEST(RenderFromOut, InstancePaddingIsWrittenAsZeros) {
+    std::string bytes[2];
+    for (int k = 0; k < 2; ++k) {
+        synth::RenderSceneFile rs;
+        rs.looks.resize(1);
+        rs.instances.resize(1);
+        rs.instance_names = {"i"};
+        synth::Instance& i = rs.instances[0];
+        std::memset(static_cast<void*>(&i), k ? 0xff : 0x00, sizeof i);
+        i.template_index = 0, i.position = {1, 0, 2}, i.yaw = 0.5, i.scale = 1.5;
+        i.region_index = 0, i.path_index = -1, i.path_slot = 0;
+        bytes[k] = synth::encode_render_scene(rs);
+        const synth::RenderSceneFile back = synth::decode_render_scene(bytes[k], "x");
+        ASSERT_EQ(back.instances.size(), 1u);
+        EXPECT_EQ(back.instances[0].position, i.position);
+        EXPECT_EQ(back.instances[0].path_index, -1);
+    }
+    EXPECT_EQ(bytes[0], bytes[1]);
 }
