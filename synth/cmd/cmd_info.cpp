@@ -19,10 +19,7 @@ int run_info(const InfoArgs& a) {
     auto b = anim.bounds();
     nlohmann::ordered_json j;
     j["source"] = a.source;
-    j["vertices"] = anim.num_vertices;
-    j["triangles"] = anim.num_triangles();
-    j["frames"] = anim.num_frames;
-    j["fps"] = anim.fps;
+    put_animation_size(j, anim);
     j["duration_s"] = anim.num_frames / anim.fps;
     j["metadata"] = anim.has_metadata();
     j["uvs"] = anim.has_uvs();

@@ -50,10 +50,7 @@ int run_sample(const SampleArgs& a) {
     if (a.json) {
         nlohmann::ordered_json j;
         j["sample"] = a.name;
-        j["vertices"] = anim.num_vertices;
-        j["triangles"] = anim.num_triangles();
-        j["frames"] = anim.num_frames;
-        j["fps"] = anim.fps;
+        put_animation_size(j, anim);
         j["seed"] = a.seed;
         j["metadata"] = anim.has_metadata();
         j["arrow_scale_mps"] = d.arrow_scale_mps;

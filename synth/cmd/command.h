@@ -15,6 +15,16 @@
 
 namespace synth::cmd {
 
+/// An animation's size as `info` and `sample` report it, one key name for both:
+/// "vertices", "triangles", "frames", "fps", in that order (a JSON object).
+template <typename Json>
+void put_animation_size(Json& j, const MeshAnimation& anim) {
+    j["vertices"] = anim.num_vertices;
+    j["triangles"] = anim.num_triangles();
+    j["frames"] = anim.num_frames;
+    j["fps"] = anim.fps;
+}
+
 /// The arguments `info` and `analyze` name and load a source animation with.
 struct SourceArgs {
     std::string source;
