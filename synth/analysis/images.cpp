@@ -12,28 +12,11 @@ std::array<uint8_t, 3> group_color(int g) {
     double s = 0.75, v = (g % 2) ? 0.8 : 0.97;
     int i = int(h);
     double f = h - i, p = v * (1 - s), q = v * (1 - s * f), t = v * (1 - s * (1 - f));
-    double r, gg, b;
-    switch (i % 6) {
-        case 0:
-            r = v, gg = t, b = p;
-            break;
-        case 1:
-            r = q, gg = v, b = p;
-            break;
-        case 2:
-            r = p, gg = v, b = t;
-            break;
-        case 3:
-            r = p, gg = q, b = v;
-            break;
-        case 4:
-            r = t, gg = p, b = v;
-            break;
-        default:
-            r = v, gg = p, b = q;
-            break;
-    }
-    return {uint8_t(r * 255 + 0.5), uint8_t(gg * 255 + 0.5), uint8_t(b * 255 + 0.5)};
+    // The hue's sextant picks which of v, q, p, t each of red, green, blue takes.
+    const double level[4] = {v, q, p, t};
+    static constexpr uint8_t PICK[6][3] = {{0, 3, 2}, {1, 0, 2}, {2, 0, 3}, {2, 1, 0}, {3, 2, 0}, {0, 2, 1}};
+    const uint8_t* k = PICK[i % 6];
+    return {uint8_t(level[k[0]] * 255 + 0.5), uint8_t(level[k[1]] * 255 + 0.5), uint8_t(level[k[2]] * 255 + 0.5)};
 }
 
 RgbImage render_segmentation(const MeshAnimation& anim, const std::vector<int32_t>& group_of_vertex, int frame,
