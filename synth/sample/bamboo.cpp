@@ -432,13 +432,13 @@ SampleDetails make_bamboo(const SampleOptions& o) {
 
     // ---- wind, with gust fronts crossing the clump
     const double clip_s = o.frames / FPS;
-    Wind::Params wp;
-    wp.heading_rad = rng.uniform(-0.3, 0.3);
-    wp.heading_swing = 0.5;
-    wp.speed_mps = rng.uniform(4.0, 5.0);
-    wp.speed_swing = 2.5;
-    wp.gust_mps = 4.0;
-    wp.min_mps = 0.5;
+    // One braced list: its initialisers run in order, so the draws keep theirs.
+    const Wind::Params wp{.heading_rad = rng.uniform(-0.3, 0.3),
+                          .heading_swing = 0.5,
+                          .speed_mps = rng.uniform(4.0, 5.0),
+                          .speed_swing = 2.5,
+                          .gust_mps = 4.0,
+                          .min_mps = 0.5};
     Wind wind(sample_seed(o.seed, 201), wp, -PREROLL_S - 2, clip_s + 2);
     V3 mean_dir{std::cos(wp.heading_rad), 0, std::sin(wp.heading_rad)};
     for (int i = 0; i < n_stalks; ++i) stalks[i].delay_s = dot(stalks[i].base, mean_dir) / wp.speed_mps + gust_delay[i];

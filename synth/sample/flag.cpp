@@ -162,12 +162,11 @@ struct FlagWind {
 FlagWind flag_wind(const SampleOptions& o) {
     Rng rng(sample_seed(o.seed, 100));
     const double clip_s = o.frames / FPS;
-    Wind::Params wp;
-    wp.heading_rad = rng.uniform(-0.35, 0.35);
-    wp.heading_swing = 0.6;
-    wp.speed_mps = rng.uniform(2.5, 3.5);
-    wp.speed_swing = 2.3;
-    wp.gust_mps = 3.0;
+    const Wind::Params wp{.heading_rad = rng.uniform(-0.35, 0.35),
+                          .heading_swing = 0.6,
+                          .speed_mps = rng.uniform(2.5, 3.5),
+                          .speed_swing = 2.3,
+                          .gust_mps = 3.0};
     Wind wind(sample_seed(o.seed, 101), wp, -PREROLL_S, clip_s);
     const double ripple_k = 2 * M_PI / rng.uniform(0.7, 1.0), ripple_phase = rng.uniform(0, 2 * M_PI);
     const double ripple_k2 = 2 * M_PI / rng.uniform(0.3, 0.45), ripple_phase2 = rng.uniform(0, 2 * M_PI);
