@@ -51,7 +51,8 @@ void put_graph(Writer& w, const MotionGraph& g) {
 MotionGraph get_graph(Reader& r) {
     MotionGraph g;
     r.get_fields(g, graph_fields);
-    const uint64_t nf = uint64_t(std::max(0, g.num_frames));
+    if (g.num_frames < 0) throw Truncated();
+    const uint64_t nf = uint64_t(g.num_frames);
     r.list(g.out_edges, nf, [&](std::vector<int>& e) { e = r.vec<int>(); });
     if (g.out_edges.size() != nf) throw Truncated();
     g.stats = r.pod<GraphStats>();

@@ -17,6 +17,8 @@
 
 namespace synth {
 
+static_assert(sizeof(int) == 4, "put and get write an int as the files' int32");
+
 namespace detail {
 template <typename T>
 struct IsVector : std::false_type {};
