@@ -93,7 +93,7 @@ public:
     /// of a record's fields for its writer and its reader (get_fields).
     template <typename T, typename Fields>
     void put_fields(const T& x, const Fields& fields) {
-        fields(x, [this](const auto&... v) { put(v...); });
+        fields(x, [this](const auto&... v) { this->put(v...); });
     }
     /// uint64 count, then each item by `each` (vectors of structs).
     template <typename T, typename F>
@@ -135,7 +135,7 @@ public:
     /// The fields that `fields(x, f)` passes to f (BinaryWriter::put_fields).
     template <typename T, typename Fields>
     void get_fields(T& x, const Fields& fields) {
-        fields(x, [this](auto&... v) { get(v...); });
+        fields(x, [this](auto&... v) { this->get(v...); });
     }
     /// A uint64 count of at most `max` items (else R::count_error(what)), each
     /// read by `each(item)`; grown as read, so that a corrupt count fails on
