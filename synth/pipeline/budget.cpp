@@ -8,8 +8,10 @@
 
 #include "base/error.h"
 #include "base/log.h"
+#include "base/parallel.h"
 #include "sample/samples.h"
 #include "scene/placement.h"
+#include "synthesis/synthesis.h"
 
 namespace synth {
 namespace {
@@ -79,6 +81,11 @@ BudgetEstimate estimate_budget(const SceneDesc& d, const std::vector<TemplateSiz
     e.synthesis_bytes = (stationary + dynamic) * frames * BYTES_PER_INSTANCE_FRAME +
                         dynamic * frames * 2 * BYTES_PER_ROOT_POSE +
                         double(d.forces.size()) * frames * BYTES_PER_FORCE_FRAME;
+    // Each worker's exact search of the longest clip.
+    int64_t longest = 0;
+    for (const auto& s : sizes) longest = std::max(longest, s.frames);
+    e.synthesis_bytes +=
+        double(thread_count()) * search_scratch_bytes(int(std::min<int64_t>(longest, INT32_MAX)), d.frames);
     for (const auto& s : sizes) {
         const double f = double(s.frames);
         // Two copies of the clip (source and root-free frames) and three frames² matrices.

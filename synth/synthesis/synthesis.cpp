@@ -1422,6 +1422,16 @@ float exact_pass(const Objective& obj, std::vector<int32_t>& w, ExactScratch& s)
     return e;
 }
 
+}  // namespace
+
+double search_scratch_bytes(int source_frames, int output_frames) {
+    const size_t cells = size_t(std::max(0, source_frames)) * size_t(std::max(0, output_frames));
+    if (cells > EXACT_PASS_MAX_CELLS) return 0.0;  // the beam's levels instead: small
+    return double(cells) * double(sizeof(int32_t) + sizeof(uint8_t));
+}
+
+namespace {
+
 // The whole-output search from w[0] (free end): the exact pass, or the beam
 // DP at WHOLE_BEAM_FACTOR × the beam where the exact pass's parents would not
 // fit. Replaces w only by a walk of lower E. Returns whether the result is the

@@ -242,4 +242,9 @@ OptimalityGap optimality_gap(const std::vector<TemplateMotion>& templates, const
 /// velocity are both continuous (a C¹ crossfade).
 float blend_weight(int p, int k);
 
+/// Bytes one synthesis worker holds for the exact whole-output search of a
+/// group of `source_frames` over `output_frames` (its parents per output and
+/// source frame, bounded: past the bound the beam search runs instead).
+double search_scratch_bytes(int source_frames, int output_frames);
+
 }  // namespace synth
