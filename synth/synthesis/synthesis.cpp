@@ -145,6 +145,16 @@ struct GroupPrep {
 
     std::vector<uint8_t> land_ok;  // per edge: a jump may land at its target (viable at age 1)
 
+    // The exact pass's tables (exact_pass; finish_group builds them). States
+    // are age-major, (a − 1)·F + p, so that one age's natural steps are one
+    // contiguous shifted add.
+    std::vector<float> into;        // F·m: the natural step's cost into (q, a), +inf where it may not go
+    std::vector<int32_t> j_start;   // F + 1: the landable jumps into q, [j_start[q], j_start[q + 1]), cheapest first
+    std::vector<int32_t> j_edge;    // their edge indices in the CSR above
+    std::vector<int32_t> j_from;    // the frames they leave
+    std::vector<float> j_cost;      // their E costs without the seam
+    std::vector<float> mx, my, mz;  // F: the metadata arrows, by component
+
     bool has_next(int p) const { return natural_run[size_t(p)] > 1; }
     bool is_viable(int p, int age) const { return viable[size_t(p) * size_t(min_piece) + size_t(age - 1)] != 0; }
     // Edges of p a state of this age may take: [e_start[p], end) (the natural
@@ -487,6 +497,48 @@ void build_edges(GroupPrep& g, const std::vector<std::vector<LayerEdge>>& out,
     }
 }
 
+// The facts every search of g reads that follow from its edges and viable
+// states: which jumps may land, and the exact pass's tables.
+void finish_group(GroupPrep& g) {
+    const int F = g.F, m = g.min_piece;
+    g.land_ok.resize(g.e_to.size());
+    for (size_t k = 0; k < g.e_to.size(); ++k) g.land_ok[k] = g.e_jump[k] && g.is_viable(g.e_to[k], 1);
+    auto id = [F](int p, int a) { return size_t(a - 1) * size_t(F) + size_t(p); };
+    g.into.assign(size_t(F) * size_t(m), INF);
+    for (int q = 1; q < F; ++q)
+        if (g.has_next(q - 1))
+            for (int a = std::min(2, m); a <= m; ++a)
+                if (g.is_viable(q, a)) g.into[id(q, a)] = 0.0f;
+    // Landable jumps by landing frame (counting sort), each frame's cheapest first.
+    g.j_start.assign(size_t(F) + 1, 0);
+    for (size_t k = 0; k < g.e_to.size(); ++k)
+        if (g.land_ok[k]) ++g.j_start[size_t(g.e_to[k]) + 1];
+    for (int q = 0; q < F; ++q) g.j_start[size_t(q) + 1] += g.j_start[size_t(q)];
+    const size_t J = size_t(g.j_start[size_t(F)]);
+    g.j_edge.resize(J), g.j_from.resize(J), g.j_cost.resize(J);
+    std::vector<int32_t> fill(g.j_start.begin(), g.j_start.end() - 1), row(g.e_to.size());
+    for (int p = 0; p < F; ++p)
+        for (int32_t k = g.e_start[size_t(p)]; k < g.e_start[size_t(p) + 1]; ++k) {
+            row[size_t(k)] = p;
+            if (g.land_ok[size_t(k)]) g.j_edge[size_t(fill[size_t(g.e_to[size_t(k)])]++)] = k;
+        }
+    for (int q = 0; q < F; ++q)
+        std::sort(g.j_edge.begin() + g.j_start[size_t(q)], g.j_edge.begin() + g.j_start[size_t(q) + 1],
+                  [&](int32_t a, int32_t b) {
+                      return g.e_cost[size_t(a)] != g.e_cost[size_t(b)] ? g.e_cost[size_t(a)] < g.e_cost[size_t(b)]
+                                                                        : a < b;
+                  });
+    for (size_t j = 0; j < J; ++j) {
+        g.j_from[j] = row[size_t(g.j_edge[j])];
+        g.j_cost[j] = g.e_cost[size_t(g.j_edge[j])];
+    }
+    BL_CHECK(g.meta.size() == size_t(F));
+    g.mx.resize(size_t(F)), g.my.resize(size_t(F)), g.mz.resize(size_t(F));
+    for (int p = 0; p < F; ++p)
+        g.mx[size_t(p)] = g.meta[size_t(p)][0], g.my[size_t(p)] = g.meta[size_t(p)][1],
+        g.mz[size_t(p)] = g.meta[size_t(p)][2];
+}
+
 GroupPrep prepare_group(const TemplateMotion& tm, const Layer& layer, float weight, float speed_ref, float beta,
                         int min_piece, const float* X, const std::vector<float>* influence = nullptr) {
     GroupPrep g;
@@ -563,8 +615,7 @@ GroupPrep prepare_group(const TemplateMotion& tm, const Layer& layer, float weig
         g.pops = !ok || pass == 1;
         if (!X) break;
     }
-    g.land_ok.resize(g.e_to.size());
-    for (size_t k = 0; k < g.e_to.size(); ++k) g.land_ok[k] = g.e_jump[k] && g.is_viable(g.e_to[k], 1);
+    finish_group(g);
     return g;
 }
 
@@ -620,8 +671,7 @@ GroupPrep joint_group(const std::vector<GroupPrep>& groups, const std::vector<si
             if (j.e_to[size_t(k)] == p + 1) j.natural_run[size_t(p)] = 1 + j.natural_run[size_t(p + 1)];
     j.min_piece = m;
     if (!compute_viable(j, m)) return GroupPrep{};
-    j.land_ok.resize(j.e_to.size());
-    for (size_t k = 0; k < j.e_to.size(); ++k) j.land_ok[k] = j.e_jump[k] && j.is_viable(j.e_to[k], 1);
+    finish_group(j);
     return j;
 }
 
@@ -731,19 +781,11 @@ struct Objective {
     }
 };
 
-// Scratch of one worker's exact whole-output pass (exact_pass). States are
-// stored age-major, (a − 1)·F + p, so that one age's natural steps are one
-// contiguous shifted add.
+// Scratch of one worker's exact whole-output pass (exact_pass), states
+// indexed as GroupPrep::into.
 struct ExactScratch {
-    std::vector<float> cur, next;   // F·m state costs at t − 1 and t
-    std::vector<float> node;        // F: the node costs at t
-    std::vector<float> mx, my, mz;  // F: the group's metadata arrows, by component
-    std::vector<float> into;        // F·m: the natural step's cost into (q, a), +inf where it may not go
-    // The landable jumps into q, [j_start[q], j_start[q + 1]), cheapest first.
-    std::vector<int32_t> j_start;    // F + 1
-    std::vector<int32_t> j_edge;     // their edge indices in the group's CSR
-    std::vector<int32_t> j_from;     // the frames they leave
-    std::vector<float> j_cost;       // their E costs without the seam
+    std::vector<float> cur, next;    // F·m state costs at t − 1 and t
+    std::vector<float> node;         // F: the node costs at t
     std::vector<int32_t> land_from;  // n·F: the frame the best jump into (q, age 1) at t leaves
     std::vector<uint8_t> aged_from;  // n·F: the age (q, m)'s natural step at t comes from; 0: a jump (m = 1)
 };
@@ -1247,7 +1289,7 @@ void node_costs(const Objective& obj, int t, ExactScratch& s) {
     const Vec3f c = (*obj.target)[size_t(t)];
     const float alpha = obj.alpha;
     float* node = s.node.data();
-    const float *mx = s.mx.data(), *my = s.my.data(), *mz = s.mz.data();
+    const float *mx = obj.g->mx.data(), *my = obj.g->my.data(), *mz = obj.g->mz.data();
     for (int q = 0; q < F; ++q) {
         const float dx = mx[q] - c[0], dy = my[q] - c[1], dz = mz[q] - c[2];
         node[q] = alpha * std::sqrt(dx * dx + dy * dy + dz * dz);
@@ -1260,51 +1302,14 @@ void node_costs(const Objective& obj, int t, ExactScratch& s) {
     }
 }
 
-// Sizes the exact pass's arrays for group g over n output frames: the natural
-// steps' costs, the landable jumps and the metadata by component.
+// Sizes the exact pass's per-call arrays for group g over n output frames.
 void prepare_exact(const GroupPrep& g, int n, ExactScratch& s) {
-    const int F = g.F, m = g.min_piece;
-    const size_t S = size_t(F) * size_t(m);
-    auto id = [F](int p, int a) { return size_t(a - 1) * size_t(F) + size_t(p); };
-    s.into.assign(S, INF);
-    for (int q = 1; q < F; ++q)
-        if (g.has_next(q - 1))
-            for (int a = std::min(2, m); a <= m; ++a)
-                if (g.is_viable(q, a)) s.into[id(q, a)] = 0.0f;
-    s.j_start.assign(size_t(F) + 1, 0);
-    for (int p = 0; p < F; ++p)
-        for (int32_t k = g.e_start[size_t(p)]; k < g.e_start[size_t(p) + 1]; ++k)
-            if (g.e_jump[size_t(k)] && g.land_ok[size_t(k)]) ++s.j_start[size_t(g.e_to[size_t(k)]) + 1];
-    for (int q = 0; q < F; ++q) s.j_start[size_t(q) + 1] += s.j_start[size_t(q)];
-    const size_t J = size_t(s.j_start[size_t(F)]);
-    s.j_edge.resize(J), s.j_from.resize(J), s.j_cost.resize(J);
-    std::vector<int32_t> fill(s.j_start.begin(), s.j_start.end() - 1);
-    for (int p = 0; p < F; ++p)
-        for (int32_t k = g.e_start[size_t(p)]; k < g.e_start[size_t(p) + 1]; ++k)
-            if (g.e_jump[size_t(k)] && g.land_ok[size_t(k)]) s.j_edge[size_t(fill[size_t(g.e_to[size_t(k)])]++)] = k;
-    for (int q = 0; q < F; ++q) {
-        auto first = s.j_edge.begin() + s.j_start[size_t(q)], last = s.j_edge.begin() + s.j_start[size_t(q) + 1];
-        std::sort(first, last, [&](int32_t a, int32_t b) {
-            return g.e_cost[size_t(a)] != g.e_cost[size_t(b)] ? g.e_cost[size_t(a)] < g.e_cost[size_t(b)] : a < b;
-        });
-    }
-    // The frame each jump leaves: the CSR row holding its edge.
-    std::vector<int32_t> row(g.e_to.size());
-    for (int p = 0; p < F; ++p)
-        for (int32_t k = g.e_start[size_t(p)]; k < g.e_start[size_t(p) + 1]; ++k) row[size_t(k)] = p;
-    for (size_t j = 0; j < J; ++j) {
-        s.j_from[j] = row[size_t(s.j_edge[j])];
-        s.j_cost[j] = g.e_cost[size_t(s.j_edge[j])];
-    }
-    s.mx.resize(size_t(F)), s.my.resize(size_t(F)), s.mz.resize(size_t(F));
-    for (int p = 0; p < F; ++p)
-        s.mx[size_t(p)] = g.meta[size_t(p)][0], s.my[size_t(p)] = g.meta[size_t(p)][1],
-        s.mz[size_t(p)] = g.meta[size_t(p)][2];
+    const size_t S = size_t(g.F) * size_t(g.min_piece);
     s.cur.assign(S, INF);
     s.next.assign(S, INF);
-    s.node.resize(size_t(F));
-    s.land_from.resize(size_t(n) * size_t(F));
-    s.aged_from.resize(size_t(n) * size_t(F));
+    s.node.resize(size_t(g.F));
+    s.land_from.resize(size_t(n) * size_t(g.F));
+    s.aged_from.resize(size_t(n) * size_t(g.F));
 }
 
 // The exact minimum of E over every walk of all output frames from w[0] (free
@@ -1323,17 +1328,18 @@ float exact_pass(const Objective& obj, std::vector<int32_t>& w, ExactScratch& s)
     if (n == 0) return 0.0f;
     if (size_t(n) * size_t(F) > EXACT_PASS_MAX_CELLS) return INF;
     const size_t S = size_t(F) * size_t(m);
+    BL_CHECK(g.into.size() == S && g.j_start.size() == size_t(F) + 1);  // finish_group built the tables
     auto id = [F](int p, int a) { return size_t(a - 1) * size_t(F) + size_t(p); };
     prepare_exact(g, n, s);
     s.cur[id(w[0], m)] = obj.node(w[0], 0);
     float* cur = s.cur.data();
     float* next = s.next.data();
-    const float* into = s.into.data();
+    const float* into = g.into.data();
     const float* node = s.node.data();
-    const int32_t* j_start = s.j_start.data();
-    const int32_t* j_from = s.j_from.data();
-    const float* j_cost = s.j_cost.data();
-    const int32_t* j_edge = s.j_edge.data();
+    const int32_t* j_start = g.j_start.data();
+    const int32_t* j_from = g.j_from.data();
+    const float* j_cost = g.j_cost.data();
+    const int32_t* j_edge = g.j_edge.data();
     const bool seam = obj.seam != nullptr;
     for (int t = 1; t < n; ++t) {
         node_costs(obj, t, s);
