@@ -126,14 +126,6 @@ TEST(Transitions, ExactDpMatchesBruteForceOnATinyGraph) {
     }
 }
 
-// The source frame a group's track shows at each output frame (its pieces, blends aside).
-std::vector<int32_t> walk_of(const GroupTrack& track, int frames) {
-    std::vector<int32_t> w(size_t(frames), 0);
-    for (const Piece& p : track.pieces)
-        for (int i = 0; i < p.length && p.out_start + i < frames; ++i) w[size_t(p.out_start + i)] = p.src_start + i;
-    return w;
-}
-
 // The synthesis' own whole-output search (the exact pass: a young piece's
 // natural steps as one shifted array, jumps pulled per landing frame) finds
 // the brute-force optimum from the start it chose, for every minimum piece.
@@ -157,7 +149,7 @@ TEST(Transitions, SynthesisSearchReachesTheBruteForceOptimum) {
                 req[0].target.push_back({0.7f * std::cos(ang), 0.0f, 0.7f * std::sin(ang)});
             }
             Plan plan = synthesize(tms, req, o);
-            std::vector<int32_t> walk = walk_of(plan.instances[0].groups[0], o.frames);
+            std::vector<int32_t> walk = plan_walk(plan, 0, 0);
             float brute = brute_force_optimum(tiny->tm, req[0].target, walk[0], o, m);
             ASSERT_TRUE(std::isfinite(brute));
             EXPECT_NEAR(walk_energy(tiny->tm, 0, req[0].target, walk, o), brute, 1e-4f)
@@ -202,7 +194,7 @@ TEST(Transitions, SynthesisSearchMatchesTheExactDpOnTheSampleFlag) {
     for (size_t i = 0; i < plan.instances.size(); ++i) {
         if (plan.instances[i].resyntheses > 0) continue;
         const TemplateMotion& tm = ps->motions[size_t(plan.instances[i].template_index)];
-        std::vector<int32_t> walk = walk_of(plan.instances[i].groups[0], o.frames);
+        std::vector<int32_t> walk = plan_walk(plan, int(i), 0);
         const std::vector<Vec3f>& target = ps->requests[i].target;  // stationary: the flow field, one per frame
         ASSERT_EQ(target.size(), size_t(o.frames));
         WalkOptimum opt = optimal_walk(tm, 0, target, walk[0], o);
