@@ -66,6 +66,22 @@ fs::path write_scene(const fs::path& dir, const std::string& source, double scal
     return f;
 }
 
+// A path scene prepared (outputs under `out`), synthesized from scratch and measured.
+struct PathRun {
+    std::unique_ptr<PreparedScene> ps;
+    SynthesisRun run;
+    PlanMetrics metrics;
+};
+PathRun run_paths(const fs::path& scene, const fs::path& out) {
+    PipelineOptions po;
+    po.out_dir = out;
+    PathRun r;
+    r.ps = prepare_scene(scene, po);
+    r.run = synthesize_scene(*r.ps, false);
+    r.metrics = compute_metrics(r.ps->motions, r.ps->requests, r.run.plan);
+    return r;
+}
+
 TEST(Walkers, FacingOfTurnedClipsWithinTenDegrees) {
     BL_REQUIRE_SHARED_DATA();
     for (const char* name : {"goat", "fox", "gator", "raccoon"}) {
@@ -133,11 +149,8 @@ void expect_planted(const fs::path& dir, const fs::path& source, double scale, d
                                  : "points = [" + pt(-10, 0) + ", " + pt(10, 0) + "]\n";
         fs::path f = write_scene(dir, source.string(), scale,
                                  "count = 3\n" + pts + "speed = " + std::to_string(1.2 * v0) + "\n");
-        PipelineOptions po;
-        po.out_dir = dir / (std::string(what) + (curved ? "_curved" : "_straight"));
-        auto ps = prepare_scene(f, po);
-        SynthesisRun run = synthesize_scene(*ps, false);
-        PlanMetrics m = compute_metrics(ps->motions, ps->requests, run.plan);
+        PathRun r = run_paths(f, dir / (std::string(what) + (curved ? "_curved" : "_straight")));
+        const PlanMetrics& m = r.metrics;
         ASSERT_GT(m.foot_contacts, 0) << what;
         EXPECT_GT(m.body_speed_mps, 0.5 * v0) << what;
         EXPECT_LE(m.foot_sliding_ratio, 0.2) << what << (curved ? " curved" : " straight") << ": sliding "
@@ -213,11 +226,8 @@ TEST(Walkers, SlidingStaysUnderAFifthOfTheSpeedOnStraightAndCurvedPaths) {
             curved ? "points = [[-8, 0], [-4, 2.5], [0, 3.4], [4, 2.5], [8, 0]]\n" : "points = [[-10, 0], [10, 0]]\n";
         fs::path f = write_scene(dir.path(), "goat.obj", scale,
                                  "count = 3\n" + pts + "speed = " + std::to_string(1.2 * v0) + "\n");
-        PipelineOptions po;
-        po.out_dir = dir / (curved ? "curved" : "straight");
-        auto ps = prepare_scene(f, po);
-        SynthesisRun run = synthesize_scene(*ps, false);
-        PlanMetrics m = compute_metrics(ps->motions, ps->requests, run.plan);
+        PathRun r = run_paths(f, dir / (curved ? "curved" : "straight"));
+        const PlanMetrics& m = r.metrics;
         ASSERT_GT(m.foot_contacts, 0);
         EXPECT_GT(m.body_speed_mps, 0.5 * v0);
         EXPECT_LE(m.foot_sliding_ratio, 0.2) << (curved ? "curved" : "straight") << ": sliding " << m.foot_sliding_mps
@@ -391,17 +401,14 @@ TEST(Walkers, FlyerIsCarriedAtThePathsHeightWithoutFootLock) {
     bltest::TempDir dir;
     fs::path f = write_scene(dir.path(), clip("raven").string(), 0.01,
                              "count = 2\npoints = [[-5, 4, 0], [5, 6, 2]]\nspeed = 2\n", 48);
-    PipelineOptions po;
-    po.out_dir = dir / "out";
-    auto ps = prepare_scene(f, po);
-    EXPECT_FALSE(ps->motions[0].gait.contact);
-    SynthesisRun run = synthesize_scene(*ps, false);
-    PlanMetrics m = compute_metrics(ps->motions, ps->requests, run.plan);
+    PathRun r = run_paths(f, dir / "out");
+    const PlanMetrics& m = r.metrics;
+    EXPECT_FALSE(r.ps->motions[0].gait.contact);
     EXPECT_EQ(m.foot_contacts, 0);  // null sliding: no feet
-    PlanEvaluator eval(ps->motions, run.plan);
-    std::vector<float> xyz(size_t(ps->templates[0].anim.num_vertices) * 3);
+    PlanEvaluator eval(r.ps->motions, r.run.plan);
+    std::vector<float> xyz(size_t(r.ps->templates[0].anim.num_vertices) * 3);
     for (int t = 0; t < 48; t += 8) {
-        instance_world_positions(*ps, eval, 0, float(t), xyz.data());
+        instance_world_positions(*r.ps, eval, 0, float(t), xyz.data());
         double ymin = 1e30, ymax = -1e30;
         for (size_t v = 1; v < xyz.size(); v += 3) {
             ymin = std::min(ymin, double(xyz[v]));
@@ -420,12 +427,9 @@ TEST(Walkers, FlyersLoopWrapIsBlendedOnItsPath) {
     bltest::TempDir dir;
     fs::path f = write_scene(dir.path(), clip("eagle").string(), 0.01,
                              "count = 2\npoints = [[-6, 5, 0], [6, 5, 1]]\nspeed = 1.5\n", 96);
-    PipelineOptions po;
-    po.out_dir = dir / "out";
-    auto ps = prepare_scene(f, po);
-    ASSERT_FALSE(ps->motions[0].gait.contact);
-    SynthesisRun run = synthesize_scene(*ps, false);
-    PlanMetrics m = compute_metrics(ps->motions, ps->requests, run.plan);
+    PathRun r = run_paths(f, dir / "out");
+    const PlanMetrics& m = r.metrics;
+    ASSERT_FALSE(r.ps->motions[0].gait.contact);
     EXPECT_LE(m.pop_ratio, 2.0);
     EXPECT_GT(m.pop_ratio, 0.0);
 }
@@ -539,11 +543,8 @@ TEST(Walkers, UnevenStanceDoesNotShakeTheBody) {
                std::to_string(R * std::sin(2 * M_PI * k / 24)) + "]";
     fs::path f = write_scene(dir.path(), clip("gator").string(), scale,
                              "count = 3\nloop = true\npoints = [" + pts + "]\nspeed = " + std::to_string(v0) + "\n");
-    PipelineOptions po;
-    po.out_dir = dir / "out";
-    auto ps = prepare_scene(f, po);
-    SynthesisRun run = synthesize_scene(*ps, false);
-    PlanMetrics m = compute_metrics(ps->motions, ps->requests, run.plan);
+    PathRun r = run_paths(f, dir / "out");
+    const PlanMetrics& m = r.metrics;
     EXPECT_LE(m.pop_ratio, 2.0);
     EXPECT_LE(m.foot_sliding_ratio, 0.2);
 }
