@@ -1218,7 +1218,9 @@ std::vector<uint64_t> hash_target(const std::vector<Vec3f>& target, const Instan
 // The exact minimum of E over every walk of all output frames from w[0]
 // (free end): a DP over (source frame, piece age) per output frame, with one
 // parent per state and frame. Memory F·m·F̂ words: for checks (compare's
-// optimality gap, tests), not for the per-instance search. Writes the walk
+// optimality gap, tests), not for the per-instance search. Kept apart from
+// exact_pass, which the synthesis runs, so that the checks measure that one
+// against an independent DP. Writes the walk
 // into w and returns its E (INF when no walk exists or it would need more
 // than 128 MB).
 float exact_walk(const Objective& obj, std::vector<int32_t>& w) {
