@@ -22,7 +22,7 @@ namespace synth {
 
 struct SynthesisDesc {
     FileLoc loc;
-    double alpha = 1.0;            ///< weight of the constraint cost (Eq. 2)
+    double alpha = 2.0;            ///< weight of the constraint cost (Eq. 2; SynthesisOptions::alpha says why 2)
     double beta = 0.1;             ///< cost per transition (Eq. 2)
     int iterations = 16;           ///< replacement windows per group per 1,000 output frames
     int cost_window = 2;           ///< key `window`: k of the transition cost D (GraphOptions::window)

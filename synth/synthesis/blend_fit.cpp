@@ -12,7 +12,7 @@ namespace synth::detail {
 
 BlendFitter::BlendFitter(const float* X, int num_vertices, int num_frames, bool loops,
                          const std::vector<int32_t>& vertices, int max_probe, const std::vector<float>* influence,
-                         const std::vector<std::array<int32_t, 3>>* triangles)
+                         const std::vector<std::array<int32_t, 2>>* mesh_edge_list)
     : m_F(num_frames), m_loops(loops) {
     // Evenly spaced probe of the group (all of it when small): the RMS over it
     // estimates the group's RMS. With influence weights: of the whole mesh.
@@ -47,16 +47,17 @@ BlendFitter::BlendFitter(const float* X, int num_vertices, int num_frames, bool 
         std::sort(a.begin(), a.end());
         m_a_src = a[std::min(a.size() - 1, size_t(std::ceil(0.99 * double(a.size()))) - 1)];
     }
-    if (!triangles || m_F < 1) return;
+    if (!mesh_edge_list || m_F < 1) return;
     // Edge probe: the mesh's edges the group's motion reaches (an end in the
     // group, or of influence > 0), evenly spaced.
     std::vector<uint8_t> reach(size_t(num_vertices), vertices.empty() ? 1 : 0);
     for (int32_t u : vertices) reach[size_t(u)] = 1;
     if (influence)
         for (int u = 0; u < num_vertices; ++u) reach[size_t(u)] = (*influence)[size_t(u)] > 0.0f;
-    const std::vector<std::array<int32_t, 2>> edges = mesh_edges(*triangles, [&](int32_t u, int32_t w) {
-        return u >= 0 && w >= 0 && u < num_vertices && w < num_vertices && (reach[size_t(u)] || reach[size_t(w)]);
-    });
+    std::vector<std::array<int32_t, 2>> edges;
+    for (const auto& [u, w] : *mesh_edge_list)
+        if (u >= 0 && w >= 0 && u < num_vertices && w < num_vertices && (reach[size_t(u)] || reach[size_t(w)]))
+            edges.push_back({u, w});
     const size_t ne = std::min(edges.size(), size_t(std::max(1, max_probe)));
     m_edges.resize(ne);
     m_EX.resize(size_t(m_F) * ne * 6);

@@ -181,11 +181,13 @@ public:
     ///                      a_t is the whole mesh's while the group jumps and
     ///                      the rest plays on (what the metric measures),
     ///                      rather than the group's own.
-    /// @param[in] triangles optional: the mesh, for bend() (an edge probe of
-    ///                      the group's edges, or of those its motion reaches)
+    /// @param[in] edges     optional: every edge of the mesh, sorted, each once
+    ///                      (mesh_edges; computed once per template, not per
+    ///                      fitter), for bend() (an edge probe of the group's
+    ///                      edges, or of those its motion reaches)
     BlendFitter(const float* X, int num_vertices, int num_frames, bool loops, const std::vector<int32_t>& vertices,
                 int max_probe = 128, const std::vector<float>* influence = nullptr,
-                const std::vector<std::array<int32_t, 3>>* triangles = nullptr);
+                const std::vector<std::array<int32_t, 2>>* edges = nullptr);
     /// 99th percentile of the probe's a_t over the clip.
     float a_src() const { return m_a_src; }
     /// Largest a_t from the frame before p to the first frame after a blend of k frames.

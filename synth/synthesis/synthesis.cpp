@@ -539,8 +539,58 @@ void finish_group(GroupPrep& g) {
         g.mz[size_t(p)] = g.meta[size_t(p)][2];
 }
 
+// Layered: the whole mesh's graph, whose transitions join each responding
+// group's own (prepare_group); nullptr for the other methods and groups.
+const Layer* shared_graph(const TemplateMotion& tm, Method method, int g) {
+    if (method != Method::layered || group_count(tm, method) < 2) return nullptr;
+    const Layer& layer = layer_for(tm, method, g);
+    return layer.responds && tm.whole.num_frames == layer.num_frames && tm.whole.out.size() == layer.out.size()
+               ? &tm.whole
+               : nullptr;
+}
+
+// The group's transitions, with those of `shared` it lacks (at their cost in
+// natural frame steps of the whole mesh, between frames alive in the group).
+// Groups that all take one of those at once jump as the whole mesh does in
+// the traditional graph (harmonize_blends then fits the blend on the whole
+// mesh), so the layered search reaches every traditional walk: without them,
+// eight bands of a flag whose own graphs shared only the loop's wrap could
+// follow the wind only by tearing their seams apart.
+std::vector<std::vector<LayerEdge>> group_edges(const Layer& layer, const std::vector<uint8_t>& alive,
+                                                const Layer* shared) {
+    std::vector<std::vector<LayerEdge>> out = layer.out;
+    if (!shared) return out;
+    const float scale = shared->frame_step_cost > 0 ? layer.frame_step_cost / shared->frame_step_cost : 1.0f;
+    for (size_t p = 0; p < out.size(); ++p) {
+        if (!alive[p]) continue;
+        for (const LayerEdge& e : shared->out[p]) {
+            if (e.to == int32_t(p) + 1 || e.to < 0 || size_t(e.to) >= out.size() || !alive[size_t(e.to)]) continue;
+            if (std::none_of(out[p].begin(), out[p].end(), [&](const LayerEdge& x) { return x.to == e.to; }))
+                out[p].push_back({e.to, e.cost * scale, e.blend_frames});
+        }
+    }
+    return out;
+}
+
+// Every edge of the template's mesh, once per template (the blend fitters
+// each take theirs from it); none where no blend is fitted.
+std::vector<std::array<int32_t, 2>> all_mesh_edges(const TemplateMotion& tm, const float* X) {
+    if (!X) return {};
+    return detail::mesh_edges(tm.anim->triangles, [](int32_t, int32_t) { return true; });
+}
+
+// What prepare_group fits blends on (all null: a graph without blend fits).
+struct BlendInputs {
+    const float* X = nullptr;                                    // positions as played (fits_blends), or null
+    const std::vector<std::array<int32_t, 2>>* edges = nullptr;  // the mesh's edges (mesh_edges)
+    const std::vector<float>* influence = nullptr;               // layered: the group's seam-band weights
+    const Layer* shared = nullptr;                               // layered: the whole mesh's graph (shared_graph)
+};
+
 GroupPrep prepare_group(const TemplateMotion& tm, const Layer& layer, float weight, float speed_ref, float beta,
-                        int min_piece, const float* X, const std::vector<float>* influence = nullptr) {
+                        int min_piece, const BlendInputs& in) {
+    const float* X = in.X;
+    const std::vector<float>* influence = in.influence;
     GroupPrep g;
     g.layer = &layer;
     g.F = layer.num_frames;
@@ -553,12 +603,11 @@ GroupPrep prepare_group(const TemplateMotion& tm, const Layer& layer, float weig
         for (const LayerEdge& e : layer.out[size_t(p)])
             if (e.to < 0 || e.to >= g.F)
                 fail(Exit::internal, FileLoc{}, "synthesis: edge ", p, " -> ", e.to, " out of range");
-    std::vector<std::vector<LayerEdge>> out = layer.out;
+    std::vector<std::vector<LayerEdge>> out = group_edges(layer, g.alive, in.shared);
     std::vector<std::vector<FittedBlend>> blend;
     int longest = 0, usual = 0;
     if (X) {
-        detail::BlendFitter fitter(X, tm.anim->num_vertices, g.F, layer.loops, layer.vertices, 128, nullptr,
-                                   &tm.anim->triangles);
+        detail::BlendFitter fitter(X, tm.anim->num_vertices, g.F, layer.loops, layer.vertices, 128, nullptr, in.edges);
         int kept = int(std::count(g.alive.begin(), g.alive.end(), uint8_t(1)));
         if (layer.responds && g.F >= 4 && 2 * kept < g.F &&
             add_turn(out, g.alive, fitter, g.F, layer.frame_step_cost)) {
@@ -570,7 +619,7 @@ GroupPrep prepare_group(const TemplateMotion& tm, const Layer& layer, float weig
         std::unique_ptr<detail::BlendFitter> whole;
         if (influence && layer.responds)
             whole = std::make_unique<detail::BlendFitter>(X, tm.anim->num_vertices, g.F, layer.loops, layer.vertices,
-                                                          128, influence, &tm.anim->triangles);
+                                                          128, influence, in.edges);
         blend = fit_blends(out, fitter, g.F, whole.get());
         std::vector<int32_t> fitted;  // blends of the jumps that fit (unfit ones are < 0)
         for (int p = 0; p < g.F; ++p)
@@ -678,8 +727,9 @@ GroupPrep joint_group(const std::vector<GroupPrep>& groups, const std::vector<si
 // Layered: the jumps every responding group's graph has (a loop's wrap, where
 // the groups play in step), fitted on the whole mesh as the traditional
 // method fits them (TemplatePrep::together).
-std::vector<std::vector<std::pair<int32_t, FittedBlend>>> together_blends(const TemplateMotion& tm, const float* X,
-                                                                          const std::vector<GroupPrep>& groups) {
+std::vector<std::vector<std::pair<int32_t, FittedBlend>>> together_blends(
+    const TemplateMotion& tm, const float* X, const std::vector<std::array<int32_t, 2>>& edges,
+    const std::vector<GroupPrep>& groups) {
     const int F = tm.anim->num_frames;
     std::vector<std::vector<std::pair<int32_t, FittedBlend>>> out;
     if (!X || groups.size() < 2) return out;
@@ -708,7 +758,7 @@ std::vector<std::vector<std::pair<int32_t, FittedBlend>>> together_blends(const 
         }
     if (n == 0) return out;
     const bool loops = moving[0]->layer->loops;
-    detail::BlendFitter whole(X, tm.anim->num_vertices, F, loops, {}, 128, nullptr, &tm.anim->triangles);
+    detail::BlendFitter whole(X, tm.anim->num_vertices, F, loops, {}, 128, nullptr, &edges);
     std::vector<std::vector<FittedBlend>> fitted = fit_blends(shared, whole, F);
     out.resize(size_t(F));
     for (int p = 0; p < F; ++p)
@@ -1596,6 +1646,66 @@ double joint_energy(const TemplatePrep& prep, const std::vector<Objective>& objs
 // their graphs have) back into step where they are in step again, at the end
 // of this span or of one of the next, or on to the output's end. Whichever
 // lowers E of all groups (seams included) most replaces their walks there.
+// Layered: the node costs of the joint graph over output frames [from, to):
+// at (t, q) the nodes of all responding groups at frame q plus their seams
+// against the still groups' walks, added into `node` (n·F).
+void add_joint_nodes(const TemplatePrep& prep, const std::vector<Objective>& objs,
+                     const std::vector<std::vector<int32_t>>& done, int n, int from, int to, std::vector<float>& node) {
+    const int F = prep.joint.F;
+    std::vector<std::vector<int32_t>> still(done.size());
+    for (size_t gi = 0; gi < done.size(); ++gi)
+        if (!prep.groups[gi].layer->responds) still[gi] = done[gi];
+    if (node.empty()) node.assign(size_t(n) * size_t(F), 0.0f);
+    std::vector<float> seam;
+    for (size_t gi : prep.moving) {
+        detail::seam_costs(prep.couplings, int(gi), still, SEAM_WEIGHT, F, n, seam);
+        for (int t = from; t < to; ++t)
+            for (int q = 0; q < F; ++q)
+                node[size_t(t) * size_t(F) + size_t(q)] +=
+                    objs[gi].node(q, t) + (seam.empty() ? 0.0f : seam[size_t(t) * size_t(F) + size_t(q)]);
+    }
+}
+
+// The joint graph's objective: its nodes are the groups' (add_joint_nodes, in
+// `node`); a step that is none of its edges may not be taken.
+Objective joint_objective(const TemplatePrep& prep, const std::vector<Vec3f>* target, const std::vector<float>& node) {
+    Objective j{&prep.joint, target, nullptr, 0.0f, 1e6f, 0.0f};
+    j.seam = node.data();
+    return j;
+}
+
+// Layered: the walk all responding groups play in step, searched exactly on
+// the joint graph (whose jumps hold the whole mesh's, so every walk of the
+// traditional method is one of it) from where their walks start. Where it has
+// a lower E of all groups (seams included) than the walks each group found
+// against the groups before it, it replaces them: the coordinate descent
+// after it then starts from the best the groups can do together, and layered
+// is never worse than playing the mesh as a whole.
+bool start_in_step(const TemplatePrep& prep, const std::vector<Objective>& objs, const SynthesisOptions& o, int n,
+                   std::vector<std::vector<int32_t>>& done, DpScratch& scratch) {
+    const std::vector<size_t>& moving = prep.moving;
+    const GroupPrep& J = prep.joint;
+    if (moving.size() < 2 || J.F <= 0 || n < 2) return false;
+    for (size_t gi : moving)
+        if (done[gi].size() != size_t(n) || prep.groups[gi].F != J.F) return false;
+    const int32_t start = done[moving[0]][0];
+    if (!J.alive[size_t(start)] || !J.is_viable(start, J.min_piece)) return false;
+    std::vector<float> node;
+    add_joint_nodes(prep, objs, done, n, 0, n, node);
+    const Objective jobj = joint_objective(prep, objs[moving[0]].target, node);
+    std::vector<int32_t> wj(static_cast<size_t>(n));
+    for (int t = 0; t < n; ++t) wj[size_t(t)] = (start + t) % J.F;
+    search_whole(jobj, wj, o, scratch);
+    std::vector<std::vector<int32_t>> trial = done;
+    for (size_t gi : moving) {
+        trial[gi] = wj;
+        if (!walk_valid(prep.groups[gi], wj)) return false;
+    }
+    if (joint_energy(prep, objs, trial, 0, n - 1) >= joint_energy(prep, objs, done, 0, n - 1) - 1e-6) return false;
+    done.swap(trial);
+    return true;
+}
+
 bool walk_in_step(const TemplatePrep& prep, const std::vector<Objective>& objs, const SynthesisOptions& o, int n,
                   std::vector<std::vector<int32_t>>& done, DpScratch& scratch) {
     const std::vector<size_t>& moving = prep.moving;
@@ -1610,21 +1720,11 @@ bool walk_in_step(const TemplatePrep& prep, const std::vector<Objective>& objs, 
         return true;
     };
     // The groups that play alone (still ones) weigh in through their seams.
-    std::vector<std::vector<int32_t>> still(done.size());
-    for (size_t gi = 0; gi < done.size(); ++gi)
-        if (!prep.groups[gi].layer->responds) still[gi] = done[gi];
-    std::vector<float> node, seam;
+    std::vector<float> node;
     int node_from = n;  // rows of `node` filled: [node_from, n)
     auto fill_node = [&](int from) {
         if (from >= node_from) return;
-        if (node.empty()) node.assign(size_t(n) * size_t(F), 0.0f);
-        for (size_t gi : moving) {
-            detail::seam_costs(prep.couplings, int(gi), still, SEAM_WEIGHT, F, n, seam);
-            for (int t = from; t < node_from; ++t)
-                for (int q = 0; q < F; ++q)
-                    node[size_t(t) * size_t(F) + size_t(q)] +=
-                        objs[gi].node(q, t) + (seam.empty() ? 0.0f : seam[size_t(t) * size_t(F) + size_t(q)]);
-        }
+        add_joint_nodes(prep, objs, done, n, from, node_from, node);
         node_from = from;
     };
     constexpr int MAX_SPANS = 4;  // spans ahead a joint walk may reach across
@@ -1651,8 +1751,7 @@ bool walk_in_step(const TemplatePrep& prep, const std::vector<Objective>& objs, 
             fill_node(a);
             // Playing on is where the DP starts from; where a step of it is no
             // step of the joint graph it must not bound the search.
-            Objective jobj{&J, objs[0].target, nullptr, 0.0f, 1e6f, 0.0f};
-            jobj.seam = node.data();
+            const Objective jobj = joint_objective(prep, objs[0].target, node);
             std::vector<int> targets = ends;
             targets.push_back(n - 1);
             for (int te : targets) {
@@ -1697,7 +1796,11 @@ bool walk_in_step(const TemplatePrep& prep, const std::vector<Objective>& objs, 
 // more than a 1 % stretch over what its frames alone show, the stretch is
 // added to the cost of landing there and the group is searched again, by the
 // beam near its current walk (a walk is replaced only by one of lower E as
-// now weighed).
+// now weighed). A walk searched again may blend elsewhere, tearing anew: the
+// rounds measure every state they reach, and the one whose worst mixed tear
+// is least is kept (the state before the first round among them), so the
+// rounds never leave a tear worse than they found (a composite's fifth part
+// tore 19 % at 1,000 frames when the last round's walk was kept unchecked).
 void repair_blend_seams(const TemplatePrep& prep, const SynthesisOptions& o, const std::vector<Objective>& objs, int n,
                         std::vector<std::vector<int32_t>>& done, std::vector<float>& seam, DpScratch& scratch,
                         InstancePlan& ip) {
@@ -1705,9 +1808,13 @@ void repair_blend_seams(const TemplatePrep& prep, const SynthesisOptions& o, con
     const size_t S = prep.groups.size();
     std::vector<std::vector<std::pair<size_t, float>>> extra(S);  // per group: (t·F + q, cost)
     PlanEvaluator::Mix mg, mh;
-    constexpr int ROUNDS = 4;  // a walk searched again may blend elsewhere: checked in the next round
-    for (int round = 0; round < ROUNDS; ++round) {
-        std::vector<uint8_t> flagged(S, 0);
+    // The blends' tears of the current walks: each flagged group's landing
+    // costs added to `extra`; returns the worst tear over what the frames
+    // alone show.
+    std::vector<uint8_t> flagged(S, 0);
+    auto measure = [&]() {
+        float worst_all = 0.0f;
+        std::fill(flagged.begin(), flagged.end(), uint8_t(0));
         for (size_t gi : prep.moving) {
             const GroupTrack& tr = ip.groups[gi];
             const int F = prep.groups[gi].F;
@@ -1729,12 +1836,23 @@ void repair_blend_seams(const TemplatePrep& prep, const SynthesisOptions& o, con
                         worst = std::max(worst, s - alone);
                     }
                 }
+                worst_all = std::max(worst_all, worst);
                 if (worst > TOLERATED) {
                     extra[gi].push_back({size_t(p.out_start) * size_t(F) + size_t(p.src_start), SEAM_WEIGHT * over});
                     flagged[gi] = 1;
                 }
             }
         }
+        return worst_all;
+    };
+    float best_worst = INF, worst = 0.0f;
+    std::vector<std::vector<int32_t>> best_walks;
+    std::vector<GroupTrack> best_groups;
+    constexpr int ROUNDS = 6;  // searches again; the state after the last is measured too
+    for (int round = 0; round <= ROUNDS; ++round) {
+        worst = measure();
+        if (worst <= TOLERATED || round == ROUNDS) break;
+        if (worst < best_worst) best_worst = worst, best_walks = done, best_groups = ip.groups;
         bool any = false;
         for (size_t gi : prep.moving) {
             if (!flagged[gi]) continue;
@@ -1747,8 +1865,7 @@ void repair_blend_seams(const TemplatePrep& prep, const SynthesisOptions& o, con
             Objective obj = objs[gi];
             obj.seam = seam.data();
             // The beam keeps the walk near the current one (which stays in it,
-            // so E as now weighed never rises): the exact search moves it
-            // freely and may blend elsewhere, so the rounds need not settle.
+            // so E as now weighed never rises).
             if (improve_window(obj, done[gi], 0, n - 1, true, WHOLE_BEAM_FACTOR * o.beam, o.good_enough, scratch) >
                 0.0f) {
                 ip.groups[gi] = encode_walk(g, done[gi], false);
@@ -1756,6 +1873,10 @@ void repair_blend_seams(const TemplatePrep& prep, const SynthesisOptions& o, con
             }
         }
         if (!any) break;
+    }
+    if (worst > best_worst) {
+        done.swap(best_walks);
+        ip.groups.swap(best_groups);
     }
 }
 
@@ -1774,6 +1895,8 @@ double second_pass(const TemplatePrep& prep, const SynthesisOptions& o, const st
         avoid_walks[gi] = avoid_walk_of(avoid, gi, n);
         objs.push_back({&prep.groups[gi], &walk_target, avoid ? &avoid_walks[gi] : nullptr, o.alpha, o.beta, o.repel});
     }
+    if (o.method != Method::naive && start_in_step(prep, objs, o, n, done, scratch))
+        for (size_t gi : prep.moving) ip.groups[gi] = encode_walk(prep.groups[gi], done[gi], false);
     for (int round = 0; round < MAX_SECOND_PASSES; ++round) {
         bool changed = false;
         for (size_t gi = 0; gi < prep.groups.size(); ++gi) {
@@ -1951,11 +2074,14 @@ Plan synthesize(const std::vector<TemplateMotion>& templates, const std::vector<
             seams = detail::template_seam_weights(tm, options.method, options.seam_band);
             if (X) influence = group_influence(seams, tm.anim->num_vertices, S);
         }
+        const std::vector<std::array<int32_t, 2>> edges = all_mesh_edges(tm, X);
         for (int g = 0; g < S; ++g) {
             const Layer& layer = layer_for(tm, options.method, g);
             float share = group_share(tm, options.method, g);
-            tp.groups.push_back(prepare_group(tm, layer, share, options.speed_ref_mps, options.beta, options.min_piece,
-                                              X, influence.empty() ? nullptr : &influence[size_t(g)]));
+            const BlendInputs in{X, &edges, influence.empty() ? nullptr : &influence[size_t(g)],
+                                 shared_graph(tm, options.method, g)};
+            tp.groups.push_back(
+                prepare_group(tm, layer, share, options.speed_ref_mps, options.beta, options.min_piece, in));
             if (tp.groups.back().pops && layer.responds)
                 warn(tm.anim->source_name, ": group ", g, " of ", S, " has no walk whose transitions all stay under ",
                      POP_LIMIT,
@@ -1969,7 +2095,7 @@ Plan synthesize(const std::vector<TemplateMotion>& templates, const std::vector<
         }
         if (options.method == Method::layered && S > 1) {
             tp.couplings = detail::seam_couplings(tm, X, S, seams);
-            tp.together = together_blends(tm, X, tp.groups);
+            tp.together = together_blends(tm, X, edges, tp.groups);
             for (size_t g = 0; g < tp.groups.size(); ++g)
                 if (tp.groups[g].layer->responds) tp.moving.push_back(g);
             tp.joint = joint_group(tp.groups, tp.moving);
@@ -2048,8 +2174,11 @@ GroupPrep prepare_for_check(const TemplateMotion& tm, const SynthesisOptions& o,
     const int S = group_count(tm, o.method);
     if (o.method == Method::layered && S > 1 && X)
         influence = group_influence(detail::template_seam_weights(tm, o.method, o.seam_band), tm.anim->num_vertices, S);
+    const std::vector<std::array<int32_t, 2>> edges = all_mesh_edges(tm, X);
+    const BlendInputs in{X, &edges, influence.empty() ? nullptr : &influence[size_t(group)],
+                         shared_graph(tm, o.method, group)};
     return prepare_group(tm, layer_for(tm, o.method, group), group_share(tm, o.method, group), o.speed_ref_mps, o.beta,
-                         o.min_piece, X, influence.empty() ? nullptr : &influence[size_t(group)]);
+                         o.min_piece, in);
 }
 
 }  // namespace

@@ -130,8 +130,14 @@ struct SynthesisOptions {
     int frames = 240;            ///< F̂: output frames
     float fps = 24.0f;           ///< output rate (speeds of root paths)
     Method method = Method::layered;
-    float alpha = 1.0f;  ///< weight of Σ_t |c − ĉ| (arrows are unitless, |.| <= 1)
-    float beta = 0.5f;   ///< cost of one transition, in natural frame steps
+    /// Weight of Σ_t |c − ĉ| (arrows are unitless, |.| <= 1) against transitions
+    /// costed in natural frame steps. 2: at 1 a clip whose transitions cost two
+    /// steps each barely follows a turning wind (the three.js flag took 0.3
+    /// transitions per 360 frames, 1.32 × the oracle's error); 2 is the least
+    /// that keeps every wind row of scripts/quality within 1.3 ×, and 4 brings
+    /// the pops to 1.95 (BENCHMARKS.md, "the default α").
+    float alpha = 2.0f;
+    float beta = 0.5f;  ///< cost of one transition, in natural frame steps
     /// Replacement attempts per group per 1,000 output frames (scaled to F̂): half
     /// sweep the output in order (stride >= L/2), half pick random windows.
     int iterations = 16;

@@ -302,7 +302,7 @@ TEST(Transitions, CompositeLayersNeitherPopNorTearTheirSeams) {
 // `source` under a wind that turns by 135°, optionally with the clip's own
 // per-frame arrows (`metadata`, TOML keys).
 fs::path write_turning_wind_scene(const fs::path& dir, const std::string& source, double scale, int frames, int count,
-                                  const std::string& metadata = {}) {
+                                  const std::string& metadata = {}, const std::string& template_lines = {}) {
     fs::create_directories(dir);
     const double side = 3.0 * std::ceil(std::sqrt(double(count))) * 1.2;
     const int t = frames - 1;
@@ -311,6 +311,7 @@ fs::path write_turning_wind_scene(const fs::path& dir, const std::string& source
       << "[[template]]\nname = \"clip\"\nsource = \"" << source << "\"\nkind = \"stationary\"\nscale = [" << scale
       << ", " << scale << "]\n";
     if (!metadata.empty()) f << "metadata = [ " << metadata << " ]\n";
+    f << template_lines;
     f << "[[region]]\ntemplate = \"clip\"\npolygon = [[" << -side << ", " << -side << "], [" << side << ", " << -side
       << "], [" << side << ", " << side << "], [" << -side << ", " << side << "]]\ncount = " << count << "\n"
       << "[[force]]\nposition = [" << -side
@@ -322,11 +323,43 @@ fs::path write_turning_wind_scene(const fs::path& dir, const std::string& source
     return dir / "scene.toml";
 }
 
-float layered_seam_max(const CompareResult& r) {
+// Compare options that measure every one of `instances` and nothing else
+// (no optimality check, no flipbook).
+CompareOptions measured_only(int instances) {
+    CompareOptions co;
+    co.max_sampled = instances;
+    co.optimality_sampled = 0;
+    co.flipbook_frames = 0;
+    return co;
+}
+
+const MethodResult& result_of(const CompareResult& r, SynthMethod method) {
     for (const MethodResult& m : r.methods)
-        if (m.method == SynthMethod::layered) return m.measures.metrics.seam_stretch_max;
-    ADD_FAILURE() << "no layered result";
-    return 0.0f;
+        if (m.method == method) return m;
+    throw std::runtime_error("no " + std::string(to_string(method)) + " result");
+}
+
+float layered_seam_max(const CompareResult& r) {
+    return result_of(r, SynthMethod::layered).measures.metrics.seam_stretch_max;
+}
+
+// Issue 12's wind targets on one compare run: each graph method within 1.3 ×
+// its oracle, layered <= traditional (within `layered_slack`) <= naive, no
+// pop, no torn seam.
+void expect_wind_followed(const CompareResult& r, const std::string& what, float layered_slack) {
+    const PlanMetrics& naive = result_of(r, SynthMethod::naive).measures.metrics;
+    const MethodResult& trad = result_of(r, SynthMethod::traditional);
+    const MethodResult& layered = result_of(r, SynthMethod::layered);
+    for (const MethodResult* m : {&trad, &layered}) {
+        const PlanMetrics& pm = m->measures.metrics;
+        EXPECT_LE(pm.constraint_error, 1.3f * m->oracle_error) << what << ", " << to_string(m->method);
+        EXPECT_LE(pm.pop_ratio, 2.0f) << what << ", " << to_string(m->method);
+        EXPECT_LE(pm.seam_stretch_max, 0.10f) << what << ", " << to_string(m->method);
+    }
+    EXPECT_LE(layered.measures.metrics.constraint_error,
+              (1.0f + layered_slack) * trad.measures.metrics.constraint_error)
+        << what;
+    EXPECT_LT(trad.measures.metrics.constraint_error, naive.constraint_error) << what;
 }
 
 // Longer outputs and more instances than the composite test above, under a
@@ -337,32 +370,33 @@ float layered_seam_max(const CompareResult& r) {
 // strip's one-frame blend between two frames alike for it mixed, in the seam
 // band, two poses of its neighbour's edge far apart: the edge crossed its
 // neighbour mid-blend (18 % with 5 strips at 1,000 frames x 32 instances).
+// And the rounds that search such a strip again kept the last round's walk
+// unmeasured, whose new blend tore anew (19 % with 5 strips at 1,000 x 32
+// once α was 2).
 TEST(Transitions, CompositeSeamsHoldOverLongOutputsOfManyInstances) {
     for (auto [frames, instances] : {std::pair{600, 16}, std::pair{1000, 32}})
         for (int parts : {4, 5, 6}) {
             bltest::TempDir dir;
             fs::path scene = write_turning_wind_scene(dir.path(), "sample:composite?parts=" + std::to_string(parts),
                                                       1.0, frames, instances);
-            CompareOptions co;
-            co.max_sampled = instances;
-            co.optimality_sampled = 0;
-            co.flipbook_frames = 0;
-            CompareResult r = run_compare(scene, co);
+            CompareResult r = run_compare(scene, measured_only(instances));
             EXPECT_LE(layered_seam_max(r), 0.10f) << parts << " strips, " << frames << " frames x " << instances;
         }
 }
 
 // The three.js flag of ../shared/data (cloth, 48 frames, 8 groups) with the
 // wind arrows scripts/quality annotates it with (the cloth streams downwind of
-// its hoist). Each group's graph has jumps of its own: the first group walked
-// took one near the end that no other could follow, the rest followed as
-// their graphs allowed, a frame or two apart, and no group alone could move
-// back into step (23 % at 1,000 frames x 32 instances, 15 % at 600 x 16).
-TEST(Transitions, GroupsWithTheirOwnJumpsPlayBackInStep) {
-    BL_REQUIRE_SHARED_DATA();
+// its hoist): its OBJ, the scale that makes it 1.5 units long, the metadata
+// keys; an empty path where the clip is absent or unreadable.
+struct AnnotatedFlag {
+    fs::path obj;
+    double scale = 1.0;
+    std::string meta;
+};
+AnnotatedFlag annotated_threejs_flag() {
     const fs::path obj = bltest::shared_data() / "pc2" / "threejs_flag.obj";
     const fs::path pc2 = bltest::shared_data() / "pc2" / "threejs_flag.pc2";
-    if (!fs::exists(obj) || !fs::exists(pc2)) GTEST_SKIP() << "threejs_flag absent";
+    if (!fs::exists(obj) || !fs::exists(pc2)) return {};
     // The OBJ's vertices by object: the cloth (the larger one) and its hoist.
     std::vector<int> object;
     std::vector<std::array<float, 3>> rest;
@@ -394,10 +428,10 @@ TEST(Transitions, GroupsWithTheirOwnJumpsPlayBackInStep) {
     int32_t count = 0, samples = 0;
     std::memcpy(&count, head + 16, 4);
     std::memcpy(&samples, head + 28, 4);
-    ASSERT_EQ(count, N);
+    if (count != N) return {};
     std::vector<float> X(size_t(samples) * size_t(N) * 3);
     in.read(reinterpret_cast<char*>(X.data()), std::streamsize(X.size() * sizeof(float)));
-    ASSERT_TRUE(in.good());
+    if (!in.good()) return {};
     std::vector<std::array<double, 2>> offs;
     for (int f = 0; f < samples; ++f) {
         double a[2] = {0, 0}, b[2] = {0, 0};
@@ -421,16 +455,53 @@ TEST(Transitions, GroupsWithTheirOwnJumpsPlayBackInStep) {
                       tau * offs[size_t(f)][0] / l, tau * offs[size_t(f)][1] / l);
         meta += key;
     }
+    return {obj, 1.5 / ext, meta};
+}
+
+// The three.js flag annotated. Each group's graph has jumps of its own: the
+// first group walked took one near the end that no other could follow, the
+// rest followed as their graphs allowed, a frame or two apart, and no group
+// alone could move back into step (23 % at 1,000 frames x 32 instances, 15 %
+// at 600 x 16).
+TEST(Transitions, GroupsWithTheirOwnJumpsPlayBackInStep) {
+    BL_REQUIRE_SHARED_DATA();
+    const AnnotatedFlag flag = annotated_threejs_flag();
+    if (flag.obj.empty()) GTEST_SKIP() << "threejs_flag absent";
     for (auto [frames, instances] : {std::pair{1000, 32}, std::pair{600, 16}}) {
         bltest::TempDir dir;
-        fs::path scene = write_turning_wind_scene(dir.path(), obj.string(), 1.5 / ext, frames, instances, meta);
-        CompareOptions co;
-        co.max_sampled = instances;
-        co.optimality_sampled = 0;
-        co.flipbook_frames = 0;
-        CompareResult r = run_compare(scene, co);
+        fs::path scene =
+            write_turning_wind_scene(dir.path(), flag.obj.string(), flag.scale, frames, instances, flag.meta);
+        CompareResult r = run_compare(scene, measured_only(instances));
         EXPECT_LE(layered_seam_max(r), 0.10f) << frames << " frames x " << instances;
     }
+}
+
+// The wind followed where the groups' own graphs share hardly a jump: the
+// three.js flag's 8 bands shared only the loop's wrap, so layered could
+// follow the wind only by tearing its seams (0.27 at α = 2), and at α = 1
+// neither method followed it (1.32 × the oracle, 0.3 transitions per
+// instance). Its groups now hold the whole mesh's jumps, and layered starts
+// from the best walk they can all play together.
+TEST(Transitions, LayersFollowTheWindAtLeastAsWellAsTheWholeMesh) {
+    BL_REQUIRE_SHARED_DATA();
+    const AnnotatedFlag flag = annotated_threejs_flag();
+    if (flag.obj.empty()) GTEST_SKIP() << "threejs_flag absent";
+    bltest::TempDir dir;
+    fs::path scene = write_turning_wind_scene(dir.path(), flag.obj.string(), flag.scale, 360, 9, flag.meta);
+    expect_wind_followed(run_compare(scene, measured_only(9)), "three.js flag", 0.0f);
+}
+
+// The same on a fresh clone: the sample flag cut into three bands whose own
+// graphs differ (layered was 4.6 % worse than traditional there before the
+// groups held the whole mesh's jumps). Within 1 %: its bands' arrows are
+// their own (each band's oracle differs from the whole flag's), and the
+// search after the start in step trades a little of the error for seams and
+// smoothness where that lowers E (0.5 % now).
+TEST(Transitions, BandsOfTheSampleFlagFollowTheWindAsTheWholeFlagDoes) {
+    bltest::TempDir dir;
+    fs::path scene =
+        write_turning_wind_scene(dir.path(), "sample:flag", 1.0, 360, 9, {}, "analysis = { groups = 3 }\n");
+    expect_wind_followed(run_compare(scene, measured_only(9)), "sample flag in 3 bands", 0.01f);
 }
 
 // A wing beat whose loop ends at a turning point (as the eagle's of
