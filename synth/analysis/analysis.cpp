@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "base/enum_names.h"
 #include "base/file_util.h"
 #include "base/hash.h"
 #include "base/log.h"
@@ -212,44 +213,16 @@ Analysis analyze(const MeshAnimation& anim, const AnalysisOptions& options, cons
     return a;
 }
 
-const char* to_string(CacheStatus s) {
-    switch (s) {
-        case CacheStatus::off:
-            return "off";
-        case CacheStatus::miss:
-            return "miss";
-        case CacheStatus::hit:
-            return "hit";
-        case CacheStatus::rebuilt:
-            return "rebuilt";
-    }
-    return "?";
-}
+// The names analyze --json and the cache report, in enumerator order.
+constexpr std::array CACHE_STATUS_NAMES = {"off", "miss", "hit", "rebuilt"};
+static_assert(CACHE_STATUS_NAMES.size() == enum_count(CacheStatus::rebuilt));
+constexpr std::array METADATA_ORIGIN_NAMES = {"none", "source", "keys", "estimated"};
+static_assert(METADATA_ORIGIN_NAMES.size() == enum_count(MetadataOrigin::estimated));
+constexpr std::array OBJECT_KIND_NAMES = {"unknown", "stationary", "dynamic"};
+static_assert(OBJECT_KIND_NAMES.size() == enum_count(ObjectKind::dynamic));
 
-const char* to_string(MetadataOrigin m) {
-    switch (m) {
-        case MetadataOrigin::none:
-            return "none";
-        case MetadataOrigin::source:
-            return "source";
-        case MetadataOrigin::keys:
-            return "keys";
-        case MetadataOrigin::estimated:
-            return "estimated";
-    }
-    return "?";
-}
-
-const char* to_string(ObjectKind k) {
-    switch (k) {
-        case ObjectKind::unknown:
-            return "unknown";
-        case ObjectKind::stationary:
-            return "stationary";
-        case ObjectKind::dynamic:
-            return "dynamic";
-    }
-    return "?";
-}
+const char* to_string(CacheStatus s) { return enum_entry(CACHE_STATUS_NAMES, s); }
+const char* to_string(MetadataOrigin m) { return enum_entry(METADATA_ORIGIN_NAMES, m); }
+const char* to_string(ObjectKind k) { return enum_entry(OBJECT_KIND_NAMES, k); }
 
 }  // namespace synth

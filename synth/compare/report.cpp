@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <cerrno>
 #include <cmath>
@@ -13,6 +14,7 @@
 #include <sstream>
 
 #include "analysis/images.h"
+#include "base/enum_names.h"
 #include "base/error.h"
 #include "base/file_util.h"
 #include "base/log.h"
@@ -27,18 +29,11 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// One colour per method, the same in every plot and the table.
-const char* method_color(SynthMethod m) {
-    switch (m) {
-        case SynthMethod::naive:
-            return "#8c8c8c";
-        case SynthMethod::traditional:
-            return "#d62728";
-        case SynthMethod::layered:
-            return "#1f77b4";
-    }
-    return "#000";
-}
+// One colour per method (layered, traditional, naive), the same in every plot and the table.
+constexpr std::array METHOD_COLORS = {"#1f77b4", "#d62728", "#8c8c8c"};
+static_assert(METHOD_COLORS.size() == enum_count(SynthMethod::naive));
+
+const char* method_color(SynthMethod m) { return enum_entry(METHOD_COLORS, m, "#000"); }
 
 std::string hex_color(std::array<uint8_t, 3> c) {
     char buf[8];

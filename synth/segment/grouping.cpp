@@ -1,11 +1,13 @@
 // Grouping of over-segments by motion (paper §4.1, with phase-sensitive
 // features and an automatic S; see segmentation.h for the rules).
 #include <algorithm>
+#include <array>
 #include <limits>
 #include <map>
 #include <numeric>
 #include <set>
 
+#include "base/enum_names.h"
 #include "base/error.h"
 #include "base/log.h"
 #include "base/parallel.h"
@@ -585,14 +587,9 @@ double adjusted_rand_index(const std::vector<int32_t>& a, const std::vector<int3
     return (index - expected) / (maximum - expected);
 }
 
-const char* to_string(GroupRule r) {
-    switch (r) {
-        case GroupRule::transitions:
-            return "transitions";
-        case GroupRule::alpha:
-            return "alpha";
-    }
-    return "?";
-}
+constexpr std::array GROUP_RULE_NAMES = {"transitions", "alpha"};
+static_assert(GROUP_RULE_NAMES.size() == enum_count(GroupRule::alpha));
+
+const char* to_string(GroupRule r) { return enum_entry(GROUP_RULE_NAMES, r); }
 
 }  // namespace synth
