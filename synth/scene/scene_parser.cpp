@@ -16,6 +16,7 @@
 #include <map>
 #include <sstream>
 
+#include "base/enum_names.h"
 #include "base/file_util.h"
 #include "base/log.h"
 #include "scene/toml_guard.h"
@@ -32,19 +33,14 @@ int SceneDesc::find_template(const std::string& n) const {
     return -1;
 }
 
-const char* to_string(SynthMethod m) {
-    switch (m) {
-        case SynthMethod::layered:
-            return "layered";
-        case SynthMethod::traditional:
-            return "traditional";
-        case SynthMethod::naive:
-            return "naive";
-    }
-    return "?";
-}
+// The scene file's names, which the parser also reads (`method`, `kind`), in enumerator order.
+constexpr std::array SYNTH_METHOD_NAMES = {"layered", "traditional", "naive"};
+static_assert(SYNTH_METHOD_NAMES.size() == enum_count(SynthMethod::naive));
+constexpr std::array TEMPLATE_KIND_NAMES = {"stationary", "dynamic"};
+static_assert(TEMPLATE_KIND_NAMES.size() == enum_count(TemplateKind::dynamic));
 
-const char* to_string(TemplateKind k) { return k == TemplateKind::dynamic ? "dynamic" : "stationary"; }
+const char* to_string(SynthMethod m) { return enum_entry(SYNTH_METHOD_NAMES, m); }
+const char* to_string(TemplateKind k) { return enum_entry(TEMPLATE_KIND_NAMES, k); }
 
 std::string Diagnostic::str() const {
     return loc.str() + (severity == Severity::error ? ": error: " : ": warning: ") + message;
@@ -127,30 +123,13 @@ Limits open_open(double lo, double hi) { return {lo, hi, true, true}; }
 /// Scene-space positions and directions (metres): |x| <= MAX_SCENE_COORD.
 Limits coord() { return between(-MAX_SCENE_COORD, MAX_SCENE_COORD); }
 
-const char* type_name(toml::node_type t) {
-    switch (t) {
-        case toml::node_type::table:
-            return "a table";
-        case toml::node_type::array:
-            return "an array";
-        case toml::node_type::string:
-            return "a string";
-        case toml::node_type::integer:
-            return "an integer";
-        case toml::node_type::floating_point:
-            return "a floating-point number";
-        case toml::node_type::boolean:
-            return "a boolean";
-        case toml::node_type::date:
-            return "a date";
-        case toml::node_type::time:
-            return "a time";
-        case toml::node_type::date_time:
-            return "a date-time";
-        default:
-            return "nothing";
-    }
-}
+// What a value is, as the diagnostics name it ("nothing" for node_type::none).
+constexpr std::array TOML_TYPE_NAMES = {
+    "nothing",   "a table", "an array", "a string",   "an integer", "a floating-point number",
+    "a boolean", "a date",  "a time",   "a date-time"};
+static_assert(TOML_TYPE_NAMES.size() == enum_count(toml::node_type::date_time));
+
+const char* type_name(toml::node_type t) { return enum_entry(TOML_TYPE_NAMES, t, "nothing"); }
 
 /// Collects diagnostics for one file.
 class Reporter {
@@ -634,7 +613,7 @@ private:
         int64_t seed = 0;
         if (t.read_int("seed", seed, at_least(0))) m_s.seed = static_cast<uint64_t>(seed);
         int method = 0;
-        if (t.read_choice("method", {"layered", "traditional", "naive"}, method))
+        if (t.read_choice("method", enum_choices(SYNTH_METHOD_NAMES), method))
             m_s.method = static_cast<SynthMethod>(method);
         t.read_int("start_frame", m_s.start_frame, between(0, 1e8));
         t.finish();
@@ -691,7 +670,7 @@ private:
             if (!err.empty()) m_rep.error(d.source_loc, "\"", t.key_path("source"), "\": ", err);
         }
         int kind = 0;
-        if (t.read_choice("kind", {"stationary", "dynamic"}, kind))
+        if (t.read_choice("kind", enum_choices(TEMPLATE_KIND_NAMES), kind))
             d.kind = static_cast<TemplateKind>(kind);
         else if (t.has("kind"))
             m_bad_kind.push_back(d.name);
