@@ -85,102 +85,54 @@ Mat4 compose_trs(const double* t, const double* q, const double* s) {
     return m;
 }
 
-const char* component_name(int c) {
-    switch (c) {
-        case TINYGLTF_COMPONENT_TYPE_BYTE:
-            return "BYTE";
-        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
-            return "UNSIGNED_BYTE";
-        case TINYGLTF_COMPONENT_TYPE_SHORT:
-            return "SHORT";
-        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT:
-            return "UNSIGNED_SHORT";
-        case TINYGLTF_COMPONENT_TYPE_INT:
-            return "INT";
-        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT:
-            return "UNSIGNED_INT";
-        case TINYGLTF_COMPONENT_TYPE_FLOAT:
-            return "FLOAT";
-        case TINYGLTF_COMPONENT_TYPE_DOUBLE:
-            return "DOUBLE";
-        default:
-            return "unknown";
-    }
+// glTF's numeric codes by the names its specification gives them, with the
+// size the reader decodes: bytes per component, components per element (0: a
+// code it does not read, e.g. DOUBLE or the matrices).
+struct GltfCode {
+    int code;
+    const char* name;
+    int size;
+};
+constexpr GltfCode COMPONENT_TYPES[] = {
+    {TINYGLTF_COMPONENT_TYPE_BYTE, "BYTE", 1},   {TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE, "UNSIGNED_BYTE", 1},
+    {TINYGLTF_COMPONENT_TYPE_SHORT, "SHORT", 2}, {TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, "UNSIGNED_SHORT", 2},
+    {TINYGLTF_COMPONENT_TYPE_INT, "INT", 4},     {TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, "UNSIGNED_INT", 4},
+    {TINYGLTF_COMPONENT_TYPE_FLOAT, "FLOAT", 4}, {TINYGLTF_COMPONENT_TYPE_DOUBLE, "DOUBLE", 0}};
+constexpr GltfCode TYPES[] = {{TINYGLTF_TYPE_SCALAR, "SCALAR", 1}, {TINYGLTF_TYPE_VEC2, "VEC2", 2},
+                              {TINYGLTF_TYPE_VEC3, "VEC3", 3},     {TINYGLTF_TYPE_VEC4, "VEC4", 4},
+                              {TINYGLTF_TYPE_MAT2, "MAT2", 0},     {TINYGLTF_TYPE_MAT3, "MAT3", 0},
+                              {TINYGLTF_TYPE_MAT4, "MAT4", 0}};
+constexpr GltfCode MODES[] = {{TINYGLTF_MODE_POINTS, "POINTS", 0},
+                              {TINYGLTF_MODE_LINE, "LINES", 0},
+                              {TINYGLTF_MODE_LINE_LOOP, "LINE_LOOP", 0},
+                              {TINYGLTF_MODE_LINE_STRIP, "LINE_STRIP", 0},
+                              {TINYGLTF_MODE_TRIANGLES, "TRIANGLES", 0},
+                              {TINYGLTF_MODE_TRIANGLE_STRIP, "TRIANGLE_STRIP", 0},
+                              {TINYGLTF_MODE_TRIANGLE_FAN, "TRIANGLE_FAN", 0}};
+
+/// The entry of `code` in `table`; none for a code glTF does not define.
+template <size_t N>
+const GltfCode* find_code(const GltfCode (&table)[N], int code) {
+    for (const GltfCode& c : table)
+        if (c.code == code) return &c;
+    return nullptr;
+}
+template <size_t N>
+const char* code_name(const GltfCode (&table)[N], int code) {
+    const GltfCode* c = find_code(table, code);
+    return c ? c->name : "unknown";
+}
+template <size_t N>
+int code_size(const GltfCode (&table)[N], int code) {
+    const GltfCode* c = find_code(table, code);
+    return c ? c->size : 0;
 }
 
-const char* type_name(int t) {
-    switch (t) {
-        case TINYGLTF_TYPE_SCALAR:
-            return "SCALAR";
-        case TINYGLTF_TYPE_VEC2:
-            return "VEC2";
-        case TINYGLTF_TYPE_VEC3:
-            return "VEC3";
-        case TINYGLTF_TYPE_VEC4:
-            return "VEC4";
-        case TINYGLTF_TYPE_MAT2:
-            return "MAT2";
-        case TINYGLTF_TYPE_MAT3:
-            return "MAT3";
-        case TINYGLTF_TYPE_MAT4:
-            return "MAT4";
-        default:
-            return "unknown";
-    }
-}
-
-int component_size(int c) {
-    switch (c) {
-        case TINYGLTF_COMPONENT_TYPE_BYTE:
-        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
-            return 1;
-        case TINYGLTF_COMPONENT_TYPE_SHORT:
-        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT:
-            return 2;
-        case TINYGLTF_COMPONENT_TYPE_INT:
-        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT:
-        case TINYGLTF_COMPONENT_TYPE_FLOAT:
-            return 4;
-        default:
-            return 0;
-    }
-}
-
-int type_width(int t) {
-    switch (t) {
-        case TINYGLTF_TYPE_SCALAR:
-            return 1;
-        case TINYGLTF_TYPE_VEC2:
-            return 2;
-        case TINYGLTF_TYPE_VEC3:
-            return 3;
-        case TINYGLTF_TYPE_VEC4:
-            return 4;
-        default:
-            return 0;
-    }
-}
-
-const char* mode_name(int m) {
-    switch (m) {
-        case TINYGLTF_MODE_POINTS:
-            return "POINTS";
-        case TINYGLTF_MODE_LINE:
-            return "LINES";
-        case TINYGLTF_MODE_LINE_LOOP:
-            return "LINE_LOOP";
-        case TINYGLTF_MODE_LINE_STRIP:
-            return "LINE_STRIP";
-        case TINYGLTF_MODE_TRIANGLES:
-            return "TRIANGLES";
-        case TINYGLTF_MODE_TRIANGLE_STRIP:
-            return "TRIANGLE_STRIP";
-        case TINYGLTF_MODE_TRIANGLE_FAN:
-            return "TRIANGLE_FAN";
-        default:
-            return "unknown";
-    }
-}
+const char* component_name(int c) { return code_name(COMPONENT_TYPES, c); }
+const char* type_name(int t) { return code_name(TYPES, t); }
+const char* mode_name(int m) { return code_name(MODES, m); }
+int component_size(int c) { return code_size(COMPONENT_TYPES, c); }
+int type_width(int t) { return code_size(TYPES, t); }
 
 /// One line from tinygltf's multi-line err/warn text.
 std::string one_line(const std::string& text) {
