@@ -775,22 +775,26 @@ private:
     //                      frames strictly increasing; strength is interpolated linearly and direction
     //                      by slerp, held before the first and after the last key
     //   arrow     [x,y,z]  a constant arrow instead of keys (exactly one of keys / arrow)
-    // An array of { frame, arrow } tables, frames strictly increasing, |arrow| <= 1.
-    void read_arrow_keys(TableReader& t, const char* key, const toml::node& keys, std::vector<ForceKey>& out) {
+    /// `key`: an array of { frame = integer >= 0, <value_key> = ... } tables, frames
+    /// strictly increasing, into `out` (`shape` shows one table in the error for a
+    /// bad array). value(reader, node, key) reads one table's value into its key
+    /// and says whether it was valid; force arrows and path speeds share this.
+    template <typename Key, typename ReadValue>
+    void read_frame_keys(TableReader& t, std::string_view key, const toml::node& keys, const char* value_key,
+                         const char* shape, std::vector<Key>& out, ReadValue value) {
         auto a = keys.as_array();
         if (!a || !a->is_array_of_tables() || a->empty()) {
-            m_rep.error(m_rep.loc(keys), "\"", t.key_path(key),
-                        "\" must be a non-empty array of { frame = ..., arrow = [x, y, z] }");
+            m_rep.error(m_rep.loc(keys), "\"", t.key_path(key), "\" must be a non-empty array of ", shape);
             return;
         }
         for (size_t i = 0; i < a->size(); ++i) {
             std::string kp = str_cat(t.key_path(key), "[", i, "]");
             TableReader kt(m_rep, *a->get(i)->as_table(), kp, kp);
-            ForceKey k;
+            Key k;
             k.loc = kt.loc();
             bool ok = kt.read_int("frame", k.frame, between(0, 1e9), true);
-            if (const toml::node* an = kt.require("arrow"))
-                ok &= arrow_value(kt, *an, kt.key_path("arrow"), k.arrow);
+            if (const toml::node* n = kt.require(value_key))
+                ok &= value(kt, *n, k);
             else
                 ok = false;
             kt.finish();
@@ -804,24 +808,45 @@ private:
         }
     }
 
+    /// Exactly one of `value_key` (one key for every frame) and "keys"
+    /// (read_frame_keys), into `out`; `missing` ends the error when neither is given.
+    template <typename Key, typename ReadValue>
+    void read_constant_or_keys(TableReader& t, const char* value_key, const char* missing, const char* shape,
+                               std::vector<Key>& out, ReadValue value) {
+        const toml::node* constant = t.get(value_key);
+        const toml::node* keys = t.get("keys");
+        if (constant && keys) {
+            m_rep.error(m_rep.loc(*constant), "\"", t.key_path(value_key), "\" and \"", t.key_path("keys"),
+                        "\" exclude each other: give one");
+        } else if (constant) {
+            Key k;
+            k.loc = m_rep.loc(*constant);
+            if (value(t, *constant, k)) out.push_back(k);
+        } else if (!keys) {
+            m_rep.error(t.loc(), "\"", t.path(), "\" needs ", missing);
+        } else {
+            read_frame_keys(t, "keys", *keys, value_key, shape, out, value);
+        }
+    }
+
+    static constexpr const char* ARROW_KEY_SHAPE = "{ frame = ..., arrow = [x, y, z] }";
+    /// One arrow key's `arrow` (|arrow| <= 1).
+    auto arrow_reader() {
+        return [this](TableReader& r, const toml::node& n, ForceKey& k) {
+            return arrow_value(r, n, r.key_path("arrow"), k.arrow);
+        };
+    }
+    // An array of { frame, arrow } tables, frames strictly increasing, |arrow| <= 1.
+    void read_arrow_keys(TableReader& t, const char* key, const toml::node& keys, std::vector<ForceKey>& out) {
+        read_frame_keys(t, key, keys, "arrow", ARROW_KEY_SHAPE, out, arrow_reader());
+    }
+
     void read_force(TableReader t) {
         ForceDesc f;
         f.loc = t.loc();
         t.read_vec<3>("position", f.position, coord(), true);
-        const toml::node* arrow = t.get("arrow");
-        const toml::node* keys = t.get("keys");
-        if (arrow && keys) {
-            m_rep.error(m_rep.loc(*arrow), "\"", t.key_path("arrow"), "\" and \"", t.key_path("keys"),
-                        "\" exclude each other: give one");
-        } else if (arrow) {
-            ForceKey k;
-            k.loc = m_rep.loc(*arrow);
-            if (arrow_value(t, *arrow, t.key_path("arrow"), k.arrow)) f.keys.push_back(k);
-        } else if (!keys) {
-            m_rep.error(t.loc(), "\"", t.path(), "\" needs \"keys\" (or a constant \"arrow\")");
-        } else {
-            read_arrow_keys(t, "keys", *keys, f.keys);
-        }
+        read_constant_or_keys(t, "arrow", "\"keys\" (or a constant \"arrow\")", ARROW_KEY_SHAPE, f.keys,
+                              arrow_reader());
         t.finish();
         m_s.forces.push_back(std::move(f));
     }
@@ -857,38 +882,10 @@ private:
                     break;
                 }
         }
-        const toml::node* speed = t.get("speed");
-        const toml::node* keys = t.get("keys");
-        if (speed && keys) {
-            m_rep.error(m_rep.loc(*speed), "\"", t.key_path("speed"), "\" and \"", t.key_path("keys"),
-                        "\" exclude each other: give one");
-        } else if (speed) {
-            SpeedKey k;
-            k.loc = m_rep.loc(*speed);
-            if (t.number_value(*speed, t.key_path("speed"), k.speed, between(0, MAX_SCENE_COORD))) p.speed.push_back(k);
-        } else if (!keys) {
-            m_rep.error(t.loc(), "\"", t.path(), "\" needs \"speed\" (m/s) or \"keys\"");
-        } else if (auto a = keys->as_array(); !a || !a->is_array_of_tables() || a->empty()) {
-            m_rep.error(m_rep.loc(*keys), "\"", t.key_path("keys"),
-                        "\" must be a non-empty array of { frame = ..., speed = ... }");
-        } else {
-            for (size_t i = 0; i < a->size(); ++i) {
-                std::string kp = str_cat(t.key_path("keys"), "[", i, "]");
-                TableReader kt(m_rep, *a->get(i)->as_table(), kp, kp);
-                SpeedKey k;
-                k.loc = kt.loc();
-                bool ok = kt.read_int("frame", k.frame, between(0, 1e9), true);
-                ok &= kt.read_number("speed", k.speed, between(0, MAX_SCENE_COORD), true);
-                kt.finish();
-                if (!ok) continue;
-                if (!p.speed.empty() && k.frame <= p.speed.back().frame) {
-                    m_rep.error(k.loc, "\"", kt.key_path("frame"), "\" = ", k.frame,
-                                " must be greater than the previous key's frame ", p.speed.back().frame);
-                    continue;
-                }
-                p.speed.push_back(k);
-            }
-        }
+        read_constant_or_keys(t, "speed", "\"speed\" (m/s) or \"keys\"", "{ frame = ..., speed = ... }", p.speed,
+                              [](TableReader& r, const toml::node& n, SpeedKey& k) {
+                                  return r.number_value(n, r.key_path("speed"), k.speed, between(0, MAX_SCENE_COORD));
+                              });
         t.read_number("spacing", p.spacing, between(0, MAX_SCENE_COORD));
         t.read_bool("loop", p.loop);
         const TemplateDesc* tp = p.template_index >= 0 ? &m_s.templates[p.template_index] : nullptr;
