@@ -231,42 +231,39 @@ int run_analyze(AnalyzeArgs& a) {
     return 0;
 }
 
-RegisterCommand reg{
-    {"analyze", "motion analysis: segmentation, metadata, motion-graph layers; cache + pictures", 30,
-     [](CLI::App& sub) -> std::function<int()> {
-         auto a = std::make_shared<AnalyzeArgs>();
-         auto& o = a->options;
-         a->add_source_options(sub);
-         sub.add_option("-o,--out", a->out_dir, "output folder (default out/<stem>/analysis)");
-         sub.add_flag("--json", a->json, "one JSON object on stdout");
-         sub.add_flag("--no-cache", a->no_cache, "neither read nor write the analysis cache");
-         sub.add_flag("--no-images", a->no_images, "skip the PNG pictures");
-         sub.add_option("--groups", o.segment.groups, "group count S (0 = automatic)")->check(CLI::NonNegativeNumber);
-         sub.add_option("--rule", a->rule,
-                        "how S is chosen when --groups is 0: transitions (the largest S whose "
-                        "layers buy transitions) or alpha (the paper's αD rule)")
-             ->check(CLI::IsMember({"transitions", "alpha"}));
-         sub.add_option("--truth", a->truth,
-                        "true part of each vertex (vertex,part CSV; default PREFIX.truth.csv beside "
-                        "the source when present): report the adjusted Rand index");
-         sub.add_option(
-                "--alpha", o.segment.alpha,
-                "threshold α of --rule alpha, αD (default 0.6; the paper uses 0.7..0.9 on its own over-segments)")
-             ->check(CLI::Range(0.0f, 1.0f));
-         sub.add_option("--seed", o.segment.seed, "segmentation seed");
-         sub.add_option("--window", o.graph.window, "window half-width n of the transition cost")
-             ->check(CLI::Range(0, 64));
-         sub.add_option("--threshold", o.graph.threshold, "transition threshold, in units of the mean frame-step cost")
-             ->check(CLI::PositiveNumber);
-         sub.add_option("--position-weight", o.graph.position_weight, "α of D_v")->check(CLI::NonNegativeNumber);
-         sub.add_option("--velocity-weight", o.graph.velocity_weight, "β of D_v̂")->check(CLI::NonNegativeNumber);
-         sub.add_option("--blend-max", o.graph.blend_max_fraction, "B_max as a fraction of F")
-             ->check(CLI::Range(0.0f, 1.0f));
-         sub.add_option("--loop", a->loop, "source loops: auto, yes, no")->check(CLI::IsMember({"auto", "yes", "no"}));
-         sub.add_option("--kind", a->kind, "auto, stationary or dynamic (root-velocity metadata)")
-             ->check(CLI::IsMember({"auto", "stationary", "dynamic"}));
-         return [a] { return run_analyze(*a); };
-     }}};
+void add_analyze_options(CLI::App& sub, AnalyzeArgs& a) {
+    auto& o = a.options;
+    a.add_source_options(sub);
+    sub.add_option("-o,--out", a.out_dir, "output folder (default out/<stem>/analysis)");
+    sub.add_flag("--json", a.json, "one JSON object on stdout");
+    sub.add_flag("--no-cache", a.no_cache, "neither read nor write the analysis cache");
+    sub.add_flag("--no-images", a.no_images, "skip the PNG pictures");
+    sub.add_option("--groups", o.segment.groups, "group count S (0 = automatic)")->check(CLI::NonNegativeNumber);
+    sub.add_option("--rule", a.rule,
+                   "how S is chosen when --groups is 0: transitions (the largest S whose "
+                   "layers buy transitions) or alpha (the paper's αD rule)")
+        ->check(CLI::IsMember({"transitions", "alpha"}));
+    sub.add_option("--truth", a.truth,
+                   "true part of each vertex (vertex,part CSV; default PREFIX.truth.csv beside "
+                   "the source when present): report the adjusted Rand index");
+    sub.add_option("--alpha", o.segment.alpha,
+                   "threshold α of --rule alpha, αD (default 0.6; the paper uses 0.7..0.9 on its own over-segments)")
+        ->check(CLI::Range(0.0f, 1.0f));
+    sub.add_option("--seed", o.segment.seed, "segmentation seed");
+    sub.add_option("--window", o.graph.window, "window half-width n of the transition cost")->check(CLI::Range(0, 64));
+    sub.add_option("--threshold", o.graph.threshold, "transition threshold, in units of the mean frame-step cost")
+        ->check(CLI::PositiveNumber);
+    sub.add_option("--position-weight", o.graph.position_weight, "α of D_v")->check(CLI::NonNegativeNumber);
+    sub.add_option("--velocity-weight", o.graph.velocity_weight, "β of D_v̂")->check(CLI::NonNegativeNumber);
+    sub.add_option("--blend-max", o.graph.blend_max_fraction, "B_max as a fraction of F")
+        ->check(CLI::Range(0.0f, 1.0f));
+    sub.add_option("--loop", a.loop, "source loops: auto, yes, no")->check(CLI::IsMember({"auto", "yes", "no"}));
+    sub.add_option("--kind", a.kind, "auto, stationary or dynamic (root-velocity metadata)")
+        ->check(CLI::IsMember({"auto", "stationary", "dynamic"}));
+}
+
+RegisterCommand reg{command("analyze", "motion analysis: segmentation, metadata, motion-graph layers; cache + pictures",
+                            30, add_analyze_options, run_analyze)};
 
 }  // namespace
 }  // namespace synth::cmd

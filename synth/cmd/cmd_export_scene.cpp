@@ -282,18 +282,18 @@ int run_export_scene(const ExportSceneArgs& a) {
     return 0;
 }
 
+void add_export_scene_options(CLI::App& sub, ExportSceneArgs& a) {
+    sub.add_option("SCENE", a.scene, "scene file (TOML)")->required();
+    sub.add_option("--format", a.format, "abc, usd or blend (default: from the output's extension)");
+    sub.add_option("-o,--output", a.output, "output file (.abc, .usd/.usda/.usdc, .blend)")->required();
+    sub.add_option("--method", a.method, "layered, traditional or naive");
+    sub.add_option("--out", a.out, "scene output folder (default out/<scene name>)");
+    sub.add_option("--blender", a.blender, "Blender executable (default: blender on PATH)");
+}
+
 RegisterCommand reg_export_scene{
-    {"export-scene", "bake every instance, animated, to Alembic, USD or .blend (through headless Blender)", 41,
-     [](CLI::App& sub) -> std::function<int()> {
-         auto a = std::make_shared<ExportSceneArgs>();
-         sub.add_option("SCENE", a->scene, "scene file (TOML)")->required();
-         sub.add_option("--format", a->format, "abc, usd or blend (default: from the output's extension)");
-         sub.add_option("-o,--output", a->output, "output file (.abc, .usd/.usda/.usdc, .blend)")->required();
-         sub.add_option("--method", a->method, "layered, traditional or naive");
-         sub.add_option("--out", a->out, "scene output folder (default out/<scene name>)");
-         sub.add_option("--blender", a->blender, "Blender executable (default: blender on PATH)");
-         return [a] { return run_export_scene(*a); };
-     }}};
+    command("export-scene", "bake every instance, animated, to Alembic, USD or .blend (through headless Blender)", 41,
+            add_export_scene_options, run_export_scene)};
 
 }  // namespace
 }  // namespace synth::cmd

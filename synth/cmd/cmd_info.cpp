@@ -43,13 +43,13 @@ int run_info(const InfoArgs& a) {
     return 0;
 }
 
-RegisterCommand reg{{"info", "load a source animation and print its vertices, triangles, frames, fps, metadata", 10,
-                     [](CLI::App& sub) -> std::function<int()> {
-                         auto a = std::make_shared<InfoArgs>();
-                         a->add_source_options(sub);
-                         sub.add_flag("--json", a->json, "one JSON object on stdout");
-                         return [a] { return run_info(*a); };
-                     }}};
+void add_info_options(CLI::App& sub, InfoArgs& a) {
+    a.add_source_options(sub);
+    sub.add_flag("--json", a.json, "one JSON object on stdout");
+}
+
+RegisterCommand reg{command("info", "load a source animation and print its vertices, triangles, frames, fps, metadata",
+                            10, add_info_options, run_info)};
 
 }  // namespace
 }  // namespace synth::cmd

@@ -18,14 +18,14 @@ int run_options(const OptionsArgs& a) {
     return 0;
 }
 
-RegisterCommand reg{
-    {"options", "list the scene file's [synthesis], [render] and template analysis keys: type, default, range, meaning",
-     90, [](CLI::App& sub) -> std::function<int()> {
-         auto a = std::make_shared<OptionsArgs>();
-         sub.add_option("--markdown", a->markdown,
-                        "print one section's reference table (synthesis, render or analysis) as in SCENE_FILE.md");
-         return [a] { return run_options(*a); };
-     }}};
+void add_markdown_option(CLI::App& sub, OptionsArgs& a) {
+    sub.add_option("--markdown", a.markdown,
+                   "print one section's reference table (synthesis, render or analysis) as in SCENE_FILE.md");
+}
+
+RegisterCommand reg{command(
+    "options", "list the scene file's [synthesis], [render] and template analysis keys: type, default, range, meaning",
+    90, add_markdown_option, run_options)};
 
 }  // namespace
 }  // namespace synth::cmd

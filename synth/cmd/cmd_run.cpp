@@ -124,30 +124,29 @@ int run_export(const ExportArgs& a) {
     return 0;
 }
 
-RegisterCommand reg_run{
-    {"run", "validate a scene, analyse its templates (cached), synthesize, write the plan", 30,
-     [](CLI::App& sub) -> std::function<int()> {
-         auto a = std::make_shared<RunArgs>();
-         sub.add_option("SCENE", a->scene, "scene file (TOML)")->required();
-         sub.add_option("--method", a->method, "layered, traditional or naive (default: the scene's)");
-         sub.add_option("--out", a->out, "output folder (default out/<scene name>)");
-         sub.add_flag("--from-scratch", a->from_scratch, "ignore a previous plan");
-         sub.add_flag("--force", a->force, "go on although the scene's estimate is over its budget");
-         sub.add_flag("--json", a->json, "one JSON object on stdout");
-         sub.footer("\nScene-file keys (backlot-synth options):\n" + options_text());
-         return [a] { return run_run(*a); };
-     }}};
+void add_run_options(CLI::App& sub, RunArgs& a) {
+    sub.add_option("SCENE", a.scene, "scene file (TOML)")->required();
+    sub.add_option("--method", a.method, "layered, traditional or naive (default: the scene's)");
+    sub.add_option("--out", a.out, "output folder (default out/<scene name>)");
+    sub.add_flag("--from-scratch", a.from_scratch, "ignore a previous plan");
+    sub.add_flag("--force", a.force, "go on although the scene's estimate is over its budget");
+    sub.add_flag("--json", a.json, "one JSON object on stdout");
+    sub.footer("\nScene-file keys (backlot-synth options):\n" + options_text());
+}
+
+RegisterCommand reg_run{command("run", "validate a scene, analyse its templates (cached), synthesize, write the plan",
+                                30, add_run_options, run_run)};
+
+void add_export_options(CLI::App& sub, ExportArgs& a) {
+    sub.add_option("SCENE", a.scene, "scene file (TOML)")->required();
+    sub.add_option("--instance", a.instance, "instance index")->required();
+    sub.add_option("-o,--output", a.prefix, "output prefix (PREFIX.obj, PREFIX.pc2)")->required();
+    sub.add_option("--method", a.method, "layered, traditional or naive");
+    sub.add_option("--out", a.out, "scene output folder (default out/<scene name>)");
+}
 
 RegisterCommand reg_export{
-    {"export", "bake one instance to OBJ + PC2 for a DCC", 40, [](CLI::App& sub) -> std::function<int()> {
-         auto a = std::make_shared<ExportArgs>();
-         sub.add_option("SCENE", a->scene, "scene file (TOML)")->required();
-         sub.add_option("--instance", a->instance, "instance index")->required();
-         sub.add_option("-o,--output", a->prefix, "output prefix (PREFIX.obj, PREFIX.pc2)")->required();
-         sub.add_option("--method", a->method, "layered, traditional or naive");
-         sub.add_option("--out", a->out, "scene output folder (default out/<scene name>)");
-         return [a] { return run_export(*a); };
-     }}};
+    command("export", "bake one instance to OBJ + PC2 for a DCC", 40, add_export_options, run_export)};
 
 }  // namespace
 }  // namespace synth::cmd

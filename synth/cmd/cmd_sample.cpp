@@ -73,28 +73,25 @@ std::string names_list() {
     return s;
 }
 
-RegisterCommand reg{{"sample",
-                     "write a built-in sample source (flag, bamboo, dove, quadruped, composite) as PREFIX.obj + .pc2 + "
-                     ".meta.csv (+ .truth.csv)",
-                     5, [](CLI::App& sub) -> std::function<int()> {
-                         auto a = std::make_shared<SampleArgs>();
-                         sub.add_option("NAME", a->name, "sample: " + names_list())->required();
-                         sub.add_option("-o,--output", a->prefix,
-                                        "output prefix (PREFIX.obj, PREFIX.pc2, PREFIX.meta.csv)")
-                             ->required();
-                         sub.add_option("--vertices", a->vertices, "target vertex count (default: the paper's size)")
-                             ->check(CLI::PositiveNumber);
-                         sub.add_option("--frames", a->frames, "frames at 24 fps (default: the paper's length)")
-                             ->check(CLI::PositiveNumber);
-                         sub.add_option("--seed", a->seed, "random seed (same seed: byte-identical files)");
-                         sub.add_option("--parts", a->parts,
-                                        "independent parts: bamboo stalks, composite strips (default: the sample's)")
-                             ->check(CLI::Range(1, 64));
-                         sub.add_flag("--json", a->json, "one JSON object on stdout");
-                         // Hidden: generation timing for BENCHMARKS.md.
-                         sub.add_flag("--time", a->time, "print the generation time on stderr")->group("");
-                         return [a] { return run_sample(*a); };
-                     }}};
+void add_sample_options(CLI::App& sub, SampleArgs& a) {
+    sub.add_option("NAME", a.name, "sample: " + names_list())->required();
+    sub.add_option("-o,--output", a.prefix, "output prefix (PREFIX.obj, PREFIX.pc2, PREFIX.meta.csv)")->required();
+    sub.add_option("--vertices", a.vertices, "target vertex count (default: the paper's size)")
+        ->check(CLI::PositiveNumber);
+    sub.add_option("--frames", a.frames, "frames at 24 fps (default: the paper's length)")->check(CLI::PositiveNumber);
+    sub.add_option("--seed", a.seed, "random seed (same seed: byte-identical files)");
+    sub.add_option("--parts", a.parts, "independent parts: bamboo stalks, composite strips (default: the sample's)")
+        ->check(CLI::Range(1, 64));
+    sub.add_flag("--json", a.json, "one JSON object on stdout");
+    // Hidden: generation timing for BENCHMARKS.md.
+    sub.add_flag("--time", a.time, "print the generation time on stderr")->group("");
+}
+
+RegisterCommand reg{
+    command("sample",
+            "write a built-in sample source (flag, bamboo, dove, quadruped, composite) as PREFIX.obj + .pc2 + "
+            ".meta.csv (+ .truth.csv)",
+            5, add_sample_options, run_sample)};
 
 }  // namespace
 }  // namespace synth::cmd

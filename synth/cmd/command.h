@@ -8,6 +8,7 @@
 #include <CLI/CLI.hpp>
 
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -60,6 +61,18 @@ struct CommandInfo {
 };
 
 std::vector<CommandInfo>& command_registry();
+
+/// A subcommand whose arguments fill one `Args`, made afresh for each parse and
+/// kept by the function that runs it: add(sub, args) declares the options,
+/// run(args) runs once they are parsed.
+template <typename Args, typename Run>
+CommandInfo command(std::string name, std::string description, int order, void (*add)(CLI::App&, Args&), Run run) {
+    return {std::move(name), std::move(description), order, [add, run](CLI::App& sub) -> std::function<int()> {
+                auto a = std::make_shared<Args>();
+                add(sub, *a);
+                return [a, run] { return run(*a); };
+            }};
+}
 
 struct RegisterCommand {
     RegisterCommand(CommandInfo info) { command_registry().push_back(std::move(info)); }
