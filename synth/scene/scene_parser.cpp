@@ -205,25 +205,21 @@ public:
         const toml::node* n = required ? require(key) : get(key);
         return n && number_value(*n, key_path(key), out, lim);
     }
-    bool read_bool(std::string_view key, bool& out) {
-        const toml::node* n = get(key);
-        if (!n) return false;
-        if (auto b = n->as_boolean()) {
-            out = b->get();
-            return true;
-        }
-        type_error(key, *n, "a boolean");
-        return false;
-    }
-    bool read_string(std::string_view key, std::string& out, bool required = false) {
+    /// A value of TOML's type T (bool, std::string); else a type error that names `expected`.
+    template <typename T>
+    bool read_typed(std::string_view key, T& out, const char* expected, bool required) {
         const toml::node* n = required ? require(key) : get(key);
         if (!n) return false;
-        if (auto s = n->as_string()) {
-            out = s->get();
+        if (auto v = n->as<T>()) {
+            out = v->get();
             return true;
         }
-        type_error(key, *n, "a string");
+        type_error(key, *n, expected);
         return false;
+    }
+    bool read_bool(std::string_view key, bool& out) { return read_typed(key, out, "a boolean", false); }
+    bool read_string(std::string_view key, std::string& out, bool required = false) {
+        return read_typed(key, out, "a string", required);
     }
     /// A string from a fixed set, with a did-you-mean.
     bool read_choice(std::string_view key, const std::vector<std::string>& choices, int& out) {
