@@ -651,14 +651,12 @@ std::string metrics_table_html(const nlohmann::ordered_json& metrics) {
     }
     // A column flattens to the same paths as the methods' where it measures the
     // same thing: the oracle's constraint_error lands in the methods' row.
-    auto is_method = [](const std::string& c) { return c == "naive" || c == "traditional" || c == "layered"; };
+    auto is_method = [](const std::string& c) { return method_named(c).has_value(); };
     std::ostringstream h;
     h << "<table class='metrics'><tr><th>metric</th>";
     for (const std::string& c : columns) {
-        const SynthMethod order[] = {SynthMethod::naive, SynthMethod::traditional, SynthMethod::layered};
         std::string style;
-        for (SynthMethod m : order)
-            if (c == to_string(m)) style = std::string(" style='color:") + method_color(m) + "'";
+        if (auto m = method_named(c)) style = std::string(" style='color:") + method_color(*m) + "'";
         h << "<th" << style << ">" << html_escape(c) << "</th>";
     }
     h << "<th class='def'>definition</th></tr>\n";

@@ -62,7 +62,6 @@ struct SceneDesc {
     int find_template(const std::string& name) const;
 };
 
-const char* to_string(SynthMethod m);
 const char* to_string(TemplateKind k);
 
 }  // namespace synth

@@ -33,13 +33,10 @@ int SceneDesc::find_template(const std::string& n) const {
     return -1;
 }
 
-// The scene file's names, which the parser also reads (`method`, `kind`), in enumerator order.
-constexpr std::array SYNTH_METHOD_NAMES = {"layered", "traditional", "naive"};
-static_assert(SYNTH_METHOD_NAMES.size() == enum_count(SynthMethod::naive));
+// The scene file's names of `kind`, which the parser also reads, in enumerator order.
 constexpr std::array TEMPLATE_KIND_NAMES = {"stationary", "dynamic"};
 static_assert(TEMPLATE_KIND_NAMES.size() == enum_count(TemplateKind::dynamic));
 
-const char* to_string(SynthMethod m) { return enum_entry(SYNTH_METHOD_NAMES, m); }
 const char* to_string(TemplateKind k) { return enum_entry(TEMPLATE_KIND_NAMES, k); }
 
 std::string Diagnostic::str() const {
