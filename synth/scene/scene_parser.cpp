@@ -701,20 +701,25 @@ private:
         t.read_bool("two_sided", m.two_sided);
         t.read_number("transmission", m.transmission, between(0, 1));
         t.read_number("roughness", m.roughness, between(0, 1));
-        std::string tex;
-        if (t.read_string("texture", tex)) {
-            if (tex.empty())
-                m_rep.error(m_rep.loc(*t.get("texture")), "\"", t.key_path("texture"), "\" must not be empty");
-            else
-                m.texture = resolve(tex);
-            m.texture_loc = m_rep.loc(*t.get("texture"));
-        }
+        if (auto loc = read_file_path(t, "texture", m.texture)) m.texture_loc = *loc;
         t.finish();
     }
 
     fs::path resolve(const std::string& p) const {
         fs::path path(p);
         return (path.is_absolute() ? path : m_s.folder / path).lexically_normal();
+    }
+    /// `key`: a non-empty path, relative to the scene file's folder, into `out`
+    /// (resolved); where it is written when given as a string, empty or not.
+    std::optional<FileLoc> read_file_path(TableReader& t, std::string_view key, fs::path& out) {
+        std::string s;
+        if (!t.read_string(key, s)) return std::nullopt;
+        const FileLoc loc = m_rep.loc(*t.get(key));
+        if (s.empty())
+            m_rep.error(loc, "\"", t.key_path(key), "\" must not be empty");
+        else
+            out = resolve(s);
+        return loc;
     }
 
     // [[region]]
@@ -971,14 +976,7 @@ private:
             st.read_number("intensity", r.sun.intensity, between(0, MAX_INTENSITY));
             st.finish();
         }
-        std::string env;
-        if (t.read_string("environment", env)) {
-            if (env.empty())
-                m_rep.error(m_rep.loc(*t.get("environment")), "\"render.environment\" must not be empty");
-            else
-                r.environment = resolve(env);
-            r.environment_loc = m_rep.loc(*t.get("environment"));
-        }
+        if (auto loc = read_file_path(t, "environment", r.environment)) r.environment_loc = *loc;
         int choice = 0;
         if (t.read_choice("background", {"sky", "transparent"}, choice)) r.background = static_cast<Background>(choice);
         if (t.read_choice("ground", {"visible", "shadow_catcher", "hidden"}, choice))
@@ -990,13 +988,8 @@ private:
     //   folder  string  where outputs go, relative to the scene file's folder;
     //                   default: out/NAME (relative to the working directory); --out overrides both
     void read_output(TableReader t) {
-        std::string folder;
-        if (t.read_string("folder", folder)) {
-            if (folder.empty())
-                m_rep.error(m_rep.loc(*t.get("folder")), "\"output.folder\" must not be empty");
-            else
-                m_s.output_folder = resolve(folder);
-        }
+        fs::path folder;
+        if (read_file_path(t, "folder", folder) && !folder.empty()) m_s.output_folder = folder;
         t.finish();
     }
 };
