@@ -11,7 +11,9 @@ namespace synth {
 
 /// Each table sits beside its to_string with
 ///   static_assert(NAMES.size() == enum_count(E::last_enumerator));
-/// so a table that misses a name, or names one too many, does not compile.
+/// so a table that misses a name, or names one too many, does not compile. C++20
+/// cannot count an enum's enumerators, so one added after the last must also
+/// replace it in that assert.
 template <typename E>
 constexpr std::size_t enum_count(E last) {
     return static_cast<std::size_t>(last) + 1;
