@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <cerrno>
 #include <cmath>
@@ -13,6 +14,7 @@
 #include <sstream>
 
 #include "analysis/images.h"
+#include "base/enum_names.h"
 #include "base/error.h"
 #include "base/file_util.h"
 #include "base/log.h"
@@ -27,18 +29,11 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// One colour per method, the same in every plot and the table.
-const char* method_color(SynthMethod m) {
-    switch (m) {
-        case SynthMethod::naive:
-            return "#8c8c8c";
-        case SynthMethod::traditional:
-            return "#d62728";
-        case SynthMethod::layered:
-            return "#1f77b4";
-    }
-    return "#000";
-}
+// One colour per method (layered, traditional, naive), the same in every plot and the table.
+constexpr std::array METHOD_COLORS = {"#1f77b4", "#d62728", "#8c8c8c"};
+static_assert(METHOD_COLORS.size() == enum_count(SynthMethod::naive));
+
+const char* method_color(SynthMethod m) { return enum_entry(METHOD_COLORS, m, "#000"); }
 
 std::string hex_color(std::array<uint8_t, 3> c) {
     char buf[8];
@@ -656,14 +651,12 @@ std::string metrics_table_html(const nlohmann::ordered_json& metrics) {
     }
     // A column flattens to the same paths as the methods' where it measures the
     // same thing: the oracle's constraint_error lands in the methods' row.
-    auto is_method = [](const std::string& c) { return c == "naive" || c == "traditional" || c == "layered"; };
+    auto is_method = [](const std::string& c) { return method_named(c).has_value(); };
     std::ostringstream h;
     h << "<table class='metrics'><tr><th>metric</th>";
     for (const std::string& c : columns) {
-        const SynthMethod order[] = {SynthMethod::naive, SynthMethod::traditional, SynthMethod::layered};
         std::string style;
-        for (SynthMethod m : order)
-            if (c == to_string(m)) style = std::string(" style='color:") + method_color(m) + "'";
+        if (auto m = method_named(c)) style = std::string(" style='color:") + method_color(*m) + "'";
         h << "<th" << style << ">" << html_escape(c) << "</th>";
     }
     h << "<th class='def'>definition</th></tr>\n";

@@ -16,6 +16,7 @@
 #include <map>
 #include <sstream>
 
+#include "base/enum_names.h"
 #include "base/file_util.h"
 #include "base/log.h"
 #include "scene/toml_guard.h"
@@ -32,19 +33,11 @@ int SceneDesc::find_template(const std::string& n) const {
     return -1;
 }
 
-const char* to_string(SynthMethod m) {
-    switch (m) {
-        case SynthMethod::layered:
-            return "layered";
-        case SynthMethod::traditional:
-            return "traditional";
-        case SynthMethod::naive:
-            return "naive";
-    }
-    return "?";
-}
+// The scene file's names of `kind`, which the parser also reads, in enumerator order.
+constexpr std::array TEMPLATE_KIND_NAMES = {"stationary", "dynamic"};
+static_assert(TEMPLATE_KIND_NAMES.size() == enum_count(TemplateKind::dynamic));
 
-const char* to_string(TemplateKind k) { return k == TemplateKind::dynamic ? "dynamic" : "stationary"; }
+const char* to_string(TemplateKind k) { return enum_entry(TEMPLATE_KIND_NAMES, k); }
 
 std::string Diagnostic::str() const {
     return loc.str() + (severity == Severity::error ? ": error: " : ": warning: ") + message;
@@ -127,30 +120,13 @@ Limits open_open(double lo, double hi) { return {lo, hi, true, true}; }
 /// Scene-space positions and directions (metres): |x| <= MAX_SCENE_COORD.
 Limits coord() { return between(-MAX_SCENE_COORD, MAX_SCENE_COORD); }
 
-const char* type_name(toml::node_type t) {
-    switch (t) {
-        case toml::node_type::table:
-            return "a table";
-        case toml::node_type::array:
-            return "an array";
-        case toml::node_type::string:
-            return "a string";
-        case toml::node_type::integer:
-            return "an integer";
-        case toml::node_type::floating_point:
-            return "a floating-point number";
-        case toml::node_type::boolean:
-            return "a boolean";
-        case toml::node_type::date:
-            return "a date";
-        case toml::node_type::time:
-            return "a time";
-        case toml::node_type::date_time:
-            return "a date-time";
-        default:
-            return "nothing";
-    }
-}
+// What a value is, as the diagnostics name it ("nothing" for node_type::none).
+constexpr std::array TOML_TYPE_NAMES = {
+    "nothing",   "a table", "an array", "a string",   "an integer", "a floating-point number",
+    "a boolean", "a date",  "a time",   "a date-time"};
+static_assert(TOML_TYPE_NAMES.size() == enum_count(toml::node_type::date_time));
+
+const char* type_name(toml::node_type t) { return enum_entry(TOML_TYPE_NAMES, t, "nothing"); }
 
 /// Collects diagnostics for one file.
 class Reporter {
@@ -226,25 +202,21 @@ public:
         const toml::node* n = required ? require(key) : get(key);
         return n && number_value(*n, key_path(key), out, lim);
     }
-    bool read_bool(std::string_view key, bool& out) {
-        const toml::node* n = get(key);
-        if (!n) return false;
-        if (auto b = n->as_boolean()) {
-            out = b->get();
-            return true;
-        }
-        type_error(key, *n, "a boolean");
-        return false;
-    }
-    bool read_string(std::string_view key, std::string& out, bool required = false) {
+    /// A value of TOML's type T (bool, std::string); else a type error that names `expected`.
+    template <typename T>
+    bool read_typed(std::string_view key, T& out, const char* expected, bool required) {
         const toml::node* n = required ? require(key) : get(key);
         if (!n) return false;
-        if (auto s = n->as_string()) {
-            out = s->get();
+        if (auto v = n->as<T>()) {
+            out = v->get();
             return true;
         }
-        type_error(key, *n, "a string");
+        type_error(key, *n, expected);
         return false;
+    }
+    bool read_bool(std::string_view key, bool& out) { return read_typed(key, out, "a boolean", false); }
+    bool read_string(std::string_view key, std::string& out, bool required = false) {
+        return read_typed(key, out, "a string", required);
     }
     /// A string from a fixed set, with a did-you-mean.
     bool read_choice(std::string_view key, const std::vector<std::string>& choices, int& out) {
@@ -634,7 +606,7 @@ private:
         int64_t seed = 0;
         if (t.read_int("seed", seed, at_least(0))) m_s.seed = static_cast<uint64_t>(seed);
         int method = 0;
-        if (t.read_choice("method", {"layered", "traditional", "naive"}, method))
+        if (t.read_choice("method", enum_choices(SYNTH_METHOD_NAMES), method))
             m_s.method = static_cast<SynthMethod>(method);
         t.read_int("start_frame", m_s.start_frame, between(0, 1e8));
         t.finish();
@@ -691,7 +663,7 @@ private:
             if (!err.empty()) m_rep.error(d.source_loc, "\"", t.key_path("source"), "\": ", err);
         }
         int kind = 0;
-        if (t.read_choice("kind", {"stationary", "dynamic"}, kind))
+        if (t.read_choice("kind", enum_choices(TEMPLATE_KIND_NAMES), kind))
             d.kind = static_cast<TemplateKind>(kind);
         else if (t.has("kind"))
             m_bad_kind.push_back(d.name);
@@ -729,20 +701,25 @@ private:
         t.read_bool("two_sided", m.two_sided);
         t.read_number("transmission", m.transmission, between(0, 1));
         t.read_number("roughness", m.roughness, between(0, 1));
-        std::string tex;
-        if (t.read_string("texture", tex)) {
-            if (tex.empty())
-                m_rep.error(m_rep.loc(*t.get("texture")), "\"", t.key_path("texture"), "\" must not be empty");
-            else
-                m.texture = resolve(tex);
-            m.texture_loc = m_rep.loc(*t.get("texture"));
-        }
+        if (auto loc = read_file_path(t, "texture", m.texture)) m.texture_loc = *loc;
         t.finish();
     }
 
     fs::path resolve(const std::string& p) const {
         fs::path path(p);
         return (path.is_absolute() ? path : m_s.folder / path).lexically_normal();
+    }
+    /// `key`: a non-empty path, relative to the scene file's folder, into `out`
+    /// (resolved); where it is written when given as a string, empty or not.
+    std::optional<FileLoc> read_file_path(TableReader& t, std::string_view key, fs::path& out) {
+        std::string s;
+        if (!t.read_string(key, s)) return std::nullopt;
+        const FileLoc loc = m_rep.loc(*t.get(key));
+        if (s.empty())
+            m_rep.error(loc, "\"", t.key_path(key), "\" must not be empty");
+        else
+            out = resolve(s);
+        return loc;
     }
 
     // [[region]]
@@ -796,22 +773,26 @@ private:
     //                      frames strictly increasing; strength is interpolated linearly and direction
     //                      by slerp, held before the first and after the last key
     //   arrow     [x,y,z]  a constant arrow instead of keys (exactly one of keys / arrow)
-    // An array of { frame, arrow } tables, frames strictly increasing, |arrow| <= 1.
-    void read_arrow_keys(TableReader& t, const char* key, const toml::node& keys, std::vector<ForceKey>& out) {
+    /// `key`: an array of { frame = integer >= 0, <value_key> = ... } tables, frames
+    /// strictly increasing, into `out` (`shape` shows one table in the error for a
+    /// bad array). value(reader, node, key) reads one table's value into its key
+    /// and says whether it was valid; force arrows and path speeds share this.
+    template <typename Key, typename ReadValue>
+    void read_frame_keys(TableReader& t, std::string_view key, const toml::node& keys, const char* value_key,
+                         const char* shape, std::vector<Key>& out, ReadValue value) {
         auto a = keys.as_array();
         if (!a || !a->is_array_of_tables() || a->empty()) {
-            m_rep.error(m_rep.loc(keys), "\"", t.key_path(key),
-                        "\" must be a non-empty array of { frame = ..., arrow = [x, y, z] }");
+            m_rep.error(m_rep.loc(keys), "\"", t.key_path(key), "\" must be a non-empty array of ", shape);
             return;
         }
         for (size_t i = 0; i < a->size(); ++i) {
             std::string kp = str_cat(t.key_path(key), "[", i, "]");
             TableReader kt(m_rep, *a->get(i)->as_table(), kp, kp);
-            ForceKey k;
+            Key k;
             k.loc = kt.loc();
             bool ok = kt.read_int("frame", k.frame, between(0, 1e9), true);
-            if (const toml::node* an = kt.require("arrow"))
-                ok &= arrow_value(kt, *an, kt.key_path("arrow"), k.arrow);
+            if (const toml::node* n = kt.require(value_key))
+                ok &= value(kt, *n, k);
             else
                 ok = false;
             kt.finish();
@@ -825,24 +806,45 @@ private:
         }
     }
 
+    /// Exactly one of `value_key` (one key for every frame) and "keys"
+    /// (read_frame_keys), into `out`; `missing` ends the error when neither is given.
+    template <typename Key, typename ReadValue>
+    void read_constant_or_keys(TableReader& t, const char* value_key, const char* missing, const char* shape,
+                               std::vector<Key>& out, ReadValue value) {
+        const toml::node* constant = t.get(value_key);
+        const toml::node* keys = t.get("keys");
+        if (constant && keys) {
+            m_rep.error(m_rep.loc(*constant), "\"", t.key_path(value_key), "\" and \"", t.key_path("keys"),
+                        "\" exclude each other: give one");
+        } else if (constant) {
+            Key k;
+            k.loc = m_rep.loc(*constant);
+            if (value(t, *constant, k)) out.push_back(k);
+        } else if (!keys) {
+            m_rep.error(t.loc(), "\"", t.path(), "\" needs ", missing);
+        } else {
+            read_frame_keys(t, "keys", *keys, value_key, shape, out, value);
+        }
+    }
+
+    static constexpr const char* ARROW_KEY_SHAPE = "{ frame = ..., arrow = [x, y, z] }";
+    /// One arrow key's `arrow` (|arrow| <= 1).
+    auto arrow_reader() {
+        return [this](TableReader& r, const toml::node& n, ForceKey& k) {
+            return arrow_value(r, n, r.key_path("arrow"), k.arrow);
+        };
+    }
+    // An array of { frame, arrow } tables, frames strictly increasing, |arrow| <= 1.
+    void read_arrow_keys(TableReader& t, const char* key, const toml::node& keys, std::vector<ForceKey>& out) {
+        read_frame_keys(t, key, keys, "arrow", ARROW_KEY_SHAPE, out, arrow_reader());
+    }
+
     void read_force(TableReader t) {
         ForceDesc f;
         f.loc = t.loc();
         t.read_vec<3>("position", f.position, coord(), true);
-        const toml::node* arrow = t.get("arrow");
-        const toml::node* keys = t.get("keys");
-        if (arrow && keys) {
-            m_rep.error(m_rep.loc(*arrow), "\"", t.key_path("arrow"), "\" and \"", t.key_path("keys"),
-                        "\" exclude each other: give one");
-        } else if (arrow) {
-            ForceKey k;
-            k.loc = m_rep.loc(*arrow);
-            if (arrow_value(t, *arrow, t.key_path("arrow"), k.arrow)) f.keys.push_back(k);
-        } else if (!keys) {
-            m_rep.error(t.loc(), "\"", t.path(), "\" needs \"keys\" (or a constant \"arrow\")");
-        } else {
-            read_arrow_keys(t, "keys", *keys, f.keys);
-        }
+        read_constant_or_keys(t, "arrow", "\"keys\" (or a constant \"arrow\")", ARROW_KEY_SHAPE, f.keys,
+                              arrow_reader());
         t.finish();
         m_s.forces.push_back(std::move(f));
     }
@@ -878,38 +880,10 @@ private:
                     break;
                 }
         }
-        const toml::node* speed = t.get("speed");
-        const toml::node* keys = t.get("keys");
-        if (speed && keys) {
-            m_rep.error(m_rep.loc(*speed), "\"", t.key_path("speed"), "\" and \"", t.key_path("keys"),
-                        "\" exclude each other: give one");
-        } else if (speed) {
-            SpeedKey k;
-            k.loc = m_rep.loc(*speed);
-            if (t.number_value(*speed, t.key_path("speed"), k.speed, between(0, MAX_SCENE_COORD))) p.speed.push_back(k);
-        } else if (!keys) {
-            m_rep.error(t.loc(), "\"", t.path(), "\" needs \"speed\" (m/s) or \"keys\"");
-        } else if (auto a = keys->as_array(); !a || !a->is_array_of_tables() || a->empty()) {
-            m_rep.error(m_rep.loc(*keys), "\"", t.key_path("keys"),
-                        "\" must be a non-empty array of { frame = ..., speed = ... }");
-        } else {
-            for (size_t i = 0; i < a->size(); ++i) {
-                std::string kp = str_cat(t.key_path("keys"), "[", i, "]");
-                TableReader kt(m_rep, *a->get(i)->as_table(), kp, kp);
-                SpeedKey k;
-                k.loc = kt.loc();
-                bool ok = kt.read_int("frame", k.frame, between(0, 1e9), true);
-                ok &= kt.read_number("speed", k.speed, between(0, MAX_SCENE_COORD), true);
-                kt.finish();
-                if (!ok) continue;
-                if (!p.speed.empty() && k.frame <= p.speed.back().frame) {
-                    m_rep.error(k.loc, "\"", kt.key_path("frame"), "\" = ", k.frame,
-                                " must be greater than the previous key's frame ", p.speed.back().frame);
-                    continue;
-                }
-                p.speed.push_back(k);
-            }
-        }
+        read_constant_or_keys(t, "speed", "\"speed\" (m/s) or \"keys\"", "{ frame = ..., speed = ... }", p.speed,
+                              [](TableReader& r, const toml::node& n, SpeedKey& k) {
+                                  return r.number_value(n, r.key_path("speed"), k.speed, between(0, MAX_SCENE_COORD));
+                              });
         t.read_number("spacing", p.spacing, between(0, MAX_SCENE_COORD));
         t.read_bool("loop", p.loop);
         const TemplateDesc* tp = p.template_index >= 0 ? &m_s.templates[p.template_index] : nullptr;
@@ -1002,14 +976,7 @@ private:
             st.read_number("intensity", r.sun.intensity, between(0, MAX_INTENSITY));
             st.finish();
         }
-        std::string env;
-        if (t.read_string("environment", env)) {
-            if (env.empty())
-                m_rep.error(m_rep.loc(*t.get("environment")), "\"render.environment\" must not be empty");
-            else
-                r.environment = resolve(env);
-            r.environment_loc = m_rep.loc(*t.get("environment"));
-        }
+        if (auto loc = read_file_path(t, "environment", r.environment)) r.environment_loc = *loc;
         int choice = 0;
         if (t.read_choice("background", {"sky", "transparent"}, choice)) r.background = static_cast<Background>(choice);
         if (t.read_choice("ground", {"visible", "shadow_catcher", "hidden"}, choice))
@@ -1021,13 +988,8 @@ private:
     //   folder  string  where outputs go, relative to the scene file's folder;
     //                   default: out/NAME (relative to the working directory); --out overrides both
     void read_output(TableReader t) {
-        std::string folder;
-        if (t.read_string("folder", folder)) {
-            if (folder.empty())
-                m_rep.error(m_rep.loc(*t.get("folder")), "\"output.folder\" must not be empty");
-            else
-                m_s.output_folder = resolve(folder);
-        }
+        fs::path folder;
+        if (read_file_path(t, "folder", folder) && !folder.empty()) m_s.output_folder = folder;
         t.finish();
     }
 };
