@@ -12,7 +12,7 @@ namespace synth::detail {
 
 BlendFitter::BlendFitter(const float* X, int num_vertices, int num_frames, bool loops,
                          const std::vector<int32_t>& vertices, int max_probe, const std::vector<float>* influence,
-                         const std::vector<std::array<int32_t, 2>>* mesh_edge_list)
+                         const std::vector<std::array<int32_t, 2>>* mesh_edge_list, const BlendFitter* probe_from)
     : m_F(num_frames), m_loops(loops) {
     // Evenly spaced probe of the group (all of it when small): the RMS over it
     // estimates the group's RMS. With influence weights: of the whole mesh.
@@ -30,12 +30,19 @@ BlendFitter::BlendFitter(const float* X, int num_vertices, int num_frames, bool 
         m_W.resize(take);
         for (size_t k = 0; k < take; ++k) m_W[k] = (*influence)[size_t((*v)[k * n / take])];
     }
-    m_X.resize(size_t(m_F) * take * 3);
-    for (int f = 0; f < m_F; ++f)
-        for (size_t k = 0; k < take; ++k) {
-            const float* src = X + (size_t(f) * size_t(num_vertices) + size_t((*v)[k * n / take])) * 3;
-            std::copy(src, src + 3, m_X.data() + (size_t(f) * take + k) * 3);
-        }
+    const bool whole_probe = v == &all;
+    if (probe_from && whole_probe && probe_from->m_F == m_F && probe_from->m_P == m_P && probe_from->m_whole_probe) {
+        m_X = probe_from->m_X;
+    } else {
+        auto gathered = std::make_shared<std::vector<float>>(size_t(m_F) * take * 3);
+        for (int f = 0; f < m_F; ++f)
+            for (size_t k = 0; k < take; ++k) {
+                const float* src = X + (size_t(f) * size_t(num_vertices) + size_t((*v)[k * n / take])) * 3;
+                std::copy(src, src + 3, gathered->data() + (size_t(f) * take + k) * 3);
+            }
+        m_X = std::move(gathered);
+    }
+    m_whole_probe = whole_probe;
     // a_src of the probe: 99th percentile of a_t over the clip, t = 1..F−2
     // (the metric's definition: a loop's seam is not counted).
     std::vector<float> a;
@@ -83,7 +90,7 @@ BlendFitter::BlendFitter(const float* X, int num_vertices, int num_frames, bool 
         if (!(m_edges[k].rest > 0.0f)) m_edges[k].rest = 0.0f;
 }
 
-const float* BlendFitter::frame(int f) const { return m_X.data() + size_t(f) * size_t(m_P) * 3; }
+const float* BlendFitter::frame(int f) const { return m_X->data() + size_t(f) * size_t(m_P) * 3; }
 
 int BlendFitter::wrap(int f) const {
     if (m_loops) return ((f % m_F) + m_F) % m_F;
@@ -178,7 +185,7 @@ float BlendFitter::bend(int p, int to, int k, int32_t past_end) const {
         auto at = [&](const Mix& m, size_t e, int end, int c) {
             float x = 0.0f;
             for (int q = 0; q < m.n; ++q) {
-                const size_t f = size_t(m.x[q] - m_X.data()) / (size_t(m_P) * 3);
+                const size_t f = size_t(m.x[q] - m_X->data()) / (size_t(m_P) * 3);
                 x += m.w[q] * m_EX[(f * ne + e) * 6 + size_t(end) * 3 + size_t(c)];
             }
             return x;

@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "base/random.h"
@@ -185,9 +186,15 @@ public:
     ///                      (mesh_edges; computed once per template, not per
     ///                      fitter), for bend() (an edge probe of the group's
     ///                      edges, or of those its motion reaches)
+    /// @param[in] probe_from optional: a fitter over the same X whose probe is
+    ///                      the same vertices (the whole mesh's: `vertices`
+    ///                      empty or `influence` given, and the same
+    ///                      max_probe); its gathered positions are shared, not
+    ///                      gathered again (a gather reads a scattered probe
+    ///                      out of every frame: 0.7 ms on bamboo2)
     BlendFitter(const float* X, int num_vertices, int num_frames, bool loops, const std::vector<int32_t>& vertices,
                 int max_probe = 128, const std::vector<float>* influence = nullptr,
-                const std::vector<std::array<int32_t, 2>>* edges = nullptr);
+                const std::vector<std::array<int32_t, 2>>* edges = nullptr, const BlendFitter* probe_from = nullptr);
     /// 99th percentile of the probe's a_t over the clip.
     float a_src() const { return m_a_src; }
     /// Largest a_t from the frame before p to the first frame after a blend of k frames.
@@ -228,8 +235,9 @@ private:
     int wrap(int f) const;
     int m_F = 0, m_P = 0;
     bool m_loops = false;
-    std::vector<float> m_X;  // F by P by 3
-    std::vector<float> m_W;  // P influence weights (empty: the probe is the group's own)
+    bool m_whole_probe = false;                     // the probe is the whole mesh's (probe_from may share it)
+    std::shared_ptr<const std::vector<float>> m_X;  // F by P by 3 (shared with probe_from)
+    std::vector<float> m_W;                         // P influence weights (empty: the probe is the group's own)
     float m_a_src = 0.0f;
     float m_mean_step = 0.0f;
     // Edge probe (bend): per edge its ends' positions over the clip (F by 2

@@ -585,6 +585,7 @@ struct BlendInputs {
     const std::vector<std::array<int32_t, 2>>* edges = nullptr;  // the mesh's edges (mesh_edges)
     const std::vector<float>* influence = nullptr;               // layered: the group's seam-band weights
     const Layer* shared = nullptr;                               // layered: the whole mesh's graph (shared_graph)
+    const detail::BlendFitter* whole_probe = nullptr;            // layered: a fitter of the whole mesh's probe, shared
 };
 
 GroupPrep prepare_group(const TemplateMotion& tm, const Layer& layer, float weight, float speed_ref, float beta,
@@ -619,7 +620,7 @@ GroupPrep prepare_group(const TemplateMotion& tm, const Layer& layer, float weig
         std::unique_ptr<detail::BlendFitter> whole;
         if (influence && layer.responds)
             whole = std::make_unique<detail::BlendFitter>(X, tm.anim->num_vertices, g.F, layer.loops, layer.vertices,
-                                                          128, influence, in.edges);
+                                                          128, influence, in.edges, in.whole_probe);
         blend = fit_blends(out, fitter, g.F, whole.get());
         std::vector<int32_t> fitted;  // blends of the jumps that fit (unfit ones are < 0)
         for (int p = 0; p < g.F; ++p)
@@ -729,7 +730,7 @@ GroupPrep joint_group(const std::vector<GroupPrep>& groups, const std::vector<si
 // method fits them (TemplatePrep::together).
 std::vector<std::vector<std::pair<int32_t, FittedBlend>>> together_blends(
     const TemplateMotion& tm, const float* X, const std::vector<std::array<int32_t, 2>>& edges,
-    const std::vector<GroupPrep>& groups) {
+    const detail::BlendFitter* whole_probe, const std::vector<GroupPrep>& groups) {
     const int F = tm.anim->num_frames;
     std::vector<std::vector<std::pair<int32_t, FittedBlend>>> out;
     if (!X || groups.size() < 2) return out;
@@ -758,7 +759,7 @@ std::vector<std::vector<std::pair<int32_t, FittedBlend>>> together_blends(
         }
     if (n == 0) return out;
     const bool loops = moving[0]->layer->loops;
-    detail::BlendFitter whole(X, tm.anim->num_vertices, F, loops, {}, 128, nullptr, &edges);
+    detail::BlendFitter whole(X, tm.anim->num_vertices, F, loops, {}, 128, nullptr, &edges, whole_probe);
     std::vector<std::vector<FittedBlend>> fitted = fit_blends(shared, whole, F);
     out.resize(size_t(F));
     for (int p = 0; p < F; ++p)
@@ -2075,11 +2076,16 @@ Plan synthesize(const std::vector<TemplateMotion>& templates, const std::vector<
             if (X) influence = group_influence(seams, tm.anim->num_vertices, S);
         }
         const std::vector<std::array<int32_t, 2>> edges = all_mesh_edges(tm, X);
+        // The whole mesh's probe, gathered once for every group's seam-band fit and the joint jumps' fit.
+        std::unique_ptr<detail::BlendFitter> whole_probe;
+        if (!influence.empty())
+            whole_probe = std::make_unique<detail::BlendFitter>(X, tm.anim->num_vertices, tm.anim->num_frames, false,
+                                                                std::vector<int32_t>{}, 128);
         for (int g = 0; g < S; ++g) {
             const Layer& layer = layer_for(tm, options.method, g);
             float share = group_share(tm, options.method, g);
             const BlendInputs in{X, &edges, influence.empty() ? nullptr : &influence[size_t(g)],
-                                 shared_graph(tm, options.method, g)};
+                                 shared_graph(tm, options.method, g), whole_probe.get()};
             tp.groups.push_back(
                 prepare_group(tm, layer, share, options.speed_ref_mps, options.beta, options.min_piece, in));
             if (tp.groups.back().pops && layer.responds)
@@ -2095,7 +2101,7 @@ Plan synthesize(const std::vector<TemplateMotion>& templates, const std::vector<
         }
         if (options.method == Method::layered && S > 1) {
             tp.couplings = detail::seam_couplings(tm, X, S, seams);
-            tp.together = together_blends(tm, X, edges, tp.groups);
+            tp.together = together_blends(tm, X, edges, whole_probe.get(), tp.groups);
             for (size_t g = 0; g < tp.groups.size(); ++g)
                 if (tp.groups[g].layer->responds) tp.moving.push_back(g);
             tp.joint = joint_group(tp.groups, tp.moving);
