@@ -133,8 +133,12 @@ struct GroupPrep {
     std::vector<uint8_t> e_jump;      // 1 unless p → p+1
     std::vector<int32_t> e_blend;     // frames the jump is blended over (0 for the natural step)
     std::vector<int32_t> e_past_end;  // how its outgoing motion goes on past the clip's end (Piece::past_end)
-    bool pops = false;                // no walk keeps every transition under the pop bound
-    bool turned = false;              // a blended turn was added (add_turn): the graph was too sparse
+    // 1: a jump of the whole mesh's graph this group's own lacks, taken only
+    // by all moving groups at once (add_joint_jumps): no search of the group
+    // alone takes it (land_ok 0), a joint walk may (walk_valid `together`).
+    std::vector<uint8_t> e_joint;
+    bool pops = false;    // no walk keeps every transition under the pop bound
+    bool turned = false;  // a blended turn was added (add_turn): the graph was too sparse
     // Shortest piece m: SynthesisOptions::min_piece, or less where the layer
     // cannot be walked forever with pieces that long.
     int min_piece = 1;
@@ -478,6 +482,7 @@ void build_edges(GroupPrep& g, const std::vector<std::vector<LayerEdge>>& out,
     g.e_jump.clear();
     g.e_blend.clear();
     g.e_past_end.clear();
+    g.e_joint.clear();
     for (int p = 0; p < g.F; ++p) {
         // The natural step first: a young piece may only take it (see first_jump).
         for (int pass = 0; pass < 2; ++pass)
@@ -492,6 +497,7 @@ void build_edges(GroupPrep& g, const std::vector<std::vector<LayerEdge>>& out,
                 g.e_jump.push_back(e.to == p + 1 ? 0 : 1);
                 g.e_blend.push_back(b);
                 g.e_past_end.push_back(blend.empty() ? PAST_END_CARRY_ON : blend[size_t(p)][k].past_end);
+                g.e_joint.push_back(0);
             }
         g.e_start.push_back(int32_t(g.e_to.size()));
     }
@@ -502,7 +508,7 @@ void build_edges(GroupPrep& g, const std::vector<std::vector<LayerEdge>>& out,
 void finish_group(GroupPrep& g) {
     const int F = g.F, m = g.min_piece;
     g.land_ok.resize(g.e_to.size());
-    for (size_t k = 0; k < g.e_to.size(); ++k) g.land_ok[k] = g.e_jump[k] && g.is_viable(g.e_to[k], 1);
+    for (size_t k = 0; k < g.e_to.size(); ++k) g.land_ok[k] = g.e_jump[k] && !g.e_joint[k] && g.is_viable(g.e_to[k], 1);
     auto id = [F](int p, int a) { return size_t(a - 1) * size_t(F) + size_t(p); };
     g.into.assign(size_t(F) * size_t(m), INF);
     for (int q = 1; q < F; ++q)
@@ -539,37 +545,11 @@ void finish_group(GroupPrep& g) {
         g.mz[size_t(p)] = g.meta[size_t(p)][2];
 }
 
-// Layered: the whole mesh's graph, whose transitions join each responding
-// group's own (prepare_group); nullptr for the other methods and groups.
-const Layer* shared_graph(const TemplateMotion& tm, Method method, int g) {
-    if (method != Method::layered || group_count(tm, method) < 2) return nullptr;
-    const Layer& layer = layer_for(tm, method, g);
-    return layer.responds && tm.whole.num_frames == layer.num_frames && tm.whole.out.size() == layer.out.size()
-               ? &tm.whole
-               : nullptr;
-}
-
-// The group's transitions, with those of `shared` it lacks (at their cost in
-// natural frame steps of the whole mesh, between frames alive in the group).
-// Groups that all take one of those at once jump as the whole mesh does in
-// the traditional graph (harmonize_blends then fits the blend on the whole
-// mesh), so the layered search reaches every traditional walk: without them,
-// eight bands of a flag whose own graphs shared only the loop's wrap could
-// follow the wind only by tearing their seams apart.
-std::vector<std::vector<LayerEdge>> group_edges(const Layer& layer, const std::vector<uint8_t>& alive,
-                                                const Layer* shared) {
-    std::vector<std::vector<LayerEdge>> out = layer.out;
-    if (!shared) return out;
-    const float scale = shared->frame_step_cost > 0 ? layer.frame_step_cost / shared->frame_step_cost : 1.0f;
-    for (size_t p = 0; p < out.size(); ++p) {
-        if (!alive[p]) continue;
-        for (const LayerEdge& e : shared->out[p]) {
-            if (e.to == int32_t(p) + 1 || e.to < 0 || size_t(e.to) >= out.size() || !alive[size_t(e.to)]) continue;
-            if (std::none_of(out[p].begin(), out[p].end(), [&](const LayerEdge& x) { return x.to == e.to; }))
-                out[p].push_back({e.to, e.cost * scale, e.blend_frames});
-        }
-    }
-    return out;
+// The whole mesh's graph where it spans the clip (the traditional method's;
+// layered groups take its jumps together, add_joint_jumps), else nullptr.
+const Layer* whole_graph(const TemplateMotion& tm) {
+    const int F = tm.anim->num_frames;
+    return tm.whole.num_frames == F && int(tm.whole.out.size()) == F ? &tm.whole : nullptr;
 }
 
 // Every edge of the template's mesh, once per template (the blend fitters
@@ -584,7 +564,6 @@ struct BlendInputs {
     const float* X = nullptr;                                    // positions as played (fits_blends), or null
     const std::vector<std::array<int32_t, 2>>* edges = nullptr;  // the mesh's edges (mesh_edges)
     const std::vector<float>* influence = nullptr;               // layered: the group's seam-band weights
-    const Layer* shared = nullptr;                               // layered: the whole mesh's graph (shared_graph)
     const detail::BlendFitter* whole_probe = nullptr;            // layered: a fitter of the whole mesh's probe, shared
 };
 
@@ -604,7 +583,7 @@ GroupPrep prepare_group(const TemplateMotion& tm, const Layer& layer, float weig
         for (const LayerEdge& e : layer.out[size_t(p)])
             if (e.to < 0 || e.to >= g.F)
                 fail(Exit::internal, FileLoc{}, "synthesis: edge ", p, " -> ", e.to, " out of range");
-    std::vector<std::vector<LayerEdge>> out = group_edges(layer, g.alive, in.shared);
+    std::vector<std::vector<LayerEdge>> out = layer.out;
     std::vector<std::vector<FittedBlend>> blend;
     int longest = 0, usual = 0;
     if (X) {
@@ -702,7 +681,9 @@ GroupPrep joint_group(const std::vector<GroupPrep>& groups, const std::vector<si
                     int32_t found = -1;
                     for (int32_t e = g.e_start[size_t(p)]; e < g.e_start[size_t(p) + 1] && found < 0; ++e)
                         if (g.e_to[size_t(e)] == q) found = e;
-                    if (found < 0 || (g.e_jump[size_t(found)] && !g.land_ok[size_t(found)])) all = false;
+                    if (found < 0 || (g.e_jump[size_t(found)] && !g.land_ok[size_t(found)] &&
+                                      !(g.e_joint[size_t(found)] && g.is_viable(q, 1))))
+                        all = false;
                     if (!all) break;
                     cost += g.e_cost[size_t(found)];
                 }
@@ -712,6 +693,7 @@ GroupPrep joint_group(const std::vector<GroupPrep>& groups, const std::vector<si
                 j.e_jump.push_back(q == p + 1 ? 0 : 1);
                 j.e_blend.push_back(0);
                 j.e_past_end.push_back(PAST_END_CARRY_ON);
+                j.e_joint.push_back(0);
             }
         j.e_start.push_back(int32_t(j.e_to.size()));
     }
@@ -757,6 +739,16 @@ std::vector<std::vector<std::pair<int32_t, FittedBlend>>> together_blends(
             }
             if (all) shared[size_t(p)].push_back({to, 0.0f, floor}), ++n;
         }
+    // And the whole mesh's own jumps (from Eq. 1's length): when every moving
+    // group takes one at once, the mesh jumps as the traditional graph does.
+    if (const Layer* whole = whole_graph(tm))
+        for (int p = 0; p < F; ++p)
+            for (const LayerEdge& e : whole->out[size_t(p)]) {
+                auto& sp = shared[size_t(p)];
+                if (e.to == p + 1 || e.to < 0 || e.to >= F) continue;
+                if (std::none_of(sp.begin(), sp.end(), [&](const LayerEdge& x) { return x.to == e.to; }))
+                    sp.push_back({e.to, 0.0f, e.blend_frames}), ++n;
+            }
     if (n == 0) return out;
     const bool loops = moving[0]->layer->loops;
     detail::BlendFitter whole(X, tm.anim->num_vertices, F, loops, {}, 128, nullptr, &edges, whole_probe);
@@ -1599,9 +1591,76 @@ void finish_root(InstancePlan& ip, const TemplateMotion& tm, const InstanceReque
     }
 }
 
+// Layered: the whole mesh's jumps each moving group's graph lacks, added to
+// it as joint-only edges (GroupPrep::e_joint): all moving groups taking one
+// at once jump as the traditional graph does, blended as the whole mesh's fit
+// says (`together`), so the joint graph (joint_group) holds every walk of the
+// traditional method. The three.js flag's 8 bands shared only the loop's wrap
+// before: layered could follow the wind only by tearing its seams. A jump is
+// added only where every moving group can land on it (its target viable in
+// the group's own graph, its blend within the group's shortest piece), at
+// the whole mesh's cost in its natural frame steps. The groups' own searches
+// never take these edges alone, so their graphs stay as dense as they were.
+void add_joint_jumps(TemplatePrep& tp, const TemplateMotion& tm, float beta) {
+    const Layer* whole = whole_graph(tm);
+    if (!whole || tp.moving.size() < 2 || tp.together.empty()) return;
+    const int F = tm.anim->num_frames;
+    for (size_t gi : tp.moving)
+        if (tp.groups[gi].F != F) return;
+    const float inv_step = whole->frame_step_cost > 0 ? 1.0f / whole->frame_step_cost : 1.0f;
+    struct Added {
+        int32_t to;
+        float cost;
+        FittedBlend blend;
+    };
+    std::vector<std::vector<Added>> added(static_cast<size_t>(F));
+    auto has_edge = [](const GroupPrep& g, int p, int32_t to) {
+        for (int32_t k = g.e_start[size_t(p)]; k < g.e_start[size_t(p) + 1]; ++k)
+            if (g.e_to[size_t(k)] == to) return true;
+        return false;
+    };
+    for (int p = 0; p < F; ++p)
+        for (const LayerEdge& e : whole->out[size_t(p)]) {
+            if (e.to == p + 1 || e.to < 0 || e.to >= F) continue;
+            const FittedBlend* fit = nullptr;
+            for (const auto& [to, fb] : tp.together[size_t(p)])
+                if (to == e.to) fit = &fb;
+            if (!fit || fit->frames < 0) continue;
+            bool every = true, any_lacks = false;
+            for (size_t gi : tp.moving) {
+                const GroupPrep& g = tp.groups[gi];
+                if (has_edge(g, p, e.to)) continue;
+                any_lacks = true;
+                every = every && g.alive[size_t(p)] && g.is_viable(e.to, 1) && fit->frames <= g.min_piece;
+            }
+            if (every && any_lacks) added[size_t(p)].push_back({e.to, std::max(0.0f, e.cost) * inv_step + beta, *fit});
+        }
+    for (size_t gi : tp.moving) {
+        GroupPrep& g = tp.groups[gi];
+        GroupPrep old = g;
+        g.e_start.assign(1, 0);
+        g.e_to.clear(), g.e_cost.clear(), g.e_jump.clear(), g.e_blend.clear(), g.e_past_end.clear(), g.e_joint.clear();
+        auto push = [&](int32_t to, float cost, uint8_t jump, int32_t blend, int32_t past_end, uint8_t joint) {
+            g.e_to.push_back(to), g.e_cost.push_back(cost), g.e_jump.push_back(jump), g.e_blend.push_back(blend);
+            g.e_past_end.push_back(past_end), g.e_joint.push_back(joint);
+        };
+        for (int p = 0; p < F; ++p) {
+            for (int32_t k = old.e_start[size_t(p)]; k < old.e_start[size_t(p) + 1]; ++k)
+                push(old.e_to[size_t(k)], old.e_cost[size_t(k)], old.e_jump[size_t(k)], old.e_blend[size_t(k)],
+                     old.e_past_end[size_t(k)], old.e_joint[size_t(k)]);
+            for (const Added& a : added[size_t(p)])
+                if (!has_edge(old, p, a.to)) push(a.to, a.cost, 1, a.blend.frames, a.blend.past_end, 1);
+            g.e_start.push_back(int32_t(g.e_to.size()));
+        }
+        finish_group(g);
+    }
+}
+
 // Whether group g's search could have made walk `w`: its first frame a
-// fully aged start, every step an edge its state may take into a viable state.
-bool walk_valid(const GroupPrep& g, const std::vector<int32_t>& w) {
+// fully aged start, every step an edge its state may take into a viable state
+// (with `together`, the walk is one all moving groups play at once: the
+// joint-only jumps count too).
+bool walk_valid(const GroupPrep& g, const std::vector<int32_t>& w, bool together = false) {
     if (w.empty()) return true;
     const int m = g.min_piece;
     auto in_range = [&](int32_t f) { return f >= 0 && f < g.F; };
@@ -1612,7 +1671,8 @@ bool walk_valid(const GroupPrep& g, const std::vector<int32_t>& w) {
         if (!in_range(q)) return false;
         int next = 0;
         for (int32_t k = g.e_start[size_t(p)]; k < g.edges_end(p, age) && next == 0; ++k)
-            if (g.e_to[size_t(k)] == q) next = g.next_age(age, k);
+            if (g.e_to[size_t(k)] == q)
+                next = together && g.e_joint[size_t(k)] ? (g.is_viable(q, 1) ? 1 : 0) : g.next_age(age, k);
         if (next == 0) return false;
         age = next;
     }
@@ -1676,12 +1736,12 @@ Objective joint_objective(const TemplatePrep& prep, const std::vector<Vec3f>* ta
 }
 
 // Layered: the walk all responding groups play in step, searched exactly on
-// the joint graph (whose jumps hold the whole mesh's, so every walk of the
-// traditional method is one of it) from where their walks start. Where it has
+// the joint graph (whose jumps include the whole mesh's wherever every group
+// can land them: add_joint_jumps) from where their walks start. Where it has
 // a lower E of all groups (seams included) than the walks each group found
 // against the groups before it, it replaces them: the coordinate descent
-// after it then starts from the best the groups can do together, and layered
-// is never worse than playing the mesh as a whole.
+// after it then starts from the best the groups can do together, so that
+// layered does not lose to the mesh played as a whole for want of joint jumps.
 bool start_in_step(const TemplatePrep& prep, const std::vector<Objective>& objs, const SynthesisOptions& o, int n,
                    std::vector<std::vector<int32_t>>& done, DpScratch& scratch) {
     const std::vector<size_t>& moving = prep.moving;
@@ -1700,7 +1760,7 @@ bool start_in_step(const TemplatePrep& prep, const std::vector<Objective>& objs,
     std::vector<std::vector<int32_t>> trial = done;
     for (size_t gi : moving) {
         trial[gi] = wj;
-        if (!walk_valid(prep.groups[gi], wj)) return false;
+        if (!walk_valid(prep.groups[gi], wj, true)) return false;
     }
     if (joint_energy(prep, objs, trial, 0, n - 1) >= joint_energy(prep, objs, done, 0, n - 1) - 1e-6) return false;
     done.swap(trial);
@@ -1771,7 +1831,7 @@ bool walk_in_step(const TemplatePrep& prep, const std::vector<Objective>& objs, 
             bool ok = true;
             for (size_t gi : moving) {
                 std::copy(cands[c].begin(), cands[c].end(), trial[gi].begin() + a);
-                ok = ok && walk_valid(prep.groups[gi], trial[gi]);
+                ok = ok && walk_valid(prep.groups[gi], trial[gi], true);
             }
             if (!ok) continue;
             double drop = joint_energy(prep, objs, done, a, t1) - joint_energy(prep, objs, trial, a, t1);
@@ -2084,8 +2144,7 @@ Plan synthesize(const std::vector<TemplateMotion>& templates, const std::vector<
         for (int g = 0; g < S; ++g) {
             const Layer& layer = layer_for(tm, options.method, g);
             float share = group_share(tm, options.method, g);
-            const BlendInputs in{X, &edges, influence.empty() ? nullptr : &influence[size_t(g)],
-                                 shared_graph(tm, options.method, g), whole_probe.get()};
+            const BlendInputs in{X, &edges, influence.empty() ? nullptr : &influence[size_t(g)], whole_probe.get()};
             tp.groups.push_back(
                 prepare_group(tm, layer, share, options.speed_ref_mps, options.beta, options.min_piece, in));
             if (tp.groups.back().pops && layer.responds)
@@ -2104,6 +2163,7 @@ Plan synthesize(const std::vector<TemplateMotion>& templates, const std::vector<
             tp.together = together_blends(tm, X, edges, whole_probe.get(), tp.groups);
             for (size_t g = 0; g < tp.groups.size(); ++g)
                 if (tp.groups[g].layer->responds) tp.moving.push_back(g);
+            add_joint_jumps(tp, tm, options.beta);
             tp.joint = joint_group(tp.groups, tp.moving);
         }
         ctx.preps.push_back(std::move(tp));
@@ -2181,8 +2241,7 @@ GroupPrep prepare_for_check(const TemplateMotion& tm, const SynthesisOptions& o,
     if (o.method == Method::layered && S > 1 && X)
         influence = group_influence(detail::template_seam_weights(tm, o.method, o.seam_band), tm.anim->num_vertices, S);
     const std::vector<std::array<int32_t, 2>> edges = all_mesh_edges(tm, X);
-    const BlendInputs in{X, &edges, influence.empty() ? nullptr : &influence[size_t(group)],
-                         shared_graph(tm, o.method, group)};
+    const BlendInputs in{X, &edges, influence.empty() ? nullptr : &influence[size_t(group)]};
     return prepare_group(tm, layer_for(tm, o.method, group), group_share(tm, o.method, group), o.speed_ref_mps, o.beta,
                          o.min_piece, in);
 }

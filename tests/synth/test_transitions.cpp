@@ -480,8 +480,8 @@ TEST(Transitions, GroupsWithTheirOwnJumpsPlayBackInStep) {
 // three.js flag's 8 bands shared only the loop's wrap, so layered could
 // follow the wind only by tearing its seams (0.27 at α = 2), and at α = 1
 // neither method followed it (1.32 × the oracle, 0.3 transitions per
-// instance). Its groups now hold the whole mesh's jumps, and layered starts
-// from the best walk they can all play together.
+// instance). Its moving groups now may take the whole mesh's jumps
+// together, and layered starts from the best walk they can all play at once.
 TEST(Transitions, LayersFollowTheWindAtLeastAsWellAsTheWholeMesh) {
     BL_REQUIRE_SHARED_DATA();
     const AnnotatedFlag flag = annotated_threejs_flag();
@@ -493,7 +493,7 @@ TEST(Transitions, LayersFollowTheWindAtLeastAsWellAsTheWholeMesh) {
 
 // The same on a fresh clone: the sample flag cut into three bands whose own
 // graphs differ (layered was 4.6 % worse than traditional there before the
-// groups held the whole mesh's jumps). Within 1 %: its bands' arrows are
+// groups could take the whole mesh's jumps together). Within 1 %: its bands' arrows are
 // their own (each band's oracle differs from the whole flag's), and the
 // search after the start in step trades a little of the error for seams and
 // smoothness where that lowers E (0.5 % now).
