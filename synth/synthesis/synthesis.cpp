@@ -1594,8 +1594,9 @@ void finish_root(InstancePlan& ip, const TemplateMotion& tm, const InstanceReque
 // Layered: the whole mesh's jumps each moving group's graph lacks, added to
 // it as joint-only edges (GroupPrep::e_joint): all moving groups taking one
 // at once jump as the traditional graph does, blended as the whole mesh's fit
-// says (`together`), so the joint graph (joint_group) holds every walk of the
-// traditional method. The three.js flag's 8 bands shared only the loop's wrap
+// says (`together`), so the joint graph (joint_group) holds the traditional
+// method's walks wherever every group can land them (below). The three.js
+// flag's 8 bands shared only the loop's wrap
 // before: layered could follow the wind only by tearing its seams. A jump is
 // added only where every moving group can land on it (its target viable in
 // the group's own graph, its blend within the group's shortest piece), at
