@@ -160,6 +160,12 @@ struct GroupPrep {
     std::vector<float> mx, my, mz;  // F: the metadata arrows, by component
 
     bool has_next(int p) const { return natural_run[size_t(p)] > 1; }
+    // The edge p → q (its index in the CSR), or −1 where the graph has none.
+    int32_t find_edge(int p, int32_t q) const {
+        for (int32_t k = e_start[size_t(p)]; k < e_start[size_t(p) + 1]; ++k)
+            if (e_to[size_t(k)] == q) return k;
+        return -1;
+    }
     bool is_viable(int p, int age) const { return viable[size_t(p) * size_t(min_piece) + size_t(age - 1)] != 0; }
     // Edges of p a state of this age may take: [e_start[p], end) (the natural
     // step comes first, so a young piece's range stops after it).
@@ -678,9 +684,7 @@ GroupPrep joint_group(const std::vector<GroupPrep>& groups, const std::vector<si
                 bool all = true;
                 for (size_t gi : moving) {
                     const GroupPrep& g = groups[gi];
-                    int32_t found = -1;
-                    for (int32_t e = g.e_start[size_t(p)]; e < g.e_start[size_t(p) + 1] && found < 0; ++e)
-                        if (g.e_to[size_t(e)] == q) found = e;
+                    const int32_t found = g.find_edge(p, q);
                     if (found < 0 || (g.e_jump[size_t(found)] && !g.land_ok[size_t(found)] &&
                                       !(g.e_joint[size_t(found)] && g.is_viable(q, 1))))
                         all = false;
@@ -708,18 +712,18 @@ GroupPrep joint_group(const std::vector<GroupPrep>& groups, const std::vector<si
 }
 
 // Layered: the jumps every responding group's graph has (a loop's wrap, where
-// the groups play in step), fitted on the whole mesh as the traditional
-// method fits them (TemplatePrep::together).
+// the groups play in step) and the whole mesh's own jumps (add_joint_jumps),
+// fitted on the whole mesh as the traditional method fits them
+// (TemplatePrep::together).
 std::vector<std::vector<std::pair<int32_t, FittedBlend>>> together_blends(
     const TemplateMotion& tm, const float* X, const std::vector<std::array<int32_t, 2>>& edges,
-    const detail::BlendFitter* whole_probe, const std::vector<GroupPrep>& groups) {
+    const detail::BlendFitter* whole_probe, const std::vector<GroupPrep>& groups,
+    const std::vector<size_t>& moving_groups) {
     const int F = tm.anim->num_frames;
     std::vector<std::vector<std::pair<int32_t, FittedBlend>>> out;
-    if (!X || groups.size() < 2) return out;
+    if (!X || groups.size() < 2 || moving_groups.empty()) return out;
     std::vector<const GroupPrep*> moving;
-    for (const GroupPrep& g : groups)
-        if (g.layer->responds && g.F == F) moving.push_back(&g);
-    if (moving.empty()) return out;
+    for (size_t gi : moving_groups) moving.push_back(&groups[gi]);
     std::vector<std::vector<LayerEdge>> shared(static_cast<size_t>(F));
     size_t n = 0;
     for (int p = 0; p < F; ++p)
@@ -729,13 +733,10 @@ std::vector<std::vector<std::pair<int32_t, FittedBlend>>> together_blends(
             bool all = true;
             int32_t floor = 0;
             for (const GroupPrep* g : moving) {
-                bool has = false;
-                for (int32_t e = g->e_start[size_t(p)]; e < g->e_start[size_t(p) + 1] && !has; ++e)
-                    has = g->e_to[size_t(e)] == to;
                 // Eq. 1's length, the fit's floor, as the groups' graphs give it.
                 for (const LayerEdge& le : g->layer->out[size_t(p)])
                     if (le.to == to) floor = std::max(floor, le.blend_frames);
-                all = all && has;
+                all = all && g->find_edge(p, to) >= 0;
             }
             if (all) shared[size_t(p)].push_back({to, 0.0f, floor}), ++n;
         }
@@ -763,9 +764,9 @@ std::vector<std::vector<std::pair<int32_t, FittedBlend>>> together_blends(
 
 // The blend of the walk's step p → q (0 for the natural step or an edge the group lacks).
 FittedBlend edge_blend(const GroupPrep& g, int p, int q) {
-    for (int32_t k = g.e_start[size_t(p)]; k < g.e_start[size_t(p) + 1]; ++k)
-        if (g.e_to[size_t(k)] == q) return {g.e_blend[size_t(k)], g.e_past_end[size_t(k)]};
-    return {};
+    const int32_t k = g.find_edge(p, q);
+    if (k < 0) return {};
+    return {g.e_blend[size_t(k)], g.e_past_end[size_t(k)]};
 }
 
 // Everything one group's optimisation reads: the E terms at (frame, output t).
@@ -808,12 +809,8 @@ struct Objective {
                    : g->e_cost[size_t(k)];
     }
     float step(int p, int q, int t) const {
-        float ec = beta;  // naive loops may jump without an edge
-        for (int32_t k = g->e_start[size_t(p)]; k < g->e_start[size_t(p) + 1]; ++k)
-            if (g->e_to[size_t(k)] == q) {
-                ec = edge_cost(p, k, t);
-                break;
-            }
+        const int32_t k = g->find_edge(p, q);
+        const float ec = k >= 0 ? edge_cost(p, k, t) : beta;  // naive loops may jump without an edge
         return ec + node(q, t);
     }
     float energy(const std::vector<int32_t>& w) const {
@@ -1026,15 +1023,24 @@ float improve_window(const Objective& obj, std::vector<int32_t>& w, int t0, int 
     return old_cost - new_cost;
 }
 
+// Walks start fully aged: the frames a walk of g may start at, those from
+// which it can go on (every alive frame where none can).
+std::vector<uint8_t> usable_starts(const GroupPrep& g) {
+    bool any_viable = false;
+    for (int p = 0; p < g.F; ++p) any_viable |= g.alive[size_t(p)] && g.is_viable(p, g.min_piece);
+    std::vector<uint8_t> usable;
+    for (int p = 0; p < g.F; ++p)
+        usable.push_back(g.alive[size_t(p)] && (!any_viable || g.is_viable(p, g.min_piece)) ? 1 : 0);
+    return usable;
+}
+
 // The starts a stationary group's walk may take, scored by the mean E of
 // playing on from each over the initial section (seams included where the
 // objective has them): (score, frame).
 std::vector<std::pair<float, int>> scored_starts(const Objective& obj, float window_fraction, int frames) {
     const GroupPrep& g = *obj.g;
-    // Walks start fully aged; only starts from which a walk can go on qualify.
-    bool any_viable = false;
-    for (int p = 0; p < g.F; ++p) any_viable |= g.alive[size_t(p)] && g.is_viable(p, g.min_piece);
-    auto usable = [&](int p) { return g.alive[size_t(p)] && (!any_viable || g.is_viable(p, g.min_piece)); };
+    const std::vector<uint8_t> starts = usable_starts(g);
+    auto usable = [&](int p) { return starts[size_t(p)] != 0; };
     int W = std::clamp(int(std::lround(window_fraction * float(g.F))), 1, std::max(1, frames));
     bool any_full = false;
     for (int p = 0; p < g.F; ++p) any_full |= usable(p) && g.natural_run[size_t(p)] >= W;
@@ -1057,10 +1063,9 @@ float start_tie(const Objective& obj) { return 0.02f * std::max(obj.alpha, 1e-3f
 int choose_start(const Objective& obj, bool dynamic, float window_fraction, int frames, Rng& rng) {
     const GroupPrep& g = *obj.g;
     if (dynamic) {
-        bool any_viable = false;
-        for (int p = 0; p < g.F; ++p) any_viable |= g.alive[size_t(p)] && g.is_viable(p, g.min_piece);
+        const std::vector<uint8_t> starts = usable_starts(g);
         for (int p = 0; p < g.F; ++p)
-            if (g.alive[size_t(p)] && (!any_viable || g.is_viable(p, g.min_piece))) return p;
+            if (starts[size_t(p)]) return p;
         return 0;
     }
     std::vector<std::pair<float, int>> scored = scored_starts(obj, window_fraction, frames);
@@ -1615,11 +1620,6 @@ void add_joint_jumps(TemplatePrep& tp, const TemplateMotion& tm, float beta) {
         FittedBlend blend;
     };
     std::vector<std::vector<Added>> added(static_cast<size_t>(F));
-    auto has_edge = [](const GroupPrep& g, int p, int32_t to) {
-        for (int32_t k = g.e_start[size_t(p)]; k < g.e_start[size_t(p) + 1]; ++k)
-            if (g.e_to[size_t(k)] == to) return true;
-        return false;
-    };
     for (int p = 0; p < F; ++p)
         for (const LayerEdge& e : whole->out[size_t(p)]) {
             if (e.to == p + 1 || e.to < 0 || e.to >= F) continue;
@@ -1630,7 +1630,7 @@ void add_joint_jumps(TemplatePrep& tp, const TemplateMotion& tm, float beta) {
             bool every = true, any_lacks = false;
             for (size_t gi : tp.moving) {
                 const GroupPrep& g = tp.groups[gi];
-                if (has_edge(g, p, e.to)) continue;
+                if (g.find_edge(p, e.to) >= 0) continue;
                 any_lacks = true;
                 every = every && g.alive[size_t(p)] && g.is_viable(e.to, 1) && fit->frames <= g.min_piece;
             }
@@ -1650,7 +1650,7 @@ void add_joint_jumps(TemplatePrep& tp, const TemplateMotion& tm, float beta) {
                 push(old.e_to[size_t(k)], old.e_cost[size_t(k)], old.e_jump[size_t(k)], old.e_blend[size_t(k)],
                      old.e_past_end[size_t(k)], old.e_joint[size_t(k)]);
             for (const Added& a : added[size_t(p)])
-                if (!has_edge(old, p, a.to)) push(a.to, a.cost, 1, a.blend.frames, a.blend.past_end, 1);
+                if (old.find_edge(p, a.to) < 0) push(a.to, a.cost, 1, a.blend.frames, a.blend.past_end, 1);
             g.e_start.push_back(int32_t(g.e_to.size()));
         }
         finish_group(g);
@@ -1698,16 +1698,6 @@ double joint_energy(const TemplatePrep& prep, const std::vector<Objective>& objs
     return e;
 }
 
-// Layered: the searches move one group at a time, so groups that parted
-// where each has its own jump stay parted: a group alone that plays back in
-// step with one neighbour tears its seam with the others. (A first group
-// jumps where only its own graph can, the rest follow as their graphs allow,
-// each a frame or two apart: 23 % on a flag's seams.) Here all the responding
-// groups move at once. From where they part, every one plays one walk: one
-// of theirs over the span, or the best walk of the joint graph (the steps all
-// their graphs have) back into step where they are in step again, at the end
-// of this span or of one of the next, or on to the output's end. Whichever
-// lowers E of all groups (seams included) most replaces their walks there.
 // Layered: the node costs of the joint graph over output frames [from, to):
 // at (t, q) the nodes of all responding groups at frame q plus their seams
 // against the still groups' walks, added into `node` (n·F).
@@ -1768,6 +1758,16 @@ bool start_in_step(const TemplatePrep& prep, const std::vector<Objective>& objs,
     return true;
 }
 
+// Layered: the searches move one group at a time, so groups that parted
+// where each has its own jump stay parted: a group alone that plays back in
+// step with one neighbour tears its seam with the others. (A first group
+// jumps where only its own graph can, the rest follow as their graphs allow,
+// each a frame or two apart: 23 % on a flag's seams.) Here all the responding
+// groups move at once. From where they part, every one plays one walk: one
+// of theirs over the span, or the best walk of the joint graph (the steps all
+// their graphs have) back into step where they are in step again, at the end
+// of this span or of one of the next, or on to the output's end. Whichever
+// lowers E of all groups (seams included) most replaces their walks there.
 bool walk_in_step(const TemplatePrep& prep, const std::vector<Objective>& objs, const SynthesisOptions& o, int n,
                   std::vector<std::vector<int32_t>>& done, DpScratch& scratch) {
     const std::vector<size_t>& moving = prep.moving;
@@ -2161,9 +2161,9 @@ Plan synthesize(const std::vector<TemplateMotion>& templates, const std::vector<
         }
         if (options.method == Method::layered && S > 1) {
             tp.couplings = detail::seam_couplings(tm, X, S, seams);
-            tp.together = together_blends(tm, X, edges, whole_probe.get(), tp.groups);
             for (size_t g = 0; g < tp.groups.size(); ++g)
                 if (tp.groups[g].layer->responds) tp.moving.push_back(g);
+            tp.together = together_blends(tm, X, edges, whole_probe.get(), tp.groups, tp.moving);
             add_joint_jumps(tp, tm, options.beta);
             tp.joint = joint_group(tp.groups, tp.moving);
         }
