@@ -140,17 +140,15 @@ void BM_SynthesizeInstance(benchmark::State& state) {
 }
 BENCHMARK(BM_SynthesizeInstance)->ArgsProduct({{0, 1, 2, 3}, {0, 1}})->Unit(benchmark::kMillisecond)->UseRealTime();
 
-// 10,000 flag instances × 1,000 frames at 2 threads; plan size reported.
-void BM_SynthesizeScene10k(benchmark::State& state) {
-    auto b = make_template(MODELS[1], false);
-    auto req = requests(10000, 1000);
-    SynthesisOptions o;
-    o.frames = 1000;
+// A whole scene synthesized at state.range(0) threads: the encoded plan's
+// size and the neighbour re-syntheses reported.
+void time_scene(benchmark::State& state, const std::vector<TemplateMotion>& tms,
+                const std::vector<InstanceRequest>& req, const SynthesisOptions& o) {
     set_thread_count(int(state.range(0)));
     size_t bytes = 0;
     int redone = 0;
     for (auto _ : state) {
-        Plan p = synthesize(b->tms, req, o);
+        Plan p = synthesize(tms, req, o);
         bytes = encode_plan(p).size();
         redone = 0;
         for (auto& ip : p.instances) redone += ip.resyntheses;
@@ -159,6 +157,14 @@ void BM_SynthesizeScene10k(benchmark::State& state) {
     set_thread_count(0);
     state.counters["plan_MB"] = double(bytes) / 1e6;
     state.counters["resyntheses"] = redone;
+}
+
+// 10,000 flag instances × 1,000 frames at 2 threads; plan size reported.
+void BM_SynthesizeScene10k(benchmark::State& state) {
+    auto b = make_template(MODELS[1], false);
+    SynthesisOptions o;
+    o.frames = 1000;
+    time_scene(state, b->tms, requests(10000, 1000), o);
 }
 BENCHMARK(BM_SynthesizeScene10k)
     ->Arg(2)
@@ -223,21 +229,8 @@ BENCHMARK(BM_SynthesizeSample)
 // 10,000 built-in flags × 1,000 frames at 2 threads (layered); plan size reported.
 void BM_SynthesizeSampleScene10k(benchmark::State& state) {
     const PreparedScene& ps = sample_scene("flag", 10000);
-    SynthesisOptions o = ps.options;
-    set_thread_count(int(state.range(0)));
-    size_t bytes = 0;
-    int redone = 0;
-    for (auto _ : state) {
-        Plan p = synthesize(ps.motions, ps.requests, o);
-        bytes = encode_plan(p).size();
-        redone = 0;
-        for (auto& ip : p.instances) redone += ip.resyntheses;
-        benchmark::DoNotOptimize(p.instances.data());
-    }
-    set_thread_count(0);
+    time_scene(state, ps.motions, ps.requests, ps.options);
     state.counters["instances"] = double(ps.requests.size());
-    state.counters["plan_MB"] = double(bytes) / 1e6;
-    state.counters["resyntheses"] = redone;
 }
 BENCHMARK(BM_SynthesizeSampleScene10k)
     ->Arg(2)
