@@ -107,13 +107,15 @@ PlanEvaluator::SeamWeights template_seam_weights(const TemplateMotion& tm, Synth
 struct SeamCoupling {
     int g = 0, h = 0, F = 0;
     std::vector<float> stretch;
-    /// The probe's edges: U (g's side) and V (h's side) per frame, F by 3
-    /// each (an edge is U_q + V_r), and the range of its length in the source.
-    struct Probe {
-        std::vector<float> U, V;
-        float lo = 1e30f, hi = 0.0f, rest = 1e-6f;
-    };
-    std::vector<Probe> probes;
+    /// The probe: `probes` edges across the seam, each U_q + V_r with U from
+    /// g's side at frame q and V from h's at frame r. U and V run [frame][xyz]
+    /// [edge], so that one frame's coordinate of every edge is one contiguous
+    /// row (the loops over the probe vectorise); lo, hi and rest per edge: the
+    /// range of its length in the source and its rest length.
+    int probes = 0;
+    std::vector<float> U, V, lo, hi, rest;
+    const float* u_row(int f, int d) const { return U.data() + (size_t(f) * 3 + size_t(d)) * size_t(probes); }
+    const float* v_row(int f, int d) const { return V.data() + (size_t(f) * 3 + size_t(d)) * size_t(probes); }
 };
 /// The stretch over the probe (as SeamCoupling::stretch) when g shows the
 /// frames of `mg` and h those of `mh`, blended with their weights.
@@ -121,9 +123,12 @@ float mixed_stretch(const SeamCoupling& c, const PlanEvaluator::Mix& mg, const P
 /// The source frames (and weights) `track` shows at integer output frame t,
 /// as PlanEvaluator::group_mixes blends them (F frames in the clip).
 void track_mix(const GroupTrack& track, int t, int F, PlanEvaluator::Mix& mix);
-/// Every pair of groups that share an edge; X as the evaluator plays it.
+/// Most edges a seam's probe holds.
+constexpr int MAX_PROBE = 64;
+/// Every pair of groups that share an edge; X as the evaluator plays it; at
+/// most `max_edges` (≤ MAX_PROBE) edges of each seam probed.
 std::vector<SeamCoupling> seam_couplings(const TemplateMotion& tm, const float* X, int num_groups,
-                                         const PlanEvaluator::SeamWeights& seams, int max_edges = 64);
+                                         const PlanEvaluator::SeamWeights& seams, int max_edges = MAX_PROBE);
 /// Per output frame t and source frame q of `group`: weight × the stretch
 /// against every other group whose walk is given (non-empty), cost[t·F + q];
 /// empty when no such group shares a seam with it.

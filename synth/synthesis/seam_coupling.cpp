@@ -12,6 +12,22 @@
 #include "synthesis/internal.h"
 
 namespace synth::detail {
+namespace {
+
+// The stretch of the probe's edges given as e = [x..., y..., z...] (P each):
+// the largest over the edges of how far its length leaves [lo, hi], over rest.
+float worst_over_probe(const SeamCoupling& c, const float* e) {
+    const size_t P = size_t(c.probes);
+    const float *x = e, *y = e + P, *z = e + 2 * P;
+    float worst = 0.0f;
+    for (size_t k = 0; k < P; ++k) {
+        const float len = std::sqrt(x[k] * x[k] + y[k] * y[k] + z[k] * z[k]);
+        worst = std::max(worst, std::max({0.0f, len - c.hi[k], c.lo[k] - len}) / c.rest[k]);
+    }
+    return worst;
+}
+
+}  // namespace
 
 std::vector<SeamCoupling> seam_couplings(const TemplateMotion& tm, const float* X, int num_groups,
                                          const PlanEvaluator::SeamWeights& seams, int max_edges) {
@@ -48,59 +64,62 @@ std::vector<SeamCoupling> seam_couplings(const TemplateMotion& tm, const float* 
             // Evenly spaced probe of the seam's edges. With g at frame q and h at
             // frame r an edge (u, v) is U_q + V_r: U_q = w_u·X_q(u) − w_v·X_q(v)
             // (w: g's weights), V_r the same with h's weights and frame r.
-            const size_t take = std::min(pair.size(), size_t(std::max(1, max_edges)));
-            using Probe = SeamCoupling::Probe;
-            std::vector<Probe> probe(take);
-            for (size_t k = 0; k < take; ++k) {
-                const int u = pair[k * pair.size() / take][0], v = pair[k * pair.size() / take][1];
+            const size_t P = std::min(pair.size(), size_t(std::clamp(max_edges, 1, MAX_PROBE)));
+            SeamCoupling c;
+            c.g = g, c.h = h, c.F = F, c.probes = int(P);
+            c.U.resize(size_t(F) * 3 * P), c.V.resize(size_t(F) * 3 * P);
+            c.lo.assign(P, 1e30f), c.hi.assign(P, 0.0f), c.rest.assign(P, 1e-6f);
+            for (size_t k = 0; k < P; ++k) {
+                const int u = pair[k * pair.size() / P][0], v = pair[k * pair.size() / P][1];
                 const float ug = weight_of(u, g, h), vg = weight_of(v, g, h);
-                Probe& p = probe[k];
-                p.U.resize(size_t(F) * 3), p.V.resize(size_t(F) * 3);
                 for (int f = 0; f < F; ++f) {
                     const float *xu = at(f, u), *xv = at(f, v);
                     float len = 0.0f;
-                    for (int c = 0; c < 3; ++c) {
-                        p.U[size_t(f) * 3 + c] = ug * xu[c] - vg * xv[c];
-                        p.V[size_t(f) * 3 + c] = (1.0f - ug) * xu[c] - (1.0f - vg) * xv[c];
-                        len += (xu[c] - xv[c]) * (xu[c] - xv[c]);
+                    for (int d = 0; d < 3; ++d) {
+                        const size_t at_fdk = (size_t(f) * 3 + size_t(d)) * P + k;
+                        c.U[at_fdk] = ug * xu[d] - vg * xv[d];
+                        c.V[at_fdk] = (1.0f - ug) * xu[d] - (1.0f - vg) * xv[d];
+                        len += (xu[d] - xv[d]) * (xu[d] - xv[d]);
                     }
                     len = std::sqrt(len);
-                    if (f == 0) p.rest = std::max(len, 1e-6f);
-                    p.lo = std::min(p.lo, len), p.hi = std::max(p.hi, len);
+                    if (f == 0) c.rest[k] = std::max(len, 1e-6f);
+                    c.lo[k] = std::min(c.lo[k], len), c.hi[k] = std::max(c.hi[k], len);
                 }
             }
-            SeamCoupling c;
-            c.g = g, c.h = h, c.F = F;
             c.stretch.assign(size_t(F) * size_t(F), 0.0f);
+            std::vector<float> e(3 * P);
             for (int q = 0; q < F; ++q)
                 for (int r = 0; r < F; ++r) {
-                    float worst = 0.0f;
-                    for (const Probe& p : probe) {
-                        const float *U = p.U.data() + size_t(q) * 3, *V = p.V.data() + size_t(r) * 3;
-                        float x = U[0] + V[0], y = U[1] + V[1], z = U[2] + V[2];
-                        float len = std::sqrt(x * x + y * y + z * z);
-                        worst = std::max(worst, std::max({0.0f, len - p.hi, p.lo - len}) / p.rest);
+                    for (int d = 0; d < 3; ++d) {
+                        const float *U = c.u_row(q, d), *V = c.v_row(r, d);
+                        float* ed = e.data() + size_t(d) * P;
+                        for (size_t k = 0; k < P; ++k) ed[k] = U[k] + V[k];
                     }
-                    c.stretch[size_t(q) * F + r] = worst;
+                    c.stretch[size_t(q) * F + r] = worst_over_probe(c, e.data());
                 }
-            c.probes = std::move(probe);
             out.push_back(std::move(c));
         }
     return out;
 }
 
 float mixed_stretch(const SeamCoupling& c, const PlanEvaluator::Mix& mg, const PlanEvaluator::Mix& mh) {
-    float worst = 0.0f;
-    for (const SeamCoupling::Probe& p : c.probes) {
-        float e[3] = {0.0f, 0.0f, 0.0f};
-        for (int k = 0; k < mg.n; ++k)
-            for (int d = 0; d < 3; ++d) e[d] += mg.weight[k] * p.U[size_t(mg.frame[k]) * 3 + size_t(d)];
-        for (int k = 0; k < mh.n; ++k)
-            for (int d = 0; d < 3; ++d) e[d] += mh.weight[k] * p.V[size_t(mh.frame[k]) * 3 + size_t(d)];
-        float len = std::sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
-        worst = std::max(worst, std::max({0.0f, len - p.hi, p.lo - len}) / p.rest);
-    }
-    return worst;
+    const size_t P = size_t(c.probes);
+    float e[3 * MAX_PROBE];
+    std::fill(e, e + 3 * P, 0.0f);
+    // Per edge, g's frames then h's, in the order of their mixes.
+    for (int k = 0; k < mg.n; ++k)
+        for (int d = 0; d < 3; ++d) {
+            const float w = mg.weight[k], *U = c.u_row(mg.frame[k], d);
+            float* ed = e + size_t(d) * P;
+            for (size_t i = 0; i < P; ++i) ed[i] += w * U[i];
+        }
+    for (int k = 0; k < mh.n; ++k)
+        for (int d = 0; d < 3; ++d) {
+            const float w = mh.weight[k], *V = c.v_row(mh.frame[k], d);
+            float* ed = e + size_t(d) * P;
+            for (size_t i = 0; i < P; ++i) ed[i] += w * V[i];
+        }
+    return worst_over_probe(c, e);
 }
 
 void seam_costs(const std::vector<SeamCoupling>& couplings, int group, const std::vector<std::vector<int32_t>>& walks,

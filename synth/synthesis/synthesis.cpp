@@ -1850,6 +1850,14 @@ bool walk_in_step(const TemplatePrep& prep, const std::vector<Objective>& objs, 
     return changed;
 }
 
+// Whether two groups show the same source frames with the same weights.
+bool same_mix(const PlanEvaluator::Mix& a, const PlanEvaluator::Mix& b) {
+    if (a.n != b.n) return false;
+    for (int k = 0; k < a.n; ++k)
+        if (a.frame[k] != b.frame[k] || a.weight[k] != b.weight[k]) return false;
+    return true;
+}
+
 // Layered: the search weighs a blend's seams by the frames it mixes, each
 // alone against the neighbours; the mix itself may tear a seam that neither
 // does (the seam band carries a group's frames onto its neighbour's vertices,
@@ -1874,9 +1882,18 @@ void repair_blend_seams(const TemplatePrep& prep, const SynthesisOptions& o, con
     // costs added to `extra`; returns the worst tear over what the frames
     // alone show.
     std::vector<uint8_t> flagged(S, 0);
+    // Each group's couplings, and per coupling and output frame the tear once
+    // measured (both groups of a seam often blend at the same frames).
+    std::vector<std::vector<size_t>> couplings_of(S);
+    for (size_t ci = 0; ci < prep.couplings.size(); ++ci) {
+        couplings_of[size_t(prep.couplings[ci].g)].push_back(ci);
+        couplings_of[size_t(prep.couplings[ci].h)].push_back(ci);
+    }
+    std::vector<float> tear;
     auto measure = [&]() {
         float worst_all = 0.0f;
         std::fill(flagged.begin(), flagged.end(), uint8_t(0));
+        tear.assign(prep.couplings.size() * size_t(n), -INF);
         for (size_t gi : prep.moving) {
             const GroupTrack& tr = ip.groups[gi];
             const int F = prep.groups[gi].F;
@@ -1885,17 +1902,22 @@ void repair_blend_seams(const TemplatePrep& prep, const SynthesisOptions& o, con
                 float over = 0.0f, worst = 0.0f;
                 for (int j = 0; j < p.blend && p.out_start + j < n; ++j) {
                     const int t = p.out_start + j;
-                    detail::track_mix(tr, t, F, mg);
-                    for (const detail::SeamCoupling& c : prep.couplings) {
-                        const size_t other = size_t(c.g) == gi ? size_t(c.h) : size_t(c.h) == gi ? size_t(c.g) : S;
-                        if (other >= S || ip.groups[other].pieces.empty()) continue;
-                        detail::track_mix(ip.groups[other], t, F, mh);
-                        const bool first = size_t(c.g) == gi;
-                        float s = first ? detail::mixed_stretch(c, mg, mh) : detail::mixed_stretch(c, mh, mg);
-                        const size_t a = size_t(done[size_t(c.g)][size_t(t)]), b = size_t(done[size_t(c.h)][size_t(t)]);
-                        float alone = c.stretch[a * size_t(F) + b];
-                        over += std::max(0.0f, s - alone);
-                        worst = std::max(worst, s - alone);
+                    for (size_t ci : couplings_of[gi]) {
+                        const detail::SeamCoupling& c = prep.couplings[ci];
+                        const size_t g = size_t(c.g), h = size_t(c.h);
+                        if (ip.groups[g == gi ? h : g].pieces.empty()) continue;
+                        float& d = tear[ci * size_t(n) + size_t(t)];
+                        if (d == -INF) {
+                            detail::track_mix(ip.groups[g], t, F, mg);
+                            detail::track_mix(ip.groups[h], t, F, mh);
+                            const size_t a = size_t(done[g][size_t(t)]), b = size_t(done[h][size_t(t)]);
+                            // Both sides in one blend: the seam shows what the whole mesh's blend
+                            // shows, no tear of a seam, and none a search of one group could mend.
+                            d = same_mix(mg, mh) ? 0.0f
+                                                 : detail::mixed_stretch(c, mg, mh) - c.stretch[a * size_t(F) + b];
+                        }
+                        over += std::max(0.0f, d);
+                        worst = std::max(worst, d);
                     }
                 }
                 worst_all = std::max(worst_all, worst);
@@ -1959,11 +1981,28 @@ double second_pass(const TemplatePrep& prep, const SynthesisOptions& o, const st
     }
     if (o.method != Method::naive && start_in_step(prep, objs, o, n, done, scratch))
         for (size_t gi : prep.moving) ip.groups[gi] = encode_walk(prep.groups[gi], done[gi], false);
+    // A group searched exactly since its neighbours last changed would find
+    // its own walk again: its search is skipped (clock: searches so far; the
+    // beam, where the exact pass did not run, may improve on its own result).
+    const size_t S = prep.groups.size();
+    std::vector<std::vector<size_t>> neighbours(S);
+    for (const detail::SeamCoupling& c : prep.couplings) {
+        neighbours[size_t(c.g)].push_back(size_t(c.h));
+        neighbours[size_t(c.h)].push_back(size_t(c.g));
+    }
+    std::vector<int64_t> searched_at(S, -1), changed_at(S, 0);
+    std::vector<uint8_t> exact_at(S, 0);
+    int64_t clock = 0;
     for (int round = 0; round < MAX_SECOND_PASSES; ++round) {
         bool changed = false;
-        for (size_t gi = 0; gi < prep.groups.size(); ++gi) {
+        for (size_t gi = 0; gi < S; ++gi) {
             const GroupPrep& g = prep.groups[gi];
             if (!g.layer->responds || o.method == Method::naive || n <= 2) continue;
+            if (exact_at[gi] && searched_at[gi] >= 0 &&
+                std::none_of(neighbours[gi].begin(), neighbours[gi].end(),
+                             [&](size_t h) { return changed_at[h] > searched_at[gi]; }))
+                continue;
+            searched_at[gi] = ++clock;
             std::vector<std::vector<int32_t>> others = done;
             others[gi].clear();
             detail::seam_costs(prep.couplings, int(gi), others, SEAM_WEIGHT, g.F, n, seam);
@@ -1972,9 +2011,10 @@ double second_pass(const TemplatePrep& prep, const SynthesisOptions& o, const st
             obj.seam = seam.data();
             std::vector<int32_t>& wg = done[gi];
             const std::vector<int32_t> before = wg;
-            search_whole(obj, wg, o, scratch);
+            exact_at[gi] = search_whole(obj, wg, o, scratch);
             if (wg != before) {
                 ip.groups[gi] = encode_walk(g, wg, false);
+                changed_at[gi] = clock;
                 changed = true;
             }
         }
