@@ -89,11 +89,13 @@ const std::vector<OptionSpec<SynthesisDesc>>& synthesis_option_specs() {
          "fraction of the source's frames scanned for the initial piece"},
         {"overlap_run", &S::overlap_run, between(1, 1e9),
          "consecutive frames shown in step with the nearest same-template neighbour (inside pieces of at least "
-         "`overlap_piece` frames) that trigger a re-synthesis of the instance"},
+         "`overlap_piece` frames) that trigger a re-synthesis of the instance: up to 3 per instance, each starting "
+         "where the neighbour does not and costing 4 × more per frame shared with it than the one before"},
         {"overlap_piece", &S::overlap_piece, between(1, 1e9),
          "only pieces at least this long — runs of consecutive source frames without a transition (a looping clip's "
-         "wrap continues a piece), per vertex group — are compared with the neighbour, as in the paper (§6); 1 "
-         "compares every frame"},
+         "wrap continues a piece), per vertex group — are compared with the neighbour; 1 compares every frame, so "
+         "that no neighbour plays in step for `overlap_run` frames however short its pieces; 100 is the paper's "
+         "rule (§6), under which walks that jump every few frames may stay in step with a neighbour throughout"},
         {"min_piece", &S::min_piece, between(1, 10000),
          "frames a piece plays before the walk may jump again (raised per layer to hold 90 % of its transitions' "
          "blends, lowered where its graph cannot be walked with pieces that long); keeps a group from dithering "

@@ -29,7 +29,7 @@ struct SynthesisDesc {
     int blend_frames = 0;          ///< B_max, longest transition blend (frames); 0 = 0.1 F
     double initial_section = 0.1;  ///< fraction of F scanned for the initial piece
     int overlap_run = 100;         ///< overlap (frames) with a neighbour that triggers a redo
-    int overlap_piece = 100;       ///< only pieces at least this long are compared
+    int overlap_piece = 1;         ///< only pieces at least this long are compared (1: every frame)
     int min_piece = 8;             ///< frames a piece plays before the next transition
     double seam_band = 0.15;       ///< seam blend band, fraction of the bounding-box diagonal
     int beam = 16;                 ///< states kept per frame by the walk search

@@ -1075,6 +1075,9 @@ int choose_start(const Objective& obj, bool dynamic, float window_fraction, int 
     std::vector<int> cands;
     for (auto& sp : scored)
         if (sp.first <= best + start_tie(obj)) cands.push_back(sp.second);
+    // A re-synthesis starts where its duplicate does not (where another start ties).
+    if (obj.avoid && !obj.avoid->empty() && cands.size() > 1)
+        cands.erase(std::remove(cands.begin(), cands.end(), (*obj.avoid)[0]), cands.end());
     // Scores that are all non-finite (a target no frame can match) leave no
     // candidate: fall back to the first usable start instead of indexing nothing.
     if (cands.empty()) return scored.front().second;
@@ -1506,6 +1509,12 @@ bool search_whole(const Objective& obj, std::vector<int32_t>& w, const Synthesis
     if (obj.energy(best) < have - 1e-5f * (1.0f + have)) w.swap(best);
     return true;
 }
+
+// A re-synthesis's duplicate: its walks per group, and the cost per frame shown in step with it.
+struct Avoid {
+    const std::vector<std::vector<int32_t>>* walks = nullptr;
+    float repel = 0.0f;
+};
 
 struct Context {
     const std::vector<TemplateMotion>* templates;
@@ -1970,14 +1979,16 @@ void repair_blend_seams(const TemplatePrep& prep, const SynthesisOptions& o, con
 // changes; then all groups moved at once where they parted (walk_in_step),
 // and blends whose mix tears a seam re-costed (repair_blend_seams). Returns
 // E over all groups.
-double second_pass(const TemplatePrep& prep, const SynthesisOptions& o, const std::vector<std::vector<int32_t>>* avoid,
+double second_pass(const TemplatePrep& prep, const SynthesisOptions& o, const Avoid& avoid_of,
                    const std::vector<Vec3f>& walk_target, int n, std::vector<std::vector<int32_t>>& done,
                    std::vector<float>& seam, DpScratch& scratch, InstancePlan& ip) {
+    const std::vector<std::vector<int32_t>>* avoid = avoid_of.walks;
     std::vector<std::vector<int32_t>> avoid_walks(prep.groups.size());
     std::vector<Objective> objs;
     for (size_t gi = 0; gi < prep.groups.size(); ++gi) {
         avoid_walks[gi] = avoid_walk_of(avoid, gi, n);
-        objs.push_back({&prep.groups[gi], &walk_target, avoid ? &avoid_walks[gi] : nullptr, o.alpha, o.beta, o.repel});
+        objs.push_back(
+            {&prep.groups[gi], &walk_target, avoid ? &avoid_walks[gi] : nullptr, o.alpha, o.beta, avoid_of.repel});
     }
     if (o.method != Method::naive && start_in_step(prep, objs, o, n, done, scratch))
         for (size_t gi : prep.moving) ip.groups[gi] = encode_walk(prep.groups[gi], done[gi], false);
@@ -2034,9 +2045,9 @@ double second_pass(const TemplatePrep& prep, const SynthesisOptions& o, const st
 }
 
 // One instance from scratch (or from `prev`'s walks, optimising only the changed blocks).
-InstancePlan synthesize_instance(const Context& ctx, int index, uint64_t seed,
-                                 const std::vector<std::vector<int32_t>>* avoid, const InstancePlan* prev,
-                                 DpScratch& scratch) {
+InstancePlan synthesize_instance(const Context& ctx, int index, uint64_t seed, const Avoid& avoid_of,
+                                 const InstancePlan* prev, DpScratch& scratch) {
+    const std::vector<std::vector<int32_t>>* avoid = avoid_of.walks;
     const SynthesisOptions& o = *ctx.options;
     const InstanceRequest& req = (*ctx.requests)[size_t(index)];
     const TemplateMotion& tm = (*ctx.templates)[size_t(req.template_index)];
@@ -2073,7 +2084,7 @@ InstancePlan synthesize_instance(const Context& ctx, int index, uint64_t seed,
             for (int j = 0; j < n; ++j) group_target[size_t(j)] = g.meta[size_t((loco->phase + j) % g.F)];
         }
         const std::vector<Vec3f>& tgt = group_target.empty() ? walk_target : group_target;
-        Objective obj{&g, &tgt, avoid ? &avoid_walk : nullptr, o.alpha, o.beta, o.repel};
+        Objective obj{&g, &tgt, avoid ? &avoid_walk : nullptr, o.alpha, o.beta, avoid_of.repel};
         // Layered: the stretch against the seams of the groups walked before.
         detail::seam_costs(prep.couplings, int(gi), done, SEAM_WEIGHT, g.F, n, seam);
         if (!seam.empty()) obj.seam = seam.data();
@@ -2136,7 +2147,7 @@ InstancePlan synthesize_instance(const Context& ctx, int index, uint64_t seed,
     // until none changes: a group early in the order now makes room for the
     // seams of the ones after it.
     if (o.method == Method::layered && !prep.couplings.empty() && !loco && !prev)
-        e1 = second_pass(prep, o, avoid, walk_target, n, done, seam, scratch, ip);
+        e1 = second_pass(prep, o, avoid_of, walk_target, n, done, seam, scratch, ip);
     if (o.method == Method::layered) harmonize_blends(ip, prep);
     ip.energy_initial = float(e0);
     ip.energy = float(e1);
@@ -2232,41 +2243,58 @@ Plan synthesize(const std::vector<TemplateMotion>& templates, const std::vector<
                     continue;
                 }
                 uint64_t seed = prev.resyntheses > 0 ? mix_seed(req.seed, uint64_t(prev.resyntheses)) : req.seed;
-                plan.instances[size_t(i)] = synthesize_instance(ctx, int(i), seed, nullptr, &prev, scratch);
+                plan.instances[size_t(i)] = synthesize_instance(ctx, int(i), seed, {}, &prev, scratch);
                 plan.instances[size_t(i)].resyntheses = prev.resyntheses;
             } else {
-                plan.instances[size_t(i)] = synthesize_instance(ctx, int(i), req.seed, nullptr, nullptr, scratch);
+                plan.instances[size_t(i)] = synthesize_instance(ctx, int(i), req.seed, {}, nullptr, scratch);
             }
         }
     });
 
-    // Neighbour check (§6), in index order so that the result is deterministic:
-    // an instance whose pieces of at least overlap_piece frames repeat its
-    // nearest duplicate for overlap_run frames is redone with a derived seed and
-    // a cost for every frame it shares with it.
+    // Neighbour check (§6), in rounds. An instance in step with its nearest
+    // same-template neighbour for overlap_run frames (inside pieces of at
+    // least overlap_piece frames) is redone with a derived seed, a start other
+    // than the neighbour's, and a cost for every frame it shares with it, 4×
+    // higher at each attempt. A round redoes its instances in parallel, each
+    // against the plan as the round found it (of a pair in step both ways,
+    // only the first), so the result does not depend on the threads. A redo
+    // may fall in step with an instance whose nearest it is: the next round
+    // finds that pair.
     if (options.overlap_run > 0 && options.method != Method::naive) {
-        std::vector<int32_t> nn = nearest_neighbours(plan);
-        std::vector<uint8_t> flagged(plan.instances.size(), 0);
-        parallel_for(0, int64_t(nn.size()), 256, [&](int64_t b, int64_t e) {
-            for (int64_t i = b; i < e; ++i)
-                flagged[size_t(i)] = nn[size_t(i)] >= 0 && shared_run(templates, plan, int(i), nn[size_t(i)],
-                                                                      options.overlap_piece) >= options.overlap_run;
-        });
-        DpScratch scratch;
-        for (size_t i = 0; i < nn.size(); ++i) {
-            if (!flagged[i]) continue;
-            int j = nn[i];
-            InstancePlan& ip = plan.instances[i];
-            while (ip.resyntheses < options.overlap_attempts &&
-                   shared_run(templates, plan, int(i), j, options.overlap_piece) >= options.overlap_run) {
-                std::vector<std::vector<int32_t>> avoid;
-                for (const GroupTrack& g : plan.instances[size_t(j)].groups)
-                    avoid.push_back(track_walk(g, options.frames));
-                int tries = ip.resyntheses + 1;
-                uint64_t seed = mix_seed(requests[i].seed, uint64_t(tries));
-                ip = synthesize_instance(ctx, int(i), seed, &avoid, nullptr, scratch);
-                ip.resyntheses = tries;
+        const std::vector<int32_t> nn = nearest_neighbours(plan);
+        const size_t count = plan.instances.size();
+        std::vector<uint8_t> flagged(count, 0);
+        for (int round = 0; round < options.overlap_attempts; ++round) {
+            parallel_for(0, int64_t(count), 256, [&](int64_t b, int64_t e) {
+                for (int64_t i = b; i < e; ++i) {
+                    const int32_t j = nn[size_t(i)];
+                    flagged[size_t(i)] =
+                        j >= 0 && plan.instances[size_t(i)].resyntheses < options.overlap_attempts &&
+                        shared_run(templates, plan, int(i), j, options.overlap_piece) >= options.overlap_run;
+                }
+            });
+            std::vector<size_t> redo;
+            for (size_t i = 0; i < count; ++i) {
+                const size_t j = size_t(nn[i]);
+                if (flagged[i] && !(j < i && flagged[j] && size_t(nn[j]) == i)) redo.push_back(i);
             }
+            if (redo.empty()) break;
+            std::vector<std::vector<std::vector<int32_t>>> avoid(redo.size());
+            for (size_t k = 0; k < redo.size(); ++k)
+                for (const GroupTrack& g : plan.instances[size_t(nn[redo[k]])].groups)
+                    avoid[k].push_back(track_walk(g, options.frames));
+            parallel_for(0, int64_t(redo.size()), 1, [&](int64_t b, int64_t e) {
+                DpScratch scratch;
+                for (int64_t k = b; k < e; ++k) {
+                    const size_t i = redo[size_t(k)];
+                    const int tries = plan.instances[i].resyntheses + 1;
+                    const float repel = options.repel * std::pow(4.0f, float(tries - 1));
+                    const uint64_t seed = mix_seed(requests[i].seed, uint64_t(tries));
+                    plan.instances[i] =
+                        synthesize_instance(ctx, int(i), seed, {&avoid[size_t(k)], repel}, nullptr, scratch);
+                    plan.instances[i].resyntheses = tries;
+                }
+            });
         }
     }
     return plan;

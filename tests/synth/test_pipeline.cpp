@@ -226,6 +226,37 @@ TEST(Pipeline, OverlapPieceReachesTheNeighbourCheck) {
     EXPECT_EQ(nlohmann::json::parse(again.out)["reused_plan"], false);
 }
 
+// A field of doves under one wind: neighbours see almost the same target, and
+// an exact search from the same start finds the same walk. Under the paper's
+// rule (only pieces of 100 frames and more are compared) a dove that jumps
+// every 10 frames played in step with its neighbour for the whole output;
+// now no nearest-neighbour pair shows the same frames for overlap_run frames.
+TEST(Pipeline, NoNeighbourInAFieldPlaysInStepForOverlapRunFrames) {
+    TempDir dir;
+    write_text(dir / "s.toml", R"(version = 1
+[scene]
+name = "field"
+frames = 300
+seed = 5
+[[template]]
+name = "dove"
+source = "sample:dove"
+kind = "stationary"
+[[region]]
+template = "dove"
+polygon = [[-30, -30], [30, -30], [30, 30], [-30, 30]]
+count = 200
+[[force]]
+position = [-30, 0, 0]
+keys = [ { frame = 0, arrow = [0.9, 0.0, 0.0] }, { frame = 299, arrow = [0.0, 0.0, 0.8] } ]
+)");
+    auto in_step = run_json(dir / "s.toml", "--out " + (dir / "a").string());
+    EXPECT_EQ(in_step["instances"], 200);
+    EXPECT_LT(in_step["max_overlap_run"].get<int>(), 100);
+    EXPECT_EQ(in_step["overlap_pairs_over_limit"], 0);
+    EXPECT_GT(in_step["transitions_per_instance"].get<double>(), 10.0);  // the doves do walk their graphs
+}
+
 #include "pipeline/pipeline.h"
 
 namespace {

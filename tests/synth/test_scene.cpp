@@ -233,7 +233,7 @@ TEST(SceneParse, DefaultsWhenOmitted) {
     EXPECT_EQ(s.seed, 0u);
     EXPECT_EQ(s.method, SynthMethod::layered);
     EXPECT_EQ(s.synthesis.overlap_run, 100);
-    EXPECT_EQ(s.synthesis.overlap_piece, 100);
+    EXPECT_EQ(s.synthesis.overlap_piece, 1);
     EXPECT_EQ(s.templates[0].kind, TemplateKind::stationary);
     EXPECT_EQ(s.templates[0].scale.min, 1.0);
     EXPECT_EQ(s.templates[0].yaw_deg.max, 360.0);
