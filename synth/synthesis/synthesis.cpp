@@ -769,6 +769,16 @@ FittedBlend edge_blend(const GroupPrep& g, int p, int q) {
     return {g.e_blend[size_t(k)], g.e_past_end[size_t(k)]};
 }
 
+// The outgoing frame a blend shows j frames after a jump from p (past the
+// clip's end: the nearest the continuation has).
+int outgoing_frame(const GroupPrep& g, int p, int j, int32_t past_end) {
+    const int F = g.F, f = p + 1 + j;
+    if (f < F) return f;
+    return past_end == PAST_END_BACKWARDS                   ? std::max(0, 2 * (F - 1) - f)
+           : past_end == PAST_END_LOOP_ON || g.layer->loops ? f % F
+                                                            : F - 1;
+}
+
 // Everything one group's optimisation reads: the E terms at (frame, output t).
 struct Objective {
     const GroupPrep* g;
@@ -792,15 +802,8 @@ struct Objective {
         if (!seam || k <= 0) return 0.0f;
         const int F = g->F, frames = int(target->size());
         float c = 0.0f;
-        for (int j = 0; j < k && t + j < frames; ++j) {
-            // The outgoing frame shown (past the end: the nearest the continuation has).
-            int f = p + 1 + j;
-            if (f >= F)
-                f = past_end == PAST_END_BACKWARDS                    ? std::max(0, 2 * (F - 1) - f)
-                    : past_end == PAST_END_LOOP_ON || g->layer->loops ? f % F
-                                                                      : F - 1;
-            c += blend_weight(j, k) * seam[size_t(t + j) * size_t(F) + size_t(f)];
-        }
+        for (int j = 0; j < k && t + j < frames; ++j)
+            c += blend_weight(j, k) * seam[size_t(t + j) * size_t(F) + size_t(outgoing_frame(*g, p, j, past_end))];
         return c;
     }
     float edge_cost(int p, int32_t k, int t) const {
@@ -1973,6 +1976,36 @@ void repair_blend_seams(const TemplatePrep& prep, const SynthesisOptions& o, con
     }
 }
 
+// Whether group gi's walk stretches no seam with the groups after it (by
+// index) at all: not at the frames it shows, nor at the outgoing frames its
+// blends show (the seam terms Objective::node and blend_seam read).
+bool untorn_by_later(const TemplatePrep& prep, size_t gi, const std::vector<std::vector<int32_t>>& done) {
+    const GroupPrep& g = prep.groups[gi];
+    const std::vector<int32_t>& w = done[gi];
+    const int n = int(w.size());
+    for (const detail::SeamCoupling& c : prep.couplings) {
+        const size_t h = size_t(c.g) == gi ? size_t(c.h) : size_t(c.h) == gi ? size_t(c.g) : gi;
+        if (h <= gi) continue;
+        const std::vector<int32_t>& v = done[h];
+        if (v.size() != w.size()) return false;
+        const bool first = size_t(c.g) == gi;
+        auto stretches = [&](int f, int t) {
+            const size_t a = size_t(first ? f : v[size_t(t)]), b = size_t(first ? v[size_t(t)] : f);
+            return c.stretch[a * size_t(c.F) + b] != 0.0f;
+        };
+        for (int t = 0; t < n; ++t) {
+            if (stretches(w[size_t(t)], t)) return false;
+            if (t == 0) continue;
+            const int32_t k = g.find_edge(w[size_t(t) - 1], w[size_t(t)]);
+            if (k < 0) return false;
+            if (!g.e_jump[size_t(k)]) continue;
+            for (int j = 0; j < g.e_blend[size_t(k)] && t + j < n; ++j)
+                if (stretches(outgoing_frame(g, w[size_t(t) - 1], j, g.e_past_end[size_t(k)]), t + j)) return false;
+        }
+    }
+    return true;
+}
+
 // The layered method's later passes (see synthesize_instance): rounds of
 // coordinate descent on the groups' joint E, each responding group searched
 // again (exactly) against the walks all the others have now, until no walk
@@ -1980,8 +2013,9 @@ void repair_blend_seams(const TemplatePrep& prep, const SynthesisOptions& o, con
 // and blends whose mix tears a seam re-costed (repair_blend_seams). Returns
 // E over all groups.
 double second_pass(const TemplatePrep& prep, const SynthesisOptions& o, const Avoid& avoid_of,
-                   const std::vector<Vec3f>& walk_target, int n, std::vector<std::vector<int32_t>>& done,
-                   std::vector<float>& seam, DpScratch& scratch, InstancePlan& ip) {
+                   const std::vector<Vec3f>& walk_target, int n, const std::vector<uint8_t>& searched_exactly,
+                   std::vector<std::vector<int32_t>>& done, std::vector<float>& seam, DpScratch& scratch,
+                   InstancePlan& ip) {
     const std::vector<std::vector<int32_t>>* avoid = avoid_of.walks;
     std::vector<std::vector<int32_t>> avoid_walks(prep.groups.size());
     std::vector<Objective> objs;
@@ -1990,7 +2024,8 @@ double second_pass(const TemplatePrep& prep, const SynthesisOptions& o, const Av
         objs.push_back(
             {&prep.groups[gi], &walk_target, avoid ? &avoid_walks[gi] : nullptr, o.alpha, o.beta, avoid_of.repel});
     }
-    if (o.method != Method::naive && start_in_step(prep, objs, o, n, done, scratch))
+    const bool restarted = o.method != Method::naive && start_in_step(prep, objs, o, n, done, scratch);
+    if (restarted)
         for (size_t gi : prep.moving) ip.groups[gi] = encode_walk(prep.groups[gi], done[gi], false);
     // A group searched exactly since its neighbours last changed would find
     // its own walk again: its search is skipped (clock: searches so far; the
@@ -2004,6 +2039,12 @@ double second_pass(const TemplatePrep& prep, const SynthesisOptions& o, const Av
     std::vector<int64_t> searched_at(S, -1), changed_at(S, 0);
     std::vector<uint8_t> exact_at(S, 0);
     int64_t clock = 0;
+    // The first pass searched each group exactly against the groups before
+    // it. Where its walk stretches no seam with the groups after it, those add
+    // nothing to its walk's E and never lower another walk's: it is the
+    // optimum against all of them already (until one of them changes).
+    for (size_t gi = 0; gi < S && !restarted; ++gi)
+        if (searched_exactly[gi] && untorn_by_later(prep, gi, done)) searched_at[gi] = 0, exact_at[gi] = 1;
     for (int round = 0; round < MAX_SECOND_PASSES; ++round) {
         bool changed = false;
         for (size_t gi = 0; gi < S; ++gi) {
@@ -2072,7 +2113,8 @@ InstancePlan synthesize_instance(const Context& ctx, int index, uint64_t seed, c
     std::vector<int32_t> w(static_cast<size_t>(n)), contact_walk;
     double e0 = 0, e1 = 0;
     int shared_start = -1;
-    std::vector<std::vector<int32_t>> done(prep.groups.size());  // walks of the groups so far
+    std::vector<std::vector<int32_t>> done(prep.groups.size());    // walks of the groups so far
+    std::vector<uint8_t> searched_exactly(prep.groups.size(), 0);  // by the exact pass, against the groups before
     std::vector<float> seam;
     for (size_t gi = 0; gi < prep.groups.size(); ++gi) {
         const GroupPrep& g = prep.groups[gi];
@@ -2132,7 +2174,9 @@ InstancePlan synthesize_instance(const Context& ctx, int index, uint64_t seed, c
         } else {
             // The exact optimum over the whole output from the chosen start;
             // windowed replacements only where that did not run (too large).
-            if (!search_whole(obj, w, o, scratch))
+            if (search_whole(obj, w, o, scratch))
+                searched_exactly[gi] = 1;
+            else
                 hill_climb(obj, w, attempts, o.replace_span, o.beam, o.good_enough, nullptr, grng, scratch);
         }
         e1 += plain.energy(w) * g.weight;
@@ -2147,7 +2191,7 @@ InstancePlan synthesize_instance(const Context& ctx, int index, uint64_t seed, c
     // until none changes: a group early in the order now makes room for the
     // seams of the ones after it.
     if (o.method == Method::layered && !prep.couplings.empty() && !loco && !prev)
-        e1 = second_pass(prep, o, avoid_of, walk_target, n, done, seam, scratch, ip);
+        e1 = second_pass(prep, o, avoid_of, walk_target, n, searched_exactly, done, seam, scratch, ip);
     if (o.method == Method::layered) harmonize_blends(ip, prep);
     ip.energy_initial = float(e0);
     ip.energy = float(e1);
