@@ -56,6 +56,21 @@ speed = 0.15
 )";
 }
 
+// Instances of one stationary template in a square, under a wind turning from
+// +x towards `wind_end` over the output; `template_keys` and `region_keys` are
+// added lines.
+std::string field_scene(const std::string& source, int frames, int count, const std::string& half_side,
+                        const std::string& template_keys, const std::string& region_keys, const std::string& wind_end) {
+    const std::string h = half_side, last = std::to_string(frames - 1);
+    return "version = 1\n[scene]\nname = \"field\"\nframes = " + std::to_string(frames) +
+           "\nseed = 5\n[[template]]\nname = \"clip\"\nsource = \"" + source + "\"\nkind = \"stationary\"\n" +
+           template_keys + "[[region]]\ntemplate = \"clip\"\npolygon = [[-" + h + ", -" + h + "], [" + h + ", -" + h +
+           "], [" + h + ", " + h + "], [-" + h + ", " + h + "]]\ncount = " + std::to_string(count) + "\n" +
+           region_keys +
+           "[[force]]\nposition = [0, 0, 0]\nkeys = [ { frame = 0, arrow = [0.9, 0.0, 0.0] }, { frame = " + last +
+           ", arrow = " + wind_end + " } ]\n";
+}
+
 void write_text(const fs::path& p, const std::string& s) {
     fs::create_directories(p.parent_path());
     std::ofstream(p, std::ios::binary) << s;
@@ -178,25 +193,9 @@ TEST(Pipeline, MissingSceneAndMissingSourceExit66) {
 
 TEST(Pipeline, PopRatioOnTheSampleFlagStaysNaturalForBothGraphMethods) {
     TempDir dir;
-    write_text(dir / "s.toml", R"(version = 1
-[scene]
-name = "flags"
-frames = 240
-seed = 5
-[[template]]
-name = "flag"
-source = "sample:flag"
-# The cloth in two layers besides the pole (the automatic S keeps the cloth whole).
-analysis = { groups = 3 }
-[[region]]
-template = "flag"
-polygon = [[-6, -6], [6, -6], [6, 6], [-6, 6]]
-count = 8
-yaw_deg = [0, 0]
-[[force]]
-position = [0, 0, 0]
-keys = [ { frame = 0, arrow = [0.9, 0.0, 0.0] }, { frame = 239, arrow = [0.6, 0.0, 0.5] } ]
-)");
+    // The cloth in two layers besides the pole (the automatic S keeps the cloth whole).
+    write_text(dir / "s.toml", field_scene("sample:flag", 240, 8, "6", "analysis = { groups = 3 }\n",
+                                           "yaw_deg = [0, 0]\n", "[0.6, 0.0, 0.5]"));
     auto layered = run_json(dir / "s.toml", "--out " + (dir / "l").string());
     auto traditional = run_json(dir / "s.toml", "--method traditional --out " + (dir / "t").string());
     double pl = layered["pop_ratio"]["max"], pt = traditional["pop_ratio"]["max"];
@@ -233,23 +232,7 @@ TEST(Pipeline, OverlapPieceReachesTheNeighbourCheck) {
 // now no nearest-neighbour pair shows the same frames for overlap_run frames.
 TEST(Pipeline, NoNeighbourInAFieldPlaysInStepForOverlapRunFrames) {
     TempDir dir;
-    write_text(dir / "s.toml", R"(version = 1
-[scene]
-name = "field"
-frames = 300
-seed = 5
-[[template]]
-name = "dove"
-source = "sample:dove"
-kind = "stationary"
-[[region]]
-template = "dove"
-polygon = [[-30, -30], [30, -30], [30, 30], [-30, 30]]
-count = 200
-[[force]]
-position = [-30, 0, 0]
-keys = [ { frame = 0, arrow = [0.9, 0.0, 0.0] }, { frame = 299, arrow = [0.0, 0.0, 0.8] } ]
-)");
+    write_text(dir / "s.toml", field_scene("sample:dove", 300, 200, "30", "", "", "[0.0, 0.0, 0.8]"));
     auto in_step = run_json(dir / "s.toml", "--out " + (dir / "a").string());
     EXPECT_EQ(in_step["instances"], 200);
     EXPECT_LT(in_step["max_overlap_run"].get<int>(), 100);
