@@ -2198,6 +2198,56 @@ InstancePlan synthesize_instance(const Context& ctx, int index, uint64_t seed, c
     return ip;
 }
 
+// Neighbour check (§6), in rounds. An instance in step with its nearest
+// same-template neighbour for overlap_run frames (inside pieces of at
+// least overlap_piece frames) is redone with a derived seed, a start other
+// than the neighbour's, and a cost for every frame it shares with it, 4×
+// higher at each attempt. A round redoes its instances in parallel, each
+// against the plan as the round found it (of a pair in step both ways,
+// only the first), so the result does not depend on the threads. A redo
+// may fall in step with an instance whose nearest it is: the next round
+// finds that pair.
+void part_neighbours_in_step(const Context& ctx, Plan& plan) {
+    const std::vector<TemplateMotion>& templates = *ctx.templates;
+    const std::vector<InstanceRequest>& requests = *ctx.requests;
+    const SynthesisOptions& options = *ctx.options;
+    const std::vector<int32_t> nn = nearest_neighbours(plan);
+    const size_t count = plan.instances.size();
+    std::vector<uint8_t> flagged(count, 0);
+    for (int round = 0; round < options.overlap_attempts; ++round) {
+        parallel_for(0, int64_t(count), 256, [&](int64_t b, int64_t e) {
+            for (int64_t i = b; i < e; ++i) {
+                const int32_t j = nn[size_t(i)];
+                flagged[size_t(i)] =
+                    j >= 0 && plan.instances[size_t(i)].resyntheses < options.overlap_attempts &&
+                    shared_run(templates, plan, int(i), j, options.overlap_piece) >= options.overlap_run;
+            }
+        });
+        std::vector<size_t> redo;
+        for (size_t i = 0; i < count; ++i) {
+            const size_t j = size_t(nn[i]);
+            if (flagged[i] && !(j < i && flagged[j] && size_t(nn[j]) == i)) redo.push_back(i);
+        }
+        if (redo.empty()) break;
+        std::vector<std::vector<std::vector<int32_t>>> avoid(redo.size());
+        for (size_t k = 0; k < redo.size(); ++k)
+            for (const GroupTrack& g : plan.instances[size_t(nn[redo[k]])].groups)
+                avoid[k].push_back(track_walk(g, options.frames));
+        parallel_for(0, int64_t(redo.size()), 1, [&](int64_t b, int64_t e) {
+            DpScratch scratch;
+            for (int64_t k = b; k < e; ++k) {
+                const size_t i = redo[size_t(k)];
+                const int tries = plan.instances[i].resyntheses + 1;
+                const float repel = options.repel * std::pow(4.0f, float(tries - 1));
+                const uint64_t seed = mix_seed(requests[i].seed, uint64_t(tries));
+                plan.instances[i] =
+                    synthesize_instance(ctx, int(i), seed, {&avoid[size_t(k)], repel}, nullptr, scratch);
+                plan.instances[i].resyntheses = tries;
+            }
+        });
+    }
+}
+
 bool compatible(const Plan& prev, const std::vector<InstanceRequest>& requests, const SynthesisOptions& o,
                 const std::vector<TemplateMotion>& templates) {
     if (!(prev.options == o) || prev.instances.size() != requests.size()) return false;
@@ -2295,52 +2345,7 @@ Plan synthesize(const std::vector<TemplateMotion>& templates, const std::vector<
         }
     });
 
-    // Neighbour check (§6), in rounds. An instance in step with its nearest
-    // same-template neighbour for overlap_run frames (inside pieces of at
-    // least overlap_piece frames) is redone with a derived seed, a start other
-    // than the neighbour's, and a cost for every frame it shares with it, 4×
-    // higher at each attempt. A round redoes its instances in parallel, each
-    // against the plan as the round found it (of a pair in step both ways,
-    // only the first), so the result does not depend on the threads. A redo
-    // may fall in step with an instance whose nearest it is: the next round
-    // finds that pair.
-    if (options.overlap_run > 0 && options.method != Method::naive) {
-        const std::vector<int32_t> nn = nearest_neighbours(plan);
-        const size_t count = plan.instances.size();
-        std::vector<uint8_t> flagged(count, 0);
-        for (int round = 0; round < options.overlap_attempts; ++round) {
-            parallel_for(0, int64_t(count), 256, [&](int64_t b, int64_t e) {
-                for (int64_t i = b; i < e; ++i) {
-                    const int32_t j = nn[size_t(i)];
-                    flagged[size_t(i)] =
-                        j >= 0 && plan.instances[size_t(i)].resyntheses < options.overlap_attempts &&
-                        shared_run(templates, plan, int(i), j, options.overlap_piece) >= options.overlap_run;
-                }
-            });
-            std::vector<size_t> redo;
-            for (size_t i = 0; i < count; ++i) {
-                const size_t j = size_t(nn[i]);
-                if (flagged[i] && !(j < i && flagged[j] && size_t(nn[j]) == i)) redo.push_back(i);
-            }
-            if (redo.empty()) break;
-            std::vector<std::vector<std::vector<int32_t>>> avoid(redo.size());
-            for (size_t k = 0; k < redo.size(); ++k)
-                for (const GroupTrack& g : plan.instances[size_t(nn[redo[k]])].groups)
-                    avoid[k].push_back(track_walk(g, options.frames));
-            parallel_for(0, int64_t(redo.size()), 1, [&](int64_t b, int64_t e) {
-                DpScratch scratch;
-                for (int64_t k = b; k < e; ++k) {
-                    const size_t i = redo[size_t(k)];
-                    const int tries = plan.instances[i].resyntheses + 1;
-                    const float repel = options.repel * std::pow(4.0f, float(tries - 1));
-                    const uint64_t seed = mix_seed(requests[i].seed, uint64_t(tries));
-                    plan.instances[i] =
-                        synthesize_instance(ctx, int(i), seed, {&avoid[size_t(k)], repel}, nullptr, scratch);
-                    plan.instances[i].resyntheses = tries;
-                }
-            });
-        }
-    }
+    if (options.overlap_run > 0 && options.method != Method::naive) part_neighbours_in_step(ctx, plan);
     return plan;
 }
 
