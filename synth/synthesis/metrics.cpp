@@ -129,7 +129,7 @@ void plan_level_metrics(const std::vector<TemplateMotion>& templates, const std:
     std::vector<int32_t> nn = nearest_neighbours(plan);
     for (size_t i = 0; i < n; ++i) {
         if (nn[i] < 0) continue;
-        int r = shared_run(plan, int(i), nn[i]);
+        int r = shared_run(templates, plan, int(i), nn[i], 1);
         m.repetition_max = std::max(m.repetition_max, r);
         int rc = o.overlap_piece > 1 ? shared_run(templates, plan, int(i), nn[i], o.overlap_piece) : r;
         m.repetition_checked_max = std::max(m.repetition_checked_max, rc);

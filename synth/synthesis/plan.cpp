@@ -225,21 +225,25 @@ void long_runs(const GroupTrack& track, int F, bool loops, int min_piece, std::v
     }
 }
 
-// Longest interval of frames shared in every group; per group optionally
-// restricted to the long runs of x (F and loops per group given).
+// Longest interval of frames shared in every compared group (all where
+// `compared` is null); per group optionally restricted to the long runs of x
+// (F and loops per group given).
 int shared_core(const InstancePlan& x, const InstancePlan& y, int min_piece, const std::vector<int>* F,
-                const std::vector<uint8_t>* loops) {
+                const std::vector<uint8_t>* loops, const std::vector<uint8_t>* compared = nullptr) {
     if (x.template_index != y.template_index || x.groups.size() != y.groups.size() || x.groups.empty()) return 0;
     std::vector<std::pair<int, int>> acc, cur, merged, runs;
+    bool first = true;
     for (size_t g = 0; g < x.groups.size(); ++g) {
+        if (compared && !(*compared)[g]) continue;
         same_intervals(x.groups[g], y.groups[g], cur);
         if (min_piece > 1) {
             long_runs(x.groups[g], (*F)[g], (*loops)[g] != 0, min_piece, runs);
             intersect(cur, runs, merged);
             cur.swap(merged);
         }
-        if (g == 0) {
+        if (first) {
             acc.swap(cur);
+            first = false;
         } else {
             intersect(acc, cur, merged);
             acc.swap(merged);
@@ -259,18 +263,21 @@ int shared_run(const Plan& plan, int a, int b) {
 
 int shared_run(const std::vector<TemplateMotion>& templates, const Plan& plan, int a, int b, int min_piece) {
     const InstancePlan& x = plan.instances[size_t(a)];
-    if (min_piece <= 1) return shared_run(plan, a, b);
     BL_CHECK(x.template_index >= 0 && size_t(x.template_index) < templates.size());
     const TemplateMotion& tm = templates[size_t(x.template_index)];
     std::vector<int> F;
-    std::vector<uint8_t> loops;
+    std::vector<uint8_t> loops, moves;
     for (size_t g = 0; g < x.groups.size(); ++g) {
         bool layered = plan.options.method == SynthesisOptions::Method::layered && g < tm.layers.size();
         const Layer& layer = layered ? tm.layers[g] : tm.whole;
         F.push_back(tm.anim ? tm.anim->num_frames : layer.num_frames);
         loops.push_back(layer.loops);
+        moves.push_back(layer.responds);
     }
-    return shared_core(x, plan.instances[size_t(b)], min_piece, &F, &loops);
+    // A group that never moves shows one pose whatever frame it plays: it
+    // neither makes nor breaks a run in step (unless no group moves).
+    const bool any_moves = std::find(moves.begin(), moves.end(), uint8_t(1)) != moves.end();
+    return shared_core(x, plan.instances[size_t(b)], min_piece, &F, &loops, any_moves ? &moves : nullptr);
 }
 
 std::vector<int32_t> nearest_neighbours(const Plan& plan) {

@@ -75,11 +75,13 @@ inline bool natural_step(const Layer& layer, int p, int q) {
 /// source frame in every group (0 when their templates or group counts differ).
 int shared_run(const Plan& plan, int a, int b);
 
-/// The run the neighbour check measures: like shared_run, but only output
-/// frames that lie, in every group, inside a piece of instance a at least
-/// `min_piece` frames long count. A piece here is a run of source frames without
-/// a transition: in a looping layer the step from the last frame to frame 0
-/// continues it. min_piece <= 1 gives shared_run.
+/// The run the neighbour check (and the repetition metric) measures: like
+/// shared_run, but over the groups that move only (a group that never moves
+/// shows one pose whatever frame it plays; all groups where none moves), and
+/// only output frames that lie, in every such group, inside a piece of
+/// instance a at least `min_piece` frames long count. A piece here is a run of
+/// source frames without a transition: in a looping layer the step from the
+/// last frame to frame 0 continues it. min_piece <= 1: every frame.
 int shared_run(const std::vector<TemplateMotion>& templates, const Plan& plan, int a, int b, int min_piece);
 
 /// Per instance: the nearest other instance of the same template by ground_xz

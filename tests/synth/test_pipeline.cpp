@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "io/mesh_anim.h"
+#include "synthesis/plan.h"
 #include "test_util.h"
 
 using bltest::run_synth;
@@ -238,6 +239,31 @@ TEST(Pipeline, NoNeighbourInAFieldPlaysInStepForOverlapRunFrames) {
     EXPECT_LT(in_step["max_overlap_run"].get<int>(), 100);
     EXPECT_EQ(in_step["overlap_pairs_over_limit"], 0);
     EXPECT_GT(in_step["transitions_per_instance"].get<double>(), 10.0);  // the doves do walk their graphs
+}
+
+// The sample flag's pole never moves, and a group that never moves plays from
+// a random frame: it differs between neighbours whose cloth is in step, which
+// hid such pairs from the check (400 flags x 1000 frames: 14 pairs with the
+// same cloth frames throughout). The cloth (group 0) is compared here
+// directly on the plan, not through the metric the check shares.
+TEST(Pipeline, NoTwoNeighbouringFlagsWaveTheirClothInStep) {
+    TempDir dir;
+    write_text(dir / "s.toml", field_scene("sample:flag", 1000, 400, "72", "", "", "[-0.5, 0.0, 0.5]"));
+    auto j = run_json(dir / "s.toml", "--out " + (dir / "a").string());
+    ASSERT_EQ(j["instances"], 400);
+    const synth::Plan plan = synth::read_plan(dir / "a" / "plan.bin");
+    const std::vector<int32_t> nn = synth::nearest_neighbours(plan);
+    int worst = 0;
+    for (size_t i = 0; i < nn.size(); ++i) {
+        if (nn[i] < 0) continue;
+        const std::vector<int32_t> a = synth::plan_walk(plan, int(i), 0), b = synth::plan_walk(plan, nn[i], 0);
+        for (size_t t = 0, run = 0; t < a.size(); ++t) {
+            run = a[t] == b[t] ? run + 1 : 0;
+            worst = std::max(worst, int(run));
+        }
+    }
+    EXPECT_LT(worst, 100);
+    EXPECT_LT(j["max_overlap_run"].get<int>(), 100);
 }
 
 #include "pipeline/pipeline.h"
