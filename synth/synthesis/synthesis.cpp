@@ -2037,7 +2037,7 @@ double second_pass(const TemplatePrep& prep, const SynthesisOptions& o, const Av
         neighbours[size_t(c.h)].push_back(size_t(c.g));
     }
     std::vector<int64_t> searched_at(S, -1), changed_at(S, 0);
-    std::vector<uint8_t> exact_at(S, 0);
+    std::vector<uint8_t> exact_at(S, 0);  // its last search was exact (searched_at is then set)
     int64_t clock = 0;
     // The first pass searched each group exactly against the groups before
     // it. Where its walk stretches no seam with the groups after it, those add
@@ -2050,9 +2050,8 @@ double second_pass(const TemplatePrep& prep, const SynthesisOptions& o, const Av
         for (size_t gi = 0; gi < S; ++gi) {
             const GroupPrep& g = prep.groups[gi];
             if (!g.layer->responds || o.method == Method::naive || n <= 2) continue;
-            if (exact_at[gi] && searched_at[gi] >= 0 &&
-                std::none_of(neighbours[gi].begin(), neighbours[gi].end(),
-                             [&](size_t h) { return changed_at[h] > searched_at[gi]; }))
+            if (exact_at[gi] && std::none_of(neighbours[gi].begin(), neighbours[gi].end(),
+                                             [&](size_t h) { return changed_at[h] > searched_at[gi]; }))
                 continue;
             searched_at[gi] = ++clock;
             std::vector<std::vector<int32_t>> others = done;
