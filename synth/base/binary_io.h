@@ -84,6 +84,11 @@ public:
         m_out += s;
     }
     void raw(const void* p, size_t n) { m_out.append(static_cast<const char*>(p), n); }
+    /// LEB128: 7 bits a byte, low first; small counts and frame numbers take one or two bytes.
+    void varint(uint64_t v) {
+        for (; v >= 0x80; v >>= 7) m_out += char(uint8_t(v) | 0x80);
+        m_out += char(uint8_t(v));
+    }
     /// Each field in turn (detail::put_field).
     template <typename... T>
     void put(const T&... v) {
@@ -186,6 +191,17 @@ public:
         return s;
     }
     [[noreturn]] void count_error(const char*) const { throw BinaryTruncated(); }
+    /// BinaryWriter::varint; false where it runs past 10 bytes or 64 bits.
+    bool varint(uint64_t& v) {
+        v = 0;
+        for (int shift = 0; shift < 64; shift += 7) {
+            const uint8_t b = pod<uint8_t>();
+            if (shift == 63 && b > 1) return false;
+            v |= uint64_t(b & 0x7f) << shift;
+            if (!(b & 0x80)) return true;
+        }
+        return false;
+    }
     void skip(size_t n) {
         if (n > remaining()) throw BinaryTruncated();
         m_at += n;
@@ -258,6 +274,18 @@ struct CheckedReader : FieldReader<CheckedReader> {
         }
     }
     [[noreturn]] void count_error(const char* what) const { bad(what); }
+    /// A varint of at most `max`, else bad(what).
+    uint64_t varint(uint64_t max, const char* what) {
+        uint64_t v = 0;
+        bool ok = false;
+        try {
+            ok = in.varint(v);
+        } catch (const BinaryTruncated&) {
+            bad("truncated");
+        }
+        if (!ok || v > max) bad(what);
+        return v;
+    }
     /// Trailing bytes are a corrupt file.
     void finish() const {
         if (!in.done()) bad("trailing bytes");

@@ -73,6 +73,43 @@ SynthesisOptions read_options(Reader& r) {
     return o;
 }
 
+// Pieces as varints (a typical piece takes 3 to 5 bytes, where its five
+// int32 took 20): out_start follows from the lengths before it, and blend
+// and past_end share one number, blend · 3 + past_end.
+void write_pieces(Writer& w, const std::vector<Piece>& pieces) {
+    w.varint(pieces.size());
+    for (const Piece& p : pieces) {
+        w.varint(uint32_t(p.src_start));
+        w.varint(uint32_t(p.length));
+        w.varint(uint64_t(uint32_t(p.blend)) * 3 + uint32_t(p.past_end));
+    }
+}
+
+// write_pieces' pieces, checked to tile the output from frame 0 so that
+// evaluation never reads outside. Returns the frames they cover.
+int64_t read_pieces(Reader& r, std::vector<Piece>& pieces) {
+    constexpr uint64_t INT32_LIMIT = uint64_t(std::numeric_limits<int32_t>::max());
+    const uint64_t n = r.varint(r.in.remaining() / 3, "piece count");  // 3 bytes a piece at least
+    pieces.resize(size_t(n));
+    // 64-bit sum: lengths near 2^31 overflowed int (UBSan, found by fuzz_plan).
+    int64_t t = 0;
+    for (size_t k = 0; k < pieces.size(); ++k) {
+        Piece& p = pieces[k];
+        p.out_start = int32_t(t);
+        p.src_start = int32_t(r.varint(INT32_LIMIT, "piece source frame"));
+        p.length = int32_t(r.varint(INT32_LIMIT, "piece length"));
+        const uint64_t blend = r.varint(uint64_t(detail::MAX_PIECE_BLEND) * 3 + PAST_END_LOOP_ON, "piece blend");
+        p.blend = int32_t(blend / 3);
+        p.past_end = int32_t(blend % 3);
+        // The last piece may end (with the output) before its blend does.
+        const int32_t blend_max = k + 1 == pieces.size() ? detail::MAX_PIECE_BLEND : p.length;
+        if (p.length < 1 || p.blend > blend_max || t + p.length > int64_t(INT32_LIMIT))
+            r.bad("pieces do not tile the output");
+        t += p.length;
+    }
+    return t;
+}
+
 }  // namespace
 
 std::string encode_options(const SynthesisOptions& options) {
@@ -90,7 +127,7 @@ std::string encode_plan(const Plan& plan) {
     for (const InstancePlan& ip : plan.instances) {
         w.put(ip.template_index, ip.ground_xz, ip.seed, ip.energy_initial, ip.energy, ip.resyntheses);
         w.pod(uint32_t(ip.groups.size()));
-        for (const GroupTrack& g : ip.groups) w.vec(g.pieces);
+        for (const GroupTrack& g : ip.groups) write_pieces(w, g.pieces);
         w.put(ip.root_path, ip.target_hash, ip.clock, ip.arclength, ip.curve.points, ip.curve.loop, ip.curve.smooth,
               ip.facing);
     }
@@ -116,20 +153,7 @@ Plan decode_plan(const std::string& bytes, const std::string& name) {
         if (groups > bytes.size()) r.bad("group count");
         ip.groups.resize(groups);
         for (GroupTrack& g : ip.groups) {
-            g.pieces = r.vec<Piece>();
-            // Pieces must tile the output frames so that evaluation never reads outside.
-            // 64-bit sum: lengths near 2^31 overflowed int (UBSan, found by fuzz_plan).
-            int64_t t = 0;
-            for (size_t k = 0; k < g.pieces.size(); ++k) {
-                const Piece& p = g.pieces[k];
-                // The last piece may end (with the output) before its blend does.
-                const int32_t blend_max = k + 1 == g.pieces.size() ? detail::MAX_PIECE_BLEND : p.length;
-                if (p.out_start != t || p.length < 1 || p.src_start < 0 || p.blend < 0 || p.blend > blend_max ||
-                    p.past_end < PAST_END_CARRY_ON || p.past_end > PAST_END_LOOP_ON ||
-                    t + p.length > std::numeric_limits<int32_t>::max())
-                    r.bad("pieces do not tile the output");
-                t += p.length;
-            }
+            const int64_t t = read_pieces(r, g.pieces);
             // A clocked walk may run longer (or shorter) than the output; the clock is checked below.
             if (t < plan.options.frames) r.bad("pieces do not cover the output");
             walk = walk < 0 ? int32_t(t) : std::min(walk, int32_t(t));

@@ -31,7 +31,7 @@ struct Piece {
     /// short of its blend, whose weights still run over all `blend` frames);
     /// 0 for the first piece.
     int32_t blend = 0;
-    int32_t past_end = PAST_END_CARRY_ON;  ///< int32: the plan file holds pieces as they lie in memory, no padding
+    int32_t past_end = PAST_END_CARRY_ON;
     bool operator==(const Piece&) const = default;
 };
 
@@ -66,8 +66,8 @@ inline constexpr int TARGET_BLOCK = 64;
 struct Plan {
     /// 4: blend weights over k + 1 intervals (no blend frame is a cut) and blends
     /// fitted to the pop bound. 5: instances carry clock, arclength, curve, facing.
-    /// 6: pieces carry past_end.
-    static constexpr uint32_t VERSION = 6;
+    /// 6: pieces carry past_end. 7: pieces as varints (plan.cpp, write_pieces).
+    static constexpr uint32_t VERSION = 7;
     std::string scene_hash;  ///< caller-given (stale-plan detection)
     SynthesisOptions options;
     std::vector<InstancePlan> instances;

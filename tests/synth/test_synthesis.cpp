@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 
 #include "base/error.h"
@@ -477,6 +478,52 @@ TEST(Synthesis, PlanRoundTripIsByteIdentical) {
     }
 }
 
+// A plan whose one instance has `pieces` in its one group (options.frames = their span).
+Plan plan_of_pieces(const std::vector<Piece>& pieces) {
+    Plan plan;
+    plan.scene_hash = "h";
+    int64_t frames = 0;
+    for (const Piece& p : pieces) frames += p.length;
+    plan.options.frames = int(std::clamp<int64_t>(frames, 1, std::numeric_limits<int32_t>::max()));
+    InstancePlan ip;
+    ip.groups.push_back({pieces});
+    plan.instances.push_back(ip);
+    return plan;
+}
+
+TEST(Synthesis, PlanPiecesTakeAFewBytesEach) {
+    // Every piece of a 10,000-frame walk of 5-frame pieces, with a blend on each.
+    std::vector<Piece> pieces;
+    for (int t = 0; t < 10000; t += 5)
+        pieces.push_back({t, (t * 7) % 300, 5, t == 0 ? 0 : 4, t % 3 == 0 ? PAST_END_LOOP_ON : PAST_END_CARRY_ON});
+    const Plan plan = plan_of_pieces(pieces);
+    const Plan empty = plan_of_pieces({});
+    const double per_piece = double(encode_plan(plan).size() - encode_plan(empty).size()) / double(pieces.size());
+    EXPECT_LE(per_piece, 4.0);  // source frame < 2^14: 2 bytes; length, blend · 3 + past_end: 1 each
+    EXPECT_TRUE(decode_plan(encode_plan(plan)) == plan);
+}
+
+TEST(Synthesis, CorruptPlanPiecesFailNamingTheByte) {
+    // Lengths summing past 2^31 (fuzz_plan found an overflow there), a blend
+    // longer than its piece and a zero length: each fails as corrupt data.
+    const std::vector<std::vector<Piece>> bad = {
+        {{0, 0, std::numeric_limits<int32_t>::max(), 0, 0}, {std::numeric_limits<int32_t>::max(), 0, 1, 0, 0}},
+        {{0, 0, 4, 0, 0}, {4, 0, 4, 0, 0}, {8, 0, 2, 3, 0}, {10, 0, 1, 0, 0}},
+        {{0, 0, 4, 0, 0}, {4, 0, 0, 0, 0}, {4, 0, 3, 0, 0}},
+    };
+    for (size_t i = 0; i < bad.size(); ++i) {
+        Plan plan = plan_of_pieces(bad[i]);
+        plan.options.frames = 1;
+        try {
+            decode_plan(encode_plan(plan), "bad.plan");
+            ADD_FAILURE() << "case " << i << " accepted";
+        } catch (const Error& e) {
+            EXPECT_EQ(e.code(), Exit::data) << i;
+            EXPECT_EQ(e.describe().rfind("bad.plan: corrupt plan: pieces do not tile the output at byte ", 0), 0u)
+                << e.describe();
+        }
+    }
+}
 TEST(Synthesis, SameSeedSameBytesAtOneAndTwoThreads) {
     auto s = make_sheet();
     std::vector<TemplateMotion> tms = {s->tm};
