@@ -106,7 +106,8 @@ PlanEvaluator::SeamWeights template_seam_weights(const TemplateMotion& tm, Synth
 /// stretch[q·F + r] (seam_coupling.cpp).
 struct SeamCoupling {
     int g = 0, h = 0, F = 0;
-    std::vector<float> stretch;
+    std::vector<float> stretch;       ///< F·F: the worst stretch over the probe with g at frame q and h at r, q·F + r
+    std::vector<float> stretch_by_h;  ///< the same, r·F + q: h's side reads contiguous rows too (seam_costs)
     /// The probe: `probes` edges across the seam, each U_q + V_r with U from
     /// g's side at frame q and V from h's at frame r. U and V run [frame][xyz]
     /// [edge], so that one frame's coordinate of every edge is one contiguous

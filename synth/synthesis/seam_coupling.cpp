@@ -97,6 +97,9 @@ std::vector<SeamCoupling> seam_couplings(const TemplateMotion& tm, const float* 
                     }
                     c.stretch[size_t(q) * F + r] = worst_over_probe(c, e.data());
                 }
+            c.stretch_by_h.resize(c.stretch.size());
+            for (int q = 0; q < F; ++q)
+                for (int r = 0; r < F; ++r) c.stretch_by_h[size_t(r) * F + q] = c.stretch[size_t(q) * F + r];
             out.push_back(std::move(c));
         }
     return out;
@@ -130,11 +133,12 @@ void seam_costs(const std::vector<SeamCoupling>& couplings, int group, const std
         if (other < 0 || other >= int(walks.size()) || walks[size_t(other)].empty()) continue;
         if (cost.empty()) cost.assign(size_t(frames) * size_t(F), 0.0f);
         const std::vector<int32_t>& w = walks[size_t(other)];
+        // The other group's frame r picks a row: of stretch_by_h where this group is g, of stretch where it is h.
+        const std::vector<float>& by_other = c.g == group ? c.stretch_by_h : c.stretch;
         for (int t = 0; t < frames; ++t) {
-            int r = w[size_t(t)];
+            const float* from = by_other.data() + size_t(w[size_t(t)]) * size_t(F);
             float* row = cost.data() + size_t(t) * F;
-            for (int q = 0; q < F; ++q)
-                row[q] += weight * (c.g == group ? c.stretch[size_t(q) * F + r] : c.stretch[size_t(r) * F + q]);
+            for (int q = 0; q < F; ++q) row[q] += weight * from[q];
         }
     }
 }

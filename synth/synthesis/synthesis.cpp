@@ -158,6 +158,7 @@ struct GroupPrep {
     std::vector<int32_t> j_from;    // the frames they leave
     std::vector<float> j_cost;      // their E costs without the seam
     std::vector<float> mx, my, mz;  // F: the metadata arrows, by component
+    float cheapest_jump = INF;      // the least j_cost: what any jump of a walk costs at least
 
     bool has_next(int p) const { return natural_run[size_t(p)] > 1; }
     // The edge p → q (its index in the CSR), or −1 where the graph has none.
@@ -540,9 +541,11 @@ void finish_group(GroupPrep& g) {
                       return g.e_cost[size_t(a)] != g.e_cost[size_t(b)] ? g.e_cost[size_t(a)] < g.e_cost[size_t(b)]
                                                                         : a < b;
                   });
+    g.cheapest_jump = INF;
     for (size_t j = 0; j < J; ++j) {
         g.j_from[j] = row[size_t(g.j_edge[j])];
         g.j_cost[j] = g.e_cost[size_t(g.j_edge[j])];
+        g.cheapest_jump = std::min(g.cheapest_jump, g.j_cost[j]);
     }
     BL_CHECK(g.meta.size() == size_t(F));
     g.mx.resize(size_t(F)), g.my.resize(size_t(F)), g.mz.resize(size_t(F));
@@ -828,7 +831,8 @@ struct Objective {
 // indexed as GroupPrep::into.
 struct ExactScratch {
     std::vector<float> cur, next;    // F·m state costs at t − 1 and t
-    std::vector<float> node;         // F: the node costs at t
+    std::vector<float> node;         // n·F: the node costs at every output frame t (node_rows), t·F + q
+    std::vector<double> prefix;      // n: no_walk_beats' prefix sums
     std::vector<int32_t> land_from;  // n·F: the frame the best jump into (q, age 1) at t leaves
     std::vector<uint8_t> aged_from;  // n·F: the age (q, m)'s natural step at t comes from; 0: a jump (m = 1)
 };
@@ -1339,12 +1343,11 @@ float min_of(const float* x, int n) {
     return least;
 }
 
-// The constraint costs of every source frame at output frame t (Objective::node, vectorised).
-void node_costs(const Objective& obj, int t, ExactScratch& s) {
+// The node costs of every source frame at output frame t (Objective::node, vectorised), into node[0..F).
+void node_costs(const Objective& obj, int t, float* node) {
     const int F = obj.g->F;
     const Vec3f c = (*obj.target)[size_t(t)];
     const float alpha = obj.alpha;
-    float* node = s.node.data();
     const float *mx = obj.g->mx.data(), *my = obj.g->my.data(), *mz = obj.g->mz.data();
     for (int q = 0; q < F; ++q) {
         const float dx = mx[q] - c[0], dy = my[q] - c[1], dz = mz[q] - c[2];
@@ -1358,12 +1361,95 @@ void node_costs(const Objective& obj, int t, ExactScratch& s) {
     }
 }
 
+// Whether group g's search could have made walk `w`: its first frame a
+// fully aged start, every step an edge its state may take into a viable state
+// (with `together`, the walk is one all moving groups play at once: the
+// joint-only jumps count too).
+bool walk_valid(const GroupPrep& g, const std::vector<int32_t>& w, bool together = false) {
+    if (w.empty()) return true;
+    const int m = g.min_piece;
+    auto in_range = [&](int32_t f) { return f >= 0 && f < g.F; };
+    if (!in_range(w[0]) || !g.alive[size_t(w[0])] || !g.is_viable(w[0], m)) return false;
+    int age = m;
+    for (size_t t = 1; t < w.size(); ++t) {
+        const int32_t p = w[t - 1], q = w[t];
+        if (!in_range(q)) return false;
+        int next = 0;
+        for (int32_t k = g.e_start[size_t(p)]; k < g.edges_end(p, age) && next == 0; ++k)
+            if (g.e_to[size_t(k)] == q)
+                next = together && g.e_joint[size_t(k)] ? (g.is_viable(q, 1) ? 1 : 0) : g.next_age(age, k);
+        if (next == 0) return false;
+        age = next;
+    }
+    return true;
+}
+
+// The node costs of all n output frames (rows 1..n − 1; row 0 is the fixed start's), into s.node.
+void node_rows(const Objective& obj, int n, ExactScratch& s) {
+    const size_t F = size_t(obj.g->F);
+    s.node.resize(size_t(n) * F);
+    for (int t = 1; t < n; ++t) node_costs(obj, t, s.node.data() + size_t(t) * F);
+}
+
+// Whether no walk from w[0] has a lower E than w, by a bound on the node
+// costs alone (s.node, node_rows), at a small part of an exact pass's cost.
+// A walk v ≠ w differs from w over intervals [a, b]. Over each it pays at
+// least Σ δ_t, δ_t the cheapest other frame's node cost at t less w's; it
+// enters by a jump of its own (≥ the cheapest jump) unless w jumps at a, and
+// leaves by one unless w jumps at b + 1 or the output ends; it saves at most
+// w's jump costs over [a, b + 1]; and where it both enters and leaves by
+// its own jumps, it lasts m frames at least (a piece ages before it jumps).
+// Where no interval can pay less than 0, w is optimal. The graph's other
+// limits are left out, so the bound only ever errs towards searching.
+bool no_walk_beats(const Objective& obj, const std::vector<int32_t>& w, ExactScratch& s) {
+    const GroupPrep& g = *obj.g;
+    const int F = g.F, n = int(w.size()), m = g.min_piece;
+    if (F < 2 || n < 2 || !walk_valid(g, w)) return false;
+    const double jump = g.cheapest_jump;                                       // +inf: no jump to enter or leave by
+    auto steps = [&](int t) { return w[size_t(t)] == w[size_t(t) - 1] + 1; };  // w plays on into t
+    auto w_jump_cost = [&](int t) -> double {
+        const int32_t k = g.find_edge(w[size_t(t) - 1], w[size_t(t)]);
+        return obj.edge_cost(w[size_t(t) - 1], k, t);  // k ≥ 0: w is a walk of the graph
+    };
+    // P[b] = Σ_{t ≤ b} (δ_t − w's jump cost at t). An interval [a, b] pays
+    // entry(a) + P[b] − P[a − 1] + leave(b + 1); the running minima of
+    // entry(a) − P[a − 1] over the starts a ≤ b where w jumps (v may enter by
+    // playing on), where w steps (v enters by a jump), and of the latter those
+    // at least m frames before b.
+    std::vector<double>& before = s.prefix;  // P[a − 1] at each start a
+    before.resize(size_t(n));
+    double prefix = 0.0, by_w_jump = INF, by_own_jump = INF, by_own_jump_aged = INF;
+    double jc = steps(1) ? 0.0 : w_jump_cost(1);
+    for (int b = 1; b < n; ++b) {
+        float* row = s.node.data() + size_t(b) * size_t(F);
+        const int32_t q = w[size_t(b)];
+        const float own = row[q];
+        row[q] = INF;  // the cheapest of the other frames (vectorised), then put back
+        const float other = min_of(row, F);
+        row[q] = own;
+        before[size_t(b)] = prefix;
+        if (steps(b))
+            by_own_jump = std::min(by_own_jump, jump - prefix);
+        else
+            by_w_jump = std::min(by_w_jump, -prefix);
+        const int aged = b - m + 1;  // the latest start of an interval of m frames ending at b
+        if (aged >= 1 && steps(aged)) by_own_jump_aged = std::min(by_own_jump_aged, jump - before[size_t(aged)]);
+        prefix += std::min(1e30, double(other) - double(own)) - jc;
+        if (b == n - 1) return by_w_jump + prefix >= 0.0 && by_own_jump + prefix >= 0.0;  // free end
+        const bool leaves_by_own_jump = steps(b + 1);
+        jc = leaves_by_own_jump ? 0.0 : w_jump_cost(b + 1);
+        const double least = leaves_by_own_jump ? jump + prefix + std::min(by_w_jump, by_own_jump_aged)
+                                                : prefix - jc + std::min(by_w_jump, by_own_jump);
+        if (!(least >= 0.0)) return false;
+    }
+    return true;
+}
+
 // Sizes the exact pass's per-call arrays for group g over n output frames.
 void prepare_exact(const GroupPrep& g, int n, ExactScratch& s) {
     const size_t S = size_t(g.F) * size_t(g.min_piece);
     s.cur.assign(S, INF);
     s.next.assign(S, INF);
-    s.node.resize(size_t(g.F));
     s.land_from.resize(size_t(n) * size_t(g.F));
     s.aged_from.resize(size_t(n) * size_t(g.F));
 }
@@ -1376,8 +1462,9 @@ void prepare_exact(const GroupPrep& g, int n, ExactScratch& s) {
 // when it could still win. A landing no cheaper than an older state of the
 // same frame is dropped: the older state can do all it can. Parents are kept
 // per output frame for the landings and the fully aged states only (the other
-// states have one predecessor). Writes the walk into w and returns its E; INF
-// (w unchanged) when no walk exists or n·F exceeds EXACT_PASS_MAX_CELLS.
+// states have one predecessor). Reads the node costs from s.node (node_rows).
+// Writes the walk into w and returns its E; INF (w unchanged) when no walk
+// exists or n·F exceeds EXACT_PASS_MAX_CELLS.
 float exact_pass(const Objective& obj, std::vector<int32_t>& w, ExactScratch& s) {
     const GroupPrep& g = *obj.g;
     const int F = g.F, m = g.min_piece, n = int(w.size());
@@ -1391,14 +1478,13 @@ float exact_pass(const Objective& obj, std::vector<int32_t>& w, ExactScratch& s)
     float* cur = s.cur.data();
     float* next = s.next.data();
     const float* into = g.into.data();
-    const float* node = s.node.data();
     const int32_t* j_start = g.j_start.data();
     const int32_t* j_from = g.j_from.data();
     const float* j_cost = g.j_cost.data();
     const int32_t* j_edge = g.j_edge.data();
     const bool seam = obj.seam != nullptr;
     for (int t = 1; t < n; ++t) {
-        node_costs(obj, t, s);
+        const float* node = s.node.data() + size_t(t) * size_t(F);
         int32_t* land_from = s.land_from.data() + size_t(t) * size_t(F);
         uint8_t* aged_from = s.aged_from.data() + size_t(t) * size_t(F);
         // Natural steps (q − 1, a − 1) → (q, a), and (q − 1, m) → (q, m); frame 0 has none.
@@ -1489,7 +1575,7 @@ float exact_pass(const Objective& obj, std::vector<int32_t>& w, ExactScratch& s)
 double search_scratch_bytes(int source_frames, int output_frames) {
     const size_t cells = size_t(std::max(0, source_frames)) * size_t(std::max(0, output_frames));
     if (cells > EXACT_PASS_MAX_CELLS) return 0.0;  // the beam's levels instead: small
-    return double(cells) * double(sizeof(int32_t) + sizeof(uint8_t));
+    return double(cells) * double(sizeof(float) + sizeof(int32_t) + sizeof(uint8_t));  // node rows, parents
 }
 
 namespace {
@@ -1504,6 +1590,12 @@ bool search_whole(const Objective& obj, std::vector<int32_t>& w, const Synthesis
     const float have = obj.energy(w);
     // As improve_window: a walk already this good is kept as it is.
     if (have - obj.node(w[0], 0) <= std::max(1e-7f, o.good_enough * float(n - 1))) return false;
+    // A walk no other can beat (most of those that only confirm their walk)
+    // is kept without the pass, whose node costs the bound computes anyway.
+    if (size_t(n) * size_t(obj.g->F) <= EXACT_PASS_MAX_CELLS) {
+        node_rows(obj, n, s.exact);
+        if (no_walk_beats(obj, w, s.exact)) return true;
+    }
     std::vector<int32_t> best = w;
     if (exact_pass(obj, best, s.exact) == INF) {
         if (n > 2 && o.beam > 0) improve_window(obj, w, 0, n - 1, true, WHOLE_BEAM_FACTOR * o.beam, o.good_enough, s);
@@ -1669,29 +1761,6 @@ void add_joint_jumps(TemplatePrep& tp, const TemplateMotion& tm, float beta) {
     }
 }
 
-// Whether group g's search could have made walk `w`: its first frame a
-// fully aged start, every step an edge its state may take into a viable state
-// (with `together`, the walk is one all moving groups play at once: the
-// joint-only jumps count too).
-bool walk_valid(const GroupPrep& g, const std::vector<int32_t>& w, bool together = false) {
-    if (w.empty()) return true;
-    const int m = g.min_piece;
-    auto in_range = [&](int32_t f) { return f >= 0 && f < g.F; };
-    if (!in_range(w[0]) || !g.alive[size_t(w[0])] || !g.is_viable(w[0], m)) return false;
-    int age = m;
-    for (size_t t = 1; t < w.size(); ++t) {
-        const int32_t p = w[t - 1], q = w[t];
-        if (!in_range(q)) return false;
-        int next = 0;
-        for (int32_t k = g.e_start[size_t(p)]; k < g.edges_end(p, age) && next == 0; ++k)
-            if (g.e_to[size_t(k)] == q)
-                next = together && g.e_joint[size_t(k)] ? (g.is_viable(q, 1) ? 1 : 0) : g.next_age(age, k);
-        if (next == 0) return false;
-        age = next;
-    }
-    return true;
-}
-
 // Layered: E of all groups over output frames [t0, t1] as the searches weigh
 // it (each group's steps and nodes, the seam of every pair once).
 double joint_energy(const TemplatePrep& prep, const std::vector<Objective>& objs,
@@ -1720,13 +1789,17 @@ void add_joint_nodes(const TemplatePrep& prep, const std::vector<Objective>& obj
     for (size_t gi = 0; gi < done.size(); ++gi)
         if (!prep.groups[gi].layer->responds) still[gi] = done[gi];
     if (node.empty()) node.assign(size_t(n) * size_t(F), 0.0f);
-    std::vector<float> seam;
+    std::vector<float> seam, own(static_cast<size_t>(F));
     for (size_t gi : prep.moving) {
         detail::seam_costs(prep.couplings, int(gi), still, SEAM_WEIGHT, F, n, seam);
-        for (int t = from; t < to; ++t)
-            for (int q = 0; q < F; ++q)
-                node[size_t(t) * size_t(F) + size_t(q)] +=
-                    objs[gi].node(q, t) + (seam.empty() ? 0.0f : seam[size_t(t) * size_t(F) + size_t(q)]);
+        for (int t = from; t < to; ++t) {
+            node_costs(objs[gi], t, own.data());
+            float* row = node.data() + size_t(t) * size_t(F);
+            if (seam.empty())
+                for (int q = 0; q < F; ++q) row[q] += own[size_t(q)];
+            else
+                for (int q = 0; q < F; ++q) row[q] += own[size_t(q)] + seam[size_t(t) * size_t(F) + size_t(q)];
+        }
     }
 }
 
@@ -2380,6 +2453,15 @@ float walk_energy(const TemplateMotion& tm, int group, const std::vector<Vec3f>&
     GroupPrep g = prepare_for_check(tm, options, group);
     Objective obj{&g, &target, nullptr, options.alpha, options.beta, options.repel};
     return obj.energy(walk);
+}
+
+bool walk_proven_optimal(const TemplateMotion& tm, int group, const std::vector<Vec3f>& target,
+                         const std::vector<int32_t>& walk, const SynthesisOptions& options) {
+    GroupPrep g = prepare_for_check(tm, options, group);
+    Objective obj{&g, &target, nullptr, options.alpha, options.beta, options.repel};
+    ExactScratch s;
+    node_rows(obj, int(walk.size()), s);
+    return no_walk_beats(obj, walk, s);
 }
 
 OptimalityGap optimality_gap(const std::vector<TemplateMotion>& templates, const std::vector<InstanceRequest>& requests,

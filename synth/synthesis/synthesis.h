@@ -228,6 +228,10 @@ WalkOptimum optimal_walk(const TemplateMotion& tm, int group, const std::vector<
 /// does not hold costs β, as naive looping's wrap).
 float walk_energy(const TemplateMotion& tm, int group, const std::vector<Vec3f>& target,
                   const std::vector<int32_t>& walk, const SynthesisOptions& options);
+/// Whether the bound the search keeps a walk by, without its exact pass,
+/// proves `walk` optimal: no walk of the group from walk[0] has a lower E.
+bool walk_proven_optimal(const TemplateMotion& tm, int group, const std::vector<Vec3f>& target,
+                         const std::vector<int32_t>& walk, const SynthesisOptions& options);
 
 /// How far a plan's walks are from the exact optimum from the same starts:
 /// gap = (E_plan − E_opt) / E_opt summed over the given instances and their

@@ -37,7 +37,8 @@ struct Tiny {
     TemplateMotion tm;
 };
 
-std::unique_ptr<Tiny> make_tiny() {
+// jumps_seed 0: the transitions below; else 0 to 2 random ones per frame.
+std::unique_ptr<Tiny> make_tiny(uint64_t jumps_seed = 0) {
     auto t = std::make_unique<Tiny>();
     MeshAnimation& a = t->anim;
     a.num_vertices = 3;
@@ -58,10 +59,26 @@ std::unique_ptr<Tiny> make_tiny() {
     L.out.resize(5);
     for (int p = 0; p + 1 < 5; ++p) L.out[size_t(p)].push_back({p + 1, 0.0f, 0});
     L.out[4].push_back({0, 0.0f, 0});  // the loop's wrap
-    L.out[0].push_back({3, 1.0f, 1});  // transitions
-    L.out[2].push_back({0, 2.0f, 1});
-    L.out[3].push_back({1, 0.5f, 1});
-    L.out[4].push_back({2, 0.25f, 1});
+    if (jumps_seed == 0) {
+        L.out[0].push_back({3, 1.0f, 1});  // transitions
+        L.out[2].push_back({0, 2.0f, 1});
+        L.out[3].push_back({1, 0.5f, 1});
+        L.out[4].push_back({2, 0.25f, 1});
+    } else {
+        uint64_t x = jumps_seed * 0x9E3779B97F4A7C15ull;
+        auto next = [&x](uint32_t below) {
+            x = x * 6364136223846793005ull + 1442695040888963407ull;
+            return uint32_t(x >> 33) % below;
+        };
+        for (int p = 0; p < 5; ++p)
+            for (uint32_t j = next(3); j > 0; --j) {
+                const int to = int(next(5));
+                bool have = to == (p + 1) % 5;  // the natural step, or the wrap's
+                for (const LayerEdge& e : L.out[size_t(p)]) have = have || e.to == to;
+                if (have) continue;  // a layer holds one edge per pair
+                L.out[size_t(p)].push_back({to, 0.1f * float(next(21)), 1});
+            }
+    }
     t->tm.anim = &a;
     t->tm.whole = L;
     t->tm.metadata = a.metadata;
@@ -156,6 +173,125 @@ TEST(Transitions, SynthesisSearchReachesTheBruteForceOptimum) {
                 << "m " << m << " seed " << seed;
         }
     }
+}
+
+// The search keeps a walk without the exact pass where a bound shows no walk
+// beats it (search_whole, no_walk_beats). Targets that the walk playing on
+// from the start fits exactly (the bound holds), fits but for a little noise
+// (it may or may not), or fits but for one frame that a jump would suit: in
+// every case the walk the synthesis keeps is the exact optimum (the checks'
+// own DP, optimal_walk; brute force agrees with it on the fixed graph above).
+TEST(Transitions, SearchKeepsAWalkUnsearchedOnlyWhereItIsOptimal) {
+    int cases = 0;
+    for (uint64_t graph = 0; graph < 16; ++graph) {
+        auto tiny = make_tiny(graph);
+        std::vector<TemplateMotion> tms = {tiny->tm};
+        const std::vector<Vec3f>& arrows = tiny->anim.metadata;
+        for (int m : {1, 2, 3})
+            for (int kind = 0; kind < 3; ++kind)
+                for (uint64_t seed = 1; seed <= 8; ++seed) {
+                    SynthesisOptions o;
+                    o.method = Method::traditional;
+                    o.frames = 11;
+                    o.min_piece = m;
+                    o.beta = kind == 2 ? 0.05f : 0.3f;
+                    o.good_enough = 0.0f;
+                    std::vector<InstanceRequest> req(1);
+                    req[0].seed = seed;
+                    uint64_t x = seed * 0x9E3779B97F4A7C15ull + uint64_t(kind);
+                    auto noise = [&x]() {
+                        x = x * 6364136223846793005ull + 1442695040888963407ull;
+                        return float(x >> 40) / float(1 << 24) - 0.5f;
+                    };
+                    const int from = int(seed % 5), odd = 3 + int(seed % 6);
+                    for (int t = 0; t < o.frames; ++t) {
+                        Vec3f a = arrows[size_t((from + t) % 5)];
+                        if (kind == 1)
+                            for (float& c : a) c += 0.2f * noise();
+                        if (kind == 2 && t == odd) a = arrows[size_t((from + t + 2) % 5)];
+                        req[0].target.push_back(a);
+                    }
+                    Plan plan = synthesize(tms, req, o);
+                    std::vector<int32_t> walk = plan_walk(plan, 0, 0);
+                    const WalkOptimum opt = optimal_walk(tiny->tm, 0, req[0].target, walk[0], o);
+                    ASSERT_TRUE(std::isfinite(opt.energy));
+                    EXPECT_NEAR(walk_energy(tiny->tm, 0, req[0].target, walk, o), opt.energy, 1e-4f)
+                        << "graph " << graph << " m " << m << " kind " << kind << " seed " << seed;
+                    ++cases;
+                }
+    }
+    EXPECT_EQ(cases, 16 * 72);
+}
+
+// The bound itself (walk_proven_optimal), against the exact DP on random tiny
+// graphs and targets: it never proves a walk optimal that another beats, and
+// it proves a good share of the optima. Targets: the source played on (with
+// noise or without), or the arrows of a random walk with jumps, which that
+// walk fits exactly but whose jumps may cost more than they fit. The walks
+// tried: the exact optimum, that random walk, and the optimum up to a random
+// frame with a random walk after it (near misses a loose bound would pass).
+TEST(Transitions, BoundProvesOnlyOptimalWalksOptimal) {
+    int optima = 0, proven_optima = 0, proven_others = 0;
+    for (uint64_t graph = 1; graph <= 24; ++graph) {
+        auto tiny = make_tiny(graph);
+        const Layer& L = tiny->tm.whole;
+        const std::vector<Vec3f>& arrows = tiny->anim.metadata;
+        for (int m : {1, 2, 3})
+            for (uint64_t seed = 1; seed <= 9; ++seed) {
+                SynthesisOptions o;
+                o.method = Method::traditional;
+                o.frames = 9;
+                o.min_piece = m;
+                o.beta = std::array<float, 3>{0.05f, 0.3f, 1.0f}[(seed / 3) % 3];
+                uint64_t x = graph * 0x9E3779B97F4A7C15ull + seed * 7919u + uint64_t(m);
+                auto next = [&x](uint32_t below) {
+                    x = x * 6364136223846793005ull + 1442695040888963407ull;
+                    return uint32_t(x >> 33) % below;
+                };
+                const int start = int(seed % 5);
+                // w from frame `from` on: a random walk of the graph (a jump once a piece has played m frames).
+                auto random_after = [&](std::vector<int32_t> w, int from) {
+                    int age = m;
+                    for (int t = 1; t < from; ++t)
+                        age = w[size_t(t)] == w[size_t(t) - 1] + 1 ? std::min(m, age + 1) : 1;
+                    for (int t = from; t < o.frames; ++t) {
+                        std::vector<int32_t> to;
+                        for (const LayerEdge& e : L.out[size_t(w[size_t(t) - 1])])
+                            if (e.to == w[size_t(t) - 1] + 1 || age >= m) to.push_back(e.to);
+                        if (to.empty()) break;
+                        w[size_t(t)] = to[next(uint32_t(to.size()))];
+                        age = w[size_t(t)] == w[size_t(t) - 1] + 1 ? std::min(m, age + 1) : 1;
+                    }
+                    return w;
+                };
+                const std::vector<int32_t> jumpy = random_after(std::vector<int32_t>(size_t(o.frames), start), 1);
+                std::vector<Vec3f> target;
+                for (int t = 0; t < o.frames; ++t) {
+                    Vec3f a = arrows[size_t(seed % 3 == 0 ? jumpy[size_t(t)] : (start + t) % 5)];
+                    if (seed % 3 == 1)
+                        for (float& c : a) c += 0.05f * float(next(9)) - 0.2f;
+                    target.push_back(a);
+                }
+                // The oracle: the checks' own DP over the group's graph as the search builds it
+                // (a random graph's dead ends pruned, a turn added where it is too sparse).
+                const WalkOptimum opt = optimal_walk(tiny->tm, 0, target, start, o);
+                if (!std::isfinite(opt.energy)) continue;
+                std::vector<std::vector<int32_t>> walks = {opt.walk, jumpy};
+                for (int k = 0; k < 12; ++k)
+                    walks.push_back(random_after(opt.walk, 1 + int(next(uint32_t(o.frames - 1)))));
+                ++optima;
+                for (size_t k = 0; k < walks.size(); ++k) {
+                    if (!walk_proven_optimal(tiny->tm, 0, target, walks[k], o)) continue;
+                    const float e = walk_energy(tiny->tm, 0, target, walks[k], o);
+                    EXPECT_LE(e, opt.energy + 1e-4f)
+                        << "graph " << graph << " m " << m << " seed " << seed << " walk " << k;
+                    (k == 0 ? proven_optima : proven_others) += 1;
+                }
+            }
+    }
+    EXPECT_GE(optima, 400);
+    EXPECT_GE(proven_optima, optima / 5) << "the bound proves almost nothing";
+    EXPECT_GE(proven_others, 1);
 }
 
 // The built-in flag (simulated cloth with wind metadata) under a wind that
