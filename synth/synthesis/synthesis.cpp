@@ -1404,12 +1404,16 @@ void node_rows(const Objective& obj, int n, ExactScratch& s) {
 bool no_walk_beats(const Objective& obj, const std::vector<int32_t>& w, ExactScratch& s) {
     const GroupPrep& g = *obj.g;
     const int F = g.F, n = int(w.size()), m = g.min_piece;
-    if (F < 2 || n < 2 || !walk_valid(g, w)) return false;
+    // The pass must have a walk to return (a viable start), and w's E must be
+    // its edges' (a walk playing a joint-only jump is fine: the pass just
+    // cannot play it).
+    if (F < 2 || n < 2 || w[0] < 0 || w[0] >= F || !g.alive[size_t(w[0])] || !g.is_viable(w[0], m)) return false;
+    for (int t = 1; t < n; ++t)
+        if (g.find_edge(w[size_t(t) - 1], w[size_t(t)]) < 0) return false;
     const double jump = g.cheapest_jump;                                       // +inf: no jump to enter or leave by
     auto steps = [&](int t) { return w[size_t(t)] == w[size_t(t) - 1] + 1; };  // w plays on into t
     auto w_jump_cost = [&](int t) -> double {
-        const int32_t k = g.find_edge(w[size_t(t) - 1], w[size_t(t)]);
-        return obj.edge_cost(w[size_t(t) - 1], k, t);  // k ≥ 0: w is a walk of the graph
+        return obj.edge_cost(w[size_t(t) - 1], g.find_edge(w[size_t(t) - 1], w[size_t(t)]), t);
     };
     // P[b] = Σ_{t ≤ b} (δ_t − w's jump cost at t). An interval [a, b] pays
     // entry(a) + P[b] − P[a − 1] + leave(b + 1); the running minima of
