@@ -835,6 +835,11 @@ struct ExactScratch {
     std::vector<double> prefix;      // n: no_walk_beats' prefix sums
     std::vector<int32_t> land_from;  // n·F: the frame the best jump into (q, age 1) at t leaves
     std::vector<uint8_t> aged_from;  // n·F: the age (q, m)'s natural step at t comes from; 0: a jump (m = 1)
+    // Young states kept sparse (exact_pass, where the clip is long): per
+    // landing time t mod (m − 1), the pieces that landed then and are still
+    // young, as (frame now, cost), and that landing time.
+    std::vector<std::vector<std::pair<int32_t, float>>> young;
+    std::vector<int> landed_at;
 };
 
 // Scratch of one worker: the window DP's levels (and the exact pass's arrays).
@@ -1329,6 +1334,10 @@ float exact_walk(const Objective& obj, std::vector<int32_t>& w) {
 // leaves the walk to the beam search.
 constexpr size_t EXACT_PASS_MAX_CELLS = size_t(1) << 24;
 
+// From this many source frames on, exact_pass keeps its young states as a
+// list (on shorter clips the dense rows are as cheap).
+constexpr int SPARSE_YOUNG_MIN_FRAMES = 256;
+
 // The least of x[0..n): eight independent lanes, so that it vectorises
 // (one running minimum is a chain of dependent instructions).
 float min_of(const float* x, int n) {
@@ -1458,6 +1467,73 @@ void prepare_exact(const GroupPrep& g, int n, ExactScratch& s) {
     s.aged_from.resize(size_t(n) * size_t(g.F));
 }
 
+// exact_pass's natural steps into output frame t, (q − 1, a − 1) → (q, a)
+// and (q − 1, m) → (q, m) (frame 0 has none), from the states at t − 1 in
+// `cur` into `next`; with `sparse`, the young states are s.young's lists.
+void natural_steps(const GroupPrep& g, int t, const float* node, const float* cur, float* next, uint8_t* aged_from,
+                   bool sparse, ExactScratch& s) {
+    const int F = g.F, m = g.min_piece, ring = m - 1;
+    const float* into = g.into.data();
+    auto id = [F](int p, int a) { return size_t(a - 1) * size_t(F) + size_t(p); };
+    for (int a = 1; a <= m; ++a) next[id(0, a)] = INF;
+    aged_from[0] = uint8_t(m);
+    if (m == 1) {
+        for (int q = 1; q < F; ++q) next[q] = cur[q - 1] + into[q] + node[q];
+        std::fill(aged_from + 1, aged_from + F, uint8_t(1));
+    } else if (sparse) {
+        std::fill(next + 1, next + F, INF);
+        const float* aged = cur + id(0, m);
+        float* to = next + id(0, m);
+        const float* in = into + id(0, m);
+        for (int q = 1; q < F; ++q) {
+            to[q] = aged[q - 1] + in[q] + node[q];
+            aged_from[q] = uint8_t(m);
+        }
+        // The pieces that landed m − 1 frames ago come of age (as the dense rows: min(young, aged)).
+        std::vector<std::pair<int32_t, float>>& of_age = s.young[size_t(t % ring)];
+        for (const auto& [p, c] : of_age) {
+            const int q = p + 1;
+            if (q >= F) continue;
+            const float young = c + in[q] + node[q];
+            if (!(to[q] < young)) to[q] = young, aged_from[q] = uint8_t(m - 1);
+        }
+        of_age.clear();
+        s.landed_at[size_t(t % ring)] = t;  // this frame's landings go here
+        // The younger ones step on, a frame and an age.
+        for (int k = 0; k < ring; ++k) {
+            if (k == t % ring || s.landed_at[size_t(k)] < 0) continue;
+            const float* in_age = into + id(0, t - s.landed_at[size_t(k)] + 1);
+            std::vector<std::pair<int32_t, float>>& y = s.young[size_t(k)];
+            size_t kept = 0;
+            for (const auto& [p, c] : y) {
+                const int q = p + 1;
+                if (q >= F) continue;
+                const float stepped = c + in_age[q] + node[q];
+                if (stepped < INF) y[kept++] = {q, stepped};
+            }
+            y.resize(kept);
+        }
+    } else {
+        std::fill(next + 1, next + F, INF);
+        for (int a = 2; a < m; ++a) {
+            const float* from = cur + id(0, a - 1);
+            float* to = next + id(0, a);
+            const float* in = into + id(0, a);
+            for (int q = 1; q < F; ++q) to[q] = from[q - 1] + in[q] + node[q];
+        }
+        const float* young = cur + id(0, m - 1);
+        const float* aged = cur + id(0, m);
+        float* to = next + id(0, m);
+        const float* in = into + id(0, m);
+        for (int q = 1; q < F; ++q) {
+            const float a = young[q - 1] + in[q] + node[q];
+            const float b = aged[q - 1] + in[q] + node[q];
+            aged_from[q] = uint8_t(b < a ? m : m - 1);
+            to[q] = std::min(a, b);
+        }
+    }
+}
+
 // The exact minimum of E over every walk of all output frames from w[0] (free
 // end), as exact_walk, at a cost that lets the synthesis run it on every
 // instance. A young piece can only step naturally, so one age's natural steps
@@ -1481,41 +1557,26 @@ float exact_pass(const Objective& obj, std::vector<int32_t>& w, ExactScratch& s)
     s.cur[id(w[0], m)] = obj.node(w[0], 0);
     float* cur = s.cur.data();
     float* next = s.next.data();
-    const float* into = g.into.data();
     const int32_t* j_start = g.j_start.data();
     const int32_t* j_from = g.j_from.data();
     const float* j_cost = g.j_cost.data();
     const int32_t* j_edge = g.j_edge.data();
     const bool seam = obj.seam != nullptr;
+    // A few pieces land per output frame (3 % of a long clip's frames on the
+    // samples), so the young states are mostly +inf: on a long clip they are
+    // kept as a list of the live ones, which reproduces the rows exactly.
+    const bool sparse = m >= 3 && F >= SPARSE_YOUNG_MIN_FRAMES;
+    const int ring = m - 1;
+    if (sparse) {
+        s.young.resize(size_t(ring));
+        for (auto& y : s.young) y.clear();
+        s.landed_at.assign(size_t(ring), -1);
+    }
     for (int t = 1; t < n; ++t) {
         const float* node = s.node.data() + size_t(t) * size_t(F);
         int32_t* land_from = s.land_from.data() + size_t(t) * size_t(F);
         uint8_t* aged_from = s.aged_from.data() + size_t(t) * size_t(F);
-        // Natural steps (q − 1, a − 1) → (q, a), and (q − 1, m) → (q, m); frame 0 has none.
-        for (int a = 1; a <= m; ++a) next[id(0, a)] = INF;
-        aged_from[0] = uint8_t(m);
-        if (m == 1) {
-            for (int q = 1; q < F; ++q) next[q] = cur[q - 1] + into[q] + node[q];
-            std::fill(aged_from + 1, aged_from + F, uint8_t(1));
-        } else {
-            std::fill(next + 1, next + F, INF);
-            for (int a = 2; a < m; ++a) {
-                const float* from = cur + id(0, a - 1);
-                float* to = next + id(0, a);
-                const float* in = into + id(0, a);
-                for (int q = 1; q < F; ++q) to[q] = from[q - 1] + in[q] + node[q];
-            }
-            const float* young = cur + id(0, m - 1);
-            const float* aged = cur + id(0, m);
-            float* to = next + id(0, m);
-            const float* in = into + id(0, m);
-            for (int q = 1; q < F; ++q) {
-                const float a = young[q - 1] + in[q] + node[q];
-                const float b = aged[q - 1] + in[q] + node[q];
-                aged_from[q] = uint8_t(b < a ? m : m - 1);
-                to[q] = std::min(a, b);
-            }
-        }
+        natural_steps(g, t, node, cur, next, aged_from, sparse, s);
         // Jumps out of the fully aged states into age 1, per landing frame q
         // cheapest first: none from the cheapest aged state can win once its
         // cost bound does not (then none of the dearer ones can either).
@@ -1546,9 +1607,13 @@ float exact_pass(const Objective& obj, std::vector<int32_t>& w, ExactScratch& s)
                     if (m == 1) aged_from[q] = 0;
                 }
             }
+            if (sparse && land_from[q] >= 0) s.young[size_t(t % ring)].push_back({q, next[q]});
         }
         std::swap(cur, next);
     }
+    if (sparse)  // the young states at the last frame, as the dense rows hold them
+        for (int k = 0; k < ring; ++k)
+            for (const auto& [p, c] : s.young[size_t(k)]) cur[id(p, n - s.landed_at[size_t(k)])] = c;
     size_t best = S;
     for (int p = 0; p < F; ++p)
         for (int a = 1; a <= m; ++a) {
