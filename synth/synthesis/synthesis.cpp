@@ -2087,6 +2087,7 @@ void repair_blend_seams(const TemplatePrep& prep, const SynthesisOptions& o, con
     std::vector<std::vector<int32_t>> best_walks;
     std::vector<GroupTrack> best_groups;
     constexpr int ROUNDS = 6;  // searches again; the state after the last is measured too
+    bool exact_first = true;
     for (int round = 0; round <= ROUNDS; ++round) {
         worst = measure();
         if (worst <= TOLERATED || round == ROUNDS) break;
@@ -2102,6 +2103,18 @@ void repair_blend_seams(const TemplatePrep& prep, const SynthesisOptions& o, con
             for (const auto& [at, cost] : extra[gi]) seam[at] += cost;
             Objective obj = objs[gi];
             obj.seam = seam.data();
+            // Where the exact pass finds no walk better than the group's, the
+            // beam cannot either (it only takes a better one): the pass is
+            // cheaper than the beam on the clips whose repairs find nothing
+            // (the three.js flag: none of 3,827). Once one group here could
+            // do better, the rest of this instance goes straight to the beam.
+            if (exact_first && size_t(n) * size_t(g.F) <= EXACT_PASS_MAX_CELLS) {
+                node_rows(obj, n, scratch.exact);
+                std::vector<int32_t> trial = done[gi];
+                const float have = obj.energy(done[gi]);
+                if (exact_pass(obj, trial, scratch.exact) >= have - 1e-6f * (1.0f + have)) continue;
+                exact_first = false;
+            }
             // The beam keeps the walk near the current one (which stays in it,
             // so E as now weighed never rises).
             if (improve_window(obj, done[gi], 0, n - 1, true, WHOLE_BEAM_FACTOR * o.beam, o.good_enough, scratch) >
