@@ -1334,9 +1334,11 @@ float exact_walk(const Objective& obj, std::vector<int32_t>& w) {
 // leaves the walk to the beam search.
 constexpr size_t EXACT_PASS_MAX_CELLS = size_t(1) << 24;
 
-// From this many source frames on, exact_pass keeps its young states as a
-// list (on shorter clips the dense rows are as cheap).
-constexpr int SPARSE_YOUNG_MIN_FRAMES = 256;
+// exact_pass keeps its young states as lists while they number less than
+// the dense rows' cells over this: a listed state costs about as much as
+// this many cells of a row, which vectorises (measured: sparse won on the
+// bamboo samples at 1/31 of the cells, lost on a composite at 1/12).
+constexpr int SPARSE_YOUNG_RATIO = 16;
 
 // The least of x[0..n): eight independent lanes, so that it vectorises
 // (one running minimum is a chain of dependent instructions).
@@ -1563,16 +1565,28 @@ float exact_pass(const Objective& obj, std::vector<int32_t>& w, ExactScratch& s)
     const int32_t* j_edge = g.j_edge.data();
     const bool seam = obj.seam != nullptr;
     // A few pieces land per output frame (3 % of a long clip's frames on the
-    // samples), so the young states are mostly +inf: on a long clip they are
-    // kept as a list of the live ones, which reproduces the rows exactly.
-    const bool sparse = m >= 3 && F >= SPARSE_YOUNG_MIN_FRAMES;
+    // samples), so the young states are mostly +inf: they are kept as lists
+    // of the live ones, which reproduce the rows exactly, until they are too
+    // many (dense graphs), when they go into the rows for the rest of the pass.
+    bool sparse = m >= 3;
     const int ring = m - 1;
+    const size_t young_cells = size_t(std::max(0, m - 2)) * size_t(F);
     if (sparse) {
         s.young.resize(size_t(ring));
         for (auto& y : s.young) y.clear();
         s.landed_at.assign(size_t(ring), -1);
     }
     for (int t = 1; t < n; ++t) {
+        if (sparse) {
+            size_t live = 0;
+            for (const auto& y : s.young) live += y.size();
+            if (live * SPARSE_YOUNG_RATIO >= young_cells) {
+                // Into the rows of t − 1 (ages 2 .. m − 1 are +inf there while sparse).
+                for (int k = 0; k < ring; ++k)
+                    for (const auto& [p, c] : s.young[size_t(k)]) cur[id(p, t - s.landed_at[size_t(k)])] = c;
+                sparse = false;
+            }
+        }
         const float* node = s.node.data() + size_t(t) * size_t(F);
         int32_t* land_from = s.land_from.data() + size_t(t) * size_t(F);
         uint8_t* aged_from = s.aged_from.data() + size_t(t) * size_t(F);
@@ -1673,6 +1687,29 @@ bool search_whole(const Objective& obj, std::vector<int32_t>& w, const Synthesis
     if (obj.energy(best) < have - 1e-5f * (1.0f + have)) w.swap(best);
     return true;
 }
+
+// This thread's search scratch, kept from call to call: its arrays (n·F per
+// exact pass) are allocated once per worker, not per chunk of instances
+// (on one instance, a fresh 3 MB a call cost more in page faults than the
+// search). Every array is written before it is read, so what an earlier
+// search left changes nothing. The searches start no parallel work, so a
+// thread never holds two leases (checked).
+struct ScratchLease {
+    DpScratch& scratch;
+    ScratchLease() : scratch(slot().first) {
+        BL_CHECK(!slot().second);
+        slot().second = true;
+    }
+    ~ScratchLease() { slot().second = false; }
+    ScratchLease(const ScratchLease&) = delete;
+    ScratchLease& operator=(const ScratchLease&) = delete;
+
+private:
+    static std::pair<DpScratch, bool>& slot() {
+        thread_local std::pair<DpScratch, bool> s;
+        return s;
+    }
+};
 
 // A re-synthesis's duplicate: its walks per group, and the cost per frame shown in step with it.
 struct Avoid {
@@ -2388,7 +2425,8 @@ void part_neighbours_in_step(const Context& ctx, Plan& plan) {
             for (const GroupTrack& g : plan.instances[size_t(nn[redo[k]])].groups)
                 avoid[k].push_back(track_walk(g, options.frames));
         parallel_for(0, int64_t(redo.size()), 1, [&](int64_t b, int64_t e) {
-            DpScratch scratch;
+            ScratchLease lease;
+            DpScratch& scratch = lease.scratch;
             for (int64_t k = b; k < e; ++k) {
                 const size_t i = redo[size_t(k)];
                 const int tries = plan.instances[i].resyntheses + 1;
@@ -2479,7 +2517,8 @@ Plan synthesize(const std::vector<TemplateMotion>& templates, const std::vector<
 
     // Per instance, in parallel: seeds come from the request, never the thread.
     parallel_for(0, int64_t(requests.size()), 16, [&](int64_t b, int64_t e) {
-        DpScratch scratch;
+        ScratchLease lease;
+        DpScratch& scratch = lease.scratch;
         for (int64_t i = b; i < e; ++i) {
             const InstanceRequest& req = requests[size_t(i)];
             if (incremental) {
