@@ -228,8 +228,9 @@ TEST(Transitions, SearchKeepsAWalkUnsearchedOnlyWhereItIsOptimal) {
 // it proves a good share of the optima. Targets: the source played on (with
 // noise or without), or the arrows of a random walk with jumps, which that
 // walk fits exactly but whose jumps may cost more than they fit. The walks
-// tried: the exact optimum, that random walk, and the optimum up to a random
-// frame with a random walk after it (near misses a loose bound would pass).
+// tried: the exact optimum, that random walk, the optimum with one piece of
+// m frames put elsewhere, and the optimum up to a random frame with a random
+// walk after it (near misses a loose bound would pass).
 TEST(Transitions, BoundProvesOnlyOptimalWalksOptimal) {
     int optima = 0, proven_optima = 0, proven_others = 0;
     for (uint64_t graph = 1; graph <= 24; ++graph) {
@@ -277,6 +278,15 @@ TEST(Transitions, BoundProvesOnlyOptimalWalksOptimal) {
                 const WalkOptimum opt = optimal_walk(tiny->tm, 0, target, start, o);
                 if (!std::isfinite(opt.energy)) continue;
                 std::vector<std::vector<int32_t>> walks = {opt.walk, jumpy};
+                // The optimum with one piece of exactly m frames elsewhere: where the optimum
+                // beats it, it does so over those m frames alone (the shortest detour a bound
+                // must weigh).
+                for (int a = 1; a + m < o.frames; ++a)
+                    for (int q = 0; q + m <= 5; ++q) {
+                        std::vector<int32_t> w = opt.walk;
+                        for (int i = 0; i < m; ++i) w[size_t(a + i)] = q + i;
+                        if (w != opt.walk) walks.push_back(w);
+                    }
                 for (int k = 0; k < 12; ++k)
                     walks.push_back(random_after(opt.walk, 1 + int(next(uint32_t(o.frames - 1)))));
                 ++optima;
