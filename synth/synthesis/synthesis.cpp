@@ -835,9 +835,9 @@ struct ExactScratch {
     std::vector<double> prefix;      // n: no_walk_beats' prefix sums
     std::vector<int32_t> land_from;  // n·F: the frame the best jump into (q, age 1) at t leaves
     std::vector<uint8_t> aged_from;  // n·F: the age (q, m)'s natural step at t comes from; 0: a jump (m = 1)
-    // Young states kept sparse (exact_pass, where the clip is long): per
-    // landing time t mod (m − 1), the pieces that landed then and are still
-    // young, as (frame now, cost), and that landing time.
+    // Young states kept sparse (exact_pass, while they are few): per landing
+    // time t mod (m − 1), the pieces that landed then and are still young,
+    // as (frame now, cost), and that landing time.
     std::vector<std::vector<std::pair<int32_t, float>>> young;
     std::vector<int> landed_at;
 };
@@ -1372,29 +1372,6 @@ void node_costs(const Objective& obj, int t, float* node) {
     }
 }
 
-// Whether group g's search could have made walk `w`: its first frame a
-// fully aged start, every step an edge its state may take into a viable state
-// (with `together`, the walk is one all moving groups play at once: the
-// joint-only jumps count too).
-bool walk_valid(const GroupPrep& g, const std::vector<int32_t>& w, bool together = false) {
-    if (w.empty()) return true;
-    const int m = g.min_piece;
-    auto in_range = [&](int32_t f) { return f >= 0 && f < g.F; };
-    if (!in_range(w[0]) || !g.alive[size_t(w[0])] || !g.is_viable(w[0], m)) return false;
-    int age = m;
-    for (size_t t = 1; t < w.size(); ++t) {
-        const int32_t p = w[t - 1], q = w[t];
-        if (!in_range(q)) return false;
-        int next = 0;
-        for (int32_t k = g.e_start[size_t(p)]; k < g.edges_end(p, age) && next == 0; ++k)
-            if (g.e_to[size_t(k)] == q)
-                next = together && g.e_joint[size_t(k)] ? (g.is_viable(q, 1) ? 1 : 0) : g.next_age(age, k);
-        if (next == 0) return false;
-        age = next;
-    }
-    return true;
-}
-
 // The node costs of all n output frames (rows 1..n − 1; row 0 is the fixed start's), into s.node.
 void node_rows(const Objective& obj, int n, ExactScratch& s) {
     const size_t F = size_t(obj.g->F);
@@ -1576,14 +1553,18 @@ float exact_pass(const Objective& obj, std::vector<int32_t>& w, ExactScratch& s)
         for (auto& y : s.young) y.clear();
         s.landed_at.assign(size_t(ring), -1);
     }
+    // The listed young states into the rows of `cur`, the states at output
+    // frame t − 1 (ages 2 .. m − 1 are +inf there while sparse).
+    auto young_into_rows = [&](int t) {
+        for (int k = 0; k < ring; ++k)
+            for (const auto& [p, c] : s.young[size_t(k)]) cur[id(p, t - s.landed_at[size_t(k)])] = c;
+    };
     for (int t = 1; t < n; ++t) {
         if (sparse) {
             size_t live = 0;
             for (const auto& y : s.young) live += y.size();
             if (live * SPARSE_YOUNG_RATIO >= young_cells) {
-                // Into the rows of t − 1 (ages 2 .. m − 1 are +inf there while sparse).
-                for (int k = 0; k < ring; ++k)
-                    for (const auto& [p, c] : s.young[size_t(k)]) cur[id(p, t - s.landed_at[size_t(k)])] = c;
+                young_into_rows(t);
                 sparse = false;
             }
         }
@@ -1625,9 +1606,7 @@ float exact_pass(const Objective& obj, std::vector<int32_t>& w, ExactScratch& s)
         }
         std::swap(cur, next);
     }
-    if (sparse)  // the young states at the last frame, as the dense rows hold them
-        for (int k = 0; k < ring; ++k)
-            for (const auto& [p, c] : s.young[size_t(k)]) cur[id(p, n - s.landed_at[size_t(k)])] = c;
+    if (sparse) young_into_rows(n);  // the last frame's, where the final state is picked
     size_t best = S;
     for (int p = 0; p < F; ++p)
         for (int a = 1; a <= m; ++a) {
@@ -1865,6 +1844,29 @@ void add_joint_jumps(TemplatePrep& tp, const TemplateMotion& tm, float beta) {
         }
         finish_group(g);
     }
+}
+
+// Whether group g's search could have made walk `w`: its first frame a
+// fully aged start, every step an edge its state may take into a viable state
+// (with `together`, the walk is one all moving groups play at once: the
+// joint-only jumps count too).
+bool walk_valid(const GroupPrep& g, const std::vector<int32_t>& w, bool together = false) {
+    if (w.empty()) return true;
+    const int m = g.min_piece;
+    auto in_range = [&](int32_t f) { return f >= 0 && f < g.F; };
+    if (!in_range(w[0]) || !g.alive[size_t(w[0])] || !g.is_viable(w[0], m)) return false;
+    int age = m;
+    for (size_t t = 1; t < w.size(); ++t) {
+        const int32_t p = w[t - 1], q = w[t];
+        if (!in_range(q)) return false;
+        int next = 0;
+        for (int32_t k = g.e_start[size_t(p)]; k < g.edges_end(p, age) && next == 0; ++k)
+            if (g.e_to[size_t(k)] == q)
+                next = together && g.e_joint[size_t(k)] ? (g.is_viable(q, 1) ? 1 : 0) : g.next_age(age, k);
+        if (next == 0) return false;
+        age = next;
+    }
+    return true;
 }
 
 // Layered: E of all groups over output frames [t0, t1] as the searches weigh
