@@ -1,6 +1,7 @@
 #include "synthesis/synthesis.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -157,6 +158,7 @@ struct GroupPrep {
     std::vector<int32_t> j_edge;    // their edge indices in the CSR above
     std::vector<int32_t> j_from;    // the frames they leave
     std::vector<float> j_cost;      // their E costs without the seam
+    std::vector<float> j_least;     // F: the cheapest landable jump's cost into q (+inf: none)
     std::vector<float> mx, my, mz;  // F: the metadata arrows, by component
     float cheapest_jump = INF;      // the least j_cost: what any jump of a walk costs at least
 
@@ -541,6 +543,11 @@ void finish_group(GroupPrep& g) {
                       return g.e_cost[size_t(a)] != g.e_cost[size_t(b)] ? g.e_cost[size_t(a)] < g.e_cost[size_t(b)]
                                                                         : a < b;
                   });
+    g.j_least.resize(size_t(F));
+    for (int q = 0; q < F; ++q)
+        g.j_least[size_t(q)] = g.j_start[size_t(q)] < g.j_start[size_t(q) + 1]
+                                   ? g.e_cost[size_t(g.j_edge[size_t(g.j_start[size_t(q)])])]
+                                   : INF;
     g.cheapest_jump = INF;
     for (size_t j = 0; j < J; ++j) {
         g.j_from[j] = row[size_t(g.j_edge[j])];
@@ -833,8 +840,9 @@ struct ExactScratch {
     std::vector<float> cur, next;    // F·m state costs at t − 1 and t
     std::vector<float> node;         // n·F: the node costs at every output frame t (node_rows), t·F + q
     std::vector<double> prefix;      // n: no_walk_beats' prefix sums
-    std::vector<int32_t> land_from;  // n·F: the frame the best jump into (q, age 1) at t leaves
+    std::vector<int32_t> land_from;  // n·F: the frame the best jump into (q, age 1) at t leaves (set where one lands)
     std::vector<uint8_t> aged_from;  // n·F: the age (q, m)'s natural step at t comes from; 0: a jump (m = 1)
+    std::vector<uint8_t> may_land;   // F rounded up to 8: 1 where a jump may still land in q at this output frame
     // Young states kept sparse (exact_pass, while they are few): per landing
     // time t mod (m − 1), the pieces that landed then and are still young,
     // as (frame now, cost), and that landing time.
@@ -1444,6 +1452,7 @@ void prepare_exact(const GroupPrep& g, int n, ExactScratch& s) {
     s.next.assign(S, INF);
     s.land_from.resize(size_t(n) * size_t(g.F));
     s.aged_from.resize(size_t(n) * size_t(g.F));
+    s.may_land.assign((size_t(g.F) + 7) / 8 * 8, 0);
 }
 
 // exact_pass's natural steps into output frame t, (q − 1, a − 1) → (q, a)
@@ -1513,6 +1522,57 @@ void natural_steps(const GroupPrep& g, int t, const float* node, const float* cu
     }
 }
 
+// exact_pass's jumps into output frame t, out of the fully aged states at
+// t − 1 (`aged`) into age 1 of `next`, whose natural steps natural_steps has
+// written. Per landing frame q cheapest first: none from the cheapest aged
+// state can win once its cost bound does not (then none of the dearer ones
+// can either). A landing no cheaper than q's fully aged state is dropped:
+// that can do all it can.
+void jumps_into_age_one(const Objective& obj, int t, const float* node, const float* aged, float* next,
+                        int32_t* land_from, uint8_t* aged_from, bool sparse, ExactScratch& s) {
+    const GroupPrep& g = *obj.g;
+    const int F = g.F, m = g.min_piece;
+    const int32_t *j_start = g.j_start.data(), *j_from = g.j_from.data(), *j_edge = g.j_edge.data();
+    const float *j_cost = g.j_cost.data(), *j_least = g.j_least.data();
+    const float cheapest = min_of(aged, F);
+    if (cheapest == INF) return;
+    const float* aged_now = next + size_t(m - 1) * size_t(F);
+    // The frames where the cheapest jump from the cheapest state could still
+    // land are marked first, without a branch: they are one in five to one in
+    // ten on the samples, at random, where a branch per frame mispredicts.
+    uint8_t* may_land = s.may_land.data();
+    for (int q = 0; q < F; ++q) may_land[q] = cheapest + j_least[q] + node[q] < std::min(next[q], aged_now[q]);
+    static_assert(std::endian::native == std::endian::little, "byte q of a word is its q-th lowest");
+    for (int word = 0; word < F; word += 8) {
+        uint64_t bits;
+        std::memcpy(&bits, may_land + word, 8);
+        while (bits) {
+            const int q = word + std::countr_zero(bits) / 8;
+            bits &= bits - 1;
+            float best = std::min(next[q], aged_now[q]);
+            const float nq = node[q];
+            bool landed = false;
+            for (int32_t j = j_start[q]; j < j_start[q + 1]; ++j) {
+                if (cheapest + j_cost[j] + nq >= best) break;
+                const int32_t p = j_from[j];
+                const float c0 = aged[p];
+                // Seam costs are non-negative: a jump no cheaper without its seam cost cannot win.
+                const float lower = c0 + j_cost[j] + nq;
+                if (lower >= best) continue;
+                const float c = obj.seam ? c0 + obj.edge_cost(p, j_edge[j], t) + nq : lower;
+                if (c < best) {
+                    best = c;
+                    next[q] = c;
+                    land_from[q] = p;
+                    landed = true;
+                    if (m == 1) aged_from[q] = 0;
+                }
+            }
+            if (sparse && landed) s.young[size_t(t % (m - 1))].push_back({q, next[q]});
+        }
+    }
+}
+
 // The exact minimum of E over every walk of all output frames from w[0] (free
 // end), as exact_walk, at a cost that lets the synthesis run it on every
 // instance. A young piece can only step naturally, so one age's natural steps
@@ -1536,11 +1596,6 @@ float exact_pass(const Objective& obj, std::vector<int32_t>& w, ExactScratch& s)
     s.cur[id(w[0], m)] = obj.node(w[0], 0);
     float* cur = s.cur.data();
     float* next = s.next.data();
-    const int32_t* j_start = g.j_start.data();
-    const int32_t* j_from = g.j_from.data();
-    const float* j_cost = g.j_cost.data();
-    const int32_t* j_edge = g.j_edge.data();
-    const bool seam = obj.seam != nullptr;
     // A few pieces land per output frame (3 % of a long clip's frames on the
     // samples), so the young states are mostly +inf: they are kept as lists
     // of the live ones, which reproduce the rows exactly, until they are too
@@ -1572,38 +1627,8 @@ float exact_pass(const Objective& obj, std::vector<int32_t>& w, ExactScratch& s)
         int32_t* land_from = s.land_from.data() + size_t(t) * size_t(F);
         uint8_t* aged_from = s.aged_from.data() + size_t(t) * size_t(F);
         natural_steps(g, t, node, cur, next, aged_from, sparse, s);
-        // Jumps out of the fully aged states into age 1, per landing frame q
-        // cheapest first: none from the cheapest aged state can win once its
-        // cost bound does not (then none of the dearer ones can either).
-        std::fill(land_from, land_from + F, -1);
-        const float* free = cur + id(0, m);
-        const float cheapest = min_of(free, F);
-        if (cheapest == INF) {
-            std::swap(cur, next);
-            continue;
-        }
-        float* aged_now = next + id(0, m);
-        for (int q = 0; q < F; ++q) {
-            // A landing no cheaper than q's fully aged state is dropped: that can do all it can.
-            float best = std::min(next[q], aged_now[q]);
-            const float nq = node[q];
-            for (int32_t j = j_start[q]; j < j_start[q + 1]; ++j) {
-                if (cheapest + j_cost[j] + nq >= best) break;
-                const int32_t p = j_from[j];
-                const float c0 = free[p];
-                // Seam costs are non-negative: a jump no cheaper without its seam cost cannot win.
-                const float lower = c0 + j_cost[j] + nq;
-                if (lower >= best) continue;
-                const float c = seam ? c0 + obj.edge_cost(p, j_edge[j], t) + nq : lower;
-                if (c < best) {
-                    best = c;
-                    next[q] = c;
-                    land_from[q] = p;
-                    if (m == 1) aged_from[q] = 0;
-                }
-            }
-            if (sparse && land_from[q] >= 0) s.young[size_t(t % ring)].push_back({q, next[q]});
-        }
+        // Jumps out of the fully aged states into age 1.
+        jumps_into_age_one(obj, t, node, cur + id(0, m), next, land_from, aged_from, sparse, s);
         std::swap(cur, next);
     }
     if (sparse) young_into_rows(n);  // the last frame's, where the final state is picked
