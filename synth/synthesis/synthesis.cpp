@@ -2170,10 +2170,12 @@ void repair_blend_seams(const TemplatePrep& prep, const SynthesisOptions& o, con
             // Where the exact pass finds no walk better than the group's, the
             // beam cannot either (it only takes a better one): the pass is
             // cheaper than the beam on the clips whose repairs find nothing
-            // (the three.js flag: none of 3,827). Once one group here could
-            // do better, the rest of this instance goes straight to the beam.
+            // (the three.js flag: none of 3,827), and the bound (no_walk_beats)
+            // cheaper than the pass. Once one group here could do better, the
+            // rest of this instance goes straight to the beam.
             if (exact_first && size_t(n) * size_t(g.F) <= EXACT_PASS_MAX_CELLS) {
                 node_rows(obj, n, scratch.exact);
+                if (no_walk_beats(obj, done[gi], scratch.exact)) continue;  // nor can the pass
                 std::vector<int32_t> trial = done[gi];
                 const float have = obj.energy(done[gi]);
                 if (exact_pass(obj, trial, scratch.exact) >= have - 1e-6f * (1.0f + have)) continue;
