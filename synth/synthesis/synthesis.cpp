@@ -160,7 +160,12 @@ struct GroupPrep {
     std::vector<float> j_cost;      // their E costs without the seam
     std::vector<float> j_least;     // F: the cheapest landable jump's cost into q (+inf: none)
     std::vector<float> mx, my, mz;  // F: the metadata arrows, by component
-    float cheapest_jump = INF;      // the least j_cost: what any jump of a walk costs at least
+    // blend_weight(j, k) for j < k of every blend length k an edge has, from
+    // blend_w_at[k] (−1 where none has it): the seam term of each jump a
+    // search weighs reads them, and they cost a division each.
+    std::vector<float> blend_w;
+    std::vector<int32_t> blend_w_at;
+    float cheapest_jump = INF;  // the least j_cost: what any jump of a walk costs at least
 
     bool has_next(int p) const { return natural_run[size_t(p)] > 1; }
     // The edge p → q (its index in the CSR), or −1 where the graph has none.
@@ -554,6 +559,14 @@ void finish_group(GroupPrep& g) {
         g.j_cost[j] = g.e_cost[size_t(g.j_edge[j])];
         g.cheapest_jump = std::min(g.cheapest_jump, g.j_cost[j]);
     }
+    const int longest = g.e_blend.empty() ? 0 : *std::max_element(g.e_blend.begin(), g.e_blend.end());
+    g.blend_w_at.assign(size_t(std::max(0, longest)) + 1, -1);
+    g.blend_w.clear();
+    for (int32_t k : g.e_blend)
+        if (k > 0 && g.blend_w_at[size_t(k)] < 0) {
+            g.blend_w_at[size_t(k)] = int32_t(g.blend_w.size());
+            for (int j = 0; j < k; ++j) g.blend_w.push_back(blend_weight(j, k));
+        }
     BL_CHECK(g.meta.size() == size_t(F));
     g.mx.resize(size_t(F)), g.my.resize(size_t(F)), g.mz.resize(size_t(F));
     for (int p = 0; p < F; ++p)
@@ -810,10 +823,16 @@ struct Objective {
     // (weighted by how much of them is shown).
     float blend_seam(int p, int k, int32_t past_end, int t) const {
         if (!seam || k <= 0) return 0.0f;
-        const int F = g->F, frames = int(target->size());
+        const int F = g->F, last = std::min(k, int(target->size()) - t);
+        const float* weight = g->blend_w.data() + g->blend_w_at[size_t(k)];
+        // Inside the clip the outgoing frames are p + 1 + j: one diagonal of the seam rows.
+        const int inside = std::clamp(F - 1 - p, 0, last);
+        const float* diagonal = seam + size_t(t) * size_t(F) + size_t(p + 1);
         float c = 0.0f;
-        for (int j = 0; j < k && t + j < frames; ++j)
-            c += blend_weight(j, k) * seam[size_t(t + j) * size_t(F) + size_t(outgoing_frame(*g, p, j, past_end))];
+        int j = 0;
+        for (; j < inside; ++j) c += weight[j] * diagonal[size_t(j) * size_t(F + 1)];
+        for (; j < last; ++j)
+            c += weight[j] * seam[size_t(t + j) * size_t(F) + size_t(outgoing_frame(*g, p, j, past_end))];
         return c;
     }
     float edge_cost(int p, int32_t k, int t) const {
