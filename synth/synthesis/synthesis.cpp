@@ -1546,7 +1546,9 @@ void natural_steps(const GroupPrep& g, int t, const float* node, const float* cu
 // written. Per landing frame q cheapest first: none from the cheapest aged
 // state can win once its cost bound does not (then none of the dearer ones
 // can either). A landing no cheaper than q's fully aged state is dropped:
-// that can do all it can.
+// that can do all it can. Instantiated with and without seam costs, so that
+// the loop without them carries no trace of their code.
+template <bool with_seam>
 void jumps_into_age_one(const Objective& obj, int t, const float* node, const float* aged, float* next,
                         int32_t* land_from, uint8_t* aged_from, bool sparse, ExactScratch& s) {
     const GroupPrep& g = *obj.g;
@@ -1578,7 +1580,7 @@ void jumps_into_age_one(const Objective& obj, int t, const float* node, const fl
                 // Seam costs are non-negative: a jump no cheaper without its seam cost cannot win.
                 const float lower = c0 + j_cost[j] + nq;
                 if (lower >= best) continue;
-                const float c = obj.seam ? c0 + obj.edge_cost(p, j_edge[j], t) + nq : lower;
+                const float c = with_seam ? c0 + obj.edge_cost(p, j_edge[j], t) + nq : lower;
                 if (c < best) {
                     best = c;
                     next[q] = c;
@@ -1647,7 +1649,10 @@ float exact_pass(const Objective& obj, std::vector<int32_t>& w, ExactScratch& s)
         uint8_t* aged_from = s.aged_from.data() + size_t(t) * size_t(F);
         natural_steps(g, t, node, cur, next, aged_from, sparse, s);
         // Jumps out of the fully aged states into age 1.
-        jumps_into_age_one(obj, t, node, cur + id(0, m), next, land_from, aged_from, sparse, s);
+        if (obj.seam)
+            jumps_into_age_one<true>(obj, t, node, cur + id(0, m), next, land_from, aged_from, sparse, s);
+        else
+            jumps_into_age_one<false>(obj, t, node, cur + id(0, m), next, land_from, aged_from, sparse, s);
         std::swap(cur, next);
     }
     if (sparse) young_into_rows(n);  // the last frame's, where the final state is picked
