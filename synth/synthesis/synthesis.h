@@ -235,9 +235,9 @@ bool walk_proven_optimal(const TemplateMotion& tm, int group, const std::vector<
 
 /// How far a plan's walks are from the exact optimum from the same starts:
 /// gap = (E_plan − E_opt) / E_opt summed over the given instances and their
-/// groups (weighted as in E; layered: with the seam cost against the groups
-/// before, as the search saw it). Naive plans (no search) give an empty result,
-/// as do groups too large for the exact DP.
+/// groups (weighted as in E; layered: with the seam cost against every other
+/// group's final walk, as synthesis's second pass searched it). Naive plans
+/// (no search) give an empty result, as do groups too large for the exact DP.
 struct OptimalityGap {
     int instances = 0;
     float plan_energy = 0.0f, optimal_energy = 0.0f, gap = 0.0f;
