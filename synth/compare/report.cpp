@@ -596,7 +596,9 @@ const MetricInfo METRICS[] = {
      "&#265;&#8214; + &beta; T (T transitions); comparable between methods of one scene."},
     {"optimality_gap", "optimality gap", -1,
      "how far the plan's E lies above the exact optimum from the same starts where one is known: "
-     "(E<sub>plan</sub> &minus; E<sub>opt</sub>) / E<sub>opt</sub>; 0 is optimal. Naive (no search) has none."},
+     "(E<sub>plan</sub> &minus; E<sub>opt</sub>) / E<sub>opt</sub>; 0 is optimal. Naive (no search) has none. "
+     "A walk whose E is already under 0.02 per frame is kept unsearched, so where there is little to steer (no "
+     "wind) the gap can be large while E itself is a few thousandths per frame."},
     {"optimality_gap.gap", "optimality gap", -1,
      "(E<sub>plan</sub> &minus; E<sub>opt</sub>) / E<sub>opt</sub> over the instances checked: how far the plan's "
      "energy lies above the exact optimum from the same starts; 0 is optimal."},
