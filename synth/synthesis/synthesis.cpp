@@ -823,7 +823,7 @@ struct Objective {
     // (weighted by how much of them is shown).
     float blend_seam(int p, int k, int32_t past_end, int t) const {
         if (!seam || k <= 0) return 0.0f;
-        const int F = g->F, last = std::min(k, int(target->size()) - t);
+        const int F = g->F, last = std::max(0, std::min(k, int(target->size()) - t));  // clamp needs 0 ≤ last
         const float* weight = g->blend_w.data() + g->blend_w_at[size_t(k)];
         // Inside the clip the outgoing frames are p + 1 + j: one diagonal of the seam rows.
         const int inside = std::clamp(F - 1 - p, 0, last);
@@ -1560,7 +1560,7 @@ void jumps_into_age_one(const Objective& obj, int t, const float* node, const fl
     const float* aged_now = next + size_t(m - 1) * size_t(F);
     // The frames where the cheapest jump from the cheapest state could still
     // land are marked first, without a branch: they are one in five to one in
-    // ten on the samples, at random, where a branch per frame mispredicts.
+    // twelve on the samples, at random, where a branch per frame mispredicts.
     uint8_t* may_land = s.may_land.data();
     for (int q = 0; q < F; ++q) may_land[q] = cheapest + j_least[q] + node[q] < std::min(next[q], aged_now[q]);
     static_assert(std::endian::native == std::endian::little, "byte q of a word is its q-th lowest");
